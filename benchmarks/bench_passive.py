@@ -31,8 +31,8 @@ TOL = 1e-10
 _JIT_SCRIPT = r"""
 import json, time
 t0 = time.perf_counter(); c0 = time.process_time()
-from bipedlab.passive import kernel as K
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.dynamics import kernel as K
+from bipedlab.passive.models.torso import TorsoWalker
 m = TorsoWalker()
 m.compiled
 t_import = time.perf_counter() - t0
@@ -98,8 +98,8 @@ def jit_times(cold: bool) -> None:
 
 
 def per_step(model) -> float:
-    from bipedlab.passive.hybrid import step_map
-    from bipedlab.passive.kernel import walk_batch
+    from bipedlab.passive.dynamics.hybrid import step_map
+    from bipedlab.passive.dynamics.kernel import walk_batch
 
     print("\n== one step of the torso walker, rtol = atol = 1e-10 ==")
     rng = np.random.default_rng(1)
@@ -143,8 +143,8 @@ def per_step(model) -> float:
 
 
 def gait_and_eigenvalues(model) -> None:
-    from bipedlab.passive.gaits import find_gait, newton_fixed_point
-    from bipedlab.passive.variational import floquet_multipliers
+    from bipedlab.passive.analysis.gaits import find_gait, newton_fixed_point
+    from bipedlab.passive.dynamics.variational import floquet_multipliers
 
     print("\n== gait + eigenvalues at slope 0.05 (from the paper's 5-digit state) ==")
     g = find_gait(model, 0.05, guess=PAPER_STATE)
@@ -161,8 +161,8 @@ def gait_and_eigenvalues(model) -> None:
 
 
 def sweep(model) -> None:
-    from bipedlab.passive.gaits import newton_fixed_point, scan_gaits
-    from bipedlab.passive.variational import floquet_multipliers
+    from bipedlab.passive.analysis.gaits import newton_fixed_point, scan_gaits
+    from bipedlab.passive.dynamics.variational import floquet_multipliers
 
     print("\n== 100-slope sweep of both families (continuation, exact Jacobians) ==")
     t0 = time.perf_counter()
@@ -189,8 +189,8 @@ def sweep(model) -> None:
 
 
 def basin_throughput(model) -> None:
-    from bipedlab.passive.basin import basin
-    from bipedlab.passive.gaits import newton_fixed_point
+    from bipedlab.passive.analysis.basins import basin
+    from bipedlab.passive.analysis.gaits import newton_fixed_point
 
     print("\n== basin of the stabilized gait (paper's L), 40x40 grid, 30 steps, rtol 1e-9 ==")
     x_star = newton_fixed_point(model, PAPER_STATE, 0.05, tol=1e-12)
@@ -213,8 +213,8 @@ def main() -> None:
     import numba
     import scipy
 
-    from bipedlab.passive.kernel import warm_up
-    from bipedlab.passive.torso import TorsoWalker
+    from bipedlab.passive.dynamics.kernel import warm_up
+    from bipedlab.passive.models.torso import TorsoWalker
 
     ncpu = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3

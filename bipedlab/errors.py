@@ -2,7 +2,7 @@
 
 Every error a user can cause derives from :class:`BipedlabError`; the CLI turns any of them into a
 one-line message and exit code 2. Physics outcomes (a walker that falls) are *not* exceptions: they are
-returned as :class:`bipedlab.passive.hybrid.Fall`.
+returned as :class:`bipedlab.passive.dynamics.hybrid.Fall`.
 """
 
 from __future__ import annotations

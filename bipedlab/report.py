@@ -82,8 +82,8 @@ def _digits(printed: float, text: str | None = None) -> int:
 
 def passive_gait_section(out: Path, quick: bool) -> Section:
     """Paper 000, section 2.1 and 3: the typical gait at slope 0.05 and its eigenvalues."""
-    from bipedlab.passive.gaits import find_gait
-    from bipedlab.passive.torso import TorsoWalker
+    from bipedlab.passive.analysis.gaits import find_gait
+    from bipedlab.passive.models.torso import TorsoWalker
 
     model = TorsoWalker()
     g = find_gait(model, 0.05, gait="long")

@@ -14,9 +14,9 @@ from bipedlab.report import Row, Section, Table, register_section
 @register_section
 def stabilizer_section(out: Path, quick: bool) -> Section:
     """Paper 000, section 4: the stabilizer (B, and closed-loop poles with the printed L)."""
-    from bipedlab.passive.stabilizer import (PAPER_GAIN, PAPER_POLES, nonlinear_closed_loop_eigenvalues,
+    from bipedlab.passive.control.stabilizer import (PAPER_GAIN, PAPER_POLES, nonlinear_closed_loop_eigenvalues,
                                              stabilize)
-    from bipedlab.passive.torso import TorsoWalker
+    from bipedlab.passive.models.torso import TorsoWalker
 
     model = TorsoWalker()
     printed_b = (0.01653, -0.01653, 0.82701, -0.83367, -0.96876, 5.66332)
@@ -34,7 +34,7 @@ def stabilizer_section(out: Path, quick: bool) -> Section:
     own = np.sort(np.abs(ours.closed_loop_eigenvalues))
     rows += [Row(f"pole {k + 1}, our pole placement (requested)", p, float(v), "", 1e-6)
              for k, (p, v) in enumerate(zip(PAPER_POLES, own))]
-    from bipedlab.passive.closed_loop import closed_loop_walk
+    from bipedlab.passive.control.closed_loop import closed_loop_walk
     from bipedlab.viz.control_plots import plot_convergence
 
     dx = np.array([0.0, 0.0, 0.0, 1e-3, 0.0, 0.0])
@@ -103,8 +103,8 @@ def lipm_section(out: Path, quick: bool) -> Section:
 @register_section
 def families_section(out: Path, quick: bool) -> Section:
     """Paper 000, section 2.2 and Figs. 2-7: both gait families over slope, and the paper's claims."""
-    from bipedlab.passive.continuation import model_families, summarize_families
-    from bipedlab.passive.torso import TorsoWalker
+    from bipedlab.passive.analysis.continuation import model_families, summarize_families
+    from bipedlab.passive.models.torso import TorsoWalker
     from bipedlab.viz.passive_animation import animate_walk
     from bipedlab.viz.passive_plots import make_figures
 

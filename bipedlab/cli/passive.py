@@ -9,11 +9,11 @@ from bipedlab.errors import ConvergenceError, ParameterError
 
 
 def load_model(name: str):
-    """A walker model by name (``torso``, and the others of :mod:`bipedlab.passive.models`)."""
+    """A walker model by name (``torso``, and the others of :mod:`bipedlab.passive.models.registry`)."""
     try:
-        from bipedlab.passive.models import get_model
+        from bipedlab.passive.models.registry import get_model
     except ImportError:
-        from bipedlab.passive.torso import TorsoWalker
+        from bipedlab.passive.models.torso import TorsoWalker
 
         if name != "torso":
             raise ParameterError("--model", name, "'torso'") from None
@@ -33,7 +33,7 @@ def gait_cmd(
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
     """Find a period-1 gait (fixed point of the step map) and its stability."""
-    from bipedlab.passive.gaits import find_gait
+    from bipedlab.passive.analysis.gaits import find_gait
 
     m = load_model(model)
     guess = parse_floats("--state", state, m.n_x)
@@ -76,7 +76,7 @@ def simulate_cmd(
         raise ParameterError("--steps", steps, "an integer >= 0")
     x0 = parse_floats("--state", state, m.n_x)
     if controller != "none" or gain is not None or torque_limit is not None:
-        from bipedlab.passive.closed_loop import closed_loop_walk
+        from bipedlab.passive.control.closed_loop import closed_loop_walk
 
         if gain is not None and controller not in ("none", "pole"):
             raise ParameterError("--gain", gain, f"either --gain or --controller {controller}, not "
@@ -106,8 +106,8 @@ def walk_passive(model, slope: float, steps: int, x0=None, perturbation=None) ->
     """The passive walk behind ``simulate`` as a JSON-ready dict."""
     import numpy as np
 
-    from bipedlab.passive.gaits import find_gait
-    from bipedlab.passive.hybrid import simulate
+    from bipedlab.passive.analysis.gaits import find_gait
+    from bipedlab.passive.dynamics.hybrid import simulate
 
     slope = model.check_slope(slope)
     x = np.asarray(x0, dtype=float) if x0 is not None else find_gait(model, slope).state

@@ -44,8 +44,8 @@ def basin_cmd(
 ) -> None:
     """Basin of attraction: steps survived and convergence from a grid of perturbed gait states."""
     from bipedlab.cli.passive import load_model
-    from bipedlab.passive import basin as B
-    from bipedlab.passive.distributed import parse_scheduler
+    import bipedlab.passive.analysis.basins as B
+    from bipedlab.passive.analysis.distributed import parse_scheduler
 
     m = load_model(model)
     if plane is None:
@@ -107,7 +107,7 @@ def _placeholder_state(m, slope: float):
 def _gait_and_gain(m, slope: float, gait: str, controller: str, L):
     """``(x*, u*, L or None, method)``: the gait, polished, and the feedback gain."""
     try:
-        from bipedlab.passive import stabilizer
+        from bipedlab.passive.control import stabilizer
     except ImportError:  # the stabilizer is another package's: without it, passive or explicit L
         stabilizer = None
     if stabilizer is not None and m.n_u > 0:
@@ -118,7 +118,7 @@ def _gait_and_gain(m, slope: float, gait: str, controller: str, L):
     if controller != "none":
         raise ParameterError("--controller", controller, "none or --gain (bipedlab.passive."
                              "stabilizer is not available)")
-    from bipedlab.passive.gaits import find_gait, newton_fixed_point
+    from bipedlab.passive.analysis.gaits import find_gait, newton_fixed_point
 
     g = find_gait(m, slope, gait=gait)
     try:
@@ -132,7 +132,7 @@ def _run(m, slope, x_star, out, scheduler, spec_kw, quiet: bool):
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                TimeElapsedColumn, TimeRemainingColumn)
 
-    from bipedlab.passive.basin import basin
+    from bipedlab.passive.analysis.basins import basin
 
     with Progress(TextColumn("basin tiles"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), console=err_console, transient=True,

@@ -18,7 +18,7 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def _check_out(out: str) -> Path:
-    from bipedlab.passive.sweep import check_out_file
+    from bipedlab.passive.analysis.sweeps import check_out_file
 
     path = check_out_file(out)
     if path.suffix.lower() not in FIGURE_SUFFIXES:
@@ -47,8 +47,8 @@ def bifurcation_cmd(
 ) -> None:
     """Bifurcation diagram over slope: long walks (transients discarded) with the period-1, 2, 4...
     branches continued over them and their flips located to 1e-7 rad."""
-    from bipedlab.passive import bifurcation as bif
-    from bipedlab.passive.models import get_model
+    from bipedlab.passive.analysis import bifurcation as bif
+    from bipedlab.passive.models.registry import get_model
 
     m = get_model(model)
     if slopes is None:

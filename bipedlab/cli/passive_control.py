@@ -25,7 +25,7 @@ def _model(name: str):
 
 def _design(m, poles: str | None, lqr: bool, deadbeat: bool, q: str | None, r: float | None,
             gain: str | None = None, controller: str | None = None) -> dict:
-    """Keyword arguments of :func:`~bipedlab.passive.stabilizer.stabilize` from the options."""
+    """Keyword arguments of :func:`~bipedlab.passive.control.stabilizer.stabilize` from the options."""
     chosen = [name for name, on in (("--poles", poles is not None), ("--lqr", lqr),
                                     ("--deadbeat", deadbeat), ("--gain", gain is not None)) if on]
     if len(chosen) > 1:
@@ -72,7 +72,7 @@ def stabilize_cmd(
     json: bool = JsonOpt,
 ) -> None:
     """Design the step-to-step stabilizer u = -L (x - x*) at a gait and check it on the nonlinear map."""
-    from bipedlab.passive.stabilizer import nonlinear_closed_loop_eigenvalues, stabilize
+    from bipedlab.passive.control.stabilizer import nonlinear_closed_loop_eigenvalues, stabilize
 
     m = _model(model)
     kw = _design(m, poles, lqr, deadbeat, q, r)
@@ -136,8 +136,8 @@ def control_sim_cmd(
     json: bool = JsonOpt,
 ) -> None:
     """Walk N steps with the stabilizer in the loop (torque recomputed at each heel strike)."""
-    from bipedlab.passive.closed_loop import Push, SlopeChange, closed_loop_walk
-    from bipedlab.passive.stabilizer import CONTROLLERS
+    from bipedlab.passive.control.closed_loop import Push, SlopeChange, closed_loop_walk
+    from bipedlab.passive.control.stabilizer import CONTROLLERS
 
     m = _model(model)
     if controller not in CONTROLLERS:
@@ -198,7 +198,7 @@ def robustness_cmd(
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
 ) -> None:
     """Largest perturbation the stabilized walker survives, per direction, vs the passive walker."""
-    from bipedlab.passive.robustness import (DEFAULT_TORQUE_LIMIT, FIGURE_FILE, config_label,
+    from bipedlab.passive.control.robustness import (DEFAULT_TORQUE_LIMIT, FIGURE_FILE, config_label,
                                              plot_robustness, robustness_study)
 
     m = _model(model)

@@ -29,7 +29,7 @@ def _family_range(m, slopes: str | None, default: tuple[float, float]) -> tuple[
 
     ``slopes`` is ``START:STOP:STEP`` (STEP: the largest slope step of the continuation); without
     it, ``default`` clipped to the model's slope range and stretched to its reference slope."""
-    from bipedlab.passive.sweep import check_slopes
+    from bipedlab.passive.analysis.sweeps import check_slopes
 
     if slopes is None:
         mlo, mhi = m.slope_range
@@ -49,7 +49,7 @@ def _family_range(m, slopes: str | None, default: tuple[float, float]) -> tuple[
 
 def _families(m, bounds: tuple[float, float, float], gaits: tuple[str, ...], progress_bar: Progress,
               task) -> dict:
-    from bipedlab.passive.continuation import model_families
+    from bipedlab.passive.analysis.continuation import model_families
 
     lo, hi, step = bounds
 
@@ -73,7 +73,7 @@ def sweep_cmd(
     One row per (gait, slope); where a family does not exist the row says so (exists = false, reason in
     note). With --out, an interrupted sweep resumes where it stopped when run again.
     """
-    from bipedlab.passive.sweep import check_out_file, check_slopes, parse_gaits, sweep
+    from bipedlab.passive.analysis.sweeps import check_out_file, check_slopes, parse_gaits, sweep
 
     grid = parse_range("--slopes", slopes)
     gaits = parse_gaits(gait)
@@ -115,8 +115,8 @@ def families_cmd(
     json: bool = JsonOpt,
 ) -> None:
     """Continue the gait families over a slope range: bifurcations, ends, and the paper's claims."""
-    from bipedlab.passive.continuation import summarize_families
-    from bipedlab.passive.sweep import parse_gaits
+    from bipedlab.passive.analysis.continuation import summarize_families
+    from bipedlab.passive.analysis.sweeps import parse_gaits
 
     gaits = parse_gaits(gait)
     m = _model(model)
@@ -170,8 +170,8 @@ def animate_cmd(
     json: bool = JsonOpt,
 ) -> None:
     """Animate a gait to scale in the world frame (feet advance down the slope), in real time."""
-    from bipedlab.passive.continuation import follow
-    from bipedlab.passive.gaits import scan_gaits
+    from bipedlab.passive.analysis.continuation import follow
+    from bipedlab.passive.analysis.gaits import scan_gaits
     from bipedlab.viz.passive_animation import animate_walk, check_output, frame_interval
 
     m = _model(model)

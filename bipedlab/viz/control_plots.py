@@ -7,7 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from bipedlab.passive.closed_loop import ClosedLoopWalk
+from bipedlab.passive.control.closed_loop import ClosedLoopWalk
 
 
 def plot_convergence(walks: Sequence[tuple[str, ClosedLoopWalk]], path: str | Path) -> Path:

@@ -27,8 +27,8 @@ from typing import Callable
 import numpy as np
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.hybrid import simulate, step_map
-from bipedlab.passive.model import WalkerModel
+from bipedlab.passive.dynamics.hybrid import simulate, step_map
+from bipedlab.passive.models.base import WalkerModel
 
 
 @dataclass(frozen=True)

@@ -23,13 +23,13 @@ def run(*args, timeout=600):
 def _has_kernel() -> bool:
     import importlib.util
 
-    return importlib.util.find_spec("bipedlab.passive.kernel") is not None
+    return importlib.util.find_spec("bipedlab.passive.dynamics.kernel") is not None
 
 
 def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
     from bipedlab.cli.common import parse_range
-    from bipedlab.passive.sweep import sweep
-    from bipedlab.passive.torso import TorsoWalker
+    from bipedlab.passive.analysis.sweeps import sweep
+    from bipedlab.passive.models.torso import TorsoWalker
 
     # enough rows that the kill lands mid-run (compiled kernel: ~0.1 s a row; scipy: ~3 s)
     slopes = "0.05:0.1:0.0025" if _has_kernel() else "0.05:0.06:0.005"

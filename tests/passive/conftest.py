@@ -4,9 +4,9 @@
 import numpy as np
 import pytest
 
-from bipedlab.passive.gaits import find_gait
-from bipedlab.passive.stabilizer import stabilize
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.analysis.gaits import find_gait
+from bipedlab.passive.control.stabilizer import stabilize
+from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = (-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450)
 

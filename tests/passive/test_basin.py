@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive import basin as B
-from bipedlab.passive.gaits import newton_fixed_point
-from bipedlab.passive.hybrid import simulate
-from bipedlab.passive.torso import TorsoWalker
+import bipedlab.passive.analysis.basins as B
+from bipedlab.passive.analysis.gaits import newton_fixed_point
+from bipedlab.passive.dynamics.hybrid import simulate
+from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 PAPER_GAIN = np.array([-45.03174, 5.17955, 35.86010, -6.32360, 0.67410, 6.00108])

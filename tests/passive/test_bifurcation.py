@@ -1,4 +1,4 @@
-"""The period-doubling route to chaos (bipedlab.passive.bifurcation) and the model registry.
+"""The period-doubling route to chaos (bipedlab.passive.analysis.bifurcation) and the model registry.
 
 The flip slopes asserted are our computation (see tests/passive/test_simplest.py and test_compass.py
 for what the papers print); the checks here are of the machinery: flips located to 1e-7, period-2 and
@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive import bifurcation as bif
-from bipedlab.passive.compass import CompassGait
-from bipedlab.passive.hybrid import step_map
-from bipedlab.passive.models import MODELS, describe_models, get_model
-from bipedlab.passive.simplest import SimplestWalker
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.analysis import bifurcation as bif
+from bipedlab.passive.models.compass import CompassGait
+from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.models.registry import MODELS, describe_models, get_model
+from bipedlab.passive.models.simplest import SimplestWalker
+from bipedlab.passive.models.torso import TorsoWalker
 
 # ours: period 1 -> 2, 2 -> 4, 4 -> 8 (rad)
 SIMPLEST_FLIPS = (0.01508844, 0.01766938, 0.01816012)
@@ -160,9 +160,9 @@ def test_registry_builds_each_model_by_name():
 
 
 def test_flips_agree_with_the_pseudo_arclength_continuation(simplest):
-    """bipedlab.passive.continuation locates flips independently (secant on the arclength)."""
-    from bipedlab.passive.continuation import continue_family
-    from bipedlab.passive.gaits import find_gait
+    """bipedlab.passive.analysis.continuation locates flips independently (secant on the arclength)."""
+    from bipedlab.passive.analysis.continuation import continue_family
+    from bipedlab.passive.analysis.gaits import find_gait
 
     fam = continue_family(simplest, find_gait(simplest, 0.014), (0.013, 0.016), period2=False)
     flips = [b.slope for b in fam.bifurcations if b.kind == "flip"]

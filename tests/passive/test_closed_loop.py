@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.closed_loop import Push, SlopeChange, closed_loop_walk
-from bipedlab.passive.stabilizer import stabilize
+from bipedlab.passive.control.closed_loop import Push, SlopeChange, closed_loop_walk
+from bipedlab.passive.control.stabilizer import stabilize
 
 #: a 1e-3 perturbation that keeps the start on the section (d1 + d2 = 0)
 PERTURBATION = 1e-3 * np.array([-1.0, 1.0, 1.0, 1.0, 1.0, 1.0]) / np.sqrt(6.0)
@@ -77,7 +77,7 @@ def test_actuator_work_closes_the_energy_balance_of_each_step(model, pole):
     w = closed_loop_walk(model, 0.05, 2, controller=pole, perturbation=10 * PERTURBATION)
     x0 = w.states[0]
     step = closed_loop_walk(model, 0.05, 1, controller=pole, perturbation=10 * PERTURBATION)
-    from bipedlab.passive.hybrid import step_map
+    from bipedlab.passive.dynamics.hybrid import step_map
 
     r = step_map(model, x0, 0.05, w.torques[0])
     e0, e1 = sum(model.energy(x0)), sum(model.energy(r.x_minus))

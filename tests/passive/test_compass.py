@@ -20,10 +20,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.bifurcation import locate_flip, periodic_orbit
-from bipedlab.passive.compass import CompassGait
-from bipedlab.passive.gaits import find_gait
-from bipedlab.passive.hybrid import step_map
+from bipedlab.passive.analysis.bifurcation import locate_flip, periodic_orbit
+from bipedlab.passive.models.compass import CompassGait
+from bipedlab.passive.analysis.gaits import find_gait
+from bipedlab.passive.dynamics.hybrid import step_map
 
 SLOPE = math.radians(3.0)
 M, MH, A, B, G = 5.0, 10.0, 0.5, 0.5, 9.81

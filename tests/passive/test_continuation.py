@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.continuation import (Family, continue_family, find_period2, fixed_points, flipped_seeds,
+from bipedlab.passive.analysis.continuation import (Family, continue_family, find_period2, fixed_points, flipped_seeds,
                                            follow, model_families, summarize_families)
-from bipedlab.passive.gaits import analyze_gait, newton_fixed_point
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.analysis.gaits import analyze_gait, newton_fixed_point
+from bipedlab.passive.models.torso import TorsoWalker
 
 FULL = os.environ.get("BIPEDLAB_FULL") == "1"
 slow = [pytest.mark.slow, pytest.mark.skipif(not FULL, reason="slow: runs with BIPEDLAB_FULL=1")]
@@ -190,7 +190,7 @@ def test_full_families_and_the_papers_claims(model, dummy):
 
 @pytest.mark.parametrize("name", ["simplest", "compass"])
 def test_other_walker_models_work_unchanged(name):
-    models = pytest.importorskip("bipedlab.passive.models")
+    models = pytest.importorskip("bipedlab.passive.models.registry")
     m = models.get_model(name)
     s0 = m.reference_slope
     fams = model_families(m, (s0 - 0.002, s0 + 0.002), period2=False)
@@ -204,7 +204,7 @@ def test_other_walker_models_work_unchanged(name):
 def test_simplest_walker_period_doubling_at_the_known_slope():
     """Garcia et al. (1998): the simplest walker's long-period gait period-doubles at gamma ~ 0.0151,
     to a stable period-2 gait; an independent check of the flip location and branch switching."""
-    models = pytest.importorskip("bipedlab.passive.models")
+    models = pytest.importorskip("bipedlab.passive.models.registry")
     m = models.get_model("simplest")
     fams = model_families(m, (0.009, 0.0165), gaits=("long",))
     (b,) = [b for b in fams["long"].bifurcations if b.kind == "flip"]
@@ -218,7 +218,7 @@ class _ToyTracer:
     folds, flips and Neimark-Sacker points where the answer is known exactly."""
 
     def __new__(cls, G):
-        from bipedlab.passive import continuation as C
+        from bipedlab.passive.analysis import continuation as C
 
         class Toy(C._Tracer):
             def __init__(self):
@@ -237,7 +237,7 @@ class _ToyTracer:
 
 
 def _toy_trace(G, y0, lo, hi):
-    from bipedlab.passive import continuation as C
+    from bipedlab.passive.analysis import continuation as C
 
     tr = _ToyTracer(G)
     p0 = tr.point(np.asarray(y0, dtype=float), 0.0, None, +1.0)

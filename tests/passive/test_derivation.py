@@ -2,8 +2,8 @@
 
 import sympy as sp
 
-from bipedlab.passive.derivation import derive
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.models.derivation import derive
+from bipedlab.passive.models.torso import TorsoWalker
 
 
 def appendix_matrices():

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import OptionalDependencyError, ParameterError
-from bipedlab.passive import basin as B
-from bipedlab.passive import distributed as D
-from bipedlab.passive.gaits import newton_fixed_point
-from bipedlab.passive.kernel import step_map_batch
-from bipedlab.passive.torso import TorsoWalker
+import bipedlab.passive.analysis.basins as B
+from bipedlab.passive.analysis import distributed as D
+from bipedlab.passive.analysis.gaits import newton_fixed_point
+from bipedlab.passive.dynamics.kernel import step_map_batch
+from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 PAPER_GAIN = (-45.03174, 5.17955, 35.86010, -6.32360, 0.67410, 6.00108)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.gaits import find_gait, jacobian, newton_fixed_point
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.analysis.gaits import find_gait, jacobian, newton_fixed_point
+from bipedlab.passive.models.torso import TorsoWalker
 
 REF = Path(__file__).resolve().parents[3] / "shared" / "reference" / "torso_paper.json"
 PAPER = {

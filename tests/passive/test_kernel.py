@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive import kernel as K
-from bipedlab.passive.hybrid import Fall, StepResult, simulate, step_map
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.dynamics import kernel as K
+from bipedlab.passive.dynamics.hybrid import Fall, StepResult, simulate, step_map
+from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 # post-impact states on the section th1 + th2 = 2 gamma (gamma = 0.05), with an input each
@@ -27,7 +27,7 @@ def model():
 
 
 def test_kernel_is_the_default_backend():
-    import bipedlab.passive.hybrid as hybrid
+    import bipedlab.passive.dynamics.hybrid as hybrid
 
     assert hybrid._select_backend(None) is K._kernel_step
 
@@ -150,7 +150,7 @@ def test_a_model_with_its_own_impact_keeps_it(model):
 
 
 def test_fingerprint_follows_guard_closures():
-    from bipedlab.passive.model import cos_guard
+    from bipedlab.passive.models.base import cos_guard
 
     a, b, c = cos_guard(2), cos_guard(2), cos_guard(1)
     assert K._function_fingerprint(a) == K._function_fingerprint(b)
@@ -177,8 +177,8 @@ def test_a_new_process_loads_the_compiled_kernel_from_the_disk_cache(model):
     step_map(model, PAPER_STATE, 0.05)  # make sure this process compiled (or loaded) it
     code = (
         "import numpy as np\n"
-        "from bipedlab.passive import kernel as K\n"
-        "from bipedlab.passive.torso import TorsoWalker\n"
+        "from bipedlab.passive.dynamics import kernel as K\n"
+        "from bipedlab.passive.models.torso import TorsoWalker\n"
         "m = TorsoWalker()\n"
         "K.step_map_batch(m, np.array([[-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.6045]]),"
         " 0.05)\n"

@@ -8,8 +8,8 @@ import pytest
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive import TorsoWalker
-from bipedlab.passive import robustness as rb
-from bipedlab.passive.gaits import find_gait
+from bipedlab.passive.control import robustness as rb
+from bipedlab.passive.analysis.gaits import find_gait
 
 PAPER_STATE = (-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450)
 #: the fake walker survives up to this magnitude (pole: any direction; halved with a torque limit)

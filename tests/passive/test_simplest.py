@@ -28,11 +28,11 @@ import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from bipedlab.passive.bifurcation import locate_flip, periodic_orbit
-from bipedlab.passive.derivation import derive
-from bipedlab.passive.gaits import find_gait
-from bipedlab.passive.hybrid import StepResult, simulate, step_map
-from bipedlab.passive.simplest import SimplestWalker
+from bipedlab.passive.analysis.bifurcation import locate_flip, periodic_orbit
+from bipedlab.passive.models.derivation import derive
+from bipedlab.passive.analysis.gaits import find_gait
+from bipedlab.passive.dynamics.hybrid import StepResult, simulate, step_map
+from bipedlab.passive.models.simplest import SimplestWalker
 
 GAMMA = 0.009
 # M. Garcia's code for GCRC98 (see the module docstring): theta, theta' after heel strike

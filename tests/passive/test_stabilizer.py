@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.stabilizer import (PAPER_GAIN, PAPER_POLES, Stabilizer, closed_loop_eigenvalues,
+from bipedlab.passive.control.stabilizer import (PAPER_GAIN, PAPER_POLES, Stabilizer, closed_loop_eigenvalues,
                                          design_deadbeat, design_lqr, design_pole_placement,
                                          nonlinear_closed_loop_eigenvalues, stabilize)
 

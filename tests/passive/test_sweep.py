@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.sweep import columns, parse_gaits, read_sweep, rows_to_arrays, sweep
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.analysis.sweeps import columns, parse_gaits, read_sweep, rows_to_arrays, sweep
+from bipedlab.passive.models.torso import TorsoWalker
 
 FULL = os.environ.get("BIPEDLAB_FULL") == "1"
 LONG = np.array([-0.19696976467079452, 0.29696976467079456, -0.037919878171581024, 1.0619490384040735,

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.hybrid import step_map
-from bipedlab.passive.torso import TorsoWalker, TorsoWalkerParams
+from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.models.torso import TorsoWalker, TorsoWalkerParams
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError
-from bipedlab.passive.gaits import newton_fixed_point
-from bipedlab.passive.hybrid import step_map
-from bipedlab.passive.torso import TorsoWalker
-from bipedlab.passive.variational import exact_jacobian, floquet_multipliers, step_jacobian
+from bipedlab.passive.analysis.gaits import newton_fixed_point
+from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.dynamics.variational import exact_jacobian, floquet_multipliers, step_jacobian
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 PAPER_EIG = [68.89246, complex(-0.05672, 0.64713), complex(-0.05672, -0.64713), 0.14375, 0.00898, 0.0]

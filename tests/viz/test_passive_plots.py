@@ -9,9 +9,9 @@ import pytest
 from PIL import Image
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.continuation import continue_family
-from bipedlab.passive.hybrid import step_map
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.analysis.continuation import continue_family
+from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.models.torso import TorsoWalker
 from bipedlab.viz.passive_animation import animate_walk, expected_frames, walk_frames
 from bipedlab.viz.passive_plots import FIGURES, make_figures
 

@@ -1,10 +1,10 @@
 """The walker models by name: ``torso``, ``compass`` and ``simplest``, and their state coordinates.
 
-* ``torso`` — :class:`~bipedlab.passive.torso.TorsoWalker`, state ``(th1, th2, th3, dth1, dth2,
+* ``torso`` — :class:`~bipedlab.passive.models.torso.TorsoWalker`, state ``(th1, th2, th3, dth1, dth2,
   dth3)``: stance leg, swing leg and torso angles from the vertical, clockwise positive; SI units.
-* ``compass`` — :class:`~bipedlab.passive.compass.CompassGait`, state ``(th1, th2, dth1, dth2)``:
+* ``compass`` — :class:`~bipedlab.passive.models.compass.CompassGait`, state ``(th1, th2, dth1, dth2)``:
   stance and swing leg from the vertical, clockwise positive (as the torso walker's legs); SI units.
-* ``simplest`` — :class:`~bipedlab.passive.simplest.SimplestWalker`, state ``(th, phi, dth, dphi)``:
+* ``simplest`` — :class:`~bipedlab.passive.models.simplest.SimplestWalker`, state ``(th, phi, dth, dphi)``:
   stance leg from the vertical, counter-clockwise positive (the paper's ``theta`` minus the slope),
   and the inter-leg angle; scaled units (``l = g = M = 1``, time in ``sqrt(l / g)``).
 
@@ -18,10 +18,10 @@ from dataclasses import fields
 from typing import Any
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.compass import CompassGait
-from bipedlab.passive.model import WalkerModel
-from bipedlab.passive.simplest import SimplestWalker
-from bipedlab.passive.torso import TorsoWalker
+from bipedlab.passive.models.compass import CompassGait
+from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.models.simplest import SimplestWalker
+from bipedlab.passive.models.torso import TorsoWalker
 
 MODELS: dict[str, type[WalkerModel]] = {
     "torso": TorsoWalker,

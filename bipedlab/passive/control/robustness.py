@@ -33,10 +33,10 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range, check_seed
-from bipedlab.passive.closed_loop import closed_loop_walk
-from bipedlab.passive.gaits import Gait, find_gait
-from bipedlab.passive.model import WalkerModel
-from bipedlab.passive.stabilizer import Stabilizer, stabilize
+from bipedlab.passive.control.closed_loop import closed_loop_walk
+from bipedlab.passive.analysis.gaits import Gait, find_gait
+from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.control.stabilizer import Stabilizer, stabilize
 
 RESULTS_FILE = "robustness.json"
 FIGURE_FILE = "robustness.png"
@@ -193,7 +193,7 @@ def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 
     ----------
     controllers : sequence of {"none", "pole", "lqr", "deadbeat"}
         Each stabilized one runs without and, if ``torque_limit`` is given, with the limit.
-        The stabilizers use the default designs of :func:`~bipedlab.passive.stabilizer.stabilize`.
+        The stabilizers use the default designs of :func:`~bipedlab.passive.control.stabilizer.stabilize`.
     gait : {"long", "short"} or Gait
         The gait family, or a gait already found on ``slope``.
     directions : sequence of str, optional

@@ -1,9 +1,9 @@
 """Gait families tabulated over a grid of slopes, written row by row so a sweep survives being killed.
 
 ``sweep(model, slopes, gaits)`` follows each gait family (``"long"``, ``"short"``) from the model's
-reference slope (where :func:`~bipedlab.passive.gaits.scan_gaits` finds it) over the slopes in
+reference slope (where :func:`~bipedlab.passive.analysis.gaits.scan_gaits` finds it) over the slopes in
 increasing order: every row is reached from the previous row's state by
-:func:`~bipedlab.passive.continuation.follow` (pseudo-arclength steps that pass no fold), so a row
+:func:`~bipedlab.passive.analysis.continuation.follow` (pseudo-arclength steps that pass no fold), so a row
 depends only on the previous row's stored state and the grid.
 
 **Rows.** One per ``(gait, slope)``: ``gait, slope, exists, period, step_length, speed,
@@ -34,8 +34,8 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from bipedlab.errors import ConvergenceError, ParameterError
-from bipedlab.passive.continuation import FamilyPoint, follow
-from bipedlab.passive.model import WalkerModel
+from bipedlab.passive.analysis.continuation import FamilyPoint, follow
+from bipedlab.passive.models.base import WalkerModel
 
 GAITS = ("long", "short")
 BASE_COLUMNS = ("gait", "slope", "exists", "period", "step_length", "speed", "cost_of_transport",
@@ -230,7 +230,7 @@ def sweep(model: WalkerModel, slopes: Iterable[float], gaits: str | Sequence[str
             if starts and g in starts:
                 ref_states[g] = np.asarray(starts[g], dtype=float)
             else:
-                from bipedlab.passive.gaits import scan_gaits
+                from bipedlab.passive.analysis.gaits import scan_gaits
 
                 scan = scan_gaits(model, s_ref, backend=backend)
                 ref_states["long"] = scan[-1].state if scan else None

@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from bipedlab.errors import ConvergenceError, GaitNotFoundError, ParameterError
-from bipedlab.passive.hybrid import StepResult, step_map
-from bipedlab.passive.model import WalkerModel
+from bipedlab.passive.dynamics.hybrid import StepResult, step_map
+from bipedlab.passive.models.base import WalkerModel
 
 FD_STEP = 1e-6
 #: backward swing-leg motion below this (rad, 1 degree) does not count as retraction
@@ -201,7 +201,7 @@ def linearized_step(model: WalkerModel, x: np.ndarray, slope: float, u: float | 
     """``(S(x), dS/dx)``: one variational step on the kernel; a step and central differences on scipy."""
     if backend == "scipy":
         return _step(model, x, slope, u, backend).x, jacobian(model, x, slope, u, backend=backend)[0]
-    from bipedlab.passive.variational import step_jacobian
+    from bipedlab.passive.dynamics.variational import step_jacobian
 
     j = step_jacobian(model, x, slope, u)
     return j.x_plus, j.A
@@ -277,7 +277,7 @@ def continue_from_reference(model: WalkerModel, slope: float, family: str = "lon
     The gaits are found by :func:`scan_gaits` at the model's ``reference_slope``, then followed to
     ``slope`` by natural-parameter continuation (secant predictor, Newton corrector, steps of at most
     ``max_step`` rad, halved on failure). Pseudo-arclength continuation through folds is
-    :mod:`bipedlab.passive.continuation`.
+    :mod:`bipedlab.passive.analysis.continuation`.
     """
     s0 = model.reference_slope
     gaits = scan_gaits(model, s0, backend=backend)

@@ -2,7 +2,7 @@
 
 At each heel strike the controller measures the post-impact state ``x_k`` (optionally with seeded
 Gaussian noise), sets ``u_k = u* - L (x_k - x*)`` (optionally saturated at ``+/- torque_limit``) and
-holds it for the step. The walking itself is :func:`bipedlab.passive.hybrid.simulate` with a
+holds it for the step. The walking itself is :func:`bipedlab.passive.dynamics.hybrid.simulate` with a
 controller callback; disturbances that change the state or the ground between steps (a push, a slope
 change) split the walk into segments, each one a ``simulate`` call from where the last one ended.
 Falls are outcomes (``fell``, ``fall_reason``), not exceptions.
@@ -16,9 +16,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range, check_seed
-from bipedlab.passive.hybrid import Fall, StepResult, Walk, simulate
-from bipedlab.passive.model import WalkerModel
-from bipedlab.passive.stabilizer import Stabilizer, stabilize
+from bipedlab.passive.dynamics.hybrid import Fall, StepResult, Walk, simulate
+from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.control.stabilizer import Stabilizer, stabilize
 
 #: steps between the checks of ``stop_below``
 STOP_CHECK = 5
@@ -141,7 +141,7 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
         Slope of the gait being stabilized (and of the ground until a ``slope_change``), rad.
     n_steps : int
     controller : {"pole", "lqr", "deadbeat", "none"} or Stabilizer
-        A name designs one with :func:`~bipedlab.passive.stabilizer.stabilize` (``design`` keywords:
+        A name designs one with :func:`~bipedlab.passive.control.stabilizer.stabilize` (``design`` keywords:
         ``poles``, ``Q``, ``R``); a :class:`Stabilizer` is used as it is.
     gain : sequence of n_x floats, optional
         Use this gain ``L`` (with a controller name other than ``"none"``).

@@ -6,7 +6,7 @@ relabelling, and returns a :class:`StepResult`; if a fall guard fires first, or 
 within ``t_max``, it returns a :class:`Fall` instead. Falls are outcomes, not exceptions.
 
 Two integrators sit behind it: ``"scipy"`` (the reference, ``solve_ivp`` DOP853 with event location)
-and ``"kernel"`` (the compiled one, see :mod:`bipedlab.passive.kernel`) when it is available.
+and ``"kernel"`` (the compiled one, see :mod:`bipedlab.passive.dynamics.kernel`) when it is available.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.model import WalkerModel
+from bipedlab.passive.models.base import WalkerModel
 
 DEFAULT_RTOL = 1e-12
 DEFAULT_ATOL = 1e-12
@@ -196,13 +196,13 @@ def _select_backend(backend: str | None) -> Callable:
     if backend is None:
         if "kernel" not in _BACKENDS:
             try:  # the compiled kernel is the default when it can be imported
-                import bipedlab.passive.kernel  # noqa: F401
+                import bipedlab.passive.dynamics.kernel  # noqa: F401
             except ImportError:
                 pass
         backend = "kernel" if "kernel" in _BACKENDS else "scipy"
     if backend not in _BACKENDS:
         if backend == "kernel":
-            import bipedlab.passive.kernel  # noqa: F401
+            import bipedlab.passive.dynamics.kernel  # noqa: F401
         else:
             raise ParameterError("backend", backend, f"one of {sorted(_BACKENDS) + ['kernel']}")
     return _BACKENDS[backend]

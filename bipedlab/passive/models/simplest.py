@@ -17,7 +17,7 @@ State ``(th, phi, dth, dphi)``:
 With the stance foot at the origin the hip is at ``(-sin th, cos th)`` and the swing foot at
 ``hip + (sin(th - phi), -cos(th - phi))``. The equations are derived like any other model's, from
 those point masses with the foot masses ``beta M`` (``beta`` the :attr:`Definition.limit` symbol),
-and taken to ``beta -> 0`` exactly (:func:`bipedlab.passive.derivation.derive`):
+and taken to ``beta -> 0`` exactly (:func:`bipedlab.passive.models.derivation.derive`):
 
     th'' = sin th,         phi'' = th'' + th'^2 sin phi - cos th sin phi
 
@@ -38,8 +38,8 @@ import numpy as np
 import sympy as sp
 
 from bipedlab.params import validate
-from bipedlab.passive.derivation import Definition, PointMass
-from bipedlab.passive.model import Guard, WalkerModel
+from bipedlab.passive.models.derivation import Definition, PointMass
+from bipedlab.passive.models.base import Guard, WalkerModel
 
 
 @dataclass(frozen=True)

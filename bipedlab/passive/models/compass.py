@@ -22,8 +22,8 @@ import numpy as np
 import sympy as sp
 
 from bipedlab.params import param, validate
-from bipedlab.passive.derivation import Definition, PointMass
-from bipedlab.passive.model import Guard, WalkerModel, hip_above_slope, standard_phase_guards
+from bipedlab.passive.models.derivation import Definition, PointMass
+from bipedlab.passive.models.base import Guard, WalkerModel, hip_above_slope, standard_phase_guards
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ Everything downstream (the hybrid step map, gait search, Jacobians, continuation
 plots) takes a :class:`WalkerModel` and never asks which one it is. A concrete model supplies
 
 * ``Params``: a frozen parameter dataclass (see :mod:`bipedlab.params`),
-* :meth:`definition`: the point masses and positions that :mod:`~bipedlab.passive.derivation` derives
+* :meth:`definition`: the point masses and positions that :mod:`~bipedlab.passive.models.derivation` derives
   the equations from,
 * the hybrid structure: the guards passed in order during a step (the last one is heel strike), what
   counts as a fall, the relabelling at impact, and the Poincare section ``c . x = d(slope)``.
@@ -23,7 +23,7 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range
-from bipedlab.passive.derivation import Definition, compile_definition
+from bipedlab.passive.models.derivation import Definition, compile_definition
 
 GuardFn = Callable[[np.ndarray, float], float]
 
@@ -100,7 +100,7 @@ class WalkerModel:
     # -- derived once, shared by every model ---------------------------------------------------
     @cached_property
     def compiled(self) -> ModuleType:
-        """The generated numeric functions (see :mod:`bipedlab.passive.derivation`)."""
+        """The generated numeric functions (see :mod:`bipedlab.passive.models.derivation`)."""
         return compile_definition(self.definition())
 
     @property
@@ -235,7 +235,7 @@ class WalkerModel:
         return c * self.section_offset(slope) / float(c @ c)
 
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
-        """Box ``(low, high)`` of states from which :func:`~bipedlab.passive.gaits.scan_gaits` seeds."""
+        """Box ``(low, high)`` of states from which :func:`~bipedlab.passive.analysis.gaits.scan_gaits` seeds."""
         raise NotImplementedError
 
     def is_upright(self, x: np.ndarray) -> bool:

@@ -1,6 +1,6 @@
 """The period-doubling route to chaos: flips, period-2^n gaits, and the bifurcation diagram.
 
-For any :class:`~bipedlab.passive.model.WalkerModel`:
+For any :class:`~bipedlab.passive.models.base.WalkerModel`:
 
 * :func:`periodic_orbit` — a period-``k`` gait, a fixed point of ``S^k`` that is not one of ``S^d``
   for a divisor ``d`` of ``k``, by Newton on the Poincare section (``n_x - 1`` unknowns, central
@@ -15,12 +15,12 @@ For any :class:`~bipedlab.passive.model.WalkerModel`:
   crossing -1 changes its sign.
 * :func:`period_doubled_orbit` — the period-``2k`` gait born at a flip, from the critical eigenvector.
 * :func:`period_doubling_cascade` — all of the above in a row: the period-1 branch from
-  :func:`~bipedlab.passive.gaits.find_gait`, its first flip, the period-2 branch, its flip, the period-4
+  :func:`~bipedlab.passive.analysis.gaits.find_gait`, its first flip, the period-2 branch, its flip, the period-4
   branch... up to ``max_period``.
 * :func:`attractor_diagram` — the classic diagram from long walks: at each slope (ascending, each walk
   starting where the previous one ended), ``n_transient`` steps are discarded and the next ``n_keep``
   recorded (step period, step length and stance angle). It uses the compiled kernel's
-  :func:`~bipedlab.passive.kernel.walk_batch` for the transients when the kernel is available, reports
+  :func:`~bipedlab.passive.dynamics.kernel.walk_batch` for the transients when the kernel is available, reports
   progress through a callback, and can checkpoint to an ``.npz`` file (written atomically) so an
   interrupted run resumes where it stopped.
 * :func:`plot_bifurcation` — the attractor points with the continued branches drawn over them.
@@ -39,9 +39,9 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.gaits import find_gait, newton_fixed_point, state_jacobian
-from bipedlab.passive.hybrid import step_map
-from bipedlab.passive.model import WalkerModel
+from bipedlab.passive.analysis.gaits import find_gait, newton_fixed_point, state_jacobian
+from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.models.base import WalkerModel
 
 #: residual ``|S^k(x) - x|`` accepted for a period-k gait (``S^k`` amplifies integration error)
 ORBIT_TOL = {1: 1e-10}
@@ -221,7 +221,7 @@ def newton_periodic(model: WalkerModel, guess: np.ndarray, slope: float, period:
                     tol: float | None = None, max_iter: int = 25,
                     backend: str | None = None) -> np.ndarray:
     """A state ``x`` on the section with ``S^period(x) = x`` near ``guess`` (Newton on the section,
-    :func:`bipedlab.passive.gaits.newton_fixed_point`).
+    :func:`bipedlab.passive.analysis.gaits.newton_fixed_point`).
 
     Raises :class:`~bipedlab.errors.GaitNotFoundError` (with the residual history) when it fails.
     """
@@ -472,7 +472,7 @@ def period_doubling_cascade(model: WalkerModel, slopes: Sequence[float], *, max_
                             progress: Callable[[str], None] | None = None) -> Cascade:
     """Period-1, 2, ..., ``max_period`` branches over ``slopes`` (ascending, rad) and their flips.
 
-    The period-1 gait at ``slopes[0]`` comes from :func:`~bipedlab.passive.gaits.find_gait` (its
+    The period-1 gait at ``slopes[0]`` comes from :func:`~bipedlab.passive.analysis.gaits.find_gait` (its
     ``long`` family) unless ``start`` is given. Each branch is continued over the grid; its first
     flip is located to ``tol`` and the doubled branch started there. The flip of the last branch
     (the onset of period ``2 max_period``) is located too when it lies in the range.
@@ -550,7 +550,7 @@ class AttractorDiagram:
 
 def _kernel_walk():
     try:
-        from bipedlab.passive.kernel import walk_batch
+        from bipedlab.passive.dynamics.kernel import walk_batch
     except ImportError:
         return None
     return walk_batch

@@ -23,7 +23,7 @@ Each is located by the Illinois (secant) method on the arclength and inserted in
 every flip, :func:`find_period2` searches for period-2 gaits (fixed points of ``S o S``).
 
 Only the model interface is used (section basis, step map, ``is_upright``), so any
-:class:`~bipedlab.passive.model.WalkerModel` works unchanged. Fixed points whose torso hangs below
+:class:`~bipedlab.passive.models.base.WalkerModel` works unchanged. Fixed points whose torso hangs below
 the hip (``model.is_upright`` false) are labelled and never mixed into an upright family: an upright
 family that reaches one ends there (reason ``"not_upright"``), and a family started from one is a
 ``kind = "hanging"`` family.
@@ -41,9 +41,9 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.gaits import FD_STEP, EigenvalueStability, Gait, measure_retraction
-from bipedlab.passive.hybrid import StepResult, step_map
-from bipedlab.passive.model import WalkerModel
+from bipedlab.passive.analysis.gaits import FD_STEP, EigenvalueStability, Gait, measure_retraction
+from bipedlab.passive.dynamics.hybrid import StepResult, step_map
+from bipedlab.passive.models.base import WalkerModel
 
 #: default slope range of a family, rad (from a near-level slope to a steep one), clipped to the
 #: model's own range by :func:`default_slope_range`
@@ -224,7 +224,7 @@ class Family:
 
     def state_at(self, slope: float) -> np.ndarray:
         """Main-branch state interpolated (cubic in slope, from the 4 nearest points) at ``slope``:
-        a guess for :func:`~bipedlab.passive.gaits.newton_fixed_point`."""
+        a guess for :func:`~bipedlab.passive.analysis.gaits.newton_fixed_point`."""
         if not self.exists_at(slope):
             lo, hi = self.slope[self.main_branch()].min(), self.slope[self.main_branch()].max()
             raise ParameterError("slope", slope, f"{lo:.4f} <= slope <= {hi:.4f} rad (the {self.name} "
@@ -956,7 +956,7 @@ def model_families(model: WalkerModel, slope_range: Sequence[float] | None = Non
     """Every family of ``model`` found by the gait scan at its reference slope, continued over
     ``slope_range``. ``starts`` maps a family name to a fixed-point guess at the reference slope
     (skipping the scan)."""
-    from bipedlab.passive.gaits import scan_gaits
+    from bipedlab.passive.analysis.gaits import scan_gaits
 
     s0 = model.reference_slope
     out: dict[str, Family] = {}
@@ -991,11 +991,11 @@ class FixedPoint:
 def fixed_points(model: WalkerModel, slope: float, seeds: np.ndarray | None = None, *,
                  backend: str | None = None) -> list[FixedPoint]:
     """Every distinct period-1 fixed point Newton reaches from ``seeds`` (default: the model's
-    :meth:`~bipedlab.passive.model.WalkerModel.gait_seeds`), each labelled upright or not, by
-    increasing period. Unlike :func:`~bipedlab.passive.gaits.scan_gaits`, non-upright ones are kept
+    :meth:`~bipedlab.passive.models.base.WalkerModel.gait_seeds`), each labelled upright or not, by
+    increasing period. Unlike :func:`~bipedlab.passive.analysis.gaits.scan_gaits`, non-upright ones are kept
     (labelled), so they can be reported and continued as ``kind = "hanging"`` families."""
     from bipedlab.errors import ConvergenceError
-    from bipedlab.passive.gaits import newton_fixed_point
+    from bipedlab.passive.analysis.gaits import newton_fixed_point
 
     slope = model.check_slope(slope)
     seeds = model.gait_seeds(slope) if seeds is None else np.atleast_2d(np.asarray(seeds, dtype=float))

@@ -8,7 +8,7 @@ impact and relabelling). Its derivatives are
   variational equations ``Phi' = (df/dx) Phi``, ``Psi' = (df/dx) Psi + df/du`` (``df/dx`` from the
   generated ``mass_matrix_dq``, ``bias_jacobian`` and ``input_matrix_dq``: ``q''_q = M^-1 (B_q u - h_q -
   M_q q'')``, ``q''_q' = -M^-1 h_q'``, ``q''_u = M^-1 B``), in the compiled kernel
-  (:mod:`bipedlab.passive.kernel`, same DOP853 and event location as the step itself, error control
+  (:mod:`bipedlab.passive.dynamics.kernel`, same DOP853 and event location as the step itself, error control
   on all components);
 * the saltation matrix at each guard crossing, ``P = I + (f+ - f-) g_x^T / (g_x . f-)``. Between
   phase guards (mid-stance) the vector field does not change, so ``P = I`` there; at heel strike the
@@ -21,7 +21,7 @@ impact and relabelling). Its derivatives are
 
 So ``A = dS/dx = D Delta P Phi`` and ``B = dS/du = D Delta P Psi``.
 
-:func:`exact_jacobian` has the signature and return of :func:`bipedlab.passive.gaits.jacobian`.
+:func:`exact_jacobian` has the signature and return of :func:`bipedlab.passive.analysis.gaits.jacobian`.
 """
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_T_MAX
-from bipedlab.passive.model import WalkerModel
+from bipedlab.passive.dynamics.hybrid import DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_T_MAX
+from bipedlab.passive.models.base import WalkerModel
 
 #: step (rad) of the 5-point stencil of the impact map in q
 IMPACT_STEP = 1e-3
@@ -90,7 +90,7 @@ def step_jacobian(model: WalkerModel, x: np.ndarray, slope: float, u: float | np
     Raises :class:`~bipedlab.errors.GaitNotFoundError` if the walker falls during the step (the step
     map, and so its Jacobian, is not defined there).
     """
-    from bipedlab.passive.kernel import _clean_tol, get_kernel
+    from bipedlab.passive.dynamics.kernel import _clean_tol, get_kernel
 
     slope = model.check_slope(slope)
     x = model.check_state(x)
@@ -136,7 +136,7 @@ def exact_jacobian(model: WalkerModel, x: np.ndarray, slope: float, u: float | n
                    **kwargs) -> tuple[np.ndarray, np.ndarray]:
     """``(A, B) = (dS/dx, dS/du)`` at ``(x, u)``, exact to integration accuracy (~1e-10).
 
-    Drop-in for :func:`bipedlab.passive.gaits.jacobian` (``B`` has shape ``(n_x, n_u)``); keyword
+    Drop-in for :func:`bipedlab.passive.analysis.gaits.jacobian` (``B`` has shape ``(n_x, n_u)``); keyword
     arguments ``rtol``, ``atol``, ``t_max`` go to :func:`step_jacobian`, ``h`` and ``backend`` (the
     finite-difference options of ``gaits.jacobian``) are accepted and ignored.
     """
@@ -161,7 +161,7 @@ def _stencil_jacobian(fun, x: np.ndarray, h: float) -> np.ndarray:
 
 
 def floquet_multipliers(A: np.ndarray) -> np.ndarray:
-    """Eigenvalues of ``A`` by decreasing modulus (as :class:`~bipedlab.passive.gaits.Gait` sorts)."""
+    """Eigenvalues of ``A`` by decreasing modulus (as :class:`~bipedlab.passive.analysis.gaits.Gait` sorts)."""
     eig = np.linalg.eigvals(A)
     return eig[np.argsort(-np.abs(eig), kind="stable")]
 

@@ -4,7 +4,7 @@ For each point of a grid in a plane of two state coordinates, the walker starts 
 post-impact state ``x*`` perturbed in those two coordinates and walks up to ``steps`` steps under the
 feedback ``u_k = u* - L (x_k - x*)`` (``L = 0``: the passive walker). Recorded per point: the steps
 survived, the outcome code (0: walked them all, else the fall's guard, see
-:func:`bipedlab.passive.kernel.fall_reasons`), and the distance ``max |x_N - x*|`` at the end; a
+:func:`bipedlab.passive.dynamics.kernel.fall_reasons`), and the distance ``max |x_N - x*|`` at the end; a
 point *converged* when it walked every step and ended within ``conv_tol`` of ``x*``.
 
 The start stays on the Poincare section ``c . x = d``: when a perturbed coordinate has a component
@@ -17,7 +17,7 @@ result depends on); a rerun with the same settings loads those tiles and compute
 ones, and gives the same bits (every point is computed by the same compiled code, whatever tile,
 thread or machine it ran on). The tiles are removed once the result is saved to ``out``.
 
-Where the tiles run is :mod:`bipedlab.passive.distributed`'s business: by default in this process,
+Where the tiles run is :mod:`bipedlab.passive.analysis.distributed`'s business: by default in this process,
 spread over its cores by the kernel's thread pool; ``scheduler="threads"``/``"processes"`` on Dask's
 local schedulers; ``"tcp://HOST:PORT"`` on a dask.distributed cluster.
 """
@@ -38,7 +38,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range
-from bipedlab.passive.model import WalkerModel
+from bipedlab.passive.models.base import WalkerModel
 
 BASIN_VERSION = "1"
 DEFAULT_TILE = 1024
@@ -183,7 +183,7 @@ def initial_states(model: WalkerModel, spec: BasinSpec, a: int, b: int) -> np.nd
 def compute_tile(spec: BasinSpec, t: int, model: WalkerModel | None = None, *,
                  parallel: bool = False, threads: int | None = None) -> dict[str, np.ndarray]:
     """Steps survived, outcome codes and final distances of tile ``t`` (the unit of work)."""
-    from bipedlab.passive.kernel import walk_batch
+    from bipedlab.passive.dynamics.kernel import walk_batch
 
     model = spec.model() if model is None else model
     a, b = spec.tile_range(t)
@@ -405,14 +405,14 @@ def basin(model: WalkerModel, slope: float, x_star: Any, *, out: str | os.PathLi
     out : path, optional
         Keep finished tiles next to it (resume after an interrupt) and save the result there.
     scheduler : None, "threads", "processes", "synchronous", "tcp://HOST:PORT" or a Client
-        Where tiles run (see :mod:`bipedlab.passive.distributed`).
+        Where tiles run (see :mod:`bipedlab.passive.analysis.distributed`).
     on_tile : callable(done, total), optional
         Called after each finished (or resumed) tile, for progress bars.
     threads : int, optional
         Threads of the in-process path (default: the CPU count).
     """
-    from bipedlab.passive import distributed
-    from bipedlab.passive.kernel import fall_reasons
+    from bipedlab.passive.analysis import distributed
+    from bipedlab.passive.dynamics.kernel import fall_reasons
 
     spec = make_spec(model, slope, x_star, **spec_kw)
     sched = distributed.parse_scheduler(scheduler)
