@@ -15,6 +15,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from bipedlab._io import to_jsonable
 from bipedlab.errors import BipedlabError, ParameterError
 
 app = typer.Typer(
@@ -174,26 +175,6 @@ def _make_folder(name: str, typed: str, folder: Path, valid: str) -> None:
         raise ParameterError(name, typed, valid, exc.strerror or str(exc)) from None
     if not os.access(folder, os.W_OK):
         raise ParameterError(name, typed, valid, "permission denied")
-
-
-def to_jsonable(obj: Any) -> Any:
-    """Numpy arrays, complex numbers and dataclasses into plain JSON types (complex -> [re, im])."""
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, (complex, np.complexfloating)):
-        return [float(obj.real), float(obj.imag)]
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        f = float(obj)
-        return f if math.isfinite(f) else None
-    return obj
 
 
 def print_json(obj: Any) -> None:

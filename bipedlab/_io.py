@@ -1,0 +1,112 @@
+"""Writing files safely, and plain-JSON conversion: the one place every module that writes goes through.
+
+Atomic writes: the content goes to a temporary file beside the target (same folder, so the same file
+system), is flushed to disk, and is moved over the target with :func:`os.replace`, which is atomic on
+POSIX and Windows. A reader, or a run interrupted at any instant, sees the old file or the new one,
+never half of one; two processes writing the same target both succeed and one of them wins whole.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+__all__ = ["atomic_path", "atomic_write", "save_figure", "to_jsonable", "write_json"]
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterator[Path]:
+    """A temporary path to write to; moved onto ``path`` when the block ends without an exception.
+
+    Parameters
+    ----------
+    path : path-like
+        The final file. Its folder must exist.
+    suffix : str, optional
+        Ending of the temporary name (default: ``path``'s own suffix), for writers that choose the
+        format by extension (matplotlib, ``numpy.savez``).
+
+    Yields
+    ------
+    Path
+        Where to write. On an exception it is removed and ``path`` is left as it was.
+    """
+    final = Path(path)
+    ending = final.suffix if suffix is None else suffix
+    fd, name = tempfile.mkstemp(prefix=f".{final.stem}.", suffix=f".tmp{ending}", dir=final.parent)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as f:  # the data on disk before the rename makes it visible
+            os.fsync(f.fileno())
+        os.replace(tmp, final)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
+    """Write ``data`` (text as UTF-8, or bytes) to ``path`` atomically; returns ``path`` as a Path."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data.encode() if isinstance(data, str) else data)
+    return Path(path)
+
+
+def save_figure(fig: Any, path: str | os.PathLike, *, dpi: int = 110, close: bool = True) -> Path:
+    """Save a matplotlib figure atomically (format from the extension: .png, .svg, .pdf).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : path-like
+    dpi : int
+        Resolution of raster formats, dots per inch.
+    close : bool
+        Close the figure afterwards (frees its memory in long runs).
+    """
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+    if close:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    return Path(path)
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Numpy arrays and scalars, complex numbers (as ``[re, im]``), dataclasses, paths and non-finite
+    floats (as ``None``) into plain JSON types."""
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return to_jsonable(asdict(obj))
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (complex, np.complexfloating)):
+        return [float(obj.real), float(obj.imag)]
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    return obj
+
+
+def write_json(path: str | os.PathLike, obj: Any, *, indent: int | None = 1) -> Path:
+    """``obj`` through :func:`to_jsonable` as a JSON file, atomically."""
+    return atomic_write(path, json.dumps(to_jsonable(obj), indent=indent) + "\n")

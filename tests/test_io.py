@@ -1,0 +1,46 @@
+"""bipedlab._io: atomic writes leave the old file whole on failure; JSON conversion of numpy types."""
+
+import json
+
+import numpy as np
+import pytest
+
+from bipedlab._io import atomic_path, atomic_write, save_figure, to_jsonable, write_json
+
+
+def test_atomic_write_replaces_and_leaves_no_temporaries(tmp_path):
+    p = tmp_path / "a.txt"
+    atomic_write(p, "one")
+    atomic_write(p, b"two")
+    assert p.read_text() == "two"
+    assert [q.name for q in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_failed_write_keeps_the_old_file(tmp_path):
+    p = tmp_path / "a.txt"
+    p.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(p) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("interrupted")
+    assert p.read_text() == "old"
+    assert [q.name for q in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_save_figure_writes_a_png(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0])
+    p = save_figure(fig, tmp_path / "f.png")
+    assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_to_jsonable_and_write_json(tmp_path):
+    obj = {"a": np.arange(3), "c": 1 + 2j, "n": np.float64("nan"), "i": np.int32(4), "b": np.bool_(True)}
+    assert to_jsonable(obj) == {"a": [0, 1, 2], "c": [1.0, 2.0], "n": None, "i": 4, "b": True}
+    write_json(tmp_path / "x.json", obj)
+    assert json.loads((tmp_path / "x.json").read_text())["c"] == [1.0, 2.0]
