@@ -18,7 +18,8 @@ class ParameterError(BipedlabError, ValueError):
     Parameters
     ----------
     name : str
-        The parameter's name, as the user spells it (``slope``, ``--step-length``).
+        The keyword the caller passed (``slope``, ``step_length``), optionally followed by the part
+        at fault (``push time``). The CLI shows the matching option (``--step-length``) instead.
     value : object
         The rejected value.
     valid : str
@@ -26,11 +27,13 @@ class ParameterError(BipedlabError, ValueError):
     """
 
     def __init__(self, name: str, value: object, valid: str, hint: str = ""):
-        self.name, self.value, self.valid = name, value, valid
-        msg = f"invalid {name} = {value!r}: expected {valid}"
-        if hint:
-            msg += f" ({hint})"
-        super().__init__(msg)
+        self.name, self.value, self.valid, self.hint = name, value, valid, hint
+        super().__init__(self.render(name))
+
+    def render(self, shown_name: str) -> str:
+        """The message with the parameter called ``shown_name`` (the CLI shows its option name)."""
+        msg = f"invalid {shown_name} = {self.value!r}: expected {self.valid}"
+        return msg + (f" ({self.hint})" if self.hint else "")
 
 
 class ConvergenceError(BipedlabError, RuntimeError):

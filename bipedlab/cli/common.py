@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -96,9 +95,15 @@ def _exit_for_usage_error(exc: Exception) -> None:
     sys.exit(code if isinstance(code, int) and code != 1 else 2)
 
 
-#: library parameter names whose CLI option is not ``--`` + the name with ``-`` for ``_``
-_OPTION_ALIASES = {"n_random": "--random", "n_steps": "--steps", "tile_size": "--tile",
-                   "n_transient": "--transient", "n_keep": "--keep"}
+#: library keywords whose option is not ``--`` + the keyword with ``-`` for ``_`` (the one such map)
+OPTION_FLAGS = {"n_random": "--random", "n_steps": "--steps", "tile_size": "--tile",
+                "n_transient": "--transient", "n_keep": "--keep", "perturbation": "--perturb",
+                "x0": "--state", "guess": "--state", "slopes": "--slopes", "Q": "--q", "R": "--r"}
+
+
+def option_for(keyword: str) -> str:
+    """The CLI option of a library keyword (``torque_limit`` -> ``--torque-limit``)."""
+    return OPTION_FLAGS.get(keyword, "--" + keyword.lower().replace("_", "-"))
 
 
 def _leaf_options(application: typer.Typer, argv: list[str]) -> set[str]:
@@ -120,22 +125,18 @@ def _leaf_options(application: typer.Typer, argv: list[str]) -> set[str]:
 
 
 def _with_option_name(exc: ParameterError, options: set[str]) -> str:
-    """``str(exc)`` with a library name (``slope``, ``torque_limit``, ``push time``) replaced by the
-    option the user typed or can type (``--slope``, ``--torque-limit``, ``--push time``)."""
+    """The message of ``exc`` naming the option the user typed or can type (``--slope``,
+    ``--torque-limit``, ``--push time``) instead of the library keyword, when the command has it."""
     name = str(exc.name)
-    msg = str(exc)
-    head = re.match(r"[A-Za-z_][A-Za-z0-9_]*", name)
-    if name.startswith("-") or head is None or not msg.startswith(f"invalid {name} = "):
-        return msg
-    rest = name[head.end():].lstrip(". ")
-    base = head.group(0)
-    candidates = [_OPTION_ALIASES.get(base, "--" + base.lower().replace("_", "-"))]
-    candidates.append(candidates[0] + "s")  # generator -> --generators
-    option = next((c for c in candidates if c in options), None)
+    # "push.step" or "push step": the keyword, then the part of it at fault
+    keyword, _, rest = name.replace(".", " ", 1).partition(" ")
+    if name.startswith("-") or not keyword.isidentifier():
+        return str(exc)
+    flag = option_for(keyword)
+    option = next((c for c in (flag, flag + "s") if c in options), None)  # generator -> --generators
     if option is None:
-        return msg
-    shown = f"{option} {rest}" if rest else option
-    return f"invalid {shown} = " + msg[len(f"invalid {name} = "):]
+        return str(exc)
+    return exc.render(f"{option} {rest}" if rest else option)
 
 
 def check_out_file(name: str, path: str | os.PathLike, suffixes: tuple[str, ...] = ()) -> Path:
