@@ -225,3 +225,64 @@ def parse_range(name: str, text: str) -> np.ndarray:
     if n > 100000:
         raise ParameterError(name, text, "at most 100000 values")
     return start + step * np.arange(n)
+
+
+# -- options shared by several commands: each defined once, so a flag means one thing everywhere ---
+
+def model_option(default: str = "torso") -> Any:
+    """``--model NAME|FILE``: a passive walker."""
+    return typer.Option(default, "--model", help="Passive walker: a built-in name (torso, compass, "
+                        "simplest) or a walker spec file (.toml).")
+
+
+SLOPE_OPTION = typer.Option(0.05, "--slope", help="Ground slope, rad (torso walker: 0 < slope < 0.5; "
+                            "each model declares its range).")
+GAIT_OPTION = typer.Option("long", "--gait", help="Gait family: long or short (by period).")
+JSON_OPTION = typer.Option(False, "--json", help="One JSON object on stdout.")
+CONTROLLER_KINDS = ("none", "pole", "lqr", "deadbeat", "gain")
+
+
+def controller_option(default: str = "none") -> Any:
+    """``--controller none|pole|lqr|deadbeat|gain``: how the step-to-step gain is chosen."""
+    return typer.Option(default, "--controller", help="Step-to-step feedback u_k = u* - L (x_k - x*), "
+                        "recomputed at each heel strike: none (passive), pole (pole placement at "
+                        "--poles), lqr (weights --q, --r), deadbeat, or gain (the explicit --gain).")
+
+
+POLES_OPTION = typer.Option(None, "--poles", help="With --controller pole: closed-loop poles "
+                            "p1,...,pn (|p| < 1; one of them 0, the uncontrollable mode) or n-1 of "
+                            "them. Default: the paper's 0,0.1,0.2,0.3,0.4,0.5.")
+GAIN_OPTION = typer.Option(None, "--gain", help="With --controller gain: the gain L1,...,Ln "
+                           "(u = u* - L (x - x*)).")
+Q_OPTION = typer.Option(None, "--q", help="With --controller lqr: diagonal of the state weight Q, n "
+                        "numbers (default all 1).")
+R_OPTION = typer.Option(None, "--r", help="With --controller lqr: input weight R, 1/(N m)^2 (> 0; "
+                        "default 1).")
+
+
+def load_model(name: str) -> Any:
+    """The passive walker ``--model`` names (a built-in name)."""
+    from bipedlab.passive.models import get_model
+
+    return get_model(name)
+
+
+def controller_design(model: Any, controller: str, poles: str | None = None, gain: str | None = None,
+                      q: str | None = None, r: float | None = None) -> dict[str, Any]:
+    """The keywords of :func:`bipedlab.passive.control.stabilize` that the controller options give.
+
+    Only parsing happens here (text to numbers); which combinations are valid is the library's to
+    say, by keyword, and :func:`run_app` shows its error with the option names.
+    """
+    import numpy as np
+
+    kw: dict[str, Any] = {"controller": controller}
+    if poles is not None:
+        kw["poles"] = parse_floats("--poles", poles)
+    if gain is not None:
+        kw["gain"] = parse_floats("--gain", gain, model.n_x * max(model.n_u, 1))
+    if q is not None:
+        kw["Q"] = np.diag(parse_floats("--q", q, model.n_x))
+    if r is not None:
+        kw["R"] = r
+    return kw

@@ -4,24 +4,24 @@ from __future__ import annotations
 
 import typer
 
-from bipedlab.cli.common import (check_out_file, err_console, parse_floats, passive_app, print_json,
-                                 print_table, show_progress)
-from bipedlab.errors import ParameterError
+from bipedlab.cli.common import (GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
+                                 R_OPTION, SLOPE_OPTION, check_out_file, controller_design,
+                                 controller_option, err_console, load_model, model_option,
+                                 passive_app, print_json, print_table, show_progress)
 
-CONTROLLERS = ("none", "pole", "lqr")
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 @passive_app.command("basin")
 def basin_cmd(
-    slope: float = typer.Option(0.05, "--slope", help="Ground slope, rad (0 < slope < 0.5)."),
-    gait: str = typer.Option("long", "--gait", help="Gait family: long or short (period)."),
-    model: str = typer.Option("torso", "--model", help="Walker model: torso, compass or simplest."),
-    controller: str = typer.Option("none", "--controller",
-                                   help="none (passive), pole (pole placement at the paper's poles) "
-                                        "or lqr: u_k = -L (x_k - x*) recomputed at each heel strike."),
-    gain: str = typer.Option(None, "--gain", help="An explicit gain L1,...,Ln (instead of "
-                             "--controller pole|lqr)."),
+    slope: float = SLOPE_OPTION,
+    gait: str = GAIT_OPTION,
+    model: str = model_option(),
+    controller: str = controller_option(),
+    poles: str = POLES_OPTION,
+    gain: str = GAIN_OPTION,
+    q: str = Q_OPTION,
+    r: float = R_OPTION,
     plane: str = typer.Option(None, "--plane", help="The two state coordinates perturbed, "
                               "e.g. th3,dth3 or th1,dth1 (th2 then keeps the start on the section). "
                               "Default: th3,dth3, or th1,dth1 for a walker without a torso."),
@@ -40,38 +40,32 @@ def basin_cmd(
     rtol: float = typer.Option(1e-9, "--rtol", help="Integration tolerance (rtol = atol)."),
     tile: int = typer.Option(1024, "--tile", help="Grid points per tile (the unit saved and "
                              "scheduled)."),
-    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Basin of attraction: steps survived and convergence from a grid of perturbed gait states."""
-    from bipedlab.cli.passive import load_model
     import bipedlab.passive.analysis.basins as B
     from bipedlab.passive.analysis.distributed import parse_scheduler
+    from bipedlab.passive.control import stabilize
 
     m = load_model(model)
     if plane is None:
         plane = "th3,dth3" if {"th3", "dth3"} <= set(m.state_names) else "th1,dth1"
+    design = controller_design(m, controller, poles, gain, q, r)
     # everything the user typed is checked before the (slow) gait search
     B.parse_plane(m, plane)
     B.parse_grid(grid)
     B.parse_span(span)
-    if controller not in CONTROLLERS:
-        raise ParameterError("--controller", controller, f"one of {', '.join(CONTROLLERS)}")
-    if gain is not None and controller != "none":
-        raise ParameterError("--gain", gain, f"either --gain or --controller {controller}, not both")
-    L = None if gain is None else parse_floats("--gain", gain, m.n_x * max(m.n_u, 1))
-    if (L is not None or controller != "none") and m.n_u == 0:
-        raise ParameterError("--controller", controller if L is None else "gain",
-                             f"none: the {m.name} walker has no input")
-    if gait not in ("long", "short"):
-        raise ParameterError("--gait", gait, "long or short")
     parse_scheduler(scheduler)
-    B.make_spec(m, slope, _placeholder_state(m, slope), plane=plane, span=span, grid=grid,
+    B.make_spec(m, slope, m.section_point(slope), plane=plane, span=span, grid=grid,
                 steps=steps, conv_tol=conv_tol, rtol=rtol, tile_size=tile)
-    B._check_out(out)
+    check_out_file("--out", out, (".npz",))
     if plot is not None:
         check_out_file("--plot", plot, FIGURE_SUFFIXES)
 
-    x_star, u_star, L, method = _gait_and_gain(m, slope, gait, controller, L)
+    st = stabilize(m, slope, gait=gait, **design)
+    x_star, method = st.x_star, st.method
+    L = None if method == "none" else st.L.ravel()
+    u_star = st.u_star if m.n_u else None
     spec_kw = dict(plane=plane, span=span, grid=grid, steps=steps, gain=L, u_star=u_star,
                    conv_tol=conv_tol, rtol=rtol, tile_size=tile)
     res = _run(m, slope, x_star, out, scheduler, spec_kw, quiet=json)
@@ -97,35 +91,6 @@ def basin_cmd(
              ("saved", out + (f", {plot}" if plot else ""))]
     print_table(f"Basin of the {gait} gait of the {m.name} walker on slope {slope:g} rad", rows,
                 ("quantity", "value"))
-
-
-def _placeholder_state(m, slope: float):
-    """A state on the section, only to validate the options before the gait is known."""
-    return m.section_point(slope)
-
-
-def _gait_and_gain(m, slope: float, gait: str, controller: str, L):
-    """``(x*, u*, L or None, method)``: the gait, polished, and the feedback gain."""
-    try:
-        from bipedlab.passive.control import stabilizer
-    except ImportError:  # the stabilizer is another package's: without it, passive or explicit L
-        stabilizer = None
-    if stabilizer is not None and m.n_u > 0:
-        kind = "pole" if L is not None else controller
-        st = stabilizer.stabilize(m, slope, kind, gain=L, gait=gait)
-        gain = None if (controller == "none" and L is None) else st.L.ravel()
-        return st.x_star, st.u_star, gain, st.method
-    if controller != "none":
-        raise ParameterError("--controller", controller, "none or --gain (bipedlab.passive."
-                             "stabilizer is not available)")
-    from bipedlab.passive.analysis.gaits import find_gait, newton_fixed_point
-
-    g = find_gait(m, slope, gait=gait)
-    try:
-        x = newton_fixed_point(m, g.state, slope, tol=1e-13, max_iter=4)
-    except Exception:  # noqa: BLE001 - the residual of find_gait is good enough then
-        x = g.state
-    return x, None, (None if L is None else L), ("gain" if L is not None else "none")
 
 
 def _run(m, slope, x_star, out, scheduler, spec_kw, quiet: bool):

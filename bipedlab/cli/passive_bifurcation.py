@@ -8,8 +8,8 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from bipedlab.cli.common import (check_out_file, err_console, parse_range, passive_app, print_json,
-                                 print_table, show_progress)
+from bipedlab.cli.common import (JSON_OPTION, check_out_file, err_console, load_model, model_option,
+                                 parse_range, passive_app, print_json, print_table, show_progress)
 from bipedlab.errors import ParameterError
 
 #: slope ranges (rad) that show each model's cascade, used when --slopes is not given
@@ -28,7 +28,7 @@ def _check_out(out: str) -> Path:
 
 @passive_app.command("bifurcation")
 def bifurcation_cmd(
-    model: str = typer.Option("compass", "--model", help="Walker model: compass, simplest or torso."),
+    model: str = model_option("compass"),
     slopes: str = typer.Option(None, "--slopes",
                                help="START:STOP:STEP slope grid, rad (default: the model's cascade)."),
     out: str = typer.Option("bifurcation.png", "--out", help="Figure file (.png, .pdf or .svg)."),
@@ -42,15 +42,14 @@ def bifurcation_cmd(
     checkpoint: str = typer.Option(None, "--checkpoint",
                                    help="Resume file for the long walks (default: OUT.walks.npz)."),
     degrees: bool = typer.Option(False, "--degrees", help="Slope axis of the figure in degrees."),
-    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+    json: bool = JSON_OPTION,
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
 ) -> None:
     """Bifurcation diagram over slope: long walks (transients discarded) with the period-1, 2, 4...
     branches continued over them and their flips located to 1e-7 rad."""
     from bipedlab.passive.analysis import bifurcation as bif
-    from bipedlab.passive.models.registry import get_model
 
-    m = get_model(model)
+    m = load_model(model)
     if slopes is None:
         if m.name not in DEFAULT_SLOPES:
             raise ParameterError("--slopes", None, f"START:STOP:STEP (no default range for {m.name!r})")

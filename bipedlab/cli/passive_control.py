@@ -7,51 +7,11 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from bipedlab.cli.common import (check_out_dir, parse_floats, passive_app, print_json, print_table,
-                                 show_progress)
-from bipedlab.errors import ParameterError, check_range
-
-ModelOpt = typer.Option("torso", "--model", help="Walker model (needs an input: torso).")
-SlopeOpt = typer.Option(0.05, "--slope", help="Ground slope, rad (0 < slope < 0.5).")
-GaitOpt = typer.Option("long", "--gait", help="Gait family to stabilize: long or short (period).")
-JsonOpt = typer.Option(False, "--json", help="One JSON object on stdout.")
-
-
-def _model(name: str):
-    from bipedlab.cli.passive import load_model
-
-    return load_model(name)
-
-
-def _design(m, poles: str | None, lqr: bool, deadbeat: bool, q: str | None, r: float | None,
-            gain: str | None = None, controller: str | None = None) -> dict:
-    """Keyword arguments of :func:`~bipedlab.passive.control.stabilizer.stabilize` from the options."""
-    chosen = [name for name, on in (("--poles", poles is not None), ("--lqr", lqr),
-                                    ("--deadbeat", deadbeat), ("--gain", gain is not None)) if on]
-    if len(chosen) > 1:
-        raise ParameterError(" and ".join(chosen), "both given", "at most one of --poles, --lqr, "
-                             "--deadbeat, --gain")
-    if gain is not None and controller in ("lqr", "deadbeat"):
-        raise ParameterError("--gain", gain, f"either --gain or --controller {controller}, not both "
-                             "(an explicit gain replaces the design)")
-    if q is not None and not lqr and controller != "lqr":
-        raise ParameterError("--q", q, "only with --lqr (or --controller lqr)")
-    if r is not None and not lqr and controller != "lqr":
-        raise ParameterError("--r", r, "only with --lqr (or --controller lqr)")
-    r = 1.0 if r is None else check_range("--r", r, 0.0, None, low_open=True, unit="1/(N m)^2")
-    kw: dict = {}
-    if controller is None:
-        controller = "lqr" if lqr else "deadbeat" if deadbeat else "pole"
-    if poles is not None:
-        kw["poles"] = parse_floats("--poles", poles)
-    if controller == "lqr":
-        if q is not None:
-            kw["Q"] = np.diag(parse_floats("--q", q, m.n_x))
-        kw["R"] = r
-    if gain is not None:
-        kw["gain"] = parse_floats("--gain", gain, m.n_x)
-    return {"controller": controller, **kw}
-
+from bipedlab.cli.common import (GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
+                                 R_OPTION, SLOPE_OPTION, check_out_dir, controller_design,
+                                 controller_option, load_model, model_option, parse_floats,
+                                 passive_app, print_json, print_table, show_progress)
+from bipedlab.errors import ParameterError
 
 def _complex(e) -> str:
     return f"{e.real:+.6f}{e.imag:+.6f}i" if abs(e.imag) > 0 else f"{e.real:+.6f}"
@@ -59,23 +19,21 @@ def _complex(e) -> str:
 
 @passive_app.command("stabilize")
 def stabilize_cmd(
-    slope: float = SlopeOpt,
-    poles: str = typer.Option(None, "--poles", help="Desired closed-loop poles p1,...,p6 (|p| < 1; one "
-                              "of them 0, the uncontrollable mode) or p1,...,p5. Default: the "
-                              "paper's 0,0.1,0.2,0.3,0.4,0.5."),
-    lqr: bool = typer.Option(False, "--lqr", help="Discrete LQR instead of pole placement."),
-    deadbeat: bool = typer.Option(False, "--deadbeat", help="All poles at 0 (Ackermann)."),
-    q: str = typer.Option(None, "--q", help="LQR state weight: diagonal of Q, 6 numbers (default 1s)."),
-    r: float = typer.Option(None, "--r", help="LQR input weight R, 1/(N m)^2 (> 0; default 1)."),
-    gait: str = GaitOpt,
-    model: str = ModelOpt,
-    json: bool = JsonOpt,
+    slope: float = SLOPE_OPTION,
+    controller: str = controller_option("pole"),
+    poles: str = POLES_OPTION,
+    gain: str = GAIN_OPTION,
+    q: str = Q_OPTION,
+    r: float = R_OPTION,
+    gait: str = GAIT_OPTION,
+    model: str = model_option(),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Design the step-to-step stabilizer u = -L (x - x*) at a gait and check it on the nonlinear map."""
     from bipedlab.passive.control.stabilizer import nonlinear_closed_loop_eigenvalues, stabilize
 
-    m = _model(model)
-    kw = _design(m, poles, lqr, deadbeat, q, r)
+    m = load_model(model)
+    kw = controller_design(m, controller, poles, gain, q, r)
     stab = stabilize(m, slope, gait=gait, **kw)
     nonlinear = nonlinear_closed_loop_eigenvalues(m, stab)
     d = stab.to_dict() | {
@@ -114,14 +72,14 @@ def _parse_event(name: str, text: str | None, n_values: int | None, what: str):
 
 @passive_app.command("control-sim")
 def control_sim_cmd(
-    slope: float = SlopeOpt,
+    slope: float = SLOPE_OPTION,
     steps: int = typer.Option(30, "--steps", help="Number of steps to walk (>= 0)."),
-    controller: str = typer.Option("pole", "--controller", help="none, pole, lqr or deadbeat."),
-    gain: str = typer.Option(None, "--gain", help="Explicit gain L1,...,L6 (u = -L (x - x*))."),
-    poles: str = typer.Option(None, "--poles", help="Poles for --controller pole (default paper's)."),
-    q: str = typer.Option(None, "--q", help="Diagonal of Q for --controller lqr (6 numbers)."),
-    r: float = typer.Option(None, "--r", help="R for --controller lqr (> 0; default 1)."),
-    perturb: str = typer.Option(None, "--perturb", help="Initial perturbation d1,...,d6 of the gait "
+    controller: str = controller_option("pole"),
+    poles: str = POLES_OPTION,
+    gain: str = GAIN_OPTION,
+    q: str = Q_OPTION,
+    r: float = R_OPTION,
+    perturb: str = typer.Option(None, "--perturb", help="Initial perturbation d1,...,dn of the gait "
                                 "state (rad, rad/s)."),
     torque_limit: float = typer.Option(None, "--torque-limit", help="Saturate |u| at this, N m."),
     noise: float = typer.Option(0.0, "--noise", help="Std of measurement noise on each state, "
@@ -131,22 +89,15 @@ def control_sim_cmd(
                              "start of step K."),
     slope_change: str = typer.Option(None, "--slope-change", help="K:SLOPE: the ground slope becomes "
                                      "SLOPE rad from step K (the stabilizer is not redesigned)."),
-    gait: str = GaitOpt,
-    model: str = ModelOpt,
-    json: bool = JsonOpt,
+    gait: str = GAIT_OPTION,
+    model: str = model_option(),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Walk N steps with the stabilizer in the loop (torque recomputed at each heel strike)."""
     from bipedlab.passive.control.closed_loop import Push, SlopeChange, closed_loop_walk
-    from bipedlab.passive.control.stabilizer import CONTROLLERS
 
-    m = _model(model)
-    if controller not in CONTROLLERS:
-        raise ParameterError("--controller", controller, f"one of {', '.join(CONTROLLERS)}")
-    if steps < 0:
-        raise ParameterError("--steps", steps, "an integer >= 0")
-    if poles is not None and controller != "pole":
-        raise ParameterError("--poles", poles, "only with --controller pole")
-    kw = _design(m, poles, False, False, q, r, gain=gain, controller=controller)
+    m = load_model(model)
+    kw = controller_design(m, controller, poles, gain, q, r)
     p = _parse_event("--push", push, m.n_q, "DV1,DV2,DV3")
     s = _parse_event("--slope-change", slope_change, 1, "SLOPE")
     res = closed_loop_walk(
@@ -178,7 +129,7 @@ def control_sim_cmd(
 
 @passive_app.command("robustness")
 def robustness_cmd(
-    slope: float = SlopeOpt,
+    slope: float = SLOPE_OPTION,
     steps: int = typer.Option(100, "--steps", help="Steps the walker must survive."),
     torque_limit: float = typer.Option(None, "--torque-limit", help="Torque limit of the limited runs, "
                                        "N m (default 0.3; each controller also runs without)."),
@@ -192,16 +143,16 @@ def robustness_cmd(
     rel_tol: float = typer.Option(0.05, "--rel-tol", help="Relative tolerance of the bisection."),
     out: Path = typer.Option(None, "--out", help="Folder for robustness.json (resumed on rerun) and "
                              "robustness.png."),
-    gait: str = GaitOpt,
-    model: str = ModelOpt,
-    json: bool = JsonOpt,
+    gait: str = GAIT_OPTION,
+    model: str = model_option(),
+    json: bool = JSON_OPTION,
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
 ) -> None:
     """Largest perturbation the stabilized walker survives, per direction, vs the passive walker."""
     from bipedlab.passive.control.robustness import (DEFAULT_TORQUE_LIMIT, FIGURE_FILE, config_label,
                                              plot_robustness, robustness_study)
 
-    m = _model(model)
+    m = load_model(model)
     if out is not None:
         check_out_dir("--out", out)
     if torque_limit is None:

@@ -5,19 +5,9 @@ from __future__ import annotations
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from bipedlab.cli.common import (err_console, parse_range, passive_app, print_json, print_table,
-                                 show_progress)
+from bipedlab.cli.common import (JSON_OPTION, err_console, load_model, model_option, parse_range,
+                                 passive_app, print_json, print_table, show_progress)
 from bipedlab.errors import ParameterError
-
-ModelOpt = typer.Option("torso", "--model", help="Walker model (torso; others as they are added).")
-JsonOpt = typer.Option(False, "--json", help="One JSON object on stdout.")
-
-
-def _model(name: str):
-    from bipedlab.cli.passive import load_model
-
-    return load_model(name)
-
 
 def _progress(disable: bool = False) -> Progress:
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -65,8 +55,8 @@ def sweep_cmd(
     slopes: str = typer.Option(..., "--slopes", help="Slopes START:STOP:STEP in rad, e.g. 0.01:0.15:0.01."),
     gait: str = typer.Option("both", "--gait", help="long, short or both."),
     out: str = typer.Option(None, "--out", help="CSV written row by row; an existing one is resumed."),
-    model: str = ModelOpt,
-    json: bool = JsonOpt,
+    model: str = model_option(),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Tabulate the gait families over slopes (period, step, speed, COT, max |eigenvalue|, retraction).
 
@@ -77,7 +67,7 @@ def sweep_cmd(
 
     grid = parse_range("--slopes", slopes)
     gaits = parse_gaits(gait)
-    m = _model(model)
+    m = load_model(model)
     check_slopes(m, grid)
     if out is not None:
         check_out_file(out)
@@ -111,15 +101,15 @@ def families_cmd(
     slopes: str = typer.Option(None, "--slopes", help="Range START:STOP:STEP in rad; STEP is the largest "
                                "slope step (default 0.005:0.3:0.005 inside the model's slope range)."),
     gait: str = typer.Option("both", "--gait", help="long, short or both."),
-    model: str = ModelOpt,
-    json: bool = JsonOpt,
+    model: str = model_option(),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Continue the gait families over a slope range: bifurcations, ends, and the paper's claims."""
     from bipedlab.passive.analysis.continuation import summarize_families
     from bipedlab.passive.analysis.sweeps import parse_gaits
 
     gaits = parse_gaits(gait)
-    m = _model(model)
+    m = load_model(model)
     bounds = _family_range(m, slopes, (0.005, 0.3))
     with _progress() as bar:
         task = bar.add_task("families", total=None)
@@ -137,13 +127,13 @@ def figures_cmd(
     slopes: str = typer.Option(None, "--slopes", help="Slope range START:STOP:STEP in rad (STEP: largest "
                                "continuation step; default 0.01:0.15:0.005, the paper's range, inside the "
                                "model's)."),
-    model: str = ModelOpt,
-    json: bool = JsonOpt,
+    model: str = model_option(),
+    json: bool = JSON_OPTION,
 ) -> None:
     """The paper's Figs. 2-7 plus eigenvalues and retraction vs slope, both gait families."""
     from bipedlab.viz.passive_plots import check_out_dir, make_figures
 
-    m = _model(model)
+    m = load_model(model)
     bounds = _family_range(m, slopes, (0.01, 0.15))
     check_out_dir(out)
     with _progress() as bar:
@@ -166,15 +156,15 @@ def animate_cmd(
     fps: float = typer.Option(25.0, "--fps", help="Frames per second of simulated time (real-time pacing)."),
     simulate: bool = typer.Option(False, "--simulate", help="Integrate step after step instead of repeating "
                                   "the periodic step (the passive gaits are unstable: the walk drifts)."),
-    model: str = ModelOpt,
-    json: bool = JsonOpt,
+    model: str = model_option(),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Animate a gait to scale in the world frame (feet advance down the slope), in real time."""
     from bipedlab.passive.analysis.continuation import follow
     from bipedlab.passive.analysis.gaits import scan_gaits
     from bipedlab.viz.passive_animation import animate_walk, check_output, frame_interval
 
-    m = _model(model)
+    m = load_model(model)
     if gait not in ("long", "short"):
         raise ParameterError("--gait", gait, "'long' or 'short'")
     if steps < 1:

@@ -32,7 +32,7 @@ def test_stabilize_json_has_the_documented_keys_and_the_paper_values(capsys):
 
 
 def test_stabilize_lqr_and_the_table_for_people(capsys):
-    code, out, err = cli(capsys, "passive", "stabilize", "--lqr", "--q", "1,1,1,0.1,0.1,0.1", "--r", "0.1")
+    code, out, err = cli(capsys, "passive", "stabilize", "--controller", "lqr", "--q", "1,1,1,0.1,0.1,0.1", "--r", "0.1")
     assert code == 0, err
     assert "lqr stabilizer" in out and "gain L" in out and "nonlinear" in out and "uncontrollable" in out
 
@@ -55,7 +55,7 @@ def test_control_sim_converges_with_the_stabilizer_and_falls_without(capsys):
 
 def test_control_sim_with_a_gain_a_torque_limit_a_push_and_noise(capsys):
     gain = "-45.03174,5.17955,35.86010,-6.32360,0.67410,6.00108"  # the paper's
-    code, out, err = cli(capsys, "passive", "control-sim", "--steps", "6", "--gain", gain, "--perturb",
+    code, out, err = cli(capsys, "passive", "control-sim", "--steps", "6", "--controller", "gain", "--gain", gain, "--perturb",
                          PERTURB, "--torque-limit", "0.01", "--json")
     assert code == 0, err
     d = json.loads(out)
@@ -84,11 +84,14 @@ def test_robustness_short_form_writes_results_and_a_figure(capsys, tmp_path):
     (("stabilize", "--poles", "0,0.1,0.2,0.3,0.4,1.5"), "--poles"),
     (("stabilize", "--poles", "0.1,0.2"), "--poles"),
     (("stabilize", "--poles", "0,0.1,0.2,0.3,0.4,x"), "--poles"),
-    (("stabilize", "--poles", "0,0.1,0.2,0.3,0.4,0.5", "--lqr"), "--poles and --lqr"),
-    (("stabilize", "--lqr", "--r", "0"), "--r"),
+    (("stabilize", "--poles", "0,0.1,0.2,0.3,0.4,0.5", "--controller", "lqr"), "--poles"),
+    (("stabilize", "--controller", "lqr", "--r", "0"), "--r"),
+    (("stabilize", "--controller", "gain"), "--gain"),
+    (("simulate", "--controller", "deadbeat", "--q", "1,1,1,1,1,1"), "--q"),
     (("stabilize", "--slope", "0.9"), "--slope"),
     (("control-sim", "--controller", "pid"), "--controller"),
-    (("control-sim", "--gain", "1,2,3"), "--gain"),
+    (("control-sim", "--controller", "gain", "--gain", "1,2,3"), "--gain"),
+    (("control-sim", "--gain", "1,2,3,4,5,6"), "--gain"),  # a gain belongs to --controller gain
     (("control-sim", "--controller", "none", "--gain", "1,2,3,4,5,6"), "--gain"),
     (("control-sim", "--torque-limit", "-1"), "--torque-limit"),
     (("control-sim", "--noise", "-0.1"), "--noise"),
@@ -120,7 +123,7 @@ def test_the_real_entry_point_exits_2_with_one_line():
     (("robustness", "--seed", "-1"), "--seed"),
     (("control-sim", "--r", "5"), "--r"),  # R means nothing to pole placement: not silently ignored
     (("stabilize", "--r", "5"), "--r"),
-    (("stabilize", "--lqr", "--r", "inf"), "--r"),
+    (("stabilize", "--controller", "lqr", "--r", "inf"), "--r"),
     (("control-sim", "--controller", "lqr", "--gain", "1,1,1,1,1,1"), "--gain"),
     (("robustness", "--controllers", ","), "--controllers"),  # was an empty study, exit 0
     (("robustness", "--directions", ","), "--directions"),

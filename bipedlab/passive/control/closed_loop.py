@@ -66,6 +66,8 @@ class ClosedLoopWalk:
         Kinetic energy lost at each heel strike, J.
     step_times : ndarray (steps_walked,)
         Duration of each step, s.
+    step_lengths : ndarray (steps_walked,)
+        Distance between the feet at each heel strike, m.
     fall : Fall | None
     slopes : ndarray (n_started,)
         Ground slope of each step, rad.
@@ -83,6 +85,7 @@ class ClosedLoopWalk:
     work: np.ndarray
     impact_loss: np.ndarray
     step_times: np.ndarray
+    step_lengths: np.ndarray
     fall: Fall | None
     slopes: np.ndarray
     torque_limit: float | None = None
@@ -120,12 +123,14 @@ class ClosedLoopWalk:
             "commanded_torques": self.commanded.tolist(), "saturated": self.saturated.tolist(),
             "errors": self.errors.tolist(), "work": self.work.tolist(),
             "impact_loss": self.impact_loss.tolist(), "step_times": self.step_times.tolist(),
+            "step_lengths": self.step_lengths.tolist(),
             "slopes": self.slopes.tolist(), "events": list(self.events),
         }
 
 
 def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
-                     controller: str | Stabilizer = "pole", gain: Sequence[float] | None = None,
+                     controller: str | Stabilizer | None = None,
+                     gain: Sequence[float] | None = None,
                      perturbation: Sequence[float] | None = None, x0: Sequence[float] | None = None,
                      torque_limit: float | None = None,
                      noise: float = 0.0, seed: int = 0, push: Push | None = None,
@@ -140,11 +145,11 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
     slope : float
         Slope of the gait being stabilized (and of the ground until a ``slope_change``), rad.
     n_steps : int
-    controller : {"pole", "lqr", "deadbeat", "none"} or Stabilizer
-        A name designs one with :func:`~bipedlab.passive.control.stabilizer.stabilize` (``design`` keywords:
-        ``poles``, ``Q``, ``R``); a :class:`Stabilizer` is used as it is.
+    controller : {"pole", "lqr", "deadbeat", "gain", "none"} or Stabilizer, optional
+        A name designs one with :func:`~bipedlab.passive.control.stabilizer.stabilize` (``design``
+        keywords: ``poles``, ``Q``, ``R``; default as there); a :class:`Stabilizer` is used as it is.
     gain : sequence of n_x floats, optional
-        Use this gain ``L`` (with a controller name other than ``"none"``).
+        The gain ``L`` of ``controller="gain"``.
     perturbation : sequence of n_x floats, optional
         Initial state ``x0 = x* + perturbation`` (rad, rad/s). A perturbation with
         ``d1 + d2 != 0`` starts the walker off the section (swing foot off the ground).
@@ -235,7 +240,7 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
             converged = True
             break
     X = np.array(states)
-    n_u = max(int(model.n_u), 1)  # a walk of 0 steps has no inputs, still n_u columns
+    n_u = int(model.n_u)
     U = np.array(inputs, dtype=float).reshape(len(inputs), n_u)
     C = np.array(commanded, dtype=float).reshape(len(commanded), n_u)
     return ClosedLoopWalk(
@@ -244,7 +249,8 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
         errors=np.linalg.norm(X - stab.x_star, axis=1),
         work=np.array([_actuator_work(model, X[i], s, U[i]) for i, s in enumerate(steps)]),
         impact_loss=np.array([s.energy_loss for s in steps]),
-        step_times=np.array([s.time for s in steps]), fall=fall, slopes=np.array(slopes),
+        step_times=np.array([s.time for s in steps]),
+        step_lengths=np.array([s.step_length for s in steps]), fall=fall, slopes=np.array(slopes),
         torque_limit=torque_limit, stopped_converged=converged, events=tuple(events))
 
 

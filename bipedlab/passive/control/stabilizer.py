@@ -39,7 +39,8 @@ PAPER_POLES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
 #: the gain printed in the paper for the long gait at slope 0.05 (N m/rad, N m s/rad)
 PAPER_GAIN = (-45.03174, 5.17955, 35.86010, -6.32360, 0.67410, 6.00108)
 #: controller names accepted by :func:`stabilize` (and the CLI), and the method each one records
-CONTROLLERS = {"none": "none", "pole": "pole_placement", "lqr": "lqr", "deadbeat": "deadbeat"}
+CONTROLLERS = {"none": "none", "pole": "pole_placement", "lqr": "lqr", "deadbeat": "deadbeat",
+               "gain": "gain"}
 #: residual the gait is polished to before linearizing (the closed loop converges to within ~2x this)
 POLISH_TOL = 1e-13
 
@@ -209,26 +210,36 @@ def closed_loop_eigenvalues(A: np.ndarray, B: np.ndarray, L: np.ndarray) -> np.n
 
 # -- a stabilizer at a gait ------------------------------------------------------------------------
 
-def stabilize(model: WalkerModel, slope: float, controller: str = "pole", *,
-              poles: Sequence[complex] = PAPER_POLES, Q: np.ndarray | None = None,
-              R: np.ndarray | float = 1.0, gain: Sequence[float] | None = None,
+def stabilize(model: WalkerModel, slope: float, controller: str | None = None, *,
+              poles: Sequence[complex] | None = None, Q: np.ndarray | None = None,
+              R: np.ndarray | float | None = None, gain: Sequence[float] | None = None,
               gait: str | Gait = "long", backend: str | None = None) -> Stabilizer:
     """Find the gait on ``slope``, linearize the actuated step map there and design a gain.
 
     Parameters
     ----------
-    controller : {"pole", "lqr", "deadbeat", "none"}
-        Pole placement at ``poles``, LQR with ``Q`` (default identity) and ``R``, deadbeat, or no
-        feedback (``L = 0``, the passive walker).
+    controller : {"pole", "lqr", "deadbeat", "gain", "none"}, optional
+        Pole placement at ``poles`` (default the paper's), LQR with ``Q`` (default identity) and
+        ``R`` (default 1), deadbeat, the given ``gain``, or no feedback (``L = 0``, the passive
+        walker). Default: ``"gain"`` when ``gain`` is given, else ``"pole"``. Each design takes only
+        its own keywords.
     gain : sequence of n_x floats, optional
-        Use this ``L`` instead of designing one (``method = "gain"``; not with ``"none"``).
+        The gain ``L`` of ``controller="gain"`` (``method = "gain"``).
     gait : {"long", "short"} or Gait
         The gait family, or a gait already found (its state is polished to a residual of 1e-13).
     """
+    if controller is None:
+        controller = "gain" if gain is not None else "pole"
     if controller not in CONTROLLERS:
         raise ParameterError("controller", controller, f"one of {', '.join(CONTROLLERS)}")
-    if gain is not None and controller == "none":
-        raise ParameterError("gain", gain, "no gain with controller 'none' (the passive walker)")
+    for key, value, owner in (("gain", gain, "gain"), ("poles", poles, "pole"), ("Q", Q, "lqr"),
+                              ("R", R, "lqr")):
+        if value is not None and controller != owner:
+            raise ParameterError(key, value, f"no {key} unless controller is {owner!r} (it is {controller!r})")
+    if controller == "gain" and gain is None:
+        raise ParameterError("gain", None, "a gain L of n_x numbers with controller 'gain'")
+    poles = PAPER_POLES if poles is None else poles
+    R = 1.0 if R is None else R
     if model.n_u == 0 and controller != "none":
         raise ParameterError("model", model.name, "a walker with an input (the torso walker) for "
                              f"controller {controller!r}")

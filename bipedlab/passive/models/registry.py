@@ -50,7 +50,7 @@ def get_model(name: str, **params: float) -> WalkerModel:
     try:
         cls = MODELS[str(name).strip().lower()]
     except KeyError:
-        raise ParameterError("--model", name, f"one of {', '.join(MODELS)}") from None
+        raise ParameterError("model", name, f"one of {', '.join(MODELS)}") from None
     known = {f.name for f in fields(cls.Params)}
     for key in params:
         if key not in known:
