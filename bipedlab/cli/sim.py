@@ -44,13 +44,13 @@ def walk_cmd(
     description gait is faster than its servos can swing a leg).
     """
     from bipedlab.lipm.preview import plan_with
-    from bipedlab.sim import Push, simulate_walk
+    from bipedlab.sim import TorsoPush, simulate_walk
     from bipedlab.sim.render import check_video_path
     from bipedlab.sim.tuning import sim_robot
 
     params = _gait_options(step_length, step_width, single_support, double_support, com_height,
                            step_height, distance, turn)
-    disturbance = Push.parse(push) if push is not None else None
+    disturbance = TorsoPush.parse(push) if push is not None else None
     if video is not None:
         check_video_path(video)
     bot = sim_robot(robot, feedback)
@@ -89,10 +89,10 @@ def walk_cmd(
 def _load_sim_model(bot, model: Path | None):
     """The MuJoCo model; a ``--model`` file that is missing or does not load names ``--model``."""
     from bipedlab.errors import ModelNotFoundError
-    from bipedlab.sim import load_model
+    from bipedlab.sim import load_sim_model
 
     try:
-        return load_model(bot, model)
+        return load_sim_model(bot, model)
     except ModelNotFoundError as exc:
         if model is None:
             raise

@@ -20,11 +20,11 @@ from bipedlab.lipm.pattern import WalkPattern, generate_pattern, plan_walk
 from bipedlab.lipm.pendulum import (GRAVITY, Primitive, capture_point, lipm_state, orbital_energy,
                                     periodic_state, time_constant, transition_matrix,
                                     walking_primitive)
-from bipedlab.lipm.robots import ROBOT_NAMES, Gait, Robot, StepLimits, get_robot
+from bipedlab.lipm.robots import ROBOT_NAMES, GaitDefaults, Robot, StepLimits, get_robot
 
 __all__ = [
     "GRAVITY", "LEFT", "RIGHT", "ROBOT_NAMES",
-    "FootstepPlan", "Gait", "PathLeg", "Primitive", "Robot", "SagittalIK", "StepLimits",
+    "FootstepPlan", "GaitDefaults", "PathLeg", "Primitive", "Robot", "SagittalIK", "StepLimits",
     "SupportPhases", "TransitionSizing", "WalkPattern",
     "arc_plan", "capture_point", "generate_pattern", "get_robot", "goal_plan", "leg_fk",
     "leg_points", "lipm_state", "orbital_energy", "pelvis_position", "periodic_state",

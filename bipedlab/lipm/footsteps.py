@@ -37,7 +37,7 @@ import numpy as np
 from bipedlab.errors import ParameterError, PlanError, check_range
 from bipedlab.lipm.kinematics import LEFT, RIGHT
 from bipedlab.lipm.pendulum import (lipm_state, periodic_state, solve_chain, time_constant)
-from bipedlab.lipm.robots import Gait, Robot
+from bipedlab.lipm.robots import GaitDefaults, Robot
 
 _CSV_MAGIC = "# bipedlab FootstepPlan v1"
 
@@ -290,7 +290,7 @@ class SupportPhases:
         return float(self.start[-1] + self.duration[-1])
 
 
-def support_phases(plan: FootstepPlan, gait: Gait) -> SupportPhases:
+def support_phases(plan: FootstepPlan, gait: GaitDefaults) -> SupportPhases:
     """The phases of walking ``plan`` with ``gait``'s timing.
 
     Start shift (T_start, ZMP from a solved point to the first stance ankle); for each swing k a
@@ -351,7 +351,7 @@ class TransitionSizing:
 _SIZING_STRIDES = 30  # steady strides in the sizing walk: 0.14^30 of the far end's influence remains
 
 
-def transition_sizing(gait: Gait) -> TransitionSizing:
+def transition_sizing(gait: GaitDefaults) -> TransitionSizing:
     """Size the start and stop so the walk is exactly on the steady primitive in between.
 
     Per axis the LIPM is linear, so each condition is an affine equation in one unknown, solved from
@@ -369,7 +369,7 @@ def transition_sizing(gait: Gait) -> TransitionSizing:
 
 @functools.lru_cache(maxsize=64)
 def _sizing(ts, td, t_start, t_stop, t_settle, z) -> TransitionSizing:
-    gait = Gait(1.0, 1.0, ts, td, z, 0.0, t_start, t_stop, t_settle, 100.0)
+    gait = GaitDefaults(1.0, 1.0, ts, td, z, 0.0, t_start, t_stop, t_settle, 100.0)
     tc = time_constant(z)
     x_orb, v_orb = periodic_state(np.array([1.0, 1.0]), np.array([1.0, -1.0]), ts, td, tc)
     x_end, v_end = lipm_state(ts, x_orb, v_orb, tc)
@@ -511,7 +511,7 @@ def free_turn(robot: Robot, width: float) -> float:
     return 0.95 * lo
 
 
-def plan_path(robot: Robot, gait: Gait, legs: list[PathLeg], start=(0.0, 0.0, 0.0)) -> FootstepPlan:
+def plan_path(robot: Robot, gait: GaitDefaults, legs: list[PathLeg], start=(0.0, 0.0, 0.0)) -> FootstepPlan:
     """Footsteps along a path made of legs, from standing at ``start`` to standing at its end.
 
     Each leg of positive length is walked as one run: small first step, steady steps, capture step
@@ -521,7 +521,7 @@ def plan_path(robot: Robot, gait: Gait, legs: list[PathLeg], start=(0.0, 0.0, 0.
     Parameters
     ----------
     robot : Robot
-    gait : Gait
+    gait : GaitDefaults
         Step length, width and timing (timing sizes the first and last steps).
     legs : list[PathLeg]
     start : tuple
@@ -578,13 +578,13 @@ def _pose(name: str, pose, n: int = 3) -> np.ndarray:
     return arr
 
 
-def straight_plan(robot: Robot, gait: Gait, distance: float, start=(0.0, 0.0, 0.0)) -> FootstepPlan:
+def straight_plan(robot: Robot, gait: GaitDefaults, distance: float, start=(0.0, 0.0, 0.0)) -> FootstepPlan:
     """Walk ``distance`` m straight ahead from standing to standing."""
     distance = check_range("distance", distance, 0.0, 1000.0, low_open=True, unit="m")
     return plan_path(robot, gait, [PathLeg(distance)], _pose("start", start))
 
 
-def arc_plan(robot: Robot, gait: Gait, distance: float, turn: float,
+def arc_plan(robot: Robot, gait: GaitDefaults, distance: float, turn: float,
              start=(0.0, 0.0, 0.0)) -> FootstepPlan:
     """Walk ``distance`` m of path while turning by ``turn`` rad in total (0 m: turn in place)."""
     distance = check_range("distance", distance, 0.0, 1000.0, unit="m")
@@ -592,7 +592,7 @@ def arc_plan(robot: Robot, gait: Gait, distance: float, turn: float,
     return plan_path(robot, gait, [PathLeg(distance, turn)], _pose("start", start))
 
 
-def goal_plan(robot: Robot, gait: Gait, goal, start=(0.0, 0.0, 0.0)) -> FootstepPlan:
+def goal_plan(robot: Robot, gait: GaitDefaults, goal, start=(0.0, 0.0, 0.0)) -> FootstepPlan:
     """Walk to a goal pose: turn toward it, walk straight, turn to its heading (each part as needed).
 
     Parameters
@@ -604,7 +604,7 @@ def goal_plan(robot: Robot, gait: Gait, goal, start=(0.0, 0.0, 0.0)) -> Footstep
                          start=start)
 
 
-def waypoint_plan(robot: Robot, gait: Gait, waypoints, final_yaw: float | None = None,
+def waypoint_plan(robot: Robot, gait: GaitDefaults, waypoints, final_yaw: float | None = None,
                   start=(0.0, 0.0, 0.0)) -> FootstepPlan:
     """Walk through (x, y) waypoints, turning in place at each, then turn to ``final_yaw`` (rad)."""
     start = _pose("start", start)

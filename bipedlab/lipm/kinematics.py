@@ -18,6 +18,13 @@ R_thigh = R_foot Rx(-q6) Ry(-q4 - q5) gives the three hip angles. When the yaw a
 0.1 mm offset) H depends on q1: the closed form is repeated with the last q1 until it no longer
 changes (a contraction by |d_xy| / leg ~ 5e-4, so 4 passes reach machine precision).
 
+A leg whose layout does not fit (the Booster T1: hips pitch-roll-yaw with offsets between the axes,
+ankle axes 12 mm apart) is solved by Newton's method on the exact chain read from its model
+(:mod:`bipedlab.lipm.leg_ik`), seeded with this closed form applied to the nearest canonical leg
+(same thigh, shank, hip centre, joints matched by role): the seed is within a few hundredths of a
+radian, and Newton then converges quadratically to 1e-11 m. Forward kinematics always uses the exact
+chain (:attr:`Robot.chains`).
+
 Angles returned to and taken from callers are in the robot's own joint convention
 (q = sign * q_canonical, :attr:`Robot.joint_signs`). The branch solved for: knee flexed (q4 >= 0),
 hip above the ankle in the sole frame, |hip roll| < pi/2.
@@ -30,12 +37,16 @@ from typing import NamedTuple
 import numpy as np
 
 from bipedlab.errors import ParameterError, UnreachableError
-from bipedlab.lipm.robots import Robot
+from bipedlab.lipm.leg_ik import chain_transforms, solve_chain_ik
+from bipedlab.lipm.robots import LEG_JOINTS, Robot
 
 LEFT, RIGHT = 1, -1
 """Side codes: +1 the left leg, -1 the right leg."""
 
 _REACH_TOL = 1e-12
+
+UNREACHED_TOL = 1e-10
+"""Sole pose error (m, rad) above which the general IK reports a target out of reach."""
 
 
 def rot_x(a) -> np.ndarray:
@@ -208,8 +219,46 @@ def solve_leg_ik(robot: Robot, side: int, foot_position, foot_rotation=None, *, 
             np.broadcast_to(np.asarray(foot_yaw, dtype=float), (n,)))
         cf, sf, zero = np.cos(yaw), np.sin(yaw), np.zeros(n)
         r = [[cf, -sf, zero], [sf, cf, zero], [zero, zero, np.ones(n)]]
+    q_can, dist, rz = _closed_form(robot, side, pos, r, yaw)
+    l1, l2 = robot.thigh, robot.shank
+    if robot.closed_form:
+        bad = _out_of_reach(dist, rz, l1, l2)
+        if np.any(bad):
+            i, step, time = _first_bad(bad, steps, times)
+            raise UnreachableError(
+                f"{'left' if side == LEFT else 'right'} foot out of reach: hip-to-ankle distance "
+                f"{dist[i]:.4f} m, the leg reaches [{abs(l1 - l2):.4f}, {l1 + l2:.4f}] m", step, time)
+        q = q_can * _signs(robot, side)
+    else:
+        rot = np.stack([np.stack(r[0], -1), np.stack(r[1], -1), np.stack(r[2], -1)], -2)
+        q = _general(robot, side, pos, rot, q_can, dist, steps, times)
+    if check_limits:
+        _check_limits(robot, side, q, steps, times)
+    return q[0] if single else q
+
+
+def _general(robot: Robot, side: int, pos, rot, q_can, dist, steps, times) -> np.ndarray:
+    """Newton on the exact chain from the closed form of the nearest canonical leg."""
+    order = [LEG_JOINTS.index(role) for role in robot.roles]
+    seed = q_can[:, order] * _signs(robot, side)
+    chain = robot.chains[0 if side == LEFT else 1]
+    q, residual = solve_chain_ik(chain, pos, rot, seed)
+    bad = residual > UNREACHED_TOL
+    if np.any(bad):
+        i, step, time = _first_bad(bad, steps, times)
+        raise UnreachableError(
+            f"{'left' if side == LEFT else 'right'} foot out of reach: the sole misses its target by "
+            f"{residual[i]:.2e} m (hip-to-ankle distance ~{dist[i]:.4f} m, the leg reaches "
+            f"~{robot.leg_length:.4f} m)", step, time)
+    return q
+
+
+def _closed_form(robot: Robot, side: int, pos, r, yaw):
+    """Canonical angles (n, 6) in :data:`LEG_JOINTS` order of the closed-form leg of ``robot``'s
+    scalar lengths, with the hip-to-ankle distance and its height in the sole frame (n,)."""
     origin, offset = _leg_vectors(robot, side)
     l1, l2, h = robot.thigh, robot.shank, robot.ankle_height
+    n = len(pos)
     ankle = [pos[:, 0] + r[0][2] * h, pos[:, 1] + r[1][2] * h, pos[:, 2] + r[2][2] * h]
     fixed_hip = abs(offset[0]) + abs(offset[1]) == 0.0
     c, s = 1.0, 0.0  # yaw of the hip offset: irrelevant when it lies on the yaw axis
@@ -246,16 +295,7 @@ def solve_leg_ik(robot: Robot, side: int, foot_position, foot_rotation=None, *, 
         if change < 1e-15:
             break
     dist = np.sqrt(rx * rx + ry * ry + rz * rz)
-    bad = _out_of_reach(dist, rz, l1, l2)
-    if np.any(bad):
-        i, step, time = _first_bad(bad, steps, times)
-        raise UnreachableError(
-            f"{'left' if side == LEFT else 'right'} foot out of reach: hip-to-ankle distance "
-            f"{dist[i]:.4f} m, the leg reaches [{abs(l1 - l2):.4f}, {l1 + l2:.4f}] m", step, time)
-    q = np.stack([q1, q2, q3, q4, q5, q6], -1) * _signs(robot, side)
-    if check_limits:
-        _check_limits(robot, side, q, steps, times)
-    return q[0] if single else q
+    return np.stack([q1, q2, q3, q4, q5, q6], -1), dist, rz
 
 
 def _check_limits(robot: Robot, side: int, q: np.ndarray, steps, times) -> None:
@@ -304,6 +344,8 @@ def leg_fk(robot: Robot, side: int, q) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _forward(robot: Robot, side: int, q) -> tuple[np.ndarray, np.ndarray]:
+    if not robot.closed_form:
+        return _forward_chain(robot, side, q)
     q = np.asarray(q, dtype=float).reshape(-1, 6) * _signs(robot, side)
     origin, offset = _leg_vectors(robot, side)
     q1, q2, q3, q4, q5, q6 = q.T
@@ -317,6 +359,24 @@ def _forward(robot: Robot, side: int, q) -> tuple[np.ndarray, np.ndarray]:
     sole = ankle - r_foot[:, :, 2] * robot.ankle_height
     base = np.broadcast_to(origin, hip.shape)
     return np.stack([base, hip, knee, ankle, sole], axis=1), r_foot
+
+
+def _forward_chain(robot: Robot, side: int, q) -> tuple[np.ndarray, np.ndarray]:
+    """Points (first joint, hip centre, knee, ankle centre, sole) and sole rotation of the exact
+    chain; each point moves with the link it belongs to."""
+    chain = robot.chains[0 if side == LEFT else 1]
+    rots, trans = chain_transforms(chain, q)
+    mirror = np.array([1.0, float(side), 1.0])
+    origin = np.asarray(robot.hip_yaw_origin) * mirror
+    hip = origin + np.asarray(robot.hip_offset) * mirror
+    anchors = chain.anchor_array
+    knee = anchors[robot.role_index("knee")]
+    ankle = hip.copy()
+    ankle[2] = chain.sole[2] + robot.ankle_height
+    ankle[:2] = chain.sole[:2]
+    points = [(origin, 0), (hip, 3), (knee, 4), (ankle, 6), (np.asarray(chain.sole), 6)]
+    pts = np.stack([np.einsum("nij,j->ni", rots[:, k], p) + trans[:, k] for p, k in points], 1)
+    return pts, rots[:, 6]
 
 
 def pelvis_position(robot: Robot, com, pelvis_yaw) -> np.ndarray:

@@ -8,14 +8,14 @@ follows eqs. 11-12; steps are joined without any jump in position or velocity. S
 are exactly the paper's primitive (eq. 13), because the footstep plan sizes the start and the stop for
 that (:mod:`bipedlab.lipm.footsteps`). What the paper leaves open, and what we chose:
 
-* start from standing: a double-support *start shift* (``Gait.start_shift``) in which the ZMP moves
+* start from standing: a double-support *start shift* (``GaitDefaults.start_shift``) in which the ZMP moves
   linearly from a point between the feet onto the first stance ankle; that point is solved so that the
   CoM, at rest between the feet at t = 0, arrives on the trajectory that stays bounded over the whole
   walk (its DCM is integrated backward from the end, :func:`bipedlab.lipm.pendulum.solve_chain`);
-* double support between steps (``Gait.double_support``, 0 for the paper's instantaneous exchange):
+* double support between steps (``GaitDefaults.double_support``, 0 for the paper's instantaneous exchange):
   the ZMP moves linearly from ankle to ankle, for which the closed form still holds;
 * stop: after the capture step and the closing step the ZMP returns linearly to between the feet
-  (``Gait.stop_shift``) and stays there while the CoM settles (``Gait.settle``);
+  (``GaitDefaults.stop_shift``) and stays there while the CoM settles (``GaitDefaults.settle``);
 * the swing foot moves from its previous footprint to its next one during single support, with a
   minimum-jerk profile horizontally and in yaw and a lift h 64 s^3 (1 - s)^3 (s = phase fraction):
   zero velocity and acceleration at lift-off and touch-down, height h at mid-swing;
@@ -35,7 +35,7 @@ from bipedlab.lipm.footsteps import (DOUBLE, FootstepPlan, SupportPhases, arc_pl
                                      sole_rectangles, support_phases, transition_sizing, wrap_angle)
 from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
 from bipedlab.lipm.pendulum import GRAVITY, sample_phases, solve_chain, time_constant
-from bipedlab.lipm.robots import Gait, Robot, get_robot
+from bipedlab.lipm.robots import GaitDefaults, Robot, get_robot
 
 DEFAULT_DISTANCE = 2.8
 """Path length of :func:`plan_walk` when neither ``distance`` nor ``goal`` is given, m (paper's demo)."""
@@ -332,7 +332,7 @@ def _inside_convex_hull(point: np.ndarray, pts: np.ndarray) -> bool:
     return bool(np.all(cross / np.linalg.norm(edges, axis=1) >= -1e-3))
 
 
-def generate_pattern(robot: Robot, gait: Gait, plan: FootstepPlan) -> WalkPattern:
+def generate_pattern(robot: Robot, gait: GaitDefaults, plan: FootstepPlan) -> WalkPattern:
     """Sample the walk of ``plan`` with ``gait`` on ``robot`` (see the module docstring).
 
     Feasibility is checked at the phase boundaries before sampling: the solved start ZMP must lie
@@ -379,7 +379,7 @@ def _sample(robot, gait, plan, ph, sol, tc, t) -> WalkPattern:
                        com_height=gait.com_height)
 
 
-def _step_ratio(gait: Gait) -> float:
+def _step_ratio(gait: GaitDefaults) -> float:
     """Longest planned step per unit steady step (the capture step, or the second step)."""
     sz = transition_sizing(gait)
     return max(1.0, sz.last_step, sz.second_step_per_length + 0.25 * sz.second_step_per_first)
@@ -467,7 +467,7 @@ def plan_walk(robot: Robot | str, *, step_length: float | None = None,
         raise
 
 
-def _longest_reachable_step(robot: Robot, gait: Gait, make_plan) -> float | None:
+def _longest_reachable_step(robot: Robot, gait: GaitDefaults, make_plan) -> float | None:
     """Largest steady step length (m) whose walk the legs reach, by bisection; None if none does."""
 
     def reachable(step: float) -> bool:

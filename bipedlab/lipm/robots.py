@@ -1,49 +1,63 @@
 """Robot descriptions for the LIPM pattern generator: leg geometry, joints, limits, default gait.
 
-A :class:`Robot` is data only. Two are built in (:func:`get_robot`):
+A :class:`Robot` is data only. A robot is *read*, not typed: :meth:`Robot.from_mjcf` reads any biped
+from its MuJoCo model file (MJCF, or URDF through MuJoCo's loader; see
+:mod:`bipedlab.lipm.robot_model` for what is detected), and the built-in names (:func:`get_robot`) are
+files too, except the paper's robot:
 
 ``af10``
-    The paper's kid-size 21-DOF AF10. The paper gives no dimensions beyond L1 = L2 (thigh = shank) and
-    an ankle height L3, so we chose: thigh = shank = 0.15 m, ankle height 0.035 m, hip joints 0.03 m
-    below the pelvis origin and 0.05 m apart (= the paper's step width 2x, so the feet walk under the
-    hips), the CoM at the pelvis origin, 0.03 m above the hip joints (the paper: ~80 % of the mass is
-    in the upper body), soles 0.12 x 0.06 m centred 0.01 m outboard of the ankles (so that feet 0.05 m
-    apart leave a 0.01 m gap). The straight-leg CoM height is 0.365 m, and the paper's demo
-    (z_c = 0.3 m, step 0.2 m, width 0.05 m, T_s = 0.34 s) is reachable with bent knees: the
-    hip-to-ankle distance is 0.235 m standing (78 % of the 0.30 m leg, knees at 77 deg) and at most
-    0.280 m (93 %, the swing leg just before the final, longer capture step lands).
+    The paper's kid-size 21-DOF AF10, generated. The paper gives no dimensions beyond L1 = L2 (thigh =
+    shank) and an ankle height L3, so we chose: thigh = shank = 0.15 m, ankle height 0.035 m, hip
+    joints 0.03 m below the pelvis origin and 0.05 m apart (= the paper's step width 2x, so the feet
+    walk under the hips), the CoM at the pelvis origin, 0.03 m above the hip joints (the paper: ~80 %
+    of the mass is in the upper body), soles 0.12 x 0.06 m centred 0.01 m outboard of the ankles (so
+    that feet 0.05 m apart leave a 0.01 m gap). The straight-leg CoM height is 0.365 m, and the
+    paper's demo (z_c = 0.3 m, step 0.2 m, width 0.05 m, T_s = 0.34 s) is reachable with bent knees.
     Joint axes are the canonical ones (yaw +z, roll +x, pitch +y for both legs).
 
 ``op3``
-    The ROBOTIS OP3 of ``shared/models/robotis_op3/op3.xml`` with its real offsets: hip yaw axes at
-    y = +/-0.035 m in ``body_link``, the hip roll/pitch axes crossing 0.0285 m below (and 0.1 mm ahead
-    of) the yaw axis, thigh 0.11015 m, shank 0.110 m, ankle axes crossing 0.0305 m above the sole, sole
-    0.127 x 0.078 m centred 12.5 mm outboard of the ankle. Joint names, order and signs are the
-    MJCF's (e.g. ``l_hip_yaw`` turns about -z, ``r_knee`` about -y), so the IK angles drive that model
-    directly. Its straight-leg CoM height is ~0.28 m, so the paper's z_c = 0.3 m does not fit: the
-    defaults are z_c = 0.235 m (hip-to-ankle 78 % of the leg standing, at most 84 % walking), width
-    0.07 m (= hip width; the soles then leave a 0.017 m gap), step 0.09 m, T_s = 0.25 s plus 0.05 s of
-    double support: 0.30 m/s in steady walking, 0.25 m/s averaged over a 2.8 m walk from standing to
-    standing (11.05 s). ``com_offset`` is the MJCF's whole-body CoM in ``body_link`` at that stance.
+    The ROBOTIS OP3 (``shared/models/robotis_op3/scene.xml``, ``$BIPEDLAB_OP3_XML`` or
+    mujoco-menagerie), read from its MJCF: hip yaw axes at y = +/-0.035 m in ``body_link``, the hip
+    roll/pitch axes crossing 0.0285 m below (and 0.1 mm ahead of) the yaw axis, thigh 0.11015 m,
+    shank 0.110 m, ankle axes crossing 0.0305 m above the sole, sole 0.127 x 0.078 m centred 12.5 mm
+    outboard of the ankle; joint names and signs are the MJCF's. Its layout fits the closed-form IK.
 
-Frames: the pelvis frame has x forward, y left, z up; the legs are straight and every joint is at zero
-when the pelvis frame is level above level feet.
+``t1``
+    The Booster T1 (``shared/models/booster_t1/scene.xml``, ``$BIPEDLAB_T1_XML`` or
+    mujoco-menagerie): hips pitch-roll-yaw with offsets between the axes, so its IK is the general
+    Newton solver (:mod:`bipedlab.lipm.leg_ik`).
+
+Gait defaults of a robot read from a file are derived from the model (:func:`derive_gait`); the rules
+are calibrated so that the OP3 gets the gait it was validated with in MuJoCo.
+
+Frames: the pelvis frame has x forward, y left, z up; every joint is at zero when the legs hang
+straight below the level pelvis (the model's zero pose).
 """
 
 from __future__ import annotations
 
+import functools
+import math
+import os
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
-from bipedlab.errors import ParameterError, check_range
+from bipedlab.errors import ModelNotFoundError, ParameterError, check_range
+from bipedlab.lipm.leg_ik import LegChain, chain_fk, solve_chain_ik
+from bipedlab.lipm.pendulum import GRAVITY
 
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-"""The six leg joints in chain order, from the pelvis to the foot."""
+"""The six leg joints in the closed-form IK's chain order, from the pelvis to the foot."""
 
 CANONICAL_AXES = ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
                   (0.0, 1.0, 0.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0))
-"""Axis of each leg joint in the straight-leg pelvis frame for the *canonical* angle convention."""
+"""Axis of each leg joint of :data:`LEG_JOINTS` in the straight-leg pelvis frame for the *canonical*
+angle convention."""
+
+_ROLE_AXIS = dict(zip(LEG_JOINTS, CANONICAL_AXES))
+_AXIS_TOL = 1e-6  # |cos| of a joint axis with its canonical direction must be within this of 1
 
 
 @dataclass(frozen=True)
@@ -72,7 +86,7 @@ class StepLimits:
 
 
 @dataclass(frozen=True)
-class Gait:
+class GaitDefaults:
     """Gait parameters of a walk (a robot's defaults live in :attr:`Robot.gait`).
 
     Attributes
@@ -110,9 +124,41 @@ class Gait:
     settle: float
     rate: float
 
-    def with_(self, **changes) -> Gait:
+    def with_(self, **changes) -> GaitDefaults:
         """A copy with the given fields changed; ``None`` values keep the current value."""
         return replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+
+def joint_roles(axes) -> tuple[str, ...]:
+    """The role (:data:`LEG_JOINTS`) of each of a leg's six joints, pelvis to foot.
+
+    The first three are the hip (their axes tell yaw, roll and pitch apart), the fourth the knee
+    (a pitch axis), the last two the ankle (pitch and roll in either order).
+
+    Raises
+    ------
+    ParameterError
+        When an axis is not along x, y or z of the pelvis frame, or the axes do not make a hip,
+        a knee and an ankle.
+    """
+    roles = []
+    for i, axis in enumerate(axes):
+        a = np.asarray(axis, dtype=float)
+        k = int(np.argmax(np.abs(a)))
+        if abs(abs(a[k]) - 1.0) > _AXIS_TOL:
+            raise ParameterError(f"joint_axes[{i}]", tuple(a.round(4)),
+                                 "an axis along x, y or z of the pelvis frame at the zero pose")
+        direction = "xyz"[k]
+        if i < 3:
+            roles.append({"z": "hip_yaw", "x": "hip_roll", "y": "hip_pitch"}[direction])
+        elif i == 3:
+            roles.append("knee" if direction == "y" else "?")
+        else:
+            roles.append({"y": "ankle_pitch", "x": "ankle_roll"}.get(direction, "?"))
+    if sorted(roles) != sorted(LEG_JOINTS):
+        raise ParameterError("joint_axes", roles, "a hip (yaw, roll, pitch in any order), a knee "
+                             "(pitch) and an ankle (pitch and roll)")
+    return tuple(roles)
 
 
 @dataclass(frozen=True)
@@ -120,22 +166,24 @@ class Robot:
     """A biped's legs as the pattern generator and IK need them.
 
     Lengths in m, angles in rad; vectors are given for the **left** leg in the pelvis frame (x forward,
-    y left, z up) and mirrored in y for the right leg.
+    y left, z up) and mirrored in y for the right leg. The exact geometry of a robot read from a file
+    is :attr:`legs` (both legs' joint axes and anchors); the scalar lengths are then those of the
+    nearest closed-form leg (exact when :attr:`closed_form`).
 
     Attributes
     ----------
     name : str
-        Identifier (``af10``, ``op3``).
+        Identifier (``af10``, ``op3``, ``t1``, a file's stem).
     thigh : float
-        Hip pitch axis to knee axis, m (the paper's L1).
+        Hip centre to knee axis, m (the paper's L1).
     shank : float
-        Knee axis to ankle axes, m (the paper's L2).
+        Knee axis to ankle centre, m (the paper's L2).
     ankle_height : float
-        Ankle pitch/roll axes intersection to the sole, m (the paper's L3).
+        Ankle centre (where the pitch and roll axes cross, or come closest) to the sole, m (L3).
     hip_yaw_origin : tuple[float, float, float]
-        A point of the left hip yaw axis in the pelvis frame, m.
+        A point of the left leg's first hip axis (the yaw axis for a closed-form leg), m.
     hip_offset : tuple[float, float, float]
-        From that point to the hip roll/pitch axes intersection, in the hip-yaw frame, m.
+        From that point to the hip centre (where the hip axes cross), m.
     com_offset : tuple[float, float, float]
         The whole-body CoM in the pelvis frame, m (taken constant: the LIPM's point mass).
     foot_length, foot_width : float
@@ -143,18 +191,28 @@ class Robot:
     sole_center : tuple[float, float]
         Centre of the left sole relative to the ankle's ground projection, foot frame, m.
     joint_names : tuple[str, ...]
-        The 12 leg joints: left leg then right leg, each in :data:`LEG_JOINTS` order.
+        The 12 leg joints: left leg then right leg, each pelvis to foot.
     joint_axes : tuple[tuple[float, float, float], ...]
         Axis of each joint in the straight-leg pelvis frame: joint angle q turns by q about it (the
-        model's own convention, e.g. the OP3 MJCF's ``axis``).
+        model's own convention).
     joint_lower, joint_upper : tuple[float, ...]
         Joint limits in that convention, rad.
     limits : StepLimits
         Per-step limits.
-    gait : Gait
+    gait : GaitDefaults
         Default gait parameters.
     mass : float
         Total mass, kg (informative: the LIPM does not need it).
+    legs : tuple[LegChain, LegChain] or None
+        Exact leg geometry (from a model file); ``None``: the closed-form leg of the scalar lengths.
+    source : str
+        The model file read, or ``"generated"``.
+    base_body : str
+        The model's floating-base (pelvis/trunk) body.
+    servos : tuple
+        The 12 leg actuators (:class:`bipedlab.lipm.robot_model.Servo`) of a model file.
+    standing_com_height : float or None
+        CoM height above the soles in the model's standing pose (keyframe ``home`` or zero pose), m.
     """
 
     name: str
@@ -172,26 +230,77 @@ class Robot:
     joint_lower: tuple[float, ...]
     joint_upper: tuple[float, ...]
     limits: StepLimits
-    gait: Gait
+    gait: GaitDefaults
     mass: float = 0.0
+    legs: tuple[LegChain, LegChain] | None = None
+    source: str = "generated"
+    base_body: str = ""
+    servos: tuple = ()
+    standing_com_height: float | None = None
     _signs: np.ndarray = field(init=False, repr=False, compare=False)
+    _roles: tuple[str, ...] = field(init=False, repr=False, compare=False)
+    _chains: tuple[LegChain, LegChain] = field(init=False, repr=False, compare=False)
+    _closed_form: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if len(self.joint_names) != 12 or len(self.joint_axes) != 12:
             raise ParameterError("joint_names", self.joint_names, "12 names and 12 axes")
-        signs = []
-        for i, axis in enumerate(self.joint_axes):
-            canonical = np.array(CANONICAL_AXES[i % 6])
-            dot = float(np.dot(axis, canonical))
-            if abs(abs(dot) - 1.0) > 1e-9:
-                raise ParameterError(f"joint_axes[{i}]", axis, f"+/-{tuple(canonical)}")
-            signs.append(dot)
+        roles = joint_roles(self.joint_axes[:6])
+        if joint_roles(self.joint_axes[6:]) != roles:
+            raise ParameterError("joint_axes", self.joint_axes, "the same joint order in both legs")
+        signs = [float(np.sign(np.dot(a, _ROLE_AXIS[roles[i % 6]])))
+                 for i, a in enumerate(self.joint_axes)]
         object.__setattr__(self, "_signs", np.array(signs))
+        object.__setattr__(self, "_roles", roles)
+        canonical = self._canonical_chains()
+        chains = self.legs if self.legs is not None else canonical
+        object.__setattr__(self, "_chains", chains)
+        object.__setattr__(self, "_closed_form", roles == LEG_JOINTS and (
+            self.legs is None or _same_kinematics(chains, canonical)))
+
+    def _canonical_chains(self) -> tuple[LegChain, LegChain]:
+        """The closed-form leg of the scalar lengths as two chains (left, right)."""
+        out = []
+        for side, names, axes in ((1.0, self.joint_names[:6], self.joint_axes[:6]),
+                                  (-1.0, self.joint_names[6:], self.joint_axes[6:])):
+            m = np.array([1.0, side, 1.0])
+            origin = np.asarray(self.hip_yaw_origin) * m
+            hip = origin + np.asarray(self.hip_offset) * m
+            down = np.array([0.0, 0.0, -1.0])
+            knee = hip + self.thigh * down
+            ankle = knee + self.shank * down
+            anchors = [origin, hip, hip, knee, ankle, ankle]
+            sole = ankle + self.ankle_height * down
+            out.append(LegChain(tuple(names), tuple(tuple(map(float, a)) for a in anchors),
+                                tuple(tuple(map(float, a)) for a in axes),
+                                tuple(map(float, sole))))
+        return out[0], out[1]
 
     @property
     def joint_signs(self) -> np.ndarray:
-        """(12,) +1/-1: joint angle = sign * canonical angle (rotation about +z, +x, +y...)."""
+        """(12,) +1/-1: joint angle = sign * canonical angle of the joint's role (rotation about +z,
+        +x, +y...)."""
         return self._signs
+
+    @property
+    def roles(self) -> tuple[str, ...]:
+        """Role of each of a leg's six joints (:data:`LEG_JOINTS` names), pelvis to foot."""
+        return self._roles
+
+    def role_index(self, role: str) -> int:
+        """Index within a leg (0-5) of the joint with ``role`` (e.g. ``"ankle_pitch"``)."""
+        return self._roles.index(role)
+
+    @property
+    def chains(self) -> tuple[LegChain, LegChain]:
+        """The exact geometry of the left and right legs (:class:`LegChain`)."""
+        return self._chains
+
+    @property
+    def closed_form(self) -> bool:
+        """Whether the closed-form IK is exact for this robot (hip yaw-roll-pitch with the roll and
+        pitch axes crossing, a knee, ankle pitch-roll crossing, links along the leg)."""
+        return self._closed_form
 
     @property
     def leg_length(self) -> float:
@@ -200,13 +309,13 @@ class Robot:
 
     @property
     def hip_width(self) -> float:
-        """Distance between the hip yaw axes, m."""
+        """Distance between the hips' first axes, m."""
         return 2.0 * abs(self.hip_yaw_origin[1])
 
     @property
     def pelvis_to_sole(self) -> float:
-        """Pelvis origin height above the soles with straight legs, m."""
-        return -(self.hip_yaw_origin[2] + self.hip_offset[2]) + self.leg_length + self.ankle_height
+        """Pelvis origin height above the soles with straight legs (the zero pose), m."""
+        return -self._chains[0].sole[2]
 
     @property
     def straight_leg_com_height(self) -> float:
@@ -218,7 +327,7 @@ class Robot:
         """Lowest supported CoM height, m (hip-to-ankle distance 40 % of the leg: a deep crouch)."""
         return self.straight_leg_com_height - 0.6 * self.leg_length
 
-    def check_gait(self, gait: Gait) -> Gait:
+    def check_gait(self, gait: GaitDefaults) -> GaitDefaults:
         """Return ``gait`` or raise :class:`ParameterError` naming the first bad field and its range."""
         lim = self.limits
         check_range("step_length", gait.step_length, 0.0, lim.max_length, unit=f"m ({self.name})")
@@ -237,6 +346,73 @@ class Robot:
         check_range("rate", gait.rate, 10.0, 5000.0, unit="Hz")
         return gait
 
+    @classmethod
+    def from_mjcf(cls, path: str | os.PathLike | None = None, *, name: str | None = None,
+                  leg_joints: tuple[tuple[str, ...], tuple[str, ...]] | None = None,
+                  model=None, source: str | None = None) -> Robot:
+        """Read a biped from its MJCF or URDF file (MuJoCo's loader); see
+        :mod:`bipedlab.lipm.robot_model` for what is detected and :func:`derive_gait` for the gait.
+
+        Parameters
+        ----------
+        path : path-like, optional
+            The model file (a scene with a floor, for simulation).
+        name : str, optional
+            The robot's name (default: the model's ``model`` attribute or the file stem).
+        leg_joints : (tuple[str, ...], tuple[str, ...]), optional
+            Left and right leg joints, six each, pelvis to foot, when detection is ambiguous.
+        model : mujoco.MjModel, optional
+            A compiled model instead of ``path`` (``source`` says where it came from).
+
+        Raises
+        ------
+        ModelNotFoundError
+            The file does not load or has no two 6-joint legs.
+        OptionalDependencyError
+            MuJoCo is not installed.
+        """
+        from bipedlab.lipm.robot_model import read_model
+
+        desc = read_model(path, model=model, source=source, leg_joints=leg_joints)
+        if name is None:
+            name = Path(str(path)).stem if path is not None else "robot"
+        try:
+            return _from_description(desc, name)
+        except ParameterError as exc:  # a model whose legs bipedlab cannot describe
+            raise ModelNotFoundError(f"{desc.source}: {exc}") from None
+
+    def to_urdf(self, path: str | os.PathLike | None = None) -> str:
+        """A URDF of the trunk and legs (kinematics, limits, soles as boxes, the whole mass in the
+        trunk) for RViz, Pinocchio and placo; see :func:`bipedlab.lipm.urdf.robot_urdf`.
+
+        Parameters
+        ----------
+        path : path-like, optional
+            Also write it there.
+
+        Returns
+        -------
+        str
+            The URDF text.
+        """
+        from bipedlab.lipm.urdf import robot_urdf
+
+        text = robot_urdf(self)
+        if path is not None:
+            Path(path).write_text(text)
+        return text
+
+
+def _same_kinematics(a: tuple[LegChain, LegChain], b: tuple[LegChain, LegChain]) -> bool:
+    """Whether two leg pairs put their soles at the same poses (random angles, 1e-12 m)."""
+    q = np.random.default_rng(0).uniform(-0.8, 0.8, (16, 6))
+    for ca, cb in zip(a, b):
+        pa, ra = chain_fk(ca, q)
+        pb, rb = chain_fk(cb, q)
+        if not (np.allclose(pa, pb, atol=1e-12, rtol=0) and np.allclose(ra, rb, atol=1e-12, rtol=0)):
+            return False
+    return True
+
 
 def _limits_in_model_convention(signs, lower, upper) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Canonical joint limits -> limits of q = sign * q_canonical."""
@@ -247,8 +423,182 @@ def _limits_in_model_convention(signs, lower, upper) -> tuple[tuple[float, ...],
 
 # Canonical soft limits (hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll), rad. Canonical
 # pitch is about +y, so hip flexion and ankle dorsiflexion are negative and knee flexion is positive.
+# They bound joints that a model file leaves unlimited (the OP3's).
 _CANONICAL_LOWER = (-1.2, -0.6, -1.9, 0.0, -1.3, -0.6)
 _CANONICAL_UPPER = (1.2, 0.6, 1.0, 2.6, 1.3, 0.6)
+_CANONICAL_RANGE = dict(zip(LEG_JOINTS, zip(_CANONICAL_LOWER, _CANONICAL_UPPER)))
+
+
+# ---------------------------------------------------------------------------------------------
+# Gait defaults from a model.
+
+STANCE_EXTENSION = 0.78
+"""Hip-to-ankle distance standing, as a share of the leg length: knees bent enough that the walk's
+longest reach (the capture step) stays below ~90 % of the leg."""
+
+STEP_LENGTH_RATIO = 0.36
+"""Steady step length per unit leg length."""
+
+STEP_HEIGHT_RATIO = 0.14
+"""Swing-foot lift per unit leg length."""
+
+PENDULUM_FACTOR = 2.0
+"""Single support >= this many sqrt(leg / g): the leg's pendulum time."""
+
+SWING_MARGIN = 2.0
+"""Single support >= this many times the fastest swing the hip servo's torque allows."""
+
+
+def _round(value: float, step: float) -> float:
+    return round(round(value / step) * step, 6)
+
+
+def derive_gait(leg_length: float, hip_width: float, com_height: float, swing_time: float = 0.0
+                ) -> GaitDefaults:
+    """Default gait of a robot from its model, by these rules (lengths in m, times in s):
+
+    * ``com_height``: given (the CoM at :data:`STANCE_EXTENSION` of the leg, see
+      :meth:`Robot.from_mjcf`);
+    * ``step_length`` = :data:`STEP_LENGTH_RATIO` x leg, to 5 mm;
+    * ``step_width`` = the hip width (the feet walk under the hips), to 5 mm;
+    * ``single_support`` = max(:data:`PENDULUM_FACTOR` sqrt(leg / g), :data:`SWING_MARGIN` x
+      ``swing_time``), to 10 ms: no faster than the leg's pendulum, nor than its servos can swing it;
+    * ``double_support`` = single support / 6, to 10 ms;
+    * ``step_height`` = :data:`STEP_HEIGHT_RATIO` x leg, to 5 mm;
+    * 0.5 s start and stop shifts and settling, 100 Hz.
+
+    Parameters
+    ----------
+    leg_length : float
+        Thigh + shank, m.
+    hip_width : float
+        m.
+    com_height : float
+        z_c, m.
+    swing_time : float
+        Shortest time the hip servo can swing the leg through one step's angle (bang-bang at its
+        torque limit, see :func:`swing_time`), s.
+    """
+    single = max(PENDULUM_FACTOR * math.sqrt(leg_length / GRAVITY), SWING_MARGIN * swing_time)
+    single = _round(single, 0.01)
+    return GaitDefaults(step_length=_round(STEP_LENGTH_RATIO * leg_length, 0.005),
+                        step_width=_round(hip_width, 0.005), single_support=single,
+                        double_support=_round(single / 6.0, 0.01), com_height=round(com_height, 4),
+                        step_height=_round(STEP_HEIGHT_RATIO * leg_length, 0.005), start_shift=0.5,
+                        stop_shift=0.5, settle=0.5, rate=100.0)
+
+
+def swing_time(angle: float, inertia: float, torque: float) -> float:
+    """Fastest rest-to-rest rotation by ``angle`` (rad) of ``inertia`` (kg m^2) under a torque limit
+    (N m): full torque half way, full braking after, t = 2 sqrt(angle inertia / torque), s."""
+    if not (torque > 0 and math.isfinite(torque)):
+        return 0.0
+    return 2.0 * math.sqrt(abs(angle) * inertia / torque)
+
+
+def derive_limits(leg_length: float, hip_width: float, foot_width: float, sole_offset: float
+                  ) -> StepLimits:
+    """Per-step limits from the leg (m): forward 0.55 leg, backward 0.18 leg; width from the soles
+    not overlapping (inner edges 10 % of a foot width apart) to the hip width + 0.23 leg; turn 0.3
+    rad."""
+    min_width = _round(foot_width - 2.0 * sole_offset + 0.1 * foot_width, 0.005)
+    return StepLimits(max_length=_round(0.55 * leg_length, 0.005),
+                      max_backward=_round(0.18 * leg_length, 0.005), min_width=min_width,
+                      max_width=_round(max(hip_width, min_width) + 0.23 * leg_length, 0.005),
+                      max_turn=0.3)
+
+
+def _line_point(anchor, axis, target) -> np.ndarray:
+    """The point of the line (anchor, axis) nearest ``target``."""
+    a, u = np.asarray(anchor), np.asarray(axis)
+    return a + u * float(np.dot(np.asarray(target) - a, u))
+
+
+def _nearest_point(lines) -> np.ndarray:
+    """Least-squares point nearest to lines (anchor, unit axis): their crossing when they cross."""
+    a = np.zeros((3, 3))
+    b = np.zeros(3)
+    for p, u in lines:
+        proj = np.eye(3) - np.outer(u, u)
+        a += proj
+        b += proj @ p
+    return np.linalg.lstsq(a, b, rcond=None)[0]
+
+
+def _from_description(desc, name: str) -> Robot:
+    """A :class:`Robot` from a :class:`bipedlab.lipm.robot_model.ModelDescription`."""
+    left = desc.legs[0]
+    anchors, axes = left.anchor_array, left.axis_array
+    roles = joint_roles(axes)
+    idx = {r: i for i, r in enumerate(roles)}
+    hip_joints = [i for i in range(3)]
+    crossing = [i for i in hip_joints if roles[i] != "hip_yaw"] if roles[0] == "hip_yaw" else hip_joints
+    hip = _nearest_point([(anchors[i], axes[i]) for i in crossing])
+    origin = anchors[0]
+    knee_point = _line_point(anchors[3], axes[3], hip)
+    ankle = _nearest_point([(anchors[idx["ankle_pitch"]], axes[idx["ankle_pitch"]]),
+                            (anchors[idx["ankle_roll"]], axes[idx["ankle_roll"]])])
+    thigh = float(np.linalg.norm(hip - knee_point))
+    shank = float(np.linalg.norm(ankle - _line_point(anchors[3], axes[3], ankle)))
+    sole = np.asarray(left.sole)
+    ankle_height = float(ankle[2] - sole[2])
+    x0, x1, y0, y1 = desc.sole_rect
+    sole_center = (round(float((x0 + x1) / 2 - sole[0]), 9), round(float((y0 + y1) / 2 - sole[1]), 9))
+    names = left.joint_names + desc.legs[1].joint_names
+    all_axes = tuple(left.axes) + tuple(desc.legs[1].axes)
+    # Unlimited joints get the canonical soft limits (in the model's sign convention).
+    lower, upper = [], []
+    for i, (lo, hi) in enumerate(zip(desc.lower, desc.upper)):
+        role = roles[i % 6]
+        sign = float(np.sign(np.dot(all_axes[i], _ROLE_AXIS[role])))
+        c_lo, c_hi = _CANONICAL_RANGE[role]
+        lower.append(lo if lo is not None else (c_lo if sign > 0 else -c_hi))
+        upper.append(hi if hi is not None else (c_hi if sign > 0 else -c_lo))
+    hip_width = 2.0 * abs(origin[1])
+    leg = thigh + shank
+    foot_width = y1 - y0
+    limits = derive_limits(leg, hip_width, foot_width, abs(sole_center[1]))
+    placeholder = GaitDefaults(0.0, hip_width, 0.3, 0.05, 0.0, 0.0, 0.5, 0.5, 0.5, 100.0)
+    robot = Robot(
+        name=name, thigh=round(thigh, 9), shank=round(shank, 9), ankle_height=round(ankle_height, 9),
+        hip_yaw_origin=tuple(round(float(v), 9) for v in origin),
+        hip_offset=tuple(round(float(v), 9) for v in hip - origin), com_offset=(0.0, 0.0, 0.0),
+        foot_length=round(x1 - x0, 9), foot_width=round(foot_width, 9), sole_center=sole_center,
+        joint_names=names, joint_axes=all_axes, joint_lower=tuple(lower), joint_upper=tuple(upper),
+        limits=limits, gait=placeholder, mass=desc.mass, legs=desc.legs, source=desc.source,
+        base_body=desc.base_body, servos=desc.servos,
+        standing_com_height=desc.standing_com_height)
+    # The stance: level soles under the hips, hip-to-ankle STANCE_EXTENSION of the leg. The CoM
+    # offset is the whole body's CoM in that stance; z_c follows from it (two passes: the legs'
+    # mass moves a little as the knees bend).
+    from bipedlab.lipm.robot_model import pose_com, swing_inertia
+
+    hip_height = float(-hip[2]) + STANCE_EXTENSION * leg + ankle_height  # pelvis above the soles
+    q = _stance(robot, hip_height)
+    com = pose_com(desc, q)
+    com_height = hip_height + float(com[2])
+    step = STEP_LENGTH_RATIO * leg
+    reach = STANCE_EXTENSION * leg
+    pitch = names[idx["hip_pitch"]]
+    inertia = swing_inertia(desc, q, pitch)
+    torque = desc.servos[idx["hip_pitch"]].torque_limit
+    t_swing = swing_time(2.0 * math.asin(min(1.0, 0.5 * step / reach)), inertia, torque)
+    gait = derive_gait(leg, hip_width, com_height, t_swing)
+    return replace(robot, com_offset=tuple(round(float(v), 6) for v in com), gait=gait)
+
+
+def _stance(robot: Robot, pelvis_height: float) -> np.ndarray:
+    """(12,) joint angles of the level stance with the pelvis ``pelvis_height`` above the soles."""
+    out = []
+    for chain in robot.chains:
+        sole = np.array([chain.sole[0], chain.sole[1], -pelvis_height])
+        seed = np.zeros((1, 6))
+        seed[0, 3] = 0.8 * robot.joint_signs[robot.role_index("knee")]  # knee bent forward
+        q, res = solve_chain_ik(chain, sole[None], np.eye(3)[None], seed)
+        if res[0] > 1e-9:
+            raise ParameterError("stance", pelvis_height, "a pelvis height the legs reach")
+        out.append(q[0])
+    return np.concatenate(out)
 
 
 def _joint_names(prefix_left: str, prefix_right: str, names: tuple[str, ...]) -> tuple[str, ...]:
@@ -267,63 +617,73 @@ def _af10() -> Robot:
         joint_lower=lower, joint_upper=upper,
         limits=StepLimits(max_length=0.26, max_backward=0.08, min_width=0.045, max_width=0.14,
                           max_turn=0.35),
-        gait=Gait(step_length=0.2, step_width=0.05, single_support=0.34, double_support=0.0,
-                  com_height=0.3, step_height=0.04, start_shift=0.5, stop_shift=0.5, settle=0.5,
-                  rate=100.0),
+        gait=GaitDefaults(step_length=0.2, step_width=0.05, single_support=0.34, double_support=0.0,
+                          com_height=0.3, step_height=0.04, start_shift=0.5, stop_shift=0.5,
+                          settle=0.5, rate=100.0),
         mass=3.0,
     )
 
 
-# Axes of the OP3 MJCF leg joints (op3.xml), left then right, in the straight-leg body_link frame.
-_OP3_AXES = ((0.0, 0.0, -1.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
-             (0.0, 1.0, 0.0), (0.0, -1.0, 0.0), (1.0, 0.0, 0.0),
-             (0.0, 0.0, -1.0), (-1.0, 0.0, 0.0), (0.0, -1.0, 0.0),
-             (0.0, -1.0, 0.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0))
+def _builtin_file(name: str) -> Robot:
+    from bipedlab.lipm.robot_model import load_builtin
+
+    model, source = load_builtin(name)
+    return Robot.from_mjcf(name=name, model=model, source=source)
 
 
-def _op3() -> Robot:
-    signs = [float(np.dot(a, CANONICAL_AXES[i % 6])) for i, a in enumerate(_OP3_AXES)]
-    lower, upper = _limits_in_model_convention(signs, _CANONICAL_LOWER, _CANONICAL_UPPER)
-    op3_names = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ank_pitch", "ank_roll")
-    return Robot(
-        name="op3", thigh=0.11015, shank=0.110, ankle_height=0.0305,
-        hip_yaw_origin=(0.0, 0.035, 0.0), hip_offset=(0.0001, 0.0, -0.0285),
-        # Whole-body CoM in body_link (mj_forward, default stance at z_c = 0.235 m, arms at zero).
-        com_offset=(-0.0073, 0.0, 0.0050),
-        foot_length=0.127, foot_width=0.078, sole_center=(-0.0001, 0.0125),
-        joint_names=_joint_names("l_", "r_", op3_names), joint_axes=_OP3_AXES,
-        joint_lower=lower, joint_upper=upper,
-        limits=StepLimits(max_length=0.12, max_backward=0.04, min_width=0.06, max_width=0.12,
-                          max_turn=0.3),
-        # The gait validated in MuJoCo on the OP3 model (bipedlab.sim.tuning): a 0.25 s swing
-        # saturates the 5 N m servos and the open-loop walk falls; 0.30 s walks 2.8 m at ~0.21 m/s.
-        gait=Gait(step_length=0.08, step_width=0.07, single_support=0.30, double_support=0.05,
-                  com_height=0.235, step_height=0.03, start_shift=0.5, stop_shift=0.5, settle=0.5,
-                  rate=100.0),
-        mass=3.147,
-    )
+ROBOT_NAMES = ("af10", "op3", "t1")
+"""Names accepted by :func:`get_robot` (``op3`` and ``t1`` are read from their model files)."""
+
+MODEL_SUFFIXES = (".xml", ".urdf", ".mjcf")
+"""File name endings :func:`get_robot` reads as a model file."""
 
 
-_BUILDERS = {"af10": _af10, "op3": _op3}
-ROBOT_NAMES = tuple(_BUILDERS)
-"""Names accepted by :func:`get_robot`."""
+@functools.lru_cache(maxsize=16)
+def _cached(key: str, mtime_ns: int) -> Robot:
+    if key == "af10":
+        return _af10()
+    if key in ROBOT_NAMES:
+        return _builtin_file(key)
+    return Robot.from_mjcf(key, name=Path(key).stem)
 
 
-def get_robot(name: str | Robot) -> Robot:
-    """A built-in robot by name (``"af10"`` or ``"op3"``); a :class:`Robot` is returned unchanged.
+def get_robot(name: str | os.PathLike | Robot) -> Robot:
+    """A robot by built-in name (``af10``, ``op3``, ``t1``) or model file (MJCF/URDF path); a
+    :class:`Robot` is returned unchanged. Files are read once per version.
 
     Raises
     ------
     ParameterError
         For an unknown name.
+    ModelNotFoundError
+        A model file is missing or cannot be read (an ``op3``/``t1`` model not found on this machine).
     """
     if isinstance(name, Robot):
         return name
-    key = str(name).strip().lower()
-    if key not in _BUILDERS:
-        raise ParameterError("robot", name, " or ".join(ROBOT_NAMES))
-    return _BUILDERS[key]()
+    text = str(name).strip()
+    key = text.lower()
+    if key in ROBOT_NAMES:
+        return _cached(key, 0)
+    p = Path(text).expanduser()
+    if p.suffix.lower() in MODEL_SUFFIXES or p.is_file():
+        if not p.is_file():
+            raise ModelNotFoundError(f"model file {text!r} does not exist")
+        resolved = p.resolve()
+        return _cached(str(resolved), resolved.stat().st_mtime_ns)
+    raise ParameterError("robot", name, " or ".join(ROBOT_NAMES) + " or an MJCF/URDF file")
 
 
-__all__ = ["CANONICAL_AXES", "Gait", "LEG_JOINTS", "ROBOT_NAMES", "Robot", "StepLimits",
-           "get_robot"]
+__all__ = [
+    "CANONICAL_AXES",
+    "LEG_JOINTS",
+    "MODEL_SUFFIXES",
+    "ROBOT_NAMES",
+    "GaitDefaults",
+    "Robot",
+    "StepLimits",
+    "derive_gait",
+    "derive_limits",
+    "get_robot",
+    "joint_roles",
+    "swing_time",
+]

@@ -174,7 +174,7 @@ def generate(robot) -> str:
     The upper body's CoM is solved so that, standing with level soles under the hips at the robot's
     default CoM height, the whole-body CoM is at ``robot.com_offset`` in the pelvis frame.
     """
-    from bipedlab.sim.backend import require_mujoco
+    from bipedlab.lipm.robot_model import require_mujoco
 
     mujoco = require_mujoco("the AF10 model")
     # Standing pose: soles under the hip yaw axes, pelvis at the CoM height minus the CoM offset.

@@ -49,9 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bipedlab.lipm.pendulum import GRAVITY
-
-# Canonical joint order within a leg (bipedlab.lipm.robots.LEG_JOINTS).
-_HIP_ROLL, _HIP_PITCH, _ANKLE_PITCH, _ANKLE_ROLL = 1, 2, 4, 5
+from bipedlab.lipm.robots import LEG_JOINTS
 
 
 @dataclass(frozen=True)
@@ -120,8 +118,9 @@ class BodyState:
     support: np.ndarray
 
 
-class Stabilizer:
-    """Joint-angle corrections (pattern convention) from a :class:`BodyState` and the plan.
+class BalanceFeedback:
+    """Balance feedback: joint-angle corrections (pattern convention) from a :class:`BodyState`
+    and the plan.
 
     Parameters
     ----------
@@ -132,15 +131,20 @@ class Stabilizer:
         z_c, m.
     pelvis_sensitivity : numpy.ndarray
         (n, 12, 2) d joint angles / d pelvis (x, y) along the track, rad/m.
+    roles : tuple[str, ...]
+        Role of each of a leg's six joints (:attr:`bipedlab.lipm.robots.Robot.roles`): which joint
+        is the hip roll, the ankle pitch... (default: :data:`~bipedlab.lipm.robots.LEG_JOINTS`).
     """
 
     def __init__(self, gains: FeedbackGains, joint_signs: np.ndarray, com_height: float,
-                 pelvis_sensitivity: np.ndarray):
+                 pelvis_sensitivity: np.ndarray, roles: tuple[str, ...] = LEG_JOINTS):
         self.gains = gains
         self.signs = np.asarray(joint_signs, dtype=float)
         self.com_height = float(com_height)
         self.omega = float(np.sqrt(GRAVITY / com_height))
         self.sensitivity = pelvis_sensitivity
+        self._hip_roll, self._hip_pitch = roles.index("hip_roll"), roles.index("hip_pitch")
+        self._ankle_pitch, self._ankle_roll = roles.index("ankle_pitch"), roles.index("ankle_roll")
 
     def dcm_error(self, state: BodyState, com_ref: np.ndarray, com_velocity_ref: np.ndarray,
                   support_ref: np.ndarray) -> np.ndarray:
@@ -162,16 +166,16 @@ class Stabilizer:
         ex = c * dcm_error[0] + s * dcm_error[1]
         ey = -s * dcm_error[0] + c * dcm_error[1]
         stance = np.zeros(6)
-        stance[_ANKLE_PITCH] = _clamp(g.ankle_tilt * state.pitch + g.ankle_rate * state.pitch_rate
+        stance[self._ankle_pitch] = _clamp(g.ankle_tilt * state.pitch + g.ankle_rate * state.pitch_rate
                                       + g.ankle_dcm * ex / self.com_height, g.max_ankle)
-        stance[_ANKLE_ROLL] = _clamp(g.ankle_tilt * state.roll + g.ankle_rate * state.roll_rate
+        stance[self._ankle_roll] = _clamp(g.ankle_tilt * state.roll + g.ankle_rate * state.roll_rate
                                      - g.ankle_dcm * ey / self.com_height, g.max_ankle)
-        stance[_HIP_PITCH] = _clamp(g.hip_tilt * state.pitch, g.max_hip)
-        stance[_HIP_ROLL] = _clamp(g.hip_tilt * state.roll, g.max_hip)
+        stance[self._hip_pitch] = _clamp(g.hip_tilt * state.pitch, g.max_hip)
+        stance[self._hip_roll] = _clamp(g.hip_tilt * state.roll, g.max_hip)
         swing = np.zeros(6)
         # The pelvis tilted by +a carries the swing leg with it; the hip turns it back by -a.
-        swing[_HIP_PITCH] = _clamp(-g.swing_tilt * state.pitch, g.max_hip)
-        swing[_HIP_ROLL] = _clamp(-g.swing_tilt * state.roll, g.max_hip)
+        swing[self._hip_pitch] = _clamp(-g.swing_tilt * state.pitch, g.max_hip)
+        swing[self._hip_roll] = _clamp(-g.swing_tilt * state.roll, g.max_hip)
         legs = np.concatenate([stance if support >= 0 else swing,
                                stance if support <= 0 else swing])
         return delta + legs * self.signs

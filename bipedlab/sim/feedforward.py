@@ -19,7 +19,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from bipedlab.sim.backend import require_mujoco
+from bipedlab.lipm.robot_model import require_mujoco
 from bipedlab.sim.models import SimModel
 
 
@@ -33,10 +33,10 @@ def planned_qpos(sim: SimModel, pelvis: np.ndarray, pelvis_yaw: np.ndarray,
                  joint_angles: np.ndarray) -> np.ndarray:
     """(n, nq) model configurations of a plan: free base at the pelvis, legs at the planned angles.
 
-    Joints not driven by the plan (arms, head) stay at their reference ``qpos0``.
+    Joints not driven by the plan (arms, head, waist) stay in the standing pose (``sim.rest_qpos``).
     """
     n = len(pelvis)
-    qpos = np.tile(sim.model.qpos0, (n, 1))
+    qpos = np.tile(sim.rest_qpos, (n, 1))
     base = sim.model.jnt_qposadr[sim.model.body_jntadr[sim.torso_body]]
     qpos[:, base:base + 3] = pelvis
     qpos[:, base + 3:base + 7] = yaw_quaternions(pelvis_yaw)

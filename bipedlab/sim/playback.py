@@ -2,7 +2,8 @@
 
 The robot starts in the pattern's first pose with its soles on the floor, settles for
 :data:`SETTLE_TIME` holding that pose, then its leg servos follow the pattern's joint angles (plus the
-servo feedforward, and the stabilizer's corrections with ``feedback``); the arms and head hold zero.
+servo feedforward, and the stabilizer's corrections with ``feedback``); the other joints (arms, head, waist) hold
+the standing pose (keyframe ``home``, else zero).
 After the pattern ends it holds the last pose for :data:`HOLD_TIME` to show it stopped standing.
 
 The loop is a plain ``mj_step`` loop at the model's own time step, with the servo targets updated every
@@ -21,13 +22,18 @@ import numpy as np
 
 from bipedlab.errors import ParameterError
 from bipedlab.lipm.pattern import WalkPattern
+from bipedlab.lipm.robot_model import require_mujoco
 from bipedlab.lipm.robots import Robot, get_robot
-from bipedlab.sim.backend import require_mujoco
-from bipedlab.sim.feedback import DEFAULT_GAINS, BodyState, FeedbackGains, Stabilizer
+from bipedlab.sim.feedback import (
+    DEFAULT_GAINS,
+    BalanceFeedback,
+    BodyState,
+    FeedbackGains,
+)
 from bipedlab.sim.feedforward import planned_qpos
-from bipedlab.sim.models import SimModel, load_model
-from bipedlab.sim.push import Push
-from bipedlab.sim.report import WalkReport, WalkTrace, midpoint_path_length, wrap
+from bipedlab.sim.metrics import WalkReport, WalkTrace, midpoint_path_length, wrap
+from bipedlab.sim.models import SimModel, load_sim_model
+from bipedlab.sim.push import TorsoPush
 from bipedlab.sim.track import ControlTrack, build_track
 
 SETTLE_TIME = 1.0
@@ -134,7 +140,7 @@ def _as_sim_model(robot: Robot, model) -> SimModel:
         if model.name != robot.name:
             raise ParameterError("model", model.name, f"a model of {robot.name}")
         return model
-    return load_model(robot, model)
+    return load_sim_model(robot, model)
 
 
 def _gains(feedback) -> FeedbackGains | None:
@@ -153,12 +159,13 @@ def _start_state(sim: SimModel, track: ControlTrack, data) -> None:
     lowest = sim.ankle_positions(data)[:, 2].min() - sim.sole_depth
     data.qpos[2] -= lowest
     data.ctrl[:] = 0.0
+    data.ctrl[sim.held_actuators] = sim.held_targets
     data.ctrl[sim.leg_actuators] = track.targets[0]
     mujoco.mj_forward(sim.model, data)
 
 
 def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=None,
-                  feedback: bool | FeedbackGains = False, push: Push | None = None,
+                  feedback: bool | FeedbackGains = False, push: TorsoPush | None = None,
                   video: str | os.PathLike | None = None, *, servo_feedforward: bool = True,
                   settle_time: float = SETTLE_TIME, hold_time: float = HOLD_TIME,
                   control_period: float = CONTROL_PERIOD) -> WalkReport:
@@ -171,10 +178,10 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     robot : Robot or str, optional
         Default: the pattern's robot.
     model : SimModel or path-like, optional
-        The MuJoCo model (default :func:`bipedlab.sim.models.load_model`); a path loads that MJCF.
+        The MuJoCo model (default :func:`bipedlab.sim.models.load_sim_model`); a path loads that MJCF.
     feedback : bool or FeedbackGains
         Run the stabilizer (:mod:`bipedlab.sim.feedback`) with its default or the given gains.
-    push : Push, optional
+    push : TorsoPush, optional
         A push on the torso during the walk.
     video : path-like, optional
         Write an offscreen rendering (``.gif``, or ``.mp4`` when ``ffmpeg`` is installed); see
@@ -206,8 +213,8 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     gains = _gains(feedback)
     stabilizer = None
     if gains is not None:
-        stabilizer = Stabilizer(gains, robot.joint_signs, pattern.com_height,
-                                track.pelvis_sensitivity(sim))
+        stabilizer = BalanceFeedback(gains, robot.joint_signs, pattern.com_height,
+                                     track.pelvis_sensitivity(sim), roles=robot.roles)
     recorder = None
     if video is not None:
         from bipedlab.sim.render import VideoRecorder
@@ -220,8 +227,6 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     torso = sim.torso_body
     actuators, signs = sim.leg_actuators, sim.leg_signs
     limits = np.abs(sim.torque_limits()).max(axis=1)
-    if len(sim.held_actuators):
-        data.ctrl[sim.held_actuators] = 0.0
 
     wall_start = wallclock.perf_counter()
     settle_ticks = int(round(settle_time / dt))

@@ -12,7 +12,7 @@ DEFAULT_PUSH_DURATION = 0.1
 
 
 @dataclass(frozen=True)
-class Push:
+class TorsoPush:
     """A constant horizontal force on the torso's CoM for ``duration``, along or across its heading.
 
     Attributes
@@ -49,7 +49,7 @@ class Push:
         return self.time <= t < self.time + self.duration
 
     @classmethod
-    def parse(cls, text: str) -> Push:
+    def parse(cls, text: str) -> TorsoPush:
         """``"IMPULSE@TIME"`` (N s @ s, e.g. ``0.3@4.5``; a negative impulse pushes to the right),
         optionally ``":forward"`` at the end for a push from behind.
 

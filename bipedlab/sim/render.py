@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from bipedlab.errors import ParameterError
-from bipedlab.sim.backend import require_mujoco
+from bipedlab.lipm.robot_model import require_mujoco
 
 FPS = 20
 """Frames per second of the video (and of simulated time: real-time playback)."""

@@ -325,7 +325,7 @@ def speed_limits(robot: Robot | str, out: str | os.PathLike, *,
     -------
     SpeedStudy
     """
-    from bipedlab.sim.models import load_model
+    from bipedlab.sim.models import load_sim_model
     from bipedlab.sim.tuning import sim_robot
 
     robot = sim_robot(robot, feedback)
@@ -348,7 +348,7 @@ def speed_limits(robot: Robot | str, out: str | os.PathLike, *,
     out.mkdir(parents=True, exist_ok=True)
     stem = f"speed_study_{robot.name}" + ("_feedback" if feedback else "")
     results_path, figure_path = out / f"{stem}.json", out / f"{stem}.png"
-    sim = load_model(robot, model) if not hasattr(model, "legs") else model
+    sim = load_sim_model(robot, model) if not hasattr(model, "legs") else model
     done = _load_trials(results_path, robot.name, feedback, distance)
     grid = [(g, float(L), float(T)) for g in generators for T in supports for L in lengths]
     total = len(grid)

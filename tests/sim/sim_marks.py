@@ -2,18 +2,27 @@
 
 import pytest
 
-from bipedlab.sim.models import find_op3_model
+from bipedlab.lipm.robot_model import BUILTIN_MODELS, find_model_file
 
 
-def op3_scene():
-    """The OP3 scene on this machine, or None."""
+def scene(name: str):
+    """The scene file of built-in robot ``name`` on this machine, or None."""
     try:
-        return find_op3_model()
+        return find_model_file(name)
     except Exception:
         return None
 
 
-requires_op3 = pytest.mark.skipif(
-    op3_scene() is None,
-    reason="the ROBOTIS OP3 model is absent: put it at ../shared/models/robotis_op3/scene.xml "
-           "(relative to the repository root) or set $BIPEDLAB_OP3_XML")
+def op3_scene():
+    """The OP3 scene on this machine, or None."""
+    return scene("op3")
+
+
+def absent(name: str) -> str:
+    spec = BUILTIN_MODELS[name]
+    return (f"the {spec.title} model is absent: put it at {spec.dev_path.as_posix()} (relative to "
+            f"the repository root) or set ${spec.env_var}")
+
+
+requires_op3 = pytest.mark.skipif(op3_scene() is None, reason=absent("op3"))
+requires_t1 = pytest.mark.skipif(scene("t1") is None, reason=absent("t1"))

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from bipedlab.lipm.preview import plan_with
-from bipedlab.sim import Push, simulate_walk
+from bipedlab.sim import TorsoPush, simulate_walk
 from bipedlab.sim.tuning import sim_robot
 
 from sim_marks import requires_op3
@@ -57,7 +57,7 @@ def test_op3_with_feedback_walks_at_0_25_m_per_s(op3_sim, generator):
 @pytest.mark.parametrize("generator", GENERATORS)
 @pytest.mark.parametrize("impulse", [0.3, -0.3])
 def test_op3_with_feedback_survives_a_lateral_push_mid_walk(op3_sim, generator, impulse):
-    report = walk(op3_sim, generator, feedback=True, push=Push(impulse, 5.0))
+    report = walk(op3_sim, generator, feedback=True, push=TorsoPush(impulse, 5.0))
     assert not report.fell, f"fell at {report.fall_time} s: {report.fall_reason}"
     assert report.standing_at_end
 

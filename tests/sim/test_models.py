@@ -3,15 +3,15 @@
 import mujoco
 import numpy as np
 import pytest
+from sim_marks import requires_op3
 
-from bipedlab.errors import ModelNotFoundError, ParameterError
+from bipedlab.errors import ModelNotFoundError
 from bipedlab.lipm.kinematics import LEFT, RIGHT, leg_fk
+from bipedlab.lipm.robot_model import BUILTIN_MODELS, find_model_file
 from bipedlab.lipm.robots import get_robot
 from bipedlab.sim import af10_mjcf
 from bipedlab.sim.feedforward import planned_qpos
-from bipedlab.sim.models import OP3_ENV_VAR, find_op3_model, load_model
-
-from sim_marks import requires_op3
+from bipedlab.sim.models import load_sim_model
 
 
 def test_af10_mjcf_has_80_percent_of_its_mass_in_the_upper_body(af10_sim):
@@ -78,35 +78,38 @@ def test_op3_model_maps_every_leg_joint_by_name(op3_sim):
 
 
 def test_model_search_order_and_errors(tmp_path, monkeypatch):
+    env = BUILTIN_MODELS["op3"].env_var
     with pytest.raises(ModelNotFoundError, match="does not exist"):
-        find_op3_model(tmp_path / "nope.xml")
-    monkeypatch.setenv(OP3_ENV_VAR, str(tmp_path / "missing.xml"))
-    with pytest.raises(ModelNotFoundError, match=OP3_ENV_VAR):
-        find_op3_model()
+        get_robot(tmp_path / "nope.xml")
+    monkeypatch.setenv(env, str(tmp_path / "missing.xml"))
+    with pytest.raises(ModelNotFoundError, match=env):
+        find_model_file("op3")
     scene = tmp_path / "scene.xml"
     scene.write_text("<mujoco/>")
-    monkeypatch.setenv(OP3_ENV_VAR, str(scene))
-    assert find_op3_model() == scene
+    monkeypatch.setenv(env, str(scene))
+    assert find_model_file("op3") == scene
+    monkeypatch.delenv(env)
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><body></mujoco>")
     with pytest.raises(ModelNotFoundError, match="cannot load"):
-        load_model(get_robot("op3"), bad)
-    with pytest.raises(ModelNotFoundError, match="no joint named"):
-        load_model(get_robot("op3"), scene)
+        load_sim_model(get_robot("af10"), bad)
+    with pytest.raises(ModelNotFoundError, match="no body named"):
+        load_sim_model(get_robot("af10"), scene)
 
 
-def test_missing_op3_says_how_to_get_it(monkeypatch):
-    import bipedlab.sim.models as models
+def test_missing_builtin_model_says_how_to_get_it(monkeypatch):
+    import sys
 
-    monkeypatch.delenv(OP3_ENV_VAR, raising=False)
-    monkeypatch.setattr(models, "OP3_DEV_PATH", models.Path("no") / "such" / "scene.xml")
-    monkeypatch.setattr(models, "_op3_from_menagerie", lambda: None)
-    with pytest.raises(ModelNotFoundError, match="--model.*BIPEDLAB_OP3_XML.*mujoco-menagerie"):
-        load_model(get_robot("op3"))
+    from bipedlab.lipm import robot_model
+
+    monkeypatch.setattr(robot_model, "find_model_file", lambda name: None)
+    monkeypatch.setitem(sys.modules, "mujoco_menagerie", None)  # import fails
+    with pytest.raises(ModelNotFoundError, match="--robot.*BIPEDLAB_T1_XML.*mujoco-menagerie"):
+        robot_model.load_builtin("t1")
 
 
-def test_unknown_robot_is_a_parameter_error():
+def test_a_generated_robot_without_a_model_is_an_error():
     import dataclasses
 
-    with pytest.raises(ParameterError, match="robot"):
-        load_model(dataclasses.replace(get_robot("af10"), name="asimo"))
+    with pytest.raises(ModelNotFoundError, match="no model file"):
+        load_sim_model(dataclasses.replace(get_robot("af10"), name="asimo"))

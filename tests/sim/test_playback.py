@@ -11,7 +11,7 @@ from bipedlab.lipm.kinematics import walk_ik
 from bipedlab.lipm.pattern import plan_walk
 from bipedlab.lipm.preview import plan_with
 from bipedlab.lipm.robots import get_robot
-from bipedlab.sim import Push, simulate_walk
+from bipedlab.sim import TorsoPush, simulate_walk
 from bipedlab.sim.playback import _Contacts, _start_state
 from bipedlab.sim.track import build_track
 from bipedlab.sim.tuning import sim_robot
@@ -101,20 +101,20 @@ def test_pelvis_sensitivity_matches_the_pattern_ik(af10_sim):
 
 def test_a_hard_push_makes_a_fall_with_its_time(af10_sim):
     pattern = plan_walk("af10", distance=SHORT)
-    report = simulate_walk(pattern, model=af10_sim, push=Push(6.0, 1.0))
+    report = simulate_walk(pattern, model=af10_sim, push=TorsoPush(6.0, 1.0))
     assert report.fell and report.fall_time > 1.0 and report.fall_reason
     assert report.push.startswith("+6 N s lateral")
     assert not report.standing_at_end
 
 
 def test_push_syntax():
-    p = Push.parse("0.3@4.5")
+    p = TorsoPush.parse("0.3@4.5")
     assert (p.impulse, p.time, p.direction) == (0.3, 4.5, "lateral")
     assert p.force == pytest.approx(3.0) and p.active(4.55) and not p.active(4.61)
-    assert Push.parse("-0.2@1:forward").direction == "forward"
+    assert TorsoPush.parse("-0.2@1:forward").direction == "forward"
     for bad in ("0.3", "x@1", "0.3@", "0.3@-1", "0.3@1:up", "nan@1"):
         with pytest.raises(ParameterError, match="push"):
-            Push.parse(bad)
+            TorsoPush.parse(bad)
 
 
 def test_pattern_of_another_robot_is_refused(af10_sim):

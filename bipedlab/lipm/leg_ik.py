@@ -1,0 +1,212 @@
+"""Kinematics of any 6-joint leg read from a model file: forward kinematics, its analytic Jacobian and
+a Newton (Levenberg-Marquardt) inverse kinematics, vectorized over all the poses of a walk.
+
+A leg is a chain of six revolute joints from the pelvis to the foot, described at the zero pose in
+the pelvis frame by each joint's axis w_i (unit) and a point a_i on it, and by the sole point s0 (the
+foot frame is the pelvis frame at the zero pose). With the product of exponentials (Brockett 1984),
+
+    g(q) = exp(xi_1 q_1) ... exp(xi_6 q_6) g0,    exp(xi_i q) x = a_i + R(w_i, q) (x - a_i),
+
+so the sole sits at p(q) = g(q) s0 with orientation R(q) = R(w_1, q_1) ... R(w_6, q_6). Joint i's
+current axis is w'_i = R(w_1, q_1) ... R(w_{i-1}, q_{i-1}) w_i through the moved point a'_i, and the
+geometric Jacobian of the sole pose (velocity of the sole point, angular velocity) is
+
+    J_i = [ w'_i x (p - a'_i) ;  w'_i ].
+
+The inverse kinematics solves e(q) = (p* - p(q), log(R* R(q)^T)) = 0 by damped Newton steps
+dq = (J^T J + lambda^2 I)^-1 J^T e from a seed (the closed form of the nearest canonical leg, see
+:func:`bipedlab.lipm.kinematics.solve_leg_ik`). Near a solution the damping is negligible against
+J^T J and the convergence is quadratic, so 1e-12 m is reached in a few iterations.
+
+Why hand-written and not mink (differential IK on MuJoCo, a QP per step): a walk needs the IK of
+thousands of poses to 1e-9 m; Newton on this 6x6 Jacobian converges quadratically and runs all poses
+of a walk as one batch of numpy 6x6 solves, with no MuJoCo data per pose and no extra dependency,
+while a velocity-level QP converges linearly, one pose at a time. mink's strength, stacks of tasks
+and inequality constraints over a whole body, is not needed for one leg with one pose target.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+POSITION_TOL = 1e-11
+"""Sole position error at which Newton stops, m."""
+
+ANGLE_TOL = 1e-11
+"""Sole orientation error at which Newton stops, rad."""
+
+MAX_ITERATIONS = 50
+"""Newton iterations before a pose is declared out of reach."""
+
+_DAMPING = 1e-6  # lambda, in m or rad: keeps a step bounded at a singular (straight) knee
+_MAX_STEP = 0.5  # rad: largest joint change of one step, so that far seeds do not overshoot
+
+
+@dataclass(frozen=True)
+class LegChain:
+    """One leg at its zero pose, in the pelvis frame (x forward, y left, z up).
+
+    Attributes
+    ----------
+    joint_names : tuple[str, ...]
+        The six joints from the pelvis to the foot.
+    anchors : tuple[tuple[float, float, float], ...]
+        A point on each joint axis, m.
+    axes : tuple[tuple[float, float, float], ...]
+        Each joint's unit axis: a joint angle q turns the links below by q about it.
+    sole : tuple[float, float, float]
+        The sole point (the ankle's projection on the sole plane), m.
+    foot_body : str
+        The model's body that carries the sole ("" for a generated robot).
+    """
+
+    joint_names: tuple[str, ...]
+    anchors: tuple[tuple[float, float, float], ...]
+    axes: tuple[tuple[float, float, float], ...]
+    sole: tuple[float, float, float]
+    foot_body: str = ""
+
+    @property
+    def anchor_array(self) -> np.ndarray:
+        """(6, 3) joint anchors, m."""
+        return np.asarray(self.anchors, dtype=float)
+
+    @property
+    def axis_array(self) -> np.ndarray:
+        """(6, 3) unit joint axes."""
+        return np.asarray(self.axes, dtype=float)
+
+
+def rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rodrigues: rotations (n, 3, 3) by ``angle`` (n,) about the unit ``axis`` (3,)."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
+def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
+    """Sole pose of ``chain`` at joint angles ``q`` (n, 6), rad.
+
+    Returns
+    -------
+    position : numpy.ndarray
+        (n, 3) sole point in the pelvis frame, m.
+    rotation : numpy.ndarray
+        (n, 3, 3) sole orientation.
+    jac : numpy.ndarray
+        With ``jacobian``: (n, 6, 6) d(sole velocity, angular velocity) / dq, m/rad and rad/rad.
+    """
+    q = np.asarray(q, dtype=float).reshape(-1, 6)
+    n = len(q)
+    anchors, axes = chain.anchor_array, chain.axis_array
+    rot = np.broadcast_to(np.eye(3), (n, 3, 3))
+    trans = np.zeros((n, 3))  # g = (rot, trans): x -> rot x + trans
+    cur_axes = np.empty((n, 6, 3))
+    cur_anchors = np.empty((n, 6, 3))
+    for i in range(6):
+        cur_axes[:, i] = rot @ axes[i]
+        cur_anchors[:, i] = rot @ anchors[i] + trans
+        r_i = rotations(axes[i], q[:, i])
+        # g <- g exp(xi_i q_i), exp(xi q) x = R x + (a - R a)
+        trans = trans + np.einsum("nij,nj->ni", rot, anchors[i] - r_i @ anchors[i])
+        rot = rot @ r_i
+    pos = rot @ np.asarray(chain.sole, dtype=float) + trans
+    if not jacobian:
+        return pos, rot
+    jac = np.empty((n, 6, 6))
+    jac[:, :3, :] = np.cross(cur_axes, pos[:, None, :] - cur_anchors).transpose(0, 2, 1)
+    jac[:, 3:, :] = cur_axes.transpose(0, 2, 1)
+    return pos, rot, jac
+
+
+def chain_transforms(chain: LegChain, q) -> tuple[np.ndarray, np.ndarray]:
+    """Partial products g_k = exp(xi_1 q_1) ... exp(xi_k q_k), k = 0..6, at angles ``q`` (n, 6):
+    rotations (n, 7, 3, 3) and translations (n, 7, 3); a point x fixed to link k is at
+    ``rot[:, k] @ x + trans[:, k]``."""
+    q = np.asarray(q, dtype=float).reshape(-1, 6)
+    n = len(q)
+    rots = np.empty((n, 7, 3, 3))
+    trans = np.zeros((n, 7, 3))
+    rots[:, 0] = np.eye(3)
+    for i, (a, w) in enumerate(zip(chain.anchor_array, chain.axis_array)):
+        r_i = rotations(w, q[:, i])
+        trans[:, i + 1] = trans[:, i] + np.einsum("nij,nj->ni", rots[:, i], a - r_i @ a)
+        rots[:, i + 1] = rots[:, i] @ r_i
+    return rots, trans
+
+
+def rotation_error(target: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    """(n, 3) rotation vector of ``target @ rot^T`` (world frame), rad: zero when they agree."""
+    d = target @ np.swapaxes(rot, -1, -2)
+    v = 0.5 * np.stack([d[:, 2, 1] - d[:, 1, 2], d[:, 0, 2] - d[:, 2, 0],
+                        d[:, 1, 0] - d[:, 0, 1]], -1)
+    sin = np.linalg.norm(v, axis=1)
+    cos = 0.5 * (np.trace(d, axis1=1, axis2=2) - 1.0)
+    angle = np.arctan2(sin, cos)
+    scale = np.where(sin > 1e-12, angle / np.maximum(sin, 1e-300), 1.0)
+    return v * scale[:, None]
+
+
+def solve_chain_ik(chain: LegChain, position, rotation, seed) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles putting the sole of ``chain`` at the given poses (damped Newton, all at once).
+
+    Parameters
+    ----------
+    chain : LegChain
+    position : array_like
+        (n, 3) sole points in the pelvis frame, m.
+    rotation : array_like
+        (n, 3, 3) sole orientations.
+    seed : array_like
+        (n, 6) starting joint angles, rad.
+
+    Returns
+    -------
+    q : numpy.ndarray
+        (n, 6) joint angles, rad.
+    residual : numpy.ndarray
+        (n,) remaining error max(|position error| / m, |angle error| / rad): below the tolerances
+        (:data:`POSITION_TOL`) where the pose was reached, larger where it is out of reach.
+    """
+    target_p = np.asarray(position, dtype=float).reshape(-1, 3)
+    target_r = np.broadcast_to(np.asarray(rotation, dtype=float), (len(target_p), 3, 3))
+    q = np.array(seed, dtype=float).reshape(-1, 6)
+    active = np.arange(len(q))
+    residual = np.full(len(q), np.inf)
+    eye = _DAMPING**2 * np.eye(6)
+    for _ in range(MAX_ITERATIONS):
+        if not len(active):
+            break
+        pos, rot, jac = chain_fk(chain, q[active], jacobian=True)
+        err = np.concatenate([target_p[active] - pos, rotation_error(target_r[active], rot)], 1)
+        res = np.maximum(np.abs(err[:, :3]).max(1) / POSITION_TOL,
+                         np.abs(err[:, 3:]).max(1) / ANGLE_TOL)
+        residual[active] = np.maximum(np.abs(err[:, :3]).max(1), np.abs(err[:, 3:]).max(1))
+        done = res <= 1.0
+        active, jac, err = active[~done], jac[~done], err[~done]
+        if not len(active):
+            break
+        jt = np.swapaxes(jac, 1, 2)
+        step = np.linalg.solve(jt @ jac + eye, (jt @ err[:, :, None]))[:, :, 0]
+        biggest = np.abs(step).max(1, keepdims=True)
+        q[active] += step * np.minimum(1.0, _MAX_STEP / np.maximum(biggest, 1e-300))
+    if len(active):  # the last step's error
+        pos, rot = chain_fk(chain, q[active])
+        err = np.concatenate([target_p[active] - pos, rotation_error(target_r[active], rot)], 1)
+        residual[active] = np.maximum(np.abs(err[:, :3]).max(1), np.abs(err[:, 3:]).max(1))
+    return q, residual
+
+
+__all__ = [
+    "ANGLE_TOL",
+    "MAX_ITERATIONS",
+    "POSITION_TOL",
+    "LegChain",
+    "chain_fk",
+    "chain_transforms",
+    "rotation_error",
+    "rotations",
+    "solve_chain_ik",
+]
