@@ -434,7 +434,15 @@ _CANONICAL_RANGE = dict(zip(LEG_JOINTS, zip(_CANONICAL_LOWER, _CANONICAL_UPPER))
 
 STANCE_EXTENSION = 0.78
 """Hip-to-ankle distance standing, as a share of the leg length: knees bent enough that the walk's
-longest reach (the capture step) stays below ~90 % of the leg."""
+longest reach (the capture step) stays below ~90 % of the leg. Raised in steps of 0.02 (up to
+:data:`MAX_STANCE_EXTENSION`) while a stance joint would use more than :data:`STANCE_RANGE_USE` of
+its range toward a limit (the T1's ankles: 0.87 rad of dorsiflexion)."""
+
+MAX_STANCE_EXTENSION = 0.92
+"""Straightest stance the rule above picks."""
+
+STANCE_RANGE_USE = 0.55
+"""Largest share of a joint's range (from zero toward the limit) the standing pose may use."""
 
 STEP_LENGTH_RATIO = 0.36
 """Steady step length per unit leg length."""
@@ -573,12 +581,20 @@ def _from_description(desc, name: str) -> Robot:
     # mass moves a little as the knees bend).
     from bipedlab.lipm.robot_model import pose_com, swing_inertia
 
-    hip_height = float(-hip[2]) + STANCE_EXTENSION * leg + ankle_height  # pelvis above the soles
-    q = _stance(robot, hip_height)
+    lower_a, upper_a = np.asarray(lower), np.asarray(upper)
+    extension = STANCE_EXTENSION
+    while True:
+        hip_height = float(-hip[2]) + extension * leg + ankle_height  # pelvis above the soles
+        q = _stance(robot, hip_height)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            use = np.where(q < 0, q / lower_a, np.where(q > 0, q / upper_a, 0.0))
+        if np.nanmax(use) <= STANCE_RANGE_USE or extension >= MAX_STANCE_EXTENSION - 1e-9:
+            break
+        extension = round(extension + 0.02, 2)
     com = pose_com(desc, q)
     com_height = hip_height + float(com[2])
     step = STEP_LENGTH_RATIO * leg
-    reach = STANCE_EXTENSION * leg
+    reach = extension * leg
     pitch = names[idx["hip_pitch"]]
     inertia = swing_inertia(desc, q, pitch)
     torque = desc.servos[idx["hip_pitch"]].torque_limit
@@ -590,10 +606,10 @@ def _from_description(desc, name: str) -> Robot:
 def _stance(robot: Robot, pelvis_height: float) -> np.ndarray:
     """(12,) joint angles of the level stance with the pelvis ``pelvis_height`` above the soles."""
     out = []
-    for chain in robot.chains:
+    for leg, chain in enumerate(robot.chains):
         sole = np.array([chain.sole[0], chain.sole[1], -pelvis_height])
         seed = np.zeros((1, 6))
-        seed[0, 3] = 0.8 * robot.joint_signs[robot.role_index("knee")]  # knee bent forward
+        seed[0, 3] = 0.8 * robot.joint_signs[6 * leg + robot.role_index("knee")]  # knee forward
         q, res = solve_chain_ik(chain, sole[None], np.eye(3)[None], seed)
         if res[0] > 1e-9:
             raise ParameterError("stance", pelvis_height, "a pelvis height the legs reach")

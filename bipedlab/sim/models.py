@@ -133,8 +133,18 @@ class SimModel:
         return out
 
     def torque_limits(self) -> np.ndarray:
-        """Force range (12, 2) of the leg actuators, N m."""
-        return self.model.actuator_forcerange[self.leg_actuators].copy()
+        """Torque range (12, 2) of the leg servos, N m: the actuator's force range and the joint's
+        actuator-force range, whichever is tighter (the T1 declares the latter); +/-inf if none."""
+        m = self.model
+        out = np.tile([-np.inf, np.inf], (len(self.legs), 1))
+        for i, j in enumerate(self.legs):
+            jid = m.dof_jntid[j.dof]
+            if m.actuator_forcelimited[j.actuator]:
+                out[i] = m.actuator_forcerange[j.actuator]
+            if m.jnt_actfrclimited[jid]:
+                out[i] = np.maximum(out[i, 0], m.jnt_actfrcrange[jid, 0]), np.minimum(
+                    out[i, 1], m.jnt_actfrcrange[jid, 1])
+        return out
 
 
 def resolve_legs(model, joint_names: tuple[str, ...], joint_axes, base: int

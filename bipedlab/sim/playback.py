@@ -160,7 +160,7 @@ def _start_state(sim: SimModel, track: ControlTrack, data) -> None:
     data.qpos[2] -= lowest
     data.ctrl[:] = 0.0
     data.ctrl[sim.held_actuators] = sim.held_targets
-    data.ctrl[sim.leg_actuators] = track.targets[0]
+    data.ctrl[sim.leg_actuators] = track.settle_targets
     mujoco.mj_forward(sim.model, data)
 
 
@@ -225,7 +225,7 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     _start_state(sim, track, data)
     contacts = _Contacts(sim)
     torso = sim.torso_body
-    actuators, signs = sim.leg_actuators, sim.leg_signs
+    actuators, signs, dofs = sim.leg_actuators, sim.leg_signs, sim.leg_dofs
     limits = np.abs(sim.torque_limits()).max(axis=1)
 
     wall_start = wallclock.perf_counter()
@@ -265,7 +265,7 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
         if k % contact_every == 0:
             cop[k], force[k], per_foot, foreign = contacts.measure(data)
             foot_force[k] = per_foot
-        torque_ratio[k] = float(np.max(np.abs(data.actuator_force[actuators]) / limits))
+        torque_ratio[k] = float(np.max(np.abs(data.qfrc_actuator[dofs]) / limits))  # after clamping
         # Falls: the torso tipped over, the CoM dropped, or the floor touches more than feet.
         if math.cos(roll) * math.cos(pitch) < math.cos(FALL_TILT) or com[k, 2] < min_height or foreign:
             fell, fall_time = True, t

@@ -54,6 +54,11 @@ class ControlTrack:
         (n,) planned share of the weight on the left foot.
     walk_end : float
         When the planned motion ends (the ZMP at its final rest), s.
+    settle_targets : numpy.ndarray
+        (12,) servo targets while standing still in the first pose before the walk: its joint
+        angles plus the feedforward of standing there at rest with the weight shared as the CoM
+        lies between the feet (the plan's first sample may already load one foot to start the
+        CoM moving, which held for the settling time would push the robot over).
     """
 
     dt: float
@@ -71,6 +76,7 @@ class ControlTrack:
     pelvis_yaw: np.ndarray
     left_share: np.ndarray
     walk_end: float
+    settle_targets: np.ndarray
 
     @property
     def n_ticks(self) -> int:
@@ -158,13 +164,18 @@ def build_track(pattern: WalkPattern, robot: Robot, sim: SimModel, dt: float,
     joints = _resample(time, t, pattern.joint_angles)
     pelvis = pelvis_position(robot, com, pelvis_yaw)
     share = foot_weights(zmp, left, right, support)
+    settle = joints[0] * sim.leg_signs
     if feedforward:
         qpos = planned_qpos(sim, pelvis, pelvis_yaw, joints)
         sole = lambda f: f[:, :3]  # noqa: E731  (the sole point: the wrench's point of action)
         torque = servo_feedforward(sim, qpos, dt, share, sole(left), sole(right))
+        rest = foot_weights(com[:1, :2], left[:1], right[:1], np.zeros(1))
+        still = servo_feedforward(sim, np.repeat(qpos[:1], 2, 0), dt, np.repeat(rest, 2),
+                                  sole(left[:1].repeat(2, 0)), sole(right[:1].repeat(2, 0)))
+        settle = settle + still[0] / sim.leg_kp
     else:
         torque = np.zeros_like(joints)
     targets = joints * sim.leg_signs + torque / sim.leg_kp
     return ControlTrack(dt, time, joints, targets, torque, com,
                         _resample(time, t, pattern.com_velocity), zmp, left, right, support,
-                        pelvis, pelvis_yaw, share, walk_end_time(pattern))
+                        pelvis, pelvis_yaw, share, walk_end_time(pattern), settle)
