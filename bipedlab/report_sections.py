@@ -150,19 +150,19 @@ def mujoco_section(out: Path, quick: bool) -> Section:
     """Physics validation in MuJoCo: the planned walks played on af10 and the ROBOTIS OP3."""
     from bipedlab.errors import ModelNotFoundError
     from bipedlab.lipm.preview import plan_with
-    from bipedlab.sim import Push, load_model, simulate_walk
+    from bipedlab.sim import TorsoPush, load_sim_model, simulate_walk
     from bipedlab.sim.tuning import sim_robot
 
     distance = 0.8 if quick else 2.8
     runs = [("af10", "lipm", False, None), ("op3", "lipm", False, None)]
     if not quick:
-        runs += [("op3", "preview", False, None), ("op3", "lipm", True, Push.parse("0.3@5")),
+        runs += [("op3", "preview", False, None), ("op3", "lipm", True, TorsoPush.parse("0.3@5")),
                  ("af10", "preview", False, None)]
     rows, data, skipped = [], [], []
     for robot, generator, feedback, push in runs:
         bot = sim_robot(robot, feedback)
         try:
-            sim = load_model(bot)
+            sim = load_sim_model(bot)
         except ModelNotFoundError as exc:
             skipped.append(f"{robot}: {exc}")
             continue

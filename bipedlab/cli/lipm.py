@@ -7,8 +7,14 @@ from pathlib import Path
 
 import typer
 
-from bipedlab.cli.common import (check_out_dir, check_out_file, lipm_app, parse_floats, print_json,
-                                 print_table)
+from bipedlab.cli.common import (
+    check_out_dir,
+    check_out_file,
+    lipm_app,
+    parse_floats,
+    print_json,
+    print_table,
+)
 from bipedlab.errors import ParameterError, check_range
 
 # Library parameter names -> the CLI options a user typed, so errors name what the user can change.
@@ -29,7 +35,8 @@ def as_cli_error(exc: ParameterError) -> ParameterError:
 
 @lipm_app.command("plan")
 def plan_cmd(
-    robot: str = typer.Option("af10", "--robot", help="Robot: af10 (the paper's) or op3."),
+    robot: str = typer.Option("af10", "--robot",
+                              help="Robot: af10 (the paper's), op3, t1, or an MJCF/URDF file."),
     step_length: float = typer.Option(None, "--step-length", help="Steady step length 2y, m."),
     step_width: float = typer.Option(None, "--step-width", help="Step width 2x, m."),
     single_support: float = typer.Option(None, "--single-support", help="Single support T_s, s."),
@@ -47,8 +54,8 @@ def plan_cmd(
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
     """Plan a walk from standing to standing; options not given take the robot's defaults."""
+    from bipedlab.cli.robot import resolve_robot
     from bipedlab.lipm.preview import plan_with
-    from bipedlab.lipm.robots import get_robot
 
     turn_deg = check_range("--turn", turn, -720.0, 720.0, unit="deg")
     goal_xyyaw = parse_floats("--goal", goal, 3)
@@ -63,8 +70,8 @@ def plan_cmd(
         goal_xyyaw = [goal_xyyaw[0], goal_xyyaw[1], math.radians(goal_xyyaw[2])]
     if out is not None:
         check_out_file("--out", out)
+    bot = resolve_robot("--robot", robot)
     try:
-        bot = get_robot(robot)
         pattern = plan_with(generator, bot, step_length=step_length, step_width=step_width,
                             single_support=single_support, com_height=com_height,
                             distance=distance, turn=math.radians(turn_deg), rate=rate,
@@ -141,7 +148,9 @@ def plot_cmd(
     """Top view (footprints, CoM, ZMP), CoM/ZMP against time and joint angles against time (PNG)."""
     pattern = _load(csv)
     check_out_dir("--out", out)
-    from bipedlab.viz.lipm_plots import plot_pattern  # matplotlib only once there is a pattern
+    from bipedlab.viz.lipm_plots import (
+        plot_pattern,  # matplotlib only once there is a pattern
+    )
 
     paths = plot_pattern(pattern, out)
     if json:
@@ -161,7 +170,9 @@ def animate_cmd(
     fps = check_range("--fps", fps, 1.0, 60.0, unit="frames/s")
     pattern = _load(csv)
     check_out_file("--out", out, (".gif",))
-    from bipedlab.viz.lipm_plots import animate_walk  # matplotlib only once there is a pattern
+    from bipedlab.viz.lipm_plots import (
+        animate_walk,  # matplotlib only once there is a pattern
+    )
 
     path, n_frames = animate_walk(pattern, out, fps=fps)
     if json:

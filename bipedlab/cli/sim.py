@@ -7,8 +7,15 @@ from pathlib import Path
 
 import typer
 
-from bipedlab.cli.common import check_out_dir, parse_range, print_json, print_table, sim_app
+from bipedlab.cli.common import (
+    check_out_dir,
+    parse_range,
+    print_json,
+    print_table,
+    sim_app,
+)
 from bipedlab.cli.lipm import as_cli_error
+from bipedlab.cli.robot import resolve_robot
 from bipedlab.errors import ParameterError, check_range
 
 
@@ -22,8 +29,7 @@ def _gait_options(step_length, step_width, single_support, double_support, com_h
 
 @sim_app.command("walk")
 def walk_cmd(
-    robot: str = typer.Option("af10", "--robot", help="Robot: af10 (built-in model) or op3."),
-    model: Path = typer.Option(None, "--model", help="MJCF scene to load (default: the robot's)."),
+    robot: str = typer.Option("af10", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."),
     generator: str = typer.Option("lipm", "--generator", help="Pattern generator: lipm or preview."),
     feedback: bool = typer.Option(False, "--feedback", help="Run the stabilizer (DCM, ankle, hip)."),
     distance: float = typer.Option(None, "--distance", help="Path length to walk, m (default 2.8)."),
@@ -40,8 +46,8 @@ def walk_cmd(
 ) -> None:
     """Plan a walk and play it on the robot in MuJoCo.
 
-    Options not given take the robot's defaults as tuned in MuJoCo (bipedlab.sim.tuning: the OP3's
-    description gait is faster than its servos can swing a leg).
+    Options not given take the robot's defaults: derived from its model file (bipedlab.lipm.robots.
+    derive_gait), or as tuned in MuJoCo (bipedlab.sim.tuning).
     """
     from bipedlab.lipm.preview import plan_with
     from bipedlab.sim import TorsoPush, simulate_walk
@@ -53,8 +59,8 @@ def walk_cmd(
     disturbance = TorsoPush.parse(push) if push is not None else None
     if video is not None:
         check_video_path(video)
-    bot = sim_robot(robot, feedback)
-    sim = _load_sim_model(bot, model)
+    bot = sim_robot(resolve_robot("--robot", robot), feedback)
+    sim = _load_sim_model(bot, robot)
     try:
         pattern = plan_with(generator, bot, **params)
     except ParameterError as exc:
@@ -86,24 +92,23 @@ def walk_cmd(
     print_table("MuJoCo walk", rows, ("quantity", "value", "unit"))
 
 
-def _load_sim_model(bot, model: Path | None):
-    """The MuJoCo model; a ``--model`` file that is missing or does not load names ``--model``."""
+def _load_sim_model(bot, typed: str):
+    """The robot's MuJoCo model; one that cannot be simulated (no floor, no position servos) names
+    ``--robot``."""
     from bipedlab.errors import ModelNotFoundError
     from bipedlab.sim import load_sim_model
 
     try:
-        return load_sim_model(bot, model)
+        return load_sim_model(bot)
     except ModelNotFoundError as exc:
-        if model is None:
-            raise
-        raise ParameterError("--model", str(model), "an MJCF file MuJoCo can load", str(exc)) from None
+        raise ParameterError("--robot", typed, "a robot whose model MuJoCo can simulate (a scene "
+                             "with a floor and position servos on the leg joints)", str(exc)) from None
 
 
 @sim_app.command("speed-study")
 def speed_study_cmd(
-    robot: str = typer.Option("op3", "--robot", help="Robot: af10 or op3."),
+    robot: str = typer.Option("op3", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."),
     out: Path = typer.Option(..., "--out", help="Folder for the results (JSON) and the figure."),
-    model: Path = typer.Option(None, "--model", help="MJCF scene to load (default: the robot's)."),
     generators: str = typer.Option("lipm,preview", "--generators", help="Comma-separated generators."),
     feedback: bool = typer.Option(False, "--feedback", help="Run the stabilizer in every walk."),
     step_lengths: str = typer.Option(None, "--step-lengths",
@@ -117,16 +122,22 @@ def speed_study_cmd(
 
     Results are written after every trial (atomically); rerunning the same command resumes.
     """
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
 
     from bipedlab.cli.common import console, show_progress
     from bipedlab.sim.study import speed_limits
 
     check_out_dir("--out", out)
-    if model is not None:
-        from bipedlab.sim.tuning import sim_robot
+    from bipedlab.sim.tuning import sim_robot
 
-        model = _load_sim_model(sim_robot(robot, feedback), model)
+    bot = sim_robot(resolve_robot("--robot", robot), feedback)
+    model = _load_sim_model(bot, robot)
     lengths = None if step_lengths is None else parse_range("--step-lengths", step_lengths)
     supports = None if single_supports is None else parse_range("--single-supports",
                                                                  single_supports)
@@ -139,7 +150,7 @@ def speed_study_cmd(
         def progress(done: int, total: int, label: str) -> None:
             bar.update(task, completed=done, total=total, description=label)
 
-        study = speed_limits(robot, out, generators=names, feedback=feedback, model=model,
+        study = speed_limits(bot, out, generators=names, feedback=feedback, model=model,
                              step_lengths=lengths, single_supports=supports, distance=distance,
                              progress=progress)
     if json:

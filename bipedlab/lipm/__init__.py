@@ -10,16 +10,43 @@ and y forward. SI units, radians. ZMP preview control (the second generator) is 
 :mod:`bipedlab.lipm.preview`.
 """
 
-from bipedlab.lipm.footsteps import (FootstepPlan, PathLeg, SupportPhases, TransitionSizing,
-                                     arc_plan, goal_plan, place_footprints, plan_path,
-                                     straight_plan, support_phases, transition_sizing,
-                                     waypoint_plan)
-from bipedlab.lipm.kinematics import (LEFT, RIGHT, SagittalIK, leg_fk, leg_points, pelvis_position,
-                                      sagittal_leg_ik, solve_leg_ik, walk_ik)
+from bipedlab.lipm.footsteps import (
+                                     FootstepPlan,
+                                     PathLeg,
+                                     SupportPhases,
+                                     TransitionSizing,
+                                     arc_plan,
+                                     goal_plan,
+                                     place_footprints,
+                                     plan_path,
+                                     straight_plan,
+                                     support_phases,
+                                     transition_sizing,
+                                     waypoint_plan,
+)
+from bipedlab.lipm.kinematics import (
+                                     LEFT,
+                                     RIGHT,
+                                     SagittalIK,
+                                     leg_fk,
+                                     leg_points,
+                                     pelvis_position,
+                                     sagittal_leg_ik,
+                                     solve_leg_ik,
+                                     walk_ik,
+)
 from bipedlab.lipm.pattern import WalkPattern, generate_pattern, plan_walk
-from bipedlab.lipm.pendulum import (GRAVITY, Primitive, capture_point, lipm_state, orbital_energy,
-                                    periodic_state, time_constant, transition_matrix,
-                                    walking_primitive)
+from bipedlab.lipm.pendulum import (
+                                     GRAVITY,
+                                     Primitive,
+                                     capture_point,
+                                     lipm_state,
+                                     orbital_energy,
+                                     periodic_state,
+                                     time_constant,
+                                     transition_matrix,
+                                     walking_primitive,
+)
 from bipedlab.lipm.robots import ROBOT_NAMES, GaitDefaults, Robot, StepLimits, get_robot
 
 __all__ = [

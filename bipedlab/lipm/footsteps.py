@@ -36,7 +36,12 @@ import numpy as np
 
 from bipedlab.errors import ParameterError, PlanError, check_range
 from bipedlab.lipm.kinematics import LEFT, RIGHT
-from bipedlab.lipm.pendulum import (lipm_state, periodic_state, solve_chain, time_constant)
+from bipedlab.lipm.pendulum import (
+    lipm_state,
+    periodic_state,
+    solve_chain,
+    time_constant,
+)
 from bipedlab.lipm.robots import GaitDefaults, Robot
 
 _CSV_MAGIC = "# bipedlab FootstepPlan v1"

@@ -31,8 +31,17 @@ from pathlib import Path
 import numpy as np
 
 from bipedlab.errors import ParameterError, PlanError, UnreachableError, check_range
-from bipedlab.lipm.footsteps import (DOUBLE, FootstepPlan, SupportPhases, arc_plan, goal_plan,
-                                     sole_rectangles, support_phases, transition_sizing, wrap_angle)
+from bipedlab.lipm.footsteps import (
+    DOUBLE,
+    FootstepPlan,
+    SupportPhases,
+    arc_plan,
+    goal_plan,
+    sole_rectangles,
+    support_phases,
+    transition_sizing,
+    wrap_angle,
+)
 from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
 from bipedlab.lipm.pendulum import GRAVITY, sample_phases, solve_chain, time_constant
 from bipedlab.lipm.robots import GaitDefaults, Robot, get_robot

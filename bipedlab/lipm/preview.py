@@ -34,7 +34,12 @@ import scipy.linalg
 from bipedlab.errors import ParameterError, check_range
 from bipedlab.lipm.footsteps import SupportPhases, arc_plan, goal_plan, support_phases
 from bipedlab.lipm.kinematics import pelvis_position, walk_ik
-from bipedlab.lipm.pattern import DEFAULT_DISTANCE, WalkPattern, feet_trajectories, plan_walk
+from bipedlab.lipm.pattern import (
+    DEFAULT_DISTANCE,
+    WalkPattern,
+    feet_trajectories,
+    plan_walk,
+)
 from bipedlab.lipm.pendulum import GRAVITY, time_constant
 from bipedlab.lipm.robots import Robot, get_robot
 

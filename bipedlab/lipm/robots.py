@@ -381,6 +381,38 @@ class Robot:
         except ParameterError as exc:  # a model whose legs bipedlab cannot describe
             raise ModelNotFoundError(f"{desc.source}: {exc}") from None
 
+    def describe(self) -> dict:
+        """What the robot is, as a JSON-ready dict: legs with joints (axis, anchor, limits, servo),
+        lengths, sole, mass, CoM heights, whether the closed-form IK fits, derived gait and limits."""
+        legs = []
+        for side, chain in zip(("left", "right"), self.chains):
+            off = 0 if side == "left" else 6
+            joints = []
+            for i, jname in enumerate(chain.joint_names):
+                servo = self.servos[off + i] if self.servos else None
+                joints.append({
+                    "name": jname, "role": self.roles[i], "axis": list(chain.axes[i]),
+                    "anchor": list(chain.anchors[i]), "lower": self.joint_lower[off + i],
+                    "upper": self.joint_upper[off + i],
+                    "servo": None if servo is None else {
+                        "kind": servo.kind, "kp": servo.kp, "kv": servo.kv,
+                        "torque_limit": servo.torque_limit if math.isfinite(servo.torque_limit)
+                        else None, "armature": servo.armature, "damping": servo.damping}})
+            legs.append({"side": side, "foot_body": chain.foot_body, "sole_point": list(chain.sole),
+                         "joints": joints})
+        return {
+            "name": self.name, "source": self.source, "base_body": self.base_body,
+            "mass": self.mass, "ik": "closed form" if self.closed_form else "general (Newton)",
+            "joint_order": list(self.roles), "thigh": self.thigh, "shank": self.shank,
+            "leg_length": self.leg_length, "ankle_height": self.ankle_height,
+            "hip_width": self.hip_width, "hip_offset": list(self.hip_offset),
+            "sole": {"length": self.foot_length, "width": self.foot_width,
+                     "center": list(self.sole_center)},
+            "com_offset": list(self.com_offset),
+            "straight_leg_com_height": self.straight_leg_com_height,
+            "standing_com_height": self.standing_com_height,
+            "gait": dict(vars(self.gait)), "step_limits": dict(vars(self.limits)), "legs": legs}
+
     def to_urdf(self, path: str | os.PathLike | None = None) -> str:
         """A URDF of the trunk and legs (kinematics, limits, soles as boxes, the whole mass in the
         trunk) for RViz, Pinocchio and placo; see :func:`bipedlab.lipm.urdf.robot_urdf`.

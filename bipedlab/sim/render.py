@@ -1,6 +1,6 @@
 """Offscreen video of a simulated walk: GIF (Pillow) or MP4 (``ffmpeg`` on the PATH).
 
-Rendering needs an OpenGL context without a display: :mod:`bipedlab.sim.backend` selects MuJoCo's EGL
+Rendering needs an OpenGL context without a display: :func:`bipedlab.lipm.robot_model.require_mujoco` selects MuJoCo's EGL
 backend (``MUJOCO_GL=egl``) before MuJoCo is first imported. Where no GL context can be made (no EGL
 library, no GPU driver) the recorder says why in :attr:`VideoRecorder.skipped` and records nothing:
 the walk itself is unaffected.

@@ -29,7 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
-from bipedlab.errors import BipedlabError, ParameterError, PlanError, UnreachableError, check_range
+from bipedlab.errors import (
+    BipedlabError,
+    ParameterError,
+    PlanError,
+    UnreachableError,
+    check_range,
+)
 from bipedlab.lipm.kinematics import LEFT, RIGHT, leg_points
 from bipedlab.lipm.preview import GENERATORS, plan_with
 from bipedlab.lipm.robots import Robot

@@ -15,8 +15,8 @@ import numpy as np
 
 from bipedlab.lipm.kinematics import pelvis_position
 from bipedlab.lipm.pattern import WalkPattern
-from bipedlab.lipm.robots import Robot
 from bipedlab.lipm.robot_model import require_mujoco
+from bipedlab.lipm.robots import Robot
 from bipedlab.sim.feedforward import foot_weights, planned_qpos, servo_feedforward
 from bipedlab.sim.models import SimModel
 

@@ -48,7 +48,7 @@ def test_plan_writes_every_column_and_prints_a_table(capsys, tmp_path):
     (["--step-length", "1.0"], r"invalid --step-length = 1\.0: expected .*<= 0\.26 m"),
     (["--com-height", "0.5"], r"invalid --com-height = 0\.5: expected .*< 0\.365 m"),
     (["--step-width", "0.01"], r"invalid --step-width = 0\.01: expected 0\.045 <= value"),
-    (["--robot", "asimo"], r"invalid --robot = 'asimo': expected af10 or op3"),
+    (["--robot", "asimo"], r"invalid --robot = 'asimo': expected af10, op3, t1 or an MJCF/URDF"),
     (["--turn", "1000"], r"invalid --turn = 1000\.0: expected -720\.0 <= value <= 720\.0 deg"),
     (["--goal", "1,2"], r"invalid --goal = '1,2': expected exactly 3"),
     (["--rate", "0"], r"invalid --rate = 0\.0: expected 10\.0 <= value"),

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from bipedlab.errors import OptionalDependencyError
-from bipedlab.sim.backend import require_mujoco
+from bipedlab.lipm.robot_model import require_mujoco
 from cli_runner import run_in_process as run
 
 try:  # through bipedlab, which picks the offscreen GL backend before MuJoCo's first import
@@ -38,7 +38,7 @@ def test_walk_table_with_preview_feedback_turn_and_push(capsys):
     (["--push", "0.3"], "--push"),
     (["--push", "abc@1"], "--push"),
     (["--robot", "asimo"], "robot"),
-    (["--model", "/no/such/scene.xml"], "does not exist"),
+    (["--robot", "/no/such/scene.xml"], "does not exist"),
     (["--generator", "spline"], "generator"),
     (["--step-width", "0.001"], "--step-width"),
     (["--turn", "1000"], "--turn"),
@@ -91,12 +91,18 @@ def test_walk_push_after_the_walk_is_refused_not_ignored(capsys):
     assert out == ""
 
 
-def test_walk_bad_model_file_names_model(capsys, tmp_path):
+def test_walk_bad_robot_file_names_robot(capsys, tmp_path):
     bad = tmp_path / "scene.xml"
     bad.write_text("<mujoco><worldbody><body></mujoco>")
     for path in (tmp_path / "missing.xml", bad):
-        code, out, err = run(capsys, "sim", "walk", "--distance", "0.3", "--model", str(path))
-        _one_line(code, err, "--model")
+        code, out, err = run(capsys, "sim", "walk", "--distance", "0.3", "--robot", str(path))
+        _one_line(code, err, "--robot")
+
+
+def test_model_is_not_a_sim_option(capsys):
+    """--model means a passive walker everywhere; a 3D robot file goes to --robot."""
+    code, _, err = run(capsys, "sim", "walk", "--model", "x.xml")
+    _one_line(code, err, "--model")
 
 
 @pytest.mark.parametrize("args, needle", [

@@ -1,0 +1,70 @@
+"""A URDF of a robot's trunk and legs (:meth:`bipedlab.lipm.robots.Robot.to_urdf`), for RViz,
+Pinocchio and placo.
+
+Every link frame is the pelvis frame translated to its joint's anchor (the model's zero pose), so
+each joint's ``origin`` is the difference of consecutive anchors and its ``axis`` the joint axis;
+the foot link carries the sole as a 5 mm box under the sole point. Masses: the whole mass in the
+trunk at the CoM offset, 10 g per leg link (URDF loaders reject massless moving links); the leg
+links' real inertias are the model file's business, this file is for kinematics.
+"""
+
+from __future__ import annotations
+
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+LINK_MASS = 0.01
+"""Mass of each leg link, kg."""
+
+SOLE_THICKNESS = 0.005
+"""Thickness of the sole box, m."""
+
+
+def _v(x) -> str:
+    return " ".join(f"{float(c):.9g}" for c in x)
+
+
+def _inertial(mass: float, com=(0.0, 0.0, 0.0), inertia: float = 1e-5) -> str:
+    return (f'<inertial><origin xyz="{_v(com)}"/><mass value="{mass:.9g}"/>'
+            f'<inertia ixx="{inertia:g}" iyy="{inertia:g}" izz="{inertia:g}" ixy="0" ixz="0" '
+            f'iyz="0"/></inertial>')
+
+
+def robot_urdf(robot) -> str:
+    """The URDF text of ``robot`` (a :class:`bipedlab.lipm.robots.Robot`)."""
+    base = robot.base_body or "pelvis"
+    trunk_mass = max(robot.mass - 12 * LINK_MASS, LINK_MASS)
+    out = ['<?xml version="1.0"?>', f"<robot name={quoteattr(robot.name)}>",
+           f"<link name={quoteattr(base)}>{_inertial(trunk_mass, robot.com_offset, 0.01)}</link>"]
+    for leg, chain in enumerate(robot.chains):
+        anchors = chain.anchor_array
+        parent, previous = base, np.zeros(3)
+        for i, name in enumerate(chain.joint_names):
+            link = f"{name}_link"
+            extra = ""
+            if i == 5:  # the foot: the sole box
+                side = 1.0 if leg == 0 else -1.0
+                centre = np.asarray(chain.sole) + np.array(
+                    [robot.sole_center[0], side * robot.sole_center[1], -SOLE_THICKNESS / 2])
+                extra = (f'<collision><origin xyz="{_v(centre - anchors[i])}"/><geometry><box '
+                         f'size="{_v((robot.foot_length, robot.foot_width, SOLE_THICKNESS))}"/>'
+                         "</geometry></collision>")
+            out.append(f"<link name={quoteattr(link)}>{_inertial(LINK_MASS)}{extra}</link>")
+            lo, hi = robot.joint_lower[6 * leg + i], robot.joint_upper[6 * leg + i]
+            out.append(f'<joint name={quoteattr(name)} type="revolute"><parent link={quoteattr(parent)}/>'
+                       f"<child link={quoteattr(link)}/><origin xyz=\"{_v(anchors[i] - previous)}\"/>"
+                       f'<axis xyz="{_v(chain.axes[i])}"/><limit lower="{lo:.9g}" upper="{hi:.9g}" '
+                       f'effort="{_effort(robot, 6 * leg + i):.9g}" velocity="10"/></joint>')
+            parent, previous = link, anchors[i]
+    out.append("</robot>")
+    return "\n".join(out) + "\n"
+
+
+def _effort(robot, i: int) -> float:
+    if robot.servos and np.isfinite(robot.servos[i].torque_limit):
+        return float(robot.servos[i].torque_limit)
+    return 100.0
+
+
+__all__ = ["LINK_MASS", "SOLE_THICKNESS", "robot_urdf"]

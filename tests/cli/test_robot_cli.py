@@ -1,0 +1,59 @@
+"""``bipedlab robot inspect`` as a user runs it."""
+
+import json
+
+import pytest
+from cli_runner import run_in_process as run
+
+from bipedlab.errors import OptionalDependencyError
+from bipedlab.lipm.robot_model import find_model_file, require_mujoco
+
+try:
+    require_mujoco()
+except OptionalDependencyError:
+    pytest.skip("reading model files needs the sim extra (mujoco)", allow_module_level=True)
+
+
+def _scene(name):
+    try:
+        return find_model_file(name)
+    except Exception:  # noqa: BLE001 - a bad $BIPEDLAB_T1_XML: skip as absent
+        return None
+
+
+def test_inspect_builtin_af10_json(capsys):
+    code, out, err = run(capsys, "robot", "inspect", "af10", "--json")
+    assert code == 0, err
+    info = json.loads(out)
+    assert info["name"] == "af10" and info["ik"] == "closed form"
+    assert info["thigh"] == 0.15 and len(info["legs"]) == 2 and len(info["legs"][0]["joints"]) == 6
+
+
+@pytest.mark.skipif(_scene("t1") is None, reason="the Booster T1 model is absent: put it at "
+                    "../shared/models/booster_t1/scene.xml or set $BIPEDLAB_T1_XML")
+def test_inspect_t1_file_json(capsys):
+    code, out, err = run(capsys, "robot", "inspect", str(_scene("t1")), "--json")
+    assert code == 0, err
+    info = json.loads(out)
+    assert info["ik"] == "general (Newton)"
+    assert info["joint_order"][:3] == ["hip_pitch", "hip_roll", "hip_yaw"]
+    knee = info["legs"][0]["joints"][3]
+    assert knee["servo"]["kind"] == "position" and knee["servo"]["kp"] == 75.0
+    assert knee["upper"] == pytest.approx(2.34)
+    assert info["mass"] == pytest.approx(31.6, abs=0.1)
+
+
+@pytest.mark.parametrize("content, needle", [
+    (None, "does not exist"),
+    ("<mujoco><worldbody><body></mujoco>", "cannot load"),
+    ('<mujoco><worldbody><body><freejoint/><geom size=".1"/></body></worldbody></mujoco>',
+     "two feet"),
+])
+def test_bad_files_are_one_line_exit_2(capsys, tmp_path, content, needle):
+    path = tmp_path / "robot.xml"
+    if content is not None:
+        path.write_text(content)
+    code, out, err = run(capsys, "robot", "inspect", str(path), "--json")
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and needle in lines[0] and "Traceback" not in err
+    assert out == ""
