@@ -188,3 +188,46 @@ def mujoco_section(out: Path, quick: bool) -> Section:
         text += " Skipped: " + "; ".join(skipped)
     return Section("Physics validation in MuJoCo (af10 and the ROBOTIS OP3)", text=text,
                    tables=[Table("mujoco", "MuJoCo walks: target vs measured", tuple(rows))], data={"runs": data})
+
+
+@register_section
+def your_robot_section(out: Path, quick: bool) -> Section:
+    """Your robot: the OP3 and the Booster T1 read from their model files, their derived gaits, and
+    their walks in MuJoCo with bipedlab's balance feedback."""
+    from bipedlab.errors import BipedlabError
+    from bipedlab.lipm.pattern import plan_walk
+    from bipedlab.lipm.robots import get_robot
+    from bipedlab.sim import load_sim_model, simulate_walk
+
+    distance = 0.8 if quick else 2.8
+    rows, data, skipped = [], [], []
+    for name in ("op3", "t1"):
+        try:
+            robot = get_robot(name)
+            sim = load_sim_model(robot)
+        except BipedlabError as exc:  # the model file is absent on this machine
+            skipped.append(f"{name}: {exc}")
+            continue
+        g = robot.gait
+        rep = simulate_walk(plan_walk(robot, distance=distance), robot, sim, feedback=True)
+        label = f"{name} ({'closed-form' if robot.closed_form else 'Newton'} IK)"
+        rows += [Row(f"{label}: leg length", None, robot.leg_length, "m"),
+                 Row(f"{label}: mass", None, robot.mass, "kg"),
+                 Row(f"{label}: derived CoM height", None, g.com_height, "m"),
+                 Row(f"{label}: derived step length", None, g.step_length, "m"),
+                 Row(f"{label}: derived single support", None, g.single_support, "s"),
+                 Row(f"{label}: fell (0 = no)", 0.0, float(rep.fell), "", 0.0),
+                 Row(f"{label}: distance", distance, float(rep.distance), "m", 0.15 * distance),
+                 Row(f"{label}: speed", None, float(rep.speed), "m/s"),
+                 Row(f"{label}: saturated fraction", None, float(rep.saturated_fraction), "")]
+        data.append({"robot": robot.describe(), "walk": rep.summary()})
+    if not rows:
+        return Section("Your robot", skipped="; ".join(skipped))
+    text = ("Each robot is read from its MJCF (Robot.from_mjcf): legs, joints, sole, servos, mass; "
+            "the gait comes from the rules of bipedlab.lipm.robots.derive_gait, untuned, and is "
+            "walked with the balance feedback.")
+    if skipped:
+        text += " Skipped: " + "; ".join(skipped)
+    return Section("Your robot (OP3 and Booster T1 from their model files)", text=text,
+                   tables=[Table("your_robot", "Detected, derived, walked", tuple(rows))],
+                   data={"robots": data})
