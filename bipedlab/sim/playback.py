@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import os
 import time as wallclock
+from collections.abc import Callable
 
 import numpy as np
 
@@ -161,7 +162,8 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
                   feedback: bool | FeedbackGains = False, push: Push | None = None,
                   video: str | os.PathLike | None = None, *, servo_feedforward: bool = True,
                   settle_time: float = SETTLE_TIME, hold_time: float = HOLD_TIME,
-                  control_period: float = CONTROL_PERIOD) -> WalkReport:
+                  control_period: float = CONTROL_PERIOD,
+                  on_tick: Callable[[object], None] | None = None) -> WalkReport:
     """Walk ``pattern`` on the MuJoCo model of ``robot`` and measure it.
 
     Parameters
@@ -185,6 +187,9 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
         Standing before and after the pattern, s.
     control_period : float
         Servo-target update period, s (rounded to a multiple of the model's time step).
+    on_tick : callable, optional
+        Called with the ``MjData`` after every control tick (settling, walk and hold), e.g. a live
+        viewer (:class:`bipedlab.sim.viewer.LiveViewer`); it must not change the state.
 
     Returns
     -------
@@ -229,6 +234,8 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
         mujoco.mj_step(m, data, substeps)
         if recorder is not None:
             recorder.maybe_capture(data)
+        if on_tick is not None:
+            on_tick(data)
 
     n_walk = track.n_ticks
     n = n_walk + int(round(hold_time / dt))
@@ -241,6 +248,8 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     feet_yaw = np.full((n, 2), np.nan)
     slip = _SlipMeter(0.1 * sim.mass * 9.81)
     torque_ratio = np.zeros(n)
+    joint_q, joint_v, joint_tau = (np.full((n, len(actuators)), np.nan) for _ in range(3))
+    leg_qpos, leg_dofs = sim.leg_qpos, sim.leg_dofs
     fell, fall_time, fall_reason = False, None, ""
     min_height = FALL_HEIGHT_RATIO * pattern.com_height
     angular_dofs = slice(int(m.body_dofadr[torso]) + 3, int(m.body_dofadr[torso]) + 6)
@@ -261,6 +270,10 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
             cop[k], force[k], per_foot, foreign = contacts.measure(data)
             foot_force[k] = per_foot
         torque_ratio[k] = float(np.max(np.abs(data.actuator_force[actuators]) / limits))
+        # In the pattern's convention: model angle = sign * pattern angle, and signs are +/-1.
+        joint_q[k] = data.qpos[leg_qpos] * signs
+        joint_v[k] = data.qvel[leg_dofs] * signs
+        joint_tau[k] = data.actuator_force[actuators] * signs
         # Falls: the torso tipped over, the CoM dropped, or the floor touches more than feet.
         if math.cos(roll) * math.cos(pitch) < math.cos(FALL_TILT) or com[k, 2] < min_height or foreign:
             fell, fall_time = True, t
@@ -292,6 +305,8 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
         mujoco.mj_step(m, data, substeps)
         if recorder is not None:
             recorder.maybe_capture(data)
+        if on_tick is not None:
+            on_tick(data)
         ticks_run = k + 1
     wall = wallclock.perf_counter() - wall_start
     video_note = ""
@@ -305,7 +320,8 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     trace = WalkTrace(times[keep], com[keep], cop[keep], force[keep], foot_force[keep],
                       track.zmp[idx][keep],
                       track.com[idx][keep], rpy[keep], feet[keep], feet_yaw[keep],
-                      track.support[idx][keep], torque_ratio[keep])
+                      track.support[idx][keep], torque_ratio[keep], joint_q[keep], joint_v[keep],
+                      track.joint_angles[idx][keep], joint_tau[keep], limits)
     return _summarize(pattern, robot, sim, track, trace, slip.worst, fell, fall_time,
                       fall_reason, settle_ticks * dt + ticks_run * dt, wall, gains is not None,
                       push, video_note)

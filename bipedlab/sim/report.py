@@ -39,6 +39,15 @@ class WalkTrace:
         (n,) planned support (+1 left, -1 right, 0 double), kept after the plan's end.
     torque_ratio : numpy.ndarray
         (n,) largest |torque| / torque limit over the leg servos (1: saturated).
+    joint_angles, joint_velocities : numpy.ndarray or None
+        (n, 12) measured leg joint angles (rad) and speeds (rad/s), in the pattern's joint order and
+        convention (:attr:`bipedlab.lipm.pattern.WalkPattern.joint_angles`).
+    joint_reference : numpy.ndarray or None
+        (n, 12) planned leg joint angles at the ticks, same convention, rad.
+    joint_torque : numpy.ndarray or None
+        (n, 12) leg servo torques, same convention (positive turns the joint's angle up), N m.
+    torque_limit : numpy.ndarray or None
+        (12,) the leg servos' torque limits, N m.
     """
 
     time: np.ndarray
@@ -53,6 +62,11 @@ class WalkTrace:
     feet_yaw: np.ndarray
     support: np.ndarray
     torque_ratio: np.ndarray
+    joint_angles: np.ndarray | None = None
+    joint_velocities: np.ndarray | None = None
+    joint_reference: np.ndarray | None = None
+    joint_torque: np.ndarray | None = None
+    torque_limit: np.ndarray | None = None
 
     @property
     def tilt(self) -> np.ndarray:

@@ -1,0 +1,63 @@
+"""One entry point for every export format: :func:`export_walk` (what the CLI commands call)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from bipedlab.errors import ParameterError
+from bipedlab.export.joint_table import (
+    DEFAULT_PERIOD,
+    check_period,
+    check_units,
+    resample_joints,
+    write_joint_table,
+)
+from bipedlab.export.ros2_bag import write_bag
+from bipedlab.export.series import WalkSeries
+
+FORMATS = ("ros2-bag", "joint-table")
+"""Export formats (a URDF of the robot comes from ``Robot.to_urdf``, not from a walk)."""
+
+
+def check_format(fmt: str, option: str = "format") -> str:
+    """``fmt`` if it is one of :data:`FORMATS`; ParameterError naming ``option`` otherwise."""
+    f = str(fmt).strip().lower()
+    if f not in FORMATS:
+        raise ParameterError(option, fmt, " or ".join(FORMATS))
+    return f
+
+
+def export_walk(series: WalkSeries, path: str | os.PathLike, fmt: str, *,
+                period: float = DEFAULT_PERIOD, units: str = "rad", option: str = "out") -> dict:
+    """Write ``series`` at ``path`` in format ``fmt`` (:data:`FORMATS`).
+
+    Parameters
+    ----------
+    series : WalkSeries
+    path : path-like
+        A bag folder (``ros2-bag``) or a CSV file (``joint-table``); an existing one is replaced
+        only if bipedlab wrote it.
+    fmt : str
+        ``ros2-bag`` or ``joint-table``.
+    period : float
+        Servo period of a joint table, s.
+    units : str
+        Units of a joint table: ``rad``, ``deg`` or ``ticks``.
+    option : str
+        The option named in errors about ``path``.
+
+    Returns
+    -------
+    dict
+        What was written: ``format``, ``path``, ``source``, ``robot``, ``samples`` (rows or
+        trajectory points), and ``period``/``units`` for a joint table.
+    """
+    fmt = check_format(fmt)
+    info = {"format": fmt, "path": str(path), "source": series.source, "robot": series.robot}
+    if fmt == "ros2-bag":
+        write_bag(series, path, option=option)
+        return {**info, "samples": series.n_samples}
+    table = resample_joints(series, check_period(period), check_units(units, series.robot))
+    write_joint_table(table, Path(path), option=option)
+    return {**info, "samples": len(table.time), "period": table.period, "units": table.units}
