@@ -1,4 +1,4 @@
-"""``bipedlab lipm plan | plot | animate``: the 3D-LIPM walking pattern generator (paper 002)."""
+"""``bipedlab lipm plan | plot | animate | export``: the 3D-LIPM pattern generator (paper 002)."""
 
 from __future__ import annotations
 
@@ -169,3 +169,38 @@ def animate_cmd(
         return
     print_table("LIPM walk animation", [("file", str(path)), ("frames", n_frames), ("fps", fps)],
                 ("quantity", "value"))
+
+
+@lipm_app.command("export")
+def export_cmd(
+    csv: Path = typer.Argument(..., help="Pattern CSV written by 'lipm plan --out'."),
+    fmt: str = typer.Option(..., "--format", help="ros2-bag (a bag folder) or joint-table (CSV)."),
+    out: Path = typer.Option(..., "--out", help="Bag folder or CSV file to write."),
+    robot: str = typer.Option(None, "--robot", help="The pattern's robot (default: the CSV's)."),
+    period: float = typer.Option(0.008, "--period", help="Joint table: servo period, s."),
+    units: str = typer.Option("rad", "--units", help="Joint table: rad, deg or ticks (op3)."),
+    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+) -> None:
+    """Export a planned walk for a robot's stack: a ROS 2 bag or a servo-rate joint table.
+
+    The bag holds trajectory_msgs/JointTrajectory, sensor_msgs/JointState and the CoM, ZMP and feet
+    as geometry_msgs (layout: bipedlab.export.ros2_bag); the table the joint angles every --period
+    seconds with the robot's own joint names and signs (bipedlab.export.joint_table). An existing
+    --out is replaced only if bipedlab wrote it.
+    """
+    from bipedlab.lipm.robots import get_robot
+
+    pattern = _load(csv)
+    name = get_robot(robot).name if robot is not None else pattern.robot
+    if name != pattern.robot:
+        raise ParameterError("--robot", robot, f"the CSV's robot, {pattern.robot!r}")
+    from bipedlab.export import check_export, export_walk, planned_series
+
+    fmt = check_export(out, fmt, name, period=period, units=units,
+                       options=("--out", "--format", "--period", "--units"))
+    info = export_walk(planned_series(pattern), out, fmt, period=period, units=units,
+                       option="--out")
+    if json:
+        print_json(info)
+        return
+    print_table("Walk export", [(k, v) for k, v in info.items()], ("quantity", "value"))

@@ -36,12 +36,21 @@ def walk_cmd(
     double_support: float = typer.Option(None, "--double-support", help="Double support, s."),
     com_height: float = typer.Option(None, "--com-height", help="CoM height z_c, m."),
     step_height: float = typer.Option(None, "--step-height", help="Swing-foot lift, m."),
+    viewer: bool = typer.Option(False, "--viewer", help="Show the walk live in MuJoCo's viewer."),
+    plots: Path = typer.Option(None, "--plots", help="Folder for measured-vs-planned figures."),
+    export: Path = typer.Option(None, "--export", help="Export the walk as measured to this path."),
+    export_format: str = typer.Option("ros2-bag", "--export-format",
+                                      help="--export as ros2-bag (a folder) or joint-table (CSV)."),
+    period: float = typer.Option(0.008, "--period", help="Joint table: servo period, s."),
+    units: str = typer.Option("rad", "--units", help="Joint table: rad, deg or ticks (op3)."),
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
     """Plan a walk and play it on the robot in MuJoCo.
 
     Options not given take the robot's defaults as tuned in MuJoCo (bipedlab.sim.tuning: the OP3's
-    description gait is faster than its servos can swing a leg).
+    description gait is faster than its servos can swing a leg). --viewer plays it live at real
+    time (it needs a display); --plots writes CoM/capture point, CoP/ZMP, foot placement and joint
+    tracking figures; --export writes what MuJoCo measured (bipedlab.export).
     """
     from bipedlab.lipm.preview import plan_with
     from bipedlab.sim import Push, simulate_walk
@@ -53,14 +62,45 @@ def walk_cmd(
     disturbance = Push.parse(push) if push is not None else None
     if video is not None:
         check_video_path(video)
+    if viewer:
+        from bipedlab.sim.viewer import check_display
+
+        check_display()
+    if plots is not None:
+        check_out_dir("--plots", plots)
     bot = sim_robot(robot, feedback)
+    if export is not None:
+        from bipedlab.export import check_export
+
+        export_format = check_export(export, export_format, bot.name, period=period, units=units,
+                                     options=("--export", "--export-format", "--period", "--units"))
     sim = _load_sim_model(bot, model)
     try:
         pattern = plan_with(generator, bot, **params)
     except ParameterError as exc:
         raise as_cli_error(exc) from None
-    report = simulate_walk(pattern, bot, sim, feedback=feedback, push=disturbance, video=video)
+    live = None
+    if viewer:
+        from bipedlab.sim.viewer import LiveViewer
+
+        live = LiveViewer(sim.model)
+    try:
+        report = simulate_walk(pattern, bot, sim, feedback=feedback, push=disturbance, video=video,
+                               on_tick=live)
+    finally:
+        if live is not None:
+            live.close()
     summary = {"generator": generator, **report.summary(), "video": str(video) if video else None}
+    if plots is not None:
+        from bipedlab.viz.sim_plots import walk_figures
+
+        summary["plots"] = [str(p) for p in walk_figures(report, pattern, plots, bot)]
+    if export is not None:
+        from bipedlab.export import export_walk, measured_series
+
+        summary["export"] = export_walk(measured_series(report, pattern.joint_names), export,
+                                        export_format, period=period, units=units,
+                                        option="--export")
     if json:
         print_json(summary)
         return
@@ -83,6 +123,10 @@ def walk_cmd(
             ("real-time factor", f"{report.real_time_factor:.1f}", "x")]
     if video is not None:
         rows.append(("video", str(video), ""))
+    for path in summary.get("plots", ()):
+        rows.append(("figure", path, ""))
+    if export is not None:
+        rows.append((f"export ({export_format})", str(export), ""))
     print_table("MuJoCo walk", rows, ("quantity", "value", "unit"))
 
 

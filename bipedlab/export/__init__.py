@@ -11,7 +11,7 @@
 * :mod:`~bipedlab.export.files` — atomic writes that never replace a file bipedlab did not write.
 """
 
-from bipedlab.export.formats import FORMATS, export_walk
+from bipedlab.export.formats import FORMATS, check_export, export_walk
 from bipedlab.export.joint_table import (
     DEFAULT_PERIOD,
     SERVOS,
@@ -26,5 +26,5 @@ from bipedlab.export.ros2_bag import read_bag, write_bag
 from bipedlab.export.series import WalkSeries, measured_series, planned_series
 
 __all__ = ["DEFAULT_PERIOD", "FORMATS", "SERVOS", "UNITS", "JointTable", "ServoUnits", "WalkSeries",
-           "export_walk", "measured_series", "planned_series", "read_bag", "read_joint_table",
-           "resample_joints", "write_bag", "write_joint_table"]
+           "check_export", "export_walk", "measured_series", "planned_series", "read_bag",
+           "read_joint_table", "resample_joints", "write_bag", "write_joint_table"]

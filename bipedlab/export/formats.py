@@ -6,14 +6,16 @@ import os
 from pathlib import Path
 
 from bipedlab.errors import ParameterError
+from bipedlab.export.files import check_target
 from bipedlab.export.joint_table import (
     DEFAULT_PERIOD,
     check_period,
     check_units,
+    is_joint_table,
     resample_joints,
     write_joint_table,
 )
-from bipedlab.export.ros2_bag import write_bag
+from bipedlab.export.ros2_bag import is_bipedlab_bag, write_bag
 from bipedlab.export.series import WalkSeries
 
 FORMATS = ("ros2-bag", "joint-table")
@@ -26,6 +28,22 @@ def check_format(fmt: str, option: str = "format") -> str:
     if f not in FORMATS:
         raise ParameterError(option, fmt, " or ".join(FORMATS))
     return f
+
+
+def check_export(path: str | os.PathLike, fmt: str, robot: str, *, period: float = DEFAULT_PERIOD,
+                 units: str = "rad", options: tuple[str, str, str, str] = ("out", "format",
+                                                                        "period", "units")) -> str:
+    """Check an export before any work; ParameterError naming the option at fault.
+
+    ``options`` are the names of the path, format, period and units options. Returns the format.
+    """
+    path_opt, fmt_opt, period_opt, units_opt = options
+    fmt = check_format(fmt, fmt_opt)
+    if fmt == "joint-table":
+        check_period(period, period_opt)
+        check_units(units, robot, units_opt)
+    check_target(path, is_bipedlab_bag if fmt == "ros2-bag" else is_joint_table, path_opt)
+    return fmt
 
 
 def export_walk(series: WalkSeries, path: str | os.PathLike, fmt: str, *,
