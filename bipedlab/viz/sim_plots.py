@@ -31,16 +31,16 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.path import Path as PolygonPath  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
-from scipy.spatial import ConvexHull  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon
+from matplotlib.path import Path as PolygonPath
+from scipy.spatial import ConvexHull
 
-from bipedlab.lipm.footsteps import sole_rectangles  # noqa: E402
-from bipedlab.lipm.pattern import WalkPattern  # noqa: E402
-from bipedlab.lipm.pendulum import GRAVITY  # noqa: E402
-from bipedlab.lipm.robots import Robot, get_robot  # noqa: E402
+from bipedlab.lipm.footsteps import sole_rectangles
+from bipedlab.lipm.pattern import WalkPattern
+from bipedlab.lipm.pendulum import GRAVITY
+from bipedlab.lipm.robots import Robot, get_robot
 
 LOADED_SHARE = 0.05
 """A sole belongs to the support polygon when it carries more than this share of the weight."""
@@ -48,7 +48,7 @@ LOADED_SHARE = 0.05
 INSIDE_TOLERANCE = 0.002
 """Distance outside the support polygon within which a CoP still counts as inside, m."""
 
-PLAN_STYLE = dict(ls="--", lw=1.4)
+PLAN_STYLE = {"ls": "--", "lw": 1.4}
 LEFT_COLOR, RIGHT_COLOR = "tab:blue", "tab:red"
 COM_COLOR, CP_COLOR, ZMP_COLOR, COP_COLOR = "k", "tab:purple", "tab:orange", "tab:green"
 
@@ -163,7 +163,10 @@ def support_polygons(report, robot: Robot) -> tuple[np.ndarray, list[np.ndarray 
 
 
 def cop_inside(cop: np.ndarray, polygon: np.ndarray, tolerance: float = INSIDE_TOLERANCE) -> bool:
-    """Whether the point ``cop`` (2,) lies in the convex ``polygon`` (k, 2), within ``tolerance`` m."""
+    """Whether the point ``cop`` (2,) lies in the convex ``polygon`` (k, 2), within ``tolerance``
+    m."""
+    # matplotlib grows or shrinks the polygon by ``radius`` depending on its winding: of the two
+    # windings, one grows it, so "either" is the grown polygon.
     return bool(PolygonPath(polygon).contains_point(cop, radius=2 * tolerance)
                 or PolygonPath(polygon[::-1]).contains_point(cop, radius=2 * tolerance))
 
