@@ -3,7 +3,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-EXTRAS ?= test,sim,dask
+EXTRAS ?= test,sim,dask,export
 
 .PHONY: demo test test-full bench clean install
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_runner import run_in_process as run
 
 from bipedlab.export import read_bag, read_joint_table
-from cli_runner import run_in_process as run
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -56,7 +56,7 @@ def test_lipm_export_bad_input_is_one_line_and_exit_2(capsys, walk_csv, tmp_path
     args = [str(foreign) if a == "FOREIGN" else a for a in args]
     if "--out" not in args:
         args += ["--out", str(tmp_path / "x.csv")]
-    code, out, err = run(capsys, "lipm", "export", str(walk_csv), *args)
+    code, _out, err = run(capsys, "lipm", "export", str(walk_csv), *args)
     assert code == 2 and needle in err
     assert len(err.strip().splitlines()) == 1 and err.startswith("error:")
     assert foreign.read_text() == "mine\n"
@@ -70,9 +70,9 @@ def test_sim_walk_exports_what_was_measured_and_plots(capsys, tmp_path):
     assert code == 0, err
     d = json.loads(out)
     assert d["export"]["source"] == "measured" and d["export"]["format"] == "joint-table"
-    assert [Path(p).name for p in d["plots"]] == ["af10_sim_com_capture.png", "af10_sim_cop_zmp.png",
-                                                  "af10_sim_foot_placement.png",
-                                                  "af10_sim_joints.png"]
+    assert [Path(p).name for p in d["plots"]] == [
+        "af10_sim_com_capture.png", "af10_sim_cop_zmp.png", "af10_sim_foot_placement.png",
+        "af10_sim_joints.png"]
     assert all(Path(p).stat().st_size > 20_000 for p in d["plots"])
     table = read_joint_table(tmp_path / "walk.csv")
     # The measured walk runs past the plan for playback.HOLD_TIME (1 s) of standing.
@@ -83,7 +83,8 @@ def test_sim_walk_refuses_a_foreign_export_before_simulating(capsys, tmp_path):
     pytest.importorskip("mujoco", reason="the sim extra (mujoco) is not installed")
     (tmp_path / "bag").mkdir()
     start = time.perf_counter()
-    code, out, err = run(capsys, "sim", "walk", "--robot", "af10", "--export", str(tmp_path / "bag"))
+    code, _out, err = run(capsys, "sim", "walk", "--robot", "af10", "--export",
+                          str(tmp_path / "bag"))
     assert code == 2 and "--export" in err and "bipedlab did not write it" in err
     assert time.perf_counter() - start < 2.0  # refused up front, not after a 10 s walk
 
@@ -92,14 +93,14 @@ def test_viewer_without_a_display_is_one_line_and_exit_2(capsys, monkeypatch):
     pytest.importorskip("mujoco", reason="the sim extra (mujoco) is not installed")
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    code, out, err = run(capsys, "sim", "walk", "--robot", "af10", "--distance", "0.3", "--viewer")
+    code, _out, err = run(capsys, "sim", "walk", "--robot", "af10", "--distance", "0.3", "--viewer")
     assert code == 2 and "--viewer needs a display" in err and len(err.strip().splitlines()) == 1
 
 
 def test_viewer_with_a_display_that_does_not_answer(capsys, monkeypatch):
     pytest.importorskip("glfw", reason="glfw (a dependency of mujoco) is not installed")
     monkeypatch.setenv("DISPLAY", ":987")  # no X server there
-    code, out, err = run(capsys, "sim", "walk", "--robot", "af10", "--distance", "0.3", "--viewer")
+    code, _out, err = run(capsys, "sim", "walk", "--robot", "af10", "--distance", "0.3", "--viewer")
     assert code == 2 and "GLFW could not" in err and len(err.strip().splitlines()) == 1
 
 
@@ -131,7 +132,7 @@ def test_live_viewer_plays_in_real_time_under_xvfb(tmp_path):
         time.sleep(1.0)
         env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(ROOT)}
         # A process of its own: a viewer window is process-wide GL state.
-        done = subprocess.run([sys.executable, "-c", LIVE], env=env, cwd=tmp_path,
+        done = subprocess.run([sys.executable, "-c", LIVE], check=False, env=env, cwd=tmp_path,
                               capture_output=True, text=True, timeout=120)
     finally:
         xvfb.terminate()

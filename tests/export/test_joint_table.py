@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.export import (SERVOS, planned_series, read_joint_table, resample_joints,
-                             write_joint_table)
+from bipedlab.export import (
+    SERVOS,
+    planned_series,
+    read_joint_table,
+    resample_joints,
+    write_joint_table,
+)
 from bipedlab.lipm.pattern import plan_walk
 
 
@@ -32,7 +37,8 @@ def test_between_samples_it_matches_the_same_walk_planned_at_1_khz(table, op3_pa
     np.testing.assert_allclose(fine.joint_angles[::10], op3_pattern.joint_angles, atol=1e-12)
     rows = np.rint(table.time * 1000).astype(int)
     err = np.abs(table.values - fine.joint_angles[rows]).max()
-    linear = np.column_stack([np.interp(table.time, op3_pattern.time, op3_pattern.joint_angles[:, j])
+    p = op3_pattern
+    linear = np.column_stack([np.interp(table.time, p.time, p.joint_angles[:, j])
                               for j in range(12)])
     assert err < 5e-5  # rad (measured 1.1e-5)
     assert err < 0.05 * np.abs(linear - fine.joint_angles[rows]).max()  # linear: 1.8e-3 rad

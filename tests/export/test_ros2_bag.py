@@ -1,4 +1,4 @@
-"""ROS 2 bags read back with rosbags itself: the pattern's (or the measurement's) numbers and stamps."""
+"""ROS 2 bags read back with rosbags itself: the plan's (or the measured) numbers and stamps."""
 
 import math
 
@@ -7,7 +7,12 @@ import pytest
 
 from bipedlab.errors import ParameterError
 from bipedlab.export import measured_series, planned_series, read_bag, write_bag
-from bipedlab.export.ros2_bag import COM_TOPIC, FOOT_TOPICS, JOINT_STATES_TOPIC, zmp_topic
+from bipedlab.export.ros2_bag import (
+    COM_TOPIC,
+    FOOT_TOPICS,
+    JOINT_STATES_TOPIC,
+    zmp_topic,
+)
 
 rosbags = pytest.importorskip("rosbags", reason="the export extra (rosbags) is not installed")
 
@@ -101,7 +106,7 @@ def test_measured_bag_holds_what_mujoco_measured(af10_walk, tmp_path):
 def test_measured_joints_agree_with_the_other_measurements(af10_walk):
     """Independent checks of the recorded joints: speeds against differences of the angles, torque
     ratios against the trace's own saturation measure, angles near the plan."""
-    pattern, report = af10_walk
+    _pattern, report = af10_walk
     tr = report.trace
     dt = tr.time[1] - tr.time[0]
     fd = np.diff(tr.joint_angles, axis=0) / dt
