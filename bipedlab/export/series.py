@@ -5,7 +5,7 @@ Both sources become the same arrays at their own sample times, so that every exp
 
 * :func:`planned_series` — a :class:`~bipedlab.lipm.pattern.WalkPattern` at its samples: joint
   angles, the CoM, the planned ZMP and the planned sole poses (the ankle's projection on the sole);
-* :func:`measured_series` — a :class:`~bipedlab.sim.report.WalkReport` at its control ticks:
+* :func:`measured_series` — a :class:`~bipedlab.sim.metrics.WalkReport` at its control ticks:
   measured joint angles, speeds and servo torques, the measured CoM, the centre of pressure (NaN
   between contact measurements and without load) and the measured ankle centres with the feet's
   headings.
@@ -111,7 +111,7 @@ def measured_series(report, joint_names: tuple[str, ...]) -> WalkSeries:
 
     Parameters
     ----------
-    report : bipedlab.sim.report.WalkReport
+    report : bipedlab.sim.metrics.WalkReport
         From :func:`bipedlab.sim.simulate_walk` (a walk that fell exports up to the fall).
     joint_names : tuple[str, ...]
         The pattern's joint names (the trace's joint columns are in that order).

@@ -23,7 +23,7 @@ import warnings
 from typing import Self
 
 from bipedlab.errors import BipedlabError
-from bipedlab.sim.backend import require_mujoco
+from bipedlab.lipm.robot_model import require_mujoco
 
 CLOSE_TIMEOUT = 5.0
 """How long :meth:`LiveViewer.close` waits for the viewer's thread to end, s."""

@@ -59,7 +59,7 @@ def walk_figures(report, pattern: WalkPattern, out_dir: str | os.PathLike,
 
     Parameters
     ----------
-    report : bipedlab.sim.report.WalkReport
+    report : bipedlab.sim.metrics.WalkReport
         From :func:`bipedlab.sim.simulate_walk` (a walk that fell is plotted up to the fall).
     pattern : WalkPattern
         The pattern that was walked.

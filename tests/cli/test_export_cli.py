@@ -108,11 +108,11 @@ LIVE = """
 import time
 from bipedlab.lipm.pattern import plan_walk
 from bipedlab.lipm.robots import get_robot
-from bipedlab.sim import load_model, simulate_walk
+from bipedlab.sim import load_sim_model, simulate_walk
 from bipedlab.sim.viewer import LiveViewer, check_display
 check_display()
 pattern = plan_walk("af10", distance=0.3)
-sim = load_model(get_robot("af10"))
+sim = load_sim_model(get_robot("af10"))
 with LiveViewer(sim.model) as viewer:
     start = time.perf_counter()
     report = simulate_walk(pattern, model=sim, settle_time=0.2, hold_time=0.2, on_tick=viewer)
