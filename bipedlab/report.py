@@ -203,7 +203,7 @@ def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
                  "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)n++;}"
                  "document.body.setAttribute('data-images-loaded',n+'/'+im.length);});</script>")
     parts.append("</body></html>")
-    from bipedlab.cli.common import to_jsonable
+    from bipedlab._io import to_jsonable
 
     _atomic_write(out / "report.json", json.dumps(to_jsonable(raw), indent=1))
     path = out / "report.html"

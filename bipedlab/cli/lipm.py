@@ -17,22 +17,6 @@ from bipedlab.cli.common import (
 )
 from bipedlab.errors import ParameterError, check_range
 
-# Library parameter names -> the CLI options a user typed, so errors name what the user can change.
-_OPTION_NAMES = {"step_length": "--step-length", "step_width": "--step-width",
-                 "single_support": "--single-support", "com_height": "--com-height",
-                 "distance": "--distance", "rate": "--rate", "goal": "--goal", "robot": "--robot",
-                 "double_support": "--double-support", "step_height": "--step-height",
-                 "generator": "--generator"}
-
-
-def as_cli_error(exc: ParameterError) -> ParameterError:
-    """The same error with the library keyword renamed to its CLI option (step_length -> --step-length)."""
-    name = _OPTION_NAMES.get(exc.name)
-    if name is None:
-        return exc
-    return ParameterError(name, exc.value, exc.valid)
-
-
 @lipm_app.command("plan")
 def plan_cmd(
     robot: str = typer.Option("af10", "--robot",
@@ -71,47 +55,25 @@ def plan_cmd(
     if out is not None:
         check_out_file("--out", out)
     bot = resolve_robot("--robot", robot)
-    try:
-        pattern = plan_with(generator, bot, step_length=step_length, step_width=step_width,
-                            single_support=single_support, com_height=com_height,
-                            distance=distance, turn=math.radians(turn_deg), rate=rate,
-                            goal=goal_xyyaw, double_support=double_support,
-                            step_height=step_height)
-    except ParameterError as exc:
-        raise as_cli_error(exc) from None
+    pattern = plan_with(generator, bot, step_length=step_length, step_width=step_width,
+                        single_support=single_support, com_height=com_height,
+                        distance=distance, turn=math.radians(turn_deg), rate=rate,
+                        goal=goal_xyyaw, double_support=double_support, step_height=step_height)
     if out is not None:
         pattern.to_csv(out)
-    plan = pattern.footprints()
-    geometry = plan.step_geometry()
-    final = plan.final_pose
-    summary = {
-        "robot": bot.name,
-        "generator": generator,
-        "steps": plan.n_steps,
-        "distance": plan.path_length,
-        "duration": pattern.duration,
-        "average_speed": plan.path_length / pattern.walk_duration,
-        "final_com_velocity": pattern.final_com_velocity.tolist(),
-        "final_pose": [float(final[0]), float(final[1]), math.degrees(final[2])],
-        "max_joint_speed": pattern.max_joint_speed,
-        "steady_step_length": _steady_step(geometry[:, 0]),
-        "first_step_length": round(float(geometry[0, 0]), 12),
-        "last_step_length": round(float(geometry[-2, 0]), 12) if len(geometry) > 1 else 0.0,
-        "com_height": pattern.com_height,
-        "rate": pattern.rate,
-        "samples": pattern.n_samples,
-        "csv": str(out) if out is not None else None,
-    }
+    summary = {"robot": bot.name, "generator": generator, **pattern.summary(),
+               "csv": str(out) if out is not None else None}
     if json:
         print_json(summary)
         return
-    rows = [("robot", bot.name, ""), ("steps", plan.n_steps, ""),
-            ("distance", f"{plan.path_length:.4f}", "m"), ("duration", f"{pattern.duration:.3f}", "s"),
+    final = summary["final_pose"]
+    rows = [("robot", bot.name, ""), ("steps", summary["steps"], ""),
+            ("distance", f"{summary['distance']:.4f}", "m"),
+            ("duration", f"{pattern.duration:.3f}", "s"),
             ("average speed", f"{summary['average_speed']:.4f}", "m/s"),
             ("steps: first / steady / last", f"{summary['first_step_length']:.4f} / "
              f"{summary['steady_step_length']:.4f} / {summary['last_step_length']:.4f}", "m"),
-            ("final pose", f"{final[0]:.4f}, {final[1]:.4f}, {math.degrees(final[2]):.2f}",
-             "m, m, deg"),
+            ("final pose", f"{final[0]:.4f}, {final[1]:.4f}, {final[2]:.2f}", "m, m, deg"),
             ("final CoM velocity", ", ".join(f"{v:.2e}" for v in pattern.final_com_velocity), "m/s"),
             ("max joint speed", f"{pattern.max_joint_speed:.3f}", "rad/s"),
             ("CoM height", f"{pattern.com_height}", "m"), ("samples", f"{pattern.n_samples} at "
@@ -119,15 +81,6 @@ def plan_cmd(
     if out is not None:
         rows.append(("CSV", str(out), ""))
     print_table("3D-LIPM walk", rows, ("quantity", "value", "unit"))
-
-
-def _steady_step(lengths) -> float:
-    """The steady step length, m: the median of the steps between the two first and two last."""
-    import numpy as np
-
-    lengths = np.asarray(lengths, dtype=float)
-    inner = lengths[2:-2] if len(lengths) > 4 else lengths[:-1]
-    return float(np.median(inner)) if len(inner) else 0.0
 
 
 def _load(csv: Path):

@@ -14,7 +14,6 @@ from bipedlab.cli.common import (
     print_table,
     sim_app,
 )
-from bipedlab.cli.lipm import as_cli_error
 from bipedlab.cli.robot import resolve_robot
 from bipedlab.errors import ParameterError, check_range
 
@@ -81,10 +80,7 @@ def walk_cmd(
         export_format = check_export(export, export_format, bot.name, period=period, units=units,
                                      options=("--export", "--export-format", "--period", "--units"))
     sim = _load_sim_model(bot, robot)
-    try:
-        pattern = plan_with(generator, bot, **params)
-    except ParameterError as exc:
-        raise as_cli_error(exc) from None
+    pattern = plan_with(generator, bot, **params)
     live = None
     if viewer:
         from bipedlab.sim.viewer import LiveViewer

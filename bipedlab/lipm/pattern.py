@@ -205,6 +205,39 @@ class WalkPattern:
         return float(np.max(np.abs(np.diff(self.joint_angles, axis=0))
                             / np.diff(self.time)[:, None]))
 
+    def summary(self) -> dict:
+        """What a walk plan amounts to, as plain numbers (``lipm plan --json`` prints it).
+
+        Returns
+        -------
+        dict
+            ``steps``; ``distance`` (path length, m); ``duration`` (s, standing to standing);
+            ``average_speed`` (path length over the walking time, m/s); ``final_com_velocity``
+            (m/s); ``final_pose`` (x m, y m, yaw deg of the last footstep pair's mid-point);
+            ``max_joint_speed`` (rad/s); ``first_step_length``, ``steady_step_length`` (median of
+            the steps between the two first and two last), ``last_step_length`` (m);
+            ``com_height`` (m); ``rate`` (Hz); ``samples``.
+        """
+        plan = self.footprints()
+        lengths = plan.step_geometry()[:, 0]
+        inner = lengths[2:-2] if len(lengths) > 4 else lengths[:-1]
+        final = plan.final_pose
+        return {
+            "steps": plan.n_steps,
+            "distance": plan.path_length,
+            "duration": self.duration,
+            "average_speed": plan.path_length / self.walk_duration,
+            "final_com_velocity": self.final_com_velocity.tolist(),
+            "final_pose": [float(final[0]), float(final[1]), math.degrees(final[2])],
+            "max_joint_speed": self.max_joint_speed,
+            "first_step_length": round(float(lengths[0]), 12),
+            "steady_step_length": float(np.median(inner)) if len(inner) else 0.0,
+            "last_step_length": round(float(lengths[-2]), 12) if len(lengths) > 1 else 0.0,
+            "com_height": self.com_height,
+            "rate": self.rate,
+            "samples": self.n_samples,
+        }
+
     def pelvis_position(self, robot: Robot | str | None = None) -> np.ndarray:
         """(n, 3) pelvis origin for ``robot`` (default: the pattern's), m."""
         return pelvis_position(get_robot(robot or self.robot), self.com, self.pelvis_yaw)
