@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from bipedlab.cli.common import (
+    JSON_OPTION,
     check_out_dir,
     check_out_file,
     lipm_app,
@@ -35,7 +36,7 @@ def plan_cmd(
     generator: str = typer.Option("lipm", "--generator",
                                   help="lipm (the paper's primitives) or preview (ZMP preview control)."),
     out: Path = typer.Option(None, "--out", help="Write the pattern as CSV here."),
-    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Plan a walk from standing to standing; options not given take the robot's defaults."""
     from bipedlab.cli.robot import resolve_robot
@@ -96,7 +97,7 @@ def _load(csv: Path):
 def plot_cmd(
     csv: Path = typer.Argument(..., help="Pattern CSV written by 'lipm plan --out'."),
     out: Path = typer.Option(Path("."), "--out", help="Directory for the PNG files."),
-    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Top view (footprints, CoM, ZMP), CoM/ZMP against time and joint angles against time (PNG)."""
     pattern = _load(csv)
@@ -117,17 +118,15 @@ def animate_cmd(
     csv: Path = typer.Argument(..., help="Pattern CSV written by 'lipm plan --out'."),
     out: Path = typer.Option(Path("walk.gif"), "--out", help="GIF file to write."),
     fps: float = typer.Option(20.0, "--fps", help="Frames per second of walk time (real time)."),
-    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+    json: bool = JSON_OPTION,
 ) -> None:
     """A 3D stick figure with feet walking the pattern, as a GIF in real time."""
     fps = check_range("--fps", fps, 1.0, 60.0, unit="frames/s")
     pattern = _load(csv)
     check_out_file("--out", out, (".gif",))
-    from bipedlab.viz.lipm_plots import (
-        animate_walk,  # matplotlib only once there is a pattern
-    )
+    from bipedlab.viz.lipm_plots import animate_pattern  # matplotlib only once there is a pattern
 
-    path, n_frames = animate_walk(pattern, out, fps=fps)
+    path, n_frames = animate_pattern(pattern, out, fps=fps)
     if json:
         print_json({"file": str(path), "frames": n_frames, "fps": fps})
         return
@@ -143,7 +142,7 @@ def export_cmd(
     robot: str = typer.Option(None, "--robot", help="The pattern's robot (default: the CSV's)."),
     period: float = typer.Option(0.008, "--period", help="Joint table: servo period, s."),
     units: str = typer.Option("rad", "--units", help="Joint table: rad, deg or ticks (op3)."),
-    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+    json: bool = JSON_OPTION,
 ) -> None:
     """Export a planned walk for a robot's stack: a ROS 2 bag or a servo-rate joint table.
 

@@ -71,7 +71,7 @@ def plot_com_zmp(pattern: WalkPattern, path: str | Path) -> Path:
     return _save(fig, path)
 
 
-def plot_joint_angles(pattern: WalkPattern, path: str | Path) -> Path:
+def plot_pattern_joints(pattern: WalkPattern, path: str | Path) -> Path:
     """The 12 leg joint angles against time, one panel per leg, degrees."""
     fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True, constrained_layout=True)
     q = np.degrees(pattern.joint_angles)
@@ -92,7 +92,7 @@ def plot_pattern(pattern: WalkPattern, out_dir: str | Path, robot: Robot | None 
     out.mkdir(parents=True, exist_ok=True)
     return [plot_top_view(pattern, out / "top_view.png", robot),
             plot_com_zmp(pattern, out / "com_zmp.png"),
-            plot_joint_angles(pattern, out / "joint_angles.png")]
+            plot_pattern_joints(pattern, out / "joint_angles.png")]
 
 
 def animation_frames(pattern: WalkPattern, fps: float) -> np.ndarray:
@@ -122,7 +122,7 @@ def _stick_points(robot: Robot, pattern: WalkPattern):
     return np.stack(legs, 1), np.stack(soles, 1), pelvis
 
 
-def animate_walk(pattern: WalkPattern, path: str | Path, robot: Robot | None = None,
+def animate_pattern(pattern: WalkPattern, path: str | Path, robot: Robot | None = None,
                  fps: float = 20.0) -> tuple[Path, int]:
     """A 3D stick figure with feet walking the pattern, as a GIF at real-time pacing.
 
