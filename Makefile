@@ -1,17 +1,23 @@
-# Two commands do everything on a fresh machine: `make demo` and `make test`.
+# Two commands do everything on a fresh machine: `make demo` and `make test` (`make docs`: the site).
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+DOCS_STAMP := $(VENV)/.installed-docs
 EXTRAS ?= test,sim,dask
+DOCS_OUT := out/docs
 
-.PHONY: demo test test-full bench clean install
+.PHONY: demo test test-full bench docs clean install
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]"
 	touch $(STAMP)
+
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS),docs]"
+	touch $(DOCS_STAMP)
 
 install: $(STAMP)
 
@@ -28,5 +34,12 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_passive.py
 	$(BIN)/python benchmarks/bench_lipm.py
 
+# The site, warnings as errors. The generated API pages and the environment are made afresh each time
+# (-E), so a page of a removed name cannot linger and a warning cannot hide in a cached page.
+docs: $(DOCS_STAMP)
+	rm -rf docs/api/generated $(DOCS_OUT)
+	$(BIN)/sphinx-build -E -W --keep-going -q -b html docs $(DOCS_OUT)
+	@echo "documentation: $(DOCS_OUT)/index.html"
+
 clean:
-	rm -rf $(VENV) out .pytest_cache
+	rm -rf $(VENV) out .pytest_cache docs/api/generated

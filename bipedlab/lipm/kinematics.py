@@ -16,11 +16,11 @@ A to H seen in the foot frame gives the ankle roll, the knee and the ankle pitch
 knee and ankle pitch by the paper's planar eqs. 5-6 in the leg plane), and the hip rotation
 R_thigh = R_foot Rx(-q6) Ry(-q4 - q5) gives the three hip angles. When the yaw axis misses H (the OP3's
 0.1 mm offset) H depends on q1: the closed form is repeated with the last q1 until it no longer
-changes (a contraction by |d_xy| / leg ~ 5e-4, so 4 passes reach machine precision).
+changes (a contraction by ``|d_xy| / leg`` ~ 5e-4, so 4 passes reach machine precision).
 
 Angles returned to and taken from callers are in the robot's own joint convention
 (q = sign * q_canonical, :attr:`Robot.joint_signs`). The branch solved for: knee flexed (q4 >= 0),
-hip above the ankle in the sole frame, |hip roll| < pi/2.
+hip above the ankle in the sole frame, ``|hip roll| < pi/2``.
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ def sagittal_leg_ik(dx, dz, thigh: float, shank: float) -> SagittalIK:
     Raises
     ------
     UnreachableError
-        When the hip is farther than L1 + L2 or nearer than |L1 - L2| from the ankle, or not above it.
+        When the hip is farther than L1 + L2 or nearer than ``|L1 - L2|`` from the ankle, or not above it.
     """
     dx = np.asarray(dx, dtype=float)
     dz = np.asarray(dz, dtype=float)

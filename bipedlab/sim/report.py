@@ -38,7 +38,7 @@ class WalkTrace:
     support : numpy.ndarray
         (n,) planned support (+1 left, -1 right, 0 double), kept after the plan's end.
     torque_ratio : numpy.ndarray
-        (n,) largest |torque| / torque limit over the leg servos (1: saturated).
+        (n,) largest ``|torque| / torque limit`` over the leg servos (1: saturated).
     """
 
     time: np.ndarray
@@ -108,7 +108,7 @@ class WalkReport:
     cop_tracking_max : float
         Its maximum, m.
     max_torque_ratio : float
-        Largest |servo torque| / torque limit of the leg servos while walking (1: saturated).
+        Largest ``|servo torque| / torque limit`` of the leg servos while walking (1: saturated).
     saturated_fraction : float
         Share of walking ticks with at least one leg servo saturated.
     sim_time : float

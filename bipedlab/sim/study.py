@@ -85,7 +85,7 @@ class SpeedTrial:
     fall_time : float | None
         s.
     torque_ratio : float
-        Peak |servo torque| / limit while walking.
+        Peak ``|servo torque| / limit`` while walking.
     saturated_fraction : float
         Share of walking ticks with a saturated leg servo.
     cop_margin : float
