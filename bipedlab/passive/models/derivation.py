@@ -68,6 +68,9 @@ class Definition:
         Generalized force of each unit input on ``q`` (one row per input).
     draw_points : tuple of (name, (x, y))
         Extra points for drawing (hip, feet), same frame.
+    bodies : tuple of RigidBody
+        Rigid links with a moment of inertia (:class:`~bipedlab.passive.models.bodies.RigidBody`):
+        their ``1/2 m v_c^2 + 1/2 I w^2`` and ``m g y_c`` join the point masses' energies.
     limit : sympy.Symbol, optional
         A mass-ratio symbol (not a parameter) that multiplies some masses and is taken to 0: the
         equation rows that vanish at ``limit = 0`` are divided by it first (the massless limb keeps
@@ -85,6 +88,7 @@ class Definition:
     inputs: tuple[tuple[sp.Expr, ...], ...] = ()
     draw_points: tuple[tuple[str, tuple[sp.Expr, sp.Expr]], ...] = field(default=())
     limit: sp.Symbol | None = None
+    bodies: tuple = ()
 
     def key(self) -> str:
         """A stable hash of the definition (used to name the generated module)."""
@@ -93,6 +97,8 @@ class Definition:
                                            self.swing_foot, self.inputs, self.draw_points))
         if self.limit is not None:  # only then: the keys of regular models stay as they were
             text += f"|limit {LIMIT_VERSION} " + sp.srepr(self.limit)
+        if self.bodies:  # likewise: point-mass models keep their keys
+            text += "|bodies " + sp.srepr([b.key_terms() for b in self.bodies])
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -131,6 +137,9 @@ def derive(defn: Definition) -> Derived:
         v = velocity(pm.position, defn.q, qd)
         T += sp.Rational(1, 2) * pm.mass * (v.T * v)[0, 0]
         V += pm.mass * defn.gravity * pm.position[1]
+    for body in defn.bodies:
+        T += body.kinetic_energy(defn.q, qd)
+        V += body.potential_energy(defn.gravity)
     T = sp.expand(T)
     # (with a singular limit these are intermediate and simplified after the limit instead)
     simp = sp.trigsimp if defn.limit is None else sp.expand
@@ -151,6 +160,8 @@ def derive(defn: Definition) -> Derived:
         pos = (pm.position[0] + xs, pm.position[1] + ys)
         v = velocity(pos, qe, qed)
         Te += sp.Rational(1, 2) * pm.mass * (v.T * v)[0, 0]
+    for body in defn.bodies:
+        Te += body.kinetic_energy(qe, qed, offset=(xs, ys))
     Te = sp.expand(Te)
     De = sp.Matrix(n + 2, n + 2, lambda i, j: simp(sp.diff(Te, qed[i], qed[j])))
     foot = (defn.swing_foot[0] + xs, defn.swing_foot[1] + ys)

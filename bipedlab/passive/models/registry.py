@@ -8,25 +8,35 @@
   stance leg from the vertical, counter-clockwise positive (the paper's ``theta`` minus the slope),
   and the inter-leg angle; scaled units (``l = g = M = 1``, time in ``sqrt(l / g)``).
 
+* ``rimless`` — :data:`~bipedlab.passive.models.rimless.RimlessWheel` (the shipped spec
+  ``specs/rimless.toml``), state ``(th, dth)``: the stance spoke from the vertical, clockwise positive.
+
 All walk toward +x down the slope, and all put the Poincare section at the state just after heel
-strike. :func:`get_model` builds one with optional parameter overrides.
+strike. :func:`get_model` builds one with optional parameter overrides; a name ending in ``.toml``
+(or naming an existing file) is a walker spec (:mod:`bipedlab.passive.models.spec`).
+:func:`load_model` takes the overrides as a dict of strings or numbers (``--param KEY=VALUE``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import fields
+from pathlib import Path
 from typing import Any
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.models.compass import CompassGait
 from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.models.compass import CompassGait
+from bipedlab.passive.models.rimless import RimlessWheel
 from bipedlab.passive.models.simplest import SimplestWalker
+from bipedlab.passive.models.spec import load_spec
 from bipedlab.passive.models.torso import TorsoWalker
 
 MODELS: dict[str, type[WalkerModel]] = {
     "torso": TorsoWalker,
     "compass": CompassGait,
     "simplest": SimplestWalker,
+    "rimless": RimlessWheel,
 }
 
 #: one line per model, for help texts
@@ -34,6 +44,7 @@ DESCRIPTIONS: dict[str, str] = {
     "torso": "planar biped with a torso (paper 000)",
     "compass": "compass gait of Goswami, Thuilot & Espiau (1998)",
     "simplest": "simplest walking model of Garcia, Chatterjee, Ruina & Coleman (1998), m/M -> 0",
+    "rimless": "rimless wheel (McGeer 1990; Coleman, Chatterjee & Ruina 1997)",
 }
 
 
@@ -47,16 +58,52 @@ def get_model(name: str, **params: float) -> WalkerModel:
     Raises :class:`~bipedlab.errors.ParameterError` for an unknown model or parameter name, or a
     parameter outside its range.
     """
-    try:
-        cls = MODELS[str(name).strip().lower()]
-    except KeyError:
-        raise ParameterError("--model", name, f"one of {', '.join(MODELS)}") from None
+    cls = model_class_of(name)
     known = {f.name for f in fields(cls.Params)}
     for key in params:
         if key not in known:
             valid = ", ".join(sorted(known)) if known else "none (the model has no parameters)"
             raise ParameterError(key, params[key], f"a parameter of the {cls.name} model: {valid}")
     return cls(**params)
+
+
+def model_class_of(name: str) -> type[WalkerModel]:
+    """The model class of a built-in name or a walker spec file (``*.toml`` or an existing path)."""
+    text = str(name).strip()
+    if text.lower() in MODELS:
+        return MODELS[text.lower()]
+    if text.lower().endswith(".toml") or Path(text).is_file():
+        return load_spec(text)
+    raise ParameterError("--model", name, f"one of {', '.join(MODELS)}, or a walker spec file (.toml)")
+
+
+def load_model(name_or_path: str, params: Mapping[str, Any] | None = None) -> WalkerModel:
+    """The model ``name_or_path`` with the parameter values ``params`` (``--param KEY=VALUE``).
+
+    Parameters
+    ----------
+    name_or_path : str
+        A built-in model name (see :data:`MODELS`) or the path of a walker spec (TOML).
+    params : mapping of str to float or str, optional
+        Parameter overrides by name; values may be numeric strings.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown model or parameter (naming it and the valid names), or a value outside its
+        declared range (naming the key and the range).
+    SpecError
+        For a malformed spec file (naming the line and the key).
+    """
+    values: dict[str, float] = {}
+    for key, value in (params or {}).items():
+        if isinstance(value, str):
+            try:
+                value = float(value)
+            except ValueError:
+                raise ParameterError(key, value, "a number") from None
+        values[key] = value
+    return get_model(name_or_path, **values)
 
 
 def describe_models() -> list[dict[str, Any]]:
@@ -70,4 +117,5 @@ def describe_models() -> list[dict[str, Any]]:
     return out
 
 
-__all__ = ["MODELS", "DESCRIPTIONS", "get_model", "model_names", "describe_models"]
+__all__ = ["DESCRIPTIONS", "MODELS", "describe_models", "get_model", "load_model", "model_class_of",
+           "model_names"]

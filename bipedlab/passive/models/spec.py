@@ -1,0 +1,911 @@
+'''Walker specs: a planar passive walker written down in TOML, turned into a :class:`WalkerModel`.
+
+A spec declares the walker (links, point masses, inputs, guards, impact, section, parameters); this
+module parses it with the standard library's :mod:`tomllib`, checks it, builds the sympy
+:class:`~bipedlab.passive.models.derivation.Definition` (point masses, and rigid links with inertia
+as :class:`~bipedlab.passive.models.bodies.RigidBody`) and a model class with the same interface as
+the built-in walkers, so the step map, gaits, continuation, basins and stabilizer run on it unchanged.
+Every error names the file, the line and the key (:class:`SpecError`).
+
+Conventions
+-----------
+* Planar, y up, the ground horizontal through the stance foot (the origin); the slope ``gamma``
+  enters only through the guards, the section and the seeds (symbol ``slope``), as for every model.
+* A link starts at a named point (``from``; ``stance_foot`` is the origin) and points along ``angle``,
+  measured **from the vertical, clockwise positive**: its end is ``from + length (sin angle, cos
+  angle)``, its centre of mass ``from + com (sin angle, cos angle)`` (on the link's axis).
+  A leg hanging down from the hip at ``th2`` from the vertical has ``angle = "th2 + pi"``.
+* A link's ``inertia`` is its moment of inertia about its centre of mass (kg m^2); with ``inertia``
+  0 (the default) the link is a point mass at its centre of mass.
+* The state is ``(q, q')``; the rate of coordinate ``th1`` is called ``dth1`` in expressions.
+* An input of ``between = ["A", "B"]`` is a torque ``u`` (N m, clockwise positive) on link ``B``
+  from link ``A`` (``"ground"`` for the world): by virtual work its generalized force is
+  ``u d(angle_B - angle_A)/dq``. ``generalized = [...]`` gives the generalized force directly.
+* Expressions are sympy syntax over the coordinates, their rates, the parameters, the
+  ``[constants]``, ``slope`` and ``pi``, with ``sin cos tan asin acos atan atan2 sqrt exp log abs``.
+
+The format (the shipped ``specs/compass.toml``, with every optional key shown)
+-------------------------------------------------------------------------------
+::
+
+    [model]
+    name = "compass"                 # identifier: model name, cache file names
+    description = "compass gait of Goswami, Thuilot & Espiau (1998)"
+    coordinates = ["th1", "th2"]     # generalized coordinates (rad); rates are dth1, dth2
+    gravity = "g"                    # expression for g (default "g")
+    slope_range = [0.0, 0.3]         # rad, open interval
+    reference_slope = 0.0523599      # rad: where the gait scan finds the families
+    time_limit = 5.0                 # no heel strike within this: a fall (time_unit)
+    length_unit = "m"                # units of results (scaled models: "l", "sqrt(l/g)")
+    time_unit = "s"
+    # limit = "beta"                 # optional: a mass-ratio symbol taken to 0 (simplest walker)
+
+    [parameters]                     # declared once; order = parameter vector order
+    m   = { default = 5.0,  unit = "kg",    doc = "point mass of each leg", range = "(0, 1e4]" }
+    m_h = { default = 10.0, unit = "kg",    doc = "hip point mass",         range = "[0, 1e4]" }
+    a   = { default = 0.5,  unit = "m",     doc = "foot to leg mass",       range = "(0, 10]" }
+    b   = { default = 0.5,  unit = "m",     doc = "leg mass to hip",        range = "(0, 10]" }
+    g   = { default = 9.81, unit = "m/s^2", doc = "gravity",                range = "(0, 100]" }
+    # integer = true makes a parameter an integer (e.g. the rimless wheel's spokes)
+
+    [constants]                      # named abbreviations, substituted before deriving
+    l = "a + b"
+
+    [[links]]
+    name = "stance_leg"
+    from = "stance_foot"             # a named point: stance_foot or an earlier link's end
+    end = "hip"                      # name of this link's end point
+    angle = "th1"                    # from the vertical, clockwise positive (rad)
+    length = "l"
+    mass = "m"                       # kg (default 0)
+    com = "a"                        # distance of the centre of mass from `from` (m)
+    inertia = "0"                    # about the centre of mass, kg m^2 (default 0: a point)
+
+    [[links]]
+    name = "swing_leg"
+    from = "hip"
+    end = "swing_foot"
+    angle = "th2 + pi"
+    length = "l"
+    mass = "m"
+    com = "b"
+
+    [[masses]]                       # point masses at named points
+    name = "hip"
+    at = "hip"
+    mass = "m_h"
+
+    # [[inputs]]                     # torques held constant over a step
+    # name = "u"
+    # between = ["stance_leg", "torso"]
+
+    [contact]
+    swing_foot = "swing_foot"        # the point whose impact ends the step (heel strike)
+
+    [[phases]]                       # guards crossed in order; the last one is heel strike
+    name = "mid_stance"
+    guard = "th1 - th2"
+    direction = "+"                  # "+" (rising through 0) or "-"
+    [[phases]]
+    name = "heel_strike"
+    guard = "th1 + th2 - 2*slope"
+    direction = "+"
+    impact = "plastic"               # the impact sequence: only the last phase jumps (for now)
+
+    [[falls]]                        # crossings that are a fall
+    name = "hip_on_ground"
+    guard = "cos(th1 - slope)"
+    direction = "-"
+
+    [impact]
+    relabel = { th1 = "th2", th2 = "th1" }   # post-impact coordinates from the pre-impact ones
+                                             # (affine; the rates follow by differentiation)
+
+    [section]
+    equation = "th1 + th2 = 2*slope"          # Poincare section, linear in the state
+
+    [gaits]
+    seeds = { th1 = [-0.45, -0.05], th2 = [0.0, 0.0], dth1 = [0.3, 2.5], dth2 = [-3.0, 1.0] }
+    upright = ["-th1 > 0", "dth1 > 0"]        # all must hold for a gait of interest
+    swing_leg = "th2"                         # swing-leg angle, clockwise from the vertical
+
+Seed bounds and the section's constant may be expressions in ``slope`` and the parameters; guard
+expressions may use the parameters, whose values are compiled into the guard functions (a guard
+sees only ``(x, slope)``).
+
+The impact sequence
+-------------------
+Only the last phase carries a jump today (the swing foot's plastic impact, then the relabelling), as
+the step loop applies exactly one jump per step. ``impact`` on an earlier phase is rejected with an
+error naming its line; see the kneed-walker notes in the issue report for the interface a phase
+jump (e.g. a knee-strike) needs from the step loop.
+'''
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field, make_dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+from bipedlab.errors import BipedlabError, ParameterError
+from bipedlab.params import param, validate
+from bipedlab.passive.models.base import Guard, WalkerModel
+from bipedlab.passive.models.bodies import RigidBody
+from bipedlab.passive.models.derivation import Definition, PointMass
+
+SPEC_DIR = Path(__file__).with_name("specs")
+ORIGIN = "stance_foot"
+GROUND = "ground"
+
+_FUNCTIONS = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "asin": sp.asin, "acos": sp.acos,
+              "atan": sp.atan, "atan2": sp.atan2, "sqrt": sp.sqrt, "exp": sp.exp, "log": sp.log,
+              "abs": sp.Abs, "pi": sp.pi}
+# sympy parses by eval: only arithmetic over names and numbers gets there
+_SAFE = re.compile(r"[A-Za-z0-9_+\-*/().,\s]*")
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+_INTERVAL = re.compile(r"\s*([\[(])\s*([^,]+?)\s*,\s*([^,]+?)\s*([\])])\s*")
+
+
+class SpecError(BipedlabError, ValueError):
+    """A walker spec is malformed: ``source:line: key: message``."""
+
+    def __init__(self, source: str, line: int | None, key: str, message: str):
+        self.source, self.line, self.key = source, line, key
+        where = f"{source}:{line}" if line else source
+        super().__init__(f"{where}: {key}: {message}" if key else f"{where}: {message}")
+
+
+# -- locating keys in the text (tomllib gives no positions) ------------------------------------
+
+class _Locator:
+    """Line numbers of keys: ``("links", 1, "angle")`` is the ``angle`` of the second ``[[links]]``."""
+
+    _HEADER = re.compile(r"\s*(\[\[?)\s*([^\]]+?)\s*\]\]?")
+
+    def __init__(self, text: str):
+        self.lines = text.splitlines()
+        self.sections: list[tuple[str, int, int]] = []  # (dotted name, occurrence, line index)
+        counts: dict[str, int] = {}
+        for k, raw in enumerate(self.lines):
+            m = self._HEADER.match(raw)
+            if m and not raw.lstrip().startswith("#"):
+                name = re.sub(r"\s+", "", m.group(2))
+                occ = counts.get(name, 0) if m.group(1) == "[[" else 0
+                counts[name] = occ + 1
+                self.sections.append((name, occ, k))
+
+    def _span(self, name: str, occ: int) -> tuple[int, int] | None:
+        for i, (n, o, k) in enumerate(self.sections):
+            if n == name and o == occ:
+                end = self.sections[i + 1][2] if i + 1 < len(self.sections) else len(self.lines)
+                return k, end
+        return None
+
+    def line(self, path: tuple) -> int | None:
+        """1-based line of the deepest part of ``path`` found (its table header at least)."""
+        parts = [p for p in path if not isinstance(p, int)]
+        best: int | None = None
+        # the longest table prefix with a header, then the remaining keys inside it
+        for cut in range(len(path), 0, -1):
+            head = path[:cut]
+            if head and isinstance(head[-1], int):
+                name, occ = ".".join(str(p) for p in head[:-1]), head[-1]
+            else:
+                name, occ = ".".join(str(p) for p in head), 0
+            span = self._span(name, occ)
+            if span is None:
+                continue
+            best = span[0] + 1
+            rest = [p for p in path[cut:] if not isinstance(p, int)]
+            lo = span[0] + 1
+            for key in rest:
+                pat = re.compile(rf"\s*(\"?){re.escape(str(key))}\1\s*=|.*[{{,]\s*{re.escape(str(key))}\s*=")
+                for k in range(lo, span[1]):
+                    if pat.match(self.lines[k]) and not self.lines[k].lstrip().startswith("#"):
+                        best, lo = k + 1, k
+                        break
+                else:
+                    break
+            return best
+        # a top-level key or a dotted key with no header of its own
+        for k, raw in enumerate(self.lines):
+            if parts and re.match(rf"\s*{re.escape(str(parts[0]))}\s*[=.]", raw):
+                return k + 1
+        return best
+
+
+# -- the parsed spec -----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ParamSpec:
+    name: str
+    default: float
+    unit: str
+    doc: str
+    low: float | None
+    high: float | None
+    low_open: bool
+    high_open: bool
+    integer: bool
+
+
+@dataclass(frozen=True)
+class GuardSpec:
+    name: str
+    expr: sp.Expr
+    direction: int
+
+
+@dataclass
+class WalkerSpec:
+    """A checked spec, in sympy. Built by :func:`parse_spec`; :func:`model_class` makes the model."""
+
+    source: str
+    text: str
+    name: str
+    description: str
+    q: tuple[sp.Symbol, ...]
+    qd: tuple[sp.Symbol, ...]
+    slope: sp.Symbol
+    params: tuple[ParamSpec, ...]
+    param_symbols: tuple[sp.Symbol, ...]
+    gravity: sp.Expr
+    limit: sp.Symbol | None
+    masses: tuple[PointMass, ...]
+    bodies: tuple[RigidBody, ...]
+    points: dict[str, tuple[sp.Expr, sp.Expr]]
+    swing_foot: tuple[sp.Expr, sp.Expr]
+    input_names: tuple[str, ...]
+    inputs: tuple[tuple[sp.Expr, ...], ...]
+    phases: tuple[GuardSpec, ...]
+    falls: tuple[GuardSpec, ...]
+    relabel: tuple[sp.Expr, ...]
+    section_normal: tuple[float, ...]
+    section_offset: sp.Expr
+    seeds: tuple[tuple[sp.Expr, sp.Expr], ...]
+    upright: tuple[sp.Expr, ...]
+    swing_leg: sp.Expr
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.q)
+
+    @property
+    def state_symbols(self) -> tuple[sp.Symbol, ...]:
+        return self.q + self.qd
+
+    def definition(self) -> Definition:
+        draw = tuple((n, p) for n, p in self.points.items()
+                     if n not in {m.name for m in self.masses})
+        return Definition(name=self.name, q=self.q, params=self.param_symbols, gravity=self.gravity,
+                          masses=self.masses, swing_foot=self.swing_foot, inputs=self.inputs,
+                          draw_points=draw, limit=self.limit, bodies=self.bodies)
+
+
+class _Parser:
+    def __init__(self, text: str, source: str):
+        self.text, self.source = text, source
+        self.loc = _Locator(text)
+        try:
+            self.data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            m = re.search(r"at line (\d+)", str(e))
+            raise SpecError(source, int(m.group(1)) if m else None, "", f"not valid TOML: {e}") from None
+        self.symbols: dict[str, sp.Expr] = {}
+
+    # errors and typed access
+    def error(self, path: tuple, message: str) -> SpecError:
+        key = ".".join(f"[{p}]" if isinstance(p, int) else str(p) for p in path).replace(".[", "[")
+        return SpecError(self.source, self.loc.line(path), key, message)
+
+    def get(self, path: tuple, kind: type | tuple, default: Any = ..., node: Any = None) -> Any:
+        node = self.data if node is None else node
+        cur = node
+        for p in path if node is self.data else path[-1:]:
+            in_table = isinstance(cur, dict) and not isinstance(p, int) and p in cur
+            if in_table or (isinstance(cur, list) and isinstance(p, int) and p < len(cur)):
+                cur = cur[p]
+            else:
+                if default is ...:
+                    raise self.error(path, "missing")
+                return default
+        if not isinstance(cur, kind) or (kind in (int, float) and isinstance(cur, bool)):
+            names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
+            raise self.error(path, f"expected {_toml_kind(names)}, got {cur!r}")
+        return cur
+
+    def table(self, path: tuple, required: bool = True) -> dict:
+        return self.get(path, dict, ... if required else {})
+
+    def check_keys(self, path: tuple, node: dict, allowed: set[str]) -> None:
+        for k in node:
+            if k not in allowed:
+                raise self.error(path + (k,), f"unknown key (known: {', '.join(sorted(allowed))})")
+
+    def name(self, path: tuple, value: Any) -> str:
+        if not isinstance(value, str) or not _NAME.fullmatch(value):
+            raise self.error(path, f"expected a name (letters, digits, _), got {value!r}")
+        if value in _FUNCTIONS or value in ("slope", GROUND):
+            raise self.error(path, f"{value!r} is reserved")
+        return value
+
+    def expr(self, path: tuple, value: Any, allowed: set[sp.Symbol] | None = None) -> sp.Expr:
+        """``value`` (number or expression text) as sympy, over the known names."""
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            raise self.error(path, f"expected a number or an expression, got {value!r}")
+        if not isinstance(value, str):
+            return sp.Integer(value) if isinstance(value, int) else sp.Float(value)
+        if not _SAFE.fullmatch(value) or "__" in value or not value.strip():
+            raise self.error(path, f"{value!r} is not an expression (arithmetic, names, numbers)")
+        for word in re.findall(r"[A-Za-z_][A-Za-z0-9_]*", value):
+            if word not in self.symbols and word not in _FUNCTIONS:
+                known = ", ".join(sorted(self.symbols))
+                raise self.error(path, f"unknown name {word!r} in {value!r} (known: {known})")
+        try:
+            e = sp.parse_expr(value, local_dict=dict(self.symbols), global_dict={
+                "__builtins__": {}, **_FUNCTIONS, "Integer": sp.Integer, "Float": sp.Float,
+                "Rational": sp.Rational, "Symbol": sp.Symbol})
+        except Exception as exc:  # noqa: BLE001 - any parse failure is the spec's error
+            raise self.error(path, f"cannot parse {value!r}: {type(exc).__name__}") from None
+        e = sp.sympify(e)
+        if allowed is not None:
+            bad = e.free_symbols - allowed
+            if bad:
+                raise self.error(path, f"{', '.join(sorted(map(str, bad)))} not allowed here "
+                                       f"(only {', '.join(sorted(map(str, allowed))) or 'numbers'})")
+        return e
+
+    # -- the sections ---------------------------------------------------------------------------
+    def parse(self) -> WalkerSpec:
+        d = self.data
+        top = {"model", "parameters", "constants", "links", "masses", "inputs", "contact", "phases",
+               "falls", "impact", "section", "gaits"}
+        self.check_keys((), d, top)
+        model = self.table(("model",))
+        self.check_keys(("model",), model, {"name", "description", "coordinates", "gravity",
+                                            "slope_range", "reference_slope", "time_limit",
+                                            "length_unit", "time_unit", "limit"})
+        name = self.name(("model", "name"), self.get(("model", "name"), str))
+        coords = self.get(("model", "coordinates"), list)
+        if not coords:
+            raise self.error(("model", "coordinates"), "at least one coordinate")
+        q = tuple(sp.Symbol(self.name(("model", "coordinates"), c), real=True) for c in coords)
+        qd = tuple(sp.Symbol("d" + s.name, real=True) for s in q)
+        if len(set(q)) != len(q):
+            raise self.error(("model", "coordinates"), "names must differ")
+        slope = sp.Symbol("slope", real=True)
+        params = self.parameters()
+        psyms = tuple(sp.Symbol(p.name, positive=True) if p.low is not None and p.low >= 0
+                      else sp.Symbol(p.name, real=True) for p in params)
+        taken = {s.name for s in q + qd}
+        for p in params:
+            if p.name in taken:
+                raise self.error(("parameters", p.name), "name already used by a coordinate or rate")
+        self.symbols = {s.name: s for s in q + psyms}
+        limit = None
+        if "limit" in model:
+            lname = self.name(("model", "limit"), self.get(("model", "limit"), str))
+            if lname in self.symbols or lname in taken:
+                raise self.error(("model", "limit"), f"{lname!r} is already a coordinate or parameter")
+            limit = sp.Symbol(lname, positive=True)
+            self.symbols[lname] = limit
+        # constants: substituted in order, each may use the earlier ones
+        for cname, value in self.table(("constants",), required=False).items():
+            self.name(("constants", cname), cname)
+            if cname in self.symbols or cname in taken:
+                raise self.error(("constants", cname), "name already used")
+            self.symbols[cname] = self.expr(("constants", cname), value)
+        mechanical = set(q) | set(psyms) | ({limit} if limit is not None else set())
+        gravity = self.expr(("model", "gravity"), model.get("gravity", "g"), set(psyms))
+        points, masses, bodies, angles = self.links(mechanical)
+        masses += self.point_masses(points, mechanical)
+        names = [m.name for m in masses] + [b.name for b in bodies]
+        if len(set(names)) != len(names):
+            raise self.error(("masses",), f"mass and link names must differ: {names}")
+        if not masses and not bodies:
+            raise self.error(("links",), "the walker has no mass")
+        contact = self.table(("contact",))
+        self.check_keys(("contact",), contact, {"swing_foot"})
+        foot_name = self.get(("contact", "swing_foot"), str)
+        if foot_name not in points:
+            raise self.error(("contact", "swing_foot"), f"unknown point {foot_name!r} "
+                                                        f"(points: {', '.join(points)})")
+        input_names, inputs = self.inputs(angles, q, set(q) | set(psyms))
+        # guards, relabelling, section, seeds may use the rates and the slope too
+        self.symbols.update({s.name: s for s in qd})
+        self.symbols["slope"] = slope
+        state_ok = set(q) | set(qd) | set(psyms) | {slope}
+        phases = self.guards("phases", state_ok)
+        if not phases:
+            raise self.error(("phases",), "at least one phase guard (heel strike, the last)")
+        falls = self.guards("falls", state_ok)
+        relabel = self.relabel(q, qd, set(q) | set(psyms))
+        normal, offset = self.section(q + qd, slope, set(psyms))
+        seeds, upright, swing_leg = self.gaits(q, qd, slope, set(psyms), state_ok)
+        settings = self.settings(model)
+        return WalkerSpec(
+            source=self.source, text=self.text, name=name,
+            description=self.get(("model", "description"), str, ""), q=q, qd=qd, slope=slope,
+            params=params, param_symbols=psyms, gravity=gravity, limit=limit, masses=tuple(masses),
+            bodies=tuple(bodies), points=points, swing_foot=points[foot_name],
+            input_names=input_names, inputs=inputs, phases=phases, falls=falls, relabel=relabel,
+            section_normal=normal, section_offset=offset, seeds=seeds, upright=upright,
+            swing_leg=swing_leg, settings=settings)
+
+    def parameters(self) -> tuple[ParamSpec, ...]:
+        out = []
+        for pname, node in self.table(("parameters",), required=False).items():
+            path = ("parameters", pname)
+            self.name(path, pname)
+            if not isinstance(node, dict):
+                raise self.error(path, "expected a table {default, unit, doc, range}")
+            self.check_keys(path, node, {"default", "unit", "doc", "range", "integer"})
+            default = self.get(path + ("default",), (int, float), node=node)
+            unit = self.get(path + ("unit",), str, node=node)
+            doc = self.get(path + ("doc",), str, "", node=node)
+            integer = self.get(path + ("integer",), bool, False, node=node)
+            rng = self.get(path + ("range",), str, "(-inf, inf)", node=node)
+            m = _INTERVAL.fullmatch(rng)
+            try:
+                lo, hi = (float(m.group(2)), float(m.group(3))) if m else (None, None)
+            except ValueError:
+                lo = hi = None
+            if lo is None or not lo < hi:
+                raise self.error(path + ("range",), f"expected an interval like \"(0, 10]\", got {rng!r}")
+            spec = ParamSpec(pname, float(default), unit, doc, None if lo == -math.inf else lo,
+                             None if hi == math.inf else hi, m.group(1) == "(", m.group(4) == ")",
+                             integer)
+            try:
+                _check_param(spec, default)
+            except ParameterError as e:
+                raise self.error(path + ("default",), str(e)) from None
+            out.append(spec)
+        return tuple(out)
+
+    def links(self, allowed):
+        points: dict[str, tuple[sp.Expr, sp.Expr]] = {ORIGIN: (sp.Integer(0), sp.Integer(0))}
+        masses: list[PointMass] = []
+        bodies: list[RigidBody] = []
+        angles: dict[str, sp.Expr] = {GROUND: sp.Integer(0)}
+        for k, node in enumerate(self.get(("links",), list, [])):
+            path = ("links", k)
+            if not isinstance(node, dict):
+                raise self.error(path, "expected a table")
+            self.check_keys(path, node, {"name", "from", "end", "angle", "length", "mass", "com",
+                                         "inertia"})
+            lname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
+            if lname in angles:
+                raise self.error(path + ("name",), f"link {lname!r} declared twice")
+            start = self.get(path + ("from",), str, node=node)
+            if start not in points:
+                raise self.error(path + ("from",), f"unknown point {start!r} (points so far: "
+                                                   f"{', '.join(points)})")
+            end = self.name(path + ("end",), self.get(path + ("end",), str, f"{lname}_end", node=node))
+            if end in points:
+                raise self.error(path + ("end",), f"point {end!r} already defined")
+            angle = self.expr(path + ("angle",), self.get(path + ("angle",), (str, int, float),
+                                                          node=node), allowed)
+            length = self.expr(path + ("length",), self.get(path + ("length",), (str, int, float),
+                                                            node=node), allowed)
+            mass = self.expr(path + ("mass",), node.get("mass", 0), allowed)
+            inertia = self.expr(path + ("inertia",), node.get("inertia", 0), allowed)
+            if mass != 0 and "com" not in node:
+                raise self.error(path, "a link with mass needs com (distance of its centre of "
+                                       "mass from `from`, m)")
+            com = self.expr(path + ("com",), node.get("com", 0), allowed)
+            x0, y0 = points[start]
+            u = (sp.sin(angle), sp.cos(angle))
+            points[end] = (x0 + length * u[0], y0 + length * u[1])
+            c = (x0 + com * u[0], y0 + com * u[1])
+            angles[lname] = angle
+            if inertia != 0:
+                bodies.append(RigidBody(lname, mass, c, angle, inertia))
+                points[lname] = c
+            elif mass != 0:
+                masses.append(PointMass(lname, mass, c))
+                points.setdefault(lname, c)
+        self.link_angles = angles
+        return points, masses, bodies, angles
+
+    def point_masses(self, points, allowed) -> list[PointMass]:
+        out = []
+        for k, node in enumerate(self.get(("masses",), list, [])):
+            path = ("masses", k)
+            if not isinstance(node, dict):
+                raise self.error(path, "expected a table")
+            self.check_keys(path, node, {"name", "at", "mass"})
+            mname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
+            at = self.get(path + ("at",), str, node=node)
+            if at not in points:
+                raise self.error(path + ("at",), f"unknown point {at!r} (points: {', '.join(points)})")
+            mass = self.expr(path + ("mass",), self.get(path + ("mass",), (str, int, float),
+                                                        node=node), allowed)
+            out.append(PointMass(mname, mass, points[at]))
+        return out
+
+    def inputs(self, angles, q, allowed):
+        names, rows = [], []
+        for k, node in enumerate(self.get(("inputs",), list, [])):
+            path = ("inputs", k)
+            if not isinstance(node, dict):
+                raise self.error(path, "expected a table")
+            self.check_keys(path, node, {"name", "between", "generalized"})
+            iname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
+            if ("between" in node) == ("generalized" in node):
+                raise self.error(path, "give exactly one of between = [A, B] or generalized = [...]")
+            if "between" in node:
+                pair = self.get(path + ("between",), list, node=node)
+                if len(pair) != 2 or any(p not in angles for p in pair):
+                    raise self.error(path + ("between",), f"two of {', '.join(angles)}")
+                rel = angles[pair[1]] - angles[pair[0]]
+                row = tuple(sp.diff(rel, s) for s in q)
+            else:
+                vals = self.get(path + ("generalized",), list, node=node)
+                if len(vals) != len(q):
+                    raise self.error(path + ("generalized",), f"{len(q)} entries, one per coordinate")
+                row = tuple(self.expr(path + ("generalized",), v, allowed) for v in vals)
+            names.append(iname)
+            rows.append(row)
+        if len(set(names)) != len(names):
+            raise self.error(("inputs",), "input names must differ")
+        return tuple(names), tuple(rows)
+
+    def guards(self, key: str, allowed) -> tuple[GuardSpec, ...]:
+        out = []
+        nodes = self.get((key,), list, [])
+        for k, node in enumerate(nodes):
+            path = (key, k)
+            if not isinstance(node, dict):
+                raise self.error(path, "expected a table")
+            self.check_keys(path, node, {"name", "guard", "direction"}
+                            | ({"impact"} if key == "phases" else set()))
+            gname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
+            expr = self.expr(path + ("guard",), self.get(path + ("guard",), (str, int, float),
+                                                         node=node), allowed)
+            dirn = node.get("direction")
+            direction = {"+": 1, "up": 1, 1: 1, "-": -1, "down": -1, -1: -1}.get(dirn) \
+                if not isinstance(dirn, bool) else None
+            if direction is None:
+                raise self.error(path + ("direction",), f"\"+\" (rising through 0) or \"-\", got {dirn!r}")
+            if key == "phases" and "impact" in node:
+                imp = node["impact"]
+                if k != len(nodes) - 1:
+                    raise self.error(path + ("impact",), "only the last phase (heel strike) can jump: "
+                                                         "the step loop applies one jump per step")
+                if imp != "plastic":
+                    raise self.error(path + ("impact",), f"\"plastic\" (the swing foot's plastic "
+                                                         f"impact), got {imp!r}")
+            out.append(GuardSpec(gname, expr, direction))
+        if len({g.name for g in out}) != len(out):
+            raise self.error((key,), "guard names must differ")
+        return tuple(out)
+
+    def relabel(self, q, qd, allowed) -> tuple[sp.Expr, ...]:
+        node = self.table(("impact",))
+        self.check_keys(("impact",), node, {"relabel"})
+        rel = self.get(("impact", "relabel"), dict)
+        names = [s.name for s in q]
+        for k in rel:
+            if k not in names:
+                raise self.error(("impact", "relabel", k), f"not a coordinate ({', '.join(names)})")
+        out_q = []
+        for s in q:
+            if s.name not in rel:
+                raise self.error(("impact", "relabel"), f"missing coordinate {s.name}")
+            e = self.expr(("impact", "relabel", s.name), rel[s.name], allowed)
+            if any(sp.diff(e, a, b) != 0 for a in q for b in q) or any(
+                    not sp.diff(e, a).is_number for a in q):
+                raise self.error(("impact", "relabel", s.name), "must be affine in the coordinates "
+                                                                "with numeric coefficients")
+            out_q.append(e)
+        rates = [sum(sp.diff(e, a) * r for a, r in zip(q, qd)) for e in out_q]
+        return tuple(out_q) + tuple(rates)
+
+    def section(self, x, slope, psyms):
+        text = self.get(("section", "equation"), str)
+        self.check_keys(("section",), self.table(("section",)), {"equation"})
+        if text.count("=") != 1:
+            raise self.error(("section", "equation"), "one equation \"lhs = rhs\"")
+        lhs, rhs = text.split("=")
+        e = sp.expand(self.expr(("section", "equation"), lhs) - self.expr(("section", "equation"), rhs))
+        normal = [sp.diff(e, s) for s in x]
+        if any(not c.is_number for c in normal) or all(c == 0 for c in normal):
+            raise self.error(("section", "equation"), "must be linear in the state with numeric "
+                                                      "coefficients")
+        offset = sp.expand(-(e - sum(c * s for c, s in zip(normal, x))))
+        if offset.free_symbols - ({slope} | psyms):
+            raise self.error(("section", "equation"), "its constant may use only slope and parameters")
+        return tuple(float(c) for c in normal), offset
+
+    def gaits(self, q, qd, slope, psyms, state_ok):
+        node = self.table(("gaits",))
+        self.check_keys(("gaits",), node, {"seeds", "upright", "swing_leg"})
+        seeds_node = self.get(("gaits", "seeds"), dict)
+        seeds = []
+        for s in q + qd:
+            if s.name not in seeds_node:
+                raise self.error(("gaits", "seeds"), f"missing {s.name} (give [low, high] for each "
+                                                     f"state: {', '.join(v.name for v in q + qd)})")
+            pair = seeds_node[s.name]
+            path = ("gaits", "seeds", s.name)
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise self.error(path, f"[low, high], got {pair!r}")
+            seeds.append(tuple(self.expr(path, v, {slope} | psyms) for v in pair))
+        for k in seeds_node:
+            if k not in [s.name for s in q + qd]:
+                raise self.error(("gaits", "seeds", k), "not a state name")
+        upright = []
+        for text in self.get(("gaits", "upright"), list, []):
+            path = ("gaits", "upright")
+            m = re.fullmatch(r"(.+?)(<|>)(.+)", str(text))
+            if not m:
+                raise self.error(path, f"\"lhs > rhs\" or \"lhs < rhs\", got {text!r}")
+            a, b = self.expr(path, m.group(1), state_ok), self.expr(path, m.group(3), state_ok)
+            upright.append(a - b if m.group(2) == ">" else b - a)  # each > 0
+        swing = self.expr(("gaits", "swing_leg"), node.get("swing_leg", q[1].name if len(q) > 1
+                                                           else q[0].name), set(q) | psyms)
+        return tuple(seeds), tuple(upright), swing
+
+    def settings(self, model: dict) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        if "slope_range" in model:
+            r = self.get(("model", "slope_range"), list)
+            if len(r) != 2 or not all(isinstance(v, (int, float)) for v in r) or not r[0] < r[1]:
+                raise self.error(("model", "slope_range"), f"[low, high] with low < high, got {r!r}")
+            out["slope_range"] = (float(r[0]), float(r[1]))
+        for key in ("reference_slope", "time_limit"):
+            if key in model:
+                v = float(self.get(("model", key), (int, float)))
+                if key == "time_limit" and not v > 0:
+                    raise self.error(("model", key), "a positive number")
+                out[key] = v
+        lo, hi = out.get("slope_range", WalkerModel.slope_range)
+        ref = out.get("reference_slope", WalkerModel.reference_slope)
+        if not lo < ref < hi:
+            raise self.error(("model", "reference_slope"), f"inside slope_range ({lo}, {hi})")
+        for key in ("length_unit", "time_unit"):
+            if key in model:
+                out[key] = self.get(("model", key), str)
+        return out
+
+
+def _toml_kind(names: str) -> str:
+    return names.replace("dict", "a table").replace("list", "an array").replace("str", "a string") \
+        .replace("float", "a number").replace("int", "a number").replace("bool", "true or false")
+
+
+def _check_param(p: ParamSpec, value: Any) -> float:
+    from bipedlab.errors import check_range
+
+    v = check_range(p.name, value, p.low, p.high, low_open=p.low_open, high_open=p.high_open,
+                    unit=p.unit)
+    if p.integer and v != int(v):
+        raise ParameterError(p.name, value, f"an integer in {_interval(p)} {p.unit}".rstrip())
+    return v
+
+
+def _interval(p: ParamSpec) -> str:
+    lo = "-inf" if p.low is None else f"{p.low:g}"
+    hi = "inf" if p.high is None else f"{p.high:g}"
+    return f"{'(' if p.low_open else '['}{lo}, {hi}{')' if p.high_open else ']'}"
+
+
+def parse_spec(text: str, source: str = "<spec>") -> WalkerSpec:
+    """Parse and check a walker spec (TOML text). Raises :class:`SpecError` naming line and key."""
+    return _Parser(text, source).parse()
+
+
+# -- numeric functions of the spec's expressions -------------------------------------------------
+
+class _Printer(PythonCodePrinter):
+    def _print_Symbol(self, expr):
+        return expr.name
+
+
+def _guard_function(spec: WalkerSpec, g: GuardSpec, pvals: np.ndarray):
+    """``fun(x, slope)`` of a guard as plain Python over ``math`` (numba compiles it as the built-in
+    guards), the parameter values written into its source as literals."""
+    n = len(spec.q)
+    xs = [sp.Symbol(f"x_{i}") for i in range(2 * n)]
+    ps = [sp.Symbol(f"p_{i}") for i in range(len(pvals))]
+    e = g.expr.xreplace(dict(zip(spec.state_symbols, xs)) | dict(zip(spec.param_symbols, ps)))
+    used = e.free_symbols
+    body = [f"    x_{i} = x[{i}]" for i in range(2 * n) if xs[i] in used]
+    body += [f"    p_{i} = {float(pvals[i])!r}" for i in range(len(pvals)) if ps[i] in used]
+    printer = _Printer({"fully_qualified_modules": True, "standard": "python3"})
+    body.append(f"    return {printer.doprint(sp.Float(e) if e.is_number else e)}")
+    fname = f"{g.name}"
+    src = f"def {fname}(x, slope):\n" + "\n".join(body) + "\n"
+    glb = {"math": math, "__name__": f"bipedlab_spec_{spec.name}"}
+    exec(compile(src, f"<spec {spec.name}: guard {g.name}>", "exec"), glb)  # noqa: S102 - our source
+    fun = glb[fname]
+    fun.__doc__ = f"{g.name}: {g.expr} (from {spec.source})"
+    return fun
+
+
+def _numeric(spec: WalkerSpec, exprs, args) -> Any:
+    """``sympy.lambdify`` over ``math`` of ``exprs`` in ``args`` (symbols)."""
+    return sp.lambdify(args, exprs, modules="math")
+
+
+class SpecWalker(WalkerModel):
+    """A walker built from a :class:`WalkerSpec` (subclassed per spec by :func:`model_class`)."""
+
+    spec: WalkerSpec
+
+    @classmethod
+    def definition(cls) -> Definition:
+        return cls.spec.definition()
+
+    @cached_property
+    def _functions(self) -> dict[str, Any]:
+        s = self.spec
+        pv = {k: sp.Float(float(v)) for k, v in zip(s.param_symbols, self.p)}
+        at_limit = {s.limit: sp.Integer(0)} if s.limit is not None else {}
+        state = list(s.state_symbols)
+        total = sum((m.mass for m in s.masses), sp.Integer(0)) + sum((b.mass for b in s.bodies),
+                                                                      sp.Integer(0))
+        swing_rate = sum(sp.diff(s.swing_leg, a) * r for a, r in zip(s.q, s.qd))
+        return {
+            "phases": tuple(Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.phases),
+            "falls": tuple(Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.falls),
+            "offset": _numeric(s, s.section_offset.xreplace(pv), [s.slope]),
+            "seeds": _numeric(s, [[lo.xreplace(pv) for lo, _ in s.seeds],
+                                  [hi.xreplace(pv) for _, hi in s.seeds]], [s.slope]),
+            "upright": _numeric(s, [e.xreplace(pv) for e in s.upright], state),
+            "swing": _numeric(s, [s.swing_leg.xreplace(pv), swing_rate.xreplace(pv)], state),
+            "total_mass": float(total.xreplace(at_limit).xreplace(pv)),
+            "gravity": float(s.gravity.xreplace(pv)),
+            "relabel": _affine(s, pv),
+        }
+
+    def phase_guards(self) -> tuple[Guard, ...]:
+        return self._functions["phases"]
+
+    def fall_guards(self) -> tuple[Guard, ...]:
+        return self._functions["falls"]
+
+    def relabel(self, x: np.ndarray) -> np.ndarray:
+        c, R = self._functions["relabel"]
+        return c + R @ np.asarray(x, dtype=float)
+
+    def section_offset(self, slope: float) -> float:
+        return float(self._functions["offset"](slope))
+
+    def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = self._functions["seeds"](slope)
+        return np.array(lo, dtype=float), np.array(hi, dtype=float)
+
+    def is_upright(self, x: np.ndarray) -> bool:
+        return bool(all(v > 0 for v in self._functions["upright"](*x))) if self.spec.upright else True
+
+    def swing_leg_angle(self, x: np.ndarray) -> float:
+        return float(self._functions["swing"](*x)[0])
+
+    def swing_leg_rate(self, x: np.ndarray) -> float:
+        return float(self._functions["swing"](*x)[1])
+
+    def total_mass(self) -> float:
+        return self._functions["total_mass"]
+
+    def gravity(self) -> float:
+        return self._functions["gravity"]
+
+    def __reduce__(self):
+        # a spec class is made at run time: pickle by its text and the parameter values
+        return (_rebuild, (self.spec.text, self.spec.source, self.params_dict()))
+
+    def params_dict(self) -> dict[str, float]:
+        return {p.name: getattr(self.params, p.name) for p in self.spec.params}
+
+
+def _explicit_impact_velocity(self, x: np.ndarray) -> np.ndarray:
+    """Rates just after heel strike, before relabelling: the generated ``limit -> 0`` impact."""
+    out = np.empty(self.n_q)
+    self.compiled.impact_velocity(x[: self.n_q], x[self.n_q:], self.p, out)
+    return out
+
+
+def _affine(s: WalkerSpec, pv: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The relabelling as ``x+ = c + R x`` (its constant may hold parameters: their values here)."""
+    x = s.state_symbols
+    zero = dict.fromkeys(x, sp.Integer(0))
+    c = np.array([float(e.xreplace(zero).xreplace(pv)) for e in s.relabel])
+    R = np.array([[float(sp.diff(e, v)) for v in x] for e in s.relabel])
+    return c, R
+
+
+_CLASSES: dict[str, type[SpecWalker]] = {}
+
+
+def model_class(text: str, source: str = "<spec>", *, module: str | None = None,
+                qualname: str | None = None) -> type[SpecWalker]:
+    """The model class of a spec (TOML text), made once per distinct text.
+
+    ``module``/``qualname`` place the class where ``importlib`` finds it again (the shipped specs,
+    and spec files, so a basin's workers can rebuild the model from ``module:qualname``).
+    """
+    key = hashlib.sha256(text.encode()).hexdigest()
+    cls = _CLASSES.get(key)
+    if cls is not None:
+        return cls
+    spec = parse_spec(text, source)
+    fields_ = [(p.name, float, param(p.default, p.unit, p.doc, low=p.low, high=p.high,
+                                     low_open=p.low_open, high_open=p.high_open))
+               for p in spec.params]
+
+    def post_init(obj) -> None:
+        validate(obj)
+        for p in spec.params:
+            if p.integer:
+                _check_param(p, getattr(obj, p.name))
+
+    title = "".join(w.capitalize() for w in spec.name.split("_"))
+    params_cls = make_dataclass(f"{title}Params", fields_, frozen=True,
+                                namespace={"__post_init__": post_init,
+                                           "__doc__": f"Parameters of the {spec.name} walker "
+                                                      f"(from {source})."})
+    ns: dict[str, Any] = {
+        "spec": spec, "name": spec.name, "Params": params_cls,
+        "coordinate_names": spec.coordinate_names, "input_names": spec.input_names,
+        "section_normal": spec.section_normal, "__doc__": spec.description or f"Walker {spec.name}.",
+        **spec.settings,
+    }
+    if spec.limit is not None:  # the KKT system is singular at the limit: the closed form jumps
+        ns["impact_velocity"] = _explicit_impact_velocity
+    cls = type(title or "Walker", (SpecWalker,), ns)
+    cls.__module__ = module or __name__
+    cls.__qualname__ = qualname or f"spec_{key[:16]}"
+    params_cls.__module__ = cls.__module__
+    params_cls.__qualname__ = f"{cls.__qualname__}.Params"
+    _CLASSES[key] = cls
+    return cls
+
+
+def load_spec(path: str | Path) -> type[SpecWalker]:
+    """The model class of the spec file ``path`` (TOML). Raises :class:`SpecError` for a bad spec,
+    :class:`~bipedlab.errors.ParameterError` naming ``--model`` for a file that cannot be read."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise ParameterError("--model", str(path), f"a readable walker spec file ({e.strerror or e})") from None
+    shipped = p.resolve().parent == SPEC_DIR.resolve()
+    qual = f"shipped_{p.stem}" if shipped else "file_" + str(p.resolve()).encode().hex()
+    return model_class(text, str(path), qualname=qual)
+
+
+def shipped_spec(name: str) -> Path:
+    """Path of the shipped spec ``specs/<name>.toml``."""
+    return SPEC_DIR / f"{name}.toml"
+
+
+def __getattr__(name: str) -> Any:
+    # ``module:qualname`` of spec classes (see load_spec): rebuilt on import in another process
+    if name.startswith("shipped_"):
+        return load_spec(shipped_spec(name[len("shipped_"):]))
+    if name.startswith("file_"):
+        try:
+            path = bytes.fromhex(name[len("file_"):]).decode()
+        except ValueError:
+            raise AttributeError(name) from None
+        return load_spec(path)
+    raise AttributeError(name)
+
+
+def _rebuild(text: str, source: str, params: dict[str, float]) -> SpecWalker:
+    return model_class(text, source)(**params)
+
+
+__all__ = ["SPEC_DIR", "SpecError", "SpecWalker", "WalkerSpec", "load_spec", "model_class",
+           "parse_spec", "shipped_spec"]
