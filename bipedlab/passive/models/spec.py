@@ -612,8 +612,8 @@ class _Parser:
         return tuple(out_q) + tuple(rates)
 
     def section(self, x, slope, psyms):
-        text = self.get(("section", "equation"), str)
         self.check_keys(("section",), self.table(("section",)), {"equation"})
+        text = self.get(("section", "equation"), str)
         if text.count("=") != 1:
             raise self.error(("section", "equation"), "one equation \"lhs = rhs\"")
         lhs, rhs = text.split("=")
