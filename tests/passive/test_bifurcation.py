@@ -14,6 +14,7 @@ from bipedlab.passive.analysis import bifurcation as bif
 from bipedlab.passive.models.compass import CompassGait
 from bipedlab.passive.dynamics.hybrid import step_map
 from bipedlab.passive.models.registry import MODELS, describe_models, get_model
+from bipedlab.passive.models.rimless import RimlessWheel
 from bipedlab.passive.models.simplest import SimplestWalker
 from bipedlab.passive.models.torso import TorsoWalker
 
@@ -146,7 +147,8 @@ def test_bad_arguments_are_parameter_errors(simplest):
 
 
 def test_registry_builds_each_model_by_name():
-    assert MODELS == {"torso": TorsoWalker, "compass": CompassGait, "simplest": SimplestWalker}
+    assert MODELS == {"torso": TorsoWalker, "compass": CompassGait, "simplest": SimplestWalker,
+                      "rimless": RimlessWheel}
     assert isinstance(get_model("compass"), CompassGait)
     assert get_model("compass", m_h=20.0).params.m_h == 20.0
     assert isinstance(get_model("Simplest"), SimplestWalker)

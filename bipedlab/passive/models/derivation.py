@@ -10,6 +10,8 @@ inputs. From that alone this module derives, with sympy,
   ``q`` to give the extended inertia ``D_e``, and the swing-foot Jacobian ``E`` gives the plastic impact
   ``D_e (q_e'+ - q_e'-) = E^T F``, ``E q_e'+ = 0``,
 * the partial derivatives used by the variational equations,
+* rigid bodies (``Definition.bodies``, :mod:`~bipedlab.passive.models.bodies`) add
+  ``1/2 m v_c^2 + 1/2 I w^2`` and ``m g y_c`` to the point masses' energies,
 * optionally, a singular mass limit (``Definition.limit``): some masses are ``limit * mass`` and the
   equations are those of ``limit -> 0`` (rows that vanish are divided by ``limit`` first), with the
   impact as the limit of the plastic-impact solution (Garcia et al.'s simplest walker, m/M -> 0),
