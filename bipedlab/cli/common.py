@@ -232,7 +232,7 @@ def parse_range(name: str, text: str) -> np.ndarray:
 def model_option(default: str = "torso") -> Any:
     """``--model NAME|FILE``: a passive walker."""
     return typer.Option(default, "--model", help="Passive walker: a built-in name (torso, compass, "
-                        "simplest) or a walker spec file (.toml).")
+                        "simplest, rimless) or a walker spec file (.toml).")
 
 
 SLOPE_OPTION = typer.Option(0.05, "--slope", help="Ground slope, rad (torso walker: 0 < slope < 0.5; "
@@ -260,11 +260,28 @@ R_OPTION = typer.Option(None, "--r", help="With --controller lqr: input weight R
                         "default 1).")
 
 
-def load_model(name: str) -> Any:
-    """The passive walker ``--model`` names (a built-in name)."""
-    from bipedlab.passive.models import get_model
+PARAM_OPTION = typer.Option(None, "--param", help="KEY=VALUE: set a parameter of the --model walker "
+                            "(repeatable), checked against its declared range; 'bipedlab passive "
+                            "models' lists them.")
 
-    return get_model(name)
+
+def load_model(name: str, param: list[str] | None = None) -> Any:
+    """The passive walker ``--model`` names (a built-in name or a spec file) with the ``--param``
+    values applied; an unknown key or a value out of range names ``--param KEY``."""
+    from bipedlab.passive.models import load_model as load_walker
+
+    values: dict[str, str] = {}
+    for item in param or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ParameterError("--param", item, "KEY=VALUE, e.g. m_u=8")
+        values[key.strip()] = value.strip()
+    try:
+        return load_walker(name, values)
+    except ParameterError as exc:
+        if exc.name in values:
+            raise ParameterError(f"--param {exc.name}", exc.value, exc.valid, exc.hint) from None
+        raise
 
 
 def controller_design(model: Any, controller: str, poles: str | None = None, gain: str | None = None,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from bipedlab.cli.common import (GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
+from bipedlab.cli.common import (PARAM_OPTION, GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
                                  R_OPTION, SLOPE_OPTION, controller_design, controller_option,
                                  load_model, model_option, parse_floats, passive_app, print_json,
                                  print_table)
@@ -16,13 +16,14 @@ def gait_cmd(
     slope: float = SLOPE_OPTION,
     gait: str = GAIT_OPTION,
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     state: str = typer.Option(None, help="Newton guess s1,...,sn (default: found by a scan)."),
     json: bool = JSON_OPTION,
 ) -> None:
     """Find a period-1 gait (fixed point of the step map) and its stability."""
     from bipedlab.passive.analysis.gaits import find_gait
 
-    m = load_model(model)
+    m = load_model(model, param)
     guess = parse_floats("--state", state, m.n_x)
     try:
         g = find_gait(m, slope, guess=guess, gait=gait)
@@ -51,6 +52,7 @@ def simulate_cmd(
     steps: int = typer.Option(10, help="Number of steps to walk (>= 0)."),
     state: str = typer.Option(None, help="Initial post-impact state s1,...,sn (default: the gait)."),
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     controller: str = controller_option(),
     poles: str = POLES_OPTION,
     gain: str = GAIN_OPTION,
@@ -65,7 +67,7 @@ def simulate_cmd(
     or the fall."""
     from bipedlab.passive.control import closed_loop_walk
 
-    m = load_model(model)
+    m = load_model(model, param)
     res = closed_loop_walk(m, slope, steps, **controller_design(m, controller, poles, gain, q, r),
                            perturbation=parse_floats("--perturb", perturb, m.n_x),
                            x0=parse_floats("--state", state, m.n_x), torque_limit=torque_limit,
@@ -82,3 +84,24 @@ def simulate_cmd(
               f"{m.time_unit} into the step")
     else:
         print(f"walked {d['steps_walked']} steps")
+
+
+@passive_app.command("models")
+def models_cmd(
+    model: str = typer.Option(None, "--model", help="Only this walker: a built-in name or a walker "
+                              "spec file (.toml); default: every built-in walker."),
+    json: bool = JSON_OPTION,
+) -> None:
+    """The passive walkers: state coordinates, slope range and parameters (unit, range, default),
+    the names --param sets."""
+    from bipedlab.passive.models import describe_model, describe_models
+
+    info = describe_models() if model is None else [describe_model(load_model(model))]
+    if json:
+        print_json({"models": info})
+        return
+    for d in info:
+        rows = [(p["name"], f"{p['value']:g}", p["unit"], p["range"], p["doc"]) for p in d["params"]]
+        print_table(f"{d['name']}: {d['description']} (state {', '.join(d['state_names'])}; slope "
+                    f"{d['slope_range'][0]:g}..{d['slope_range'][1]:g} rad)", rows,
+                    ("parameter", "value", "unit", "range", "meaning"))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from bipedlab.cli.common import (GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
+from bipedlab.cli.common import (PARAM_OPTION, GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
                                  R_OPTION, SLOPE_OPTION, check_out_file, controller_design,
                                  controller_option, err_console, load_model, model_option,
                                  passive_app, print_json, print_table, show_progress)
@@ -17,6 +17,7 @@ def basin_cmd(
     slope: float = SLOPE_OPTION,
     gait: str = GAIT_OPTION,
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     controller: str = controller_option(),
     poles: str = POLES_OPTION,
     gain: str = GAIN_OPTION,
@@ -47,7 +48,7 @@ def basin_cmd(
     from bipedlab.passive.analysis.distributed import parse_scheduler
     from bipedlab.passive.control import stabilize
 
-    m = load_model(model)
+    m = load_model(model, param)
     if plane is None:
         plane = "th3,dth3" if {"th3", "dth3"} <= set(m.state_names) else "th1,dth1"
     design = controller_design(m, controller, poles, gain, q, r)

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from bipedlab.cli.common import (JSON_OPTION, check_out_file, err_console, load_model, model_option,
+from bipedlab.cli.common import (PARAM_OPTION, JSON_OPTION, check_out_file, err_console, load_model, model_option,
                                  parse_range, passive_app, print_json, print_table, show_progress)
 from bipedlab.errors import ParameterError
 
@@ -29,6 +29,7 @@ def _check_out(out: str) -> Path:
 @passive_app.command("bifurcation")
 def bifurcation_cmd(
     model: str = model_option("compass"),
+    param: list[str] = PARAM_OPTION,
     slopes: str = typer.Option(None, "--slopes",
                                help="START:STOP:STEP slope grid, rad (default: the model's cascade)."),
     out: str = typer.Option("bifurcation.png", "--out", help="Figure file (.png, .pdf or .svg)."),
@@ -49,7 +50,7 @@ def bifurcation_cmd(
     branches continued over them and their flips located to 1e-7 rad."""
     from bipedlab.passive.analysis import bifurcation as bif
 
-    m = load_model(model)
+    m = load_model(model, param)
     if slopes is None:
         if m.name not in DEFAULT_SLOPES:
             raise ParameterError("--slopes", None, f"START:STOP:STEP (no default range for {m.name!r})")

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from bipedlab.cli.common import (GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
+from bipedlab.cli.common import (PARAM_OPTION, GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
                                  R_OPTION, SLOPE_OPTION, check_out_dir, controller_design,
                                  controller_option, load_model, model_option, parse_floats,
                                  passive_app, print_json, print_table, show_progress)
@@ -27,12 +27,13 @@ def stabilize_cmd(
     r: float = R_OPTION,
     gait: str = GAIT_OPTION,
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
     """Design the step-to-step stabilizer u = -L (x - x*) at a gait and check it on the nonlinear map."""
     from bipedlab.passive.control.stabilizer import nonlinear_closed_loop_eigenvalues, stabilize
 
-    m = load_model(model)
+    m = load_model(model, param)
     kw = controller_design(m, controller, poles, gain, q, r)
     stab = stabilize(m, slope, gait=gait, **kw)
     nonlinear = nonlinear_closed_loop_eigenvalues(m, stab)
@@ -91,12 +92,13 @@ def control_sim_cmd(
                                      "SLOPE rad from step K (the stabilizer is not redesigned)."),
     gait: str = GAIT_OPTION,
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
     """Walk N steps with the stabilizer in the loop (torque recomputed at each heel strike)."""
     from bipedlab.passive.control.closed_loop import Push, SlopeChange, closed_loop_walk
 
-    m = load_model(model)
+    m = load_model(model, param)
     kw = controller_design(m, controller, poles, gain, q, r)
     p = _parse_event("--push", push, m.n_q, "DV1,DV2,DV3")
     s = _parse_event("--slope-change", slope_change, 1, "SLOPE")
@@ -145,6 +147,7 @@ def robustness_cmd(
                              "robustness.png."),
     gait: str = GAIT_OPTION,
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
 ) -> None:
@@ -152,7 +155,7 @@ def robustness_cmd(
     from bipedlab.passive.control.robustness import (DEFAULT_TORQUE_LIMIT, FIGURE_FILE, config_label,
                                              plot_robustness, robustness_study)
 
-    m = load_model(model)
+    m = load_model(model, param)
     if out is not None:
         check_out_dir("--out", out)
     if torque_limit is None:

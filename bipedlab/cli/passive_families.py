@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from bipedlab.cli.common import (JSON_OPTION, err_console, load_model, model_option, parse_range,
+from bipedlab.cli.common import (PARAM_OPTION, JSON_OPTION, err_console, load_model, model_option, parse_range,
                                  passive_app, print_json, print_table, show_progress)
 from bipedlab.errors import ParameterError
 
@@ -56,6 +56,7 @@ def sweep_cmd(
     gait: str = typer.Option("both", "--gait", help="long, short or both."),
     out: str = typer.Option(None, "--out", help="CSV written row by row; an existing one is resumed."),
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
     """Tabulate the gait families over slopes (period, step, speed, COT, max |eigenvalue|, retraction).
@@ -67,7 +68,7 @@ def sweep_cmd(
 
     grid = parse_range("--slopes", slopes)
     gaits = parse_gaits(gait)
-    m = load_model(model)
+    m = load_model(model, param)
     check_slopes(m, grid)
     if out is not None:
         check_out_file(out)
@@ -102,6 +103,7 @@ def families_cmd(
                                "slope step (default 0.005:0.3:0.005 inside the model's slope range)."),
     gait: str = typer.Option("both", "--gait", help="long, short or both."),
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
     """Continue the gait families over a slope range: bifurcations, ends, and the paper's claims."""
@@ -109,7 +111,7 @@ def families_cmd(
     from bipedlab.passive.analysis.sweeps import parse_gaits
 
     gaits = parse_gaits(gait)
-    m = load_model(model)
+    m = load_model(model, param)
     bounds = _family_range(m, slopes, (0.005, 0.3))
     with _progress() as bar:
         task = bar.add_task("families", total=None)
@@ -128,12 +130,13 @@ def figures_cmd(
                                "continuation step; default 0.01:0.15:0.005, the paper's range, inside the "
                                "model's)."),
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
     """The paper's Figs. 2-7 plus eigenvalues and retraction vs slope, both gait families."""
     from bipedlab.viz.passive_plots import check_out_dir, make_figures
 
-    m = load_model(model)
+    m = load_model(model, param)
     bounds = _family_range(m, slopes, (0.01, 0.15))
     check_out_dir(out)
     with _progress() as bar:
@@ -157,6 +160,7 @@ def animate_cmd(
     simulate: bool = typer.Option(False, "--simulate", help="Integrate step after step instead of repeating "
                                   "the periodic step (the passive gaits are unstable: the walk drifts)."),
     model: str = model_option(),
+    param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
     """Animate a gait to scale in the world frame (feet advance down the slope), in real time."""
@@ -164,7 +168,7 @@ def animate_cmd(
     from bipedlab.passive.analysis.gaits import scan_gaits
     from bipedlab.viz.passive_animation import animate_walk, check_output, frame_interval
 
-    m = load_model(model)
+    m = load_model(model, param)
     if gait not in ("long", "short"):
         raise ParameterError("--gait", gait, "'long' or 'short'")
     if steps < 1:

@@ -106,16 +106,21 @@ def load_model(name_or_path: str, params: Mapping[str, Any] | None = None) -> Wa
     return get_model(name_or_path, **values)
 
 
+def describe_model(model: WalkerModel) -> dict[str, Any]:
+    """``{name, class, description, state_names, params, reference_slope, slope_range}`` of a model
+    (for ``--json`` listings); ``params`` as :meth:`WalkerModel.describe_params`."""
+    cls = type(model)
+    doc = (cls.__doc__ or "").strip().splitlines()
+    return {"name": model.name, "class": cls.__name__,
+            "description": DESCRIPTIONS.get(model.name, doc[0] if doc else ""),
+            "state_names": list(model.state_names), "params": model.describe_params(),
+            "reference_slope": cls.reference_slope, "slope_range": list(cls.slope_range)}
+
+
 def describe_models() -> list[dict[str, Any]]:
-    """``{name, class, description, state_names, params}`` for each model (for ``--json`` listings)."""
-    out = []
-    for name, cls in MODELS.items():
-        m = cls()
-        out.append({"name": name, "class": cls.__name__, "description": DESCRIPTIONS[name],
-                    "state_names": list(m.state_names), "params": m.describe_params(),
-                    "reference_slope": cls.reference_slope, "slope_range": list(cls.slope_range)})
-    return out
+    """:func:`describe_model` of each built-in model at its default parameters."""
+    return [describe_model(cls()) for cls in MODELS.values()]
 
 
-__all__ = ["DESCRIPTIONS", "MODELS", "describe_models", "get_model", "load_model", "model_class_of",
+__all__ = ["DESCRIPTIONS", "MODELS", "describe_model", "describe_models", "get_model", "load_model", "model_class_of",
            "model_names"]
