@@ -10,14 +10,8 @@ from bipedlab.errors import ConvergenceError, ParameterError
 
 def load_model(name: str):
     """A walker model by name (``torso``, and the others of :mod:`bipedlab.passive.models.registry`)."""
-    try:
-        from bipedlab.passive.models.registry import get_model
-    except ImportError:
-        from bipedlab.passive.models.torso import TorsoWalker
+    from bipedlab.passive.models.registry import get_model
 
-        if name != "torso":
-            raise ParameterError("--model", name, "'torso'") from None
-        return TorsoWalker()
     return get_model(name)
 
 

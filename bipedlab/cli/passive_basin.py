@@ -46,6 +46,7 @@ def basin_cmd(
     from bipedlab.cli.passive import load_model
     import bipedlab.passive.analysis.basins as B
     from bipedlab.passive.analysis.distributed import parse_scheduler
+    from bipedlab.viz.passive_analysis import plot_basin
 
     m = load_model(model)
     if plane is None:
@@ -67,7 +68,7 @@ def basin_cmd(
     parse_scheduler(scheduler)
     B.make_spec(m, slope, _placeholder_state(m, slope), plane=plane, span=span, grid=grid,
                 steps=steps, conv_tol=conv_tol, rtol=rtol, tile_size=tile)
-    B._check_out(out)
+    B.check_out(out)
     if plot is not None:
         check_out_file("--plot", plot, FIGURE_SUFFIXES)
 
@@ -78,7 +79,7 @@ def basin_cmd(
     summary = res.summary() | {"out": out, "controller": method, "gait": gait,
                                "gain": None if L is None else [float(v) for v in L]}
     if plot is not None:
-        B.plot_basin(res, plot, m, title=f"Basin of the {gait} gait of the {m.name} walker, "
+        plot_basin(res, plot, m, title=f"Basin of the {gait} gait of the {m.name} walker, "
                                          f"slope {slope:g} rad")
         summary["plot"] = plot
     if json:
@@ -106,19 +107,17 @@ def _placeholder_state(m, slope: float):
 
 def _gait_and_gain(m, slope: float, gait: str, controller: str, L):
     """``(x*, u*, L or None, method)``: the gait, polished, and the feedback gain."""
-    try:
-        from bipedlab.passive.control import stabilizer
-    except ImportError:  # the stabilizer is another package's: without it, passive or explicit L
-        stabilizer = None
-    if stabilizer is not None and m.n_u > 0:
+    from bipedlab.passive.control import stabilizer
+
+    if m.n_u > 0:
         kind = "pole" if L is not None else controller
         st = stabilizer.stabilize(m, slope, kind, gain=L, gait=gait)
         gain = None if (controller == "none" and L is None) else st.L.ravel()
         return st.x_star, st.u_star, gain, st.method
     if controller != "none":
-        raise ParameterError("--controller", controller, "none or --gain (bipedlab.passive."
-                             "stabilizer is not available)")
-    from bipedlab.passive.analysis.gaits import find_gait, newton_fixed_point
+        raise ParameterError("--controller", controller, f"none: the {m.name} walker has no input")
+    from bipedlab.passive.analysis.gaits import find_gait
+    from bipedlab.passive.analysis.orbits import newton_fixed_point
 
     g = find_gait(m, slope, gait=gait)
     try:

@@ -48,6 +48,7 @@ def bifurcation_cmd(
     """Bifurcation diagram over slope: long walks (transients discarded) with the period-1, 2, 4...
     branches continued over them and their flips located to 1e-7 rad."""
     from bipedlab.passive.analysis import bifurcation as bif
+    from bipedlab.viz.passive_analysis import plot_bifurcation
     from bipedlab.passive.models.registry import get_model
 
     m = get_model(model)
@@ -90,7 +91,7 @@ def bifurcation_cmd(
                                         checkpoint=ck,
                                         progress=lambda i, n: bar.update(task, completed=i, total=n))
         bar.update(task, description="drawing")
-        bif.plot_bifurcation(diagram, cascade, path, quantity=quantity,
+        plot_bifurcation(diagram, cascade, path, quantity=quantity,
                              slope_unit="deg" if degrees else "rad")
 
     distinct = diagram.distinct_values("period")

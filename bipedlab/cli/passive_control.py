@@ -199,7 +199,8 @@ def robustness_cmd(
 ) -> None:
     """Largest perturbation the stabilized walker survives, per direction, vs the passive walker."""
     from bipedlab.passive.control.robustness import (DEFAULT_TORQUE_LIMIT, FIGURE_FILE, config_label,
-                                             plot_robustness, robustness_study)
+                                                     robustness_study)
+    from bipedlab.viz.passive_analysis import plot_robustness
 
     m = _model(model)
     if out is not None:

@@ -9,7 +9,7 @@ from bipedlab.cli.common import (err_console, parse_range, passive_app, print_js
                                  show_progress)
 from bipedlab.errors import ParameterError
 
-ModelOpt = typer.Option("torso", "--model", help="Walker model (torso; others as they are added).")
+ModelOpt = typer.Option("torso", "--model", help="Walker model: torso, compass or simplest.")
 JsonOpt = typer.Option(False, "--json", help="One JSON object on stdout.")
 
 
@@ -49,7 +49,7 @@ def _family_range(m, slopes: str | None, default: tuple[float, float]) -> tuple[
 
 def _families(m, bounds: tuple[float, float, float], gaits: tuple[str, ...], progress_bar: Progress,
               task) -> dict:
-    from bipedlab.passive.analysis.continuation import model_families
+    from bipedlab.passive.analysis.gaits import model_families
 
     lo, hi, step = bounds
 

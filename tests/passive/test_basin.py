@@ -5,12 +5,11 @@ import pytest
 
 from bipedlab.errors import ParameterError
 import bipedlab.passive.analysis.basins as B
-from bipedlab.passive.analysis.gaits import newton_fixed_point
-from bipedlab.passive.dynamics.hybrid import simulate
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive import paper000
+from bipedlab.passive.analysis import newton_fixed_point
+from bipedlab.passive.dynamics import simulate
+from bipedlab.passive.models import TorsoWalker
 
-PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
-PAPER_GAIN = np.array([-45.03174, 5.17955, 35.86010, -6.32360, 0.67410, 6.00108])
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +19,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def x_star(model):
-    return newton_fixed_point(model, PAPER_STATE, 0.05, tol=1e-12)
+    return newton_fixed_point(model, paper000.STATE, 0.05, tol=1e-12)
 
 
 def test_grid_states_perturb_the_plane_and_stay_on_the_section(model, x_star):
@@ -62,12 +61,12 @@ def test_steps_survived_match_scipy_walks(model, x_star):
 
 def test_stabilized_points_converge_like_the_scipy_closed_loop(model, x_star):
     res = B.basin(model, 0.05, x_star, plane="th3,dth3", span=(0.0005, 0.005), grid=(3, 2),
-                  steps=30, gain=PAPER_GAIN, conv_tol=1e-6)
+                  steps=30, gain=paper000.GAIN, conv_tol=1e-6)
     assert res.converged.all() and (res.steps == 30).all()
     X = B.initial_states(model, res.spec, 0, 6)
 
     def controller(k, x):
-        return float(-PAPER_GAIN @ (x - x_star))
+        return float(-paper000.GAIN @ (x - x_star))
 
     for k in (0, 5):
         w = simulate(model, X[k], 0.05, 30, controller=controller, backend="scipy", rtol=1e-9,
@@ -110,7 +109,9 @@ def test_saved_basin_reads_back_to_the_same_values(model, x_star, tmp_path):
     assert back.spec == res.spec and back.plane == ("th1", "dth1")
     for name in ("steps", "codes", "distance", "converged", "offsets_a", "offsets_b"):
         assert np.array_equal(getattr(back, name), getattr(res, name)), name
-    png = B.plot_basin(back, tmp_path / "b.png", model)
+    from bipedlab.viz.passive_analysis import plot_basin
+
+    png = plot_basin(back, tmp_path / "b.png", model)
     assert png.stat().st_size > 10_000
     import matplotlib.image
 

@@ -1,4 +1,4 @@
-"""The period-doubling route to chaos (bipedlab.passive.analysis.bifurcation) and the model registry.
+"""The period-doubling route to chaos (bipedlab.passive.analysis.bifurcation).
 
 The flip slopes asserted are our computation (see tests/passive/test_simplest.py and test_compass.py
 for what the papers print); the checks here are of the machinery: flips located to 1e-7, period-2 and
@@ -10,12 +10,11 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis import bifurcation as bif
-from bipedlab.passive.models.compass import CompassGait
-from bipedlab.passive.dynamics.hybrid import step_map
-from bipedlab.passive.models.registry import MODELS, describe_models, get_model
-from bipedlab.passive.models.simplest import SimplestWalker
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.analysis import (attractor_diagram, continue_family, find_gait, period_doubled_orbit,
+                                       period_doubling_cascade, periodic_orbit)
+from bipedlab.passive.dynamics import step_map
+from bipedlab.passive.models import CompassGait, SimplestWalker
+from bipedlab.viz.passive_analysis import plot_bifurcation
 
 # ours: period 1 -> 2, 2 -> 4, 4 -> 8 (rad)
 SIMPLEST_FLIPS = (0.01508844, 0.01766938, 0.01816012)
@@ -29,13 +28,13 @@ def simplest():
 
 @pytest.fixture(scope="module")
 def cascade(simplest):
-    return bif.period_doubling_cascade(simplest, np.arange(0.0145, 0.01851, 0.0005), max_period=4)
+    return period_doubling_cascade(simplest, np.arange(0.0145, 0.01851, 0.0005), max_period=4)
 
 
 def test_cascade_locates_three_flips_to_1e_7(cascade):
-    assert [f.period for f in cascade.flips] == [1, 2, 4]
+    assert [f.k for f in cascade.flips] == [1, 2, 4]
     for f, ref in zip(cascade.flips, SIMPLEST_FLIPS):
-        assert f.high - f.low <= 1e-7
+        assert f.located and f.bracket[1] - f.bracket[0] <= 1e-7
         assert f.slope == pytest.approx(ref, abs=1e-6)
         assert f.critical.real == pytest.approx(-1.0, abs=1e-3)
     s = [f.slope for f in cascade.flips]
@@ -44,18 +43,18 @@ def test_cascade_locates_three_flips_to_1e_7(cascade):
 
 
 def test_cascade_branches_are_genuine_period_2_and_4_gaits(cascade, simplest):
-    periods = [b.period for b in cascade.branches]
+    periods = [b.k for b in cascade.branches]
     assert periods == [1, 2, 4]
     for br in cascade.branches[1:]:
         assert len(br.orbits) >= 2
         o = br.orbits[-1]
         # a fixed point of S^k ...
         x = o.states[0]
-        for _ in range(o.period):
+        for _ in range(o.k):
             x = step_map(simplest, x, o.slope).x
         assert np.linalg.norm(x - o.states[0]) < 1e-8
         # ... and not of S^(k/2)
-        assert np.linalg.norm(o.states[o.period // 2] - o.states[0]) > 1e-3
+        assert np.linalg.norm(o.states[o.k // 2] - o.states[0]) > 1e-3
         # born stable at the flip of the branch before, and the doubled branch starts past it
         assert br.orbits[0].stable
     b1, b2, b4 = cascade.branches
@@ -67,22 +66,22 @@ def test_cascade_branches_are_genuine_period_2_and_4_gaits(cascade, simplest):
 
 def test_period_doubled_orbit_from_a_flip(cascade, simplest):
     f = cascade.flips[0]
-    o = bif.period_doubled_orbit(simplest, f)
-    assert o.period == 2 and o.stable and o.slope > f.slope
+    o = period_doubled_orbit(simplest, f)
+    assert o.k == 2 and o.stable and o.slope > f.slope
     assert o.residual < 1e-9
     with pytest.raises(GaitNotFoundError, match="period-1"):
-        bif.periodic_orbit(simplest, f.orbit.states[0], f.slope + 1e-4, 2)  # collapses to period 1
+        periodic_orbit(simplest, f.orbit.states[0], f.slope + 1e-4, 2)  # collapses to period 1
 
 
 def test_attractor_of_long_walks_shows_the_cascade(simplest, tmp_path):
     slopes = [0.0140, 0.0160, 0.0179, 0.0187, 0.0196]
-    d = bif.attractor_diagram(simplest, slopes, n_transient=400, n_keep=32)
+    d = attractor_diagram(simplest, slopes, n_transient=400, n_keep=32)
     distinct = d.distinct_values("period", decimals=5)
     assert list(distinct[:3]) == [1, 2, 4]
     assert distinct[3] > 8  # chaos
     assert d.fell[-1] and not d.fell[:-1].any()  # the walker falls beyond the chaotic range
     assert np.isnan(d.period[-1]).all()
-    out = bif.plot_bifurcation(d, None, tmp_path / "bif.png")
+    out = plot_bifurcation(d, None, tmp_path / "bif.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -97,24 +96,24 @@ def test_attractor_diagram_resumes_from_its_checkpoint(simplest, tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        bif.attractor_diagram(simplest, slopes, n_transient=50, n_keep=8, checkpoint=ck, progress=interrupt)
+        attractor_diagram(simplest, slopes, n_transient=50, n_keep=8, checkpoint=ck, progress=interrupt)
     assert ck.exists()
     seen = []
-    d = bif.attractor_diagram(simplest, slopes, n_transient=50, n_keep=8, checkpoint=ck,
+    d = attractor_diagram(simplest, slopes, n_transient=50, n_keep=8, checkpoint=ck,
                               progress=lambda i, n: seen.append(i))
     assert seen[0] == 2  # the two finished slopes were not walked again
-    fresh = bif.attractor_diagram(simplest, slopes, n_transient=50, n_keep=8)
+    fresh = attractor_diagram(simplest, slopes, n_transient=50, n_keep=8)
     np.testing.assert_array_equal(d.period, fresh.period)
     # a different run does not reuse it
     seen.clear()
-    bif.attractor_diagram(simplest, slopes[:2], n_transient=50, n_keep=8, checkpoint=ck,
+    attractor_diagram(simplest, slopes[:2], n_transient=50, n_keep=8, checkpoint=ck,
                           progress=lambda i, n: seen.append(i))
     assert seen[0] == 0
 
 
 def test_compass_cascade_over_a_coarse_grid():
-    c = bif.period_doubling_cascade(CompassGait(), np.arange(0.070, 0.0896, 0.0025), max_period=2)
-    assert [f.period for f in c.flips] == [1, 2]
+    c = period_doubling_cascade(CompassGait(), np.arange(0.070, 0.0896, 0.0025), max_period=2)
+    assert [f.k for f in c.flips] == [1, 2]
     for f, ref in zip(c.flips, COMPASS_FLIPS):
         assert f.slope == pytest.approx(ref, abs=1e-6)
     d = c.to_dict()
@@ -124,46 +123,30 @@ def test_compass_cascade_over_a_coarse_grid():
 @pytest.mark.slow
 def test_compass_attractor_falls_after_chaos(tmp_path):
     m = CompassGait()
-    c = bif.period_doubling_cascade(m, np.arange(0.06, 0.0951, 0.0025), max_period=8)
-    assert [f.period for f in c.flips] == [1, 2, 4, 8]
+    c = period_doubling_cascade(m, np.arange(0.06, 0.0951, 0.0025), max_period=8)
+    assert [f.k for f in c.flips] == [1, 2, 4, 8]
     np.testing.assert_allclose([f.slope for f in c.flips[:3]], COMPASS_FLIPS, atol=1e-6)
-    d = bif.attractor_diagram(m, np.arange(0.06, 0.095, 0.0005), n_transient=300, n_keep=64)
+    d = attractor_diagram(m, np.arange(0.06, 0.095, 0.0005), n_transient=300, n_keep=64)
     first_fall = d.slopes[d.fell][0]
     assert 0.0900 < first_fall < 0.0920  # about 5.2 degrees
     assert (d.distinct_values("period")[(d.slopes > 0.0885) & (d.slopes < 0.0900)] > 8).all()
-    bif.plot_bifurcation(d, c, tmp_path / "compass.png")
+    plot_bifurcation(d, c, tmp_path / "compass.png")
 
 
 def test_bad_arguments_are_parameter_errors(simplest):
     with pytest.raises(ParameterError, match="period"):
-        bif.periodic_orbit(simplest, np.zeros(4), 0.01, 0)
+        periodic_orbit(simplest, np.zeros(4), 0.01, 0)
     with pytest.raises(ParameterError, match="keep"):
-        bif.attractor_diagram(simplest, [0.01], n_keep=0)
+        attractor_diagram(simplest, [0.01], n_keep=0)
     with pytest.raises(ParameterError, match="slope"):
-        bif.attractor_diagram(simplest, [0.2])
+        attractor_diagram(simplest, [0.2])
     with pytest.raises(ParameterError, match="quantity"):
-        bif.plot_bifurcation(None, None, "x.png", quantity="speed")
-
-
-def test_registry_builds_each_model_by_name():
-    assert MODELS == {"torso": TorsoWalker, "compass": CompassGait, "simplest": SimplestWalker}
-    assert isinstance(get_model("compass"), CompassGait)
-    assert get_model("compass", m_h=20.0).params.m_h == 20.0
-    assert isinstance(get_model("Simplest"), SimplestWalker)
-    with pytest.raises(ParameterError, match="model"):
-        get_model("hexapod")
-    with pytest.raises(ParameterError, match="m_u"):
-        get_model("compass", m_u=3.0)
-    rows = {r["name"]: r for r in describe_models()}
-    assert rows["simplest"]["state_names"] == ["th", "phi", "dth", "dphi"]
-    assert rows["compass"]["state_names"] == ["th1", "th2", "dth1", "dth2"]
+        plot_bifurcation(None, None, "x.png", quantity="speed")
 
 
 def test_flips_agree_with_the_pseudo_arclength_continuation(simplest):
-    """bipedlab.passive.analysis.continuation locates flips independently (secant on the arclength)."""
-    from bipedlab.passive.analysis.continuation import continue_family
-    from bipedlab.passive.analysis.gaits import find_gait
-
-    fam = continue_family(simplest, find_gait(simplest, 0.014), (0.013, 0.016), period2=False)
+    """A whole family continued by pseudo-arclength steps finds the cascade's first flip too (the
+    cascade brackets it between grid points of natural steps, the family between arclength steps)."""
+    fam = continue_family(simplest, find_gait(simplest, 0.014), (0.013, 0.016), doubling=False)
     flips = [b.slope for b in fam.bifurcations if b.kind == "flip"]
     assert len(flips) == 1 and flips[0] == pytest.approx(SIMPLEST_FLIPS[0], abs=1e-6)

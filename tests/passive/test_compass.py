@@ -20,10 +20,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.analysis.bifurcation import locate_flip, periodic_orbit
-from bipedlab.passive.models.compass import CompassGait
-from bipedlab.passive.analysis.gaits import find_gait
-from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.analysis import BifurcationKind, find_gait, locate_bifurcation, periodic_orbit
+from bipedlab.passive.dynamics import step_map
+from bipedlab.passive.models import CompassGait
 
 SLOPE = math.radians(3.0)
 M, MH, A, B, G = 5.0, 10.0, 0.5, 0.5, 9.81
@@ -154,8 +153,8 @@ def test_first_flip_near_4_39_degrees(model):
     oa = periodic_orbit(model, a.state, s0)
     ob = periodic_orbit(model, find_gait(model, s1, guess=a.state).state, s1)
     assert oa.stable and not ob.stable
-    f = locate_flip(model, oa, ob)
-    assert f.high - f.low <= 1e-7
+    f = locate_bifurcation(model, oa, ob, BifurcationKind.FLIP)
+    assert f.located and f.bracket[1] - f.bracket[0] <= 1e-7
     assert f.slope == pytest.approx(0.07663563, abs=1e-6)
     assert math.degrees(f.slope) == pytest.approx(4.3909, abs=1e-3)
 

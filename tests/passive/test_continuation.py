@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis.continuation import (Family, continue_family, find_period2, fixed_points, flipped_seeds,
-                                           follow, model_families, summarize_families)
-from bipedlab.passive.analysis.gaits import analyze_gait, newton_fixed_point
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.analysis import (BifurcationKind, EndReason, Family, analyze_orbit,
+                                       continue_family, flipped_seeds, follow, model_families,
+                                       newton_fixed_point, periodic_orbit, scan_gaits, summarize_families)
+from bipedlab.passive.analysis.continuation import CurvePoint, ZeroCurve, trace_curve
+from bipedlab.passive.models import TorsoWalker, get_model
 
 FULL = os.environ.get("BIPEDLAB_FULL") == "1"
 slow = [pytest.mark.slow, pytest.mark.skipif(not FULL, reason="slow: runs with BIPEDLAB_FULL=1")]
@@ -50,6 +51,22 @@ def test_family_covers_the_range_with_labelled_ends(short_form):
         assert f.bifurcations == ()
 
 
+def test_pseudo_arclength_and_natural_parameter_trace_the_same_curve(model, short_form):
+    """Two correctors (the hyperplane along the tangent vs. the slope held fixed) on a stretch without
+    folds: every point of one lies on the other, to the interpolation error of the other's points."""
+    arc = short_form["long"]
+    nat = continue_family(model, LONG, (0.045, 0.06), slope=0.05, name="long", method="natural")
+    assert [e.reason for e in nat.ends] == [EndReason.SLOPE_RANGE, EndReason.SLOPE_RANGE]
+    assert not np.array_equal(nat.slope, arc.slope)  # different points...
+    for f, g in ((arc, nat), (nat, arc)):
+        for s, x in zip(f.slope[1:-1], f.state[1:-1]):
+            assert np.max(np.abs(g.state_at(s) - x)) < 1e-6  # ...of one curve
+    # and stopping on a target, both land on the same fixed point
+    a = follow(model, LONG, 0.05, 0.0585)
+    b = follow(model, LONG, 0.05, 0.0585, method="natural")
+    assert np.max(np.abs(a.state - b.state)) < 1e-9
+
+
 def test_a_point_resolved_from_scratch_by_newton_agrees_to_1e_8(model, short_form):
     f = short_form["long"]
     i = len(f) // 2 + 1
@@ -62,7 +79,7 @@ def test_a_point_resolved_from_scratch_by_newton_agrees_to_1e_8(model, short_for
 def test_start_point_matches_analyze_gait(model, short_form):
     f = short_form["long"]
     i = list(f.labels).index("start")
-    g = analyze_gait(model, f.state[i], 0.05)
+    g = analyze_orbit(model, f.state[i], 0.05)
     assert f.period[i] == pytest.approx(g.period, abs=1e-9)
     assert f.step_length[i] == pytest.approx(g.step_length, abs=1e-9)
     assert f.cost_of_transport[i] == pytest.approx(g.cost_of_transport, abs=1e-9)
@@ -106,19 +123,19 @@ def test_flip_located_with_its_period2_gait(model):
     flips = [b for b in f.bifurcations if b.kind == "flip"]
     assert len(flips) == 1
     b = flips[0]
-    assert b.located and b.slope == pytest.approx(0.079484, abs=2e-5)
+    assert b.kind == BifurcationKind.FLIP and b.located and b.slope == pytest.approx(0.079484, abs=2e-5)
     assert abs(b.critical - (-1.0)) < 1e-4
     assert f.labels[b.index] == "flip" and f.slope[b.index] == b.slope
     # a period-2 gait branches off: a fixed point of S o S that is not one of S, unstable
-    assert len(b.period2) == 1
-    p2 = b.period2[0]
-    assert abs(p2.slope - b.slope) < 1e-3 and p2.residual < 1e-8
+    assert len(b.doubled) == 1
+    p2 = b.doubled[0]
+    assert p2.k == 2 and abs(p2.slope - b.slope) < 1e-3 and p2.residual < 1e-8
     assert np.linalg.norm(p2.states[0] - p2.states[1]) > 1e-4
-    assert not p2.stable and p2.periods[0] != pytest.approx(p2.periods[1], abs=1e-6)
-    # and the standalone search finds it again from its own state
-    again = find_period2(model, p2.states[0] + 1e-5, p2.slope)
-    # near the flip S o S - I is nearly singular (eigenvalue ~ -0.02): states agree to ~1e-6
-    assert np.max(np.abs(again.states[0] - p2.states[0])) < 1e-5
+    assert not p2.stable and p2.times[0] != pytest.approx(p2.times[1], abs=1e-6)
+    # and the period-k solver finds it again from a perturbed state (near the flip the orbit's critical
+    # multiplier is ~0.97, so S o S - I is nearly singular and Newton's basin is ~1e-6 wide)
+    again = periodic_orbit(model, p2.states[0] + 1e-6, p2.slope, 2, tol=1e-8)
+    assert np.max(np.abs(again.states[0] - p2.states[0])) < 1e-8
     s = summarize_families([f])
     assert s.claims["no_multi_period_gait"]["holds"] is False
 
@@ -127,7 +144,7 @@ def test_hanging_torso_fixed_points_are_labelled_and_kept_apart(model, short_for
     guess = np.array([-0.18, 0.28, math.pi + 0.03, 1.2, 0.62, 0.84])
     x = newton_fixed_point(model, guess, 0.05)
     assert not model.is_upright(x) and abs(x[2] - math.pi) < 0.1
-    h = continue_family(model, x, (0.0495, 0.0505), slope=0.05, name="hanging", period2=False)
+    h = continue_family(model, x, (0.0495, 0.0505), slope=0.05, name="hanging", doubling=False)
     assert h.kind == "hanging" and not h.upright.any()
     s = summarize_families([short_form["long"], short_form["short"], h], trend_range=(0.046, 0.059))
     assert s.claims["two_unstable_families"]["holds"] is True
@@ -136,7 +153,7 @@ def test_hanging_torso_fixed_points_are_labelled_and_kept_apart(model, short_for
 
 
 def test_fixed_point_search_labels_the_hanging_ones(model):
-    found = fixed_points(model, 0.05, flipped_seeds(model, 0.05, "th3", 24))
+    found = scan_gaits(model, 0.05, flipped_seeds(model, 0.05, "th3", 24), upright_only=False, max_gaits=None)
     hanging = [f for f in found if not f.upright]
     assert hanging and all(abs(math.remainder(f.state[2], 2 * math.pi)) > math.pi / 2 for f in hanging)
     with pytest.raises(ParameterError):
@@ -172,7 +189,7 @@ def test_full_families_and_the_papers_claims(model, dummy):
         assert [e.reason for e in f.ends] == ["slope_range", "slope_range"]
         assert not any(b.kind == "fold" for b in f.bifurcations) and not f.stable.any()
     assert [b.kind for b in L.bifurcations] == ["flip"] and S.bifurcations == ()
-    assert L.bifurcations[0].slope == pytest.approx(0.079484, abs=2e-5) and L.bifurcations[0].period2
+    assert L.bifurcations[0].slope == pytest.approx(0.079484, abs=2e-5) and L.bifurcations[0].doubled
     s = summarize_families(fams)
     assert s.claims["two_unstable_families"]["holds"] and s.claims["no_stable_gait"]["holds"]
     assert s.claims["trends"]["holds"], s.claims["trends"]
@@ -190,10 +207,9 @@ def test_full_families_and_the_papers_claims(model, dummy):
 
 @pytest.mark.parametrize("name", ["simplest", "compass"])
 def test_other_walker_models_work_unchanged(name):
-    models = pytest.importorskip("bipedlab.passive.models.registry")
-    m = models.get_model(name)
+    m = get_model(name)
     s0 = m.reference_slope
-    fams = model_families(m, (s0 - 0.002, s0 + 0.002), period2=False)
+    fams = model_families(m, (s0 - 0.002, s0 + 0.002), doubling=False)
     assert set(fams) == {"long", "short"}
     for f in fams.values():
         assert f.kind == "upright" and f.upright.all() and len(f) >= 3
@@ -204,64 +220,56 @@ def test_other_walker_models_work_unchanged(name):
 def test_simplest_walker_period_doubling_at_the_known_slope():
     """Garcia et al. (1998): the simplest walker's long-period gait period-doubles at gamma ~ 0.0151,
     to a stable period-2 gait; an independent check of the flip location and branch switching."""
-    models = pytest.importorskip("bipedlab.passive.models.registry")
-    m = models.get_model("simplest")
+    m = get_model("simplest")
     fams = model_families(m, (0.009, 0.0165), gaits=("long",))
     (b,) = [b for b in fams["long"].bifurcations if b.kind == "flip"]
     assert b.slope == pytest.approx(0.0151, abs=2e-4) and abs(b.critical + 1) < 1e-4
-    assert b.period2 and b.period2[0].stable and b.period2[0].slope > b.slope
+    assert b.doubled and b.doubled[0].stable and b.doubled[0].slope > b.slope
     assert fams["long"].stable[fams["long"].slope < b.slope - 1e-4].all()
 
 
-class _ToyTracer:
-    """The continuation numerics on an analytic ``G(z, slope)``: checks detection and location of
-    folds, flips and Neimark-Sacker points where the answer is known exactly."""
+class _Toy(ZeroCurve):
+    """An analytic ``G(z, slope)`` (two unknowns): detection and location of folds, flips and
+    Neimark-Sacker points where the answer is known exactly."""
 
-    def __new__(cls, G):
-        from bipedlab.passive.analysis import continuation as C
-
-        class Toy(C._Tracer):
-            def __init__(self):
-                self.model, self.tol, self.backend, self.h = None, 1e-12, None, 1e-6
-                self.n = 2
-                self.P = np.eye(2)
-
-            def G(self, y):
-                return G(y)
-
-            def properties(self, pt):
-                pt.props = pt.props or {"upright": True, "slope": float(pt.y[-1])}
-                return pt.props
-
-        return Toy()
+    def __init__(self, G):
+        super().__init__(2, tol=1e-12)
+        self.G = G
 
 
 def _toy_trace(G, y0, lo, hi):
-    from bipedlab.passive.analysis import continuation as C
-
-    tr = _ToyTracer(G)
-    p0 = tr.point(np.asarray(y0, dtype=float), 0.0, None, +1.0)
-    pts, end = C._trace(tr, p0, lo, hi, "upright", 0.005, 0.05, 0.01, 1e-7, 2000, True, None, "up",
-                        p0.y)
-    return pts, end
+    curve = _Toy(G)
+    start = curve.point(np.asarray(y0, dtype=float), 0.0, None, +1.0)
+    return trace_curve(curve, start, lo, hi, max_slope_step=0.005, max_step=0.05, initial_step=0.01,
+                       min_step=1e-7, max_points=2000)
 
 
 def test_fold_is_passed_detected_and_located():
     # z0^2 + slope = 0.1: a fold at slope 0.1 (the eigenvalue 1 + 2 z0 of I + dG/dz passes +1)
     pts, end = _toy_trace(lambda y: np.array([y[0] ** 2 + y[2] - 0.1, y[1] - 0.5 * y[0]]),
                           [math.sqrt(0.05), 0.5 * math.sqrt(0.05), 0.05], 0.01, 0.2)
-    folds = [p for p in pts if p.label == "fold"]
-    assert len(folds) == 1 and folds[0].y[2] == pytest.approx(0.1, abs=1e-9)
-    assert end.reason == "slope_range" and end.folds == 1 and end.slope == pytest.approx(0.01)
+    folds = [p for p in pts if p.label == BifurcationKind.FOLD]
+    assert len(folds) == 1 and folds[0].located and folds[0].y[2] == pytest.approx(0.1, abs=1e-9)
+    assert end.reason == EndReason.SLOPE_RANGE and end.folds == 1 and end.slope == pytest.approx(0.01)
     assert pts[-1].y[0] < 0  # followed round the turning point onto the other branch
+    assert all(isinstance(p, CurvePoint) for p in pts) and np.all(np.diff([p.s for p in pts]) > 0)
+
+
+def test_natural_parameter_stepping_stops_at_the_fold():
+    curve = _Toy(lambda y: np.array([y[0] ** 2 + y[2] - 0.1, y[1] - 0.5 * y[0]]))
+    start = curve.point(np.array([math.sqrt(0.05), 0.5 * math.sqrt(0.05), 0.05]), 0.0, None, +1.0)
+    pts, end = trace_curve(curve, start, 0.01, 0.2, method="natural", min_step=1e-7)
+    assert end.reason == EndReason.CORRECTOR_FAILED and end.slope == pytest.approx(0.1, abs=1e-3)
+    assert end.folds == 0 and all(p.y[0] > 0 for p in pts)  # never round the turning point
 
 
 def test_flip_and_neimark_sacker_are_located():
     # trivial branch z = 0; multiplier a(s) = -1 - 10 (s - 0.1): through -1 at s = 0.1
     pts, _ = _toy_trace(lambda y: np.array([(-2.0 - 10 * (y[2] - 0.1)) * y[0], -0.5 * y[1]]),
                         [0.0, 0.0, 0.05], 0.01, 0.2)
-    (flip,) = [p for p in pts if p.label == "flip"]
+    (flip,) = [p for p in pts if p.label == BifurcationKind.FLIP]
     assert flip.y[2] == pytest.approx(0.1, abs=1e-8)
+    assert flip.bracket[0] <= 0.1 + 1e-8 and flip.bracket[1] >= 0.1 - 1e-8 and flip.unstable_above
 
     # a rotation by 1 rad scaled by r(s) = 0.5 + 5 s: a complex pair through the unit circle at s = 0.1
     def G(y):
@@ -270,5 +278,5 @@ def test_flip_and_neimark_sacker_are_located():
         return (A - np.eye(2)) @ y[:2]
 
     pts, _ = _toy_trace(G, [0.0, 0.0, 0.05], 0.01, 0.2)
-    (ns,) = [p for p in pts if p.label == "neimark_sacker"]
+    (ns,) = [p for p in pts if p.label == BifurcationKind.NEIMARK_SACKER]
     assert ns.y[2] == pytest.approx(0.1, abs=1e-8)

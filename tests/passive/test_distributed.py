@@ -11,13 +11,12 @@ import pytest
 from bipedlab.errors import OptionalDependencyError, ParameterError
 import bipedlab.passive.analysis.basins as B
 from bipedlab.passive.analysis import distributed as D
-from bipedlab.passive.analysis.gaits import newton_fixed_point
+from bipedlab.passive import paper000
+from bipedlab.passive.analysis import newton_fixed_point
 from bipedlab.passive.dynamics.kernel import step_map_batch
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.models import TorsoWalker
 
-PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
-PAPER_GAIN = (-45.03174, 5.17955, 35.86010, -6.32360, 0.67410, 6.00108)
-KW = dict(plane="th3,dth3", span=(0.01, 0.1), grid=(7, 5), steps=30, gain=PAPER_GAIN, tile_size=6)
+KW = dict(plane="th3,dth3", span=(0.01, 0.1), grid=(7, 5), steps=30, gain=paper000.GAIN, tile_size=6)
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +26,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def x_star(model):
-    return newton_fixed_point(model, PAPER_STATE, 0.05, tol=1e-12)
+    return newton_fixed_point(model, paper000.STATE, 0.05, tol=1e-12)
 
 
 @pytest.fixture(scope="module")

@@ -7,17 +7,12 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis.gaits import find_gait, jacobian, newton_fixed_point
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive import paper000
+from bipedlab.passive.analysis import PeriodicOrbit, find_gait, newton_fixed_point
+from bipedlab.passive.dynamics import step_map
+from bipedlab.passive.models import TorsoWalker
 
 REF = Path(__file__).resolve().parents[3] / "shared" / "reference" / "torso_paper.json"
-PAPER = {
-    "state": [-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450],
-    "period_s": 0.718,
-    "step_length_m": 0.489,
-    "eigenvalues": [[68.89246, 0.0], [-0.05672, 0.64713], [-0.05672, -0.64713], [0.14375, 0.0],
-                    [0.00898, 0.0], [0.0, 0.0]],
-}
 
 
 @pytest.fixture(scope="module")
@@ -35,24 +30,35 @@ def short_gait(model):
     return find_gait(model, 0.05, gait="short")
 
 
-def test_paper_values_in_the_shared_reference_agree_with_this_file():
+def test_paper000_holds_the_values_of_the_shared_reference():
     if not REF.exists():
         pytest.skip(f"{REF} not present")
     ref = json.loads(REF.read_text())["typical_gait"]
-    assert ref["state_after_impact"] == PAPER["state"]
-    assert ref["eigenvalues"] == PAPER["eigenvalues"]
+    assert ref["state_after_impact"] == list(paper000.STATE)
+    assert [complex(*e) for e in ref["eigenvalues"]] == list(paper000.EIGENVALUES)
+    assert ref["period_s"] == paper000.PERIOD and ref["step_length_m"] == paper000.STEP_LENGTH
+    assert ref["slope"] == paper000.SLOPE
+
+
+def test_printed_texts_keep_their_digits():
+    assert paper000.EIGENVALUES_TEXT[0] == "68.89246" and paper000.decimals("68.89246") == 5
+    assert paper000.as_printed(68.8924523, paper000.EIGENVALUES_TEXT[0]) == "68.89245"
+    assert paper000.decimals(paper000.GAIN_TEXT[2]) == 5 and paper000.GAIN_TEXT[2] == "35.86010"
+    assert paper000.complex_value("-0.05672+0.64713i") == complex(-0.05672, 0.64713)
 
 
 def test_long_gait_matches_the_printed_state_period_and_step_length(long_gait):
-    np.testing.assert_allclose(long_gait.state, PAPER["state"], atol=2e-5)
-    assert round(long_gait.period, 3) == PAPER["period_s"]
-    assert round(long_gait.step_length, 3) == PAPER["step_length_m"]
+    assert isinstance(long_gait, PeriodicOrbit) and long_gait.k == 1 and long_gait.family == "long"
+    for ours, text in zip(long_gait.state, paper000.STATE_TEXT):  # to every printed digit
+        assert paper000.as_printed(ours, text) == text
+    assert paper000.as_printed(long_gait.period, paper000.PERIOD_TEXT) == paper000.PERIOD_TEXT
+    assert paper000.as_printed(long_gait.step_length, paper000.STEP_LENGTH_TEXT) == paper000.STEP_LENGTH_TEXT
     assert long_gait.residual < 1e-10
 
 
 def test_long_gait_eigenvalues_match_the_paper(long_gait):
     ours = long_gait.eigenvalues
-    paper = np.array([complex(*e) for e in PAPER["eigenvalues"]])
+    paper = paper000.EIGENVALUES
     assert abs(ours[0] - paper[0]) / abs(paper[0]) < 1e-4  # the 68.89 one, relative
     for p in paper[1:]:
         assert np.min(np.abs(ours[1:] - p)) < 1e-4
@@ -85,12 +91,12 @@ def test_one_eigenvalue_is_zero_because_the_map_lands_on_the_section(long_gait):
     assert np.max(np.abs(long_gait.jacobian[0] + long_gait.jacobian[1])) < 1e-7
 
 
-def test_jacobian_by_central_differences_at_two_step_sizes_agrees(model, long_gait):
-    a1, b1 = jacobian(model, long_gait.state, 0.05, h=1e-6)
-    a2, b2 = jacobian(model, long_gait.state, 0.05, h=1e-5)
-    scale = np.max(np.abs(a1))
-    assert np.max(np.abs(a1 - a2)) / scale < 1e-6
-    assert np.max(np.abs(b1 - b2)) / np.max(np.abs(b1)) < 1e-6
+def test_the_gait_jacobian_agrees_with_central_differences_of_the_step_map(model, long_gait):
+    """The exact A = dS/dx (variational equations) against an independent computation."""
+    h, x = 1e-6, long_gait.state
+    fd = np.array([(step_map(model, x + h * e, 0.05).x - step_map(model, x - h * e, 0.05).x) / (2 * h)
+                   for e in np.eye(6)]).T
+    assert np.max(np.abs(fd - long_gait.jacobian)) / np.max(np.abs(fd)) < 1e-6
 
 
 def test_non_convergence_raises_a_typed_error_with_its_residual_history(model):

@@ -9,9 +9,9 @@ import pytest
 from bipedlab.errors import ParameterError
 from bipedlab.passive import TorsoWalker
 from bipedlab.passive.control import robustness as rb
-from bipedlab.passive.analysis.gaits import find_gait
-
-PAPER_STATE = (-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450)
+from bipedlab.passive import paper000
+from bipedlab.passive.analysis import find_gait
+from bipedlab.viz.passive_analysis import plot_robustness
 #: the fake walker survives up to this magnitude (pole: any direction; halved with a torque limit)
 EDGE = 0.0123
 
@@ -81,7 +81,7 @@ def test_the_study_writes_atomically_resumes_and_refuses_other_settings(fake, tm
 def test_the_figure_is_written(fake, tmp_path):
     study = rb.robustness_study(TorsoWalker(), 0.05, n_steps=10, n_random=0, directions=["+th3", "-dth1"],
                                 rel_tol=0.5)
-    path = rb.plot_robustness(study, tmp_path / "fig" / "r.png")
+    path = plot_robustness(study, tmp_path / "fig" / "r.png")
     assert path.exists() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 20000
 
 
@@ -103,7 +103,7 @@ def test_one_real_margin_stabilized_versus_passive():
     """Short form of the study (4 steps, coarse bisection): the stabilized walker survives a
     perturbation of order 1e-2 along the torso angle, the passive walker none."""
     m = TorsoWalker()
-    gait = find_gait(m, 0.05, guess=np.array(PAPER_STATE))
+    gait = find_gait(m, paper000.SLOPE, guess=paper000.STATE)
     study = rb.robustness_study(m, 0.05, n_steps=4, controllers=("none", "pole"), torque_limit=None,
                                 n_random=0, directions=["+th3"], rel_tol=1.0, gait=gait)
     by = {x.controller: x for x in study.margins}

@@ -28,11 +28,10 @@ import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from bipedlab.passive.analysis.bifurcation import locate_flip, periodic_orbit
+from bipedlab.passive.analysis import BifurcationKind, find_gait, locate_bifurcation, periodic_orbit
+from bipedlab.passive.dynamics import StepResult, simulate, step_map
 from bipedlab.passive.models.derivation import derive
-from bipedlab.passive.analysis.gaits import find_gait
-from bipedlab.passive.dynamics.hybrid import StepResult, simulate, step_map
-from bipedlab.passive.models.simplest import SimplestWalker
+from bipedlab.passive.models import SimplestWalker
 
 GAMMA = 0.009
 # M. Garcia's code for GCRC98 (see the module docstring): theta, theta' after heel strike
@@ -214,8 +213,8 @@ def test_first_flip_is_just_above_0015_located_to_1e_7(model):
     oa = periodic_orbit(model, a.state, 0.0150)
     ob = periodic_orbit(model, b.state, 0.0152)
     assert oa.stable and not ob.stable
-    f = locate_flip(model, oa, ob)
-    assert f.high - f.low <= 1e-7
+    f = locate_bifurcation(model, oa, ob, BifurcationKind.FLIP)
+    assert f.located and f.bracket[1] - f.bracket[0] <= 1e-7
     assert 0.0150 < f.slope < 0.0152  # GCRC98 abstract: stable when 0 < gamma < 0.015 rad
     assert f.slope == pytest.approx(0.01508844, abs=1e-6)  # our computation (see module docstring)
     assert f.critical.real == pytest.approx(-1.0, abs=1e-4) and abs(f.critical.imag) < 1e-9
@@ -227,7 +226,7 @@ def test_a_period_two_gait_attracts_past_the_flip(model):
     assert not walk.fell
     o2 = periodic_orbit(model, walk.states[-1], 0.0160, 2)
     assert np.linalg.norm(o2.states[0] - walk.states[-1]) < 1e-6  # the walk had settled on it
-    assert o2.period == 2 and o2.stable
+    assert o2.k == 2 and o2.stable
     assert np.linalg.norm(o2.states[1] - o2.states[0]) > 1e-3
     assert abs(o2.times[0] - o2.times[1]) > 0.1  # a long and a short step
 

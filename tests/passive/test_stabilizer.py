@@ -8,14 +8,13 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.control.stabilizer import (PAPER_GAIN, PAPER_POLES, Stabilizer, closed_loop_eigenvalues,
-                                         design_deadbeat, design_lqr, design_pole_placement,
-                                         nonlinear_closed_loop_eigenvalues, stabilize)
+from bipedlab.passive import paper000
+from bipedlab.passive.control import (Stabilizer, closed_loop_eigenvalues, design_deadbeat, design_lqr,
+                                      design_pole_placement, nonlinear_closed_loop_eigenvalues, stabilize)
 
-REFERENCE = json.loads((Path("/work/shared/reference/torso_paper.json")).read_text()
-                       if Path("/work/shared/reference/torso_paper.json").exists() else "{}")
-PAPER_B = (0.01653, -0.01653, 0.82701, -0.83367, -0.96876, 5.66332)
-PRINTED_CLOSED_LOOP = (0.0, 0.1, 0.20015, 0.29897, 0.40176, 0.49912)
+REFERENCE_FILE = Path(__file__).resolve().parents[3] / "shared" / "reference" / "torso_paper.json"
+PAPER_B, PAPER_GAIN, PAPER_POLES = paper000.B, paper000.GAIN, paper000.DESIRED_POLES
+PRINTED_CLOSED_LOOP = paper000.CLOSED_LOOP_POLES
 
 
 def real_sorted(e):
@@ -24,13 +23,21 @@ def real_sorted(e):
     return np.sort(e.real)
 
 
-def test_reference_file_prints_what_the_tests_use():
-    if not REFERENCE:
-        pytest.skip("shared reference file not present")
-    s = REFERENCE["stabilizer"]
-    assert tuple(s["B"]) == PAPER_B and tuple(s["L"]) == PAPER_GAIN
-    assert tuple(s["closed_loop_poles_of_the_nonlinear_map"]) == PRINTED_CLOSED_LOOP
+def test_reference_file_prints_what_paper000_holds():
+    if not REFERENCE_FILE.exists():
+        pytest.skip(f"{REFERENCE_FILE} not present")
+    s = json.loads(REFERENCE_FILE.read_text())["stabilizer"]
+    assert s["B"] == list(PAPER_B) and s["L"] == list(PAPER_GAIN)
+    assert s["closed_loop_poles_of_the_nonlinear_map"] == list(PRINTED_CLOSED_LOOP)
     assert tuple(s["desired_poles"]) == PAPER_POLES
+
+
+def test_our_gain_matches_the_printed_one_on_the_controllable_part(pole):
+    """L is unique only up to its component along the section normal c = (1, 1, 0, ...): the printed
+    and our pole placement agree on L1 - L2 and L3..L6."""
+    ours, paper = pole.L.ravel(), PAPER_GAIN
+    assert ours[0] - ours[1] == pytest.approx(paper[0] - paper[1], abs=2e-2)
+    np.testing.assert_allclose(ours[2:], paper[2:], atol=2e-2)
 
 
 def test_B_matches_the_printed_B(pole):
@@ -39,7 +46,7 @@ def test_B_matches_the_printed_B(pole):
 
 
 def test_the_paper_gain_gives_the_printed_closed_loop_poles(model, pole):
-    L = np.array([PAPER_GAIN])
+    L = np.atleast_2d(PAPER_GAIN)
     linear = real_sorted(closed_loop_eigenvalues(pole.A, pole.B, L))
     assert np.max(np.abs(linear - PRINTED_CLOSED_LOOP)) < 3e-3
     paper = Stabilizer(pole.x_star, pole.u_star, pole.A, pole.B, L, "gain",

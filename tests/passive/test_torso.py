@@ -7,10 +7,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.dynamics.hybrid import step_map
-from bipedlab.passive.models.torso import TorsoWalker, TorsoWalkerParams
+from bipedlab.passive import paper000
+from bipedlab.passive.dynamics import step_map
+from bipedlab.passive.models import TorsoWalker, TorsoWalkerParams
 
-PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
+PAPER_STATE = paper000.STATE
 
 
 def test_defaults_are_table_1():

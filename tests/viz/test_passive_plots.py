@@ -9,9 +9,9 @@ import pytest
 from PIL import Image
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.analysis.continuation import continue_family
-from bipedlab.passive.dynamics.hybrid import step_map
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.analysis import continue_family
+from bipedlab.passive.dynamics import step_map
+from bipedlab.passive.models import TorsoWalker
 from bipedlab.viz.passive_animation import animate_walk, expected_frames, walk_frames
 from bipedlab.viz.passive_plots import FIGURES, make_figures
 
@@ -28,7 +28,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def families(model):
-    kw = dict(slope=0.05, period2=False, max_slope_step=0.004)
+    kw = dict(slope=0.05, doubling=False, max_slope_step=0.004)
     return {"long": continue_family(model, LONG, (0.046, 0.054), name="long", **kw),
             "short": continue_family(model, SHORT, (0.046, 0.054), name="short", **kw)}
 

@@ -4,7 +4,7 @@ For each point of a grid in a plane of two state coordinates, the walker starts 
 post-impact state ``x*`` perturbed in those two coordinates and walks up to ``steps`` steps under the
 feedback ``u_k = u* - L (x_k - x*)`` (``L = 0``: the passive walker). Recorded per point: the steps
 survived, the outcome code (0: walked them all, else the fall's guard, see
-:func:`bipedlab.passive.dynamics.kernel.fall_reasons`), and the distance ``max |x_N - x*|`` at the end; a
+:func:`bipedlab.passive.analysis.stepping.fall_reasons`), and the distance ``max |x_N - x*|`` at the end; a
 point *converged* when it walked every step and ended within ``conv_tol`` of ``x*``.
 
 The start stays on the Poincare section ``c . x = d``: when a perturbed coordinate has a component
@@ -38,6 +38,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range
+from bipedlab.passive.analysis import distributed
+from bipedlab.passive.analysis.stepping import fall_reasons, walk_batch
 from bipedlab.passive.models.base import WalkerModel
 
 BASIN_VERSION = "1"
@@ -183,8 +185,6 @@ def initial_states(model: WalkerModel, spec: BasinSpec, a: int, b: int) -> np.nd
 def compute_tile(spec: BasinSpec, t: int, model: WalkerModel | None = None, *,
                  parallel: bool = False, threads: int | None = None) -> dict[str, np.ndarray]:
     """Steps survived, outcome codes and final distances of tile ``t`` (the unit of work)."""
-    from bipedlab.passive.dynamics.kernel import walk_batch
-
     model = spec.model() if model is None else model
     a, b = spec.tile_range(t)
     X0 = initial_states(model, spec, a, b)
@@ -411,9 +411,6 @@ def basin(model: WalkerModel, slope: float, x_star: Any, *, out: str | os.PathLi
     threads : int, optional
         Threads of the in-process path (default: the CPU count).
     """
-    from bipedlab.passive.analysis import distributed
-    from bipedlab.passive.dynamics.kernel import fall_reasons
-
     spec = make_spec(model, slope, x_star, **spec_kw)
     sched = distributed.parse_scheduler(scheduler)
     n_a, n_b = spec.grid
@@ -421,9 +418,9 @@ def basin(model: WalkerModel, slope: float, x_star: Any, *, out: str | os.PathLi
     steps = np.zeros(N, dtype=np.int32)
     codes = np.zeros(N, dtype=np.int8)
     dist = np.zeros(N)
-    d = tile_dir(out, spec) if out is not None else None
     if out is not None:
-        _check_out(out)
+        check_out(out, spec)
+    d = tile_dir(out, spec) if out is not None else None
     todo = []
     resumed = 0
     for t in range(spec.n_tiles):
@@ -476,79 +473,45 @@ def basin(model: WalkerModel, slope: float, x_star: Any, *, out: str | os.PathLi
     return result
 
 
-def _check_out(out: str | os.PathLike) -> None:
+def check_out(out: str | os.PathLike, spec: BasinSpec | None = None) -> Path:
+    """Check the basin file ``out`` before any work: never overwrite a file this did not write.
+
+    Parameters
+    ----------
+    out : path
+        The ``.npz`` to write.
+    spec : BasinSpec, optional
+        The run's specification: an existing ``out`` must be a basin of this same specification
+        (a rerun, which rewrites it with the same result). Without it, an existing ``out`` must at
+        least be a readable basin file.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        Naming ``--out``: a folder, a missing parent folder, or an existing file that is not a basin
+        (of the same specification).
+    """
     p = Path(out)
     if p.is_dir():
         raise ParameterError("--out", str(out), "a file path (e.g. basin.npz), not a folder")
     if not p.parent.exists():
         raise ParameterError("--out", str(out), f"a path in an existing folder ({p.parent} is missing)")
-
-
-# -- the picture --------------------------------------------------------------------------------
-
-def state_unit(model: WalkerModel, index: int) -> str:
-    """Unit of state coordinate ``index``: ``rad`` for angles, ``rad/s`` for rates (or the model's
-    ``state_units`` when it declares them)."""
-    units = getattr(model, "state_units", None)
-    if units:
-        return units[index]
-    return "rad" if index < model.n_q else "rad/s"
-
-
-def plot_basin(result: Basin, path: str | os.PathLike, model: WalkerModel | None = None, *,
-               title: str | None = None) -> Path:
-    """Heat map of the steps survived over the grid, the converged set outlined and hatched."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch
-    from matplotlib.ticker import MaxNLocator
-
-    i, j = result.spec.plane
-    if model is None:
-        model = result.spec.model()
-    ua, ub = state_unit(model, i), state_unit(model, j)
-    fig, ax = plt.subplots(figsize=(7.2, 5.6), dpi=120)
-    va, vb = result.offsets_a, result.offsets_b
-    top = max(1, int(result.steps.max()))
-    mesh = ax.pcolormesh(va, vb, result.steps.T, shading="nearest", cmap="viridis", vmin=0, vmax=top)
-    cbar = fig.colorbar(mesh, ax=ax)
-    cbar.set_label(f"steps survived (of {result.spec.steps})")
-    handles = []
-    conv = result.converged.T
-    if conv.any():
-        if conv.shape[0] > 1 and conv.shape[1] > 1:
-            ax.contourf(va, vb, conv.astype(float), levels=[0.5, 1.5], colors="none",
-                        hatches=["////"])
-            ax.contour(va, vb, conv.astype(float), levels=[0.5], colors="white", linewidths=1.2)
-        else:
-            A, B = np.meshgrid(va, vb)
-            ax.plot(A[conv], B[conv], "w.", ms=3)
-        handles.append(Patch(facecolor="none", edgecolor="white", hatch="////",
-                             label=f"converged to the gait ({int(result.converged.sum())} points)"))
-    ax.plot([0], [0], marker="+", color="red", ms=12, mew=2, ls="none")
-    handles.append(plt.Line2D([], [], marker="+", color="red", ms=10, mew=2, ls="none",
-                              label="gait fixed point"))
-    ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.6)
-    a, b = result.plane
-    ax.set_xlabel(f"{a} - {a}* ({ua})")
-    ax.set_ylabel(f"{b} - {b}* ({ub})")
-    ctrl = "feedback u = -L (x - x*)" if result.spec.gain is not None else "passive (no control)"
-    conv_text = "" if result.converged.any() else ", no point converged"
-    head = title or f"Basin of the {result.model_name} gait, slope {result.spec.slope:g} rad"
-    ax.set_title(f"{head}\n{ctrl}, {result.spec.steps} steps{conv_text}", fontsize=10)
-    ax.xaxis.set_major_locator(MaxNLocator(6))
-    ax.yaxis.set_major_locator(MaxNLocator(8))
-    fig.tight_layout()
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    fig.savefig(tmp)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    if p.exists():
+        try:
+            old = load_basin(p)
+        except Exception:  # noqa: BLE001 - any unreadable file is "not a basin"
+            raise ParameterError("--out", str(out), "a new file or a basin file of the same run",
+                                 "the file exists and is not a basin: choose another file") from None
+        if spec is not None and old.spec.key() != spec.key():
+            raise ParameterError("--out", str(out), "a new file or a basin file of the same run",
+                                 "the file holds a basin of another specification: choose another "
+                                 "file") from None
+    return p
 
 
 __all__ = ["Basin", "BasinSpec", "basin", "make_spec", "compute_tile", "initial_states",
-           "load_basin", "plot_basin", "parse_plane", "parse_grid", "parse_span", "tile_dir",
-           "state_unit"]
+           "load_basin", "check_out", "parse_plane", "parse_grid", "parse_span", "tile_dir"]

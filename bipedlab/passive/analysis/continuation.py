@@ -1,135 +1,212 @@
-"""Gait families over the slope: pseudo-arclength continuation, bifurcations, period-2 gaits.
+"""One continuation engine for branches of periodic orbits, one bifurcation locator, one branch switch.
 
-A period-1 gait is a zero of ``G(z, gamma) = P^T (S(x) - x)`` with ``x = from_section(z, gamma)`` (``P``
-the section basis, ``n_x - 1`` unknowns ``z``) at slope ``gamma``. :func:`continue_family` follows the
-curve ``G = 0`` in ``y = (z, gamma)`` by pseudo-arclength continuation (tangent predictor, Newton
-corrector on ``G = 0`` plus the hyperplane ``t . (y - y_pred) = 0``), so it passes folds where the
-slope turns back. Every accepted point carries its period, step length, speed, cost of transport,
-eigenvalues and swing-leg retraction.
+A period-``k`` orbit at slope ``gamma`` is a zero of ``G(z, gamma) = P^T (S^k(x) - x)`` with
+``x = from_section(z, gamma)`` (``P`` the section basis, ``n = n_x - 1`` unknowns ``z``). The engine
+(:func:`trace_curve`) follows the curve ``G = 0`` in ``y = (z, gamma)``:
 
-The eigenvalues come for free from the continuation Jacobian: the step map lands on the section, so
-in the basis ``(P, c)`` the full ``A = dS/dx`` is block triangular with blocks ``P^T A P = I + dG/dz``
-and ``0``; its eigenvalues are those of ``I + dG/dz`` plus the exact 0 of the section.
+* predictor: a step ``h`` along the unit tangent ``t`` (the null vector of ``dG/dy``);
+* corrector, **pseudo-arclength** (the default): Newton on ``G = 0`` plus the hyperplane
+  ``t . (y - y_pred) = 0``, so the curve is followed through folds where the slope turns back;
+  **natural-parameter** (``method="natural"``): the hyperplane is ``gamma = gamma_pred`` instead, its
+  special case that stops at the first fold;
+* a corrector that lands more than :data:`JUMP_FRACTION` of the step from its predictor, or a tangent
+  that turns by more than :data:`MAX_TURN`, has jumped to another branch: the step is halved.
+
+``dG/dz = P^T (M - I) P`` is exact (``M = d S^k / dx``, the product of the one-step Jacobians from the
+variational equations); only ``dG/dgamma`` is a central difference. The eigenvalues come with it: the
+step map lands on the section, so in the basis ``(P, c)`` the full ``M`` is block triangular with
+blocks ``P^T M P = I + dG/dz`` and ``0``.
 
 Test functions, evaluated at every point, detect the codimension-one bifurcations:
 
 * fold (turning point, a real eigenvalue through +1): the slope component of the tangent changes sign;
 * branch point (an eigenvalue through +1 without a fold): ``det [dG; t^T]`` changes sign;
-* flip (period doubling, a real eigenvalue through -1): ``det(A_red + I)`` changes sign;
+* flip (period doubling, a real eigenvalue through -1): ``det(I + P^T M P)`` changes sign;
 * Neimark-Sacker (a complex pair through the unit circle): ``prod (|lambda|^2 - 1)`` over the complex
   pairs changes sign while the number of complex pairs stays the same.
 
-Each is located by the Illinois (secant) method on the arclength and inserted into the family; near
-every flip, :func:`find_period2` searches for period-2 gaits (fixed points of ``S o S``).
+Each is located by the Illinois (secant) method on the arclength (:func:`locate_bifurcation`) and
+inserted into the branch in arclength order; at a flip :func:`period_doubled_orbit` switches to the
+period-``2k`` branch born there.
+
+On top of the engine: :func:`continue_family` (a whole family over a slope range, with its
+bifurcations and ends), :func:`follow` (from one orbit to a target slope, stopping at a fold; what
+sweeps, cascades and :func:`~bipedlab.passive.analysis.gaits.find_gait` use), and
+:func:`summarize_families` (the statements of paper 000: two unstable families, no stable gait, no
+multi-period gait, with where each family ends and why).
 
 Only the model interface is used (section basis, step map, ``is_upright``), so any
 :class:`~bipedlab.passive.models.base.WalkerModel` works unchanged. Fixed points whose torso hangs below
-the hip (``model.is_upright`` false) are labelled and never mixed into an upright family: an upright
-family that reaches one ends there (reason ``"not_upright"``), and a family started from one is a
+the hip (``model.is_upright`` false) are never mixed into an upright family: an upright family that
+reaches one ends there (:attr:`EndReason.NOT_UPRIGHT`), and a family started from one is a
 ``kind = "hanging"`` family.
-
-:func:`summarize_families` turns families into the statements of paper 000 (two unstable families, no
-stable gait, no multi-period gait), with where each family ends and why.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis.gaits import FD_STEP, EigenvalueStability, Gait, measure_retraction
-from bipedlab.passive.dynamics.hybrid import StepResult, step_map
+from bipedlab.passive.analysis.orbits import (CollapsedOrbitError, PeriodicOrbit, analyze_orbit,
+                                              check_period, newton_fixed_point, orbit_tol,
+                                              periodic_orbit)
+from bipedlab.passive.analysis.stepping import FD_STEP, linearized_step, step
 from bipedlab.passive.models.base import WalkerModel
 
 #: default slope range of a family, rad (from a near-level slope to a steep one), clipped to the
 #: model's own range by :func:`default_slope_range`
 DEFAULT_SLOPE_RANGE = (0.005, 0.3)
+#: tolerance on ``|G|`` (= ``|S^k(x) - x|`` on the section) at every accepted point
+DEFAULT_TOL = 1e-10
+#: the "Newton jumped" test: the corrector moved farther than this fraction of the step ...
+JUMP_FRACTION = 0.5
+#: ... or the tangent turned by more than this, rad (20 degrees)
+MAX_TURN = 0.35
+#: width of the final arclength bracket of a located bifurcation
+LOCATE_TOL = 1e-9
 
 
 def default_slope_range(model: WalkerModel) -> tuple[float, float]:
-    """:data:`DEFAULT_SLOPE_RANGE` inside the model's open slope range (1e-4 rad clear of its ends,
-    so the finite differences in slope stay inside)."""
+    """:data:`DEFAULT_SLOPE_RANGE` inside the model's open slope range.
+
+    Parameters
+    ----------
+    model : WalkerModel
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        Slopes, rad, 1e-4 rad clear of the model's range ends (so differences in slope stay inside).
+    """
     mlo, mhi = model.slope_range
     return max(DEFAULT_SLOPE_RANGE[0], mlo + 1e-4), min(DEFAULT_SLOPE_RANGE[1], mhi - 1e-4)
-#: tolerance on ``|G|`` (= ``|S(x) - x|`` on the section) at every accepted point
-DEFAULT_TOL = 1e-10
-#: tolerance on ``|S(S(x)) - x|`` of a period-2 gait: ``S o S`` amplifies the integration error by
-#: ``|lambda|^2`` (about 6e3 near the long family's flip), so 1e-10 is below its noise
-PERIOD2_TOL = 1e-8
 
-_FOLD, _BRANCH, _FLIP, _NS = "fold", "branch_point", "flip", "neimark_sacker"
+
+class BifurcationKind(StrEnum):
+    """Codimension-one bifurcations of a branch of periodic orbits."""
+
+    FOLD = "fold"
+    BRANCH_POINT = "branch_point"
+    FLIP = "flip"
+    NEIMARK_SACKER = "neimark_sacker"
+
+
+class EndReason(StrEnum):
+    """Why a branch stopped."""
+
+    #: reached the end of the requested slope range (or the target slope)
+    SLOPE_RANGE = "slope_range"
+    #: the step map falls just beyond: the orbit stops existing
+    FALL = "fall"
+    #: the orbit's torso leaves the upright range
+    NOT_UPRIGHT = "not_upright"
+    #: no corrector converged even with the smallest step
+    CORRECTOR_FAILED = "corrector_failed"
+    #: the branch closed on its start point
+    CLOSED_LOOP = "closed_loop"
+    MAX_POINTS = "max_points"
+    NOT_REQUESTED = "not_requested"
+    #: the branch turned back at a fold before its target (:func:`follow`)
+    FOLD = "fold"
+    #: a period-k branch merged into one of a lower period
+    COLLAPSED = "collapsed"
+    #: the largest multiplier passed the caller's limit (a cascade's ``max_multiplier``)
+    UNSTABLE = "unstable"
+
+
+class StepFailed(Exception):
+    """A predictor-corrector step failed (:attr:`reason`, an :class:`EndReason`, and ``detail``)."""
+
+    def __init__(self, reason: EndReason, detail: str = ""):
+        self.reason, self.detail = reason, detail
+        super().__init__(f"{reason}: {detail}" if detail else str(reason))
+
+
+class BranchEndError(GaitNotFoundError):
+    """:func:`follow` did not reach its target: :attr:`end` says where and why."""
+
+    def __init__(self, message: str, end: "FamilyEnd"):
+        self.end = end
+        super().__init__(message)
 
 
 # ------------------------------------------------------------------------------------------------
 # results
 # ------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class Period2Gait(EigenvalueStability):
-    """A period-2 gait: ``x0 -> x1 -> x0`` with ``x1 = S(x0) != x0``.
-
-    ``eigenvalues``: of ``d(S o S)/dx`` reduced to the section (the section's exact 0 appended),
-    sorted by decreasing modulus.
-    """
-
-    slope: float
-    states: np.ndarray  # (2, n_x)
-    periods: tuple[float, float]
-    step_lengths: tuple[float, float]
-    eigenvalues: np.ndarray
-    residual: float
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"slope": self.slope, "states": self.states.tolist(), "periods": list(self.periods),
-                "step_lengths": list(self.step_lengths),
-                "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
-                "max_abs_eigenvalue": self.max_abs_eigenvalue, "stable": self.stable,
-                "residual": self.residual}
-
-
-@dataclass(frozen=True)
 class Bifurcation:
-    """A located bifurcation on a family.
+    """A located bifurcation on a branch.
 
     Attributes
     ----------
-    kind : {"fold", "branch_point", "flip", "neimark_sacker"}
-    slope : float, rad
-    state : ndarray (n_x,)
-    arclength : float
-        Arclength coordinate along the family (same units as :attr:`Family.arclength`).
-    index : int
-        Index of the point in the family's arrays.
+    kind : BifurcationKind
+    orbit : PeriodicOrbit
+        The orbit at the located point (``slope``, ``state``, ``eigenvalues`` are its).
     critical : complex
         The eigenvalue that crosses (closest to +1, -1 or the unit circle).
-    eigenvalues : ndarray (n_x,), complex
+    arclength : float
+        Arclength coordinate along the branch (as :attr:`Family.arclength`).
+    index : int
+        Index of the point in the family's arrays (-1 when located outside a family).
     located : bool
         Whether the secant search converged (else the point is the best bracket end).
-    period2 : tuple of Period2Gait
-        Period-2 gaits found near a flip (empty for other kinds, or when none was found).
+    bracket : (float, float)
+        Slopes of the final bracket ends, rad.
+    eigenvector : ndarray (n_x,) or None
+        For a flip: the real unit eigenvector of ``orbit.jacobian`` for the multiplier -1.
+    unstable_above : bool
+        For a flip: the orbit is flip-unstable on the side of larger slopes.
+    doubled : tuple of PeriodicOrbit
+        The period-``2k`` orbit born at a flip, when searched for and found.
     note : str
+        What the search for ``doubled`` found, in words.
     """
 
-    kind: str
-    slope: float
-    state: np.ndarray
+    kind: BifurcationKind
+    orbit: PeriodicOrbit
+    critical: complex
     arclength: float
     index: int
-    critical: complex
-    eigenvalues: np.ndarray
     located: bool
-    period2: tuple[Period2Gait, ...] = ()
+    bracket: tuple[float, float]
+    eigenvector: np.ndarray | None = None
+    unstable_above: bool = True
+    doubled: tuple[PeriodicOrbit, ...] = ()
     note: str = ""
 
+    @property
+    def slope(self) -> float:
+        """Slope of the located point, rad."""
+        return self.orbit.slope
+
+    @property
+    def state(self) -> np.ndarray:
+        """First state of the orbit at the located point."""
+        return self.orbit.state
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        """The orbit's multipliers there, by decreasing modulus."""
+        return self.orbit.eigenvalues
+
+    @property
+    def k(self) -> int:
+        """Period of the branch the bifurcation is on."""
+        return self.orbit.k
+
     def to_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "slope": self.slope, "state": self.state.tolist(),
-                "arclength": self.arclength, "index": self.index,
+        """Plain-JSON summary (``period``: the branch's ``k``)."""
+        return {"kind": str(self.kind), "period": self.k, "slope": self.slope,
+                "slope_deg": math.degrees(self.slope), "bracket": list(self.bracket),
+                "state": self.state.tolist(), "arclength": self.arclength, "index": self.index,
                 "critical": [float(self.critical.real), float(self.critical.imag)],
                 "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
-                "located": self.located, "period2": [p.to_dict() for p in self.period2],
+                "located": self.located, "doubled": [p.to_dict() for p in self.doubled],
                 "note": self.note}
 
 
@@ -138,20 +215,19 @@ class FamilyEnd:
     """Where a continuation direction stopped, and why.
 
     ``direction``: ``"down"`` or ``"up"`` (the initial sense in slope from the start point);
-    ``slope``: slope of the last point, rad; ``reason``: one of ``"slope_range"`` (reached the end of
-    the requested range), ``"fall"`` (the step map falls just beyond: the gait stops existing; the
-    guard is in ``detail``), ``"not_upright"``, ``"corrector_failed"``, ``"closed_loop"``,
-    ``"max_points"``; ``folds``: folds passed on the way (the family turned back in slope).
+    ``slope``: slope of the last point, rad; ``reason``: an :class:`EndReason`; ``detail``: in words
+    (for a fall, the guard); ``folds``: folds passed on the way (the family turned back in slope).
     """
 
     direction: str
     slope: float
-    reason: str
+    reason: EndReason
     detail: str
     folds: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        return {"direction": self.direction, "slope": self.slope, "reason": self.reason,
+        """Plain-JSON summary."""
+        return {"direction": self.direction, "slope": self.slope, "reason": str(self.reason),
                 "detail": self.detail, "folds": self.folds}
 
 
@@ -224,7 +300,7 @@ class Family:
 
     def state_at(self, slope: float) -> np.ndarray:
         """Main-branch state interpolated (cubic in slope, from the 4 nearest points) at ``slope``:
-        a guess for :func:`~bipedlab.passive.analysis.gaits.newton_fixed_point`."""
+        a guess for :func:`~bipedlab.passive.analysis.orbits.newton_fixed_point`."""
         if not self.exists_at(slope):
             lo, hi = self.slope[self.main_branch()].min(), self.slope[self.main_branch()].max()
             raise ParameterError("slope", slope, f"{lo:.4f} <= slope <= {hi:.4f} rad (the {self.name} "
@@ -262,67 +338,71 @@ class Family:
 
 
 # ------------------------------------------------------------------------------------------------
-# the continuation
+# the engine
 # ------------------------------------------------------------------------------------------------
-class _StepFailed(Exception):
-    """The step map fell (or the corrector diverged) while solving."""
+@dataclass(eq=False)
+class CurvePoint:
+    """A point of a traced curve ``G(y) = 0``.
 
-    def __init__(self, reason: str, detail: str = ""):
-        self.reason, self.detail = reason, detail
-        super().__init__(f"{reason}: {detail}" if detail else reason)
+    ``y``: ``(z, slope)``; ``J``: ``dG/dy`` (n, n + 1); ``M``: the full ``d S^k / dx`` when the curve
+    has one (else None); ``t``: unit tangent; ``eig_red``: eigenvalues of ``I + dG/dz``;
+    ``residual``: ``|G|``; ``s``: arclength from the start; ``branch``: fold count from the start;
+    ``label``: the bifurcation located here (None for a regular point); ``located``, ``bracket``
+    (slopes, rad) and ``unstable_above`` describe a located point; ``orbit``: the analysed orbit.
+    """
 
-
-@dataclass
-class _Point:
-    y: np.ndarray  # (z, slope)
-    J: np.ndarray  # dG/dy, (n, n + 1)
-    t: np.ndarray  # unit tangent
-    eig_red: np.ndarray  # eigenvalues of I + dG/dz
+    y: np.ndarray
+    J: np.ndarray
+    M: np.ndarray | None
+    t: np.ndarray
+    eig_red: np.ndarray
     residual: float
-    s: float = 0.0  # arclength
+    s: float = 0.0
     branch: int = 0
-    label: str = ""
-    props: dict | None = None
+    label: BifurcationKind | None = None
+    located: bool = True
+    bracket: tuple[float, float] | None = None
+    unstable_above: bool = True
+    orbit: PeriodicOrbit | None = None
 
 
-class _Tracer:
-    """The numerics shared by continuation, location and period-2 search."""
+class ZeroCurve:
+    """The curve ``G(y) = 0``, ``y`` in R^(n + 1), that :func:`trace_curve` follows.
 
-    def __init__(self, model: WalkerModel, tol: float, backend: str | None, fd_step: float = FD_STEP):
-        self.model = model
+    Subclasses give :meth:`G` (and may give an exact :meth:`jacobian` and an :meth:`accept` hook);
+    the default Jacobian is central differences with step :data:`FD_STEP`.
+
+    Parameters
+    ----------
+    n : int
+        Number of equations (``y`` has ``n + 1`` components, the last one the slope, rad).
+    tol : float
+        ``|G|`` accepted by the corrector.
+    """
+
+    def __init__(self, n: int, tol: float = DEFAULT_TOL):
+        self.n = n
         self.tol = tol
-        self.backend = backend
-        self.h = fd_step
-        self.P = model.section_basis()
-        self.n = self.P.shape[1]
-
-    # -- the map ---------------------------------------------------------------------------------
-    def x_of(self, y: np.ndarray) -> np.ndarray:
-        return self.model.from_section(y[:-1], float(y[-1]))
-
-    def step(self, x: np.ndarray, slope: float, dense: bool = False) -> StepResult:
-        lo, hi = self.model.slope_range
-        if not lo < slope < hi:
-            raise _StepFailed("slope_range", f"slope {slope:.6g} rad outside the model's {lo}..{hi} rad")
-        r = step_map(self.model, x, slope, dense=dense, backend=self.backend)
-        if r.fell:
-            raise _StepFailed("fall", f"{r.reason} at t = {r.time:.3f} s")
-        return r
 
     def G(self, y: np.ndarray) -> np.ndarray:
-        x = self.x_of(y)
-        return self.P.T @ (self.step(x, float(y[-1])).x - x)
+        """``G(y)`` (n,); raise :class:`StepFailed` where it is not defined."""
+        raise NotImplementedError
 
-    def jac(self, y: np.ndarray) -> np.ndarray:
-        """``dG/dy`` (n, n + 1) by central differences."""
+    def jacobian(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(dG/dy, M)``: (n, n + 1) and the full monodromy (None here: central differences)."""
         J = np.empty((self.n, self.n + 1))
         for j in range(self.n + 1):
             e = np.zeros(self.n + 1)
-            e[j] = self.h
-            J[:, j] = (self.G(y + e) - self.G(y - e)) / (2 * self.h)
-        return J
+            e[j] = FD_STEP
+            J[:, j] = (self.G(y + e) - self.G(y - e)) / (2 * FD_STEP)
+        return J, None
 
-    # -- solving ---------------------------------------------------------------------------------
+    def accept(self, pt: CurvePoint) -> EndReason | None:
+        """Called on every accepted point: raise :class:`StepFailed` to reject it, return an
+        :class:`EndReason` to end the curve there (the point is kept before it), None to go on."""
+        return None
+
+    # -- shared numerics ---------------------------------------------------------------------------
     def correct(self, y_p: np.ndarray, row: np.ndarray, rhs: float, J: np.ndarray,
                 max_iter: int = 10) -> tuple[np.ndarray, float, int]:
         """Solve ``G(y) = 0, row . y = rhs`` from ``y_p``: chord Newton with ``J``, refreshed once
@@ -335,12 +415,10 @@ class _Tracer:
         if res < self.tol and abs(row @ y - rhs) < 1e-14:
             return y, res, 0
         for it in range(1, max_iter + 1):
-            A = np.vstack([J, row])
-            b = -np.concatenate([g, [row @ y - rhs]])
             try:
-                dy = np.linalg.solve(A, b)
+                dy = np.linalg.solve(np.vstack([J, row]), -np.concatenate([g, [row @ y - rhs]]))
             except np.linalg.LinAlgError:
-                raise _StepFailed("corrector_failed", "singular corrector matrix") from None
+                raise StepFailed(EndReason.CORRECTOR_FAILED, "singular corrector matrix") from None
             y = y + dy
             g = self.G(y)
             new = float(np.linalg.norm(g))
@@ -348,43 +426,25 @@ class _Tracer:
             if new < self.tol:
                 return y, new, it
             if not np.isfinite(new) or new > 1e3:
-                raise _StepFailed("corrector_failed", "corrector diverged")
+                raise StepFailed(EndReason.CORRECTOR_FAILED, "corrector diverged")
             if new > 0.3 * res and not refreshed and it >= 2:
-                J = self.jac(y)  # chord stalled: refresh the Jacobian once
+                J = self.jacobian(y)[0]  # chord stalled: refresh the Jacobian once
                 refreshed = True
             res = new
-        raise _StepFailed("corrector_failed",
-                          "corrector did not converge (|G|: " + ", ".join(f"{r:.2g}" for r in history[-5:]) + ")")
+        raise StepFailed(EndReason.CORRECTOR_FAILED, "corrector did not converge (|G|: "
+                         + ", ".join(f"{r:.2g}" for r in history[-5:]) + ")")
 
     def point(self, y: np.ndarray, residual: float, t_ref: np.ndarray | None, sign: float = 1.0,
-              J: np.ndarray | None = None) -> _Point:
-        J = self.jac(y) if J is None else J
+              JM: tuple[np.ndarray, np.ndarray | None] | None = None) -> CurvePoint:
+        """The point at ``y`` with its tangent oriented along ``t_ref`` (or ``sign`` in slope)."""
+        J, M = self.jacobian(y) if JM is None else JM
         t = _null_vector(J)
         if t_ref is not None:
             t = t if t @ t_ref >= 0 else -t
         elif t[-1] * sign < 0:
             t = -t
         eig = np.linalg.eigvals(J[:, :-1] + np.eye(self.n))
-        return _Point(y=y, J=J, t=t, eig_red=eig, residual=residual)
-
-    def properties(self, pt: _Point) -> dict:
-        """Period, step length, speed, cost of transport, eigenvalues, retraction at a point."""
-        if pt.props is None:
-            m = self.model
-            slope = float(pt.y[-1])
-            x = self.x_of(pt.y)
-            r = self.step(x, slope, dense=True)
-            weight = m.total_mass() * m.gravity()
-            ret = measure_retraction(m, r)
-            eig = _full_eigenvalues(pt.eig_red, m.n_x)
-            pt.props = {"slope": slope, "state": x, "period": r.time, "step_length": r.step_length,
-                        "speed": r.step_length / r.time,
-                        "cost_of_transport": r.energy_loss / (weight * r.step_length),
-                        "eigenvalues": eig, "max_abs_eigenvalue": float(np.max(np.abs(eig))),
-                        "retraction": ret.present, "retraction_angle": ret.angle,
-                        "retraction_duration": ret.duration, "upright": bool(m.is_upright(x)),
-                        "residual": float(np.linalg.norm(r.x - x)), "x_minus": r.x_minus}
-        return pt.props
+        return CurvePoint(y=y, J=J, M=M, t=t, eig_red=eig, residual=residual)
 
 
 def _null_vector(J: np.ndarray) -> np.ndarray:
@@ -393,65 +453,512 @@ def _null_vector(J: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def _full_eigenvalues(eig_red: np.ndarray, n_x: int) -> np.ndarray:
-    eig = np.concatenate([np.asarray(eig_red, dtype=complex), np.zeros(n_x - len(eig_red), complex)])
-    return eig[np.argsort(-np.abs(eig), kind="stable")]
-
-
 def _complex_pairs(eig: np.ndarray, tol: float = 1e-7) -> list[complex]:
     return [e for e in eig if e.imag > tol]
 
 
-def _tests(pt: _Point) -> dict[str, float]:
+def _tests(pt: CurvePoint) -> dict[BifurcationKind, float]:
     """The bifurcation test functions at a point (nan where undefined)."""
     eig = pt.eig_red
     pairs = _complex_pairs(eig)
     return {
-        _FOLD: float(pt.t[-1]),
-        _BRANCH: float(np.linalg.det(np.vstack([pt.J, pt.t]))),
-        _FLIP: float(np.real(np.prod(eig + 1.0))),
-        _NS: float(np.prod([abs(e) ** 2 - 1.0 for e in pairs])) if pairs else float("nan"),
-        "_n_pairs": float(len(pairs)),
+        BifurcationKind.FOLD: float(pt.t[-1]),
+        BifurcationKind.BRANCH_POINT: float(np.linalg.det(np.vstack([pt.J, pt.t]))),
+        BifurcationKind.FLIP: float(np.real(np.prod(eig + 1.0))),
+        BifurcationKind.NEIMARK_SACKER: float(np.prod([abs(e) ** 2 - 1.0 for e in pairs])) if pairs
+        else float("nan"),
     }
 
 
-def _critical(kind: str, eig: np.ndarray) -> complex:
+def _bracketed(a: CurvePoint, b: CurvePoint, ta: dict, tb: dict) -> list[BifurcationKind]:
+    found = [k for k in (BifurcationKind.FOLD, BifurcationKind.BRANCH_POINT, BifurcationKind.FLIP)
+             if np.isfinite(ta[k]) and np.isfinite(tb[k]) and ta[k] * tb[k] < 0]
+    ns = BifurcationKind.NEIMARK_SACKER
+    if (len(_complex_pairs(a.eig_red)) == len(_complex_pairs(b.eig_red)) > 0
+            and np.isfinite(ta[ns]) and np.isfinite(tb[ns]) and ta[ns] * tb[ns] < 0):
+        found.append(ns)
+    if BifurcationKind.FOLD in found and BifurcationKind.BRANCH_POINT in found:
+        found.remove(BifurcationKind.BRANCH_POINT)  # a fold flips the sign of t[-1] only
+    return found
+
+
+def _critical(kind: BifurcationKind, eig: np.ndarray) -> complex:
     eig = np.asarray(eig, dtype=complex)
-    if kind in (_FOLD, _BRANCH):
+    if kind in (BifurcationKind.FOLD, BifurcationKind.BRANCH_POINT):
         return complex(eig[np.argmin(np.abs(eig - 1.0))])
-    if kind == _FLIP:
+    if kind == BifurcationKind.FLIP:
         return complex(eig[np.argmin(np.abs(eig + 1.0))])
-    pairs = [e for e in eig if e.imag > 1e-7] or list(eig)
+    pairs = _complex_pairs(eig) or list(eig)
     return complex(pairs[int(np.argmin([abs(abs(e) - 1.0) for e in pairs]))])
 
 
-def continue_family(model: WalkerModel, start: Gait | np.ndarray, slope_range: Sequence[float] | None = None,
-                    *, slope: float | None = None, name: str | None = None,
-                    max_slope_step: float = 0.005, max_step: float = 0.25, initial_step: float = 0.02,
-                    min_step: float = 1e-5, max_points: int = 400, tol: float = DEFAULT_TOL,
-                    locate: bool = True, period2: bool = True, directions: Sequence[str] = ("down", "up"),
-                    backend: str | None = None,
-                    progress: Callable[[str, float, int], None] | None = None) -> Family:
-    """Follow the gait family through ``start`` over ``slope_range`` by pseudo-arclength continuation.
+def trace_curve(curve: ZeroCurve, start: CurvePoint, lo: float, hi: float, *, direction: str = "up",
+                method: str = "arclength", max_slope_step: float = 0.005, max_step: float = 0.25,
+                initial_step: float = 0.02, min_step: float = 1e-5, max_points: int = 400,
+                locate: bool = True, stop_at_fold: bool = False,
+                progress: Callable[[str, float, int], None] | None = None
+                ) -> tuple[list[CurvePoint], FamilyEnd]:
+    """Follow ``curve`` from ``start`` (excluded from the result) in the sense of its tangent.
+
+    Parameters
+    ----------
+    curve : ZeroCurve
+    start : CurvePoint
+        A point on the curve (:meth:`ZeroCurve.point`), its tangent pointing the way to go.
+    lo, hi : float
+        Slope range, rad: the curve ends exactly on the bound it reaches.
+    direction : {"down", "up"}
+        Label of the ends (the initial sense in slope).
+    method : {"arclength", "natural"}
+        Pseudo-arclength or natural-parameter corrector (see the module docstring).
+    max_slope_step : float
+        Largest slope change between points, rad.
+    max_step, initial_step, min_step : float
+        Arclength steps (in the units of ``y``): cap, first, smallest before giving up.
+    max_points : int
+    locate : bool
+        Locate the detected bifurcations (:func:`locate_on_curve`) and insert them in arclength order.
+    stop_at_fold : bool
+        End at the first fold (:attr:`EndReason.FOLD`) instead of following the curve round it.
+    progress : callable(direction, slope, n_points), optional
+
+    Returns
+    -------
+    points : list of CurvePoint
+        In arclength order; located bifurcations are labelled.
+    end : FamilyEnd
+    """
+    if method not in ("arclength", "natural"):
+        raise ParameterError("method", method, "'arclength' or 'natural'")
+    e_slope = np.zeros(curve.n + 1)
+    e_slope[-1] = 1.0
+    out: list[CurvePoint] = []
+    prev, tests_prev = start, _tests(start)
+    h = initial_step
+    folds = branch = 0
+    s_total = 0.0
+    last_fail = (EndReason.CORRECTOR_FAILED, "")
+
+    def end(reason: EndReason, slope: float, detail: str) -> tuple[list[CurvePoint], FamilyEnd]:
+        return out, FamilyEnd(direction, float(slope), reason, detail, folds)
+
+    while True:
+        if len(out) >= max_points:
+            return end(EndReason.MAX_POINTS, prev.y[-1], f"stopped after {max_points} points")
+        ts = prev.t[-1]
+        if (ts > 0 and prev.y[-1] >= hi - 1e-14) or (ts < 0 and prev.y[-1] <= lo + 1e-14):
+            return end(EndReason.SLOPE_RANGE, prev.y[-1], f"reached the end of the range at {prev.y[-1]:g} rad")
+        cap = max_slope_step / abs(ts) if abs(ts) > 1e-12 else max_step
+        h_try = min(h, max_step, cap)
+        y_pred = prev.y + h_try * prev.t
+        at_bound = None
+        if y_pred[-1] > hi or y_pred[-1] < lo:  # land exactly on the range end
+            bound = hi if y_pred[-1] > hi else lo
+            h_b = (bound - prev.y[-1]) / ts
+            if h_b <= h_try + 1e-15:
+                h_try, at_bound = h_b, bound
+                y_pred = prev.y + h_try * prev.t
+        try:
+            if at_bound is None:
+                row, rhs = (prev.t, float(prev.t @ y_pred)) if method == "arclength" else (e_slope, y_pred[-1])
+                y, res, its = curve.correct(y_pred, row, rhs, prev.J)
+                if y[-1] > hi or y[-1] < lo:  # the corrector crossed the range end: land on it
+                    at_bound = hi if y[-1] > hi else lo
+            if at_bound is not None:
+                y, res, its = curve.correct(y_pred, e_slope, at_bound, prev.J)
+            dist = float(np.linalg.norm(y - y_pred))
+            if dist > JUMP_FRACTION * max(h_try, 1e-6) + 1e-9:
+                raise StepFailed(EndReason.CORRECTOR_FAILED,
+                                 f"the corrector jumped {dist:.3g} for a step of {h_try:.3g}")
+            pt = curve.point(y, res, prev.t)
+            if float(pt.t @ prev.t) < math.cos(MAX_TURN):
+                raise StepFailed(EndReason.CORRECTOR_FAILED, "the tangent turned by more than "
+                                 f"{math.degrees(MAX_TURN):.0f} degrees")
+            stop = curve.accept(pt)
+        except StepFailed as exc:
+            last_fail = (exc.reason, exc.detail)
+            h = h_try / 2
+            if h < min_step:
+                return end(last_fail[0], prev.y[-1], last_fail[1])
+            continue
+        pt.s = s_total + float(np.linalg.norm(pt.y - prev.y))
+        tests = _tests(pt)
+        fold = tests[BifurcationKind.FOLD] * tests_prev[BifurcationKind.FOLD] < 0
+        if fold and stop_at_fold:
+            folds += 1
+            return end(EndReason.FOLD, prev.y[-1], f"the branch turns back at a fold between slopes "
+                       f"{prev.y[-1]:.5f} and {pt.y[-1]:.5f} rad")
+        if fold:
+            folds += 1
+            branch += 1
+        pt.branch = branch
+        if stop is not None:
+            return end(stop, prev.y[-1], f"beyond slope {prev.y[-1]:.4f} rad")
+        for kind in _bracketed(prev, pt, tests_prev, tests):
+            bp = (locate_on_curve(curve, prev, pt, kind) if locate else
+                  CurvePoint(y=pt.y, J=pt.J, M=pt.M, t=pt.t, eig_red=pt.eig_red, residual=pt.residual,
+                             located=False, bracket=(float(prev.y[-1]), float(pt.y[-1])), orbit=pt.orbit))
+            bp.s = s_total + float(np.linalg.norm(bp.y - prev.y))
+            bp.label = kind
+            bp.branch = branch if kind != BifurcationKind.FOLD else branch - 1
+            out.append(bp)
+        out.sort(key=lambda p: p.s)  # located points come before the bracket end that found them
+        out.append(pt)
+        s_total = pt.s
+        prev, tests_prev = pt, tests
+        if progress is not None:
+            progress(direction, float(pt.y[-1]), len(out))
+        if at_bound is not None:
+            return end(EndReason.SLOPE_RANGE, at_bound, f"reached the end of the range at {at_bound:g} rad"
+                       + (f" after {folds} fold(s)" if folds else ""))
+        if folds and np.linalg.norm(pt.y - start.y) < 0.5 * h_try and len(out) > 3:
+            return end(EndReason.CLOSED_LOOP, pt.y[-1], "the branch closed on its start point")
+        h = min(max_step, h_try * (1.5 if its <= 3 else (1.0 if its <= 5 else 0.6)))
+
+
+def locate_on_curve(curve: ZeroCurve, a: CurvePoint, b: CurvePoint, kind: BifurcationKind, *,
+                    tol: float = LOCATE_TOL, max_evals: int = 40) -> CurvePoint:
+    """The zero of test function ``kind`` between the points ``a`` and ``b`` of ``curve``.
+
+    Illinois (modified regula falsi) on the arclength along ``a``'s tangent, each trial point
+    corrected onto the curve on the hyperplane through it, until the bracket is narrower than
+    ``tol`` (units of ``y``).
+
+    Parameters
+    ----------
+    curve : ZeroCurve
+    a, b : CurvePoint
+        Consecutive points whose test functions ``kind`` differ in sign.
+    kind : BifurcationKind
+    tol : float
+    max_evals : int
+
+    Returns
+    -------
+    CurvePoint
+        ``located`` True when the bracket closed to ``tol``; ``bracket`` the final end slopes (rad).
+    """
+    fa, fb = _tests(a)[kind], _tests(b)[kind]
+    sa, sb = 0.0, float(a.t @ (b.y - a.y))
+    ya, yb = a.y, b.y
+    best = b
+    side = 0
+    for _ in range(max_evals):
+        if abs(sb - sa) < tol:
+            break
+        sm = sb - fb * (sb - sa) / (fb - fa) if fb != fa else 0.5 * (sa + sb)
+        if not (min(sa, sb) < sm < max(sa, sb)):
+            sm = 0.5 * (sa + sb)
+        try:
+            y, res, _ = curve.correct(a.y + sm * a.t, a.t, float(a.t @ a.y) + sm, a.J)
+            pt = curve.point(y, res, a.t)
+            curve.accept(pt)
+        except StepFailed:
+            break
+        fm = _tests(pt)[kind]
+        best = pt
+        if fm == 0.0:
+            sa = sb = sm
+            ya = yb = y
+            break
+        if fm * fb < 0:
+            sa, fa, ya = sb, fb, yb
+            side = 0
+        else:
+            fa = fa / 2 if side == -1 else fa
+            side = -1
+        sb, fb, yb = sm, fm, y
+    lo_s, hi_s = sorted((float(ya[-1]), float(yb[-1])))
+    f_hi = fa if ya[-1] > yb[-1] else fb
+    best.located = abs(sb - sa) < max(tol, 1e-6)
+    best.bracket = (lo_s, hi_s)
+    best.unstable_above = bool(f_hi < 0)
+    return best
+
+
+# ------------------------------------------------------------------------------------------------
+# the walker's curves
+# ------------------------------------------------------------------------------------------------
+class OrbitCurve(ZeroCurve):
+    """The branch of period-``k`` orbits of a walker: ``G(z, slope) = P^T (S^k(x) - x)``.
 
     Parameters
     ----------
     model : WalkerModel
-    start : Gait or array (n_x,)
-        A fixed point (or a guess of one: it is corrected first). With an array, give ``slope``.
+    k : int
+        Steps per period.
+    tol : float
+        ``|G|`` accepted.
+    backend : str, optional
+    kind : {"upright", "hanging", None}
+        An ``"upright"`` branch ends where the orbit stops being upright; None: no check.
+    """
+
+    def __init__(self, model: WalkerModel, k: int = 1, tol: float = DEFAULT_TOL,
+                 backend: str | None = None, kind: str | None = None):
+        self.model, self.k, self.backend, self.kind = model, check_period(k), backend, kind
+        self.P = model.section_basis()
+        super().__init__(self.P.shape[1], tol)
+
+    def x_of(self, y: np.ndarray) -> np.ndarray:
+        """The state with section coordinates ``y[:-1]`` at slope ``y[-1]``."""
+        return self.model.from_section(y[:-1], float(y[-1]))
+
+    def y_of(self, x: np.ndarray, slope: float) -> np.ndarray:
+        """``(z, slope)`` of the state ``x``."""
+        return np.concatenate([self.model.to_section(x, slope), [slope]])
+
+    def _check_slope(self, slope: float) -> None:
+        lo, hi = self.model.slope_range
+        if not lo < slope < hi:
+            raise StepFailed(EndReason.SLOPE_RANGE, f"slope {slope:.6g} rad outside the model's {lo}..{hi} rad")
+
+    def G(self, y: np.ndarray) -> np.ndarray:
+        slope = float(y[-1])
+        self._check_slope(slope)
+        x = xk = self.x_of(y)
+        try:
+            for _ in range(self.k):
+                xk = step(self.model, xk, slope, backend=self.backend).x
+        except GaitNotFoundError as exc:
+            raise StepFailed(EndReason.FALL, str(exc)) from None
+        return self.P.T @ (xk - x)
+
+    def jacobian(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``dG/dz = P^T (M - I) P`` exact, ``dG/dslope`` by central differences; and ``M``."""
+        slope = float(y[-1])
+        self._check_slope(slope)
+        xk = self.x_of(y)
+        M = np.eye(self.model.n_x)
+        try:
+            for _ in range(self.k):
+                xk, A, _ = linearized_step(self.model, xk, slope, backend=self.backend)
+                M = A @ M
+        except GaitNotFoundError as exc:
+            raise StepFailed(EndReason.FALL, str(exc)) from None
+        e = np.zeros(self.n + 1)
+        e[-1] = FD_STEP
+        g_slope = (self.G(y + e) - self.G(y - e)) / (2 * FD_STEP)
+        J = np.hstack([self.P.T @ (M - np.eye(self.model.n_x)) @ self.P, g_slope[:, None]])
+        return J, M
+
+    def analyze(self, pt: CurvePoint) -> PeriodicOrbit:
+        """The orbit at ``pt`` (cached on it)."""
+        if pt.orbit is None:
+            try:
+                pt.orbit = analyze_orbit(self.model, self.x_of(pt.y), float(pt.y[-1]), self.k,
+                                         backend=self.backend, monodromy=pt.M)
+            except CollapsedOrbitError as exc:
+                raise StepFailed(EndReason.COLLAPSED, str(exc)) from None
+            except GaitNotFoundError as exc:
+                raise StepFailed(EndReason.FALL, str(exc)) from None
+        return pt.orbit
+
+    def accept(self, pt: CurvePoint) -> EndReason | None:
+        if not self.analyze(pt).upright and self.kind == "upright":
+            return EndReason.NOT_UPRIGHT
+        return None
+
+    def start(self, x: np.ndarray, slope: float, sign: float = 1.0) -> CurvePoint:
+        """The point of the branch through (a guess ``x`` of) an orbit at ``slope``, corrected at
+        fixed slope; its tangent points toward ``sign`` in slope.
+
+        Raises
+        ------
+        GaitNotFoundError
+            When no orbit is near ``x``.
+        """
+        y = self.y_of(self.model.check_state(x, "start"), slope)
+        row = np.zeros(self.n + 1)
+        row[-1] = 1.0
+        try:
+            JM = self.jacobian(y)
+            y, res, its = self.correct(y, row, slope, JM[0], max_iter=15)
+            pt = self.point(y, res, None, sign, JM=self.jacobian(y) if its else JM)
+            self.analyze(pt)
+        except StepFailed as exc:
+            raise GaitNotFoundError(f"no period-{self.k} orbit near the given state at slope {slope:g} "
+                                    f"rad ({exc})") from None
+        return pt
+
+
+def _bifurcation(curve: OrbitCurve, pt: CurvePoint, index: int, arclength: float) -> Bifurcation:
+    orbit = curve.analyze(pt)
+    kind = pt.label
+    assert kind is not None
+    vec = None
+    if kind == BifurcationKind.FLIP:
+        w, V = np.linalg.eig(orbit.jacobian)
+        i = int(np.argmin(np.abs(w + 1.0)))
+        vec = np.real(V[:, i]) / np.linalg.norm(np.real(V[:, i]))
+    return Bifurcation(kind=kind, orbit=orbit, critical=_critical(kind, orbit.eigenvalues),
+                       arclength=arclength, index=index, located=pt.located,
+                       bracket=pt.bracket or (orbit.slope, orbit.slope), eigenvector=vec,
+                       unstable_above=pt.unstable_above)
+
+
+def locate_bifurcation(model: WalkerModel, a: PeriodicOrbit, b: PeriodicOrbit,
+                       kind: BifurcationKind = BifurcationKind.FLIP, *, tol: float = LOCATE_TOL,
+                       backend: str | None = None) -> Bifurcation:
+    """The bifurcation ``kind`` between two orbits of one branch (:func:`locate_on_curve`).
+
+    Parameters
+    ----------
+    model : WalkerModel
+    a, b : PeriodicOrbit
+        Orbits of one period-``k`` branch at nearby slopes whose test functions differ in sign.
+    kind : BifurcationKind
+    tol : float
+        Final bracket width (arclength, about rad of slope).
+    backend : str, optional
+
+    Returns
+    -------
+    Bifurcation
+    """
+    if a.k != b.k:
+        raise ParameterError("b", b.k, f"an orbit of period {a.k}")
+    if a.slope > b.slope:
+        a, b = b, a
+    curve = OrbitCurve(model, a.k, backend=backend)
+    pa = curve.point(curve.y_of(a.state, a.slope), a.residual, None, +1.0)
+    pb = curve.point(curve.y_of(b.state, b.slope), b.residual, pa.t)
+    pa.orbit, pb.orbit = a, b
+    if not _tests(pa)[kind] * _tests(pb)[kind] < 0:
+        raise ParameterError("orbits", (a.slope, b.slope), f"two orbits whose {kind} tests differ in sign")
+    pt = locate_on_curve(curve, pa, pb, kind, tol=tol)
+    pt.label = kind
+    return _bifurcation(curve, pt, -1, float(np.linalg.norm(pt.y - pa.y)))
+
+
+#: near its flip the period-2k orbit's critical multiplier is close to +1 and the others are about
+#: the period-k ones squared: a candidate with a multiplier above this factor times that is another orbit
+BORN_MULTIPLIER_MAX = 3.0
+
+
+def period_doubled_orbit(model: WalkerModel, flip: Bifurcation, *,
+                         offsets: Sequence[float] = (1e-4, 3e-4, 1e-3),
+                         amplitudes: Sequence[float] = (1e-2, 3e-3, 3e-2, 1e-3),
+                         tol: float | None = None, backend: str | None = None) -> PeriodicOrbit:
+    """The period-``2k`` orbit born at the flip ``flip`` (branch switching), found a little past it.
+
+    Tries slopes ``flip.slope +/- offset`` (past the flip first: a supercritical flip's new orbit is on
+    the side where the period-``k`` orbit is unstable) and guesses ``x* + a v`` (``v`` the critical
+    eigenvector, ``x*`` the period-``k`` orbit there) with Newton on ``S^{2k}``; then a short walk
+    from ``x* + 1e-3 v`` (a supercritical flip's new orbit attracts).
+
+    Parameters
+    ----------
+    model : WalkerModel
+    flip : Bifurcation
+        A located flip (kind ``FLIP``).
+    offsets : sequence of float
+        Slope offsets from the flip, rad.
+    amplitudes : sequence of float
+        Multiples of ``v`` added to ``x*``, state units.
+    tol : float, optional
+        Residual of the period-``2k`` orbit (default :func:`~bipedlab.passive.analysis.orbits.orbit_tol`).
+    backend : str, optional
+
+    Returns
+    -------
+    PeriodicOrbit
+
+    Raises
+    ------
+    GaitNotFoundError
+        When no period-``2k`` orbit born at the flip is found.
+    """
+    if flip.kind != BifurcationKind.FLIP or flip.eigenvector is None:
+        raise ParameterError("flip", str(flip.kind), "a located flip")
+    k = flip.k
+    o = flip.orbit
+    past = 1.0 if flip.unstable_above else -1.0
+    bound = BORN_MULTIPLIER_MAX * max(1.0, o.max_abs_eigenvalue) ** 2
+    last = ""
+    for direction in (past, -past):
+        for ds in offsets:
+            try:
+                s = model.check_slope(flip.slope + direction * ds)
+                base = newton_fixed_point(model, o.state, s, period=k, backend=backend)
+            except (GaitNotFoundError, ParameterError) as exc:
+                last = str(exc)
+                continue
+            for amp in amplitudes:
+                for sign in (1.0, -1.0):
+                    try:
+                        orbit = periodic_orbit(model, base + sign * amp * flip.eigenvector, s, 2 * k,
+                                               tol=tol, backend=backend)
+                    except GaitNotFoundError as exc:
+                        last = str(exc)
+                        continue
+                    # the orbit born at the flip has a multiplier near +1 and stays near x*:
+                    # Newton from a large amplitude can land on an unrelated period-2k orbit
+                    if orbit.max_abs_eigenvalue < bound and np.linalg.norm(orbit.state - base) < 10 * amp:
+                        return orbit
+                    last = (f"Newton from amplitude {amp:g} found a period-{2 * k} orbit that was not "
+                            f"born at the flip (max |multiplier| {orbit.max_abs_eigenvalue:.3g})")
+            try:
+                x = base + 1e-3 * flip.eigenvector
+                for _ in range(400 * k):
+                    x = step(model, x, s, backend=backend).x
+                return periodic_orbit(model, x, s, 2 * k, tol=tol, backend=backend)
+            except GaitNotFoundError as exc:
+                last = str(exc)
+    raise GaitNotFoundError(f"no period-{2 * k} gait found near the flip at slope {flip.slope:.7f} ({last})")
+
+
+def _doubling_note(flip: Bifurcation, g2: PeriodicOrbit) -> str:
+    side = "above" if g2.slope > flip.slope else "below"
+    if g2.stable:
+        return f"a STABLE period-{g2.k} gait branches off {side} the flip (slope {g2.slope:.6f} rad)"
+    return (f"an unstable period-{g2.k} gait branches off {side} the flip (found at slope {g2.slope:.6f} "
+            f"rad, periods {'/'.join(f'{t:.4f}' for t in g2.times)} s, max |lambda| of S^{g2.k} = "
+            f"{g2.max_abs_eigenvalue:.4g})")
+
+
+# ------------------------------------------------------------------------------------------------
+# families and single orbits along a branch
+# ------------------------------------------------------------------------------------------------
+def continue_family(model: WalkerModel, start: PeriodicOrbit | np.ndarray,
+                    slope_range: Sequence[float] | None = None, *, slope: float | None = None,
+                    name: str | None = None, method: str = "arclength", max_slope_step: float = 0.005,
+                    max_step: float = 0.25, initial_step: float = 0.02, min_step: float = 1e-5,
+                    max_points: int = 400, tol: float = DEFAULT_TOL, locate: bool = True,
+                    doubling: bool = True, directions: Sequence[str] = ("down", "up"),
+                    backend: str | None = None,
+                    progress: Callable[[str, float, int], None] | None = None) -> Family:
+    """Follow the period-1 family through ``start`` over ``slope_range``.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    start : PeriodicOrbit or ndarray (n_x,)
+        A gait (or a guess of one: it is corrected first). With an array, give ``slope``.
     slope_range : (low, high), rad
-        Continue down to ``low`` and up to ``high`` (default 0.005 to 0.3 rad, inside the model's
-        range: :func:`default_slope_range`), or until the family ends. A family that turns back at a fold is followed on until it leaves the range.
+        Continue down to ``low`` and up to ``high`` (default :func:`default_slope_range`), or until
+        the family ends. A family that turns back at a fold is followed on until it leaves the range.
+    slope : float, rad
+        The slope of an array ``start``.
     name : str
-        Family name (default: ``start.family`` of a Gait, else ``""``).
+        Family name (default: ``start.family`` of an orbit, else ``""``).
+    method : {"arclength", "natural"}
+        Pseudo-arclength (through folds) or natural-parameter (ends at a fold) correction.
     max_slope_step : float, rad
         Largest slope change between points (the arclength step is also capped at ``max_step``).
+    max_step, initial_step, min_step : float
+        Arclength steps (units of ``(z, slope)``).
+    max_points : int
+        Per direction.
+    tol : float
+        ``|S(x) - x|`` at every point.
     locate : bool
-        Locate the detected bifurcations (secant on the arclength) and add them as points.
-    period2 : bool
-        Search for period-2 gaits near every flip.
+        Locate the detected bifurcations and add them as points.
+    doubling : bool
+        Search for the period-2 gait born at every flip (:func:`period_doubled_orbit`).
     directions : subset of ("down", "up")
         Which way(s) to go from the start.
+    backend : str, optional
     progress : callable(direction, slope, n_points), optional
         Called after every accepted point.
 
@@ -467,7 +974,7 @@ def continue_family(model: WalkerModel, start: Gait | np.ndarray, slope_range: S
     for d in directions:
         if d not in ("down", "up"):
             raise ParameterError("directions", tuple(directions), "a subset of ('down', 'up')")
-    if isinstance(start, Gait):
+    if isinstance(start, PeriodicOrbit):
         s0, x0 = start.slope, start.state
         name = start.family if name is None else name
     else:
@@ -478,550 +985,150 @@ def continue_family(model: WalkerModel, start: Gait | np.ndarray, slope_range: S
     model.check_slope(s0)
     if not lo <= s0 <= hi:
         raise ParameterError("start slope", s0, f"{lo} <= slope <= {hi} rad (the requested range)")
-    tr = _Tracer(model, tol, backend)
-    y0 = np.concatenate([model.to_section(x0, s0), [s0]])
-    row = np.zeros(tr.n + 1)
-    row[-1] = 1.0
-    try:
-        J0 = tr.jac(y0)
-        y0, res0, its = tr.correct(y0, row, s0, J0, max_iter=15)
-        J0 = tr.jac(y0) if its else J0
-    except _StepFailed as exc:
-        raise GaitNotFoundError(f"the start point is not near a fixed point at slope {s0:g} rad ({exc})") from None
-    p0 = tr.point(y0, res0, None, +1.0, J=J0)
-    p0.label = "start"
-    kind = "upright" if model.is_upright(tr.x_of(y0)) else "hanging"
-
-    legs: dict[str, tuple[list[_Point], FamilyEnd]] = {}
+    curve = OrbitCurve(model, 1, tol, backend)
+    p0 = curve.start(x0, s0)
+    curve.kind = kind = "upright" if p0.orbit.upright else "hanging"
+    opts = dict(method=method, max_slope_step=max_slope_step, max_step=max_step,
+                initial_step=initial_step, min_step=min_step, max_points=max_points, locate=locate,
+                progress=progress)
+    legs: dict[str, tuple[list[CurvePoint], FamilyEnd]] = {}
     for d in ("down", "up"):
         if d not in directions:
-            legs[d] = ([], FamilyEnd(d, s0, "not_requested", "direction not requested"))
+            legs[d] = ([], FamilyEnd(d, s0, EndReason.NOT_REQUESTED, "direction not requested"))
             continue
         sign = -1.0 if d == "down" else 1.0
-        first = _Point(y=p0.y, J=p0.J, t=p0.t * (1.0 if p0.t[-1] * sign > 0 else -1.0), eig_red=p0.eig_red,
-                       residual=p0.residual)
-        first.props = p0.props = tr.properties(p0)
-        legs[d] = _trace(tr, first, lo, hi, kind, max_slope_step, max_step, initial_step,
-                         min_step, max_points, locate, progress, d, y0)
+        first = CurvePoint(y=p0.y, J=p0.J, M=p0.M, t=p0.t * (1.0 if p0.t[-1] * sign > 0 else -1.0),
+                           eig_red=p0.eig_red, residual=p0.residual, orbit=p0.orbit)
+        pts, end = trace_curve(curve, first, lo, hi, direction=d, **opts)
+        legs[d] = (pts, _explain_end(curve, pts[-1] if pts else first, end))
     down, end_down = legs["down"]
     up, end_up = legs["up"]
     for p in down:  # the down leg runs backwards along the family
         p.s, p.branch = -p.s, -p.branch
     pts = list(reversed(down)) + [p0] + up
     base = pts[0].s
-    props = [tr.properties(p) for p in pts]
-    ends = (end_down, end_up)
+    orbits = [curve.analyze(p) for p in pts]
     bifs: list[Bifurcation] = []
     for i, p in enumerate(pts):
-        if p.label in (_FOLD, _BRANCH, _FLIP, _NS):
-            pr = props[i]
-            p2: tuple[Period2Gait, ...] = ()
-            note = ""
-            if p.label == _FLIP and period2:
-                p2, note = _period2_near_flip(tr, p, kind)
-            bifs.append(Bifurcation(kind=p.label, slope=pr["slope"], state=pr["state"], arclength=p.s - base,
-                                    index=i, critical=_critical(p.label, pr["eigenvalues"]),
-                                    eigenvalues=pr["eigenvalues"], located=bool(pr.get("_located", True)),
-                                    period2=p2, note=note))
-    arrays = {k: [pr[k] for pr in props] for k in ("slope", "state", "period", "step_length", "speed",
-                                                     "cost_of_transport", "eigenvalues", "max_abs_eigenvalue",
-                                                     "retraction", "retraction_angle", "retraction_duration",
-                                                     "upright", "residual")}
-    labels = [p.label for p in pts]
+        if p.label is None:
+            continue
+        b = _bifurcation(curve, p, i, p.s - base)
+        if p.label == BifurcationKind.FLIP and doubling:
+            try:
+                g2 = period_doubled_orbit(model, b, backend=backend)
+                if kind == "upright" and not g2.upright:
+                    raise GaitNotFoundError("the period-2 gait found is not upright")
+                b = replace(b, doubled=(g2,), note=_doubling_note(b, g2))
+            except GaitNotFoundError as exc:
+                b = replace(b, note=f"no period-2 gait found near the flip ({exc})")
+        bifs.append(b)
+    labels = [str(p.label) if p.label is not None else "" for p in pts]
+    labels[len(down)] = "start"
     if len(pts) > 1:
         labels[0] = labels[0] or "end"
         labels[-1] = labels[-1] or "end"
     return Family(model=model.name, name=name, kind=kind, slope_range=(lo, hi),
-                  slope=np.array(arrays["slope"]), arclength=np.array([p.s - base for p in pts]),
-                  state=np.array(arrays["state"]), period=np.array(arrays["period"]),
-                  step_length=np.array(arrays["step_length"]), speed=np.array(arrays["speed"]),
-                  cost_of_transport=np.array(arrays["cost_of_transport"]),
-                  eigenvalues=np.array(arrays["eigenvalues"]),
-                  max_abs_eigenvalue=np.array(arrays["max_abs_eigenvalue"]),
-                  stable=np.array(arrays["max_abs_eigenvalue"]) < 1.0,
-                  retraction=np.array(arrays["retraction"], dtype=bool),
-                  retraction_angle=np.array(arrays["retraction_angle"]),
-                  retraction_duration=np.array(arrays["retraction_duration"]),
-                  upright=np.array(arrays["upright"], dtype=bool), branch=np.array([p.branch for p in pts]),
-                  labels=np.array(labels, dtype=object), residual=np.array(arrays["residual"]),
-                  bifurcations=tuple(bifs), ends=ends, state_names=tuple(model.state_names))
+                  slope=np.array([o.slope for o in orbits]),
+                  arclength=np.array([p.s - base for p in pts]),
+                  state=np.array([o.state for o in orbits]), period=np.array([o.period for o in orbits]),
+                  step_length=np.array([o.step_length for o in orbits]),
+                  speed=np.array([o.speed for o in orbits]),
+                  cost_of_transport=np.array([o.cost_of_transport for o in orbits]),
+                  eigenvalues=np.array([o.eigenvalues for o in orbits]),
+                  max_abs_eigenvalue=np.array([o.max_abs_eigenvalue for o in orbits]),
+                  stable=np.array([o.stable for o in orbits], dtype=bool),
+                  retraction=np.array([o.retraction.present for o in orbits], dtype=bool),
+                  retraction_angle=np.array([o.retraction.angle for o in orbits]),
+                  retraction_duration=np.array([o.retraction.duration for o in orbits]),
+                  upright=np.array([o.upright for o in orbits], dtype=bool),
+                  branch=np.array([p.branch for p in pts]), labels=np.array(labels, dtype=object),
+                  residual=np.array([o.residual for o in orbits]), bifurcations=tuple(bifs),
+                  ends=(end_down, end_up), state_names=tuple(model.state_names))
 
 
-def _trace(tr: _Tracer, p0: _Point, lo: float, hi: float, kind: str, max_slope_step: float,
-           max_step: float, initial_step: float, min_step: float, max_points: int, locate: bool | None,
-           progress, direction: str, y_start: np.ndarray,
-           stop_at_fold: bool = False) -> tuple[list[_Point], FamilyEnd]:
-    """Continue from ``p0`` (excluded from the result) in the sense of its tangent."""
-    out: list[_Point] = []
-    prev = p0
-    tests_prev = _tests(prev)
-    h = initial_step
-    folds = 0
-    branch = 0
-    s_total = 0.0
-    last_fail = ("corrector_failed", "")
-    end: FamilyEnd | None = None
-    while end is None:
-        if len(out) >= max_points:
-            end = FamilyEnd(direction, float(prev.y[-1]), "max_points", f"stopped after {max_points} points",
-                            folds)
-            break
-        ts = prev.t[-1]
-        if (ts > 0 and prev.y[-1] >= hi - 1e-14) or (ts < 0 and prev.y[-1] <= lo + 1e-14):
-            end = FamilyEnd(direction, float(prev.y[-1]), "slope_range",
-                            f"reached the end of the range at {prev.y[-1]:g} rad", folds)
-            break
-        cap = max_slope_step / abs(ts) if abs(ts) > 1e-12 else max_step
-        h_try = min(h, max_step, cap)
-        y_pred = prev.y + h_try * prev.t
-        at_bound = None
-        if y_pred[-1] > hi or y_pred[-1] < lo:  # land exactly on the range end
-            bound = hi if y_pred[-1] > hi else lo
-            h_b = (bound - prev.y[-1]) / ts
-            if h_b <= h_try + 1e-15:
-                h_try, at_bound = h_b, bound
-                y_pred = prev.y + h_try * prev.t
-        try:
-            row = np.zeros(tr.n + 1)
-            row[-1] = 1.0
-            if at_bound is None:
-                y, res, its = tr.correct(y_pred, prev.t, float(prev.t @ y_pred), prev.J)
-                if y[-1] > hi or y[-1] < lo:  # the corrector crossed the range end: land on it
-                    at_bound = hi if y[-1] > hi else lo
-            if at_bound is not None:
-                y, res, its = tr.correct(y_pred, row, at_bound, prev.J)
-            dist = float(np.linalg.norm(y - y_pred))
-            if dist > 0.5 * max(h_try, 1e-6) + 1e-9:
-                raise _StepFailed("jump", f"corrector moved {dist:.3g} for a step of {h_try:.3g}")
-            pt = tr.point(y, res, prev.t)
-            if float(pt.t @ prev.t) < math.cos(0.35):
-                raise _StepFailed("jump", "tangent turned by more than 20 degrees")
-            tr.properties(pt)  # dense step: also confirms the point walks
-        except _StepFailed as exc:
-            last_fail = (exc.reason, exc.detail)
-            h = h_try / 2
-            if h < min_step:
-                reason, detail = last_fail
-                if reason == "jump":
-                    reason = "corrector_failed"
-                end = FamilyEnd(direction, float(prev.y[-1]), reason,
-                                _end_detail(tr, prev, reason, detail), folds)
-            continue
-        pt.s = s_total + float(np.linalg.norm(pt.y - prev.y))
-        tests = _tests(pt)
-        if tests[_FOLD] * tests_prev[_FOLD] < 0:
-            if stop_at_fold:
-                end = FamilyEnd(direction, float(prev.y[-1]), "fold",
-                                f"the family turns back at a fold between slopes {prev.y[-1]:.5f} and "
-                                f"{pt.y[-1]:.5f} rad", folds + 1)
-                break
-            folds += 1
-            branch += 1
-        pt.branch = branch
-        found = _bracketed(tests_prev, tests) if locate is not None else []
-        if not tr.properties(pt)["upright"] and kind == "upright":
-            end = FamilyEnd(direction, float(prev.y[-1]), "not_upright",
-                            f"the fixed point's torso leaves the upright range beyond slope {prev.y[-1]:.4f} rad",
-                            folds)
-            break
-        for k in found:
-            bp = _locate(tr, prev, pt, k, tests_prev[k]) if locate else _Point(
-                y=pt.y, J=pt.J, t=pt.t, eig_red=pt.eig_red, residual=pt.residual, props={"_located": False})
-            bp.label = k
-            bp.branch = branch if k != _FOLD else branch - 1
-            out.append(bp)
-        out.append(pt)
-        s_total = pt.s
-        prev, tests_prev = pt, tests
-        if progress is not None:
-            progress(direction, float(pt.y[-1]), len(out))
-        if at_bound is not None:
-            end = FamilyEnd(direction, at_bound, "slope_range", f"reached the end of the range at {at_bound:g} rad"
-                            + (f" after {folds} fold(s)" if folds else ""), folds)
-            break
-        if folds and np.linalg.norm(pt.y - y_start) < 0.5 * h_try and len(out) > 3:
-            end = FamilyEnd(direction, float(pt.y[-1]), "closed_loop", "the family closed on its start point",
-                            folds)
-            break
-        h = min(max_step, h_try * (1.5 if its <= 3 else (1.0 if its <= 5 else 0.6)))
-    # sort located bifurcations into arclength order (they were appended before their bracket end)
-    return out, end
-
-
-def _bracketed(a: dict, b: dict) -> list[str]:
-    found = []
-    for k in (_FOLD, _BRANCH, _FLIP):
-        if np.isfinite(a[k]) and np.isfinite(b[k]) and a[k] * b[k] < 0:
-            found.append(k)
-    if (a["_n_pairs"] == b["_n_pairs"] > 0 and np.isfinite(a[_NS]) and np.isfinite(b[_NS])
-            and a[_NS] * b[_NS] < 0):
-        found.append(_NS)
-    if _FOLD in found and _BRANCH in found:
-        found.remove(_BRANCH)  # a fold flips the sign of t[-1] only; keep the test honest
-    return found
-
-
-def _end_detail(tr: _Tracer, prev: _Point, reason: str, detail: str) -> str:
-    """Why the family stops beyond ``prev``, in words."""
-    slope = float(prev.y[-1])
-    props = tr.properties(prev)
-    xm = props["x_minus"]
-    n = tr.model.n_q
-    text = f"no fixed point found beyond slope {slope:.4f} rad ({reason}: {detail})"
-    if reason == "fall":
-        text = f"the gait stops existing beyond slope {slope:.4f} rad: nearby states fall ({detail})"
+def _explain_end(curve: OrbitCurve, last: CurvePoint, end: FamilyEnd) -> FamilyEnd:
+    """``end`` with its detail in words: where the family stops and what its last point looks like."""
+    if end.reason in (EndReason.SLOPE_RANGE, EndReason.MAX_POINTS, EndReason.CLOSED_LOOP):
+        return end
+    o = curve.analyze(last)
+    slope = o.slope
+    if end.reason == EndReason.FALL:
+        text = f"the gait stops existing beyond slope {slope:.4f} rad: nearby states fall ({end.detail})"
+    elif end.reason == EndReason.NOT_UPRIGHT:
+        text = f"the fixed point's torso leaves the upright range beyond slope {slope:.4f} rad"
+    else:
+        text = f"no fixed point found beyond slope {slope:.4f} rad ({end.reason}: {end.detail})"
     # heel-strike rate: a grazing impact (swing foot arriving tangentially) ends a family smoothly
-    c = np.asarray(tr.model.section_normal, dtype=float)
-    rate = float(c[:n] @ xm[n:])
-    text += f"; last point: period {props['period']:.4f} s, step {props['step_length']:.4f} m, " \
-            f"heel-strike guard rate {rate:.3g} rad/s"
-    return text
+    n = curve.model.n_q
+    c = np.asarray(curve.model.section_normal, dtype=float)
+    rate = float(c[:n] @ o.x_minus[n:])
+    text += (f"; last point: period {o.period:.4f} s, step {o.step_length:.4f} m, heel-strike guard "
+             f"rate {rate:.3g} rad/s")
+    return FamilyEnd(end.direction, end.slope, end.reason, text, end.folds)
 
 
-def _locate(tr: _Tracer, a: _Point, b: _Point, kind: str, fa: float, max_evals: int = 12) -> _Point:
-    """Illinois search on the arclength between ``a`` and ``b`` for the zero of test ``kind``."""
-    sa, sb = 0.0, float(a.t @ (b.y - a.y))
-    fb = _tests(b)[kind]
-    best = b
-    side = 0
-    located = False
-    for _ in range(max_evals):
-        sm = sb - fb * (sb - sa) / (fb - fa) if fb != fa else 0.5 * (sa + sb)
-        if not (min(sa, sb) < sm < max(sa, sb)):
-            sm = 0.5 * (sa + sb)
-        y_p = a.y + sm * a.t
-        try:
-            y, res, _ = tr.correct(y_p, a.t, float(a.t @ a.y) + sm, a.J)
-            pt = tr.point(y, res, a.t)
-        except _StepFailed:
-            break
-        fm = _tests(pt)[kind]
-        best = pt
-        if abs(sb - sa) < 1e-9 or fm == 0.0:
-            located = True
-            break
-        if fm * fb < 0:
-            sa, fa = sb, fb
-            sb, fb = sm, fm
-            side = 0
-        else:
-            sb, fb = sm, fm
-            fa = fa / 2 if side == -1 else fa
-            side = -1
-        if abs(sb - sa) < 1e-9:
-            located = True
-            break
-    if not located and abs(sb - sa) < 1e-6:
-        located = True
-    try:
-        tr.properties(best)
-    except _StepFailed:
-        best = b
-        tr.properties(best)
-    out = _Point(y=best.y, J=best.J, t=best.t, eig_red=best.eig_red, residual=best.residual,
-                 props=dict(best.props or {}))
-    out.s = b.s - float(np.linalg.norm(b.y - best.y))
-    out.props["_located"] = located
-    return out
+def follow(model: WalkerModel, state: np.ndarray, slope: float, target: float, *, period: int = 1,
+           method: str = "arclength", max_slope_step: float = 0.005, max_step: float = 0.25,
+           min_step: float = 1e-5, tol: float | None = None, upright: bool | None = None,
+           backend: str | None = None) -> PeriodicOrbit:
+    """Follow the branch through the period-``period`` orbit ``state`` at ``slope`` to ``target``.
 
+    Steps of :func:`trace_curve` from ``(state, slope)`` (corrected first if needed) that stop
+    exactly on ``target``. The result depends only on ``(state, slope, target)`` -- nothing is carried
+    between calls -- so a chain of calls (a sweep) gives bit-identical results when restarted from
+    any stored state.
 
-@dataclass(frozen=True)
-class FamilyPoint(EigenvalueStability):
-    """One analysed fixed point (see :func:`follow`). ``eigenvalues`` sorted by decreasing modulus."""
+    Parameters
+    ----------
+    model : WalkerModel
+    state : ndarray (n_x,)
+        An orbit's first state (or a guess of one), rad and rad/s.
+    slope, target : float
+        Start and target slopes, rad.
+    period : int
+        ``k``.
+    method : {"arclength", "natural"}
+    max_slope_step, max_step, min_step : float
+        As in :func:`trace_curve`.
+    tol : float, optional
+        ``|G|`` at every point (default :func:`~bipedlab.passive.analysis.orbits.orbit_tol`).
+    upright : bool, optional
+        End where the orbit stops being upright (default: when the start is upright).
+    backend : str, optional
 
-    slope: float
-    state: np.ndarray
-    period: float
-    step_length: float
-    speed: float
-    cost_of_transport: float
-    eigenvalues: np.ndarray
-    retraction: bool
-    retraction_angle: float
-    retraction_duration: float
-    upright: bool
-    residual: float
+    Returns
+    -------
+    PeriodicOrbit
+        At ``target``.
 
-
-def follow(model: WalkerModel, state: np.ndarray, slope: float, target: float, *,
-           max_slope_step: float = 0.005, max_step: float = 0.25, min_step: float = 1e-5,
-           tol: float = DEFAULT_TOL, backend: str | None = None) -> FamilyPoint:
-    """Follow the family through the fixed point ``state`` at ``slope`` to ``target`` (rad).
-
-    Pseudo-arclength steps from ``(state, slope)`` (corrected first if needed) that stop exactly on
-    ``target``. The result depends only on ``(state, slope, target)`` -- nothing is carried between
-    calls -- so a chain of calls (a sweep) gives bit-identical results when restarted from any stored
-    state. Raises :class:`~bipedlab.errors.GaitNotFoundError` when the family turns back at a fold,
-    falls or stops being upright before ``target``.
+    Raises
+    ------
+    BranchEndError
+        When the branch turns back at a fold, falls, collapses or stops being upright before
+        ``target`` (its ``end`` says which, an :class:`EndReason`).
     """
     slope = model.check_slope(slope)
     target = model.check_slope(target)
-    tr = _Tracer(model, tol, backend)
-    x = model.check_state(state)
-    y = np.concatenate([model.to_section(x, slope), [slope]])
-    row = np.zeros(tr.n + 1)
-    row[-1] = 1.0
-    try:
-        J = tr.jac(y)
-        y, res, its = tr.correct(y, row, slope, J, max_iter=15)
-        if its:
-            J = tr.jac(y)
-    except _StepFailed as exc:
-        raise GaitNotFoundError(f"no fixed point near the given state at slope {slope:g} rad ({exc})") from None
-    kind = "upright" if model.is_upright(tr.x_of(y)) else "hanging"
+    k = check_period(period)
+    curve = OrbitCurve(model, k, orbit_tol(k) if tol is None else tol, backend)
+    sign = 1.0 if target >= slope else -1.0
+    p0 = curve.start(state, slope, sign)
+    if upright is None:
+        upright = p0.orbit.upright
+    curve.kind = "upright" if upright else None
     if target == slope:
-        pt = tr.point(y, res, None, J=J)
-    else:
-        sign = 1.0 if target > slope else -1.0
-        p0 = tr.point(y, res, None, sign, J=J)
-        lo, hi = (slope, target) if sign > 0 else (target, slope)
-        pad = 0.5 * (model.slope_range[1] - model.slope_range[0])
-        lo, hi = (lo - pad, hi) if sign > 0 else (lo, hi + pad)
-        lo, hi = max(lo, model.slope_range[0] + 1e-9), min(hi, model.slope_range[1] - 1e-9)
-        pts, end = _trace(tr, p0, lo, hi, kind, max_slope_step, max_step, 0.02, min_step, 10_000, None,
-                          None, "up" if sign > 0 else "down", y, stop_at_fold=True)
-        if end.reason != "slope_range" or not pts or abs(pts[-1].y[-1] - target) > 1e-12:
-            raise GaitNotFoundError(f"the family does not reach {target:g} rad from {slope:g} rad: "
-                                    f"{end.reason} ({end.detail})")
-        pt = pts[-1]
-    pr = tr.properties(pt)
-    return FamilyPoint(slope=pr["slope"], state=pr["state"], period=pr["period"],
-                       step_length=pr["step_length"], speed=pr["speed"],
-                       cost_of_transport=pr["cost_of_transport"], eigenvalues=pr["eigenvalues"],
-                       retraction=bool(pr["retraction"]), retraction_angle=pr["retraction_angle"],
-                       retraction_duration=pr["retraction_duration"], upright=pr["upright"],
-                       residual=pr["residual"])
-
-
-# ------------------------------------------------------------------------------------------------
-# period-2 gaits
-# ------------------------------------------------------------------------------------------------
-def find_period2(model: WalkerModel, guess: np.ndarray, slope: float, *, tol: float = PERIOD2_TOL,
-                 max_iter: int = 25, backend: str | None = None) -> Period2Gait:
-    """A period-2 gait (fixed point of ``S o S`` that is not one of ``S``) near ``guess``.
-
-    Raises :class:`~bipedlab.errors.GaitNotFoundError` when Newton fails or lands on a period-1 gait.
-    """
-    slope = model.check_slope(slope)
-    tr = _Tracer(model, tol, backend)
-    return _period2(tr, model.check_state(guess, "guess"), slope, max_iter)
-
-
-def _period2(tr: _Tracer, guess: np.ndarray, slope: float, max_iter: int = 25) -> Period2Gait:
-    model, P = tr.model, tr.P
-
-    def F(z):
-        x = model.from_section(z, slope)
-        x1 = tr.step(x, slope).x
-        return P.T @ (tr.step(x1, slope).x - x)
-
-    z = model.to_section(guess, slope)
-    residuals: list[float] = []
-    try:
-        Fz = F(z)
-        for _ in range(max_iter):
-            res = float(np.linalg.norm(Fz))
-            residuals.append(res)
-            if res < tr.tol:
-                break
-            J = np.empty((tr.n, tr.n))
-            for j in range(tr.n):
-                e = np.zeros(tr.n)
-                e[j] = tr.h
-                J[:, j] = (F(z + e) - F(z - e)) / (2 * tr.h)
-            dz = np.linalg.solve(J, -Fz)
-            lam = 1.0
-            while True:
-                try:
-                    Fn = F(z + lam * dz)
-                    if np.linalg.norm(Fn) < res or lam < 1e-3:
-                        break
-                except _StepFailed:
-                    if lam < 1e-3:
-                        raise
-                lam *= 0.5
-            z, Fz = z + lam * dz, Fn
-        else:
-            raise GaitNotFoundError("Newton on S o S did not converge", residuals)
-    except (_StepFailed, np.linalg.LinAlgError) as exc:
-        raise GaitNotFoundError(f"period-2 search failed ({exc})", residuals) from None
-    x0 = model.from_section(z, slope)
-    r0 = tr.step(x0, slope)
-    r1 = tr.step(r0.x, slope)
-    if np.linalg.norm(r0.x - x0) < 1e-6:
-        raise GaitNotFoundError("Newton on S o S converged to a period-1 gait", residuals)
-    eig = _period2_multipliers(tr, np.array([x0, r0.x]), slope)
-    return Period2Gait(slope=float(slope), states=np.array([x0, r0.x]), periods=(r0.time, r1.time),
-                       step_lengths=(r0.step_length, r1.step_length), eigenvalues=eig,
-                       residual=float(np.linalg.norm(r1.x - x0)))
-
-
-def _period2_multipliers(tr: _Tracer, states: np.ndarray, slope: float) -> np.ndarray:
-    """Eigenvalues of ``d(S o S)/dx`` as the product of the one-step Jacobians along the orbit (each
-    reduced to the section), far less noisy than differencing ``S o S``; the section's 0 appended."""
-    prod = np.eye(tr.n)
-    for x in states:
-        y = np.concatenate([tr.model.to_section(x, slope), [slope]])
-        prod = (tr.jac(y)[:, :-1] + np.eye(tr.n)) @ prod
-    return _full_eigenvalues(np.linalg.eigvals(prod), tr.model.n_x)
-
-
-def _period2_near_flip(tr: _Tracer, p: _Point, kind: str,
-                       amplitudes: Sequence[float] = (3e-3, 1e-2)) -> tuple[tuple[Period2Gait, ...], str]:
-    """Branch switching at a flip ``p``.
-
-    The period-2 branch leaves the period-1 one along ``d = (v, 0)``, ``v`` the critical eigenvector
-    (eigenvalue -1), at constant slope to first order. From ``y_flip + eps d`` solve
-    ``F2 = P^T (S(S(x)) - x) = 0`` in ``(z, slope)`` on the hyperplane ``d . (y - y_flip) = eps`` (chord
-    Newton with the Jacobian at the predictor, where it is regular); the first root that is not a
-    period-1 gait is the period-2 gait. Tried for both signs of ``eps`` and a few amplitudes.
-    """
-    model = tr.model
-    n = tr.n
-    Ar = p.J[:, :-1] + np.eye(n)
-    w, V = np.linalg.eig(Ar)
-    k = int(np.argmin(np.abs(w + 1.0)))
-    if abs(w[k].imag) > 1e-6:
-        return (), "critical eigenvalue is not real: no period-2 search"
-    v = np.real(V[:, k])
-    d = np.concatenate([v / np.linalg.norm(v), [0.0]])
-
-    def F2(y):
-        x = tr.x_of(y)
-        slope = float(y[-1])
-        return tr.P.T @ (tr.step(tr.step(x, slope).x, slope).x - x)
-
-    def jac2(y):
-        J = np.empty((n, n + 1))
-        for j in range(n + 1):
-            e = np.zeros(n + 1)
-            e[j] = tr.h
-            J[:, j] = (F2(y + e) - F2(y - e)) / (2 * tr.h)
-        return J
-
-    tried = 0
-    for eps in amplitudes:
-        for sgn in (1.0, -1.0):
-            tried += 1
-            y = p.y + sgn * eps * d
-            rhs = float(d @ p.y) + sgn * eps
-            try:
-                J = jac2(y)
-                ok = False
-                res_prev = np.inf
-                for it in range(40):
-                    g = F2(y)
-                    res = float(np.linalg.norm(g))
-                    if res < PERIOD2_TOL:
-                        ok = True
-                        break
-                    if res > 0.7 * res_prev:  # chord stalls: refresh the Jacobian
-                        J = jac2(y)
-                    res_prev = res
-                    dy = np.linalg.solve(np.vstack([J, d]), -np.concatenate([g, [d @ y - rhs]]))
-                    y = y + dy
-                    if np.linalg.norm(dy) > 0.2:
-                        break
-                if not ok:
-                    continue
-                slope = float(y[-1])
-                x0 = tr.x_of(y)
-                r0 = tr.step(x0, slope)
-                r1 = tr.step(r0.x, slope)
-            except (_StepFailed, np.linalg.LinAlgError):
-                continue
-            if np.linalg.norm(r0.x - x0) < 1e-6:
-                continue  # landed on the period-1 gait
-            states = np.array([x0, r0.x])
-            if kind == "upright" and not all(model.is_upright(s) for s in states):
-                continue
-            eig = _period2_multipliers(tr, states, slope)
-            g2 = Period2Gait(slope=slope, states=states, periods=(r0.time, r1.time),
-                             step_lengths=(r0.step_length, r1.step_length), eigenvalues=eig,
-                             residual=float(np.linalg.norm(r1.x - x0)))
-            side = "above" if slope > p.y[-1] else "below"
-            return (g2,), (f"an unstable period-2 gait branches off {side} the flip (found at slope "
-                           f"{slope:.6f} rad, periods {r0.time:.4f}/{r1.time:.4f} s, max |lambda| of "
-                           f"S o S = {g2.max_abs_eigenvalue:.4g})" if not g2.stable else
-                           f"a STABLE period-2 gait branches off {side} the flip (slope {slope:.6f} rad)")
-    return (), f"no period-2 gait found near the flip ({tried} branch-switching starts)"
-
-
-# ------------------------------------------------------------------------------------------------
-# families of a model, and what they say
-# ------------------------------------------------------------------------------------------------
-def model_families(model: WalkerModel, slope_range: Sequence[float] | None = None, *,
-                   gaits: Sequence[str] = ("long", "short"), starts: dict[str, np.ndarray] | None = None,
-                   backend: str | None = None, **kwargs) -> dict[str, Family]:
-    """Every family of ``model`` found by the gait scan at its reference slope, continued over
-    ``slope_range``. ``starts`` maps a family name to a fixed-point guess at the reference slope
-    (skipping the scan)."""
-    from bipedlab.passive.analysis.gaits import scan_gaits
-
-    s0 = model.reference_slope
-    out: dict[str, Family] = {}
-    scan = None
-    for g in gaits:
-        if g not in ("long", "short"):
-            raise ParameterError("gait", g, "'long' or 'short'")
-        if starts and g in starts:
-            x0 = np.asarray(starts[g], dtype=float)
-        else:
-            if scan is None:
-                scan = scan_gaits(model, s0, backend=backend)
-            if not scan or (g == "short" and len(scan) < 2):
-                continue
-            x0 = (scan[-1] if g == "long" else scan[0]).state
-        out[g] = continue_family(model, x0, slope_range, slope=s0, name=g, backend=backend, **kwargs)
-    return out
-
-
-@dataclass(frozen=True)
-class FixedPoint:
-    """A fixed point found by :func:`fixed_points`: ``state``, ``slope``, ``period`` (s),
-    ``step_length`` (m) and ``upright`` (``model.is_upright``: False for e.g. a hanging torso)."""
-
-    state: np.ndarray
-    slope: float
-    period: float
-    step_length: float
-    upright: bool
-
-
-def fixed_points(model: WalkerModel, slope: float, seeds: np.ndarray | None = None, *,
-                 backend: str | None = None) -> list[FixedPoint]:
-    """Every distinct period-1 fixed point Newton reaches from ``seeds`` (default: the model's
-    :meth:`~bipedlab.passive.models.base.WalkerModel.gait_seeds`), each labelled upright or not, by
-    increasing period. Unlike :func:`~bipedlab.passive.analysis.gaits.scan_gaits`, non-upright ones are kept
-    (labelled), so they can be reported and continued as ``kind = "hanging"`` families."""
-    from bipedlab.errors import ConvergenceError
-    from bipedlab.passive.analysis.gaits import newton_fixed_point
-
-    slope = model.check_slope(slope)
-    seeds = model.gait_seeds(slope) if seeds is None else np.atleast_2d(np.asarray(seeds, dtype=float))
-    found: list[FixedPoint] = []
-    for seed in seeds:
-        try:
-            x = newton_fixed_point(model, seed, slope, max_iter=25, backend=backend)
-        except ConvergenceError:
-            continue
-        if any(np.linalg.norm(x - f.state) < 1e-6 for f in found):
-            continue
-        r = step_map(model, x, slope, backend=backend)
-        if r.fell:
-            continue
-        found.append(FixedPoint(x, slope, r.time, r.step_length, bool(model.is_upright(x))))
-    return sorted(found, key=lambda f: (not f.upright, f.period))
-
-
-def flipped_seeds(model: WalkerModel, slope: float, coordinate: str, n: int = 64) -> np.ndarray:
-    """The model's gait seeds with ``coordinate`` (a name in ``model.coordinate_names``, e.g. the
-    torso walker's ``"th3"``) turned by pi: seeds for fixed points with that link hanging down."""
-    if coordinate not in model.coordinate_names:
-        raise ParameterError("coordinate", coordinate, f"one of {', '.join(model.coordinate_names)}")
-    seeds = model.gait_seeds(slope, n).copy()
-    seeds[:, model.coordinate_names.index(coordinate)] += math.pi
-    return seeds
+        return curve.analyze(p0)
+    lo, hi = (slope, target) if sign > 0 else (target, slope)
+    pad = 0.5 * (model.slope_range[1] - model.slope_range[0])
+    lo, hi = (lo - pad, hi) if sign > 0 else (lo, hi + pad)
+    lo, hi = max(lo, model.slope_range[0] + 1e-9), min(hi, model.slope_range[1] - 1e-9)
+    pts, end = trace_curve(curve, p0, lo, hi, direction="up" if sign > 0 else "down", method=method,
+                           max_slope_step=max_slope_step, max_step=max_step, min_step=min_step,
+                           max_points=10_000, locate=False, stop_at_fold=True)
+    if end.reason != EndReason.SLOPE_RANGE or not pts or abs(pts[-1].y[-1] - target) > 1e-12:
+        raise BranchEndError(f"the family does not reach {target:g} rad from {slope:g} rad: "
+                             f"{end.reason} ({end.detail})", end)
+    return curve.analyze(pts[-1])
 
 
 @dataclass(frozen=True)
@@ -1061,8 +1168,8 @@ def summarize_families(families: dict[str, Family] | Sequence[Family],
             "n_points": len(f), "stable_points": int(np.sum(f.stable & f.upright)),
             "min_max_abs_eigenvalue": float(np.min(f.max_abs_eigenvalue)),
             "retraction_fraction": float(np.mean(f.retraction)),
-            "bifurcations": [{"kind": b.kind, "slope": b.slope, "critical": [b.critical.real, b.critical.imag],
-                              "period2": len(b.period2)} for b in f.bifurcations],
+            "bifurcations": [{"kind": str(b.kind), "slope": b.slope, "critical": [b.critical.real, b.critical.imag],
+                              "doubled": len(b.doubled)} for b in f.bifurcations],
             "ends": [e.to_dict() for e in f.ends],
         })
     lo = min(f.slope_range[0] for f in fams)
@@ -1080,8 +1187,8 @@ def summarize_families(families: dict[str, Family] | Sequence[Family],
         "detail": "no point has every eigenvalue inside the unit circle; smallest max |lambda| = "
                   + ", ".join(f"{f.name} {np.min(f.max_abs_eigenvalue):.4g}" for f in upright)
         if not stable_pts else f"stable points at {stable_pts[:5]}"}
-    flips = [(f.name, b) for f in upright for b in f.bifurcations if b.kind == _FLIP]
-    p2 = [(n, b, g) for n, b in flips for g in b.period2]
+    flips = [(f.name, b) for f in upright for b in f.bifurcations if b.kind == BifurcationKind.FLIP]
+    p2 = [(n, b, g) for n, b in flips for g in b.doubled]
     if p2:
         detail = "; ".join(f"a period-2 gait branches off the {n} family's flip at {b.slope:.5f} rad "
                            f"({'stable' if g.stable else 'unstable'}, max |lambda| of S o S {g.max_abs_eigenvalue:.4g})"
@@ -1148,6 +1255,8 @@ def _interp(f: Family, key: str, grid: np.ndarray) -> np.ndarray:
     return np.interp(grid, f.slope[idx], getattr(f, key)[idx])
 
 
-__all__ = ["Bifurcation", "Family", "FamilyEnd", "FamilySummary", "Period2Gait", "continue_family",
-           "find_period2", "follow", "FamilyPoint", "FixedPoint", "fixed_points", "flipped_seeds", "model_families", "summarize_families", "DEFAULT_SLOPE_RANGE",
-           "default_slope_range"]
+__all__ = ["BifurcationKind", "EndReason", "Bifurcation", "FamilyEnd", "Family", "FamilySummary",
+           "CurvePoint", "ZeroCurve", "OrbitCurve", "StepFailed", "BranchEndError", "trace_curve",
+           "locate_on_curve", "locate_bifurcation", "period_doubled_orbit", "continue_family", "follow",
+           "summarize_families", "default_slope_range", "DEFAULT_SLOPE_RANGE", "DEFAULT_TOL",
+           "JUMP_FRACTION", "MAX_TURN", "LOCATE_TOL", "BORN_MULTIPLIER_MAX"]

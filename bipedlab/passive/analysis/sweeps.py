@@ -34,7 +34,9 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from bipedlab.errors import ConvergenceError, ParameterError
-from bipedlab.passive.analysis.continuation import FamilyPoint, follow
+from bipedlab.passive.analysis.continuation import follow
+from bipedlab.passive.analysis.gaits import scan_gaits
+from bipedlab.passive.analysis.orbits import PeriodicOrbit
 from bipedlab.passive.models.base import WalkerModel
 
 GAITS = ("long", "short")
@@ -63,7 +65,7 @@ def parse_gaits(gait: str | Sequence[str]) -> tuple[str, ...]:
     return out
 
 
-def _row(gait: str, slope: float, p: FamilyPoint | None, note: str, names: Sequence[str]) -> dict[str, Any]:
+def _row(gait: str, slope: float, p: PeriodicOrbit | None, note: str, names: Sequence[str]) -> dict[str, Any]:
     if p is None:
         row: dict[str, Any] = {"gait": gait, "slope": float(slope), "exists": False}
         row.update({k: None for k in BASE_COLUMNS[3:]})
@@ -72,8 +74,8 @@ def _row(gait: str, slope: float, p: FamilyPoint | None, note: str, names: Seque
         row = {"gait": gait, "slope": float(slope), "exists": True, "period": p.period,
                "step_length": p.step_length, "speed": p.speed, "cost_of_transport": p.cost_of_transport,
                "max_abs_eigenvalue": p.max_abs_eigenvalue, "stable": p.stable,
-               "retraction": p.retraction, "retraction_angle": p.retraction_angle,
-               "retraction_duration": p.retraction_duration,
+               "retraction": p.retraction.present, "retraction_angle": p.retraction.angle,
+               "retraction_duration": p.retraction.duration,
                "state": [float(v) for v in p.state]}
     row["state_names"] = list(names)
     row["note"] = note
@@ -230,8 +232,6 @@ def sweep(model: WalkerModel, slopes: Iterable[float], gaits: str | Sequence[str
             if starts and g in starts:
                 ref_states[g] = np.asarray(starts[g], dtype=float)
             else:
-                from bipedlab.passive.analysis.gaits import scan_gaits
-
                 scan = scan_gaits(model, s_ref, backend=backend)
                 ref_states["long"] = scan[-1].state if scan else None
                 ref_states["short"] = scan[0].state if len(scan) >= 2 else None

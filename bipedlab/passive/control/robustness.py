@@ -18,7 +18,7 @@ perturbation above round-off: its margin is 0; the study records instead how man
 from each magnitude (``passive_steps``).
 
 :func:`robustness_study` writes ``robustness.json`` in ``out`` after every margin (atomically: a
-temporary file then ``os.replace``) and resumes from it; :func:`plot_robustness` draws the figure.
+temporary file then ``os.replace``) and resumes from it; :func:`bipedlab.viz.passive_analysis.plot_robustness` draws the figure.
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ import numpy as np
 
 from bipedlab.errors import ParameterError, check_range, check_seed
 from bipedlab.passive.control.closed_loop import closed_loop_walk
-from bipedlab.passive.analysis.gaits import Gait, find_gait
+from bipedlab.passive.analysis.gaits import find_gait
+from bipedlab.passive.analysis.orbits import PeriodicOrbit
 from bipedlab.passive.models.base import WalkerModel
 from bipedlab.passive.control.stabilizer import Stabilizer, stabilize
 
@@ -185,7 +186,7 @@ def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 
                      torque_limit: float | None = DEFAULT_TORQUE_LIMIT, n_random: int = 4,
                      seed: int = 0, directions: Sequence[str] | None = None,
                      min_magnitude: float = 1e-6, max_magnitude: float = 0.5, rel_tol: float = 0.05,
-                     gait: str | Gait = "long", out: str | Path | None = None, progress: bool = False,
+                     gait: str | PeriodicOrbit = "long", out: str | Path | None = None, progress: bool = False,
                      backend: str | None = None) -> RobustnessStudy:
     """Survival margins of each controller along each direction (see the module docstring).
 
@@ -194,7 +195,7 @@ def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 
     controllers : sequence of {"none", "pole", "lqr", "deadbeat"}
         Each stabilized one runs without and, if ``torque_limit`` is given, with the limit.
         The stabilizers use the default designs of :func:`~bipedlab.passive.control.stabilizer.stabilize`.
-    gait : {"long", "short"} or Gait
+    gait : {"long", "short"} or PeriodicOrbit
         The gait family, or a gait already found on ``slope``.
     directions : sequence of str, optional
         Only these of :func:`study_directions` (by name, e.g. ``["+th3", "random 0"]``).
@@ -248,7 +249,7 @@ def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 
     def stabilizer_for(c: str) -> Stabilizer:
         if c not in cache:
             if not gait_cache:
-                gait_cache.append(gait if isinstance(gait, Gait)
+                gait_cache.append(gait if isinstance(gait, PeriodicOrbit)
                                   else find_gait(model, slope, gait=gait, backend=backend))
             cache[c] = stabilize(model, slope, c, gait=gait_cache[0], backend=backend)
         return cache[c]
@@ -276,61 +277,6 @@ def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 
     passive = {name: done["passive_steps"][name] for name, _ in dirs if name in done["passive_steps"]}
     return RobustnessStudy(config=config, margins=margins, passive_magnitudes=PASSIVE_MAGNITUDES,
                            passive_steps=passive, path=path)
-
-
-def plot_robustness(study: RobustnessStudy, path: str | Path) -> Path:
-    """Bar chart of the margins per direction and controller (log scale), and the passive walker's
-    steps walked against the perturbation magnitude. Writes a PNG (atomically) and returns its path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    directions = list(dict.fromkeys(m.direction for m in study.margins))
-    labels = list(dict.fromkeys(config_label(m.controller, m.torque_limit) for m in study.margins
-                                if m.controller != "none"))
-    fig, (ax, bx) = plt.subplots(2, 1, figsize=(11, 8.5), height_ratios=(3, 2), layout="constrained")
-    width = 0.8 / max(len(labels), 1)
-    x = np.arange(len(directions))
-    positive = [m.margin for m in study.margins if m.margin > 0]
-    floor = min(positive) / 3 if positive else study.config["min_magnitude"]
-    for i, label in enumerate(labels):
-        by_dir = {m.direction: m for m in study.margins
-                  if config_label(m.controller, m.torque_limit) == label}
-        vals = np.array([by_dir[d].margin if d in by_dir else np.nan for d in directions])
-        ax.bar(x + (i - (len(labels) - 1) / 2) * width, vals - floor, width, bottom=floor, label=label)
-    ax.set_yscale("log")
-    ax.set_ylim(floor, 1.0)
-    ax.set_xticks(x, directions, rotation=45, ha="right")
-    ax.set_xlabel("perturbation direction (unit vector in state coordinates)")
-    ax.set_ylabel("largest surviving |dx| (rad, rad/s)")
-    ax.set_title(f"Survival for {study.config['n_steps']} steps at slope {study.config['slope']:g} rad "
-                 f"(passive walker: 0 in every direction)")
-    ax.axhline(study.config["max_magnitude"], color="0.6", lw=0.8, ls=":")
-    ax.annotate("largest magnitude tried", (x[-1] + 0.4, study.config["max_magnitude"]), fontsize=7,
-                ha="right", va="bottom", color="0.4")
-    ax.legend(fontsize=8, loc="upper left")
-    ax.grid(axis="y", which="both", alpha=0.3)
-    if study.passive_steps:
-        steps = np.array(list(study.passive_steps.values()), dtype=float)
-        mags = np.asarray(study.passive_magnitudes)
-        bx.fill_between(mags, steps.min(axis=0), steps.max(axis=0), alpha=0.25,
-                        label=f"range over the {len(steps)} directions")
-        bx.plot(mags, np.median(steps, axis=0), marker="o", label="median")
-        bx.legend(fontsize=8)
-    bx.set_xscale("log")
-    bx.set_xlabel("initial perturbation |dx| (rad, rad/s)")
-    bx.set_ylabel("steps before falling")
-    bx.set_title("Passive walker (no control): steps walked from the gait plus a perturbation "
-                 f"(surviving needs {study.config['n_steps']})")
-    bx.grid(alpha=0.3)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
 
 
 # -- persistence -----------------------------------------------------------------------------------

@@ -30,14 +30,12 @@ import numpy as np
 import scipy.linalg
 
 from bipedlab.errors import ConvergenceError, ParameterError
-from bipedlab.passive.analysis.gaits import FD_STEP, Gait, find_gait, jacobian, newton_fixed_point
-from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive import paper000
+from bipedlab.passive.analysis.gaits import find_gait
+from bipedlab.passive.analysis.orbits import PeriodicOrbit, newton_fixed_point
+from bipedlab.passive.analysis.stepping import FD_STEP, linearized_step, step
 from bipedlab.passive.models.base import WalkerModel
 
-#: the desired closed-loop poles of the paper's example (section 4)
-PAPER_POLES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
-#: the gain printed in the paper for the long gait at slope 0.05 (N m/rad, N m s/rad)
-PAPER_GAIN = (-45.03174, 5.17955, 35.86010, -6.32360, 0.67410, 6.00108)
 #: controller names accepted by :func:`stabilize` (and the CLI), and the method each one records
 CONTROLLERS = {"none": "none", "pole": "pole_placement", "lqr": "lqr", "deadbeat": "deadbeat"}
 #: residual the gait is polished to before linearizing (the closed loop converges to within ~2x this)
@@ -99,16 +97,29 @@ def linearize(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.nda
               backend: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The actuated step map's Jacobians ``(A, B) = (dS/dx, dS/du)`` at ``(x, u)``, on the section.
 
-    Uses :func:`bipedlab.passive.dynamics.variational.exact_jacobian` when it (and the compiled kernel it
-    runs on) can be imported, else central differences (:func:`bipedlab.passive.analysis.gaits.jacobian`). Both are projected onto the section's
-    tangent space (where the step map lands by construction; see the module docstring).
-    """
-    try:
-        from bipedlab.passive.dynamics.variational import exact_jacobian
+    From the variational equations (:func:`bipedlab.passive.analysis.stepping.linearized_step`),
+    projected onto the section's tangent space (where the step map lands by construction; see the
+    module docstring).
 
-        A, B = exact_jacobian(model, x, slope, u, backend=backend)
-    except ImportError:  # no variational module yet, or not its compiled kernel
-        A, B = jacobian(model, x, slope, u, backend=backend)
+    Parameters
+    ----------
+    model : WalkerModel
+    x : ndarray (n_x,)
+        State, rad and rad/s.
+    slope : float
+        Ground slope, rad.
+    u : float or ndarray (n_u,)
+        Input, N m.
+    backend : str, optional
+
+    Returns
+    -------
+    A : ndarray (n_x, n_x)
+        ``dS/dx`` (1).
+    B : ndarray (n_x, n_u)
+        ``dS/du``, state units per N m.
+    """
+    _, A, B = linearized_step(model, x, slope, u, backend=backend)
     P = section_projector(model)
     return P @ A, P @ B
 
@@ -210,9 +221,9 @@ def closed_loop_eigenvalues(A: np.ndarray, B: np.ndarray, L: np.ndarray) -> np.n
 # -- a stabilizer at a gait ------------------------------------------------------------------------
 
 def stabilize(model: WalkerModel, slope: float, controller: str = "pole", *,
-              poles: Sequence[complex] = PAPER_POLES, Q: np.ndarray | None = None,
+              poles: Sequence[complex] = paper000.DESIRED_POLES, Q: np.ndarray | None = None,
               R: np.ndarray | float = 1.0, gain: Sequence[float] | None = None,
-              gait: str | Gait = "long", backend: str | None = None) -> Stabilizer:
+              gait: str | PeriodicOrbit = "long", backend: str | None = None) -> Stabilizer:
     """Find the gait on ``slope``, linearize the actuated step map there and design a gain.
 
     Parameters
@@ -222,7 +233,7 @@ def stabilize(model: WalkerModel, slope: float, controller: str = "pole", *,
         feedback (``L = 0``, the passive walker).
     gain : sequence of n_x floats, optional
         Use this ``L`` instead of designing one (``method = "gain"``; not with ``"none"``).
-    gait : {"long", "short"} or Gait
+    gait : {"long", "short"} or PeriodicOrbit
         The gait family, or a gait already found (its state is polished to a residual of 1e-13).
     """
     if controller not in CONTROLLERS:
@@ -242,7 +253,7 @@ def stabilize(model: WalkerModel, slope: float, controller: str = "pole", *,
         Q = np.eye(model.n_x) if Q is None else _check_weight("Q", Q, model.n_x, definite=False)
         _check_weight("R", np.atleast_2d(np.asarray(R, dtype=float)), model.n_u, definite=True)
     slope = model.check_slope(slope)
-    found = gait if isinstance(gait, Gait) else find_gait(model, slope, gait=gait, backend=backend)
+    found = gait if isinstance(gait, PeriodicOrbit) else find_gait(model, slope, gait=gait, backend=backend)
     if abs(found.slope - slope) > 1e-12:
         raise ParameterError("gait", f"a gait on slope {found.slope:g}", f"a gait on slope {slope:g}")
     x_star = polish_gait(model, found.state, slope, backend=backend)
@@ -304,10 +315,7 @@ def check_gain(gain: Sequence[float] | np.ndarray, n_x: int) -> np.ndarray:
 # -- helpers ---------------------------------------------------------------------------------------
 
 def _closed_loop_step(model, stabilizer, x, backend) -> np.ndarray:
-    r = step_map(model, x, stabilizer.slope, stabilizer.u(x), backend=backend)
-    if r.fell:
-        raise ConvergenceError(f"the walker fell ({r.reason}) while differencing the closed-loop map")
-    return r.x
+    return step(model, x, stabilizer.slope, stabilizer.u(x), backend=backend).x
 
 
 def _check_system(A, B) -> tuple[np.ndarray, np.ndarray]:

@@ -37,10 +37,6 @@ DESCRIPTIONS: dict[str, str] = {
 }
 
 
-def model_names() -> tuple[str, ...]:
-    return tuple(MODELS)
-
-
 def get_model(name: str, **params: float) -> WalkerModel:
     """The model called ``name`` with parameter overrides (names of its ``Params`` fields).
 
@@ -70,4 +66,4 @@ def describe_models() -> list[dict[str, Any]]:
     return out
 
 
-__all__ = ["MODELS", "DESCRIPTIONS", "get_model", "model_names", "describe_models"]
+__all__ = ["MODELS", "DESCRIPTIONS", "get_model", "describe_models"]
