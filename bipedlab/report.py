@@ -17,6 +17,7 @@ import json
 import os
 import time
 from dataclasses import dataclass, field
+from decimal import Decimal
 from pathlib import Path
 from typing import Any, Callable
 
@@ -25,23 +26,46 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Row:
-    """One printed number: ``printed`` is the paper's text, ``ours`` bipedlab's value."""
+    """One compared number.
+
+    ``printed`` is the paper's text of the number (a ``str``, shown exactly as printed, and ``ours``
+    shown with as many decimals), or a target value that no paper prints (a float), or None.
+    ``tolerance``: the agreement asked for, when there is one, in the unit of the number.
+    """
 
     quantity: str
-    printed: float | None
+    printed: str | float | None
     ours: float
     unit: str = ""
-    tolerance: float | None = None  # the agreement asked for, when there is one
+    tolerance: float | None = None
+
+    @property
+    def printed_value(self) -> float | None:
+        """The printed number as a float (exact decimal to nearest float), or None."""
+        if self.printed is None:
+            return None
+        return float(Decimal(self.printed)) if isinstance(self.printed, str) else float(self.printed)
 
     @property
     def difference(self) -> float | None:
-        return None if self.printed is None else self.ours - self.printed
+        """``ours - printed``, or None."""
+        p = self.printed_value
+        return None if p is None else self.ours - p
 
     @property
     def ok(self) -> bool | None:
-        if self.printed is None or self.tolerance is None:
+        """Within ``tolerance`` of the printed value (None when either is missing)."""
+        p = self.printed_value
+        if p is None or self.tolerance is None:
             return None
-        return abs(self.ours - self.printed) <= self.tolerance
+        return abs(self.ours - p) <= self.tolerance
+
+    def cells(self) -> tuple[str, str]:
+        """``(paper, ours)`` as shown: a printed text exactly, ours to its decimals; else 6 digits."""
+        if isinstance(self.printed, str):
+            d = len(self.printed.split(".")[1]) if "." in self.printed else 0
+            return self.printed, f"{self.ours:.{d}f}"
+        return _fmt(self.printed_value, 6), _fmt(self.ours, 6)
 
 
 @dataclass(frozen=True)
@@ -71,37 +95,31 @@ def _atomic_write(path: Path, text: str | bytes) -> None:
     os.replace(tmp, path)
 
 
-def _digits(printed: float, text: str | None = None) -> int:
-    s = text if text is not None else repr(printed)
-    return len(s.split(".")[1]) if "." in s else 0
-
-
 # ------------------------------------------------------------------------------------------------
 # Sections
 
 
 def passive_gait_section(out: Path, quick: bool) -> Section:
     """Paper 000, section 2.1 and 3: the typical gait at slope 0.05 and its eigenvalues."""
-    from bipedlab.passive.analysis.gaits import find_gait
-    from bipedlab.passive.models.torso import TorsoWalker
+    from bipedlab.passive import paper000 as P
+    from bipedlab.passive.analysis import find_gait
+    from bipedlab.passive.models import TorsoWalker
 
     model = TorsoWalker()
-    g = find_gait(model, 0.05, gait="long")
-    s = find_gait(model, 0.05, gait="short")
-    printed_state = [-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450]
+    g = find_gait(model, P.SLOPE, gait="long")
+    s = find_gait(model, P.SLOPE, gait="short")
     rows = [Row(f"{n}*", p, float(v), "rad" if i < 3 else "rad/s", 2e-5)
-            for i, (n, p, v) in enumerate(zip(model.state_names, printed_state, g.state))]
-    rows += [Row("period", 0.718, g.period, "s", 5e-4), Row("step length", 0.489, g.step_length, "m", 5e-4)]
-    printed_eig = [68.89246, complex(-0.05672, 0.64713), complex(-0.05672, -0.64713), 0.14375, 0.00898, 0.0]
+            for i, (n, p, v) in enumerate(zip(model.state_names, P.STATE_TEXT, g.state))]
+    rows += [Row("period", P.PERIOD_TEXT, g.period, "s", 5e-4),
+             Row("step length", P.STEP_LENGTH_TEXT, g.step_length, "m", 5e-4)]
     ours = list(g.eigenvalues)
-    for k, pe in enumerate(printed_eig):
-        j = int(np.argmin([abs(e - pe) for e in ours]))
-        e = ours.pop(j)
-        if isinstance(pe, complex):
-            rows.append(Row(f"eigenvalue {k + 1} (re)", pe.real, float(e.real), "", 1e-4))
-            rows.append(Row(f"eigenvalue {k + 1} (im)", pe.imag, float(e.imag), "", 1e-4))
+    for k, ((re_text, im_text), pe) in enumerate(zip(P.EIGENVALUES_TEXT, P.EIGENVALUES)):
+        e = ours.pop(int(np.argmin([abs(e - pe) for e in ours])))
+        if pe.imag:
+            rows.append(Row(f"eigenvalue {k + 1} (re)", re_text, float(e.real), "", 1e-4))
+            rows.append(Row(f"eigenvalue {k + 1} (im)", im_text, float(e.imag), "", 1e-4))
         else:
-            rows.append(Row(f"eigenvalue {k + 1}", pe, float(e.real), "", 1e-4 * max(1, abs(pe))))
+            rows.append(Row(f"eigenvalue {k + 1}", re_text, float(e.real), "", 1e-4 * max(1, abs(pe))))
     short_rows = (
         Row("short gait: period", None, s.period, "s"), Row("short gait: step length", None, s.step_length, "m"),
         Row("short gait: max |eigenvalue|", None, s.max_abs_eigenvalue),
@@ -112,8 +130,10 @@ def passive_gait_section(out: Path, quick: bool) -> Section:
     return Section(
         "Passive walking with a torso: the typical gait (paper 000, slope 0.05 rad)",
         text=("Long-period gait found without a guess (seed scan at the reference slope, then Newton "
-              "on the section th1 + th2 = 2 gamma to |S(x) - x| < 1e-10); eigenvalues of dS/dx by "
-              "central differences. Both gaits unstable, as the paper says."),
+              "on the section th1 + th2 = 2 gamma to |S(x) - x| < 1e-10); eigenvalues of A = dS/dx from "
+              "the variational equations (exact up to the integration tolerance). Each printed number "
+              "is shown as the paper prints it, ours to the same decimals. Both gaits unstable, as the "
+              "paper says."),
         tables=[Table("passive_gait", "Typical gait: paper vs bipedlab", tuple(rows)),
                 Table("passive_short_gait", "The second (short-period) gait, not printed in the paper",
                       short_rows)],
@@ -148,8 +168,9 @@ def _table_html(t: Table) -> str:
     for r in t.rows:
         ok = "" if r.ok is None else ("✔" if r.ok else "✘")
         cls = "" if r.ok is None else (' class="ok"' if r.ok else ' class="bad"')
-        body.append(f"<tr{cls}><td>{html.escape(r.quantity)}</td><td>{_fmt(r.printed, 6)}</td>"
-                    f"<td>{_fmt(r.ours, 6)}</td><td>{_fmt(r.difference, 3)}</td><td>{html.escape(r.unit)}</td>"
+        paper, ours = r.cells()
+        body.append(f"<tr{cls}><td>{html.escape(r.quantity)}</td><td>{html.escape(paper)}</td>"
+                    f"<td>{html.escape(ours)}</td><td>{_fmt(r.difference, 3)}</td><td>{html.escape(r.unit)}</td>"
                     f"<td>{ok}</td></tr>")
     return (f'<table id="{html.escape(t.name)}" class="paper-table"><caption>{html.escape(t.title)}</caption>'
             f"{head}{''.join(body)}</table>")

@@ -11,29 +11,42 @@ import numpy as np
 from bipedlab.report import Row, Section, Table, register_section
 
 
+#: agreement asked of our gain with the printed one on its controllable part, N m/rad (N m s/rad):
+#: the printed L has 5 decimals (rounding 5e-6); ours differs by up to 3e-5 (L ~ A / B amplifies the
+#: ~1e-6 differences between the printed and our A and B)
+GAIN_TOL = 1e-4
+
+
 @register_section
 def stabilizer_section(out: Path, quick: bool) -> Section:
     """Paper 000, section 4: the stabilizer (B, and closed-loop poles with the printed L)."""
-    from bipedlab.passive.control.stabilizer import (PAPER_GAIN, PAPER_POLES, nonlinear_closed_loop_eigenvalues,
-                                             stabilize)
+    from bipedlab.passive import paper000 as P
+    from bipedlab.passive.control import nonlinear_closed_loop_eigenvalues, stabilize
     from bipedlab.passive.models.torso import TorsoWalker
 
     model = TorsoWalker()
-    printed_b = (0.01653, -0.01653, 0.82701, -0.83367, -0.96876, 5.66332)
-    printed_poles = (0.0, 0.1, 0.20015, 0.29897, 0.40176, 0.49912)
-    paper = stabilize(model, 0.05, gain=PAPER_GAIN)
-    ours = stabilize(model, 0.05, controller="pole", poles=PAPER_POLES)
+    paper = stabilize(model, P.SLOPE, gain=P.GAIN)
+    ours = stabilize(model, P.SLOPE, controller="pole", poles=P.DESIRED_POLES)
     b = paper.B.ravel()
-    rows = [Row(f"B[{n}]", p, float(v), "", 2e-5) for n, p, v in zip(model.state_names, printed_b, b)]
+    rows = [Row(f"B[{n}]", p, float(v), "", 2e-5) for n, p, v in zip(model.state_names, P.B_TEXT, b)]
+    # the gain on its controllable part: L's component along the section normal c = (1, 1, 0, ...)/sqrt 2
+    # moves no closed-loop pole (c^T A = c^T B = 0), so only L1 - L2 and L3..L6 are determined
+    L = ours.L.ravel()
+    l12 = f"{P.GAIN[0] - P.GAIN[1]:.5f}"  # exact: both printed to 5 decimals
+    rows.append(Row("L1 - L2 (our pole placement)", l12, float(L[0] - L[1]), "N m/rad", GAIN_TOL))
+    rows += [Row(f"L{k + 1} (our pole placement)", P.GAIN_TEXT[k], float(L[k]),
+                 "N m/rad" if k < 3 else "N m s/rad", GAIN_TOL) for k in range(2, 6)]
+    rows += [Row(f"L{k + 1} alone (not determined: shown, not judged)", P.GAIN_TEXT[k], float(L[k]),
+                 "N m/rad") for k in range(2)]
     lin = np.sort(np.abs(paper.closed_loop_eigenvalues))
     nonlin = np.sort(np.abs(nonlinear_closed_loop_eigenvalues(model, paper)))
     rows += [Row(f"pole {k + 1} of A - B L (printed L)", p, float(v), "", 3e-3)
-             for k, (p, v) in enumerate(zip(printed_poles, lin))]
+             for k, (p, v) in enumerate(zip(P.CLOSED_LOOP_POLES_TEXT, lin))]
     rows += [Row(f"pole {k + 1} of the nonlinear closed loop (printed L)", p, float(v), "", 3e-3)
-             for k, (p, v) in enumerate(zip(printed_poles, nonlin))]
+             for k, (p, v) in enumerate(zip(P.CLOSED_LOOP_POLES_TEXT, nonlin))]
     own = np.sort(np.abs(ours.closed_loop_eigenvalues))
     rows += [Row(f"pole {k + 1}, our pole placement (requested)", p, float(v), "", 1e-6)
-             for k, (p, v) in enumerate(zip(PAPER_POLES, own))]
+             for k, (p, v) in enumerate(zip(P.DESIRED_POLES_TEXT, own))]
     from bipedlab.passive.control.closed_loop import closed_loop_walk
     from bipedlab.viz.control_plots import plot_convergence
 
@@ -48,9 +61,14 @@ def stabilizer_section(out: Path, quick: bool) -> Section:
     rows += [Row(f"{label}: final error", None, w.final_error_norm) for label, w in walks]
     return Section(
         "The stabilizer (paper 000, section 4)",
-        text=("Torque u between torso and stance leg, constant during a step; B = dS/du at the gait. "
-              "The mode along th1 + th2 is uncontrollable and sits at 0, so L is compared through the "
-              "closed-loop poles, not entry by entry. Our pole placement designs on the 5-D section."),
+        text=("Torque u between torso and stance leg, constant during a step; B = dS/du at the gait "
+              "(variational equations). The mode along th1 + th2 is uncontrollable and sits at 0: every "
+              "post-impact state lies on the section th1 + th2 = 2 gamma, so c^T A = c^T B = 0 for "
+              "c = (1, 1, 0, 0, 0, 0), and the gain's component along c moves no pole. L is therefore "
+              "determined only on the controllable part, L1 - L2 and L3..L6, which is where our pole "
+              "placement (designed on the 5-D section) is compared with the printed L; L1 and L2 alone "
+              "are shown, not judged. The printed L is also checked through the closed-loop poles it "
+              "gives."),
         tables=[Table("stabilizer", "Stabilizer: paper vs bipedlab", tuple(rows))],
         figures=[("Closed-loop walking from a 1e-3 perturbation: error and torque per step", fig)],
         data={"paper_gain": paper.to_dict(), "pole_placement": ours.to_dict()},

@@ -29,8 +29,9 @@ STATE_TEXT = ("-0.19697", "0.29697", "-0.03792", "1.06195", "0.35413", "-0.60450
 #: its step period, s, and step length, m
 PERIOD_TEXT = "0.718"
 STEP_LENGTH_TEXT = "0.489"
-#: eigenvalues of A = dS/dx at x* (complex ones as "re+imi")
-EIGENVALUES_TEXT = ("68.89246", "-0.05672+0.64713i", "-0.05672-0.64713i", "0.14375", "0.00898", "0")
+#: eigenvalues of A = dS/dx at x*, as (real part, imaginary part) ("0" where the paper prints a real one)
+EIGENVALUES_TEXT = (("68.89246", "0"), ("-0.05672", "0.64713"), ("-0.05672", "-0.64713"), ("0.14375", "0"),
+                    ("0.00898", "0"), ("0", "0"))
 #: the stabilizer: desired poles, B = dS/du, the gain L (u = -L (x - x*)), and the closed-loop poles of
 #: the nonlinear map with that L
 DESIRED_POLES_TEXT = ("0", "0.1", "0.2", "0.3", "0.4", "0.5")
@@ -54,22 +55,8 @@ def value(text: str) -> float:
     return float(Decimal(text))
 
 
-def complex_value(text: str) -> complex:
-    """A printed real or complex number (``"-0.05672+0.64713i"``) as a complex.
-
-    Parameters
-    ----------
-    text : str
-
-    Returns
-    -------
-    complex
-    """
-    return complex(text.replace("i", "j")) if text.endswith("i") else complex(value(text), 0.0)
-
-
 def decimals(text: str) -> int:
-    """Number of decimals printed in ``text`` (of its real part for a complex one).
+    """Number of decimals printed in ``text``.
 
     Parameters
     ----------
@@ -79,8 +66,7 @@ def decimals(text: str) -> int:
     -------
     int
     """
-    real = text.lstrip("+-").replace("e", "+").split("+")[0].split("-")[0]
-    return len(real.split(".")[1]) if "." in real else 0
+    return len(text.split(".")[1]) if "." in text else 0
 
 
 def as_printed(x: float, text: str) -> str:
@@ -105,7 +91,7 @@ SLOPE = value(SLOPE_TEXT)
 STATE = np.array([value(t) for t in STATE_TEXT])
 PERIOD = value(PERIOD_TEXT)
 STEP_LENGTH = value(STEP_LENGTH_TEXT)
-EIGENVALUES = np.array([complex_value(t) for t in EIGENVALUES_TEXT])
+EIGENVALUES = np.array([complex(value(re), value(im)) for re, im in EIGENVALUES_TEXT])
 DESIRED_POLES = tuple(value(t) for t in DESIRED_POLES_TEXT)
 B = np.array([value(t) for t in B_TEXT])
 GAIN = np.array([value(t) for t in GAIN_TEXT])
@@ -116,4 +102,4 @@ for _a in (STATE, EIGENVALUES, B, GAIN, CLOSED_LOOP_POLES):
 __all__ = ["SOURCE", "PARAMETERS_TEXT", "SLOPE_TEXT", "STATE_TEXT", "PERIOD_TEXT", "STEP_LENGTH_TEXT",
            "EIGENVALUES_TEXT", "DESIRED_POLES_TEXT", "B_TEXT", "GAIN_TEXT", "CLOSED_LOOP_POLES_TEXT",
            "PARAMETERS", "SLOPE", "STATE", "PERIOD", "STEP_LENGTH", "EIGENVALUES", "DESIRED_POLES", "B",
-           "GAIN", "CLOSED_LOOP_POLES", "value", "complex_value", "decimals", "as_printed"]
+           "GAIN", "CLOSED_LOOP_POLES", "value", "decimals", "as_printed"]

@@ -34,7 +34,7 @@ def _plt():
     return plt
 
 
-def save_figure(fig, path: str | os.PathLike, **savefig_kw) -> Path:
+def _write(fig, path: str | os.PathLike, **savefig_kw) -> Path:
     """Write ``fig`` to ``path`` atomically (its folder created) and close it.
 
     Parameters
@@ -110,7 +110,7 @@ def plot_basin(result: Basin, path: str | os.PathLike, model: WalkerModel | None
     ax.xaxis.set_major_locator(MaxNLocator(6))
     ax.yaxis.set_major_locator(MaxNLocator(8))
     fig.tight_layout()
-    return save_figure(fig, path)
+    return _write(fig, path)
 
 
 _BRANCH_COLORS = {1: "tab:blue", 2: "tab:red", 4: "tab:green", 8: "tab:purple", 16: "tab:orange"}
@@ -200,7 +200,7 @@ def plot_bifurcation(diagram: AttractorDiagram | None, cascade: Cascade | None,
         top.set_xlabel("slope (deg)", fontsize=8)
         top.tick_params(labelsize=7)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return _write(fig, path)
 
 
 def plot_robustness(study: RobustnessStudy, path: str | Path) -> Path:
@@ -247,7 +247,7 @@ def plot_robustness(study: RobustnessStudy, path: str | Path) -> Path:
     bx.set_title("Passive walker (no control): steps walked from the gait plus a perturbation "
                  f"(surviving needs {study.config['n_steps']})")
     bx.grid(alpha=0.3)
-    return save_figure(fig, path, dpi=110)
+    return _write(fig, path, dpi=110)
 
 
-__all__ = ["plot_basin", "plot_bifurcation", "plot_robustness", "state_unit", "save_figure"]
+__all__ = ["plot_basin", "plot_bifurcation", "plot_robustness", "state_unit"]

@@ -27,8 +27,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.analysis.continuation import Family
-from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.analysis import Family
+from bipedlab.passive.dynamics import step_map
 from bipedlab.passive.models.base import WalkerModel
 
 COLORS = {"long": "tab:blue", "short": "tab:orange"}
@@ -206,7 +206,7 @@ def plot_cot_speed(families: dict[str, Family]):
 
 def plot_retraction(families: dict[str, Family]):
     """Swing-leg retraction angle vs slope (deg), with the 1 degree threshold."""
-    from bipedlab.passive.analysis.gaits import RETRACTION_THRESHOLD
+    from bipedlab.passive.analysis.orbits import RETRACTION_THRESHOLD
 
     fig = _family_plot(families, "slope", "retraction_angle", "slope (rad)", "swing-leg retraction (deg)",
                        "Swing-leg retraction before heel strike", scale_y=180 / math.pi)

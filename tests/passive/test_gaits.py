@@ -41,10 +41,10 @@ def test_paper000_holds_the_values_of_the_shared_reference():
 
 
 def test_printed_texts_keep_their_digits():
-    assert paper000.EIGENVALUES_TEXT[0] == "68.89246" and paper000.decimals("68.89246") == 5
-    assert paper000.as_printed(68.8924523, paper000.EIGENVALUES_TEXT[0]) == "68.89245"
+    assert paper000.EIGENVALUES_TEXT[0][0] == "68.89246" and paper000.decimals("68.89246") == 5
+    assert paper000.as_printed(68.8924523, paper000.EIGENVALUES_TEXT[0][0]) == "68.89245"
     assert paper000.decimals(paper000.GAIN_TEXT[2]) == 5 and paper000.GAIN_TEXT[2] == "35.86010"
-    assert paper000.complex_value("-0.05672+0.64713i") == complex(-0.05672, 0.64713)
+    assert paper000.EIGENVALUES[1] == complex(-0.05672, 0.64713) and paper000.STATE[5] == -0.6045
 
 
 def test_long_gait_matches_the_printed_state_period_and_step_length(long_gait):

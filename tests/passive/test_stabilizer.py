@@ -36,8 +36,9 @@ def test_our_gain_matches_the_printed_one_on_the_controllable_part(pole):
     """L is unique only up to its component along the section normal c = (1, 1, 0, ...): the printed
     and our pole placement agree on L1 - L2 and L3..L6."""
     ours, paper = pole.L.ravel(), PAPER_GAIN
-    assert ours[0] - ours[1] == pytest.approx(paper[0] - paper[1], abs=2e-2)
-    np.testing.assert_allclose(ours[2:], paper[2:], atol=2e-2)
+    assert ours[0] - ours[1] == pytest.approx(paper[0] - paper[1], abs=1e-4)  # printed to 5 decimals
+    np.testing.assert_allclose(ours[2:], paper[2:], rtol=0, atol=1e-4)
+    assert abs(ours[0] - paper[0]) > 0.1  # and L1 alone is not determined: ours differs
 
 
 def test_B_matches_the_printed_B(pole):
