@@ -55,7 +55,7 @@ def gait_cmd(
 @passive_app.command("simulate")
 def simulate_cmd(
     slope: float = typer.Option(0.05, help="Ground slope, rad."),
-    steps: int = typer.Option(10, help="Number of steps to walk (>= 0)."),
+    steps: int = typer.Option(10, help="Number of steps to walk (0 to 1,000,000: each is held in memory)."),
     state: str = typer.Option(None, help="Initial post-impact state s1,...,s6 (default: long gait)."),
     model: str = ModelOpt,
     controller: str = typer.Option("none", help="none, pole or lqr (torso walker stabilizer)."),
@@ -65,9 +65,10 @@ def simulate_cmd(
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
     """Walk N steps from a state and report each step or the fall."""
+    from bipedlab.passive.control.closed_loop import check_held_steps
+
     m = load_model(model)
-    if steps < 0:
-        raise ParameterError("--steps", steps, "an integer >= 0")
+    check_held_steps(steps, "--steps")
     x0 = parse_floats("--state", state, m.n_x)
     if controller != "none" or gain is not None or torque_limit is not None:
         from bipedlab.passive.control.closed_loop import closed_loop_walk

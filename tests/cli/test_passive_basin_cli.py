@@ -97,3 +97,18 @@ def test_unreachable_scheduler_is_one_line(capsys, tmp_path):
         code, stdout, err = cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out",
                                 str(tmp_path / "b.npz"), "--scheduler", "tcp://127.0.0.1:1")
     assert code == 2 and err.count("\n") == 1 and "--scheduler" in err, err
+
+
+def test_out_refuses_a_file_it_did_not_write_and_a_basin_of_another_run(capsys, tmp_path):
+    notes = tmp_path / "notes.npz"
+    notes.write_text("my notes")
+    code, _, err = cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(notes))
+    assert code == 2 and "--out" in err and "not a basin" in err and len(err.strip().splitlines()) == 1
+    assert notes.read_text() == "my notes"  # untouched
+    out = tmp_path / "b.npz"
+    assert cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(out))[0] == 0
+    before = out.read_bytes()
+    code, _, err = cli(capsys, "passive", "basin", "--grid", "3x2", "--steps", "2", "--out", str(out))
+    assert code == 2 and "another specification" in err and out.read_bytes() == before
+    # the same run again may rewrite its own file
+    assert cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(out))[0] == 0

@@ -98,3 +98,9 @@ def test_gait_newton_failure_from_a_guess_names_state():
 def test_simulate_gain_with_a_designed_controller_is_refused():
     line = _one_error_line(run("passive", "simulate", "--gain", "1,1,1,1,1,1", "--controller", "lqr"))
     assert "--gain" in line and "lqr" in line
+
+
+def test_simulate_refuses_more_steps_than_it_can_hold():
+    r = run("passive", "simulate", "--steps", "100000000")
+    assert r.returncode == 2 and "--steps" in r.stderr and "1,000,000" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -161,7 +161,7 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
         Stop early once ``|x_k - x*|`` falls below this (the walk has converged; used by the
         robustness study). Checked every ``STOP_CHECK`` (5) steps.
     """
-    n_steps = _check_steps(n_steps)
+    n_steps = check_held_steps(n_steps)
     # check everything before the (slow) gait search
     if isinstance(controller, Stabilizer) and gain is not None:
         raise ParameterError("gain", gain, "no gain with a ready Stabilizer")
@@ -255,13 +255,32 @@ def _actuator_work(model: WalkerModel, x0: np.ndarray, step: StepResult, u: np.n
     return float((model.input_matrix(x0[:n]) @ u) @ (step.x_minus[:n] - x0[:n]))
 
 
-def _check_steps(n_steps) -> int:
+#: most steps a walk holds in memory: each costs about 1 kB (its StepResult, its state row and their
+#: JSON), so this is about 1 GB; longer walks are refused rather than exhausting the machine
+MAX_HELD_STEPS = 1_000_000
+
+
+def check_held_steps(n_steps, name: str = "steps") -> int:
+    """``n_steps`` as an int in ``0 .. MAX_HELD_STEPS``, else :class:`ParameterError` naming ``name``.
+
+    Parameters
+    ----------
+    n_steps : int
+        Steps of a walk whose per-step results are kept.
+    name : str
+        The option or argument name for the error.
+
+    Returns
+    -------
+    int
+    """
     try:
         ok = int(n_steps) == n_steps and n_steps >= 0
     except (TypeError, ValueError):
         ok = False
-    if not ok:
-        raise ParameterError("steps", n_steps, "an integer >= 0")
+    if not ok or n_steps > MAX_HELD_STEPS:
+        raise ParameterError(name, n_steps, f"an integer 0 <= steps <= {MAX_HELD_STEPS:,} (every step's "
+                             "result is held in memory, about 1 kB each: the limit is about 1 GB)")
     return int(n_steps)
 
 
