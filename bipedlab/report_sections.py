@@ -78,27 +78,29 @@ def stabilizer_section(out: Path, quick: bool) -> Section:
 @register_section
 def lipm_section(out: Path, quick: bool) -> Section:
     """Paper 002: the 3D-LIPM demo walk (0.34 s, 0.2 m, 0.05 m, z_c 0.3 m) on af10."""
+    from bipedlab.lipm import paper002 as P
     from bipedlab.lipm.footsteps import LEFT
     from bipedlab.lipm.pattern import plan_walk
     from bipedlab.lipm.pendulum import time_constant
     from bipedlab.viz.lipm_plots import plot_top_view
 
-    walk = plan_walk("af10", step_length=0.2, step_width=0.05, single_support=0.34, com_height=0.3,
-                     distance=2.8, rate=200.0)
-    tc = time_constant(0.3)
-    c, s = math.cosh(0.34 / tc), math.sinh(0.34 / tc)
-    vx13 = 0.025 * (c - 1) / (tc * s)  # paper eq. 13, lateral (|v_x|), m/s
-    vy13 = 0.1 * (c + 1) / (tc * s)  # paper eq. 13, forward, m/s
+    ts, zc = P.SINGLE_SUPPORT, P.COM_HEIGHT
+    walk = plan_walk("af10", step_length=P.STEP_LENGTH, step_width=P.STEP_WIDTH, single_support=ts,
+                     com_height=zc, distance=P.DISTANCE, rate=200.0)
+    tc = time_constant(zc)
+    c, s = math.cosh(ts / tc), math.sinh(ts / tc)
+    vx13 = P.STEP_WIDTH / 2 * (c - 1) / (tc * s)  # paper eq. 13, lateral (|v_x|), m/s
+    vy13 = P.STEP_LENGTH / 2 * (c + 1) / (tc * s)  # paper eq. 13, forward, m/s
     plan = walk.footprints()
     k = walk.n_steps // 2  # a steady step in the middle of the walk
-    t_end = walk.time[walk.step == k].min() + 0.34 if np.any(walk.step == k) else 0.0
+    t_end = walk.time[walk.step == k].min() + ts if np.any(walk.step == k) else 0.0
     j = int(np.argmin(np.abs(walk.time - t_end)))
     v = walk.com_velocity[j]
     final_v = float(np.hypot(*walk.com_velocity[-1, :2]))
     pos = plan.position
     distance = float(np.sum(np.hypot(*np.diff(pos[::2], axis=0).T))) if len(pos) > 2 else 0.0
     rows = [
-        Row("distance walked", 2.8, float(walk.com[-1, 0] - walk.com[0, 0]), "m", 0.01),
+        Row("distance walked", P.DISTANCE_TEXT, float(walk.com[-1, 0] - walk.com[0, 0]), "m", 0.01),
         Row("final CoM speed (stops)", 0.0, final_v, "m/s", 0.01),
         Row("steady step: forward end velocity (eq. 13)", vy13, float(v[0]), "m/s", 1e-6),
         Row("steady step: lateral end speed (eq. 13)", vx13, float(abs(v[1])), "m/s", 1e-6),

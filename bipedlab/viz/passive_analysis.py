@@ -60,7 +60,18 @@ def _write(fig, path: str | os.PathLike, **savefig_kw) -> Path:
 
 def state_unit(model: WalkerModel, index: int) -> str:
     """Unit of state coordinate ``index``: ``rad`` for angles, ``rad/s`` for rates (or the model's
-    ``state_units`` when it declares them)."""
+    ``state_units`` when it declares them).
+
+    Parameters
+    ----------
+    model : WalkerModel
+    index : int
+        State coordinate.
+
+    Returns
+    -------
+    str
+    """
     units = getattr(model, "state_units", None)
     if units:
         return units[index]
@@ -69,7 +80,21 @@ def state_unit(model: WalkerModel, index: int) -> str:
 
 def plot_basin(result: Basin, path: str | os.PathLike, model: WalkerModel | None = None, *,
                title: str | None = None) -> Path:
-    """Heat map of the steps survived over the grid, the converged set outlined and hatched."""
+    """Heat map of the steps survived over the grid, the converged set outlined and hatched.
+
+    Parameters
+    ----------
+    result : Basin
+    path : path
+        Figure file (PNG, PDF, SVG), written atomically.
+    model : WalkerModel, optional
+        For the axis units (default: rebuilt from ``result.spec``).
+    title : str, optional
+
+    Returns
+    -------
+    Path
+    """
     plt = _plt()
     from matplotlib.patches import Patch
     from matplotlib.ticker import MaxNLocator
@@ -120,7 +145,24 @@ def plot_bifurcation(diagram: AttractorDiagram | None, cascade: Cascade | None,
                      path: str | os.PathLike, *, quantity: str = "period",
                      title: str | None = None, slope_unit: str = "rad") -> Path:
     """Draw the attractor points (black dots) with the continued branches over them (solid where
-    stable, dashed where unstable) and the located flips; saved atomically to ``path`` (PNG, PDF, SVG)."""
+    stable, dashed where unstable) and the located flips.
+
+    Parameters
+    ----------
+    diagram : AttractorDiagram or None
+    cascade : Cascade or None
+    path : path
+        Figure file (PNG, PDF, SVG), written atomically.
+    quantity : {"period", "step_length", "stance"}
+        Step duration (s), step length (m) or post-impact stance angle (rad).
+    title : str, optional
+    slope_unit : {"rad", "deg"}
+        Unit of the slope axis.
+
+    Returns
+    -------
+    Path
+    """
     plt = _plt()
 
     if quantity not in QUANTITIES:
@@ -205,7 +247,18 @@ def plot_bifurcation(diagram: AttractorDiagram | None, cascade: Cascade | None,
 
 def plot_robustness(study: RobustnessStudy, path: str | Path) -> Path:
     """Bar chart of the margins per direction and controller (log scale), and the passive walker's
-    steps walked against the perturbation magnitude. Writes a PNG (atomically) and returns its path."""
+    steps walked against the perturbation magnitude.
+
+    Parameters
+    ----------
+    study : RobustnessStudy
+    path : path
+        PNG file, written atomically.
+
+    Returns
+    -------
+    Path
+    """
     plt = _plt()
 
     path = Path(path)

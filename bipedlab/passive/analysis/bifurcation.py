@@ -24,7 +24,6 @@ The figure is :func:`bipedlab.viz.passive_plots.plot_bifurcation`.
 from __future__ import annotations
 
 import hashlib
-import math
 import os
 import time
 from dataclasses import dataclass

@@ -1,9 +1,8 @@
 """The dynamics calls every analysis makes, in one place: a step that must not fall, a step with its
 Jacobians, and the batch walker.
 
-Everything in :mod:`bipedlab.passive.analysis` and :mod:`bipedlab.passive.control` reaches the
-dynamics through these functions, so the dynamics' public face (``bipedlab.passive.dynamics``) is
-imported here and nowhere else in them.
+The analyses and the stabilizer take their steps and Jacobians through these functions, so the
+dynamics' backend handling and its transitional names (see the comments) live in one place.
 """
 
 from __future__ import annotations
