@@ -49,7 +49,7 @@ def gait_cmd(
 @passive_app.command("simulate")
 def simulate_cmd(
     slope: float = SLOPE_OPTION,
-    steps: int = typer.Option(10, help="Number of steps to walk (>= 0)."),
+    steps: int = typer.Option(10, help="Number of steps to walk (0 to 1,000,000: each is held in memory)."),
     state: str = typer.Option(None, help="Initial post-impact state s1,...,sn (default: the gait)."),
     model: str = model_option(),
     param: list[str] = PARAM_OPTION,

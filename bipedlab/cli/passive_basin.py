@@ -47,6 +47,7 @@ def basin_cmd(
     import bipedlab.passive.analysis.basins as B
     from bipedlab.passive.analysis.distributed import parse_scheduler
     from bipedlab.passive.control import stabilize
+    from bipedlab.viz.passive_analysis import plot_basin
 
     m = load_model(model, param)
     if plane is None:
@@ -59,7 +60,7 @@ def basin_cmd(
     parse_scheduler(scheduler)
     B.make_spec(m, slope, m.section_point(slope), plane=plane, span=span, grid=grid,
                 steps=steps, conv_tol=conv_tol, rtol=rtol, tile_size=tile)
-    check_out_file("--out", out, (".npz",))
+    B.check_out(out)
     if plot is not None:
         check_out_file("--plot", plot, FIGURE_SUFFIXES)
 
@@ -73,7 +74,7 @@ def basin_cmd(
     summary = res.summary() | {"out": out, "controller": method, "gait": gait,
                                "gain": None if L is None else [float(v) for v in L]}
     if plot is not None:
-        B.plot_basin(res, plot, m, title=f"Basin of the {gait} gait of the {m.name} walker, "
+        plot_basin(res, plot, m, title=f"Basin of the {gait} gait of the {m.name} walker, "
                                          f"slope {slope:g} rad")
         summary["plot"] = plot
     if json:

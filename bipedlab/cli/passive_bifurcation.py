@@ -49,6 +49,7 @@ def bifurcation_cmd(
     """Bifurcation diagram over slope: long walks (transients discarded) with the period-1, 2, 4...
     branches continued over them and their flips located to 1e-7 rad."""
     from bipedlab.passive.analysis import bifurcation as bif
+    from bipedlab.viz.passive_analysis import plot_bifurcation
 
     m = load_model(model, param)
     if slopes is None:
@@ -90,7 +91,7 @@ def bifurcation_cmd(
                                         checkpoint=ck,
                                         progress=lambda i, n: bar.update(task, completed=i, total=n))
         bar.update(task, description="drawing")
-        bif.plot_bifurcation(diagram, cascade, path, quantity=quantity,
+        plot_bifurcation(diagram, cascade, path, quantity=quantity,
                              slope_unit="deg" if degrees else "rad")
 
     distinct = diagram.distinct_values("period")

@@ -39,7 +39,7 @@ def _family_range(m, slopes: str | None, default: tuple[float, float]) -> tuple[
 
 def _families(m, bounds: tuple[float, float, float], gaits: tuple[str, ...], progress_bar: Progress,
               task) -> dict:
-    from bipedlab.passive.analysis.continuation import model_families
+    from bipedlab.passive.analysis.gaits import model_families
 
     lo, hi, step = bounds
 

@@ -48,10 +48,6 @@ DESCRIPTIONS: dict[str, str] = {
 }
 
 
-def model_names() -> tuple[str, ...]:
-    return tuple(MODELS)
-
-
 def get_model(name: str, **params: float) -> WalkerModel:
     """The model called ``name`` with parameter overrides (names of its ``Params`` fields).
 
@@ -122,5 +118,5 @@ def describe_models() -> list[dict[str, Any]]:
     return [describe_model(cls()) for cls in MODELS.values()]
 
 
-__all__ = ["DESCRIPTIONS", "MODELS", "describe_model", "describe_models", "get_model", "load_model", "model_class_of",
-           "model_names"]
+__all__ = ["DESCRIPTIONS", "MODELS", "describe_model", "describe_models", "get_model", "load_model",
+           "model_class_of"]
