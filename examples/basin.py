@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 
 from bipedlab.passive.analysis import basin
-from bipedlab.passive.analysis.basins import plot_basin
+from bipedlab.viz.passive_analysis import plot_basin
 from bipedlab.passive.control import stabilize
 from bipedlab.passive.models import TorsoWalker
 

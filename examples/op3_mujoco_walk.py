@@ -17,7 +17,7 @@ from pathlib import Path
 
 from bipedlab.errors import BipedlabError
 from bipedlab.lipm import plan_walk
-from bipedlab.sim import load_model, sim_robot, simulate_walk
+from bipedlab.sim import load_sim_model, sim_robot, simulate_walk
 
 
 def out_dir() -> Path:
@@ -32,7 +32,7 @@ def main() -> None:
     out = out_dir()
     robot = sim_robot("op3", feedback=True)  # the gait validated in MuJoCo, with feedback
     try:
-        model = load_model(robot)
+        model = load_sim_model(robot)
     except BipedlabError as exc:  # no mujoco, or no OP3 model on this machine
         sys.exit(f"error: {exc}")
     pattern = plan_walk(robot, distance=0.5)

@@ -159,10 +159,10 @@ def _op3_available() -> str | None:
     """Why the OP3 example cannot run here, or None."""
     if importlib.util.find_spec("mujoco") is None:
         return "the sim extra (mujoco) is not installed"
-    from bipedlab.sim import find_op3_model
+    from bipedlab.lipm.robot_model import find_model_file
 
     try:
-        found = find_op3_model()
+        found = find_model_file("op3")
     except Exception:  # noqa: BLE001 - a bad $BIPEDLAB_OP3_XML: skip like an absent model
         found = None
     if found is None:  # not from mujoco-menagerie either: that would download
