@@ -12,7 +12,7 @@ from bipedlab.errors import OptionalDependencyError, ParameterError
 import bipedlab.passive.analysis.basins as B
 from bipedlab.passive.analysis import distributed as D
 from bipedlab.passive.analysis.gaits import newton_fixed_point
-from bipedlab.passive.dynamics.kernel import step_map_batch
+from bipedlab.passive.dynamics import walk_batch
 from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
@@ -45,7 +45,8 @@ def step_time(x_star, slope):
     model = TorsoWalker()
     x = np.array(x_star, dtype=float)
     x[1] = 2 * slope - x[0]
-    _, t, codes = step_map_batch(model, x[None, :], slope)
+    w = walk_batch(model, x[None, :], slope, 1)
+    t, codes = w.time, w.codes
     return float(t[0]), int(codes[0])
 
 

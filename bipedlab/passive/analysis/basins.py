@@ -4,7 +4,7 @@ For each point of a grid in a plane of two state coordinates, the walker starts 
 post-impact state ``x*`` perturbed in those two coordinates and walks up to ``steps`` steps under the
 feedback ``u_k = u* - L (x_k - x*)`` (``L = 0``: the passive walker). Recorded per point: the steps
 survived, the outcome code (0: walked them all, else the fall's guard, see
-:func:`bipedlab.passive.dynamics.kernel.fall_reasons`), and the distance ``max |x_N - x*|`` at the end; a
+:func:`bipedlab.passive.dynamics.fall_reasons`), and the distance ``max |x_N - x*|`` at the end; a
 point *converged* when it walked every step and ended within ``conv_tol`` of ``x*``.
 
 The start stays on the Poincare section ``c . x = d``: when a perturbed coordinate has a component
@@ -183,7 +183,7 @@ def initial_states(model: WalkerModel, spec: BasinSpec, a: int, b: int) -> np.nd
 def compute_tile(spec: BasinSpec, t: int, model: WalkerModel | None = None, *,
                  parallel: bool = False, threads: int | None = None) -> dict[str, np.ndarray]:
     """Steps survived, outcome codes and final distances of tile ``t`` (the unit of work)."""
-    from bipedlab.passive.dynamics.kernel import walk_batch
+    from bipedlab.passive.dynamics import walk_batch
 
     model = spec.model() if model is None else model
     a, b = spec.tile_range(t)
@@ -412,7 +412,7 @@ def basin(model: WalkerModel, slope: float, x_star: Any, *, out: str | os.PathLi
         Threads of the in-process path (default: the CPU count).
     """
     from bipedlab.passive.analysis import distributed
-    from bipedlab.passive.dynamics.kernel import fall_reasons
+    from bipedlab.passive.dynamics import fall_reasons
 
     spec = make_spec(model, slope, x_star, **spec_kw)
     sched = distributed.parse_scheduler(scheduler)

@@ -20,7 +20,7 @@ For any :class:`~bipedlab.passive.models.base.WalkerModel`:
 * :func:`attractor_diagram` — the classic diagram from long walks: at each slope (ascending, each walk
   starting where the previous one ended), ``n_transient`` steps are discarded and the next ``n_keep``
   recorded (step period, step length and stance angle). It uses the compiled kernel's
-  :func:`~bipedlab.passive.dynamics.kernel.walk_batch` for the transients when the kernel is available, reports
+  :func:`~bipedlab.passive.dynamics.walk_batch` for the transients when the kernel is available, reports
   progress through a callback, and can checkpoint to an ``.npz`` file (written atomically) so an
   interrupted run resumes where it stopped.
 * :func:`plot_bifurcation` — the attractor points with the continued branches drawn over them.
@@ -549,10 +549,8 @@ class AttractorDiagram:
 
 
 def _kernel_walk():
-    try:
-        from bipedlab.passive.dynamics.kernel import walk_batch
-    except ImportError:
-        return None
+    from bipedlab.passive.dynamics import walk_batch
+
     return walk_batch
 
 
@@ -632,7 +630,7 @@ def attractor_diagram(model: WalkerModel, slopes: Sequence[float], *, n_transien
             good = model.check_state(x0, "x0")
         else:
             good = find_gait(model, float(grid[0]), backend=backend).state
-    walk_batch = _kernel_walk() if backend in (None, "kernel") else None
+    walk_batch = _kernel_walk() if backend in (None, "kernel", "heyoka") else None
     last_save = time.monotonic()
     if progress is not None:
         progress(done, m)

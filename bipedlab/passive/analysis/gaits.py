@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from bipedlab.errors import ConvergenceError, GaitNotFoundError, ParameterError
-from bipedlab.passive.dynamics.hybrid import StepResult, step_map
+from bipedlab.passive.dynamics import StepResult, step_jacobian, step_map
 from bipedlab.passive.models.base import WalkerModel
 
 FD_STEP = 1e-6
@@ -199,11 +199,7 @@ def newton_fixed_point(model: WalkerModel, guess: np.ndarray, slope: float, u: f
 def linearized_step(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, *,
                     backend: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(S(x), dS/dx)``: one variational step on the kernel; a step and central differences on scipy."""
-    if backend == "scipy":
-        return _step(model, x, slope, u, backend).x, jacobian(model, x, slope, u, backend=backend)[0]
-    from bipedlab.passive.dynamics.variational import step_jacobian
-
-    j = step_jacobian(model, x, slope, u)
+    j = step_jacobian(model, x, slope, u, backend=backend)
     return j.x_plus, j.A
 
 

@@ -30,8 +30,8 @@ import numpy as np
 import scipy.linalg
 
 from bipedlab.errors import ConvergenceError, ParameterError
-from bipedlab.passive.analysis.gaits import FD_STEP, Gait, find_gait, jacobian, newton_fixed_point
-from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.analysis.gaits import FD_STEP, Gait, find_gait, newton_fixed_point
+from bipedlab.passive.dynamics import step_jacobian, step_map
 from bipedlab.passive.models.base import WalkerModel
 
 #: the desired closed-loop poles of the paper's example (section 4)
@@ -99,16 +99,12 @@ def linearize(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.nda
               backend: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The actuated step map's Jacobians ``(A, B) = (dS/dx, dS/du)`` at ``(x, u)``, on the section.
 
-    Uses :func:`bipedlab.passive.dynamics.variational.exact_jacobian` when it (and the compiled kernel it
-    runs on) can be imported, else central differences (:func:`bipedlab.passive.analysis.gaits.jacobian`). Both are projected onto the section's
+    From :func:`bipedlab.passive.dynamics.step_jacobian` (variational equations on heyoka, central
+    differences on scipy), projected onto the section's
     tangent space (where the step map lands by construction; see the module docstring).
     """
-    try:
-        from bipedlab.passive.dynamics.variational import exact_jacobian
-
-        A, B = exact_jacobian(model, x, slope, u, backend=backend)
-    except ImportError:  # no variational module yet, or not its compiled kernel
-        A, B = jacobian(model, x, slope, u, backend=backend)
+    j = step_jacobian(model, x, slope, u, backend=backend)
+    A, B = j.A, j.B
     P = section_projector(model)
     return P @ A, P @ B
 

@@ -21,6 +21,7 @@ from types import ModuleType
 from typing import Any, Callable, ClassVar
 
 import numpy as np
+import sympy as sp
 
 from bipedlab.errors import ParameterError, check_range
 from bipedlab.passive.models.derivation import Definition, compile_definition
@@ -32,12 +33,35 @@ GuardFn = Callable[[np.ndarray, float], float]
 class Guard:
     """A zero crossing of ``fun(x, slope)`` in ``direction`` (+1 up, -1 down) ends a phase or a walk.
 
-    ``fun`` is plain Python over ``math`` so the compiled kernel can compile it too.
+    ``fun`` must also accept sympy symbols (write trigonometry with :func:`cos`/:func:`sin` of this
+    module, which dispatch on the argument): :meth:`expression` turns it into the symbolic guard that
+    the heyoka backend compiles into an event, and differentiates for the saltation matrix.
+
+    ``jump`` (phase guards only): a jump ``x -> x'`` applied when this guard is crossed (e.g. a knee
+    strike before heel strike). None: no jump, except at the last phase guard (heel strike), whose jump
+    is :meth:`WalkerModel.impact`.
     """
 
     name: str
     fun: GuardFn
     direction: int
+    jump: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def expression(self, n_x: int) -> tuple[sp.Expr, tuple[sp.Symbol, ...], sp.Symbol]:
+        """``(g, x, slope)``: the guard as a sympy expression in symbols ``x`` (n_x,) and ``slope``."""
+        x = sp.symbols(f"x0:{n_x}", real=True)
+        slope = sp.Symbol("slope", real=True)
+        return sp.sympify(self.fun(x, slope)), x, slope
+
+
+def cos(a):
+    """``cos`` of a number (``math``) or of a sympy expression (for guards, see :class:`Guard`)."""
+    return math.cos(a) if isinstance(a, (float, int)) else sp.cos(a)
+
+
+def sin(a):
+    """``sin`` of a number (``math``) or of a sympy expression (for guards, see :class:`Guard`)."""
+    return math.sin(a) if isinstance(a, (float, int)) else sp.sin(a)
 
 
 class WalkerModel:
@@ -74,7 +98,8 @@ class WalkerModel:
         raise NotImplementedError
 
     def phase_guards(self) -> tuple[Guard, ...]:
-        """Guards crossed in order during one step; crossing the last one is heel strike."""
+        """Guards crossed in order during one step; crossing the last one is heel strike (its jump is
+        :meth:`impact`); an earlier guard may carry its own ``jump`` (an impact sequence)."""
         raise NotImplementedError
 
     def fall_guards(self) -> tuple[Guard, ...]:
@@ -264,7 +289,7 @@ class WalkerModel:
         return describe(self.params)
 
     def __reduce__(self):
-        # pickle by parameters (the compiled module and kernel are rebuilt from the disk cache)
+        # pickle by parameters (the compiled module and integrators are reloaded from the disk cache)
         return (type(self), (self.params,))
 
     def __eq__(self, other: object) -> bool:
@@ -292,7 +317,7 @@ def feet_on_slope(x, slope):
 
 def hip_above_slope(x, slope):
     """``cos(th1 - gamma)``: the hip's height above the slope over the leg length."""
-    return math.cos(x[0] - slope)
+    return cos(x[0] - slope)
 
 
 def standard_phase_guards() -> tuple[Guard, ...]:
@@ -305,6 +330,6 @@ def cos_guard(index: int) -> GuardFn:
     """Guard ``cos(x[index])``: crosses zero when that angle passes horizontal (|angle| = pi/2)."""
 
     def fun(x, slope):
-        return math.cos(x[index])
+        return cos(x[index])
 
     return fun

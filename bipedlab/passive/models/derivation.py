@@ -14,9 +14,11 @@ inputs. From that alone this module derives, with sympy,
   equations are those of ``limit -> 0`` (rows that vanish are divided by ``limit`` first), with the
   impact as the limit of the plastic-impact solution (Garcia et al.'s simplest walker, m/M -> 0),
 
-and writes them as plain-Python functions (``math`` calls into preallocated arrays) that run as-is and
-compile unchanged with numba. The source is cached on disk keyed by a hash of the definition, so sympy
-runs once per model, not once per process.
+and writes them as plain-Python functions (``math`` calls into preallocated arrays; the scipy backend
+and the model's own numeric methods use them). The source is cached on disk keyed by a hash of the
+definition, so sympy runs once per model, not once per process. The heyoka backend
+(:mod:`bipedlab.passive.dynamics`) builds its integrators from :func:`derive` directly, with the
+parameter-only subexpressions hoisted out (:func:`hoist_parameters`).
 """
 
 from __future__ import annotations
@@ -393,3 +395,44 @@ def compile_definition(defn: Definition) -> ModuleType:
     spec.loader.exec_module(module)
     sys.modules[modname] = module
     return module
+
+
+def hoist_parameters(exprs: list[sp.Expr], params: tuple[sp.Symbol, ...],
+                     prefix: str = "_k") -> tuple[list[sp.Expr], list[sp.Symbol], list[sp.Expr]]:
+    """Replace the parameter-only factors and terms of ``exprs`` by new symbols.
+
+    Returns ``(reduced, symbols, values)``: ``reduced[i]`` is ``exprs[i]`` with each maximal
+    parameter-only sub-product or sub-sum (e.g. ``m_l (l_a + l_b) l_b``) replaced by one of
+    ``symbols``, whose value is the matching entry of ``values`` (an expression in ``params``).
+    An integrator then takes ``values`` as run-time parameters: one compiled integrator serves every
+    parameter set, and each step does no arithmetic on parameters alone (measured on the torso
+    walker: a Taylor step of the hoisted system costs half that of the one with raw parameters).
+    """
+    pset = set(params)
+    table: dict[sp.Expr, sp.Symbol] = {}
+    values: list[sp.Expr] = []
+
+    def const(e: sp.Expr) -> sp.Expr:
+        if e.is_number:
+            return e
+        if e not in table:
+            table[e] = sp.Symbol(f"{prefix}{len(values)}", real=True)
+            values.append(e)
+        return table[e]
+
+    def walk(e: sp.Expr) -> sp.Expr:
+        if e.is_number:
+            return e
+        if e.free_symbols <= pset:
+            return const(e)
+        if isinstance(e, (sp.Add, sp.Mul)):
+            fixed = [a for a in e.args if a.free_symbols <= pset]
+            rest = [walk(a) for a in e.args if not a.free_symbols <= pset]
+            if fixed:
+                rest.insert(0, const(e.func(*fixed)))
+            return e.func(*rest)
+        if not e.args:
+            return e
+        return e.func(*[walk(a) for a in e.args])
+
+    return [walk(sp.sympify(e)) for e in exprs], list(table.values()), values

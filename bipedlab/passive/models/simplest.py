@@ -31,7 +31,6 @@ limit of the plastic impact, which on the guard is the paper's eq. (5):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,7 +38,7 @@ import sympy as sp
 
 from bipedlab.params import validate
 from bipedlab.passive.models.derivation import Definition, PointMass
-from bipedlab.passive.models.base import Guard, WalkerModel
+from bipedlab.passive.models.base import Guard, WalkerModel, cos
 
 
 @dataclass(frozen=True)
@@ -62,7 +61,7 @@ def _heel_strike(x, slope):
 
 def _hip_height(x, slope):
     # hip height above the slope line over l: cos(theta)
-    return math.cos(x[0] + slope)
+    return cos(x[0] + slope)
 
 
 class SimplestWalker(WalkerModel):

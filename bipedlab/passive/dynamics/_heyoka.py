@@ -1,0 +1,635 @@
+"""The heyoka backend: Taylor integration compiled by LLVM, exact events, SIMD batches, variational
+equations, for any walker model, generated from its :class:`~bipedlab.passive.models.derivation.Definition`.
+
+The system
+----------
+From :func:`~bipedlab.passive.models.derivation.derive` (sympy), with the parameter-only
+subexpressions hoisted into run-time parameters ``k`` (:func:`~bipedlab.passive.models.derivation.hoist_parameters`):
+
+* ``x' = (q', M(q)^-1 (B(q) u - h(q, q')))``: the solve is an ``L D L^T`` elimination written as
+  heyoka expressions (heyoka has no linear-solve primitive; the mass matrix is symmetric positive
+  definite, so no pivoting is needed; entries that are identically 0 are skipped);
+* run-time parameters, in order: ``k`` (values from the model's parameters by a compiled function),
+  the slope, the inputs ``u``, one gate per phase guard. One compiled integrator serves every slope,
+  input, parameter set and thread;
+* the events: phase guard ``i`` is the terminal event ``gate_i g_i + (1 - gate_i)`` with its direction
+  (a constant 1, never zero, unless its gate is open: the step opens the gates one after the other,
+  per lane in a batch), each fall guard a terminal event armed throughout.
+
+The jump (plastic impact + relabelling) is one compiled function of ``x-`` (batch-capable): the
+floating-base impact ``D_e (q_e'+ - q_e'-) = E^T F``, ``E q_e'+ = 0``, solved through the Schur
+complement ``F = -(E D_e^-1 E^T)^-1 E q_e'-`` (``D_e`` positive definite: ``L D L^T`` again; a 2x2
+closed form for ``F``), or a singular-limit model's closed-form impact; then the relabelling as the
+affine map read off ``model.relabel``. It also returns the step length and the energy lost. Its
+derivative ``D Delta`` and the heel-strike guard's gradient are compiled from heyoka's symbolic
+derivatives (``diff_tensors``): exact, no stencil. Models that override ``impact`` (or whose
+relabelling is not affine) keep their own Python jump.
+
+The variational integrator is ``var_ode_sys(sys, [x, u], order=1)``: ``Phi = dx/dx0`` and
+``Psi = dx/du`` integrated with the state, same events.
+
+All compiled objects live in the on-disk cache (:mod:`bipedlab.passive.dynamics._cache`).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import heyoka as hy
+import numpy as np
+import sympy as sp
+
+from bipedlab.errors import ParameterError
+from bipedlab.passive.dynamics import _cache
+from bipedlab.passive.dynamics._results import (DEFAULT_ATOL, DEFAULT_RTOL, DENSE_DT, Fall, StepResult,
+                                                Trajectory, finish_step)
+from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.models.derivation import derive, hoist_parameters
+
+#: lanes of the batch integrator (a multiple of the SIMD width: fewer stops per lane-step)
+BATCH_LANES = 4 * max(1, hy.recommended_simd_size())
+_EV_POS = {1: hy.event_direction.positive, -1: hy.event_direction.negative, 0: hy.event_direction.any}
+_TIME_LIMIT = int(hy.taylor_outcome.time_limit)
+
+
+def _relabel_map(model: WalkerModel) -> tuple[np.ndarray, np.ndarray] | None:
+    """``relabel`` as an affine map ``c + R x`` (None if it is not affine)."""
+    n = model.n_x
+    c = np.asarray(model.relabel(np.zeros(n)), dtype=float)
+    R = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = 1.0
+        R[:, j] = np.asarray(model.relabel(e), dtype=float) - c
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        x = rng.normal(size=n)
+        if not np.allclose(c + R @ x, model.relabel(x), rtol=0, atol=1e-13):
+            return None
+    return R, c
+
+
+def compiled_jump(model: WalkerModel) -> bool:
+    """Whether the compiled jump is the model's: ``impact`` and ``impact_velocity`` not overridden
+    (or, for a singular-limit model, its ``impact_velocity`` the generated closed form), and an
+    affine relabelling."""
+    cls = type(model)
+    if cls.impact is not WalkerModel.impact or _relabel_map(model) is None:
+        return False
+    if getattr(model.compiled, "EXPLICIT_IMPACT", False):
+        return True  # the model's impact_velocity calls the same generated expression
+    return cls.impact_velocity is WalkerModel.impact_velocity
+
+
+def _ldl_solve(M: list[list[Any]], cols: list[list[Any]]) -> list[list[Any]]:
+    """``M^-1 b`` for each ``b`` in ``cols`` as expressions (``None`` entries are zero)."""
+    n = len(M)
+    L = [[None] * n for _ in range(n)]
+    Dinv = [None] * n
+    D = [None] * n
+    for j in range(n):
+        s = M[j][j]
+        for k in range(j):
+            if L[j][k] is not None:
+                s = s - L[j][k] * L[j][k] * D[k]
+        D[j] = s
+        Dinv[j] = 1.0 / s
+        for i in range(j + 1, n):
+            s = M[i][j]
+            for k in range(j):
+                if L[i][k] is not None and L[j][k] is not None:
+                    t = L[i][k] * L[j][k] * D[k]
+                    s = -t if s is None else s - t
+            L[i][j] = None if s is None else s * Dinv[j]
+    out = []
+    for b in cols:
+        y = list(b)
+        for i in range(n):
+            for k in range(i):
+                if L[i][k] is not None and y[k] is not None:
+                    y[i] = -L[i][k] * y[k] if y[i] is None else y[i] - L[i][k] * y[k]
+        z = [None if y[i] is None else y[i] * Dinv[i] for i in range(n)]
+        for i in reversed(range(n)):
+            for k in range(i + 1, n):
+                if L[k][i] is not None and z[k] is not None:
+                    z[i] = -L[k][i] * z[k] if z[i] is None else z[i] - L[k][i] * z[k]
+        out.append(z)
+    return out
+
+
+def _z(e):
+    return 0.0 if e is None else e
+
+
+@dataclass
+class Symbolic:
+    """The heyoka expressions of one model (built from sympy on a cache miss only)."""
+
+    x: list
+    sys: list
+    k_values: list  # hoisted parameter values, expressions in the model parameters (vars p*)
+    p_vars: list
+    events: list  # (expr, direction) per phase guard, then per fall guard
+    jump: list  # x+ (n_x), step length, energy loss
+    jump_jac: list  # d x+ / d x- (n_x * n_x), row-major
+    guard_grad: list  # d g_heel / dx (n_x)
+    rhs: list  # f(x) (n_x)
+    u_pars: list
+    n_k: int
+
+
+def build_symbolic(model: WalkerModel) -> Symbolic:
+    defn = model.definition()
+    d = derive(defn)
+    n, nx, nu = model.n_q, model.n_x, model.n_u
+    params = tuple(defn.params)
+    h = d.N + d.G
+    gx, xs, slope_s = zip(*[g.expression(nx) for g in model.phase_guards() + model.fall_guards()])
+    xsym = xs[0]
+    # every guard in the same symbols
+    gexprs = [g.xreplace(dict(zip(xx, xsym)) | {s: slope_s[0]}) for g, xx, s in zip(gx, xs, slope_s)]
+    to_x = dict(zip(defn.q, xsym[:n])) | dict(zip(d.qd, xsym[n:]))
+    exprs = ([d.M[i, j] for i in range(n) for j in range(n)] + [h[i] for i in range(n)]
+             + [d.B[i, j] for i in range(n) for j in range(nu)]
+             + [d.De[i, j] for i in range(n + 2) for j in range(n + 2)]
+             + [d.E[i, j] for i in range(2) for j in range(n + 2)]
+             + [d.T, defn.swing_foot[0], defn.swing_foot[1]]
+             + (list(d.impact) if d.impact is not None else []))
+    exprs = [sp.sympify(e).xreplace(to_x) for e in exprs]
+    red, ksyms, kvals = hoist_parameters(exprs, params)
+    x = list(hy.make_vars(*[f"x{i}" for i in range(nx)]))
+    nk = len(ksyms)
+    par_slope = hy.par[nk]
+    u_pars = [hy.par[nk + 1 + j] for j in range(nu)]
+    s_dict = dict(zip(xsym, x)) | {s: hy.par[i] for i, s in enumerate(ksyms)} | {slope_s[0]: par_slope}
+
+    def H(e):
+        e = sp.sympify(e)
+        return None if e == 0 else hy.from_sympy(e, s_dict)
+
+    it = iter(red)
+    take = lambda k: [next(it) for _ in range(k)]  # noqa: E731
+    Ms = take(n * n)
+    hs = take(n)
+    Bs = take(n * nu)
+    Des = take((n + 2) ** 2)
+    Es = take(2 * (n + 2))
+    Ts, sfx, sfy = take(3)
+    imp = take(n) if d.impact is not None else None
+    M = [[H(Ms[i * n + j]) for j in range(n)] for i in range(n)]
+    rhs_q = []
+    for i in range(n):
+        e = None if H(hs[i]) is None else -H(hs[i])
+        for j in range(nu):
+            b = H(Bs[i * nu + j])
+            if b is not None:
+                e = b * u_pars[j] if e is None else e + b * u_pars[j]
+        rhs_q.append(e)
+    qdd = _ldl_solve(M, [rhs_q])[0]
+    q, qd = x[:n], x[n:]
+    sys = [(q[i], qd[i]) for i in range(n)] + [(qd[i], _z(qdd[i]) * 1.0) for i in range(n)]
+    n_ph = len(model.phase_guards())
+    gates = [hy.par[nk + 1 + nu + i] for i in range(n_ph)]
+    events = []
+    for i, g in enumerate(model.phase_guards()):
+        events.append((gates[i] * H(gexprs[i]) + (1.0 - gates[i]), g.direction))
+    for j, g in enumerate(model.fall_guards()):
+        events.append((H(gexprs[n_ph + j]) * 1.0, g.direction))
+    # the jump
+    if imp is not None:
+        qd_plus = [_z(H(e)) for e in imp]
+    else:
+        De = [[H(Des[i * (n + 2) + j]) for j in range(n + 2)] for i in range(n + 2)]
+        E = [[H(Es[i * (n + 2) + j]) for j in range(n + 2)] for i in range(2)]
+        qem = [None, None] + list(qd)
+        W = _ldl_solve(De, [E[0], E[1]])  # D_e^-1 E^T, by columns
+
+        def dot(a, b):
+            s = None
+            for ai, bi in zip(a, b):
+                if ai is not None and bi is not None:
+                    s = ai * bi if s is None else s + ai * bi
+            return _z(s)
+
+        S = [[dot(E[r], W[c]) for c in range(2)] for r in range(2)]
+        v = [dot(E[r], qem) for r in range(2)]
+        det = S[0][0] * S[1][1] - S[0][1] * S[1][0]
+        F0 = -(S[1][1] * v[0] - S[0][1] * v[1]) / det
+        F1 = -(S[0][0] * v[1] - S[1][0] * v[0]) / det
+        qd_plus = [qd[i] + _z(W[0][i + 2]) * F0 + _z(W[1][i + 2]) * F1 for i in range(n)]
+    R, c = _relabel_map(model) if _relabel_map(model) is not None else (np.eye(nx), np.zeros(nx))
+    post = list(q) + list(qd_plus)
+    x_plus = []
+    for i in range(nx):
+        e = float(c[i]) + 0.0 * x[0]
+        for j in range(nx):
+            if R[i, j] != 0.0:
+                e = e + float(R[i, j]) * post[j]
+        x_plus.append(e)
+    T = H(Ts)
+    T_plus = hy.subs(T, dict(zip([str(v) for v in x], x_plus)))
+    length = hy.sqrt(_z(H(sfx)) ** 2 + _z(H(sfy)) ** 2)
+    jump = x_plus + [length, T - T_plus]
+    jac = hy.diff_tensors(x_plus, diff_args=x, diff_order=1).jacobian
+    ggrad = hy.diff_tensors([H(gexprs[n_ph - 1])], diff_args=x, diff_order=1).jacobian
+    p_vars = list(hy.make_vars(*[f"p{i}" for i in range(len(params))])) if params else []
+    pd = {s: v for s, v in zip(params, p_vars)}
+    k_values = [hy.from_sympy(sp.sympify(v), pd) * 1.0 if v.free_symbols else hy.expression(float(v))
+                for v in kvals]
+    rhs = [e for _, e in sys]
+    return Symbolic(x=x, sys=sys, k_values=k_values, p_vars=p_vars, events=events, jump=jump,
+                    jump_jac=[jac[i, j] for i in range(nx) for j in range(nx)],
+                    guard_grad=[ggrad[0, j] for j in range(nx)], rhs=rhs, u_pars=u_pars, n_k=nk)
+
+
+def model_key(model: WalkerModel) -> dict[str, Any]:
+    """What the compiled code of ``model`` depends on (cache key parts)."""
+    nx = model.n_x
+    guards = [(g.name, g.direction, sp.srepr(g.expression(nx)[0]))
+              for g in model.phase_guards() + model.fall_guards()]
+    rl = _relabel_map(model)
+    return {"definition": model.definition().key(), "guards": guards,
+            "relabel": None if rl is None else [rl[0].tolist(), rl[1].tolist()],
+            "class": f"{type(model).__module__}.{type(model).__qualname__}"}
+
+
+class Compiled:
+    """The compiled functions and integrators of one model class at one tolerance (lazy, cached)."""
+
+    def __init__(self, model: WalkerModel, tol: float):
+        self.name = model.name
+        self.tol = tol
+        self.n_x, self.n_q, self.n_u = model.n_x, model.n_q, model.n_u
+        self.phase_names = tuple(g.name for g in model.phase_guards())
+        self.fall_names = tuple(g.name for g in model.fall_guards())
+        self.n_ph = len(self.phase_names)
+        self._key = model_key(model)
+        self._model = model
+        self._sym: Symbolic | None = None
+        self._lock = threading.RLock()
+        self._objs: dict[str, Any] = {}
+        self._k_cache: dict[bytes, np.ndarray] = {}
+        f = self._get("funcs", self._build_funcs)
+        self.n_k = f["n_k"]
+        self.k_fun, self.jump_fun, self.jac_fun, self.grad_fun, self.rhs_fun = (
+            f["k"], f["jump"], f["jac"], f["grad"], f["rhs"])
+        self.n_par = self.n_k + 1 + self.n_u + self.n_ph
+
+    # -- building ---------------------------------------------------------------------------
+    def sym(self) -> Symbolic:
+        if self._sym is None:
+            self._sym = build_symbolic(self._model)
+        return self._sym
+
+    def _get(self, kind: str, build):
+        with self._lock:
+            if kind not in self._objs:
+                parts = dict(self._key, kind=kind, tol=None if kind == "funcs" else self.tol)
+                self._objs[kind] = _cache.load_or_build(f"{self.name}-{kind}", parts, build)
+            return self._objs[kind]
+
+    def _build_funcs(self) -> dict[str, Any]:
+        s = self.sym()
+        kf = hy.cfunc(s.k_values, s.p_vars) if s.p_vars else None
+        if kf is None and s.k_values:
+            kf = hy.cfunc(s.k_values, [hy.make_vars("unused")])
+        return {"n_k": s.n_k, "k": kf,
+                "jump": hy.cfunc(s.jump, s.x), "jac": hy.cfunc(s.jump_jac, s.x),
+                "grad": hy.cfunc(s.guard_grad, s.x), "rhs": hy.cfunc(s.rhs, s.x)}
+
+    def _pars0(self) -> np.ndarray:
+        return np.zeros(self.n_par)
+
+    def _build_scalar(self):
+        s = self.sym()
+        ev = [hy.t_event(e, direction=_EV_POS[d]) for e, d in s.events]
+        return hy.taylor_adaptive(s.sys, np.zeros(self.n_x), tol=self.tol, pars=self._pars0(),
+                                  t_events=ev)
+
+    def _build_batch(self):
+        s = self.sym()
+        ev = [hy.t_event_batch(e, direction=_EV_POS[d]) for e, d in s.events]
+        B = BATCH_LANES
+        return hy.taylor_adaptive_batch(s.sys, np.zeros((self.n_x, B)), tol=self.tol,
+                                        pars=np.zeros((self.n_par, B)), t_events=ev)
+
+    def _build_var(self):
+        s = self.sym()
+        vsys = hy.var_ode_sys(s.sys, args=list(s.x) + list(s.u_pars), order=1)
+        ev = [hy.t_event(e, direction=_EV_POS[d]) for e, d in s.events]
+        return hy.taylor_adaptive(vsys, np.zeros(self.n_x), tol=self.tol, pars=self._pars0(),
+                                  t_events=ev, compact_mode=True)
+
+    # -- per-thread integrators ------------------------------------------------------------
+    def integrator(self, kind: str):
+        """This thread's copy of the ``kind`` ("scalar", "batch", "var") integrator."""
+        local = _LOCAL.__dict__.setdefault("ints", {})
+        key = (id(self), kind)
+        ta = local.get(key)
+        if ta is None:
+            build = {"scalar": self._build_scalar, "batch": self._build_batch,
+                     "var": self._build_var}[kind]
+            proto = self._get(kind, build)
+            ta = local[key] = _copy(proto)
+            # the state as built: for the variational integrator, x = 0 and the identity/zero
+            # initial conditions of Phi and Psi
+            local[key + ("init",)] = np.array(ta.state)
+        return ta, local[key + ("init",)]
+
+    def k_values(self, p: np.ndarray) -> np.ndarray:
+        key = p.tobytes()
+        v = self._k_cache.get(key)
+        if v is None:
+            if self.n_k == 0:
+                v = np.zeros(0)
+            elif p.size:
+                v = np.asarray(self.k_fun(np.ascontiguousarray(p, dtype=float)), dtype=float)
+            else:
+                v = np.asarray(self.k_fun(np.zeros(1)), dtype=float)
+            self._k_cache[key] = v
+        return v
+
+
+def _call(cf, x: np.ndarray, pars: np.ndarray) -> np.ndarray:
+    """A compiled function of ``x`` (n_x,) or (n_x, m) with the leading parameters it uses."""
+    return cf(x, pars=np.ascontiguousarray(pars[: cf.nparams]))
+
+
+def _copy(obj):
+    import copy
+
+    return copy.deepcopy(obj)
+
+
+_LOCAL = threading.local()
+_COMPILED: dict[tuple, Compiled] = {}
+_CLOCK = threading.Lock()
+
+
+def get_compiled(model: WalkerModel, tol: float) -> Compiled:
+    key = (type(model), float(tol))
+    c = _COMPILED.get(key)
+    if c is None:
+        with _CLOCK:
+            c = _COMPILED.get(key)
+            if c is None:
+                c = _COMPILED[key] = Compiled(model, float(tol))
+    return c
+
+
+def _code(oc: int, n_ph: int, n_fall: int) -> tuple[str, int]:
+    """``("phase", i)``, ``("fall", j)``, ``("time", 0)`` or ``("failed", 0)`` of an outcome."""
+    if -n_ph - n_fall <= oc <= -1:
+        i = -oc - 1
+        return ("phase", i) if i < n_ph else ("fall", i - n_ph)
+    if oc == _TIME_LIMIT:
+        return "time", 0
+    return "failed", 0
+
+
+class HeyokaBackend:
+    """Taylor integration with heyoka (see the module docstring)."""
+
+    name = "heyoka"
+
+    def tolerances(self, rtol: float | None, atol: float | None) -> tuple[float, float]:
+        rtol = DEFAULT_RTOL if rtol is None else float(rtol)
+        atol = DEFAULT_ATOL if atol is None else float(atol)
+        if not atol >= 0:
+            raise ParameterError("atol", atol, "atol >= 0")
+        if not rtol > 0:
+            raise ParameterError("rtol", rtol, "rtol > 0")
+        return rtol, atol
+
+    @staticmethod
+    def tol(rtol: float, atol: float) -> float:
+        """heyoka's one tolerance (absolute below 1, relative above): the tighter of the two."""
+        t = min(rtol, atol) if atol > 0 else rtol
+        return max(t, 1e-15)
+
+    def compiled(self, model: WalkerModel, rtol: float, atol: float) -> Compiled:
+        return get_compiled(model, self.tol(rtol, atol))
+
+    # -- one step --------------------------------------------------------------------------
+    def _pars(self, c: Compiled, model: WalkerModel, slope: float, u: np.ndarray) -> np.ndarray:
+        p = np.zeros(c.n_par)
+        p[: c.n_k] = c.k_values(model.p)
+        p[c.n_k] = slope
+        p[c.n_k + 1: c.n_k + 1 + c.n_u] = u
+        return p
+
+    def _run_phases(self, c: Compiled, model: WalkerModel, ta, pars: np.ndarray, x0: np.ndarray,
+                    t_max: float, dense: bool):
+        """Integrate the phases in order from ``x0`` (the first ``n_x`` entries of the state).
+
+        Returns ``(status, name, t, events, samples)`` with status "ok" (heel strike reached, state
+        in ``ta``) or a fall reason."""
+        g0 = c.n_k + 1 + c.n_u
+        ta.time = 0.0
+        ta.reset_cooldowns()
+        events, ts, xs = [], [], []
+        guards = model.phase_guards()
+        for i in range(c.n_ph):
+            pars[g0: g0 + c.n_ph] = 0.0
+            pars[g0 + i] = 1.0
+            ta.pars[:] = pars
+            t0 = ta.time
+            res = ta.propagate_until(t_max, c_output=dense)
+            if dense:
+                t1 = ta.time
+                tt = np.append(np.arange(t0, t1, DENSE_DT), t1)
+                ts.append(tt)
+                xs.append(np.atleast_2d(res[4](tt))[:, : c.n_x])
+            kind, j = _code(int(res[0]), c.n_ph, len(c.fall_names))
+            if kind == "phase" and j == i:
+                events.append((c.phase_names[i], float(ta.time)))
+                if guards[i].jump is not None and i < c.n_ph - 1:
+                    ta.state[: c.n_x] = guards[i].jump(np.array(ta.state[: c.n_x]))
+                    ta.reset_cooldowns()
+                continue
+            samples = (ts, xs) if dense else None
+            if kind == "fall":
+                events.append((c.fall_names[j], float(ta.time)))
+                return c.fall_names[j], float(ta.time), events, samples
+            if kind == "time":
+                return "no_heel_strike", float(ta.time), events, samples
+            return "integration_failed", float(ta.time), events, samples
+        return "ok", float(ta.time), events, (ts, xs) if dense else None
+
+    def step(self, model: WalkerModel, x0: np.ndarray, slope: float, u: np.ndarray, dense: bool,
+             t_max: float, rtol: float, atol: float) -> StepResult | Fall:
+        c = self.compiled(model, rtol, atol)
+        ta, _ = c.integrator("scalar")
+        ta.state[:] = x0
+        status, t, events, samples = self._run_phases(c, model, ta, self._pars(c, model, slope, u),
+                                                      x0, t_max, dense)
+        traj = None
+        if dense:
+            traj = Trajectory(np.concatenate(samples[0]), np.vstack(samples[1]), tuple(events))
+        x_minus = np.array(ta.state)
+        if status != "ok":
+            return Fall(status, t, x_minus, traj)
+        if not compiled_jump(model):
+            return finish_step(model, x_minus, t, traj)
+        out = _call(c.jump_fun, x_minus, ta.pars)
+        nx = c.n_x
+        return StepResult(x=out[:nx], time=t, x_minus=x_minus, step_length=float(out[nx]),
+                          energy_loss=float(out[nx + 1]), trajectory=traj)
+
+    # -- Jacobian --------------------------------------------------------------------------
+    def jacobian(self, model: WalkerModel, x0: np.ndarray, slope: float, u: np.ndarray,
+                 t_max: float, rtol: float, atol: float):
+        """``(A, B, result, parts)``: exact derivatives from the variational equations."""
+        from bipedlab.errors import GaitNotFoundError
+
+        c = self.compiled(model, rtol, atol)
+        if any(g.jump is not None for g in model.phase_guards()[:-1]):
+            raise NotImplementedError("exact Jacobians through intermediate jumps")
+        ta, init = c.integrator("var")
+        nx, nu = c.n_x, c.n_u
+        st = init.copy()
+        st[:nx] = x0
+        ta.state[:] = st
+        pars = self._pars(c, model, slope, u)
+        status, t, _, _ = self._run_phases(c, model, ta, pars, x0, t_max, False)
+        if status != "ok":
+            raise GaitNotFoundError(f"the walker fell ({status} at t = {t:.3f} s): "
+                                    "the step map has no Jacobian there")
+        y = np.array(ta.state)
+        x_minus = y[:nx].copy()
+        V = y[nx:].reshape(nx, nx + nu)
+        Phi, Psi = V[:, :nx], V[:, nx:]
+        pv = np.array(ta.pars)
+        fm = _call(c.rhs_fun, x_minus, pv)
+        gx = _call(c.grad_fun, x_minus, pv)
+        if compiled_jump(model):
+            out = _call(c.jump_fun, x_minus, pv)
+            Dd = _call(c.jac_fun, x_minus, pv).reshape(nx, nx)
+            result = StepResult(x=out[:nx], time=t, x_minus=x_minus, step_length=float(out[nx]),
+                                energy_loss=float(out[nx + 1]))
+        else:
+            from bipedlab.passive.dynamics._scipy import _stencil
+
+            result = finish_step(model, x_minus, t, None)
+            Dd = _stencil(model.impact, x_minus, IMPACT_STEP)
+        return Phi, Psi, fm, gx, Dd, result
+
+
+#: step (rad) of the 5-point stencil of a model's own Python impact map
+IMPACT_STEP = 1e-3
+
+
+def walk_lanes(c: Compiled, model: WalkerModel, X: np.ndarray, slope: float, n_steps: int,
+               UFF: np.ndarray, K: np.ndarray, xr: np.ndarray, t_max: float):
+    """Walk the rows of ``X`` (at most ``BATCH_LANES``) on this thread's batch integrator.
+
+    Returns ``(steps, codes, x, time)``. Each lane's arithmetic is its own (lanes only share the
+    moments the integration stops), so a row's result does not depend on the other rows.
+    """
+    m = X.shape[0]
+    B = BATCH_LANES
+    nx, nu, n_ph, nk = c.n_x, c.n_u, c.n_ph, c.n_k
+    n_fall = len(c.fall_names)
+    g0 = nk + 1 + nu
+    ta, _ = c.integrator("batch")
+    Xp = np.vstack([X, np.repeat(X[-1:], B - m, axis=0)]) if m < B else X.copy()
+    Up = np.vstack([UFF, np.repeat(UFF[-1:], B - m, axis=0)]) if m < B else UFF
+    pars = np.zeros((c.n_par, B))
+    pars[:nk] = c.k_values(model.p)[:, None]
+    pars[nk] = slope
+    x_cur = Xp.copy()
+
+    def inputs(rows):
+        if nu:
+            pars[nk + 1: nk + 1 + nu, rows] = (Up[rows, :nu] - (x_cur[rows] - xr) @ K[:nu].T).T
+
+    inputs(np.arange(B))
+    phase = np.zeros(B, dtype=np.int64)
+    pars[g0: g0 + n_ph] = 0.0
+    pars[g0] = 1.0
+    ta.pars[:] = pars
+    ta.state[:] = x_cur.T
+    ta.set_time(np.zeros(B))
+    for i in range(B):
+        ta.reset_cooldowns(i)
+    steps = np.zeros(B, dtype=np.int64)
+    codes = np.zeros(B, dtype=np.int64)
+    t_walk = np.zeros(B)
+    active = np.ones(B, dtype=bool)
+    active[m:] = False
+    tf = np.full(B, float(t_max))
+    tf[~active] = 0.0
+    if n_steps == 0:
+        active[:] = False
+    jump_compiled = compiled_jump(model)
+    code_nhs, code_fail = n_fall + 1, n_fall + 2
+    while active.any():
+        tf[~active] = np.array(ta.time)[~active]
+        ta.propagate_until(tf)
+        oc = np.array([int(r[0]) for r in ta.propagate_res], dtype=np.int64)
+        tnow = np.array(ta.time)
+        ev = active & (oc <= -1) & (oc >= -(n_ph + n_fall))
+        idx = -oc - 1
+        # phase guards passed (only the open gate's event can fire)
+        adv = ev & (idx < n_ph) & (idx < n_ph - 1)
+        heel = ev & (idx == n_ph - 1)
+        fall = ev & (idx >= n_ph)
+        timeout = active & (oc == _TIME_LIMIT)
+        failed = active & ~ev & ~timeout & (oc != int(hy.taylor_outcome.success))
+        changed = False
+        if adv.any():
+            rows = np.flatnonzero(adv)
+            for r in rows:
+                g = model.phase_guards()[phase[r]]
+                if g.jump is not None:
+                    st = np.array(ta.state)
+                    st[:, r] = g.jump(st[:, r])
+                    ta.state[:] = st
+            phase[rows] += 1
+            pars[g0: g0 + n_ph, rows] = 0.0
+            pars[g0 + phase[rows], rows] = 1.0
+            changed = True
+        if fall.any():
+            codes[fall] = idx[fall] - n_ph + 1
+        codes[timeout] = code_nhs
+        codes[failed] = code_fail
+        stopped = fall | timeout | failed
+        if stopped.any():
+            st = np.array(ta.state).T
+            x_cur[stopped] = st[stopped]
+            t_walk[stopped] += tnow[stopped]
+            active &= ~stopped
+        if heel.any():
+            rows = np.flatnonzero(heel)
+            xm = np.array(ta.state)[:, rows]
+            if jump_compiled:
+                out = _call(c.jump_fun, np.ascontiguousarray(xm), pars[:, rows])
+                xp = out[:nx].T
+            else:
+                xp = np.array([model.impact(xm[:, j]) for j in range(len(rows))])
+            x_cur[rows] = xp
+            t_walk[rows] += tnow[rows]
+            steps[rows] += 1
+            done = rows[steps[rows] >= n_steps]
+            active[done] = False
+            go = rows[steps[rows] < n_steps]
+            if go.size:
+                st = np.array(ta.state)
+                st[:, go] = x_cur[go].T
+                ta.state[:] = st
+                tt = np.array(ta.time)
+                tt[go] = 0.0
+                ta.set_time(tt)
+                for r in go:
+                    ta.reset_cooldowns(int(r))
+                phase[go] = 0
+                pars[g0: g0 + n_ph, go] = 0.0
+                pars[g0, go] = 1.0
+                inputs(go)
+                tf[go] = t_max
+            changed = True
+        if changed:
+            ta.pars[:] = pars
+    return steps[:m], codes[:m], x_cur[:m], t_walk[:m]
