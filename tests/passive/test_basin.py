@@ -57,7 +57,9 @@ def test_steps_survived_match_scipy_walks(model, x_star):
             checked += 1
     assert checked >= 5
     assert not res.converged.any()  # the passive gait is unstable (|lambda| = 68.9)
-    assert res.steps.max() < 6
+    # off the centre (the centre is x* itself: how long it stays is the integrator's error times
+    # 68.9 per step, ~6 steps at DOP853 1e-9, more on heyoka's Taylor method)
+    assert np.delete(res.steps.ravel(), 4).max() < 6
 
 
 def test_stabilized_points_converge_like_the_scipy_closed_loop(model, x_star):
