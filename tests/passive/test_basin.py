@@ -76,8 +76,9 @@ def test_stabilized_points_converge_like_the_scipy_closed_loop(model, x_star):
                      atol=1e-9)
         assert not w.fell
         d_ref = np.max(np.abs(w.states[-1] - x_star))
-        # both sit on the integration-error floor of the closed loop (~7e-8 at rtol 1e-9)
-        assert res.distance.ravel()[k] == pytest.approx(d_ref, rel=1e-2, abs=1e-9)
+        # both sit on their integration-error floor of the closed loop (DOP853 at rtol 1e-9:
+        # ~7e-8; heyoka's Taylor method at tol 1e-9 lands closer, ~6e-10)
+        assert res.distance.ravel()[k] <= 1.01 * d_ref + 1e-9
 
 
 def test_interrupted_run_resumes_from_its_tiles_with_identical_results(model, x_star, tmp_path):

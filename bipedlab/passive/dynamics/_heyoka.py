@@ -276,6 +276,7 @@ class Compiled:
         self.k_fun, self.jump_fun, self.jac_fun, self.grad_fun, self.rhs_fun = (
             f["k"], f["jump"], f["jac"], f["grad"], f["rhs"])
         self.n_par = self.n_k + 1 + self.n_u + self.n_ph
+        self.jump_ok = compiled_jump(model)  # per model class, as this object
 
     # -- building ---------------------------------------------------------------------------
     def sym(self) -> Symbolic:
@@ -471,7 +472,7 @@ class HeyokaBackend:
         x_minus = np.array(ta.state)
         if status != "ok":
             return Fall(status, t, x_minus, traj)
-        if not compiled_jump(model):
+        if not c.jump_ok:
             return finish_step(model, x_minus, t, traj)
         out = _call(c.jump_fun, x_minus, ta.pars)
         nx = c.n_x
@@ -504,7 +505,7 @@ class HeyokaBackend:
         pv = np.array(ta.pars)
         fm = _call(c.rhs_fun, x_minus, pv)
         gx = _call(c.grad_fun, x_minus, pv)
-        if compiled_jump(model):
+        if c.jump_ok:
             out = _call(c.jump_fun, x_minus, pv)
             Dd = _call(c.jac_fun, x_minus, pv).reshape(nx, nx)
             result = StepResult(x=out[:nx], time=t, x_minus=x_minus, step_length=float(out[nx]),
@@ -563,7 +564,7 @@ def walk_lanes(c: Compiled, model: WalkerModel, X: np.ndarray, slope: float, n_s
     tf[~active] = 0.0
     if n_steps == 0:
         active[:] = False
-    jump_compiled = compiled_jump(model)
+    jump_compiled = c.jump_ok
     code_nhs, code_fail = n_fall + 1, n_fall + 2
     while active.any():
         tf[~active] = np.array(ta.time)[~active]
