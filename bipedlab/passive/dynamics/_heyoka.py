@@ -511,10 +511,10 @@ class HeyokaBackend:
             result = StepResult(x=out[:nx], time=t, x_minus=x_minus, step_length=float(out[nx]),
                                 energy_loss=float(out[nx + 1]))
         else:
-            from bipedlab.passive.dynamics._scipy import _stencil
+            from bipedlab.passive.dynamics._scipy import stencil
 
             result = finish_step(model, x_minus, t, None)
-            Dd = _stencil(model.impact, x_minus, IMPACT_STEP)
+            Dd = stencil(model.impact, x_minus, IMPACT_STEP)
         return Phi, Psi, fm, gx, Dd, result
 
 

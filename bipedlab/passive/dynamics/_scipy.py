@@ -95,12 +95,12 @@ class ScipyBackend:
                 raise GaitNotFoundError("the walker falls within the finite-difference step")
             return s.x
 
-        A = _stencil(lambda z: S(z, u), x, FD_STEP)
-        B = _stencil(lambda v: S(x, v), u, FD_STEP) if model.n_u else np.zeros((model.n_x, 0))
+        A = stencil(lambda z: S(z, u), x, FD_STEP)
+        B = stencil(lambda v: S(x, v), u, FD_STEP) if model.n_u else np.zeros((model.n_x, 0))
         return A, B, r
 
 
-def _stencil(fun: Callable, x: np.ndarray, h: float) -> np.ndarray:
+def stencil(fun: Callable, x: np.ndarray, h: float) -> np.ndarray:
     """``d fun / dx`` by the 5-point central stencil (error ~h^4 f^(5) / 30 + eps |f| / h)."""
     f0 = np.asarray(fun(x), dtype=float)
     J = np.empty((f0.size, x.size))
