@@ -9,11 +9,11 @@ Models (``get_model(name)``): ``torso`` (paper 000), ``compass`` (Goswami et al.
 (Garcia et al. 1998, scaled units g = l = 1).
 """
 
-from bipedlab.passive.dynamics import Fall, StepResult, simulate, step_map
+from bipedlab.passive.dynamics import Fall, StepResult, simulate, step_map, walk_batch
 from bipedlab.passive.models import (CompassGait, Guard, SimplestWalker, TorsoWalker, TorsoWalkerParams,
                                      WalkerModel, get_model)
 
 __all__ = [
     "Guard", "WalkerModel", "TorsoWalker", "TorsoWalkerParams", "CompassGait", "SimplestWalker",
-    "get_model", "step_map", "simulate", "StepResult", "Fall",
+    "get_model", "step_map", "simulate", "walk_batch", "StepResult", "Fall",
 ]
