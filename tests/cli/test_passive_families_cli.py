@@ -20,10 +20,10 @@ def run(*args, timeout=600):
     return subprocess.run(cmd(*args), capture_output=True, text=True, timeout=timeout)
 
 
-def _has_kernel() -> bool:
-    import importlib.util
+def _has_compiled_backend() -> bool:
+    from bipedlab.passive.dynamics import heyoka_available
 
-    return importlib.util.find_spec("bipedlab.passive.dynamics.kernel") is not None
+    return heyoka_available()
 
 
 def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
@@ -31,8 +31,8 @@ def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
     from bipedlab.passive.analysis.sweeps import sweep
     from bipedlab.passive.models.torso import TorsoWalker
 
-    # enough rows that the kill lands mid-run (compiled kernel: ~0.1 s a row; scipy: ~3 s)
-    slopes = "0.05:0.1:0.0025" if _has_kernel() else "0.05:0.06:0.005"
+    # enough rows that the kill lands mid-run (heyoka: ~0.1 s a row; scipy: ~3 s)
+    slopes = "0.05:0.1:0.0025" if _has_compiled_backend() else "0.05:0.06:0.005"
     n_rows = len(parse_range("--slopes", slopes))
     out = tmp_path / "sweep.csv"
     args = ("sweep", "--slopes", slopes, "--gait", "long", "--out", str(out))
@@ -59,7 +59,7 @@ def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
     assert out.read_text() == ref.read_text()
     got = json.loads(r.stdout)["gaits"]
     assert len(got) == n_rows and got == json.loads(json.dumps(rows))
-    assert [g["slope"] for g in got[:3]] == ([0.05, 0.0525, 0.055] if _has_kernel() else [0.05, 0.055, 0.06])
+    assert [g["slope"] for g in got[:3]] == ([0.05, 0.0525, 0.055] if _has_compiled_backend() else [0.05, 0.055, 0.06])
     for g in got:
         assert g["gait"] == "long" and g["exists"] is True
         for key in ("period", "step_length", "speed", "cost_of_transport", "max_abs_eigenvalue", "retraction",

@@ -13,7 +13,7 @@ import bipedlab.passive.analysis.basins as B
 from bipedlab.passive.analysis import distributed as D
 from bipedlab.passive import paper000
 from bipedlab.passive.analysis import newton_fixed_point
-from bipedlab.passive.dynamics.kernel import step_map_batch
+from bipedlab.passive.dynamics import walk_batch
 from bipedlab.passive.models import TorsoWalker
 
 KW = dict(plane="th3,dth3", span=(0.01, 0.1), grid=(7, 5), steps=30, gain=paper000.GAIN, tile_size=6)
@@ -44,7 +44,8 @@ def step_time(x_star, slope):
     model = TorsoWalker()
     x = np.array(x_star, dtype=float)
     x[1] = 2 * slope - x[0]
-    _, t, codes = step_map_batch(model, x[None, :], slope)
+    w = walk_batch(model, x[None, :], slope, 1)
+    t, codes = w.time, w.codes
     return float(t[0]), int(codes[0])
 
 

@@ -4,7 +4,7 @@ For each point of a grid in a plane of two state coordinates, the walker starts 
 post-impact state ``x*`` perturbed in those two coordinates and walks up to ``steps`` steps under the
 feedback ``u_k = u* - L (x_k - x*)`` (``L = 0``: the passive walker). Recorded per point: the steps
 survived, the outcome code (0: walked them all, else the fall's guard, see
-:func:`bipedlab.passive.analysis.stepping.fall_reasons`), and the distance ``max |x_N - x*|`` at the end; a
+:func:`bipedlab.passive.dynamics.fall_reasons`), and the distance ``max |x_N - x*|`` at the end; a
 point *converged* when it walked every step and ended within ``conv_tol`` of ``x*``.
 
 The start stays on the Poincare section ``c . x = d``: when a perturbed coordinate has a component

@@ -336,7 +336,7 @@ def attractor_diagram(model: WalkerModel, slopes: Sequence[float], *, n_transien
             good = model.check_state(x0, "x0")
         else:
             good = find_gait(model, float(grid[0]), backend=backend).state
-    batch = backend in (None, "kernel")  # the compiled batch walker; else step by step
+    batch = backend in (None, "heyoka")  # the compiled batch walker; else step by step
     last_save = time.monotonic()
     if progress is not None:
         progress(done, m)

@@ -1,8 +1,8 @@
 """The dynamics calls every analysis makes, in one place: a step that must not fall, a step with its
 Jacobians, and the batch walker.
 
-The analyses and the stabilizer take their steps and Jacobians through these functions, so the
-dynamics' backend handling and its transitional names (see the comments) live in one place.
+The analyses and the stabilizer take their steps and Jacobians through these functions; which
+integrator serves them is the dynamics' choice (:func:`bipedlab.passive.dynamics.get_backend`).
 """
 
 from __future__ import annotations
@@ -10,10 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from bipedlab.errors import GaitNotFoundError
-from bipedlab.passive.dynamics import StepResult, step_jacobian, step_map
-# transitional: the batch walker is exported from bipedlab.passive.dynamics by the heyoka branch
-# (contract_dynamics.md); until it lands it is imported from the kernel module, here only
-from bipedlab.passive.dynamics.kernel import fall_reasons, walk_batch
+from bipedlab.passive.dynamics import StepResult, fall_reasons, step_jacobian, step_map, walk_batch
 from bipedlab.passive.models.base import WalkerModel
 
 #: central-difference step (state units) where a derivative has no variational form: the slope
@@ -77,31 +74,8 @@ def linearized_step(model: WalkerModel, x: np.ndarray, slope: float, u: float | 
     GaitNotFoundError
         When the walker falls during the step.
     """
-    if backend == "scipy":
-        # transitional: until the heyoka branch gives step_jacobian its ``backend`` argument
-        # (contract_dynamics.md), the scipy reference path has no variational equations
-        return _differenced_step(model, x, slope, u, backend)
-    j = step_jacobian(model, x, slope, u)
-    return j.x_plus, j.A, j.B
-
-
-def _differenced_step(model, x, slope, u, backend):
-    x = np.asarray(x, dtype=float)
-    u = model.check_input(u)
-    h = FD_STEP
-    A = np.empty((model.n_x, model.n_x))
-    for j in range(model.n_x):
-        e = np.zeros(model.n_x)
-        e[j] = h
-        A[:, j] = (step(model, x + e, slope, u, backend=backend).x
-                   - step(model, x - e, slope, u, backend=backend).x) / (2 * h)
-    B = np.empty((model.n_x, model.n_u))
-    for j in range(model.n_u):
-        e = np.zeros(model.n_u)
-        e[j] = h
-        B[:, j] = (step(model, x, slope, u + e, backend=backend).x
-                   - step(model, x, slope, u - e, backend=backend).x) / (2 * h)
-    return step(model, x, slope, u, backend=backend).x, A, B
+    j = step_jacobian(model, x, slope, u, backend=backend)
+    return j.result.x, j.A, j.B
 
 
 __all__ = ["step", "linearized_step", "walk_batch", "fall_reasons", "FD_STEP"]
