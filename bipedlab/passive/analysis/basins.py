@@ -18,7 +18,7 @@ ones, and gives the same bits (every point is computed by the same compiled code
 thread or machine it ran on). The tiles are removed once the result is saved to ``out``.
 
 Where the tiles run is :mod:`bipedlab.passive.analysis.distributed`'s business: by default in this process,
-spread over its cores by the kernel's thread pool; ``scheduler="threads"``/``"processes"`` on Dask's
+spread over its cores by the batch walker's thread pool; ``scheduler="threads"``/``"processes"`` on Dask's
 local schedulers; ``"tcp://HOST:PORT"`` on a dask.distributed cluster.
 """
 

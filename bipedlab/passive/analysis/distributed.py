@@ -5,10 +5,10 @@ scheduler is asked for. The ``scheduler`` argument of :func:`run_tasks`, :func:`
 :func:`bipedlab.passive.basin.basin`:
 
 * ``None`` — in this process. For a basin: tile after tile, each spread over the cores by the
-  kernel's thread pool (no Dask needed). For :func:`map_slopes`: Dask's threaded scheduler when
+  batch walker's thread pool (no Dask needed). For :func:`map_slopes`: Dask's threaded scheduler when
   Dask is installed, else a plain loop;
 * ``"threads"``, ``"processes"``, ``"synchronous"`` — Dask's local schedulers (``processes`` pickles
-  the tasks to worker processes; each loads the compiled kernel from the disk cache);
+  the tasks to worker processes; each loads the compiled integrator from the disk cache);
 * ``"tcp://HOST:PORT"`` (or ``tls://``, ``inproc://``...) or a ``distributed.Client`` — a
   dask.distributed cluster (:func:`client` connects once per address and keeps the client).
 

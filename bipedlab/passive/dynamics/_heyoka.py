@@ -80,7 +80,21 @@ def compiled_jump(model: WalkerModel) -> bool:
         return False
     if getattr(model.compiled, "EXPLICIT_IMPACT", False):
         return True  # the model's impact_velocity calls the same generated expression
-    return cls.impact_velocity is WalkerModel.impact_velocity
+    return cls.impact_velocity is WalkerModel.impact_velocity and _regular_floating_inertia(model)
+
+
+def _regular_floating_inertia(model: WalkerModel) -> bool:
+    """Whether ``D_e`` is invertible (the compiled jump eliminates through ``D_e^-1``).
+
+    A walker whose point masses have fewer degrees of freedom than its floating-base coordinates
+    (the rimless wheel: one hub mass, three coordinates) has a singular ``D_e``; its impact is
+    still well posed as the full KKT system, which the model's own ``impact`` solves.
+    """
+    n = model.n_q
+    De, E = np.empty((n + 2, n + 2)), np.empty((2, n + 2))
+    q = np.random.default_rng(3).uniform(-0.3, 0.3, n)
+    model.compiled.impact_matrices(q, model.p, De, E)
+    return bool(np.linalg.cond(De) < 1e10)
 
 
 def _ldl_solve(M: list[list[Any]], cols: list[list[Any]]) -> list[list[Any]]:

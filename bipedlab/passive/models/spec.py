@@ -134,7 +134,6 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-from sympy.printing.pycode import PythonCodePrinter
 
 from bipedlab.errors import BipedlabError, ParameterError
 from bipedlab.params import param, validate
@@ -707,28 +706,21 @@ def parse_spec(text: str, source: str = "<spec>") -> WalkerSpec:
 
 # -- numeric functions of the spec's expressions -------------------------------------------------
 
-class _Printer(PythonCodePrinter):
-    def _print_Symbol(self, expr):
-        return expr.name
-
-
 def _guard_function(spec: WalkerSpec, g: GuardSpec, pvals: np.ndarray):
-    """``fun(x, slope)`` of a guard as plain Python over ``math`` (numba compiles it as the built-in
-    guards), the parameter values written into its source as literals."""
+    """``fun(x, slope)`` of a guard with the parameter values substituted: over ``math`` for
+    numbers, and the sympy expression itself for sympy arguments (the heyoka backend compiles that
+    into an event, see :class:`~bipedlab.passive.models.base.Guard`)."""
     n = len(spec.q)
-    xs = [sp.Symbol(f"x_{i}") for i in range(2 * n)]
-    ps = [sp.Symbol(f"p_{i}") for i in range(len(pvals))]
-    e = g.expr.xreplace(dict(zip(spec.state_symbols, xs)) | dict(zip(spec.param_symbols, ps)))
-    used = e.free_symbols
-    body = [f"    x_{i} = x[{i}]" for i in range(2 * n) if xs[i] in used]
-    body += [f"    p_{i} = {float(pvals[i])!r}" for i in range(len(pvals)) if ps[i] in used]
-    printer = _Printer({"fully_qualified_modules": True, "standard": "python3"})
-    body.append(f"    return {printer.doprint(sp.Float(e) if e.is_number else e)}")
-    fname = f"{g.name}"
-    src = f"def {fname}(x, slope):\n" + "\n".join(body) + "\n"
-    glb = {"math": math, "__name__": f"bipedlab_spec_{spec.name}"}
-    exec(compile(src, f"<spec {spec.name}: guard {g.name}>", "exec"), glb)  # noqa: S102 - our source
-    fun = glb[fname]
+    slope_sym = spec.slope
+    e = g.expr.xreplace({s: sp.Float(float(v)) for s, v in zip(spec.param_symbols, pvals)})
+    numeric = sp.lambdify([list(spec.state_symbols[: 2 * n]), slope_sym], e, modules="math")
+
+    def fun(x, slope):
+        if isinstance(slope, sp.Basic) or any(isinstance(v, sp.Basic) for v in x):
+            return e.xreplace(dict(zip(spec.state_symbols, x)) | {slope_sym: slope})
+        return float(numeric(list(x), slope))
+
+    fun.__name__ = g.name
     fun.__doc__ = f"{g.name}: {g.expr} (from {spec.source})"
     return fun
 
