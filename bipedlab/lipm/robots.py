@@ -488,22 +488,34 @@ PENDULUM_FACTOR = 2.0
 SWING_MARGIN = 2.0
 """Single support >= this many times the fastest swing the hip servo's torque allows."""
 
+STEP_WIDTH_RATIO = 0.32
+"""Widest step width per unit leg length (the OP3's hip width, 0.07 m on a 0.22 m leg): the lateral
+sway, and with it the stance hip-roll torque per unit weight, grows with width over leg length (the
+Booster T1's hips, 0.41 leg lengths apart, saturated its 30 N m hip-roll servos)."""
+
+DOUBLE_SUPPORT_RATIO = 1.0 / 6.0
+"""Double support per unit single support for a robot whose ankle can hold the CoP anywhere on the
+sole (see :func:`derive_gait` for weaker ankles)."""
+
 
 def _round(value: float, step: float) -> float:
     return round(round(value / step) * step, 6)
 
 
-def derive_gait(leg_length: float, hip_width: float, com_height: float, swing_time: float = 0.0
-                ) -> GaitDefaults:
+def derive_gait(leg_length: float, hip_width: float, com_height: float, swing_time: float = 0.0,
+                *, ankle_reach: float = 1.0) -> GaitDefaults:
     """Default gait of a robot from its model, by these rules (lengths in m, times in s):
 
     * ``com_height``: given (the CoM at :data:`STANCE_EXTENSION` of the leg, see
       :meth:`Robot.from_mjcf`);
     * ``step_length`` = :data:`STEP_LENGTH_RATIO` x leg, to 5 mm;
-    * ``step_width`` = the hip width (the feet walk under the hips), to 5 mm;
+    * ``step_width`` = the hip width (the feet walk under the hips), but at most
+      :data:`STEP_WIDTH_RATIO` x leg, to 5 mm;
     * ``single_support`` = max(:data:`PENDULUM_FACTOR` sqrt(leg / g), :data:`SWING_MARGIN` x
       ``swing_time``), to 10 ms: no faster than the leg's pendulum, nor than its servos can swing it;
-    * ``double_support`` = single support / 6, to 10 ms;
+    * ``double_support`` = :data:`DOUBLE_SUPPORT_RATIO` x single support / ``ankle_reach``, to 10 ms:
+      an ankle that can hold the CoP only on part of the sole (``ankle_reach`` < 1) leaves single
+      support less room to correct, so the walk spends proportionally longer on both feet;
     * ``step_height`` = :data:`STEP_HEIGHT_RATIO` x leg, to 5 mm;
     * 0.5 s start and stop shifts and settling, 100 Hz.
 
@@ -518,12 +530,18 @@ def derive_gait(leg_length: float, hip_width: float, com_height: float, swing_ti
     swing_time : float
         Shortest time the hip servo can swing the leg through one step's angle (bang-bang at its
         torque limit, see :func:`swing_time`), s.
+    ankle_reach : float
+        How far the ankle-pitch servo can move the CoP from the ankle in single support, its torque
+        limit over m g, as a share of the sole's longer half (at most 1; the OP3 1, the T1 0.58).
     """
     single = max(PENDULUM_FACTOR * math.sqrt(leg_length / GRAVITY), SWING_MARGIN * swing_time)
     single = _round(single, 0.01)
+    reach = min(1.0, max(ankle_reach, 0.1))
     return GaitDefaults(step_length=_round(STEP_LENGTH_RATIO * leg_length, 0.005),
-                        step_width=_round(hip_width, 0.005), single_support=single,
-                        double_support=_round(single / 6.0, 0.01), com_height=round(com_height, 4),
+                        step_width=_round(min(hip_width, STEP_WIDTH_RATIO * leg_length), 0.005),
+                        single_support=single,
+                        double_support=_round(DOUBLE_SUPPORT_RATIO * single / reach, 0.01),
+                        com_height=round(com_height, 4),
                         step_height=_round(STEP_HEIGHT_RATIO * leg_length, 0.005), start_shift=0.5,
                         stop_shift=0.5, settle=0.5, rate=100.0)
 
@@ -631,7 +649,10 @@ def _from_description(desc, name: str) -> Robot:
     inertia = swing_inertia(desc, q, pitch)
     torque = desc.servos[idx["hip_pitch"]].torque_limit
     t_swing = swing_time(2.0 * math.asin(min(1.0, 0.5 * step / reach)), inertia, torque)
-    gait = derive_gait(leg, hip_width, com_height, t_swing)
+    ankle = desc.servos[idx["ankle_pitch"]].torque_limit
+    half_sole = max(x1 - sole[0], sole[0] - x0)
+    reach = ankle / (desc.mass * GRAVITY * half_sole) if desc.mass > 0 else 1.0
+    gait = derive_gait(leg, hip_width, com_height, t_swing, ankle_reach=reach)
     return replace(robot, com_offset=tuple(round(float(v), 6) for v in com), gait=gait)
 
 

@@ -44,7 +44,7 @@ ankle and hip strategies back each other up (either alone suffices there).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -76,6 +76,12 @@ class FeedbackGains:
         Largest hip correction, rad.
     max_shift : float
         Largest pelvis shift, m.
+    step_dcm : float
+        Sideways swing-foot displacement per unit sideways DCM error, m/m (foot placement; 0: off).
+    step_dcm_forward : float
+        The same along the heading, m/m.
+    max_step : float
+        Largest swing-foot displacement, m, on each horizontal axis.
     """
 
     com_dcm: float = 0.1
@@ -87,10 +93,52 @@ class FeedbackGains:
     max_ankle: float = 0.3
     max_hip: float = 0.2
     max_shift: float = 0.03
+    step_dcm: float = 1.0
+    step_dcm_forward: float = 0.0
+    max_step: float = 0.02
 
 
 DEFAULT_GAINS = FeedbackGains()
-"""The gains ``--feedback`` uses."""
+"""The gains ``--feedback`` uses, before :func:`robot_gains` scales them to the robot."""
+
+REFERENCE_STIFFNESS_RATIO = 0.345
+"""m g z_c / k_p of the OP3 (3.15 kg, z_c = 0.236 m, k_p = 21.1 N m/rad), on which
+:data:`DEFAULT_GAINS` were tuned: how soft its servos are against gravity's toppling stiffness."""
+
+REFERENCE_LEG = 0.22
+"""Leg length of the OP3, m: the length limits of :data:`DEFAULT_GAINS` are for it."""
+
+
+def robot_gains(gains: FeedbackGains, *, mass: float, com_height: float, servo_kp: float,
+                leg_length: float) -> FeedbackGains:
+    """``gains`` scaled to a robot, so that they ask of it the torques per weight they ask of the OP3.
+
+    A correction of the servo target by d (rad) makes a position servo push with k_p d (N m) against
+    the toppling torque m g z_c per rad of tilt. The angle gains that make torques (``ankle_tilt``,
+    ``ankle_rate``, ``ankle_dcm``, ``hip_tilt``) and ``max_ankle``, ``max_hip`` are therefore
+    multiplied by ``s = max(1, (m g z_c / k_p) / REFERENCE_STIFFNESS_RATIO)``: 1 for the OP3 and
+    the AF10 (stiffer), 6.6 for the Booster T1 (31.6 kg on 75 N m/rad servos). The length limits
+    (``max_shift``, ``max_step``) scale with ``max(1, leg / REFERENCE_LEG)``. The kinematic gains
+    (``com_dcm``, ``swing_tilt``, ``step_dcm``) are ratios and stay.
+
+    Parameters
+    ----------
+    gains : FeedbackGains
+    mass : float
+        kg.
+    com_height : float
+        z_c, m.
+    servo_kp : float
+        Position gain of the ankle-pitch servo, N m/rad.
+    leg_length : float
+        m.
+    """
+    s = max(1.0, mass * GRAVITY * com_height / servo_kp / REFERENCE_STIFFNESS_RATIO)
+    s_len = max(1.0, leg_length / REFERENCE_LEG)
+    return replace(gains, ankle_tilt=s * gains.ankle_tilt, ankle_rate=s * gains.ankle_rate,
+                   ankle_dcm=s * gains.ankle_dcm, hip_tilt=s * gains.hip_tilt,
+                   max_ankle=s * gains.max_ankle, max_hip=s * gains.max_hip,
+                   max_shift=s_len * gains.max_shift, max_step=s_len * gains.max_step)
 
 
 @dataclass(frozen=True)
@@ -145,6 +193,12 @@ class BalanceFeedback:
         self.sensitivity = pelvis_sensitivity
         self._hip_roll, self._hip_pitch = roles.index("hip_roll"), roles.index("hip_pitch")
         self._ankle_pitch, self._ankle_roll = roles.index("ankle_pitch"), roles.index("ankle_roll")
+        # Foot placement: each foot's displacement relative to the pelvis (world x, y), and where
+        # the current support phase started from (see :meth:`_place_feet`).
+        self._offset = np.zeros((2, 2))
+        self._phase_start = np.zeros((2, 2))
+        self._support: int | None = None
+        self._lead = 0
 
     def dcm_error(self, state: BodyState, com_ref: np.ndarray, com_velocity_ref: np.ndarray,
                   support_ref: np.ndarray) -> np.ndarray:
@@ -154,14 +208,21 @@ class BalanceFeedback:
         return measured - planned
 
     def corrections(self, k: int, state: BodyState, dcm_error: np.ndarray, heading: float,
-                    support: int) -> np.ndarray:
+                    support: int, *, phase: float | None = None) -> np.ndarray:
         """(12,) joint-angle corrections at tick ``k``, pattern convention, rad.
 
         ``heading`` is the planned pelvis yaw (rad) and ``support`` the planned support (+1, -1, 0).
+        ``phase`` is how far the current support phase has run (0 at its start, 1 at its end); the
+        foot placement (:attr:`FeedbackGains.step_dcm`) acts only when it is given.
         """
         g = self.gains
         shift = np.clip(-g.com_dcm * dcm_error, -g.max_shift, g.max_shift)
         delta = self.sensitivity[k] @ shift  # already in the pattern convention
+        if phase is not None and g.step_dcm > 0.0:
+            offsets = self._place_feet(dcm_error, heading, support, phase)
+            for leg in (0, 1):  # a foot moved by o relative to the pelvis = the pelvis moved by -o
+                rows = slice(6 * leg, 6 * leg + 6)
+                delta[rows] -= self.sensitivity[k][rows] @ offsets[leg]
         c, s = math.cos(heading), math.sin(heading)
         ex = c * dcm_error[0] + s * dcm_error[1]
         ey = -s * dcm_error[0] + c * dcm_error[1]
@@ -179,6 +240,47 @@ class BalanceFeedback:
         legs = np.concatenate([stance if support >= 0 else swing,
                                stance if support <= 0 else swing])
         return delta + legs * self.signs
+
+    def _place_feet(self, dcm_error: np.ndarray, heading: float, support: int,
+                    phase: float) -> np.ndarray:
+        """(2, 2) displacement of each foot relative to the pelvis (world x, y), m.
+
+        In single support the swing foot moves from where the last phase left it to ``step_dcm x``
+        the DCM error (clipped to ``max_step``), along a smoothstep finished at 80 % of the swing,
+        and lands there; the stance foot keeps its offset (zero after a double support). In double
+        support the landed foot's offset returns to zero and the other foot's follows it, their
+        difference kept (it is where the feet really are): the plan then holds relative to the
+        feet where they landed, like the DCM error measured against the measured support point.
+        """
+        g = self.gains
+        if support != self._support:  # a new phase: remember where it starts
+            if self._support in (1, -1):
+                self._lead = 1 if self._support > 0 else 0  # the foot that just swung
+            self._phase_start = self._offset.copy()
+            self._support = support
+        s = _smoothstep(phase / 0.8) if support != 0 else _smoothstep(phase)
+        if support != 0:
+            swing = 1 if support > 0 else 0
+            c, s_ = math.cos(heading), math.sin(heading)
+            along = _clamp(g.step_dcm_forward * (c * dcm_error[0] + s_ * dcm_error[1]), g.max_step)
+            across = _clamp(g.step_dcm * (-s_ * dcm_error[0] + c * dcm_error[1]), g.max_step)
+            target = np.array([c * along - s_ * across, s_ * along + c * across])
+            self._offset[swing] = (1.0 - s) * self._phase_start[swing] + s * target
+            # Without a double support the foot that just landed keeps its offset into its stance:
+            # it returns to zero here instead (after a double support it is zero already).
+            self._offset[1 - swing] = (1.0 - s) * self._phase_start[1 - swing]
+        else:
+            lead, trail = self._lead, 1 - self._lead
+            moved = s * self._phase_start[lead]
+            self._offset[lead] = self._phase_start[lead] - moved
+            self._offset[trail] = self._phase_start[trail] - moved
+        return self._offset
+
+
+def _smoothstep(x: float) -> float:
+    """3 x^2 - 2 x^3 on [0, 1], 0 before and 1 after."""
+    x = max(0.0, min(1.0, x))
+    return x * x * (3.0 - 2.0 * x)
 
 
 def _clamp(value: float, limit: float) -> float:

@@ -30,6 +30,7 @@ from bipedlab.sim.feedback import (
     BalanceFeedback,
     BodyState,
     FeedbackGains,
+    robot_gains,
 )
 from bipedlab.sim.feedforward import planned_qpos
 from bipedlab.sim.metrics import WalkReport, WalkTrace, midpoint_path_length, wrap
@@ -150,6 +151,17 @@ def _gains(feedback) -> FeedbackGains | None:
     return DEFAULT_GAINS if feedback else None
 
 
+def support_phase(support: np.ndarray) -> np.ndarray:
+    """(n,) how far each tick is into its support phase (a run of equal ``support`` codes): 0 at
+    the phase's first tick, 1 at the tick after its last."""
+    support = np.asarray(support)
+    n = len(support)
+    starts = np.flatnonzero(np.concatenate([[True], support[1:] != support[:-1]]))
+    ends = np.append(starts[1:], n)
+    lengths = np.repeat(ends - starts, ends - starts)
+    return (np.arange(n) - np.repeat(starts, ends - starts)) / lengths
+
+
 def _start_state(sim: SimModel, track: ControlTrack, data) -> None:
     """The pattern's first pose, lowered or raised so the lowest sole point touches the floor."""
     mujoco = require_mujoco()
@@ -218,6 +230,11 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     gains = _gains(feedback)
     stabilizer = None
     if gains is not None:
+        if feedback is True:  # the defaults, scaled to the robot; explicit gains are used as given
+            ankle = robot.role_index("ankle_pitch")
+            gains = robot_gains(gains, mass=sim.mass, com_height=pattern.com_height,
+                                servo_kp=float(sim.leg_kp[ankle]), leg_length=robot.leg_length)
+        phases = support_phase(track.support)
         stabilizer = BalanceFeedback(gains, robot.joint_signs, pattern.com_height,
                                      track.pelvis_sensitivity(sim), roles=robot.roles)
     recorder = None
@@ -299,7 +316,8 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
             error = stabilizer.dcm_error(state, track.com[j, :2], track.com_velocity[j, :2],
                                          track.support_point(j))
             targets = targets + signs * stabilizer.corrections(j, state, error,
-                                                               track.pelvis_yaw[j], planned)
+                                                               track.pelvis_yaw[j], planned,
+                                                               phase=phases[j])
         data.ctrl[actuators] = targets
         if push is not None:
             data.xfrc_applied[torso, :3] = 0.0
