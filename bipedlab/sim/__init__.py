@@ -5,7 +5,8 @@
   T1, a user's MJCF); :func:`load_sim_model`.
 * :mod:`~bipedlab.sim.playback` — :func:`simulate_walk`: a pattern played through the position
   servos, with the servo feedforward (:mod:`~bipedlab.sim.feedforward`), optional balance
-  feedback (:mod:`~bipedlab.sim.feedback`) and a push (:class:`TorsoPush`); returns a :class:`WalkReport` (:mod:`~bipedlab.sim.metrics`).
+  feedback (:mod:`~bipedlab.sim.feedback`, its gains scaled to the robot by :func:`robot_gains`)
+  and a push (:class:`TorsoPush`); returns a :class:`WalkReport` (:mod:`~bipedlab.sim.metrics`).
 * :mod:`~bipedlab.sim.render` — offscreen video (EGL), skipped with a message where no GL exists.
 * :mod:`~bipedlab.sim.study` — :func:`speed_limits`: step length x single support, walked or fell,
   and what limits the speed (figure: :mod:`~bipedlab.sim.study_figure`).
@@ -15,7 +16,7 @@ MuJoCo is imported only when a function needs it; without it they raise
 :class:`bipedlab.errors.OptionalDependencyError`.
 """
 
-from bipedlab.sim.feedback import DEFAULT_GAINS, BalanceFeedback, FeedbackGains
+from bipedlab.sim.feedback import DEFAULT_GAINS, BalanceFeedback, FeedbackGains, robot_gains
 from bipedlab.sim.metrics import WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
 from bipedlab.sim.playback import simulate_walk
@@ -24,5 +25,5 @@ from bipedlab.sim.study import SpeedStudy, SpeedTrial, speed_limits
 from bipedlab.sim.tuning import sim_robot
 
 __all__ = ["DEFAULT_GAINS", "BalanceFeedback", "FeedbackGains", "SimModel", "SpeedStudy",
-           "SpeedTrial", "TorsoPush", "WalkReport", "WalkTrace", "load_sim_model", "sim_robot",
-           "simulate_walk", "speed_limits"]
+           "SpeedTrial", "TorsoPush", "WalkReport", "WalkTrace", "load_sim_model", "robot_gains",
+           "sim_robot", "simulate_walk", "speed_limits"]

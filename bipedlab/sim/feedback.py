@@ -1,12 +1,13 @@
 """Feedback stabilization of a simulated walk, on top of the planned servo targets.
 
-Three strategies, each from the measured torso attitude and CoM (a real robot: IMU and encoders),
-each correcting the position-servo targets of the *stance* leg(s) (both legs in double support):
+Five strategies, each from the measured torso attitude and CoM (a real robot: IMU and encoders),
+correcting the position-servo targets of the *stance* leg(s) (both legs in double support) or, for
+the last two, of the swing leg:
 
 * **DCM feedback on the CoM reference.** The divergent component of motion (capture point)
   ``xi = c + c' / omega`` (omega = sqrt(g / z_c)) is the LIPM's unstable part. Its error
   ``e = (xi - f) - (xi_ref - f_ref)`` is measured relative to the support point f (the stance ankle,
-  or the ankles weighted by the planned ZMP in double support), so that a foot landing a little off its
+  or the ankles weighted by the planned ZMP in double support), so that a foot landing off its
   footprint does not count as an error. The pelvis reference is shifted by ``-k_com e``
   (:attr:`FeedbackGains.com_dcm`), through the linearized leg IK: moving the hips back relative to
   the feet moves the ZMP forward and pushes the DCM back.
@@ -19,26 +20,46 @@ each correcting the position-servo targets of the *stance* leg(s) (both legs in 
 * **Swing-leg levelling.** The swing hip turns by ``-k_s (pitch, roll)`` so that the swing leg keeps
   its planned attitude in the world however the torso tilts: the swing foot is planned in the
   pelvis frame, and a torso pitched forward by 4 degrees would otherwise land it ~1.5 cm short.
+* **Foot placement (stepping).** The swing foot lands displaced, relative to the pelvis, by
+  ``k_step e`` across the heading (:attr:`FeedbackGains.step_dcm`; along it
+  :attr:`FeedbackGains.step_dcm_forward`), reached along a smoothstep by 80 % of the swing: with
+  ``k_step = 1`` the DCM then lies where the plan has it relative to the new support foot, which is
+  what the LIPM's capture point says a step must do. The displacement fades out over the following
+  double support (the trailing foot's target moves with it, so that the legs agree with where the
+  feet really stand) and the plan resumes relative to the feet as they landed. A lateral push the
+  ankles cannot absorb (the T1's 15 N m ankle-roll servos hold the CoP within 5 cm of the ankle) is
+  caught by the next step. Along the heading it is off by default: a robot lagging its plan would
+  shorten every step and lag more.
 
-Each strategy is switched off by a zero gain (``FeedbackGains(ankle_tilt=0, ...)``). The default
+Each strategy is switched off by a zero gain (``FeedbackGains(ankle_tilt=0, ...)``); the foot
+placement needs the support phase (``phase`` of :meth:`BalanceFeedback.corrections`). The default
 gains (:data:`DEFAULT_GAINS`), tuned by hand on the OP3 and the AF10 in MuJoCo, are
 
-==============  ======  =======================================================================
-gain            value   meaning
-==============  ======  =======================================================================
-``com_dcm``     0.1     m of pelvis shift per m of DCM error
-``ankle_tilt``  0.5     rad of stance-ankle rotation per rad of torso tilt
-``ankle_rate``  0.05    rad per rad/s of torso angular velocity (s)
-``ankle_dcm``   0.5     rad per rad of DCM error seen from the ankle (e / z_c)
-``hip_tilt``    0.3     rad of stance-hip rotation per rad of torso tilt
-``swing_tilt``  1.0     rad of swing-hip rotation per rad of torso tilt (full levelling)
-==============  ======  =======================================================================
+====================  ======  =================================================================
+gain                  value   meaning
+====================  ======  =================================================================
+``com_dcm``           0.1     m of pelvis shift per m of DCM error
+``ankle_tilt``        0.5     rad of stance-ankle rotation per rad of torso tilt
+``ankle_rate``        0.05    rad per rad/s of torso angular velocity (s)
+``ankle_dcm``         0.5     rad per rad of DCM error seen from the ankle (e / z_c)
+``hip_tilt``          0.3     rad of stance-hip rotation per rad of torso tilt
+``swing_tilt``        1.0     rad of swing-hip rotation per rad of torso tilt (full levelling)
+``step_dcm``          1.0     m of sideways foot displacement per m of sideways DCM error
+``step_dcm_forward``  0.0     the same along the heading
+====================  ======  =================================================================
 
 and every correction is clipped (:attr:`FeedbackGains.max_ankle`, :attr:`FeedbackGains.max_hip`,
-:attr:`FeedbackGains.max_shift`). On the OP3's fast gait (:mod:`bipedlab.sim.tuning`) the
-stabilizer is what keeps it up (without it the walk falls); removing one strategy at a time, the
-swing-leg levelling is worth ~10 % of the distance walked and the DCM pelvis shift ~3 %, while the
-ankle and hip strategies back each other up (either alone suffices there).
+:attr:`FeedbackGains.max_shift`, :attr:`FeedbackGains.max_step`). ``--feedback`` scales them to the
+robot (:func:`robot_gains`): the gains that make torques grow with how soft the servos are against
+gravity (``m g z_c / k_p``), 6.6-fold for the Booster T1, whose unscaled stabilizer lets it fall
+within 4 s. On the OP3's fast gait (:mod:`bipedlab.sim.tuning`) the stabilizer is what keeps it up
+(without it the walk falls); removing one strategy at a time, the swing-leg levelling is worth
+~10 % of the distance walked and the DCM pelvis shift ~3 %, while the ankle and hip strategies back
+each other up (either alone suffices there). On the T1 the foot placement is what makes the walk
+robust to its gait: over step widths 0.16 and 0.21 m and double supports 0.12 and 0.16 s, the 5 N s
+lateral push at 4 s felled 3 of 3 walks without it and none with it (on the derived gait, 0.165 m and
+0.14 s, the scaled ankle and hip strategies alone also carry it), and the walked distance swings
+less with the gait.
 """
 
 from __future__ import annotations

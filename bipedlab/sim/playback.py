@@ -2,8 +2,8 @@
 
 The robot starts in the pattern's first pose with its soles on the floor, settles for
 :data:`SETTLE_TIME` holding that pose, then its leg servos follow the pattern's joint angles (plus the
-servo feedforward, and the stabilizer's corrections with ``feedback``); the other joints (arms, head, waist) hold
-the standing pose (keyframe ``home``, else zero).
+servo feedforward, and the stabilizer's corrections with ``feedback``); the other joints (arms, head,
+waist) hold the standing pose (keyframe ``home``, else zero).
 After the pattern ends it holds the last pose for :data:`HOLD_TIME` to show it stopped standing.
 
 The loop is a plain ``mj_step`` loop at the model's own time step, with the servo targets updated every

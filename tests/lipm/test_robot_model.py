@@ -202,11 +202,23 @@ def test_derived_gait_follows_its_rules_and_plans(name):
     import math
 
     from bipedlab.lipm.pattern import plan_walk
-    from bipedlab.lipm.robots import PENDULUM_FACTOR, STEP_LENGTH_RATIO
+    from bipedlab.lipm.robots import (
+        DOUBLE_SUPPORT_RATIO,
+        PENDULUM_FACTOR,
+        STEP_LENGTH_RATIO,
+        STEP_WIDTH_RATIO,
+    )
 
     robot = get_robot(name)
     g = robot.gait
-    assert g.step_width == pytest.approx(round(robot.hip_width / 0.005) * 0.005)
+    width = min(robot.hip_width, STEP_WIDTH_RATIO * robot.leg_length)
+    assert g.step_width == pytest.approx(round(width / 0.005) * 0.005)
+    # The ankle's CoP reach: its torque limit over the weight, against the sole's longer half.
+    ankle = robot.servos[robot.role_index("ankle_pitch")].torque_limit
+    half_sole = 0.5 * robot.foot_length + abs(robot.sole_center[0])
+    reach = min(1.0, ankle / (robot.mass * 9.81 * half_sole))
+    assert g.double_support == pytest.approx(DOUBLE_SUPPORT_RATIO * g.single_support / reach,
+                                             abs=0.005)
     assert g.step_length == pytest.approx(STEP_LENGTH_RATIO * robot.leg_length, abs=0.0025)
     assert g.single_support >= PENDULUM_FACTOR * math.sqrt(robot.leg_length / 9.81) - 0.005
     assert robot.min_com_height < g.com_height < robot.straight_leg_com_height
