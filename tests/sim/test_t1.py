@@ -47,3 +47,75 @@ def test_t1_stands_with_balance_feedback_and_falls_without(t1_sim, hold):
     assert with_fb.max_tilt_deg < 10.0
     without = simulate_walk(pattern, robot, t1_sim, feedback=False, settle_time=0.3, hold_time=hold)
     assert without.fell
+
+
+# ---------------------------------------------------------------------------------------------
+# Walking with the derived gait and the robot-scaled stabilizer (no tuning).
+
+
+def t1_walk(t1_sim, distance, turn_deg=0.0, push=None, **kwargs):
+    robot = get_robot("t1")
+    pattern = plan_walk(robot, distance=distance, turn=math.radians(turn_deg))
+    return simulate_walk(pattern, robot, t1_sim, feedback=True, push=push, **kwargs)
+
+
+def test_t1_gains_are_scaled_by_its_servo_softness(t1_sim):
+    """m g z_c / k_p from the compiled model, against the OP3's ratio the defaults were tuned on."""
+    from bipedlab.sim.feedback import DEFAULT_GAINS, REFERENCE_STIFFNESS_RATIO, robot_gains
+
+    robot = get_robot("t1")
+    mass = float(t1_sim.model.body_subtreemass[t1_sim.model.body("Trunk").id])
+    kp = float(t1_sim.model.actuator("Left_Ankle_Pitch").gainprm[0])
+    expected = mass * 9.81 * robot.gait.com_height / kp / REFERENCE_STIFFNESS_RATIO
+    assert 6.0 < expected < 7.0  # 31.6 kg on 75 N m/rad servos
+    g = robot_gains(DEFAULT_GAINS, mass=mass, com_height=robot.gait.com_height, servo_kp=kp,
+                    leg_length=robot.leg_length)
+    assert g.ankle_tilt == pytest.approx(expected * DEFAULT_GAINS.ankle_tilt, rel=1e-3)
+    assert g.hip_tilt == pytest.approx(expected * DEFAULT_GAINS.hip_tilt, rel=1e-3)
+    assert (g.com_dcm, g.swing_tilt, g.step_dcm) == (DEFAULT_GAINS.com_dcm,
+                                                     DEFAULT_GAINS.swing_tilt,
+                                                     DEFAULT_GAINS.step_dcm)
+    assert g.max_step == pytest.approx(DEFAULT_GAINS.max_step * robot.leg_length / 0.22)
+
+
+@pytest.mark.parametrize("distance", [1.0, pytest.param(2.8, marks=pytest.mark.slow)])
+def test_t1_walks_its_derived_gait_and_stops_standing(t1_sim, distance):
+    report = t1_walk(t1_sim, distance)
+    assert not report.fell and report.standing_at_end
+    assert report.distance == pytest.approx(distance, rel=0.05)
+    assert abs(report.forward_error) < 0.05 * distance
+    assert report.max_tilt_deg < 8.0
+    assert report.saturated_fraction < 0.2
+
+
+@pytest.mark.parametrize(("distance", "turn"), [(0.8, 45.0),
+                                                pytest.param(1.5, 90.0, marks=pytest.mark.slow)])
+def test_t1_turns_while_walking(t1_sim, distance, turn):
+    report = t1_walk(t1_sim, distance, turn)
+    assert not report.fell and report.standing_at_end
+    assert abs(report.heading_error_deg) < 5.0
+    assert report.distance == pytest.approx(distance, rel=0.05)
+    final_yaw = math.degrees(report.trace.torso_rpy[-1, 2])
+    assert final_yaw == pytest.approx(turn, abs=5.0)
+
+
+@pytest.mark.parametrize(("distance", "at"), [(1.2, 2.5),
+                                              pytest.param(2.8, 4.0, marks=pytest.mark.slow)])
+def test_t1_survives_a_5_n_s_lateral_push(t1_sim, distance, at):
+    from bipedlab.sim import TorsoPush
+
+    push = TorsoPush(5.0, at)
+    report = t1_walk(t1_sim, distance, push=push)
+    assert not report.fell and report.standing_at_end
+    # The recovery steps sideways add to the feet's path: it may be a little longer than planned.
+    assert 0.95 * distance < report.distance < 1.1 * distance
+    # The push happened, at its size: at its end the CoM's sideways momentum exceeds that of the
+    # same walk unpushed by at most the impulse (less what the feet's friction took back meanwhile).
+    calm = t1_walk(t1_sim, distance).trace
+    tr = report.trace
+    end = np.searchsorted(tr.time, at + push.duration)
+
+    def momentum(trace):
+        return t1_sim.mass * np.gradient(trace.com[:, 1], trace.time)[end]
+
+    assert 0.5 * push.impulse < momentum(tr) - momentum(calm) < push.impulse
