@@ -191,6 +191,9 @@ class BalanceFeedback:
     """Balance feedback: joint-angle corrections (pattern convention) from a :class:`BodyState`
     and the plan.
 
+    One instance per walk: the foot placement remembers each foot's displacement from one tick to
+    the next (call :meth:`corrections` at every control tick, in order).
+
     Parameters
     ----------
     gains : FeedbackGains
