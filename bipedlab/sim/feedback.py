@@ -1,12 +1,13 @@
 """Feedback stabilization of a simulated walk, on top of the planned servo targets.
 
-Three strategies, each from the measured torso attitude and CoM (a real robot: IMU and encoders),
-each correcting the position-servo targets of the *stance* leg(s) (both legs in double support):
+Five strategies, each from the measured torso attitude and CoM (a real robot: IMU and encoders),
+correcting the position-servo targets of the *stance* leg(s) (both legs in double support) or, for
+the last two, of the swing leg:
 
 * **DCM feedback on the CoM reference.** The divergent component of motion (capture point)
   ``xi = c + c' / omega`` (omega = sqrt(g / z_c)) is the LIPM's unstable part. Its error
   ``e = (xi - f) - (xi_ref - f_ref)`` is measured relative to the support point f (the stance ankle,
-  or the ankles weighted by the planned ZMP in double support), so that a foot landing a little off its
+  or the ankles weighted by the planned ZMP in double support), so that a foot landing off its
   footprint does not count as an error. The pelvis reference is shifted by ``-k_com e``
   (:attr:`FeedbackGains.com_dcm`), through the linearized leg IK: moving the hips back relative to
   the feet moves the ZMP forward and pushes the DCM back.
@@ -19,32 +20,52 @@ each correcting the position-servo targets of the *stance* leg(s) (both legs in 
 * **Swing-leg levelling.** The swing hip turns by ``-k_s (pitch, roll)`` so that the swing leg keeps
   its planned attitude in the world however the torso tilts: the swing foot is planned in the
   pelvis frame, and a torso pitched forward by 4 degrees would otherwise land it ~1.5 cm short.
+* **Foot placement (stepping).** The swing foot lands displaced, relative to the pelvis, by
+  ``k_step e`` across the heading (:attr:`FeedbackGains.step_dcm`; along it
+  :attr:`FeedbackGains.step_dcm_forward`), reached along a smoothstep by 80 % of the swing: with
+  ``k_step = 1`` the DCM then lies where the plan has it relative to the new support foot, which is
+  what the LIPM's capture point says a step must do. The displacement fades out over the following
+  double support (the trailing foot's target moves with it, so that the legs agree with where the
+  feet really stand) and the plan resumes relative to the feet as they landed. A lateral push the
+  ankles cannot absorb (the T1's 15 N m ankle-roll servos hold the CoP within 5 cm of the ankle) is
+  caught by the next step. Along the heading it is off by default: a robot lagging its plan would
+  shorten every step and lag more.
 
-Each strategy is switched off by a zero gain (``FeedbackGains(ankle_tilt=0, ...)``). The default
+Each strategy is switched off by a zero gain (``FeedbackGains(ankle_tilt=0, ...)``); the foot
+placement needs the support phase (``phase`` of :meth:`BalanceFeedback.corrections`). The default
 gains (:data:`DEFAULT_GAINS`), tuned by hand on the OP3 and the AF10 in MuJoCo, are
 
-==============  ======  =======================================================================
-gain            value   meaning
-==============  ======  =======================================================================
-``com_dcm``     0.1     m of pelvis shift per m of DCM error
-``ankle_tilt``  0.5     rad of stance-ankle rotation per rad of torso tilt
-``ankle_rate``  0.05    rad per rad/s of torso angular velocity (s)
-``ankle_dcm``   0.5     rad per rad of DCM error seen from the ankle (e / z_c)
-``hip_tilt``    0.3     rad of stance-hip rotation per rad of torso tilt
-``swing_tilt``  1.0     rad of swing-hip rotation per rad of torso tilt (full levelling)
-==============  ======  =======================================================================
+====================  ======  =================================================================
+gain                  value   meaning
+====================  ======  =================================================================
+``com_dcm``           0.1     m of pelvis shift per m of DCM error
+``ankle_tilt``        0.5     rad of stance-ankle rotation per rad of torso tilt
+``ankle_rate``        0.05    rad per rad/s of torso angular velocity (s)
+``ankle_dcm``         0.5     rad per rad of DCM error seen from the ankle (e / z_c)
+``hip_tilt``          0.3     rad of stance-hip rotation per rad of torso tilt
+``swing_tilt``        1.0     rad of swing-hip rotation per rad of torso tilt (full levelling)
+``step_dcm``          1.0     m of sideways foot displacement per m of sideways DCM error
+``step_dcm_forward``  0.0     the same along the heading
+====================  ======  =================================================================
 
 and every correction is clipped (:attr:`FeedbackGains.max_ankle`, :attr:`FeedbackGains.max_hip`,
-:attr:`FeedbackGains.max_shift`). On the OP3's fast gait (:mod:`bipedlab.sim.tuning`) the
-stabilizer is what keeps it up (without it the walk falls); removing one strategy at a time, the
-swing-leg levelling is worth ~10 % of the distance walked and the DCM pelvis shift ~3 %, while the
-ankle and hip strategies back each other up (either alone suffices there).
+:attr:`FeedbackGains.max_shift`, :attr:`FeedbackGains.max_step`). ``--feedback`` scales them to the
+robot (:func:`robot_gains`): the gains that make torques grow with how soft the servos are against
+gravity (``m g z_c / k_p``), 6.6-fold for the Booster T1, whose unscaled stabilizer lets it fall
+within 4 s. On the OP3's fast gait (:mod:`bipedlab.sim.tuning`) the stabilizer is what keeps it up
+(without it the walk falls); removing one strategy at a time, the swing-leg levelling is worth
+~10 % of the distance walked and the DCM pelvis shift ~3 %, while the ankle and hip strategies back
+each other up (either alone suffices there). On the T1 the foot placement is what makes the walk
+robust to its gait: over step widths 0.16 and 0.21 m and double supports 0.12 and 0.16 s, the 5 N s
+lateral push at 4 s felled 3 of 3 walks without it and none with it (on the derived gait, 0.165 m and
+0.14 s, the scaled ankle and hip strategies alone also carry it), and the walked distance swings
+less with the gait.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -76,6 +97,12 @@ class FeedbackGains:
         Largest hip correction, rad.
     max_shift : float
         Largest pelvis shift, m.
+    step_dcm : float
+        Sideways swing-foot displacement per unit sideways DCM error, m/m (foot placement; 0: off).
+    step_dcm_forward : float
+        The same along the heading, m/m.
+    max_step : float
+        Largest swing-foot displacement, m, on each horizontal axis.
     """
 
     com_dcm: float = 0.1
@@ -87,10 +114,52 @@ class FeedbackGains:
     max_ankle: float = 0.3
     max_hip: float = 0.2
     max_shift: float = 0.03
+    step_dcm: float = 1.0
+    step_dcm_forward: float = 0.0
+    max_step: float = 0.02
 
 
 DEFAULT_GAINS = FeedbackGains()
-"""The gains ``--feedback`` uses."""
+"""The gains ``--feedback`` uses, before :func:`robot_gains` scales them to the robot."""
+
+REFERENCE_STIFFNESS_RATIO = 0.345
+"""m g z_c / k_p of the OP3 (3.15 kg, z_c = 0.236 m, k_p = 21.1 N m/rad), on which
+:data:`DEFAULT_GAINS` were tuned: how soft its servos are against gravity's toppling stiffness."""
+
+REFERENCE_LEG = 0.22
+"""Leg length of the OP3, m: the length limits of :data:`DEFAULT_GAINS` are for it."""
+
+
+def robot_gains(gains: FeedbackGains, *, mass: float, com_height: float, servo_kp: float,
+                leg_length: float) -> FeedbackGains:
+    """``gains`` scaled to a robot, so that they ask of it the torques per weight they ask of the OP3.
+
+    A correction of the servo target by d (rad) makes a position servo push with k_p d (N m) against
+    the toppling torque m g z_c per rad of tilt. The angle gains that make torques (``ankle_tilt``,
+    ``ankle_rate``, ``ankle_dcm``, ``hip_tilt``) and ``max_ankle``, ``max_hip`` are therefore
+    multiplied by ``s = max(1, (m g z_c / k_p) / REFERENCE_STIFFNESS_RATIO)``: 1 for the OP3 and
+    the AF10 (stiffer), 6.6 for the Booster T1 (31.6 kg on 75 N m/rad servos). The length limits
+    (``max_shift``, ``max_step``) scale with ``max(1, leg / REFERENCE_LEG)``. The kinematic gains
+    (``com_dcm``, ``swing_tilt``, ``step_dcm``) are ratios and stay.
+
+    Parameters
+    ----------
+    gains : FeedbackGains
+    mass : float
+        kg.
+    com_height : float
+        z_c, m.
+    servo_kp : float
+        Position gain of the ankle-pitch servo, N m/rad.
+    leg_length : float
+        m.
+    """
+    s = max(1.0, mass * GRAVITY * com_height / servo_kp / REFERENCE_STIFFNESS_RATIO)
+    s_len = max(1.0, leg_length / REFERENCE_LEG)
+    return replace(gains, ankle_tilt=s * gains.ankle_tilt, ankle_rate=s * gains.ankle_rate,
+                   ankle_dcm=s * gains.ankle_dcm, hip_tilt=s * gains.hip_tilt,
+                   max_ankle=s * gains.max_ankle, max_hip=s * gains.max_hip,
+                   max_shift=s_len * gains.max_shift, max_step=s_len * gains.max_step)
 
 
 @dataclass(frozen=True)
@@ -122,6 +191,9 @@ class BalanceFeedback:
     """Balance feedback: joint-angle corrections (pattern convention) from a :class:`BodyState`
     and the plan.
 
+    One instance per walk: the foot placement remembers each foot's displacement from one tick to
+    the next (call :meth:`corrections` at every control tick, in order).
+
     Parameters
     ----------
     gains : FeedbackGains
@@ -145,6 +217,12 @@ class BalanceFeedback:
         self.sensitivity = pelvis_sensitivity
         self._hip_roll, self._hip_pitch = roles.index("hip_roll"), roles.index("hip_pitch")
         self._ankle_pitch, self._ankle_roll = roles.index("ankle_pitch"), roles.index("ankle_roll")
+        # Foot placement: each foot's displacement relative to the pelvis (world x, y), and where
+        # the current support phase started from (see :meth:`_place_feet`).
+        self._offset = np.zeros((2, 2))
+        self._phase_start = np.zeros((2, 2))
+        self._support: int | None = None
+        self._lead = 0
 
     def dcm_error(self, state: BodyState, com_ref: np.ndarray, com_velocity_ref: np.ndarray,
                   support_ref: np.ndarray) -> np.ndarray:
@@ -154,14 +232,21 @@ class BalanceFeedback:
         return measured - planned
 
     def corrections(self, k: int, state: BodyState, dcm_error: np.ndarray, heading: float,
-                    support: int) -> np.ndarray:
+                    support: int, *, phase: float | None = None) -> np.ndarray:
         """(12,) joint-angle corrections at tick ``k``, pattern convention, rad.
 
         ``heading`` is the planned pelvis yaw (rad) and ``support`` the planned support (+1, -1, 0).
+        ``phase`` is how far the current support phase has run (0 at its start, 1 at its end); the
+        foot placement (:attr:`FeedbackGains.step_dcm`) acts only when it is given.
         """
         g = self.gains
         shift = np.clip(-g.com_dcm * dcm_error, -g.max_shift, g.max_shift)
         delta = self.sensitivity[k] @ shift  # already in the pattern convention
+        if phase is not None and g.step_dcm > 0.0:
+            offsets = self._place_feet(dcm_error, heading, support, phase)
+            for leg in (0, 1):  # a foot moved by o relative to the pelvis = the pelvis moved by -o
+                rows = slice(6 * leg, 6 * leg + 6)
+                delta[rows] -= self.sensitivity[k][rows] @ offsets[leg]
         c, s = math.cos(heading), math.sin(heading)
         ex = c * dcm_error[0] + s * dcm_error[1]
         ey = -s * dcm_error[0] + c * dcm_error[1]
@@ -179,6 +264,47 @@ class BalanceFeedback:
         legs = np.concatenate([stance if support >= 0 else swing,
                                stance if support <= 0 else swing])
         return delta + legs * self.signs
+
+    def _place_feet(self, dcm_error: np.ndarray, heading: float, support: int,
+                    phase: float) -> np.ndarray:
+        """(2, 2) displacement of each foot relative to the pelvis (world x, y), m.
+
+        In single support the swing foot moves from where the last phase left it to ``step_dcm x``
+        the DCM error (clipped to ``max_step``), along a smoothstep finished at 80 % of the swing,
+        and lands there; the stance foot keeps its offset (zero after a double support). In double
+        support the landed foot's offset returns to zero and the other foot's follows it, their
+        difference kept (it is where the feet really are): the plan then holds relative to the
+        feet where they landed, like the DCM error measured against the measured support point.
+        """
+        g = self.gains
+        if support != self._support:  # a new phase: remember where it starts
+            if self._support in (1, -1):
+                self._lead = 1 if self._support > 0 else 0  # the foot that just swung
+            self._phase_start = self._offset.copy()
+            self._support = support
+        s = _smoothstep(phase / 0.8) if support != 0 else _smoothstep(phase)
+        if support != 0:
+            swing = 1 if support > 0 else 0
+            c, s_ = math.cos(heading), math.sin(heading)
+            along = _clamp(g.step_dcm_forward * (c * dcm_error[0] + s_ * dcm_error[1]), g.max_step)
+            across = _clamp(g.step_dcm * (-s_ * dcm_error[0] + c * dcm_error[1]), g.max_step)
+            target = np.array([c * along - s_ * across, s_ * along + c * across])
+            self._offset[swing] = (1.0 - s) * self._phase_start[swing] + s * target
+            # Without a double support the foot that just landed keeps its offset into its stance:
+            # it returns to zero here instead (after a double support it is zero already).
+            self._offset[1 - swing] = (1.0 - s) * self._phase_start[1 - swing]
+        else:
+            lead, trail = self._lead, 1 - self._lead
+            moved = s * self._phase_start[lead]
+            self._offset[lead] = self._phase_start[lead] - moved
+            self._offset[trail] = self._phase_start[trail] - moved
+        return self._offset
+
+
+def _smoothstep(x: float) -> float:
+    """3 x^2 - 2 x^3 on [0, 1], 0 before and 1 after."""
+    x = max(0.0, min(1.0, x))
+    return x * x * (3.0 - 2.0 * x)
 
 
 def _clamp(value: float, limit: float) -> float:
