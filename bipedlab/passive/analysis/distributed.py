@@ -2,7 +2,7 @@
 
 Dask is an optional extra (``pip install 'bipedlab[dask]'``) and is only imported when a Dask
 scheduler is asked for. The ``scheduler`` argument of :func:`run_tasks`, :func:`map_slopes` and
-:func:`bipedlab.passive.basin.basin`:
+:func:`bipedlab.passive.analysis.basins.basin`:
 
 * ``None`` — in this process. For a basin: tile after tile, each spread over the cores by the
   batch walker's thread pool (no Dask needed). For :func:`map_slopes`: Dask's threaded scheduler when
