@@ -1,0 +1,580 @@
+"""Walking on command: a velocity-driven walking controller that replans every step from the DCM.
+
+``WalkingController(robot).command(vx, vy, wz)`` sets a velocity command (m/s forward and to the
+left in the robot's heading frame, rad/s counter-clockwise); every control tick
+``step(measured_state)`` returns the 12 leg joint targets (the robot's convention). Like a robot's
+walking module (the OP3's, placo's) it starts, walks, turns and stops on its own:
+
+1. **Command.** The command moves toward the requested one at most at the acceleration limits
+   (:attr:`WalkingParams.max_accel`) and is clipped to :attr:`WalkingParams.max_speed`.
+2. **Footsteps, replanned every tick from the measured DCM.** The next footstep's nominal pose
+   follows the command over one step of duration T: forward ``vx T``; sideways the leading foot
+   (the one on the side of the motion) opens the width by ``2 |vy| T`` and the trailing one closes it
+   back; turning likewise, the leading foot turns by ``2 |wz| T`` relative to the stance foot and the
+   trailing one realigns, so that the soles never cross (a two-step cycle averaging the command).
+   Its DCM end offset is the periodic one (:func:`bipedlab.lipm.dcm.nominal_offset`), or the middle
+   of the feet for the step that stops. From the measured DCM the step location **and** duration are
+   then chosen by the step-adjustment QP of :func:`bipedlab.lipm.dcm.adjust_step` within the step
+   box (:attr:`WalkingParams.step_box`) and the duration bounds; after :attr:`WalkingParams.freeze`
+   of the step the landing point is kept (the swing foot could not follow late changes).
+3. **CoM reference.** A LIPM state integrated in closed form with the ZMP on the stance ankle in
+   single support; while standing and starting, the ZMP is set by the DCM law
+   ``p = x + (1 + k / omega) (xi - x)`` that drives the DCM exponentially (rate k) to the target x
+   (the middle of the feet, or the first stance foot's start offset). At touchdown the reference's
+   DCM is moved toward the measured one (:attr:`WalkingParams.resync`), keeping its CoM position
+   so that the pelvis target stays continuous.
+4. **Swing foot.** A quintic from the swing foot's current reference position, velocity and
+   acceleration to the (moving) target over the remaining step time, replanned every tick, and a
+   ``64 h phi^3 (1 - phi)^3`` lift (peak h at mid-swing, zero vertical speed at lift-off and landing).
+5. **Joint targets.** The leg IK (:func:`bipedlab.lipm.kinematics.walk_ik`) for a level pelvis over
+   the CoM reference, plus the ankle and hip strategies of ``bipedlab.sim``'s balance feedback
+   (same formulas, restated here because ``lipm`` sits below ``sim``), then rate-limited to the
+   servos' speed (:class:`ServoLimits`; :func:`torque_limited` clips a target to the torque
+   limit around the measured angle).
+
+Frames as in :mod:`bipedlab.lipm`: world x forward, y left, z up; yaw counter-clockwise; SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bipedlab.errors import ParameterError, UnreachableError, check_range
+from bipedlab.lipm.dcm import (AdjustmentWeights, adjust_step, dcm, natural_frequency,
+                               nominal_offset)
+from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
+from bipedlab.lipm.pendulum import lipm_state
+from bipedlab.lipm.robots import Robot, get_robot
+
+# Canonical joint order within a leg (bipedlab.lipm.robots.LEG_JOINTS).
+_HIP_ROLL, _HIP_PITCH, _ANKLE_PITCH, _ANKLE_ROLL = 1, 2, 4, 5
+
+STANDING, STARTING, WALKING = "standing", "starting", "walking"
+"""Controller modes."""
+
+
+@dataclass(frozen=True)
+class ServoLimits:
+    """What the leg servos can do, per joint in :attr:`Robot.joint_names` order.
+
+    Attributes
+    ----------
+    speed : numpy.ndarray
+        (12,) largest joint speed, rad/s.
+    torque : numpy.ndarray
+        (12,) torque limit, N m.
+    kp : numpy.ndarray
+        (12,) position gain, N m/rad.
+    """
+
+    speed: np.ndarray
+    torque: np.ndarray
+    kp: np.ndarray
+
+
+def torque_limited(target, measured, limits: ServoLimits, margin: float = 0.95):
+    """A position-servo target clipped so that ``kp (target - q)`` stays within ``margin`` of the
+    torque limit; returns the target (12,) and a mask (12,) of the clipped joints.
+
+    Parameters
+    ----------
+    target, measured : array_like
+        (12,) target and measured joint angles in one convention, rad.
+    limits : ServoLimits
+    margin : float
+        Share of the torque limit allowed.
+    """
+    target = np.asarray(target, dtype=float)
+    q = np.asarray(measured, dtype=float)
+    reach = margin * limits.torque / limits.kp
+    clipped = np.clip(target, q - reach, q + reach)
+    return clipped, np.abs(clipped - target) > 1e-12
+
+
+@dataclass(frozen=True)
+class BalanceGains:
+    """Ankle and hip strategies (the formulas of ``bipedlab.sim.feedback``), SI units, rad.
+
+    Attributes
+    ----------
+    com_dcm : float
+        Pelvis shift per unit DCM error (measured - reference), m/m.
+    ankle_tilt, ankle_rate, ankle_dcm : float
+        Stance-ankle angle per rad of torso tilt, per rad/s of its rate, per rad of DCM error / z_c.
+    hip_tilt : float
+        Stance-hip angle per rad of torso tilt.
+    swing_tilt : float
+        Swing-hip angle per rad of torso tilt (1: the swing leg keeps its attitude in the world).
+    max_ankle, max_hip, max_shift : float
+        Clips, rad and m.
+    """
+
+    com_dcm: float = 0.1
+    ankle_tilt: float = 0.5
+    ankle_rate: float = 0.05
+    ankle_dcm: float = 0.5
+    hip_tilt: float = 0.3
+    swing_tilt: float = 1.0
+    max_ankle: float = 0.3
+    max_hip: float = 0.2
+    max_shift: float = 0.03
+
+
+@dataclass(frozen=True)
+class WalkingParams:
+    """Parameters of :class:`WalkingController`; ``None`` takes the robot's default gait.
+
+    Attributes
+    ----------
+    step_time : float
+        Nominal step duration T (single support; the exchange is instantaneous), s.
+    step_width : float
+        Nominal lateral distance between the ankles, m.
+    com_height : float
+        z_c, m.
+    step_height : float
+        Swing-foot lift, m.
+    max_speed : tuple[float, float, float, float]
+        Largest forward, backward, sideways speed (m/s) and turn rate (rad/s) of a command.
+    max_accel : tuple[float, float, float]
+        Acceleration limits of the command: forward, sideways (m/s^2), turning (rad/s^2).
+    step_box : tuple[tuple[float, float], tuple[float, float]] | None
+        ((back, inner), (front, outer)) limits of the next ankle relative to the stance ankle in the
+        stance foot's frame, lateral measured toward the swing side, m; ``None``: from the robot's
+        :class:`~bipedlab.lipm.robots.StepLimits`.
+    duration_bounds : tuple[float, float] | None
+        Step durations the timing adjustment may choose, s; ``None``: (0.8 T, 1.3 T).
+    weights : AdjustmentWeights
+        Of the step-adjustment QP.
+    freeze : float
+        Share of the step after which the landing point is no longer changed.
+    min_remaining : float
+        The timing adjustment leaves at least this much of the step, s.
+    start_time : float
+        Time to move the DCM onto the first stance foot before the first step, s.
+    stand_gain : float
+        k of the standing/starting DCM law, 1/s.
+    resync : float
+        Share of the DCM error (measured - reference) taken into the reference at touchdown.
+    max_turn : float | None
+        Largest yaw between the feet, rad; ``None``: the robot's limit.
+    balance : BalanceGains
+    """
+
+    step_time: float | None = None
+    step_width: float | None = None
+    com_height: float | None = None
+    step_height: float | None = None
+    max_speed: tuple[float, float, float, float] = (0.5, 0.25, 0.15, 1.5)
+    max_accel: tuple[float, float, float] = (0.5, 0.5, 3.0)
+    step_box: tuple[tuple[float, float], tuple[float, float]] | None = None
+    duration_bounds: tuple[float, float] | None = None
+    weights: AdjustmentWeights = AdjustmentWeights()
+    freeze: float = 0.75
+    min_remaining: float = 0.06
+    start_time: float = 0.4
+    stand_gain: float = 8.0
+    resync: float = 0.5
+    max_turn: float | None = None
+    balance: BalanceGains = field(default_factory=BalanceGains)
+
+
+@dataclass
+class MeasuredState:
+    """What the controller reads at a tick (a real robot: IMU, encoders, foot sensors or FK).
+
+    Attributes
+    ----------
+    com, com_velocity : numpy.ndarray
+        (2,) or (3,) measured CoM position (m) and velocity (m/s), world frame; only x, y are used.
+    feet : numpy.ndarray
+        (2, 3) left and right ankle centres' ground projections (x, y used), m.
+    feet_yaw : numpy.ndarray
+        (2,) left and right foot headings, rad.
+    roll, pitch, roll_rate, pitch_rate : float
+        Torso attitude (rad) and rates (rad/s); zero when unknown.
+    """
+
+    com: np.ndarray
+    com_velocity: np.ndarray
+    feet: np.ndarray
+    feet_yaw: np.ndarray
+    roll: float = 0.0
+    pitch: float = 0.0
+    roll_rate: float = 0.0
+    pitch_rate: float = 0.0
+
+
+@dataclass(frozen=True)
+class Footstep:
+    """A landed step.
+
+    Attributes
+    ----------
+    side : int
+        +1 left, -1 right.
+    pose : tuple[float, float, float]
+        Planned landing (x, y, yaw), m and rad.
+    nominal : tuple[float, float]
+        The nominal landing (x, y) of the command alone, m.
+    duration : float
+        Step duration, s.
+    adjusted : bool
+        Whether the DCM adjustment moved it (> 5 mm) or retimed it (> 10 ms).
+    """
+
+    side: int
+    pose: tuple[float, float, float]
+    nominal: tuple[float, float]
+    duration: float
+    adjusted: bool
+
+
+def _rot(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def _wrap(a: float) -> float:
+    return math.remainder(a, 2 * math.pi)
+
+
+def _quintic_step(x0, v0, a0, x1, remaining: float, dt: float):
+    """Position, velocity, acceleration ``dt`` later on the quintic from (x0, v0, a0) to (x1, 0, 0)
+    over ``remaining`` seconds (arrays broadcast)."""
+    if remaining <= dt:
+        z = np.zeros_like(np.asarray(x0, dtype=float))
+        return np.asarray(x1, dtype=float) + z, z, z
+    r = remaining
+    d = np.asarray(x1, dtype=float) - x0
+    c3 = (20 * d - 12 * v0 * r - 3 * a0 * r * r) / (2 * r**3)
+    c4 = (-30 * d + 16 * v0 * r + 3 * a0 * r * r) / (2 * r**4)
+    c5 = (12 * d - 6 * v0 * r - a0 * r * r) / (2 * r**5)
+    t = dt
+    x = x0 + v0 * t + 0.5 * a0 * t * t + c3 * t**3 + c4 * t**4 + c5 * t**5
+    v = v0 + a0 * t + 3 * c3 * t * t + 4 * c4 * t**3 + 5 * c5 * t**4
+    a = a0 + 6 * c3 * t + 12 * c4 * t * t + 20 * c5 * t**3
+    return x, v, a
+
+
+class WalkingController:
+    """Velocity-commanded walking with online DCM step adjustment (see the module docstring).
+
+    Parameters
+    ----------
+    robot : Robot or str
+    dt : float
+        Control period, s.
+    params : WalkingParams, optional
+    servo : ServoLimits, optional
+        Rate-limits the joint targets to the servos' speed; ``None``: no limit.
+
+    Attributes
+    ----------
+    footsteps : list[Footstep]
+        Steps landed so far.
+    mode : str
+        ``"standing"``, ``"starting"`` or ``"walking"``.
+    """
+
+    def __init__(self, robot: Robot | str, dt: float, params: WalkingParams | None = None,
+                 servo: ServoLimits | None = None):
+        self.robot = get_robot(robot)
+        self.dt = check_range("dt", dt, 0.0, 0.1, low_open=True, unit="s")
+        p = params or WalkingParams()
+        g = self.robot.gait
+        lim = self.robot.limits
+        self.step_time = p.step_time if p.step_time is not None else (
+            g.single_support + g.double_support)
+        self.width = p.step_width if p.step_width is not None else g.step_width
+        self.com_height = p.com_height if p.com_height is not None else g.com_height
+        self.step_height = p.step_height if p.step_height is not None else g.step_height
+        check_range("step_time", self.step_time, 0.1, 2.0, unit="s")
+        check_range("step_width", self.width, lim.min_width, lim.max_width, unit="m")
+        self.box = np.array(p.step_box if p.step_box is not None else
+                            ((-lim.max_backward, lim.min_width), (lim.max_length, lim.max_width)))
+        self.bounds = p.duration_bounds or (0.8 * self.step_time, 1.3 * self.step_time)
+        self.max_turn = p.max_turn if p.max_turn is not None else lim.max_turn
+        self.params = p
+        self.servo = servo
+        self.omega = natural_frequency(self.com_height)
+        self.target = np.zeros(3)
+        self.cmd = np.zeros(3)
+        self.mode = STANDING
+        self.footsteps: list[Footstep] = []
+        self.ik_failures = 0
+        self._initialized = False
+        self._last_q: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ command
+
+    def command(self, vx: float, vy: float = 0.0, wz: float = 0.0) -> None:
+        """Request a velocity (m/s forward, m/s left, rad/s counter-clockwise), robot heading frame.
+
+        Values beyond :attr:`WalkingParams.max_speed` are clipped; the command itself moves toward
+        the request at the acceleration limits.
+        """
+        fwd, back, side, turn = self.params.max_speed
+        for name, v in (("vx", vx), ("vy", vy), ("wz", wz)):
+            if not math.isfinite(v):
+                raise ParameterError(name, v, "a finite number")
+        self.target = np.array([min(max(vx, -back), fwd), min(max(vy, -side), side),
+                                min(max(wz, -turn), turn)])
+
+    @property
+    def steps_adjusted(self) -> int:
+        """Footsteps the DCM adjustment moved or retimed."""
+        return sum(f.adjusted for f in self.footsteps)
+
+    # ------------------------------------------------------------------ planning
+
+    def _update_command(self) -> None:
+        accel = np.asarray(self.params.max_accel) * self.dt
+        self.cmd = self.cmd + np.clip(self.target - self.cmd, -accel, accel)
+
+    def _stopping(self) -> bool:
+        return not np.any(self.target) and float(np.max(np.abs(self.cmd))) < 1e-9
+
+    def _nominal(self, stance: np.ndarray, side_st: int, T: float, stop: bool):
+        """Nominal next ankle (x, y), yaw and DCM end offset for the command, world frame."""
+        vx, vy, wz = self.cmd
+        s_sw = -side_st
+        lead_turn = wz * s_sw > 0
+        dyaw = float(np.clip(2.0 * wz * T, -self.max_turn, self.max_turn)) if lead_turn else 0.0
+        lead_side = vy * s_sw > 0
+        width = self.width + (2.0 * abs(vy) * T if lead_side else 0.0)
+        width = float(np.clip(width, self.box[0, 1], self.box[1, 1]))
+        yaw = stance[2]
+        centre = np.array([0.0, s_sw * width / 2])
+        local = _rot(dyaw / 2) @ np.array([vx * T, 0.0]) + centre + _rot(dyaw) @ centre
+        local[0] = float(np.clip(local[0], self.box[0, 0], self.box[1, 0]))
+        u = stance[:2] + _rot(yaw) @ local
+        if stop:
+            b = 0.5 * (stance[:2] - u)
+        else:
+            mean = _rot(yaw) @ np.array([vx * T, vy * T])
+            alt = _rot(yaw) @ np.array([0.0, s_sw * (self.width + abs(vy) * T)])
+            b = nominal_offset(mean, alt, T, self.omega)
+        return u, _wrap(yaw + dyaw), b
+
+    def _start_offset(self, stance_side: int, yaw: float) -> np.ndarray:
+        """DCM offset from the first stance ankle at the start of the first step: the end offset of
+        a step that landed that foot, at the command the acceleration limits allow by then."""
+        reach = np.asarray(self.params.max_accel) * self.params.start_time
+        vx, vy, _ = np.clip(self.target, -reach, reach)
+        T = self.step_time
+        alt = _rot(yaw) @ np.array([0.0, stance_side * (self.width + abs(vy) * T)])
+        return nominal_offset(_rot(yaw) @ np.array([vx * T, vy * T]), alt, T, self.omega)
+
+    def _support_clip(self, zmp: np.ndarray) -> np.ndarray:
+        """``zmp`` clipped to the box around both soles, in the feet's mean heading frame."""
+        yaw = self.feet[0, 2] + 0.5 * _wrap(self.feet[1, 2] - self.feet[0, 2])
+        rot = _rot(yaw)
+        local = (self.feet[:, :2] - self.feet[:, :2].mean(axis=0)) @ rot
+        half = np.array([self.robot.foot_length, self.robot.foot_width]) / 2
+        lo, hi = local.min(axis=0) - half, local.max(axis=0) + half
+        centre = self.feet[:, :2].mean(axis=0)
+        return centre + rot @ np.clip(rot.T @ (zmp - centre), lo, hi)
+
+    # ------------------------------------------------------------------ tick
+
+    def _init(self, state: MeasuredState) -> None:
+        self.feet = np.column_stack([np.asarray(state.feet, dtype=float)[:, :2],
+                                     np.asarray(state.feet_yaw, dtype=float)])  # (2, 3) x, y, yaw
+        self.com = np.asarray(state.com, dtype=float)[:2].copy()
+        self.vel = np.zeros(2)
+        self.zmp = self.com.copy()
+        self.stand_target = self.feet[:, :2].mean(axis=0)
+        self.swing_side = 0
+        self._initialized = True
+
+    def _begin_step(self, swing_side: int) -> None:
+        i = 0 if swing_side == LEFT else 1
+        self.swing_side = swing_side
+        self.t = 0.0
+        self.T_nominal = self.dt * round(self.step_time / self.dt)
+        self.T = self.T_nominal
+        stance = self.feet[1 - i]
+        self.is_stop = self._stopping()
+        self.u, self.swing_yaw_target, self.b = self._nominal(stance, -swing_side, self.T,
+                                                              self.is_stop)
+        self.u_nominal = self.u.copy()
+        self.swing = self.feet[i].copy()  # x, y, yaw of the swing reference
+        self.swing_v = np.zeros(3)
+        self.swing_a = np.zeros(3)
+        self.swing_z = 0.0
+
+    def _stance_index(self) -> int:
+        return 1 if self.swing_side == LEFT else 0
+
+    def _adjust(self, xi: np.ndarray) -> None:
+        p = self.params
+        stance = self.feet[self._stance_index()]
+        u_nom, yaw_nom, b_nom = self._nominal(stance, -self.swing_side, self.T_nominal,
+                                              self.is_stop)
+        self.u_nominal = u_nom
+        self.swing_yaw_target = yaw_nom
+        lo = max(self.bounds[0], self.t + p.min_remaining)
+        hi = max(self.bounds[1], lo)
+        box = self.box.copy()
+        if self.swing_side == RIGHT:  # lateral measured toward the swing side: mirror
+            box[:, 1] = -box[::-1, 1]
+        res = adjust_step(xi, stance[:2], self.t, self.omega, u_nom, self.T_nominal, b_nom,
+                          heading=stance[2], step_box=box,
+                          duration_bounds=(lo, hi) if not self.is_stop else None,
+                          weights=p.weights)
+        if not self.is_stop:
+            # The step lasts whole control ticks: re-solve at the duration rounded to the tick grid.
+            T = self.dt * round(max(res.duration, self.t + p.min_remaining) / self.dt)
+            if abs(T - res.duration) > 1e-9:
+                res = adjust_step(xi, stance[:2], self.t, self.omega, u_nom, self.T_nominal, b_nom,
+                                  heading=stance[2], step_box=box, duration_bounds=(T, T),
+                                  weights=p.weights)
+            self.T = T
+        self.u, self.b = res.position, res.offset
+
+    def _land(self, state: MeasuredState) -> None:
+        i = 0 if self.swing_side == LEFT else 1
+        measured = np.array([state.feet[i][0], state.feet[i][1], state.feet_yaw[i]])
+        adjusted = (float(np.linalg.norm(self.u - self.u_nominal)) > 0.005
+                    or abs(self.T - self.T_nominal) > 0.010)
+        self.footsteps.append(Footstep(self.swing_side, (float(self.u[0]), float(self.u[1]),
+                                                         float(self.swing_yaw_target)),
+                                       (float(self.u_nominal[0]), float(self.u_nominal[1])),
+                                       float(self.T), bool(adjusted)))
+        # The foot is where it landed: the next steps are planned from there.
+        self.feet[i] = measured
+        xi_ref = self.com + self.vel / self.omega
+        xi_meas = dcm(np.asarray(state.com)[:2], np.asarray(state.com_velocity)[:2], self.omega)
+        xi_new = xi_ref + self.params.resync * (xi_meas - xi_ref)
+        self.vel = self.omega * (xi_new - self.com)
+        was_stop = self.is_stop
+        next_swing = -self.swing_side
+        self.swing_side = 0
+        if was_stop and self._stopping():
+            self.mode = STANDING
+            self.stand_target = self.feet[:, :2].mean(axis=0)
+        else:
+            self._begin_step(next_swing)
+
+    def step(self, state: MeasuredState) -> np.ndarray:
+        """Joint targets (12,) for the next control period, the robot's convention, rad."""
+        if not self._initialized:
+            self._init(state)
+        self._update_command()
+        p = self.params
+        dt = self.dt
+        xi_meas = dcm(np.asarray(state.com)[:2], np.asarray(state.com_velocity)[:2], self.omega)
+        xi_ref = self.com + self.vel / self.omega
+        k = 1.0 + p.stand_gain / self.omega
+        if self.mode == STANDING:
+            if np.any(self.target):
+                first = (LEFT if self.target[1] > 0 else RIGHT) if self.target[1] else (
+                    (LEFT if self.target[2] > 0 else RIGHT) if self.target[2] else RIGHT)
+                self.mode, self.start_clock, self.first_swing = STARTING, 0.0, first
+                stance = self.feet[1 if first == LEFT else 0]
+                self.stand_target = stance[:2] + self._start_offset(-first, stance[2])
+            self.zmp = self._support_clip(self.stand_target + k * (xi_ref - self.stand_target))
+        if self.mode == STARTING:
+            self.start_clock += dt
+            self.zmp = self._support_clip(self.stand_target + k * (xi_ref - self.stand_target))
+            if self.start_clock >= p.start_time:
+                self.mode = WALKING
+                self._begin_step(self.first_swing)
+        if self.mode == WALKING:
+            stance = self.feet[self._stance_index()]
+            self.zmp = stance[:2].copy()
+            if self.t < p.freeze * self.T:
+                self._adjust(xi_meas)
+            self._advance_swing()
+            self.t += dt
+            if self.t >= self.T - 1e-9:
+                self._land(state)
+        # Reference CoM: the LIPM over dt with the ZMP held (closed form).
+        c, v = lipm_state(dt, self.com, self.vel, 1.0 / self.omega, zmp=self.zmp)
+        self.com, self.vel = np.asarray(c), np.asarray(v)
+        return self._joint_targets(state, xi_meas)
+
+    def _advance_swing(self) -> None:
+        target = np.array([self.u[0], self.u[1], self.swing_yaw_target])
+        target[2] = self.swing[2] + _wrap(target[2] - self.swing[2])
+        remaining = self.T - self.t
+        self.swing, self.swing_v, self.swing_a = _quintic_step(
+            self.swing, self.swing_v, self.swing_a, target, remaining, self.dt)
+        phi = min(1.0, (self.t + self.dt) / self.T)
+        self.swing_z = 64.0 * self.step_height * phi**3 * (1.0 - phi)**3
+
+    # ------------------------------------------------------------------ joints
+
+    def foot_references(self) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right sole references (x, y, z, yaw), m and rad."""
+        feet = [np.array([f[0], f[1], 0.0, f[2]]) for f in self.feet]
+        if self.mode == WALKING and self.swing_side:
+            i = 0 if self.swing_side == LEFT else 1
+            feet[i] = np.array([self.swing[0], self.swing[1], self.swing_z, self.swing[2]])
+        return feet[0], feet[1]
+
+    @property
+    def support(self) -> int:
+        """+1 left stance, -1 right stance, 0 both feet down."""
+        return -self.swing_side if self.mode == WALKING else 0
+
+    def _joint_targets(self, state: MeasuredState, xi_meas: np.ndarray) -> np.ndarray:
+        bal = self.params.balance
+        left, right = self.foot_references()
+        yaw = left[3] + 0.5 * _wrap(right[3] - left[3])
+        error = xi_meas - (self.com + self.vel / self.omega)
+        shift = np.clip(-bal.com_dcm * error, -bal.max_shift, bal.max_shift)
+        com = np.array([self.com[0] + shift[0], self.com[1] + shift[1], self.com_height])
+        pelvis = pelvis_position(self.robot, com[None], np.array([yaw]))
+        try:
+            q = walk_ik(self.robot, pelvis, np.array([yaw]), left[None], right[None])[0]
+        except UnreachableError:
+            self.ik_failures += 1
+            q = self._last_q if self._last_q is not None else np.zeros(12)
+            return q
+        q = q + self._balance(state, error, yaw)
+        if self.servo is not None and self._last_q is not None:
+            step = self.servo.speed * self.dt
+            q = np.clip(q, self._last_q - step, self._last_q + step)
+        self._last_q = q
+        return q
+
+    def _balance(self, state: MeasuredState, error: np.ndarray, heading: float) -> np.ndarray:
+        g = self.params.balance
+        c, s = math.cos(heading), math.sin(heading)
+        ex = c * error[0] + s * error[1]
+        ey = -s * error[0] + c * error[1]
+        stance = np.zeros(6)
+        stance[_ANKLE_PITCH] = _clamp(g.ankle_tilt * state.pitch + g.ankle_rate * state.pitch_rate
+                                      + g.ankle_dcm * ex / self.com_height, g.max_ankle)
+        stance[_ANKLE_ROLL] = _clamp(g.ankle_tilt * state.roll + g.ankle_rate * state.roll_rate
+                                     - g.ankle_dcm * ey / self.com_height, g.max_ankle)
+        stance[_HIP_PITCH] = _clamp(g.hip_tilt * state.pitch, g.max_hip)
+        stance[_HIP_ROLL] = _clamp(g.hip_tilt * state.roll, g.max_hip)
+        swing = np.zeros(6)
+        swing[_HIP_PITCH] = _clamp(-g.swing_tilt * state.pitch, g.max_hip)
+        swing[_HIP_ROLL] = _clamp(-g.swing_tilt * state.roll, g.max_hip)
+        support = self.support
+        legs = np.concatenate([stance if support >= 0 else swing,
+                               stance if support <= 0 else swing])
+        return legs * self.robot.joint_signs
+
+    # ------------------------------------------------------------------ introspection
+
+    def reference_state(self) -> MeasuredState:
+        """The controller's own reference as a :class:`MeasuredState` (perfect tracking)."""
+        left, right = self.foot_references() if self._initialized else (None, None)
+        return MeasuredState(self.com.copy(), self.vel.copy(),
+                             np.array([left[:3], right[:3]]), np.array([left[3], right[3]]))
+
+
+def _clamp(value: float, limit: float) -> float:
+    return max(-limit, min(limit, value))
+
+
+__all__ = ["BalanceGains", "Footstep", "MeasuredState", "STANDING", "STARTING", "ServoLimits",
+           "WALKING", "WalkingController", "WalkingParams", "torque_limited"]
