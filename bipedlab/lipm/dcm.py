@@ -159,7 +159,7 @@ class AdjustmentWeights:
 
     step: float = 1.0
     timing: float = 2e-3
-    offset: float = 100.0
+    offset: float = 20.0
 
 
 _ACTIVE_SETS = sorted((np.array(s) for s in itertools.product((0, -1, 1), repeat=3)),

@@ -161,6 +161,13 @@ class WalkingParams:
         Share of the DCM error (measured - reference) taken into the reference at touchdown.
     max_turn : float | None
         Largest yaw between the feet, rad; ``None``: the robot's limit.
+    pose_gain : float
+        Share of the gap between the goal pose (the command integrated) and the feet's middle after
+        the next step that the nominal step takes up.
+    pose_reach : float
+        Largest such correction of a nominal step, m (and pose_reach / (width / 2) rad of yaw).
+    goal_lead : tuple[float, float]
+        How far the goal pose may run ahead of the feet's middle, m and rad.
     balance : BalanceGains
     """
 
@@ -179,6 +186,9 @@ class WalkingParams:
     stand_gain: float = 8.0
     resync: float = 0.5
     max_turn: float | None = None
+    pose_gain: float = 0.5
+    pose_reach: float = 0.02
+    goal_lead: tuple[float, float] = (0.1, 0.3)
     balance: BalanceGains = field(default_factory=BalanceGains)
 
 
@@ -306,6 +316,7 @@ class WalkingController:
         self.mode = STANDING
         self.footsteps: list[Footstep] = []
         self.ik_failures = 0
+        self.last_ik_error = ""
         self._initialized = False
         self._last_q: np.ndarray | None = None
 
@@ -350,15 +361,45 @@ class WalkingController:
         yaw = stance[2]
         centre = np.array([0.0, s_sw * width / 2])
         local = _rot(dyaw / 2) @ np.array([vx * T, 0.0]) + centre + _rot(dyaw) @ centre
+        u = stance[:2] + _rot(yaw) @ local
+        # Pose tracking: the middle of the feet after this step is pulled toward the goal pose (the
+        # command integrated), so that biases do not add up to a drift.
+        goal_pos, goal_yaw = self._goal_after(T - (self.t if self.mode == WALKING else 0.0))
+        gain, reach = self.params.pose_gain, self.params.pose_reach
+        mid = 0.5 * (stance[:2] + u)
+        u = u + np.clip(gain * (goal_pos - mid), -reach, reach)
+        dyaw += float(np.clip(gain * _wrap(goal_yaw - (yaw + 0.5 * dyaw)), -2 * reach / self.width,
+                              2 * reach / self.width))
+        local = _rot(yaw).T @ (u - stance[:2])
         local[0] = float(np.clip(local[0], self.box[0, 0], self.box[1, 0]))
         u = stance[:2] + _rot(yaw) @ local
         if stop:
             b = 0.5 * (stance[:2] - u)
         else:
-            mean = _rot(yaw) @ np.array([vx * T, vy * T])
+            # The offset of the periodic gait with this step (pose correction included): the step
+            # less its alternating part is the mean displacement.
             alt = _rot(yaw) @ np.array([0.0, s_sw * (self.width + abs(vy) * T)])
-            b = nominal_offset(mean, alt, T, self.omega)
+            b = nominal_offset(u - stance[:2] - alt, alt, T, self.omega)
         return u, _wrap(yaw + dyaw), b
+
+    def _goal_after(self, horizon: float):
+        """The goal pose ``horizon`` seconds ahead at the current command: (x, y), yaw."""
+        vx, vy, wz = self.cmd
+        yaw = self.goal[2] + 0.5 * wz * horizon
+        pos = self.goal[:2] + _rot(yaw) @ np.array([vx, vy]) * horizon
+        return pos, self.goal[2] + wz * horizon
+
+    def _update_goal(self, state: MeasuredState) -> None:
+        """Integrate the command into the goal pose, kept near the measured middle of the feet."""
+        vx, vy, wz = self.cmd
+        self.goal[:2] += _rot(self.goal[2]) @ np.array([vx, vy]) * self.dt
+        self.goal[2] += wz * self.dt
+        feet_yaw = np.asarray(state.feet_yaw, dtype=float)
+        mid = np.asarray(state.feet, dtype=float)[:, :2].mean(axis=0)
+        mid_yaw = feet_yaw[0] + 0.5 * _wrap(feet_yaw[1] - feet_yaw[0])
+        lead = self.params.goal_lead
+        self.goal[:2] = mid + np.clip(self.goal[:2] - mid, -lead[0], lead[0])
+        self.goal[2] = mid_yaw + float(np.clip(_wrap(self.goal[2] - mid_yaw), -lead[1], lead[1]))
 
     def _start_offset(self, stance_side: int, yaw: float) -> np.ndarray:
         """DCM offset from the first stance ankle at the start of the first step: the end offset of
@@ -389,6 +430,9 @@ class WalkingController:
         self.zmp = self.com.copy()
         self.stand_target = self.feet[:, :2].mean(axis=0)
         self.swing_side = 0
+        mid_yaw = self.feet[0, 2] + 0.5 * _wrap(self.feet[1, 2] - self.feet[0, 2])
+        self.goal = np.array([*self.stand_target, mid_yaw])
+        self.t = 0.0
         self._initialized = True
 
     def _begin_step(self, swing_side: int) -> None:
@@ -422,7 +466,8 @@ class WalkingController:
         box = self.box.copy()
         if self.swing_side == RIGHT:  # lateral measured toward the swing side: mirror
             box[:, 1] = -box[::-1, 1]
-        res = adjust_step(xi, stance[:2], self.t, self.omega, u_nom, self.T_nominal, b_nom,
+        zmp = stance[:2]
+        res = adjust_step(xi, zmp, self.t, self.omega, u_nom, self.T_nominal, b_nom,
                           heading=stance[2], step_box=box,
                           duration_bounds=(lo, hi) if not self.is_stop else None,
                           weights=p.weights)
@@ -430,7 +475,7 @@ class WalkingController:
             # The step lasts whole control ticks: re-solve at the duration rounded to the tick grid.
             T = self.dt * round(max(res.duration, self.t + p.min_remaining) / self.dt)
             if abs(T - res.duration) > 1e-9:
-                res = adjust_step(xi, stance[:2], self.t, self.omega, u_nom, self.T_nominal, b_nom,
+                res = adjust_step(xi, zmp, self.t, self.omega, u_nom, self.T_nominal, b_nom,
                                   heading=stance[2], step_box=box, duration_bounds=(T, T),
                                   weights=p.weights)
             self.T = T
@@ -465,6 +510,7 @@ class WalkingController:
         if not self._initialized:
             self._init(state)
         self._update_command()
+        self._update_goal(state)
         p = self.params
         dt = self.dt
         xi_meas = dcm(np.asarray(state.com)[:2], np.asarray(state.com_velocity)[:2], self.omega)
@@ -489,6 +535,10 @@ class WalkingController:
             self.zmp = stance[:2].copy()
             if self.t < p.freeze * self.T:
                 self._adjust(xi_meas)
+            # The reference DCM is on the path that ends at u + b (eq. 1 backward from T): the QP
+            # anchors it at the measured DCM; the reference CoM follows it stably.
+            xi_d = self.zmp + (self.u + self.b - self.zmp) * math.exp(self.omega * (self.t - self.T))
+            self.vel = self.omega * (xi_d - self.com)
             self._advance_swing()
             self.t += dt
             if self.t >= self.T - 1e-9:
@@ -532,8 +582,9 @@ class WalkingController:
         pelvis = pelvis_position(self.robot, com[None], np.array([yaw]))
         try:
             q = walk_ik(self.robot, pelvis, np.array([yaw]), left[None], right[None])[0]
-        except UnreachableError:
+        except UnreachableError as exc:
             self.ik_failures += 1
+            self.last_ik_error = str(exc)
             q = self._last_q if self._last_q is not None else np.zeros(12)
             return q
         q = q + self._balance(state, error, yaw)
