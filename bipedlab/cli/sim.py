@@ -36,13 +36,25 @@ def walk_cmd(
     double_support: float = typer.Option(None, "--double-support", help="Double support, s."),
     com_height: float = typer.Option(None, "--com-height", help="CoM height z_c, m."),
     step_height: float = typer.Option(None, "--step-height", help="Swing-foot lift, m."),
+    commands: Path = typer.Option(None, "--commands",
+                                  help="Walk on command: CSV rows t, vx, vy, wz (s, m/s, rad/s)."),
+    vx: float = typer.Option(None, "--vx", help="Walk on command: forward speed, m/s."),
+    vy: float = typer.Option(None, "--vy", help="Walk on command: leftward speed, m/s."),
+    wz: float = typer.Option(None, "--wz", help="Walk on command: turn rate, rad/s."),
+    duration: float = typer.Option(None, "--duration", help="Walk on command: for this long, s."),
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
     """Plan a walk and play it on the robot in MuJoCo.
 
+    With --commands or --vx/--vy/--wz/--duration the walking controller walks on command instead
+    (bipedlab.sim.command_walk): footsteps replanned every tick from the measured DCM.
+
     Options not given take the robot's defaults as tuned in MuJoCo (bipedlab.sim.tuning: the OP3's
     description gait is faster than its servos can swing a leg).
     """
+    if commands is not None or any(v is not None for v in (vx, vy, wz, duration)):
+        _command_walk(robot, model, commands, vx, vy, wz, duration, json)
+        return
     from bipedlab.lipm.preview import plan_with
     from bipedlab.sim import Push, simulate_walk
     from bipedlab.sim.render import check_video_path
@@ -84,6 +96,46 @@ def walk_cmd(
     if video is not None:
         rows.append(("video", str(video), ""))
     print_table("MuJoCo walk", rows, ("quantity", "value", "unit"))
+
+
+def _command_walk(robot, model, commands, vx, vy, wz, duration, json) -> None:
+    """``sim walk`` on command: a command table or one constant command."""
+    from bipedlab.lipm.robots import get_robot
+    from bipedlab.sim.command_walk import constant_command, parse_commands, simulate_command_walk
+
+    if commands is not None:
+        if any(v is not None for v in (vx, vy, wz, duration)):
+            raise ParameterError("--commands", str(commands),
+                                 "either --commands or --vx/--vy/--wz/--duration, not both")
+        rows = parse_commands(commands)
+    else:
+        if duration is None:
+            raise ParameterError("--duration", None, "a time > 0 s with --vx/--vy/--wz")
+        for name, v, hi in (("--vx", vx, 1.0), ("--vy", vy, 0.5), ("--wz", wz, 3.0)):
+            if v is not None:
+                check_range(name, v, -hi, hi, unit="m/s" if name != "--wz" else "rad/s")
+        rows = constant_command(vx or 0.0, vy or 0.0, wz or 0.0, duration)
+    bot = get_robot(robot)
+    report = simulate_command_walk(bot, rows, _load_sim_model(bot, model))
+    summary = report.summary()
+    if json:
+        print_json(summary)
+        return
+    rows_out = [("robot", f"{report.robot} ({report.model_source})", ""),
+                ("fell", "no" if not report.fell else f"yes, at {report.fall_time:.2f} s "
+                 f"({report.fall_reason})", ""),
+                ("final pose", "{:+.3f} {:+.3f} {:+.1f}".format(*report.final_pose), "m m deg"),
+                ("mean speed / turn rate", f"{report.mean_speed:.3f} / {report.turn_rate:+.3f}",
+                 "m/s / rad/s"),
+                ("steps (adjusted)", f"{report.steps} ({report.steps_adjusted})", ""),
+                ("min CoP margin", f"{report.min_cop_margin * 1000:.1f}", "mm"),
+                ("servo saturated", f"{report.saturated_fraction:.0%}", "of time")]
+    for seg in report.segments:
+        err = "-" if seg.tracking_error is None else f"{seg.tracking_error:.0%}"
+        rows_out.append((f"t = {seg.start:g} s: {seg.command}",
+                         "{:+.3f} {:+.3f} {:+.3f}".format(*seg.mean_velocity) + f", error {err}",
+                         "m/s m/s rad/s"))
+    print_table("MuJoCo walk on command", rows_out, ("quantity", "value", "unit"))
 
 
 def _load_sim_model(bot, model: Path | None):

@@ -1,0 +1,54 @@
+"""``bipedlab sim walk --commands FILE | --vx/--vy/--wz/--duration`` (walking on command)."""
+
+import json
+
+import pytest
+
+from bipedlab.errors import OptionalDependencyError
+from bipedlab.sim.backend import require_mujoco
+from cli_runner import run_in_process as run
+
+try:
+    require_mujoco()
+except OptionalDependencyError:
+    pytest.skip("the sim extra (mujoco) is not installed", allow_module_level=True)
+
+from bipedlab.sim.models import find_op3_model  # noqa: E402
+
+requires_op3 = pytest.mark.skipif(
+    find_op3_model() is None,
+    reason="the ROBOTIS OP3 model is absent: put it at ../shared/models/robotis_op3/scene.xml "
+           "(relative to the repository root) or set $BIPEDLAB_OP3_XML")
+
+KEYS = ("final_pose", "mean_speed", "turn_rate", "segments", "steps_adjusted", "min_cop_margin",
+        "saturated_fraction", "pushes_survived")
+
+
+@requires_op3
+def test_walk_on_a_command_file_json_has_the_issue_keys(capsys, tmp_path):
+    table = tmp_path / "cmd.csv"
+    table.write_text("t,vx,vy,wz\n0,0.15,0,0\n1.5,0,0,0\n")
+    code, out, err = run(capsys, "sim", "walk", "--robot", "op3", "--commands", str(table),
+                         "--json")
+    assert code == 0, err
+    s = json.loads(out)
+    for key in KEYS:
+        assert key in s
+    assert len(s["segments"]) == 1 and s["segments"][0]["command"] == [0.15, 0.0, 0.0]
+    assert len(s["final_pose"]) == 3
+
+
+def _one_line(code, err, needle):
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], err
+
+
+@pytest.mark.parametrize("args,needle", [
+    (("--vx", "0.2"), "--duration"),
+    (("--vx", "7", "--duration", "2"), "--vx"),
+    (("--commands", "/nonexistent.csv"), "--commands"),
+    (("--commands", "cmd.csv", "--vx", "0.1"), "--commands"),
+])
+def test_bad_command_input_is_one_line_and_exit_2(capsys, args, needle):
+    code, out, err = run(capsys, "sim", "walk", "--robot", "op3", *args)
+    _one_line(code, err, needle)
