@@ -11,26 +11,28 @@ moves on the ray from ``p``:
 
     xi(t) = p + (xi(0) - p) e^{omega t}                                        (1)
 
-Nominal offsets (Khadiv et al. 2016, "Step timing adjustment: a step toward generating robust gaits").
-In a periodic gait of step duration T and sigma = e^{omega T}, let step n move the ZMP from the
-stance foot u_n to u_{n+1} = u_n + d_n and let b_n = xi(T) - u_{n+1} be the DCM offset at the end of
-step n. (1) gives b_n + d_n = sigma b_{n-1}. Splitting the steps into a constant part d_m (the walking
-displacement) and a part d_a that alternates in sign (the step width), the 2-periodic solution is
+Nominal offsets (Khadiv et al. 2016, "Step timing adjustment: a step toward generating robust
+gaits"). In a periodic gait of step duration T and sigma = e^{omega T}, let step n move the ZMP
+from the stance foot u_n to u_{n+1} = u_n + d_n and let b_n = xi(T) - u_{n+1} be the DCM offset at
+the end of step n. (1) gives b_n + d_n = sigma b_{n-1}. Splitting the steps into a constant part
+d_m (the walking displacement) and a part d_a that alternates in sign (the step width), the
+2-periodic solution is
 
     b = d_m / (sigma - 1) - d_a / (sigma + 1)                                  (2)
 
 Step adjustment (Khadiv 2016, Griffin 2017). During single support on ``p``, at elapsed time ``t``,
-with the measured DCM ``xi``, the next footstep ``u``, the step duration through ``tau = e^{omega T}``
-and the end offset ``b`` satisfy, by (1),
+with the measured DCM ``xi``, the next footstep ``u``, the step duration through
+``tau = e^{omega T}`` and the end offset ``b`` satisfy, by (1),
 
     u + b = p + (xi - p) e^{-omega t} tau                                      (3)
 
 linear in (u, tau, b). Minimizing ``a_u |u - u_nom|^2 + a_t (tau - tau_nom)^2 + a_b |b - b_nom|^2``
 under (3), a box on u in the stance foot's frame (the step limits) and bounds on T is a 3-variable
 box-constrained convex QP once b is eliminated: :func:`adjust_step` solves it exactly by enumerating
-its 27 active sets (lower / upper / free per variable; the first that meets the KKT conditions), which is cheaper at this size than calling a
-QP library every control tick and needs no tolerance. ``a_b`` large keeps the DCM on its nominal path
-(the step takes the error); ``a_u`` large keeps the footstep (the timing and the offset take it).
+its 27 active sets (lower / upper / free per variable; the first that meets the KKT conditions),
+which is cheaper at this size than calling a QP library every control tick and needs no
+tolerance. ``a_b`` large keeps the DCM on its nominal path (the step takes the error); ``a_u``
+large keeps the footstep (the timing and the offset take it).
 """
 
 from __future__ import annotations

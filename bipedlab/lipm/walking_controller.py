@@ -9,9 +9,10 @@ walking module (the OP3's, placo's) it starts, walks, turns and stops on its own
    (:attr:`WalkingParams.max_accel`) and is clipped to :attr:`WalkingParams.max_speed`.
 2. **Footsteps, replanned every tick from the measured DCM.** The next footstep's nominal pose
    follows the command over one step of duration T: forward ``vx T``; sideways the leading foot
-   (the one on the side of the motion) opens the width by ``2 |vy| T`` and the trailing one closes it
-   back; turning likewise, the leading foot turns by ``2 |wz| T`` relative to the stance foot and the
-   trailing one realigns, so that the soles never cross (a two-step cycle averaging the command).
+   (the one on the side of the motion) opens the width by ``2 |vy| T`` and the trailing one closes
+   it back; turning likewise, the leading foot turns by ``2 |wz| T`` relative to the stance foot and
+   the trailing one realigns, so that the soles never cross (a two-step cycle averaging the
+   command).
    Its DCM end offset is the periodic one (:func:`bipedlab.lipm.dcm.nominal_offset`), or the middle
    of the feet for the step that stops. From the measured DCM the step location **and** duration are
    then chosen by the step-adjustment QP of :func:`bipedlab.lipm.dcm.adjust_step` within the step
@@ -25,7 +26,8 @@ walking module (the OP3's, placo's) it starts, walks, turns and stops on its own
    so that the pelvis target stays continuous.
 4. **Swing foot.** A quintic from the swing foot's current reference position, velocity and
    acceleration to the (moving) target over the remaining step time, replanned every tick, and a
-   ``64 h phi^3 (1 - phi)^3`` lift (peak h at mid-swing, zero vertical speed at lift-off and landing).
+   ``64 h phi^3 (1 - phi)^3`` lift (peak h at mid-swing, zero vertical speed at lift-off and
+   landing).
 5. **Joint targets.** The leg IK (:func:`bipedlab.lipm.kinematics.walk_ik`) for a level pelvis over
    the CoM reference, plus the ankle and hip strategies of ``bipedlab.sim``'s balance feedback
    (same formulas, restated here because ``lipm`` sits below ``sim``), then rate-limited to the
@@ -179,7 +181,7 @@ class WalkingParams:
     max_accel: tuple[float, float, float] = (0.5, 0.5, 3.0)
     step_box: tuple[tuple[float, float], tuple[float, float]] | None = None
     duration_bounds: tuple[float, float] | None = None
-    weights: AdjustmentWeights = AdjustmentWeights()
+    weights: AdjustmentWeights = field(default_factory=AdjustmentWeights)
     freeze: float = 0.75
     min_remaining: float = 0.06
     start_time: float = 0.4
@@ -537,7 +539,8 @@ class WalkingController:
                 self._adjust(xi_meas)
             # The reference DCM is on the path that ends at u + b (eq. 1 backward from T): the QP
             # anchors it at the measured DCM; the reference CoM follows it stably.
-            xi_d = self.zmp + (self.u + self.b - self.zmp) * math.exp(self.omega * (self.t - self.T))
+            growth = math.exp(self.omega * (self.t - self.T))
+            xi_d = self.zmp + (self.u + self.b - self.zmp) * growth
             self.vel = self.omega * (xi_d - self.com)
             self._advance_swing()
             self.t += dt

@@ -1,23 +1,24 @@
 """Walking on command in MuJoCo: :func:`simulate_command_walk` drives a
 :class:`~bipedlab.lipm.walking_controller.WalkingController` from the measured state.
 
-Every control tick (:data:`CONTROL_PERIOD`) the loop measures what a robot's IMU, encoders and foot
-sensors give (the whole-body CoM and its velocity, the torso attitude and rates, the ankles' poses, the
-leg joint angles), hands it to the controller, and sends the joint targets to the position servos plus
-a servo feedforward (the quasi-static inverse dynamics of the commanded pose:
+Every control tick (:data:`CONTROL_PERIOD`) the loop measures what a robot's IMU, encoders and
+foot sensors give (the whole-body CoM and its velocity, the torso attitude and rates, the ankles'
+poses, the leg joint angles), hands it to the controller, and sends the joint targets to the
+position servos plus a servo feedforward (the quasi-static inverse dynamics of the commanded pose:
 :func:`bipedlab.sim.feedforward.servo_feedforward` at rest: gravity, less the ground's wrench),
 clipped so that no servo is asked for more than its torque limit around its measured angle
 (:func:`~bipedlab.lipm.walking_controller.torque_limited`). The servos' speed limit given to the
 controller is what the model's joint damping leaves of the torque limit at full torque,
 ``forcerange / damping`` (the OP3: 5 N m / 1.084 N m s/rad = 4.6 rad/s).
 
-A walk is a table of commands (``t, vx, vy, wz`` rows: from time t the command is (vx, vy, wz), until
-the next row; the last row lasts :data:`LAST_ROW_TIME` unless it is a stop), preceded by
+A walk is a table of commands (``t, vx, vy, wz`` rows: from time t the command is (vx, vy, wz),
+until the next row; the last row lasts :data:`LAST_ROW_TIME` unless it is a stop), preceded by
 :data:`SETTLE_TIME` of standing and followed by standing until the robot has stopped.
 
-Metrics (:class:`CommandWalkReport`) are measured, never planned: the robot's pose, the CoM's velocity
-over windows of two steps (the sway cancels over a left-right cycle) in the torso's heading frame, the
-centre of pressure's margin inside the loaded sole in single support, the servo saturation.
+Metrics (:class:`CommandWalkReport`) are measured, never planned: the robot's pose, the CoM's
+velocity over windows of two steps (the sway cancels over a left-right cycle) in the torso's heading
+frame, the centre of pressure's margin inside the loaded sole in single support,
+the servo saturation.
 """
 
 from __future__ import annotations

@@ -40,7 +40,8 @@ def test_walk_on_a_command_file_json_has_the_issue_keys(capsys, tmp_path):
 
 def _one_line(code, err, needle):
     lines = err.strip().splitlines()
-    assert code == 2 and len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], err
+    assert code == 2 and len(lines) == 1, err
+    assert lines[0].startswith("error:") and needle in lines[0], err
 
 
 @pytest.mark.parametrize("args,needle", [
