@@ -48,15 +48,27 @@ def walk_cmd(
                                       help="--export as ros2-bag (a folder) or joint-table (CSV)."),
     period: float = typer.Option(0.008, "--period", help="Joint table: servo period, s."),
     units: str = typer.Option("rad", "--units", help="Joint table: rad, deg or ticks (op3)."),
+    commands: Path = typer.Option(None, "--commands",
+                                  help="Walk on command: CSV rows t, vx, vy, wz (s, m/s, rad/s)."),
+    vx: float = typer.Option(None, "--vx", help="Walk on command: forward speed, m/s."),
+    vy: float = typer.Option(None, "--vy", help="Walk on command: leftward speed, m/s."),
+    wz: float = typer.Option(None, "--wz", help="Walk on command: turn rate, rad/s."),
+    duration: float = typer.Option(None, "--duration", help="Walk on command: for this long, s."),
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
     """Plan a walk and play it on the robot in MuJoCo.
+
+    With --commands or --vx/--vy/--wz/--duration the walking controller walks on command instead
+    (bipedlab.sim.command_walk): footsteps replanned every tick from the measured DCM.
 
     Options not given take the robot's defaults: derived from its model file (bipedlab.lipm.robots.
     derive_gait), or as tuned in MuJoCo (bipedlab.sim.tuning). --viewer plays it live at real
     time (it needs a display); --plots writes CoM/capture point, CoP/ZMP, foot placement and joint
     tracking figures; --export writes what MuJoCo measured (bipedlab.export).
     """
+    if commands is not None or any(v is not None for v in (vx, vy, wz, duration)):
+        _command_walk(robot, commands, vx, vy, wz, duration, json)
+        return
     from bipedlab.lipm.preview import plan_with
     from bipedlab.sim import TorsoPush, simulate_walk
     from bipedlab.sim.render import check_video_path
@@ -130,6 +142,45 @@ def walk_cmd(
     if export is not None:
         rows.append((f"export ({export_format})", str(export), ""))
     print_table("MuJoCo walk", rows, ("quantity", "value", "unit"))
+
+
+def _command_walk(robot, commands, vx, vy, wz, duration, json) -> None:
+    """``sim walk`` on command: a command table or one constant command."""
+    from bipedlab.sim.command_walk import constant_command, parse_commands, simulate_command_walk
+
+    if commands is not None:
+        if any(v is not None for v in (vx, vy, wz, duration)):
+            raise ParameterError("--commands", str(commands),
+                                 "either --commands or --vx/--vy/--wz/--duration, not both")
+        rows = parse_commands(commands)
+    else:
+        if duration is None:
+            raise ParameterError("--duration", None, "a time > 0 s with --vx/--vy/--wz")
+        for name, v, hi in (("--vx", vx, 1.0), ("--vy", vy, 0.5), ("--wz", wz, 3.0)):
+            if v is not None:
+                check_range(name, v, -hi, hi, unit="m/s" if name != "--wz" else "rad/s")
+        rows = constant_command(vx or 0.0, vy or 0.0, wz or 0.0, duration)
+    bot = resolve_robot("--robot", robot)
+    report = simulate_command_walk(bot, rows, _load_sim_model(bot, robot))
+    summary = report.summary()
+    if json:
+        print_json(summary)
+        return
+    rows_out = [("robot", f"{report.robot} ({report.model_source})", ""),
+                ("fell", "no" if not report.fell else f"yes, at {report.fall_time:.2f} s "
+                 f"({report.fall_reason})", ""),
+                ("final pose", "{:+.3f} {:+.3f} {:+.1f}".format(*report.final_pose), "m m deg"),
+                ("mean speed / turn rate", f"{report.mean_speed:.3f} / {report.turn_rate:+.3f}",
+                 "m/s / rad/s"),
+                ("steps (adjusted)", f"{report.steps} ({report.steps_adjusted})", ""),
+                ("min CoP margin", f"{report.min_cop_margin * 1000:.1f}", "mm"),
+                ("servo saturated", f"{report.saturated_fraction:.0%}", "of time")]
+    for seg in report.segments:
+        err = "-" if seg.tracking_error is None else f"{seg.tracking_error:.0%}"
+        rows_out.append((f"t = {seg.start:g} s: {seg.command}",
+                         "{:+.3f} {:+.3f} {:+.3f}".format(*seg.mean_velocity) + f", error {err}",
+                         "m/s m/s rad/s"))
+    print_table("MuJoCo walk on command", rows_out, ("quantity", "value", "unit"))
 
 
 def _load_sim_model(bot, typed: str):
