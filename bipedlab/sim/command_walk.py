@@ -37,9 +37,9 @@ from bipedlab.lipm.kinematics import pelvis_position
 from bipedlab.lipm.robots import Robot, get_robot
 from bipedlab.lipm.walking_controller import (MeasuredState, ServoLimits, WalkingController,
                                               WalkingParams, torque_limited)
-from bipedlab.sim.backend import require_mujoco
+from bipedlab.lipm.robot_model import require_mujoco
 from bipedlab.sim.feedforward import foot_weights, planned_qpos, servo_feedforward
-from bipedlab.sim.models import SimModel, load_model
+from bipedlab.sim.models import SimModel, load_sim_model
 
 SETTLE_TIME = 1.0
 """Standing time before the first command, s."""
@@ -333,7 +333,7 @@ def simulate_command_walk(robot: Robot | str, commands, model=None,
     commands : sequence of CommandRow or (t, vx, vy, wz)
         From t (s, since the first command) on, the velocity command (m/s, m/s, rad/s).
     model : SimModel or path-like, optional
-        Default :func:`bipedlab.sim.models.load_model`.
+        Default :func:`bipedlab.sim.models.load_sim_model`.
     params : WalkingParams, optional
         Default :data:`COMMAND_PARAMS` of the robot.
     pushes : sequence of PhasePush
@@ -358,7 +358,7 @@ def simulate_command_walk(robot: Robot | str, commands, model=None,
     else:
         end = rows[-1].time + LAST_ROW_TIME
         rows = rows + [CommandRow(end, 0.0, 0.0, 0.0)]
-    sim = model if isinstance(model, SimModel) else load_model(robot, model)
+    sim = model if isinstance(model, SimModel) else load_sim_model(robot, model)
     m = sim.model
     substeps = max(1, int(round(control_period / m.opt.timestep)))
     dt = substeps * m.opt.timestep

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from bipedlab.errors import OptionalDependencyError
-from bipedlab.sim.backend import require_mujoco
+from bipedlab.lipm.robot_model import require_mujoco
 from cli_runner import run_in_process as run
 
 try:
@@ -13,11 +13,11 @@ try:
 except OptionalDependencyError:
     pytest.skip("the sim extra (mujoco) is not installed", allow_module_level=True)
 
-from bipedlab.sim.models import find_op3_model  # noqa: E402
+from bipedlab.lipm.robot_model import BUILTIN_MODELS, find_model_file  # noqa: E402
 
 requires_op3 = pytest.mark.skipif(
-    find_op3_model() is None,
-    reason="the ROBOTIS OP3 model is absent: put it at ../shared/models/robotis_op3/scene.xml "
+    find_model_file("op3") is None,
+    reason=f"the ROBOTIS OP3 model is absent: put it at {BUILTIN_MODELS['op3'].dev_path.as_posix()} "
            "(relative to the repository root) or set $BIPEDLAB_OP3_XML")
 
 KEYS = ("final_pose", "mean_speed", "turn_rate", "segments", "steps_adjusted", "min_cop_margin",
