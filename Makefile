@@ -24,7 +24,9 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/bipedlab reproduce --out out
 
+# Lint first (ruff: the configuration is in pyproject.toml), then the whole suite.
 test: $(STAMP)
+	$(BIN)/ruff check bipedlab tests benchmarks examples docs/conf.py
 	$(BIN)/python -m pytest -q
 
 test-full: $(STAMP)

@@ -41,35 +41,49 @@ def best_of(fn, repeat: int) -> tuple[float, float, object]:
 
 def urdf_for(robot) -> str:
     """A minimal URDF of the robot's legs with placo's frame names (trunk, left_foot, right_foot)."""
+
     def inertial(mass):
         i = 1e-4 * max(mass, 0.01)
-        return (f'<inertial><mass value="{mass}"/><origin xyz="0 0 0"/>'
-                f'<inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial>')
+        return (
+            f'<inertial><mass value="{mass}"/><origin xyz="0 0 0"/>'
+            f'<inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial>'
+        )
 
     com = " ".join(str(v) for v in robot.com_offset)
-    links = [f'<link name="trunk"><inertial><mass value="2.0"/><origin xyz="{com}"/>'
-             '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>']
+    links = [
+        f'<link name="trunk"><inertial><mass value="2.0"/><origin xyz="{com}"/>'
+        '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+    ]
     joints = []
     for side, prefix in ((1, "left"), (-1, "right")):
         names = robot.joint_names[:6] if side == LEFT else robot.joint_names[6:]
         axes = robot.joint_axes[:6] if side == LEFT else robot.joint_axes[6:]
         y = side * robot.hip_yaw_origin[1]
         off = robot.hip_offset
-        origins = [(robot.hip_yaw_origin[0], y, robot.hip_yaw_origin[2]),
-                   (off[0], side * off[1], off[2]), (0, 0, 0), (0, 0, -robot.thigh),
-                   (0, 0, -robot.shank), (0, 0, 0)]
+        origins = [
+            (robot.hip_yaw_origin[0], y, robot.hip_yaw_origin[2]),
+            (off[0], side * off[1], off[2]),
+            (0, 0, 0),
+            (0, 0, -robot.thigh),
+            (0, 0, -robot.shank),
+            (0, 0, 0),
+        ]
         parent = "trunk"
         for k, (name, axis, xyz) in enumerate(zip(names, axes, origins)):
             child = f"{prefix}_link{k}"
             links.append(f'<link name="{child}">{inertial(0.1)}</link>')
-            joints.append(f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
-                          f'<child link="{child}"/><origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}"/>'
-                          f'<axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>'
-                          '<limit lower="-3" upper="3" effort="10" velocity="20"/></joint>')
+            joints.append(
+                f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+                f'<child link="{child}"/><origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}"/>'
+                f'<axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>'
+                '<limit lower="-3" upper="3" effort="10" velocity="20"/></joint>'
+            )
             parent = child
         links.append(f'<link name="{prefix}_foot">{inertial(0.05)}</link>')
-        joints.append(f'<joint name="{prefix}_sole" type="fixed"><parent link="{parent}"/>'
-                      f'<child link="{prefix}_foot"/><origin xyz="0 0 {-robot.ankle_height}"/></joint>')
+        joints.append(
+            f'<joint name="{prefix}_sole" type="fixed"><parent link="{parent}"/>'
+            f'<child link="{prefix}_foot"/><origin xyz="0 0 {-robot.ankle_height}"/></joint>'
+        )
     return f'<robot name="{robot.name}">' + "".join(links + joints) + "</robot>"
 
 
@@ -101,10 +115,12 @@ def placo_plan(robot, gait, plan, rate: float):
         frame[:2, 3] = [x, y]
         f.frame = frame
         steps.append(f)
-    supports = placo.FootstepsPlanner.make_supports(steps, 0.0, True, params.has_double_support(),
-                                                    True)
-    total = sum(gait.single_support if len(s.footsteps) == 1 else gait.start_shift
-                for s in supports)
+    supports = placo.FootstepsPlanner.make_supports(
+        steps, 0.0, True, params.has_double_support(), True
+    )
+    total = sum(
+        gait.single_support if len(s.footsteps) == 1 else gait.start_shift for s in supports
+    )
     params.planned_timesteps = int(total / params.dt()) + 10  # the whole walk in one horizon
     walk = placo.WalkPatternGenerator(model, params)
     com0 = np.array([*(0.5 * (plan.position[0] + plan.position[1])), gait.com_height])
@@ -131,17 +147,20 @@ def main() -> None:
     t0 = time.perf_counter()
     plan_walk(robot, distance=distance, rate=args.rate)  # warm-up: sizes start and stop once
     cold = time.perf_counter() - t0
-    ours, ours_cpu, walk = best_of(lambda: plan_walk(robot, distance=distance, rate=args.rate),
-                                   args.repeat)
-    print(f"bipedlab plan_walk + IK ({robot.name}): {walk.n_steps} steps, {walk.n_samples} samples "
-          f"at {args.rate:g} Hz: best {ours * 1e3:.2f} ms wall, {ours_cpu * 1e3:.2f} ms CPU of "
-          f"{args.repeat} (first call {cold * 1e3:.1f} ms incl. start/stop sizing); target <= 20 ms: "
-          f"{'met' if min(ours, ours_cpu) <= 0.020 else 'NOT met'}")
+    ours, ours_cpu, walk = best_of(
+        lambda: plan_walk(robot, distance=distance, rate=args.rate), args.repeat
+    )
+    print(
+        f"bipedlab plan_walk + IK ({robot.name}): {walk.n_steps} steps, {walk.n_samples} samples "
+        f"at {args.rate:g} Hz: best {ours * 1e3:.2f} ms wall, {ours_cpu * 1e3:.2f} ms CPU of "
+        f"{args.repeat} (first call {cold * 1e3:.1f} ms incl. start/stop sizing); target <= 20 ms: "
+        f"{'met' if min(ours, ours_cpu) <= 0.020 else 'NOT met'}"
+    )
 
     plan = fs_module.straight_plan(robot, gait, distance)
     try:
         made = placo_plan(robot, gait, plan, args.rate)
-    except Exception as exc:  # placo present but refused the model: say so, keep our number
+    except Exception as exc:  # noqa: BLE001 - placo refused the model: say so, keep our number
         print(f"placo: skipped ({type(exc).__name__}: {exc})")
         return
     if made is None:
@@ -150,10 +169,12 @@ def main() -> None:
     run, dt = made
     com = run()
     theirs, theirs_cpu, _ = best_of(run, max(1, min(args.repeat, 3)))
-    print(f"placo WalkPatternGenerator.plan (same {plan.n_steps} footsteps, QP dt = {dt * 1e3:.1f} ms, "
-          f"CoM sampled at {args.rate:g} Hz, no IK): best {theirs * 1e3:.2f} ms wall, "
-          f"{theirs_cpu * 1e3:.2f} ms CPU; final CoM {np.round(com[-1], 3).tolist()} m vs ours "
-          f"{np.round(walk.com[-1], 3).tolist()} m")
+    print(
+        f"placo WalkPatternGenerator.plan (same {plan.n_steps} footsteps, QP dt = {dt * 1e3:.1f} ms, "
+        f"CoM sampled at {args.rate:g} Hz, no IK): best {theirs * 1e3:.2f} ms wall, "
+        f"{theirs_cpu * 1e3:.2f} ms CPU; final CoM {np.round(com[-1], 3).tolist()} m vs ours "
+        f"{np.round(walk.com[-1], 3).tolist()} m"
+    )
     print(f"ratio placo / bipedlab: {theirs / ours:.1f} (wall), {theirs_cpu / ours_cpu:.1f} (CPU)")
 
 

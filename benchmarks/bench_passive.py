@@ -79,8 +79,9 @@ def scipy_best_variant(model):
 
     def step(x):
         s1 = solve_ivp(f, (0, 5), x, method="DOP853", rtol=TOL, atol=TOL, events=[mid])
-        s2 = solve_ivp(f, (s1.t[-1], 5), s1.y[:, -1], method="DOP853", rtol=TOL, atol=TOL,
-                       events=[heel])
+        s2 = solve_ivp(
+            f, (s1.t[-1], 5), s1.y[:, -1], method="DOP853", rtol=TOL, atol=TOL, events=[heel]
+        )
         return model.impact(s2.y[:, -1])
 
     return step
@@ -94,14 +95,23 @@ def per_step(model) -> float:
     V = model.section_basis()
     states = [PAPER_STATE] + [PAPER_STATE + V @ rng.normal(scale=2e-3, size=5) for _ in range(9)]
     sc = scipy_best_variant(model)
-    diffs = [float(np.max(np.abs(step_map(model, x, 0.05, rtol=TOL, atol=TOL).x - sc(x))))
-             for x in states]
+    diffs = [
+        float(np.max(np.abs(step_map(model, x, 0.05, rtol=TOL, atol=TOL).x - sc(x))))
+        for x in states
+    ]
     X = np.tile(np.array(states), (16, 1))
     runs = {
         "scipy": (lambda: [sc(x) for x in states[:3]], 3, 1),
-        "step_map": (lambda: [step_map(model, x, 0.05, rtol=TOL, atol=TOL) for x in states], 10, 10),
-        "batch": (lambda: walk_batch(model, X, 0.05, 5, rtol=TOL, atol=TOL, threads=1),
-                  5 * len(X), 1),
+        "step_map": (
+            lambda: [step_map(model, x, 0.05, rtol=TOL, atol=TOL) for x in states],
+            10,
+            10,
+        ),
+        "batch": (
+            lambda: walk_batch(model, X, 0.05, 5, rtol=TOL, atol=TOL, threads=1),
+            5 * len(X),
+            1,
+        ),
     }
     best = {k: (float("inf"), float("inf")) for k in runs}
     for _ in range(5):
@@ -112,8 +122,12 @@ def per_step(model) -> float:
     line("step_map (heyoka), one call from Python", fmt(best["step_map"], "us"), "target <= 20 us")
     line("walk_batch, per step per core (1 thread)", fmt(best["batch"], "us"), "target <= 8 us")
     line("max |x_heyoka - x_scipy| after a step", f"{max(diffs):.2e}")
-    line("speedup step_map / batch vs scipy (CPU)", f"{best['scipy'][1] / best['step_map'][1]:.0f}x"
-         f" / {best['scipy'][1] / best['batch'][1]:.0f}x", "targets >= 120x / >= 300x")
+    line(
+        "speedup step_map / batch vs scipy (CPU)",
+        f"{best['scipy'][1] / best['step_map'][1]:.0f}x"
+        f" / {best['scipy'][1] / best['batch'][1]:.0f}x",
+        "targets >= 120x / >= 300x",
+    )
     return best["scipy"][1] / best["step_map"][1]
 
 
@@ -123,8 +137,11 @@ def gait_and_eigenvalues(model) -> None:
 
     print("\n== gait + eigenvalues at slope 0.05 (from the paper's 5-digit state) ==")
     find_gait(model, 0.05, guess=PAPER_STATE)
-    t_ex = best_of(lambda: floquet_multipliers(
-        newton_fixed_point(model, PAPER_STATE, 0.05, return_jacobian=True)[1]))
+    t_ex = best_of(
+        lambda: floquet_multipliers(
+            newton_fixed_point(model, PAPER_STATE, 0.05, return_jacobian=True)[1]
+        )
+    )
     t_fg = best_of(lambda: find_gait(model, 0.05, guess=PAPER_STATE))
     lam = floquet_multipliers(newton_fixed_point(model, PAPER_STATE, 0.05, return_jacobian=True)[1])
     line("newton_fixed_point + eigenvalues", fmt(t_ex), "target <= 0.5 ms")
@@ -152,8 +169,10 @@ def sweep(model) -> None:
     t0, c0 = time.perf_counter(), time.process_time()
     for g in gaits:
         follow(g.state)
-    line(f"sweep of {len(gaits)} families x 100 slopes", fmt((time.perf_counter() - t0,
-                                                              time.process_time() - c0), "s"))
+    line(
+        f"sweep of {len(gaits)} families x 100 slopes",
+        fmt((time.perf_counter() - t0, time.process_time() - c0), "s"),
+    )
 
 
 def basin_throughput(model) -> None:
@@ -167,12 +186,20 @@ def basin_throughput(model) -> None:
         c0 = time.process_time()
         r = basin(model, 0.05, x_star, threads=threads, **kw)
         cpu = time.process_time() - c0
-        line(f"  {threads} thread(s), 60x60 grid", f"{r.steps_per_second:,.0f} steps/s wall "
-             f"({cpu / r.steps_integrated * 1e6:.1f} us CPU/step)",
-             "target >= 2.5e5 on 2 cores" if threads > 1 else "")
+        line(
+            f"  {threads} thread(s), 60x60 grid",
+            f"{r.steps_per_second:,.0f} steps/s wall "
+            f"({cpu / r.steps_integrated * 1e6:.1f} us CPU/step)",
+            "target >= 2.5e5 on 2 cores" if threads > 1 else "",
+        )
     rate = r.steps_per_second
-    line("  400x400x30 basin (extrapolated)", f"{400 * 400 * 30 * r.steps_integrated / r.steps.size / 30 / rate:.0f} s wall"
-         if rate > 0 else "n/a", "target <= 20 s")
+    line(
+        "  400x400x30 basin (extrapolated)",
+        f"{400 * 400 * 30 * r.steps_integrated / r.steps.size / 30 / rate:.0f} s wall"
+        if rate > 0
+        else "n/a",
+        "target <= 20 s",
+    )
 
 
 _COMPILE = r"""
@@ -198,22 +225,34 @@ def compile_and_cli(cold: bool) -> None:
         runs.insert(0, ("cold", {"BIPEDLAB_CACHE": tempfile.mkdtemp()}))
     subprocess.run([sys.executable, "-c", _COMPILE], capture_output=True, text=True)
     for label, env in runs:
-        out = subprocess.run([sys.executable, "-c", _COMPILE], capture_output=True, text=True,
-                             env=os.environ | env)
+        out = subprocess.run(
+            [sys.executable, "-c", _COMPILE], capture_output=True, text=True, env=os.environ | env
+        )
         if out.returncode:
             line(f"compile {label}", "failed: " + out.stderr.strip().splitlines()[-1])
             continue
         d = json.loads(out.stdout.strip().splitlines()[-1])
-        line(f"compile {label}: step / variational / batch", f"{d['step_map']:.2f} / "
-             f"{d['variational']:.2f} / {d['batch']:.2f} s", f"total {d['total']:.2f} s")
+        line(
+            f"compile {label}: step / variational / batch",
+            f"{d['step_map']:.2f} / {d['variational']:.2f} / {d['batch']:.2f} s",
+            f"total {d['total']:.2f} s",
+        )
     for label, env in ([("cold", {"BIPEDLAB_CACHE": tempfile.mkdtemp()})] if cold else []) + [
-            ("warm", {})]:
+        ("warm", {})
+    ]:
         t0 = time.perf_counter()
-        out = subprocess.run([sys.executable, "-m", "bipedlab", "passive", "gait", "--json"],
-                             capture_output=True, text=True, env=os.environ | env)
+        out = subprocess.run(
+            [sys.executable, "-m", "bipedlab", "passive", "gait", "--json"],
+            capture_output=True,
+            text=True,
+            env=os.environ | env,
+        )
         dt = time.perf_counter() - t0
-        line(f"passive gait --json, {label} cache", f"{dt:.2f} s (exit {out.returncode})",
-             "target <= 3 s" if label == "cold" else "target <= 1 s")
+        line(
+            f"passive gait --json, {label} cache",
+            f"{dt:.2f} s (exit {out.returncode})",
+            "target <= 3 s" if label == "cold" else "target <= 1 s",
+        )
 
 
 def main() -> None:
@@ -227,9 +266,11 @@ def main() -> None:
     from bipedlab.passive.models.torso import TorsoWalker
 
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    print(f"bench_passive: python {sys.version.split()[0]}, numpy {np.__version__}, scipy "
-          f"{scipy.__version__}, heyoka {heyoka.__version__}, {NCPU} CPUs, load average "
-          f"{load[0]:.2f} (timings on a shared machine vary with it)")
+    print(
+        f"bench_passive: python {sys.version.split()[0]}, numpy {np.__version__}, scipy "
+        f"{scipy.__version__}, heyoka {heyoka.__version__}, {NCPU} CPUs, load average "
+        f"{load[0]:.2f} (timings on a shared machine vary with it)"
+    )
     compile_and_cli(cold=not args.quick)
     model = TorsoWalker()
     step_jacobian(model, PAPER_STATE, 0.05)

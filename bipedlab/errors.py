@@ -96,8 +96,16 @@ class OptionalDependencyError(BipedlabError, ImportError):
         )
 
 
-def check_range(name: str, value: float, low: float | None = None, high: float | None = None,
-                *, low_open: bool = False, high_open: bool = False, unit: str = "") -> float:
+def check_range(
+    name: str,
+    value: float,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    unit: str = "",
+) -> float:
     """Return ``float(value)`` or raise :class:`ParameterError` naming ``name`` and the range.
 
     ``low_open``/``high_open`` make the bound strict. NaN and infinities are always rejected.
@@ -105,7 +113,9 @@ def check_range(name: str, value: float, low: float | None = None, high: float |
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(name, value, _range_text(low, high, low_open, high_open, unit)) from None
+        raise ParameterError(
+            name, value, _range_text(low, high, low_open, high_open, unit)
+        ) from None
     ok = v == v and v not in (float("inf"), float("-inf"))
     if ok and low is not None:
         ok = v > low if low_open else v >= low

@@ -20,11 +20,28 @@ from typing import Any
 from bipedlab.errors import check_range
 
 
-def param(default: float, unit: str, doc: str, *, low: float | None = None, high: float | None = None,
-          low_open: bool = False, high_open: bool = False) -> Any:
+def param(
+    default: float,
+    unit: str,
+    doc: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> Any:
     """A dataclass field with its unit, meaning and valid range in ``metadata``."""
-    return field(default=default, metadata={"unit": unit, "doc": doc, "low": low, "high": high,
-                                            "low_open": low_open, "high_open": high_open})
+    return field(
+        default=default,
+        metadata={
+            "unit": unit,
+            "doc": doc,
+            "low": low,
+            "high": high,
+            "low_open": low_open,
+            "high_open": high_open,
+        },
+    )
 
 
 def validate(obj: Any) -> None:
@@ -33,8 +50,15 @@ def validate(obj: Any) -> None:
         md = f.metadata
         if "unit" not in md:
             continue
-        value = check_range(f.name, getattr(obj, f.name), md["low"], md["high"],
-                            low_open=md["low_open"], high_open=md["high_open"], unit=md["unit"])
+        value = check_range(
+            f.name,
+            getattr(obj, f.name),
+            md["low"],
+            md["high"],
+            low_open=md["low_open"],
+            high_open=md["high_open"],
+            unit=md["unit"],
+        )
         object.__setattr__(obj, f.name, value)
 
 
@@ -49,6 +73,14 @@ def describe(cls_or_obj: Any) -> list[dict[str, Any]]:
         hi = "inf" if md["high"] is None else f"{md['high']}"
         rng = f"{'(' if md['low_open'] else '['}{lo}, {hi}{')' if md['high_open'] else ']'}"
         value = getattr(cls_or_obj, f.name) if not isinstance(cls_or_obj, type) else f.default
-        rows.append({"name": f.name, "default": None if f.default is MISSING else f.default,
-                     "value": value, "unit": md["unit"], "doc": md["doc"], "range": rng})
+        rows.append(
+            {
+                "name": f.name,
+                "default": None if f.default is MISSING else f.default,
+                "value": value,
+                "unit": md["unit"],
+                "doc": md["doc"],
+                "range": rng,
+            }
+        )
     return rows

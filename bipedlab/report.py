@@ -44,7 +44,9 @@ class Row:
         """The printed number as a float (exact decimal to nearest float), or None."""
         if self.printed is None:
             return None
-        return float(Decimal(self.printed)) if isinstance(self.printed, str) else float(self.printed)
+        return (
+            float(Decimal(self.printed)) if isinstance(self.printed, str) else float(self.printed)
+        )
 
     @property
     def difference(self) -> float | None:
@@ -108,10 +110,14 @@ def passive_gait_section(out: Path, quick: bool) -> Section:
     model = TorsoWalker()
     g = find_gait(model, P.SLOPE, gait="long")
     s = find_gait(model, P.SLOPE, gait="short")
-    rows = [Row(f"{n}*", p, float(v), "rad" if i < 3 else "rad/s", 2e-5)
-            for i, (n, p, v) in enumerate(zip(model.state_names, P.STATE_TEXT, g.state))]
-    rows += [Row("period", P.PERIOD_TEXT, g.period, "s", 5e-4),
-             Row("step length", P.STEP_LENGTH_TEXT, g.step_length, "m", 5e-4)]
+    rows = [
+        Row(f"{n}*", p, float(v), "rad" if i < 3 else "rad/s", 2e-5)
+        for i, (n, p, v) in enumerate(zip(model.state_names, P.STATE_TEXT, g.state))
+    ]
+    rows += [
+        Row("period", P.PERIOD_TEXT, g.period, "s", 5e-4),
+        Row("step length", P.STEP_LENGTH_TEXT, g.step_length, "m", 5e-4),
+    ]
     ours = list(g.eigenvalues)
     for k, ((re_text, im_text), pe) in enumerate(zip(P.EIGENVALUES_TEXT, P.EIGENVALUES)):
         e = ours.pop(int(np.argmin([abs(e - pe) for e in ours])))
@@ -119,9 +125,12 @@ def passive_gait_section(out: Path, quick: bool) -> Section:
             rows.append(Row(f"eigenvalue {k + 1} (re)", re_text, float(e.real), "", 1e-4))
             rows.append(Row(f"eigenvalue {k + 1} (im)", im_text, float(e.imag), "", 1e-4))
         else:
-            rows.append(Row(f"eigenvalue {k + 1}", re_text, float(e.real), "", 1e-4 * max(1, abs(pe))))
+            rows.append(
+                Row(f"eigenvalue {k + 1}", re_text, float(e.real), "", 1e-4 * max(1, abs(pe)))
+            )
     short_rows = (
-        Row("short gait: period", None, s.period, "s"), Row("short gait: step length", None, s.step_length, "m"),
+        Row("short gait: period", None, s.period, "s"),
+        Row("short gait: step length", None, s.step_length, "m"),
         Row("short gait: max |eigenvalue|", None, s.max_abs_eigenvalue),
         Row("long gait: retraction angle", None, g.retraction.angle, "rad"),
         Row("short gait: retraction angle", None, s.retraction.angle, "rad"),
@@ -129,14 +138,21 @@ def passive_gait_section(out: Path, quick: bool) -> Section:
     )
     return Section(
         "Passive walking with a torso: the typical gait (paper 000, slope 0.05 rad)",
-        text=("Long-period gait found without a guess (seed scan at the reference slope, then Newton "
-              "on the section th1 + th2 = 2 gamma to |S(x) - x| < 1e-10); eigenvalues of A = dS/dx from "
-              "the variational equations (exact up to the integration tolerance). Each printed number "
-              "is shown as the paper prints it, ours to the same decimals. Both gaits unstable, as the "
-              "paper says."),
-        tables=[Table("passive_gait", "Typical gait: paper vs bipedlab", tuple(rows)),
-                Table("passive_short_gait", "The second (short-period) gait, not printed in the paper",
-                      short_rows)],
+        text=(
+            "Long-period gait found without a guess (seed scan at the reference slope, then Newton "
+            "on the section th1 + th2 = 2 gamma to |S(x) - x| < 1e-10); eigenvalues of A = dS/dx from "
+            "the variational equations (exact up to the integration tolerance). Each printed number "
+            "is shown as the paper prints it, ours to the same decimals. Both gaits unstable, as the "
+            "paper says."
+        ),
+        tables=[
+            Table("passive_gait", "Typical gait: paper vs bipedlab", tuple(rows)),
+            Table(
+                "passive_short_gait",
+                "The second (short-period) gait, not printed in the paper",
+                short_rows,
+            ),
+        ],
         data={"long": g.to_dict(), "short": s.to_dict()},
     )
 
@@ -163,25 +179,39 @@ def _fmt(v: float | None, digits: int = 6) -> str:
 
 
 def _table_html(t: Table) -> str:
-    head = "<tr><th>quantity</th><th>paper</th><th>bipedlab</th><th>difference</th><th>unit</th><th>agrees</th></tr>"
+    head = (
+        "<tr>"
+        + "".join(
+            f"<th>{h}</th>"
+            for h in ("quantity", "paper", "bipedlab", "difference", "unit", "agrees")
+        )
+        + "</tr>"
+    )
     body = []
     for r in t.rows:
         ok = "" if r.ok is None else ("✔" if r.ok else "✘")
         cls = "" if r.ok is None else (' class="ok"' if r.ok else ' class="bad"')
         paper, ours = r.cells()
-        body.append(f"<tr{cls}><td>{html.escape(r.quantity)}</td><td>{html.escape(paper)}</td>"
-                    f"<td>{html.escape(ours)}</td><td>{_fmt(r.difference, 3)}</td><td>{html.escape(r.unit)}</td>"
-                    f"<td>{ok}</td></tr>")
-    return (f'<table id="{html.escape(t.name)}" class="paper-table"><caption>{html.escape(t.title)}</caption>'
-            f"{head}{''.join(body)}</table>")
+        body.append(
+            f"<tr{cls}><td>{html.escape(r.quantity)}</td><td>{html.escape(paper)}</td>"
+            f"<td>{html.escape(ours)}</td><td>{_fmt(r.difference, 3)}</td><td>{html.escape(r.unit)}</td>"
+            f"<td>{ok}</td></tr>"
+        )
+    return (
+        f'<table id="{html.escape(t.name)}" class="paper-table"><caption>{html.escape(t.title)}</caption>'
+        f"{head}{''.join(body)}</table>"
+    )
 
 
 def _image_html(caption: str, path: Path) -> str:
     mime = {"png": "image/png", "gif": "image/gif", "svg": "image/svg+xml", "jpg": "image/jpeg"}[
-        path.suffix.lstrip(".").lower()]
+        path.suffix.lstrip(".").lower()
+    ]
     data = base64.b64encode(path.read_bytes()).decode()
-    return (f'<figure><img alt="{html.escape(caption)}" src="data:{mime};base64,{data}">'
-            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+    return (
+        f'<figure><img alt="{html.escape(caption)}" src="data:{mime};base64,{data}">'
+        f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+    )
 
 
 CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
@@ -192,10 +222,12 @@ img{max-width:min(100%,820px);border:1px solid #eee}figure{margin:1em 0}.skipped
 
 
 def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>bipedlab: the papers reproduced"
-             f"</title><style>{CSS}</style></head><body><h1>bipedlab: the two papers reproduced</h1>"
-             f"<p>Generated in {elapsed:.1f} s. Each table puts the value printed in the paper beside "
-             f"bipedlab's; 'agrees' checks the tolerance the project promises.</p>"]
+    parts = [
+        f"<!doctype html><html><head><meta charset='utf-8'><title>bipedlab: the papers reproduced"
+        f"</title><style>{CSS}</style></head><body><h1>bipedlab: the two papers reproduced</h1>"
+        f"<p>Generated in {elapsed:.1f} s. Each table puts the value printed in the paper beside "
+        f"bipedlab's; 'agrees' checks the tolerance the project promises.</p>"
+    ]
     raw: dict[str, Any] = {}
     for sec in sections:
         parts.append(f"<section><h2>{html.escape(sec.title)}</h2>")
@@ -216,13 +248,19 @@ def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
         for caption, path in sec.figures:
             parts.append(_image_html(caption, path))
         parts.append("</section>")
-        raw[sec.title] = {"tables": {t.name: [r.__dict__ | {"difference": r.difference, "ok": r.ok}
-                                               for r in t.rows] for t in sec.tables},
-                          "data": sec.data}
+        raw[sec.title] = {
+            "tables": {
+                t.name: [r.__dict__ | {"difference": r.difference, "ok": r.ok} for r in t.rows]
+                for t in sec.tables
+            },
+            "data": sec.data,
+        }
     # lets a headless browser check that every image decoded (tests/test_report.py reads it)
-    parts.append("<script>window.addEventListener('load',function(){var im=document.images,n=0;"
-                 "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)n++;}"
-                 "document.body.setAttribute('data-images-loaded',n+'/'+im.length);});</script>")
+    parts.append(
+        "<script>window.addEventListener('load',function(){var im=document.images,n=0;"
+        "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)n++;}"
+        "document.body.setAttribute('data-images-loaded',n+'/'+im.length);});</script>"
+    )
     parts.append("</body></html>")
     from bipedlab._io import to_jsonable
 
@@ -232,8 +270,9 @@ def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
     return path
 
 
-def reproduce(out: str | Path = "out", quick: bool = False,
-              progress: Callable[[str], None] | None = None) -> tuple[Path, list[Section]]:
+def reproduce(
+    out: str | Path = "out", quick: bool = False, progress: Callable[[str], None] | None = None
+) -> tuple[Path, list[Section]]:
     """Run every section and write the report; returns its path and the sections."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -246,8 +285,12 @@ def reproduce(out: str | Path = "out", quick: bool = False,
         try:
             sections.append(fn(out, quick))
         except ImportError as exc:
-            sections.append(Section(fn.__doc__.strip().splitlines()[0] if fn.__doc__ else fn.__name__,
-                                    skipped=f"optional dependency missing: {exc}"))
+            sections.append(
+                Section(
+                    fn.__doc__.strip().splitlines()[0] if fn.__doc__ else fn.__name__,
+                    skipped=f"optional dependency missing: {exc}",
+                )
+            )
     return write_report(sections, out, time.perf_counter() - t0), sections
 
 

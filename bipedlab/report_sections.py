@@ -10,7 +10,6 @@ import numpy as np
 
 from bipedlab.report import Row, Section, Table, register_section
 
-
 #: agreement asked of our gain with the printed one on its controllable part, N m/rad (N m s/rad):
 #: the printed L has 5 decimals (rounding 5e-6); ours differs by up to 3e-5 (L ~ A / B amplifies the
 #: ~1e-6 differences between the printed and our A and B)
@@ -28,47 +27,85 @@ def stabilizer_section(out: Path, quick: bool) -> Section:
     paper = stabilize(model, P.SLOPE, gain=P.GAIN)
     ours = stabilize(model, P.SLOPE, controller="pole", poles=P.DESIRED_POLES)
     b = paper.B.ravel()
-    rows = [Row(f"B[{n}]", p, float(v), "", 2e-5) for n, p, v in zip(model.state_names, P.B_TEXT, b)]
+    rows = [
+        Row(f"B[{n}]", p, float(v), "", 2e-5) for n, p, v in zip(model.state_names, P.B_TEXT, b)
+    ]
     # the gain on its controllable part: L's component along the section normal c = (1, 1, 0, ...)/sqrt 2
     # moves no closed-loop pole (c^T A = c^T B = 0), so only L1 - L2 and L3..L6 are determined
     L = ours.L.ravel()
     l12 = f"{P.GAIN[0] - P.GAIN[1]:.5f}"  # exact: both printed to 5 decimals
     rows.append(Row("L1 - L2 (our pole placement)", l12, float(L[0] - L[1]), "N m/rad", GAIN_TOL))
-    rows += [Row(f"L{k + 1} (our pole placement)", P.GAIN_TEXT[k], float(L[k]),
-                 "N m/rad" if k < 3 else "N m s/rad", GAIN_TOL) for k in range(2, 6)]
-    rows += [Row(f"L{k + 1} alone (not determined: shown, not judged)", P.GAIN_TEXT[k], float(L[k]),
-                 "N m/rad") for k in range(2)]
+    rows += [
+        Row(
+            f"L{k + 1} (our pole placement)",
+            P.GAIN_TEXT[k],
+            float(L[k]),
+            "N m/rad" if k < 3 else "N m s/rad",
+            GAIN_TOL,
+        )
+        for k in range(2, 6)
+    ]
+    rows += [
+        Row(
+            f"L{k + 1} alone (not determined: shown, not judged)",
+            P.GAIN_TEXT[k],
+            float(L[k]),
+            "N m/rad",
+        )
+        for k in range(2)
+    ]
     lin = np.sort(np.abs(paper.closed_loop_eigenvalues))
     nonlin = np.sort(np.abs(nonlinear_closed_loop_eigenvalues(model, paper)))
-    rows += [Row(f"pole {k + 1} of A - B L (printed L)", p, float(v), "", 3e-3)
-             for k, (p, v) in enumerate(zip(P.CLOSED_LOOP_POLES_TEXT, lin))]
-    rows += [Row(f"pole {k + 1} of the nonlinear closed loop (printed L)", p, float(v), "", 3e-3)
-             for k, (p, v) in enumerate(zip(P.CLOSED_LOOP_POLES_TEXT, nonlin))]
+    rows += [
+        Row(f"pole {k + 1} of A - B L (printed L)", p, float(v), "", 3e-3)
+        for k, (p, v) in enumerate(zip(P.CLOSED_LOOP_POLES_TEXT, lin))
+    ]
+    rows += [
+        Row(f"pole {k + 1} of the nonlinear closed loop (printed L)", p, float(v), "", 3e-3)
+        for k, (p, v) in enumerate(zip(P.CLOSED_LOOP_POLES_TEXT, nonlin))
+    ]
     own = np.sort(np.abs(ours.closed_loop_eigenvalues))
-    rows += [Row(f"pole {k + 1}, our pole placement (requested)", p, float(v), "", 1e-6)
-             for k, (p, v) in enumerate(zip(P.DESIRED_POLES_TEXT, own))]
+    rows += [
+        Row(f"pole {k + 1}, our pole placement (requested)", p, float(v), "", 1e-6)
+        for k, (p, v) in enumerate(zip(P.DESIRED_POLES_TEXT, own))
+    ]
     from bipedlab.passive.control.closed_loop import closed_loop_walk
     from bipedlab.viz.control_plots import plot_convergence
 
     dx = np.array([0.0, 0.0, 0.0, 1e-3, 0.0, 0.0])
     n = 30 if quick else 100
-    walks = [("paper's printed L", closed_loop_walk(model, 0.05, n, controller=paper, perturbation=dx)),
-             ("LQR (Q = I, R = 1)", closed_loop_walk(model, 0.05, n, controller="lqr", perturbation=dx)),
-             ("passive (no torque)", closed_loop_walk(model, 0.05, n, controller="none", perturbation=dx))]
+    walks = [
+        ("paper's printed L", closed_loop_walk(model, 0.05, n, controller=paper, perturbation=dx)),
+        ("LQR (Q = I, R = 1)", closed_loop_walk(model, 0.05, n, controller="lqr", perturbation=dx)),
+        (
+            "passive (no torque)",
+            closed_loop_walk(model, 0.05, n, controller="none", perturbation=dx),
+        ),
+    ]
     fig = plot_convergence(walks, out / "stabilizer_convergence.png")
-    rows += [Row(f"{label}: steps walked of {n}", float(n) if "passive" not in label else None,
-                 float(w.steps_walked), "", 0.0 if "passive" not in label else None) for label, w in walks]
+    rows += [
+        Row(
+            f"{label}: steps walked of {n}",
+            float(n) if "passive" not in label else None,
+            float(w.steps_walked),
+            "",
+            0.0 if "passive" not in label else None,
+        )
+        for label, w in walks
+    ]
     rows += [Row(f"{label}: final error", None, w.final_error_norm) for label, w in walks]
     return Section(
         "The stabilizer (paper 000, section 4)",
-        text=("Torque u between torso and stance leg, constant during a step; B = dS/du at the gait "
-              "(variational equations). The mode along th1 + th2 is uncontrollable and sits at 0: every "
-              "post-impact state lies on the section th1 + th2 = 2 gamma, so c^T A = c^T B = 0 for "
-              "c = (1, 1, 0, 0, 0, 0), and the gain's component along c moves no pole. L is therefore "
-              "determined only on the controllable part, L1 - L2 and L3..L6, which is where our pole "
-              "placement (designed on the 5-D section) is compared with the printed L; L1 and L2 alone "
-              "are shown, not judged. The printed L is also checked through the closed-loop poles it "
-              "gives."),
+        text=(
+            "Torque u between torso and stance leg, constant during a step; B = dS/du at the gait "
+            "(variational equations). The mode along th1 + th2 is uncontrollable and sits at 0: every "
+            "post-impact state lies on the section th1 + th2 = 2 gamma, so c^T A = c^T B = 0 for "
+            "c = (1, 1, 0, 0, 0, 0), and the gain's component along c moves no pole. L is therefore "
+            "determined only on the controllable part, L1 - L2 and L3..L6, which is where our pole "
+            "placement (designed on the 5-D section) is compared with the printed L; L1 and L2 alone "
+            "are shown, not judged. The printed L is also checked through the closed-loop poles it "
+            "gives."
+        ),
         tables=[Table("stabilizer", "Stabilizer: paper vs bipedlab", tuple(rows))],
         figures=[("Closed-loop walking from a 1e-3 perturbation: error and torque per step", fig)],
         data={"paper_gain": paper.to_dict(), "pole_placement": ours.to_dict()},
@@ -85,8 +122,15 @@ def lipm_section(out: Path, quick: bool) -> Section:
     from bipedlab.viz.lipm_plots import plot_top_view
 
     ts, zc = P.SINGLE_SUPPORT, P.COM_HEIGHT
-    walk = plan_walk("af10", step_length=P.STEP_LENGTH, step_width=P.STEP_WIDTH, single_support=ts,
-                     com_height=zc, distance=P.DISTANCE, rate=200.0)
+    walk = plan_walk(
+        "af10",
+        step_length=P.STEP_LENGTH,
+        step_width=P.STEP_WIDTH,
+        single_support=ts,
+        com_height=zc,
+        distance=P.DISTANCE,
+        rate=200.0,
+    )
     tc = time_constant(zc)
     c, s = math.cosh(ts / tc), math.sinh(ts / tc)
     vx13 = P.STEP_WIDTH / 2 * (c - 1) / (tc * s)  # paper eq. 13, lateral (|v_x|), m/s
@@ -110,13 +154,19 @@ def lipm_section(out: Path, quick: bool) -> Section:
     fig = plot_top_view(walk, out / "lipm_top_view.png")
     return Section(
         "3D-LIPM walking (paper 002): the demo on af10",
-        text=("Start from standing with a weight shift and a smaller first step, the paper's walking "
-              "primitive for steady steps, and one larger final step to the capture point; world frame "
-              "x forward, y left (the paper's y and -x). Sampled at 200 Hz."),
+        text=(
+            "Start from standing with a weight shift and a smaller first step, the paper's walking "
+            "primitive for steady steps, and one larger final step to the capture point; world frame "
+            "x forward, y left (the paper's y and -x). Sampled at 200 Hz."
+        ),
         tables=[Table("lipm_demo", "LIPM demo: paper vs bipedlab", tuple(rows))],
         figures=[("Top view: footprints, ZMP and CoM of the 2.8 m demo walk", fig)],
-        data={"steps": walk.n_steps, "distance_footprints": distance, "sides": plan.side.tolist(),
-              "left": int(LEFT)},
+        data={
+            "steps": walk.n_steps,
+            "distance_footprints": distance,
+            "sides": plan.side.tolist(),
+            "left": int(LEFT),
+        },
     )
 
 
@@ -133,33 +183,51 @@ def families_section(out: Path, quick: bool) -> Section:
     summary = summarize_families(fams)
     figdir = out / "figures"
     paths = make_figures(model, figdir, fams, formats=("png", "svg"))
-    captions = {"fig2_stick_figure": "Fig. 2: a step of each gait on the 0.05 rad slope",
-                "fig3_joint_angles": "Fig. 3: joint angles vs time", "fig4_torso_phase": "Fig. 4: torso phase portrait",
-                "fig5_step_length": "Fig. 5: step length vs slope", "fig6_period": "Fig. 6: period vs slope",
-                "fig7_cot_speed": "Fig. 7: cost of transport vs speed",
-                "fig_eigenvalues": "Eigenvalue moduli vs slope against the unit circle",
-                "fig_retraction": "Swing-leg retraction vs slope"}
+    captions = {
+        "fig2_stick_figure": "Fig. 2: a step of each gait on the 0.05 rad slope",
+        "fig3_joint_angles": "Fig. 3: joint angles vs time",
+        "fig4_torso_phase": "Fig. 4: torso phase portrait",
+        "fig5_step_length": "Fig. 5: step length vs slope",
+        "fig6_period": "Fig. 6: period vs slope",
+        "fig7_cot_speed": "Fig. 7: cost of transport vs speed",
+        "fig_eigenvalues": "Eigenvalue moduli vs slope against the unit circle",
+        "fig_retraction": "Swing-leg retraction vs slope",
+    }
     figures = [(captions.get(p.stem, p.stem), p) for p in paths if p.suffix == ".png"]
     long = fams["long"]
     i = int(np.argmin(np.abs(long.slope - 0.05)))
-    anim = animate_walk(model, long.state[i], float(long.slope[i]), 2 if quick else 6, out / "walk_long.gif")
+    anim = animate_walk(
+        model, long.state[i], float(long.slope[i]), 2 if quick else 6, out / "walk_long.gif"
+    )
     figures.append(("Animation: the long gait at 0.05 rad, to scale, real time", Path(anim.path)))
     rows = []
     for name, claim in summary.claims.items():
         holds = claim.get("holds")
         if holds is None:
             continue
-        rows.append(Row(f"claim: {name.replace('_', ' ')}", 1.0, 1.0 if holds else 0.0, "1 = holds"))
+        rows.append(
+            Row(f"claim: {name.replace('_', ' ')}", 1.0, 1.0 if holds else 0.0, "1 = holds")
+        )
     for f in summary.families:
-        rows.append(Row(f"{f['name']} ({f['kind']}): slope range from", None, f["slope_extent"][0], "rad"))
-        rows.append(Row(f"{f['name']} ({f['kind']}): slope range to", None, f["slope_extent"][1], "rad"))
+        rows.append(
+            Row(f"{f['name']} ({f['kind']}): slope range from", None, f["slope_extent"][0], "rad")
+        )
+        rows.append(
+            Row(f"{f['name']} ({f['kind']}): slope range to", None, f["slope_extent"][1], "rad")
+        )
     for f in fams.values():
         for b in f.bifurcations:
             rows.append(Row(f"{f.name}: {b.kind} at", None, float(b.slope), "rad"))
     return Section(
         "Gait families over slope (paper 000, section 2.2, Figs. 2-7)",
         text=summary.text,
-        tables=[Table("families", "Both families and the paper's claims (1 = holds, 0 = does not)", tuple(rows))],
+        tables=[
+            Table(
+                "families",
+                "Both families and the paper's claims (1 = holds, 0 = does not)",
+                tuple(rows),
+            )
+        ],
         figures=figures,
         data=summary.to_dict(),
     )
@@ -176,8 +244,11 @@ def mujoco_section(out: Path, quick: bool) -> Section:
     distance = 0.8 if quick else 2.8
     runs = [("af10", "lipm", False, None), ("op3", "lipm", False, None)]
     if not quick:
-        runs += [("op3", "preview", False, None), ("op3", "lipm", True, TorsoPush.parse("0.3@5")),
-                 ("af10", "preview", False, None)]
+        runs += [
+            ("op3", "preview", False, None),
+            ("op3", "lipm", True, TorsoPush.parse("0.3@5")),
+            ("af10", "preview", False, None),
+        ]
     rows, data, skipped = [], [], []
     for robot, generator, feedback, push in runs:
         bot = sim_robot(robot, feedback)
@@ -189,25 +260,38 @@ def mujoco_section(out: Path, quick: bool) -> Section:
         pattern = plan_with(generator, bot, distance=distance)
         rep = simulate_walk(pattern, bot, sim, feedback=feedback, push=push)
         s = rep.summary()
-        label = f"{robot}, {generator}{', feedback' if feedback else ''}{', push ' + push.describe() if push else ''}"
+        label = f"{robot}, {generator}" + (", feedback" if feedback else "")
+        label += f", push {push.describe()}" if push else ""
         want_speed = 0.25 if (robot == "op3" and feedback) else (0.2 if robot == "op3" else None)
-        rows += [Row(f"{label}: fell (0 = no)", 0.0, float(rep.fell), "", 0.0),
-                 Row(f"{label}: distance", distance, float(rep.distance), "m", 0.15 * distance),
-                 Row(f"{label}: average speed", want_speed, float(rep.speed), "m/s", None),
-                 Row(f"{label}: standing at the end (1 = yes)", 1.0, float(rep.standing_at_end), "", 0.0),
-                 Row(f"{label}: max torso tilt", None, float(s["max_tilt_deg"]), "deg"),
-                 Row(f"{label}: CoP tracking RMS", None, float(s["cop_tracking_rms"]), "m"),
-                 Row(f"{label}: real-time factor", None, float(s["real_time_factor"]), "x")]
+        rows += [
+            Row(f"{label}: fell (0 = no)", 0.0, float(rep.fell), "", 0.0),
+            Row(f"{label}: distance", distance, float(rep.distance), "m", 0.15 * distance),
+            Row(f"{label}: average speed", want_speed, float(rep.speed), "m/s", None),
+            Row(
+                f"{label}: standing at the end (1 = yes)", 1.0, float(rep.standing_at_end), "", 0.0
+            ),
+            Row(f"{label}: max torso tilt", None, float(s["max_tilt_deg"]), "deg"),
+            Row(f"{label}: CoP tracking RMS", None, float(s["cop_tracking_rms"]), "m"),
+            Row(f"{label}: real-time factor", None, float(s["real_time_factor"]), "x"),
+        ]
         data.append({"run": label} | s)
     if not rows:
-        return Section("Physics validation in MuJoCo", skipped="; ".join(skipped) or "no robot model")
-    text = ("Planned walks played through the position servos from a settled standing pose. Targets: "
-            "OP3 >= 0.2 m/s open loop, >= 0.25 m/s with feedback (and a 0.3 N s lateral push); af10 "
-            "walks the paper's demo. Distances are of the midpoint between the feet.")
+        return Section(
+            "Physics validation in MuJoCo", skipped="; ".join(skipped) or "no robot model"
+        )
+    text = (
+        "Planned walks played through the position servos from a settled standing pose. Targets: "
+        "OP3 >= 0.2 m/s open loop, >= 0.25 m/s with feedback (and a 0.3 N s lateral push); af10 "
+        "walks the paper's demo. Distances are of the midpoint between the feet."
+    )
     if skipped:
         text += " Skipped: " + "; ".join(skipped)
-    return Section("Physics validation in MuJoCo (af10 and the ROBOTIS OP3)", text=text,
-                   tables=[Table("mujoco", "MuJoCo walks: target vs measured", tuple(rows))], data={"runs": data})
+    return Section(
+        "Physics validation in MuJoCo (af10 and the ROBOTIS OP3)",
+        text=text,
+        tables=[Table("mujoco", "MuJoCo walks: target vs measured", tuple(rows))],
+        data={"runs": data},
+    )
 
 
 @register_section
@@ -234,25 +318,42 @@ def your_robot_section(out: Path, quick: bool) -> Section:
         # Targets only where bipedlab meets them (the OP3); the T1's untuned walk is reported as
         # measured: with the derived gait its servos saturate and it falls (issue 13 is open there).
         aim = name == "op3"
-        rows += [Row(f"{label}: leg length", None, robot.leg_length, "m"),
-                 Row(f"{label}: mass", None, robot.mass, "kg"),
-                 Row(f"{label}: derived CoM height", None, g.com_height, "m"),
-                 Row(f"{label}: derived step length", None, g.step_length, "m"),
-                 Row(f"{label}: derived single support", None, g.single_support, "s"),
-                 Row(f"{label}: fell (0 = no)", 0.0 if aim else None, float(rep.fell), "",
-                     0.0 if aim else None),
-                 Row(f"{label}: distance", distance if aim else None, float(rep.distance), "m",
-                     0.15 * distance if aim else None),
-                 Row(f"{label}: speed", None, float(rep.speed), "m/s"),
-                 Row(f"{label}: saturated fraction", None, float(rep.saturated_fraction), "")]
+        rows += [
+            Row(f"{label}: leg length", None, robot.leg_length, "m"),
+            Row(f"{label}: mass", None, robot.mass, "kg"),
+            Row(f"{label}: derived CoM height", None, g.com_height, "m"),
+            Row(f"{label}: derived step length", None, g.step_length, "m"),
+            Row(f"{label}: derived single support", None, g.single_support, "s"),
+            Row(
+                f"{label}: fell (0 = no)",
+                0.0 if aim else None,
+                float(rep.fell),
+                "",
+                0.0 if aim else None,
+            ),
+            Row(
+                f"{label}: distance",
+                distance if aim else None,
+                float(rep.distance),
+                "m",
+                0.15 * distance if aim else None,
+            ),
+            Row(f"{label}: speed", None, float(rep.speed), "m/s"),
+            Row(f"{label}: saturated fraction", None, float(rep.saturated_fraction), ""),
+        ]
         data.append({"robot": robot.describe(), "walk": rep.summary()})
     if not rows:
         return Section("Your robot", skipped="; ".join(skipped))
-    text = ("Each robot is read from its MJCF (Robot.from_mjcf): legs, joints, sole, servos, mass; "
-            "the gait comes from the rules of bipedlab.lipm.robots.derive_gait, untuned, and is "
-            "walked with the balance feedback.")
+    text = (
+        "Each robot is read from its MJCF (Robot.from_mjcf): legs, joints, sole, servos, mass; "
+        "the gait comes from the rules of bipedlab.lipm.robots.derive_gait, untuned, and is "
+        "walked with the balance feedback."
+    )
     if skipped:
         text += " Skipped: " + "; ".join(skipped)
-    return Section("Your robot (OP3 and Booster T1 from their model files)", text=text,
-                   tables=[Table("your_robot", "Detected, derived, walked", tuple(rows))],
-                   data={"robots": data})
+    return Section(
+        "Your robot (OP3 and Booster T1 from their model files)",
+        text=text,
+        tables=[Table("your_robot", "Detected, derived, walked", tuple(rows))],
+        data={"robots": data},
+    )

@@ -43,8 +43,14 @@ autodoc_member_order = "bysource"
 #: the packages of the API reference (docs/api/index.rst lists the same); each page shows the
 #: package's ``__all__`` and the docstrings of its modules, found here so that a new module appears
 #: by itself (short names: the page's current module is the package).
-API_PACKAGES = ["bipedlab.passive.models", "bipedlab.passive.dynamics", "bipedlab.passive.analysis",
-                "bipedlab.passive.control", "bipedlab.lipm", "bipedlab.sim"]
+API_PACKAGES = [
+    "bipedlab.passive.models",
+    "bipedlab.passive.dynamics",
+    "bipedlab.passive.analysis",
+    "bipedlab.passive.control",
+    "bipedlab.lipm",
+    "bipedlab.sim",
+]
 
 
 def _submodules(package: str) -> list[str]:

@@ -14,9 +14,9 @@ import tempfile
 from pathlib import Path
 
 from bipedlab.passive.analysis import basin
-from bipedlab.viz.passive_analysis import plot_basin
 from bipedlab.passive.control import stabilize
 from bipedlab.passive.models import TorsoWalker
+from bipedlab.viz.passive_analysis import plot_basin
 
 SLOPE = 0.05  # rad
 
@@ -33,13 +33,23 @@ def main() -> None:
     out = out_dir()
     model = TorsoWalker()
     stab = stabilize(model, SLOPE, "pole", poles=(0, 0.1, 0.2, 0.3, 0.4, 0.5))
-    result = basin(model, SLOPE, stab.x_star, gain=stab.L, plane="th3,dth3", span="0.01,0.1",
-                   grid="20x20", steps=30)
+    result = basin(
+        model,
+        SLOPE,
+        stab.x_star,
+        gain=stab.L,
+        plane="th3,dth3",
+        span="0.01,0.1",
+        grid="20x20",
+        steps=30,
+    )
     result.save(out / "basin.npz")
     plot_basin(result, out / "basin.png", model, title="stabilized torso walker, slope 0.05 rad")
     s = result.summary()
-    print(f"points {s['points']}, converged {s['converged']} ({s['converged_fraction']:.3f}), "
-          f"survived all steps {s['survived_all']}")
+    print(
+        f"points {s['points']}, converged {s['converged']} ({s['converged_fraction']:.3f}), "
+        f"survived all steps {s['survived_all']}"
+    )
     print(f"wrote {out / 'basin.npz'} and {out / 'basin.png'}")
 
 

@@ -18,11 +18,15 @@ def main() -> None:
         gait = find_gait(model, SLOPE, gait=family)  # no guess: scan, then continue to SLOPE
         print(f"{family} gait on slope {SLOPE} rad")
         print("  state x* (rad, rad/s):", " ".join(f"{v:.6f}" for v in gait.state))
-        print(f"  period {gait.period:.5f} s, step length {gait.step_length:.5f} m, "
-              f"speed {gait.speed:.4f} m/s")
+        print(
+            f"  period {gait.period:.5f} s, step length {gait.step_length:.5f} m, "
+            f"speed {gait.speed:.4f} m/s"
+        )
         print("  eigenvalues:", ", ".join(f"{e.real:.5f}{e.imag:+.5f}j" for e in gait.eigenvalues))
-        print(f"  max |eigenvalue| {gait.max_abs_eigenvalue:.5f}: "
-              f"{'stable' if gait.stable else 'unstable'}")
+        print(
+            f"  max |eigenvalue| {gait.max_abs_eigenvalue:.5f}: "
+            f"{'stable' if gait.stable else 'unstable'}"
+        )
 
 
 if __name__ == "__main__":

@@ -37,12 +37,18 @@ def main() -> None:
         sys.exit(f"error: {exc}")
     pattern = plan_walk(robot, distance=0.5)
     report = simulate_walk(pattern, robot, model, feedback=True)
-    print(f"fell: {report.fell}; distance {report.distance:.3f} m of "
-          f"{report.planned_distance:.3f} m in {report.duration:.2f} s")
-    print(f"lateral drift {report.lateral_drift:+.3f} m, heading error "
-          f"{report.heading_error_deg:+.2f} deg, max tilt {report.max_tilt_deg:.2f} deg")
-    print(f"CoP tracking RMS {report.cop_tracking_rms * 1000:.1f} mm, "
-          f"real-time factor {report.real_time_factor:.1f}")
+    print(
+        f"fell: {report.fell}; distance {report.distance:.3f} m of "
+        f"{report.planned_distance:.3f} m in {report.duration:.2f} s"
+    )
+    print(
+        f"lateral drift {report.lateral_drift:+.3f} m, heading error "
+        f"{report.heading_error_deg:+.2f} deg, max tilt {report.max_tilt_deg:.2f} deg"
+    )
+    print(
+        f"CoP tracking RMS {report.cop_tracking_rms * 1000:.1f} mm, "
+        f"real-time factor {report.real_time_factor:.1f}"
+    )
     path = out / "op3_walk.json"
     path.write_text(json.dumps(report.summary(), indent=2, default=float))
     print("wrote", path)

@@ -34,12 +34,18 @@ def main() -> None:
     csv = pattern.to_csv(out / "walk.csv")
     again = WalkPattern.from_csv(csv)  # a plan round-trips through its file
     figures = plot_pattern(pattern, out, robot)
-    print(f"steps {pattern.n_steps}, duration {pattern.duration:.2f} s "
-          f"(walking {pattern.walk_duration:.2f} s), distance {pattern.distance:.3f} m")
-    print(f"final |v| {np.linalg.norm(pattern.final_com_velocity):.2e} m/s, "
-          f"max joint speed {pattern.max_joint_speed:.2f} rad/s")
-    print(f"CSV round trip: max joint-angle difference "
-          f"{np.abs(again.joint_angles - pattern.joint_angles).max():.1e} rad")
+    print(
+        f"steps {pattern.n_steps}, duration {pattern.duration:.2f} s "
+        f"(walking {pattern.walk_duration:.2f} s), distance {pattern.distance:.3f} m"
+    )
+    print(
+        f"final |v| {np.linalg.norm(pattern.final_com_velocity):.2e} m/s, "
+        f"max joint speed {pattern.max_joint_speed:.2f} rad/s"
+    )
+    print(
+        f"CSV round trip: max joint-angle difference "
+        f"{np.abs(again.joint_angles - pattern.joint_angles).max():.1e} rad"
+    )
     print("wrote", csv, *figures)
 
 

@@ -25,9 +25,11 @@ def main() -> None:
     for name, controller in (("stabilized", stab), ("passive", "none")):
         walk = closed_loop_walk(model, SLOPE, 50, controller=controller, perturbation=PERTURBATION)
         end = f"fell ({walk.fall.reason})" if walk.fall is not None else "walked all 50"
-        print(f"{name}: steps walked {walk.steps_walked}, {end}; |x_k - x*| at start "
-              f"{walk.errors[0]:.2e}, at end {walk.errors[-1]:.2e}; "
-              f"max |u| {abs(walk.torques).max():.3f} N m")
+        print(
+            f"{name}: steps walked {walk.steps_walked}, {end}; |x_k - x*| at start "
+            f"{walk.errors[0]:.2e}, at end {walk.errors[-1]:.2e}; "
+            f"max |u| {abs(walk.torques).max():.3f} N m"
+        )
 
 
 if __name__ == "__main__":

@@ -23,8 +23,13 @@ EXAMPLES = ROOT / "examples"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-def run_example(name: str, *args: str, cwd: Path | None = None, env_out: Path | None = None,
-                timeout: float = 240) -> str:
+def run_example(
+    name: str,
+    *args: str,
+    cwd: Path | None = None,
+    env_out: Path | None = None,
+    timeout: float = 240,
+) -> str:
     """Run ``examples/<name>`` with this interpreter and this checkout's bipedlab; its stdout."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
@@ -32,9 +37,15 @@ def run_example(name: str, *args: str, cwd: Path | None = None, env_out: Path | 
     env.pop("BIPEDLAB_EXAMPLES_OUT", None)
     if env_out is not None:
         env["BIPEDLAB_EXAMPLES_OUT"] = str(env_out)
-    proc = subprocess.run([sys.executable, str(EXAMPLES / name), *args], cwd=cwd or ROOT, env=env,
-                          capture_output=True, text=True, timeout=timeout,
-                          check=False)
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        cwd=cwd or ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
     assert proc.returncode == 0, f"{name} exited {proc.returncode}:\n{proc.stderr[-3000:]}"
     return proc.stdout
 
@@ -55,7 +66,7 @@ def test_find_gait_prints_paper_000_gait():
     assert np.allclose(state, paper_state, atol=1e-5)
     period, step, _speed = numbers(line_with(long_block, "period"))
     assert period == pytest.approx(0.718, abs=5e-4)  # printed: 0.718 s
-    assert step == pytest.approx(0.489, abs=5e-4)    # printed: 0.489 m
+    assert step == pytest.approx(0.489, abs=5e-4)  # printed: 0.489 m
     eig = numbers(line_with(long_block, "eigenvalues").split(":", 1)[1])
     # 68.89246, -0.05672 +/- 0.64713i, 0.14375, 0.00898, 0 (re, im pairs)
     assert eig[0] == pytest.approx(68.89246, abs=2e-5)
@@ -166,8 +177,10 @@ def _op3_available() -> str | None:
     except Exception:  # noqa: BLE001 - a bad $BIPEDLAB_OP3_XML: skip like an absent model
         found = None
     if found is None:  # not from mujoco-menagerie either: that would download
-        return ("the ROBOTIS OP3 model is absent: put it at ../shared/models/robotis_op3/scene.xml "
-                "(relative to the repository root) or set $BIPEDLAB_OP3_XML")
+        return (
+            "the ROBOTIS OP3 model is absent: put it at ../shared/models/robotis_op3/scene.xml "
+            "(relative to the repository root) or set $BIPEDLAB_OP3_XML"
+        )
     return None
 
 
@@ -180,6 +193,6 @@ def test_op3_mujoco_walk(tmp_path):
     report = json.loads((tmp_path / "op3_walk.json").read_text())
     assert report["fell"] is False and report["standing_at_end"] is True
     assert report["planned_distance"] == pytest.approx(0.5)
-    assert abs(report["distance"] - 0.5) < 0.1          # walked most of the plan
+    assert abs(report["distance"] - 0.5) < 0.1  # walked most of the plan
     assert abs(report["lateral_drift"]) < 0.05 and report["max_tilt_deg"] < 15
     assert f"{report['distance']:.3f}" in line_with(out, "fell:")

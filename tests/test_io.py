@@ -40,7 +40,13 @@ def test_save_figure_writes_a_png(tmp_path):
 
 
 def test_to_jsonable_and_write_json(tmp_path):
-    obj = {"a": np.arange(3), "c": 1 + 2j, "n": np.float64("nan"), "i": np.int32(4), "b": np.bool_(True)}
+    obj = {
+        "a": np.arange(3),
+        "c": 1 + 2j,
+        "n": np.float64("nan"),
+        "i": np.int32(4),
+        "b": np.bool_(True),
+    }
     assert to_jsonable(obj) == {"a": [0, 1, 2], "c": [1.0, 2.0], "n": None, "i": 4, "b": True}
     write_json(tmp_path / "x.json", obj)
     assert json.loads((tmp_path / "x.json").read_text())["c"] == [1.0, 2.0]

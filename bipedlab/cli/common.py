@@ -96,9 +96,19 @@ def _exit_for_usage_error(exc: Exception) -> None:
 
 
 #: library keywords whose option is not ``--`` + the keyword with ``-`` for ``_`` (the one such map)
-OPTION_FLAGS = {"n_random": "--random", "n_steps": "--steps", "tile_size": "--tile",
-                "n_transient": "--transient", "n_keep": "--keep", "perturbation": "--perturb",
-                "x0": "--state", "guess": "--state", "slopes": "--slopes", "Q": "--q", "R": "--r"}
+OPTION_FLAGS = {
+    "n_random": "--random",
+    "n_steps": "--steps",
+    "tile_size": "--tile",
+    "n_transient": "--transient",
+    "n_keep": "--keep",
+    "perturbation": "--perturb",
+    "x0": "--state",
+    "guess": "--state",
+    "slopes": "--slopes",
+    "Q": "--q",
+    "R": "--r",
+}
 
 
 def option_for(keyword: str) -> str:
@@ -118,8 +128,12 @@ def _leaf_options(application: typer.Typer, argv: list[str]) -> set[str]:
                 cmd = sub[token]
             elif not token.startswith("-"):
                 return set()
-        return {o for p in getattr(cmd, "params", ()) for o in getattr(p, "opts", ())
-                if o.startswith("--")}
+        return {
+            o
+            for p in getattr(cmd, "params", ())
+            for o in getattr(p, "opts", ())
+            if o.startswith("--")
+        }
     except Exception:  # noqa: BLE001 - only a nicer message is at stake
         return set()
 
@@ -133,7 +147,9 @@ def _with_option_name(exc: ParameterError, options: set[str]) -> str:
     if name.startswith("-") or not keyword.isidentifier():
         return str(exc)
     flag = option_for(keyword)
-    option = next((c for c in (flag, flag + "s") if c in options), None)  # generator -> --generators
+    option = next(
+        (c for c in (flag, flag + "s") if c in options), None
+    )  # generator -> --generators
     if option is None:
         return str(exc)
     return exc.render(f"{option} {rest}" if rest else option)
@@ -229,14 +245,22 @@ def parse_range(name: str, text: str) -> np.ndarray:
 
 # -- options shared by several commands: each defined once, so a flag means one thing everywhere ---
 
+
 def model_option(default: str = "torso") -> Any:
     """``--model NAME|FILE``: a passive walker."""
-    return typer.Option(default, "--model", help="Passive walker: a built-in name (torso, compass, "
-                        "simplest, rimless) or a walker spec file (.toml).")
+    return typer.Option(
+        default,
+        "--model",
+        help="Passive walker: a built-in name (torso, compass, "
+        "simplest, rimless) or a walker spec file (.toml).",
+    )
 
 
-SLOPE_OPTION = typer.Option(0.05, "--slope", help="Ground slope, rad (torso walker: 0 < slope < 0.5; "
-                            "each model declares its range).")
+SLOPE_OPTION = typer.Option(
+    0.05,
+    "--slope",
+    help="Ground slope, rad (torso walker: 0 < slope < 0.5; each model declares its range).",
+)
 GAIT_OPTION = typer.Option("long", "--gait", help="Gait family: long or short (by period).")
 JSON_OPTION = typer.Option(False, "--json", help="One JSON object on stdout.")
 CONTROLLER_KINDS = ("none", "pole", "lqr", "deadbeat", "gain")
@@ -244,25 +268,42 @@ CONTROLLER_KINDS = ("none", "pole", "lqr", "deadbeat", "gain")
 
 def controller_option(default: str = "none") -> Any:
     """``--controller none|pole|lqr|deadbeat|gain``: how the step-to-step gain is chosen."""
-    return typer.Option(default, "--controller", help="Step-to-step feedback u_k = u* - L (x_k - x*), "
-                        "recomputed at each heel strike: none (passive), pole (pole placement at "
-                        "--poles), lqr (weights --q, --r), deadbeat, or gain (the explicit --gain).")
+    return typer.Option(
+        default,
+        "--controller",
+        help="Step-to-step feedback u_k = u* - L (x_k - x*), "
+        "recomputed at each heel strike: none (passive), pole (pole placement at "
+        "--poles), lqr (weights --q, --r), deadbeat, or gain (the explicit --gain).",
+    )
 
 
-POLES_OPTION = typer.Option(None, "--poles", help="With --controller pole: closed-loop poles "
-                            "p1,...,pn (|p| < 1; one of them 0, the uncontrollable mode) or n-1 of "
-                            "them. Default: the paper's 0,0.1,0.2,0.3,0.4,0.5.")
-GAIN_OPTION = typer.Option(None, "--gain", help="With --controller gain: the gain L1,...,Ln "
-                           "(u = u* - L (x - x*)).")
-Q_OPTION = typer.Option(None, "--q", help="With --controller lqr: diagonal of the state weight Q, n "
-                        "numbers (default all 1).")
-R_OPTION = typer.Option(None, "--r", help="With --controller lqr: input weight R, 1/(N m)^2 (> 0; "
-                        "default 1).")
+POLES_OPTION = typer.Option(
+    None,
+    "--poles",
+    help="With --controller pole: closed-loop poles "
+    "p1,...,pn (|p| < 1; one of them 0, the uncontrollable mode) or n-1 of "
+    "them. Default: the paper's 0,0.1,0.2,0.3,0.4,0.5.",
+)
+GAIN_OPTION = typer.Option(
+    None, "--gain", help="With --controller gain: the gain L1,...,Ln (u = u* - L (x - x*))."
+)
+Q_OPTION = typer.Option(
+    None,
+    "--q",
+    help="With --controller lqr: diagonal of the state weight Q, n numbers (default all 1).",
+)
+R_OPTION = typer.Option(
+    None, "--r", help="With --controller lqr: input weight R, 1/(N m)^2 (> 0; default 1)."
+)
 
 
-PARAM_OPTION = typer.Option(None, "--param", help="KEY=VALUE: set a parameter of the --model walker "
-                            "(repeatable), checked against its declared range; 'bipedlab passive "
-                            "models' lists them.")
+PARAM_OPTION = typer.Option(
+    None,
+    "--param",
+    help="KEY=VALUE: set a parameter of the --model walker "
+    "(repeatable), checked against its declared range; 'bipedlab passive "
+    "models' lists them.",
+)
 
 
 def load_model(name: str, param: list[str] | None = None) -> Any:
@@ -284,8 +325,14 @@ def load_model(name: str, param: list[str] | None = None) -> Any:
         raise
 
 
-def controller_design(model: Any, controller: str, poles: str | None = None, gain: str | None = None,
-                      q: str | None = None, r: float | None = None) -> dict[str, Any]:
+def controller_design(
+    model: Any,
+    controller: str,
+    poles: str | None = None,
+    gain: str | None = None,
+    q: str | None = None,
+    r: float | None = None,
+) -> dict[str, Any]:
     """The keywords of :func:`bipedlab.passive.control.stabilize` that the controller options give.
 
     Only parsing happens here (text to numbers); which combinations are valid is the library's to

@@ -18,23 +18,31 @@ from bipedlab.cli.common import (
 )
 from bipedlab.errors import ParameterError, check_range
 
+
 @lipm_app.command("plan")
 def plan_cmd(
-    robot: str = typer.Option("af10", "--robot",
-                              help="Robot: af10 (the paper's), op3, t1, or an MJCF/URDF file."),
+    robot: str = typer.Option(
+        "af10", "--robot", help="Robot: af10 (the paper's), op3, t1, or an MJCF/URDF file."
+    ),
     step_length: float = typer.Option(None, "--step-length", help="Steady step length 2y, m."),
     step_width: float = typer.Option(None, "--step-width", help="Step width 2x, m."),
     single_support: float = typer.Option(None, "--single-support", help="Single support T_s, s."),
-    double_support: float = typer.Option(None, "--double-support",
-                                         help="Double support between steps, s (0: the paper)."),
+    double_support: float = typer.Option(
+        None, "--double-support", help="Double support between steps, s (0: the paper)."
+    ),
     com_height: float = typer.Option(None, "--com-height", help="CoM height z_c, m."),
     step_height: float = typer.Option(None, "--step-height", help="Swing-foot lift, m."),
-    distance: float = typer.Option(None, "--distance", help="Path length to walk, m (default 2.8)."),
+    distance: float = typer.Option(
+        None, "--distance", help="Path length to walk, m (default 2.8)."
+    ),
     turn: float = typer.Option(0.0, "--turn", help="Total heading change over the walk, deg."),
     goal: str = typer.Option(None, "--goal", help="Walk to x,y,yaw (m, m, deg) instead."),
     rate: float = typer.Option(None, "--rate", help="Sampling rate, Hz."),
-    generator: str = typer.Option("lipm", "--generator",
-                                  help="lipm (the paper's primitives) or preview (ZMP preview control)."),
+    generator: str = typer.Option(
+        "lipm",
+        "--generator",
+        help="lipm (the paper's primitives) or preview (ZMP preview control).",
+    ),
     out: Path = typer.Option(None, "--out", help="Write the pattern as CSV here."),
     json: bool = JSON_OPTION,
 ) -> None:
@@ -47,38 +55,61 @@ def plan_cmd(
     if goal_xyyaw is not None:
         if distance is not None or turn_deg != 0.0:  # the planner ignores them with a goal
             given = "--distance" if distance is not None else "--turn"
-            raise ParameterError(f"--goal and {given}", goal, "either --goal or --distance/--turn, "
-                                 "not both")
+            raise ParameterError(
+                f"--goal and {given}", goal, "either --goal or --distance/--turn, not both"
+            )
         if math.hypot(goal_xyyaw[0], goal_xyyaw[1]) < 1e-9 and abs(goal_xyyaw[2]) < 1e-9:
-            raise ParameterError("--goal", goal, "x,y,yaw away from the start (a non-zero x, y or "
-                                 "yaw)")
+            raise ParameterError(
+                "--goal", goal, "x,y,yaw away from the start (a non-zero x, y or yaw)"
+            )
         goal_xyyaw = [goal_xyyaw[0], goal_xyyaw[1], math.radians(goal_xyyaw[2])]
     if out is not None:
         check_out_file("--out", out)
     bot = resolve_robot("--robot", robot)
-    pattern = plan_with(generator, bot, step_length=step_length, step_width=step_width,
-                        single_support=single_support, com_height=com_height,
-                        distance=distance, turn=math.radians(turn_deg), rate=rate,
-                        goal=goal_xyyaw, double_support=double_support, step_height=step_height)
+    pattern = plan_with(
+        generator,
+        bot,
+        step_length=step_length,
+        step_width=step_width,
+        single_support=single_support,
+        com_height=com_height,
+        distance=distance,
+        turn=math.radians(turn_deg),
+        rate=rate,
+        goal=goal_xyyaw,
+        double_support=double_support,
+        step_height=step_height,
+    )
     if out is not None:
         pattern.to_csv(out)
-    summary = {"robot": bot.name, "generator": generator, **pattern.summary(),
-               "csv": str(out) if out is not None else None}
+    summary = {
+        "robot": bot.name,
+        "generator": generator,
+        **pattern.summary(),
+        "csv": str(out) if out is not None else None,
+    }
     if json:
         print_json(summary)
         return
     final = summary["final_pose"]
-    rows = [("robot", bot.name, ""), ("steps", summary["steps"], ""),
-            ("distance", f"{summary['distance']:.4f}", "m"),
-            ("duration", f"{pattern.duration:.3f}", "s"),
-            ("average speed", f"{summary['average_speed']:.4f}", "m/s"),
-            ("steps: first / steady / last", f"{summary['first_step_length']:.4f} / "
-             f"{summary['steady_step_length']:.4f} / {summary['last_step_length']:.4f}", "m"),
-            ("final pose", f"{final[0]:.4f}, {final[1]:.4f}, {final[2]:.2f}", "m, m, deg"),
-            ("final CoM velocity", ", ".join(f"{v:.2e}" for v in pattern.final_com_velocity), "m/s"),
-            ("max joint speed", f"{pattern.max_joint_speed:.3f}", "rad/s"),
-            ("CoM height", f"{pattern.com_height}", "m"), ("samples", f"{pattern.n_samples} at "
-             f"{pattern.rate:g} Hz", "")]
+    rows = [
+        ("robot", bot.name, ""),
+        ("steps", summary["steps"], ""),
+        ("distance", f"{summary['distance']:.4f}", "m"),
+        ("duration", f"{pattern.duration:.3f}", "s"),
+        ("average speed", f"{summary['average_speed']:.4f}", "m/s"),
+        (
+            "steps: first / steady / last",
+            f"{summary['first_step_length']:.4f} / "
+            f"{summary['steady_step_length']:.4f} / {summary['last_step_length']:.4f}",
+            "m",
+        ),
+        ("final pose", f"{final[0]:.4f}, {final[1]:.4f}, {final[2]:.2f}", "m, m, deg"),
+        ("final CoM velocity", ", ".join(f"{v:.2e}" for v in pattern.final_com_velocity), "m/s"),
+        ("max joint speed", f"{pattern.max_joint_speed:.3f}", "rad/s"),
+        ("CoM height", f"{pattern.com_height}", "m"),
+        ("samples", f"{pattern.n_samples} at {pattern.rate:g} Hz", ""),
+    ]
     if out is not None:
         rows.append(("CSV", str(out), ""))
     print_table("3D-LIPM walk", rows, ("quantity", "value", "unit"))
@@ -130,8 +161,11 @@ def animate_cmd(
     if json:
         print_json({"file": str(path), "frames": n_frames, "fps": fps})
         return
-    print_table("LIPM walk animation", [("file", str(path)), ("frames", n_frames), ("fps", fps)],
-                ("quantity", "value"))
+    print_table(
+        "LIPM walk animation",
+        [("file", str(path)), ("frames", n_frames), ("fps", fps)],
+        ("quantity", "value"),
+    )
 
 
 @lipm_app.command("export")
@@ -159,10 +193,17 @@ def export_cmd(
         raise ParameterError("--robot", robot, f"the CSV's robot, {pattern.robot!r}")
     from bipedlab.export import check_export, export_walk, planned_series
 
-    fmt = check_export(out, fmt, name, period=period, units=units,
-                       options=("--out", "--format", "--period", "--units"))
-    info = export_walk(planned_series(pattern), out, fmt, period=period, units=units,
-                       option="--out")
+    fmt = check_export(
+        out,
+        fmt,
+        name,
+        period=period,
+        units=units,
+        options=("--out", "--format", "--period", "--units"),
+    )
+    info = export_walk(
+        planned_series(pattern), out, fmt, period=period, units=units, option="--out"
+    )
     if json:
         print_json(info)
         return

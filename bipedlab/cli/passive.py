@@ -4,10 +4,24 @@ from __future__ import annotations
 
 import typer
 
-from bipedlab.cli.common import (PARAM_OPTION, GAIN_OPTION, GAIT_OPTION, JSON_OPTION, POLES_OPTION, Q_OPTION,
-                                 R_OPTION, SLOPE_OPTION, controller_design, controller_option,
-                                 load_model, model_option, parse_floats, passive_app, print_json,
-                                 print_table)
+from bipedlab.cli.common import (
+    GAIN_OPTION,
+    GAIT_OPTION,
+    JSON_OPTION,
+    PARAM_OPTION,
+    POLES_OPTION,
+    Q_OPTION,
+    R_OPTION,
+    SLOPE_OPTION,
+    controller_design,
+    controller_option,
+    load_model,
+    model_option,
+    parse_floats,
+    passive_app,
+    print_json,
+    print_table,
+)
 from bipedlab.errors import ConvergenceError, ParameterError
 
 
@@ -30,27 +44,41 @@ def gait_cmd(
     except ConvergenceError as exc:
         if guess is None:
             raise
-        raise ParameterError("--state", state, "a guess near a period-1 gait (Newton from it failed: "
-                             f"{exc})") from None
+        raise ParameterError(
+            "--state", state, f"a guess near a period-1 gait (Newton from it failed: {exc})"
+        ) from None
     d = g.to_dict() | {"model": m.name, "state_names": list(m.state_names)}
     if json:
         print_json(d)
         return
     rows = [(n, f"{v:.6f}") for n, v in zip(m.state_names, g.state)]
     lu, tu = m.length_unit, m.time_unit
-    rows += [("period", f"{g.period:.5f} {tu}"), ("step length", f"{g.step_length:.5f} {lu}"),
-             ("speed", f"{g.speed:.5f} {lu}/{tu}"), ("cost of transport", f"{g.cost_of_transport:.5f}"),
-             ("retraction", f"{g.retraction.present} ({g.retraction.angle:.4f} rad)"),
-             ("max |eigenvalue|", f"{g.max_abs_eigenvalue:.5f}"), ("stable", str(g.stable))]
-    rows += [(f"eigenvalue {i + 1}", f"{e.real:.5f}{e.imag:+.5f}i") for i, e in enumerate(g.eigenvalues)]
-    print_table(f"{gait} gait of the {m.name} walker on slope {slope:g} rad", rows, ("quantity", "value"))
+    rows += [
+        ("period", f"{g.period:.5f} {tu}"),
+        ("step length", f"{g.step_length:.5f} {lu}"),
+        ("speed", f"{g.speed:.5f} {lu}/{tu}"),
+        ("cost of transport", f"{g.cost_of_transport:.5f}"),
+        ("retraction", f"{g.retraction.present} ({g.retraction.angle:.4f} rad)"),
+        ("max |eigenvalue|", f"{g.max_abs_eigenvalue:.5f}"),
+        ("stable", str(g.stable)),
+    ]
+    rows += [
+        (f"eigenvalue {i + 1}", f"{e.real:.5f}{e.imag:+.5f}i") for i, e in enumerate(g.eigenvalues)
+    ]
+    print_table(
+        f"{gait} gait of the {m.name} walker on slope {slope:g} rad", rows, ("quantity", "value")
+    )
 
 
 @passive_app.command("simulate")
 def simulate_cmd(
     slope: float = SLOPE_OPTION,
-    steps: int = typer.Option(10, help="Number of steps to walk (0 to 1,000,000: each is held in memory)."),
-    state: str = typer.Option(None, help="Initial post-impact state s1,...,sn (default: the gait)."),
+    steps: int = typer.Option(
+        10, help="Number of steps to walk (0 to 1,000,000: each is held in memory)."
+    ),
+    state: str = typer.Option(
+        None, help="Initial post-impact state s1,...,sn (default: the gait)."
+    ),
     model: str = model_option(),
     param: list[str] = PARAM_OPTION,
     controller: str = controller_option(),
@@ -68,28 +96,43 @@ def simulate_cmd(
     from bipedlab.passive.control import closed_loop_walk
 
     m = load_model(model, param)
-    res = closed_loop_walk(m, slope, steps, **controller_design(m, controller, poles, gain, q, r),
-                           perturbation=parse_floats("--perturb", perturb, m.n_x),
-                           x0=parse_floats("--state", state, m.n_x), torque_limit=torque_limit,
-                           gait=gait)
+    res = closed_loop_walk(
+        m,
+        slope,
+        steps,
+        **controller_design(m, controller, poles, gain, q, r),
+        perturbation=parse_floats("--perturb", perturb, m.n_x),
+        x0=parse_floats("--state", state, m.n_x),
+        torque_limit=torque_limit,
+        gait=gait,
+    )
     d = res.to_dict() | {"model": m.name, "slope": slope, "state_names": list(m.state_names)}
     if json:
         print_json(d)
         return
     rows = [(k, ", ".join(f"{v:+.6f}" for v in s)) for k, s in enumerate(d["states"])]
-    print_table(f"{m.name} walker on slope {slope:g} rad ({res.stabilizer.method})", rows,
-                ("step", "post-impact state"))
+    print_table(
+        f"{m.name} walker on slope {slope:g} rad ({res.stabilizer.method})",
+        rows,
+        ("step", "post-impact state"),
+    )
     if d["fell"]:
-        print(f"fell after {d['steps_walked']} steps: {d['fall_reason']} at t = {d['fall_time']:.3f} "
-              f"{m.time_unit} into the step")
+        print(
+            f"fell after {d['steps_walked']} steps: {d['fall_reason']} at t = {d['fall_time']:.3f} "
+            f"{m.time_unit} into the step"
+        )
     else:
         print(f"walked {d['steps_walked']} steps")
 
 
 @passive_app.command("models")
 def models_cmd(
-    model: str = typer.Option(None, "--model", help="Only this walker: a built-in name or a walker "
-                              "spec file (.toml); default: every built-in walker."),
+    model: str = typer.Option(
+        None,
+        "--model",
+        help="Only this walker: a built-in name or a walker "
+        "spec file (.toml); default: every built-in walker.",
+    ),
     json: bool = JSON_OPTION,
 ) -> None:
     """The passive walkers: state coordinates, slope range and parameters (unit, range, default),
@@ -101,7 +144,12 @@ def models_cmd(
         print_json({"models": info})
         return
     for d in info:
-        rows = [(p["name"], f"{p['value']:g}", p["unit"], p["range"], p["doc"]) for p in d["params"]]
-        print_table(f"{d['name']}: {d['description']} (state {', '.join(d['state_names'])}; slope "
-                    f"{d['slope_range'][0]:g}..{d['slope_range'][1]:g} rad)", rows,
-                    ("parameter", "value", "unit", "range", "meaning"))
+        rows = [
+            (p["name"], f"{p['value']:g}", p["unit"], p["range"], p["doc"]) for p in d["params"]
+        ]
+        print_table(
+            f"{d['name']}: {d['description']} (state {', '.join(d['state_names'])}; slope "
+            f"{d['slope_range'][0]:g}..{d['slope_range'][1]:g} rad)",
+            rows,
+            ("parameter", "value", "unit", "range", "meaning"),
+        )

@@ -8,8 +8,19 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from bipedlab.cli.common import (PARAM_OPTION, JSON_OPTION, check_out_file, err_console, load_model, model_option,
-                                 parse_range, passive_app, print_json, print_table, show_progress)
+from bipedlab.cli.common import (
+    JSON_OPTION,
+    PARAM_OPTION,
+    check_out_file,
+    err_console,
+    load_model,
+    model_option,
+    parse_range,
+    passive_app,
+    print_json,
+    print_table,
+    show_progress,
+)
 from bipedlab.errors import ParameterError
 
 #: slope ranges (rad) that show each model's cascade, used when --slopes is not given
@@ -30,18 +41,26 @@ def _check_out(out: str) -> Path:
 def bifurcation_cmd(
     model: str = model_option("compass"),
     param: list[str] = PARAM_OPTION,
-    slopes: str = typer.Option(None, "--slopes",
-                               help="START:STOP:STEP slope grid, rad (default: the model's cascade)."),
+    slopes: str = typer.Option(
+        None, "--slopes", help="START:STOP:STEP slope grid, rad (default: the model's cascade)."
+    ),
     out: str = typer.Option("bifurcation.png", "--out", help="Figure file (.png, .pdf or .svg)."),
-    quantity: str = typer.Option("period", "--quantity", help="Plotted: period, step_length or stance."),
+    quantity: str = typer.Option(
+        "period", "--quantity", help="Plotted: period, step_length or stance."
+    ),
     transient: int = typer.Option(300, "--transient", help="Steps discarded at each slope (>= 0)."),
     keep: int = typer.Option(64, "--keep", help="Steps kept and plotted at each slope (>= 1)."),
-    max_period: int = typer.Option(4, "--max-period",
-                                   help="Continue the branches of period 1, 2, ... up to this one."),
-    branches: bool = typer.Option(True, "--branches/--no-branches",
-                                  help="Continue the periodic branches and locate the flips."),
-    checkpoint: str = typer.Option(None, "--checkpoint",
-                                   help="Resume file for the long walks (default: OUT.walks.npz)."),
+    max_period: int = typer.Option(
+        4, "--max-period", help="Continue the branches of period 1, 2, ... up to this one."
+    ),
+    branches: bool = typer.Option(
+        True,
+        "--branches/--no-branches",
+        help="Continue the periodic branches and locate the flips.",
+    ),
+    checkpoint: str = typer.Option(
+        None, "--checkpoint", help="Resume file for the long walks (default: OUT.walks.npz)."
+    ),
     degrees: bool = typer.Option(False, "--degrees", help="Slope axis of the figure in degrees."),
     json: bool = JSON_OPTION,
     quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
@@ -54,12 +73,16 @@ def bifurcation_cmd(
     m = load_model(model, param)
     if slopes is None:
         if m.name not in DEFAULT_SLOPES:
-            raise ParameterError("--slopes", None, f"START:STOP:STEP (no default range for {m.name!r})")
+            raise ParameterError(
+                "--slopes", None, f"START:STOP:STEP (no default range for {m.name!r})"
+            )
         slopes = DEFAULT_SLOPES[m.name]
     grid = parse_range("--slopes", slopes)
     lo, hi = m.slope_range
     if not (grid[0] > lo and grid[-1] < hi):
-        raise ParameterError("--slopes", slopes, f"slopes within {lo} < slope < {hi} rad for {m.name!r}")
+        raise ParameterError(
+            "--slopes", slopes, f"slopes within {lo} < slope < {hi} rad for {m.name!r}"
+        )
     if quantity not in bif.QUANTITIES:
         raise ParameterError("--quantity", quantity, f"one of {', '.join(bif.QUANTITIES)}")
     if transient < 0:
@@ -69,53 +92,98 @@ def bifurcation_cmd(
     if max_period < 1 or max_period & (max_period - 1):
         raise ParameterError("--max-period", max_period, "a power of two >= 1")
     path = _check_out(out)
-    ck = (check_out_file("--checkpoint", checkpoint, (".npz",)) if checkpoint
-          else path.with_name(path.name + ".walks.npz"))
+    ck = (
+        check_out_file("--checkpoint", checkpoint, (".npz",))
+        if checkpoint
+        else path.with_name(path.name + ".walks.npz")
+    )
 
-    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                   TimeElapsedColumn(), console=err_console, transient=True,
-                   disable=quiet or not show_progress())
+    bar = Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+        disable=quiet or not show_progress(),
+    )
     cascade = None
     with bar:
         task = bar.add_task("period-1 gait", total=None)
         if branches and grid.size >= 2:
             cascade = bif.period_doubling_cascade(
-                m, grid, max_period=max_period,
-                progress=lambda msg: bar.update(task, description=msg))
-        bar.update(task, description=f"walking {transient + keep} steps per slope", total=grid.size,
-                   completed=0)
+                m,
+                grid,
+                max_period=max_period,
+                progress=lambda msg: bar.update(task, description=msg),
+            )
+        bar.update(
+            task,
+            description=f"walking {transient + keep} steps per slope",
+            total=grid.size,
+            completed=0,
+        )
         x0 = None
         if cascade is not None and cascade.branches and cascade.branches[0].orbits:
             x0 = cascade.branches[0].orbits[0].states[0]
-        diagram = bif.attractor_diagram(m, grid, n_transient=transient, n_keep=keep, x0=x0,
-                                        checkpoint=ck,
-                                        progress=lambda i, n: bar.update(task, completed=i, total=n))
+        diagram = bif.attractor_diagram(
+            m,
+            grid,
+            n_transient=transient,
+            n_keep=keep,
+            x0=x0,
+            checkpoint=ck,
+            progress=lambda i, n: bar.update(task, completed=i, total=n),
+        )
         bar.update(task, description="drawing")
-        plot_bifurcation(diagram, cascade, path, quantity=quantity,
-                             slope_unit="deg" if degrees else "rad")
+        plot_bifurcation(
+            diagram, cascade, path, quantity=quantity, slope_unit="deg" if degrees else "rad"
+        )
 
     distinct = diagram.distinct_values("period")
     fallen = diagram.slopes[diagram.fell]
     result = {
-        "model": m.name, "out": str(path), "checkpoint": str(ck), "quantity": quantity,
+        "model": m.name,
+        "out": str(path),
+        "checkpoint": str(ck),
+        "quantity": quantity,
         "slopes": {"start": float(grid[0]), "stop": float(grid[-1]), "n": int(grid.size)},
-        "n_transient": transient, "n_keep": keep,
+        "n_transient": transient,
+        "n_keep": keep,
         "flips": [f.to_dict() for f in cascade.flips] if cascade else [],
         "branches": [b.to_dict() for b in cascade.branches] if cascade else [],
-        "attractor": {"distinct_periods": distinct.tolist(), "fallen_slopes": fallen.tolist(),
-                      "first_fall": float(fallen[0]) if fallen.size else None},
+        "attractor": {
+            "distinct_periods": distinct.tolist(),
+            "fallen_slopes": fallen.tolist(),
+            "first_fall": float(fallen[0]) if fallen.size else None,
+        },
     }
     if json:
         print_json(result)
         return
-    rows = [(f"flip {f['period']} -> {2 * f['period']}", f"{f['slope']:.8f} rad",
-             f"{f['slope_deg']:.5f} deg") for f in result["flips"]]
+    rows = [
+        (
+            f"flip {f['period']} -> {2 * f['period']}",
+            f"{f['slope']:.8f} rad",
+            f"{f['slope_deg']:.5f} deg",
+        )
+        for f in result["flips"]
+    ]
     for b in result["branches"]:
         st = b["stable_slopes"]
-        rows.append((f"period-{b['period']} branch",
-                     f"{b['slope_range'][0]:.5f} .. {b['slope_range'][1]:.5f} rad ({b['end']})",
-                     "stable " + (f"{st[0]:.5f} .. {st[1]:.5f}" if st else "nowhere")))
-    rows.append(("walks fall from", "-" if not fallen.size else f"{fallen[0]:.5f} rad",
-                 "-" if not fallen.size else f"{math.degrees(fallen[0]):.4f} deg"))
+        rows.append(
+            (
+                f"period-{b['period']} branch",
+                f"{b['slope_range'][0]:.5f} .. {b['slope_range'][1]:.5f} rad ({b['end']})",
+                "stable " + (f"{st[0]:.5f} .. {st[1]:.5f}" if st else "nowhere"),
+            )
+        )
+    rows.append(
+        (
+            "walks fall from",
+            "-" if not fallen.size else f"{fallen[0]:.5f} rad",
+            "-" if not fallen.size else f"{math.degrees(fallen[0]):.4f} deg",
+        )
+    )
     rows.append(("figure", str(path), ""))
     print_table(f"Bifurcation diagram of the {m.name} walker", rows, ("", "slope", ""))

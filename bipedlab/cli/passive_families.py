@@ -5,16 +5,36 @@ from __future__ import annotations
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from bipedlab.cli.common import (PARAM_OPTION, JSON_OPTION, err_console, load_model, model_option, parse_range,
-                                 passive_app, print_json, print_table, show_progress)
+from bipedlab.cli.common import (
+    JSON_OPTION,
+    PARAM_OPTION,
+    err_console,
+    load_model,
+    model_option,
+    parse_range,
+    passive_app,
+    print_json,
+    print_table,
+    show_progress,
+)
 from bipedlab.errors import ParameterError
 
+
 def _progress(disable: bool = False) -> Progress:
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                    console=err_console, transient=True, disable=disable or not show_progress())
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+        disable=disable or not show_progress(),
+    )
 
 
-def _family_range(m, slopes: str | None, default: tuple[float, float]) -> tuple[float, float, float]:
+def _family_range(
+    m, slopes: str | None, default: tuple[float, float]
+) -> tuple[float, float, float]:
     """Validated ``(low, high, max step)`` of a family range, before any work starts.
 
     ``slopes`` is ``START:STOP:STEP`` (STEP: the largest slope step of the continuation); without
@@ -32,19 +52,26 @@ def _family_range(m, slopes: str | None, default: tuple[float, float]) -> tuple[
         raise ParameterError("--slopes", slopes, "START < STOP for a family")
     check_slopes(m, [lo, hi])
     if not lo <= m.reference_slope <= hi:
-        raise ParameterError("--slopes", slopes, f"a range containing the reference slope {m.reference_slope:g} "
-                             "rad, where the gait scan starts the families")
+        raise ParameterError(
+            "--slopes",
+            slopes,
+            f"a range containing the reference slope {m.reference_slope:g} "
+            "rad, where the gait scan starts the families",
+        )
     return lo, hi, step
 
 
-def _families(m, bounds: tuple[float, float, float], gaits: tuple[str, ...], progress_bar: Progress,
-              task) -> dict:
+def _families(
+    m, bounds: tuple[float, float, float], gaits: tuple[str, ...], progress_bar: Progress, task
+) -> dict:
     from bipedlab.passive.analysis.gaits import model_families
 
     lo, hi, step = bounds
 
     def cb(direction, s, n):
-        progress_bar.update(task, description=f"continuing ({direction}) at slope {s:.4f} rad", advance=1)
+        progress_bar.update(
+            task, description=f"continuing ({direction}) at slope {s:.4f} rad", advance=1
+        )
 
     progress_bar.update(task, description=f"gait scan at {m.reference_slope:g} rad")
     return model_families(m, (lo, hi), gaits=gaits, max_slope_step=step, progress=cb)
@@ -52,9 +79,13 @@ def _families(m, bounds: tuple[float, float, float], gaits: tuple[str, ...], pro
 
 @passive_app.command("sweep")
 def sweep_cmd(
-    slopes: str = typer.Option(..., "--slopes", help="Slopes START:STOP:STEP in rad, e.g. 0.01:0.15:0.01."),
+    slopes: str = typer.Option(
+        ..., "--slopes", help="Slopes START:STOP:STEP in rad, e.g. 0.01:0.15:0.01."
+    ),
     gait: str = typer.Option("both", "--gait", help="long, short or both."),
-    out: str = typer.Option(None, "--out", help="CSV written row by row; an existing one is resumed."),
+    out: str = typer.Option(
+        None, "--out", help="CSV written row by row; an existing one is resumed."
+    ),
     model: str = model_option(),
     param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
@@ -76,7 +107,9 @@ def sweep_cmd(
         task = bar.add_task("sweep", total=len(gaits) * len(grid))
 
         def cb(row, done, total):
-            bar.update(task, completed=done, description=f"{row['gait']} gait at {row['slope']:.4f} rad")
+            bar.update(
+                task, completed=done, description=f"{row['gait']} gait at {row['slope']:.4f} rad"
+            )
 
         rows = sweep(m, grid, gaits, out=out, progress=cb)
     if json:
@@ -85,22 +118,46 @@ def sweep_cmd(
     table = []
     for r in rows:
         if r["exists"]:
-            table.append((r["gait"], f"{r['slope']:.4f}", f"{r['period']:.5f}", f"{r['step_length']:.5f}",
-                          f"{r['speed']:.5f}", f"{r['cost_of_transport']:.5f}", f"{r['max_abs_eigenvalue']:.4g}",
-                          "yes" if r["retraction"] else "no"))
+            table.append(
+                (
+                    r["gait"],
+                    f"{r['slope']:.4f}",
+                    f"{r['period']:.5f}",
+                    f"{r['step_length']:.5f}",
+                    f"{r['speed']:.5f}",
+                    f"{r['cost_of_transport']:.5f}",
+                    f"{r['max_abs_eigenvalue']:.4g}",
+                    "yes" if r["retraction"] else "no",
+                )
+            )
         else:
             table.append((r["gait"], f"{r['slope']:.4f}", "absent", "", "", "", "", r["note"][:60]))
-    print_table(f"gait families of the {m.name} walker", table,
-                ("gait", "slope (rad)", "period (s)", "step (m)", "speed (m/s)", "COT", "max |lambda|",
-                 "retraction"))
+    print_table(
+        f"gait families of the {m.name} walker",
+        table,
+        (
+            "gait",
+            "slope (rad)",
+            "period (s)",
+            "step (m)",
+            "speed (m/s)",
+            "COT",
+            "max |lambda|",
+            "retraction",
+        ),
+    )
     if out:
         err_console.print(f"rows in {out}", markup=False, highlight=False)
 
 
 @passive_app.command("families")
 def families_cmd(
-    slopes: str = typer.Option(None, "--slopes", help="Range START:STOP:STEP in rad; STEP is the largest "
-                               "slope step (default 0.005:0.3:0.005 inside the model's slope range)."),
+    slopes: str = typer.Option(
+        None,
+        "--slopes",
+        help="Range START:STOP:STEP in rad; STEP is the largest "
+        "slope step (default 0.005:0.3:0.005 inside the model's slope range).",
+    ),
     gait: str = typer.Option("both", "--gait", help="long, short or both."),
     model: str = model_option(),
     param: list[str] = PARAM_OPTION,
@@ -118,7 +175,9 @@ def families_cmd(
         fams = _families(m, bounds, gaits, bar, task)
     summary = summarize_families(fams)
     if json:
-        print_json({"summary": summary.to_dict(), "families": {k: f.to_dict() for k, f in fams.items()}})
+        print_json(
+            {"summary": summary.to_dict(), "families": {k: f.to_dict() for k, f in fams.items()}}
+        )
         return
     print(summary.text)
 
@@ -126,9 +185,13 @@ def families_cmd(
 @passive_app.command("figures")
 def figures_cmd(
     out: str = typer.Option(..., "--out", help="Output folder for the PNG and SVG files."),
-    slopes: str = typer.Option(None, "--slopes", help="Slope range START:STOP:STEP in rad (STEP: largest "
-                               "continuation step; default 0.01:0.15:0.005, the paper's range, inside the "
-                               "model's)."),
+    slopes: str = typer.Option(
+        None,
+        "--slopes",
+        help="Slope range START:STOP:STEP in rad (STEP: largest "
+        "continuation step; default 0.01:0.15:0.005, the paper's range, inside the "
+        "model's).",
+    ),
     model: str = model_option(),
     param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
@@ -142,7 +205,9 @@ def figures_cmd(
     with _progress() as bar:
         task = bar.add_task("figures", total=None)
         fams = _families(m, bounds, ("long", "short"), bar, task)
-        paths = make_figures(m, out, fams, progress=lambda s: bar.update(task, description=f"drawing {s}"))
+        paths = make_figures(
+            m, out, fams, progress=lambda s: bar.update(task, description=f"drawing {s}")
+        )
     if json:
         print_json({"files": [str(p) for p in paths]})
         return
@@ -155,10 +220,18 @@ def animate_cmd(
     slope: float = typer.Option(0.05, "--slope", help="Ground slope, rad."),
     gait: str = typer.Option("long", "--gait", help="long or short."),
     steps: int = typer.Option(6, "--steps", help="Number of steps (>= 1)."),
-    out: str = typer.Option("walk.gif", "--out", help="walk.gif (pillow) or walk.mp4 (needs ffmpeg)."),
-    fps: float = typer.Option(25.0, "--fps", help="Frames per second of simulated time (real-time pacing)."),
-    simulate: bool = typer.Option(False, "--simulate", help="Integrate step after step instead of repeating "
-                                  "the periodic step (the passive gaits are unstable: the walk drifts)."),
+    out: str = typer.Option(
+        "walk.gif", "--out", help="walk.gif (pillow) or walk.mp4 (needs ffmpeg)."
+    ),
+    fps: float = typer.Option(
+        25.0, "--fps", help="Frames per second of simulated time (real-time pacing)."
+    ),
+    simulate: bool = typer.Option(
+        False,
+        "--simulate",
+        help="Integrate step after step instead of repeating "
+        "the periodic step (the passive gaits are unstable: the walk drifts).",
+    ),
     model: str = model_option(),
     param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
@@ -180,16 +253,33 @@ def animate_cmd(
         task = bar.add_task(f"finding the {gait} gait", total=None)
         scan = scan_gaits(m, m.reference_slope)
         if not scan or (gait == "short" and len(scan) < 2):
-            raise ParameterError("--gait", gait, "a gait the scan finds", f"no {gait} gait of the {m.name} walker")
+            raise ParameterError(
+                "--gait", gait, "a gait the scan finds", f"no {gait} gait of the {m.name} walker"
+            )
         x0 = (scan[-1] if gait == "long" else scan[0]).state
         p = follow(m, x0, m.reference_slope, slope)
         bar.update(task, description="drawing frames")
-        info = animate_walk(m, p.state, slope, steps, out, fps=fps, mode="simulate" if simulate else "periodic",
-                            title=f"{gait} gait of the {m.name} walker, slope {slope:g} rad, {steps} steps",
-                            progress=lambda i, n: bar.update(task, completed=i, total=n))
-    d = info.to_dict() | {"slope": slope, "gait": gait, "steps": steps, "period": p.period,
-                          "step_length": p.step_length}
+        info = animate_walk(
+            m,
+            p.state,
+            slope,
+            steps,
+            out,
+            fps=fps,
+            mode="simulate" if simulate else "periodic",
+            title=f"{gait} gait of the {m.name} walker, slope {slope:g} rad, {steps} steps",
+            progress=lambda i, n: bar.update(task, completed=i, total=n),
+        )
+    d = info.to_dict() | {
+        "slope": slope,
+        "gait": gait,
+        "steps": steps,
+        "period": p.period,
+        "step_length": p.step_length,
+    }
     if json:
         print_json(d)
         return
-    print(f"{info.frames} frames every {info.dt:.2f} s ({info.duration:.2f} s) written to {info.path}")
+    print(
+        f"{info.frames} frames every {info.dt:.2f} s ({info.duration:.2f} s) written to {info.path}"
+    )

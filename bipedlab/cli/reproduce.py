@@ -18,13 +18,28 @@ def reproduce_cmd(
     from bipedlab.report import reproduce
 
     check_out_dir("--out", out)
-    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-                  console=console, transient=True, disable=json or not show_progress(console)) as bar:
+    with Progress(
+        SpinnerColumn(),
+        TextColumn("{task.description}"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+        disable=json or not show_progress(console),
+    ) as bar:
         task = bar.add_task("starting", total=None)
-        path, sections = reproduce(out, quick=quick, progress=lambda s: bar.update(task, description=s))
+        path, sections = reproduce(
+            out, quick=quick, progress=lambda s: bar.update(task, description=s)
+        )
     if json:
-        print_json({sec.title: {t.name: [[r.quantity, r.printed, r.ours, r.difference] for r in t.rows]
-                                for t in sec.tables} for sec in sections})
+        print_json(
+            {
+                sec.title: {
+                    t.name: [[r.quantity, r.printed, r.ours, r.difference] for r in t.rows]
+                    for t in sec.tables
+                }
+                for sec in sections
+            }
+        )
         return
     from rich.table import Table
 
@@ -37,8 +52,13 @@ def reproduce_cmd(
             for h in ("quantity", "paper", "bipedlab", "difference", "unit", "ok"):
                 table.add_column(h, justify="right" if h != "quantity" else "left")
             for r in t.rows:
-                table.add_row(r.quantity, "—" if r.printed is None else f"{r.printed:g}", f"{r.ours:.6g}",
-                              "—" if r.difference is None else f"{r.difference:+.2e}", r.unit,
-                              "" if r.ok is None else ("yes" if r.ok else "NO"))
+                table.add_row(
+                    r.quantity,
+                    "—" if r.printed is None else f"{r.printed:g}",
+                    f"{r.ours:.6g}",
+                    "—" if r.difference is None else f"{r.difference:+.2e}",
+                    r.unit,
+                    "" if r.ok is None else ("yes" if r.ok else "NO"),
+                )
             console.print(table)
     console.print(f"report written to {path}")

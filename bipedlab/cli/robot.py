@@ -7,8 +7,9 @@ import typer
 from bipedlab.cli.common import app, print_json, print_table
 from bipedlab.errors import ModelNotFoundError, ParameterError
 
-robot_app = typer.Typer(help="3D robots read from their model files (MJCF/URDF).",
-                        no_args_is_help=True)
+robot_app = typer.Typer(
+    help="3D robots read from their model files (MJCF/URDF).", no_args_is_help=True
+)
 app.add_typer(robot_app, name="robot")
 
 ROBOT_VALID = "af10, op3, t1 or an MJCF/URDF file MuJoCo can load"
@@ -39,24 +40,46 @@ def inspect_cmd(
         print_json(info)
         return
     g = info["gait"]
-    rows = [("source", info["source"], ""), ("base body", info["base_body"], ""),
-            ("mass", f"{info['mass']:.3f}", "kg"), ("IK", info["ik"], ""),
-            ("joint order", ", ".join(info["joint_order"]), ""),
-            ("thigh / shank / ankle", f"{info['thigh']:.4f} / {info['shank']:.4f} / "
-             f"{info['ankle_height']:.4f}", "m"),
-            ("hip width", f"{info['hip_width']:.4f}", "m"),
-            ("sole", f"{info['sole']['length']:.3f} x {info['sole']['width']:.3f}", "m"),
-            ("CoM height: straight legs / standing pose",
-             f"{info['straight_leg_com_height']:.3f} / "
-             + (f"{info['standing_com_height']:.3f}" if info["standing_com_height"] else "-"), "m"),
-            ("gait: z_c, step, width", f"{g['com_height']:.3f}, {g['step_length']:.3f}, "
-             f"{g['step_width']:.3f}", "m"),
-            ("gait: single / double support", f"{g['single_support']:.2f} / "
-             f"{g['double_support']:.2f}", "s")]
+    rows = [
+        ("source", info["source"], ""),
+        ("base body", info["base_body"], ""),
+        ("mass", f"{info['mass']:.3f}", "kg"),
+        ("IK", info["ik"], ""),
+        ("joint order", ", ".join(info["joint_order"]), ""),
+        (
+            "thigh / shank / ankle",
+            f"{info['thigh']:.4f} / {info['shank']:.4f} / {info['ankle_height']:.4f}",
+            "m",
+        ),
+        ("hip width", f"{info['hip_width']:.4f}", "m"),
+        ("sole", f"{info['sole']['length']:.3f} x {info['sole']['width']:.3f}", "m"),
+        (
+            "CoM height: straight legs / standing pose",
+            f"{info['straight_leg_com_height']:.3f} / "
+            + (f"{info['standing_com_height']:.3f}" if info["standing_com_height"] else "-"),
+            "m",
+        ),
+        (
+            "gait: z_c, step, width",
+            f"{g['com_height']:.3f}, {g['step_length']:.3f}, {g['step_width']:.3f}",
+            "m",
+        ),
+        (
+            "gait: single / double support",
+            f"{g['single_support']:.2f} / {g['double_support']:.2f}",
+            "s",
+        ),
+    ]
     for leg in info["legs"]:
         for j in leg["joints"]:
             servo = j["servo"]
-            rows.append((f"{leg['side']} {j['role']}", f"{j['name']} axis {j['axis']} "
-                         f"[{j['lower']:.2f}, {j['upper']:.2f}]"
-                         + (f" {servo['kind']} kp {servo['kp']:g}" if servo else ""), "rad"))
+            rows.append(
+                (
+                    f"{leg['side']} {j['role']}",
+                    f"{j['name']} axis {j['axis']} "
+                    f"[{j['lower']:.2f}, {j['upper']:.2f}]"
+                    + (f" {servo['kind']} kp {servo['kp']:g}" if servo else ""),
+                    "rad",
+                )
+            )
     print_table(f"Robot {info['name']}", rows, ("quantity", "value", "unit"))

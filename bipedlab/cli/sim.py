@@ -18,20 +18,43 @@ from bipedlab.cli.robot import resolve_robot
 from bipedlab.errors import ParameterError, check_range
 
 
-def _gait_options(step_length, step_width, single_support, double_support, com_height,
-                  step_height, distance, turn_deg) -> dict:
+def _gait_options(
+    step_length,
+    step_width,
+    single_support,
+    double_support,
+    com_height,
+    step_height,
+    distance,
+    turn_deg,
+) -> dict:
     turn_deg = check_range("--turn", turn_deg, -720.0, 720.0, unit="deg")
-    return dict(step_length=step_length, step_width=step_width, single_support=single_support,
-                double_support=double_support, com_height=com_height, step_height=step_height,
-                distance=distance, turn=math.radians(turn_deg))
+    return dict(
+        step_length=step_length,
+        step_width=step_width,
+        single_support=single_support,
+        double_support=double_support,
+        com_height=com_height,
+        step_height=step_height,
+        distance=distance,
+        turn=math.radians(turn_deg),
+    )
 
 
 @sim_app.command("walk")
 def walk_cmd(
-    robot: str = typer.Option("af10", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."),
-    generator: str = typer.Option("lipm", "--generator", help="Pattern generator: lipm or preview."),
-    feedback: bool = typer.Option(False, "--feedback", help="Run the stabilizer (DCM, ankle, hip)."),
-    distance: float = typer.Option(None, "--distance", help="Path length to walk, m (default 2.8)."),
+    robot: str = typer.Option(
+        "af10", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."
+    ),
+    generator: str = typer.Option(
+        "lipm", "--generator", help="Pattern generator: lipm or preview."
+    ),
+    feedback: bool = typer.Option(
+        False, "--feedback", help="Run the stabilizer (DCM, ankle, hip)."
+    ),
+    distance: float = typer.Option(
+        None, "--distance", help="Path length to walk, m (default 2.8)."
+    ),
     turn: float = typer.Option(0.0, "--turn", help="Total heading change over the walk, deg."),
     push: str = typer.Option(None, "--push", help="Lateral push NEWTON_SECONDS@TIME, e.g. 0.3@4."),
     video: Path = typer.Option(None, "--video", help="Write a video (.gif; .mp4 needs ffmpeg)."),
@@ -44,12 +67,14 @@ def walk_cmd(
     viewer: bool = typer.Option(False, "--viewer", help="Show the walk live in MuJoCo's viewer."),
     plots: Path = typer.Option(None, "--plots", help="Folder for measured-vs-planned figures."),
     export: Path = typer.Option(None, "--export", help="Export the walk as measured to this path."),
-    export_format: str = typer.Option("ros2-bag", "--export-format",
-                                      help="--export as ros2-bag (a folder) or joint-table (CSV)."),
+    export_format: str = typer.Option(
+        "ros2-bag", "--export-format", help="--export as ros2-bag (a folder) or joint-table (CSV)."
+    ),
     period: float = typer.Option(0.008, "--period", help="Joint table: servo period, s."),
     units: str = typer.Option("rad", "--units", help="Joint table: rad, deg or ticks (op3)."),
-    commands: Path = typer.Option(None, "--commands",
-                                  help="Walk on command: CSV rows t, vx, vy, wz (s, m/s, rad/s)."),
+    commands: Path = typer.Option(
+        None, "--commands", help="Walk on command: CSV rows t, vx, vy, wz (s, m/s, rad/s)."
+    ),
     vx: float = typer.Option(None, "--vx", help="Walk on command: forward speed, m/s."),
     vy: float = typer.Option(None, "--vy", help="Walk on command: leftward speed, m/s."),
     wz: float = typer.Option(None, "--wz", help="Walk on command: turn rate, rad/s."),
@@ -74,8 +99,16 @@ def walk_cmd(
     from bipedlab.sim.render import check_video_path
     from bipedlab.sim.tuning import sim_robot
 
-    params = _gait_options(step_length, step_width, single_support, double_support, com_height,
-                           step_height, distance, turn)
+    params = _gait_options(
+        step_length,
+        step_width,
+        single_support,
+        double_support,
+        com_height,
+        step_height,
+        distance,
+        turn,
+    )
     disturbance = TorsoPush.parse(push) if push is not None else None
     if video is not None:
         check_video_path(video)
@@ -89,8 +122,14 @@ def walk_cmd(
     if export is not None:
         from bipedlab.export import check_export
 
-        export_format = check_export(export, export_format, bot.name, period=period, units=units,
-                                     options=("--export", "--export-format", "--period", "--units"))
+        export_format = check_export(
+            export,
+            export_format,
+            bot.name,
+            period=period,
+            units=units,
+            options=("--export", "--export-format", "--period", "--units"),
+        )
     sim = _load_sim_model(bot, robot)
     pattern = plan_with(generator, bot, **params)
     live = None
@@ -99,8 +138,9 @@ def walk_cmd(
 
         live = LiveViewer(sim.model)
     try:
-        report = simulate_walk(pattern, bot, sim, feedback=feedback, push=disturbance, video=video,
-                               on_tick=live)
+        report = simulate_walk(
+            pattern, bot, sim, feedback=feedback, push=disturbance, video=video, on_tick=live
+        )
     finally:
         if live is not None:
             live.close()
@@ -112,29 +152,48 @@ def walk_cmd(
     if export is not None:
         from bipedlab.export import export_walk, measured_series
 
-        summary["export"] = export_walk(measured_series(report, pattern.joint_names), export,
-                                        export_format, period=period, units=units,
-                                        option="--export")
+        summary["export"] = export_walk(
+            measured_series(report, pattern.joint_names),
+            export,
+            export_format,
+            period=period,
+            units=units,
+            option="--export",
+        )
     if json:
         print_json(summary)
         return
-    rows = [("robot", f"{report.robot} ({report.model_source})", ""),
-            ("generator / feedback", f"{generator} / {'on' if feedback else 'off'}", ""),
-            ("push", report.push or "none", ""),
-            ("fell", "no" if not report.fell else f"yes, at {report.fall_time:.2f} s "
-             f"({report.fall_reason})", ""),
-            ("distance (planned)", f"{report.distance:.3f} ({report.planned_distance:.3f})", "m"),
-            ("duration / speed", f"{report.duration:.2f} / {report.speed:.3f}", "s / m/s"),
-            ("lateral drift / forward error", f"{report.lateral_drift:+.3f} / "
-             f"{report.forward_error:+.3f}", "m"),
-            ("heading error", f"{report.heading_error_deg:+.2f}", "deg"),
-            ("max torso tilt", f"{report.max_tilt_deg:.2f}", "deg"),
-            ("max foot slip", f"{report.max_foot_slip * 1000:.1f}", "mm"),
-            ("CoP tracking RMS / max", f"{report.cop_tracking_rms * 1000:.1f} / "
-             f"{report.cop_tracking_max * 1000:.1f}", "mm"),
-            ("servo torque peak / saturated", f"{report.max_torque_ratio:.2f} / "
-             f"{report.saturated_fraction:.0%}", "of limit / of time"),
-            ("real-time factor", f"{report.real_time_factor:.1f}", "x")]
+    rows = [
+        ("robot", f"{report.robot} ({report.model_source})", ""),
+        ("generator / feedback", f"{generator} / {'on' if feedback else 'off'}", ""),
+        ("push", report.push or "none", ""),
+        (
+            "fell",
+            "no" if not report.fell else f"yes, at {report.fall_time:.2f} s ({report.fall_reason})",
+            "",
+        ),
+        ("distance (planned)", f"{report.distance:.3f} ({report.planned_distance:.3f})", "m"),
+        ("duration / speed", f"{report.duration:.2f} / {report.speed:.3f}", "s / m/s"),
+        (
+            "lateral drift / forward error",
+            f"{report.lateral_drift:+.3f} / {report.forward_error:+.3f}",
+            "m",
+        ),
+        ("heading error", f"{report.heading_error_deg:+.2f}", "deg"),
+        ("max torso tilt", f"{report.max_tilt_deg:.2f}", "deg"),
+        ("max foot slip", f"{report.max_foot_slip * 1000:.1f}", "mm"),
+        (
+            "CoP tracking RMS / max",
+            f"{report.cop_tracking_rms * 1000:.1f} / {report.cop_tracking_max * 1000:.1f}",
+            "mm",
+        ),
+        (
+            "servo torque peak / saturated",
+            f"{report.max_torque_ratio:.2f} / {report.saturated_fraction:.0%}",
+            "of limit / of time",
+        ),
+        ("real-time factor", f"{report.real_time_factor:.1f}", "x"),
+    ]
     if video is not None:
         rows.append(("video", str(video), ""))
     for path in summary.get("plots", ()):
@@ -150,8 +209,11 @@ def _command_walk(robot, commands, vx, vy, wz, duration, json) -> None:
 
     if commands is not None:
         if any(v is not None for v in (vx, vy, wz, duration)):
-            raise ParameterError("--commands", str(commands),
-                                 "either --commands or --vx/--vy/--wz/--duration, not both")
+            raise ParameterError(
+                "--commands",
+                str(commands),
+                "either --commands or --vx/--vy/--wz/--duration, not both",
+            )
         rows = parse_commands(commands)
     else:
         if duration is None:
@@ -166,20 +228,32 @@ def _command_walk(robot, commands, vx, vy, wz, duration, json) -> None:
     if json:
         print_json(summary)
         return
-    rows_out = [("robot", f"{report.robot} ({report.model_source})", ""),
-                ("fell", "no" if not report.fell else f"yes, at {report.fall_time:.2f} s "
-                 f"({report.fall_reason})", ""),
-                ("final pose", "{:+.3f} {:+.3f} {:+.1f}".format(*report.final_pose), "m m deg"),
-                ("mean speed / turn rate", f"{report.mean_speed:.3f} / {report.turn_rate:+.3f}",
-                 "m/s / rad/s"),
-                ("steps (adjusted)", f"{report.steps} ({report.steps_adjusted})", ""),
-                ("min CoP margin", f"{report.min_cop_margin * 1000:.1f}", "mm"),
-                ("servo saturated", f"{report.saturated_fraction:.0%}", "of time")]
+    rows_out = [
+        ("robot", f"{report.robot} ({report.model_source})", ""),
+        (
+            "fell",
+            "no" if not report.fell else f"yes, at {report.fall_time:.2f} s ({report.fall_reason})",
+            "",
+        ),
+        ("final pose", "{:+.3f} {:+.3f} {:+.1f}".format(*report.final_pose), "m m deg"),
+        (
+            "mean speed / turn rate",
+            f"{report.mean_speed:.3f} / {report.turn_rate:+.3f}",
+            "m/s / rad/s",
+        ),
+        ("steps (adjusted)", f"{report.steps} ({report.steps_adjusted})", ""),
+        ("min CoP margin", f"{report.min_cop_margin * 1000:.1f}", "mm"),
+        ("servo saturated", f"{report.saturated_fraction:.0%}", "of time"),
+    ]
     for seg in report.segments:
         err = "-" if seg.tracking_error is None else f"{seg.tracking_error:.0%}"
-        rows_out.append((f"t = {seg.start:g} s: {seg.command}",
-                         "{:+.3f} {:+.3f} {:+.3f}".format(*seg.mean_velocity) + f", error {err}",
-                         "m/s m/s rad/s"))
+        rows_out.append(
+            (
+                f"t = {seg.start:g} s: {seg.command}",
+                "{:+.3f} {:+.3f} {:+.3f}".format(*seg.mean_velocity) + f", error {err}",
+                "m/s m/s rad/s",
+            )
+        )
     print_table("MuJoCo walk on command", rows_out, ("quantity", "value", "unit"))
 
 
@@ -192,20 +266,31 @@ def _load_sim_model(bot, typed: str):
     try:
         return load_sim_model(bot)
     except ModelNotFoundError as exc:
-        raise ParameterError("--robot", typed, "a robot whose model MuJoCo can simulate (a scene "
-                             "with a floor and position servos on the leg joints)", str(exc)) from None
+        raise ParameterError(
+            "--robot",
+            typed,
+            "a robot whose model MuJoCo can simulate (a scene "
+            "with a floor and position servos on the leg joints)",
+            str(exc),
+        ) from None
 
 
 @sim_app.command("speed-study")
 def speed_study_cmd(
-    robot: str = typer.Option("op3", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."),
+    robot: str = typer.Option(
+        "op3", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."
+    ),
     out: Path = typer.Option(..., "--out", help="Folder for the results (JSON) and the figure."),
-    generators: str = typer.Option("lipm,preview", "--generators", help="Comma-separated generators."),
+    generators: str = typer.Option(
+        "lipm,preview", "--generators", help="Comma-separated generators."
+    ),
     feedback: bool = typer.Option(False, "--feedback", help="Run the stabilizer in every walk."),
-    step_lengths: str = typer.Option(None, "--step-lengths",
-                                     help="START:STOP:STEP, m (default: the robot's range)."),
-    single_supports: str = typer.Option(None, "--single-supports",
-                                        help="START:STOP:STEP, s (default: the robot's range)."),
+    step_lengths: str = typer.Option(
+        None, "--step-lengths", help="START:STOP:STEP, m (default: the robot's range)."
+    ),
+    single_supports: str = typer.Option(
+        None, "--single-supports", help="START:STOP:STEP, s (default: the robot's range)."
+    ),
     distance: float = typer.Option(None, "--distance", help="Walk length of each trial, m."),
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
@@ -230,27 +315,57 @@ def speed_study_cmd(
     bot = sim_robot(resolve_robot("--robot", robot), feedback)
     model = _load_sim_model(bot, robot)
     lengths = None if step_lengths is None else parse_range("--step-lengths", step_lengths)
-    supports = None if single_supports is None else parse_range("--single-supports",
-                                                                 single_supports)
+    supports = (
+        None if single_supports is None else parse_range("--single-supports", single_supports)
+    )
     names = tuple(g.strip() for g in generators.split(",") if g.strip())
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TimeRemainingColumn(), console=console, transient=True,
-                  disable=json or not show_progress(console)) as bar:
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+        disable=json or not show_progress(console),
+    ) as bar:
         task = bar.add_task("speed study", total=None)
 
         def progress(done: int, total: int, label: str) -> None:
             bar.update(task, completed=done, total=total, description=label)
 
-        study = speed_limits(bot, out, generators=names, feedback=feedback, model=model,
-                             step_lengths=lengths, single_supports=supports, distance=distance,
-                             progress=progress)
+        study = speed_limits(
+            bot,
+            out,
+            generators=names,
+            feedback=feedback,
+            model=model,
+            step_lengths=lengths,
+            single_supports=supports,
+            distance=distance,
+            progress=progress,
+        )
     if json:
         print_json(study.summary())
         return
-    rows = [(g, f"{b.speed:.3f}" if b else "-", f"{b.step_length:.3f}" if b else "-",
-             f"{b.single_support:.2f}" if b else "-", study.limit_counts(g))
-            for g, b in ((g, study.fastest(g)) for g in study.generators)]
-    print_table(f"Speed limits of {study.robot}", rows,
-                ("generator", "fastest walk, m/s", "step length, m", "single support, s",
-                 "failures by cause"))
+    rows = [
+        (
+            g,
+            f"{b.speed:.3f}" if b else "-",
+            f"{b.step_length:.3f}" if b else "-",
+            f"{b.single_support:.2f}" if b else "-",
+            study.limit_counts(g),
+        )
+        for g, b in ((g, study.fastest(g)) for g in study.generators)
+    ]
+    print_table(
+        f"Speed limits of {study.robot}",
+        rows,
+        (
+            "generator",
+            "fastest walk, m/s",
+            "step length, m",
+            "single support, s",
+            "failures by cause",
+        ),
+    )
     console.print(f"results: {study.results_path}\nfigure: {study.figure_path}")

@@ -25,6 +25,21 @@ from bipedlab.export.joint_table import (
 from bipedlab.export.ros2_bag import read_bag, write_bag
 from bipedlab.export.series import WalkSeries, measured_series, planned_series
 
-__all__ = ["DEFAULT_PERIOD", "FORMATS", "SERVOS", "UNITS", "JointTable", "ServoUnits", "WalkSeries",
-           "check_export", "export_walk", "measured_series", "planned_series", "read_bag",
-           "read_joint_table", "resample_joints", "write_bag", "write_joint_table"]
+__all__ = [
+    "DEFAULT_PERIOD",
+    "FORMATS",
+    "SERVOS",
+    "UNITS",
+    "JointTable",
+    "ServoUnits",
+    "WalkSeries",
+    "check_export",
+    "export_walk",
+    "measured_series",
+    "planned_series",
+    "read_bag",
+    "read_joint_table",
+    "resample_joints",
+    "write_bag",
+    "write_joint_table",
+]

@@ -21,8 +21,9 @@ from pathlib import Path
 from bipedlab.errors import ParameterError
 
 
-def check_target(path: str | os.PathLike, owned: Callable[[Path], bool],
-                 option: str = "out") -> Path:
+def check_target(
+    path: str | os.PathLike, owned: Callable[[Path], bool], option: str = "out"
+) -> Path:
     """``path`` as a :class:`Path` if it may be written; ParameterError naming ``option`` otherwise.
 
     It may be written when it does not exist or ``owned(path)`` says bipedlab wrote it; its folder
@@ -30,9 +31,12 @@ def check_target(path: str | os.PathLike, owned: Callable[[Path], bool],
     """
     p = Path(path)
     if p.exists() and not owned(p):
-        raise ParameterError(option, str(path), "a new path or an export bipedlab wrote",
-                             "it exists and bipedlab did not write it: remove it or choose another "
-                             "path")
+        raise ParameterError(
+            option,
+            str(path),
+            "a new path or an export bipedlab wrote",
+            "it exists and bipedlab did not write it: remove it or choose another path",
+        )
     if not p.parent.is_dir():
         raise ParameterError(option, str(path), "a path in an existing folder")
     return p

@@ -30,9 +30,15 @@ def check_format(fmt: str, option: str = "format") -> str:
     return f
 
 
-def check_export(path: str | os.PathLike, fmt: str, robot: str, *, period: float = DEFAULT_PERIOD,
-                 units: str = "rad", options: tuple[str, str, str, str] = ("out", "format",
-                                                                        "period", "units")) -> str:
+def check_export(
+    path: str | os.PathLike,
+    fmt: str,
+    robot: str,
+    *,
+    period: float = DEFAULT_PERIOD,
+    units: str = "rad",
+    options: tuple[str, str, str, str] = ("out", "format", "period", "units"),
+) -> str:
     """Check an export before any work; ParameterError naming the option at fault.
 
     ``options`` are the names of the path, format, period and units options. Returns the format.
@@ -46,8 +52,15 @@ def check_export(path: str | os.PathLike, fmt: str, robot: str, *, period: float
     return fmt
 
 
-def export_walk(series: WalkSeries, path: str | os.PathLike, fmt: str, *,
-                period: float = DEFAULT_PERIOD, units: str = "rad", option: str = "out") -> dict:
+def export_walk(
+    series: WalkSeries,
+    path: str | os.PathLike,
+    fmt: str,
+    *,
+    period: float = DEFAULT_PERIOD,
+    units: str = "rad",
+    option: str = "out",
+) -> dict:
     """Write ``series`` at ``path`` in format ``fmt`` (:data:`FORMATS`).
 
     Parameters

@@ -78,9 +78,11 @@ class ServoUnits:
         scale = self.ticks_per_rev / (2 * math.pi)
         ticks = np.rint(self.center + np.asarray(q, dtype=float) * scale)
         if ticks.size and (ticks.min() < self.lowest or ticks.max() > self.highest):
-            raise ParameterError("joint angle", f"{float(np.abs(np.asarray(q)).max()):.3f} rad",
-                                 f"angles the {self.model} reaches ({self.lowest} .. "
-                                 f"{self.highest} ticks)")
+            raise ParameterError(
+                "joint angle",
+                f"{float(np.abs(np.asarray(q)).max()):.3f} rad",
+                f"angles the {self.model} reaches ({self.lowest} .. {self.highest} ticks)",
+            )
         return ticks.astype(np.int64)
 
     def to_radians(self, ticks) -> np.ndarray:
@@ -133,8 +135,11 @@ def check_units(units: str, robot: str, option: str = "units") -> str:
     u = str(units).strip().lower()
     valid = UNITS if robot in SERVOS else tuple(x for x in UNITS if x != "ticks")
     if u not in valid:
-        hint = ("" if u not in UNITS else f"{robot} has no servo model; ticks are for "
-                f"{', '.join(SERVOS)}")
+        hint = (
+            ""
+            if u not in UNITS
+            else f"{robot} has no servo model; ticks are for {', '.join(SERVOS)}"
+        )
         raise ParameterError(option, units, " or ".join(valid), hint)
     return u
 
@@ -144,8 +149,9 @@ def check_period(period: float, option: str = "period") -> float:
     return check_range(option, period, 0.0005, 0.1, unit="s")
 
 
-def resample_joints(series: WalkSeries, period: float = DEFAULT_PERIOD,
-                    units: str = "rad") -> JointTable:
+def resample_joints(
+    series: WalkSeries, period: float = DEFAULT_PERIOD, units: str = "rad"
+) -> JointTable:
     """Resample ``series``'s joint angles every ``period`` seconds (module docstring).
 
     Parameters
@@ -168,8 +174,9 @@ def resample_joints(series: WalkSeries, period: float = DEFAULT_PERIOD,
     values = {"rad": q, "deg": np.degrees(q)}.get(units)
     if values is None:
         values = SERVOS[series.robot].to_ticks(q)
-    return JointTable(series.robot, series.source, period, units, tuple(series.joint_names), time,
-                      values)
+    return JointTable(
+        series.robot, series.source, period, units, tuple(series.joint_names), time, values
+    )
 
 
 def is_joint_table(path: str | os.PathLike) -> bool:
@@ -190,12 +197,16 @@ def write_joint_table(table: JointTable, path: str | os.PathLike, option: str = 
         ``path`` exists and bipedlab did not write it, or is in a missing folder (named ``option``).
     """
     target = check_target(path, is_joint_table, option)
-    header = (f"{_MAGIC} robot={table.robot} source={table.source} period={table.period!r} "
-              f"units={table.units}\n" + ",".join(("time",) + table.joint_names))
+    header = (
+        f"{_MAGIC} robot={table.robot} source={table.source} period={table.period!r} "
+        f"units={table.units}\n" + ",".join(("time",) + table.joint_names)
+    )
     fmt = ["%.12g"] + ["%d" if table.units == "ticks" else "%.17g"] * len(table.joint_names)
     rows = np.column_stack([table.time, table.values])
-    return write_file_atomically(target, lambda tmp: np.savetxt(
-        tmp, rows, delimiter=",", fmt=fmt, header=header, comments=""))
+    return write_file_atomically(
+        target,
+        lambda tmp: np.savetxt(tmp, rows, delimiter=",", fmt=fmt, header=header, comments=""),
+    )
 
 
 def read_joint_table(path: str | os.PathLike) -> JointTable:
@@ -209,5 +220,12 @@ def read_joint_table(path: str | os.PathLike) -> JointTable:
     values = data[:, 1:]
     if meta["units"] == "ticks":
         values = values.astype(np.int64)
-    return JointTable(meta["robot"], meta["source"], float(meta["period"]), meta["units"],
-                      tuple(names[1:]), data[:, 0], values)
+    return JointTable(
+        meta["robot"],
+        meta["source"],
+        float(meta["period"]),
+        meta["units"],
+        tuple(names[1:]),
+        data[:, 0],
+        values,
+    )

@@ -80,8 +80,9 @@ def is_bipedlab_bag(path: str | os.PathLike) -> bool:
         return False
 
 
-def write_bag(series: WalkSeries, path: str | os.PathLike, start_ns: int = 0,
-              option: str = "out") -> Path:
+def write_bag(
+    series: WalkSeries, path: str | os.PathLike, start_ns: int = 0, option: str = "out"
+) -> Path:
     """Write ``series`` as a ROS 2 bag folder at ``path`` (layout: this module's docstring).
 
     Parameters
@@ -111,34 +112,51 @@ def write_bag(series: WalkSeries, path: str | os.PathLike, start_ns: int = 0,
     target = check_target(path, is_bipedlab_bag, option)
     _, writer_cls, store = _rosbags()
     stamps = int(start_ns) + np.round(np.asarray(series.time) * 1e9).astype(np.int64)
-    return write_folder_atomically(target, lambda tmp: _write(series, tmp, int(start_ns), stamps,
-                                                              writer_cls, store))
+    return write_folder_atomically(
+        target, lambda tmp: _write(series, tmp, int(start_ns), stamps, writer_cls, store)
+    )
 
 
-def _write(series: WalkSeries, tmp: Path, start: int, stamps: np.ndarray, writer_cls,
-           store) -> None:
+def _write(
+    series: WalkSeries, tmp: Path, start: int, stamps: np.ndarray, writer_cls, store
+) -> None:
     T = store.types
-    Header, Time, Duration = (T["std_msgs/msg/Header"], T["builtin_interfaces/msg/Time"],
-                              T["builtin_interfaces/msg/Duration"])
+    Header, Time, Duration = (
+        T["std_msgs/msg/Header"],
+        T["builtin_interfaces/msg/Time"],
+        T["builtin_interfaces/msg/Duration"],
+    )
     Point, PointStamped = T["geometry_msgs/msg/Point"], T[_POINT]
-    Pose, PoseStamped, Quaternion = (T["geometry_msgs/msg/Pose"], T[_POSE],
-                                     T["geometry_msgs/msg/Quaternion"])
+    Pose, PoseStamped, Quaternion = (
+        T["geometry_msgs/msg/Pose"],
+        T[_POSE],
+        T["geometry_msgs/msg/Quaternion"],
+    )
     empty = np.zeros(0)
     names = list(series.joint_names)
 
     def header(ns: int, frame: str = FRAME):
-        return Header(stamp=Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000)),
-                      frame_id=frame)
+        return Header(
+            stamp=Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000)),
+            frame_id=frame,
+        )
 
     def efforts(k: int) -> np.ndarray:
         return empty if series.efforts is None else np.array(series.efforts[k])
 
     with writer_cls(tmp, version=BAG_VERSION) as writer:
         writer.set_custom_data(MARKER_KEY, f"robot={series.robot} source={series.source}")
-        conn = {topic: writer.add_connection(topic, kind, typestore=store)
-                for topic, kind in ((TRAJECTORY_TOPIC, _TRAJECTORY), (JOINT_STATES_TOPIC, _STATE),
-                                    (COM_TOPIC, _POINT), (zmp_topic(series), _POINT),
-                                    (FOOT_TOPICS[0], _POSE), (FOOT_TOPICS[1], _POSE))}
+        conn = {
+            topic: writer.add_connection(topic, kind, typestore=store)
+            for topic, kind in (
+                (TRAJECTORY_TOPIC, _TRAJECTORY),
+                (JOINT_STATES_TOPIC, _STATE),
+                (COM_TOPIC, _POINT),
+                (zmp_topic(series), _POINT),
+                (FOOT_TOPICS[0], _POSE),
+                (FOOT_TOPICS[1], _POSE),
+            )
+        }
 
         def put(topic: str, ns: int, msg, kind: str) -> None:
             writer.write(conn[topic], int(ns), store.serialize_cdr(msg, kind))
@@ -146,31 +164,71 @@ def _write(series: WalkSeries, tmp: Path, start: int, stamps: np.ndarray, writer
         points = []
         for k, ns in enumerate(stamps):
             rel = int(ns) - start
-            points.append(T["trajectory_msgs/msg/JointTrajectoryPoint"](
-                positions=np.array(series.positions[k]), velocities=np.array(series.velocities[k]),
-                accelerations=empty, effort=efforts(k),
-                time_from_start=Duration(sec=rel // 1_000_000_000, nanosec=rel % 1_000_000_000)))
-        put(TRAJECTORY_TOPIC, start, T[_TRAJECTORY](header=header(start), joint_names=names,
-                                                    points=points), _TRAJECTORY)
+            points.append(
+                T["trajectory_msgs/msg/JointTrajectoryPoint"](
+                    positions=np.array(series.positions[k]),
+                    velocities=np.array(series.velocities[k]),
+                    accelerations=empty,
+                    effort=efforts(k),
+                    time_from_start=Duration(sec=rel // 1_000_000_000, nanosec=rel % 1_000_000_000),
+                )
+            )
+        put(
+            TRAJECTORY_TOPIC,
+            start,
+            T[_TRAJECTORY](header=header(start), joint_names=names, points=points),
+            _TRAJECTORY,
+        )
         feet = (series.left_foot, series.right_foot)
         for k, ns in enumerate(stamps):
-            put(JOINT_STATES_TOPIC, ns, T[_STATE](
-                header=header(ns, ""), name=names, position=np.array(series.positions[k]),
-                velocity=np.array(series.velocities[k]), effort=efforts(k)), _STATE)
+            put(
+                JOINT_STATES_TOPIC,
+                ns,
+                T[_STATE](
+                    header=header(ns, ""),
+                    name=names,
+                    position=np.array(series.positions[k]),
+                    velocity=np.array(series.velocities[k]),
+                    effort=efforts(k),
+                ),
+                _STATE,
+            )
             c = series.com[k]
-            put(COM_TOPIC, ns, PointStamped(header=header(ns), point=Point(
-                x=float(c[0]), y=float(c[1]), z=float(c[2]))), _POINT)
+            put(
+                COM_TOPIC,
+                ns,
+                PointStamped(
+                    header=header(ns), point=Point(x=float(c[0]), y=float(c[1]), z=float(c[2]))
+                ),
+                _POINT,
+            )
             z = series.zmp[k]
             if np.all(np.isfinite(z)):  # a measured CoP exists only where a sole was loaded
-                put(zmp_topic(series), ns, PointStamped(header=header(ns), point=Point(
-                    x=float(z[0]), y=float(z[1]), z=0.0)), _POINT)
+                put(
+                    zmp_topic(series),
+                    ns,
+                    PointStamped(
+                        header=header(ns), point=Point(x=float(z[0]), y=float(z[1]), z=0.0)
+                    ),
+                    _POINT,
+                )
             for topic, foot in zip(FOOT_TOPICS, feet):
                 f = foot[k]
                 half = 0.5 * float(f[3])
-                put(topic, ns, PoseStamped(header=header(ns), pose=Pose(
-                    position=Point(x=float(f[0]), y=float(f[1]), z=float(f[2])),
-                    orientation=Quaternion(x=0.0, y=0.0, z=math.sin(half), w=math.cos(half)))),
-                    _POSE)
+                put(
+                    topic,
+                    ns,
+                    PoseStamped(
+                        header=header(ns),
+                        pose=Pose(
+                            position=Point(x=float(f[0]), y=float(f[1]), z=float(f[2])),
+                            orientation=Quaternion(
+                                x=0.0, y=0.0, z=math.sin(half), w=math.cos(half)
+                            ),
+                        ),
+                    ),
+                    _POSE,
+                )
 
 
 def _ns(stamp) -> int:
@@ -221,6 +279,7 @@ def read_bag(path: str | os.PathLike) -> dict:
     for topic, s in streams.items():
         out[topic] = {k: np.array(v) for k, v in s.items()}
     meta = (Path(path) / "metadata.yaml").read_text(encoding="utf-8")
-    out["custom"] = next((line.split(":", 1)[1].strip() for line in meta.splitlines()
-                          if MARKER_KEY in line), "")
+    out["custom"] = next(
+        (line.split(":", 1)[1].strip() for line in meta.splitlines() if MARKER_KEY in line), ""
+    )
     return out

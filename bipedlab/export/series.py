@@ -100,10 +100,19 @@ def joint_spline(time: np.ndarray, positions: np.ndarray) -> CubicSpline:
 def planned_series(pattern: WalkPattern) -> WalkSeries:
     """The plan ``pattern`` at its own samples; see :class:`WalkSeries`."""
     spline = joint_spline(pattern.time, pattern.joint_angles)
-    return WalkSeries(PLANNED, pattern.robot, tuple(pattern.joint_names), np.array(pattern.time),
-                      np.array(pattern.joint_angles), spline(pattern.time, 1), None,
-                      np.array(pattern.com), np.array(pattern.zmp), np.array(pattern.left_foot),
-                      np.array(pattern.right_foot))
+    return WalkSeries(
+        PLANNED,
+        pattern.robot,
+        tuple(pattern.joint_names),
+        np.array(pattern.time),
+        np.array(pattern.joint_angles),
+        spline(pattern.time, 1),
+        None,
+        np.array(pattern.com),
+        np.array(pattern.zmp),
+        np.array(pattern.left_foot),
+        np.array(pattern.right_foot),
+    )
 
 
 def measured_series(report, joint_names: tuple[str, ...]) -> WalkSeries:
@@ -123,9 +132,21 @@ def measured_series(report, joint_names: tuple[str, ...]) -> WalkSeries:
     """
     tr = report.trace
     if tr.joint_angles is None:
-        raise ParameterError("report", "a trace without joint measurements",
-                             "a WalkReport from bipedlab.sim.simulate_walk")
+        raise ParameterError(
+            "report",
+            "a trace without joint measurements",
+            "a WalkReport from bipedlab.sim.simulate_walk",
+        )
     feet = [np.column_stack([tr.feet[:, side], tr.feet_yaw[:, side]]) for side in (0, 1)]
-    return WalkSeries(MEASURED, report.robot, tuple(joint_names), np.array(tr.time),
-                      np.array(tr.joint_angles), np.array(tr.joint_velocities),
-                      np.array(tr.joint_torque), np.array(tr.com), np.array(tr.cop), *feet)
+    return WalkSeries(
+        MEASURED,
+        report.robot,
+        tuple(joint_names),
+        np.array(tr.time),
+        np.array(tr.joint_angles),
+        np.array(tr.joint_velocities),
+        np.array(tr.joint_torque),
+        np.array(tr.com),
+        np.array(tr.cop),
+        *feet,
+    )

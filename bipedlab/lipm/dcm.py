@@ -116,8 +116,9 @@ def nominal_offset(mean_step, alternating_step, duration: float, omega: float) -
         mean step gives zero.
     """
     sigma = math.exp(omega * duration)
-    return (np.asarray(mean_step, dtype=float) / (sigma - 1.0)
-            - np.asarray(alternating_step, dtype=float) / (sigma + 1.0))
+    return np.asarray(mean_step, dtype=float) / (sigma - 1.0) - np.asarray(
+        alternating_step, dtype=float
+    ) / (sigma + 1.0)
 
 
 @dataclass(frozen=True)
@@ -164,15 +165,27 @@ class AdjustmentWeights:
     offset: float = 20.0
 
 
-_ACTIVE_SETS = sorted((np.array(s) for s in itertools.product((0, -1, 1), repeat=3)),
-                      key=lambda s: int(np.count_nonzero(s)))
+_ACTIVE_SETS = sorted(
+    (np.array(s) for s in itertools.product((0, -1, 1), repeat=3)),
+    key=lambda s: int(np.count_nonzero(s)),
+)
 """The 27 active sets (-1 lower bound, 0 free, +1 upper bound) of (u_x, u_y, tau), fewest first."""
 
 
-def adjust_step(xi, zmp, elapsed: float, omega: float, nominal_position, nominal_duration: float,
-                nominal_offset_, *, heading: float = 0.0, step_box=None,
-                duration_bounds: tuple[float, float] | None = None,
-                weights: AdjustmentWeights = AdjustmentWeights()) -> StepAdjustment:
+def adjust_step(
+    xi,
+    zmp,
+    elapsed: float,
+    omega: float,
+    nominal_position,
+    nominal_duration: float,
+    nominal_offset_,
+    *,
+    heading: float = 0.0,
+    step_box=None,
+    duration_bounds: tuple[float, float] | None = None,
+    weights: AdjustmentWeights = AdjustmentWeights(),
+) -> StepAdjustment:
     """Next footstep and step duration from the measured DCM (the QP of the module docstring).
 
     Parameters
@@ -224,8 +237,7 @@ def adjust_step(xi, zmp, elapsed: float, omega: float, nominal_position, nominal
     # Residuals A z - r with z = (u_x, u_y, tau): sqrt(a_u)(u - un), sqrt(a_t)(tau - tau_n),
     # sqrt(a_b)(q tau - u - bn) (= b - bn by eq. 3).
     wu, wt, wb = (math.sqrt(w) for w in (weights.step, weights.timing, weights.offset))
-    a = np.array([[wu, 0, 0], [0, wu, 0], [0, 0, wt],
-                  [-wb, 0, wb * q[0]], [0, -wb, wb * q[1]]])
+    a = np.array([[wu, 0, 0], [0, wu, 0], [0, 0, wt], [-wb, 0, wb * q[0]], [0, -wb, wb * q[1]]])
     r = np.array([wu * un[0], wu * un[1], wt * tau_n, wb * bn[0], wb * bn[1]])
     h = a.T @ a
     g = a.T @ r
@@ -251,13 +263,25 @@ def adjust_step(xi, zmp, elapsed: float, omega: float, nominal_position, nominal
     best_cost = float(res @ res)
     u_local, tau = best[:2], float(best[2])
     offset_local = q * tau - u_local
-    clipped = bool(np.any(np.isclose(best[:2], lo[:2], atol=1e-12)
-                          | np.isclose(best[:2], hi[:2], atol=1e-12))
-                   or (duration_bounds is not None and t_hi > t_lo
-                       and (math.isclose(tau, t_lo) or math.isclose(tau, t_hi))))
-    return StepAdjustment(p + rot @ u_local, math.log(tau) / omega, rot @ offset_local, best_cost,
-                          clipped)
+    clipped = bool(
+        np.any(np.isclose(best[:2], lo[:2], atol=1e-12) | np.isclose(best[:2], hi[:2], atol=1e-12))
+        or (
+            duration_bounds is not None
+            and t_hi > t_lo
+            and (math.isclose(tau, t_lo) or math.isclose(tau, t_hi))
+        )
+    )
+    return StepAdjustment(
+        p + rot @ u_local, math.log(tau) / omega, rot @ offset_local, best_cost, clipped
+    )
 
 
-__all__ = ["AdjustmentWeights", "StepAdjustment", "adjust_step", "dcm", "dcm_after",
-           "natural_frequency", "nominal_offset"]
+__all__ = [
+    "AdjustmentWeights",
+    "StepAdjustment",
+    "adjust_step",
+    "dcm",
+    "dcm_after",
+    "natural_frequency",
+    "nominal_offset",
+]

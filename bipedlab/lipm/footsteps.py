@@ -80,8 +80,10 @@ class FootstepPlan:
         yaw = np.array(self.yaw, dtype=float).reshape(-1)
         side = np.array(self.side, dtype=np.int64).reshape(-1)
         if len(pos) < 2 or len(yaw) != len(pos) or len(side) != len(pos):
-            raise PlanError(f"a footstep plan needs >= 2 footprints with one yaw and side each "
-                            f"(got {len(pos)}, {len(yaw)}, {len(side)})")
+            raise PlanError(
+                f"a footstep plan needs >= 2 footprints with one yaw and side each "
+                f"(got {len(pos)}, {len(yaw)}, {len(side)})"
+            )
         if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(yaw))):
             raise PlanError("footprint positions and yaws must be finite")
         if np.any(np.abs(side) != 1) or np.any(side[1:] != -side[:-1]):
@@ -154,22 +156,37 @@ class FootstepPlan:
         tol = 1e-9
         for i, (length, width, turn) in enumerate(geom, start=1):
             if not -lim.max_backward - tol <= length <= lim.max_length + tol:
-                raise PlanError(f"step {i}: length {length:.4f} m is outside {robot.name}'s limit "
-                                f"-{lim.max_backward} <= length <= {lim.max_length} m")
+                raise PlanError(
+                    f"step {i}: length {length:.4f} m is outside {robot.name}'s limit "
+                    f"-{lim.max_backward} <= length <= {lim.max_length} m"
+                )
             if not lim.min_width - tol <= width <= lim.max_width + tol:
-                raise PlanError(f"step {i}: width {width:.4f} m is outside {robot.name}'s limit "
-                                f"{lim.min_width} <= width <= {lim.max_width} m")
+                raise PlanError(
+                    f"step {i}: width {width:.4f} m is outside {robot.name}'s limit "
+                    f"{lim.min_width} <= width <= {lim.max_width} m"
+                )
             if abs(turn) > lim.max_turn + tol:
-                raise PlanError(f"step {i}: turn {math.degrees(turn):.2f} deg is outside "
-                                f"{robot.name}'s limit |turn| <= {math.degrees(lim.max_turn):.2f} deg")
+                raise PlanError(
+                    f"step {i}: turn {math.degrees(turn):.2f} deg is outside "
+                    f"{robot.name}'s limit |turn| <= {math.degrees(lim.max_turn):.2f} deg"
+                )
         k = np.arange(1, len(self.position) - 1)
-        overlap = soles_overlap(robot, self.position[k], self.yaw[k], self.side[k],
-                                self.position[k + 1], self.yaw[k + 1], self.side[k + 1])
+        overlap = soles_overlap(
+            robot,
+            self.position[k],
+            self.yaw[k],
+            self.side[k],
+            self.position[k + 1],
+            self.yaw[k + 1],
+            self.side[k + 1],
+        )
         if np.any(overlap):
             i = int(np.flatnonzero(overlap)[0]) + 1
-            raise PlanError(f"step {i}: the soles overlap (step_width {geom[i - 1, 1]:.4f} m, turn "
-                            f"{math.degrees(geom[i - 1, 2]):.2f} deg): widen the step or turn less "
-                            f"per step")
+            raise PlanError(
+                f"step {i}: the soles overlap (step_width {geom[i - 1, 1]:.4f} m, turn "
+                f"{math.degrees(geom[i - 1, 2]):.2f} deg): widen the step or turn less "
+                f"per step"
+            )
         return self
 
     # -- files ----------------------------------------------------------------------------------
@@ -195,7 +212,9 @@ class FootstepPlan:
             body = np.array([[float(v) for v in r] for r in rows[1:]])
             return cls(body[:, 2:4], body[:, 4], body[:, 1].astype(int))
         except (ValueError, IndexError):
-            raise ParameterError("path", str(path), "a CSV written by FootstepPlan.to_csv") from None
+            raise ParameterError(
+                "path", str(path), "a CSV written by FootstepPlan.to_csv"
+            ) from None
 
     def to_npz(self, path: str | Path) -> Path:
         """Write the arrays to a ``.npz`` file."""
@@ -230,8 +249,9 @@ def sole_rectangles(robot: Robot, position, yaw, side) -> tuple[np.ndarray, np.n
     center = position + np.stack([c * ox - s * oy, s * ox + c * oy], -1)
     hx, hy = robot.foot_length / 2, robot.foot_width / 2
     local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
-    corners = center[:, None, :] + np.einsum("nij,kj->nki", np.stack([np.stack([c, -s], -1),
-                                                                     np.stack([s, c], -1)], -2), local)
+    corners = center[:, None, :] + np.einsum(
+        "nij,kj->nki", np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2), local
+    )
     return center, corners
 
 
@@ -320,15 +340,22 @@ def support_phases(plan: FootstepPlan, gait: GaitDefaults) -> SupportPhases:
         rows.append((gait.settle, final_mid, final_mid, DOUBLE, n + 1))
     duration = np.array([r[0] for r in rows])
     start = np.concatenate([[0.0], np.cumsum(duration)[:-1]])
-    return SupportPhases(start, duration, np.array([r[1] for r in rows]),
-                         np.array([r[2] for r in rows]), np.array([r[3] for r in rows]),
-                         np.array([r[4] for r in rows]), np.array(ss_index),
-                         0.5 * (pos[0] + pos[1]))
+    return SupportPhases(
+        start,
+        duration,
+        np.array([r[1] for r in rows]),
+        np.array([r[2] for r in rows]),
+        np.array([r[3] for r in rows]),
+        np.array([r[4] for r in rows]),
+        np.array(ss_index),
+        0.5 * (pos[0] + pos[1]),
+    )
 
 
 # ---------------------------------------------------------------------------------------------------
 # Start and stop sizing
 # ---------------------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class TransitionSizing:
@@ -353,7 +380,9 @@ class TransitionSizing:
     last_lateral: float
 
 
-_SIZING_STRIDES = 30  # steady strides in the sizing walk: 0.14^30 of the far end's influence remains
+_SIZING_STRIDES = (
+    30  # steady strides in the sizing walk: 0.14^30 of the far end's influence remains
+)
 
 
 def transition_sizing(gait: GaitDefaults) -> TransitionSizing:
@@ -368,8 +397,14 @@ def transition_sizing(gait: GaitDefaults) -> TransitionSizing:
     * start: the CoM, integrated forward from rest, must be on the orbit at the start of the third
       single support; unknowns: the second step's length and an outward shift of the first landing.
     """
-    return _sizing(gait.single_support, gait.double_support, gait.start_shift, gait.stop_shift,
-                   gait.settle, gait.com_height)
+    return _sizing(
+        gait.single_support,
+        gait.double_support,
+        gait.start_shift,
+        gait.stop_shift,
+        gait.settle,
+        gait.com_height,
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -412,18 +447,29 @@ def _sizing(ts, td, t_start, t_stop, t_settle, z) -> TransitionSizing:
         want = plan.position[3] + orbit_rel(x_orb, plan.side[3])
         return got - want
 
-    base, d_first, d_second = (start_residual(0.0, 0.0, 0.0), start_residual(1.0, 0.0, 0.0),
-                               start_residual(0.0, 1.0, 1.0))
+    base, d_first, d_second = (
+        start_residual(0.0, 0.0, 0.0),
+        start_residual(1.0, 0.0, 0.0),
+        start_residual(0.0, 1.0, 1.0),
+    )
     per_second = d_second[0] - base[0]
-    return TransitionSizing(second_step_per_length=float(-base[0] / per_second),
-                            second_step_per_first=float(-(d_first[0] - base[0]) / per_second),
-                            first_lateral=float(-base[1] / (d_second[1] - base[1])),
-                            last_step=float(last), last_lateral=float(last_lateral))
+    return TransitionSizing(
+        second_step_per_length=float(-base[0] / per_second),
+        second_step_per_first=float(-(d_first[0] - base[0]) / per_second),
+        first_lateral=float(-base[1] / (d_second[1] - base[1])),
+        last_step=float(last),
+        last_lateral=float(last_lateral),
+    )
 
 
-def place_footprints(lengths, headings, width: float, first_swing: int,
-                     lateral_offsets: dict[int, float] | None = None,
-                     start=(0.0, 0.0)) -> FootstepPlan:
+def place_footprints(
+    lengths,
+    headings,
+    width: float,
+    first_swing: int,
+    lateral_offsets: dict[int, float] | None = None,
+    start=(0.0, 0.0),
+) -> FootstepPlan:
     """Footprints from per-swing lengths and per-footprint headings (eq. 14).
 
     Parameters
@@ -460,6 +506,7 @@ def place_footprints(lengths, headings, width: float, first_swing: int,
 # ---------------------------------------------------------------------------------------------------
 # Plans along paths
 # ---------------------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class PathLeg:
@@ -504,8 +551,17 @@ def free_turn(robot: Robot, width: float) -> float:
         for first in (LEFT, RIGHT):
             for sign in (1.0, -1.0):
                 plan = place_footprints([0.0], [0.0, 0.0, sign * theta], width, first)
-                ok &= not bool(soles_overlap(robot, plan.position[1], plan.yaw[1], plan.side[1],
-                                             plan.position[2], plan.yaw[2], plan.side[2])[0])
+                ok &= not bool(
+                    soles_overlap(
+                        robot,
+                        plan.position[1],
+                        plan.yaw[1],
+                        plan.side[1],
+                        plan.position[2],
+                        plan.yaw[2],
+                        plan.side[2],
+                    )[0]
+                )
         return ok
 
     if clear(hi):
@@ -516,7 +572,9 @@ def free_turn(robot: Robot, width: float) -> float:
     return 0.95 * lo
 
 
-def plan_path(robot: Robot, gait: GaitDefaults, legs: list[PathLeg], start=(0.0, 0.0, 0.0)) -> FootstepPlan:
+def plan_path(
+    robot: Robot, gait: GaitDefaults, legs: list[PathLeg], start=(0.0, 0.0, 0.0)
+) -> FootstepPlan:
     """Footsteps along a path made of legs, from standing at ``start`` to standing at its end.
 
     Each leg of positive length is walked as one run: small first step, steady steps, capture step
@@ -583,14 +641,17 @@ def _pose(name: str, pose, n: int = 3) -> np.ndarray:
     return arr
 
 
-def straight_plan(robot: Robot, gait: GaitDefaults, distance: float, start=(0.0, 0.0, 0.0)) -> FootstepPlan:
+def straight_plan(
+    robot: Robot, gait: GaitDefaults, distance: float, start=(0.0, 0.0, 0.0)
+) -> FootstepPlan:
     """Walk ``distance`` m straight ahead from standing to standing."""
     distance = check_range("distance", distance, 0.0, 1000.0, low_open=True, unit="m")
     return plan_path(robot, gait, [PathLeg(distance)], _pose("start", start))
 
 
-def arc_plan(robot: Robot, gait: GaitDefaults, distance: float, turn: float,
-             start=(0.0, 0.0, 0.0)) -> FootstepPlan:
+def arc_plan(
+    robot: Robot, gait: GaitDefaults, distance: float, turn: float, start=(0.0, 0.0, 0.0)
+) -> FootstepPlan:
     """Walk ``distance`` m of path while turning by ``turn`` rad in total (0 m: turn in place)."""
     distance = check_range("distance", distance, 0.0, 1000.0, unit="m")
     turn = check_range("turn", turn, -4 * math.pi, 4 * math.pi, unit="rad")
@@ -605,12 +666,18 @@ def goal_plan(robot: Robot, gait: GaitDefaults, goal, start=(0.0, 0.0, 0.0)) -> 
     goal, start : array_like
         (x, y, yaw) of the point between the feet, m and rad.
     """
-    return waypoint_plan(robot, gait, [_pose("goal", goal)[:2]], final_yaw=_pose("goal", goal)[2],
-                         start=start)
+    return waypoint_plan(
+        robot, gait, [_pose("goal", goal)[:2]], final_yaw=_pose("goal", goal)[2], start=start
+    )
 
 
-def waypoint_plan(robot: Robot, gait: GaitDefaults, waypoints, final_yaw: float | None = None,
-                  start=(0.0, 0.0, 0.0)) -> FootstepPlan:
+def waypoint_plan(
+    robot: Robot,
+    gait: GaitDefaults,
+    waypoints,
+    final_yaw: float | None = None,
+    start=(0.0, 0.0, 0.0),
+) -> FootstepPlan:
     """Walk through (x, y) waypoints, turning in place at each, then turn to ``final_yaw`` (rad)."""
     start = _pose("start", start)
     pts = np.asarray(waypoints, dtype=float).reshape(-1, 2)

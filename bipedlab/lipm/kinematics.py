@@ -53,21 +53,27 @@ def rot_x(a) -> np.ndarray:
     """Rotations about x by angles ``a`` (...,), as (..., 3, 3)."""
     a = np.asarray(a, dtype=float)
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+    return np.stack(
+        [np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2
+    )
 
 
 def rot_y(a) -> np.ndarray:
     """Rotations about y by angles ``a`` (...,), as (..., 3, 3)."""
     a = np.asarray(a, dtype=float)
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+    return np.stack(
+        [np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2
+    )
 
 
 def rot_z(a) -> np.ndarray:
     """Rotations about z by angles ``a`` (...,), as (..., 3, 3)."""
     a = np.asarray(a, dtype=float)
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+    return np.stack(
+        [np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2
+    )
 
 
 class SagittalIK(NamedTuple):
@@ -123,12 +129,15 @@ def sagittal_leg_ik(dx, dz, thigh: float, shank: float) -> SagittalIK:
         i = int(np.flatnonzero(np.atleast_1d(bad))[0])
         raise UnreachableError(
             f"hip-to-ankle distance {np.atleast_1d(dist)[i]:.4f} m is outside the leg's "
-            f"[{abs(thigh - shank):.4f}, {thigh + shank:.4f}] m (or the hip is not above the ankle)")
+            f"[{abs(thigh - shank):.4f}, {thigh + shank:.4f}] m (or the hip is not above the ankle)"
+        )
     return _planar(dx, dz, thigh, shank)
 
 
 def _out_of_reach(dist, dz, thigh: float, shank: float) -> np.ndarray:
-    return (dist > thigh + shank + _REACH_TOL) | (dist < abs(thigh - shank) - _REACH_TOL) | (dz <= 0)
+    return (
+        (dist > thigh + shank + _REACH_TOL) | (dist < abs(thigh - shank) - _REACH_TOL) | (dz <= 0)
+    )
 
 
 def _clip1(x):
@@ -153,7 +162,12 @@ def _planar_parts(dx, dz, thigh: float, shank: float):
     th2 = lean - np.arccos(cos_hip)
     sin_hip = np.sqrt(1.0 - cos_hip * cos_hip)
     cos_lean, sin_lean = dz / dist, dx / dist
-    return th1, th2, cos_lean * cos_hip + sin_lean * sin_hip, sin_lean * cos_hip - cos_lean * sin_hip
+    return (
+        th1,
+        th2,
+        cos_lean * cos_hip + sin_lean * sin_hip,
+        sin_lean * cos_hip - cos_lean * sin_hip,
+    )
 
 
 def _leg_vectors(robot: Robot, side: int) -> tuple[np.ndarray, np.ndarray]:
@@ -174,8 +188,17 @@ def _first_bad(mask: np.ndarray, steps, times) -> tuple[int, int | None, float |
     return i, step, time
 
 
-def solve_leg_ik(robot: Robot, side: int, foot_position, foot_rotation=None, *, foot_yaw=None,
-                 steps=None, times=None, check_limits: bool = True) -> np.ndarray:
+def solve_leg_ik(
+    robot: Robot,
+    side: int,
+    foot_position,
+    foot_rotation=None,
+    *,
+    foot_yaw=None,
+    steps=None,
+    times=None,
+    check_limits: bool = True,
+) -> np.ndarray:
     """Joint angles that put a sole at a pose, for all poses at once (analytic 6-DOF leg IK).
 
     Parameters
@@ -215,8 +238,11 @@ def solve_leg_ik(robot: Robot, side: int, foot_position, foot_rotation=None, *, 
         r = [[np.ascontiguousarray(rot[:, i, j]) for j in range(3)] for i in range(3)]
         yaw = np.arctan2(r[1][0], r[0][0])  # the sole's yaw: exact when the hip roll is zero
     else:
-        yaw = np.zeros(n) if foot_yaw is None else np.array(
-            np.broadcast_to(np.asarray(foot_yaw, dtype=float), (n,)))
+        yaw = (
+            np.zeros(n)
+            if foot_yaw is None
+            else np.array(np.broadcast_to(np.asarray(foot_yaw, dtype=float), (n,)))
+        )
         cf, sf, zero = np.cos(yaw), np.sin(yaw), np.zeros(n)
         r = [[cf, -sf, zero], [sf, cf, zero], [zero, zero, np.ones(n)]]
     q_can, dist, rz = _closed_form(robot, side, pos, r, yaw)
@@ -227,7 +253,10 @@ def solve_leg_ik(robot: Robot, side: int, foot_position, foot_rotation=None, *, 
             i, step, time = _first_bad(bad, steps, times)
             raise UnreachableError(
                 f"{'left' if side == LEFT else 'right'} foot out of reach: hip-to-ankle distance "
-                f"{dist[i]:.4f} m, the leg reaches [{abs(l1 - l2):.4f}, {l1 + l2:.4f}] m", step, time)
+                f"{dist[i]:.4f} m, the leg reaches [{abs(l1 - l2):.4f}, {l1 + l2:.4f}] m",
+                step,
+                time,
+            )
         q = q_can * _signs(robot, side)
     else:
         rot = np.stack([np.stack(r[0], -1), np.stack(r[1], -1), np.stack(r[2], -1)], -2)
@@ -249,7 +278,10 @@ def _general(robot: Robot, side: int, pos, rot, q_can, dist, steps, times) -> np
         raise UnreachableError(
             f"{'left' if side == LEFT else 'right'} foot out of reach: the sole misses its target by "
             f"{residual[i]:.2e} m (hip-to-ankle distance ~{dist[i]:.4f} m, the leg reaches "
-            f"~{robot.leg_length:.4f} m)", step, time)
+            f"~{robot.leg_length:.4f} m)",
+            step,
+            time,
+        )
     return q
 
 
@@ -310,7 +342,10 @@ def _check_limits(robot: Robot, side: int, q: np.ndarray, steps, times) -> None:
         name = robot.joint_names[sl][j]
         raise UnreachableError(
             f"joint {name} = {q[i, j]:.3f} rad is outside its limits [{lower[j] + 1e-9:.3f}, "
-            f"{upper[j] - 1e-9:.3f}] rad", step, time)
+            f"{upper[j] - 1e-9:.3f}] rad",
+            step,
+            time,
+        )
 
 
 def leg_points(robot: Robot, side: int, q) -> np.ndarray:
@@ -385,12 +420,14 @@ def pelvis_position(robot: Robot, com, pelvis_yaw) -> np.ndarray:
     yaw = np.asarray(pelvis_yaw, dtype=float)
     off = np.asarray(robot.com_offset)
     c, s = np.cos(yaw), np.sin(yaw)
-    return com - np.stack([c * off[0] - s * off[1], s * off[0] + c * off[1],
-                           np.full_like(yaw, off[2])], -1)
+    return com - np.stack(
+        [c * off[0] - s * off[1], s * off[0] + c * off[1], np.full_like(yaw, off[2])], -1
+    )
 
 
-def walk_ik(robot: Robot, pelvis_pos, pelvis_yaw, left_foot, right_foot, *, steps=None,
-            times=None) -> np.ndarray:
+def walk_ik(
+    robot: Robot, pelvis_pos, pelvis_yaw, left_foot, right_foot, *, steps=None, times=None
+) -> np.ndarray:
     """Both legs' joint angles (n, 12) for a level pelvis and level soles given in the world frame.
 
     Parameters
@@ -417,6 +454,7 @@ def walk_ik(robot: Robot, pelvis_pos, pelvis_yaw, left_foot, right_foot, *, step
         foot = np.asarray(foot, dtype=float)
         d = foot[:, :3] - pelvis_pos
         local = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], -1)
-        out[:, cols] = solve_leg_ik(robot, side, local, foot_yaw=foot[:, 3] - yaw, steps=steps,
-                                    times=times)
+        out[:, cols] = solve_leg_ik(
+            robot, side, local, foot_yaw=foot[:, 3] - yaw, steps=steps, times=times
+        )
     return out

@@ -140,8 +140,9 @@ def chain_transforms(chain: LegChain, q) -> tuple[np.ndarray, np.ndarray]:
 def rotation_error(target: np.ndarray, rot: np.ndarray) -> np.ndarray:
     """(n, 3) rotation vector of ``target @ rot^T`` (world frame), rad: zero when they agree."""
     d = target @ np.swapaxes(rot, -1, -2)
-    v = 0.5 * np.stack([d[:, 2, 1] - d[:, 1, 2], d[:, 0, 2] - d[:, 2, 0],
-                        d[:, 1, 0] - d[:, 0, 1]], -1)
+    v = 0.5 * np.stack(
+        [d[:, 2, 1] - d[:, 1, 2], d[:, 0, 2] - d[:, 2, 0], d[:, 1, 0] - d[:, 0, 1]], -1
+    )
     sin = np.linalg.norm(v, axis=1)
     cos = 0.5 * (np.trace(d, axis1=1, axis2=2) - 1.0)
     angle = np.arctan2(sin, cos)
@@ -181,8 +182,9 @@ def solve_chain_ik(chain: LegChain, position, rotation, seed) -> tuple[np.ndarra
             break
         pos, rot, jac = chain_fk(chain, q[active], jacobian=True)
         err = np.concatenate([target_p[active] - pos, rotation_error(target_r[active], rot)], 1)
-        res = np.maximum(np.abs(err[:, :3]).max(1) / POSITION_TOL,
-                         np.abs(err[:, 3:]).max(1) / ANGLE_TOL)
+        res = np.maximum(
+            np.abs(err[:, :3]).max(1) / POSITION_TOL, np.abs(err[:, 3:]).max(1) / ANGLE_TOL
+        )
         residual[active] = np.maximum(np.abs(err[:, :3]).max(1), np.abs(err[:, 3:]).max(1))
         done = res <= 1.0
         active, jac, err = active[~done], jac[~done], err[~done]

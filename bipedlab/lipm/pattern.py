@@ -53,9 +53,28 @@ MAX_SAMPLES = 5_000_000
 """Largest pattern :func:`plan_walk` samples."""
 
 _CSV_MAGIC = "# bipedlab WalkPattern v1"
-_BASE_COLUMNS = ("time", "com_x", "com_y", "com_z", "com_vx", "com_vy", "com_vz", "zmp_x", "zmp_y",
-                 "left_x", "left_y", "left_z", "left_yaw", "right_x", "right_y", "right_z",
-                 "right_yaw", "support", "step", "pelvis_yaw")
+_BASE_COLUMNS = (
+    "time",
+    "com_x",
+    "com_y",
+    "com_z",
+    "com_vx",
+    "com_vy",
+    "com_vz",
+    "zmp_x",
+    "zmp_y",
+    "left_x",
+    "left_y",
+    "left_z",
+    "left_yaw",
+    "right_x",
+    "right_y",
+    "right_z",
+    "right_yaw",
+    "support",
+    "step",
+    "pelvis_yaw",
+)
 
 
 ZMP_REST_TOLERANCE = 1e-3
@@ -111,12 +130,21 @@ class WalkPattern:
 
     def __post_init__(self):
         n = len(self.time)
-        shapes = {"com": (n, 3), "com_velocity": (n, 3), "zmp": (n, 2), "left_foot": (n, 4),
-                  "right_foot": (n, 4), "support": (n,), "step": (n,), "pelvis_yaw": (n,),
-                  "joint_angles": (n, len(self.joint_names))}
+        shapes = {
+            "com": (n, 3),
+            "com_velocity": (n, 3),
+            "zmp": (n, 2),
+            "left_foot": (n, 4),
+            "right_foot": (n, 4),
+            "support": (n,),
+            "step": (n,),
+            "pelvis_yaw": (n,),
+            "joint_angles": (n, len(self.joint_names)),
+        }
         for name, shape in shapes.items():
-            arr = np.array(getattr(self, name), dtype=np.int64 if name in ("support", "step")
-                           else float)
+            arr = np.array(
+                getattr(self, name), dtype=np.int64 if name in ("support", "step") else float
+            )
             if arr.shape != shape:
                 raise ParameterError(name, arr.shape, f"an array of shape {shape}")
             arr.setflags(write=False)
@@ -202,8 +230,9 @@ class WalkPattern:
         """Largest finite-difference joint speed over the pattern, rad/s."""
         if len(self.time) < 2:
             return 0.0
-        return float(np.max(np.abs(np.diff(self.joint_angles, axis=0))
-                            / np.diff(self.time)[:, None]))
+        return float(
+            np.max(np.abs(np.diff(self.joint_angles, axis=0)) / np.diff(self.time)[:, None])
+        )
 
     def summary(self) -> dict:
         """What a walk plan amounts to, as plain numbers (``lipm plan --json`` prints it).
@@ -251,11 +280,23 @@ class WalkPattern:
     def to_csv(self, path: str | Path) -> Path:
         """Write every array as one CSV row per sample (17 significant digits: reads back exactly)."""
         path = Path(path)
-        table = np.column_stack([self.time, self.com, self.com_velocity, self.zmp, self.left_foot,
-                                 self.right_foot, self.support, self.step, self.pelvis_yaw,
-                                 self.joint_angles])
+        table = np.column_stack(
+            [
+                self.time,
+                self.com,
+                self.com_velocity,
+                self.zmp,
+                self.left_foot,
+                self.right_foot,
+                self.support,
+                self.step,
+                self.pelvis_yaw,
+                self.joint_angles,
+            ]
+        )
         header = f"{_CSV_MAGIC} robot={self.robot} com_height={self.com_height!r}\n" + ",".join(
-            self.columns)
+            self.columns
+        )
         np.savetxt(path, table, delimiter=",", fmt="%.17g", header=header, comments="")
         return path
 
@@ -278,9 +319,12 @@ class WalkPattern:
         except UnicodeDecodeError:
             magic, names = "", []  # a binary file: not a pattern CSV
         if not magic.startswith(_CSV_MAGIC) or tuple(names[: len(_BASE_COLUMNS)]) != _BASE_COLUMNS:
-            raise ParameterError("path", str(path), "a CSV written by WalkPattern.to_csv "
-                                 f"(first line {_CSV_MAGIC!r})")
-        meta = dict(item.split("=", 1) for item in magic[len(_CSV_MAGIC):].split() if "=" in item)
+            raise ParameterError(
+                "path",
+                str(path),
+                f"a CSV written by WalkPattern.to_csv (first line {_CSV_MAGIC!r})",
+            )
+        meta = dict(item.split("=", 1) for item in magic[len(_CSV_MAGIC) :].split() if "=" in item)
         try:
             data = np.loadtxt(path, delimiter=",", skiprows=2, ndmin=2)
         except ValueError as exc:
@@ -291,26 +335,37 @@ class WalkPattern:
         if not np.all(np.isfinite(data)):
             raise ParameterError("path", str(path), "finite numbers in every row")
         if data.shape[0] < 2 or not np.any(data[:, col["support"]] != DOUBLE):
-            raise ParameterError("path", str(path), "a whole walk: at least two samples and one in "
-                                 "single support (is the file truncated?)")
+            raise ParameterError(
+                "path",
+                str(path),
+                "a whole walk: at least two samples and one in "
+                "single support (is the file truncated?)",
+            )
 
         def cols(*keys):
             return data[:, [col[k] for k in keys]]
 
-        return cls(time=data[:, 0], com=cols("com_x", "com_y", "com_z"),
-                   com_velocity=cols("com_vx", "com_vy", "com_vz"), zmp=cols("zmp_x", "zmp_y"),
-                   left_foot=cols("left_x", "left_y", "left_z", "left_yaw"),
-                   right_foot=cols("right_x", "right_y", "right_z", "right_yaw"),
-                   support=data[:, col["support"]].astype(np.int64),
-                   step=data[:, col["step"]].astype(np.int64), pelvis_yaw=data[:, col["pelvis_yaw"]],
-                   joint_angles=data[:, len(_BASE_COLUMNS):],
-                   joint_names=tuple(names[len(_BASE_COLUMNS):]), robot=meta.get("robot", ""),
-                   com_height=float(meta.get("com_height", "nan")))
+        return cls(
+            time=data[:, 0],
+            com=cols("com_x", "com_y", "com_z"),
+            com_velocity=cols("com_vx", "com_vy", "com_vz"),
+            zmp=cols("zmp_x", "zmp_y"),
+            left_foot=cols("left_x", "left_y", "left_z", "left_yaw"),
+            right_foot=cols("right_x", "right_y", "right_z", "right_yaw"),
+            support=data[:, col["support"]].astype(np.int64),
+            step=data[:, col["step"]].astype(np.int64),
+            pelvis_yaw=data[:, col["pelvis_yaw"]],
+            joint_angles=data[:, len(_BASE_COLUMNS) :],
+            joint_names=tuple(names[len(_BASE_COLUMNS) :]),
+            robot=meta.get("robot", ""),
+            com_height=float(meta.get("com_height", "nan")),
+        )
 
 
 # ---------------------------------------------------------------------------------------------------
 # Swing foot
 # ---------------------------------------------------------------------------------------------------
+
 
 def minimum_jerk(s) -> np.ndarray:
     """10 s^3 - 15 s^4 + 6 s^5: 0 -> 1 with zero velocity and acceleration at both ends."""
@@ -324,8 +379,9 @@ def swing_lift(s, height: float) -> np.ndarray:
     return 64.0 * height * (s * (1.0 - s)) ** 3
 
 
-def feet_trajectories(plan: FootstepPlan, ph: SupportPhases, phase: np.ndarray, tau: np.ndarray,
-                      step_height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def feet_trajectories(
+    plan: FootstepPlan, ph: SupportPhases, phase: np.ndarray, tau: np.ndarray, step_height: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Left and right sole poses (n, 4) and pelvis yaw (n,) at the samples."""
     n_steps = plan.n_steps
     k = ph.step[phase]
@@ -340,8 +396,9 @@ def feet_trajectories(plan: FootstepPlan, ph: SupportPhases, phase: np.ndarray, 
     pos, yaw = plan.position, plan.yaw
     moving_xy = pos[frm] + (pos[to] - pos[frm]) * blend[:, None]
     moving_yaw = yaw[frm] + wrap_angle(yaw[to] - yaw[frm]) * blend
-    moving = np.column_stack([moving_xy, np.where(single, swing_lift(s, step_height), 0.0),
-                              moving_yaw])
+    moving = np.column_stack(
+        [moving_xy, np.where(single, swing_lift(s, step_height), 0.0), moving_yaw]
+    )
     staying = np.column_stack([pos[fixed], np.zeros(len(k)), yaw[fixed]])
     fixed_is_left = (plan.side[fixed] == LEFT)[:, None]
     left = np.where(fixed_is_left, staying, moving)
@@ -354,6 +411,7 @@ def feet_trajectories(plan: FootstepPlan, ph: SupportPhases, phase: np.ndarray, 
 # The generator
 # ---------------------------------------------------------------------------------------------------
 
+
 def _inside_convex_hull(point: np.ndarray, pts: np.ndarray) -> bool:
     """Whether ``point`` lies in the convex hull of ``pts`` (m, 2) (monotone chain, tolerance 1 mm)."""
     p = sorted(map(tuple, pts))
@@ -361,8 +419,14 @@ def _inside_convex_hull(point: np.ndarray, pts: np.ndarray) -> bool:
     def half(seq):
         out = []
         for q in seq:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (q[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (q[0] - out[-2][0])) <= 0:
+            while (
+                len(out) >= 2
+                and (
+                    (out[-1][0] - out[-2][0]) * (q[1] - out[-2][1])
+                    - (out[-1][1] - out[-2][1]) * (q[0] - out[-2][0])
+                )
+                <= 0
+            ):
                 out.pop()
             out.append(q)
         return out[:-1]
@@ -392,33 +456,60 @@ def generate_pattern(robot: Robot, gait: GaitDefaults, plan: FootstepPlan) -> Wa
     sol = solve_chain(ph.duration, ph.zmp_start, ph.zmp_end, ph.com_start, tc)
     _, corners = sole_rectangles(robot, plan.position[:2], plan.yaw[:2], plan.side[:2])
     if not _inside_convex_hull(sol.zmp_start[0], corners.reshape(-1, 2)):
-        raise PlanError(f"the start shift needs the ZMP at {sol.zmp_start[0].round(4).tolist()} m, "
-                        f"outside the standing feet: lengthen start_shift ({gait.start_shift} s) "
-                        f"or start with smaller steps")
+        raise PlanError(
+            f"the start shift needs the ZMP at {sol.zmp_start[0].round(4).tolist()} m, "
+            f"outside the standing feet: lengthen start_shift ({gait.start_shift} s) "
+            f"or start with smaller steps"
+        )
     n = int(math.floor(ph.end_time * gait.rate + 1e-9)) + 1
     if n > MAX_SAMPLES:
-        raise ParameterError("rate", gait.rate, f"at most {MAX_SAMPLES} samples "
-                             f"(<= {MAX_SAMPLES / ph.end_time:.0f} Hz for this {ph.end_time:.1f} s walk)")
+        raise ParameterError(
+            "rate",
+            gait.rate,
+            f"at most {MAX_SAMPLES} samples "
+            f"(<= {MAX_SAMPLES / ph.end_time:.0f} Hz for this {ph.end_time:.1f} s walk)",
+        )
     boundary_t = np.concatenate([ph.start, [ph.end_time]])
-    _sample(robot, gait, plan, ph, sol, tc, boundary_t)  # IK at the boundaries: fail before sampling
+    _sample(
+        robot, gait, plan, ph, sol, tc, boundary_t
+    )  # IK at the boundaries: fail before sampling
     return _sample(robot, gait, plan, ph, sol, tc, np.arange(n) / gait.rate)
 
 
 def _sample(robot, gait, plan, ph, sol, tc, t) -> WalkPattern:
-    com_xy, vel_xy, _, zmp, phase = sample_phases(t, ph.start, ph.duration, sol.zmp_start,
-                                                  sol.zmp_end, sol.com, sol.com_velocity, tc)
+    com_xy, vel_xy, _, zmp, phase = sample_phases(
+        t, ph.start, ph.duration, sol.zmp_start, sol.zmp_end, sol.com, sol.com_velocity, tc
+    )
     tau = t - ph.start[phase]
     left, right, pelvis_yaw = feet_trajectories(plan, ph, phase, tau, gait.step_height)
     n = len(t)
     com = np.column_stack([com_xy, np.full(n, gait.com_height)])
     vel = np.column_stack([vel_xy, np.zeros(n)])
     steps = ph.step[phase]
-    joints = walk_ik(robot, pelvis_position(robot, com, pelvis_yaw), pelvis_yaw, left, right,
-                     steps=steps, times=t)
-    return WalkPattern(time=t, com=com, com_velocity=vel, zmp=zmp, left_foot=left, right_foot=right,
-                       support=ph.support[phase], step=steps, pelvis_yaw=pelvis_yaw,
-                       joint_angles=joints, joint_names=robot.joint_names, robot=robot.name,
-                       com_height=gait.com_height)
+    joints = walk_ik(
+        robot,
+        pelvis_position(robot, com, pelvis_yaw),
+        pelvis_yaw,
+        left,
+        right,
+        steps=steps,
+        times=t,
+    )
+    return WalkPattern(
+        time=t,
+        com=com,
+        com_velocity=vel,
+        zmp=zmp,
+        left_foot=left,
+        right_foot=right,
+        support=ph.support[phase],
+        step=steps,
+        pelvis_yaw=pelvis_yaw,
+        joint_angles=joints,
+        joint_names=robot.joint_names,
+        robot=robot.name,
+        com_height=gait.com_height,
+    )
 
 
 def _step_ratio(gait: GaitDefaults) -> float:
@@ -427,11 +518,20 @@ def _step_ratio(gait: GaitDefaults) -> float:
     return max(1.0, sz.last_step, sz.second_step_per_length + 0.25 * sz.second_step_per_first)
 
 
-def plan_walk(robot: Robot | str, *, step_length: float | None = None,
-              step_width: float | None = None, single_support: float | None = None,
-              com_height: float | None = None, distance: float | None = None, turn: float = 0.0,
-              rate: float | None = None, goal=None, double_support: float | None = None,
-              step_height: float | None = None) -> WalkPattern:
+def plan_walk(
+    robot: Robot | str,
+    *,
+    step_length: float | None = None,
+    step_width: float | None = None,
+    single_support: float | None = None,
+    com_height: float | None = None,
+    distance: float | None = None,
+    turn: float = 0.0,
+    rate: float | None = None,
+    goal=None,
+    double_support: float | None = None,
+    step_height: float | None = None,
+) -> WalkPattern:
     """Plan a walk from standing to standing: footsteps, CoM, ZMP, feet and joint angles.
 
     Every argument left ``None`` takes the robot's default (:attr:`Robot.gait`).
@@ -474,14 +574,27 @@ def plan_walk(robot: Robot | str, *, step_length: float | None = None,
         The walk cannot be planned within the robot's limits.
     """
     robot = get_robot(robot)
-    gait = robot.check_gait(robot.gait.with_(
-        step_length=step_length, step_width=step_width, single_support=single_support,
-        com_height=com_height, rate=rate, double_support=double_support, step_height=step_height))
+    gait = robot.check_gait(
+        robot.gait.with_(
+            step_length=step_length,
+            step_width=step_width,
+            single_support=single_support,
+            com_height=com_height,
+            rate=rate,
+            double_support=double_support,
+            step_height=step_height,
+        )
+    )
     turn = check_range("turn", turn, -4 * math.pi, 4 * math.pi, unit="rad")
     longest = robot.limits.max_length / _step_ratio(gait)
-    check_range("step_length", gait.step_length, 0.0, round(longest, 4),
-                unit=f"m ({robot.name}: the longest planned step, {_step_ratio(gait):.3f} x the "
-                     f"steady one, must stay <= {robot.limits.max_length} m)")
+    check_range(
+        "step_length",
+        gait.step_length,
+        0.0,
+        round(longest, 4),
+        unit=f"m ({robot.name}: the longest planned step, {_step_ratio(gait):.3f} x the "
+        f"steady one, must stay <= {robot.limits.max_length} m)",
+    )
     if goal is not None:
         goal = np.asarray(goal, dtype=float).reshape(-1)
         if goal.size != 3 or not np.all(np.isfinite(goal)):
@@ -490,8 +603,9 @@ def plan_walk(robot: Robot | str, *, step_length: float | None = None,
             raise ParameterError("goal", goal.tolist(), "a goal within 1000 m")
         make_plan = lambda g: goal_plan(robot, g, goal)  # noqa: E731
     else:
-        distance = check_range("distance", DEFAULT_DISTANCE if distance is None else distance,
-                               0.0, 1000.0, unit="m")
+        distance = check_range(
+            "distance", DEFAULT_DISTANCE if distance is None else distance, 0.0, 1000.0, unit="m"
+        )
         if distance == 0.0 and turn == 0.0:
             raise ParameterError("distance", distance, "distance > 0 m, or a non-zero turn")
         if distance > 0 and gait.step_length == 0.0:
@@ -503,9 +617,13 @@ def plan_walk(robot: Robot | str, *, step_length: float | None = None,
     except UnreachableError as exc:
         best = _longest_reachable_step(robot, gait, make_plan)
         if best is not None and best < gait.step_length:
-            raise ParameterError("step_length", gait.step_length,
-                                 f"<= {best:.3f} m, the longest step {robot.name}'s legs reach at "
-                                 f"com_height = {gait.com_height} m", hint=str(exc)) from None
+            raise ParameterError(
+                "step_length",
+                gait.step_length,
+                f"<= {best:.3f} m, the longest step {robot.name}'s legs reach at "
+                f"com_height = {gait.com_height} m",
+                hint=str(exc),
+            ) from None
         raise
 
 

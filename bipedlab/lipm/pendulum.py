@@ -138,8 +138,14 @@ def _rotation(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def walking_primitive(n: int, half_length: float, half_width: float, single_support: float,
-                      tc: float, heading: float = 0.0) -> Primitive:
+def walking_primitive(
+    n: int,
+    half_length: float,
+    half_width: float,
+    single_support: float,
+    tc: float,
+    heading: float = 0.0,
+) -> Primitive:
     """The paper's symmetric walking primitive of step ``n`` (eqs. 13-15).
 
     Step n runs from ((-1)^(n+1) x, -y) to ((-1)^(n+1) x, y) relative to the support ankle (paper
@@ -190,8 +196,14 @@ def walking_primitive(n: int, half_length: float, half_width: float, single_supp
 # Chains of phases with a piecewise-linear ZMP (the pattern generator's CoM)
 # ---------------------------------------------------------------------------------------------------
 
-def dcm_backward(durations: np.ndarray, zmp_start: np.ndarray, zmp_end: np.ndarray,
-                 dcm_end: np.ndarray, tc: float) -> np.ndarray:
+
+def dcm_backward(
+    durations: np.ndarray,
+    zmp_start: np.ndarray,
+    zmp_end: np.ndarray,
+    dcm_end: np.ndarray,
+    tc: float,
+) -> np.ndarray:
     """The DCM at every phase boundary, integrated backward from its final value.
 
     Over a phase of duration T with the ZMP moving linearly from p0 to p1 (rate r = (p1 - p0) / T),
@@ -226,8 +238,9 @@ def dcm_backward(durations: np.ndarray, zmp_start: np.ndarray, zmp_end: np.ndarr
     return xi
 
 
-def start_zmp_from_rest(duration: float, zmp_end: np.ndarray, dcm_end: np.ndarray,
-                        com0: np.ndarray, tc: float) -> np.ndarray:
+def start_zmp_from_rest(
+    duration: float, zmp_end: np.ndarray, dcm_end: np.ndarray, com0: np.ndarray, tc: float
+) -> np.ndarray:
     """The ZMP at the start of a first phase that leaves the CoM at rest at ``com0``.
 
     At rest the DCM equals the CoM, so the first phase's DCM must start at ``com0``: with the ZMP
@@ -239,8 +252,14 @@ def start_zmp_from_rest(duration: float, zmp_end: np.ndarray, dcm_end: np.ndarra
     return (com0 - zmp_end * k - (dcm_end - zmp_end) * decay) / (1.0 - k)
 
 
-def com_forward(durations: np.ndarray, zmp_start: np.ndarray, zmp_end: np.ndarray,
-                dcm: np.ndarray, com0: np.ndarray, tc: float) -> tuple[np.ndarray, np.ndarray]:
+def com_forward(
+    durations: np.ndarray,
+    zmp_start: np.ndarray,
+    zmp_end: np.ndarray,
+    dcm: np.ndarray,
+    com0: np.ndarray,
+    tc: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """CoM position and velocity at every phase boundary, given the DCM there.
 
     The position is propagated forward with the closed form (stable that way); the velocity at each
@@ -261,14 +280,19 @@ def com_forward(durations: np.ndarray, zmp_start: np.ndarray, zmp_end: np.ndarra
     chl, shl, xil = ch[:, 0].tolist(), sh[:, 0].tolist(), np.asarray(dcm, dtype=float).tolist()
     rows = [list(np.asarray(com0, dtype=float))]
     for k in range(m):  # a recursion over phases: plain floats
-        rows.append([al + chl[k] * xk + shl[k] * (xik - xk)
-                     for al, xk, xik in zip(alpha[k], rows[-1], xil[k])])
+        rows.append(
+            [
+                al + chl[k] * xk + shl[k] * (xik - xk)
+                for al, xk, xik in zip(alpha[k], rows[-1], xil[k])
+            ]
+        )
     x = np.array(rows)
     return x, (dcm - x) / tc
 
 
-def periodic_state(advance: np.ndarray, mirror: np.ndarray, single_support: float,
-                   double_support: float, tc: float) -> tuple[np.ndarray, np.ndarray]:
+def periodic_state(
+    advance: np.ndarray, mirror: np.ndarray, single_support: float, double_support: float, tc: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The periodic (steady walking) CoM state at the start of single support, per axis.
 
     One period: single support with the ZMP at the support ankle (the origin) for T_s, then double
@@ -308,9 +332,16 @@ def periodic_state(advance: np.ndarray, mirror: np.ndarray, single_support: floa
     return x, v
 
 
-def sample_phases(t: np.ndarray, phase_start: np.ndarray, durations: np.ndarray,
-                  zmp_start: np.ndarray, zmp_end: np.ndarray, x: np.ndarray, v: np.ndarray,
-                  tc: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def sample_phases(
+    t: np.ndarray,
+    phase_start: np.ndarray,
+    durations: np.ndarray,
+    zmp_start: np.ndarray,
+    zmp_end: np.ndarray,
+    x: np.ndarray,
+    v: np.ndarray,
+    tc: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Sample a chain of phases at times ``t`` in closed form, all samples at once.
 
     Parameters
@@ -363,8 +394,9 @@ class ChainSolution:
     com_velocity: np.ndarray
 
 
-def solve_chain(durations: np.ndarray, zmp_start: np.ndarray, zmp_end: np.ndarray,
-                com0: np.ndarray, tc: float) -> ChainSolution:
+def solve_chain(
+    durations: np.ndarray, zmp_start: np.ndarray, zmp_end: np.ndarray, com0: np.ndarray, tc: float
+) -> ChainSolution:
     """Plan the CoM over phases with given ZMPs, from rest at ``com0`` to rest at the last ZMP.
 
     The DCM is integrated backward from ``zmp_end[-1]`` (:func:`dcm_backward`); the first phase's

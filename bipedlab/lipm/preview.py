@@ -189,10 +189,15 @@ def _augmented(cart: CartTable, error_weight: float) -> tuple[np.ndarray, np.nda
     return a_aug, b_aug, q_aug
 
 
-def design_preview_controller(com_height: float, dt: float, *, horizon: float = DEFAULT_HORIZON,
-                              error_weight: float = DEFAULT_ERROR_WEIGHT,
-                              input_weight: float = DEFAULT_INPUT_WEIGHT,
-                              gravity: float = GRAVITY) -> PreviewController:
+def design_preview_controller(
+    com_height: float,
+    dt: float,
+    *,
+    horizon: float = DEFAULT_HORIZON,
+    error_weight: float = DEFAULT_ERROR_WEIGHT,
+    input_weight: float = DEFAULT_INPUT_WEIGHT,
+    gravity: float = GRAVITY,
+) -> PreviewController:
     """Gains of the ZMP preview servo (Katayama et al. 1985, Kajita et al. 2003).
 
     Parameters
@@ -230,13 +235,15 @@ def design_preview_controller(com_height: float, dt: float, *, horizon: float = 
     for j in range(1, n):
         preview[j] = (b_aug[:, 0] @ x_col) / scale
         x_col = closed_loop.T @ x_col
-    return PreviewController(cart, error_weight, input_weight, riccati, float(gain[0]),
-                             gain[1:].copy(), preview)
+    return PreviewController(
+        cart, error_weight, input_weight, riccati, float(gain[0]), gain[1:].copy(), preview
+    )
 
 
 # ---------------------------------------------------------------------------------------------------
 # The pattern generator
 # ---------------------------------------------------------------------------------------------------
+
 
 def zmp_reference(phases: SupportPhases, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The ZMP reference of a walk's support phases at times ``t``, and each sample's phase.
@@ -260,12 +267,21 @@ def zmp_reference(phases: SupportPhases, t: np.ndarray) -> tuple[np.ndarray, np.
     return start[phase] + (phases.zmp_end[phase] - start[phase]) * frac, phase
 
 
-def plan_walk_preview(robot: Robot | str, *, step_length: float | None = None,
-                      step_width: float | None = None, single_support: float | None = None,
-                      com_height: float | None = None, distance: float | None = None,
-                      turn: float = 0.0, rate: float | None = None, goal=None,
-                      double_support: float | None = None, step_height: float | None = None,
-                      horizon: float = DEFAULT_HORIZON) -> WalkPattern:
+def plan_walk_preview(
+    robot: Robot | str,
+    *,
+    step_length: float | None = None,
+    step_width: float | None = None,
+    single_support: float | None = None,
+    com_height: float | None = None,
+    distance: float | None = None,
+    turn: float = 0.0,
+    rate: float | None = None,
+    goal=None,
+    double_support: float | None = None,
+    step_height: float | None = None,
+    horizon: float = DEFAULT_HORIZON,
+) -> WalkPattern:
     """Plan a walk from standing to standing with the ZMP preview servo as the CoM generator.
 
     The keyword interface and the result are those of :func:`bipedlab.lipm.pattern.plan_walk`, from
@@ -295,9 +311,17 @@ double_support, step_height
         As :func:`bipedlab.lipm.pattern.plan_walk`.
     """
     robot = get_robot(robot)
-    gait = robot.check_gait(robot.gait.with_(
-        step_length=step_length, step_width=step_width, single_support=single_support,
-        com_height=com_height, rate=rate, double_support=double_support, step_height=step_height))
+    gait = robot.check_gait(
+        robot.gait.with_(
+            step_length=step_length,
+            step_width=step_width,
+            single_support=single_support,
+            com_height=com_height,
+            rate=rate,
+            double_support=double_support,
+            step_height=step_height,
+        )
+    )
     turn = check_range("turn", turn, -4 * math.pi, 4 * math.pi, unit="rad")
     if goal is not None:
         plan = goal_plan(robot, gait, goal)
@@ -314,19 +338,37 @@ double_support, step_height
     reference, phase = zmp_reference(phases, walk_t)
     controller = design_preview_controller(gait.com_height, dt, horizon=horizon)
     state = controller.track(reference, initial_com=phases.com_start)
-    left, right, pelvis_yaw = feet_trajectories(plan, phases, phase, walk_t - phases.start[phase],
-                                    gait.step_height)
+    left, right, pelvis_yaw = feet_trajectories(
+        plan, phases, phase, walk_t - phases.start[phase], gait.step_height
+    )
     n = len(t)
     com = np.column_stack([state[:, 0], np.full(n, gait.com_height)])
     velocity = np.column_stack([state[:, 1], np.zeros(n)])
     steps = phases.step[phase]
-    joints = walk_ik(robot, pelvis_position(robot, com, pelvis_yaw), pelvis_yaw, left, right,
-                     steps=steps, times=t)
-    return WalkPattern(time=t, com=com, com_velocity=velocity, zmp=controller.cart.zmp(state),
-                       left_foot=left, right_foot=right, support=phases.support[phase],
-                       step=steps, pelvis_yaw=pelvis_yaw, joint_angles=joints,
-                       joint_names=robot.joint_names, robot=robot.name,
-                       com_height=gait.com_height)
+    joints = walk_ik(
+        robot,
+        pelvis_position(robot, com, pelvis_yaw),
+        pelvis_yaw,
+        left,
+        right,
+        steps=steps,
+        times=t,
+    )
+    return WalkPattern(
+        time=t,
+        com=com,
+        com_velocity=velocity,
+        zmp=controller.cart.zmp(state),
+        left_foot=left,
+        right_foot=right,
+        support=phases.support[phase],
+        step=steps,
+        pelvis_yaw=pelvis_yaw,
+        joint_angles=joints,
+        joint_names=robot.joint_names,
+        robot=robot.name,
+        com_height=gait.com_height,
+    )
 
 
 GENERATORS = {"lipm": plan_walk, "preview": plan_walk_preview}

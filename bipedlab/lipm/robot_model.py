@@ -82,18 +82,28 @@ class BuiltinModel:
 
     def not_found(self) -> str:
         """The message when the model cannot be found."""
-        return (f"the {self.title} model was not found: pass --robot PATH/TO/{self.dev_path.parent.name}"
-                f"/scene.xml, set ${self.env_var}, or pip install mujoco-menagerie (downloads it "
-                f"when online)")
+        return (
+            f"the {self.title} model was not found: pass --robot PATH/TO/{self.dev_path.parent.name}"
+            f"/scene.xml, set ${self.env_var}, or pip install mujoco-menagerie (downloads it "
+            f"when online)"
+        )
 
 
 BUILTIN_MODELS = {
-    "op3": BuiltinModel("op3", "ROBOTIS OP3 (MuJoCo Menagerie robotis_op3, Apache-2.0)",
-                        "BIPEDLAB_OP3_XML", Path("..") / "shared" / "models" / "robotis_op3" /
-                        "scene.xml", "robotis_op3"),
-    "t1": BuiltinModel("t1", "Booster T1 (MuJoCo Menagerie booster_t1, Apache-2.0)",
-                       "BIPEDLAB_T1_XML", Path("..") / "shared" / "models" / "booster_t1" /
-                       "scene.xml", "booster_t1"),
+    "op3": BuiltinModel(
+        "op3",
+        "ROBOTIS OP3 (MuJoCo Menagerie robotis_op3, Apache-2.0)",
+        "BIPEDLAB_OP3_XML",
+        Path("..") / "shared" / "models" / "robotis_op3" / "scene.xml",
+        "robotis_op3",
+    ),
+    "t1": BuiltinModel(
+        "t1",
+        "Booster T1 (MuJoCo Menagerie booster_t1, Apache-2.0)",
+        "BIPEDLAB_T1_XML",
+        Path("..") / "shared" / "models" / "booster_t1" / "scene.xml",
+        "booster_t1",
+    ),
 }
 """Robots read from a model file found on this machine."""
 
@@ -141,7 +151,9 @@ def load_builtin(name: str):
     except ImportError:
         raise ModelNotFoundError(BUILTIN_MODELS[name].not_found()) from None
     try:
-        return mujoco_menagerie.get(BUILTIN_MODELS[name].menagerie).model("scene"), "mujoco-menagerie"
+        return mujoco_menagerie.get(BUILTIN_MODELS[name].menagerie).model(
+            "scene"
+        ), "mujoco-menagerie"
     except Exception:  # noqa: BLE001 - offline, or the package changed its API
         raise ModelNotFoundError(BUILTIN_MODELS[name].not_found()) from None
 
@@ -317,8 +329,9 @@ def _find_feet(mujoco, model, data, base: int) -> tuple[int, int]:
         if side not in sides or z < sides[side][0] - 1e-9:
             sides[side] = (z, b)
     if len(sides) < 2:
-        raise ModelNotFoundError("cannot find two feet: no collision geoms left and right of the "
-                                 "base")
+        raise ModelNotFoundError(
+            "cannot find two feet: no collision geoms left and right of the base"
+        )
     return sides[0][1], sides[1][1]
 
 
@@ -340,8 +353,12 @@ def _leg_joints_of(mujoco, model, foot: int, other_foot: int) -> list[int]:
 
 def _servo(mujoco, model, j: int, name: str) -> Servo:
     dof = int(model.jnt_dofadr[j])
-    acts = [a for a in range(model.nu) if model.actuator_trnid[a, 0] == j
-            and model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT]
+    acts = [
+        a
+        for a in range(model.nu)
+        if model.actuator_trnid[a, 0] == j
+        and model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+    ]
     armature, damping = float(model.dof_armature[dof]), float(model.dof_damping[dof])
     if not acts:
         return Servo(name, "none", 0.0, 0.0, 0.0, armature, damping)
@@ -349,12 +366,17 @@ def _servo(mujoco, model, j: int, name: str) -> Servo:
     gain, bias = model.actuator_gainprm[a], model.actuator_biasprm[a]
     kp = float(gain[0])
     # MuJoCo's position servo: force = kp ctrl - kp q - kv qdot (biasprm = 0, -kp, -kv).
-    if model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE and abs(bias[1] + kp) < 1e-9 * max(
-            kp, 1.0) and kp > 0:
+    if (
+        model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE
+        and abs(bias[1] + kp) < 1e-9 * max(kp, 1.0)
+        and kp > 0
+    ):
         kind, kv = "position", float(-bias[2]) + 0.0
     elif model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE:
         kind, kp, kv = "motor", 0.0, 0.0
-    elif model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE and bias[1] == 0 and bias[2] < 0:
+    elif (
+        model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE and bias[1] == 0 and bias[2] < 0
+    ):
         kind, kp, kv = "velocity", 0.0, float(-bias[2])
     else:
         kind, kv = "general", 0.0
@@ -370,18 +392,22 @@ def _servo(mujoco, model, j: int, name: str) -> Servo:
 
 def _sole(mujoco, model, data, foot: int):
     """Sole rectangle (x0, x1, y0, y1) and plane height of ``foot``'s collision boxes, base frame."""
-    boxes = [g for g in range(model.ngeom) if model.geom_bodyid[g] == foot
-             and _is_collision(model, g)]
+    boxes = [
+        g for g in range(model.ngeom) if model.geom_bodyid[g] == foot and _is_collision(model, g)
+    ]
     if not boxes:
-        raise ModelNotFoundError(f"foot body {_name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, foot)!r}"
-                                 " has no collision geom")
+        raise ModelNotFoundError(
+            f"foot body {_name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, foot)!r}"
+            " has no collision geom"
+        )
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
     for g in boxes:
         rot, c, size = data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g], model.geom_size[g]
         c = c + rot @ model.geom_aabb[g, :3]
-        half = np.abs(rot) @ (size if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
-                              else model.geom_aabb[g, 3:])
+        half = np.abs(rot) @ (
+            size if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX else model.geom_aabb[g, 3:]
+        )
         lo, hi = np.minimum(lo, c - half), np.maximum(hi, c + half)
     return (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])), float(lo[2])
 
@@ -396,9 +422,13 @@ def _ankle_centre(data, j_pitch: int, j_roll: int) -> np.ndarray:
     return 0.5 * (p1 + a * d1 + p2 + b * d2)
 
 
-def read_model(path: str | os.PathLike | None = None, *, model=None, source: str | None = None,
-               leg_joints: tuple[tuple[str, ...], tuple[str, ...]] | None = None
-               ) -> ModelDescription:
+def read_model(
+    path: str | os.PathLike | None = None,
+    *,
+    model=None,
+    source: str | None = None,
+    leg_joints: tuple[tuple[str, ...], tuple[str, ...]] | None = None,
+) -> ModelDescription:
     """Detect a biped's legs, soles, servos and mass in a MuJoCo model (see the module docstring).
 
     Parameters
@@ -436,20 +466,24 @@ def read_model(path: str | os.PathLike | None = None, *, model=None, source: str
         feet = tuple(int(model.jnt_bodyid[j[-1]]) for j in ids)
     else:
         feet = _find_feet(mujoco, model, data_home, base)
-        ids = [_leg_joints_of(mujoco, model, feet[0], feet[1]),
-               _leg_joints_of(mujoco, model, feet[1], feet[0])]
+        ids = [
+            _leg_joints_of(mujoco, model, feet[0], feet[1]),
+            _leg_joints_of(mujoco, model, feet[1], feet[0]),
+        ]
         for side, j in zip(("left", "right"), ids):
             if len(j) != 6:
                 names = [_name(mujoco, model, mujoco.mjtObj.mjOBJ_JOINT, i) for i in j]
-                raise ModelNotFoundError(f"the {side} leg has {len(j)} hinge joints {names}, not 6: "
-                                         "name the twelve leg joints (leg_joints)")
+                raise ModelNotFoundError(
+                    f"the {side} leg has {len(j)} hinge joints {names}, not 6: "
+                    "name the twelve leg joints (leg_joints)"
+                )
     # The zero pose with the base at the origin: the legs' reference geometry.
     data = mujoco.MjData(model)
     data.qpos[:] = model.qpos0
     free = model.body_jntadr[base]
     if free >= 0 and model.jnt_type[free] == mujoco.mjtJoint.mjJNT_FREE:
         adr = model.jnt_qposadr[free]
-        data.qpos[adr:adr + 7] = [0, 0, 0, 1, 0, 0, 0]
+        data.qpos[adr : adr + 7] = [0, 0, 0, 1, 0, 0, 0]
     mujoco.mj_kinematics(model, data)
     rot0, pos0 = data.xmat[base].reshape(3, 3), data.xpos[base].copy()
 
@@ -463,28 +497,56 @@ def read_model(path: str | os.PathLike | None = None, *, model=None, source: str
         ankle = local(_ankle_centre(data, j_ids[4], j_ids[5]))
         sole_pt = np.array([ankle[0], ankle[1], local([0, 0, z])[2]])
         if side == 0:
-            rect = tuple(float(v) for v in (local([r[0], r[2], z])[0], local([r[1], r[3], z])[0],
-                                            local([r[0], r[2], z])[1], local([r[1], r[3], z])[1]))
+            rect = tuple(
+                float(v)
+                for v in (
+                    local([r[0], r[2], z])[0],
+                    local([r[1], r[3], z])[0],
+                    local([r[0], r[2], z])[1],
+                    local([r[1], r[3], z])[1],
+                )
+            )
             sole_z = float(sole_pt[2])
         names = tuple(_name(mujoco, model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in j_ids)
-        legs.append(LegChain(
-            names, tuple(tuple(float(v) for v in local(data.xanchor[j])) for j in j_ids),
-            tuple(tuple(float(v) for v in rot0.T @ data.xaxis[j]) for j in j_ids),
-            tuple(float(v) for v in sole_pt), _name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, foot)))
+        legs.append(
+            LegChain(
+                names,
+                tuple(tuple(float(v) for v in local(data.xanchor[j])) for j in j_ids),
+                tuple(tuple(float(v) for v in rot0.T @ data.xaxis[j]) for j in j_ids),
+                tuple(float(v) for v in sole_pt),
+                _name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, foot),
+            )
+        )
         for j, name in zip(j_ids, names):
             limited = bool(model.jnt_limited[j])
             lower.append(float(model.jnt_range[j, 0]) if limited else None)
             upper.append(float(model.jnt_range[j, 1]) if limited else None)
             servos.append(_servo(mujoco, model, j, name))
-    soles = [min(_lowest_point(mujoco, model, data_home, g) for g in range(model.ngeom)
-                 if model.geom_bodyid[g] == f and _is_collision(model, g)) for f in feet]
+    soles = [
+        min(
+            _lowest_point(mujoco, model, data_home, g)
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] == f and _is_collision(model, g)
+        )
+        for f in feet
+    ]
     com_height = float(data_home.subtree_com[base][2] - min(soles))
     return ModelDescription(
-        source=source, model=model, base_body=_name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, base),
-        legs=(legs[0], legs[1]), lower=tuple(lower), upper=tuple(upper), servos=tuple(servos),
-        sole_rect=rect, sole_z=sole_z, mass=float(model.body_subtreemass[base]),
-        standing_pose=label, standing_com_height=com_height, home_qpos=home_qpos,
-        home_ctrl=home_ctrl)
+        source=source,
+        model=model,
+        base_body=_name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, base),
+        legs=(legs[0], legs[1]),
+        lower=tuple(lower),
+        upper=tuple(upper),
+        servos=tuple(servos),
+        sole_rect=rect,
+        sole_z=sole_z,
+        mass=float(model.body_subtreemass[base]),
+        standing_pose=label,
+        standing_com_height=com_height,
+        home_qpos=home_qpos,
+        home_ctrl=home_ctrl,
+    )
 
 
 def pose_com(desc: ModelDescription, joint_angles) -> np.ndarray:
@@ -498,11 +560,12 @@ def pose_com(desc: ModelDescription, joint_angles) -> np.ndarray:
     free = model.body_jntadr[base]
     if free >= 0 and model.jnt_type[free] == mujoco.mjtJoint.mjJNT_FREE:
         adr = model.jnt_qposadr[free]
-        data.qpos[adr:adr + 7] = [0, 0, 0, 1, 0, 0, 0]
+        data.qpos[adr : adr + 7] = [0, 0, 0, 1, 0, 0, 0]
     for leg, q in zip(desc.legs, np.reshape(joint_angles, (2, 6))):
         for name, angle in zip(leg.joint_names, q):
-            data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT,
-                                                            name)]] = angle
+            data.qpos[
+                model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
+            ] = angle
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
     rot = data.xmat[base].reshape(3, 3)
@@ -518,8 +581,9 @@ def swing_inertia(desc: ModelDescription, joint_angles, joint: str) -> float:
     data.qpos[:] = desc.home_qpos
     for leg, q in zip(desc.legs, np.reshape(joint_angles, (2, 6))):
         for name, angle in zip(leg.joint_names, q):
-            data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT,
-                                                            name)]] = angle
+            data.qpos[
+                model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
+            ] = angle
     mujoco.mj_forward(model, data)
     dof = model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)]
     unit, column = np.zeros(model.nv), np.zeros(model.nv)
@@ -528,6 +592,17 @@ def swing_inertia(desc: ModelDescription, joint_angles, joint: str) -> float:
     return float(column[dof])
 
 
-__all__ = ["BUILTIN_MODELS", "BuiltinModel", "ModelDescription", "Servo", "compile_file",
-           "find_model_file", "load_builtin", "pose_com", "read_model", "repo_root",
-           "require_mujoco", "swing_inertia"]
+__all__ = [
+    "BUILTIN_MODELS",
+    "BuiltinModel",
+    "ModelDescription",
+    "Servo",
+    "compile_file",
+    "find_model_file",
+    "load_builtin",
+    "pose_com",
+    "read_model",
+    "repo_root",
+    "require_mujoco",
+    "swing_inertia",
+]

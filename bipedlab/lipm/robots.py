@@ -51,8 +51,14 @@ from bipedlab.lipm.pendulum import GRAVITY
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 """The six leg joints in the closed-form IK's chain order, from the pelvis to the foot."""
 
-CANONICAL_AXES = ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
-                  (0.0, 1.0, 0.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0))
+CANONICAL_AXES = (
+    (0.0, 0.0, 1.0),
+    (1.0, 0.0, 0.0),
+    (0.0, 1.0, 0.0),
+    (0.0, 1.0, 0.0),
+    (0.0, 1.0, 0.0),
+    (1.0, 0.0, 0.0),
+)
 """Axis of each leg joint of :data:`LEG_JOINTS` in the straight-leg pelvis frame for the *canonical*
 angle convention."""
 
@@ -146,8 +152,11 @@ def joint_roles(axes) -> tuple[str, ...]:
         a = np.asarray(axis, dtype=float)
         k = int(np.argmax(np.abs(a)))
         if abs(abs(a[k]) - 1.0) > _AXIS_TOL:
-            raise ParameterError(f"joint_axes[{i}]", tuple(a.round(4)),
-                                 "an axis along x, y or z of the pelvis frame at the zero pose")
+            raise ParameterError(
+                f"joint_axes[{i}]",
+                tuple(a.round(4)),
+                "an axis along x, y or z of the pelvis frame at the zero pose",
+            )
         direction = "xyz"[k]
         if i < 3:
             roles.append({"z": "hip_yaw", "x": "hip_roll", "y": "hip_pitch"}[direction])
@@ -156,8 +165,11 @@ def joint_roles(axes) -> tuple[str, ...]:
         else:
             roles.append({"y": "ankle_pitch", "x": "ankle_roll"}.get(direction, "?"))
     if sorted(roles) != sorted(LEG_JOINTS):
-        raise ParameterError("joint_axes", roles, "a hip (yaw, roll, pitch in any order), a knee "
-                             "(pitch) and an ankle (pitch and roll)")
+        raise ParameterError(
+            "joint_axes",
+            roles,
+            "a hip (yaw, roll, pitch in any order), a knee (pitch) and an ankle (pitch and roll)",
+        )
     return tuple(roles)
 
 
@@ -248,21 +260,28 @@ class Robot:
         roles = joint_roles(self.joint_axes[:6])
         if joint_roles(self.joint_axes[6:]) != roles:
             raise ParameterError("joint_axes", self.joint_axes, "the same joint order in both legs")
-        signs = [float(np.sign(np.dot(a, _ROLE_AXIS[roles[i % 6]])))
-                 for i, a in enumerate(self.joint_axes)]
+        signs = [
+            float(np.sign(np.dot(a, _ROLE_AXIS[roles[i % 6]])))
+            for i, a in enumerate(self.joint_axes)
+        ]
         object.__setattr__(self, "_signs", np.array(signs))
         object.__setattr__(self, "_roles", roles)
         canonical = self._canonical_chains()
         chains = self.legs if self.legs is not None else canonical
         object.__setattr__(self, "_chains", chains)
-        object.__setattr__(self, "_closed_form", roles == LEG_JOINTS and (
-            self.legs is None or _same_kinematics(chains, canonical)))
+        object.__setattr__(
+            self,
+            "_closed_form",
+            roles == LEG_JOINTS and (self.legs is None or _same_kinematics(chains, canonical)),
+        )
 
     def _canonical_chains(self) -> tuple[LegChain, LegChain]:
         """The closed-form leg of the scalar lengths as two chains (left, right)."""
         out = []
-        for side, names, axes in ((1.0, self.joint_names[:6], self.joint_axes[:6]),
-                                  (-1.0, self.joint_names[6:], self.joint_axes[6:])):
+        for side, names, axes in (
+            (1.0, self.joint_names[:6], self.joint_axes[:6]),
+            (-1.0, self.joint_names[6:], self.joint_axes[6:]),
+        ):
             m = np.array([1.0, side, 1.0])
             origin = np.asarray(self.hip_yaw_origin) * m
             hip = origin + np.asarray(self.hip_offset) * m
@@ -271,9 +290,14 @@ class Robot:
             ankle = knee + self.shank * down
             anchors = [origin, hip, hip, knee, ankle, ankle]
             sole = ankle + self.ankle_height * down
-            out.append(LegChain(tuple(names), tuple(tuple(map(float, a)) for a in anchors),
-                                tuple(tuple(map(float, a)) for a in axes),
-                                tuple(map(float, sole))))
+            out.append(
+                LegChain(
+                    tuple(names),
+                    tuple(tuple(map(float, a)) for a in anchors),
+                    tuple(tuple(map(float, a)) for a in axes),
+                    tuple(map(float, sole)),
+                )
+            )
         return out[0], out[1]
 
     @property
@@ -331,14 +355,24 @@ class Robot:
         """Return ``gait`` or raise :class:`ParameterError` naming the first bad field and its range."""
         lim = self.limits
         check_range("step_length", gait.step_length, 0.0, lim.max_length, unit=f"m ({self.name})")
-        check_range("step_width", gait.step_width, lim.min_width, lim.max_width,
-                    unit=f"m ({self.name}: the soles overlap below {lim.min_width} m)")
+        check_range(
+            "step_width",
+            gait.step_width,
+            lim.min_width,
+            lim.max_width,
+            unit=f"m ({self.name}: the soles overlap below {lim.min_width} m)",
+        )
         check_range("single_support", gait.single_support, 0.05, 5.0, unit="s")
         check_range("double_support", gait.double_support, 0.0, 5.0, unit="s")
-        check_range("com_height", gait.com_height, round(self.min_com_height, 4),
-                    round(self.straight_leg_com_height, 4), high_open=True,
-                    unit=f"m ({self.name}'s straight-leg CoM height is "
-                         f"{self.straight_leg_com_height:.3f} m)")
+        check_range(
+            "com_height",
+            gait.com_height,
+            round(self.min_com_height, 4),
+            round(self.straight_leg_com_height, 4),
+            high_open=True,
+            unit=f"m ({self.name}'s straight-leg CoM height is "
+            f"{self.straight_leg_com_height:.3f} m)",
+        )
         check_range("step_height", gait.step_height, 0.0, round(0.4 * self.leg_length, 4), unit="m")
         check_range("start_shift", gait.start_shift, 0.05, 10.0, unit="s")
         check_range("stop_shift", gait.stop_shift, 0.05, 10.0, unit="s")
@@ -347,9 +381,15 @@ class Robot:
         return gait
 
     @classmethod
-    def from_mjcf(cls, path: str | os.PathLike | None = None, *, name: str | None = None,
-                  leg_joints: tuple[tuple[str, ...], tuple[str, ...]] | None = None,
-                  model=None, source: str | None = None) -> Robot:
+    def from_mjcf(
+        cls,
+        path: str | os.PathLike | None = None,
+        *,
+        name: str | None = None,
+        leg_joints: tuple[tuple[str, ...], tuple[str, ...]] | None = None,
+        model=None,
+        source: str | None = None,
+    ) -> Robot:
         """Read a biped from its MJCF or URDF file (MuJoCo's loader); see
         :mod:`bipedlab.lipm.robot_model` for what is detected and :func:`derive_gait` for the gait.
 
@@ -390,28 +430,61 @@ class Robot:
             joints = []
             for i, jname in enumerate(chain.joint_names):
                 servo = self.servos[off + i] if self.servos else None
-                joints.append({
-                    "name": jname, "role": self.roles[i], "axis": list(chain.axes[i]),
-                    "anchor": list(chain.anchors[i]), "lower": self.joint_lower[off + i],
-                    "upper": self.joint_upper[off + i],
-                    "servo": None if servo is None else {
-                        "kind": servo.kind, "kp": servo.kp, "kv": servo.kv,
-                        "torque_limit": servo.torque_limit if math.isfinite(servo.torque_limit)
-                        else None, "armature": servo.armature, "damping": servo.damping}})
-            legs.append({"side": side, "foot_body": chain.foot_body, "sole_point": list(chain.sole),
-                         "joints": joints})
+                joints.append(
+                    {
+                        "name": jname,
+                        "role": self.roles[i],
+                        "axis": list(chain.axes[i]),
+                        "anchor": list(chain.anchors[i]),
+                        "lower": self.joint_lower[off + i],
+                        "upper": self.joint_upper[off + i],
+                        "servo": None
+                        if servo is None
+                        else {
+                            "kind": servo.kind,
+                            "kp": servo.kp,
+                            "kv": servo.kv,
+                            "torque_limit": servo.torque_limit
+                            if math.isfinite(servo.torque_limit)
+                            else None,
+                            "armature": servo.armature,
+                            "damping": servo.damping,
+                        },
+                    }
+                )
+            legs.append(
+                {
+                    "side": side,
+                    "foot_body": chain.foot_body,
+                    "sole_point": list(chain.sole),
+                    "joints": joints,
+                }
+            )
         return {
-            "name": self.name, "source": self.source, "base_body": self.base_body,
-            "mass": self.mass, "ik": "closed form" if self.closed_form else "general (Newton)",
-            "joint_order": list(self.roles), "thigh": self.thigh, "shank": self.shank,
-            "leg_length": self.leg_length, "ankle_height": self.ankle_height,
-            "hip_width": self.hip_width, "hip_offset": list(self.hip_offset),
-            "sole": {"length": self.foot_length, "width": self.foot_width,
-                     "center": list(self.sole_center)},
+            "name": self.name,
+            "source": self.source,
+            "base_body": self.base_body,
+            "mass": self.mass,
+            "ik": "closed form" if self.closed_form else "general (Newton)",
+            "joint_order": list(self.roles),
+            "thigh": self.thigh,
+            "shank": self.shank,
+            "leg_length": self.leg_length,
+            "ankle_height": self.ankle_height,
+            "hip_width": self.hip_width,
+            "hip_offset": list(self.hip_offset),
+            "sole": {
+                "length": self.foot_length,
+                "width": self.foot_width,
+                "center": list(self.sole_center),
+            },
             "com_offset": list(self.com_offset),
             "straight_leg_com_height": self.straight_leg_com_height,
             "standing_com_height": self.standing_com_height,
-            "gait": dict(vars(self.gait)), "step_limits": dict(vars(self.limits)), "legs": legs}
+            "gait": dict(vars(self.gait)),
+            "step_limits": dict(vars(self.limits)),
+            "legs": legs,
+        }
 
     def to_urdf(self, path: str | os.PathLike | None = None) -> str:
         """A URDF of the trunk and legs (kinematics, limits, soles as boxes, the whole mass in the
@@ -441,7 +514,9 @@ def _same_kinematics(a: tuple[LegChain, LegChain], b: tuple[LegChain, LegChain])
     for ca, cb in zip(a, b):
         pa, ra = chain_fk(ca, q)
         pb, rb = chain_fk(cb, q)
-        if not (np.allclose(pa, pb, atol=1e-12, rtol=0) and np.allclose(ra, rb, atol=1e-12, rtol=0)):
+        if not (
+            np.allclose(pa, pb, atol=1e-12, rtol=0) and np.allclose(ra, rb, atol=1e-12, rtol=0)
+        ):
             return False
     return True
 
@@ -502,8 +577,14 @@ def _round(value: float, step: float) -> float:
     return round(round(value / step) * step, 6)
 
 
-def derive_gait(leg_length: float, hip_width: float, com_height: float, swing_time: float = 0.0,
-                *, ankle_reach: float = 1.0) -> GaitDefaults:
+def derive_gait(
+    leg_length: float,
+    hip_width: float,
+    com_height: float,
+    swing_time: float = 0.0,
+    *,
+    ankle_reach: float = 1.0,
+) -> GaitDefaults:
     """Default gait of a robot from its model, by these rules (lengths in m, times in s):
 
     * ``com_height``: given (the CoM at :data:`STANCE_EXTENSION` of the leg, see
@@ -537,13 +618,18 @@ def derive_gait(leg_length: float, hip_width: float, com_height: float, swing_ti
     single = max(PENDULUM_FACTOR * math.sqrt(leg_length / GRAVITY), SWING_MARGIN * swing_time)
     single = _round(single, 0.01)
     reach = min(1.0, max(ankle_reach, 0.1))
-    return GaitDefaults(step_length=_round(STEP_LENGTH_RATIO * leg_length, 0.005),
-                        step_width=_round(min(hip_width, STEP_WIDTH_RATIO * leg_length), 0.005),
-                        single_support=single,
-                        double_support=_round(DOUBLE_SUPPORT_RATIO * single / reach, 0.01),
-                        com_height=round(com_height, 4),
-                        step_height=_round(STEP_HEIGHT_RATIO * leg_length, 0.005), start_shift=0.5,
-                        stop_shift=0.5, settle=0.5, rate=100.0)
+    return GaitDefaults(
+        step_length=_round(STEP_LENGTH_RATIO * leg_length, 0.005),
+        step_width=_round(min(hip_width, STEP_WIDTH_RATIO * leg_length), 0.005),
+        single_support=single,
+        double_support=_round(DOUBLE_SUPPORT_RATIO * single / reach, 0.01),
+        com_height=round(com_height, 4),
+        step_height=_round(STEP_HEIGHT_RATIO * leg_length, 0.005),
+        start_shift=0.5,
+        stop_shift=0.5,
+        settle=0.5,
+        rate=100.0,
+    )
 
 
 def swing_time(angle: float, inertia: float, torque: float) -> float:
@@ -554,16 +640,20 @@ def swing_time(angle: float, inertia: float, torque: float) -> float:
     return 2.0 * math.sqrt(abs(angle) * inertia / torque)
 
 
-def derive_limits(leg_length: float, hip_width: float, foot_width: float, sole_offset: float
-                  ) -> StepLimits:
+def derive_limits(
+    leg_length: float, hip_width: float, foot_width: float, sole_offset: float
+) -> StepLimits:
     """Per-step limits from the leg (m): forward 0.55 leg, backward 0.18 leg; width from the soles
     not overlapping (inner edges 10 % of a foot width apart) to the hip width + 0.23 leg; turn 0.3
     rad."""
     min_width = _round(foot_width - 2.0 * sole_offset + 0.1 * foot_width, 0.005)
-    return StepLimits(max_length=_round(0.55 * leg_length, 0.005),
-                      max_backward=_round(0.18 * leg_length, 0.005), min_width=min_width,
-                      max_width=_round(max(hip_width, min_width) + 0.23 * leg_length, 0.005),
-                      max_turn=0.3)
+    return StepLimits(
+        max_length=_round(0.55 * leg_length, 0.005),
+        max_backward=_round(0.18 * leg_length, 0.005),
+        min_width=min_width,
+        max_width=_round(max(hip_width, min_width) + 0.23 * leg_length, 0.005),
+        max_turn=0.3,
+    )
 
 
 def _line_point(anchor, axis, target) -> np.ndarray:
@@ -590,18 +680,27 @@ def _from_description(desc, name: str) -> Robot:
     roles = joint_roles(axes)
     idx = {r: i for i, r in enumerate(roles)}
     hip_joints = [i for i in range(3)]
-    crossing = [i for i in hip_joints if roles[i] != "hip_yaw"] if roles[0] == "hip_yaw" else hip_joints
+    crossing = (
+        [i for i in hip_joints if roles[i] != "hip_yaw"] if roles[0] == "hip_yaw" else hip_joints
+    )
     hip = _nearest_point([(anchors[i], axes[i]) for i in crossing])
     origin = anchors[0]
     knee_point = _line_point(anchors[3], axes[3], hip)
-    ankle = _nearest_point([(anchors[idx["ankle_pitch"]], axes[idx["ankle_pitch"]]),
-                            (anchors[idx["ankle_roll"]], axes[idx["ankle_roll"]])])
+    ankle = _nearest_point(
+        [
+            (anchors[idx["ankle_pitch"]], axes[idx["ankle_pitch"]]),
+            (anchors[idx["ankle_roll"]], axes[idx["ankle_roll"]]),
+        ]
+    )
     thigh = float(np.linalg.norm(hip - knee_point))
     shank = float(np.linalg.norm(ankle - _line_point(anchors[3], axes[3], ankle)))
     sole = np.asarray(left.sole)
     ankle_height = float(ankle[2] - sole[2])
     x0, x1, y0, y1 = desc.sole_rect
-    sole_center = (round(float((x0 + x1) / 2 - sole[0]), 9), round(float((y0 + y1) / 2 - sole[1]), 9))
+    sole_center = (
+        round(float((x0 + x1) / 2 - sole[0]), 9),
+        round(float((y0 + y1) / 2 - sole[1]), 9),
+    )
     names = left.joint_names + desc.legs[1].joint_names
     all_axes = tuple(left.axes) + tuple(desc.legs[1].axes)
     # Unlimited joints get the canonical soft limits (in the model's sign convention).
@@ -618,14 +717,29 @@ def _from_description(desc, name: str) -> Robot:
     limits = derive_limits(leg, hip_width, foot_width, abs(sole_center[1]))
     placeholder = GaitDefaults(0.0, hip_width, 0.3, 0.05, 0.0, 0.0, 0.5, 0.5, 0.5, 100.0)
     robot = Robot(
-        name=name, thigh=round(thigh, 9), shank=round(shank, 9), ankle_height=round(ankle_height, 9),
+        name=name,
+        thigh=round(thigh, 9),
+        shank=round(shank, 9),
+        ankle_height=round(ankle_height, 9),
         hip_yaw_origin=tuple(round(float(v), 9) for v in origin),
-        hip_offset=tuple(round(float(v), 9) for v in hip - origin), com_offset=(0.0, 0.0, 0.0),
-        foot_length=round(x1 - x0, 9), foot_width=round(foot_width, 9), sole_center=sole_center,
-        joint_names=names, joint_axes=all_axes, joint_lower=tuple(lower), joint_upper=tuple(upper),
-        limits=limits, gait=placeholder, mass=desc.mass, legs=desc.legs, source=desc.source,
-        base_body=desc.base_body, servos=desc.servos,
-        standing_com_height=desc.standing_com_height)
+        hip_offset=tuple(round(float(v), 9) for v in hip - origin),
+        com_offset=(0.0, 0.0, 0.0),
+        foot_length=round(x1 - x0, 9),
+        foot_width=round(foot_width, 9),
+        sole_center=sole_center,
+        joint_names=names,
+        joint_axes=all_axes,
+        joint_lower=tuple(lower),
+        joint_upper=tuple(upper),
+        limits=limits,
+        gait=placeholder,
+        mass=desc.mass,
+        legs=desc.legs,
+        source=desc.source,
+        base_body=desc.base_body,
+        servos=desc.servos,
+        standing_com_height=desc.standing_com_height,
+    )
     # The stance: level soles under the hips, hip-to-ankle STANCE_EXTENSION of the leg. The CoM
     # offset is the whole body's CoM in that stance; z_c follows from it (two passes: the legs'
     # mass moves a little as the knees bend).
@@ -679,16 +793,35 @@ def _af10() -> Robot:
     signs = [1.0] * 12
     lower, upper = _limits_in_model_convention(signs, _CANONICAL_LOWER, _CANONICAL_UPPER)
     return Robot(
-        name="af10", thigh=0.15, shank=0.15, ankle_height=0.035,
-        hip_yaw_origin=(0.0, 0.025, 0.0), hip_offset=(0.0, 0.0, -0.03), com_offset=(0.0, 0.0, 0.0),
-        foot_length=0.12, foot_width=0.06, sole_center=(0.0, 0.01),
-        joint_names=_joint_names("l_", "r_", LEG_JOINTS), joint_axes=axes,
-        joint_lower=lower, joint_upper=upper,
-        limits=StepLimits(max_length=0.26, max_backward=0.08, min_width=0.045, max_width=0.14,
-                          max_turn=0.35),
-        gait=GaitDefaults(step_length=0.2, step_width=0.05, single_support=0.34, double_support=0.0,
-                          com_height=0.3, step_height=0.04, start_shift=0.5, stop_shift=0.5,
-                          settle=0.5, rate=100.0),
+        name="af10",
+        thigh=0.15,
+        shank=0.15,
+        ankle_height=0.035,
+        hip_yaw_origin=(0.0, 0.025, 0.0),
+        hip_offset=(0.0, 0.0, -0.03),
+        com_offset=(0.0, 0.0, 0.0),
+        foot_length=0.12,
+        foot_width=0.06,
+        sole_center=(0.0, 0.01),
+        joint_names=_joint_names("l_", "r_", LEG_JOINTS),
+        joint_axes=axes,
+        joint_lower=lower,
+        joint_upper=upper,
+        limits=StepLimits(
+            max_length=0.26, max_backward=0.08, min_width=0.045, max_width=0.14, max_turn=0.35
+        ),
+        gait=GaitDefaults(
+            step_length=0.2,
+            step_width=0.05,
+            single_support=0.34,
+            double_support=0.0,
+            com_height=0.3,
+            step_height=0.04,
+            start_shift=0.5,
+            stop_shift=0.5,
+            settle=0.5,
+            rate=100.0,
+        ),
         mass=3.0,
     )
 

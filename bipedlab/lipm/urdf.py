@@ -26,17 +26,22 @@ def _v(x) -> str:
 
 
 def _inertial(mass: float, com=(0.0, 0.0, 0.0), inertia: float = 1e-5) -> str:
-    return (f'<inertial><origin xyz="{_v(com)}"/><mass value="{mass:.9g}"/>'
-            f'<inertia ixx="{inertia:g}" iyy="{inertia:g}" izz="{inertia:g}" ixy="0" ixz="0" '
-            f'iyz="0"/></inertial>')
+    return (
+        f'<inertial><origin xyz="{_v(com)}"/><mass value="{mass:.9g}"/>'
+        f'<inertia ixx="{inertia:g}" iyy="{inertia:g}" izz="{inertia:g}" ixy="0" ixz="0" '
+        f'iyz="0"/></inertial>'
+    )
 
 
 def robot_urdf(robot) -> str:
     """The URDF text of ``robot`` (a :class:`bipedlab.lipm.robots.Robot`)."""
     base = robot.base_body or "pelvis"
     trunk_mass = max(robot.mass - 12 * LINK_MASS, LINK_MASS)
-    out = ['<?xml version="1.0"?>', f"<robot name={quoteattr(robot.name)}>",
-           f"<link name={quoteattr(base)}>{_inertial(trunk_mass, robot.com_offset, 0.01)}</link>"]
+    out = [
+        '<?xml version="1.0"?>',
+        f"<robot name={quoteattr(robot.name)}>",
+        f"<link name={quoteattr(base)}>{_inertial(trunk_mass, robot.com_offset, 0.01)}</link>",
+    ]
     for leg, chain in enumerate(robot.chains):
         anchors = chain.anchor_array
         parent, previous = base, np.zeros(3)
@@ -46,16 +51,21 @@ def robot_urdf(robot) -> str:
             if i == 5:  # the foot: the sole box
                 side = 1.0 if leg == 0 else -1.0
                 centre = np.asarray(chain.sole) + np.array(
-                    [robot.sole_center[0], side * robot.sole_center[1], -SOLE_THICKNESS / 2])
-                extra = (f'<collision><origin xyz="{_v(centre - anchors[i])}"/><geometry><box '
-                         f'size="{_v((robot.foot_length, robot.foot_width, SOLE_THICKNESS))}"/>'
-                         "</geometry></collision>")
+                    [robot.sole_center[0], side * robot.sole_center[1], -SOLE_THICKNESS / 2]
+                )
+                extra = (
+                    f'<collision><origin xyz="{_v(centre - anchors[i])}"/><geometry><box '
+                    f'size="{_v((robot.foot_length, robot.foot_width, SOLE_THICKNESS))}"/>'
+                    "</geometry></collision>"
+                )
             out.append(f"<link name={quoteattr(link)}>{_inertial(LINK_MASS)}{extra}</link>")
             lo, hi = robot.joint_lower[6 * leg + i], robot.joint_upper[6 * leg + i]
-            out.append(f'<joint name={quoteattr(name)} type="revolute"><parent link={quoteattr(parent)}/>'
-                       f"<child link={quoteattr(link)}/><origin xyz=\"{_v(anchors[i] - previous)}\"/>"
-                       f'<axis xyz="{_v(chain.axes[i])}"/><limit lower="{lo:.9g}" upper="{hi:.9g}" '
-                       f'effort="{_effort(robot, 6 * leg + i):.9g}" velocity="10"/></joint>')
+            out.append(
+                f'<joint name={quoteattr(name)} type="revolute"><parent link={quoteattr(parent)}/>'
+                f'<child link={quoteattr(link)}/><origin xyz="{_v(anchors[i] - previous)}"/>'
+                f'<axis xyz="{_v(chain.axes[i])}"/><limit lower="{lo:.9g}" upper="{hi:.9g}" '
+                f'effort="{_effort(robot, 6 * leg + i):.9g}" velocity="10"/></joint>'
+            )
             parent, previous = link, anchors[i]
     out.append("</robot>")
     return "\n".join(out) + "\n"

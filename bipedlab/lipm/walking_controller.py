@@ -45,8 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bipedlab.errors import ParameterError, UnreachableError, check_range
-from bipedlab.lipm.dcm import (AdjustmentWeights, adjust_step, dcm, natural_frequency,
-                               nominal_offset)
+from bipedlab.lipm.dcm import AdjustmentWeights, adjust_step, dcm, natural_frequency, nominal_offset
 from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
 from bipedlab.lipm.pendulum import lipm_state
 from bipedlab.lipm.robots import Robot, get_robot
@@ -292,22 +291,31 @@ class WalkingController:
         ``"standing"``, ``"starting"`` or ``"walking"``.
     """
 
-    def __init__(self, robot: Robot | str, dt: float, params: WalkingParams | None = None,
-                 servo: ServoLimits | None = None):
+    def __init__(
+        self,
+        robot: Robot | str,
+        dt: float,
+        params: WalkingParams | None = None,
+        servo: ServoLimits | None = None,
+    ):
         self.robot = get_robot(robot)
         self.dt = check_range("dt", dt, 0.0, 0.1, low_open=True, unit="s")
         p = params or WalkingParams()
         g = self.robot.gait
         lim = self.robot.limits
-        self.step_time = p.step_time if p.step_time is not None else (
-            g.single_support + g.double_support)
+        self.step_time = (
+            p.step_time if p.step_time is not None else (g.single_support + g.double_support)
+        )
         self.width = p.step_width if p.step_width is not None else g.step_width
         self.com_height = p.com_height if p.com_height is not None else g.com_height
         self.step_height = p.step_height if p.step_height is not None else g.step_height
         check_range("step_time", self.step_time, 0.1, 2.0, unit="s")
         check_range("step_width", self.width, lim.min_width, lim.max_width, unit="m")
-        self.box = np.array(p.step_box if p.step_box is not None else
-                            ((-lim.max_backward, lim.min_width), (lim.max_length, lim.max_width)))
+        self.box = np.array(
+            p.step_box
+            if p.step_box is not None
+            else ((-lim.max_backward, lim.min_width), (lim.max_length, lim.max_width))
+        )
         self.bounds = p.duration_bounds or (0.8 * self.step_time, 1.3 * self.step_time)
         self.max_turn = p.max_turn if p.max_turn is not None else lim.max_turn
         self.params = p
@@ -334,8 +342,9 @@ class WalkingController:
         for name, v in (("vx", vx), ("vy", vy), ("wz", wz)):
             if not math.isfinite(v):
                 raise ParameterError(name, v, "a finite number")
-        self.target = np.array([min(max(vx, -back), fwd), min(max(vy, -side), side),
-                                min(max(wz, -turn), turn)])
+        self.target = np.array(
+            [min(max(vx, -back), fwd), min(max(vy, -side), side), min(max(wz, -turn), turn)]
+        )
 
     @property
     def steps_adjusted(self) -> int:
@@ -370,8 +379,13 @@ class WalkingController:
         gain, reach = self.params.pose_gain, self.params.pose_reach
         mid = 0.5 * (stance[:2] + u)
         u = u + np.clip(gain * (goal_pos - mid), -reach, reach)
-        dyaw += float(np.clip(gain * _wrap(goal_yaw - (yaw + 0.5 * dyaw)), -2 * reach / self.width,
-                              2 * reach / self.width))
+        dyaw += float(
+            np.clip(
+                gain * _wrap(goal_yaw - (yaw + 0.5 * dyaw)),
+                -2 * reach / self.width,
+                2 * reach / self.width,
+            )
+        )
         local = _rot(yaw).T @ (u - stance[:2])
         local[0] = float(np.clip(local[0], self.box[0, 0], self.box[1, 0]))
         u = stance[:2] + _rot(yaw) @ local
@@ -425,8 +439,9 @@ class WalkingController:
     # ------------------------------------------------------------------ tick
 
     def _init(self, state: MeasuredState) -> None:
-        self.feet = np.column_stack([np.asarray(state.feet, dtype=float)[:, :2],
-                                     np.asarray(state.feet_yaw, dtype=float)])  # (2, 3) x, y, yaw
+        self.feet = np.column_stack(
+            [np.asarray(state.feet, dtype=float)[:, :2], np.asarray(state.feet_yaw, dtype=float)]
+        )  # (2, 3) x, y, yaw
         self.com = np.asarray(state.com, dtype=float)[:2].copy()
         self.vel = np.zeros(2)
         self.zmp = self.com.copy()
@@ -445,8 +460,9 @@ class WalkingController:
         self.T = self.T_nominal
         stance = self.feet[1 - i]
         self.is_stop = self._stopping()
-        self.u, self.swing_yaw_target, self.b = self._nominal(stance, -swing_side, self.T,
-                                                              self.is_stop)
+        self.u, self.swing_yaw_target, self.b = self._nominal(
+            stance, -swing_side, self.T, self.is_stop
+        )
         self.u_nominal = self.u.copy()
         self.swing = self.feet[i].copy()  # x, y, yaw of the swing reference
         self.swing_v = np.zeros(3)
@@ -459,8 +475,9 @@ class WalkingController:
     def _adjust(self, xi: np.ndarray) -> None:
         p = self.params
         stance = self.feet[self._stance_index()]
-        u_nom, yaw_nom, b_nom = self._nominal(stance, -self.swing_side, self.T_nominal,
-                                              self.is_stop)
+        u_nom, yaw_nom, b_nom = self._nominal(
+            stance, -self.swing_side, self.T_nominal, self.is_stop
+        )
         self.u_nominal = u_nom
         self.swing_yaw_target = yaw_nom
         lo = max(self.bounds[0], self.t + p.min_remaining)
@@ -469,29 +486,55 @@ class WalkingController:
         if self.swing_side == RIGHT:  # lateral measured toward the swing side: mirror
             box[:, 1] = -box[::-1, 1]
         zmp = stance[:2]
-        res = adjust_step(xi, zmp, self.t, self.omega, u_nom, self.T_nominal, b_nom,
-                          heading=stance[2], step_box=box,
-                          duration_bounds=(lo, hi) if not self.is_stop else None,
-                          weights=p.weights)
+        res = adjust_step(
+            xi,
+            zmp,
+            self.t,
+            self.omega,
+            u_nom,
+            self.T_nominal,
+            b_nom,
+            heading=stance[2],
+            step_box=box,
+            duration_bounds=(lo, hi) if not self.is_stop else None,
+            weights=p.weights,
+        )
         if not self.is_stop:
             # The step lasts whole control ticks: re-solve at the duration rounded to the tick grid.
             T = self.dt * round(max(res.duration, self.t + p.min_remaining) / self.dt)
             if abs(T - res.duration) > 1e-9:
-                res = adjust_step(xi, zmp, self.t, self.omega, u_nom, self.T_nominal, b_nom,
-                                  heading=stance[2], step_box=box, duration_bounds=(T, T),
-                                  weights=p.weights)
+                res = adjust_step(
+                    xi,
+                    zmp,
+                    self.t,
+                    self.omega,
+                    u_nom,
+                    self.T_nominal,
+                    b_nom,
+                    heading=stance[2],
+                    step_box=box,
+                    duration_bounds=(T, T),
+                    weights=p.weights,
+                )
             self.T = T
         self.u, self.b = res.position, res.offset
 
     def _land(self, state: MeasuredState) -> None:
         i = 0 if self.swing_side == LEFT else 1
         measured = np.array([state.feet[i][0], state.feet[i][1], state.feet_yaw[i]])
-        adjusted = (float(np.linalg.norm(self.u - self.u_nominal)) > 0.005
-                    or abs(self.T - self.T_nominal) > 0.010)
-        self.footsteps.append(Footstep(self.swing_side, (float(self.u[0]), float(self.u[1]),
-                                                         float(self.swing_yaw_target)),
-                                       (float(self.u_nominal[0]), float(self.u_nominal[1])),
-                                       float(self.T), bool(adjusted)))
+        adjusted = (
+            float(np.linalg.norm(self.u - self.u_nominal)) > 0.005
+            or abs(self.T - self.T_nominal) > 0.010
+        )
+        self.footsteps.append(
+            Footstep(
+                self.swing_side,
+                (float(self.u[0]), float(self.u[1]), float(self.swing_yaw_target)),
+                (float(self.u_nominal[0]), float(self.u_nominal[1])),
+                float(self.T),
+                bool(adjusted),
+            )
+        )
         # The foot is where it landed: the next steps are planned from there.
         self.feet[i] = measured
         xi_ref = self.com + self.vel / self.omega
@@ -520,8 +563,11 @@ class WalkingController:
         k = 1.0 + p.stand_gain / self.omega
         if self.mode == STANDING:
             if np.any(self.target):
-                first = (LEFT if self.target[1] > 0 else RIGHT) if self.target[1] else (
-                    (LEFT if self.target[2] > 0 else RIGHT) if self.target[2] else RIGHT)
+                first = (
+                    (LEFT if self.target[1] > 0 else RIGHT)
+                    if self.target[1]
+                    else ((LEFT if self.target[2] > 0 else RIGHT) if self.target[2] else RIGHT)
+                )
                 self.mode, self.start_clock, self.first_swing = STARTING, 0.0, first
                 stance = self.feet[1 if first == LEFT else 0]
                 self.stand_target = stance[:2] + self._start_offset(-first, stance[2])
@@ -556,9 +602,10 @@ class WalkingController:
         target[2] = self.swing[2] + _wrap(target[2] - self.swing[2])
         remaining = self.T - self.t
         self.swing, self.swing_v, self.swing_a = _quintic_step(
-            self.swing, self.swing_v, self.swing_a, target, remaining, self.dt)
+            self.swing, self.swing_v, self.swing_a, target, remaining, self.dt
+        )
         phi = min(1.0, (self.t + self.dt) / self.T)
-        self.swing_z = 64.0 * self.step_height * phi**3 * (1.0 - phi)**3
+        self.swing_z = 64.0 * self.step_height * phi**3 * (1.0 - phi) ** 3
 
     # ------------------------------------------------------------------ joints
 
@@ -603,18 +650,27 @@ class WalkingController:
         ex = c * error[0] + s * error[1]
         ey = -s * error[0] + c * error[1]
         stance = np.zeros(6)
-        stance[_ANKLE_PITCH] = _clamp(g.ankle_tilt * state.pitch + g.ankle_rate * state.pitch_rate
-                                      + g.ankle_dcm * ex / self.com_height, g.max_ankle)
-        stance[_ANKLE_ROLL] = _clamp(g.ankle_tilt * state.roll + g.ankle_rate * state.roll_rate
-                                     - g.ankle_dcm * ey / self.com_height, g.max_ankle)
+        stance[_ANKLE_PITCH] = _clamp(
+            g.ankle_tilt * state.pitch
+            + g.ankle_rate * state.pitch_rate
+            + g.ankle_dcm * ex / self.com_height,
+            g.max_ankle,
+        )
+        stance[_ANKLE_ROLL] = _clamp(
+            g.ankle_tilt * state.roll
+            + g.ankle_rate * state.roll_rate
+            - g.ankle_dcm * ey / self.com_height,
+            g.max_ankle,
+        )
         stance[_HIP_PITCH] = _clamp(g.hip_tilt * state.pitch, g.max_hip)
         stance[_HIP_ROLL] = _clamp(g.hip_tilt * state.roll, g.max_hip)
         swing = np.zeros(6)
         swing[_HIP_PITCH] = _clamp(-g.swing_tilt * state.pitch, g.max_hip)
         swing[_HIP_ROLL] = _clamp(-g.swing_tilt * state.roll, g.max_hip)
         support = self.support
-        legs = np.concatenate([stance if support >= 0 else swing,
-                               stance if support <= 0 else swing])
+        legs = np.concatenate(
+            [stance if support >= 0 else swing, stance if support <= 0 else swing]
+        )
         return legs * self.robot.joint_signs
 
     # ------------------------------------------------------------------ introspection
@@ -622,13 +678,27 @@ class WalkingController:
     def reference_state(self) -> MeasuredState:
         """The controller's own reference as a :class:`MeasuredState` (perfect tracking)."""
         left, right = self.foot_references() if self._initialized else (None, None)
-        return MeasuredState(self.com.copy(), self.vel.copy(),
-                             np.array([left[:3], right[:3]]), np.array([left[3], right[3]]))
+        return MeasuredState(
+            self.com.copy(),
+            self.vel.copy(),
+            np.array([left[:3], right[:3]]),
+            np.array([left[3], right[3]]),
+        )
 
 
 def _clamp(value: float, limit: float) -> float:
     return max(-limit, min(limit, value))
 
 
-__all__ = ["BalanceGains", "Footstep", "MeasuredState", "STANDING", "STARTING", "ServoLimits",
-           "WALKING", "WalkingController", "WalkingParams", "torque_limited"]
+__all__ = [
+    "BalanceGains",
+    "Footstep",
+    "MeasuredState",
+    "STANDING",
+    "STARTING",
+    "ServoLimits",
+    "WALKING",
+    "WalkingController",
+    "WalkingParams",
+    "torque_limited",
+]

@@ -10,10 +10,27 @@ Models (``get_model(name)``): ``torso`` (paper 000), ``compass`` (Goswami et al.
 """
 
 from bipedlab.passive.dynamics import Fall, StepResult, simulate, step_map, walk_batch
-from bipedlab.passive.models import (CompassGait, Guard, SimplestWalker, TorsoWalker, TorsoWalkerParams,
-                                     WalkerModel, get_model)
+from bipedlab.passive.models import (
+    CompassGait,
+    Guard,
+    SimplestWalker,
+    TorsoWalker,
+    TorsoWalkerParams,
+    WalkerModel,
+    get_model,
+)
 
 __all__ = [
-    "Guard", "WalkerModel", "TorsoWalker", "TorsoWalkerParams", "CompassGait", "SimplestWalker",
-    "get_model", "step_map", "simulate", "walk_batch", "StepResult", "Fall",
+    "Guard",
+    "WalkerModel",
+    "TorsoWalker",
+    "TorsoWalkerParams",
+    "CompassGait",
+    "SimplestWalker",
+    "get_model",
+    "step_map",
+    "simulate",
+    "walk_batch",
+    "StepResult",
+    "Fall",
 ]

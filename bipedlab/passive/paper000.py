@@ -20,8 +20,15 @@ import numpy as np
 SOURCE = "000_1668d77a5feeb255.txt"
 
 #: Table 1: masses (kg), lengths (m), gravity (m/s^2)
-PARAMETERS_TEXT = {"m_u": "10", "m_h": "10", "m_l": "5", "l_u": "0.5", "l_a": "0.5", "l_b": "0.5",
-                   "g": "9.81"}
+PARAMETERS_TEXT = {
+    "m_u": "10",
+    "m_h": "10",
+    "m_l": "5",
+    "l_u": "0.5",
+    "l_a": "0.5",
+    "l_b": "0.5",
+    "g": "9.81",
+}
 #: slope of the typical gait, rad
 SLOPE_TEXT = "0.05"
 #: the typical (long-period) gait's post-impact state x*
@@ -30,8 +37,14 @@ STATE_TEXT = ("-0.19697", "0.29697", "-0.03792", "1.06195", "0.35413", "-0.60450
 PERIOD_TEXT = "0.718"
 STEP_LENGTH_TEXT = "0.489"
 #: eigenvalues of A = dS/dx at x*, as (real part, imaginary part) ("0" where the paper prints a real one)
-EIGENVALUES_TEXT = (("68.89246", "0"), ("-0.05672", "0.64713"), ("-0.05672", "-0.64713"), ("0.14375", "0"),
-                    ("0.00898", "0"), ("0", "0"))
+EIGENVALUES_TEXT = (
+    ("68.89246", "0"),
+    ("-0.05672", "0.64713"),
+    ("-0.05672", "-0.64713"),
+    ("0.14375", "0"),
+    ("0.00898", "0"),
+    ("0", "0"),
+)
 #: the stabilizer: desired poles, B = dS/du, the gain L (u = -L (x - x*)), and the closed-loop poles of
 #: the nonlinear map with that L
 DESIRED_POLES_TEXT = ("0", "0.1", "0.2", "0.3", "0.4", "0.5")
@@ -99,7 +112,29 @@ CLOSED_LOOP_POLES = np.array([value(t) for t in CLOSED_LOOP_POLES_TEXT])
 for _a in (STATE, EIGENVALUES, B, GAIN, CLOSED_LOOP_POLES):
     _a.setflags(write=False)
 
-__all__ = ["SOURCE", "PARAMETERS_TEXT", "SLOPE_TEXT", "STATE_TEXT", "PERIOD_TEXT", "STEP_LENGTH_TEXT",
-           "EIGENVALUES_TEXT", "DESIRED_POLES_TEXT", "B_TEXT", "GAIN_TEXT", "CLOSED_LOOP_POLES_TEXT",
-           "PARAMETERS", "SLOPE", "STATE", "PERIOD", "STEP_LENGTH", "EIGENVALUES", "DESIRED_POLES", "B",
-           "GAIN", "CLOSED_LOOP_POLES", "value", "decimals", "as_printed"]
+__all__ = [
+    "SOURCE",
+    "PARAMETERS_TEXT",
+    "SLOPE_TEXT",
+    "STATE_TEXT",
+    "PERIOD_TEXT",
+    "STEP_LENGTH_TEXT",
+    "EIGENVALUES_TEXT",
+    "DESIRED_POLES_TEXT",
+    "B_TEXT",
+    "GAIN_TEXT",
+    "CLOSED_LOOP_POLES_TEXT",
+    "PARAMETERS",
+    "SLOPE",
+    "STATE",
+    "PERIOD",
+    "STEP_LENGTH",
+    "EIGENVALUES",
+    "DESIRED_POLES",
+    "B",
+    "GAIN",
+    "CLOSED_LOOP_POLES",
+    "value",
+    "decimals",
+    "as_printed",
+]

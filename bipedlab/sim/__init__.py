@@ -24,6 +24,19 @@ from bipedlab.sim.push import TorsoPush
 from bipedlab.sim.study import SpeedStudy, SpeedTrial, speed_limits
 from bipedlab.sim.tuning import sim_robot
 
-__all__ = ["DEFAULT_GAINS", "BalanceFeedback", "FeedbackGains", "SimModel", "SpeedStudy",
-           "SpeedTrial", "TorsoPush", "WalkReport", "WalkTrace", "load_sim_model", "robot_gains",
-           "sim_robot", "simulate_walk", "speed_limits"]
+__all__ = [
+    "DEFAULT_GAINS",
+    "BalanceFeedback",
+    "FeedbackGains",
+    "SimModel",
+    "SpeedStudy",
+    "SpeedTrial",
+    "TorsoPush",
+    "WalkReport",
+    "WalkTrace",
+    "load_sim_model",
+    "robot_gains",
+    "sim_robot",
+    "simulate_walk",
+    "speed_limits",
+]

@@ -67,11 +67,11 @@ SOLE_THICKNESS = 0.01
 class LegMasses:
     """Masses of one leg's links, kg (they sum to (1 - UPPER_BODY_FRACTION) TOTAL_MASS / 2)."""
 
-    hip: float = 0.04    # yaw and roll servos around the hip joint
+    hip: float = 0.04  # yaw and roll servos around the hip joint
     thigh: float = 0.10  # pitch servo and thigh frame
     shank: float = 0.09  # knee servo and shank frame
     ankle: float = 0.02  # ankle pitch/roll servos' bracket
-    foot: float = 0.05   # sole plate
+    foot: float = 0.05  # sole plate
 
     @property
     def total(self) -> float:
@@ -91,15 +91,20 @@ def _leg_xml(robot, side: int, prefix: str, names: tuple[str, ...]) -> str:
     mirror = np.array([1.0, side, 1.0])
     yaw_origin = np.asarray(robot.hip_yaw_origin) * mirror
     offset = np.asarray(robot.hip_offset) * mirror
-    sole = np.array([robot.sole_center[0], side * robot.sole_center[1],
-                     -robot.ankle_height + SOLE_THICKNESS / 2])
+    sole = np.array(
+        [
+            robot.sole_center[0],
+            side * robot.sole_center[1],
+            -robot.ankle_height + SOLE_THICKNESS / 2,
+        ]
+    )
     sole_size = (robot.foot_length / 2, robot.foot_width / 2, SOLE_THICKNESS / 2)
     lo = robot.joint_lower[:6] if side == LEFT else robot.joint_lower[6:]
     hi = robot.joint_upper[:6] if side == LEFT else robot.joint_upper[6:]
     axes = robot.joint_axes[:6] if side == LEFT else robot.joint_axes[6:]
 
     def joint(i: int) -> str:
-        return (f'<joint name="{names[i]}" axis="{_fmt(axes[i])}" range="{lo[i]:.6g} {hi[i]:.6g}"/>')
+        return f'<joint name="{names[i]}" axis="{_fmt(axes[i])}" range="{lo[i]:.6g} {hi[i]:.6g}"/>'
 
     m = LEG_MASSES
     t, s = robot.thigh, robot.shank
@@ -133,8 +138,10 @@ def _leg_xml(robot, side: int, prefix: str, names: tuple[str, ...]) -> str:
 def _mjcf(robot, torso_com: np.ndarray, standing_height: float) -> str:
     upper = UPPER_BODY_FRACTION * TOTAL_MASS
     names = tuple(robot.joint_names)
-    legs = "".join(_leg_xml(robot, side, prefix, names[:6] if side == LEFT else names[6:])
-                   for side, prefix in _SIDES)
+    legs = "".join(
+        _leg_xml(robot, side, prefix, names[:6] if side == LEFT else names[6:])
+        for side, prefix in _SIDES
+    )
     actuators = "\n    ".join(f'<position name="{n}_servo" joint="{n}"/>' for n in names)
     return f"""<mujoco model="af10 (bipedlab)">
   <compiler angle="radian" autolimits="true" inertiafromgeom="true"/>

@@ -34,10 +34,15 @@ import numpy as np
 
 from bipedlab.errors import ParameterError, check_range
 from bipedlab.lipm.kinematics import pelvis_position
-from bipedlab.lipm.robots import Robot, get_robot
-from bipedlab.lipm.walking_controller import (MeasuredState, ServoLimits, WalkingController,
-                                              WalkingParams, torque_limited)
 from bipedlab.lipm.robot_model import require_mujoco
+from bipedlab.lipm.robots import Robot, get_robot
+from bipedlab.lipm.walking_controller import (
+    MeasuredState,
+    ServoLimits,
+    WalkingController,
+    WalkingParams,
+    torque_limited,
+)
 from bipedlab.sim.feedforward import foot_weights, planned_qpos, servo_feedforward
 from bipedlab.sim.models import SimModel, load_sim_model
 
@@ -71,8 +76,13 @@ SINGLE_SUPPORT_SHARE = 0.95
 COMMAND_PARAMS: dict[str, WalkingParams] = {
     # The OP3's 0.07 m description width leaves 1 cm for inward step adjustment above its 0.06 m
     # soles-touching limit; 0.08 m leaves 2 cm. Step time 0.32 s: the feedback gait of sim.tuning.
-    "op3": WalkingParams(step_time=0.32, step_width=0.08, step_height=0.025,
-                         step_box=((-0.06, 0.06), (0.14, 0.16)), max_turn=0.8),
+    "op3": WalkingParams(
+        step_time=0.32,
+        step_width=0.08,
+        step_height=0.025,
+        step_box=((-0.06, 0.06), (0.14, 0.16)),
+        max_turn=0.8,
+    ),
 }
 """Controller parameters per robot, tuned in MuJoCo; absent: :class:`WalkingParams` defaults."""
 
@@ -113,11 +123,15 @@ def parse_commands(path: str | os.PathLike) -> list[CommandRow]:
             except ValueError:
                 if not rows and n == 1:  # a header
                     continue
-                raise ParameterError("--commands", f"{p.name} line {n}: {','.join(cells)}",
-                                     "numbers t, vx, vy, wz") from None
+                raise ParameterError(
+                    "--commands", f"{p.name} line {n}: {','.join(cells)}", "numbers t, vx, vy, wz"
+                ) from None
             if len(values) != 4 or not all(math.isfinite(v) for v in values):
-                raise ParameterError("--commands", f"{p.name} line {n}: {','.join(cells)}",
-                                     "four finite numbers t, vx, vy, wz")
+                raise ParameterError(
+                    "--commands",
+                    f"{p.name} line {n}: {','.join(cells)}",
+                    "four finite numbers t, vx, vy, wz",
+                )
             rows.append(CommandRow(*values))
     return check_commands(rows)
 
@@ -235,19 +249,41 @@ class CommandWalkReport:
 
     def summary(self) -> dict:
         """JSON-ready scalars and segments (NaN as None), without the trace."""
+
         def clean(v):
             if isinstance(v, float) and not math.isfinite(v):
                 return None
             if isinstance(v, (tuple, list)):
                 return [clean(x) for x in v]
             return v
-        out = {k: getattr(self, k) for k in (
-            "robot", "model_source", "fell", "fall_time", "fall_reason", "standing_at_end",
-            "final_pose", "mean_speed", "turn_rate", "steps", "steps_adjusted", "min_cop_margin",
-            "saturated_fraction", "torque_clipped_fraction", "pushes", "pushes_survived",
-            "ik_failures", "sim_time", "wall_time")}
-        out["segments"] = [{k: clean(getattr(s, k)) for k in Segment.__dataclass_fields__}
-                           for s in self.segments]
+
+        out = {
+            k: getattr(self, k)
+            for k in (
+                "robot",
+                "model_source",
+                "fell",
+                "fall_time",
+                "fall_reason",
+                "standing_at_end",
+                "final_pose",
+                "mean_speed",
+                "turn_rate",
+                "steps",
+                "steps_adjusted",
+                "min_cop_margin",
+                "saturated_fraction",
+                "torque_clipped_fraction",
+                "pushes",
+                "pushes_survived",
+                "ik_failures",
+                "sim_time",
+                "wall_time",
+            )
+        }
+        out["segments"] = [
+            {k: clean(getattr(s, k)) for k in Segment.__dataclass_fields__} for s in self.segments
+        ]
         return {k: clean(v) for k, v in out.items()}
 
 
@@ -260,8 +296,11 @@ def servo_limits(sim: SimModel) -> ServoLimits:
 
 
 def _rpy(xmat) -> tuple[float, float, float]:
-    return (math.atan2(xmat[7], xmat[8]), math.asin(max(-1.0, min(1.0, -xmat[6]))),
-            math.atan2(xmat[3], xmat[0]))
+    return (
+        math.atan2(xmat[7], xmat[8]),
+        math.asin(max(-1.0, min(1.0, -xmat[6]))),
+        math.atan2(xmat[3], xmat[0]),
+    )
 
 
 def _contacts(sim: SimModel, data, mujoco) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -319,12 +358,19 @@ def _command_at(rows: list[CommandRow], t: float) -> CommandRow:
     return current
 
 
-def simulate_command_walk(robot: Robot | str, commands, model=None,
-                          params: WalkingParams | None = None, pushes=(), *,
-                          settle_time: float = SETTLE_TIME, stop_time: float = STOP_TIME,
-                          control_period: float = CONTROL_PERIOD,
-                          servo_feedforward_on: bool = True,
-                          torque_clip: bool = True) -> CommandWalkReport:
+def simulate_command_walk(
+    robot: Robot | str,
+    commands,
+    model=None,
+    params: WalkingParams | None = None,
+    pushes=(),
+    *,
+    settle_time: float = SETTLE_TIME,
+    stop_time: float = STOP_TIME,
+    control_period: float = CONTROL_PERIOD,
+    servo_feedforward_on: bool = True,
+    torque_clip: bool = True,
+) -> CommandWalkReport:
     """Walk the command table on the MuJoCo model of ``robot`` and measure it.
 
     Parameters
@@ -370,8 +416,9 @@ def simulate_command_walk(robot: Robot | str, commands, model=None,
 
     # Start: standing on the nominal stance, soles on the floor.
     w = ctrl.width
-    state0 = MeasuredState(np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]),
-                           np.zeros(2))
+    state0 = MeasuredState(
+        np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]), np.zeros(2)
+    )
     q0 = ctrl.step(state0)
     data = mujoco.MjData(m)
     pelvis0 = pelvis_position(robot, np.array([[*ctrl.com, ctrl.com_height]]), np.zeros(1))
@@ -387,8 +434,21 @@ def simulate_command_walk(robot: Robot | str, commands, model=None,
     torque_lim = limits.torque
     n_settle = int(round(settle_time / dt))
     n_total = n_settle + int(round((end + stop_time) / dt))
-    keys = ("time", "com", "com_velocity", "rpy", "feet", "feet_yaw", "command", "support",
-            "saturated", "clipped", "margin", "zmp_ref", "com_ref")
+    keys = (
+        "time",
+        "com",
+        "com_velocity",
+        "rpy",
+        "feet",
+        "feet_yaw",
+        "command",
+        "support",
+        "saturated",
+        "clipped",
+        "margin",
+        "zmp_ref",
+        "com_ref",
+    )
     tr = {k: [] for k in keys}
     fell, fall_time, fall_reason = False, None, ""
     min_height = FALL_HEIGHT_RATIO * ctrl.com_height
@@ -406,36 +466,44 @@ def simulate_command_walk(robot: Robot | str, commands, model=None,
         com = data.subtree_com[torso].copy()
         vel = data.subtree_linvel[torso].copy()
         feet = sim.ankle_positions(data)
-        feet_yaw = np.array([math.atan2(data.xmat[b][3], data.xmat[b][0])
-                             for b in sim.foot_bodies])
+        feet_yaw = np.array([math.atan2(data.xmat[b][3], data.xmat[b][0]) for b in sim.foot_bodies])
         ang = data.qvel[angular]
         cop, per_foot, foreign = _contacts(sim, data, mujoco)
-        if (math.cos(roll) * math.cos(pitch) < math.cos(FALL_TILT) or com[2] < min_height
-                or foreign):
+        if math.cos(roll) * math.cos(pitch) < math.cos(FALL_TILT) or com[2] < min_height or foreign:
             fell, fall_time = True, t
-            fall_reason = ("a link other than the feet touched the floor" if foreign
-                           else "the CoM dropped" if com[2] < min_height else
-                           "the torso tipped over")
+            fall_reason = (
+                "a link other than the feet touched the floor"
+                if foreign
+                else "the CoM dropped"
+                if com[2] < min_height
+                else "the torso tipped over"
+            )
             break
         row = _command_at(rows, t) if t >= 0 else CommandRow(0.0, 0.0, 0.0, 0.0)
         ctrl.command(row.vx, row.vy, row.wz)
-        state = MeasuredState(com[:2], vel[:2], feet, feet_yaw, roll, pitch,
-                              float(ang[0]), float(ang[1]))
+        state = MeasuredState(
+            com[:2], vel[:2], feet, feet_yaw, roll, pitch, float(ang[0]), float(ang[1])
+        )
         q = ctrl.step(state)
         target = q * signs
         if servo_feedforward_on:
             left, right = ctrl.foot_references()
             pel_yaw = left[3] + 0.5 * math.remainder(right[3] - left[3], 2 * math.pi)
-            pel = pelvis_position(robot, np.array([[*ctrl.com, ctrl.com_height]]),
-                                  np.array([pel_yaw]))
+            pel = pelvis_position(
+                robot, np.array([[*ctrl.com, ctrl.com_height]]), np.array([pel_yaw])
+            )
             # Quasi-static: the commanded pose at rest (finite differences of a trajectory that is
             # replanned every tick would turn its small jumps into large accelerations).
             window = [planned_qpos(sim, pel, np.array([pel_yaw]), q[None])[0]] * 3
-            share = foot_weights(ctrl.zmp[None], left[None], right[None],
-                                 np.array([ctrl.support]))
-            torque = servo_feedforward(sim, np.array(window), dt, np.repeat(share, len(window)),
-                                       np.tile(left[:3], (len(window), 1)),
-                                       np.tile(right[:3], (len(window), 1)))[-1]
+            share = foot_weights(ctrl.zmp[None], left[None], right[None], np.array([ctrl.support]))
+            torque = servo_feedforward(
+                sim,
+                np.array(window),
+                dt,
+                np.repeat(share, len(window)),
+                np.tile(left[:3], (len(window), 1)),
+                np.tile(right[:3], (len(window), 1)),
+            )[-1]
             target = target + torque / sim.leg_kp
         measured_q = data.qpos[sim.leg_qpos]
         if torque_clip:
@@ -446,13 +514,18 @@ def simulate_command_walk(robot: Robot | str, commands, model=None,
         # Pushes: start at their step and phase, last their duration.
         data.xfrc_applied[torso, :3] = 0.0
         for i, push in enumerate(push_list):
-            if (push_start[i] is None and ctrl.mode == "walking"
-                    and len(ctrl.footsteps) == push.step and ctrl.t >= push.phase * ctrl.T):
+            if (
+                push_start[i] is None
+                and ctrl.mode == "walking"
+                and len(ctrl.footsteps) == push.step
+                and ctrl.t >= push.phase * ctrl.T
+            ):
                 push_start[i] = t
             if push_start[i] is not None and push_start[i] <= t < push_start[i] + push.duration:
                 heading = yaw + (math.pi / 2 if push.direction == "lateral" else 0.0)
                 data.xfrc_applied[torso, :2] += (push.impulse / push.duration) * np.array(
-                    [math.cos(heading), math.sin(heading)])
+                    [math.cos(heading), math.sin(heading)]
+                )
         if t >= 0:
             tr["time"].append(t)
             tr["com"].append(com)
@@ -462,22 +535,38 @@ def simulate_command_walk(robot: Robot | str, commands, model=None,
             tr["feet_yaw"].append(feet_yaw)
             tr["command"].append((row.vx, row.vy, row.wz))
             tr["support"].append(ctrl.support)
-            tr["saturated"].append(bool(np.any(np.abs(data.actuator_force[actuators])
-                                               >= SATURATED * torque_lim)))
+            tr["saturated"].append(
+                bool(np.any(np.abs(data.actuator_force[actuators]) >= SATURATED * torque_lim))
+            )
             tr["clipped"].append(bool(clipped.any()))
             tr["margin"].append(_cop_margin(robot, cop, per_foot, feet, feet_yaw))
             tr["zmp_ref"].append(ctrl.zmp.copy())
             tr["com_ref"].append(ctrl.com.copy())
             if t > end:
-                rest_ticks = rest_ticks + 1 if (ctrl.mode == "standing"
-                                                and np.linalg.norm(vel[:2]) < AT_REST_SPEED) else 0
+                rest_ticks = (
+                    rest_ticks + 1
+                    if (ctrl.mode == "standing" and np.linalg.norm(vel[:2]) < AT_REST_SPEED)
+                    else 0
+                )
                 if rest_ticks * dt >= 0.5:
                     break
         mujoco.mj_step(m, data, substeps)
     wall = wallclock.perf_counter() - wall0
     trace = {k: np.array(v) for k, v in tr.items()}
-    return _summarize(robot, sim, ctrl, rows, end, trace, fell, fall_time, fall_reason,
-                      rest_ticks * dt >= 0.5, push_start, wall)
+    return _summarize(
+        robot,
+        sim,
+        ctrl,
+        rows,
+        end,
+        trace,
+        fell,
+        fall_time,
+        fall_reason,
+        rest_ticks * dt >= 0.5,
+        push_start,
+        wall,
+    )
 
 
 def _windowed_velocity(trace: dict, t0: float, t1: float, window: float):
@@ -508,8 +597,9 @@ def _windowed_velocity(trace: dict, t0: float, t1: float, window: float):
     return (float(mean_local[0]), float(mean_local[1]), float(wz)), np.array(speeds)
 
 
-def _summarize(robot, sim, ctrl, rows, end, trace, fell, fall_time, fall_reason, at_rest,
-               push_start, wall) -> CommandWalkReport:
+def _summarize(
+    robot, sim, ctrl, rows, end, trace, fell, fall_time, fall_reason, at_rest, push_start, wall
+) -> CommandWalkReport:
     t = trace["time"]
     window = 2.0 * ctrl.step_time
     accel = np.asarray(ctrl.params.max_accel)
@@ -533,9 +623,18 @@ def _summarize(robot, sim, ctrl, rows, end, trace, fell, fall_time, fall_reason,
             if r.wz != 0:
                 errs.append(abs(vel[2] - r.wz) / abs(r.wz))
             error = max(errs) if all(math.isfinite(e) for e in errs) else math.nan
-        segments.append(Segment(r.time, nxt.time, (r.vx, r.vy, r.wz), vel,
-                                float(speeds.mean()) if len(speeds) else math.nan,
-                                float(speeds.max()) if len(speeds) else math.nan, error, start))
+        segments.append(
+            Segment(
+                r.time,
+                nxt.time,
+                (r.vx, r.vy, r.wz),
+                vel,
+                float(speeds.mean()) if len(speeds) else math.nan,
+                float(speeds.max()) if len(speeds) else math.nan,
+                error,
+                start,
+            )
+        )
     commanded = (t >= 0) & (t <= end)
     if commanded.sum() > 1:
         vel, speeds = _windowed_velocity(trace, 0.0, min(end, t[-1]), window)
@@ -557,16 +656,39 @@ def _summarize(robot, sim, ctrl, rows, end, trace, fell, fall_time, fall_reason,
     pushed = [s for s in push_start if s is not None]
     survived = sum(1 for s in pushed if not fell or (fall_time is not None and fall_time < s))
     return CommandWalkReport(
-        robot=robot.name, model_source=sim.source, fell=fell, fall_time=fall_time,
-        fall_reason=fall_reason, standing_at_end=(not fell) and at_rest, final_pose=final,
-        mean_speed=mean_speed, turn_rate=turn_rate, segments=tuple(segments),
-        steps=len(ctrl.footsteps), steps_adjusted=ctrl.steps_adjusted,
+        robot=robot.name,
+        model_source=sim.source,
+        fell=fell,
+        fall_time=fall_time,
+        fall_reason=fall_reason,
+        standing_at_end=(not fell) and at_rest,
+        final_pose=final,
+        mean_speed=mean_speed,
+        turn_rate=turn_rate,
+        segments=tuple(segments),
+        steps=len(ctrl.footsteps),
+        steps_adjusted=ctrl.steps_adjusted,
         min_cop_margin=float(finite.min()) if len(finite) else math.nan,
-        saturated_fraction=saturated, torque_clipped_fraction=clipped, pushes=len(pushed),
-        pushes_survived=survived, ik_failures=ctrl.ik_failures,
-        sim_time=float(t[-1]) if len(t) else 0.0, wall_time=wall, trace=trace)
+        saturated_fraction=saturated,
+        torque_clipped_fraction=clipped,
+        pushes=len(pushed),
+        pushes_survived=survived,
+        ik_failures=ctrl.ik_failures,
+        sim_time=float(t[-1]) if len(t) else 0.0,
+        wall_time=wall,
+        trace=trace,
+    )
 
 
-__all__ = ["COMMAND_PARAMS", "CommandRow", "CommandWalkReport", "PhasePush", "Segment",
-           "check_commands", "constant_command", "parse_commands", "servo_limits",
-           "simulate_command_walk"]
+__all__ = [
+    "COMMAND_PARAMS",
+    "CommandRow",
+    "CommandWalkReport",
+    "PhasePush",
+    "Segment",
+    "check_commands",
+    "constant_command",
+    "parse_commands",
+    "servo_limits",
+    "simulate_command_walk",
+]

@@ -130,8 +130,9 @@ REFERENCE_LEG = 0.22
 """Leg length of the OP3, m: the length limits of :data:`DEFAULT_GAINS` are for it."""
 
 
-def robot_gains(gains: FeedbackGains, *, mass: float, com_height: float, servo_kp: float,
-                leg_length: float) -> FeedbackGains:
+def robot_gains(
+    gains: FeedbackGains, *, mass: float, com_height: float, servo_kp: float, leg_length: float
+) -> FeedbackGains:
     """``gains`` scaled to a robot, so that they ask of it the torques per weight they ask of the OP3.
 
     A correction of the servo target by d (rad) makes a position servo push with k_p d (N m) against
@@ -156,10 +157,17 @@ def robot_gains(gains: FeedbackGains, *, mass: float, com_height: float, servo_k
     """
     s = max(1.0, mass * GRAVITY * com_height / servo_kp / REFERENCE_STIFFNESS_RATIO)
     s_len = max(1.0, leg_length / REFERENCE_LEG)
-    return replace(gains, ankle_tilt=s * gains.ankle_tilt, ankle_rate=s * gains.ankle_rate,
-                   ankle_dcm=s * gains.ankle_dcm, hip_tilt=s * gains.hip_tilt,
-                   max_ankle=s * gains.max_ankle, max_hip=s * gains.max_hip,
-                   max_shift=s_len * gains.max_shift, max_step=s_len * gains.max_step)
+    return replace(
+        gains,
+        ankle_tilt=s * gains.ankle_tilt,
+        ankle_rate=s * gains.ankle_rate,
+        ankle_dcm=s * gains.ankle_dcm,
+        hip_tilt=s * gains.hip_tilt,
+        max_ankle=s * gains.max_ankle,
+        max_hip=s * gains.max_hip,
+        max_shift=s_len * gains.max_shift,
+        max_step=s_len * gains.max_step,
+    )
 
 
 @dataclass(frozen=True)
@@ -208,8 +216,14 @@ class BalanceFeedback:
         is the hip roll, the ankle pitch... (default: :data:`~bipedlab.lipm.robots.LEG_JOINTS`).
     """
 
-    def __init__(self, gains: FeedbackGains, joint_signs: np.ndarray, com_height: float,
-                 pelvis_sensitivity: np.ndarray, roles: tuple[str, ...] = LEG_JOINTS):
+    def __init__(
+        self,
+        gains: FeedbackGains,
+        joint_signs: np.ndarray,
+        com_height: float,
+        pelvis_sensitivity: np.ndarray,
+        roles: tuple[str, ...] = LEG_JOINTS,
+    ):
         self.gains = gains
         self.signs = np.asarray(joint_signs, dtype=float)
         self.com_height = float(com_height)
@@ -224,15 +238,28 @@ class BalanceFeedback:
         self._support: int | None = None
         self._lead = 0
 
-    def dcm_error(self, state: BodyState, com_ref: np.ndarray, com_velocity_ref: np.ndarray,
-                  support_ref: np.ndarray) -> np.ndarray:
+    def dcm_error(
+        self,
+        state: BodyState,
+        com_ref: np.ndarray,
+        com_velocity_ref: np.ndarray,
+        support_ref: np.ndarray,
+    ) -> np.ndarray:
         """(2,) DCM error relative to the support point, world axes, m."""
         measured = state.com + state.com_velocity / self.omega - state.support
         planned = com_ref + com_velocity_ref / self.omega - support_ref
         return measured - planned
 
-    def corrections(self, k: int, state: BodyState, dcm_error: np.ndarray, heading: float,
-                    support: int, *, phase: float | None = None) -> np.ndarray:
+    def corrections(
+        self,
+        k: int,
+        state: BodyState,
+        dcm_error: np.ndarray,
+        heading: float,
+        support: int,
+        *,
+        phase: float | None = None,
+    ) -> np.ndarray:
         """(12,) joint-angle corrections at tick ``k``, pattern convention, rad.
 
         ``heading`` is the planned pelvis yaw (rad) and ``support`` the planned support (+1, -1, 0).
@@ -251,22 +278,32 @@ class BalanceFeedback:
         ex = c * dcm_error[0] + s * dcm_error[1]
         ey = -s * dcm_error[0] + c * dcm_error[1]
         stance = np.zeros(6)
-        stance[self._ankle_pitch] = _clamp(g.ankle_tilt * state.pitch + g.ankle_rate * state.pitch_rate
-                                      + g.ankle_dcm * ex / self.com_height, g.max_ankle)
-        stance[self._ankle_roll] = _clamp(g.ankle_tilt * state.roll + g.ankle_rate * state.roll_rate
-                                     - g.ankle_dcm * ey / self.com_height, g.max_ankle)
+        stance[self._ankle_pitch] = _clamp(
+            g.ankle_tilt * state.pitch
+            + g.ankle_rate * state.pitch_rate
+            + g.ankle_dcm * ex / self.com_height,
+            g.max_ankle,
+        )
+        stance[self._ankle_roll] = _clamp(
+            g.ankle_tilt * state.roll
+            + g.ankle_rate * state.roll_rate
+            - g.ankle_dcm * ey / self.com_height,
+            g.max_ankle,
+        )
         stance[self._hip_pitch] = _clamp(g.hip_tilt * state.pitch, g.max_hip)
         stance[self._hip_roll] = _clamp(g.hip_tilt * state.roll, g.max_hip)
         swing = np.zeros(6)
         # The pelvis tilted by +a carries the swing leg with it; the hip turns it back by -a.
         swing[self._hip_pitch] = _clamp(-g.swing_tilt * state.pitch, g.max_hip)
         swing[self._hip_roll] = _clamp(-g.swing_tilt * state.roll, g.max_hip)
-        legs = np.concatenate([stance if support >= 0 else swing,
-                               stance if support <= 0 else swing])
+        legs = np.concatenate(
+            [stance if support >= 0 else swing, stance if support <= 0 else swing]
+        )
         return delta + legs * self.signs
 
-    def _place_feet(self, dcm_error: np.ndarray, heading: float, support: int,
-                    phase: float) -> np.ndarray:
+    def _place_feet(
+        self, dcm_error: np.ndarray, heading: float, support: int, phase: float
+    ) -> np.ndarray:
         """(2, 2) displacement of each foot relative to the pelvis (world x, y), m.
 
         In single support the swing foot moves from where the last phase left it to ``step_dcm x``

@@ -29,8 +29,9 @@ def yaw_quaternions(yaw: np.ndarray) -> np.ndarray:
     return np.column_stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)])
 
 
-def planned_qpos(sim: SimModel, pelvis: np.ndarray, pelvis_yaw: np.ndarray,
-                 joint_angles: np.ndarray) -> np.ndarray:
+def planned_qpos(
+    sim: SimModel, pelvis: np.ndarray, pelvis_yaw: np.ndarray, joint_angles: np.ndarray
+) -> np.ndarray:
     """(n, nq) model configurations of a plan: free base at the pelvis, legs at the planned angles.
 
     Joints not driven by the plan (arms, head, waist) stay in the standing pose (``sim.rest_qpos``).
@@ -38,24 +39,32 @@ def planned_qpos(sim: SimModel, pelvis: np.ndarray, pelvis_yaw: np.ndarray,
     n = len(pelvis)
     qpos = np.tile(sim.rest_qpos, (n, 1))
     base = sim.model.jnt_qposadr[sim.model.body_jntadr[sim.torso_body]]
-    qpos[:, base:base + 3] = pelvis
-    qpos[:, base + 3:base + 7] = yaw_quaternions(pelvis_yaw)
+    qpos[:, base : base + 3] = pelvis
+    qpos[:, base + 3 : base + 7] = yaw_quaternions(pelvis_yaw)
     qpos[:, sim.leg_qpos] = joint_angles * sim.leg_signs
     return qpos
 
 
-def foot_weights(zmp: np.ndarray, left: np.ndarray, right: np.ndarray,
-                 support: np.ndarray) -> np.ndarray:
+def foot_weights(
+    zmp: np.ndarray, left: np.ndarray, right: np.ndarray, support: np.ndarray
+) -> np.ndarray:
     """(n,) share of the weight on the left foot: 1 or 0 in single support, by the ZMP in between."""
     seg = left[:, :2] - right[:, :2]
     along = np.einsum("ij,ij->i", zmp - right[:, :2], seg) / np.maximum(
-        np.einsum("ij,ij->i", seg, seg), 1e-12)
+        np.einsum("ij,ij->i", seg, seg), 1e-12
+    )
     share = np.clip(along, 0.0, 1.0)
     return np.where(support > 0, 1.0, np.where(support < 0, 0.0, share))
 
 
-def servo_feedforward(sim: SimModel, qpos: np.ndarray, dt: float, left_share: np.ndarray,
-                      left_sole: np.ndarray, right_sole: np.ndarray) -> np.ndarray:
+def servo_feedforward(
+    sim: SimModel,
+    qpos: np.ndarray,
+    dt: float,
+    left_share: np.ndarray,
+    left_sole: np.ndarray,
+    right_sole: np.ndarray,
+) -> np.ndarray:
     """Joint torques (n, 12) of the leg actuators along a planned motion, N m (model convention).
 
     Parameters
@@ -113,8 +122,11 @@ def _contacts_off(model):
     """
     mujoco = require_mujoco()
     saved = model.opt.disableflags
-    model.opt.disableflags = saved | int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
-        mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
+    model.opt.disableflags = (
+        saved
+        | int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        | int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
+    )
     try:
         yield
     finally:

@@ -166,8 +166,10 @@ class WalkReport:
     def summary(self) -> dict:
         """The scalar fields as a JSON-ready dict (no trace; NaN becomes None)."""
         out = {k: v for k, v in asdict(self).items() if k != "trace"}
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                for k, v in out.items()}
+        return {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in out.items()
+        }
 
 
 def midpoint_path_length(feet: np.ndarray, support: np.ndarray) -> float:

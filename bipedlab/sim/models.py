@@ -142,13 +142,16 @@ class SimModel:
             if m.actuator_forcelimited[j.actuator]:
                 out[i] = m.actuator_forcerange[j.actuator]
             if m.jnt_actfrclimited[jid]:
-                out[i] = np.maximum(out[i, 0], m.jnt_actfrcrange[jid, 0]), np.minimum(
-                    out[i, 1], m.jnt_actfrcrange[jid, 1])
+                out[i] = (
+                    np.maximum(out[i, 0], m.jnt_actfrcrange[jid, 0]),
+                    np.minimum(out[i, 1], m.jnt_actfrcrange[jid, 1]),
+                )
         return out
 
 
-def resolve_legs(model, joint_names: tuple[str, ...], joint_axes, base: int
-                 ) -> tuple[LegJoint, ...]:
+def resolve_legs(
+    model, joint_names: tuple[str, ...], joint_axes, base: int
+) -> tuple[LegJoint, ...]:
     """Resolve the pattern's joints in ``model``; see :class:`LegJoint`.
 
     ``joint_axes`` are the pattern's axes (:attr:`bipedlab.lipm.robots.Robot.joint_axes`, in the
@@ -164,8 +167,12 @@ def resolve_legs(model, joint_names: tuple[str, ...], joint_axes, base: int
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
         if jid < 0:
             raise ModelNotFoundError(f"the model has no joint named {name!r}")
-        act = [a for a in range(model.nu) if model.actuator_trnid[a, 0] == jid
-               and model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT]
+        act = [
+            a
+            for a in range(model.nu)
+            if model.actuator_trnid[a, 0] == jid
+            and model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+        ]
         if not act:
             raise ModelNotFoundError(f"no actuator drives joint {name!r}")
         if model.actuator_gainprm[act[0], 0] <= 0:
@@ -173,10 +180,20 @@ def resolve_legs(model, joint_names: tuple[str, ...], joint_axes, base: int
         axis = base_rot.T @ data.xaxis[jid]
         dot = float(axis @ np.asarray(pattern_axis, dtype=float))
         if abs(abs(dot) - 1.0) > 1e-6:
-            raise ModelNotFoundError(f"joint {name!r} turns about {axis.round(3).tolist()}, the "
-                                     f"pattern about {list(pattern_axis)}: not the same axis")
-        legs.append(LegJoint(name, act[0], int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]),
-                             float(np.sign(dot)), float(model.actuator_gainprm[act[0], 0])))
+            raise ModelNotFoundError(
+                f"joint {name!r} turns about {axis.round(3).tolist()}, the "
+                f"pattern about {list(pattern_axis)}: not the same axis"
+            )
+        legs.append(
+            LegJoint(
+                name,
+                act[0],
+                int(model.jnt_qposadr[jid]),
+                int(model.jnt_dofadr[jid]),
+                float(np.sign(dot)),
+                float(model.actuator_gainprm[act[0], 0]),
+            )
+        )
     return tuple(legs)
 
 
@@ -189,8 +206,11 @@ def _body(model, name: str) -> int:
 
 
 def _sole_geoms(model, body: int) -> frozenset[int]:
-    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body
-             and (model.geom_contype[g] or model.geom_conaffinity[g])]
+    geoms = [
+        g
+        for g in range(model.ngeom)
+        if model.geom_bodyid[g] == body and (model.geom_contype[g] or model.geom_conaffinity[g])
+    ]
     if not geoms:
         raise ModelNotFoundError(f"foot body {body} has no collision geom")
     return frozenset(geoms)
@@ -235,9 +255,21 @@ def build_sim_model(robot, source: str, model, torso: str, feet: tuple[str, str]
         world = base_pos + base_rot @ ankle
         offsets[i] = data.xmat[body].reshape(3, 3).T @ (world - data.xpos[body])
     rest_qpos, rest_ctrl = _standing_pose(model)
-    return SimModel(robot.name, source, model, legs, held, base, foot_bodies, foot_geoms,
-                    _floor(model), offsets, float(robot.ankle_height), rest_qpos,
-                    rest_ctrl[held] if len(held) else np.zeros(0))
+    return SimModel(
+        robot.name,
+        source,
+        model,
+        legs,
+        held,
+        base,
+        foot_bodies,
+        foot_geoms,
+        _floor(model),
+        offsets,
+        float(robot.ankle_height),
+        rest_qpos,
+        rest_ctrl[held] if len(held) else np.zeros(0),
+    )
 
 
 def load_sim_model(robot, path: str | os.PathLike | None = None) -> SimModel:

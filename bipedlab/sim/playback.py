@@ -125,16 +125,20 @@ class _SlipMeter:
             if stance and per_foot[side] > self.threshold:
                 if self.anchors[side] is None:
                     self.anchors[side] = feet_xy[side].copy()
-                self.worst = max(self.worst,
-                                 float(np.linalg.norm(feet_xy[side] - self.anchors[side])))
+                self.worst = max(
+                    self.worst, float(np.linalg.norm(feet_xy[side] - self.anchors[side]))
+                )
             else:
                 self.anchors[side] = None
 
 
 def _rpy(xmat: np.ndarray) -> tuple[float, float, float]:
     """Intrinsic z-y-x angles (roll, pitch, yaw) of a row-major rotation matrix (9,), rad."""
-    return (math.atan2(xmat[7], xmat[8]), math.asin(max(-1.0, min(1.0, -xmat[6]))),
-            math.atan2(xmat[3], xmat[0]))
+    return (
+        math.atan2(xmat[7], xmat[8]),
+        math.asin(max(-1.0, min(1.0, -xmat[6]))),
+        math.atan2(xmat[3], xmat[0]),
+    )
 
 
 def _as_sim_model(robot: Robot, model) -> SimModel:
@@ -165,8 +169,9 @@ def support_phase(support: np.ndarray) -> np.ndarray:
 def _start_state(sim: SimModel, track: ControlTrack, data) -> None:
     """The pattern's first pose, lowered or raised so the lowest sole point touches the floor."""
     mujoco = require_mujoco()
-    data.qpos[:] = planned_qpos(sim, track.pelvis[:1], track.pelvis_yaw[:1],
-                                track.joint_angles[:1])[0]
+    data.qpos[:] = planned_qpos(
+        sim, track.pelvis[:1], track.pelvis_yaw[:1], track.joint_angles[:1]
+    )[0]
     data.qvel[:] = 0.0
     mujoco.mj_kinematics(sim.model, data)
     lowest = sim.ankle_positions(data)[:, 2].min() - sim.sole_depth
@@ -177,12 +182,20 @@ def _start_state(sim: SimModel, track: ControlTrack, data) -> None:
     mujoco.mj_forward(sim.model, data)
 
 
-def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=None,
-                  feedback: bool | FeedbackGains = False, push: TorsoPush | None = None,
-                  video: str | os.PathLike | None = None, *, servo_feedforward: bool = True,
-                  settle_time: float = SETTLE_TIME, hold_time: float = HOLD_TIME,
-                  control_period: float = CONTROL_PERIOD,
-                  on_tick: Callable[[object], None] | None = None) -> WalkReport:
+def simulate_walk(
+    pattern: WalkPattern,
+    robot: Robot | str | None = None,
+    model=None,
+    feedback: bool | FeedbackGains = False,
+    push: TorsoPush | None = None,
+    video: str | os.PathLike | None = None,
+    *,
+    servo_feedforward: bool = True,
+    settle_time: float = SETTLE_TIME,
+    hold_time: float = HOLD_TIME,
+    control_period: float = CONTROL_PERIOD,
+    on_tick: Callable[[object], None] | None = None,
+) -> WalkReport:
     """Walk ``pattern`` on the MuJoCo model of ``robot`` and measure it.
 
     Parameters
@@ -219,9 +232,13 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     if pattern.robot and pattern.robot != robot.name:
         raise ParameterError("robot", robot.name, f"the pattern's robot, {pattern.robot!r}")
     if push is not None and push.time >= pattern.duration + hold_time:  # it would never act
-        raise ParameterError("push time", push.time, f"a time before the end of the walk, "
-                             f"0 <= t < {pattern.duration + hold_time:.2f} s (the {pattern.duration:.2f}"
-                             f" s walk and {hold_time:g} s standing after it)")
+        raise ParameterError(
+            "push time",
+            push.time,
+            f"a time before the end of the walk, "
+            f"0 <= t < {pattern.duration + hold_time:.2f} s (the {pattern.duration:.2f}"
+            f" s walk and {hold_time:g} s standing after it)",
+        )
     sim = _as_sim_model(robot, model)
     m = sim.model
     substeps = max(1, int(round(control_period / m.opt.timestep)))
@@ -232,11 +249,21 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     if gains is not None:
         if feedback is True:  # the defaults, scaled to the robot; explicit gains are used as given
             ankle = robot.role_index("ankle_pitch")
-            gains = robot_gains(gains, mass=sim.mass, com_height=pattern.com_height,
-                                servo_kp=float(sim.leg_kp[ankle]), leg_length=robot.leg_length)
+            gains = robot_gains(
+                gains,
+                mass=sim.mass,
+                com_height=pattern.com_height,
+                servo_kp=float(sim.leg_kp[ankle]),
+                leg_length=robot.leg_length,
+            )
         phases = support_phase(track.support)
-        stabilizer = BalanceFeedback(gains, robot.joint_signs, pattern.com_height,
-                                     track.pelvis_sensitivity(sim), roles=robot.roles)
+        stabilizer = BalanceFeedback(
+            gains,
+            robot.joint_signs,
+            pattern.com_height,
+            track.pelvis_sensitivity(sim),
+            roles=robot.roles,
+        )
     recorder = None
     if video is not None:
         from bipedlab.sim.render import VideoRecorder
@@ -297,10 +324,19 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
         joint_v[k] = data.qvel[leg_dofs] * signs
         joint_tau[k] = data.qfrc_actuator[dofs] * signs
         # Falls: the torso tipped over, the CoM dropped, or the floor touches more than feet.
-        if math.cos(roll) * math.cos(pitch) < math.cos(FALL_TILT) or com[k, 2] < min_height or foreign:
+        if (
+            math.cos(roll) * math.cos(pitch) < math.cos(FALL_TILT)
+            or com[k, 2] < min_height
+            or foreign
+        ):
             fell, fall_time = True, t
-            fall_reason = ("a link other than the feet touched the floor" if foreign
-                           else "the CoM dropped" if com[k, 2] < min_height else "the torso tipped over")
+            fall_reason = (
+                "a link other than the feet touched the floor"
+                if foreign
+                else "the CoM dropped"
+                if com[k, 2] < min_height
+                else "the torso tipped over"
+            )
             ticks_run = k + 1
             break
         planned = track.support[j]
@@ -310,21 +346,29 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
             mujoco.mj_subtreeVel(m, data)
             ang = data.qvel[angular_dofs]  # free joint: angular velocity in the torso frame
             share = track.left_share[j]
-            state = BodyState(roll, pitch, float(ang[0]), float(ang[1]), com[k, :2],
-                              data.subtree_linvel[torso, :2].copy(),
-                              share * feet[k, 0, :2] + (1.0 - share) * feet[k, 1, :2])
-            error = stabilizer.dcm_error(state, track.com[j, :2], track.com_velocity[j, :2],
-                                         track.support_point(j))
-            targets = targets + signs * stabilizer.corrections(j, state, error,
-                                                               track.pelvis_yaw[j], planned,
-                                                               phase=phases[j])
+            state = BodyState(
+                roll,
+                pitch,
+                float(ang[0]),
+                float(ang[1]),
+                com[k, :2],
+                data.subtree_linvel[torso, :2].copy(),
+                share * feet[k, 0, :2] + (1.0 - share) * feet[k, 1, :2],
+            )
+            error = stabilizer.dcm_error(
+                state, track.com[j, :2], track.com_velocity[j, :2], track.support_point(j)
+            )
+            targets = targets + signs * stabilizer.corrections(
+                j, state, error, track.pelvis_yaw[j], planned, phase=phases[j]
+            )
         data.ctrl[actuators] = targets
         if push is not None:
             data.xfrc_applied[torso, :3] = 0.0
             if push.active(t):  # horizontal, along the torso's heading or across it
                 heading = yaw + (math.pi / 2 if push.direction == "lateral" else 0.0)
-                data.xfrc_applied[torso, :2] = push.force * np.array([math.cos(heading),
-                                                                      math.sin(heading)])
+                data.xfrc_applied[torso, :2] = push.force * np.array(
+                    [math.cos(heading), math.sin(heading)]
+                )
         mujoco.mj_step(m, data, substeps)
         if recorder is not None:
             recorder.maybe_capture(data)
@@ -340,18 +384,59 @@ def simulate_walk(pattern: WalkPattern, robot: Robot | str | None = None, model=
     keep = slice(0, ticks_run)
     times = np.arange(n) * dt
     idx = np.minimum(np.arange(n), n_walk - 1)
-    trace = WalkTrace(times[keep], com[keep], cop[keep], force[keep], foot_force[keep],
-                      track.zmp[idx][keep],
-                      track.com[idx][keep], rpy[keep], feet[keep], feet_yaw[keep],
-                      track.support[idx][keep], torque_ratio[keep], joint_q[keep], joint_v[keep],
-                      track.joint_angles[idx][keep], joint_tau[keep], limits)
-    return _summarize(pattern, robot, sim, track, trace, slip.worst, fell, fall_time,
-                      fall_reason, settle_ticks * dt + ticks_run * dt, wall, gains is not None,
-                      push, video_note)
+    trace = WalkTrace(
+        times[keep],
+        com[keep],
+        cop[keep],
+        force[keep],
+        foot_force[keep],
+        track.zmp[idx][keep],
+        track.com[idx][keep],
+        rpy[keep],
+        feet[keep],
+        feet_yaw[keep],
+        track.support[idx][keep],
+        torque_ratio[keep],
+        joint_q[keep],
+        joint_v[keep],
+        track.joint_angles[idx][keep],
+        joint_tau[keep],
+        limits,
+    )
+    return _summarize(
+        pattern,
+        robot,
+        sim,
+        track,
+        trace,
+        slip.worst,
+        fell,
+        fall_time,
+        fall_reason,
+        settle_ticks * dt + ticks_run * dt,
+        wall,
+        gains is not None,
+        push,
+        video_note,
+    )
 
 
-def _summarize(pattern, robot, sim, track, trace, slip, fell, fall_time, fall_reason,
-               sim_time, wall, feedback, push, video) -> WalkReport:
+def _summarize(
+    pattern,
+    robot,
+    sim,
+    track,
+    trace,
+    slip,
+    fell,
+    fall_time,
+    fall_reason,
+    sim_time,
+    wall,
+    feedback,
+    push,
+    video,
+) -> WalkReport:
     walking = trace.time <= track.walk_end + 1e-9
     loaded = walking & (trace.normal_force > 0.5 * sim.mass * 9.81) & np.isfinite(trace.cop[:, 0])
     # CoP against ZMP, each relative to its own support point (measured feet / planned footprints):
@@ -359,8 +444,11 @@ def _summarize(pattern, robot, sim, track, trace, slip, fell, fall_time, fall_re
     rows = np.flatnonzero(loaded)
     share = track.left_share[rows][:, None]
     measured_support = share * trace.feet[rows, 0, :2] + (1 - share) * trace.feet[rows, 1, :2]
-    err = np.linalg.norm((trace.cop[rows] - measured_support)
-                         - (trace.zmp_reference[rows] - track.support_point(rows)), axis=1)
+    err = np.linalg.norm(
+        (trace.cop[rows] - measured_support)
+        - (trace.zmp_reference[rows] - track.support_point(rows)),
+        axis=1,
+    )
     # Final pose error, in the planned final heading frame.
     end_mid = 0.5 * (trace.feet[-1, 0, :2] + trace.feet[-1, 1, :2])
     plan_mid = 0.5 * (track.left_foot[-1, :2] + track.right_foot[-1, :2])
@@ -368,23 +456,38 @@ def _summarize(pattern, robot, sim, track, trace, slip, fell, fall_time, fall_re
     c, s = math.cos(heading), math.sin(heading)
     d = end_mid - plan_mid
     last = max(1, int(round(0.1 / track.dt)))  # CoM speed over the last 0.1 s
-    velocity = (trace.com[-1, :2] - trace.com[-1 - min(last, len(trace.com) - 1), :2]) / (last * track.dt)
+    velocity = (trace.com[-1, :2] - trace.com[-1 - min(last, len(trace.com) - 1), :2]) / (
+        last * track.dt
+    )
     distance = midpoint_path_length(trace.feet, trace.support)
     duration = track.walk_end
     return WalkReport(
-        robot=robot.name, model_source=sim.source, feedback=feedback,
-        push="" if push is None else push.describe(), fell=fell, fall_time=fall_time,
+        robot=robot.name,
+        model_source=sim.source,
+        feedback=feedback,
+        push="" if push is None else push.describe(),
+        fell=fell,
+        fall_time=fall_time,
         fall_reason=fall_reason,
         standing_at_end=(not fell) and float(np.linalg.norm(velocity)) < AT_REST_SPEED,
-        distance=distance, planned_distance=float(pattern.distance), duration=duration,
+        distance=distance,
+        planned_distance=float(pattern.distance),
+        duration=duration,
         speed=distance / duration if duration > 0 else 0.0,
-        lateral_drift=float(-s * d[0] + c * d[1]), forward_error=float(c * d[0] + s * d[1]),
+        lateral_drift=float(-s * d[0] + c * d[1]),
+        forward_error=float(c * d[0] + s * d[1]),
         heading_error_deg=math.degrees(wrap(trace.torso_rpy[-1, 2] - heading)),
-        max_tilt_deg=math.degrees(float(np.max(trace.tilt))), max_foot_slip=slip,
+        max_tilt_deg=math.degrees(float(np.max(trace.tilt))),
+        max_foot_slip=slip,
         cop_tracking_rms=float(np.sqrt(np.mean(err**2))) if len(err) else math.nan,
         cop_tracking_max=float(err.max()) if len(err) else math.nan,
         max_torque_ratio=float(trace.torque_ratio[walking].max(initial=0.0)),
-        saturated_fraction=float(np.mean(trace.torque_ratio[walking] > SATURATED)) if walking.any()
+        saturated_fraction=float(np.mean(trace.torque_ratio[walking] > SATURATED))
+        if walking.any()
         else 0.0,
-        sim_time=sim_time, wall_time=wall, real_time_factor=sim_time / wall if wall > 0 else math.inf,
-        video=video, trace=trace)
+        sim_time=sim_time,
+        wall_time=wall,
+        real_time_factor=sim_time / wall if wall > 0 else math.inf,
+        video=video,
+        trace=trace,
+    )

@@ -58,7 +58,9 @@ class TorsoPush:
         ParameterError
             On anything else.
         """
-        spec = "NEWTON_SECONDS@TIME[:forward], e.g. 0.3@4.5 (a lateral push of 0.3 N s at t = 4.5 s)"
+        spec = (
+            "NEWTON_SECONDS@TIME[:forward], e.g. 0.3@4.5 (a lateral push of 0.3 N s at t = 4.5 s)"
+        )
         body, _, direction = str(text).strip().partition(":")
         impulse, at, when = body.partition("@")
         try:

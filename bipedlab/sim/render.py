@@ -1,6 +1,7 @@
 """Offscreen video of a simulated walk: GIF (Pillow) or MP4 (``ffmpeg`` on the PATH).
 
-Rendering needs an OpenGL context without a display: :func:`bipedlab.lipm.robot_model.require_mujoco` selects MuJoCo's EGL
+Rendering needs an OpenGL context without a display:
+:func:`bipedlab.lipm.robot_model.require_mujoco` selects MuJoCo's EGL
 backend (``MUJOCO_GL=egl``) before MuJoCo is first imported. Where no GL context can be made (no EGL
 library, no GPU driver) the recorder says why in :attr:`VideoRecorder.skipped` and records nothing:
 the walk itself is unaffected.
@@ -65,9 +66,11 @@ class VideoRecorder:
         mujoco = require_mujoco("video rendering")
         try:
             self._renderer = mujoco.Renderer(model, SIZE[1], SIZE[0])
-        except Exception as exc:  # no EGL / GL driver: MuJoCo raises several types here
+        except Exception as exc:  # noqa: BLE001 - no EGL / GL driver: MuJoCo raises several types
             first = str(exc).splitlines()[0] if str(exc) else "unavailable"
-            self.skipped = f"no OpenGL context for offscreen rendering ({type(exc).__name__}: {first})"
+            self.skipped = (
+                f"no OpenGL context for offscreen rendering ({type(exc).__name__}: {first})"
+            )
             return
         # Shadows and reflections cost ~5x the frame time in a software (llvmpipe) GL context.
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
@@ -78,7 +81,9 @@ class VideoRecorder:
         self._camera.distance = CAMERA_DISTANCE
         self._camera.azimuth = 150.0
         self._camera.elevation = -15.0
-        self._sink = _GifSink(self.path) if self.path.suffix.lower() == ".gif" else _Mp4Sink(self.path)
+        self._sink = (
+            _GifSink(self.path) if self.path.suffix.lower() == ".gif" else _Mp4Sink(self.path)
+        )
 
     @property
     def active(self) -> bool:
@@ -108,15 +113,17 @@ class _GifSink:
     def add(self, frame: np.ndarray) -> None:
         from PIL import Image
 
-        self.images.append(Image.fromarray(frame).convert("P", palette=Image.Palette.ADAPTIVE,
-                                                           colors=128))
+        self.images.append(
+            Image.fromarray(frame).convert("P", palette=Image.Palette.ADAPTIVE, colors=128)
+        )
 
     def finish(self) -> Path | None:
         if not self.images:
             return None
         tmp = self.path.with_name(self.path.name + ".tmp.gif")
-        self.images[0].save(tmp, save_all=True, append_images=self.images[1:],
-                            duration=int(1000 / FPS), loop=0)
+        self.images[0].save(
+            tmp, save_all=True, append_images=self.images[1:], duration=int(1000 / FPS), loop=0
+        )
         os.replace(tmp, self.path)
         return self.path
 
@@ -130,9 +137,27 @@ class _Mp4Sink:
     def add(self, frame: np.ndarray) -> None:
         if self.proc is None:
             height, width = frame.shape[:2]
-            cmd = ["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
-                   "-s", f"{width}x{height}", "-r", str(FPS), "-i", "-", "-pix_fmt", "yuv420p",
-                   "-vcodec", "libx264", str(self.tmp)]
+            cmd = [
+                "ffmpeg",
+                "-loglevel",
+                "error",
+                "-y",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgb24",
+                "-s",
+                f"{width}x{height}",
+                "-r",
+                str(FPS),
+                "-i",
+                "-",
+                "-pix_fmt",
+                "yuv420p",
+                "-vcodec",
+                "libx264",
+                str(self.tmp),
+            ]
             self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
         self.proc.stdin.write(np.ascontiguousarray(frame).tobytes())
 
@@ -142,6 +167,8 @@ class _Mp4Sink:
         self.proc.stdin.close()
         err = self.proc.stderr.read().decode(errors="replace")
         if self.proc.wait() != 0:
-            raise ParameterError("--video", str(self.path), f"a file ffmpeg can write ({err[:200]})")
+            raise ParameterError(
+                "--video", str(self.path), f"a file ffmpeg can write ({err[:200]})"
+            )
         os.replace(self.tmp, self.path)
         return self.path

@@ -62,7 +62,10 @@ LIMITS = ("servo torque", "leg length", "ZMP margin")
 
 DEFAULT_GRIDS = {
     "op3": (np.round(np.arange(0.04, 0.1201, 0.02), 4), np.round(np.arange(0.20, 0.4501, 0.05), 4)),
-    "af10": (np.round(np.arange(0.08, 0.2801, 0.04), 4), np.round(np.arange(0.22, 0.4601, 0.06), 4)),
+    "af10": (
+        np.round(np.arange(0.08, 0.2801, 0.04), 4),
+        np.round(np.arange(0.22, 0.4601, 0.06), 4),
+    ),
 }
 """Default (step lengths m, single supports s) per robot."""
 
@@ -171,18 +174,24 @@ class SpeedStudy:
 
     def summary(self) -> dict:
         """JSON-ready: the grid, every trial, and the fastest walk per generator."""
-        return {"robot": self.robot, "feedback": self.feedback, "generators": list(self.generators),
-                "step_lengths": self.step_lengths.tolist(),
-                "single_supports": self.single_supports.tolist(), "distance": self.distance,
-                "fastest": {g: (_row(b) if (b := self.fastest(g)) else None)
-                            for g in self.generators},
-                "trials": [_row(t) for t in self.trials], "results": str(self.results_path),
-                "figure": str(self.figure_path)}
+        return {
+            "robot": self.robot,
+            "feedback": self.feedback,
+            "generators": list(self.generators),
+            "step_lengths": self.step_lengths.tolist(),
+            "single_supports": self.single_supports.tolist(),
+            "distance": self.distance,
+            "fastest": {g: (_row(b) if (b := self.fastest(g)) else None) for g in self.generators},
+            "trials": [_row(t) for t in self.trials],
+            "results": str(self.results_path),
+            "figure": str(self.figure_path),
+        }
 
 
 # ---------------------------------------------------------------------------------------------------
 # Margins and causes
 # ---------------------------------------------------------------------------------------------------
+
 
 def leg_extension(pattern, robot: Robot) -> float:
     """Largest hip-to-ankle distance of the pattern over the leg length (1: a straight leg)."""
@@ -212,8 +221,12 @@ def cop_margin(trace, robot: Robot) -> np.ndarray:
         c, s = np.cos(yaw), np.sin(yaw)
         local_x = c * d[:, 0] + s * d[:, 1] - robot.sole_center[0]
         local_y = -s * d[:, 0] + c * d[:, 1] - side * robot.sole_center[1]
-        best = np.maximum(best, np.minimum(robot.foot_length / 2 - np.abs(local_x),
-                                           robot.foot_width / 2 - np.abs(local_y)))
+        best = np.maximum(
+            best,
+            np.minimum(
+                robot.foot_length / 2 - np.abs(local_x), robot.foot_width / 2 - np.abs(local_y)
+            ),
+        )
     out[rows] = best
     return out
 
@@ -229,44 +242,82 @@ def failure_cause(report, robot: Robot) -> str:
     return "servo torque" if saturated >= at_edge else "ZMP margin"
 
 
-def run_trial(robot: Robot, sim, generator: str, step_length: float, single_support: float,
-              distance: float, feedback: bool) -> SpeedTrial:
+def run_trial(
+    robot: Robot,
+    sim,
+    generator: str,
+    step_length: float,
+    single_support: float,
+    distance: float,
+    feedback: bool,
+) -> SpeedTrial:
     """Plan and simulate one grid point."""
     double = robot.gait.double_support
     nan = math.nan
     try:
-        pattern = plan_with(generator, robot, step_length=step_length,
-                            single_support=single_support, distance=distance)
+        pattern = plan_with(
+            generator,
+            robot,
+            step_length=step_length,
+            single_support=single_support,
+            distance=distance,
+        )
     except (UnreachableError, PlanError, ParameterError) as exc:
-        return SpeedTrial(generator, step_length, single_support, double, "unplannable",
-                          "leg length", nan, nan, nan, None, nan, nan, nan, nan,
-                          str(exc).splitlines()[0][:200])
+        return SpeedTrial(
+            generator,
+            step_length,
+            single_support,
+            double,
+            "unplannable",
+            "leg length",
+            nan,
+            nan,
+            nan,
+            None,
+            nan,
+            nan,
+            nan,
+            nan,
+            str(exc).splitlines()[0][:200],
+        )
     report = simulate_walk(pattern, robot, sim, feedback=feedback)
     margins = cop_margin(report.trace, robot)
     walked = not report.fell
     return SpeedTrial(
-        generator, step_length, single_support, double, "walked" if walked else "fell",
-        "" if walked else failure_cause(report, robot), pattern.distance / report.duration,
-        report.speed, report.distance, report.fall_time, report.max_torque_ratio,
+        generator,
+        step_length,
+        single_support,
+        double,
+        "walked" if walked else "fell",
+        "" if walked else failure_cause(report, robot),
+        pattern.distance / report.duration,
+        report.speed,
+        report.distance,
+        report.fall_time,
+        report.max_torque_ratio,
         report.saturated_fraction,
         float(np.nanpercentile(margins, MARGIN_PERCENTILE)) if np.isfinite(margins).any() else nan,
-        leg_extension(pattern, robot))
+        leg_extension(pattern, robot),
+    )
 
 
 # ---------------------------------------------------------------------------------------------------
 # The sweep, resumable
 # ---------------------------------------------------------------------------------------------------
 
+
 def _row(trial: SpeedTrial) -> dict:
     """A trial as strict JSON (NaN as null)."""
-    return {k: (None if isinstance(v, float) and math.isnan(v) else v)
-            for k, v in asdict(trial).items()}
+    return {
+        k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in asdict(trial).items()
+    }
 
 
 def _trial(row: dict) -> SpeedTrial:
     """Inverse of :func:`_row`."""
-    return SpeedTrial(**{k: (math.nan if v is None and k != "fall_time" else v)
-                         for k, v in row.items()})
+    return SpeedTrial(
+        **{k: (math.nan if v is None and k != "fall_time" else v) for k, v in row.items()}
+    )
 
 
 def _write_json_atomic(path: Path, payload: dict) -> None:
@@ -286,8 +337,12 @@ def _load_trials(path: Path, robot: str, feedback: bool, distance: float) -> dic
         payload = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
         return {}  # a torn file cannot happen with os.replace; a foreign one is ignored
-    same = (payload.get("format") == _FORMAT and payload.get("robot") == robot
-            and payload.get("feedback") == feedback and payload.get("distance") == distance)
+    same = (
+        payload.get("format") == _FORMAT
+        and payload.get("robot") == robot
+        and payload.get("feedback") == feedback
+        and payload.get("distance") == distance
+    )
     if not same:
         return {}
     trials = {}
@@ -300,11 +355,18 @@ def _load_trials(path: Path, robot: str, feedback: bool, distance: float) -> dic
     return trials
 
 
-def speed_limits(robot: Robot | str, out: str | os.PathLike, *,
-                 generators: Sequence[str] = tuple(GENERATORS), feedback: bool = False,
-                 model=None, step_lengths: Sequence[float] | None = None,
-                 single_supports: Sequence[float] | None = None, distance: float | None = None,
-                 progress: Callable[[int, int, str], None] | None = None) -> SpeedStudy:
+def speed_limits(
+    robot: Robot | str,
+    out: str | os.PathLike,
+    *,
+    generators: Sequence[str] = tuple(GENERATORS),
+    feedback: bool = False,
+    model=None,
+    step_lengths: Sequence[float] | None = None,
+    single_supports: Sequence[float] | None = None,
+    distance: float | None = None,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> SpeedStudy:
     """Sweep step length x single-support time for each generator; write results and a figure.
 
     Parameters
@@ -342,14 +404,25 @@ def speed_limits(robot: Robot | str, out: str | os.PathLike, *,
         raise ParameterError("generators", "", "at least one of " + ", ".join(GENERATORS))
     grid_l, grid_t = DEFAULT_GRIDS.get(robot.name, DEFAULT_GRIDS["op3"])
     lengths = np.asarray(grid_l if step_lengths is None else step_lengths, dtype=float).reshape(-1)
-    supports = np.asarray(grid_t if single_supports is None else single_supports,
-                          dtype=float).reshape(-1)
+    supports = np.asarray(
+        grid_t if single_supports is None else single_supports, dtype=float
+    ).reshape(-1)
     for name, grid in (("step_lengths", lengths), ("single_supports", supports)):
         if grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid <= 0):
-            raise ParameterError(name, grid.tolist(), "at least one value, each finite and > 0 "
-                                 f"({'m' if name == 'step_lengths' else 's'})")
-    distance = check_range("distance", STUDY_DISTANCE if distance is None else distance, 0.0, 1000.0,
-                           low_open=True, unit="m")
+            raise ParameterError(
+                name,
+                grid.tolist(),
+                "at least one value, each finite and > 0 "
+                f"({'m' if name == 'step_lengths' else 's'})",
+            )
+    distance = check_range(
+        "distance",
+        STUDY_DISTANCE if distance is None else distance,
+        0.0,
+        1000.0,
+        low_open=True,
+        unit="m",
+    )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     stem = f"speed_study_{robot.name}" + ("_feedback" if feedback else "")
@@ -360,9 +433,16 @@ def speed_limits(robot: Robot | str, out: str | os.PathLike, *,
     total = len(grid)
 
     def save() -> None:
-        _write_json_atomic(results_path, {
-            "format": _FORMAT, "robot": robot.name, "feedback": feedback, "distance": distance,
-            "trials": [_row(t) for t in done.values()]})
+        _write_json_atomic(
+            results_path,
+            {
+                "format": _FORMAT,
+                "robot": robot.name,
+                "feedback": feedback,
+                "distance": distance,
+                "trials": [_row(t) for t in done.values()],
+            },
+        )
 
     for i, (g, L, T) in enumerate(grid):
         if progress is not None:
@@ -373,15 +453,38 @@ def speed_limits(robot: Robot | str, out: str | os.PathLike, *,
         try:
             done[key] = run_trial(robot, sim, g, L, T, distance, feedback)
         except BipedlabError as exc:  # anything else the planner refuses is still a data point
-            done[key] = SpeedTrial(g, L, T, robot.gait.double_support, "unplannable", "leg length",
-                                   math.nan, math.nan, math.nan, None, math.nan, math.nan,
-                                   math.nan, math.nan, str(exc).splitlines()[0][:200])
+            done[key] = SpeedTrial(
+                g,
+                L,
+                T,
+                robot.gait.double_support,
+                "unplannable",
+                "leg length",
+                math.nan,
+                math.nan,
+                math.nan,
+                None,
+                math.nan,
+                math.nan,
+                math.nan,
+                math.nan,
+                str(exc).splitlines()[0][:200],
+            )
         save()
     if progress is not None:
         progress(total, total, "figure")
     save()
-    study = SpeedStudy(robot.name, feedback, tuple(generators), lengths, supports, distance,
-                       tuple(done[_key(g, L, T)] for g, L, T in grid), results_path, figure_path)
+    study = SpeedStudy(
+        robot.name,
+        feedback,
+        tuple(generators),
+        lengths,
+        supports,
+        distance,
+        tuple(done[_key(g, L, T)] for g, L, T in grid),
+        results_path,
+        figure_path,
+    )
     from bipedlab.sim.study_figure import plot_speed_study
 
     plot_speed_study(study, figure_path)

@@ -109,11 +109,14 @@ class ControlTrack:
             data.qpos[:] = qpos[k]
             mujoco.mj_kinematics(model, data)
             mujoco.mj_comPos(model, data)
-            for leg, (body, foot) in enumerate(zip(sim.foot_bodies, (self.left_foot, self.right_foot))):
+            for leg, (body, foot) in enumerate(
+                zip(sim.foot_bodies, (self.left_foot, self.right_foot))
+            ):
                 mujoco.mj_jac(model, data, jac_p, jac_r, foot[k, :3], body)
                 jac = np.vstack([jac_p[:, dofs[leg]], jac_r[:, dofs[leg]]])
-                out[k, 6 * leg:6 * leg + 6] = jac.T @ np.linalg.solve(jac @ jac.T + damping,
-                                                                      sole_motion)
+                out[k, 6 * leg : 6 * leg + 6] = jac.T @ np.linalg.solve(
+                    jac @ jac.T + damping, sole_motion
+                )
         return out * sim.leg_signs[None, :, None]
 
 
@@ -132,8 +135,9 @@ def walk_end_time(pattern: WalkPattern) -> float:
     return pattern.walk_duration
 
 
-def build_track(pattern: WalkPattern, robot: Robot, sim: SimModel, dt: float,
-                feedforward: bool = True) -> ControlTrack:
+def build_track(
+    pattern: WalkPattern, robot: Robot, sim: SimModel, dt: float, feedforward: bool = True
+) -> ControlTrack:
     """Resample ``pattern`` every ``dt`` seconds and compute the servo targets.
 
     Parameters
@@ -153,10 +157,12 @@ def build_track(pattern: WalkPattern, robot: Robot, sim: SimModel, dt: float,
     time = np.arange(n) * dt
     # Support is a phase label: take it from the pattern sample at or before each tick.
     idx = np.clip(np.searchsorted(t, time + 1e-9, side="right") - 1, 0, len(t) - 1)
-    left = _resample(time, t, np.column_stack([pattern.left_foot[:, :3],
-                                               _unwrapped(pattern.left_foot[:, 3])]))
-    right = _resample(time, t, np.column_stack([pattern.right_foot[:, :3],
-                                                _unwrapped(pattern.right_foot[:, 3])]))
+    left = _resample(
+        time, t, np.column_stack([pattern.left_foot[:, :3], _unwrapped(pattern.left_foot[:, 3])])
+    )
+    right = _resample(
+        time, t, np.column_stack([pattern.right_foot[:, :3], _unwrapped(pattern.right_foot[:, 3])])
+    )
     pelvis_yaw = _resample(time, t, _unwrapped(pattern.pelvis_yaw))
     com = _resample(time, t, pattern.com)
     zmp = _resample(time, t, pattern.zmp)
@@ -170,12 +176,33 @@ def build_track(pattern: WalkPattern, robot: Robot, sim: SimModel, dt: float,
         sole = lambda f: f[:, :3]  # noqa: E731  (the sole point: the wrench's point of action)
         torque = servo_feedforward(sim, qpos, dt, share, sole(left), sole(right))
         rest = foot_weights(com[:1, :2], left[:1], right[:1], np.zeros(1))
-        still = servo_feedforward(sim, np.repeat(qpos[:1], 2, 0), dt, np.repeat(rest, 2),
-                                  sole(left[:1].repeat(2, 0)), sole(right[:1].repeat(2, 0)))
+        still = servo_feedforward(
+            sim,
+            np.repeat(qpos[:1], 2, 0),
+            dt,
+            np.repeat(rest, 2),
+            sole(left[:1].repeat(2, 0)),
+            sole(right[:1].repeat(2, 0)),
+        )
         settle = settle + still[0] / sim.leg_kp
     else:
         torque = np.zeros_like(joints)
     targets = joints * sim.leg_signs + torque / sim.leg_kp
-    return ControlTrack(dt, time, joints, targets, torque, com,
-                        _resample(time, t, pattern.com_velocity), zmp, left, right, support,
-                        pelvis, pelvis_yaw, share, walk_end_time(pattern), settle)
+    return ControlTrack(
+        dt,
+        time,
+        joints,
+        targets,
+        torque,
+        com,
+        _resample(time, t, pattern.com_velocity),
+        zmp,
+        left,
+        right,
+        support,
+        pelvis,
+        pelvis_yaw,
+        share,
+        walk_end_time(pattern),
+        settle,
+    )

@@ -28,8 +28,14 @@ from bipedlab.lipm.robots import Robot, get_robot
 
 SIM_GAITS: dict[tuple[str, bool], dict[str, float]] = {
     # ("op3", False) is the robot description's own default gait (validated here)
-    ("op3", True): dict(step_length=0.10, single_support=0.32, double_support=0.0,
-                        step_height=0.025, start_shift=0.25, stop_shift=0.25),
+    ("op3", True): dict(
+        step_length=0.10,
+        single_support=0.32,
+        double_support=0.0,
+        step_height=0.025,
+        start_shift=0.25,
+        stop_shift=0.25,
+    ),
 }
 """Gait changes per (robot, feedback) over the robot's default gait; absent: none."""
 

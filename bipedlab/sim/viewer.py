@@ -39,18 +39,23 @@ def check_display() -> None:
     Checks, in order: a display variable on Linux, MuJoCo's ``mjpython`` launcher on macOS, that
     GLFW initialises, and that it opens a (hidden) window with an OpenGL context.
     """
-    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
-                                                or os.environ.get("WAYLAND_DISPLAY")):
-        raise NoDisplayError("--viewer needs a display: DISPLAY is not set (run it on a desktop, "
-                             "over ssh -X, or under xvfb-run; --video records without one)")
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise NoDisplayError(
+            "--viewer needs a display: DISPLAY is not set (run it on a desktop, "
+            "over ssh -X, or under xvfb-run; --video records without one)"
+        )
     require_mujoco("The live viewer")
     try:
         import glfw
     except ImportError as exc:  # a dependency of mujoco, but it loads the GLFW shared library
         raise NoDisplayError(f"--viewer needs GLFW: {exc}") from None
     if sys.platform == "darwin" and "mjpython" not in os.path.basename(sys.executable):
-        raise NoDisplayError("--viewer on macOS needs MuJoCo's launcher: run 'mjpython -m bipedlab "
-                             "sim walk --viewer ...'")
+        raise NoDisplayError(
+            "--viewer on macOS needs MuJoCo's launcher: run 'mjpython -m bipedlab "
+            "sim walk --viewer ...'"
+        )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ok = glfw.init()

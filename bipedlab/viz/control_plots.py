@@ -27,8 +27,15 @@ def plot_convergence(walks: Sequence[tuple[str, ClosedLoopWalk]], path: str | Pa
     for i, (label, w) in enumerate(walks):
         color = f"C{i}"
         k = np.arange(len(w.errors))
-        ax_e.semilogy(k, np.maximum(w.errors, 1e-16), "-o", ms=2.5, color=color,
-                      label=label + (f" (fell in step {w.steps_walked + 1}: {w.fall.reason})" if w.fell else ""))
+        ax_e.semilogy(
+            k,
+            np.maximum(w.errors, 1e-16),
+            "-o",
+            ms=2.5,
+            color=color,
+            label=label
+            + (f" (fell in step {w.steps_walked + 1}: {w.fall.reason})" if w.fell else ""),
+        )
         if w.fell:
             ax_e.plot(k[-1], max(w.errors[-1], 1e-16), "x", ms=10, mew=2, color=color)
         if w.torques.size:

@@ -42,8 +42,10 @@ def plot_top_view(pattern: WalkPattern, path: str | Path, robot: Robot | None = 
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (forward) [m]")
     ax.set_ylabel("y (left) [m]")
-    ax.set_title(f"{pattern.robot}: {plan.n_steps} steps, {plan.path_length:.2f} m in "
-                 f"{pattern.duration:.2f} s, z_c = {pattern.com_height} m")
+    ax.set_title(
+        f"{pattern.robot}: {plan.n_steps} steps, {plan.path_length:.2f} m in "
+        f"{pattern.duration:.2f} s, z_c = {pattern.com_height} m"
+    )
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     return _save(fig, path)
@@ -57,7 +59,9 @@ def plot_com_zmp(pattern: WalkPattern, path: str | Path) -> Path:
         ax.plot(t, pattern.com[:, i], color=COM_COLOR, label="CoM")
         ax.plot(t, pattern.zmp[:, i], color=ZMP_COLOR, label="ZMP")
         ax.plot(t, pattern.left_foot[:, i], color=LEFT_COLOR, lw=0.8, alpha=0.7, label="left sole")
-        ax.plot(t, pattern.right_foot[:, i], color=RIGHT_COLOR, lw=0.8, alpha=0.7, label="right sole")
+        ax.plot(
+            t, pattern.right_foot[:, i], color=RIGHT_COLOR, lw=0.8, alpha=0.7, label="right sole"
+        )
         ax.set_ylabel(f"{name} [m]")
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper left", fontsize=8)
@@ -86,13 +90,17 @@ def plot_pattern_joints(pattern: WalkPattern, path: str | Path) -> Path:
     return _save(fig, path)
 
 
-def plot_pattern(pattern: WalkPattern, out_dir: str | Path, robot: Robot | None = None) -> list[Path]:
+def plot_pattern(
+    pattern: WalkPattern, out_dir: str | Path, robot: Robot | None = None
+) -> list[Path]:
     """All figures into ``out_dir``: top_view.png, com_zmp.png, joint_angles.png."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return [plot_top_view(pattern, out / "top_view.png", robot),
-            plot_com_zmp(pattern, out / "com_zmp.png"),
-            plot_pattern_joints(pattern, out / "joint_angles.png")]
+    return [
+        plot_top_view(pattern, out / "top_view.png", robot),
+        plot_com_zmp(pattern, out / "com_zmp.png"),
+        plot_pattern_joints(pattern, out / "joint_angles.png"),
+    ]
 
 
 def animation_frames(pattern: WalkPattern, fps: float) -> np.ndarray:
@@ -115,15 +123,23 @@ def _stick_points(robot: Robot, pattern: WalkPattern):
         legs.append(pelvis[:, None, :] + np.einsum("nij,nkj->nki", rot, pts))
         sole, r_foot = leg_fk(robot, side, q)
         ox, oy = robot.sole_center[0], side * robot.sole_center[1]
-        local = np.array([[ox + hx, oy + hy, 0], [ox - hx, oy + hy, 0], [ox - hx, oy - hy, 0],
-                          [ox + hx, oy - hy, 0], [ox + hx, oy + hy, 0]])
+        local = np.array(
+            [
+                [ox + hx, oy + hy, 0],
+                [ox - hx, oy + hy, 0],
+                [ox - hx, oy - hy, 0],
+                [ox + hx, oy - hy, 0],
+                [ox + hx, oy + hy, 0],
+            ]
+        )
         outline = sole[:, None, :] + np.einsum("nij,kj->nki", r_foot, local)
         soles.append(pelvis[:, None, :] + np.einsum("nij,nkj->nki", rot, outline))
     return np.stack(legs, 1), np.stack(soles, 1), pelvis
 
 
-def animate_pattern(pattern: WalkPattern, path: str | Path, robot: Robot | None = None,
-                 fps: float = 20.0) -> tuple[Path, int]:
+def animate_pattern(
+    pattern: WalkPattern, path: str | Path, robot: Robot | None = None, fps: float = 20.0
+) -> tuple[Path, int]:
     """A 3D stick figure with feet walking the pattern, as a GIF at real-time pacing.
 
     Returns
@@ -139,12 +155,26 @@ def animate_pattern(pattern: WalkPattern, path: str | Path, robot: Robot | None 
     _, corners = sole_rectangles(robot, plan.position, plan.yaw, plan.side)
     for poly, side in zip(corners, plan.side):
         loop = np.vstack([poly, poly[:1]])
-        ax.plot(loop[:, 0], loop[:, 1], 0 * loop[:, 0], lw=0.6, alpha=0.4,
-                color=LEFT_COLOR if side == LEFT else RIGHT_COLOR)
-    ax.plot(pattern.com[:, 0], pattern.com[:, 1], 0 * pattern.com[:, 0], lw=0.8, color=COM_COLOR,
-            alpha=0.4)
+        ax.plot(
+            loop[:, 0],
+            loop[:, 1],
+            0 * loop[:, 0],
+            lw=0.6,
+            alpha=0.4,
+            color=LEFT_COLOR if side == LEFT else RIGHT_COLOR,
+        )
+    ax.plot(
+        pattern.com[:, 0],
+        pattern.com[:, 1],
+        0 * pattern.com[:, 0],
+        lw=0.8,
+        color=COM_COLOR,
+        alpha=0.4,
+    )
     artists = {
-        "legs": [ax.plot([], [], [], "-o", ms=2, lw=2, color=c)[0] for c in (LEFT_COLOR, RIGHT_COLOR)],
+        "legs": [
+            ax.plot([], [], [], "-o", ms=2, lw=2, color=c)[0] for c in (LEFT_COLOR, RIGHT_COLOR)
+        ],
         "soles": [ax.plot([], [], [], "-", lw=1.5, color=c)[0] for c in (LEFT_COLOR, RIGHT_COLOR)],
         "pelvis": ax.plot([], [], [], "-", lw=3, color="0.3")[0],
         "trunk": ax.plot([], [], [], "-", lw=3, color="0.3")[0],

@@ -64,8 +64,15 @@ def expected_frames(total_time: float, dt: float) -> int:
     return int(math.floor(total_time / dt + 1e-9)) + 1
 
 
-def walk_frames(model: WalkerModel, state: np.ndarray, slope: float, steps: int, *, fps: float = 25,
-                mode: str = "periodic") -> WalkFrames:
+def walk_frames(
+    model: WalkerModel,
+    state: np.ndarray,
+    slope: float,
+    steps: int,
+    *,
+    fps: float = 25,
+    mode: str = "periodic",
+) -> WalkFrames:
     """Sample ``steps`` steps from the post-impact ``state`` every ``1/fps`` s (see module doc)."""
     if int(steps) != steps or steps < 1:
         raise ParameterError("--steps", steps, "an integer >= 1")
@@ -78,8 +85,9 @@ def walk_frames(model: WalkerModel, state: np.ndarray, slope: float, steps: int,
     if mode == "periodic":
         r = step_map(model, x0, slope, dense=True)
         if r.fell:
-            raise ParameterError("state", list(x0), "a state that completes a step (the walker fell: "
-                                 f"{r.reason})")
+            raise ParameterError(
+                "state", list(x0), f"a state that completes a step (the walker fell: {r.reason})"
+            )
         trajs = [(r.trajectory.t, r.trajectory.x)] * steps
         offsets = [model.swing_foot(r.x_minus)] * steps
         fell = False
@@ -106,7 +114,9 @@ def walk_frames(model: WalkerModel, state: np.ndarray, slope: float, steps: int,
         local = min(tg - starts[k], t[-1])
         states[i] = [np.interp(local, t, X[:, j]) for j in range(model.n_x)]
         feet[i] = feet_at_step[k]
-    return WalkFrames(times=times, states=states, feet=feet, step_index=idx, dt=dt, slope=slope, fell=fell)
+    return WalkFrames(
+        times=times, states=states, feet=feet, step_index=idx, dt=dt, slope=slope, fell=fell
+    )
 
 
 def mass_values(model: WalkerModel) -> dict[str, float]:
@@ -135,7 +145,9 @@ def world_points(model: WalkerModel, x: np.ndarray, foot: np.ndarray) -> dict[st
 class WalkerArtist:
     """Matplotlib artists of one walker pose (legs, torso, masses); :meth:`update` moves them."""
 
-    def __init__(self, ax, model: WalkerModel, color: str = "k", alpha: float = 1.0, mass_scale: float = 12.0):
+    def __init__(
+        self, ax, model: WalkerModel, color: str = "k", alpha: float = 1.0, mass_scale: float = 12.0
+    ):
         self.model = model
         self.masses = mass_values(model)
         names = model.compiled.POINT_NAMES
@@ -146,9 +158,13 @@ class WalkerArtist:
         (self.swing,) = ax.plot([], [], lw=2.5, ls="-", **{**kw, "alpha": 0.55 * alpha})
         (self.body,) = ax.plot([], [], lw=3.0, **kw)
         big = max(self.masses.values()) if self.masses else 1.0
-        self.discs = {name: ax.plot([], [], "o", color=color, alpha=alpha,
-                                    ms=mass_scale * math.sqrt(max(m, 1e-9) / big))[0]
-                      for name, m in self.masses.items() if m > 0}
+        self.discs = {
+            name: ax.plot(
+                [], [], "o", color=color, alpha=alpha, ms=mass_scale * math.sqrt(max(m, 1e-9) / big)
+            )[0]
+            for name, m in self.masses.items()
+            if m > 0
+        }
         (self.feet,) = ax.plot([], [], "^", color=color, alpha=alpha, ms=5)
 
     def update(self, x: np.ndarray, foot: np.ndarray) -> list:
@@ -161,7 +177,9 @@ class WalkerArtist:
         for name, art in self.discs.items():
             if name in p:
                 art.set_data([p[name][0]], [p[name][1]])
-        self.feet.set_data([p["stance_foot"][0], p["swing_foot"][0]], [p["stance_foot"][1], p["swing_foot"][1]])
+        self.feet.set_data(
+            [p["stance_foot"][0], p["swing_foot"][0]], [p["stance_foot"][1], p["swing_foot"][1]]
+        )
         return [self.stance, self.swing, self.body, self.feet, *self.discs.values()]
 
 
@@ -178,10 +196,29 @@ def _ffmpeg(path: Path, fig, fps: float):
     import subprocess
 
     w, h = (int(round(v)) for v in fig.canvas.get_width_height())
-    cmd = [shutil.which("ffmpeg") or "ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo",
-           "-pix_fmt", "rgba", "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-",
-           "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", "-vcodec", "libx264",
-           str(path)]
+    cmd = [
+        shutil.which("ffmpeg") or "ffmpeg",
+        "-y",
+        "-loglevel",
+        "error",
+        "-f",
+        "rawvideo",
+        "-pix_fmt",
+        "rgba",
+        "-s",
+        f"{w}x{h}",
+        "-r",
+        f"{fps:g}",
+        "-i",
+        "-",
+        "-vf",
+        "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+        "-pix_fmt",
+        "yuv420p",
+        "-vcodec",
+        "libx264",
+        str(path),
+    ]
     return subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
 
 
@@ -196,8 +233,13 @@ class AnimationInfo:
     fell: bool
 
     def to_dict(self) -> dict:
-        return {"path": str(self.path), "frames": self.frames, "dt": self.dt, "duration": self.duration,
-                "fell": self.fell}
+        return {
+            "path": str(self.path),
+            "frames": self.frames,
+            "dt": self.dt,
+            "duration": self.duration,
+            "fell": self.fell,
+        }
 
 
 def check_output(out: str | Path) -> tuple[Path, str]:
@@ -207,16 +249,22 @@ def check_output(out: str | Path) -> tuple[Path, str]:
     if fmt not in ("gif", "mp4"):
         raise ParameterError("--out", str(out), "a file name ending in .gif or .mp4")
     if fmt == "mp4" and shutil.which("ffmpeg") is None:
-        raise ParameterError("--out", str(out), "a .gif file name",
-                             "writing .mp4 needs the ffmpeg program on PATH, which was not found; "
-                             "install ffmpeg or use --out walk.gif")
+        raise ParameterError(
+            "--out",
+            str(out),
+            "a .gif file name",
+            "writing .mp4 needs the ffmpeg program on PATH, which was not found; "
+            "install ffmpeg or use --out walk.gif",
+        )
     parent = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
         raise ParameterError("--out", str(out), "a file path (it is a directory)")
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ParameterError("--out", str(out), "a writable path", exc.strerror or str(exc)) from None
+        raise ParameterError(
+            "--out", str(out), "a writable path", exc.strerror or str(exc)
+        ) from None
     import os
 
     if not os.access(parent, os.W_OK):
@@ -224,9 +272,19 @@ def check_output(out: str | Path) -> tuple[Path, str]:
     return path, fmt
 
 
-def animate_walk(model: WalkerModel, state: np.ndarray, slope: float, steps: int, out: str | Path, *,
-                 fps: float = 25, mode: str = "periodic", dpi: int = 80, title: str | None = None,
-                 progress: Callable[[int, int], None] | None = None) -> AnimationInfo:
+def animate_walk(
+    model: WalkerModel,
+    state: np.ndarray,
+    slope: float,
+    steps: int,
+    out: str | Path,
+    *,
+    fps: float = 25,
+    mode: str = "periodic",
+    dpi: int = 80,
+    title: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> AnimationInfo:
     """Write an animation of ``steps`` steps from ``state`` on ``slope`` to ``out`` (.gif or .mp4)."""
     path, fmt = check_output(out)
     frames = walk_frames(model, state, slope, steps, fps=fps, mode=mode)
@@ -237,9 +295,15 @@ def animate_walk(model: WalkerModel, state: np.ndarray, slope: float, steps: int
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     # extent of the whole walk (to scale: equal aspect)
-    allpts = np.vstack([np.vstack(list(world_points(model, x, f).values()))
-                        for x, f in zip(frames.states[:: max(1, len(frames) // 40)],
-                                        frames.feet[:: max(1, len(frames) // 40)])])
+    allpts = np.vstack(
+        [
+            np.vstack(list(world_points(model, x, f).values()))
+            for x, f in zip(
+                frames.states[:: max(1, len(frames) // 40)],
+                frames.feet[:: max(1, len(frames) // 40)],
+            )
+        ]
+    )
     xmin, ymin = allpts.min(axis=0) - 0.15
     xmax, ymax = allpts.max(axis=0) + 0.15
     width = 10.0
@@ -255,7 +319,9 @@ def animate_walk(model: WalkerModel, state: np.ndarray, slope: float, steps: int
     draw_slope(ax, frames.slope, xmin - 1.0, xmax + 1.0)
     walker = WalkerArtist(ax, model)
     label = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", family="monospace")
-    ax.set_title(title or f"{model.name} walker on a {frames.slope:g} rad slope ({mode}, real time)")
+    ax.set_title(
+        title or f"{model.name} walker on a {frames.slope:g} rad slope ({mode}, real time)"
+    )
     fig.tight_layout()
     images = []
     writer = None
@@ -286,22 +352,53 @@ def animate_walk(model: WalkerModel, state: np.ndarray, slope: float, steps: int
             writer.stdin.close()
             err = writer.stderr.read().decode(errors="replace")
             if writer.wait() != 0:
-                raise ParameterError("--out", str(path), "an mp4 that ffmpeg can write",
-                                     "ffmpeg failed: " + " ".join(err.strip().splitlines()[-1:]))
+                raise ParameterError(
+                    "--out",
+                    str(path),
+                    "an mp4 that ffmpeg can write",
+                    "ffmpeg failed: " + " ".join(err.strip().splitlines()[-1:]),
+                )
         plt.close(fig)
     if fmt == "gif":
         from PIL import Image
 
         first = Image.fromarray(images[0]).quantize(colors=64, method=Image.Quantize.FASTOCTREE)
-        pil = [first] + [Image.fromarray(a).quantize(palette=first, dither=Image.Dither.NONE) for a in images[1:]]
+        pil = [first] + [
+            Image.fromarray(a).quantize(palette=first, dither=Image.Dither.NONE) for a in images[1:]
+        ]
         try:
-            pil[0].save(path, save_all=True, append_images=pil[1:], duration=int(round(frames.dt * 1000)),
-                        loop=0, optimize=False, disposal=1)
+            pil[0].save(
+                path,
+                save_all=True,
+                append_images=pil[1:],
+                duration=int(round(frames.dt * 1000)),
+                loop=0,
+                optimize=False,
+                disposal=1,
+            )
         except OSError as exc:
-            raise ParameterError("--out", str(path), "a writable path", exc.strerror or str(exc)) from None
-    return AnimationInfo(path=path, frames=len(frames), dt=frames.dt,
-                         duration=float(frames.times[-1]) if len(frames) else 0.0, fell=frames.fell)
+            raise ParameterError(
+                "--out", str(path), "a writable path", exc.strerror or str(exc)
+            ) from None
+    return AnimationInfo(
+        path=path,
+        frames=len(frames),
+        dt=frames.dt,
+        duration=float(frames.times[-1]) if len(frames) else 0.0,
+        fell=frames.fell,
+    )
 
 
-__all__ = ["AnimationInfo", "WalkFrames", "WalkerArtist", "animate_walk", "walk_frames", "world_points",
-           "draw_slope", "frame_interval", "expected_frames", "mass_values", "check_output"]
+__all__ = [
+    "AnimationInfo",
+    "WalkFrames",
+    "WalkerArtist",
+    "animate_walk",
+    "walk_frames",
+    "world_points",
+    "draw_slope",
+    "frame_interval",
+    "expected_frames",
+    "mass_values",
+    "check_output",
+]

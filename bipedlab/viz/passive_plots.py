@@ -33,8 +33,16 @@ from bipedlab.passive.models.base import WalkerModel
 
 COLORS = {"long": "tab:blue", "short": "tab:orange"}
 MARKERS = {"fold": "s", "flip": "D", "neimark_sacker": "*", "branch_point": "P"}
-FIGURES = ("fig2_stick_figure", "fig3_joint_angles", "fig4_torso_phase", "fig5_step_length", "fig6_period",
-           "fig7_cot_speed", "fig_eigenvalues", "fig_retraction")
+FIGURES = (
+    "fig2_stick_figure",
+    "fig3_joint_angles",
+    "fig4_torso_phase",
+    "fig5_step_length",
+    "fig6_period",
+    "fig7_cot_speed",
+    "fig_eigenvalues",
+    "fig_retraction",
+)
 
 
 def _plt():
@@ -63,15 +71,21 @@ def typical_gaits(families: dict[str, Family]) -> dict[str, tuple[np.ndarray, fl
 def _dense_step(model: WalkerModel, state: np.ndarray, slope: float):
     r = step_map(model, state, slope, dense=True)
     if r.fell:
-        raise ParameterError("state", list(state), f"a gait that completes a step (it fell: {r.reason})")
+        raise ParameterError(
+            "state", list(state), f"a gait that completes a step (it fell: {r.reason})"
+        )
     return r
 
 
 # ------------------------------------------------------------------------------------------------
 # Figs. 2-4: one step of each typical gait
 # ------------------------------------------------------------------------------------------------
-def plot_stick_figure(model: WalkerModel, gaits: dict[str, tuple[np.ndarray, float]], steps: int = 2,
-                      snapshots_per_step: int = 5):
+def plot_stick_figure(
+    model: WalkerModel,
+    gaits: dict[str, tuple[np.ndarray, float]],
+    steps: int = 2,
+    snapshots_per_step: int = 5,
+):
     """Fig. 2: snapshots of ``steps`` steps of each gait on its slope (world frame, to scale; the
     stance foot moves to the landing point at each heel strike)."""
     from bipedlab.viz.passive_animation import WalkerArtist, draw_slope, world_points
@@ -93,7 +107,9 @@ def plot_stick_figure(model: WalkerModel, gaits: dict[str, tuple[np.ndarray, flo
             xk = np.array([np.interp(tk, t, X[:, j]) for j in range(model.n_x)])
             foot = step * d
             alpha = 0.2 + 0.8 * k / n
-            WalkerArtist(ax, model, color=_color(name, i), alpha=alpha, mass_scale=9).update(xk, foot)
+            WalkerArtist(ax, model, color=_color(name, i), alpha=alpha, mass_scale=9).update(
+                xk, foot
+            )
             pts.append(np.vstack(list(world_points(model, xk, foot).values())))
         allp = np.vstack(pts)
         lo, hi = allp.min(axis=0) - 0.1, allp.max(axis=0) + 0.1
@@ -103,17 +119,24 @@ def plot_stick_figure(model: WalkerModel, gaits: dict[str, tuple[np.ndarray, flo
         ax.set_aspect("equal")
         ax.set_xlabel("x along the horizontal (m)")
         ax.set_ylabel("height (m)")
-        ax.set_title(f"{name} gait on a {slope:g} rad slope\nperiod {r.time:.3f} s, step {r.step_length:.3f} m, "
-                     f"a pose every {r.time / snapshots_per_step:.3f} s (light to dark)", fontsize=10)
+        ax.set_title(
+            f"{name} gait on a {slope:g} rad slope\nperiod {r.time:.3f} s, step {r.step_length:.3f} m, "
+            f"a pose every {r.time / snapshots_per_step:.3f} s (light to dark)",
+            fontsize=10,
+        )
     fig.suptitle("Fig. 2  Sketch of the model walking")
     fig.tight_layout()
     return fig
 
 
-def plot_joint_angles(model: WalkerModel, gaits: dict[str, tuple[np.ndarray, float]], steps: int = 2):
+def plot_joint_angles(
+    model: WalkerModel, gaits: dict[str, tuple[np.ndarray, float]], steps: int = 2
+):
     """Fig. 3: the angles vs time over ``steps`` steps of each gait (legs swap at heel strike)."""
     plt = _plt()
-    fig, axes = plt.subplots(1, len(gaits), figsize=(5.5 * len(gaits), 4), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(
+        1, len(gaits), figsize=(5.5 * len(gaits), 4), squeeze=False, sharey=True
+    )
     styles = ("-", "--", ":")
     for i, (name, (x, slope)) in enumerate(gaits.items()):
         ax = axes[0, i]
@@ -121,8 +144,13 @@ def plot_joint_angles(model: WalkerModel, gaits: dict[str, tuple[np.ndarray, flo
         t, X = r.trajectory.t, r.trajectory.x
         for k in range(steps):
             for j, cname in enumerate(model.coordinate_names):
-                ax.plot(t + k * r.time, X[:, j], styles[j % 3], color=f"C{j}",
-                        label=cname if k == 0 else None)
+                ax.plot(
+                    t + k * r.time,
+                    X[:, j],
+                    styles[j % 3],
+                    color=f"C{j}",
+                    label=cname if k == 0 else None,
+                )
             ax.axvline((k + 1) * r.time, color="0.6", lw=0.8, ls="-.")
         ax.set_xlabel("time (s)")
         ax.set_title(f"{name} gait, slope {slope:g} rad (heel strikes dash-dotted)")
@@ -134,11 +162,16 @@ def plot_joint_angles(model: WalkerModel, gaits: dict[str, tuple[np.ndarray, flo
     return fig
 
 
-def plot_torso_phase(model: WalkerModel, gaits: dict[str, tuple[np.ndarray, float]], coordinate: int | None = None):
+def plot_torso_phase(
+    model: WalkerModel, gaits: dict[str, tuple[np.ndarray, float]], coordinate: int | None = None
+):
     """Fig. 4: torso phase portrait (th3, dth3) over a step: the swing arc and the impact jump."""
     plt = _plt()
-    j = (model.coordinate_names.index("th3") if "th3" in model.coordinate_names else model.n_q - 1) \
-        if coordinate is None else coordinate
+    j = (
+        (model.coordinate_names.index("th3") if "th3" in model.coordinate_names else model.n_q - 1)
+        if coordinate is None
+        else coordinate
+    )
     name_q = model.coordinate_names[j]
     fig, ax = plt.subplots(figsize=(6.5, 5))
     for i, (name, (x, slope)) in enumerate(gaits.items()):
@@ -146,14 +179,24 @@ def plot_torso_phase(model: WalkerModel, gaits: dict[str, tuple[np.ndarray, floa
         X = r.trajectory.x
         c = _color(name, i)
         ax.plot(X[:, j], X[:, model.n_q + j], color=c, lw=2, label=f"{name} gait: swing phase")
-        ax.annotate("", xy=(r.x[j], r.x[model.n_q + j]), xytext=(r.x_minus[j], r.x_minus[model.n_q + j]),
-                    arrowprops=dict(arrowstyle="->", color=c, ls="--", lw=1.5))
-        ax.plot([r.x_minus[j], r.x[j]], [r.x_minus[model.n_q + j], r.x[model.n_q + j]], "--", color=c, lw=1.2,
-                label=f"{name} gait: heel-strike jump")
+        ax.annotate(
+            "",
+            xy=(r.x[j], r.x[model.n_q + j]),
+            xytext=(r.x_minus[j], r.x_minus[model.n_q + j]),
+            arrowprops=dict(arrowstyle="->", color=c, ls="--", lw=1.5),
+        )
+        ax.plot(
+            [r.x_minus[j], r.x[j]],
+            [r.x_minus[model.n_q + j], r.x[model.n_q + j]],
+            "--",
+            color=c,
+            lw=1.2,
+            label=f"{name} gait: heel-strike jump",
+        )
         ax.plot([x[j]], [x[model.n_q + j]], "o", color=c, ms=6)
     ax.set_xlabel(f"{name_q} (rad)")
     ax.set_ylabel(f"d{name_q}/dt (rad/s)")
-    ax.set_title(f"Fig. 4  Torso phase portrait over one step (closed: periodic)")
+    ax.set_title("Fig. 4  Torso phase portrait over one step (closed: periodic)")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
@@ -167,17 +210,38 @@ def _upright(f: Family) -> np.ndarray:
     return np.asarray(f.upright, dtype=bool)
 
 
-def _family_plot(families: dict[str, Family], key_x: str, key_y: str, xlabel: str, ylabel: str, title: str,
-                 scale_y: float = 1.0):
+def _family_plot(
+    families: dict[str, Family],
+    key_x: str,
+    key_y: str,
+    xlabel: str,
+    ylabel: str,
+    title: str,
+    scale_y: float = 1.0,
+):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for i, (name, f) in enumerate(families.items()):
         m = _upright(f)
         c = _color(name, i)
-        ax.plot(getattr(f, key_x)[m], getattr(f, key_y)[m] * scale_y, "-", color=c, lw=2, label=f"{name} gait")
+        ax.plot(
+            getattr(f, key_x)[m],
+            getattr(f, key_y)[m] * scale_y,
+            "-",
+            color=c,
+            lw=2,
+            label=f"{name} gait",
+        )
         for b in f.bifurcations:
-            ax.plot(getattr(f, key_x)[b.index], getattr(f, key_y)[b.index] * scale_y, MARKERS.get(b.kind, "x"),
-                    color=c, mec="k", ms=7, label=f"{name}: {b.kind.replace('_', '-')} at {b.slope:.4f} rad")
+            ax.plot(
+                getattr(f, key_x)[b.index],
+                getattr(f, key_y)[b.index] * scale_y,
+                MARKERS.get(b.kind, "x"),
+                color=c,
+                mec="k",
+                ms=7,
+                label=f"{name}: {b.kind.replace('_', '-')} at {b.slope:.4f} rad",
+            )
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
@@ -189,29 +253,52 @@ def _family_plot(families: dict[str, Family], key_x: str, key_y: str, xlabel: st
 
 def plot_step_length(families: dict[str, Family]):
     """Fig. 5: step length vs slope."""
-    return _family_plot(families, "slope", "step_length", "slope (rad)", "step length (m)",
-                        "Fig. 5  Step length vs slope")
+    return _family_plot(
+        families,
+        "slope",
+        "step_length",
+        "slope (rad)",
+        "step length (m)",
+        "Fig. 5  Step length vs slope",
+    )
 
 
 def plot_period(families: dict[str, Family]):
     """Fig. 6: step period vs slope."""
-    return _family_plot(families, "slope", "period", "slope (rad)", "step period (s)", "Fig. 6  Period vs slope")
+    return _family_plot(
+        families, "slope", "period", "slope (rad)", "step period (s)", "Fig. 6  Period vs slope"
+    )
 
 
 def plot_cot_speed(families: dict[str, Family]):
     """Fig. 7: cost of transport vs walking speed (for a passive gait COT = sin(slope))."""
-    return _family_plot(families, "speed", "cost_of_transport", "walking speed along the slope (m/s)",
-                        "cost of transport (dimensionless)", "Fig. 7  Cost of transport vs speed")
+    return _family_plot(
+        families,
+        "speed",
+        "cost_of_transport",
+        "walking speed along the slope (m/s)",
+        "cost of transport (dimensionless)",
+        "Fig. 7  Cost of transport vs speed",
+    )
 
 
 def plot_retraction(families: dict[str, Family]):
     """Swing-leg retraction angle vs slope (deg), with the 1 degree threshold."""
     from bipedlab.passive.analysis.orbits import RETRACTION_THRESHOLD
 
-    fig = _family_plot(families, "slope", "retraction_angle", "slope (rad)", "swing-leg retraction (deg)",
-                       "Swing-leg retraction before heel strike", scale_y=180 / math.pi)
+    fig = _family_plot(
+        families,
+        "slope",
+        "retraction_angle",
+        "slope (rad)",
+        "swing-leg retraction (deg)",
+        "Swing-leg retraction before heel strike",
+        scale_y=180 / math.pi,
+    )
     ax = fig.axes[0]
-    ax.axhline(math.degrees(RETRACTION_THRESHOLD), color="0.4", ls="--", lw=1, label="1 degree threshold")
+    ax.axhline(
+        math.degrees(RETRACTION_THRESHOLD), color="0.4", ls="--", lw=1, label="1 degree threshold"
+    )
     ax.legend(loc="best", fontsize=8)
     return fig
 
@@ -230,13 +317,26 @@ def plot_eigenvalues(families: dict[str, Family]):
             if np.all(col < 1e-6):
                 continue  # the section's exact zero (and finite-difference noise of other zeros)
             col = np.where(col < 1e-6, np.nan, col)
-            ax.plot(f.slope[m], col, "-", color=c, lw=2.2 if k == 0 else 1.0,
-                    alpha=1.0 if k == 0 else 0.75, label=f"{name} gait" + (" (max |lambda|)" if k == 0 else "")
-                    if k <= 1 else None)
+            ax.plot(
+                f.slope[m],
+                col,
+                "-",
+                color=c,
+                lw=2.2 if k == 0 else 1.0,
+                alpha=1.0 if k == 0 else 0.75,
+                label=f"{name} gait" + (" (max |lambda|)" if k == 0 else "") if k <= 1 else None,
+            )
         for b in f.bifurcations:
-            ax.plot([b.slope], [abs(b.critical)], MARKERS.get(b.kind, "x"), color=c, mec="k", ms=8,
-                    label=f"{name}: {b.kind.replace('_', '-')} at {b.slope:.4f} rad (lambda = "
-                          f"{b.critical.real:+.3f})")
+            ax.plot(
+                [b.slope],
+                [abs(b.critical)],
+                MARKERS.get(b.kind, "x"),
+                color=c,
+                mec="k",
+                ms=8,
+                label=f"{name}: {b.kind.replace('_', '-')} at {b.slope:.4f} rad (lambda = "
+                f"{b.critical.real:+.3f})",
+            )
     ax.axhline(1.0, color="k", ls="--", lw=1.2, label="|lambda| = 1 (unit circle)")
     ax.set_yscale("log")
     ax.set_xlabel("slope (rad)")
@@ -251,7 +351,9 @@ def plot_eigenvalues(families: dict[str, Family]):
 # ------------------------------------------------------------------------------------------------
 # all of them
 # ------------------------------------------------------------------------------------------------
-def save_figure(fig, out_dir: Path, stem: str, formats: Sequence[str] = ("png", "svg"), dpi: int = 120) -> list[Path]:
+def save_figure(
+    fig, out_dir: Path, stem: str, formats: Sequence[str] = ("png", "svg"), dpi: int = 120
+) -> list[Path]:
     paths = []
     for fmt in formats:
         p = out_dir / f"{stem}.{fmt}"
@@ -271,16 +373,23 @@ def check_out_dir(out_dir: str | Path) -> Path:
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ParameterError("--out", str(out_dir), "a writable folder", exc.strerror or str(exc)) from None
+        raise ParameterError(
+            "--out", str(out_dir), "a writable folder", exc.strerror or str(exc)
+        ) from None
     if not os.access(p, os.W_OK):
         raise ParameterError("--out", str(out_dir), "a writable folder", "permission denied")
     return p
 
 
-def make_figures(model: WalkerModel, out_dir: str | Path, families: dict[str, Family], *,
-                 typical: dict[str, tuple[np.ndarray, float]] | None = None,
-                 formats: Sequence[str] = ("png", "svg"),
-                 progress: Callable[[str], None] | None = None) -> list[Path]:
+def make_figures(
+    model: WalkerModel,
+    out_dir: str | Path,
+    families: dict[str, Family],
+    *,
+    typical: dict[str, tuple[np.ndarray, float]] | None = None,
+    formats: Sequence[str] = ("png", "svg"),
+    progress: Callable[[str], None] | None = None,
+) -> list[Path]:
     """Write every figure of :data:`FIGURES` for ``families`` to ``out_dir``; returns the paths."""
     out = check_out_dir(out_dir)
     for fmt in formats:
@@ -308,6 +417,17 @@ def make_figures(model: WalkerModel, out_dir: str | Path, families: dict[str, Fa
     return paths
 
 
-__all__ = ["FIGURES", "make_figures", "plot_stick_figure", "plot_joint_angles", "plot_torso_phase",
-           "plot_step_length", "plot_period", "plot_cot_speed", "plot_eigenvalues", "plot_retraction",
-           "typical_gaits", "check_out_dir"]
+__all__ = [
+    "FIGURES",
+    "make_figures",
+    "plot_stick_figure",
+    "plot_joint_angles",
+    "plot_torso_phase",
+    "plot_step_length",
+    "plot_period",
+    "plot_cot_speed",
+    "plot_eigenvalues",
+    "plot_retraction",
+    "typical_gaits",
+    "check_out_dir",
+]

@@ -53,8 +53,9 @@ LEFT_COLOR, RIGHT_COLOR = "tab:blue", "tab:red"
 COM_COLOR, CP_COLOR, ZMP_COLOR, COP_COLOR = "k", "tab:purple", "tab:orange", "tab:green"
 
 
-def walk_figures(report, pattern: WalkPattern, out_dir: str | os.PathLike,
-                 robot: Robot | str | None = None) -> list[Path]:
+def walk_figures(
+    report, pattern: WalkPattern, out_dir: str | os.PathLike, robot: Robot | str | None = None
+) -> list[Path]:
     """Write the four measured-vs-planned figures of a MuJoCo walk into ``out_dir``.
 
     Parameters
@@ -77,10 +78,12 @@ def walk_figures(report, pattern: WalkPattern, out_dir: str | os.PathLike,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     stem = f"{report.robot}_sim"
-    return [plot_com_capture(report, pattern, out / f"{stem}_com_capture.png"),
-            plot_cop_zmp(report, pattern, robot, out / f"{stem}_cop_zmp.png"),
-            plot_foot_placement(report, pattern, robot, out / f"{stem}_foot_placement.png"),
-            plot_joint_tracking(report, pattern, out / f"{stem}_joints.png")]
+    return [
+        plot_com_capture(report, pattern, out / f"{stem}_com_capture.png"),
+        plot_cop_zmp(report, pattern, robot, out / f"{stem}_cop_zmp.png"),
+        plot_foot_placement(report, pattern, robot, out / f"{stem}_foot_placement.png"),
+        plot_joint_tracking(report, pattern, out / f"{stem}_joints.png"),
+    ]
 
 
 def capture_points(time: np.ndarray, com: np.ndarray, com_height: float) -> np.ndarray:
@@ -116,10 +119,12 @@ def plot_com_capture(report, pattern: WalkPattern, path: str | os.PathLike) -> P
     for ax, i, name in ((axes[0], 0, "x (forward)"), (axes[1], 1, "y (left)")):
         ax.plot(pattern.time, pattern.com[:, i], color=COM_COLOR, **PLAN_STYLE, label="CoM planned")
         ax.plot(tr.time, tr.com[:, i], color=COM_COLOR, lw=1.2, label="CoM measured")
-        ax.plot(pattern.time, plan_cp[:, i], color=CP_COLOR, **PLAN_STYLE,
-                label="capture point planned")
-        ax.plot(tr.time, cp[:, i], color=CP_COLOR, lw=1.0, alpha=0.8,
-                label="capture point measured")
+        ax.plot(
+            pattern.time, plan_cp[:, i], color=CP_COLOR, **PLAN_STYLE, label="capture point planned"
+        )
+        ax.plot(
+            tr.time, cp[:, i], color=CP_COLOR, lw=1.0, alpha=0.8, label="capture point measured"
+        )
         ax.set_ylabel(f"{name} [m]")
         ax.grid(True, alpha=0.3)
     axes[2].plot(tr.time, com_err, color=COM_COLOR, lw=1.2, label="CoM")
@@ -132,9 +137,12 @@ def plot_com_capture(report, pattern: WalkPattern, path: str | os.PathLike) -> P
     axes[1].legend(loc="best", fontsize=8, ncol=2)
     axes[2].legend(loc="upper left", fontsize=8)
     walking = tr.time <= report.duration
-    axes[0].set_title(f"{_subtitle(report)}\nCoM and capture point (omega = {omega:.2f} 1/s): "
-                      f"RMS error while walking {_rms(com_err[walking]):.1f} mm (CoM), "
-                      f"{_rms(cp_err[walking]):.1f} mm (capture point)", fontsize=10)
+    axes[0].set_title(
+        f"{_subtitle(report)}\nCoM and capture point (omega = {omega:.2f} 1/s): "
+        f"RMS error while walking {_rms(com_err[walking]):.1f} mm (CoM), "
+        f"{_rms(cp_err[walking]):.1f} mm (capture point)",
+        fontsize=10,
+    )
     return _save(fig, path)
 
 
@@ -155,8 +163,12 @@ def support_polygons(report, robot: Robot) -> tuple[np.ndarray, list[np.ndarray 
         if not loaded:
             polygons.append(None)
             continue
-        _, corners = sole_rectangles(robot, tr.feet[k, loaded, :2], tr.feet_yaw[k, loaded],
-                                     np.array([1 if s == 0 else -1 for s in loaded]))
+        _, corners = sole_rectangles(
+            robot,
+            tr.feet[k, loaded, :2],
+            tr.feet_yaw[k, loaded],
+            np.array([1 if s == 0 else -1 for s in loaded]),
+        )
         pts = corners.reshape(-1, 2)
         polygons.append(pts[ConvexHull(pts).vertices])
     return rows, polygons
@@ -167,16 +179,21 @@ def cop_inside(cop: np.ndarray, polygon: np.ndarray, tolerance: float = INSIDE_T
     m."""
     # matplotlib grows or shrinks the polygon by ``radius`` depending on its winding: of the two
     # windings, one grows it, so "either" is the grown polygon.
-    return bool(PolygonPath(polygon).contains_point(cop, radius=2 * tolerance)
-                or PolygonPath(polygon[::-1]).contains_point(cop, radius=2 * tolerance))
+    return bool(
+        PolygonPath(polygon).contains_point(cop, radius=2 * tolerance)
+        or PolygonPath(polygon[::-1]).contains_point(cop, radius=2 * tolerance)
+    )
 
 
 def plot_cop_zmp(report, pattern: WalkPattern, robot: Robot, path: str | os.PathLike) -> Path:
     """Measured CoP against planned ZMP, inside the measured support polygon (module docstring)."""
     tr = report.trace
     rows, polygons = support_polygons(report, robot)
-    keep = [i for i, (k, poly) in enumerate(zip(rows, polygons))
-            if poly is not None and np.all(np.isfinite(tr.cop[k]))]
+    keep = [
+        i
+        for i, (k, poly) in enumerate(zip(rows, polygons))
+        if poly is not None and np.all(np.isfinite(tr.cop[k]))
+    ]
     rows_k = rows[keep]
     polys = [polygons[i] for i in keep]
     inside = np.array([cop_inside(tr.cop[k], poly) for k, poly in zip(rows_k, polys)], dtype=bool)
@@ -202,16 +219,27 @@ def plot_cop_zmp(report, pattern: WalkPattern, robot: Robot, path: str | os.Path
     top.set_ylabel("y (left) [m]")
     top.grid(True, alpha=0.3)
     top.legend(loc="best", fontsize=8)
-    top.set_title(f"{_subtitle(report)}\nCoP vs planned ZMP (planned soles shaded): {share:.1f} % "
-                  f"of {len(inside)} loaded samples inside the measured support polygon\ntracking "
-                  f"RMS {report.cop_tracking_rms * 1000:.1f} mm (each relative to its support "
-                  f"point)", fontsize=10)
+    top.set_title(
+        f"{_subtitle(report)}\nCoP vs planned ZMP (planned soles shaded): {share:.1f} % "
+        f"of {len(inside)} loaded samples inside the measured support polygon\ntracking "
+        f"RMS {report.cop_tracking_rms * 1000:.1f} mm (each relative to its support "
+        f"point)",
+        fontsize=10,
+    )
     t = tr.time[rows_k]
     axes = [fig.add_subplot(grid[1]), fig.add_subplot(grid[2])]
     axes[1].sharex(axes[0])
     for ax, i, name in ((axes[0], 0, "x (forward)"), (axes[1], 1, "y (left)")):
-        ax.fill_between(t, lo[:, i], hi[:, i], step="mid", color="0.6", alpha=0.3, lw=0,
-                        label="measured support polygon (extent)")
+        ax.fill_between(
+            t,
+            lo[:, i],
+            hi[:, i],
+            step="mid",
+            color="0.6",
+            alpha=0.3,
+            lw=0,
+            label="measured support polygon (extent)",
+        )
         ax.plot(tr.time, tr.zmp_reference[:, i], color=ZMP_COLOR, lw=1.4, label="ZMP planned")
         ax.plot(t, cop[:, i], ".", ms=2, color=COP_COLOR, label="CoP measured")
         ax.set_ylabel(f"{name} [m]")
@@ -231,8 +259,9 @@ def footprint_stands(pattern: WalkPattern) -> list[tuple[int, float, np.ndarray]
         foot = pattern.left_foot if side > 0 else pattern.right_foot
         on = np.flatnonzero(np.linalg.norm(foot[:, :2] - pos, axis=1) < 1e-6)
         if len(on):
-            out.append((int(side), float(np.median(pattern.time[on])),
-                        np.array([pos[0], pos[1], yaw])))
+            out.append(
+                (int(side), float(np.median(pattern.time[on])), np.array([pos[0], pos[1], yaw]))
+            )
     return out
 
 
@@ -252,14 +281,16 @@ def placement_errors(report, pattern: WalkPattern) -> np.ndarray:
     return np.array(rows)
 
 
-def plot_foot_placement(report, pattern: WalkPattern, robot: Robot,
-                        path: str | os.PathLike) -> Path:
+def plot_foot_placement(
+    report, pattern: WalkPattern, robot: Robot, path: str | os.PathLike
+) -> Path:
     """Planned footprints and where the feet stood (module docstring)."""
     tr = report.trace
     stands = footprint_stands(pattern)
     err = placement_errors(report, pattern)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(11, 7.5), constrained_layout=True,
-                                      height_ratios=(1.3, 1))
+    fig, (top, bottom) = plt.subplots(
+        2, 1, figsize=(11, 7.5), constrained_layout=True, height_ratios=(1.3, 1)
+    )
     for (side, t, pose), e in zip(stands, err):
         color = LEFT_COLOR if side > 0 else RIGHT_COLOR
         _, planned = sole_rectangles(robot, pose[:2], pose[2], side)
@@ -268,8 +299,9 @@ def plot_foot_placement(report, pattern: WalkPattern, robot: Robot,
             k = int(np.searchsorted(tr.time, t))
             leg = 0 if side > 0 else 1
             _, measured = sole_rectangles(robot, tr.feet[k, leg, :2], tr.feet_yaw[k, leg], side)
-            top.add_patch(Polygon(measured[0], closed=True, facecolor=color, alpha=0.25,
-                                  edgecolor=color))
+            top.add_patch(
+                Polygon(measured[0], closed=True, facecolor=color, alpha=0.25, edgecolor=color)
+            )
             top.plot(*tr.feet[k, leg, :2], "o", ms=3, color=color)
         top.plot(*pose[:2], "+", ms=6, color=color)
     top.plot([], [], "+", color="0.3", ls="--", label="planned footprint / ankle")
@@ -282,15 +314,19 @@ def plot_foot_placement(report, pattern: WalkPattern, robot: Robot,
     top.legend(loc="best", fontsize=8)
     finite = err[np.isfinite(err[:, 2])]
     worst = np.hypot(finite[:, 2], finite[:, 3]).max() * 1000 if len(finite) else math.nan
-    top.set_title(f"{_subtitle(report)}\nFoot placement: {len(finite)} of {len(err)} footprints "
-                  f"stood on, largest error {worst:.1f} mm (blue left, red right)", fontsize=10)
+    top.set_title(
+        f"{_subtitle(report)}\nFoot placement: {len(finite)} of {len(err)} footprints "
+        f"stood on, largest error {worst:.1f} mm (blue left, red right)",
+        fontsize=10,
+    )
     idx = np.arange(len(err))
     bottom.axhline(0.0, color="0.5", lw=0.8)
     bottom.plot(idx, err[:, 2] * 1000, "o-", ms=4, color="tab:gray", label="along the heading")
     bottom.plot(idx, err[:, 3] * 1000, "s-", ms=4, color="tab:olive", label="across (left +)")
     for i, side in enumerate(err[:, 0]):
-        bottom.axvspan(i - 0.4, i + 0.4, color=LEFT_COLOR if side > 0 else RIGHT_COLOR,
-                       alpha=0.06, lw=0)
+        bottom.axvspan(
+            i - 0.4, i + 0.4, color=LEFT_COLOR if side > 0 else RIGHT_COLOR, alpha=0.06, lw=0
+        )
     bottom.set_xlabel("footprint (touch-down order; 0, 1: the standing feet)")
     bottom.set_ylabel("measured - planned ankle [mm]")
     bottom.grid(True, alpha=0.3)
@@ -322,11 +358,13 @@ def plot_joint_tracking(report, pattern: WalkPattern, path: str | os.PathLike) -
         axes[0, col].set_ylim(-1.15 * top, 1.9 * top)
         axes[1, col].set_ylim(-1.15 * limits[list(cols)].max(), 1.6 * limits[list(cols)].max())
         rms = _rms(err[:, list(cols)].ravel())
-        axes[0, col].set_title(f"{leg} leg: measured - planned angle (RMS {rms:.2f} deg)",
-                               fontsize=10)
+        axes[0, col].set_title(
+            f"{leg} leg: measured - planned angle (RMS {rms:.2f} deg)", fontsize=10
+        )
         peak = np.nanmax(np.abs(tr.joint_torque[:, list(cols)]) / limits[list(cols)])
-        axes[1, col].set_title(f"{leg} leg: servo torque (peak {peak:.0%} of the limit)",
-                               fontsize=10)
+        axes[1, col].set_title(
+            f"{leg} leg: servo torque (peak {peak:.0%} of the limit)", fontsize=10
+        )
         axes[0, col].set_ylabel("tracking error [deg]")
         axes[1, col].set_ylabel("torque [N m]")
         axes[1, col].set_xlabel("walk time [s]")
@@ -335,8 +373,11 @@ def plot_joint_tracking(report, pattern: WalkPattern, path: str | os.PathLike) -
         axes[0, col].legend(loc="upper left", fontsize=7, ncol=3)
         axes[1, col].legend(loc="upper left", fontsize=7, ncol=4)
     _mark_fall(axes.ravel(), report)
-    fig.suptitle(f"{_subtitle(report)}: joint tracking and servo torque (joint convention: the "
-                 f"robot's own axes)", fontsize=11)
+    fig.suptitle(
+        f"{_subtitle(report)}: joint tracking and servo torque (joint convention: the "
+        f"robot's own axes)",
+        fontsize=11,
+    )
     return _save(fig, path)
 
 

@@ -30,26 +30,48 @@ def test_lipm_export_both_formats(capsys, walk_csv, tmp_path):
     from bipedlab.lipm.pattern import WalkPattern
 
     pattern = WalkPattern.from_csv(walk_csv)
-    code, out, err = run(capsys, "lipm", "export", str(walk_csv), "--format", "joint-table",
-                         "--out", str(tmp_path / "t.csv"), "--units", "deg", "--json")
+    code, out, err = run(
+        capsys,
+        "lipm",
+        "export",
+        str(walk_csv),
+        "--format",
+        "joint-table",
+        "--out",
+        str(tmp_path / "t.csv"),
+        "--units",
+        "deg",
+        "--json",
+    )
     assert code == 0, err
     info = json.loads(out)
     assert info["samples"] == 532 and info["units"] == "deg" and info["robot"] == "op3"
     table = read_joint_table(tmp_path / "t.csv")
     np.testing.assert_allclose(np.radians(table.values[::5]), pattern.joint_angles[::4], atol=1e-12)
-    code, out, err = run(capsys, "lipm", "export", str(walk_csv), "--format", "ros2-bag",
-                         "--out", str(tmp_path / "bag"))
+    code, out, err = run(
+        capsys,
+        "lipm",
+        "export",
+        str(walk_csv),
+        "--format",
+        "ros2-bag",
+        "--out",
+        str(tmp_path / "bag"),
+    )
     assert code == 0, err and "ros2-bag" in out
     np.testing.assert_array_equal(read_bag(tmp_path / "bag")["positions"], pattern.joint_angles)
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--format", "urdf"], "--format"),
-    (["--format", "joint-table", "--period", "0"], "--period"),
-    (["--format", "joint-table", "--units", "furlongs"], "--units"),
-    (["--format", "joint-table", "--robot", "af10"], "--robot"),
-    (["--format", "joint-table", "--out", "FOREIGN"], "bipedlab did not write it"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--format", "urdf"], "--format"),
+        (["--format", "joint-table", "--period", "0"], "--period"),
+        (["--format", "joint-table", "--units", "furlongs"], "--units"),
+        (["--format", "joint-table", "--robot", "af10"], "--robot"),
+        (["--format", "joint-table", "--out", "FOREIGN"], "bipedlab did not write it"),
+    ],
+)
 def test_lipm_export_bad_input_is_one_line_and_exit_2(capsys, walk_csv, tmp_path, args, needle):
     foreign = tmp_path / "foreign.csv"
     foreign.write_text("mine\n")
@@ -64,15 +86,31 @@ def test_lipm_export_bad_input_is_one_line_and_exit_2(capsys, walk_csv, tmp_path
 
 def test_sim_walk_exports_what_was_measured_and_plots(capsys, tmp_path):
     pytest.importorskip("mujoco", reason="the sim extra (mujoco) is not installed")
-    code, out, err = run(capsys, "sim", "walk", "--robot", "af10", "--distance", "0.3",
-                         "--export", str(tmp_path / "walk.csv"), "--export-format", "joint-table",
-                         "--plots", str(tmp_path / "figs"), "--json")
+    code, out, err = run(
+        capsys,
+        "sim",
+        "walk",
+        "--robot",
+        "af10",
+        "--distance",
+        "0.3",
+        "--export",
+        str(tmp_path / "walk.csv"),
+        "--export-format",
+        "joint-table",
+        "--plots",
+        str(tmp_path / "figs"),
+        "--json",
+    )
     assert code == 0, err
     d = json.loads(out)
     assert d["export"]["source"] == "measured" and d["export"]["format"] == "joint-table"
     assert [Path(p).name for p in d["plots"]] == [
-        "af10_sim_com_capture.png", "af10_sim_cop_zmp.png", "af10_sim_foot_placement.png",
-        "af10_sim_joints.png"]
+        "af10_sim_com_capture.png",
+        "af10_sim_cop_zmp.png",
+        "af10_sim_foot_placement.png",
+        "af10_sim_joints.png",
+    ]
     assert all(Path(p).stat().st_size > 20_000 for p in d["plots"])
     table = read_joint_table(tmp_path / "walk.csv")
     # The measured walk runs past the plan for playback.HOLD_TIME (1 s) of standing.
@@ -83,8 +121,9 @@ def test_sim_walk_refuses_a_foreign_export_before_simulating(capsys, tmp_path):
     pytest.importorskip("mujoco", reason="the sim extra (mujoco) is not installed")
     (tmp_path / "bag").mkdir()
     start = time.perf_counter()
-    code, _out, err = run(capsys, "sim", "walk", "--robot", "af10", "--export",
-                          str(tmp_path / "bag"))
+    code, _out, err = run(
+        capsys, "sim", "walk", "--robot", "af10", "--export", str(tmp_path / "bag")
+    )
     assert code == 2 and "--export" in err and "bipedlab did not write it" in err
     assert time.perf_counter() - start < 2.0  # refused up front, not after a 10 s walk
 
@@ -121,19 +160,31 @@ print(viewer.ticks, report.sim_time, wall, flush=True)
 """
 
 
-@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (apt-get install "
-                    "xvfb): the live viewer needs an X display")
+@pytest.mark.skipif(
+    shutil.which("Xvfb") is None,
+    reason="Xvfb is not installed (apt-get install xvfb): the live viewer needs an X display",
+)
 def test_live_viewer_plays_in_real_time_under_xvfb(tmp_path):
     pytest.importorskip("mujoco", reason="the sim extra (mujoco) is not installed")
     display = f":{200 + os.getpid() % 500}"
-    xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    xvfb = subprocess.Popen(
+        ["Xvfb", display, "-screen", "0", "800x600x24"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         time.sleep(1.0)
         env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(ROOT)}
         # A process of its own: a viewer window is process-wide GL state.
-        done = subprocess.run([sys.executable, "-c", LIVE], check=False, env=env, cwd=tmp_path,
-                              capture_output=True, text=True, timeout=120)
+        done = subprocess.run(
+            [sys.executable, "-c", LIVE],
+            check=False,
+            env=env,
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
     finally:
         xvfb.terminate()
         xvfb.wait(timeout=10)

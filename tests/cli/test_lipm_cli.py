@@ -7,15 +7,29 @@ import sys
 
 import numpy as np
 import pytest
-from PIL import Image
-
 from cli_runner import run_in_process as run
+from PIL import Image
 
 
 def test_plan_json_has_the_documented_keys_and_the_demo_numbers(capsys):
-    code, out, err = run(capsys, "lipm", "plan", "--robot", "af10", "--step-length", "0.2",
-                         "--step-width", "0.05", "--single-support", "0.34", "--com-height", "0.3",
-                         "--distance", "2.8", "--json")
+    code, out, err = run(
+        capsys,
+        "lipm",
+        "plan",
+        "--robot",
+        "af10",
+        "--step-length",
+        "0.2",
+        "--step-width",
+        "0.05",
+        "--single-support",
+        "0.34",
+        "--com-height",
+        "0.3",
+        "--distance",
+        "2.8",
+        "--json",
+    )
     assert code == 0, err
     d = json.loads(out)
     for key in ("steps", "distance", "duration", "final_com_velocity", "max_joint_speed", "robot"):
@@ -30,29 +44,67 @@ def test_plan_json_has_the_documented_keys_and_the_demo_numbers(capsys):
 
 def test_plan_writes_every_column_and_prints_a_table(capsys, tmp_path):
     csv = tmp_path / "walk.csv"
-    code, out, err = run(capsys, "lipm", "plan", "--robot", "op3", "--turn", "45", "--distance",
-                         "1.0", "--rate", "50", "--out", str(csv))
+    code, out, err = run(
+        capsys,
+        "lipm",
+        "plan",
+        "--robot",
+        "op3",
+        "--turn",
+        "45",
+        "--distance",
+        "1.0",
+        "--rate",
+        "50",
+        "--out",
+        str(csv),
+    )
     assert code == 0, err
     assert "distance" in out and "final pose" in out and "45.00" in out
     header = csv.read_text().splitlines()[1].split(",")
-    for col in ("time", "com_x", "com_y", "com_z", "com_vx", "com_vy", "zmp_x", "zmp_y", "left_x",
-                "left_yaw", "right_x", "right_yaw", "support", "l_hip_yaw", "l_knee", "r_ank_roll"):
+    for col in (
+        "time",
+        "com_x",
+        "com_y",
+        "com_z",
+        "com_vx",
+        "com_vy",
+        "zmp_x",
+        "zmp_y",
+        "left_x",
+        "left_yaw",
+        "right_x",
+        "right_yaw",
+        "support",
+        "l_hip_yaw",
+        "l_knee",
+        "r_ank_roll",
+    ):
         assert col in header
     assert len(header) == 20 + 12
     rows = np.loadtxt(csv, delimiter=",", skiprows=2)
     assert rows[1, 0] - rows[0, 0] == pytest.approx(0.02)
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--single-support", "-0.1"], r"invalid --single-support = -0\.1: expected 0\.05 <= value"),
-    (["--step-length", "1.0"], r"invalid --step-length = 1\.0: expected .*<= 0\.26 m"),
-    (["--com-height", "0.5"], r"invalid --com-height = 0\.5: expected .*< 0\.365 m"),
-    (["--step-width", "0.01"], r"invalid --step-width = 0\.01: expected 0\.045 <= value"),
-    (["--robot", "asimo"], r"invalid --robot = 'asimo': expected af10, op3, t1 or an MJCF/URDF"),
-    (["--turn", "1000"], r"invalid --turn = 1000\.0: expected -720\.0 <= value <= 720\.0 deg"),
-    (["--goal", "1,2"], r"invalid --goal = '1,2': expected exactly 3"),
-    (["--rate", "0"], r"invalid --rate = 0\.0: expected 10\.0 <= value"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["--single-support", "-0.1"],
+            r"invalid --single-support = -0\.1: expected 0\.05 <= value",
+        ),
+        (["--step-length", "1.0"], r"invalid --step-length = 1\.0: expected .*<= 0\.26 m"),
+        (["--com-height", "0.5"], r"invalid --com-height = 0\.5: expected .*< 0\.365 m"),
+        (["--step-width", "0.01"], r"invalid --step-width = 0\.01: expected 0\.045 <= value"),
+        (
+            ["--robot", "asimo"],
+            r"invalid --robot = 'asimo': expected af10, op3, t1 or an MJCF/URDF",
+        ),
+        (["--turn", "1000"], r"invalid --turn = 1000\.0: expected -720\.0 <= value <= 720\.0 deg"),
+        (["--goal", "1,2"], r"invalid --goal = '1,2': expected exactly 3"),
+        (["--rate", "0"], r"invalid --rate = 0\.0: expected 10\.0 <= value"),
+    ],
+)
 def test_bad_plan_input_exits_2_with_one_line_naming_option_and_range(capsys, args, message):
     code, out, err = run(capsys, "lipm", "plan", *args)
     assert code == 2
@@ -63,8 +115,9 @@ def test_bad_plan_input_exits_2_with_one_line_naming_option_and_range(capsys, ar
 
 def test_plot_and_animate_a_missing_csv_exit_2(capsys, tmp_path):
     for cmd in ("plot", "animate"):
-        code, _, err = run(capsys, "lipm", cmd, str(tmp_path / "nope.csv"), "--out",
-                           str(tmp_path / "x"))
+        code, _, err = run(
+            capsys, "lipm", cmd, str(tmp_path / "nope.csv"), "--out", str(tmp_path / "x")
+        )
         assert code == 2 and "invalid CSV" in err and "existing walk CSV" in err
 
 
@@ -80,8 +133,9 @@ def short_walk(tmp_path_factory):
 
 def test_plot_writes_the_three_figures(capsys, short_walk, tmp_path):
     csv, _ = short_walk
-    code, out, err = run(capsys, "lipm", "plot", str(csv), "--out", str(tmp_path / "figs"),
-                         "--json")
+    code, out, err = run(
+        capsys, "lipm", "plot", str(csv), "--out", str(tmp_path / "figs"), "--json"
+    )
     assert code == 0, err
     files = json.loads(out)["files"]
     assert [f.split("/")[-1] for f in files] == ["top_view.png", "com_zmp.png", "joint_angles.png"]
@@ -94,8 +148,9 @@ def test_plot_writes_the_three_figures(capsys, short_walk, tmp_path):
 def test_animate_writes_a_gif_with_one_frame_per_1_over_fps_seconds(capsys, short_walk, tmp_path):
     csv, walk = short_walk
     gif = tmp_path / "walk.gif"
-    code, out, err = run(capsys, "lipm", "animate", str(csv), "--out", str(gif), "--fps", "2",
-                         "--json")
+    code, out, err = run(
+        capsys, "lipm", "animate", str(csv), "--out", str(gif), "--fps", "2", "--json"
+    )
     assert code == 0, err
     expected = int(math.floor(walk.duration * 2 + 1e-9)) + 1
     assert json.loads(out)["frames"] == expected
@@ -105,8 +160,12 @@ def test_animate_writes_a_gif_with_one_frame_per_1_over_fps_seconds(capsys, shor
 
 
 def test_the_console_script_exits_2_on_bad_input():
-    r = subprocess.run([sys.executable, "-m", "bipedlab", "lipm", "plan", "--com-height", "1"],
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [sys.executable, "-m", "bipedlab", "lipm", "plan", "--com-height", "1"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 2 and "--com-height" in r.stderr
 
 
@@ -123,7 +182,9 @@ def test_plan_with_the_preview_generator_walks_the_same_distance_and_stops(capsy
 
 def _one_line(code, err, needle):
     lines = err.strip().splitlines()
-    assert code == 2 and len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], err
+    assert (
+        code == 2 and len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0]
+    ), err
     assert "Traceback" not in err
 
 
@@ -135,11 +196,17 @@ def test_plan_unwritable_out_is_one_line(capsys, tmp_path, out):
     _one_line(code, err, "--out")
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--goal", "1,0,0", "--distance", "1"], "--goal and --distance"),  # was: --distance ignored
-    (["--goal", "1,0,0", "--turn", "30"], "--goal and --turn"),
-    (["--goal", "0,0,0"], "--goal"),  # was: a message naming no option
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (
+            ["--goal", "1,0,0", "--distance", "1"],
+            "--goal and --distance",
+        ),  # was: --distance ignored
+        (["--goal", "1,0,0", "--turn", "30"], "--goal and --turn"),
+        (["--goal", "0,0,0"], "--goal"),  # was: a message naming no option
+    ],
+)
 def test_plan_goal_conflicts_and_empty_goal(capsys, args, needle):
     code, _, err = run(capsys, "lipm", "plan", *args)
     _one_line(code, err, needle)

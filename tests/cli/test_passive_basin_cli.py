@@ -4,15 +4,31 @@ import json
 
 import numpy as np
 import pytest
-
 from cli_runner import run_in_process as cli
 
 
 def test_basin_json_files_and_plot(capsys, tmp_path):
     out, png = tmp_path / "basin.npz", tmp_path / "basin.png"
-    code, stdout, err = cli(capsys, "passive", "basin", "--slope", "0.05", "--plane", "th1,dth1",
-                            "--span", "0.002,0.02", "--grid", "5x4", "--steps", "4", "--out", str(out),
-                            "--plot", str(png), "--json")
+    code, stdout, err = cli(
+        capsys,
+        "passive",
+        "basin",
+        "--slope",
+        "0.05",
+        "--plane",
+        "th1,dth1",
+        "--span",
+        "0.002,0.02",
+        "--grid",
+        "5x4",
+        "--steps",
+        "4",
+        "--out",
+        str(out),
+        "--plot",
+        str(png),
+        "--json",
+    )
     assert code == 0, err
     d = json.loads(stdout)
     assert d["grid"] == [5, 4] and d["points"] == 20 and d["plane"] == ["th1", "dth1"]
@@ -27,34 +43,59 @@ def test_basin_json_files_and_plot(capsys, tmp_path):
 
 def test_basin_with_the_pole_placement_stabilizer_converges_near_the_gait(capsys, tmp_path):
     out = tmp_path / "b.npz"
-    code, stdout, err = cli(capsys, "passive", "basin", "--controller", "pole", "--span",
-                            "0.0005,0.005", "--grid", "3x3", "--steps", "30", "--out", str(out),
-                            "--json")
+    code, stdout, err = cli(
+        capsys,
+        "passive",
+        "basin",
+        "--controller",
+        "pole",
+        "--span",
+        "0.0005,0.005",
+        "--grid",
+        "3x3",
+        "--steps",
+        "30",
+        "--out",
+        str(out),
+        "--json",
+    )
     assert code == 0, err
     d = json.loads(stdout)
     assert d["controller"] == "pole_placement" and d["converged"] == 9 and len(d["gain"]) == 6
 
 
 def test_table_for_people(capsys, tmp_path):
-    code, stdout, err = cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out",
-                            str(tmp_path / "b.npz"))
+    code, stdout, err = cli(
+        capsys,
+        "passive",
+        "basin",
+        "--grid",
+        "2x2",
+        "--steps",
+        "2",
+        "--out",
+        str(tmp_path / "b.npz"),
+    )
     assert code == 0, err
     assert "Basin of the long gait" in stdout and "steps/s" in stdout and "converged" in stdout
 
 
-@pytest.mark.parametrize("args, name", [
-    (("--plane", "th3,foo"), "--plane"),
-    (("--plane", "th1,th2"), "--plane"),
-    (("--grid", "40by40"), "--grid"),
-    (("--grid", "0x3"), "--grid"),
-    (("--span", "0.1,0.2,0.3"), "--span"),
-    (("--controller", "pid"), "--controller"),
-    (("--controller", "pole", "--gain", "1,2,3,4,5,6"), "--gain"),
-    (("--gain", "1,2,3"), "--gain"),
-    (("--scheduler", "nowhere"), "--scheduler"),
-    (("--steps", "0"), "--steps"),
-    (("--gait", "medium"), "--gait"),
-])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (("--plane", "th3,foo"), "--plane"),
+        (("--plane", "th1,th2"), "--plane"),
+        (("--grid", "40by40"), "--grid"),
+        (("--grid", "0x3"), "--grid"),
+        (("--span", "0.1,0.2,0.3"), "--span"),
+        (("--controller", "pid"), "--controller"),
+        (("--controller", "pole", "--gain", "1,2,3,4,5,6"), "--gain"),
+        (("--gain", "1,2,3"), "--gain"),
+        (("--scheduler", "nowhere"), "--scheduler"),
+        (("--steps", "0"), "--steps"),
+        (("--gait", "medium"), "--gait"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, args, name):
     code, stdout, err = cli(capsys, "passive", "basin", "--out", str(tmp_path / "b.npz"), *args)
     assert code == 2
@@ -63,11 +104,14 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, args, name):
     assert not (tmp_path / "b.npz").exists()
 
 
-@pytest.mark.parametrize("args, name", [
-    (("--tile", "0"), "--tile"),
-    (("--rtol", "nan"), "--rtol"),
-    (("--conv-tol", "-1"), "--conv-tol"),
-])
+@pytest.mark.parametrize(
+    "args, name",
+    [
+        (("--tile", "0"), "--tile"),
+        (("--rtol", "nan"), "--rtol"),
+        (("--conv-tol", "-1"), "--conv-tol"),
+    ],
+)
 def test_library_names_become_the_options(capsys, tmp_path, args, name):
     code, stdout, err = cli(capsys, "passive", "basin", "--out", str(tmp_path / "b.npz"), *args)
     assert code == 2 and err.count("\n") == 1 and f"invalid {name} =" in err, err
@@ -76,15 +120,38 @@ def test_library_names_become_the_options(capsys, tmp_path, args, name):
 @pytest.mark.parametrize("plot", ["basin.txt", "a_file/basin.png"])
 def test_bad_plot_path_fails_before_the_work(capsys, tmp_path, plot):
     (tmp_path / "a_file").write_text("x")
-    code, stdout, err = cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out",
-                            str(tmp_path / "b.npz"), "--plot", str(tmp_path / plot))
+    code, stdout, err = cli(
+        capsys,
+        "passive",
+        "basin",
+        "--grid",
+        "2x2",
+        "--steps",
+        "2",
+        "--out",
+        str(tmp_path / "b.npz"),
+        "--plot",
+        str(tmp_path / plot),
+    )
     assert code == 2 and err.count("\n") == 1 and "--plot" in err, err
     assert not (tmp_path / "b.npz").exists()
 
 
 def test_a_walker_without_torso_gets_a_plane_it_has(capsys, tmp_path):
-    code, stdout, err = cli(capsys, "passive", "basin", "--model", "compass", "--grid", "2x2",
-                            "--steps", "2", "--out", str(tmp_path / "b.npz"), "--json")
+    code, stdout, err = cli(
+        capsys,
+        "passive",
+        "basin",
+        "--model",
+        "compass",
+        "--grid",
+        "2x2",
+        "--steps",
+        "2",
+        "--out",
+        str(tmp_path / "b.npz"),
+        "--json",
+    )
     assert code == 0, err
     assert json.loads(stdout)["plane"] == ["th1", "dth1"]
 
@@ -94,21 +161,42 @@ def test_unreachable_scheduler_is_one_line(capsys, tmp_path):
     import dask
 
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
-        code, stdout, err = cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out",
-                                str(tmp_path / "b.npz"), "--scheduler", "tcp://127.0.0.1:1")
+        code, stdout, err = cli(
+            capsys,
+            "passive",
+            "basin",
+            "--grid",
+            "2x2",
+            "--steps",
+            "2",
+            "--out",
+            str(tmp_path / "b.npz"),
+            "--scheduler",
+            "tcp://127.0.0.1:1",
+        )
     assert code == 2 and err.count("\n") == 1 and "--scheduler" in err, err
 
 
 def test_out_refuses_a_file_it_did_not_write_and_a_basin_of_another_run(capsys, tmp_path):
     notes = tmp_path / "notes.npz"
     notes.write_text("my notes")
-    code, _, err = cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(notes))
-    assert code == 2 and "--out" in err and "not a basin" in err and len(err.strip().splitlines()) == 1
+    code, _, err = cli(
+        capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(notes)
+    )
+    assert (
+        code == 2 and "--out" in err and "not a basin" in err and len(err.strip().splitlines()) == 1
+    )
     assert notes.read_text() == "my notes"  # untouched
     out = tmp_path / "b.npz"
-    assert cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(out))[0] == 0
+    assert (
+        cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(out))[0] == 0
+    )
     before = out.read_bytes()
-    code, _, err = cli(capsys, "passive", "basin", "--grid", "3x2", "--steps", "2", "--out", str(out))
+    code, _, err = cli(
+        capsys, "passive", "basin", "--grid", "3x2", "--steps", "2", "--out", str(out)
+    )
     assert code == 2 and "another specification" in err and out.read_bytes() == before
     # the same run again may rewrite its own file
-    assert cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(out))[0] == 0
+    assert (
+        cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(out))[0] == 0
+    )

@@ -10,20 +10,38 @@ import sys
 
 import pytest
 
-RUN = ("import sys, bipedlab.cli.passive_bifurcation; from bipedlab.cli import main; "
-       "main(sys.argv[1:])")
+RUN = (
+    "import sys, bipedlab.cli.passive_bifurcation; from bipedlab.cli import main; "
+    "main(sys.argv[1:])"
+)
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-c", RUN, *args], capture_output=True, text=True,
-                          timeout=600)
+    return subprocess.run(
+        [sys.executable, "-c", RUN, *args], capture_output=True, text=True, timeout=600
+    )
 
 
 def test_json_reports_the_flips_and_writes_the_figure(tmp_path):
     out = tmp_path / "bif.png"
-    r = run("passive", "bifurcation", "--model", "simplest", "--slopes", "0.0145:0.0185:0.0005",
-            "--out", str(out), "--transient", "150", "--keep", "16", "--max-period", "2", "--json",
-            "--quiet")
+    r = run(
+        "passive",
+        "bifurcation",
+        "--model",
+        "simplest",
+        "--slopes",
+        "0.0145:0.0185:0.0005",
+        "--out",
+        str(out),
+        "--transient",
+        "150",
+        "--keep",
+        "16",
+        "--max-period",
+        "2",
+        "--json",
+        "--quiet",
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for key in ("model", "out", "checkpoint", "flips", "branches", "attractor", "slopes"):
@@ -39,24 +57,41 @@ def test_json_reports_the_flips_and_writes_the_figure(tmp_path):
 
 
 def test_table_for_people(tmp_path):
-    r = run("passive", "bifurcation", "--model", "compass", "--slopes", "0.074:0.079:0.0025",
-            "--out", str(tmp_path / "c.svg"), "--transient", "20", "--keep", "4", "--max-period", "1",
-            "--quiet")
+    r = run(
+        "passive",
+        "bifurcation",
+        "--model",
+        "compass",
+        "--slopes",
+        "0.074:0.079:0.0025",
+        "--out",
+        str(tmp_path / "c.svg"),
+        "--transient",
+        "20",
+        "--keep",
+        "4",
+        "--max-period",
+        "1",
+        "--quiet",
+    )
     assert r.returncode == 0, r.stderr
     assert "flip 1 -> 2" in r.stdout and "0.07663" in r.stdout
     assert (tmp_path / "c.svg").exists()
 
 
-@pytest.mark.parametrize("args,name", [
-    (("--model", "hexapod"), "model"),
-    (("--slopes", "0.02:0.01:0.001"), "--slopes"),
-    (("--slopes", "0.05:0.4:0.01", "--model", "compass"), "--slopes"),
-    (("--out", "bif.txt"), "--out"),
-    (("--quantity", "speed"), "--quantity"),
-    (("--keep", "0"), "--keep"),
-    (("--max-period", "3"), "--max-period"),
-    (("--model", "torso"), "--slopes"),
-])
+@pytest.mark.parametrize(
+    "args,name",
+    [
+        (("--model", "hexapod"), "model"),
+        (("--slopes", "0.02:0.01:0.001"), "--slopes"),
+        (("--slopes", "0.05:0.4:0.01", "--model", "compass"), "--slopes"),
+        (("--out", "bif.txt"), "--out"),
+        (("--quantity", "speed"), "--quantity"),
+        (("--keep", "0"), "--keep"),
+        (("--max-period", "3"), "--max-period"),
+        (("--model", "torso"), "--slopes"),
+    ],
+)
 def test_bad_input_is_one_line_with_exit_code_2(args, name, tmp_path, capsys):
     """In-process (the same entry point as the console script), before any walking starts."""
     import bipedlab.cli.passive_bifurcation  # noqa: F401 - registers the command
@@ -88,8 +123,23 @@ def test_bad_checkpoint_is_refused_before_walking_and_not_overwritten(checkpoint
     (tmp_path / "a_file").write_text("x")
     path = tmp_path / ("folder.npz" if checkpoint == "folder" else checkpoint)
     with pytest.raises(SystemExit) as exc:
-        main(["passive", "bifurcation", "--slopes", "0.06:0.07:0.005", "--transient", "2", "--keep",
-              "2", "--out", str(tmp_path / "b.png"), "--checkpoint", str(path), "--quiet"])
+        main(
+            [
+                "passive",
+                "bifurcation",
+                "--slopes",
+                "0.06:0.07:0.005",
+                "--transient",
+                "2",
+                "--keep",
+                "2",
+                "--out",
+                str(tmp_path / "b.png"),
+                "--checkpoint",
+                str(path),
+                "--quiet",
+            ]
+        )
     err = capsys.readouterr().err
     assert exc.value.code == 2 and err.count("\n") == 1 and "--checkpoint" in err, err
     assert (tmp_path / "notes.csv").read_text() == "my notes\n"

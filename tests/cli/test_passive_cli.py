@@ -8,16 +8,26 @@ import pytest
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "bipedlab", *args], capture_output=True, text=True,
-                          timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "bipedlab", *args], capture_output=True, text=True, timeout=600
+    )
 
 
 def test_gait_json_has_the_documented_keys_and_the_paper_values():
     r = run("passive", "gait", "--slope", "0.05", "--gait", "long", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    for key in ("state", "period", "step_length", "speed", "cost_of_transport", "eigenvalues",
-                "max_abs_eigenvalue", "stable", "retraction"):
+    for key in (
+        "state",
+        "period",
+        "step_length",
+        "speed",
+        "cost_of_transport",
+        "eigenvalues",
+        "max_abs_eigenvalue",
+        "stable",
+        "retraction",
+    ):
         assert key in d
     assert len(d["state"]) == 6 and abs(d["state"][0] + 0.19697) < 2e-5
     assert round(d["period"], 3) == 0.718
@@ -32,21 +42,33 @@ def test_gait_table_for_people():
 
 
 def test_simulate_reports_the_fall_of_a_perturbed_walker():
-    r = run("passive", "simulate", "--slope", "0.05", "--steps", "40", "--perturb", "0,0,0,0.001,0,0",
-            "--json")
+    r = run(
+        "passive",
+        "simulate",
+        "--slope",
+        "0.05",
+        "--steps",
+        "40",
+        "--perturb",
+        "0,0,0,0.001,0,0",
+        "--json",
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["fell"] is True and d["fall_reason"]
     assert d["steps_walked"] < 40 and len(d["states"]) == d["steps_walked"] + 1
 
 
-@pytest.mark.parametrize("args,name", [
-    (("passive", "gait", "--slope", "0.9"), "slope"),
-    (("passive", "gait", "--gait", "fast"), "gait"),
-    (("passive", "simulate", "--state", "1,2,3"), "--state"),
-    (("passive", "simulate", "--steps", "-3"), "--steps"),
-    (("passive", "gait", "--model", "hexapod"), "model"),
-])
+@pytest.mark.parametrize(
+    "args,name",
+    [
+        (("passive", "gait", "--slope", "0.9"), "slope"),
+        (("passive", "gait", "--gait", "fast"), "gait"),
+        (("passive", "simulate", "--state", "1,2,3"), "--state"),
+        (("passive", "simulate", "--steps", "-3"), "--steps"),
+        (("passive", "gait", "--model", "hexapod"), "model"),
+    ],
+)
 def test_bad_input_is_one_line_with_exit_code_2(args, name):
     r = run(*args)
     assert r.returncode == 2
@@ -62,22 +84,34 @@ def _one_error_line(r):
     return lines[0]
 
 
-@pytest.mark.parametrize("args,needle", [
-    (("passive", "gait", "--slope", "abc"), "--slope"),  # a click usage error: typer vendors click
-    (("passive", "gait", "--bogus"), "--bogus"),
-    (("passive", "simulate", "--steps", "1.5"), "--steps"),
-    (("passive", "nosuch"), "nosuch"),
-    (("passive", "sweep"), "--slopes"),  # a missing required option
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (
+            ("passive", "gait", "--slope", "abc"),
+            "--slope",
+        ),  # a click usage error: typer vendors click
+        (("passive", "gait", "--bogus"), "--bogus"),
+        (("passive", "simulate", "--steps", "1.5"), "--steps"),
+        (("passive", "nosuch"), "nosuch"),
+        (("passive", "sweep"), "--slopes"),  # a missing required option
+    ],
+)
 def test_usage_errors_are_one_line_not_a_traceback(args, needle):
     assert needle in _one_error_line(run(*args))
 
 
-@pytest.mark.parametrize("args,option", [
-    (("passive", "gait", "--slope", "0.9"), "invalid --slope = 0.9"),
-    (("passive", "gait", "--gait", "fast"), "invalid --gait = 'fast'"),
-    (("passive", "simulate", "--torque-limit", "-1", "--steps", "1"), "invalid --torque-limit = -1.0"),
-])
+@pytest.mark.parametrize(
+    "args,option",
+    [
+        (("passive", "gait", "--slope", "0.9"), "invalid --slope = 0.9"),
+        (("passive", "gait", "--gait", "fast"), "invalid --gait = 'fast'"),
+        (
+            ("passive", "simulate", "--torque-limit", "-1", "--steps", "1"),
+            "invalid --torque-limit = -1.0",
+        ),
+    ],
+)
 def test_library_errors_name_the_option_the_user_typed(args, option):
     assert option in _one_error_line(run(*args))
 
@@ -96,7 +130,9 @@ def test_gait_newton_failure_from_a_guess_names_state():
 
 
 def test_simulate_gain_with_a_designed_controller_is_refused():
-    line = _one_error_line(run("passive", "simulate", "--gain", "1,1,1,1,1,1", "--controller", "lqr"))
+    line = _one_error_line(
+        run("passive", "simulate", "--gain", "1,1,1,1,1,1", "--controller", "lqr")
+    )
     assert "--gain" in line and "lqr" in line
 
 

@@ -59,11 +59,20 @@ def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
     assert out.read_text() == ref.read_text()
     got = json.loads(r.stdout)["gaits"]
     assert len(got) == n_rows and got == json.loads(json.dumps(rows))
-    assert [g["slope"] for g in got[:3]] == ([0.05, 0.0525, 0.055] if _has_compiled_backend() else [0.05, 0.055, 0.06])
+    assert [g["slope"] for g in got[:3]] == (
+        [0.05, 0.0525, 0.055] if _has_compiled_backend() else [0.05, 0.055, 0.06]
+    )
     for g in got:
         assert g["gait"] == "long" and g["exists"] is True
-        for key in ("period", "step_length", "speed", "cost_of_transport", "max_abs_eigenvalue", "retraction",
-                    "state"):
+        for key in (
+            "period",
+            "step_length",
+            "speed",
+            "cost_of_transport",
+            "max_abs_eigenvalue",
+            "retraction",
+            "state",
+        ):
             assert g[key] is not None
     assert got[0]["period"] == pytest.approx(0.71753, abs=1e-5)
 
@@ -72,29 +81,44 @@ def test_animate_writes_a_gif_with_the_expected_frames(tmp_path):
     from PIL import Image
 
     out = tmp_path / "walk.gif"
-    r = run("animate", "--slope", "0.05", "--gait", "short", "--steps", "1", "--fps", "10", "--out", str(out),
-            "--json")
+    r = run(
+        "animate",
+        "--slope",
+        "0.05",
+        "--gait",
+        "short",
+        "--steps",
+        "1",
+        "--fps",
+        "10",
+        "--out",
+        str(out),
+        "--json",
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["frames"] == int(d["period"] / 0.1 + 1e-9) + 1 and d["dt"] == 0.1
     assert Image.open(out).n_frames == d["frames"]
 
 
-@pytest.mark.parametrize("args,name", [
-    (("sweep", "--slopes", "0.01-0.15"), "--slopes"),
-    (("sweep", "--slopes", "0.1:0.05:0.01"), "--slopes"),
-    (("sweep", "--slopes", "0.4:0.6:0.1"), "--slopes"),
-    (("sweep", "--slopes", "0.05:0.06:0.01", "--gait", "fast"), "--gait"),
-    (("sweep", "--slopes", "0.05:0.06:0.01", "--out", "/dev/null/sweep.csv"), "--out"),
-    (("families", "--slopes", "0.06:0.1:0.01"), "--slopes"),
-    (("families", "--gait", "medium"), "--gait"),
-    (("figures", "--out", "/dev/null/figs"), "--out"),
-    (("figures", "--out", "figs", "--slopes", "a:b:c"), "--slopes"),
-    (("animate", "--gait", "fast"), "--gait"),
-    (("animate", "--out", "walk.avi"), "--out"),
-    (("animate", "--out", "/dev/null/walk.gif"), "--out"),
-    (("animate", "--steps", "0"), "--steps"),
-])
+@pytest.mark.parametrize(
+    "args,name",
+    [
+        (("sweep", "--slopes", "0.01-0.15"), "--slopes"),
+        (("sweep", "--slopes", "0.1:0.05:0.01"), "--slopes"),
+        (("sweep", "--slopes", "0.4:0.6:0.1"), "--slopes"),
+        (("sweep", "--slopes", "0.05:0.06:0.01", "--gait", "fast"), "--gait"),
+        (("sweep", "--slopes", "0.05:0.06:0.01", "--out", "/dev/null/sweep.csv"), "--out"),
+        (("families", "--slopes", "0.06:0.1:0.01"), "--slopes"),
+        (("families", "--gait", "medium"), "--gait"),
+        (("figures", "--out", "/dev/null/figs"), "--out"),
+        (("figures", "--out", "figs", "--slopes", "a:b:c"), "--slopes"),
+        (("animate", "--gait", "fast"), "--gait"),
+        (("animate", "--out", "walk.avi"), "--out"),
+        (("animate", "--out", "/dev/null/walk.gif"), "--out"),
+        (("animate", "--steps", "0"), "--steps"),
+    ],
+)
 def test_bad_input_is_one_line_with_exit_code_2(args, name, tmp_path, monkeypatch, capsys):
     from bipedlab.cli import app
     from bipedlab.cli.common import run_app
@@ -111,8 +135,13 @@ def test_bad_input_is_one_line_with_exit_code_2(args, name, tmp_path, monkeypatc
 
 
 def test_bad_input_from_a_real_process(tmp_path):
-    r = subprocess.run(cmd("sweep", "--slopes", "0.05:0.06:0.01", "--gait", "fast"), capture_output=True,
-                       text=True, timeout=120, cwd=tmp_path)
+    r = subprocess.run(
+        cmd("sweep", "--slopes", "0.05:0.06:0.01", "--gait", "fast"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "--gait" in r.stderr
 
 
@@ -121,8 +150,13 @@ def test_mp4_without_ffmpeg_names_the_option(tmp_path):
 
     if shutil.which("ffmpeg"):
         pytest.skip("ffmpeg is installed")
-    r = subprocess.run(cmd("animate", "--out", "walk.mp4"), capture_output=True, text=True, timeout=120,
-                       cwd=tmp_path)
+    r = subprocess.run(
+        cmd("animate", "--out", "walk.mp4"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
     assert r.returncode == 2 and "--out" in r.stderr and "ffmpeg" in r.stderr and "gif" in r.stderr
 
 

@@ -3,7 +3,6 @@
 import json
 
 import pytest
-
 from cli_runner import run_in_process as cli
 
 
@@ -28,15 +27,18 @@ def test_models_lists_every_walker_with_its_declared_ranges(capsys):
     assert m_u["unit"] == "kg" and m_u["range"] == "(0.0, 10000.0]"
 
 
-@pytest.mark.parametrize("args, shown", [
-    (("gait", "--param", "nosuch=1"), "--param nosuch"),
-    (("gait", "--param", "m_u=-1"), "--param m_u"),
-    (("gait", "--param", "m_u=abc"), "--param m_u"),
-    (("gait", "--param", "m_u"), "--param"),
-    (("simulate", "--model", "compass", "--param", "m_u=1"), "--param m_u"),
-    (("gait", "--model", "nosuch"), "--model"),
-    (("models", "--model", "missing.toml"), "--model"),
-])
+@pytest.mark.parametrize(
+    "args, shown",
+    [
+        (("gait", "--param", "nosuch=1"), "--param nosuch"),
+        (("gait", "--param", "m_u=-1"), "--param m_u"),
+        (("gait", "--param", "m_u=abc"), "--param m_u"),
+        (("gait", "--param", "m_u"), "--param"),
+        (("simulate", "--model", "compass", "--param", "m_u=1"), "--param m_u"),
+        (("gait", "--model", "nosuch"), "--model"),
+        (("models", "--model", "missing.toml"), "--model"),
+    ],
+)
 def test_bad_params_are_one_line_naming_the_option(capsys, args, shown):
     code, out, err = cli(capsys, "passive", *args)
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]

@@ -29,8 +29,11 @@ def test_inspect_builtin_af10_json(capsys):
     assert info["thigh"] == 0.15 and len(info["legs"]) == 2 and len(info["legs"][0]["joints"]) == 6
 
 
-@pytest.mark.skipif(_scene("t1") is None, reason="the Booster T1 model is absent: put it at "
-                    "../shared/models/booster_t1/scene.xml or set $BIPEDLAB_T1_XML")
+@pytest.mark.skipif(
+    _scene("t1") is None,
+    reason="the Booster T1 model is absent: put it at "
+    "../shared/models/booster_t1/scene.xml or set $BIPEDLAB_T1_XML",
+)
 def test_inspect_t1_file_json(capsys):
     code, out, err = run(capsys, "robot", "inspect", str(_scene("t1")), "--json")
     assert code == 0, err
@@ -43,12 +46,17 @@ def test_inspect_t1_file_json(capsys):
     assert info["mass"] == pytest.approx(31.6, abs=0.1)
 
 
-@pytest.mark.parametrize("content, needle", [
-    (None, "does not exist"),
-    ("<mujoco><worldbody><body></mujoco>", "cannot load"),
-    ('<mujoco><worldbody><body><freejoint/><geom size=".1"/></body></worldbody></mujoco>',
-     "two feet"),
-])
+@pytest.mark.parametrize(
+    "content, needle",
+    [
+        (None, "does not exist"),
+        ("<mujoco><worldbody><body></mujoco>", "cannot load"),
+        (
+            '<mujoco><worldbody><body><freejoint/><geom size=".1"/></body></worldbody></mujoco>',
+            "two feet",
+        ),
+    ],
+)
 def test_bad_files_are_one_line_exit_2(capsys, tmp_path, content, needle):
     path = tmp_path / "robot.xml"
     if content is not None:

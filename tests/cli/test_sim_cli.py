@@ -3,10 +3,10 @@
 import json
 
 import pytest
+from cli_runner import run_in_process as run
 
 from bipedlab.errors import OptionalDependencyError
 from bipedlab.lipm.robot_model import require_mujoco
-from cli_runner import run_in_process as run
 
 try:  # through bipedlab, which picks the offscreen GL backend before MuJoCo's first import
     require_mujoco()
@@ -18,32 +18,59 @@ def test_walk_json_has_the_documented_keys(capsys):
     code, out, err = run(capsys, "sim", "walk", "--robot", "af10", "--distance", "0.5", "--json")
     assert code == 0, err
     d = json.loads(out)
-    for key in ("fell", "fall_time", "distance", "duration", "lateral_drift", "heading_error_deg",
-                "max_tilt_deg", "cop_tracking_rms", "robot", "real_time_factor", "speed",
-                "generator"):
+    for key in (
+        "fell",
+        "fall_time",
+        "distance",
+        "duration",
+        "lateral_drift",
+        "heading_error_deg",
+        "max_tilt_deg",
+        "cop_tracking_rms",
+        "robot",
+        "real_time_factor",
+        "speed",
+        "generator",
+    ):
         assert key in d
     assert d["robot"] == "af10" and d["fell"] is False and d["fall_time"] is None
     assert d["distance"] == pytest.approx(0.5, abs=0.05)
 
 
 def test_walk_table_with_preview_feedback_turn_and_push(capsys):
-    code, out, err = run(capsys, "sim", "walk", "--robot", "af10", "--distance", "0.6",
-                         "--generator", "preview", "--feedback", "--turn", "20",
-                         "--push", "0.2@1.5")
+    code, out, err = run(
+        capsys,
+        "sim",
+        "walk",
+        "--robot",
+        "af10",
+        "--distance",
+        "0.6",
+        "--generator",
+        "preview",
+        "--feedback",
+        "--turn",
+        "20",
+        "--push",
+        "0.2@1.5",
+    )
     assert code == 0, err
     assert "preview / on" in out and "+0.2 N s lateral" in out and "real-time factor" in out
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--push", "0.3"], "--push"),
-    (["--push", "abc@1"], "--push"),
-    (["--robot", "asimo"], "robot"),
-    (["--robot", "/no/such/scene.xml"], "does not exist"),
-    (["--generator", "spline"], "generator"),
-    (["--step-width", "0.001"], "--step-width"),
-    (["--turn", "1000"], "--turn"),
-    (["--video", "walk.avi"], "--video"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--push", "0.3"], "--push"),
+        (["--push", "abc@1"], "--push"),
+        (["--robot", "asimo"], "robot"),
+        (["--robot", "/no/such/scene.xml"], "does not exist"),
+        (["--generator", "spline"], "generator"),
+        (["--step-width", "0.001"], "--step-width"),
+        (["--turn", "1000"], "--turn"),
+        (["--video", "walk.avi"], "--video"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(capsys, args, needle):
     code, out, err = run(capsys, "sim", "walk", "--distance", "0.3", *args)
     assert code == 2
@@ -51,9 +78,23 @@ def test_bad_input_is_one_line_and_exit_2(capsys, args, needle):
 
 
 def test_speed_study_json_and_resume(capsys, tmp_path):
-    args = ("sim", "speed-study", "--robot", "af10", "--out", str(tmp_path), "--generators", "lipm",
-            "--step-lengths", "0.1:0.1:0.1", "--single-supports", "0.34:0.34:0.1", "--distance",
-            "0.4", "--json")
+    args = (
+        "sim",
+        "speed-study",
+        "--robot",
+        "af10",
+        "--out",
+        str(tmp_path),
+        "--generators",
+        "lipm",
+        "--step-lengths",
+        "0.1:0.1:0.1",
+        "--single-supports",
+        "0.34:0.34:0.1",
+        "--distance",
+        "0.4",
+        "--json",
+    )
     code, out, err = run(capsys, *args)
     assert code == 0, err
     d = json.loads(out)
@@ -66,8 +107,17 @@ def test_speed_study_json_and_resume(capsys, tmp_path):
 
 
 def test_speed_study_bad_range_is_one_line(capsys, tmp_path):
-    code, out, err = run(capsys, "sim", "speed-study", "--robot", "af10", "--out", str(tmp_path),
-                         "--step-lengths", "0.1:0.05")
+    code, out, err = run(
+        capsys,
+        "sim",
+        "speed-study",
+        "--robot",
+        "af10",
+        "--out",
+        str(tmp_path),
+        "--step-lengths",
+        "0.1:0.05",
+    )
     assert code == 2 and "--step-lengths" in err and len(err.strip().splitlines()) == 1
 
 
@@ -81,7 +131,9 @@ def test_without_mujoco_the_error_names_the_extra(capsys, monkeypatch):
 
 def _one_line(code, err, needle):
     lines = err.strip().splitlines()
-    assert code == 2 and len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], err
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], (
+        err
+    )
     assert "Traceback" not in err
 
 
@@ -105,16 +157,20 @@ def test_model_is_not_a_sim_option(capsys):
     _one_line(code, err, "--model")
 
 
-@pytest.mark.parametrize("args, needle", [
-    (("--distance", "nan"), "--distance"),  # was a JSON-encoder traceback
-    (("--distance", "-1"), "--distance"),  # was: every trial 'unplannable', exit 0
-    (("--single-supports", "0:0.34:0.34"), "--single-supports"),
-    (("--step-lengths", "-0.1:0.1:0.1"), "--step-lengths"),
-    (("--generators", "lipm,mpc"), "--generators"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (("--distance", "nan"), "--distance"),  # was a JSON-encoder traceback
+        (("--distance", "-1"), "--distance"),  # was: every trial 'unplannable', exit 0
+        (("--single-supports", "0:0.34:0.34"), "--single-supports"),
+        (("--step-lengths", "-0.1:0.1:0.1"), "--step-lengths"),
+        (("--generators", "lipm,mpc"), "--generators"),
+    ],
+)
 def test_speed_study_bad_values_are_one_line(capsys, tmp_path, args, needle):
-    code, out, err = run(capsys, "sim", "speed-study", "--robot", "af10", "--out", str(tmp_path / "s"),
-                         *args)
+    code, out, err = run(
+        capsys, "sim", "speed-study", "--robot", "af10", "--out", str(tmp_path / "s"), *args
+    )
     _one_line(code, err, needle)
     assert not (tmp_path / "s" / "speed_study_af10.json").exists()
 
@@ -122,6 +178,7 @@ def test_speed_study_bad_values_are_one_line(capsys, tmp_path, args, needle):
 def test_speed_study_out_that_is_a_file_is_one_line(capsys, tmp_path):
     (tmp_path / "a_file").write_text("x")
     for out in ("a_file", "a_file/sub"):
-        code, _, err = run(capsys, "sim", "speed-study", "--robot", "af10", "--out",
-                           str(tmp_path / out))
+        code, _, err = run(
+            capsys, "sim", "speed-study", "--robot", "af10", "--out", str(tmp_path / out)
+        )
         _one_line(code, err, "--out")

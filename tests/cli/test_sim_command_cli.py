@@ -3,10 +3,10 @@
 import json
 
 import pytest
+from cli_runner import run_in_process as run
 
 from bipedlab.errors import OptionalDependencyError
 from bipedlab.lipm.robot_model import require_mujoco
-from cli_runner import run_in_process as run
 
 try:
     require_mujoco()
@@ -18,18 +18,28 @@ from bipedlab.lipm.robot_model import BUILTIN_MODELS, find_model_file  # noqa: E
 requires_op3 = pytest.mark.skipif(
     find_model_file("op3") is None,
     reason=f"the ROBOTIS OP3 model is absent: put it at {BUILTIN_MODELS['op3'].dev_path.as_posix()} "
-           "(relative to the repository root) or set $BIPEDLAB_OP3_XML")
+    "(relative to the repository root) or set $BIPEDLAB_OP3_XML",
+)
 
-KEYS = ("final_pose", "mean_speed", "turn_rate", "segments", "steps_adjusted", "min_cop_margin",
-        "saturated_fraction", "pushes_survived")
+KEYS = (
+    "final_pose",
+    "mean_speed",
+    "turn_rate",
+    "segments",
+    "steps_adjusted",
+    "min_cop_margin",
+    "saturated_fraction",
+    "pushes_survived",
+)
 
 
 @requires_op3
 def test_walk_on_a_command_file_json_has_the_issue_keys(capsys, tmp_path):
     table = tmp_path / "cmd.csv"
     table.write_text("t,vx,vy,wz\n0,0.15,0,0\n1.5,0,0,0\n")
-    code, out, err = run(capsys, "sim", "walk", "--robot", "op3", "--commands", str(table),
-                         "--json")
+    code, out, err = run(
+        capsys, "sim", "walk", "--robot", "op3", "--commands", str(table), "--json"
+    )
     assert code == 0, err
     s = json.loads(out)
     for key in KEYS:
@@ -44,12 +54,15 @@ def _one_line(code, err, needle):
     assert lines[0].startswith("error:") and needle in lines[0], err
 
 
-@pytest.mark.parametrize("args,needle", [
-    (("--vx", "0.2"), "--duration"),
-    (("--vx", "7", "--duration", "2"), "--vx"),
-    (("--commands", "/nonexistent.csv"), "--commands"),
-    (("--commands", "cmd.csv", "--vx", "0.1"), "--commands"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (("--vx", "0.2"), "--duration"),
+        (("--vx", "7", "--duration", "2"), "--vx"),
+        (("--commands", "/nonexistent.csv"), "--commands"),
+        (("--commands", "cmd.csv", "--vx", "0.1"), "--commands"),
+    ],
+)
 def test_bad_command_input_is_one_line_and_exit_2(capsys, args, needle):
     code, out, err = run(capsys, "sim", "walk", "--robot", "op3", *args)
     _one_line(code, err, needle)

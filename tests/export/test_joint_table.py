@@ -38,8 +38,9 @@ def test_between_samples_it_matches_the_same_walk_planned_at_1_khz(table, op3_pa
     rows = np.rint(table.time * 1000).astype(int)
     err = np.abs(table.values - fine.joint_angles[rows]).max()
     p = op3_pattern
-    linear = np.column_stack([np.interp(table.time, p.time, p.joint_angles[:, j])
-                              for j in range(12)])
+    linear = np.column_stack(
+        [np.interp(table.time, p.time, p.joint_angles[:, j]) for j in range(12)]
+    )
     assert err < 5e-5  # rad (measured 1.1e-5)
     assert err < 0.05 * np.abs(linear - fine.joint_angles[rows]).max()  # linear: 1.8e-3 rad
 
@@ -51,8 +52,12 @@ def test_units_degrees_and_dynamixel_ticks(op3_pattern, table):
     ticks = resample_joints(series, units="ticks")
     assert ticks.values.dtype.kind == "i"
     servo = SERVOS["op3"]
-    assert servo.to_ticks([0.0, math.pi / 2, -math.pi / 2, -math.pi]).tolist() == [2048, 3072,
-                                                                                   1024, 0]
+    assert servo.to_ticks([0.0, math.pi / 2, -math.pi / 2, -math.pi]).tolist() == [
+        2048,
+        3072,
+        1024,
+        0,
+    ]
     assert np.max(np.abs(ticks.radians() - table.values)) <= math.pi / 4096 + 1e-12  # half a tick
     with pytest.raises(ParameterError, match="0 .. 4095"):
         servo.to_ticks([math.pi])  # 4096: one turn, beyond the goal-position range
@@ -69,8 +74,9 @@ def test_csv_round_trip_header_and_safe_overwrite(op3_pattern, tmp_path):
     ticks = resample_joints(series, units="ticks")
     write_joint_table(ticks, path)
     lines = path.read_text().splitlines()
-    assert lines[0] == ("# bipedlab joint table v1 robot=op3 source=planned period=0.008 "
-                        "units=ticks")
+    assert lines[0] == (
+        "# bipedlab joint table v1 robot=op3 source=planned period=0.008 units=ticks"
+    )
     assert lines[1].split(",") == ["time", *op3_pattern.joint_names]
     assert lines[2].startswith("0,2048,2048,")  # standing: yaw and roll at the centre tick
     back = read_joint_table(path)
@@ -94,4 +100,4 @@ def test_measured_table_resamples_the_control_ticks(af10_walk):
     tab = resample_joints(measured_series(report, pattern.joint_names), period=0.008)
     tr = report.trace
     # 8 ms is every second 4 ms control tick: the spline returns those samples.
-    np.testing.assert_allclose(tab.values, tr.joint_angles[::2][:len(tab.time)], atol=1e-12)
+    np.testing.assert_allclose(tab.values, tr.joint_angles[::2][: len(tab.time)], atol=1e-12)

@@ -16,8 +16,20 @@ from bipedlab.export.ros2_bag import (
 
 rosbags = pytest.importorskip("rosbags", reason="the export extra (rosbags) is not installed")
 
-OP3_LEG = ("l_hip_yaw", "l_hip_roll", "l_hip_pitch", "l_knee", "l_ank_pitch", "l_ank_roll",
-           "r_hip_yaw", "r_hip_roll", "r_hip_pitch", "r_knee", "r_ank_pitch", "r_ank_roll")
+OP3_LEG = (
+    "l_hip_yaw",
+    "l_hip_roll",
+    "l_hip_pitch",
+    "l_knee",
+    "l_ank_pitch",
+    "l_ank_roll",
+    "r_hip_yaw",
+    "r_hip_roll",
+    "r_hip_pitch",
+    "r_knee",
+    "r_ank_pitch",
+    "r_ank_roll",
+)
 START = 1_700_000_000_123_456_789  # ns: a stamp whose seconds and nanoseconds both matter
 
 
@@ -37,12 +49,14 @@ def test_message_types_and_counts_as_rosbags_reads_them(planned_bag, op3_pattern
         topics = {c.topic: (c.msgtype, c.msgcount) for c in reader.connections}
         # rosbags reports the end one past the last stamp (a half-open interval)
         assert reader.start_time == START and reader.end_time - 1 == START + round(4.25e9)
-    assert topics == {"/joint_trajectory": ("trajectory_msgs/msg/JointTrajectory", 1),
-                      "/joint_states": ("sensor_msgs/msg/JointState", n),
-                      "/walk/com": ("geometry_msgs/msg/PointStamped", n),
-                      "/walk/zmp": ("geometry_msgs/msg/PointStamped", n),
-                      "/walk/left_foot": ("geometry_msgs/msg/PoseStamped", n),
-                      "/walk/right_foot": ("geometry_msgs/msg/PoseStamped", n)}
+    assert topics == {
+        "/joint_trajectory": ("trajectory_msgs/msg/JointTrajectory", 1),
+        "/joint_states": ("sensor_msgs/msg/JointState", n),
+        "/walk/com": ("geometry_msgs/msg/PointStamped", n),
+        "/walk/zmp": ("geometry_msgs/msg/PointStamped", n),
+        "/walk/left_foot": ("geometry_msgs/msg/PoseStamped", n),
+        "/walk/right_foot": ("geometry_msgs/msg/PoseStamped", n),
+    }
 
 
 def test_planned_bag_holds_the_pattern_exactly(planned_bag, op3_pattern):

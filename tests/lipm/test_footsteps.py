@@ -6,8 +6,17 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError, PlanError
-from bipedlab.lipm.footsteps import (FootstepPlan, arc_plan, free_turn, goal_plan, place_footprints,
-                                     soles_overlap, straight_plan, transition_sizing, waypoint_plan)
+from bipedlab.lipm.footsteps import (
+    FootstepPlan,
+    arc_plan,
+    free_turn,
+    goal_plan,
+    place_footprints,
+    soles_overlap,
+    straight_plan,
+    transition_sizing,
+    waypoint_plan,
+)
 from bipedlab.lipm.pendulum import time_constant
 from bipedlab.lipm.robots import get_robot
 

@@ -11,9 +11,20 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bipedlab.errors import UnreachableError
-from bipedlab.lipm.kinematics import (LEFT, RIGHT, leg_fk, leg_points, rot_x, rot_y, rot_z,
-                                      sagittal_leg_ik, solve_leg_ik, walk_ik)
+from bipedlab.lipm.kinematics import (
+    LEFT,
+    RIGHT,
+    leg_fk,
+    leg_points,
+    rot_x,
+    rot_y,
+    rot_z,
+    sagittal_leg_ik,
+    solve_leg_ik,
+    walk_ik,
+)
 from bipedlab.lipm.robots import get_robot
+
 
 def _op3_xml() -> Path:
     """op3.xml beside $BIPEDLAB_OP3_XML (a scene.xml), else in ../shared next to the repository."""
@@ -41,8 +52,12 @@ def test_sagittal_ik_is_eq_5_for_equal_links_and_satisfies_eqs_3_and_8():
 
 def test_sagittal_ik_with_unequal_links_and_out_of_reach():
     sol = sagittal_leg_ik(0.04, 0.2, 0.11015, 0.11)
-    assert 0.11 * math.sin(sol.shank_angle) + 0.11015 * math.sin(sol.thigh_angle) == pytest.approx(0.04)
-    assert 0.11 * math.cos(sol.shank_angle) + 0.11015 * math.cos(sol.thigh_angle) == pytest.approx(0.2)
+    assert 0.11 * math.sin(sol.shank_angle) + 0.11015 * math.sin(sol.thigh_angle) == pytest.approx(
+        0.04
+    )
+    assert 0.11 * math.cos(sol.shank_angle) + 0.11015 * math.cos(sol.thigh_angle) == pytest.approx(
+        0.2
+    )
     with pytest.raises(UnreachableError, match="outside the leg"):
         sagittal_leg_ik(0.2, 0.2, 0.11, 0.11)
 
@@ -50,10 +65,18 @@ def test_sagittal_ik_with_unequal_links_and_out_of_reach():
 def _random_reachable_poses(robot, side, n, rng):
     """Sole poses in a box below the hip with small roll and pitch, kept where the leg reaches."""
     hip_y = side * robot.hip_yaw_origin[1]
-    pos = np.column_stack([rng.uniform(-0.08, 0.08, n), hip_y + rng.uniform(-0.05, 0.05, n),
-                           -robot.pelvis_to_sole + rng.uniform(0.03, 0.09, n)])
-    rot = rot_z(rng.uniform(-0.5, 0.5, n)) @ rot_x(rng.uniform(-0.2, 0.2, n)) @ rot_y(
-        rng.uniform(-0.3, 0.3, n))
+    pos = np.column_stack(
+        [
+            rng.uniform(-0.08, 0.08, n),
+            hip_y + rng.uniform(-0.05, 0.05, n),
+            -robot.pelvis_to_sole + rng.uniform(0.03, 0.09, n),
+        ]
+    )
+    rot = (
+        rot_z(rng.uniform(-0.5, 0.5, n))
+        @ rot_x(rng.uniform(-0.2, 0.2, n))
+        @ rot_y(rng.uniform(-0.3, 0.3, n))
+    )
     return pos, rot
 
 
@@ -91,8 +114,12 @@ def test_ik_of_fk_recovers_random_joint_angles_within_limits(name, side):
 
 
 @settings(max_examples=60, deadline=None, database=None)
-@given(x=st.floats(-0.07, 0.07), y=st.floats(-0.04, 0.04), lift=st.floats(0.02, 0.08),
-       yaw=st.floats(-0.6, 0.6))
+@given(
+    x=st.floats(-0.07, 0.07),
+    y=st.floats(-0.04, 0.04),
+    lift=st.floats(0.02, 0.08),
+    yaw=st.floats(-0.6, 0.6),
+)
 def test_ik_round_trip_for_level_soles_hypothesis(x, y, lift, yaw):
     robot = get_robot("op3")
     target = np.array([x, robot.hip_yaw_origin[1] + y, -robot.pelvis_to_sole + lift])
@@ -125,15 +152,20 @@ def test_walk_ik_is_level_pelvis_world_frame():
     right = np.array([[1.0 + s * 0.035, 2.0 - c * 0.035, 0.0, 0.4]])
     q = walk_ik(robot, pelvis, yaw, left, right)
     # straight ahead, mirror-symmetric legs: MJCF signs make the left and right pitch angles opposite
-    assert np.allclose(q[0, :6] * robot.joint_signs[:6], q[0, 6:] * robot.joint_signs[6:], atol=1e-12)
+    assert np.allclose(
+        q[0, :6] * robot.joint_signs[:6], q[0, 6:] * robot.joint_signs[6:], atol=1e-12
+    )
     assert np.allclose(q[0, [0, 1, 5]], 0.0, atol=1e-12)
 
 
 def test_op3_joint_names_and_axes_are_the_mjcf_ones():
     if not OP3_XML.is_file():
         pytest.skip(f"OP3 model not found at {OP3_XML}")
-    joints = {j.get("name"): tuple(float(v) for v in j.get("axis").split())
-              for j in ET.parse(OP3_XML).getroot().iter("joint") if j.get("axis")}
+    joints = {
+        j.get("name"): tuple(float(v) for v in j.get("axis").split())
+        for j in ET.parse(OP3_XML).getroot().iter("joint")
+        if j.get("axis")
+    }
     robot = get_robot("op3")
     for name, axis in zip(robot.joint_names, robot.joint_axes):
         assert joints[name] == axis
@@ -154,8 +186,10 @@ def test_op3_fk_matches_mujoco():
         for name, angle in zip(robot.joint_names, q):
             data.qpos[model.joint(name).qposadr[0]] = angle
         mujoco.mj_kinematics(model, data)
-        for side, body, cols in ((LEFT, "l_ank_roll_link", slice(0, 6)),
-                                 (RIGHT, "r_ank_roll_link", slice(6, 12))):
+        for side, body, cols in (
+            (LEFT, "l_ank_roll_link", slice(0, 6)),
+            (RIGHT, "r_ank_roll_link", slice(6, 12)),
+        ):
             b = model.body(body).id
             rot = data.xmat[b].reshape(3, 3)
             ankle = data.xpos[b] + rot @ np.array([0.0241, 0.0, 0.0])  # ankle axes crossing

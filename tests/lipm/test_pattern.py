@@ -55,13 +55,19 @@ def test_single_support_obeys_the_lipm_by_finite_differences():
     x = walk.com[:, :2]
     h = 1.0 / 5000.0
     acc = (x[2:] - 2 * x[1:-1] + x[:-2]) / h**2
-    same = ((walk.support[1:-1] != 0) & (walk.support[2:] == walk.support[1:-1])
-            & (walk.support[:-2] == walk.support[1:-1]) & (walk.step[2:] == walk.step[:-2]))
+    same = (
+        (walk.support[1:-1] != 0)
+        & (walk.support[2:] == walk.support[1:-1])
+        & (walk.support[:-2] == walk.support[1:-1])
+        & (walk.step[2:] == walk.step[:-2])
+    )
     assert same.sum() > 5000
     # x'' = (g / z_c) x with x measured from the support ankle (the ZMP)
     want = GRAVITY / 0.3 * (x[1:-1] - walk.zmp[1:-1])
     assert np.max(np.abs(acc - want)[same]) < 1e-6
-    stance = np.where((walk.support == LEFT)[:, None], walk.left_foot[:, :2], walk.right_foot[:, :2])
+    stance = np.where(
+        (walk.support == LEFT)[:, None], walk.left_foot[:, :2], walk.right_foot[:, :2]
+    )
     single = walk.support != 0
     assert np.allclose(walk.zmp[single], stance[single], atol=1e-15)
 
@@ -76,8 +82,10 @@ def test_com_position_and_velocity_are_continuous_across_steps():
     v_max = np.max(np.abs(walk.com_velocity[:, :2]))
     assert np.max(np.abs(np.diff(walk.com[:, :2], axis=0))) <= 1.0001 * v_max * dt
     # and the velocity integrates to the position (no hidden jump between samples)
-    integrated = walk.com[0, :2] + np.cumsum(0.5 * (walk.com_velocity[1:, :2]
-                                                    + walk.com_velocity[:-1, :2]), axis=0) * dt
+    integrated = (
+        walk.com[0, :2]
+        + np.cumsum(0.5 * (walk.com_velocity[1:, :2] + walk.com_velocity[:-1, :2]), axis=0) * dt
+    )
     assert np.max(np.abs(integrated - walk.com[1:, :2])) < 1e-5
 
 
@@ -91,8 +99,9 @@ def test_swing_foot_lifts_and_lands_softly(demo):
         assert np.max(np.abs(vel[grounded])) < 1e-12  # a foot on the ground does not slide
         # at lift-off and touch-down (first and last swing samples) the speed is small
         moving = np.flatnonzero(~grounded)
-        edges = np.concatenate([moving[np.diff(moving, prepend=-10) > 1],
-                                moving[np.diff(moving, append=10**9) > 1]])
+        edges = np.concatenate(
+            [moving[np.diff(moving, prepend=-10) > 1], moving[np.diff(moving, append=10**9) > 1]]
+        )
         assert np.max(np.linalg.norm(vel[edges], axis=1)) < 0.05
 
 
@@ -100,11 +109,14 @@ def test_joint_angles_put_the_feet_where_the_pattern_says(op3_walk):
     robot = get_robot("op3")
     pelvis = op3_walk.pelvis_position(robot)
     c, s = np.cos(op3_walk.pelvis_yaw), np.sin(op3_walk.pelvis_yaw)
-    for side, foot, cols in ((LEFT, op3_walk.left_foot, slice(0, 6)),
-                             (RIGHT, op3_walk.right_foot, slice(6, 12))):
+    for side, foot, cols in (
+        (LEFT, op3_walk.left_foot, slice(0, 6)),
+        (RIGHT, op3_walk.right_foot, slice(6, 12)),
+    ):
         p, _ = leg_fk(robot, side, op3_walk.joint_angles[:, cols])
-        world = pelvis + np.column_stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1],
-                                          p[:, 2]])
+        world = pelvis + np.column_stack(
+            [c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1], p[:, 2]]
+        )
         assert np.max(np.abs(world - foot[:, :3])) < 1e-9
     assert np.all(op3_walk.joint_angles >= np.array(robot.joint_lower) - 1e-9)
     assert np.all(op3_walk.joint_angles <= np.array(robot.joint_upper) + 1e-9)
@@ -121,8 +133,18 @@ def test_op3_defaults_walk_2_8_m_faster_than_0_2_m_per_s(op3_walk):
 def test_csv_round_trip_gives_the_same_values(demo, tmp_path):
     path = demo.to_csv(tmp_path / "walk.csv")
     back = WalkPattern.from_csv(path)
-    for name in ("time", "com", "com_velocity", "zmp", "left_foot", "right_foot", "support", "step",
-                 "pelvis_yaw", "joint_angles"):
+    for name in (
+        "time",
+        "com",
+        "com_velocity",
+        "zmp",
+        "left_foot",
+        "right_foot",
+        "support",
+        "step",
+        "pelvis_yaw",
+        "joint_angles",
+    ):
         assert np.array_equal(getattr(back, name), getattr(demo, name)), name
     assert back.joint_names == demo.joint_names and back.robot == "af10"
     assert back.com_height == 0.3
@@ -165,16 +187,19 @@ def no_sampling(monkeypatch):
     monkeypatch.setattr(pattern_module, "sample_phases", boom)
 
 
-@pytest.mark.parametrize("kwargs, name, valid", [
-    (dict(single_support=-0.3), "single_support", r"0\.05 <= value <= 5\.0 s"),
-    (dict(step_length=0.5), "step_length", r"<= 0\.26 m"),
-    (dict(com_height=0.4), "com_height", r"< 0\.365 m"),
-    (dict(step_width=0.02), "step_width", r"0\.045 <= value <= 0\.14 m"),
-    (dict(rate=-100.0), "rate", r"10\.0 <= value <= 5000\.0 Hz"),
-    (dict(distance=-1.0), "distance", r"0\.0 <= value <= 1000\.0 m"),
-    (dict(turn=100.0), "turn", r"rad"),
-    (dict(goal=(1.0, float("nan"), 0.0)), "goal", "3 finite numbers"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name, valid",
+    [
+        (dict(single_support=-0.3), "single_support", r"0\.05 <= value <= 5\.0 s"),
+        (dict(step_length=0.5), "step_length", r"<= 0\.26 m"),
+        (dict(com_height=0.4), "com_height", r"< 0\.365 m"),
+        (dict(step_width=0.02), "step_width", r"0\.045 <= value <= 0\.14 m"),
+        (dict(rate=-100.0), "rate", r"10\.0 <= value <= 5000\.0 Hz"),
+        (dict(distance=-1.0), "distance", r"0\.0 <= value <= 1000\.0 m"),
+        (dict(turn=100.0), "turn", r"rad"),
+        (dict(goal=(1.0, float("nan"), 0.0)), "goal", "3 finite numbers"),
+    ],
+)
 def test_bad_input_fails_before_sampling_with_name_and_range(no_sampling, kwargs, name, valid):
     with pytest.raises(ParameterError, match=f"invalid {name} = .*expected .*{valid}") as info:
         plan_walk("af10", **kwargs)
@@ -188,8 +213,11 @@ def test_unknown_robot(no_sampling):
 
 def test_a_step_the_leg_cannot_reach_names_the_longest_one_that_it_can():
     # z_c just under the straight-leg height: 0.2 m steps are out of reach
-    with pytest.raises(ParameterError, match=r"invalid step_length = 0\.2: expected <= 0\.\d+ m, "
-                                             r"the longest step af10's legs reach") as info:
+    with pytest.raises(
+        ParameterError,
+        match=r"invalid step_length = 0\.2: expected <= 0\.\d+ m, "
+        r"the longest step af10's legs reach",
+    ) as info:
         plan_walk("af10", com_height=0.355, distance=1.0)
     best = float(str(info.value).split("<= ")[1].split(" m")[0])
     plan_walk("af10", com_height=0.355, distance=1.0, step_length=best * 0.98)  # and it does

@@ -6,9 +6,18 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.lipm.pendulum import (GRAVITY, capture_point, lipm_state, orbital_energy,
-                                    periodic_state, sample_phases, solve_chain, time_constant,
-                                    transition_matrix, walking_primitive)
+from bipedlab.lipm.pendulum import (
+    GRAVITY,
+    capture_point,
+    lipm_state,
+    orbital_energy,
+    periodic_state,
+    sample_phases,
+    solve_chain,
+    time_constant,
+    transition_matrix,
+    walking_primitive,
+)
 
 Z, TS = 0.3, 0.34  # the paper's demo
 TC = math.sqrt(Z / GRAVITY)
@@ -67,7 +76,7 @@ def test_walking_primitive_end_velocity_is_eq_13_and_consistent_with_eqs_11_12()
         vx = (-1) ** (n + 1) * x * (c - 1) / (TC * s)  # eq. 13, paper frame (x lateral)
         vy = y * (c + 1) / (TC * s)
         assert np.allclose(prim.end_velocity, [vy, -vx], atol=1e-15)  # ours: (forward, left)
-        assert np.allclose(prim.end_position, [y, -(-1) ** (n + 1) * x], atol=1e-15)
+        assert np.allclose(prim.end_position, [y, -((-1) ** (n + 1)) * x], atol=1e-15)
         xe, ve = lipm_state(TS, prim.start_position, prim.start_velocity, TC)
         assert np.allclose(xe, prim.end_position, atol=1e-14)
         assert np.allclose(ve, prim.end_velocity, atol=1e-14)
@@ -112,8 +121,9 @@ def test_solve_chain_starts_and_ends_at_rest_and_is_continuous():
     start = np.concatenate([[0.0], np.cumsum(dur)[:-1]])
     # sampled from the phase before a boundary and from the one after it: the same state
     before = start[1:] - 1e-12
-    x_b, v_b, _, _, _ = sample_phases(before, start, dur, sol.zmp_start, sol.zmp_end, sol.com,
-                                      sol.com_velocity, TC)
+    x_b, v_b, _, _, _ = sample_phases(
+        before, start, dur, sol.zmp_start, sol.zmp_end, sol.com, sol.com_velocity, TC
+    )
     assert np.allclose(x_b, sol.com[1:-1], atol=1e-11)
     assert np.allclose(v_b, sol.com_velocity[1:-1], atol=1e-10)
     assert np.max(np.abs(sol.com_velocity[-1])) < 1e-3  # settled

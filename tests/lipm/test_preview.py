@@ -10,8 +10,15 @@ from bipedlab.errors import ParameterError
 from bipedlab.lipm.footsteps import arc_plan, support_phases
 from bipedlab.lipm.pattern import WalkPattern, plan_walk
 from bipedlab.lipm.pendulum import time_constant
-from bipedlab.lipm.preview import (GENERATORS, START_LEAD, CartTable, design_preview_controller,
-                                   plan_walk_preview, plan_with, zmp_reference)
+from bipedlab.lipm.preview import (
+    GENERATORS,
+    START_LEAD,
+    CartTable,
+    design_preview_controller,
+    plan_walk_preview,
+    plan_with,
+    zmp_reference,
+)
 from bipedlab.lipm.robots import get_robot
 
 
@@ -56,16 +63,23 @@ def test_cart_table_matrices():
     cart = CartTable(0.3, 0.005)
     x = np.array([[0.1], [0.2], [0.5]])
     np.testing.assert_allclose((cart.C @ x).item(), 0.1 - 0.3 / 9.81 * 0.5)
-    np.testing.assert_allclose(cart.A @ x + cart.B * 2.0,  # constant jerk of 2 m/s^3
-                               [[0.1 + 0.2 * 0.005 + 0.25 * 0.005**2 + 2 * 0.005**3 / 6],
-                                [0.2 + 0.5 * 0.005 + 0.005**2], [0.5 + 0.01]])
+    np.testing.assert_allclose(
+        cart.A @ x + cart.B * 2.0,  # constant jerk of 2 m/s^3
+        [
+            [0.1 + 0.2 * 0.005 + 0.25 * 0.005**2 + 2 * 0.005**3 / 6],
+            [0.2 + 0.5 * 0.005 + 0.005**2],
+            [0.5 + 0.01],
+        ],
+    )
 
 
 def test_com_tracks_a_zmp_staircase_with_integral_action(controller):
     dt = controller.cart.dt
     t = np.arange(0, 6, dt)
     ramp = lambda t0: np.clip((t - t0) / 0.1, 0, 1)  # noqa: E731
-    ref = np.column_stack([0.05 * ramp(1.0) + 0.05 * ramp(2.0), 0.04 * ramp(1.0) - 0.04 * ramp(3.0)])
+    ref = np.column_stack(
+        [0.05 * ramp(1.0) + 0.05 * ramp(2.0), 0.04 * ramp(1.0) - 0.04 * ramp(3.0)]
+    )
     state = controller.track(ref)
     zmp = controller.cart.zmp(state)
     assert np.max(np.abs(zmp - ref)) < 0.005  # within a few mm, including the ramps' corners

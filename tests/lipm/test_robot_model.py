@@ -29,8 +29,10 @@ def _scene(name):
 
 def _absent(name):
     spec = BUILTIN_MODELS[name]
-    return (f"the {spec.title} model is absent: put it at {spec.dev_path.as_posix()} or set "
-            f"${spec.env_var}")
+    return (
+        f"the {spec.title} model is absent: put it at {spec.dev_path.as_posix()} or set "
+        f"${spec.env_var}"
+    )
 
 
 requires_op3 = pytest.mark.skipif(_scene("op3") is None, reason=_absent("op3"))
@@ -42,8 +44,14 @@ ROBOTS = ["af10", pytest.param("op3", marks=requires_op3), pytest.param("t1", ma
 def test_op3_read_from_its_mjcf_matches_the_numbers_once_typed_in():
     """Regression: the OP3 description bipedlab used to hard-code, now read from op3.xml."""
     r = get_robot("op3")
-    assert r.closed_form and r.roles == ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch",
-                                         "ankle_roll")
+    assert r.closed_form and r.roles == (
+        "hip_yaw",
+        "hip_roll",
+        "hip_pitch",
+        "knee",
+        "ankle_pitch",
+        "ankle_roll",
+    )
     assert r.thigh == pytest.approx(0.11015, abs=1e-9)
     assert r.shank == pytest.approx(0.110, abs=1e-9)
     assert r.ankle_height == pytest.approx(0.0305, abs=1e-9)
@@ -52,20 +60,48 @@ def test_op3_read_from_its_mjcf_matches_the_numbers_once_typed_in():
     assert (r.foot_length, r.foot_width) == pytest.approx((0.127, 0.078), abs=1e-9)
     np.testing.assert_allclose(r.sole_center, (-0.0001, 0.0125), atol=1e-9)
     assert r.mass == pytest.approx(3.147, abs=1e-3)
-    old_axes = ((0, 0, -1), (-1, 0, 0), (0, 1, 0), (0, 1, 0), (0, -1, 0), (1, 0, 0),
-                (0, 0, -1), (-1, 0, 0), (0, -1, 0), (0, -1, 0), (0, 1, 0), (1, 0, 0))
+    old_axes = (
+        (0, 0, -1),
+        (-1, 0, 0),
+        (0, 1, 0),
+        (0, 1, 0),
+        (0, -1, 0),
+        (1, 0, 0),
+        (0, 0, -1),
+        (-1, 0, 0),
+        (0, -1, 0),
+        (0, -1, 0),
+        (0, 1, 0),
+        (1, 0, 0),
+    )
     np.testing.assert_allclose(r.joint_axes, old_axes, atol=1e-12)
-    assert r.joint_names[:6] == ("l_hip_yaw", "l_hip_roll", "l_hip_pitch", "l_knee", "l_ank_pitch",
-                                 "l_ank_roll")
+    assert r.joint_names[:6] == (
+        "l_hip_yaw",
+        "l_hip_roll",
+        "l_hip_pitch",
+        "l_knee",
+        "l_ank_pitch",
+        "l_ank_roll",
+    )
     # op3.xml has no joint ranges: the canonical soft limits in the MJCF's signs, as before
     np.testing.assert_allclose(r.joint_lower[:6], (-1.2, -0.6, -1.9, 0.0, -1.3, -0.6))
     np.testing.assert_allclose(r.joint_upper[6:], (1.2, 0.6, 1.9, 0.0, 1.3, 0.6))
     lim = r.limits
-    assert (lim.max_length, lim.max_backward, lim.min_width, lim.max_width, lim.max_turn) == \
-        pytest.approx((0.12, 0.04, 0.06, 0.12, 0.3))
+    assert (
+        lim.max_length,
+        lim.max_backward,
+        lim.min_width,
+        lim.max_width,
+        lim.max_turn,
+    ) == pytest.approx((0.12, 0.04, 0.06, 0.12, 0.3))
     g = r.gait  # the gait validated in MuJoCo, now derived by the rules
-    assert (g.step_length, g.step_width, g.single_support, g.double_support, g.step_height) == \
-        pytest.approx((0.08, 0.07, 0.30, 0.05, 0.03))
+    assert (
+        g.step_length,
+        g.step_width,
+        g.single_support,
+        g.double_support,
+        g.step_height,
+    ) == pytest.approx((0.08, 0.07, 0.30, 0.05, 0.03))
     assert g.com_height == pytest.approx(0.235, abs=2e-3)
     assert {s.kind for s in r.servos} == {"position"}
     assert r.servos[0].kp == pytest.approx(21.1) and r.servos[0].torque_limit == pytest.approx(5.0)
@@ -104,8 +140,10 @@ def test_bad_model_files_are_model_errors(tmp_path):
     with pytest.raises(ModelNotFoundError, match="does not exist"):
         get_robot(tmp_path / "missing.urdf")
     box = tmp_path / "box.xml"
-    box.write_text('<mujoco><worldbody><body><freejoint/><geom size=".1 .1 .1" type="box"/></body>'
-                   "</worldbody></mujoco>")
+    box.write_text(
+        '<mujoco><worldbody><body><freejoint/><geom size=".1 .1 .1" type="box"/></body>'
+        "</worldbody></mujoco>"
+    )
     with pytest.raises(ModelNotFoundError, match="two feet"):
         get_robot(box)
 
@@ -116,7 +154,9 @@ def _reachable_targets(robot, side, n, rng):
     hi = np.asarray(robot.joint_upper[:6] if side == LEFT else robot.joint_upper[6:])
     q = rng.uniform(0.3 * lo, 0.3 * hi, (n, 6))
     knee = robot.role_index("knee")
-    q[:, knee] = np.where(hi[knee] > 0, 1, -1) * rng.uniform(0.3, 1.4, n)  # bent, away from straight
+    q[:, knee] = np.where(hi[knee] > 0, 1, -1) * rng.uniform(
+        0.3, 1.4, n
+    )  # bent, away from straight
     return leg_fk(robot, side, q)
 
 
@@ -172,8 +212,9 @@ def test_closed_form_and_newton_agree_on_the_op3():
     np.testing.assert_allclose(newton, closed, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", [pytest.param("op3", marks=requires_op3),
-                                  pytest.param("t1", marks=requires_t1)])
+@pytest.mark.parametrize(
+    "name", [pytest.param("op3", marks=requires_op3), pytest.param("t1", marks=requires_t1)]
+)
 def test_urdf_round_trip_puts_the_feet_where_the_model_does(name, tmp_path):
     import mujoco
 
@@ -191,13 +232,14 @@ def test_urdf_round_trip_puts_the_feet_where_the_model_does(name, tmp_path):
         foot = model.body(chain.joint_names[5] + "_link").id
         rot = data.xmat[foot].reshape(3, 3)
         sole = data.xpos[foot] + rot @ (np.asarray(chain.sole) - chain.anchor_array[5])
-        pos, want = leg_fk(robot, side, q[6 * leg:6 * leg + 6])
+        pos, want = leg_fk(robot, side, q[6 * leg : 6 * leg + 6])
         np.testing.assert_allclose(sole, pos, atol=1e-12)
         np.testing.assert_allclose(rot, want, atol=1e-12)
 
 
-@pytest.mark.parametrize("name", [pytest.param("op3", marks=requires_op3),
-                                  pytest.param("t1", marks=requires_t1)])
+@pytest.mark.parametrize(
+    "name", [pytest.param("op3", marks=requires_op3), pytest.param("t1", marks=requires_t1)]
+)
 def test_derived_gait_follows_its_rules_and_plans(name):
     import math
 
@@ -217,8 +259,9 @@ def test_derived_gait_follows_its_rules_and_plans(name):
     ankle = robot.servos[robot.role_index("ankle_pitch")].torque_limit
     half_sole = 0.5 * robot.foot_length + abs(robot.sole_center[0])
     reach = min(1.0, ankle / (robot.mass * 9.81 * half_sole))
-    assert g.double_support == pytest.approx(DOUBLE_SUPPORT_RATIO * g.single_support / reach,
-                                             abs=0.005)
+    assert g.double_support == pytest.approx(
+        DOUBLE_SUPPORT_RATIO * g.single_support / reach, abs=0.005
+    )
     assert g.step_length == pytest.approx(STEP_LENGTH_RATIO * robot.leg_length, abs=0.0025)
     assert g.single_support >= PENDULUM_FACTOR * math.sqrt(robot.leg_length / 9.81) - 0.005
     assert robot.min_com_height < g.com_height < robot.straight_leg_com_height

@@ -7,8 +7,14 @@ import pytest
 from scipy.optimize import minimize
 
 from bipedlab.errors import ParameterError
-from bipedlab.lipm.dcm import (AdjustmentWeights, adjust_step, dcm, dcm_after, natural_frequency,
-                               nominal_offset)
+from bipedlab.lipm.dcm import (
+    AdjustmentWeights,
+    adjust_step,
+    dcm,
+    dcm_after,
+    natural_frequency,
+    nominal_offset,
+)
 from bipedlab.lipm.pendulum import lipm_state
 from bipedlab.lipm.robots import get_robot
 from bipedlab.lipm.walking_controller import MeasuredState, WalkingController, WalkingParams
@@ -65,8 +71,17 @@ def test_on_its_path_the_step_is_not_adjusted():
 def test_step_adjustment_brings_a_pushed_dcm_back_to_its_path():
     T, p, u_nom, b_nom, xi = _nominal_case()
     pushed = xi + np.array([0.015, -0.01])
-    res = adjust_step(pushed, p, 0.1, OMEGA, u_nom, T, b_nom, duration_bounds=(0.25, 0.4),
-                      weights=AdjustmentWeights(step=1.0, timing=2e-3, offset=1e4))
+    res = adjust_step(
+        pushed,
+        p,
+        0.1,
+        OMEGA,
+        u_nom,
+        T,
+        b_nom,
+        duration_bounds=(0.25, 0.4),
+        weights=AdjustmentWeights(step=1.0, timing=2e-3, offset=1e4),
+    )
     # Closed-form check: roll the LIPM from the pushed state to the chosen T with the ZMP on p.
     c0 = p + 0.02 * np.array([1.0, -1.0])
     v0 = OMEGA * (pushed - c0)
@@ -83,21 +98,40 @@ def test_step_adjustment_matches_a_general_qp_solver_with_bounds_active():
     pushed = xi + np.array([0.03, -0.02])
     box = ((-0.04, -0.16), (0.10, -0.06))  # the right foot: lateral bounds negative
     bounds, weights = (0.25, 0.40), AdjustmentWeights()
-    res = adjust_step(pushed, p, 0.1, OMEGA, u_nom, T, b_nom, step_box=box,
-                      duration_bounds=bounds, weights=weights)
+    res = adjust_step(
+        pushed,
+        p,
+        0.1,
+        OMEGA,
+        u_nom,
+        T,
+        b_nom,
+        step_box=box,
+        duration_bounds=bounds,
+        weights=weights,
+    )
     q = (pushed - p) * math.exp(-OMEGA * 0.1)
 
     def cost(z):
         u, tau = z[:2], z[2]
         b = q * tau - u  # relative to p
-        return (weights.step * np.sum((u - (u_nom - p)) ** 2)
-                + weights.timing * (tau - math.exp(OMEGA * T)) ** 2
-                + weights.offset * np.sum((b - b_nom) ** 2))
+        return (
+            weights.step * np.sum((u - (u_nom - p)) ** 2)
+            + weights.timing * (tau - math.exp(OMEGA * T)) ** 2
+            + weights.offset * np.sum((b - b_nom) ** 2)
+        )
 
-    ref = minimize(cost, x0=np.array([0.05, -0.08, math.exp(OMEGA * T)]), method="L-BFGS-B",
-                   bounds=[(box[0][0], box[1][0]), (box[0][1], box[1][1]),
-                           tuple(math.exp(OMEGA * d) for d in bounds)],
-                   options=dict(ftol=1e-15, gtol=1e-12, maxiter=10000))
+    ref = minimize(
+        cost,
+        x0=np.array([0.05, -0.08, math.exp(OMEGA * T)]),
+        method="L-BFGS-B",
+        bounds=[
+            (box[0][0], box[1][0]),
+            (box[0][1], box[1][1]),
+            tuple(math.exp(OMEGA * d) for d in bounds),
+        ],
+        options=dict(ftol=1e-15, gtol=1e-12, maxiter=10000),
+    )
     assert res.cost == pytest.approx(ref.fun, rel=1e-5, abs=1e-10)
     np.testing.assert_allclose(res.position - p, ref.x[:2], atol=1e-5)
     assert res.clipped
@@ -114,8 +148,11 @@ def _controller(**kw):
     robot = get_robot("op3")
     ctrl = WalkingController(robot, 0.004, WalkingParams(step_width=0.08, **kw))
     w = 0.08
-    ctrl.step(MeasuredState(np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]),
-                            np.zeros(2)))
+    ctrl.step(
+        MeasuredState(
+            np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]), np.zeros(2)
+        )
+    )
     return ctrl
 
 

@@ -3,13 +3,12 @@
 import numpy as np
 import pytest
 
-from bipedlab.errors import ParameterError
 import bipedlab.passive.analysis.basins as B
+from bipedlab.errors import ParameterError
 from bipedlab.passive import paper000
 from bipedlab.passive.analysis import newton_fixed_point
 from bipedlab.passive.dynamics import simulate
 from bipedlab.passive.models import TorsoWalker
-
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +38,16 @@ def _robust_scipy_steps(model, x0, n, controller):
     """Steps walked by the scipy reference, or None when a 1e-9 nudge of the start changes it."""
     counts = set()
     for d in (0.0, 1e-9, -1e-9):
-        w = simulate(model, x0 + np.array([0, 0, d, 0, 0, d]), 0.05, n, controller=controller,
-                     backend="scipy", rtol=1e-9, atol=1e-9)
+        w = simulate(
+            model,
+            x0 + np.array([0, 0, d, 0, 0, d]),
+            0.05,
+            n,
+            controller=controller,
+            backend="scipy",
+            rtol=1e-9,
+            atol=1e-9,
+        )
         counts.add(w.steps_walked)
     return counts.pop() if len(counts) == 1 else None
 
@@ -62,8 +69,17 @@ def test_steps_survived_match_scipy_walks(model, x_star):
 
 
 def test_stabilized_points_converge_like_the_scipy_closed_loop(model, x_star):
-    res = B.basin(model, 0.05, x_star, plane="th3,dth3", span=(0.0005, 0.005), grid=(3, 2),
-                  steps=30, gain=paper000.GAIN, conv_tol=1e-6)
+    res = B.basin(
+        model,
+        0.05,
+        x_star,
+        plane="th3,dth3",
+        span=(0.0005, 0.005),
+        grid=(3, 2),
+        steps=30,
+        gain=paper000.GAIN,
+        conv_tol=1e-6,
+    )
     assert res.converged.all() and (res.steps == 30).all()
     X = B.initial_states(model, res.spec, 0, 6)
 
@@ -71,8 +87,9 @@ def test_stabilized_points_converge_like_the_scipy_closed_loop(model, x_star):
         return float(-paper000.GAIN @ (x - x_star))
 
     for k in (0, 5):
-        w = simulate(model, X[k], 0.05, 30, controller=controller, backend="scipy", rtol=1e-9,
-                     atol=1e-9)
+        w = simulate(
+            model, X[k], 0.05, 30, controller=controller, backend="scipy", rtol=1e-9, atol=1e-9
+        )
         assert not w.fell
         d_ref = np.max(np.abs(w.states[-1] - x_star))
         # both sit on their integration-error floor of the closed loop (DOP853 at rtol 1e-9:
@@ -106,8 +123,16 @@ def test_interrupted_run_resumes_from_its_tiles_with_identical_results(model, x_
 
 
 def test_saved_basin_reads_back_to_the_same_values(model, x_star, tmp_path):
-    res = B.basin(model, 0.05, x_star, plane="th1,dth1", span="0.001,0.01", grid="4x3", steps=3,
-                  out=tmp_path / "b.npz")
+    res = B.basin(
+        model,
+        0.05,
+        x_star,
+        plane="th1,dth1",
+        span="0.001,0.01",
+        grid="4x3",
+        steps=3,
+        out=tmp_path / "b.npz",
+    )
     back = B.load_basin(tmp_path / "b.npz")
     assert back.spec == res.spec and back.plane == ("th1", "dth1")
     for name in ("steps", "codes", "distance", "converged", "offsets_a", "offsets_b"):
@@ -121,20 +146,26 @@ def test_saved_basin_reads_back_to_the_same_values(model, x_star, tmp_path):
     assert matplotlib.image.imread(png).shape[2] in (3, 4)
 
 
-@pytest.mark.parametrize("kw, name", [
-    ({"plane": "th4,dth3"}, "--plane"),
-    ({"plane": "th3,th3"}, "--plane"),
-    ({"plane": "th1,th2"}, "--plane"),  # both on the section normal: nothing keeps th1 + th2 = 2 gamma
-    ({"plane": "th3"}, "--plane"),
-    ({"grid": "40"}, "--grid"),
-    ({"grid": "0x5"}, "--grid"),
-    ({"grid": "4x5x6"}, "--grid"),
-    ({"span": "0.1,0.2,0.3"}, "--span"),
-    ({"span": "0.1,abc"}, "--span"),
-    ({"span": "-0.1,0.2"}, "--span"),
-    ({"steps": 0}, "--steps"),
-    ({"gain": [1.0, 2.0]}, "--gain"),
-])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"plane": "th4,dth3"}, "--plane"),
+        ({"plane": "th3,th3"}, "--plane"),
+        (
+            {"plane": "th1,th2"},
+            "--plane",
+        ),  # both on the section normal: nothing keeps th1 + th2 = 2 gamma
+        ({"plane": "th3"}, "--plane"),
+        ({"grid": "40"}, "--grid"),
+        ({"grid": "0x5"}, "--grid"),
+        ({"grid": "4x5x6"}, "--grid"),
+        ({"span": "0.1,0.2,0.3"}, "--span"),
+        ({"span": "0.1,abc"}, "--span"),
+        ({"span": "-0.1,0.2"}, "--span"),
+        ({"steps": 0}, "--steps"),
+        ({"gain": [1.0, 2.0]}, "--gain"),
+    ],
+)
 def test_bad_input_is_a_parameter_error(model, x_star, kw, name):
     base = dict(plane="th3,dth3", span="0.01,0.1", grid="3x3", steps=2)
     with pytest.raises(ParameterError, match=name):

@@ -10,8 +10,14 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis import (attractor_diagram, continue_family, find_gait, period_doubled_orbit,
-                                       period_doubling_cascade, periodic_orbit)
+from bipedlab.passive.analysis import (
+    attractor_diagram,
+    continue_family,
+    find_gait,
+    period_doubled_orbit,
+    period_doubling_cascade,
+    periodic_orbit,
+)
 from bipedlab.passive.dynamics import step_map
 from bipedlab.passive.models import CompassGait, SimplestWalker
 from bipedlab.viz.passive_analysis import plot_bifurcation
@@ -96,18 +102,32 @@ def test_attractor_diagram_resumes_from_its_checkpoint(simplest, tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        attractor_diagram(simplest, slopes, n_transient=50, n_keep=8, checkpoint=ck, progress=interrupt)
+        attractor_diagram(
+            simplest, slopes, n_transient=50, n_keep=8, checkpoint=ck, progress=interrupt
+        )
     assert ck.exists()
     seen = []
-    d = attractor_diagram(simplest, slopes, n_transient=50, n_keep=8, checkpoint=ck,
-                              progress=lambda i, n: seen.append(i))
+    d = attractor_diagram(
+        simplest,
+        slopes,
+        n_transient=50,
+        n_keep=8,
+        checkpoint=ck,
+        progress=lambda i, n: seen.append(i),
+    )
     assert seen[0] == 2  # the two finished slopes were not walked again
     fresh = attractor_diagram(simplest, slopes, n_transient=50, n_keep=8)
     np.testing.assert_array_equal(d.period, fresh.period)
     # a different run does not reuse it
     seen.clear()
-    attractor_diagram(simplest, slopes[:2], n_transient=50, n_keep=8, checkpoint=ck,
-                          progress=lambda i, n: seen.append(i))
+    attractor_diagram(
+        simplest,
+        slopes[:2],
+        n_transient=50,
+        n_keep=8,
+        checkpoint=ck,
+        progress=lambda i, n: seen.append(i),
+    )
     assert seen[0] == 0
 
 

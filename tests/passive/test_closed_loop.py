@@ -31,15 +31,24 @@ def test_30_closed_loop_steps_converge_below_1e_6(model, pole):
     assert w.final_error_norm < 1e-6
     assert 0 < w.max_abs_torque < 0.1
     d = w.to_dict()
-    for key in ("fell", "fall_reason", "steps_walked", "final_error_norm", "max_abs_torque", "states",
-                "torques"):
+    for key in (
+        "fell",
+        "fall_reason",
+        "steps_walked",
+        "final_error_norm",
+        "max_abs_torque",
+        "states",
+        "torques",
+    ):
         assert key in d
     assert len(d["states"]) == 31 and len(d["torques"]) == 30
     json.dumps(d)
 
 
 @pytest.mark.parametrize("controller", ["pole", "lqr"])
-def test_100_closed_loop_steps_converge_below_1e_9_and_the_passive_walker_falls(model, gait, controller):
+def test_100_closed_loop_steps_converge_below_1e_9_and_the_passive_walker_falls(
+    model, gait, controller
+):
     stab = stabilize(model, 0.05, controller, gait=gait)
     w = closed_loop_walk(model, 0.05, 100, controller=stab, perturbation=PERTURBATION)
     assert not w.fell and w.steps_walked == 100 and w.final_error_norm < 1e-9
@@ -54,18 +63,22 @@ def test_a_named_controller_designs_its_own_stabilizer(model, gait):
 
 def test_deadbeat_settles_in_a_few_steps(model, gait):
     """Linearly (A - B L)^6 = 0; what is left after 6 steps is the nonlinear remainder."""
-    w = closed_loop_walk(model, 0.05, 9, controller="deadbeat", gait=gait, perturbation=PERTURBATION)
+    w = closed_loop_walk(
+        model, 0.05, 9, controller="deadbeat", gait=gait, perturbation=PERTURBATION
+    )
     assert not w.fell and w.errors[6] < 1e-6 and w.errors[9] < 1e-9
 
 
 def test_a_torque_limit_that_binds_is_reported(model, pole):
     free = closed_loop_walk(model, 0.05, 4, controller=pole, perturbation=PERTURBATION)
     peak = free.max_abs_torque
-    roomy = closed_loop_walk(model, 0.05, 4, controller=pole, perturbation=PERTURBATION,
-                             torque_limit=2 * peak)
+    roomy = closed_loop_walk(
+        model, 0.05, 4, controller=pole, perturbation=PERTURBATION, torque_limit=2 * peak
+    )
     assert not roomy.saturated.any() and np.allclose(roomy.torques, free.torques)
-    tight = closed_loop_walk(model, 0.05, 10, controller=pole, perturbation=PERTURBATION,
-                             torque_limit=0.5 * peak)
+    tight = closed_loop_walk(
+        model, 0.05, 10, controller=pole, perturbation=PERTURBATION, torque_limit=0.5 * peak
+    )
     assert tight.saturated[0] and np.all(np.abs(tight.torques) <= 0.5 * peak + 1e-15)
     assert abs(tight.commanded[0]) > 0.5 * peak
     assert tight.to_dict()["saturated_steps"] >= 1
@@ -113,22 +126,27 @@ def test_a_slope_change_mid_walk_leaves_a_steady_offset(model, pole):
 
 
 def test_stop_below_ends_a_converged_walk_early(model, pole):
-    w = closed_loop_walk(model, 0.05, 60, controller=pole, perturbation=PERTURBATION, stop_below=1e-6)
+    w = closed_loop_walk(
+        model, 0.05, 60, controller=pole, perturbation=PERTURBATION, stop_below=1e-6
+    )
     assert w.stopped_converged and w.steps_walked % 5 == 0 and w.steps_walked < 30
     assert w.final_error_norm < 1e-6 and w.errors[w.steps_walked - 5] >= 1e-6
 
 
-@pytest.mark.parametrize("kwargs,name", [
-    ({"torque_limit": 0.0}, "torque_limit"),
-    ({"torque_limit": -1.0}, "torque_limit"),
-    ({"noise": -1e-3}, "noise"),
-    ({"perturbation": [1e-3, 0.0]}, "perturbation"),
-    ({"push": Push(3, (0.1, 0.0))}, "push"),
-    ({"push": Push(9, (0.1, 0.0, 0.0))}, "push.step"),
-    ({"slope_change": SlopeChange(2, 0.9)}, "slope_change.slope"),
-    ({"seed": -1}, "seed"),
-    ({"gain": [1.0] * 6}, "gain"),
-])
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        ({"torque_limit": 0.0}, "torque_limit"),
+        ({"torque_limit": -1.0}, "torque_limit"),
+        ({"noise": -1e-3}, "noise"),
+        ({"perturbation": [1e-3, 0.0]}, "perturbation"),
+        ({"push": Push(3, (0.1, 0.0))}, "push"),
+        ({"push": Push(9, (0.1, 0.0, 0.0))}, "push.step"),
+        ({"slope_change": SlopeChange(2, 0.9)}, "slope_change.slope"),
+        ({"seed": -1}, "seed"),
+        ({"gain": [1.0] * 6}, "gain"),
+    ],
+)
 def test_bad_inputs_are_parameter_errors(model, pole, kwargs, name):
     with pytest.raises(ParameterError) as exc:
         closed_loop_walk(model, 0.05, 5, controller=pole, **kwargs)

@@ -45,8 +45,12 @@ def _rhs(t, y):
     t1, t2, w1, w2 = y
     s, c = math.sin(t1 - t2), math.cos(t1 - t2)
     Mm = np.array([[(MH + M) * L**2 + M * A**2, -M * L * B * c], [-M * L * B * c, M * B**2]])
-    h = np.array([-M * L * B * s * w2**2 - (MH * L + M * A + M * L) * G * math.sin(t1),
-                  M * L * B * s * w1**2 + M * B * G * math.sin(t2)])
+    h = np.array(
+        [
+            -M * L * B * s * w2**2 - (MH * L + M * A + M * L) * G * math.sin(t1),
+            M * L * B * s * w1**2 + M * B * G * math.sin(t2),
+        ]
+    )
     return [w1, w2, *np.linalg.solve(Mm, -h)]
 
 
@@ -70,14 +74,22 @@ def _impact(y):
     st, sw, foot = A * _unit(t1), hip - B * _unit(t2), hip - L * _unit(t2)
     v_st, v_hip = A * w1 * _dunit(t1), L * w1 * _dunit(t1)
     v_sw = v_hip - B * w2 * _dunit(t2)
-    before = [M * _cross(st - foot, v_st) + MH * _cross(hip - foot, v_hip) + M * _cross(sw - foot, v_sw),
-              M * _cross(st - hip, v_st)]
+    before = [
+        M * _cross(st - foot, v_st) + MH * _cross(hip - foot, v_hip) + M * _cross(sw - foot, v_sw),
+        M * _cross(st - hip, v_st),
+    ]
     cols = []
     for u1, u2 in ((1.0, 0.0), (0.0, 1.0)):  # post-impact rates of the new stance (t2), swing (t1)
         vh = L * u1 * _dunit(t2)
         v_new_st, v_new_sw = A * u1 * _dunit(t2), vh - B * u2 * _dunit(t1)
-        cols.append([M * _cross(sw - foot, v_new_st) + MH * _cross(hip - foot, vh)
-                     + M * _cross(st - foot, v_new_sw), M * _cross(st - hip, v_new_sw)])
+        cols.append(
+            [
+                M * _cross(sw - foot, v_new_st)
+                + MH * _cross(hip - foot, vh)
+                + M * _cross(st - foot, v_new_sw),
+                M * _cross(st - hip, v_new_sw),
+            ]
+        )
     u = np.linalg.solve(np.array(cols).T, before)
     return np.array([t2, t1, u[0], u[1]])
 
@@ -92,8 +104,15 @@ def independent_step(x, slope, rtol=1e-11):
     mid.terminal, mid.direction = True, 1
     heel.terminal, heel.direction = True, 1
     s1 = solve_ivp(_rhs, (0, 5), x, method="LSODA", events=mid, rtol=rtol, atol=rtol)
-    s2 = solve_ivp(_rhs, (s1.t_events[0][0], 5), s1.y_events[0][0], method="LSODA", events=heel,
-                   rtol=rtol, atol=rtol)
+    s2 = solve_ivp(
+        _rhs,
+        (s1.t_events[0][0], 5),
+        s1.y_events[0][0],
+        method="LSODA",
+        events=heel,
+        rtol=rtol,
+        atol=rtol,
+    )
     return _impact(s2.y_events[0][0]), float(s2.t_events[0][0])
 
 
@@ -105,11 +124,18 @@ def test_derived_equations_match_the_hand_written_ones(model):
         t1, t2, w1, w2 = rng.uniform(-1.5, 1.5, 4)
         c, s = math.cos(t1 - t2), math.sin(t1 - t2)
         Mh = np.array([[(MH + M) * L**2 + M * A**2, -M * L * B * c], [-M * L * B * c, M * B**2]])
-        hh = np.array([-M * L * B * s * w2**2 - (MH * L + M * A + M * L) * G * math.sin(t1),
-                       M * L * B * s * w1**2 + M * B * G * math.sin(t2)])
-        np.testing.assert_allclose(model.mass_matrix(np.array([t1, t2])), Mh, rtol=1e-13, atol=1e-13)
-        np.testing.assert_allclose(model.bias(np.array([t1, t2]), np.array([w1, w2])), hh, rtol=1e-12,
-                                   atol=1e-12)
+        hh = np.array(
+            [
+                -M * L * B * s * w2**2 - (MH * L + M * A + M * L) * G * math.sin(t1),
+                M * L * B * s * w1**2 + M * B * G * math.sin(t2),
+            ]
+        )
+        np.testing.assert_allclose(
+            model.mass_matrix(np.array([t1, t2])), Mh, rtol=1e-13, atol=1e-13
+        )
+        np.testing.assert_allclose(
+            model.bias(np.array([t1, t2]), np.array([w1, w2])), hh, rtol=1e-12, atol=1e-12
+        )
     assert not getattr(model.compiled, "EXPLICIT_IMPACT", False)  # a regular model: the KKT impact
 
 
@@ -119,8 +145,9 @@ def test_gait_at_3_degrees_is_found_without_a_guess_and_is_stable(gait):
     assert gait.period == pytest.approx(0.734346, abs=1e-6)
     assert gait.step_length == pytest.approx(0.535445, abs=1e-6)
     pair = np.sort_complex(gait.eigenvalues[:2])
-    np.testing.assert_allclose(pair, [complex(-0.199726, -0.544476), complex(-0.199726, 0.544476)],
-                               atol=2e-6)
+    np.testing.assert_allclose(
+        pair, [complex(-0.199726, -0.544476), complex(-0.199726, 0.544476)], atol=2e-6
+    )
     assert gait.cost_of_transport == pytest.approx(math.sin(SLOPE), rel=1e-8)
     assert gait.to_dict()["retraction"] in (True, False)
 

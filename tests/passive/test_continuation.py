@@ -8,9 +8,20 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis import (BifurcationKind, EndReason, Family, analyze_orbit,
-                                       continue_family, flipped_seeds, follow, model_families,
-                                       newton_fixed_point, periodic_orbit, scan_gaits, summarize_families)
+from bipedlab.passive.analysis import (
+    BifurcationKind,
+    EndReason,
+    Family,
+    analyze_orbit,
+    continue_family,
+    flipped_seeds,
+    follow,
+    model_families,
+    newton_fixed_point,
+    periodic_orbit,
+    scan_gaits,
+    summarize_families,
+)
 from bipedlab.passive.analysis.continuation import CurvePoint, ZeroCurve, trace_curve
 from bipedlab.passive.models import TorsoWalker, get_model
 
@@ -18,13 +29,37 @@ FULL = os.environ.get("BIPEDLAB_FULL") == "1"
 slow = [pytest.mark.slow, pytest.mark.skipif(not FULL, reason="slow: runs with BIPEDLAB_FULL=1")]
 
 # fixed points at 0.05 rad (the paper's typical gait and the short-period one)
-LONG = np.array([-0.19696976467079452, 0.29696976467079456, -0.037919878171581024, 1.0619490384040735,
-                 0.35413485318004817, -0.6045017488998072])
-SHORT = np.array([-0.1917635360331305, 0.29176353603313054, -0.018297120491577716, 1.182005965673976,
-                  0.614762668847947, -0.5947726235381827])
+LONG = np.array(
+    [
+        -0.19696976467079452,
+        0.29696976467079456,
+        -0.037919878171581024,
+        1.0619490384040735,
+        0.35413485318004817,
+        -0.6045017488998072,
+    ]
+)
+SHORT = np.array(
+    [
+        -0.1917635360331305,
+        0.29176353603313054,
+        -0.018297120491577716,
+        1.182005965673976,
+        0.614762668847947,
+        -0.5947726235381827,
+    ]
+)
 # the long family at 0.0785 rad, just below its flip (from a continuation from 0.05)
-LONG_0785 = np.array([-0.20993380116846805, 0.3668665884362566, -0.05455528939013425, 1.1228533778861238,
-                      0.0911563062033507, -0.5500207579509347])
+LONG_0785 = np.array(
+    [
+        -0.20993380116846805,
+        0.3668665884362566,
+        -0.05455528939013425,
+        1.1228533778861238,
+        0.0911563062033507,
+        -0.5500207579509347,
+    ]
+)
 
 
 @pytest.fixture(scope="module")
@@ -35,14 +70,18 @@ def model():
 @pytest.fixture(scope="module")
 def short_form(model):
     """Both families over 0.045..0.06 rad (a few points each)."""
-    return {"long": continue_family(model, LONG, (0.045, 0.06), slope=0.05, name="long"),
-            "short": continue_family(model, SHORT, (0.045, 0.06), slope=0.05, name="short")}
+    return {
+        "long": continue_family(model, LONG, (0.045, 0.06), slope=0.05, name="long"),
+        "short": continue_family(model, SHORT, (0.045, 0.06), slope=0.05, name="short"),
+    }
 
 
 def test_family_covers_the_range_with_labelled_ends(short_form):
     for f in short_form.values():
         assert isinstance(f, Family) and f.kind == "upright"
-        assert f.slope[0] == pytest.approx(0.045, abs=1e-12) and f.slope[-1] == pytest.approx(0.06, abs=1e-12)
+        assert f.slope[0] == pytest.approx(0.045, abs=1e-12) and f.slope[-1] == pytest.approx(
+            0.06, abs=1e-12
+        )
         assert [e.reason for e in f.ends] == ["slope_range", "slope_range"]
         assert list(f.labels).count("start") == 1 and f.labels[0] == "end" and f.labels[-1] == "end"
         assert np.all(np.diff(f.arclength) > 0) and np.all(np.diff(f.slope) > 0)
@@ -84,7 +123,9 @@ def test_start_point_matches_analyze_gait(model, short_form):
     assert f.step_length[i] == pytest.approx(g.step_length, abs=1e-9)
     assert f.cost_of_transport[i] == pytest.approx(g.cost_of_transport, abs=1e-9)
     assert np.allclose(f.eigenvalues[i], g.eigenvalues, rtol=1e-5, atol=1e-6)
-    assert f.retraction[i] == g.retraction.present and f.retraction_angle[i] == pytest.approx(g.retraction.angle)
+    assert f.retraction[i] == g.retraction.present and f.retraction_angle[i] == pytest.approx(
+        g.retraction.angle
+    )
     assert f.max_abs_eigenvalue[i] == pytest.approx(68.89246, abs=5e-5)  # the paper's 68.89246
 
 
@@ -123,7 +164,11 @@ def test_flip_located_with_its_period2_gait(model):
     flips = [b for b in f.bifurcations if b.kind == "flip"]
     assert len(flips) == 1
     b = flips[0]
-    assert b.kind == BifurcationKind.FLIP and b.located and b.slope == pytest.approx(0.079484, abs=2e-5)
+    assert (
+        b.kind == BifurcationKind.FLIP
+        and b.located
+        and b.slope == pytest.approx(0.079484, abs=2e-5)
+    )
     assert abs(b.critical - (-1.0)) < 1e-4
     assert f.labels[b.index] == "flip" and f.slope[b.index] == b.slope
     # a period-2 gait branches off: a fixed point of S o S that is not one of S, unstable
@@ -153,9 +198,13 @@ def test_hanging_torso_fixed_points_are_labelled_and_kept_apart(model, short_for
 
 
 def test_fixed_point_search_labels_the_hanging_ones(model):
-    found = scan_gaits(model, 0.05, flipped_seeds(model, 0.05, "th3", 24), upright_only=False, max_gaits=None)
+    found = scan_gaits(
+        model, 0.05, flipped_seeds(model, 0.05, "th3", 24), upright_only=False, max_gaits=None
+    )
     hanging = [f for f in found if not f.upright]
-    assert hanging and all(abs(math.remainder(f.state[2], 2 * math.pi)) > math.pi / 2 for f in hanging)
+    assert hanging and all(
+        abs(math.remainder(f.state[2], 2 * math.pi)) > math.pi / 2 for f in hanging
+    )
     with pytest.raises(ParameterError):
         flipped_seeds(model, 0.05, "th9")
 
@@ -189,7 +238,9 @@ def test_full_families_and_the_papers_claims(model, dummy):
         assert [e.reason for e in f.ends] == ["slope_range", "slope_range"]
         assert not any(b.kind == "fold" for b in f.bifurcations) and not f.stable.any()
     assert [b.kind for b in L.bifurcations] == ["flip"] and S.bifurcations == ()
-    assert L.bifurcations[0].slope == pytest.approx(0.079484, abs=2e-5) and L.bifurcations[0].doubled
+    assert (
+        L.bifurcations[0].slope == pytest.approx(0.079484, abs=2e-5) and L.bifurcations[0].doubled
+    )
     s = summarize_families(fams)
     assert s.claims["two_unstable_families"]["holds"] and s.claims["no_stable_gait"]["holds"]
     assert s.claims["trends"]["holds"], s.claims["trends"]
@@ -213,7 +264,10 @@ def test_other_walker_models_work_unchanged(name):
     assert set(fams) == {"long", "short"}
     for f in fams.values():
         assert f.kind == "upright" and f.upright.all() and len(f) >= 3
-        assert f.state.shape[1] == m.n_x and [e.reason for e in f.ends] == ["slope_range", "slope_range"]
+        assert f.state.shape[1] == m.n_x and [e.reason for e in f.ends] == [
+            "slope_range",
+            "slope_range",
+        ]
     assert summarize_families(fams).text
 
 
@@ -240,17 +294,32 @@ class _Toy(ZeroCurve):
 def _toy_trace(G, y0, lo, hi):
     curve = _Toy(G)
     start = curve.point(np.asarray(y0, dtype=float), 0.0, None, +1.0)
-    return trace_curve(curve, start, lo, hi, max_slope_step=0.005, max_step=0.05, initial_step=0.01,
-                       min_step=1e-7, max_points=2000)
+    return trace_curve(
+        curve,
+        start,
+        lo,
+        hi,
+        max_slope_step=0.005,
+        max_step=0.05,
+        initial_step=0.01,
+        min_step=1e-7,
+        max_points=2000,
+    )
 
 
 def test_fold_is_passed_detected_and_located():
     # z0^2 + slope = 0.1: a fold at slope 0.1 (the eigenvalue 1 + 2 z0 of I + dG/dz passes +1)
-    pts, end = _toy_trace(lambda y: np.array([y[0] ** 2 + y[2] - 0.1, y[1] - 0.5 * y[0]]),
-                          [math.sqrt(0.05), 0.5 * math.sqrt(0.05), 0.05], 0.01, 0.2)
+    pts, end = _toy_trace(
+        lambda y: np.array([y[0] ** 2 + y[2] - 0.1, y[1] - 0.5 * y[0]]),
+        [math.sqrt(0.05), 0.5 * math.sqrt(0.05), 0.05],
+        0.01,
+        0.2,
+    )
     folds = [p for p in pts if p.label == BifurcationKind.FOLD]
     assert len(folds) == 1 and folds[0].located and folds[0].y[2] == pytest.approx(0.1, abs=1e-9)
-    assert end.reason == EndReason.SLOPE_RANGE and end.folds == 1 and end.slope == pytest.approx(0.01)
+    assert (
+        end.reason == EndReason.SLOPE_RANGE and end.folds == 1 and end.slope == pytest.approx(0.01)
+    )
     assert pts[-1].y[0] < 0  # followed round the turning point onto the other branch
     assert all(isinstance(p, CurvePoint) for p in pts) and np.all(np.diff([p.s for p in pts]) > 0)
 
@@ -265,8 +334,12 @@ def test_natural_parameter_stepping_stops_at_the_fold():
 
 def test_flip_and_neimark_sacker_are_located():
     # trivial branch z = 0; multiplier a(s) = -1 - 10 (s - 0.1): through -1 at s = 0.1
-    pts, _ = _toy_trace(lambda y: np.array([(-2.0 - 10 * (y[2] - 0.1)) * y[0], -0.5 * y[1]]),
-                        [0.0, 0.0, 0.05], 0.01, 0.2)
+    pts, _ = _toy_trace(
+        lambda y: np.array([(-2.0 - 10 * (y[2] - 0.1)) * y[0], -0.5 * y[1]]),
+        [0.0, 0.0, 0.05],
+        0.01,
+        0.2,
+    )
     (flip,) = [p for p in pts if p.label == BifurcationKind.FLIP]
     assert flip.y[2] == pytest.approx(0.1, abs=1e-8)
     assert flip.bracket[0] <= 0.1 + 1e-8 and flip.bracket[1] >= 0.1 - 1e-8 and flip.unstable_above

@@ -13,22 +13,31 @@ def appendix_matrices():
     m_u, m_h, m_l, l_u, l_a, l_b, g = sp.symbols("m_u m_h m_l l_u l_a l_b g", positive=True)
     d1, d2, d3 = sp.symbols("qd0:3", real=True)
     l = l_a + l_b
-    M = sp.Matrix([
-        [(m_u + m_h + m_l) * l**2 + m_l * l_a**2, -m_l * l * l_b * sp.cos(th1 - th2),
-         m_u * l * l_u * sp.cos(th1 - th3)],
-        [-m_l * l * l_b * sp.cos(th1 - th2), m_l * l_b**2, 0],
-        [m_u * l * l_u * sp.cos(th1 - th3), 0, m_u * l_u**2],
-    ])
-    N = sp.Matrix([
-        -m_l * l * l_b * sp.sin(th1 - th2) * d2**2 + m_u * l * l_u * sp.sin(th1 - th3) * d3**2,
-        m_l * l * l_b * sp.sin(th1 - th2) * d1**2,
-        -m_u * l * l_u * sp.sin(th1 - th3) * d1**2,
-    ])
-    G = sp.Matrix([
-        -((m_h + m_l + m_u) * l + m_l * l_a) * g * sp.sin(th1),
-        m_l * l_b * g * sp.sin(th2),
-        -m_u * l_u * g * sp.sin(th3),
-    ])
+    M = sp.Matrix(
+        [
+            [
+                (m_u + m_h + m_l) * l**2 + m_l * l_a**2,
+                -m_l * l * l_b * sp.cos(th1 - th2),
+                m_u * l * l_u * sp.cos(th1 - th3),
+            ],
+            [-m_l * l * l_b * sp.cos(th1 - th2), m_l * l_b**2, 0],
+            [m_u * l * l_u * sp.cos(th1 - th3), 0, m_u * l_u**2],
+        ]
+    )
+    N = sp.Matrix(
+        [
+            -m_l * l * l_b * sp.sin(th1 - th2) * d2**2 + m_u * l * l_u * sp.sin(th1 - th3) * d3**2,
+            m_l * l * l_b * sp.sin(th1 - th2) * d1**2,
+            -m_u * l * l_u * sp.sin(th1 - th3) * d1**2,
+        ]
+    )
+    G = sp.Matrix(
+        [
+            -((m_h + m_l + m_u) * l + m_l * l_a) * g * sp.sin(th1),
+            m_l * l_b * g * sp.sin(th2),
+            -m_u * l_u * g * sp.sin(th3),
+        ]
+    )
     return M, N, G
 
 
@@ -49,8 +58,10 @@ def test_printed_torso_term_of_n1_is_an_erratum():
     m_u, l_u, l_a, l_b = sp.symbols("m_u l_u l_a l_b", positive=True)
     d2, d3 = sp.symbols("qd1 qd2", real=True)
     m_l = sp.symbols("m_l", positive=True)
-    printed = (-m_l * (l_a + l_b) * l_b * sp.sin(th1 - th2) * d2**2
-               + m_u * (l_a + l_b) * l_u * sp.sin(th1 - th2) * d3**2)
+    printed = (
+        -m_l * (l_a + l_b) * l_b * sp.sin(th1 - th2) * d2**2
+        + m_u * (l_a + l_b) * l_u * sp.sin(th1 - th2) * d3**2
+    )
     assert sp.simplify(sp.expand_trig(d.N[0] - printed)) != 0
 
 

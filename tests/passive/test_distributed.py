@@ -8,15 +8,17 @@ import sys
 import numpy as np
 import pytest
 
-from bipedlab.errors import OptionalDependencyError, ParameterError
 import bipedlab.passive.analysis.basins as B
-from bipedlab.passive.analysis import distributed as D
+from bipedlab.errors import OptionalDependencyError, ParameterError
 from bipedlab.passive import paper000
+from bipedlab.passive.analysis import distributed as D
 from bipedlab.passive.analysis import newton_fixed_point
 from bipedlab.passive.dynamics import walk_batch
 from bipedlab.passive.models import TorsoWalker
 
-KW = dict(plane="th3,dth3", span=(0.01, 0.1), grid=(7, 5), steps=30, gain=paper000.GAIN, tile_size=6)
+KW = dict(
+    plane="th3,dth3", span=(0.01, 0.1), grid=(7, 5), steps=30, gain=paper000.GAIN, tile_size=6
+)
 
 
 @pytest.fixture(scope="module")
@@ -35,8 +37,10 @@ def serial(model, x_star):
 
 
 def _same(a, b):
-    return all(np.array_equal(getattr(a, n), getattr(b, n))
-               for n in ("steps", "codes", "distance", "converged"))
+    return all(
+        np.array_equal(getattr(a, n), getattr(b, n))
+        for n in ("steps", "codes", "distance", "converged")
+    )
 
 
 def step_time(x_star, slope):
@@ -65,8 +69,9 @@ def test_a_local_cluster_of_two_processes_gives_the_same_bits(model, x_star, ser
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers cannot import tests
     slopes = [0.03, 0.04, 0.05, 0.06]
     task = functools.partial(step_time, tuple(x_star))
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=40) as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+    ) as cluster:
         address = cluster.scheduler_address
         out = tmp_path / "b.npz"
         got = B.basin(model, 0.05, x_star, scheduler=address, out=out, **KW)
@@ -91,8 +96,9 @@ def test_bad_scheduler_is_a_parameter_error():
         D.parse_scheduler(12)
 
 
-def test_without_dask_the_local_path_works_and_a_scheduler_needs_the_extra(model, x_star, serial,
-                                                                          monkeypatch):
+def test_without_dask_the_local_path_works_and_a_scheduler_needs_the_extra(
+    model, x_star, serial, monkeypatch
+):
     for name in ("dask", "distributed"):
         monkeypatch.setitem(sys.modules, name, None)  # import dask -> ImportError
     assert not D.dask_available()

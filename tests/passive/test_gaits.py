@@ -52,7 +52,10 @@ def test_long_gait_matches_the_printed_state_period_and_step_length(long_gait):
     for ours, text in zip(long_gait.state, paper000.STATE_TEXT):  # to every printed digit
         assert paper000.as_printed(ours, text) == text
     assert paper000.as_printed(long_gait.period, paper000.PERIOD_TEXT) == paper000.PERIOD_TEXT
-    assert paper000.as_printed(long_gait.step_length, paper000.STEP_LENGTH_TEXT) == paper000.STEP_LENGTH_TEXT
+    assert (
+        paper000.as_printed(long_gait.step_length, paper000.STEP_LENGTH_TEXT)
+        == paper000.STEP_LENGTH_TEXT
+    )
     assert long_gait.residual < 1e-10
 
 
@@ -94,8 +97,12 @@ def test_one_eigenvalue_is_zero_because_the_map_lands_on_the_section(long_gait):
 def test_the_gait_jacobian_agrees_with_central_differences_of_the_step_map(model, long_gait):
     """The exact A = dS/dx (variational equations) against an independent computation."""
     h, x = 1e-6, long_gait.state
-    fd = np.array([(step_map(model, x + h * e, 0.05).x - step_map(model, x - h * e, 0.05).x) / (2 * h)
-                   for e in np.eye(6)]).T
+    fd = np.array(
+        [
+            (step_map(model, x + h * e, 0.05).x - step_map(model, x - h * e, 0.05).x) / (2 * h)
+            for e in np.eye(6)
+        ]
+    ).T
     assert np.max(np.abs(fd - long_gait.jacobian)) / np.max(np.abs(fd)) < 1e-6
 
 

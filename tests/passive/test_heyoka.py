@@ -9,19 +9,31 @@ import pytest
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive.analysis.gaits import newton_fixed_point
-from bipedlab.passive.dynamics import (Fall, StepResult, fall_reasons, get_backend, simulate,
-                                       step_jacobian, step_map, walk_batch)
+from bipedlab.passive.dynamics import (
+    Fall,
+    StepResult,
+    fall_reasons,
+    get_backend,
+    simulate,
+    step_jacobian,
+    step_map,
+    walk_batch,
+)
 from bipedlab.passive.models import get_model
 from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 PAPER_GAIN = np.array([-45.03174, 5.17955, 35.86010, -6.32360, 0.67410, 6.00108])
-GAIT_GUESS = {"torso": (PAPER_STATE, 0.05),
-              "compass": (np.array([-0.2187, 0.3234, 1.0940, 0.3786]), 0.0523599),
-              "simplest": (np.array([0.19, 0.38, -0.19, -0.01]), 0.009)}
+GAIT_GUESS = {
+    "torso": (PAPER_STATE, 0.05),
+    "compass": (np.array([-0.2187, 0.3234, 1.0940, 0.3786]), 0.0523599),
+    "simplest": (np.array([0.19, 0.38, -0.19, -0.01]), 0.009),
+}
 
-pytestmark = pytest.mark.skipif(os.environ.get("BIPEDLAB_BACKEND") == "scipy",
-                                reason="BIPEDLAB_BACKEND=scipy switches heyoka off")
+pytestmark = pytest.mark.skipif(
+    os.environ.get("BIPEDLAB_BACKEND") == "scipy",
+    reason="BIPEDLAB_BACKEND=scipy switches heyoka off",
+)
 
 
 @pytest.fixture(scope="module")
@@ -67,9 +79,13 @@ def test_one_step_from_100_states_near_each_gait_agrees_with_scipy(name):
         if got.fell:
             assert got.reason == ref.reason
             continue
-        worst = max(worst, float(np.max(np.abs(got.x - ref.x))), abs(got.time - ref.time),
-                    abs(got.energy_loss - ref.energy_loss) / max(1.0, m.total_mass()),
-                    abs(got.step_length - ref.step_length))
+        worst = max(
+            worst,
+            float(np.max(np.abs(got.x - ref.x))),
+            abs(got.time - ref.time),
+            abs(got.energy_loss - ref.energy_loss) / max(1.0, m.total_mass()),
+            abs(got.step_length - ref.step_length),
+        )
     assert worst <= 1e-9
     # the batch gives the same steps as the scalar integrator, to integration accuracy
     w = walk_batch(m, X, slope, 1)
@@ -100,8 +116,9 @@ def test_dense_trajectory_has_the_scipy_layout_and_values(model):
     assert got.t[i] == got.events[0][1] and abs(got.x[i, 0] - got.x[i, 1]) < 1e-12
 
 
-@pytest.mark.parametrize("x", [np.array([-0.2, 0.3, 0.0, 0.2, 0.0, 0.0]),
-                               np.array([-0.2, 0.3, 0.3, 1.0, 0.0, 3.0])])
+@pytest.mark.parametrize(
+    "x", [np.array([-0.2, 0.3, 0.0, 0.2, 0.0, 0.0]), np.array([-0.2, 0.3, 0.3, 1.0, 0.0, 3.0])]
+)
 def test_falls_agree_with_scipy(model, x):
     ref = step_map(model, x, 0.05, backend="scipy")
     got = step_map(model, x, 0.05, dense=True)
@@ -211,20 +228,27 @@ def test_bad_batch_input_is_rejected(model):
 
 
 def _run(code: str, **env) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
-                          env=os.environ | env)
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=os.environ | env,
+    )
 
 
 def test_a_new_process_loads_the_compiled_integrators_from_the_disk_cache(model, tmp_path):
     step_map(model, PAPER_STATE, 0.05)  # make sure the cache holds them
-    code = ("import time, numpy as np\n"
-            "from bipedlab.passive.dynamics import _heyoka as H, step_map\n"
-            "from bipedlab.passive.models.torso import TorsoWalker\n"
-            "H.build_symbolic = None  # a cache miss would need it\n"
-            "t = time.perf_counter()\n"
-            "r = step_map(TorsoWalker(), np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413,"
-            " -0.6045]), 0.05)\n"
-            "print(r.time, time.perf_counter() - t)\n")
+    code = (
+        "import time, numpy as np\n"
+        "from bipedlab.passive.dynamics import _heyoka as H, step_map\n"
+        "from bipedlab.passive.models.torso import TorsoWalker\n"
+        "H.build_symbolic = None  # a cache miss would need it\n"
+        "t = time.perf_counter()\n"
+        "r = step_map(TorsoWalker(), np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413,"
+        " -0.6045]), 0.05)\n"
+        "print(r.time, time.perf_counter() - t)\n"
+    )
     out = _run(code)
     assert out.returncode == 0, out.stderr
     t_step, t_load = (float(v) for v in out.stdout.split())
@@ -233,13 +257,15 @@ def test_a_new_process_loads_the_compiled_integrators_from_the_disk_cache(model,
 
 
 def test_bipedlab_backend_scipy_falls_back_with_a_one_line_notice():
-    code = ("import numpy as np\n"
-            "from bipedlab.passive.dynamics import get_backend, step_map\n"
-            "from bipedlab.passive.models.torso import TorsoWalker\n"
-            "r = step_map(TorsoWalker(), np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413,"
-            " -0.6045]), 0.05)\n"
-            "step_map(TorsoWalker(), r.x, 0.05)\n"
-            "print(get_backend().name, round(r.time, 3))\n")
+    code = (
+        "import numpy as np\n"
+        "from bipedlab.passive.dynamics import get_backend, step_map\n"
+        "from bipedlab.passive.models.torso import TorsoWalker\n"
+        "r = step_map(TorsoWalker(), np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413,"
+        " -0.6045]), 0.05)\n"
+        "step_map(TorsoWalker(), r.x, 0.05)\n"
+        "print(get_backend().name, round(r.time, 3))\n"
+    )
     out = _run(code, BIPEDLAB_BACKEND="scipy")
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["scipy", "0.718"]

@@ -3,13 +3,24 @@
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive.models import (MODELS, CompassGait, RimlessWheel, SimplestWalker, TorsoWalker,
-                                     describe_models, get_model)
+from bipedlab.passive.models import (
+    MODELS,
+    CompassGait,
+    RimlessWheel,
+    SimplestWalker,
+    TorsoWalker,
+    describe_models,
+    get_model,
+)
 
 
 def test_registry_builds_each_model_by_name():
-    assert MODELS == {"torso": TorsoWalker, "compass": CompassGait, "simplest": SimplestWalker,
-                      "rimless": RimlessWheel}
+    assert MODELS == {
+        "torso": TorsoWalker,
+        "compass": CompassGait,
+        "simplest": SimplestWalker,
+        "rimless": RimlessWheel,
+    }
     assert isinstance(get_model("compass"), CompassGait)
     assert get_model("compass", m_h=20.0).params.m_h == 20.0
     assert isinstance(get_model("Simplest"), SimplestWalker)

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.passive import TorsoWalker
-from bipedlab.passive.control import robustness as rb
-from bipedlab.passive import paper000
+from bipedlab.passive import TorsoWalker, paper000
 from bipedlab.passive.analysis import find_gait
+from bipedlab.passive.control import robustness as rb
 from bipedlab.viz.passive_analysis import plot_robustness
+
 #: the fake walker survives up to this magnitude (pole: any direction; halved with a torque limit)
 EDGE = 0.0123
 
@@ -21,16 +21,26 @@ def fake(monkeypatch):
     """Replace the walks and designs by a walker with a known survival edge, counting the walks."""
     calls = []
 
-    def walk(model, slope, n_steps, *, controller, perturbation, torque_limit=None, stop_below=None,
-             backend=None):
+    def walk(
+        model,
+        slope,
+        n_steps,
+        *,
+        controller,
+        perturbation,
+        torque_limit=None,
+        stop_below=None,
+        backend=None,
+    ):
         calls.append((controller.method, torque_limit, float(np.linalg.norm(perturbation))))
         edge = 0.0 if controller.method == "none" else EDGE / (2 if torque_limit else 1)
         fell = np.linalg.norm(perturbation) > edge
         return SimpleNamespace(fell=fell, steps_walked=3 if fell else n_steps)
 
     def design(model, slope, controller, gait=None, backend=None):
-        return SimpleNamespace(method=controller, slope=slope, spectral_radius=0.5 if controller != "none"
-                               else 68.9)
+        return SimpleNamespace(
+            method=controller, slope=slope, spectral_radius=0.5 if controller != "none" else 68.9
+        )
 
     monkeypatch.setattr(rb, "closed_loop_walk", walk)
     monkeypatch.setattr(rb, "stabilize", design)
@@ -44,7 +54,10 @@ def test_bisection_finds_the_edge_to_the_relative_tolerance(fake):
     assert margin <= EDGE < failed_at <= margin * 1.01 and n == len(fake)
     passive = SimpleNamespace(method="none", slope=0.05, spectral_radius=68.9)
     assert rb.survival_margin(TorsoWalker(), passive, np.ones(6))[:2] == (0.0, 1e-6)
-    assert rb.survival_margin(TorsoWalker(), stab, np.ones(6), max_magnitude=0.01)[:2] == (0.01, None)
+    assert rb.survival_margin(TorsoWalker(), stab, np.ones(6), max_magnitude=0.01)[:2] == (
+        0.01,
+        None,
+    )
 
 
 def test_directions_are_unit_and_the_random_ones_do_not_depend_on_how_many(fake):
@@ -57,8 +70,14 @@ def test_directions_are_unit_and_the_random_ones_do_not_depend_on_how_many(fake)
 
 def test_the_study_writes_atomically_resumes_and_refuses_other_settings(fake, tmp_path):
     m = TorsoWalker()
-    kw = dict(n_steps=10, torque_limit=0.3, n_random=1, directions=["+th3", "random 0"],
-              rel_tol=0.2, out=tmp_path)
+    kw = dict(
+        n_steps=10,
+        torque_limit=0.3,
+        n_random=1,
+        directions=["+th3", "random 0"],
+        rel_tol=0.2,
+        out=tmp_path,
+    )
     study = rb.robustness_study(m, 0.05, **kw)
     assert len(study.margins) == 2 * 5  # passive, pole, pole limited, lqr, lqr limited
     first = len(fake)
@@ -79,20 +98,28 @@ def test_the_study_writes_atomically_resumes_and_refuses_other_settings(fake, tm
 
 
 def test_the_figure_is_written(fake, tmp_path):
-    study = rb.robustness_study(TorsoWalker(), 0.05, n_steps=10, n_random=0, directions=["+th3", "-dth1"],
-                                rel_tol=0.5)
+    study = rb.robustness_study(
+        TorsoWalker(), 0.05, n_steps=10, n_random=0, directions=["+th3", "-dth1"], rel_tol=0.5
+    )
     path = plot_robustness(study, tmp_path / "fig" / "r.png")
-    assert path.exists() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 20000
+    assert (
+        path.exists()
+        and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        and path.stat().st_size > 20000
+    )
 
 
-@pytest.mark.parametrize("kwargs,name", [
-    ({"n_steps": 0}, "steps"),
-    ({"torque_limit": -1.0}, "torque_limit"),
-    ({"controllers": ["pid"]}, "controllers"),
-    ({"directions": ["+th9"]}, "directions"),
-    ({"rel_tol": 0.0}, "rel_tol"),
-    ({"n_random": -1}, "n_random"),
-])
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        ({"n_steps": 0}, "steps"),
+        ({"torque_limit": -1.0}, "torque_limit"),
+        ({"controllers": ["pid"]}, "controllers"),
+        ({"directions": ["+th9"]}, "directions"),
+        ({"rel_tol": 0.0}, "rel_tol"),
+        ({"n_random": -1}, "n_random"),
+    ],
+)
 def test_bad_settings_are_parameter_errors(fake, kwargs, name):
     with pytest.raises(ParameterError) as exc:
         rb.robustness_study(TorsoWalker(), 0.05, **kwargs)
@@ -104,10 +131,21 @@ def test_one_real_margin_stabilized_versus_passive():
     perturbation of order 1e-2 along the torso angle, the passive walker none."""
     m = TorsoWalker()
     gait = find_gait(m, paper000.SLOPE, guess=paper000.STATE)
-    study = rb.robustness_study(m, 0.05, n_steps=4, controllers=("none", "pole"), torque_limit=None,
-                                n_random=0, directions=["+th3"], rel_tol=1.0, gait=gait)
+    study = rb.robustness_study(
+        m,
+        0.05,
+        n_steps=4,
+        controllers=("none", "pole"),
+        torque_limit=None,
+        n_random=0,
+        directions=["+th3"],
+        rel_tol=1.0,
+        gait=gait,
+    )
     by = {x.controller: x for x in study.margins}
     assert by["none"].margin == 0.0
     assert 3e-3 < by["pole"].margin < 0.5
     steps = study.passive_steps["+th3"]  # from magnitudes 1e-9 ... 1e-1
-    assert len(steps) == len(rb.PASSIVE_MAGNITUDES) and np.all(np.diff(steps) <= 0) and steps[-1] <= 1
+    assert (
+        len(steps) == len(rb.PASSIVE_MAGNITUDES) and np.all(np.diff(steps) <= 0) and steps[-1] <= 1
+    )

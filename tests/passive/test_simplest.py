@@ -30,13 +30,16 @@ from scipy.integrate import solve_ivp
 
 from bipedlab.passive.analysis import BifurcationKind, find_gait, locate_bifurcation, periodic_orbit
 from bipedlab.passive.dynamics import StepResult, simulate, step_map
-from bipedlab.passive.models.derivation import derive
 from bipedlab.passive.models import SimplestWalker
+from bipedlab.passive.models.derivation import derive
 
 GAMMA = 0.009
 # M. Garcia's code for GCRC98 (see the module docstring): theta, theta' after heel strike
-LONG = {"theta": 0.20031090049483, "theta_dot": -0.19983247291764,
-        "eig": complex(-0.19120868949940, 0.55633363687106)}
+LONG = {
+    "theta": 0.20031090049483,
+    "theta_dot": -0.19983247291764,
+    "eig": complex(-0.19120868949940, 0.55633363687106),
+}
 SHORT = {"theta": 0.19393736960624, "theta_dot": -0.20386692731962, "eig_abs": (4.000, 0.459)}
 
 
@@ -56,6 +59,7 @@ def paper_step(y, gam, rtol=1e-12):
     phi'' = theta'' + theta'^2 sin(phi) - cos(theta - gamma) sin(phi); heel strike phi - 2 theta = 0
     after theta has passed 0 (scuffing ignored); impact theta+ = -theta-, phi+ = -2 theta-,
     theta'+ = cos(2 theta-) theta'-, phi'+ = cos(2 theta-)(1 - cos(2 theta-)) theta'-."""
+
     def f(t, s):
         th, ph, dth, dph = s
         a = math.sin(th - gam)
@@ -70,8 +74,15 @@ def paper_step(y, gam, rtol=1e-12):
     past_normal.terminal, past_normal.direction = True, -1
     heel.terminal, heel.direction = True, 1
     s1 = solve_ivp(f, (0, 10), y, method="Radau", events=past_normal, rtol=rtol, atol=rtol)
-    s2 = solve_ivp(f, (s1.t_events[0][0], 10), s1.y_events[0][0], method="Radau", events=heel,
-                   rtol=rtol, atol=rtol)
+    s2 = solve_ivp(
+        f,
+        (s1.t_events[0][0], 10),
+        s1.y_events[0][0],
+        method="Radau",
+        events=heel,
+        rtol=rtol,
+        atol=rtol,
+    )
     th, _, dth, _ = s2.y_events[0][0]
     c = math.cos(2 * th)
     return np.array([-th, -2 * th, c * dth, c * (1 - c) * dth]), float(s2.t_events[0][0])
@@ -110,8 +121,9 @@ def test_derived_impact_is_the_papers_on_the_heel_strike_surface(model, derived)
     x_minus = model.from_paper([theta, 2 * theta, -0.23, -0.1], GAMMA)
     y_plus = model.to_paper(model.impact(x_minus), GAMMA)
     c = math.cos(2 * theta)
-    np.testing.assert_allclose(y_plus, [-theta, -2 * theta, c * -0.23, c * (1 - c) * -0.23],
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        y_plus, [-theta, -2 * theta, c * -0.23, c * (1 - c) * -0.23], rtol=0, atol=1e-15
+    )
 
 
 def test_long_gait_without_a_guess_matches_garcia_at_gamma_0009(model, long_gait):
@@ -133,7 +145,9 @@ def test_long_gait_is_stable_with_the_published_eigenvalues(long_gait):
     e = pair[0] if pair[0].imag > 0 else pair[1]
     assert abs(e - LONG["eig"]) < 2e-3  # Garcia's code value (tolerance 1e-10, finite differences)
     assert abs(e - complex(-0.190100, 0.557599)) < 2e-6  # ours, confirmed by the Radau map below
-    assert np.all(np.abs(long_gait.eigenvalues[2:]) < 1e-8)  # the section's 0 and phi'+ fixed by theta'+
+    assert np.all(
+        np.abs(long_gait.eigenvalues[2:]) < 1e-8
+    )  # the section's 0 and phi'+ fixed by theta'+
 
 
 def test_eigenvalues_agree_with_an_independent_solve_ivp_step_map(long_gait, model):
@@ -153,8 +167,11 @@ def test_eigenvalues_agree_with_an_independent_solve_ivp_step_map(long_gait, mod
 
 
 def test_step_map_agrees_with_the_independent_integration(model, long_gait):
-    for y0 in (model.to_paper(long_gait.state, GAMMA), np.array([0.195, 0.39, -0.205, -0.01]),
-               np.array([0.21, 0.42, -0.21, -0.01])):
+    for y0 in (
+        model.to_paper(long_gait.state, GAMMA),
+        np.array([0.195, 0.39, -0.205, -0.01]),
+        np.array([0.21, 0.42, -0.21, -0.01]),
+    ):
         r = step_map(model, model.from_paper(y0, GAMMA), GAMMA)
         y1, t = paper_step(y0, GAMMA)
         assert isinstance(r, StepResult)
@@ -182,8 +199,9 @@ def test_swing_energy_is_conserved_and_the_impact_only_loses_energy(model, long_
         assert not s.fell and s.energy_loss >= 0.0
         # the loss is (1 - cos^2 2 theta) th'^2 / 2 and, over a gait, the potential released
         theta = model.to_paper(s.x_minus, GAMMA)[0]
-        assert s.energy_loss == pytest.approx(0.5 * s.x_minus[2] ** 2 * math.sin(2 * theta) ** 2,
-                                              rel=1e-12)
+        assert s.energy_loss == pytest.approx(
+            0.5 * s.x_minus[2] ** 2 * math.sin(2 * theta) ** 2, rel=1e-12
+        )
         x = s.x
     assert long_gait.cost_of_transport == pytest.approx(math.sin(GAMMA), rel=1e-8)
 
@@ -236,6 +254,7 @@ def test_gait_json_and_coordinates(model, long_gait):
     json.dumps(d)
     assert len(d["state"]) == 4 and model.state_names == ("th", "phi", "dth", "dphi")
     assert model.describe_params() == []
-    np.testing.assert_allclose(model.from_paper(model.to_paper(long_gait.state, 0.01), 0.01),
-                               long_gait.state)
+    np.testing.assert_allclose(
+        model.from_paper(model.to_paper(long_gait.state, 0.01), 0.01), long_gait.state
+    )
     assert model.on_section(long_gait.state, GAMMA) == pytest.approx(0, abs=1e-12)

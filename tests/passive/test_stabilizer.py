@@ -9,8 +9,15 @@ import pytest
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive import paper000
-from bipedlab.passive.control import (Stabilizer, closed_loop_eigenvalues, design_deadbeat, design_lqr,
-                                      design_pole_placement, nonlinear_closed_loop_eigenvalues, stabilize)
+from bipedlab.passive.control import (
+    Stabilizer,
+    closed_loop_eigenvalues,
+    design_deadbeat,
+    design_lqr,
+    design_pole_placement,
+    nonlinear_closed_loop_eigenvalues,
+    stabilize,
+)
 
 REFERENCE_FILE = Path(__file__).resolve().parents[3] / "shared" / "reference" / "torso_paper.json"
 PAPER_B, PAPER_GAIN, PAPER_POLES = paper000.B, paper000.GAIN, paper000.DESIRED_POLES
@@ -36,7 +43,9 @@ def test_our_gain_matches_the_printed_one_on_the_controllable_part(pole):
     """L is unique only up to its component along the section normal c = (1, 1, 0, ...): the printed
     and our pole placement agree on L1 - L2 and L3..L6."""
     ours, paper = pole.L.ravel(), PAPER_GAIN
-    assert ours[0] - ours[1] == pytest.approx(paper[0] - paper[1], abs=1e-4)  # printed to 5 decimals
+    assert ours[0] - ours[1] == pytest.approx(
+        paper[0] - paper[1], abs=1e-4
+    )  # printed to 5 decimals
     np.testing.assert_allclose(ours[2:], paper[2:], rtol=0, atol=1e-4)
     assert abs(ours[0] - paper[0]) > 0.1  # and L1 alone is not determined: ours differs
 
@@ -50,8 +59,16 @@ def test_the_paper_gain_gives_the_printed_closed_loop_poles(model, pole):
     L = np.atleast_2d(PAPER_GAIN)
     linear = real_sorted(closed_loop_eigenvalues(pole.A, pole.B, L))
     assert np.max(np.abs(linear - PRINTED_CLOSED_LOOP)) < 3e-3
-    paper = Stabilizer(pole.x_star, pole.u_star, pole.A, pole.B, L, "gain",
-                       closed_loop_eigenvalues(pole.A, pole.B, L), 0.05)
+    paper = Stabilizer(
+        pole.x_star,
+        pole.u_star,
+        pole.A,
+        pole.B,
+        L,
+        "gain",
+        closed_loop_eigenvalues(pole.A, pole.B, L),
+        0.05,
+    )
     nonlinear = real_sorted(nonlinear_closed_loop_eigenvalues(model, paper))
     assert np.max(np.abs(nonlinear - PRINTED_CLOSED_LOOP)) < 3e-3
 
@@ -83,8 +100,11 @@ def test_one_mode_is_uncontrollable_and_stays_at_zero(pole):
         assert np.min(np.abs(np.linalg.eigvals(pole.A - pole.B @ L))) < 1e-9
     # the gain's component along the normal moves no eigenvalue
     shifted = pole.L + 7.0 * c / np.sqrt(2)
-    assert np.allclose(np.sort_complex(closed_loop_eigenvalues(pole.A, pole.B, shifted)),
-                       np.sort_complex(pole.closed_loop_eigenvalues), atol=1e-6)
+    assert np.allclose(
+        np.sort_complex(closed_loop_eigenvalues(pole.A, pole.B, shifted)),
+        np.sort_complex(pole.closed_loop_eigenvalues),
+        atol=1e-6,
+    )
 
 
 def test_lqr_on_the_section_equals_the_full_state_riccati_solution(model, pole):
@@ -105,7 +125,9 @@ def test_deadbeat_is_nilpotent(pole, model):
     L = design_deadbeat(pole.A, pole.B, basis=model.section_basis())
     M = pole.A - pole.B @ L
     assert np.linalg.norm(np.linalg.matrix_power(M, 6)) < 1e-4 * np.linalg.norm(M) ** 6
-    assert np.max(np.abs(np.linalg.eigvals(M))) < 0.1  # a nilpotent matrix's eigenvalues are fragile
+    assert (
+        np.max(np.abs(np.linalg.eigvals(M))) < 0.1
+    )  # a nilpotent matrix's eigenvalues are fragile
 
 
 def test_u_follows_the_python_control_sign_convention(pole):
@@ -114,15 +136,18 @@ def test_u_follows_the_python_control_sign_convention(pole):
     assert np.allclose(pole.u(pole.x_star), 0.0)
 
 
-@pytest.mark.parametrize("poles,fragment", [
-    ((0, 0.1, 0.2, 0.3, 0.4, 1.5), "unit circle"),
-    ((0, 0.1, 0.2, 0.3, -1.0, 0.5), "unit circle"),
-    ((0.1, 0.2, 0.3), "5 poles"),
-    ((0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6), "5 poles"),
-    ((0.6, 0.1, 0.2, 0.3, 0.4, 0.5), "fixed mode"),
-    ((0, 0.1, 0.1, 0.3, 0.4, 0.5), "distinct"),
-    ((0, 0.1 + 0.1j, 0.2, 0.3, 0.4, 0.5), "conjugate"),
-])
+@pytest.mark.parametrize(
+    "poles,fragment",
+    [
+        ((0, 0.1, 0.2, 0.3, 0.4, 1.5), "unit circle"),
+        ((0, 0.1, 0.2, 0.3, -1.0, 0.5), "unit circle"),
+        ((0.1, 0.2, 0.3), "5 poles"),
+        ((0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6), "5 poles"),
+        ((0.6, 0.1, 0.2, 0.3, 0.4, 0.5), "fixed mode"),
+        ((0, 0.1, 0.1, 0.3, 0.4, 0.5), "distinct"),
+        ((0, 0.1 + 0.1j, 0.2, 0.3, 0.4, 0.5), "conjugate"),
+    ],
+)
 def test_bad_poles_are_parameter_errors(pole, model, poles, fragment):
     with pytest.raises(ParameterError) as exc:
         design_pole_placement(pole.A, pole.B, poles, basis=model.section_basis())

@@ -11,10 +11,26 @@ from bipedlab.passive.analysis.sweeps import columns, parse_gaits, read_sweep, r
 from bipedlab.passive.models.torso import TorsoWalker
 
 FULL = os.environ.get("BIPEDLAB_FULL") == "1"
-LONG = np.array([-0.19696976467079452, 0.29696976467079456, -0.037919878171581024, 1.0619490384040735,
-                 0.35413485318004817, -0.6045017488998072])
-SHORT = np.array([-0.1917635360331305, 0.29176353603313054, -0.018297120491577716, 1.182005965673976,
-                  0.614762668847947, -0.5947726235381827])
+LONG = np.array(
+    [
+        -0.19696976467079452,
+        0.29696976467079456,
+        -0.037919878171581024,
+        1.0619490384040735,
+        0.35413485318004817,
+        -0.6045017488998072,
+    ]
+)
+SHORT = np.array(
+    [
+        -0.1917635360331305,
+        0.29176353603313054,
+        -0.018297120491577716,
+        1.182005965673976,
+        0.614762668847947,
+        -0.5947726235381827,
+    ]
+)
 STARTS = {"long": LONG, "short": SHORT}
 
 
@@ -37,7 +53,9 @@ def test_rows_have_the_documented_columns_and_values(model, full_run):
     assert r["exists"] and r["period"] == pytest.approx(0.71753, abs=1e-5)
     assert r["step_length"] == pytest.approx(0.48893, abs=1e-5)
     assert r["speed"] == pytest.approx(r["step_length"] / r["period"])
-    assert r["cost_of_transport"] == pytest.approx(np.sin(0.05), rel=1e-6)  # passive: COT = sin(slope)
+    assert r["cost_of_transport"] == pytest.approx(
+        np.sin(0.05), rel=1e-6
+    )  # passive: COT = sin(slope)
     assert r["max_abs_eigenvalue"] == pytest.approx(68.89246, abs=5e-5) and r["stable"] is False
     assert r["retraction"] is True and r["retraction_angle"] > 0.1
     assert np.allclose(r["state"], LONG, atol=1e-9) and r["state_names"] == list(model.state_names)
@@ -54,8 +72,14 @@ def test_resume_after_a_partial_write_gives_the_identical_file(model, full_run, 
     part = tmp_path / "sweep.csv"
     part.write_text(lines[0] + lines[1] + lines[2][:40])  # killed in the middle of row 2
     seen = []
-    again = sweep(model, [0.05, 0.055], "long", out=part, starts=STARTS,
-                  progress=lambda row, done, total: seen.append((done, total)))
+    again = sweep(
+        model,
+        [0.05, 0.055],
+        "long",
+        out=part,
+        starts=STARTS,
+        progress=lambda row, done, total: seen.append((done, total)),
+    )
     assert part.read_text() == text
     assert again == rows and seen == [(1, 2), (2, 2)]
     # a finished file is not touched again

@@ -20,7 +20,9 @@ def test_defaults_are_table_1():
     assert p.leg_length == 1.0
 
 
-@pytest.mark.parametrize("field,value", [("m_u", 0.0), ("l_a", -1.0), ("g", float("nan")), ("m_l", "x")])
+@pytest.mark.parametrize(
+    "field,value", [("m_u", 0.0), ("l_a", -1.0), ("g", float("nan")), ("m_l", "x")]
+)
 def test_invalid_parameters_name_the_field(field, value):
     with pytest.raises(ParameterError, match=field):
         TorsoWalkerParams(**{field: value})
@@ -49,7 +51,10 @@ def _positions_and_jacobians():
         "torso": (m_u, hip + l_u * sp.Matrix([sp.sin(th3), sp.cos(th3)])),
         "swing_foot": (0.0, hip - l * sp.Matrix([sp.sin(th2), sp.cos(th2)])),
     }
-    return {k: (m, sp.lambdify([_q], p), sp.lambdify([_q], p.jacobian(sp.Matrix(_q)))) for k, (m, p) in pts.items()}
+    return {
+        k: (m, sp.lambdify([_q], p), sp.lambdify([_q], p.jacobian(sp.Matrix(_q))))
+        for k, (m, p) in pts.items()
+    }
 
 
 KIN = _positions_and_jacobians()
@@ -68,7 +73,10 @@ def angular_momenta_before(x):
     """(a) whole robot about the swing foot, (b) stance leg about the hip, (c) torso about the hip."""
     _, foot, _ = _point("swing_foot", x)
     _, hip, _ = _point("hip", x)
-    total = sum(m * _cross(p - foot, v) for m, p, v in (_point(n, x) for n in ("stance_leg", "hip", "swing_leg", "torso")))
+    total = sum(
+        m * _cross(p - foot, v)
+        for m, p, v in (_point(n, x) for n in ("stance_leg", "hip", "swing_leg", "torso"))
+    )
     m, p, v = _point("stance_leg", x)
     leg = m * _cross(p - hip, v)
     m, p, v = _point("torso", x)
@@ -80,7 +88,10 @@ def angular_momenta_after(x):
     """The same three quantities after relabelling: new stance foot at the origin; the new swing leg
     is the old stance leg."""
     _, hip, _ = _point("hip", x)
-    total = sum(m * _cross(p, v) for m, p, v in (_point(n, x) for n in ("stance_leg", "hip", "swing_leg", "torso")))
+    total = sum(
+        m * _cross(p, v)
+        for m, p, v in (_point(n, x) for n in ("stance_leg", "hip", "swing_leg", "torso"))
+    )
     m, p, v = _point("swing_leg", x)
     leg = m * _cross(p - hip, v)
     m, p, v = _point("torso", x)
@@ -115,8 +126,12 @@ def test_impact_of_the_paper_gait_reproduces_its_fixed_point():
 
 
 @settings(max_examples=200, deadline=None)
-@given(a=st.floats(0.01, 0.7), gamma=st.floats(0.0, 0.3), th3=st.floats(-1.5, 1.5),
-       v=st.tuples(*[st.floats(-5, 5)] * 3))
+@given(
+    a=st.floats(0.01, 0.7),
+    gamma=st.floats(0.0, 0.3),
+    th3=st.floats(-1.5, 1.5),
+    v=st.tuples(*[st.floats(-5, 5)] * 3),
+)
 def test_kinetic_energy_never_increases_at_impact(a, gamma, th3, v):
     model = TorsoWalker()
     x = np.array([gamma + a, gamma - a, th3, *v])

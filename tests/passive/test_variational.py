@@ -7,11 +7,18 @@ import pytest
 from bipedlab.errors import GaitNotFoundError
 from bipedlab.passive.analysis.gaits import newton_fixed_point
 from bipedlab.passive.dynamics.hybrid import step_map
-from bipedlab.passive.models.torso import TorsoWalker
 from bipedlab.passive.dynamics.variational import exact_jacobian, floquet_multipliers, step_jacobian
+from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
-PAPER_EIG = [68.89246, complex(-0.05672, 0.64713), complex(-0.05672, -0.64713), 0.14375, 0.00898, 0.0]
+PAPER_EIG = [
+    68.89246,
+    complex(-0.05672, 0.64713),
+    complex(-0.05672, -0.64713),
+    0.14375,
+    0.00898,
+    0.0,
+]
 PAPER_B = [0.01653, -0.01653, 0.82701, -0.83367, -0.96876, 5.66332]
 
 

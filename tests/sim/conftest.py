@@ -1,6 +1,5 @@
 """Fixtures of the MuJoCo tests (``slow`` full-distance walks: see tests/conftest.py)."""
 
-
 import pytest
 
 from bipedlab.errors import OptionalDependencyError
@@ -11,10 +10,10 @@ try:  # through bipedlab, which picks the offscreen GL backend before MuJoCo's f
 except OptionalDependencyError:
     pytest.skip("the sim extra (mujoco) is not installed", allow_module_level=True)
 
-from bipedlab.lipm.robots import get_robot  # noqa: E402
-from bipedlab.sim.models import load_sim_model  # noqa: E402
 from sim_marks import absent, scene  # noqa: E402
 
+from bipedlab.lipm.robots import get_robot  # noqa: E402
+from bipedlab.sim.models import load_sim_model  # noqa: E402
 
 
 @pytest.fixture(scope="session")

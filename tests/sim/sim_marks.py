@@ -2,6 +2,7 @@
 
 import pytest
 
+from bipedlab.errors import ModelNotFoundError
 from bipedlab.lipm.robot_model import BUILTIN_MODELS, find_model_file
 
 
@@ -9,7 +10,7 @@ def scene(name: str):
     """The scene file of built-in robot ``name`` on this machine, or None."""
     try:
         return find_model_file(name)
-    except Exception:
+    except ModelNotFoundError:  # a bad $BIPEDLAB_*_XML: skip as when absent
         return None
 
 
@@ -20,8 +21,10 @@ def op3_scene():
 
 def absent(name: str) -> str:
     spec = BUILTIN_MODELS[name]
-    return (f"the {spec.title} model is absent: put it at {spec.dev_path.as_posix()} (relative to "
-            f"the repository root) or set ${spec.env_var}")
+    return (
+        f"the {spec.title} model is absent: put it at {spec.dev_path.as_posix()} (relative to "
+        f"the repository root) or set ${spec.env_var}"
+    )
 
 
 requires_op3 = pytest.mark.skipif(op3_scene() is None, reason=absent("op3"))

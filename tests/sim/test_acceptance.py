@@ -6,12 +6,11 @@ The short forms of these walks run in the normal suite (test_playback.py).
 import math
 
 import pytest
+from sim_marks import requires_op3
 
 from bipedlab.lipm.preview import plan_with
 from bipedlab.sim import TorsoPush, simulate_walk
 from bipedlab.sim.tuning import sim_robot
-
-from sim_marks import requires_op3
 
 pytestmark = pytest.mark.slow
 

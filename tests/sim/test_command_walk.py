@@ -6,11 +6,25 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
-from bipedlab.sim.command_walk import (CommandRow, PhasePush, constant_command, parse_commands,
-                                       servo_limits, simulate_command_walk)
+from bipedlab.sim.command_walk import (
+    CommandRow,
+    PhasePush,
+    constant_command,
+    parse_commands,
+    servo_limits,
+    simulate_command_walk,
+)
 
-KEYS = ("final_pose", "mean_speed", "turn_rate", "segments", "steps_adjusted", "min_cop_margin",
-        "saturated_fraction", "pushes_survived")
+KEYS = (
+    "final_pose",
+    "mean_speed",
+    "turn_rate",
+    "segments",
+    "steps_adjusted",
+    "min_cop_margin",
+    "saturated_fraction",
+    "pushes_survived",
+)
 
 
 def test_command_files_are_checked(tmp_path):
@@ -37,8 +51,9 @@ def test_servo_limits_come_from_the_model(op3_sim):
 
 @pytest.fixture(scope="module")
 def op3_forward(op3_sim):
-    return simulate_command_walk("op3", constant_command(0.2, 0.0, 0.0, 2.0), op3_sim,
-                                 stop_time=1.5)
+    return simulate_command_walk(
+        "op3", constant_command(0.2, 0.0, 0.0, 2.0), op3_sim, stop_time=1.5
+    )
 
 
 def test_op3_walks_forward_on_command_and_reports_the_metrics(op3_forward):
@@ -59,21 +74,28 @@ def test_op3_walks_forward_on_command_and_reports_the_metrics(op3_forward):
 
 
 def test_a_push_at_a_phase_is_applied_and_counted(op3_sim):
-    r = simulate_command_walk("op3", constant_command(0.15, 0.0, 0.0, 1.6), op3_sim,
-                              pushes=[PhasePush(0.3, "lateral", step=2, phase=0.5)],
-                              stop_time=1.0)
+    r = simulate_command_walk(
+        "op3",
+        constant_command(0.15, 0.0, 0.0, 1.6),
+        op3_sim,
+        pushes=[PhasePush(0.3, "lateral", step=2, phase=0.5)],
+        stop_time=1.0,
+    )
     assert r.pushes == 1
     assert r.pushes_survived == (0 if r.fell else 1)
 
 
-KNOWN_MISS = pytest.mark.xfail(reason="issue 14 open: on the OP3 a 0.1 m/s sidestep and the "
-                                     "command sequence fell (at 5.8 s and 7.3 s) in MuJoCo")
+KNOWN_MISS = pytest.mark.xfail(
+    reason="issue 14 open: on the OP3 a 0.1 m/s sidestep and the "
+    "command sequence fell (at 5.8 s and 7.3 s) in MuJoCo"
+)
 
 
 @pytest.mark.slow
 @KNOWN_MISS
-@pytest.mark.parametrize("command", [(0.2, 0, 0), (-0.1, 0, 0), (0, 0.05, 0), (0, 0, 0.5),
-                                     (0.15, 0, 0.3)])
+@pytest.mark.parametrize(
+    "command", [(0.2, 0, 0), (-0.1, 0, 0), (0, 0.05, 0), (0, 0, 0.5), (0.15, 0, 0.3)]
+)
 def test_op3_walks_each_command_without_falling(op3_sim, command):
     r = simulate_command_walk("op3", constant_command(*command, 6.0), op3_sim)
     assert not r.fell, r.fall_reason
@@ -83,8 +105,14 @@ def test_op3_walks_each_command_without_falling(op3_sim, command):
 @pytest.mark.slow
 @KNOWN_MISS
 def test_op3_command_sequence(op3_sim):
-    rows = [(0, 0.2, 0, 0), (4, 0.15, 0, 0.3), (8, 0, 0.05, 0), (12, 0, 0, 0.5),
-            (16, -0.1, 0, 0), (20, 0, 0, 0)]
+    rows = [
+        (0, 0.2, 0, 0),
+        (4, 0.15, 0, 0.3),
+        (8, 0, 0.05, 0),
+        (12, 0, 0, 0.5),
+        (16, -0.1, 0, 0),
+        (20, 0, 0, 0),
+    ]
     r = simulate_command_walk("op3", rows, op3_sim)
     assert not r.fell, r.fall_reason
     errors = [s.tracking_error for s in r.segments if s.tracking_error is not None]

@@ -8,8 +8,16 @@ import pytest
 from bipedlab.sim.feedback import BalanceFeedback, BodyState, FeedbackGains
 from bipedlab.sim.playback import support_phase
 
-ONLY_STEPPING = FeedbackGains(com_dcm=0.0, ankle_tilt=0.0, ankle_rate=0.0, ankle_dcm=0.0,
-                              hip_tilt=0.0, swing_tilt=0.0, step_dcm=1.0, max_step=0.05)
+ONLY_STEPPING = FeedbackGains(
+    com_dcm=0.0,
+    ankle_tilt=0.0,
+    ankle_rate=0.0,
+    ankle_dcm=0.0,
+    hip_tilt=0.0,
+    swing_tilt=0.0,
+    step_dcm=1.0,
+    max_step=0.05,
+)
 STILL = BodyState(0.0, 0.0, 0.0, 0.0, np.zeros(2), np.zeros(2), np.zeros(2))
 
 
@@ -19,8 +27,9 @@ def stabilizer(gains=ONLY_STEPPING):
 
 
 def test_support_phase_runs_from_0_to_1_within_each_phase():
-    np.testing.assert_allclose(support_phase(np.array([1, 1, 0, 0, 0, -1])),
-                               [0.0, 0.5, 0.0, 1 / 3, 2 / 3, 0.0])
+    np.testing.assert_allclose(
+        support_phase(np.array([1, 1, 0, 0, 0, -1])), [0.0, 0.5, 0.0, 1 / 3, 2 / 3, 0.0]
+    )
 
 
 def test_swing_foot_lands_displaced_by_the_sideways_dcm_error_then_the_feet_hand_over():

@@ -33,9 +33,15 @@ def test_af10_standing_com_is_where_the_lipm_puts_it(af10_sim):
     pelvis_height = robot.gait.com_height - robot.com_offset[2]
     from bipedlab.lipm.kinematics import solve_leg_ik
 
-    q = np.concatenate([solve_leg_ik(robot, s, [0, s * robot.hip_yaw_origin[1], -pelvis_height])
-                        for s in (LEFT, RIGHT)])
-    data.qpos[:] = planned_qpos(af10_sim, np.array([[0, 0, pelvis_height]]), np.zeros(1), q[None])[0]
+    q = np.concatenate(
+        [
+            solve_leg_ik(robot, s, [0, s * robot.hip_yaw_origin[1], -pelvis_height])
+            for s in (LEFT, RIGHT)
+        ]
+    )
+    data.qpos[:] = planned_qpos(af10_sim, np.array([[0, 0, pelvis_height]]), np.zeros(1), q[None])[
+        0
+    ]
     mujoco.mj_kinematics(af10_sim.model, data)
     mujoco.mj_comPos(af10_sim.model, data)
     com = data.subtree_com[af10_sim.torso_body] - data.xpos[af10_sim.torso_body]
@@ -52,8 +58,14 @@ def test_mujoco_feet_follow_the_pattern_kinematics(name, request):
     rng = np.random.default_rng(3)
     data = mujoco.MjData(sim.model)
     for _ in range(5):
-        q = np.column_stack([rng.uniform(lo, hi) for lo, hi in
-                             zip(np.array(robot.joint_lower) * 0.4, np.array(robot.joint_upper) * 0.4)])
+        q = np.column_stack(
+            [
+                rng.uniform(lo, hi)
+                for lo, hi in zip(
+                    np.array(robot.joint_lower) * 0.4, np.array(robot.joint_upper) * 0.4
+                )
+            ]
+        )
         data.qpos[:] = planned_qpos(sim, np.zeros((1, 3)), np.zeros(1), q)[0]
         mujoco.mj_kinematics(sim.model, data)
         ankles = sim.ankle_positions(data)

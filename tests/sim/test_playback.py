@@ -5,6 +5,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from sim_marks import requires_op3
 
 from bipedlab.errors import ParameterError
 from bipedlab.lipm.kinematics import walk_ik
@@ -15,8 +16,6 @@ from bipedlab.sim import TorsoPush, simulate_walk
 from bipedlab.sim.playback import _Contacts, _start_state
 from bipedlab.sim.track import build_track
 from bipedlab.sim.tuning import sim_robot
-
-from sim_marks import requires_op3
 
 SHORT = 0.5  # m: a few steps
 
@@ -37,8 +36,18 @@ def test_af10_short_walk_stays_up_and_reports_everything(af10_short):
     assert 0 < report.cop_tracking_rms < 0.05
     assert report.real_time_factor > 0 and report.sim_time > pattern.duration
     summary = report.summary()
-    for key in ("fell", "fall_time", "distance", "duration", "lateral_drift", "heading_error_deg",
-                "max_tilt_deg", "cop_tracking_rms", "robot", "real_time_factor"):
+    for key in (
+        "fell",
+        "fall_time",
+        "distance",
+        "duration",
+        "lateral_drift",
+        "heading_error_deg",
+        "max_tilt_deg",
+        "cop_tracking_rms",
+        "robot",
+        "real_time_factor",
+    ):
         assert key in summary
     assert "trace" not in summary and report.trace.com.shape[1] == 3
 
@@ -94,8 +103,13 @@ def test_pelvis_sensitivity_matches_the_pattern_ik(af10_sim):
     sens = track.pelvis_sensitivity(af10_sim)
     k = track.n_ticks // 2
     shift = np.array([0.004, -0.003, 0.0])
-    moved = walk_ik(robot, track.pelvis[[k]] + shift, track.pelvis_yaw[[k]],
-                    track.left_foot[[k]], track.right_foot[[k]])[0]
+    moved = walk_ik(
+        robot,
+        track.pelvis[[k]] + shift,
+        track.pelvis_yaw[[k]],
+        track.left_foot[[k]],
+        track.right_foot[[k]],
+    )[0]
     np.testing.assert_allclose(track.joint_angles[k] + sens[k] @ shift[:2], moved, atol=2e-3)
 
 

@@ -22,9 +22,16 @@ def test_tiny_study_writes_results_and_a_figure_and_resumes(af10_sim, tmp_path, 
 
     monkeypatch.setattr(study_module, "run_trial", counted)
     progress = []
-    study = speed_limits("af10", tmp_path, generators=("lipm",), model=af10_sim,
-                         step_lengths=[0.1, 0.5], single_supports=[0.34], distance=0.5,
-                         progress=lambda done, total, label: progress.append((done, total)))
+    study = speed_limits(
+        "af10",
+        tmp_path,
+        generators=("lipm",),
+        model=af10_sim,
+        step_lengths=[0.1, 0.5],
+        single_supports=[0.34],
+        distance=0.5,
+        progress=lambda done, total, label: progress.append((done, total)),
+    )
     assert len(calls) == 2 and progress[-1] == (2, 2)
     walked, impossible = study.trials
     assert walked.outcome == "walked" and walked.limit == "" and walked.speed > 0
@@ -39,8 +46,15 @@ def test_tiny_study_writes_results_and_a_figure_and_resumes(af10_sim, tmp_path, 
     with Image.open(study.figure_path) as im:
         assert im.size[0] > 400
     # A rerun finds every trial in the file and simulates nothing.
-    again = speed_limits("af10", tmp_path, generators=("lipm",), model=af10_sim,
-                         step_lengths=[0.1, 0.5], single_supports=[0.34], distance=0.5)
+    again = speed_limits(
+        "af10",
+        tmp_path,
+        generators=("lipm",),
+        model=af10_sim,
+        step_lengths=[0.1, 0.5],
+        single_supports=[0.34],
+        distance=0.5,
+    )
     assert len(calls) == 2 and [t.key for t in again.trials] == [t.key for t in study.trials]
     assert again.trials[0] == walked and again.trials[1].note == impossible.note
     summary = again.summary()
@@ -59,8 +73,15 @@ def test_interrupted_study_keeps_finished_trials(af10_sim, tmp_path, monkeypatch
 
     monkeypatch.setattr(study_module, "run_trial", interrupt_second)
     with pytest.raises(KeyboardInterrupt):
-        speed_limits("af10", tmp_path, generators=("lipm",), model=af10_sim,
-                     step_lengths=[0.1, 0.12], single_supports=[0.34], distance=0.5)
+        speed_limits(
+            "af10",
+            tmp_path,
+            generators=("lipm",),
+            model=af10_sim,
+            step_lengths=[0.1, 0.12],
+            single_supports=[0.34],
+            distance=0.5,
+        )
     saved = json.loads((tmp_path / "speed_study_af10.json").read_text())
     assert len(saved["trials"]) == 1
 
@@ -82,8 +103,9 @@ def test_margins_of_a_trace():
         feet_yaw = np.zeros((3, 2))
 
     m = cop_margin(Trace, robot)
-    assert m[0] == pytest.approx(min(robot.foot_length / 2,
-                                     robot.foot_width / 2 - abs(0.01 - robot.sole_center[1])))
+    assert m[0] == pytest.approx(
+        min(robot.foot_length / 2, robot.foot_width / 2 - abs(0.01 - robot.sole_center[1]))
+    )
     assert m[1] == pytest.approx(robot.foot_length / 2 - 0.09)  # 3 cm beyond the toe: negative
     assert np.isnan(m[2])
 

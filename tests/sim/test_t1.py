@@ -68,13 +68,20 @@ def test_t1_gains_are_scaled_by_its_servo_softness(t1_sim):
     kp = float(t1_sim.model.actuator("Left_Ankle_Pitch").gainprm[0])
     expected = mass * 9.81 * robot.gait.com_height / kp / REFERENCE_STIFFNESS_RATIO
     assert 6.0 < expected < 7.0  # 31.6 kg on 75 N m/rad servos
-    g = robot_gains(DEFAULT_GAINS, mass=mass, com_height=robot.gait.com_height, servo_kp=kp,
-                    leg_length=robot.leg_length)
+    g = robot_gains(
+        DEFAULT_GAINS,
+        mass=mass,
+        com_height=robot.gait.com_height,
+        servo_kp=kp,
+        leg_length=robot.leg_length,
+    )
     assert g.ankle_tilt == pytest.approx(expected * DEFAULT_GAINS.ankle_tilt, rel=1e-3)
     assert g.hip_tilt == pytest.approx(expected * DEFAULT_GAINS.hip_tilt, rel=1e-3)
-    assert (g.com_dcm, g.swing_tilt, g.step_dcm) == (DEFAULT_GAINS.com_dcm,
-                                                     DEFAULT_GAINS.swing_tilt,
-                                                     DEFAULT_GAINS.step_dcm)
+    assert (g.com_dcm, g.swing_tilt, g.step_dcm) == (
+        DEFAULT_GAINS.com_dcm,
+        DEFAULT_GAINS.swing_tilt,
+        DEFAULT_GAINS.step_dcm,
+    )
     assert g.max_step == pytest.approx(DEFAULT_GAINS.max_step * robot.leg_length / 0.22)
 
 
@@ -88,8 +95,9 @@ def test_t1_walks_its_derived_gait_and_stops_standing(t1_sim, distance):
     assert report.saturated_fraction < 0.2
 
 
-@pytest.mark.parametrize(("distance", "turn"), [(0.8, 45.0),
-                                                pytest.param(1.5, 90.0, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    ("distance", "turn"), [(0.8, 45.0), pytest.param(1.5, 90.0, marks=pytest.mark.slow)]
+)
 def test_t1_turns_while_walking(t1_sim, distance, turn):
     report = t1_walk(t1_sim, distance, turn)
     assert not report.fell and report.standing_at_end
@@ -99,8 +107,9 @@ def test_t1_turns_while_walking(t1_sim, distance, turn):
     assert final_yaw == pytest.approx(turn, abs=5.0)
 
 
-@pytest.mark.parametrize(("distance", "at"), [(1.2, 2.5),
-                                              pytest.param(2.8, 4.0, marks=pytest.mark.slow)])
+@pytest.mark.parametrize(
+    ("distance", "at"), [(1.2, 2.5), pytest.param(2.8, 4.0, marks=pytest.mark.slow)]
+)
 def test_t1_survives_a_5_n_s_lateral_push(t1_sim, distance, at):
     from bipedlab.sim import TorsoPush
 

@@ -15,10 +15,26 @@ from bipedlab.passive.models import TorsoWalker
 from bipedlab.viz.passive_animation import animate_walk, expected_frames, walk_frames
 from bipedlab.viz.passive_plots import FIGURES, make_figures
 
-LONG = np.array([-0.19696976467079452, 0.29696976467079456, -0.037919878171581024, 1.0619490384040735,
-                 0.35413485318004817, -0.6045017488998072])
-SHORT = np.array([-0.1917635360331305, 0.29176353603313054, -0.018297120491577716, 1.182005965673976,
-                  0.614762668847947, -0.5947726235381827])
+LONG = np.array(
+    [
+        -0.19696976467079452,
+        0.29696976467079456,
+        -0.037919878171581024,
+        1.0619490384040735,
+        0.35413485318004817,
+        -0.6045017488998072,
+    ]
+)
+SHORT = np.array(
+    [
+        -0.1917635360331305,
+        0.29176353603313054,
+        -0.018297120491577716,
+        1.182005965673976,
+        0.614762668847947,
+        -0.5947726235381827,
+    ]
+)
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +45,10 @@ def model():
 @pytest.fixture(scope="module")
 def families(model):
     kw = dict(slope=0.05, doubling=False, max_slope_step=0.004)
-    return {"long": continue_family(model, LONG, (0.046, 0.054), name="long", **kw),
-            "short": continue_family(model, SHORT, (0.046, 0.054), name="short", **kw)}
+    return {
+        "long": continue_family(model, LONG, (0.046, 0.054), name="long", **kw),
+        "short": continue_family(model, SHORT, (0.046, 0.054), name="short", **kw),
+    }
 
 
 def test_every_figure_as_png_and_svg_with_content(model, families, tmp_path):

@@ -30,8 +30,12 @@ def walk():
 def test_four_figures_are_written(walk, tmp_path):
     pattern, report = walk
     paths = walk_figures(report, pattern, tmp_path / "figs")
-    assert [p.name for p in paths] == ["af10_sim_com_capture.png", "af10_sim_cop_zmp.png",
-                                       "af10_sim_foot_placement.png", "af10_sim_joints.png"]
+    assert [p.name for p in paths] == [
+        "af10_sim_com_capture.png",
+        "af10_sim_cop_zmp.png",
+        "af10_sim_foot_placement.png",
+        "af10_sim_joints.png",
+    ]
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 20_000
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == sorted(p.name for p in paths)
@@ -42,8 +46,12 @@ def test_capture_point_of_a_sampled_sine_matches_the_closed_form():
     omega = math.sqrt(GRAVITY / z)
     t = np.arange(0, 2, 0.004)
     com = np.column_stack([0.02 * np.sin(3 * t), 0.01 * np.cos(2 * t), np.full_like(t, z)])
-    exact = np.column_stack([0.02 * np.sin(3 * t) + 0.06 * np.cos(3 * t) / omega,
-                             0.01 * np.cos(2 * t) - 0.02 * np.sin(2 * t) / omega])
+    exact = np.column_stack(
+        [
+            0.02 * np.sin(3 * t) + 0.06 * np.cos(3 * t) / omega,
+            0.01 * np.cos(2 * t) - 0.02 * np.sin(2 * t) / omega,
+        ]
+    )
     # central differences: error ~ (dt^2 / 6) * |c'''| / omega, ~1e-7 m here
     assert np.max(np.abs(capture_points(t, com, z)[1:-1] - exact[1:-1])) < 1e-6
 
@@ -60,8 +68,11 @@ def test_measured_cop_lies_in_the_measured_support_polygon(walk):
     _pattern, report = walk
     rows, polygons = support_polygons(report, get_robot("af10"))
     tr = report.trace
-    inside = [cop_inside(tr.cop[k], poly) for k, poly in zip(rows, polygons)
-              if poly is not None and np.all(np.isfinite(tr.cop[k]))]
+    inside = [
+        cop_inside(tr.cop[k], poly)
+        for k, poly in zip(rows, polygons)
+        if poly is not None and np.all(np.isfinite(tr.cop[k]))
+    ]
     assert len(inside) > 100 and np.mean(inside) > 0.99  # a CoP is inside its support, physically
 
 
@@ -69,10 +80,12 @@ def test_placement_error_of_shifted_feet_is_the_shift(walk):
     pattern, report = walk
     base = placement_errors(report, pattern)
     shift = np.array([0.013, -0.004, 0.0])
-    moved = dataclasses.replace(report, trace=dataclasses.replace(
-        report.trace, feet=report.trace.feet + shift))
+    moved = dataclasses.replace(
+        report, trace=dataclasses.replace(report.trace, feet=report.trace.feet + shift)
+    )
     err = placement_errors(moved, pattern)
     # Straight walk: the planned heading is 0, so along = +x and across = +y.
-    np.testing.assert_allclose(err[:, 2:] - base[:, 2:], np.tile(shift[:2], (len(err), 1)),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        err[:, 2:] - base[:, 2:], np.tile(shift[:2], (len(err), 1)), atol=1e-12
+    )
     assert np.all(np.abs(base[:, 2:]) < 0.03)  # the unshifted walk lands within 3 cm

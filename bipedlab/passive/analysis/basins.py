@@ -51,6 +51,7 @@ MAX_POINTS = 4_000_000
 
 # -- input parsing (shared with the CLI) -------------------------------------------------------
 
+
 def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, int]:
     """Indices of the two state coordinates of ``plane`` (``"th3,dth3"`` or a pair of names)."""
     names = [s.strip() for s in plane.split(",")] if isinstance(plane, str) else list(plane)
@@ -60,8 +61,12 @@ def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, in
     i, j = (model.state_names.index(n) for n in names)
     c = np.asarray(model.section_normal, dtype=float)
     if c[i] != 0 and c[j] != 0 and not _compensator(model, (i, j)):
-        raise ParameterError("--plane", ",".join(names), "a plane that leaves a coordinate on the "
-                             "section normal free to keep the start on the Poincare section")
+        raise ParameterError(
+            "--plane",
+            ",".join(names),
+            "a plane that leaves a coordinate on the "
+            "section normal free to keep the start on the Poincare section",
+        )
     return i, j
 
 
@@ -89,8 +94,12 @@ def parse_span(span: str | Sequence[float]) -> tuple[tuple[float, float], tuple[
         vals = [float(v) for v in span]
         text = ",".join(str(v) for v in span)
     if len(vals) not in (2, 4) or not all(np.isfinite(vals)):
-        raise ParameterError("--span", text, "2 numbers (half-widths a,b: the grid spans [-a, a] x "
-                             "[-b, b]) or 4 (a0,a1,b0,b1), finite")
+        raise ParameterError(
+            "--span",
+            text,
+            "2 numbers (half-widths a,b: the grid spans [-a, a] x "
+            "[-b, b]) or 4 (a0,a1,b0,b1), finite",
+        )
     if len(vals) == 2:
         if vals[0] < 0 or vals[1] < 0:
             raise ParameterError("--span", text, "half-widths >= 0")
@@ -110,6 +119,7 @@ def _compensator(model: WalkerModel, plane: tuple[int, int]) -> int | None:
 
 
 # -- the specification of a basin -------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class BasinSpec:
@@ -182,17 +192,34 @@ def initial_states(model: WalkerModel, spec: BasinSpec, a: int, b: int) -> np.nd
     return X
 
 
-def compute_tile(spec: BasinSpec, t: int, model: WalkerModel | None = None, *,
-                 parallel: bool = False, threads: int | None = None) -> dict[str, np.ndarray]:
+def compute_tile(
+    spec: BasinSpec,
+    t: int,
+    model: WalkerModel | None = None,
+    *,
+    parallel: bool = False,
+    threads: int | None = None,
+) -> dict[str, np.ndarray]:
     """Steps survived, outcome codes and final distances of tile ``t`` (the unit of work)."""
     model = spec.model() if model is None else model
     a, b = spec.tile_range(t)
     X0 = initial_states(model, spec, a, b)
     gain = None if spec.gain is None else np.asarray(spec.gain).reshape(max(model.n_u, 1), -1)
     x_star = np.asarray(spec.x_star)
-    w = walk_batch(model, X0, spec.slope, spec.steps, U=np.asarray(spec.u_star) if model.n_u else None,
-                   gain=gain, x_ref=x_star if gain is not None else None, t_max=spec.t_max,
-                   rtol=spec.rtol, atol=spec.atol, parallel=parallel, threads=threads)
+    w = walk_batch(
+        model,
+        X0,
+        spec.slope,
+        spec.steps,
+        U=np.asarray(spec.u_star) if model.n_u else None,
+        gain=gain,
+        x_ref=x_star if gain is not None else None,
+        t_max=spec.t_max,
+        rtol=spec.rtol,
+        atol=spec.atol,
+        parallel=parallel,
+        threads=threads,
+    )
     dist = np.max(np.abs(w.x - x_star), axis=1)
     return {"steps": w.steps.astype(np.int32), "codes": w.codes.astype(np.int8), "dist": dist}
 
@@ -203,6 +230,7 @@ def _tile_task(spec: BasinSpec, t: int) -> tuple[int, dict[str, np.ndarray]]:
 
 
 # -- the result ---------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Basin:
@@ -251,18 +279,29 @@ class Basin:
     def summary(self) -> dict[str, Any]:
         n = self.steps.size
         return {
-            "model": self.model_name, "slope": self.spec.slope, "plane": list(self.plane),
-            "grid": list(self.spec.grid), "range_a": list(self.spec.range_a),
-            "range_b": list(self.spec.range_b), "steps": self.spec.steps, "points": n,
+            "model": self.model_name,
+            "slope": self.spec.slope,
+            "plane": list(self.plane),
+            "grid": list(self.spec.grid),
+            "range_a": list(self.spec.range_a),
+            "range_b": list(self.spec.range_b),
+            "steps": self.spec.steps,
+            "points": n,
             "converged": int(self.converged.sum()),
             "converged_fraction": float(self.converged.sum() / n) if n else 0.0,
             "survived_all": int((self.codes == 0).sum()),
             "mean_steps_survived": float(self.steps.mean()) if n else 0.0,
-            "falls": {r: int((self.codes == c).sum()) for c, r in enumerate(self.reasons)
-                      if c > 0 and (self.codes == c).any()},
-            "elapsed_s": self.elapsed, "steps_integrated": self.steps_integrated,
-            "steps_per_second": self.steps_per_second, "tiles_resumed": self.tiles_resumed,
-            "controlled": self.spec.gain is not None, "x_star": list(self.spec.x_star),
+            "falls": {
+                r: int((self.codes == c).sum())
+                for c, r in enumerate(self.reasons)
+                if c > 0 and (self.codes == c).any()
+            },
+            "elapsed_s": self.elapsed,
+            "steps_integrated": self.steps_integrated,
+            "steps_per_second": self.steps_per_second,
+            "tiles_resumed": self.tiles_resumed,
+            "controlled": self.spec.gain is not None,
+            "x_star": list(self.spec.x_star),
         } | self.extra
 
     def save(self, path: str | os.PathLike) -> Path:
@@ -270,13 +309,21 @@ class Basin:
         path = Path(path)
         tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
         with open(tmp, "wb") as fh:
-            np.savez(fh, steps=self.steps, converged=self.converged, codes=self.codes,
-                     distance=self.distance, offsets_a=self.offsets_a, offsets_b=self.offsets_b,
-                     plane=np.array(self.plane), reasons=np.array(self.reasons),
-                     x_star=np.array(self.spec.x_star),
-                     gain=np.array(self.spec.gain if self.spec.gain is not None else []),
-                     spec=np.array(json.dumps(asdict(self.spec))),
-                     summary=np.array(json.dumps(_jsonable(self.summary()))))
+            np.savez(
+                fh,
+                steps=self.steps,
+                converged=self.converged,
+                codes=self.codes,
+                distance=self.distance,
+                offsets_a=self.offsets_a,
+                offsets_b=self.offsets_b,
+                plane=np.array(self.plane),
+                reasons=np.array(self.reasons),
+                x_star=np.array(self.spec.x_star),
+                gain=np.array(self.spec.gain if self.spec.gain is not None else []),
+                spec=np.array(json.dumps(asdict(self.spec))),
+                summary=np.array(json.dumps(_jsonable(self.summary()))),
+            )
         os.replace(tmp, path)
         return path
 
@@ -290,12 +337,20 @@ def load_basin(path: str | os.PathLike) -> Basin:
         d["gain"] = None if d["gain"] is None else tuple(d["gain"])
         spec = BasinSpec(**d)
         summ = json.loads(str(z["summary"]))
-        return Basin(steps=z["steps"], converged=z["converged"], codes=z["codes"],
-                     distance=z["distance"], offsets_a=z["offsets_a"], offsets_b=z["offsets_b"],
-                     plane=tuple(str(s) for s in z["plane"]), spec=spec,
-                     reasons=tuple(str(s) for s in z["reasons"]), model_name=summ.get("model", ""),
-                     elapsed=summ.get("elapsed_s", 0.0),
-                     steps_integrated=summ.get("steps_integrated", 0))
+        return Basin(
+            steps=z["steps"],
+            converged=z["converged"],
+            codes=z["codes"],
+            distance=z["distance"],
+            offsets_a=z["offsets_a"],
+            offsets_b=z["offsets_b"],
+            plane=tuple(str(s) for s in z["plane"]),
+            spec=spec,
+            reasons=tuple(str(s) for s in z["reasons"]),
+            model_name=summ.get("model", ""),
+            elapsed=summ.get("elapsed_s", 0.0),
+            steps_integrated=summ.get("steps_integrated", 0),
+        )
 
 
 def _jsonable(obj: Any) -> Any:
@@ -309,6 +364,7 @@ def _jsonable(obj: Any) -> Any:
 
 
 # -- tiles on disk ------------------------------------------------------------------------------
+
 
 def tile_dir(out: str | os.PathLike, spec: BasinSpec) -> Path:
     """Where the finished tiles of ``spec`` computed for ``out`` are kept."""
@@ -342,12 +398,24 @@ def _load_tile(d: Path, t: int, n: int) -> dict[str, np.ndarray] | None:
 
 # -- the driver ---------------------------------------------------------------------------------
 
-def make_spec(model: WalkerModel, slope: float, x_star: Any, *, plane: str | Sequence[str] = "th3,dth3",
-              span: str | Sequence[float] = (0.01, 0.1), grid: str | Sequence[int] = (41, 41),
-              steps: int = 50, gain: Any = None, u_star: Any = None,
-              conv_tol: float = DEFAULT_CONV_TOL, rtol: float = DEFAULT_RTOL,
-              atol: float | None = None, t_max: float = 5.0,
-              tile_size: int = DEFAULT_TILE) -> BasinSpec:
+
+def make_spec(
+    model: WalkerModel,
+    slope: float,
+    x_star: Any,
+    *,
+    plane: str | Sequence[str] = "th3,dth3",
+    span: str | Sequence[float] = (0.01, 0.1),
+    grid: str | Sequence[int] = (41, 41),
+    steps: int = 50,
+    gain: Any = None,
+    u_star: Any = None,
+    conv_tol: float = DEFAULT_CONV_TOL,
+    rtol: float = DEFAULT_RTOL,
+    atol: float | None = None,
+    t_max: float = 5.0,
+    tile_size: int = DEFAULT_TILE,
+) -> BasinSpec:
     """Check the inputs and build the :class:`BasinSpec` (see :func:`basin`)."""
     slope = model.check_slope(slope)
     x_star = model.check_state(x_star, "x_star")
@@ -361,8 +429,12 @@ def make_spec(model: WalkerModel, slope: float, x_star: Any, *, plane: str | Seq
             raise ParameterError("--gain", gain, f"no gain: the {model.name} walker has no input")
         g = np.asarray(gain, dtype=float).ravel()
         if g.size != model.n_u * model.n_x or not np.all(np.isfinite(g)):
-            raise ParameterError("--gain", gain, f"{model.n_u * model.n_x} finite numbers "
-                                 f"({', '.join('L' + str(k + 1) for k in range(model.n_x))})")
+            raise ParameterError(
+                "--gain",
+                gain,
+                f"{model.n_u * model.n_x} finite numbers "
+                f"({', '.join('L' + str(k + 1) for k in range(model.n_x))})",
+            )
         gain = tuple(float(v) for v in g)
     us = tuple(float(v) for v in model.check_input(0.0 if u_star is None else u_star))
     conv_tol = check_range("conv_tol", conv_tol, 0.0, low_open=True)
@@ -372,16 +444,37 @@ def make_spec(model: WalkerModel, slope: float, x_star: Any, *, plane: str | Seq
     if int(tile_size) != tile_size or tile_size < 1:
         raise ParameterError("tile_size", tile_size, "an integer >= 1")
     cls = type(model)
-    return BasinSpec(model_class=f"{cls.__module__}:{cls.__qualname__}",
-                     params=asdict(model.params), slope=float(slope),
-                     x_star=tuple(float(v) for v in x_star), plane=ij, range_a=ra, range_b=rb,
-                     grid=(n1, n2), steps=int(steps), gain=gain, u_star=us, conv_tol=float(conv_tol),
-                     rtol=float(rtol), atol=float(atol), t_max=float(t_max), tile_size=int(tile_size))
+    return BasinSpec(
+        model_class=f"{cls.__module__}:{cls.__qualname__}",
+        params=asdict(model.params),
+        slope=float(slope),
+        x_star=tuple(float(v) for v in x_star),
+        plane=ij,
+        range_a=ra,
+        range_b=rb,
+        grid=(n1, n2),
+        steps=int(steps),
+        gain=gain,
+        u_star=us,
+        conv_tol=float(conv_tol),
+        rtol=float(rtol),
+        atol=float(atol),
+        t_max=float(t_max),
+        tile_size=int(tile_size),
+    )
 
 
-def basin(model: WalkerModel, slope: float, x_star: Any, *, out: str | os.PathLike | None = None,
-          scheduler: Any = None, on_tile: Callable[[int, int], None] | None = None,
-          threads: int | None = None, **spec_kw: Any) -> Basin:
+def basin(
+    model: WalkerModel,
+    slope: float,
+    x_star: Any,
+    *,
+    out: str | os.PathLike | None = None,
+    scheduler: Any = None,
+    on_tile: Callable[[int, int], None] | None = None,
+    threads: int | None = None,
+    **spec_kw: Any,
+) -> Basin:
     """The basin of attraction of the gait ``x_star`` on ``slope`` (rad).
 
     Parameters
@@ -452,17 +545,31 @@ def basin(model: WalkerModel, slope: float, x_star: Any, *, out: str | os.PathLi
         for t in todo:
             finished(t, compute_tile(spec, t, model, parallel=True, threads=threads))
     else:
-        distributed.run_tasks(_tile_task, [(spec, t) for t in todo], scheduler=sched,
-                              on_result=lambda i, r: finished(r[0], r[1]))
+        distributed.run_tasks(
+            _tile_task,
+            [(spec, t) for t in todo],
+            scheduler=sched,
+            on_result=lambda i, r: finished(r[0], r[1]),
+        )
     elapsed = time.perf_counter() - t0
     conv = (codes == 0) & (steps == spec.steps) & (dist < spec.conv_tol)
     va, vb = spec.offsets()
     names = model.state_names
-    result = Basin(steps=steps.reshape(n_a, n_b), converged=conv.reshape(n_a, n_b),
-                   codes=codes.reshape(n_a, n_b), distance=dist.reshape(n_a, n_b), offsets_a=va,
-                   offsets_b=vb, plane=(names[spec.plane[0]], names[spec.plane[1]]), spec=spec,
-                   reasons=fall_reasons(model), model_name=model.name, elapsed=elapsed,
-                   steps_integrated=work, tiles_resumed=resumed)
+    result = Basin(
+        steps=steps.reshape(n_a, n_b),
+        converged=conv.reshape(n_a, n_b),
+        codes=codes.reshape(n_a, n_b),
+        distance=dist.reshape(n_a, n_b),
+        offsets_a=va,
+        offsets_b=vb,
+        plane=(names[spec.plane[0]], names[spec.plane[1]]),
+        spec=spec,
+        reasons=fall_reasons(model),
+        model_name=model.name,
+        elapsed=elapsed,
+        steps_integrated=work,
+        tiles_resumed=resumed,
+    )
     if out is not None:
         result.save(out)
         shutil.rmtree(d, ignore_errors=True)
@@ -499,19 +606,40 @@ def check_out(out: str | os.PathLike, spec: BasinSpec | None = None) -> Path:
     if p.is_dir():
         raise ParameterError("--out", str(out), "a file path (e.g. basin.npz), not a folder")
     if not p.parent.exists():
-        raise ParameterError("--out", str(out), f"a path in an existing folder ({p.parent} is missing)")
+        raise ParameterError(
+            "--out", str(out), f"a path in an existing folder ({p.parent} is missing)"
+        )
     if p.exists():
         try:
             old = load_basin(p)
         except Exception:  # noqa: BLE001 - any unreadable file is "not a basin"
-            raise ParameterError("--out", str(out), "a new file or a basin file of the same run",
-                                 "the file exists and is not a basin: choose another file") from None
+            raise ParameterError(
+                "--out",
+                str(out),
+                "a new file or a basin file of the same run",
+                "the file exists and is not a basin: choose another file",
+            ) from None
         if spec is not None and old.spec.key() != spec.key():
-            raise ParameterError("--out", str(out), "a new file or a basin file of the same run",
-                                 "the file holds a basin of another specification: choose another "
-                                 "file") from None
+            raise ParameterError(
+                "--out",
+                str(out),
+                "a new file or a basin file of the same run",
+                "the file holds a basin of another specification: choose another file",
+            ) from None
     return p
 
 
-__all__ = ["Basin", "BasinSpec", "basin", "make_spec", "compute_tile", "initial_states",
-           "load_basin", "check_out", "parse_plane", "parse_grid", "parse_span", "tile_dir"]
+__all__ = [
+    "Basin",
+    "BasinSpec",
+    "basin",
+    "make_spec",
+    "compute_tile",
+    "initial_states",
+    "load_basin",
+    "check_out",
+    "parse_plane",
+    "parse_grid",
+    "parse_span",
+    "tile_dir",
+]

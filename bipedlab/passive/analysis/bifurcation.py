@@ -33,8 +33,15 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis.continuation import (Bifurcation, BifurcationKind, BranchEndError, EndReason,
-                                                    follow, locate_bifurcation, period_doubled_orbit)
+from bipedlab.passive.analysis.continuation import (
+    Bifurcation,
+    BifurcationKind,
+    BranchEndError,
+    EndReason,
+    follow,
+    locate_bifurcation,
+    period_doubled_orbit,
+)
 from bipedlab.passive.analysis.gaits import find_gait
 from bipedlab.passive.analysis.orbits import QUANTITIES, PeriodicOrbit
 from bipedlab.passive.analysis.stepping import walk_batch
@@ -43,8 +50,11 @@ from bipedlab.passive.models.base import WalkerModel
 
 #: default width of the final bracket of a located flip (arclength, about rad of slope)
 FLIP_TOL = 1e-9
-QUANTITY_LABELS = {"period": "step period", "step_length": "step length",
-                   "stance": "stance angle after impact (coordinate 0)"}
+QUANTITY_LABELS = {
+    "period": "step period",
+    "step_length": "step length",
+    "stance": "stance angle after impact (coordinate 0)",
+}
 
 
 @dataclass(frozen=True)
@@ -78,16 +88,21 @@ class Branch:
         return np.array([o.flip_test for o in self.orbits])
 
     def values(self, quantity: str) -> np.ndarray:
-        """``(n_orbits, k)`` values of ``quantity`` (see :data:`~bipedlab.passive.analysis.orbits.QUANTITIES`)."""
+        """``(n_orbits, k)`` values of ``quantity`` (see
+        :data:`~bipedlab.passive.analysis.orbits.QUANTITIES`)."""
         return np.array([o.values(quantity) for o in self.orbits]).reshape(len(self.orbits), self.k)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON summary (``period``: ``k``)."""
         s, st = self.slopes, self.stable
-        return {"period": self.k, "n_points": len(self.orbits),
-                "slope_range": [float(s[0]), float(s[-1])] if len(s) else None,
-                "stable_slopes": [float(s[st][0]), float(s[st][-1])] if st.any() else None,
-                "end": str(self.end), "detail": self.detail}
+        return {
+            "period": self.k,
+            "n_points": len(self.orbits),
+            "slope_range": [float(s[0]), float(s[-1])] if len(s) else None,
+            "stable_slopes": [float(s[st][0]), float(s[st][-1])] if st.any() else None,
+            "end": str(self.end),
+            "detail": self.detail,
+        }
 
 
 @dataclass(frozen=True)
@@ -100,13 +115,22 @@ class Cascade:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON summary."""
-        return {"model": self.model, "branches": [b.to_dict() for b in self.branches],
-                "flips": [f.to_dict() for f in self.flips]}
+        return {
+            "model": self.model,
+            "branches": [b.to_dict() for b in self.branches],
+            "flips": [f.to_dict() for f in self.flips],
+        }
 
 
-def follow_grid(model: WalkerModel, start: PeriodicOrbit, slopes: Sequence[float], *,
-                max_multiplier: float = 100.0, backend: str | None = None,
-                progress: Callable[[PeriodicOrbit], None] | None = None) -> Branch:
+def follow_grid(
+    model: WalkerModel,
+    start: PeriodicOrbit,
+    slopes: Sequence[float],
+    *,
+    max_multiplier: float = 100.0,
+    backend: str | None = None,
+    progress: Callable[[PeriodicOrbit], None] | None = None,
+) -> Branch:
     """The branch of ``start`` at each of ``slopes`` beyond ``start.slope`` (in that direction).
 
     Parameters
@@ -139,13 +163,18 @@ def follow_grid(model: WalkerModel, start: PeriodicOrbit, slopes: Sequence[float
         if progress is not None:
             progress(orb)
         if orb.max_abs_eigenvalue > max_multiplier:
-            return Branch(start.k, tuple(orbits), EndReason.UNSTABLE,
-                          f"max |multiplier| {orb.max_abs_eigenvalue:.3g} > {max_multiplier:g}")
+            return Branch(
+                start.k,
+                tuple(orbits),
+                EndReason.UNSTABLE,
+                f"max |multiplier| {orb.max_abs_eigenvalue:.3g} > {max_multiplier:g}",
+            )
     return Branch(start.k, tuple(orbits))
 
 
-def first_flip(model: WalkerModel, branch: Branch, *, tol: float = FLIP_TOL,
-               backend: str | None = None) -> Bifurcation | None:
+def first_flip(
+    model: WalkerModel, branch: Branch, *, tol: float = FLIP_TOL, backend: str | None = None
+) -> Bifurcation | None:
     """The first flip along ``branch`` (the first sign change of its flip test), located.
 
     Parameters
@@ -163,15 +192,27 @@ def first_flip(model: WalkerModel, branch: Branch, *, tol: float = FLIP_TOL,
     f = branch.flip_tests
     for i in range(len(f) - 1):
         if f[i] != 0 and f[i + 1] != 0 and (f[i] > 0) != (f[i + 1] > 0):
-            return locate_bifurcation(model, branch.orbits[i], branch.orbits[i + 1], BifurcationKind.FLIP,
-                                      tol=tol, backend=backend)
+            return locate_bifurcation(
+                model,
+                branch.orbits[i],
+                branch.orbits[i + 1],
+                BifurcationKind.FLIP,
+                tol=tol,
+                backend=backend,
+            )
     return None
 
 
-def period_doubling_cascade(model: WalkerModel, slopes: Sequence[float], *, max_period: int = 4,
-                            tol: float = FLIP_TOL, backend: str | None = None,
-                            start: PeriodicOrbit | None = None,
-                            progress: Callable[[str], None] | None = None) -> Cascade:
+def period_doubling_cascade(
+    model: WalkerModel,
+    slopes: Sequence[float],
+    *,
+    max_period: int = 4,
+    tol: float = FLIP_TOL,
+    backend: str | None = None,
+    start: PeriodicOrbit | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Cascade:
     """Period-1, 2, ..., ``max_period`` branches over ``slopes`` and their flips.
 
     Parameters
@@ -254,14 +295,19 @@ class AttractorDiagram:
         return np.array([len(np.unique(np.round(r[np.isfinite(r)], decimals))) for r in v])
 
     def to_dict(self) -> dict[str, Any]:
-        return {"model": self.model, "n_slopes": int(self.slopes.size),
-                "n_transient": self.n_transient, "n_keep": self.n_keep,
-                "fallen_slopes": self.slopes[self.fell].tolist(),
-                "distinct_periods": self.distinct_values("period").tolist()}
+        return {
+            "model": self.model,
+            "n_slopes": int(self.slopes.size),
+            "n_transient": self.n_transient,
+            "n_keep": self.n_keep,
+            "fallen_slopes": self.slopes[self.fell].tolist(),
+            "distinct_periods": self.distinct_values("period").tolist(),
+        }
 
 
-def _run_key(model: WalkerModel, slopes: np.ndarray, n_transient: int, n_keep: int,
-             x0: np.ndarray | None) -> str:
+def _run_key(
+    model: WalkerModel, slopes: np.ndarray, n_transient: int, n_keep: int, x0: np.ndarray | None
+) -> str:
     h = hashlib.sha256()
     h.update(repr(model).encode())
     h.update(np.ascontiguousarray(slopes, dtype=float).tobytes())
@@ -277,11 +323,18 @@ def _save_npz(path: Path, **arrays) -> None:
     os.replace(tmp, path)  # atomic: a reader sees the old or the new checkpoint, never half of one
 
 
-def attractor_diagram(model: WalkerModel, slopes: Sequence[float], *, n_transient: int = 200,
-                      n_keep: int = 64, x0: np.ndarray | None = None,
-                      checkpoint: str | os.PathLike | None = None,
-                      progress: Callable[[int, int], None] | None = None,
-                      backend: str | None = None, checkpoint_every: float = 5.0) -> AttractorDiagram:
+def attractor_diagram(
+    model: WalkerModel,
+    slopes: Sequence[float],
+    *,
+    n_transient: int = 200,
+    n_keep: int = 64,
+    x0: np.ndarray | None = None,
+    checkpoint: str | os.PathLike | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    backend: str | None = None,
+    checkpoint_every: float = 5.0,
+) -> AttractorDiagram:
     """Long walks over ``slopes`` (sorted ascending): discard ``n_transient`` steps, keep ``n_keep``.
 
     The walk at each slope starts from where the previous one ended (following the attractor); the
@@ -323,8 +376,16 @@ def attractor_diagram(model: WalkerModel, slopes: Sequence[float], *, n_transien
 
     def save():
         if ck is not None:
-            _save_npz(ck, key=np.array(key), done=np.array(done), period=period, length=length,
-                      stance=stance, fell=fell, states=states)
+            _save_npz(
+                ck,
+                key=np.array(key),
+                done=np.array(done),
+                period=period,
+                length=length,
+                stance=stance,
+                fell=fell,
+                states=states,
+            )
 
     good = None
     for i in range(done - 1, -1, -1):
@@ -377,10 +438,28 @@ def attractor_diagram(model: WalkerModel, slopes: Sequence[float], *, n_transien
                 last_save = time.monotonic()
     finally:  # an interrupted run keeps what it finished
         save()
-    return AttractorDiagram(model=model.name, slopes=grid, period=period, step_length=length,
-                            stance=stance, fell=fell, states=states, n_transient=n_transient,
-                            n_keep=n_keep)
+    return AttractorDiagram(
+        model=model.name,
+        slopes=grid,
+        period=period,
+        step_length=length,
+        stance=stance,
+        fell=fell,
+        states=states,
+        n_transient=n_transient,
+        n_keep=n_keep,
+    )
 
 
-__all__ = ["Branch", "Cascade", "AttractorDiagram", "follow_grid", "first_flip", "period_doubling_cascade",
-           "attractor_diagram", "QUANTITIES", "QUANTITY_LABELS", "FLIP_TOL"]
+__all__ = [
+    "Branch",
+    "Cascade",
+    "AttractorDiagram",
+    "follow_grid",
+    "first_flip",
+    "period_doubling_cascade",
+    "attractor_diagram",
+    "QUANTITIES",
+    "QUANTITY_LABELS",
+    "FLIP_TOL",
+]

@@ -52,9 +52,15 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis.orbits import (CollapsedOrbitError, PeriodicOrbit, analyze_orbit,
-                                              check_period, newton_fixed_point, orbit_tol,
-                                              periodic_orbit)
+from bipedlab.passive.analysis.orbits import (
+    CollapsedOrbitError,
+    PeriodicOrbit,
+    analyze_orbit,
+    check_period,
+    newton_fixed_point,
+    orbit_tol,
+    periodic_orbit,
+)
 from bipedlab.passive.analysis.stepping import FD_STEP, linearized_step, step
 from bipedlab.passive.models.base import WalkerModel
 
@@ -119,7 +125,7 @@ class EndReason(StrEnum):
     UNSTABLE = "unstable"
 
 
-class StepFailed(Exception):
+class StepFailedError(Exception):
     """A predictor-corrector step failed (:attr:`reason`, an :class:`EndReason`, and ``detail``)."""
 
     def __init__(self, reason: EndReason, detail: str = ""):
@@ -201,13 +207,21 @@ class Bifurcation:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON summary (``period``: the branch's ``k``)."""
-        return {"kind": str(self.kind), "period": self.k, "slope": self.slope,
-                "slope_deg": math.degrees(self.slope), "bracket": list(self.bracket),
-                "state": self.state.tolist(), "arclength": self.arclength, "index": self.index,
-                "critical": [float(self.critical.real), float(self.critical.imag)],
-                "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
-                "located": self.located, "doubled": [p.to_dict() for p in self.doubled],
-                "note": self.note}
+        return {
+            "kind": str(self.kind),
+            "period": self.k,
+            "slope": self.slope,
+            "slope_deg": math.degrees(self.slope),
+            "bracket": list(self.bracket),
+            "state": self.state.tolist(),
+            "arclength": self.arclength,
+            "index": self.index,
+            "critical": [float(self.critical.real), float(self.critical.imag)],
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
+            "located": self.located,
+            "doubled": [p.to_dict() for p in self.doubled],
+            "note": self.note,
+        }
 
 
 @dataclass(frozen=True)
@@ -227,13 +241,34 @@ class FamilyEnd:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON summary."""
-        return {"direction": self.direction, "slope": self.slope, "reason": str(self.reason),
-                "detail": self.detail, "folds": self.folds}
+        return {
+            "direction": self.direction,
+            "slope": self.slope,
+            "reason": str(self.reason),
+            "detail": self.detail,
+            "folds": self.folds,
+        }
 
 
-_ARRAYS = ("slope", "arclength", "state", "period", "step_length", "speed", "cost_of_transport",
-           "eigenvalues", "max_abs_eigenvalue", "stable", "retraction", "retraction_angle",
-           "retraction_duration", "upright", "branch", "labels", "residual")
+_ARRAYS = (
+    "slope",
+    "arclength",
+    "state",
+    "period",
+    "step_length",
+    "speed",
+    "cost_of_transport",
+    "eigenvalues",
+    "max_abs_eigenvalue",
+    "stable",
+    "retraction",
+    "retraction_angle",
+    "retraction_duration",
+    "upright",
+    "branch",
+    "labels",
+    "residual",
+)
 
 
 @dataclass(frozen=True)
@@ -303,8 +338,11 @@ class Family:
         a guess for :func:`~bipedlab.passive.analysis.orbits.newton_fixed_point`."""
         if not self.exists_at(slope):
             lo, hi = self.slope[self.main_branch()].min(), self.slope[self.main_branch()].max()
-            raise ParameterError("slope", slope, f"{lo:.4f} <= slope <= {hi:.4f} rad (the {self.name} "
-                                 "family's extent)")
+            raise ParameterError(
+                "slope",
+                slope,
+                f"{lo:.4f} <= slope <= {hi:.4f} rad (the {self.name} family's extent)",
+            )
         idx = self.main_branch()
         s, X = self.slope[idx], self.state[idx]
         near = np.argsort(np.abs(s - slope), kind="stable")[: min(4, len(s))]
@@ -316,22 +354,37 @@ class Family:
 
     def point(self, i: int) -> dict[str, Any]:
         """Point ``i`` as a plain dict."""
-        return {"slope": float(self.slope[i]), "state": self.state[i].tolist(),
-                "period": float(self.period[i]), "step_length": float(self.step_length[i]),
-                "speed": float(self.speed[i]), "cost_of_transport": float(self.cost_of_transport[i]),
-                "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues[i]],
-                "max_abs_eigenvalue": float(self.max_abs_eigenvalue[i]), "stable": bool(self.stable[i]),
-                "retraction": bool(self.retraction[i]), "retraction_angle": float(self.retraction_angle[i]),
-                "retraction_duration": float(self.retraction_duration[i]), "upright": bool(self.upright[i]),
-                "branch": int(self.branch[i]), "label": str(self.labels[i]),
-                "arclength": float(self.arclength[i])}
+        return {
+            "slope": float(self.slope[i]),
+            "state": self.state[i].tolist(),
+            "period": float(self.period[i]),
+            "step_length": float(self.step_length[i]),
+            "speed": float(self.speed[i]),
+            "cost_of_transport": float(self.cost_of_transport[i]),
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues[i]],
+            "max_abs_eigenvalue": float(self.max_abs_eigenvalue[i]),
+            "stable": bool(self.stable[i]),
+            "retraction": bool(self.retraction[i]),
+            "retraction_angle": float(self.retraction_angle[i]),
+            "retraction_duration": float(self.retraction_duration[i]),
+            "upright": bool(self.upright[i]),
+            "branch": int(self.branch[i]),
+            "label": str(self.labels[i]),
+            "arclength": float(self.arclength[i]),
+        }
 
     def to_dict(self, points: bool = True) -> dict[str, Any]:
-        out = {"model": self.model, "name": self.name, "kind": self.kind,
-               "slope_range": list(self.slope_range), "slope_extent": list(self.slope_extent),
-               "n_points": len(self), "state_names": list(self.state_names),
-               "bifurcations": [b.to_dict() for b in self.bifurcations],
-               "ends": [e.to_dict() for e in self.ends]}
+        out = {
+            "model": self.model,
+            "name": self.name,
+            "kind": self.kind,
+            "slope_range": list(self.slope_range),
+            "slope_extent": list(self.slope_extent),
+            "n_points": len(self),
+            "state_names": list(self.state_names),
+            "bifurcations": [b.to_dict() for b in self.bifurcations],
+            "ends": [e.to_dict() for e in self.ends],
+        }
         if points:
             out["points"] = [self.point(i) for i in range(len(self))]
         return out
@@ -385,7 +438,7 @@ class ZeroCurve:
         self.tol = tol
 
     def G(self, y: np.ndarray) -> np.ndarray:
-        """``G(y)`` (n,); raise :class:`StepFailed` where it is not defined."""
+        """``G(y)`` (n,); raise :class:`StepFailedError` where it is not defined."""
         raise NotImplementedError
 
     def jacobian(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
@@ -398,13 +451,14 @@ class ZeroCurve:
         return J, None
 
     def accept(self, pt: CurvePoint) -> EndReason | None:
-        """Called on every accepted point: raise :class:`StepFailed` to reject it, return an
+        """Called on every accepted point: raise :class:`StepFailedError` to reject it, return an
         :class:`EndReason` to end the curve there (the point is kept before it), None to go on."""
         return None
 
     # -- shared numerics ---------------------------------------------------------------------------
-    def correct(self, y_p: np.ndarray, row: np.ndarray, rhs: float, J: np.ndarray,
-                max_iter: int = 10) -> tuple[np.ndarray, float, int]:
+    def correct(
+        self, y_p: np.ndarray, row: np.ndarray, rhs: float, J: np.ndarray, max_iter: int = 10
+    ) -> tuple[np.ndarray, float, int]:
         """Solve ``G(y) = 0, row . y = rhs`` from ``y_p``: chord Newton with ``J``, refreshed once
         when the residual stops falling fast. Returns ``(y, |G|, iterations)``."""
         y = y_p.copy()
@@ -418,7 +472,9 @@ class ZeroCurve:
             try:
                 dy = np.linalg.solve(np.vstack([J, row]), -np.concatenate([g, [row @ y - rhs]]))
             except np.linalg.LinAlgError:
-                raise StepFailed(EndReason.CORRECTOR_FAILED, "singular corrector matrix") from None
+                raise StepFailedError(
+                    EndReason.CORRECTOR_FAILED, "singular corrector matrix"
+                ) from None
             y = y + dy
             g = self.G(y)
             new = float(np.linalg.norm(g))
@@ -426,16 +482,24 @@ class ZeroCurve:
             if new < self.tol:
                 return y, new, it
             if not np.isfinite(new) or new > 1e3:
-                raise StepFailed(EndReason.CORRECTOR_FAILED, "corrector diverged")
+                raise StepFailedError(EndReason.CORRECTOR_FAILED, "corrector diverged")
             if new > 0.3 * res and not refreshed and it >= 2:
                 J = self.jacobian(y)[0]  # chord stalled: refresh the Jacobian once
                 refreshed = True
             res = new
-        raise StepFailed(EndReason.CORRECTOR_FAILED, "corrector did not converge (|G|: "
-                         + ", ".join(f"{r:.2g}" for r in history[-5:]) + ")")
+        raise StepFailedError(
+            EndReason.CORRECTOR_FAILED,
+            "corrector did not converge (|G|: " + ", ".join(f"{r:.2g}" for r in history[-5:]) + ")",
+        )
 
-    def point(self, y: np.ndarray, residual: float, t_ref: np.ndarray | None, sign: float = 1.0,
-              JM: tuple[np.ndarray, np.ndarray | None] | None = None) -> CurvePoint:
+    def point(
+        self,
+        y: np.ndarray,
+        residual: float,
+        t_ref: np.ndarray | None,
+        sign: float = 1.0,
+        JM: tuple[np.ndarray, np.ndarray | None] | None = None,
+    ) -> CurvePoint:
         """The point at ``y`` with its tangent oriented along ``t_ref`` (or ``sign`` in slope)."""
         J, M = self.jacobian(y) if JM is None else JM
         t = _null_vector(J)
@@ -465,17 +529,25 @@ def _tests(pt: CurvePoint) -> dict[BifurcationKind, float]:
         BifurcationKind.FOLD: float(pt.t[-1]),
         BifurcationKind.BRANCH_POINT: float(np.linalg.det(np.vstack([pt.J, pt.t]))),
         BifurcationKind.FLIP: float(np.real(np.prod(eig + 1.0))),
-        BifurcationKind.NEIMARK_SACKER: float(np.prod([abs(e) ** 2 - 1.0 for e in pairs])) if pairs
+        BifurcationKind.NEIMARK_SACKER: float(np.prod([abs(e) ** 2 - 1.0 for e in pairs]))
+        if pairs
         else float("nan"),
     }
 
 
 def _bracketed(a: CurvePoint, b: CurvePoint, ta: dict, tb: dict) -> list[BifurcationKind]:
-    found = [k for k in (BifurcationKind.FOLD, BifurcationKind.BRANCH_POINT, BifurcationKind.FLIP)
-             if np.isfinite(ta[k]) and np.isfinite(tb[k]) and ta[k] * tb[k] < 0]
+    found = [
+        k
+        for k in (BifurcationKind.FOLD, BifurcationKind.BRANCH_POINT, BifurcationKind.FLIP)
+        if np.isfinite(ta[k]) and np.isfinite(tb[k]) and ta[k] * tb[k] < 0
+    ]
     ns = BifurcationKind.NEIMARK_SACKER
-    if (len(_complex_pairs(a.eig_red)) == len(_complex_pairs(b.eig_red)) > 0
-            and np.isfinite(ta[ns]) and np.isfinite(tb[ns]) and ta[ns] * tb[ns] < 0):
+    if (
+        len(_complex_pairs(a.eig_red)) == len(_complex_pairs(b.eig_red)) > 0
+        and np.isfinite(ta[ns])
+        and np.isfinite(tb[ns])
+        and ta[ns] * tb[ns] < 0
+    ):
         found.append(ns)
     if BifurcationKind.FOLD in found and BifurcationKind.BRANCH_POINT in found:
         found.remove(BifurcationKind.BRANCH_POINT)  # a fold flips the sign of t[-1] only
@@ -492,12 +564,23 @@ def _critical(kind: BifurcationKind, eig: np.ndarray) -> complex:
     return complex(pairs[int(np.argmin([abs(abs(e) - 1.0) for e in pairs]))])
 
 
-def trace_curve(curve: ZeroCurve, start: CurvePoint, lo: float, hi: float, *, direction: str = "up",
-                method: str = "arclength", max_slope_step: float = 0.005, max_step: float = 0.25,
-                initial_step: float = 0.02, min_step: float = 1e-5, max_points: int = 400,
-                locate: bool = True, stop_at_fold: bool = False,
-                progress: Callable[[str, float, int], None] | None = None
-                ) -> tuple[list[CurvePoint], FamilyEnd]:
+def trace_curve(
+    curve: ZeroCurve,
+    start: CurvePoint,
+    lo: float,
+    hi: float,
+    *,
+    direction: str = "up",
+    method: str = "arclength",
+    max_slope_step: float = 0.005,
+    max_step: float = 0.25,
+    initial_step: float = 0.02,
+    min_step: float = 1e-5,
+    max_points: int = 400,
+    locate: bool = True,
+    stop_at_fold: bool = False,
+    progress: Callable[[str, float, int], None] | None = None,
+) -> tuple[list[CurvePoint], FamilyEnd]:
     """Follow ``curve`` from ``start`` (excluded from the result) in the sense of its tangent.
 
     Parameters
@@ -547,7 +630,11 @@ def trace_curve(curve: ZeroCurve, start: CurvePoint, lo: float, hi: float, *, di
             return end(EndReason.MAX_POINTS, prev.y[-1], f"stopped after {max_points} points")
         ts = prev.t[-1]
         if (ts > 0 and prev.y[-1] >= hi - 1e-14) or (ts < 0 and prev.y[-1] <= lo + 1e-14):
-            return end(EndReason.SLOPE_RANGE, prev.y[-1], f"reached the end of the range at {prev.y[-1]:g} rad")
+            return end(
+                EndReason.SLOPE_RANGE,
+                prev.y[-1],
+                f"reached the end of the range at {prev.y[-1]:g} rad",
+            )
         cap = max_slope_step / abs(ts) if abs(ts) > 1e-12 else max_step
         h_try = min(h, max_step, cap)
         y_pred = prev.y + h_try * prev.t
@@ -560,7 +647,11 @@ def trace_curve(curve: ZeroCurve, start: CurvePoint, lo: float, hi: float, *, di
                 y_pred = prev.y + h_try * prev.t
         try:
             if at_bound is None:
-                row, rhs = (prev.t, float(prev.t @ y_pred)) if method == "arclength" else (e_slope, y_pred[-1])
+                row, rhs = (
+                    (prev.t, float(prev.t @ y_pred))
+                    if method == "arclength"
+                    else (e_slope, y_pred[-1])
+                )
                 y, res, its = curve.correct(y_pred, row, rhs, prev.J)
                 if y[-1] > hi or y[-1] < lo:  # the corrector crossed the range end: land on it
                     at_bound = hi if y[-1] > hi else lo
@@ -568,14 +659,18 @@ def trace_curve(curve: ZeroCurve, start: CurvePoint, lo: float, hi: float, *, di
                 y, res, its = curve.correct(y_pred, e_slope, at_bound, prev.J)
             dist = float(np.linalg.norm(y - y_pred))
             if dist > JUMP_FRACTION * max(h_try, 1e-6) + 1e-9:
-                raise StepFailed(EndReason.CORRECTOR_FAILED,
-                                 f"the corrector jumped {dist:.3g} for a step of {h_try:.3g}")
+                raise StepFailedError(
+                    EndReason.CORRECTOR_FAILED,
+                    f"the corrector jumped {dist:.3g} for a step of {h_try:.3g}",
+                )
             pt = curve.point(y, res, prev.t)
             if float(pt.t @ prev.t) < math.cos(MAX_TURN):
-                raise StepFailed(EndReason.CORRECTOR_FAILED, "the tangent turned by more than "
-                                 f"{math.degrees(MAX_TURN):.0f} degrees")
+                raise StepFailedError(
+                    EndReason.CORRECTOR_FAILED,
+                    f"the tangent turned by more than {math.degrees(MAX_TURN):.0f} degrees",
+                )
             stop = curve.accept(pt)
-        except StepFailed as exc:
+        except StepFailedError as exc:
             last_fail = (exc.reason, exc.detail)
             h = h_try / 2
             if h < min_step:
@@ -586,8 +681,12 @@ def trace_curve(curve: ZeroCurve, start: CurvePoint, lo: float, hi: float, *, di
         fold = tests[BifurcationKind.FOLD] * tests_prev[BifurcationKind.FOLD] < 0
         if fold and stop_at_fold:
             folds += 1
-            return end(EndReason.FOLD, prev.y[-1], f"the branch turns back at a fold between slopes "
-                       f"{prev.y[-1]:.5f} and {pt.y[-1]:.5f} rad")
+            return end(
+                EndReason.FOLD,
+                prev.y[-1],
+                f"the branch turns back at a fold between slopes "
+                f"{prev.y[-1]:.5f} and {pt.y[-1]:.5f} rad",
+            )
         if fold:
             folds += 1
             branch += 1
@@ -595,9 +694,21 @@ def trace_curve(curve: ZeroCurve, start: CurvePoint, lo: float, hi: float, *, di
         if stop is not None:
             return end(stop, prev.y[-1], f"beyond slope {prev.y[-1]:.4f} rad")
         for kind in _bracketed(prev, pt, tests_prev, tests):
-            bp = (locate_on_curve(curve, prev, pt, kind) if locate else
-                  CurvePoint(y=pt.y, J=pt.J, M=pt.M, t=pt.t, eig_red=pt.eig_red, residual=pt.residual,
-                             located=False, bracket=(float(prev.y[-1]), float(pt.y[-1])), orbit=pt.orbit))
+            bp = (
+                locate_on_curve(curve, prev, pt, kind)
+                if locate
+                else CurvePoint(
+                    y=pt.y,
+                    J=pt.J,
+                    M=pt.M,
+                    t=pt.t,
+                    eig_red=pt.eig_red,
+                    residual=pt.residual,
+                    located=False,
+                    bracket=(float(prev.y[-1]), float(pt.y[-1])),
+                    orbit=pt.orbit,
+                )
+            )
             bp.s = s_total + float(np.linalg.norm(bp.y - prev.y))
             bp.label = kind
             bp.branch = branch if kind != BifurcationKind.FOLD else branch - 1
@@ -609,15 +720,26 @@ def trace_curve(curve: ZeroCurve, start: CurvePoint, lo: float, hi: float, *, di
         if progress is not None:
             progress(direction, float(pt.y[-1]), len(out))
         if at_bound is not None:
-            return end(EndReason.SLOPE_RANGE, at_bound, f"reached the end of the range at {at_bound:g} rad"
-                       + (f" after {folds} fold(s)" if folds else ""))
+            return end(
+                EndReason.SLOPE_RANGE,
+                at_bound,
+                f"reached the end of the range at {at_bound:g} rad"
+                + (f" after {folds} fold(s)" if folds else ""),
+            )
         if folds and np.linalg.norm(pt.y - start.y) < 0.5 * h_try and len(out) > 3:
             return end(EndReason.CLOSED_LOOP, pt.y[-1], "the branch closed on its start point")
         h = min(max_step, h_try * (1.5 if its <= 3 else (1.0 if its <= 5 else 0.6)))
 
 
-def locate_on_curve(curve: ZeroCurve, a: CurvePoint, b: CurvePoint, kind: BifurcationKind, *,
-                    tol: float = LOCATE_TOL, max_evals: int = 40) -> CurvePoint:
+def locate_on_curve(
+    curve: ZeroCurve,
+    a: CurvePoint,
+    b: CurvePoint,
+    kind: BifurcationKind,
+    *,
+    tol: float = LOCATE_TOL,
+    max_evals: int = 40,
+) -> CurvePoint:
     """The zero of test function ``kind`` between the points ``a`` and ``b`` of ``curve``.
 
     Illinois (modified regula falsi) on the arclength along ``a``'s tangent, each trial point
@@ -653,7 +775,7 @@ def locate_on_curve(curve: ZeroCurve, a: CurvePoint, b: CurvePoint, kind: Bifurc
             y, res, _ = curve.correct(a.y + sm * a.t, a.t, float(a.t @ a.y) + sm, a.J)
             pt = curve.point(y, res, a.t)
             curve.accept(pt)
-        except StepFailed:
+        except StepFailedError:
             break
         fm = _tests(pt)[kind]
         best = pt
@@ -694,8 +816,14 @@ class OrbitCurve(ZeroCurve):
         An ``"upright"`` branch ends where the orbit stops being upright; None: no check.
     """
 
-    def __init__(self, model: WalkerModel, k: int = 1, tol: float = DEFAULT_TOL,
-                 backend: str | None = None, kind: str | None = None):
+    def __init__(
+        self,
+        model: WalkerModel,
+        k: int = 1,
+        tol: float = DEFAULT_TOL,
+        backend: str | None = None,
+        kind: str | None = None,
+    ):
         self.model, self.k, self.backend, self.kind = model, check_period(k), backend, kind
         self.P = model.section_basis()
         super().__init__(self.P.shape[1], tol)
@@ -711,7 +839,9 @@ class OrbitCurve(ZeroCurve):
     def _check_slope(self, slope: float) -> None:
         lo, hi = self.model.slope_range
         if not lo < slope < hi:
-            raise StepFailed(EndReason.SLOPE_RANGE, f"slope {slope:.6g} rad outside the model's {lo}..{hi} rad")
+            raise StepFailedError(
+                EndReason.SLOPE_RANGE, f"slope {slope:.6g} rad outside the model's {lo}..{hi} rad"
+            )
 
     def G(self, y: np.ndarray) -> np.ndarray:
         slope = float(y[-1])
@@ -721,7 +851,7 @@ class OrbitCurve(ZeroCurve):
             for _ in range(self.k):
                 xk = step(self.model, xk, slope, backend=self.backend).x
         except GaitNotFoundError as exc:
-            raise StepFailed(EndReason.FALL, str(exc)) from None
+            raise StepFailedError(EndReason.FALL, str(exc)) from None
         return self.P.T @ (xk - x)
 
     def jacobian(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -735,7 +865,7 @@ class OrbitCurve(ZeroCurve):
                 xk, A, _ = linearized_step(self.model, xk, slope, backend=self.backend)
                 M = A @ M
         except GaitNotFoundError as exc:
-            raise StepFailed(EndReason.FALL, str(exc)) from None
+            raise StepFailedError(EndReason.FALL, str(exc)) from None
         e = np.zeros(self.n + 1)
         e[-1] = FD_STEP
         g_slope = (self.G(y + e) - self.G(y - e)) / (2 * FD_STEP)
@@ -746,12 +876,18 @@ class OrbitCurve(ZeroCurve):
         """The orbit at ``pt`` (cached on it)."""
         if pt.orbit is None:
             try:
-                pt.orbit = analyze_orbit(self.model, self.x_of(pt.y), float(pt.y[-1]), self.k,
-                                         backend=self.backend, monodromy=pt.M)
+                pt.orbit = analyze_orbit(
+                    self.model,
+                    self.x_of(pt.y),
+                    float(pt.y[-1]),
+                    self.k,
+                    backend=self.backend,
+                    monodromy=pt.M,
+                )
             except CollapsedOrbitError as exc:
-                raise StepFailed(EndReason.COLLAPSED, str(exc)) from None
+                raise StepFailedError(EndReason.COLLAPSED, str(exc)) from None
             except GaitNotFoundError as exc:
-                raise StepFailed(EndReason.FALL, str(exc)) from None
+                raise StepFailedError(EndReason.FALL, str(exc)) from None
         return pt.orbit
 
     def accept(self, pt: CurvePoint) -> EndReason | None:
@@ -776,9 +912,10 @@ class OrbitCurve(ZeroCurve):
             y, res, its = self.correct(y, row, slope, JM[0], max_iter=15)
             pt = self.point(y, res, None, sign, JM=self.jacobian(y) if its else JM)
             self.analyze(pt)
-        except StepFailed as exc:
-            raise GaitNotFoundError(f"no period-{self.k} orbit near the given state at slope {slope:g} "
-                                    f"rad ({exc})") from None
+        except StepFailedError as exc:
+            raise GaitNotFoundError(
+                f"no period-{self.k} orbit near the given state at slope {slope:g} rad ({exc})"
+            ) from None
         return pt
 
 
@@ -791,15 +928,28 @@ def _bifurcation(curve: OrbitCurve, pt: CurvePoint, index: int, arclength: float
         w, V = np.linalg.eig(orbit.jacobian)
         i = int(np.argmin(np.abs(w + 1.0)))
         vec = np.real(V[:, i]) / np.linalg.norm(np.real(V[:, i]))
-    return Bifurcation(kind=kind, orbit=orbit, critical=_critical(kind, orbit.eigenvalues),
-                       arclength=arclength, index=index, located=pt.located,
-                       bracket=pt.bracket or (orbit.slope, orbit.slope), eigenvector=vec,
-                       unstable_above=pt.unstable_above)
+    return Bifurcation(
+        kind=kind,
+        orbit=orbit,
+        critical=_critical(kind, orbit.eigenvalues),
+        arclength=arclength,
+        index=index,
+        located=pt.located,
+        bracket=pt.bracket or (orbit.slope, orbit.slope),
+        eigenvector=vec,
+        unstable_above=pt.unstable_above,
+    )
 
 
-def locate_bifurcation(model: WalkerModel, a: PeriodicOrbit, b: PeriodicOrbit,
-                       kind: BifurcationKind = BifurcationKind.FLIP, *, tol: float = LOCATE_TOL,
-                       backend: str | None = None) -> Bifurcation:
+def locate_bifurcation(
+    model: WalkerModel,
+    a: PeriodicOrbit,
+    b: PeriodicOrbit,
+    kind: BifurcationKind = BifurcationKind.FLIP,
+    *,
+    tol: float = LOCATE_TOL,
+    backend: str | None = None,
+) -> Bifurcation:
     """The bifurcation ``kind`` between two orbits of one branch (:func:`locate_on_curve`).
 
     Parameters
@@ -825,7 +975,9 @@ def locate_bifurcation(model: WalkerModel, a: PeriodicOrbit, b: PeriodicOrbit,
     pb = curve.point(curve.y_of(b.state, b.slope), b.residual, pa.t)
     pa.orbit, pb.orbit = a, b
     if not _tests(pa)[kind] * _tests(pb)[kind] < 0:
-        raise ParameterError("orbits", (a.slope, b.slope), f"two orbits whose {kind} tests differ in sign")
+        raise ParameterError(
+            "orbits", (a.slope, b.slope), f"two orbits whose {kind} tests differ in sign"
+        )
     pt = locate_on_curve(curve, pa, pb, kind, tol=tol)
     pt.label = kind
     return _bifurcation(curve, pt, -1, float(np.linalg.norm(pt.y - pa.y)))
@@ -836,10 +988,15 @@ def locate_bifurcation(model: WalkerModel, a: PeriodicOrbit, b: PeriodicOrbit,
 BORN_MULTIPLIER_MAX = 3.0
 
 
-def period_doubled_orbit(model: WalkerModel, flip: Bifurcation, *,
-                         offsets: Sequence[float] = (1e-4, 3e-4, 1e-3),
-                         amplitudes: Sequence[float] = (1e-2, 3e-3, 3e-2, 1e-3),
-                         tol: float | None = None, backend: str | None = None) -> PeriodicOrbit:
+def period_doubled_orbit(
+    model: WalkerModel,
+    flip: Bifurcation,
+    *,
+    offsets: Sequence[float] = (1e-4, 3e-4, 1e-3),
+    amplitudes: Sequence[float] = (1e-2, 3e-3, 3e-2, 1e-3),
+    tol: float | None = None,
+    backend: str | None = None,
+) -> PeriodicOrbit:
     """The period-``2k`` orbit born at the flip ``flip`` (branch switching), found a little past it.
 
     Tries slopes ``flip.slope +/- offset`` (past the flip first: a supercritical flip's new orbit is on
@@ -887,17 +1044,28 @@ def period_doubled_orbit(model: WalkerModel, flip: Bifurcation, *,
             for amp in amplitudes:
                 for sign in (1.0, -1.0):
                     try:
-                        orbit = periodic_orbit(model, base + sign * amp * flip.eigenvector, s, 2 * k,
-                                               tol=tol, backend=backend)
+                        orbit = periodic_orbit(
+                            model,
+                            base + sign * amp * flip.eigenvector,
+                            s,
+                            2 * k,
+                            tol=tol,
+                            backend=backend,
+                        )
                     except GaitNotFoundError as exc:
                         last = str(exc)
                         continue
                     # the orbit born at the flip has a multiplier near +1 and stays near x*:
                     # Newton from a large amplitude can land on an unrelated period-2k orbit
-                    if orbit.max_abs_eigenvalue < bound and np.linalg.norm(orbit.state - base) < 10 * amp:
+                    if (
+                        orbit.max_abs_eigenvalue < bound
+                        and np.linalg.norm(orbit.state - base) < 10 * amp
+                    ):
                         return orbit
-                    last = (f"Newton from amplitude {amp:g} found a period-{2 * k} orbit that was not "
-                            f"born at the flip (max |multiplier| {orbit.max_abs_eigenvalue:.3g})")
+                    last = (
+                        f"Newton from amplitude {amp:g} found a period-{2 * k} orbit that was not "
+                        f"born at the flip (max |multiplier| {orbit.max_abs_eigenvalue:.3g})"
+                    )
             try:
                 x = base + 1e-3 * flip.eigenvector
                 for _ in range(400 * k):
@@ -905,29 +1073,47 @@ def period_doubled_orbit(model: WalkerModel, flip: Bifurcation, *,
                 return periodic_orbit(model, x, s, 2 * k, tol=tol, backend=backend)
             except GaitNotFoundError as exc:
                 last = str(exc)
-    raise GaitNotFoundError(f"no period-{2 * k} gait found near the flip at slope {flip.slope:.7f} ({last})")
+    raise GaitNotFoundError(
+        f"no period-{2 * k} gait found near the flip at slope {flip.slope:.7f} ({last})"
+    )
 
 
 def _doubling_note(flip: Bifurcation, g2: PeriodicOrbit) -> str:
     side = "above" if g2.slope > flip.slope else "below"
     if g2.stable:
-        return f"a STABLE period-{g2.k} gait branches off {side} the flip (slope {g2.slope:.6f} rad)"
-    return (f"an unstable period-{g2.k} gait branches off {side} the flip (found at slope {g2.slope:.6f} "
-            f"rad, periods {'/'.join(f'{t:.4f}' for t in g2.times)} s, max |lambda| of S^{g2.k} = "
-            f"{g2.max_abs_eigenvalue:.4g})")
+        return (
+            f"a STABLE period-{g2.k} gait branches off {side} the flip (slope {g2.slope:.6f} rad)"
+        )
+    return (
+        f"an unstable period-{g2.k} gait branches off {side} the flip (found at slope {g2.slope:.6f} "
+        f"rad, periods {'/'.join(f'{t:.4f}' for t in g2.times)} s, max |lambda| of S^{g2.k} = "
+        f"{g2.max_abs_eigenvalue:.4g})"
+    )
 
 
 # ------------------------------------------------------------------------------------------------
 # families and single orbits along a branch
 # ------------------------------------------------------------------------------------------------
-def continue_family(model: WalkerModel, start: PeriodicOrbit | np.ndarray,
-                    slope_range: Sequence[float] | None = None, *, slope: float | None = None,
-                    name: str | None = None, method: str = "arclength", max_slope_step: float = 0.005,
-                    max_step: float = 0.25, initial_step: float = 0.02, min_step: float = 1e-5,
-                    max_points: int = 400, tol: float = DEFAULT_TOL, locate: bool = True,
-                    doubling: bool = True, directions: Sequence[str] = ("down", "up"),
-                    backend: str | None = None,
-                    progress: Callable[[str, float, int], None] | None = None) -> Family:
+def continue_family(
+    model: WalkerModel,
+    start: PeriodicOrbit | np.ndarray,
+    slope_range: Sequence[float] | None = None,
+    *,
+    slope: float | None = None,
+    name: str | None = None,
+    method: str = "arclength",
+    max_slope_step: float = 0.005,
+    max_step: float = 0.25,
+    initial_step: float = 0.02,
+    min_step: float = 1e-5,
+    max_points: int = 400,
+    tol: float = DEFAULT_TOL,
+    locate: bool = True,
+    doubling: bool = True,
+    directions: Sequence[str] = ("down", "up"),
+    backend: str | None = None,
+    progress: Callable[[str, float, int], None] | None = None,
+) -> Family:
     """Follow the period-1 family through ``start`` over ``slope_range``.
 
     Parameters
@@ -979,7 +1165,9 @@ def continue_family(model: WalkerModel, start: PeriodicOrbit | np.ndarray,
         name = start.family if name is None else name
     else:
         if slope is None:
-            raise ParameterError("slope", None, "the start state's slope (rad) when start is a state")
+            raise ParameterError(
+                "slope", None, "the start state's slope (rad) when start is a state"
+            )
         s0, x0 = float(slope), model.check_state(start, "start")
     name = name or ""
     model.check_slope(s0)
@@ -988,17 +1176,31 @@ def continue_family(model: WalkerModel, start: PeriodicOrbit | np.ndarray,
     curve = OrbitCurve(model, 1, tol, backend)
     p0 = curve.start(x0, s0)
     curve.kind = kind = "upright" if p0.orbit.upright else "hanging"
-    opts = dict(method=method, max_slope_step=max_slope_step, max_step=max_step,
-                initial_step=initial_step, min_step=min_step, max_points=max_points, locate=locate,
-                progress=progress)
+    opts = dict(
+        method=method,
+        max_slope_step=max_slope_step,
+        max_step=max_step,
+        initial_step=initial_step,
+        min_step=min_step,
+        max_points=max_points,
+        locate=locate,
+        progress=progress,
+    )
     legs: dict[str, tuple[list[CurvePoint], FamilyEnd]] = {}
     for d in ("down", "up"):
         if d not in directions:
             legs[d] = ([], FamilyEnd(d, s0, EndReason.NOT_REQUESTED, "direction not requested"))
             continue
         sign = -1.0 if d == "down" else 1.0
-        first = CurvePoint(y=p0.y, J=p0.J, M=p0.M, t=p0.t * (1.0 if p0.t[-1] * sign > 0 else -1.0),
-                           eig_red=p0.eig_red, residual=p0.residual, orbit=p0.orbit)
+        first = CurvePoint(
+            y=p0.y,
+            J=p0.J,
+            M=p0.M,
+            t=p0.t * (1.0 if p0.t[-1] * sign > 0 else -1.0),
+            eig_red=p0.eig_red,
+            residual=p0.residual,
+            orbit=p0.orbit,
+        )
         pts, end = trace_curve(curve, first, lo, hi, direction=d, **opts)
         legs[d] = (pts, _explain_end(curve, pts[-1] if pts else first, end))
     down, end_down = legs["down"]
@@ -1027,23 +1229,32 @@ def continue_family(model: WalkerModel, start: PeriodicOrbit | np.ndarray,
     if len(pts) > 1:
         labels[0] = labels[0] or "end"
         labels[-1] = labels[-1] or "end"
-    return Family(model=model.name, name=name, kind=kind, slope_range=(lo, hi),
-                  slope=np.array([o.slope for o in orbits]),
-                  arclength=np.array([p.s - base for p in pts]),
-                  state=np.array([o.state for o in orbits]), period=np.array([o.period for o in orbits]),
-                  step_length=np.array([o.step_length for o in orbits]),
-                  speed=np.array([o.speed for o in orbits]),
-                  cost_of_transport=np.array([o.cost_of_transport for o in orbits]),
-                  eigenvalues=np.array([o.eigenvalues for o in orbits]),
-                  max_abs_eigenvalue=np.array([o.max_abs_eigenvalue for o in orbits]),
-                  stable=np.array([o.stable for o in orbits], dtype=bool),
-                  retraction=np.array([o.retraction.present for o in orbits], dtype=bool),
-                  retraction_angle=np.array([o.retraction.angle for o in orbits]),
-                  retraction_duration=np.array([o.retraction.duration for o in orbits]),
-                  upright=np.array([o.upright for o in orbits], dtype=bool),
-                  branch=np.array([p.branch for p in pts]), labels=np.array(labels, dtype=object),
-                  residual=np.array([o.residual for o in orbits]), bifurcations=tuple(bifs),
-                  ends=(end_down, end_up), state_names=tuple(model.state_names))
+    return Family(
+        model=model.name,
+        name=name,
+        kind=kind,
+        slope_range=(lo, hi),
+        slope=np.array([o.slope for o in orbits]),
+        arclength=np.array([p.s - base for p in pts]),
+        state=np.array([o.state for o in orbits]),
+        period=np.array([o.period for o in orbits]),
+        step_length=np.array([o.step_length for o in orbits]),
+        speed=np.array([o.speed for o in orbits]),
+        cost_of_transport=np.array([o.cost_of_transport for o in orbits]),
+        eigenvalues=np.array([o.eigenvalues for o in orbits]),
+        max_abs_eigenvalue=np.array([o.max_abs_eigenvalue for o in orbits]),
+        stable=np.array([o.stable for o in orbits], dtype=bool),
+        retraction=np.array([o.retraction.present for o in orbits], dtype=bool),
+        retraction_angle=np.array([o.retraction.angle for o in orbits]),
+        retraction_duration=np.array([o.retraction.duration for o in orbits]),
+        upright=np.array([o.upright for o in orbits], dtype=bool),
+        branch=np.array([p.branch for p in pts]),
+        labels=np.array(labels, dtype=object),
+        residual=np.array([o.residual for o in orbits]),
+        bifurcations=tuple(bifs),
+        ends=(end_down, end_up),
+        state_names=tuple(model.state_names),
+    )
 
 
 def _explain_end(curve: OrbitCurve, last: CurvePoint, end: FamilyEnd) -> FamilyEnd:
@@ -1062,15 +1273,28 @@ def _explain_end(curve: OrbitCurve, last: CurvePoint, end: FamilyEnd) -> FamilyE
     n = curve.model.n_q
     c = np.asarray(curve.model.section_normal, dtype=float)
     rate = float(c[:n] @ o.x_minus[n:])
-    text += (f"; last point: period {o.period:.4f} s, step {o.step_length:.4f} m, heel-strike guard "
-             f"rate {rate:.3g} rad/s")
+    text += (
+        f"; last point: period {o.period:.4f} s, step {o.step_length:.4f} m, heel-strike guard "
+        f"rate {rate:.3g} rad/s"
+    )
     return FamilyEnd(end.direction, end.slope, end.reason, text, end.folds)
 
 
-def follow(model: WalkerModel, state: np.ndarray, slope: float, target: float, *, period: int = 1,
-           method: str = "arclength", max_slope_step: float = 0.005, max_step: float = 0.25,
-           min_step: float = 1e-5, tol: float | None = None, upright: bool | None = None,
-           backend: str | None = None) -> PeriodicOrbit:
+def follow(
+    model: WalkerModel,
+    state: np.ndarray,
+    slope: float,
+    target: float,
+    *,
+    period: int = 1,
+    method: str = "arclength",
+    max_slope_step: float = 0.005,
+    max_step: float = 0.25,
+    min_step: float = 1e-5,
+    tol: float | None = None,
+    upright: bool | None = None,
+    backend: str | None = None,
+) -> PeriodicOrbit:
     """Follow the branch through the period-``period`` orbit ``state`` at ``slope`` to ``target``.
 
     Steps of :func:`trace_curve` from ``(state, slope)`` (corrected first if needed) that stop
@@ -1122,12 +1346,26 @@ def follow(model: WalkerModel, state: np.ndarray, slope: float, target: float, *
     pad = 0.5 * (model.slope_range[1] - model.slope_range[0])
     lo, hi = (lo - pad, hi) if sign > 0 else (lo, hi + pad)
     lo, hi = max(lo, model.slope_range[0] + 1e-9), min(hi, model.slope_range[1] - 1e-9)
-    pts, end = trace_curve(curve, p0, lo, hi, direction="up" if sign > 0 else "down", method=method,
-                           max_slope_step=max_slope_step, max_step=max_step, min_step=min_step,
-                           max_points=10_000, locate=False, stop_at_fold=True)
+    pts, end = trace_curve(
+        curve,
+        p0,
+        lo,
+        hi,
+        direction="up" if sign > 0 else "down",
+        method=method,
+        max_slope_step=max_slope_step,
+        max_step=max_step,
+        min_step=min_step,
+        max_points=10_000,
+        locate=False,
+        stop_at_fold=True,
+    )
     if end.reason != EndReason.SLOPE_RANGE or not pts or abs(pts[-1].y[-1] - target) > 1e-12:
-        raise BranchEndError(f"the family does not reach {target:g} rad from {slope:g} rad: "
-                             f"{end.reason} ({end.detail})", end)
+        raise BranchEndError(
+            f"the family does not reach {target:g} rad from {slope:g} rad: "
+            f"{end.reason} ({end.detail})",
+            end,
+        )
     return curve.analyze(pts[-1])
 
 
@@ -1141,12 +1379,17 @@ class FamilySummary:
     text: str
 
     def to_dict(self) -> dict[str, Any]:
-        return {"slope_range": list(self.slope_range), "families": list(self.families),
-                "claims": self.claims, "text": self.text}
+        return {
+            "slope_range": list(self.slope_range),
+            "families": list(self.families),
+            "claims": self.claims,
+            "text": self.text,
+        }
 
 
-def summarize_families(families: dict[str, Family] | Sequence[Family],
-                       trend_range: tuple[float, float] = (0.01, 0.15)) -> FamilySummary:
+def summarize_families(
+    families: dict[str, Family] | Sequence[Family], trend_range: tuple[float, float] = (0.01, 0.15)
+) -> FamilySummary:
     """Check the paper's claims over the families' whole range and say where each family ends.
 
     Claims (paper 000): (1) two unstable period-1 families (upright), (2) no stable gait, (3) no
@@ -1162,16 +1405,28 @@ def summarize_families(families: dict[str, Family] | Sequence[Family],
     for f in fams:
         ext = f.slope_extent
         main = f.main_branch()
-        rows.append({
-            "name": f.name, "kind": f.kind, "slope_extent": list(ext),
-            "main_branch_extent": [float(f.slope[main].min()), float(f.slope[main].max())],
-            "n_points": len(f), "stable_points": int(np.sum(f.stable & f.upright)),
-            "min_max_abs_eigenvalue": float(np.min(f.max_abs_eigenvalue)),
-            "retraction_fraction": float(np.mean(f.retraction)),
-            "bifurcations": [{"kind": str(b.kind), "slope": b.slope, "critical": [b.critical.real, b.critical.imag],
-                              "doubled": len(b.doubled)} for b in f.bifurcations],
-            "ends": [e.to_dict() for e in f.ends],
-        })
+        rows.append(
+            {
+                "name": f.name,
+                "kind": f.kind,
+                "slope_extent": list(ext),
+                "main_branch_extent": [float(f.slope[main].min()), float(f.slope[main].max())],
+                "n_points": len(f),
+                "stable_points": int(np.sum(f.stable & f.upright)),
+                "min_max_abs_eigenvalue": float(np.min(f.max_abs_eigenvalue)),
+                "retraction_fraction": float(np.mean(f.retraction)),
+                "bifurcations": [
+                    {
+                        "kind": str(b.kind),
+                        "slope": b.slope,
+                        "critical": [b.critical.real, b.critical.imag],
+                        "doubled": len(b.doubled),
+                    }
+                    for b in f.bifurcations
+                ],
+                "ends": [e.to_dict() for e in f.ends],
+            }
+        )
     lo = min(f.slope_range[0] for f in fams)
     hi = max(f.slope_range[1] for f in fams)
     claims: dict[str, dict[str, Any]] = {}
@@ -1180,19 +1435,29 @@ def summarize_families(families: dict[str, Family] | Sequence[Family],
     claims["two_unstable_families"] = {
         "holds": n_up == 2 and all_unstable,
         "detail": f"{n_up} upright famil{'y' if n_up == 1 else 'ies'} followed; "
-                  + ("every point unstable" if all_unstable else "some points stable")}
-    stable_pts = [(f.name, float(s)) for f in upright for s, st in zip(f.slope[f.upright], f.stable[f.upright]) if st]
+        + ("every point unstable" if all_unstable else "some points stable"),
+    }
+    stable_pts = [
+        (f.name, float(s))
+        for f in upright
+        for s, st in zip(f.slope[f.upright], f.stable[f.upright])
+        if st
+    ]
     claims["no_stable_gait"] = {
         "holds": not stable_pts,
         "detail": "no point has every eigenvalue inside the unit circle; smallest max |lambda| = "
-                  + ", ".join(f"{f.name} {np.min(f.max_abs_eigenvalue):.4g}" for f in upright)
-        if not stable_pts else f"stable points at {stable_pts[:5]}"}
+        + ", ".join(f"{f.name} {np.min(f.max_abs_eigenvalue):.4g}" for f in upright)
+        if not stable_pts
+        else f"stable points at {stable_pts[:5]}",
+    }
     flips = [(f.name, b) for f in upright for b in f.bifurcations if b.kind == BifurcationKind.FLIP]
     p2 = [(n, b, g) for n, b in flips for g in b.doubled]
     if p2:
-        detail = "; ".join(f"a period-2 gait branches off the {n} family's flip at {b.slope:.5f} rad "
-                           f"({'stable' if g.stable else 'unstable'}, max |lambda| of S o S {g.max_abs_eigenvalue:.4g})"
-                           for n, b, g in p2)
+        detail = "; ".join(
+            f"a period-2 gait branches off the {n} family's flip at {b.slope:.5f} rad "
+            f"({'stable' if g.stable else 'unstable'}, max |lambda| of S o S {g.max_abs_eigenvalue:.4g})"
+            for n, b, g in p2
+        )
     elif flips:
         detail = f"{len(flips)} flip(s), but no period-2 gait was found near them"
     else:
@@ -1200,7 +1465,8 @@ def summarize_families(families: dict[str, Family] | Sequence[Family],
     claims["no_multi_period_gait"] = {"holds": not p2, "detail": detail}
     claims["no_stable_multi_period_gait"] = {
         "holds": not any(g.stable for _, _, g in p2),
-        "detail": "only period-2 gaits next to the flips were searched for (fixed points of S o S)"}
+        "detail": "only period-2 gaits next to the flips were searched for (fixed points of S o S)",
+    }
     by_name = {f.name: f for f in upright}
     trend: dict[str, Any] = {"holds": None, "detail": "needs the 'long' and 'short' families"}
     if "long" in by_name and "short" in by_name:
@@ -1208,8 +1474,12 @@ def summarize_families(families: dict[str, Family] | Sequence[Family],
         L, S = by_name["long"], by_name["short"]
         if L.exists_at(a) and L.exists_at(b) and S.exists_at(a) and S.exists_at(b):
             grid = np.linspace(a, b, 15)
-            pl, ps, ll, ls = (_interp(L, "period", grid), _interp(S, "period", grid),
-                              _interp(L, "step_length", grid), _interp(S, "step_length", grid))
+            pl, ps, ll, ls = (
+                _interp(L, "period", grid),
+                _interp(S, "period", grid),
+                _interp(L, "step_length", grid),
+                _interp(S, "step_length", grid),
+            )
             checks = {
                 "long_period_rises": bool(np.all(np.diff(pl) > 0)),
                 "short_period_falls": bool(np.all(np.diff(ps) < 0)),
@@ -1217,18 +1487,23 @@ def summarize_families(families: dict[str, Family] | Sequence[Family],
                 "long_step_longer": bool(np.all(ll > ls)),
                 "step_lengths_within_10_percent": bool(np.all(np.abs(ll - ls) / ls < 0.10)),
             }
-            trend = {"holds": all(checks.values()), "checks": checks,
-                     "detail": f"over {a:g}..{b:g} rad: long period {pl[0]:.4f} -> {pl[-1]:.4f} s, short "
-                               f"{ps[0]:.4f} -> {ps[-1]:.4f} s; steps long {ll[0]:.4f} -> {ll[-1]:.4f} m, "
-                               f"short {ls[0]:.4f} -> {ls[-1]:.4f} m"}
+            trend = {
+                "holds": all(checks.values()),
+                "checks": checks,
+                "detail": f"over {a:g}..{b:g} rad: long period {pl[0]:.4f} -> {pl[-1]:.4f} s, short "
+                f"{ps[0]:.4f} -> {ps[-1]:.4f} s; steps long {ll[0]:.4f} -> {ll[-1]:.4f} m, "
+                f"short {ls[0]:.4f} -> {ls[-1]:.4f} m",
+            }
         else:
             trend = {"holds": False, "detail": f"a family does not cover {a:g}..{b:g} rad"}
         iL, iS = L.main_branch(), S.main_branch()
         rl, rs = float(np.mean(L.retraction[iL])), float(np.mean(S.retraction[iS]))
-        detail = (f"swing-leg retraction on {100 * rl:.0f} % of the long family's points "
-                  f"({math.degrees(L.retraction_angle[iL].min()):.2f} to "
-                  f"{math.degrees(L.retraction_angle[iL].max()):.1f} deg) and {100 * rs:.0f} % of the short "
-                  f"family's (at most {math.degrees(S.retraction_angle[iS].max()):.2f} deg")
+        detail = (
+            f"swing-leg retraction on {100 * rl:.0f} % of the long family's points "
+            f"({math.degrees(L.retraction_angle[iL].min()):.2f} to "
+            f"{math.degrees(L.retraction_angle[iL].max()):.1f} deg) and {100 * rs:.0f} % of the short "
+            f"family's (at most {math.degrees(S.retraction_angle[iS].max()):.2f} deg"
+        )
         if rs > 0:
             on = S.slope[iS][S.retraction[iS]]
             detail += f", above the 1 deg threshold for {on.min():.4f}..{on.max():.4f} rad"
@@ -1236,18 +1511,26 @@ def summarize_families(families: dict[str, Family] | Sequence[Family],
     claims["trends"] = trend
     lines = [f"Gait families over {lo:g}..{hi:g} rad:"]
     for r in rows:
-        lines.append(f"  {r['name'] or '(unnamed)'} ({r['kind']}): slopes {r['slope_extent'][0]:.4f}..."
-                     f"{r['slope_extent'][1]:.4f} rad, {r['n_points']} points, max|lambda| >= "
-                     f"{r['min_max_abs_eigenvalue']:.4g}")
+        lines.append(
+            f"  {r['name'] or '(unnamed)'} ({r['kind']}): slopes {r['slope_extent'][0]:.4f}..."
+            f"{r['slope_extent'][1]:.4f} rad, {r['n_points']} points, max|lambda| >= "
+            f"{r['min_max_abs_eigenvalue']:.4g}"
+        )
         for b in r["bifurcations"]:
-            lines.append(f"    {b['kind']} at slope {b['slope']:.5f} rad (lambda = {b['critical'][0]:.4f}"
-                         f"{b['critical'][1]:+.4f}i)")
+            lines.append(
+                f"    {b['kind']} at slope {b['slope']:.5f} rad (lambda = {b['critical'][0]:.4f}"
+                f"{b['critical'][1]:+.4f}i)"
+            )
         for e in r["ends"]:
-            lines.append(f"    ends going {e['direction']} at {e['slope']:.4f} rad: {e['reason']} - {e['detail']}")
+            lines.append(
+                f"    ends going {e['direction']} at {e['slope']:.4f} rad: {e['reason']} - {e['detail']}"
+            )
     for k, c in claims.items():
         verdict = "holds" if c["holds"] else ("n/a" if c["holds"] is None else "does NOT hold")
         lines.append(f"  claim {k}: {verdict} ({c['detail']})")
-    return FamilySummary(slope_range=(lo, hi), families=tuple(rows), claims=claims, text="\n".join(lines))
+    return FamilySummary(
+        slope_range=(lo, hi), families=tuple(rows), claims=claims, text="\n".join(lines)
+    )
 
 
 def _interp(f: Family, key: str, grid: np.ndarray) -> np.ndarray:
@@ -1255,8 +1538,30 @@ def _interp(f: Family, key: str, grid: np.ndarray) -> np.ndarray:
     return np.interp(grid, f.slope[idx], getattr(f, key)[idx])
 
 
-__all__ = ["BifurcationKind", "EndReason", "Bifurcation", "FamilyEnd", "Family", "FamilySummary",
-           "CurvePoint", "ZeroCurve", "OrbitCurve", "StepFailed", "BranchEndError", "trace_curve",
-           "locate_on_curve", "locate_bifurcation", "period_doubled_orbit", "continue_family", "follow",
-           "summarize_families", "default_slope_range", "DEFAULT_SLOPE_RANGE", "DEFAULT_TOL",
-           "JUMP_FRACTION", "MAX_TURN", "LOCATE_TOL", "BORN_MULTIPLIER_MAX"]
+__all__ = [
+    "BifurcationKind",
+    "EndReason",
+    "Bifurcation",
+    "FamilyEnd",
+    "Family",
+    "FamilySummary",
+    "CurvePoint",
+    "ZeroCurve",
+    "OrbitCurve",
+    "StepFailedError",
+    "BranchEndError",
+    "trace_curve",
+    "locate_on_curve",
+    "locate_bifurcation",
+    "period_doubled_orbit",
+    "continue_family",
+    "follow",
+    "summarize_families",
+    "default_slope_range",
+    "DEFAULT_SLOPE_RANGE",
+    "DEFAULT_TOL",
+    "JUMP_FRACTION",
+    "MAX_TURN",
+    "LOCATE_TOL",
+    "BORN_MULTIPLIER_MAX",
+]

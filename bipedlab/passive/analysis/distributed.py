@@ -49,8 +49,12 @@ def parse_scheduler(scheduler: Any) -> Any:
     if isinstance(scheduler, str):
         s = scheduler.strip()
         if s not in LOCAL_SCHEDULERS and not _ADDRESS.match(s):
-            raise ParameterError("--scheduler", scheduler, "tcp://HOST:PORT (a dask.distributed "
-                                 f"scheduler) or one of {', '.join(LOCAL_SCHEDULERS)}")
+            raise ParameterError(
+                "--scheduler",
+                scheduler,
+                "tcp://HOST:PORT (a dask.distributed "
+                f"scheduler) or one of {', '.join(LOCAL_SCHEDULERS)}",
+            )
         _require("dask", "running on a Dask scheduler")
         if _ADDRESS.match(s):
             _require("distributed", "running on a dask.distributed cluster")
@@ -78,14 +82,23 @@ def client(address: str) -> Any:
             try:
                 c = Client(address, set_as_default=False)
             except OSError as exc:  # nothing listens there, or it timed out
-                raise ParameterError("--scheduler", address, "the address of a running "
-                                     "dask.distributed scheduler", str(exc).splitlines()[0]) from None
+                raise ParameterError(
+                    "--scheduler",
+                    address,
+                    "the address of a running dask.distributed scheduler",
+                    str(exc).splitlines()[0],
+                ) from None
             _CLIENTS[address] = c
         return c
 
 
-def run_tasks(fn: Callable, args: Sequence[tuple], *, scheduler: Any = None,
-              on_result: Callable[[int, Any], None] | None = None) -> list:
+def run_tasks(
+    fn: Callable,
+    args: Sequence[tuple],
+    *,
+    scheduler: Any = None,
+    on_result: Callable[[int, Any], None] | None = None,
+) -> list:
     """``[fn(*a) for a in args]`` on ``scheduler``; ``on_result(i, result)`` is called in this
     thread as each task finishes (in completion order), e.g. to save it. Returns results in order.
 
@@ -140,8 +153,13 @@ def _run_distributed(fn, args, sched, done) -> None:
         raise
 
 
-def map_slopes(fn: Callable[[float], Any], slopes: Iterable[float], *, scheduler: Any = "auto",
-               on_result: Callable[[int, Any], None] | None = None) -> list:
+def map_slopes(
+    fn: Callable[[float], Any],
+    slopes: Iterable[float],
+    *,
+    scheduler: Any = "auto",
+    on_result: Callable[[int, Any], None] | None = None,
+) -> list:
     """``[fn(s) for s in slopes]``, in order, each slope an independent task.
 
     ``scheduler="auto"`` (default): Dask's threaded scheduler when Dask is installed, else a loop
@@ -154,5 +172,11 @@ def map_slopes(fn: Callable[[float], Any], slopes: Iterable[float], *, scheduler
     return run_tasks(fn, [(s,) for s in slopes], scheduler=scheduler, on_result=on_result)
 
 
-__all__ = ["dask_available", "parse_scheduler", "client", "run_tasks", "map_slopes",
-           "LOCAL_SCHEDULERS"]
+__all__ = [
+    "dask_available",
+    "parse_scheduler",
+    "client",
+    "run_tasks",
+    "map_slopes",
+    "LOCAL_SCHEDULERS",
+]

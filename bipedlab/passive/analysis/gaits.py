@@ -20,7 +20,12 @@ import numpy as np
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
 from bipedlab.passive.analysis.continuation import Family, continue_family, follow
-from bipedlab.passive.analysis.orbits import PeriodicOrbit, analyze_orbit, newton_fixed_point, periodic_orbit
+from bipedlab.passive.analysis.orbits import (
+    PeriodicOrbit,
+    analyze_orbit,
+    newton_fixed_point,
+    periodic_orbit,
+)
 from bipedlab.passive.models.base import WalkerModel
 
 #: the period-1 families, by period: "short" is the first gait of the scan, "long" the last
@@ -33,8 +38,16 @@ def _check_family(gait: str) -> str:
     return gait
 
 
-def find_gait(model: WalkerModel, slope: float, guess: np.ndarray | None = None, gait: str = "long", *,
-              u: float | np.ndarray = 0.0, tol: float = 1e-10, backend: str | None = None) -> PeriodicOrbit:
+def find_gait(
+    model: WalkerModel,
+    slope: float,
+    guess: np.ndarray | None = None,
+    gait: str = "long",
+    *,
+    u: float | np.ndarray = 0.0,
+    tol: float = 1e-10,
+    backend: str | None = None,
+) -> PeriodicOrbit:
     """The period-1 gait of ``model`` on ``slope``.
 
     Parameters
@@ -69,17 +82,25 @@ def find_gait(model: WalkerModel, slope: float, guess: np.ndarray | None = None,
         s0 = model.reference_slope
         gaits = scan_gaits(model, s0, backend=backend)
         if len(gaits) < (2 if gait == "short" else 1):
-            raise GaitNotFoundError(f"the gait scan found {len(gaits)} gait(s) of the {model.name} walker "
-                                    f"on the reference slope {s0:g} rad")
+            raise GaitNotFoundError(
+                f"the gait scan found {len(gaits)} gait(s) of the {model.name} walker "
+                f"on the reference slope {s0:g} rad"
+            )
         guess = (gaits[-1] if gait == "long" else gaits[0]).state
         if slope != s0:
             guess = follow(model, guess, s0, slope, backend=backend).state
     return periodic_orbit(model, guess, slope, 1, u, tol=tol, family=gait, backend=backend)
 
 
-def scan_gaits(model: WalkerModel, slope: float, seeds: np.ndarray | None = None, *,
-               upright_only: bool = True, max_gaits: int | None = 2,
-               backend: str | None = None) -> list[PeriodicOrbit]:
+def scan_gaits(
+    model: WalkerModel,
+    slope: float,
+    seeds: np.ndarray | None = None,
+    *,
+    upright_only: bool = True,
+    max_gaits: int | None = 2,
+    backend: str | None = None,
+) -> list[PeriodicOrbit]:
     """Distinct period-1 gaits Newton reaches from ``seeds``, by increasing period.
 
     Parameters
@@ -104,8 +125,14 @@ def scan_gaits(model: WalkerModel, slope: float, seeds: np.ndarray | None = None
     slope = float(model.check_slope(slope))
     if seeds is None:
         return list(_default_scan(model, slope, upright_only, max_gaits, backend))
-    return _scan(model, slope, np.atleast_2d(np.asarray(seeds, dtype=float)), upright_only, max_gaits,
-                 backend)
+    return _scan(
+        model,
+        slope,
+        np.atleast_2d(np.asarray(seeds, dtype=float)),
+        upright_only,
+        max_gaits,
+        backend,
+    )
 
 
 @lru_cache(maxsize=64)
@@ -119,8 +146,9 @@ def _scan(model, slope, seeds, upright_only, max_gaits, backend) -> list[Periodi
         if max_gaits is not None and len(found) >= max_gaits:
             break
         try:
-            x, A = newton_fixed_point(model, seed, slope, max_iter=25, backend=backend,
-                                      return_jacobian=True)
+            x, A = newton_fixed_point(
+                model, seed, slope, max_iter=25, backend=backend, return_jacobian=True
+            )
             if any(np.linalg.norm(x - g.state) < 1e-6 for g in found):
                 continue
             g = analyze_orbit(model, x, slope, backend=backend, monodromy=A)
@@ -150,15 +178,23 @@ def flipped_seeds(model: WalkerModel, slope: float, coordinate: str, n: int = 64
     ndarray (n, n_x)
     """
     if coordinate not in model.coordinate_names:
-        raise ParameterError("coordinate", coordinate, f"one of {', '.join(model.coordinate_names)}")
+        raise ParameterError(
+            "coordinate", coordinate, f"one of {', '.join(model.coordinate_names)}"
+        )
     seeds = model.gait_seeds(slope, n).copy()
     seeds[:, model.coordinate_names.index(coordinate)] += math.pi
     return seeds
 
 
-def model_families(model: WalkerModel, slope_range: Sequence[float] | None = None, *,
-                   gaits: Sequence[str] = FAMILIES, starts: dict[str, np.ndarray] | None = None,
-                   backend: str | None = None, **kwargs) -> dict[str, Family]:
+def model_families(
+    model: WalkerModel,
+    slope_range: Sequence[float] | None = None,
+    *,
+    gaits: Sequence[str] = FAMILIES,
+    starts: dict[str, np.ndarray] | None = None,
+    backend: str | None = None,
+    **kwargs,
+) -> dict[str, Family]:
     """Every family of ``model`` found by the gait scan at its reference slope, continued over
     ``slope_range`` by :func:`~bipedlab.passive.analysis.continuation.continue_family`.
 
@@ -189,7 +225,9 @@ def model_families(model: WalkerModel, slope_range: Sequence[float] | None = Non
             if not scan or (g == "short" and len(scan) < 2):
                 continue
             x0 = (scan[-1] if g == "long" else scan[0]).state
-        out[g] = continue_family(model, x0, slope_range, slope=s0, name=g, backend=backend, **kwargs)
+        out[g] = continue_family(
+            model, x0, slope_range, slope=s0, name=g, backend=backend, **kwargs
+        )
     return out
 
 

@@ -193,18 +193,29 @@ class PeriodicOrbit:
             Units as in the attributes.
         """
         out = {
-            "slope": self.slope, "k": self.k, "family": self.family, "state": self.state.tolist(),
-            "period": self.period, "step_length": self.step_length, "speed": self.speed,
+            "slope": self.slope,
+            "k": self.k,
+            "family": self.family,
+            "state": self.state.tolist(),
+            "period": self.period,
+            "step_length": self.step_length,
+            "speed": self.speed,
             "cost_of_transport": self.cost_of_transport,
             "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
-            "max_abs_eigenvalue": self.max_abs_eigenvalue, "stable": self.stable,
-            "retraction": self.retraction.present, "retraction_angle": self.retraction.angle,
-            "retraction_duration": self.retraction.duration, "residual": self.residual,
+            "max_abs_eigenvalue": self.max_abs_eigenvalue,
+            "stable": self.stable,
+            "retraction": self.retraction.present,
+            "retraction_angle": self.retraction.angle,
+            "retraction_duration": self.retraction.duration,
+            "residual": self.residual,
             "upright": self.upright,
         }
         if self.k > 1:
-            out |= {"states": self.states.tolist(), "times": self.times.tolist(),
-                    "step_lengths": self.step_lengths.tolist()}
+            out |= {
+                "states": self.states.tolist(),
+                "times": self.times.tolist(),
+                "step_lengths": self.step_lengths.tolist(),
+            }
         return out
 
 
@@ -225,10 +236,18 @@ def check_period(period: int) -> int:
     return int(period)
 
 
-def newton_fixed_point(model: WalkerModel, guess: np.ndarray, slope: float, u: float | np.ndarray = 0.0,
-                       *, tol: float | None = None, max_iter: int = 30, backend: str | None = None,
-                       return_jacobian: bool = False,
-                       period: int = 1) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+def newton_fixed_point(
+    model: WalkerModel,
+    guess: np.ndarray,
+    slope: float,
+    u: float | np.ndarray = 0.0,
+    *,
+    tol: float | None = None,
+    max_iter: int = 30,
+    backend: str | None = None,
+    return_jacobian: bool = False,
+    period: int = 1,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Solve ``S^period(x) = x`` on the section from ``guess`` (see the module docstring).
 
     Parameters
@@ -301,8 +320,9 @@ def newton_fixed_point(model: WalkerModel, guess: np.ndarray, slope: float, u: f
             z, Fz, M = z + lam * dz, Fn, Mn
     except GaitNotFoundError as exc:  # a fall inside a step: its message carries no residuals
         raise GaitNotFoundError(str(exc), residuals) from None
-    raise GaitNotFoundError(f"Newton did not reach |S^{k}(x) - x| < {tol:g} in {max_iter} iterations",
-                            residuals)
+    raise GaitNotFoundError(
+        f"Newton did not reach |S^{k}(x) - x| < {tol:g} in {max_iter} iterations", residuals
+    )
 
 
 def measure_retraction(model: WalkerModel, r: StepResult) -> Retraction:
@@ -349,9 +369,18 @@ def sorted_eigenvalues(M: np.ndarray) -> np.ndarray:
     return eig[np.argsort(-np.abs(eig), kind="stable")]
 
 
-def analyze_orbit(model: WalkerModel, x: np.ndarray, slope: float, period: int = 1,
-                  u: float | np.ndarray = 0.0, *, family: str = "", backend: str | None = None,
-                  check_minimal: bool = True, monodromy: np.ndarray | None = None) -> PeriodicOrbit:
+def analyze_orbit(
+    model: WalkerModel,
+    x: np.ndarray,
+    slope: float,
+    period: int = 1,
+    u: float | np.ndarray = 0.0,
+    *,
+    family: str = "",
+    backend: str | None = None,
+    check_minimal: bool = True,
+    monodromy: np.ndarray | None = None,
+) -> PeriodicOrbit:
     """Everything about the orbit through the fixed point ``x`` of ``S^period``.
 
     Parameters
@@ -400,17 +429,33 @@ def analyze_orbit(model: WalkerModel, x: np.ndarray, slope: float, period: int =
     lengths = np.array([r.step_length for r in rs])
     weight = model.total_mass() * model.gravity()
     return PeriodicOrbit(
-        slope=float(slope), states=states, times=np.array([r.time for r in rs]), step_lengths=lengths,
+        slope=float(slope),
+        states=states,
+        times=np.array([r.time for r in rs]),
+        step_lengths=lengths,
         cost_of_transport=float(sum(r.energy_loss for r in rs) / (weight * np.sum(lengths))),
-        jacobian=monodromy, eigenvalues=sorted_eigenvalues(monodromy),
-        residual=float(np.linalg.norm(rs[-1].x - x)), x_minus=first.x_minus,
-        retraction=measure_retraction(model, first), upright=all(bool(model.is_upright(s)) for s in states),
-        family=family)
+        jacobian=monodromy,
+        eigenvalues=sorted_eigenvalues(monodromy),
+        residual=float(np.linalg.norm(rs[-1].x - x)),
+        x_minus=first.x_minus,
+        retraction=measure_retraction(model, first),
+        upright=all(bool(model.is_upright(s)) for s in states),
+        family=family,
+    )
 
 
-def periodic_orbit(model: WalkerModel, guess: np.ndarray, slope: float, period: int = 1,
-                   u: float | np.ndarray = 0.0, *, tol: float | None = None, max_iter: int = 25,
-                   family: str = "", backend: str | None = None) -> PeriodicOrbit:
+def periodic_orbit(
+    model: WalkerModel,
+    guess: np.ndarray,
+    slope: float,
+    period: int = 1,
+    u: float | np.ndarray = 0.0,
+    *,
+    tol: float | None = None,
+    max_iter: int = 25,
+    family: str = "",
+    backend: str | None = None,
+) -> PeriodicOrbit:
     """The period-``period`` gait near ``guess``: :func:`newton_fixed_point`, then :func:`analyze_orbit`.
 
     Parameters
@@ -441,11 +486,34 @@ def periodic_orbit(model: WalkerModel, guess: np.ndarray, slope: float, period: 
         When Newton fails; :class:`CollapsedOrbitError` when it lands on a lower period.
     """
     slope = model.check_slope(slope)
-    x, M = newton_fixed_point(model, guess, slope, u, tol=tol, max_iter=max_iter, backend=backend,
-                              return_jacobian=True, period=period)
+    x, M = newton_fixed_point(
+        model,
+        guess,
+        slope,
+        u,
+        tol=tol,
+        max_iter=max_iter,
+        backend=backend,
+        return_jacobian=True,
+        period=period,
+    )
     return analyze_orbit(model, x, slope, period, u, family=family, backend=backend, monodromy=M)
 
 
-__all__ = ["PeriodicOrbit", "Retraction", "CollapsedOrbitError", "newton_fixed_point", "periodic_orbit",
-           "analyze_orbit", "measure_retraction", "sorted_eigenvalues", "orbit_tol", "check_period",
-           "RETRACTION_THRESHOLD", "GAIT_TOL", "ORBIT_TOL", "MIN_SEPARATION", "QUANTITIES"]
+__all__ = [
+    "PeriodicOrbit",
+    "Retraction",
+    "CollapsedOrbitError",
+    "newton_fixed_point",
+    "periodic_orbit",
+    "analyze_orbit",
+    "measure_retraction",
+    "sorted_eigenvalues",
+    "orbit_tol",
+    "check_period",
+    "RETRACTION_THRESHOLD",
+    "GAIT_TOL",
+    "ORBIT_TOL",
+    "MIN_SEPARATION",
+    "QUANTITIES",
+]

@@ -18,8 +18,15 @@ from bipedlab.passive.models.base import WalkerModel
 FD_STEP = 1e-6
 
 
-def step(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, *,
-         dense: bool = False, backend: str | None = None) -> StepResult:
+def step(
+    model: WalkerModel,
+    x: np.ndarray,
+    slope: float,
+    u: float | np.ndarray = 0.0,
+    *,
+    dense: bool = False,
+    backend: str | None = None,
+) -> StepResult:
     """One step of the step map that must not fall.
 
     Parameters
@@ -51,8 +58,14 @@ def step(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray 
     return r
 
 
-def linearized_step(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, *,
-                    backend: str | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def linearized_step(
+    model: WalkerModel,
+    x: np.ndarray,
+    slope: float,
+    u: float | np.ndarray = 0.0,
+    *,
+    backend: str | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(S(x, u), dS/dx, dS/du)`` of one step, from the variational equations.
 
     Parameters

@@ -40,10 +40,30 @@ from bipedlab.passive.analysis.orbits import PeriodicOrbit
 from bipedlab.passive.models.base import WalkerModel
 
 GAITS = ("long", "short")
-BASE_COLUMNS = ("gait", "slope", "exists", "period", "step_length", "speed", "cost_of_transport",
-                "max_abs_eigenvalue", "stable", "retraction", "retraction_angle", "retraction_duration")
-_FLOAT_COLUMNS = ("slope", "period", "step_length", "speed", "cost_of_transport", "max_abs_eigenvalue",
-                  "retraction_angle", "retraction_duration")
+BASE_COLUMNS = (
+    "gait",
+    "slope",
+    "exists",
+    "period",
+    "step_length",
+    "speed",
+    "cost_of_transport",
+    "max_abs_eigenvalue",
+    "stable",
+    "retraction",
+    "retraction_angle",
+    "retraction_duration",
+)
+_FLOAT_COLUMNS = (
+    "slope",
+    "period",
+    "step_length",
+    "speed",
+    "cost_of_transport",
+    "max_abs_eigenvalue",
+    "retraction_angle",
+    "retraction_duration",
+)
 _BOOL_COLUMNS = ("exists", "stable", "retraction")
 
 
@@ -60,23 +80,35 @@ def parse_gaits(gait: str | Sequence[str]) -> tuple[str, ...]:
         gait = (gait,)
     out = tuple(dict.fromkeys(gait))
     if not out or any(g not in GAITS for g in out):
-        raise ParameterError("--gait", gait if isinstance(gait, str) else ",".join(gait),
-                             "'long', 'short' or 'both'")
+        raise ParameterError(
+            "--gait", gait if isinstance(gait, str) else ",".join(gait), "'long', 'short' or 'both'"
+        )
     return out
 
 
-def _row(gait: str, slope: float, p: PeriodicOrbit | None, note: str, names: Sequence[str]) -> dict[str, Any]:
+def _row(
+    gait: str, slope: float, p: PeriodicOrbit | None, note: str, names: Sequence[str]
+) -> dict[str, Any]:
     if p is None:
         row: dict[str, Any] = {"gait": gait, "slope": float(slope), "exists": False}
         row.update({k: None for k in BASE_COLUMNS[3:]})
         row["state"] = None
     else:
-        row = {"gait": gait, "slope": float(slope), "exists": True, "period": p.period,
-               "step_length": p.step_length, "speed": p.speed, "cost_of_transport": p.cost_of_transport,
-               "max_abs_eigenvalue": p.max_abs_eigenvalue, "stable": p.stable,
-               "retraction": p.retraction.present, "retraction_angle": p.retraction.angle,
-               "retraction_duration": p.retraction.duration,
-               "state": [float(v) for v in p.state]}
+        row = {
+            "gait": gait,
+            "slope": float(slope),
+            "exists": True,
+            "period": p.period,
+            "step_length": p.step_length,
+            "speed": p.speed,
+            "cost_of_transport": p.cost_of_transport,
+            "max_abs_eigenvalue": p.max_abs_eigenvalue,
+            "stable": p.stable,
+            "retraction": p.retraction.present,
+            "retraction_angle": p.retraction.angle,
+            "retraction_duration": p.retraction.duration,
+            "state": [float(v) for v in p.state],
+        }
     row["state_names"] = list(names)
     row["note"] = note
     return {k: row[k] for k in BASE_COLUMNS + ("state", "state_names", "note")}
@@ -126,15 +158,20 @@ def read_sweep(path: str | os.PathLike, model: WalkerModel) -> list[dict[str, An
     cols = columns(model)
     reader = csv.DictReader(io.StringIO(text))
     if tuple(reader.fieldnames or ()) != cols:
-        raise ParameterError("--out", str(path), f"a sweep CSV of the {model.name} walker with header "
-                             f"{','.join(cols)}", "the file exists with another header: choose another file")
+        raise ParameterError(
+            "--out",
+            str(path),
+            f"a sweep CSV of the {model.name} walker with header {','.join(cols)}",
+            "the file exists with another header: choose another file",
+        )
     out = []
     for rec in reader:
         try:
             out.append(_parse(rec, model.state_names))
         except (KeyError, ValueError, TypeError):
-            raise ParameterError("--out", str(path), "a readable sweep CSV",
-                                 f"row {len(out) + 1} cannot be parsed") from None
+            raise ParameterError(
+                "--out", str(path), "a readable sweep CSV", f"row {len(out) + 1} cannot be parsed"
+            ) from None
     return out
 
 
@@ -147,12 +184,16 @@ def check_out_file(out: str | os.PathLike) -> Path:
     for anc in (parent, *parent.parents):
         if anc.exists():
             if not anc.is_dir():
-                raise ParameterError("--out", str(out), "a writable file path", f"{anc} is not a folder")
+                raise ParameterError(
+                    "--out", str(out), "a writable file path", f"{anc} is not a folder"
+                )
             break
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ParameterError("--out", str(out), "a writable file path", exc.strerror or str(exc)) from None
+        raise ParameterError(
+            "--out", str(out), "a writable file path", exc.strerror or str(exc)
+        ) from None
     if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
         raise ParameterError("--out", str(out), "a writable file path", "permission denied")
     return path
@@ -169,7 +210,9 @@ def _open_for_append(path: Path, cols: Sequence[str]):
                     fh.truncate(data.rfind(b"\n") + 1)
         fh = open(path, "a", newline="")
     except OSError as exc:
-        raise ParameterError("--out", str(path), "a writable file path", exc.strerror or str(exc)) from None
+        raise ParameterError(
+            "--out", str(path), "a writable file path", exc.strerror or str(exc)
+        ) from None
     if fh.tell() == 0:
         fh.write(",".join(cols) + "\n")
         _sync(fh)
@@ -185,11 +228,17 @@ def _matches(a: float, b: float) -> bool:
     return abs(a - b) <= 1e-9 * max(1.0, abs(a), abs(b))
 
 
-def sweep(model: WalkerModel, slopes: Iterable[float], gaits: str | Sequence[str] = GAITS,
-          out: str | os.PathLike | None = None,
-          progress: Callable[[dict[str, Any], int, int], None] | None = None, *,
-          starts: dict[str, np.ndarray] | None = None, backend: str | None = None,
-          max_slope_step: float = 0.005) -> list[dict[str, Any]]:
+def sweep(
+    model: WalkerModel,
+    slopes: Iterable[float],
+    gaits: str | Sequence[str] = GAITS,
+    out: str | os.PathLike | None = None,
+    progress: Callable[[dict[str, Any], int, int], None] | None = None,
+    *,
+    starts: dict[str, np.ndarray] | None = None,
+    backend: str | None = None,
+    max_slope_step: float = 0.005,
+) -> list[dict[str, Any]]:
     """Tabulate the gait families of ``model`` over ``slopes`` (rad).
 
     Parameters
@@ -243,7 +292,9 @@ def sweep(model: WalkerModel, slopes: Iterable[float], gaits: str | Sequence[str
             for s in grid:
                 row = done.get((g, s))
                 if row is None:
-                    row = _compute(model, g, s, last, reference, s_ref, names, backend, max_slope_step)
+                    row = _compute(
+                        model, g, s, last, reference, s_ref, names, backend, max_slope_step
+                    )
                     if fh is not None:
                         fh.write(_csv_line(row, cols))
                         _sync(fh)
@@ -265,9 +316,12 @@ def check_slopes(model: WalkerModel, slopes: Iterable[float]) -> list[float]:
     lo, hi = model.slope_range
     bad = [s for s in vals if not lo < s < hi]
     if not vals or bad:
-        raise ParameterError("--slopes", vals[:3] + (["..."] if len(vals) > 3 else []),
-                             f"at least one slope, each with {lo} < slope < {hi} rad"
-                             + (f" (got {bad[0]:g})" if bad else ""))
+        raise ParameterError(
+            "--slopes",
+            vals[:3] + (["..."] if len(vals) > 3 else []),
+            f"at least one slope, each with {lo} < slope < {hi} rad"
+            + (f" (got {bad[0]:g})" if bad else ""),
+        )
     return sorted(set(vals))
 
 
@@ -279,8 +333,13 @@ def _compute(model, g, s, last, reference, s_ref, names, backend, max_slope_step
     else:
         x_from = reference(g)
         if x_from is None:
-            return _row(g, s, None, f"the gait scan found no {g} gait at the reference slope {s_ref:g} rad",
-                        names)
+            return _row(
+                g,
+                s,
+                None,
+                f"the gait scan found no {g} gait at the reference slope {s_ref:g} rad",
+                names,
+            )
         s_from = s_ref
     try:
         p = follow(model, x_from, s_from, s, backend=backend, max_slope_step=max_slope_step)
@@ -305,4 +364,14 @@ def rows_to_arrays(rows: Sequence[dict[str, Any]], gait: str) -> dict[str, np.nd
     return out
 
 
-__all__ = ["sweep", "read_sweep", "check_out_file", "check_slopes", "columns", "parse_gaits", "rows_to_arrays", "GAITS", "BASE_COLUMNS"]
+__all__ = [
+    "sweep",
+    "read_sweep",
+    "check_out_file",
+    "check_slopes",
+    "columns",
+    "parse_gaits",
+    "rows_to_arrays",
+    "GAITS",
+    "BASE_COLUMNS",
+]

@@ -16,9 +16,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range, check_seed
+from bipedlab.passive.control.stabilizer import Stabilizer, stabilize
 from bipedlab.passive.dynamics.hybrid import Fall, StepResult, Walk, simulate
 from bipedlab.passive.models.base import WalkerModel
-from bipedlab.passive.control.stabilizer import Stabilizer, stabilize
 
 #: steps between the checks of ``stop_below``
 STOP_CHECK = 5
@@ -111,32 +111,53 @@ class ClosedLoopWalk:
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON summary with per-step series."""
         return {
-            "controller": self.stabilizer.method, "gain": self.stabilizer.L.ravel().tolist(),
-            "gait_state": self.stabilizer.x_star.tolist(), "fell": self.fell,
+            "controller": self.stabilizer.method,
+            "gain": self.stabilizer.L.ravel().tolist(),
+            "gait_state": self.stabilizer.x_star.tolist(),
+            "fell": self.fell,
             "fall_reason": self.fall.reason if self.fall else None,
             "fall_time": self.fall.time if self.fall else None,
-            "steps_walked": self.steps_walked, "stopped_converged": self.stopped_converged,
-            "final_error_norm": self.final_error_norm, "max_abs_torque": self.max_abs_torque,
-            "torque_limit": self.torque_limit, "saturated_steps": int(np.count_nonzero(self.saturated)),
-            "total_work": float(np.sum(self.work)), "total_abs_work": float(np.sum(np.abs(self.work))),
-            "states": self.states.tolist(), "torques": self.torques.tolist(),
-            "commanded_torques": self.commanded.tolist(), "saturated": self.saturated.tolist(),
-            "errors": self.errors.tolist(), "work": self.work.tolist(),
-            "impact_loss": self.impact_loss.tolist(), "step_times": self.step_times.tolist(),
+            "steps_walked": self.steps_walked,
+            "stopped_converged": self.stopped_converged,
+            "final_error_norm": self.final_error_norm,
+            "max_abs_torque": self.max_abs_torque,
+            "torque_limit": self.torque_limit,
+            "saturated_steps": int(np.count_nonzero(self.saturated)),
+            "total_work": float(np.sum(self.work)),
+            "total_abs_work": float(np.sum(np.abs(self.work))),
+            "states": self.states.tolist(),
+            "torques": self.torques.tolist(),
+            "commanded_torques": self.commanded.tolist(),
+            "saturated": self.saturated.tolist(),
+            "errors": self.errors.tolist(),
+            "work": self.work.tolist(),
+            "impact_loss": self.impact_loss.tolist(),
+            "step_times": self.step_times.tolist(),
             "step_lengths": self.step_lengths.tolist(),
-            "slopes": self.slopes.tolist(), "events": list(self.events),
+            "slopes": self.slopes.tolist(),
+            "events": list(self.events),
         }
 
 
-def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
-                     controller: str | Stabilizer | None = None,
-                     gain: Sequence[float] | None = None,
-                     perturbation: Sequence[float] | None = None, x0: Sequence[float] | None = None,
-                     torque_limit: float | None = None,
-                     noise: float = 0.0, seed: int = 0, push: Push | None = None,
-                     slope_change: SlopeChange | None = None, stop_below: float | None = None,
-                     gait: str = "long", backend: str | None = None,
-                     **design: Any) -> ClosedLoopWalk:
+def closed_loop_walk(
+    model: WalkerModel,
+    slope: float,
+    n_steps: int,
+    *,
+    controller: str | Stabilizer | None = None,
+    gain: Sequence[float] | None = None,
+    perturbation: Sequence[float] | None = None,
+    x0: Sequence[float] | None = None,
+    torque_limit: float | None = None,
+    noise: float = 0.0,
+    seed: int = 0,
+    push: Push | None = None,
+    slope_change: SlopeChange | None = None,
+    stop_below: float | None = None,
+    gait: str = "long",
+    backend: str | None = None,
+    **design: Any,
+) -> ClosedLoopWalk:
     """Walk ``n_steps`` steps under the stabilizer, from ``x0`` (default the gait) plus ``perturbation``.
 
     Parameters
@@ -171,7 +192,9 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
     if isinstance(controller, Stabilizer) and gain is not None:
         raise ParameterError("gain", gain, "no gain with a ready Stabilizer")
     if torque_limit is not None:
-        torque_limit = check_range("torque_limit", torque_limit, 0.0, None, low_open=True, unit="N m")
+        torque_limit = check_range(
+            "torque_limit", torque_limit, 0.0, None, low_open=True, unit="N m"
+        )
     noise = check_range("noise", noise, 0.0, None, unit="rad, rad/s")
     seed = check_seed(seed)
     if stop_below is not None:
@@ -184,8 +207,11 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
         _check_push(push, model, n_steps)
     if slope_change is not None:
         if int(slope_change.step) != slope_change.step or not 0 <= slope_change.step < n_steps:
-            raise ParameterError("slope_change.step", slope_change.step,
-                                 f"an integer 0..{n_steps - 1} (a step of the walk)")
+            raise ParameterError(
+                "slope_change.step",
+                slope_change.step,
+                f"an integer 0..{n_steps - 1} (a step of the walk)",
+            )
         try:
             model.check_slope(slope_change.slope)
         except ParameterError as exc:
@@ -221,13 +247,15 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
     for start, end in zip(bounds, bounds[1:]):
         if push is not None and push.step == start:
             x = x.copy()
-            x[model.n_q:] += np.asarray(push.velocity_change, dtype=float)
+            x[model.n_q :] += np.asarray(push.velocity_change, dtype=float)
             states[-1] = x
             events.append(f"step {start}: push, rate change {list(push.velocity_change)} rad/s")
         if slope_change is not None and slope_change.step == start:
             ground = float(slope_change.slope)
             events.append(f"step {start}: slope {ground:g} rad")
-        walk: Walk = simulate(model, x, ground, end - start, controller=control_law, backend=backend)
+        walk: Walk = simulate(
+            model, x, ground, end - start, controller=control_law, backend=backend
+        )
         states.extend(walk.states[1:])
         inputs.extend(walk.inputs)
         steps.extend(walk.steps)
@@ -236,7 +264,11 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
         if walk.fell:
             fall = walk.fall
             break
-        if stop_below is not None and end < n_steps and np.linalg.norm(x - stab.x_star) < stop_below:
+        if (
+            stop_below is not None
+            and end < n_steps
+            and np.linalg.norm(x - stab.x_star) < stop_below
+        ):
             converged = True
             break
     X = np.array(states)
@@ -244,14 +276,24 @@ def closed_loop_walk(model: WalkerModel, slope: float, n_steps: int, *,
     U = np.array(inputs, dtype=float).reshape(len(inputs), n_u)
     C = np.array(commanded, dtype=float).reshape(len(commanded), n_u)
     return ClosedLoopWalk(
-        stabilizer=stab, states=X, torques=_squeeze(U), commanded=_squeeze(C),
-        saturated=np.any(np.abs(C) > torque_limit, axis=1) if torque_limit else np.zeros(len(C), bool),
+        stabilizer=stab,
+        states=X,
+        torques=_squeeze(U),
+        commanded=_squeeze(C),
+        saturated=np.any(np.abs(C) > torque_limit, axis=1)
+        if torque_limit
+        else np.zeros(len(C), bool),
         errors=np.linalg.norm(X - stab.x_star, axis=1),
         work=np.array([_actuator_work(model, X[i], s, U[i]) for i, s in enumerate(steps)]),
         impact_loss=np.array([s.energy_loss for s in steps]),
         step_times=np.array([s.time for s in steps]),
-        step_lengths=np.array([s.step_length for s in steps]), fall=fall, slopes=np.array(slopes),
-        torque_limit=torque_limit, stopped_converged=converged, events=tuple(events))
+        step_lengths=np.array([s.step_length for s in steps]),
+        fall=fall,
+        slopes=np.array(slopes),
+        torque_limit=torque_limit,
+        stopped_converged=converged,
+        events=tuple(events),
+    )
 
 
 def _actuator_work(model: WalkerModel, x0: np.ndarray, step: StepResult, u: np.ndarray) -> float:
@@ -285,19 +327,26 @@ def check_held_steps(n_steps, name: str = "steps") -> int:
     except (TypeError, ValueError):
         ok = False
     if not ok or n_steps > MAX_HELD_STEPS:
-        raise ParameterError(name, n_steps, f"an integer 0 <= steps <= {MAX_HELD_STEPS:,} (every step's "
-                             "result is held in memory, about 1 kB each: the limit is about 1 GB)")
+        raise ParameterError(
+            name,
+            n_steps,
+            f"an integer 0 <= steps <= {MAX_HELD_STEPS:,} (every step's "
+            "result is held in memory, about 1 kB each: the limit is about 1 GB)",
+        )
     return int(n_steps)
 
 
 def _check_push(push: Push, model: WalkerModel, n_steps: int) -> None:
     if int(push.step) != push.step or not 0 <= push.step < n_steps:
-        raise ParameterError("push.step", push.step, f"an integer 0..{n_steps - 1} (a step of the walk)")
+        raise ParameterError(
+            "push.step", push.step, f"an integer 0..{n_steps - 1} (a step of the walk)"
+        )
     dv = np.asarray(push.velocity_change, dtype=float)
     if dv.shape != (model.n_q,) or not np.all(np.isfinite(dv)):
-        names = ", ".join(model.state_names[model.n_q:])
-        raise ParameterError("push", push.velocity_change,
-                             f"{model.n_q} finite rate changes ({names}), rad/s")
+        names = ", ".join(model.state_names[model.n_q :])
+        raise ParameterError(
+            "push", push.velocity_change, f"{model.n_q} finite rate changes ({names}), rad/s"
+        )
 
 
 def _squeeze(U: np.ndarray) -> np.ndarray:

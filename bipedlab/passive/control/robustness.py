@@ -18,7 +18,8 @@ perturbation above round-off: its margin is 0; the study records instead how man
 from each magnitude (``passive_steps``).
 
 :func:`robustness_study` writes ``robustness.json`` in ``out`` after every margin (atomically: a
-temporary file then ``os.replace``) and resumes from it; :func:`bipedlab.viz.passive_analysis.plot_robustness` draws the figure.
+temporary file then ``os.replace``) and resumes from it;
+:func:`bipedlab.viz.passive_analysis.plot_robustness` draws the figure.
 """
 
 from __future__ import annotations
@@ -33,11 +34,11 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range, check_seed
-from bipedlab.passive.control.closed_loop import closed_loop_walk
 from bipedlab.passive.analysis.gaits import find_gait
 from bipedlab.passive.analysis.orbits import PeriodicOrbit
-from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.control.closed_loop import closed_loop_walk
 from bipedlab.passive.control.stabilizer import Stabilizer, stabilize
+from bipedlab.passive.models.base import WalkerModel
 
 RESULTS_FILE = "robustness.json"
 FIGURE_FILE = "robustness.png"
@@ -97,22 +98,37 @@ class RobustnessStudy:
     path: Path | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"config": self.config, "margins": [asdict(m) | {"key": m.key} for m in self.margins],
-                "passive_magnitudes": list(self.passive_magnitudes), "passive_steps": self.passive_steps,
-                "summary": self.summary()}
+        return {
+            "config": self.config,
+            "margins": [asdict(m) | {"key": m.key} for m in self.margins],
+            "passive_magnitudes": list(self.passive_magnitudes),
+            "passive_steps": self.passive_steps,
+            "summary": self.summary(),
+        }
 
     def summary(self) -> dict[str, dict[str, float]]:
         """Per controller configuration: smallest and median margin over the directions."""
         out: dict[str, dict[str, float]] = {}
-        for label in dict.fromkeys(config_label(m.controller, m.torque_limit) for m in self.margins):
-            vals = [m.margin for m in self.margins if config_label(m.controller, m.torque_limit) == label]
-            out[label] = {"min": float(np.min(vals)), "median": float(np.median(vals)),
-                          "max": float(np.max(vals))}
+        for label in dict.fromkeys(
+            config_label(m.controller, m.torque_limit) for m in self.margins
+        ):
+            vals = [
+                m.margin
+                for m in self.margins
+                if config_label(m.controller, m.torque_limit) == label
+            ]
+            out[label] = {
+                "min": float(np.min(vals)),
+                "median": float(np.median(vals)),
+                "max": float(np.max(vals)),
+            }
         return out
 
 
 def margin_key(controller: str, torque_limit: float | None, direction: str) -> str:
-    return f"{controller}|{'none' if torque_limit is None else repr(float(torque_limit))}|{direction}"
+    return (
+        f"{controller}|{'none' if torque_limit is None else repr(float(torque_limit))}|{direction}"
+    )
 
 
 def config_label(controller: str, torque_limit: float | None) -> str:
@@ -121,7 +137,9 @@ def config_label(controller: str, torque_limit: float | None) -> str:
     return name if torque_limit is None else f"{name}, |u| <= {torque_limit:g} N m"
 
 
-def study_directions(model: WalkerModel, n_random: int = 4, seed: int = 0) -> list[tuple[str, np.ndarray]]:
+def study_directions(
+    model: WalkerModel, n_random: int = 4, seed: int = 0
+) -> list[tuple[str, np.ndarray]]:
     """Unit directions: ``+e_i`` and ``-e_i`` for each state, then ``n_random`` seeded random ones
     (``default_rng(seed)``, one after the other, so the first ones do not depend on ``n_random``)."""
     out = []
@@ -136,10 +154,18 @@ def study_directions(model: WalkerModel, n_random: int = 4, seed: int = 0) -> li
     return out
 
 
-def survival_margin(model: WalkerModel, stabilizer: Stabilizer, direction: np.ndarray, *,
-                    n_steps: int = 100, torque_limit: float | None = None,
-                    min_magnitude: float = 1e-6, max_magnitude: float = 0.5, rel_tol: float = 0.05,
-                    backend: str | None = None) -> tuple[float, float | None, int]:
+def survival_margin(
+    model: WalkerModel,
+    stabilizer: Stabilizer,
+    direction: np.ndarray,
+    *,
+    n_steps: int = 100,
+    torque_limit: float | None = None,
+    min_magnitude: float = 1e-6,
+    max_magnitude: float = 0.5,
+    rel_tol: float = 0.05,
+    backend: str | None = None,
+) -> tuple[float, float | None, int]:
     """Bisect (in log space) on ``m`` for the largest ``x* + m d`` that survives ``n_steps``.
 
     Returns ``(margin, failed_at, evaluations)``; ``margin = 0`` if ``min_magnitude`` falls,
@@ -153,9 +179,16 @@ def survival_margin(model: WalkerModel, stabilizer: Stabilizer, direction: np.nd
     def survives(m: float) -> bool:
         nonlocal evaluations
         evaluations += 1
-        w = closed_loop_walk(model, stabilizer.slope, n_steps, controller=stabilizer,
-                             perturbation=m * d, torque_limit=torque_limit, stop_below=stop_below,
-                             backend=backend)
+        w = closed_loop_walk(
+            model,
+            stabilizer.slope,
+            n_steps,
+            controller=stabilizer,
+            perturbation=m * d,
+            torque_limit=torque_limit,
+            stop_below=stop_below,
+            backend=backend,
+        )
         return not w.fell
 
     if survives(max_magnitude):
@@ -172,22 +205,47 @@ def survival_margin(model: WalkerModel, stabilizer: Stabilizer, direction: np.nd
     return lo, hi, evaluations
 
 
-def passive_steps_walked(model: WalkerModel, stabilizer: Stabilizer, direction: np.ndarray,
-                         magnitudes: Sequence[float], n_steps: int = 100,
-                         backend: str | None = None) -> list[int]:
+def passive_steps_walked(
+    model: WalkerModel,
+    stabilizer: Stabilizer,
+    direction: np.ndarray,
+    magnitudes: Sequence[float],
+    n_steps: int = 100,
+    backend: str | None = None,
+) -> list[int]:
     """Steps walked (until the fall, at most ``n_steps``) from ``x* + m d`` for each ``m``."""
     d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
-    return [closed_loop_walk(model, stabilizer.slope, n_steps, controller=stabilizer,
-                             perturbation=m * d, backend=backend).steps_walked for m in magnitudes]
+    return [
+        closed_loop_walk(
+            model,
+            stabilizer.slope,
+            n_steps,
+            controller=stabilizer,
+            perturbation=m * d,
+            backend=backend,
+        ).steps_walked
+        for m in magnitudes
+    ]
 
 
-def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 100,
-                     controllers: Sequence[str] = ("none", "pole", "lqr"),
-                     torque_limit: float | None = DEFAULT_TORQUE_LIMIT, n_random: int = 4,
-                     seed: int = 0, directions: Sequence[str] | None = None,
-                     min_magnitude: float = 1e-6, max_magnitude: float = 0.5, rel_tol: float = 0.05,
-                     gait: str | PeriodicOrbit = "long", out: str | Path | None = None, progress: bool = False,
-                     backend: str | None = None) -> RobustnessStudy:
+def robustness_study(
+    model: WalkerModel,
+    slope: float = 0.05,
+    *,
+    n_steps: int = 100,
+    controllers: Sequence[str] = ("none", "pole", "lqr"),
+    torque_limit: float | None = DEFAULT_TORQUE_LIMIT,
+    n_random: int = 4,
+    seed: int = 0,
+    directions: Sequence[str] | None = None,
+    min_magnitude: float = 1e-6,
+    max_magnitude: float = 0.5,
+    rel_tol: float = 0.05,
+    gait: str | PeriodicOrbit = "long",
+    out: str | Path | None = None,
+    progress: bool = False,
+    backend: str | None = None,
+) -> RobustnessStudy:
     """Survival margins of each controller along each direction (see the module docstring).
 
     Parameters
@@ -210,7 +268,9 @@ def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 
         raise ParameterError("steps", n_steps, "an integer >= 1")
     n_steps = int(n_steps)
     if torque_limit is not None:
-        torque_limit = check_range("torque_limit", torque_limit, 0.0, None, low_open=True, unit="N m")
+        torque_limit = check_range(
+            "torque_limit", torque_limit, 0.0, None, low_open=True, unit="N m"
+        )
     check_range("min_magnitude", min_magnitude, 0.0, None, low_open=True)
     check_range("max_magnitude", max_magnitude, min_magnitude, None, low_open=True)
     check_range("rel_tol", rel_tol, 0.0, 1.0, low_open=True)
@@ -218,8 +278,9 @@ def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 
         raise ParameterError("n_random", n_random, "an integer >= 0")
     seed = check_seed(seed)
     if not controllers:
-        raise ParameterError("controllers", list(controllers), "at least one of 'none', 'pole', 'lqr', "
-                             "'deadbeat'")
+        raise ParameterError(
+            "controllers", list(controllers), "at least one of 'none', 'pole', 'lqr', 'deadbeat'"
+        )
     for c in controllers:
         if c not in ("none", "pole", "lqr", "deadbeat"):
             raise ParameterError("controllers", c, "'none', 'pole', 'lqr' or 'deadbeat'")
@@ -233,53 +294,90 @@ def robustness_study(model: WalkerModel, slope: float = 0.05, *, n_steps: int = 
             raise ParameterError("directions", unknown, f"names among {names}")
         dirs = [(n, v) for n, v in dirs if n in directions]
     family = gait if isinstance(gait, str) else gait.family
-    config = {"model": repr(model), "slope": slope, "n_steps": n_steps, "gait": family, "seed": seed,
-              "min_magnitude": min_magnitude, "max_magnitude": max_magnitude, "rel_tol": rel_tol}
+    config = {
+        "model": repr(model),
+        "slope": slope,
+        "n_steps": n_steps,
+        "gait": family,
+        "seed": seed,
+        "min_magnitude": min_magnitude,
+        "max_magnitude": max_magnitude,
+        "rel_tol": rel_tol,
+    }
     path = Path(out) / RESULTS_FILE if out is not None else None
     done = _load(path, config)
-    runs = [(c, lim) for c in controllers for lim in ((None,) if c == "none" or torque_limit is None
-                                                      else (None, torque_limit))]
-    todo = [(c, lim, name, v) for c, lim in runs for name, v in dirs
-            if margin_key(c, lim, name) not in done["margins"]]
-    passive_todo = [(name, v) for name, v in dirs if "none" in controllers
-                    and name not in done["passive_steps"]]
+    runs = [
+        (c, lim)
+        for c in controllers
+        for lim in ((None,) if c == "none" or torque_limit is None else (None, torque_limit))
+    ]
+    todo = [
+        (c, lim, name, v)
+        for c, lim in runs
+        for name, v in dirs
+        if margin_key(c, lim, name) not in done["margins"]
+    ]
+    passive_todo = [
+        (name, v) for name, v in dirs if "none" in controllers and name not in done["passive_steps"]
+    ]
     cache: dict[str, Stabilizer] = {}
     gait_cache: list = []
 
     def stabilizer_for(c: str) -> Stabilizer:
         if c not in cache:
             if not gait_cache:
-                gait_cache.append(gait if isinstance(gait, PeriodicOrbit)
-                                  else find_gait(model, slope, gait=gait, backend=backend))
+                gait_cache.append(
+                    gait
+                    if isinstance(gait, PeriodicOrbit)
+                    else find_gait(model, slope, gait=gait, backend=backend)
+                )
             cache[c] = stabilize(model, slope, c, gait=gait_cache[0], backend=backend)
         return cache[c]
 
-    with _progress(progress, len(todo) + len(passive_todo)) as advance:
+    with _Progress(progress, len(todo) + len(passive_todo)) as advance:
         for c, lim, name, v in todo:
             advance(f"{config_label(c, lim)}: {name}")
             margin, failed_at, n_eval = survival_margin(
-                model, stabilizer_for(c), v, n_steps=n_steps, torque_limit=lim,
-                min_magnitude=min_magnitude, max_magnitude=max_magnitude, rel_tol=rel_tol,
-                backend=backend)
+                model,
+                stabilizer_for(c),
+                v,
+                n_steps=n_steps,
+                torque_limit=lim,
+                min_magnitude=min_magnitude,
+                max_magnitude=max_magnitude,
+                rel_tol=rel_tol,
+                backend=backend,
+            )
             m = Margin(c, lim, name, v.tolist(), margin, failed_at, n_eval)
             done["margins"][m.key] = asdict(m)
             _save(path, done)
         for name, v in passive_todo:
             advance(f"passive steps walked: {name}")
             done["passive_steps"][name] = passive_steps_walked(
-                model, stabilizer_for("none"), v, PASSIVE_MAGNITUDES, n_steps, backend)
+                model, stabilizer_for("none"), v, PASSIVE_MAGNITUDES, n_steps, backend
+            )
             _save(path, done)
     wanted = {margin_key(c, lim, name) for c, lim in runs for name, _ in dirs}
     margins = tuple(Margin(**m) for k, m in done["margins"].items() if k in wanted)
-    order = {margin_key(c, lim, name): i for i, (c, lim, name) in
-             enumerate((c, lim, name) for c, lim in runs for name, _ in dirs)}
+    order = {
+        margin_key(c, lim, name): i
+        for i, (c, lim, name) in enumerate((c, lim, name) for c, lim in runs for name, _ in dirs)
+    }
     margins = tuple(sorted(margins, key=lambda m: order[m.key]))
-    passive = {name: done["passive_steps"][name] for name, _ in dirs if name in done["passive_steps"]}
-    return RobustnessStudy(config=config, margins=margins, passive_magnitudes=PASSIVE_MAGNITUDES,
-                           passive_steps=passive, path=path)
+    passive = {
+        name: done["passive_steps"][name] for name, _ in dirs if name in done["passive_steps"]
+    }
+    return RobustnessStudy(
+        config=config,
+        margins=margins,
+        passive_magnitudes=PASSIVE_MAGNITUDES,
+        passive_steps=passive,
+        path=path,
+    )
 
 
 # -- persistence -----------------------------------------------------------------------------------
+
 
 def _load(path: Path | None, config: dict[str, Any]) -> dict[str, Any]:
     fresh = {"config": config, "margins": {}, "passive_steps": {}}
@@ -288,11 +386,19 @@ def _load(path: Path | None, config: dict[str, Any]) -> dict[str, Any]:
     try:
         data = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
-        raise ParameterError("out", str(path.parent), f"a folder whose {RESULTS_FILE} is readable JSON "
-                             "(delete the damaged file to start over)") from None
+        raise ParameterError(
+            "out",
+            str(path.parent),
+            f"a folder whose {RESULTS_FILE} is readable JSON "
+            "(delete the damaged file to start over)",
+        ) from None
     if data.get("config") != json.loads(json.dumps(config)):
-        raise ParameterError("out", str(path.parent), "a folder without results of a study with other "
-                             f"settings ({path} has {data.get('config')}); use another --out")
+        raise ParameterError(
+            "out",
+            str(path.parent),
+            "a folder without results of a study with other "
+            f"settings ({path} has {data.get('config')}); use another --out",
+        )
     data.setdefault("margins", {})
     data.setdefault("passive_steps", {})
     return data
@@ -307,8 +413,8 @@ def _save(path: Path | None, data: dict[str, Any]) -> None:
     os.replace(tmp, path)
 
 
-class _progress:
-    """``with _progress(show, total) as advance: advance("what")`` (a rich bar, or nothing)."""
+class _Progress:
+    """``with _Progress(show, total) as advance: advance("what")`` (a rich bar, or nothing)."""
 
     def __init__(self, show: bool, total: int):
         self.show, self.total = show and total > 0, total
@@ -319,11 +425,22 @@ class _progress:
     def __enter__(self) -> Callable[[str], None]:
         if self.show:
             from rich.console import Console
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                       TimeElapsedColumn)
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+            )
 
-            self._bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                 TimeElapsedColumn(), console=Console(stderr=True), transient=False)
+            self._bar = Progress(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TimeElapsedColumn(),
+                console=Console(stderr=True),
+                transient=False,
+            )
             self._bar.__enter__()
             self._task = self._bar.add_task("robustness", total=self.total)
         return self.advance

@@ -37,8 +37,13 @@ from bipedlab.passive.analysis.stepping import FD_STEP, linearized_step, step
 from bipedlab.passive.models.base import WalkerModel
 
 #: controller names accepted by :func:`stabilize` (and the CLI), and the method each one records
-CONTROLLERS = {"none": "none", "pole": "pole_placement", "lqr": "lqr", "deadbeat": "deadbeat",
-               "gain": "gain"}
+CONTROLLERS = {
+    "none": "none",
+    "pole": "pole_placement",
+    "lqr": "lqr",
+    "deadbeat": "deadbeat",
+    "gain": "gain",
+}
 #: residual the gait is polished to before linearizing (the closed loop converges to within ~2x this)
 POLISH_TOL = 1e-13
 
@@ -86,16 +91,26 @@ class Stabilizer:
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON summary (``B`` and ``L`` flattened for a single input)."""
         return {
-            "method": self.method, "slope": self.slope, "gait_state": self.x_star.tolist(),
-            "u_star": self.u_star.tolist(), "A": self.A.tolist(),
-            "B": _flat(self.B), "L": _flat(self.L),
+            "method": self.method,
+            "slope": self.slope,
+            "gait_state": self.x_star.tolist(),
+            "u_star": self.u_star.tolist(),
+            "A": self.A.tolist(),
+            "B": _flat(self.B),
+            "L": _flat(self.L),
             "closed_loop_eigenvalues": _pairs(self.closed_loop_eigenvalues),
             "spectral_radius": self.spectral_radius,
         }
 
 
-def linearize(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, *,
-              backend: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+def linearize(
+    model: WalkerModel,
+    x: np.ndarray,
+    slope: float,
+    u: float | np.ndarray = 0.0,
+    *,
+    backend: str | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """The actuated step map's Jacobians ``(A, B) = (dS/dx, dS/du)`` at ``(x, u)``, on the section.
 
     From the variational equations (:func:`bipedlab.passive.analysis.stepping.linearized_step`),
@@ -133,8 +148,10 @@ def section_projector(model: WalkerModel) -> np.ndarray:
 
 # -- designs ---------------------------------------------------------------------------------------
 
-def design_pole_placement(A: np.ndarray, B: np.ndarray, poles: Sequence[complex],
-                          basis: np.ndarray | None = None) -> np.ndarray:
+
+def design_pole_placement(
+    A: np.ndarray, B: np.ndarray, poles: Sequence[complex], basis: np.ndarray | None = None
+) -> np.ndarray:
     """Gain ``L`` placing the eigenvalues of ``A - B L`` at ``poles`` (``control.place``).
 
     Parameters
@@ -183,8 +200,13 @@ def design_deadbeat(A: np.ndarray, B: np.ndarray, basis: np.ndarray | None = Non
     return Lz @ V.T + np.linalg.lstsq(B, A @ N, rcond=None)[0] @ N.T
 
 
-def design_lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray | float,
-               basis: np.ndarray | None = None) -> np.ndarray:
+def design_lqr(
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray | float,
+    basis: np.ndarray | None = None,
+) -> np.ndarray:
     """Discrete LQR gain (``control.dlqr``): minimizes ``sum dx' Q dx + du' R du``, ``du = -L dx``.
 
     Parameters
@@ -221,10 +243,19 @@ def closed_loop_eigenvalues(A: np.ndarray, B: np.ndarray, L: np.ndarray) -> np.n
 
 # -- a stabilizer at a gait ------------------------------------------------------------------------
 
-def stabilize(model: WalkerModel, slope: float, controller: str | None = None, *,
-              poles: Sequence[complex] | None = None, Q: np.ndarray | None = None,
-              R: np.ndarray | float | None = None, gain: Sequence[float] | None = None,
-              gait: str | PeriodicOrbit = "long", backend: str | None = None) -> Stabilizer:
+
+def stabilize(
+    model: WalkerModel,
+    slope: float,
+    controller: str | None = None,
+    *,
+    poles: Sequence[complex] | None = None,
+    Q: np.ndarray | None = None,
+    R: np.ndarray | float | None = None,
+    gain: Sequence[float] | None = None,
+    gait: str | PeriodicOrbit = "long",
+    backend: str | None = None,
+) -> Stabilizer:
     """Find the gait on ``slope``, linearize the actuated step map there and design a gain.
 
     Parameters
@@ -243,17 +274,26 @@ def stabilize(model: WalkerModel, slope: float, controller: str | None = None, *
         controller = "gain" if gain is not None else "pole"
     if controller not in CONTROLLERS:
         raise ParameterError("controller", controller, f"one of {', '.join(CONTROLLERS)}")
-    for key, value, owner in (("gain", gain, "gain"), ("poles", poles, "pole"), ("Q", Q, "lqr"),
-                              ("R", R, "lqr")):
+    for key, value, owner in (
+        ("gain", gain, "gain"),
+        ("poles", poles, "pole"),
+        ("Q", Q, "lqr"),
+        ("R", R, "lqr"),
+    ):
         if value is not None and controller != owner:
-            raise ParameterError(key, value, f"no {key} unless controller is {owner!r} (it is {controller!r})")
+            raise ParameterError(
+                key, value, f"no {key} unless controller is {owner!r} (it is {controller!r})"
+            )
     if controller == "gain" and gain is None:
         raise ParameterError("gain", None, "a gain L of n_x numbers with controller 'gain'")
     poles = paper000.DESIRED_POLES if poles is None else poles
     R = 1.0 if R is None else R
     if model.n_u == 0 and controller != "none":
-        raise ParameterError("model", model.name, "a walker with an input (the torso walker) for "
-                             f"controller {controller!r}")
+        raise ParameterError(
+            "model",
+            model.name,
+            f"a walker with an input (the torso walker) for controller {controller!r}",
+        )
     basis = model.section_basis()
     # check the design inputs before the (slow) gait search
     if gain is not None:
@@ -264,9 +304,15 @@ def stabilize(model: WalkerModel, slope: float, controller: str | None = None, *
         Q = np.eye(model.n_x) if Q is None else _check_weight("Q", Q, model.n_x, definite=False)
         _check_weight("R", np.atleast_2d(np.asarray(R, dtype=float)), model.n_u, definite=True)
     slope = model.check_slope(slope)
-    found = gait if isinstance(gait, PeriodicOrbit) else find_gait(model, slope, gait=gait, backend=backend)
+    found = (
+        gait
+        if isinstance(gait, PeriodicOrbit)
+        else find_gait(model, slope, gait=gait, backend=backend)
+    )
     if abs(found.slope - slope) > 1e-12:
-        raise ParameterError("gait", f"a gait on slope {found.slope:g}", f"a gait on slope {slope:g}")
+        raise ParameterError(
+            "gait", f"a gait on slope {found.slope:g}", f"a gait on slope {slope:g}"
+        )
     x_star = polish_gait(model, found.state, slope, backend=backend)
     u_star = np.zeros(model.n_u)
     A, B = linearize(model, x_star, slope, u_star, backend=backend)
@@ -280,12 +326,21 @@ def stabilize(model: WalkerModel, slope: float, controller: str | None = None, *
         L, method = design_deadbeat(A, B, basis), "deadbeat"
     else:
         L, method = design_lqr(A, B, Q, R, basis), "lqr"
-    return Stabilizer(x_star=x_star, u_star=u_star, A=A, B=B, L=np.atleast_2d(L), method=method,
-                      closed_loop_eigenvalues=closed_loop_eigenvalues(A, B, L), slope=slope)
+    return Stabilizer(
+        x_star=x_star,
+        u_star=u_star,
+        A=A,
+        B=B,
+        L=np.atleast_2d(L),
+        method=method,
+        closed_loop_eigenvalues=closed_loop_eigenvalues(A, B, L),
+        slope=slope,
+    )
 
 
-def polish_gait(model: WalkerModel, x: np.ndarray, slope: float, *,
-                backend: str | None = None) -> np.ndarray:
+def polish_gait(
+    model: WalkerModel, x: np.ndarray, slope: float, *, backend: str | None = None
+) -> np.ndarray:
     """The fixed point refined to ``|S(x) - x| < 1e-13`` (the closed loop converges to it, so its
     residual is the floor of the closed-loop error); ``x`` unchanged if Newton cannot get there."""
     try:
@@ -294,8 +349,9 @@ def polish_gait(model: WalkerModel, x: np.ndarray, slope: float, *,
         return np.asarray(x, dtype=float)
 
 
-def closed_loop_jacobian(model: WalkerModel, stabilizer: Stabilizer, *, h: float = FD_STEP,
-                         backend: str | None = None) -> np.ndarray:
+def closed_loop_jacobian(
+    model: WalkerModel, stabilizer: Stabilizer, *, h: float = FD_STEP, backend: str | None = None
+) -> np.ndarray:
     """Jacobian of the nonlinear closed-loop step map ``x -> S(x, u(x))`` at ``x*``, by central
     differences with step ``h`` (no projection: this is the check of the linear design)."""
     n = model.n_x
@@ -303,14 +359,17 @@ def closed_loop_jacobian(model: WalkerModel, stabilizer: Stabilizer, *, h: float
     for j in range(n):
         e = np.zeros(n)
         e[j] = h
-        plus, minus = (_closed_loop_step(model, stabilizer, stabilizer.x_star + s * e, backend)
-                       for s in (1.0, -1.0))
+        plus, minus = (
+            _closed_loop_step(model, stabilizer, stabilizer.x_star + s * e, backend)
+            for s in (1.0, -1.0)
+        )
         J[:, j] = (plus - minus) / (2 * h)
     return J
 
 
-def nonlinear_closed_loop_eigenvalues(model: WalkerModel, stabilizer: Stabilizer, *,
-                                      h: float = FD_STEP, backend: str | None = None) -> np.ndarray:
+def nonlinear_closed_loop_eigenvalues(
+    model: WalkerModel, stabilizer: Stabilizer, *, h: float = FD_STEP, backend: str | None = None
+) -> np.ndarray:
     """Eigenvalues of :func:`closed_loop_jacobian`, by decreasing modulus."""
     return _sorted(np.linalg.eigvals(closed_loop_jacobian(model, stabilizer, h=h, backend=backend)))
 
@@ -324,6 +383,7 @@ def check_gain(gain: Sequence[float] | np.ndarray, n_x: int) -> np.ndarray:
 
 
 # -- helpers ---------------------------------------------------------------------------------------
+
 
 def _closed_loop_step(model, stabilizer, x, backend) -> np.ndarray:
     return step(model, x, stabilizer.slope, stabilizer.u(x), backend=backend).x
@@ -347,7 +407,9 @@ def _check_poles(poles, n: int, basis) -> np.ndarray:
     except (TypeError, ValueError):
         raise ParameterError("poles", poles, "numbers") from None
     k = n if basis is None else np.asarray(basis).shape[1]
-    counts = f"{n} poles" if k == n else f"{k} poles, or {n} with {n - k} of them 0 (the fixed mode)"
+    counts = (
+        f"{n} poles" if k == n else f"{k} poles, or {n} with {n - k} of them 0 (the fixed mode)"
+    )
     if not np.all(np.isfinite(p)):
         raise ParameterError("poles", poles, "finite numbers")
     if np.any(np.abs(p) >= 1.0):
@@ -358,8 +420,9 @@ def _check_poles(poles, n: int, basis) -> np.ndarray:
         fixed = np.argsort(np.abs(p), kind="stable")[: n - k]
         if np.all(np.abs(p[fixed]) < 1e-12):
             return np.delete(p, fixed)
-        raise ParameterError("poles", _show(p), counts,
-                             "the uncontrollable mode along the section normal sits at 0")
+        raise ParameterError(
+            "poles", _show(p), counts, "the uncontrollable mode along the section normal sits at 0"
+        )
     raise ParameterError("poles", _show(p), counts)
 
 
@@ -368,8 +431,12 @@ def _place(A, B, poles) -> np.ndarray:
     try:
         return np.atleast_2d(control.place(A, B, p))
     except ValueError as exc:  # conjugate pairs, multiplicity > rank(B), uncontrollable system
-        raise ParameterError("poles", _show(poles), "distinct poles (at most rank B repeats), "
-                             "complex ones in conjugate pairs", str(exc).rstrip(".")) from None
+        raise ParameterError(
+            "poles",
+            _show(poles),
+            "distinct poles (at most rank B repeats), complex ones in conjugate pairs",
+            str(exc).rstrip("."),
+        ) from None
 
 
 def _acker_zero(A, B) -> np.ndarray:
@@ -385,15 +452,23 @@ def _dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     try:
         K, P, _ = control.dlqr(A, B, Q, R)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
-        raise ParameterError("Q, R", "weights", "Q >= 0 and R > 0 with a stabilizable, "
-                             "detectable system", str(exc).rstrip(".")) from None
+        raise ParameterError(
+            "Q, R",
+            "weights",
+            "Q >= 0 and R > 0 with a stabilizable, detectable system",
+            str(exc).rstrip("."),
+        ) from None
     return np.atleast_2d(K), P
 
 
 def _split(basis, n: int) -> tuple[np.ndarray, np.ndarray]:
     V = np.asarray(basis, dtype=float)
-    if V.ndim != 2 or V.shape[0] != n or V.shape[1] > n or not np.allclose(V.T @ V, np.eye(V.shape[1]),
-                                                                              atol=1e-10):
+    if (
+        V.ndim != 2
+        or V.shape[0] != n
+        or V.shape[1] > n
+        or not np.allclose(V.T @ V, np.eye(V.shape[1]), atol=1e-10)
+    ):
         raise ParameterError("basis", getattr(V, "shape", V), f"an orthonormal ({n}, k) basis")
     return V, scipy.linalg.null_space(V.T)
 

@@ -11,13 +11,41 @@ scipy). Compiled heyoka integrators are cached on disk under ``$BIPEDLAB_CACHE/h
 
 from bipedlab.passive.dynamics._backends import get_backend, heyoka_available
 from bipedlab.passive.dynamics.batch import BatchWalk, fall_reasons, walk_batch
-from bipedlab.passive.dynamics.hybrid import (DEFAULT_ATOL, DEFAULT_RTOL, REFERENCE_TOL, Fall,
-                                              StepResult, Trajectory, Walk, simulate, step_map)
-from bipedlab.passive.dynamics.variational import (StepJacobian, exact_jacobian, floquet_multipliers,
-                                                   step_jacobian)
+from bipedlab.passive.dynamics.hybrid import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    REFERENCE_TOL,
+    Fall,
+    StepResult,
+    Trajectory,
+    Walk,
+    simulate,
+    step_map,
+)
+from bipedlab.passive.dynamics.variational import (
+    StepJacobian,
+    exact_jacobian,
+    floquet_multipliers,
+    step_jacobian,
+)
 
 __all__ = [
-    "step_map", "simulate", "walk_batch", "BatchWalk", "fall_reasons", "StepResult", "Fall", "Walk",
-    "Trajectory", "StepJacobian", "step_jacobian", "exact_jacobian", "floquet_multipliers",
-    "get_backend", "heyoka_available", "DEFAULT_RTOL", "DEFAULT_ATOL", "REFERENCE_TOL",
+    "step_map",
+    "simulate",
+    "walk_batch",
+    "BatchWalk",
+    "fall_reasons",
+    "StepResult",
+    "Fall",
+    "Walk",
+    "Trajectory",
+    "StepJacobian",
+    "step_jacobian",
+    "exact_jacobian",
+    "floquet_multipliers",
+    "get_backend",
+    "heyoka_available",
+    "DEFAULT_RTOL",
+    "DEFAULT_ATOL",
+    "REFERENCE_TOL",
 ]

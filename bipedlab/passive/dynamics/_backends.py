@@ -16,8 +16,10 @@ from functools import lru_cache
 from bipedlab.errors import ParameterError
 
 NAMES = ("heyoka", "scipy")
-NOTICE = ("bipedlab: heyoka is not installed; the passive dynamics run on the slower scipy backend "
-          "(install conda-forge's heyoka.py for the fast path)")
+NOTICE = (
+    "bipedlab: heyoka is not installed; the passive dynamics run on the slower scipy backend "
+    "(install conda-forge's heyoka.py for the fast path)"
+)
 
 
 @lru_cache(maxsize=None)
@@ -69,7 +71,10 @@ def get_backend(name: str | None = None):
         return _scipy()
     if key == "heyoka":
         if not heyoka_available():
-            raise ParameterError("backend", name, "scipy (heyoka is not available here: "
-                                 "conda-forge's heyoka.py provides it)")
+            raise ParameterError(
+                "backend",
+                name,
+                "scipy (heyoka is not available here: conda-forge's heyoka.py provides it)",
+            )
         return _heyoka()
     raise ParameterError("backend", name, f"one of {', '.join(NAMES)}")

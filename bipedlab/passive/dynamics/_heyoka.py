@@ -4,7 +4,8 @@ equations, for any walker model, generated from its :class:`~bipedlab.passive.mo
 The system
 ----------
 From :func:`~bipedlab.passive.models.derivation.derive` (sympy), with the parameter-only
-subexpressions hoisted into run-time parameters ``k`` (:func:`~bipedlab.passive.models.derivation.hoist_parameters`):
+subexpressions hoisted into run-time parameters ``k``
+(:func:`~bipedlab.passive.models.derivation.hoist_parameters`):
 
 * ``x' = (q', M(q)^-1 (B(q) u - h(q, q')))``: the solve is an ``L D L^T`` elimination written as
   heyoka expressions (heyoka has no linear-solve primitive; the mass matrix is symmetric positive
@@ -43,14 +44,25 @@ import sympy as sp
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive.dynamics import _cache
-from bipedlab.passive.dynamics._results import (DEFAULT_ATOL, DEFAULT_RTOL, DENSE_DT, Fall, StepResult,
-                                                Trajectory, finish_step)
+from bipedlab.passive.dynamics._results import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    DENSE_DT,
+    Fall,
+    StepResult,
+    Trajectory,
+    finish_step,
+)
 from bipedlab.passive.models.base import WalkerModel
 from bipedlab.passive.models.derivation import derive, hoist_parameters
 
 #: lanes of the batch integrator (a multiple of the SIMD width: fewer stops per lane-step)
 BATCH_LANES = 4 * max(1, hy.recommended_simd_size())
-_EV_POS = {1: hy.event_direction.positive, -1: hy.event_direction.negative, 0: hy.event_direction.any}
+_EV_POS = {
+    1: hy.event_direction.positive,
+    -1: hy.event_direction.negative,
+    0: hy.event_direction.any,
+}
 _TIME_LIMIT = int(hy.taylor_outcome.time_limit)
 
 
@@ -163,21 +175,28 @@ def build_symbolic(model: WalkerModel) -> Symbolic:
     gx, xs, slope_s = zip(*[g.expression(nx) for g in model.phase_guards() + model.fall_guards()])
     xsym = xs[0]
     # every guard in the same symbols
-    gexprs = [g.xreplace(dict(zip(xx, xsym)) | {s: slope_s[0]}) for g, xx, s in zip(gx, xs, slope_s)]
+    gexprs = [
+        g.xreplace(dict(zip(xx, xsym)) | {s: slope_s[0]}) for g, xx, s in zip(gx, xs, slope_s)
+    ]
     to_x = dict(zip(defn.q, xsym[:n])) | dict(zip(d.qd, xsym[n:]))
-    exprs = ([d.M[i, j] for i in range(n) for j in range(n)] + [h[i] for i in range(n)]
-             + [d.B[i, j] for i in range(n) for j in range(nu)]
-             + [d.De[i, j] for i in range(n + 2) for j in range(n + 2)]
-             + [d.E[i, j] for i in range(2) for j in range(n + 2)]
-             + [d.T, defn.swing_foot[0], defn.swing_foot[1]]
-             + (list(d.impact) if d.impact is not None else []))
+    exprs = (
+        [d.M[i, j] for i in range(n) for j in range(n)]
+        + [h[i] for i in range(n)]
+        + [d.B[i, j] for i in range(n) for j in range(nu)]
+        + [d.De[i, j] for i in range(n + 2) for j in range(n + 2)]
+        + [d.E[i, j] for i in range(2) for j in range(n + 2)]
+        + [d.T, defn.swing_foot[0], defn.swing_foot[1]]
+        + (list(d.impact) if d.impact is not None else [])
+    )
     exprs = [sp.sympify(e).xreplace(to_x) for e in exprs]
     red, ksyms, kvals = hoist_parameters(exprs, params)
     x = list(hy.make_vars(*[f"x{i}" for i in range(nx)]))
     nk = len(ksyms)
     par_slope = hy.par[nk]
     u_pars = [hy.par[nk + 1 + j] for j in range(nu)]
-    s_dict = dict(zip(xsym, x)) | {s: hy.par[i] for i, s in enumerate(ksyms)} | {slope_s[0]: par_slope}
+    s_dict = (
+        dict(zip(xsym, x)) | {s: hy.par[i] for i, s in enumerate(ksyms)} | {slope_s[0]: par_slope}
+    )
 
     def H(e):
         e = sp.sympify(e)
@@ -250,23 +269,40 @@ def build_symbolic(model: WalkerModel) -> Symbolic:
     ggrad = hy.diff_tensors([H(gexprs[n_ph - 1])], diff_args=x, diff_order=1).jacobian
     p_vars = list(hy.make_vars(*[f"p{i}" for i in range(len(params))])) if params else []
     pd = {s: v for s, v in zip(params, p_vars)}
-    k_values = [hy.from_sympy(sp.sympify(v), pd) * 1.0 if v.free_symbols else hy.expression(float(v))
-                for v in kvals]
+    k_values = [
+        hy.from_sympy(sp.sympify(v), pd) * 1.0 if v.free_symbols else hy.expression(float(v))
+        for v in kvals
+    ]
     rhs = [e for _, e in sys]
-    return Symbolic(x=x, sys=sys, k_values=k_values, p_vars=p_vars, events=events, jump=jump,
-                    jump_jac=[jac[i, j] for i in range(nx) for j in range(nx)],
-                    guard_grad=[ggrad[0, j] for j in range(nx)], rhs=rhs, u_pars=u_pars, n_k=nk)
+    return Symbolic(
+        x=x,
+        sys=sys,
+        k_values=k_values,
+        p_vars=p_vars,
+        events=events,
+        jump=jump,
+        jump_jac=[jac[i, j] for i in range(nx) for j in range(nx)],
+        guard_grad=[ggrad[0, j] for j in range(nx)],
+        rhs=rhs,
+        u_pars=u_pars,
+        n_k=nk,
+    )
 
 
 def model_key(model: WalkerModel) -> dict[str, Any]:
     """What the compiled code of ``model`` depends on (cache key parts)."""
     nx = model.n_x
-    guards = [(g.name, g.direction, sp.srepr(g.expression(nx)[0]))
-              for g in model.phase_guards() + model.fall_guards()]
+    guards = [
+        (g.name, g.direction, sp.srepr(g.expression(nx)[0]))
+        for g in model.phase_guards() + model.fall_guards()
+    ]
     rl = _relabel_map(model)
-    return {"definition": model.definition().key(), "guards": guards,
-            "relabel": None if rl is None else [rl[0].tolist(), rl[1].tolist()],
-            "class": f"{type(model).__module__}.{type(model).__qualname__}"}
+    return {
+        "definition": model.definition().key(),
+        "guards": guards,
+        "relabel": None if rl is None else [rl[0].tolist(), rl[1].tolist()],
+        "class": f"{type(model).__module__}.{type(model).__qualname__}",
+    }
 
 
 class Compiled:
@@ -288,7 +324,12 @@ class Compiled:
         f = self._get("funcs", self._build_funcs)
         self.n_k = f["n_k"]
         self.k_fun, self.jump_fun, self.jac_fun, self.grad_fun, self.rhs_fun = (
-            f["k"], f["jump"], f["jac"], f["grad"], f["rhs"])
+            f["k"],
+            f["jump"],
+            f["jac"],
+            f["grad"],
+            f["rhs"],
+        )
         self.n_par = self.n_k + 1 + self.n_u + self.n_ph
         self.jump_ok = compiled_jump(model)  # per model class, as this object
 
@@ -310,9 +351,14 @@ class Compiled:
         kf = hy.cfunc(s.k_values, s.p_vars) if s.p_vars else None
         if kf is None and s.k_values:
             kf = hy.cfunc(s.k_values, [hy.make_vars("unused")])
-        return {"n_k": s.n_k, "k": kf,
-                "jump": hy.cfunc(s.jump, s.x), "jac": hy.cfunc(s.jump_jac, s.x),
-                "grad": hy.cfunc(s.guard_grad, s.x), "rhs": hy.cfunc(s.rhs, s.x)}
+        return {
+            "n_k": s.n_k,
+            "k": kf,
+            "jump": hy.cfunc(s.jump, s.x),
+            "jac": hy.cfunc(s.jump_jac, s.x),
+            "grad": hy.cfunc(s.guard_grad, s.x),
+            "rhs": hy.cfunc(s.rhs, s.x),
+        }
 
     def _pars0(self) -> np.ndarray:
         return np.zeros(self.n_par)
@@ -320,22 +366,34 @@ class Compiled:
     def _build_scalar(self):
         s = self.sym()
         ev = [hy.t_event(e, direction=_EV_POS[d]) for e, d in s.events]
-        return hy.taylor_adaptive(s.sys, np.zeros(self.n_x), tol=self.tol, pars=self._pars0(),
-                                  t_events=ev)
+        return hy.taylor_adaptive(
+            s.sys, np.zeros(self.n_x), tol=self.tol, pars=self._pars0(), t_events=ev
+        )
 
     def _build_batch(self):
         s = self.sym()
         ev = [hy.t_event_batch(e, direction=_EV_POS[d]) for e, d in s.events]
         B = BATCH_LANES
-        return hy.taylor_adaptive_batch(s.sys, np.zeros((self.n_x, B)), tol=self.tol,
-                                        pars=np.zeros((self.n_par, B)), t_events=ev)
+        return hy.taylor_adaptive_batch(
+            s.sys,
+            np.zeros((self.n_x, B)),
+            tol=self.tol,
+            pars=np.zeros((self.n_par, B)),
+            t_events=ev,
+        )
 
     def _build_var(self):
         s = self.sym()
         vsys = hy.var_ode_sys(s.sys, args=list(s.x) + list(s.u_pars), order=1)
         ev = [hy.t_event(e, direction=_EV_POS[d]) for e, d in s.events]
-        return hy.taylor_adaptive(vsys, np.zeros(self.n_x), tol=self.tol, pars=self._pars0(),
-                                  t_events=ev, compact_mode=True)
+        return hy.taylor_adaptive(
+            vsys,
+            np.zeros(self.n_x),
+            tol=self.tol,
+            pars=self._pars0(),
+            t_events=ev,
+            compact_mode=True,
+        )
 
     # -- per-thread integrators ------------------------------------------------------------
     def integrator(self, kind: str):
@@ -344,8 +402,11 @@ class Compiled:
         key = (id(self), kind)
         ta = local.get(key)
         if ta is None:
-            build = {"scalar": self._build_scalar, "batch": self._build_batch,
-                     "var": self._build_var}[kind]
+            build = {
+                "scalar": self._build_scalar,
+                "batch": self._build_batch,
+                "var": self._build_var,
+            }[kind]
             proto = self._get(kind, build)
             ta = local[key] = _copy(proto)
             # the state as built: for the variational integrator, x = 0 and the identity/zero
@@ -432,11 +493,19 @@ class HeyokaBackend:
         p = np.zeros(c.n_par)
         p[: c.n_k] = c.k_values(model.p)
         p[c.n_k] = slope
-        p[c.n_k + 1: c.n_k + 1 + c.n_u] = u
+        p[c.n_k + 1 : c.n_k + 1 + c.n_u] = u
         return p
 
-    def _run_phases(self, c: Compiled, model: WalkerModel, ta, pars: np.ndarray, x0: np.ndarray,
-                    t_max: float, dense: bool):
+    def _run_phases(
+        self,
+        c: Compiled,
+        model: WalkerModel,
+        ta,
+        pars: np.ndarray,
+        x0: np.ndarray,
+        t_max: float,
+        dense: bool,
+    ):
         """Integrate the phases in order from ``x0`` (the first ``n_x`` entries of the state).
 
         Returns ``(status, name, t, events, samples)`` with status "ok" (heel strike reached, state
@@ -447,7 +516,7 @@ class HeyokaBackend:
         events, ts, xs = [], [], []
         guards = model.phase_guards()
         for i in range(c.n_ph):
-            pars[g0: g0 + c.n_ph] = 0.0
+            pars[g0 : g0 + c.n_ph] = 0.0
             pars[g0 + i] = 1.0
             ta.pars[:] = pars
             t0 = ta.time
@@ -473,13 +542,23 @@ class HeyokaBackend:
             return "integration_failed", float(ta.time), events, samples
         return "ok", float(ta.time), events, (ts, xs) if dense else None
 
-    def step(self, model: WalkerModel, x0: np.ndarray, slope: float, u: np.ndarray, dense: bool,
-             t_max: float, rtol: float, atol: float) -> StepResult | Fall:
+    def step(
+        self,
+        model: WalkerModel,
+        x0: np.ndarray,
+        slope: float,
+        u: np.ndarray,
+        dense: bool,
+        t_max: float,
+        rtol: float,
+        atol: float,
+    ) -> StepResult | Fall:
         c = self.compiled(model, rtol, atol)
         ta, _ = c.integrator("scalar")
         ta.state[:] = x0
-        status, t, events, samples = self._run_phases(c, model, ta, self._pars(c, model, slope, u),
-                                                      x0, t_max, dense)
+        status, t, events, samples = self._run_phases(
+            c, model, ta, self._pars(c, model, slope, u), x0, t_max, dense
+        )
         traj = None
         if dense:
             traj = Trajectory(np.concatenate(samples[0]), np.vstack(samples[1]), tuple(events))
@@ -490,12 +569,26 @@ class HeyokaBackend:
             return finish_step(model, x_minus, t, traj)
         out = _call(c.jump_fun, x_minus, ta.pars)
         nx = c.n_x
-        return StepResult(x=out[:nx], time=t, x_minus=x_minus, step_length=float(out[nx]),
-                          energy_loss=float(out[nx + 1]), trajectory=traj)
+        return StepResult(
+            x=out[:nx],
+            time=t,
+            x_minus=x_minus,
+            step_length=float(out[nx]),
+            energy_loss=float(out[nx + 1]),
+            trajectory=traj,
+        )
 
     # -- Jacobian --------------------------------------------------------------------------
-    def jacobian(self, model: WalkerModel, x0: np.ndarray, slope: float, u: np.ndarray,
-                 t_max: float, rtol: float, atol: float):
+    def jacobian(
+        self,
+        model: WalkerModel,
+        x0: np.ndarray,
+        slope: float,
+        u: np.ndarray,
+        t_max: float,
+        rtol: float,
+        atol: float,
+    ):
         """``(A, B, result, parts)``: exact derivatives from the variational equations."""
         from bipedlab.errors import GaitNotFoundError
 
@@ -510,8 +603,9 @@ class HeyokaBackend:
         pars = self._pars(c, model, slope, u)
         status, t, _, _ = self._run_phases(c, model, ta, pars, x0, t_max, False)
         if status != "ok":
-            raise GaitNotFoundError(f"the walker fell ({status} at t = {t:.3f} s): "
-                                    "the step map has no Jacobian there")
+            raise GaitNotFoundError(
+                f"the walker fell ({status} at t = {t:.3f} s): the step map has no Jacobian there"
+            )
         y = np.array(ta.state)
         x_minus = y[:nx].copy()
         V = y[nx:].reshape(nx, nx + nu)
@@ -522,8 +616,13 @@ class HeyokaBackend:
         if c.jump_ok:
             out = _call(c.jump_fun, x_minus, pv)
             Dd = _call(c.jac_fun, x_minus, pv).reshape(nx, nx)
-            result = StepResult(x=out[:nx], time=t, x_minus=x_minus, step_length=float(out[nx]),
-                                energy_loss=float(out[nx + 1]))
+            result = StepResult(
+                x=out[:nx],
+                time=t,
+                x_minus=x_minus,
+                step_length=float(out[nx]),
+                energy_loss=float(out[nx + 1]),
+            )
         else:
             from bipedlab.passive.dynamics._scipy import stencil
 
@@ -536,8 +635,17 @@ class HeyokaBackend:
 IMPACT_STEP = 1e-3
 
 
-def walk_lanes(c: Compiled, model: WalkerModel, X: np.ndarray, slope: float, n_steps: int,
-               UFF: np.ndarray, K: np.ndarray, xr: np.ndarray, t_max: float):
+def walk_lanes(
+    c: Compiled,
+    model: WalkerModel,
+    X: np.ndarray,
+    slope: float,
+    n_steps: int,
+    UFF: np.ndarray,
+    K: np.ndarray,
+    xr: np.ndarray,
+    t_max: float,
+):
     """Walk the rows of ``X`` (at most ``BATCH_LANES``) on this thread's batch integrator.
 
     Returns ``(steps, codes, x, time)``. Each lane's arithmetic is its own (lanes only share the
@@ -558,11 +666,11 @@ def walk_lanes(c: Compiled, model: WalkerModel, X: np.ndarray, slope: float, n_s
 
     def inputs(rows):
         if nu:
-            pars[nk + 1: nk + 1 + nu, rows] = (Up[rows, :nu] - (x_cur[rows] - xr) @ K[:nu].T).T
+            pars[nk + 1 : nk + 1 + nu, rows] = (Up[rows, :nu] - (x_cur[rows] - xr) @ K[:nu].T).T
 
     inputs(np.arange(B))
     phase = np.zeros(B, dtype=np.int64)
-    pars[g0: g0 + n_ph] = 0.0
+    pars[g0 : g0 + n_ph] = 0.0
     pars[g0] = 1.0
     ta.pars[:] = pars
     ta.state[:] = x_cur.T
@@ -603,7 +711,7 @@ def walk_lanes(c: Compiled, model: WalkerModel, X: np.ndarray, slope: float, n_s
                     st[:, r] = g.jump(st[:, r])
                     ta.state[:] = st
             phase[rows] += 1
-            pars[g0: g0 + n_ph, rows] = 0.0
+            pars[g0 : g0 + n_ph, rows] = 0.0
             pars[g0 + phase[rows], rows] = 1.0
             changed = True
         if fall.any():
@@ -640,7 +748,7 @@ def walk_lanes(c: Compiled, model: WalkerModel, X: np.ndarray, slope: float, n_s
                 for r in go:
                     ta.reset_cooldowns(int(r))
                 phase[go] = 0
-                pars[g0: g0 + n_ph, go] = 0.0
+                pars[g0 : g0 + n_ph, go] = 0.0
                 pars[g0, go] = 1.0
                 inputs(go)
                 tf[go] = t_max

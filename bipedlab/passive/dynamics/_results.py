@@ -66,16 +66,22 @@ class Fall:
     fell: bool = field(default=True, init=False)
 
 
-def finish_step(model: WalkerModel, x_minus: np.ndarray, t: float,
-                trajectory: Trajectory | None) -> StepResult:
+def finish_step(
+    model: WalkerModel, x_minus: np.ndarray, t: float, trajectory: Trajectory | None
+) -> StepResult:
     """The jump at heel strike, shared by every backend."""
     x_plus = model.impact(x_minus)
     # T+ must be evaluated with the new stance foot pinned, i.e. on the relabelled state
     t_minus = model.energy(x_minus)[0]
     t_plus = model.energy(x_plus)[0]
-    return StepResult(x=x_plus, time=t, x_minus=x_minus, step_length=model.step_length(x_minus),
-                      energy_loss=float(t_minus - t_plus), trajectory=trajectory)
-
+    return StepResult(
+        x=x_plus,
+        time=t,
+        x_minus=x_minus,
+        step_length=model.step_length(x_minus),
+        energy_loss=float(t_minus - t_plus),
+        trajectory=trajectory,
+    )
 
 
 @dataclass(frozen=True)

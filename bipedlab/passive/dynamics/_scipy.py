@@ -14,8 +14,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.dynamics._results import (DENSE_DT, REFERENCE_TOL, Fall, StepResult, Trajectory,
-                                                finish_step)
+from bipedlab.passive.dynamics._results import (
+    DENSE_DT,
+    REFERENCE_TOL,
+    Fall,
+    StepResult,
+    Trajectory,
+    finish_step,
+)
 from bipedlab.passive.models.base import WalkerModel
 
 #: step of the central differences of the Jacobian (state and input units)
@@ -34,8 +40,17 @@ class ScipyBackend:
             raise ParameterError("atol", atol, "atol >= 0")
         return rtol, atol
 
-    def step(self, model: WalkerModel, x0: np.ndarray, slope: float, u: np.ndarray, dense: bool,
-             t_max: float, rtol: float, atol: float) -> StepResult | Fall:
+    def step(
+        self,
+        model: WalkerModel,
+        x0: np.ndarray,
+        slope: float,
+        u: np.ndarray,
+        dense: bool,
+        t_max: float,
+        rtol: float,
+        atol: float,
+    ) -> StepResult | Fall:
         n = model.n_q
         mc = model.compiled
         p = model.p
@@ -58,17 +73,35 @@ class ScipyBackend:
         phases = model.phase_guards()
         for k, guard in enumerate(phases):
             target = _event(guard.fun, slope, guard.direction)
-            sol = solve_ivp(f, (t, t_max), x, method="DOP853", rtol=rtol, atol=atol,
-                            events=[target] + falls, dense_output=dense)
+            sol = solve_ivp(
+                f,
+                (t, t_max),
+                x,
+                method="DOP853",
+                rtol=rtol,
+                atol=atol,
+                events=[target] + falls,
+                dense_output=dense,
+            )
             if dense:
                 sols.append(sol)
             if sol.status == -1:
-                return Fall("integration_failed", float(sol.t[-1]), sol.y[:, -1].copy(),
-                            _sample(sols, events) if dense else None)
-            hit = [(sol.t_events[i][0], i) for i in range(len(sol.t_events)) if len(sol.t_events[i])]
+                return Fall(
+                    "integration_failed",
+                    float(sol.t[-1]),
+                    sol.y[:, -1].copy(),
+                    _sample(sols, events) if dense else None,
+                )
+            hit = [
+                (sol.t_events[i][0], i) for i in range(len(sol.t_events)) if len(sol.t_events[i])
+            ]
             if not hit:
-                return Fall("no_heel_strike", float(sol.t[-1]), sol.y[:, -1].copy(),
-                            _sample(sols, events) if dense else None)
+                return Fall(
+                    "no_heel_strike",
+                    float(sol.t[-1]),
+                    sol.y[:, -1].copy(),
+                    _sample(sols, events) if dense else None,
+                )
             te, i = min(hit)
             xe = sol.y_events[i][0].copy()
             if i > 0:
@@ -81,13 +114,23 @@ class ScipyBackend:
                 x = np.asarray(guard.jump(x), dtype=float)
         return finish_step(model, x, t, _sample(sols, events) if dense else None)
 
-    def jacobian(self, model: WalkerModel, x: np.ndarray, slope: float, u: np.ndarray,
-                 t_max: float, rtol: float, atol: float):
+    def jacobian(
+        self,
+        model: WalkerModel,
+        x: np.ndarray,
+        slope: float,
+        u: np.ndarray,
+        t_max: float,
+        rtol: float,
+        atol: float,
+    ):
         """``(A, B, result)`` by 5-point central differences of :meth:`step`."""
         r = self.step(model, x, slope, u, False, t_max, rtol, atol)
         if r.fell:
-            raise GaitNotFoundError(f"the walker fell ({r.reason} at t = {r.time:.3f} s): "
-                                    "the step map has no Jacobian there")
+            raise GaitNotFoundError(
+                f"the walker fell ({r.reason} at t = {r.time:.3f} s): "
+                "the step map has no Jacobian there"
+            )
 
         def S(z, v):
             s = self.step(model, z, slope, v, False, t_max, rtol, atol)

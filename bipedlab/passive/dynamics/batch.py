@@ -41,14 +41,29 @@ class BatchWalk:
 def fall_reasons(model: WalkerModel) -> tuple[str, ...]:
     """Names of the codes of :func:`walk_batch`: ``("ok", <fall guards>..., "no_heel_strike",
     "integration_failed")``."""
-    return ("ok",) + tuple(g.name for g in model.fall_guards()) + ("no_heel_strike",
-                                                                   "integration_failed")
+    return (
+        ("ok",)
+        + tuple(g.name for g in model.fall_guards())
+        + ("no_heel_strike", "integration_failed")
+    )
 
 
-def walk_batch(model: WalkerModel, X0: Any, slope: float, n_steps: int, *, U: Any = None,
-               gain: Any = None, x_ref: Any = None, t_max: float = DEFAULT_T_MAX,
-               rtol: float | None = None, atol: float | None = None, threads: int | None = None,
-               parallel: bool = True, backend: str | None = None) -> BatchWalk:
+def walk_batch(
+    model: WalkerModel,
+    X0: Any,
+    slope: float,
+    n_steps: int,
+    *,
+    U: Any = None,
+    gain: Any = None,
+    x_ref: Any = None,
+    t_max: float = DEFAULT_T_MAX,
+    rtol: float | None = None,
+    atol: float | None = None,
+    threads: int | None = None,
+    parallel: bool = True,
+    backend: str | None = None,
+) -> BatchWalk:
     """``n_steps`` steps from each row of ``X0`` under ``u_k = U - gain (x_k - x_ref)``.
 
     Parameters
@@ -103,8 +118,9 @@ def walk_batch(model: WalkerModel, X0: Any, slope: float, n_steps: int, *, U: An
 
         def run(ab):
             a, e = ab
-            s, k, x, t = walk_lanes(c, model, X[a:e], float(slope), int(n_steps), UFF[a:e], K, xr,
-                                    float(t_max))
+            s, k, x, t = walk_lanes(
+                c, model, X[a:e], float(slope), int(n_steps), UFF[a:e], K, xr, float(t_max)
+            )
             steps[a:e], codes[a:e], X[a:e], times[a:e] = s, k, x, t
 
         if nthreads <= 1 or len(chunks) < 2:
@@ -140,8 +156,9 @@ def _as_batch(model: WalkerModel, X: Any, name: str = "X") -> np.ndarray:
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != model.n_x or not np.all(np.isfinite(arr)):
-        raise ParameterError(name, f"array of shape {np.shape(X)}",
-                             f"a finite array of shape (m, {model.n_x})")
+        raise ParameterError(
+            name, f"array of shape {np.shape(X)}", f"a finite array of shape (m, {model.n_x})"
+        )
     return arr
 
 
@@ -161,8 +178,11 @@ def _as_inputs(model: WalkerModel, U: Any, m: int, name: str = "U") -> np.ndarra
     elif arr.ndim == 1 and arr.shape == (nu,):
         arr = np.broadcast_to(arr, (m, nu))
     if arr.shape != (m, nu) or not np.all(np.isfinite(arr)):
-        raise ParameterError(name, f"array of shape {np.shape(U)}",
-                             f"a scalar, ({nu},), ({m},) or ({m}, {nu}) finite inputs")
+        raise ParameterError(
+            name,
+            f"array of shape {np.shape(U)}",
+            f"a scalar, ({nu},), ({m},) or ({m}, {nu}) finite inputs",
+        )
     return np.ascontiguousarray(arr, dtype=float)
 
 
@@ -173,8 +193,12 @@ def _feedback(model: WalkerModel, gain: Any, x_ref: Any) -> tuple[np.ndarray, np
     else:
         K = np.atleast_2d(np.asarray(gain, dtype=float))
         if model.n_u == 0 or K.shape != (model.n_u, model.n_x) or not np.all(np.isfinite(K)):
-            raise ParameterError("gain", gain, f"{model.n_x} finite numbers per input "
-                                 f"(model {model.name!r} has {model.n_u} input(s))")
+            raise ParameterError(
+                "gain",
+                gain,
+                f"{model.n_x} finite numbers per input "
+                f"(model {model.name!r} has {model.n_u} input(s))",
+            )
         K = np.ascontiguousarray(K)
     if x_ref is None:
         if gain is not None:
@@ -187,8 +211,12 @@ def _feedback(model: WalkerModel, gain: Any, x_ref: Any) -> tuple[np.ndarray, np
 
 def _threads(threads: int | None) -> int:
     if threads is None:
-        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
-                   else (os.cpu_count() or 1))
+        return max(
+            1,
+            len(os.sched_getaffinity(0))
+            if hasattr(os, "sched_getaffinity")
+            else (os.cpu_count() or 1),
+        )
     if int(threads) != threads or threads < 1:
         raise ParameterError("threads", threads, "an integer >= 1")
     return int(threads)

@@ -21,14 +21,32 @@ import numpy as np
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive.dynamics._backends import get_backend
-from bipedlab.passive.dynamics._results import (DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_T_MAX, DENSE_DT,
-                                                REFERENCE_TOL, Fall, StepResult, Trajectory, Walk)
+from bipedlab.passive.dynamics._results import (
+    DEFAULT_ATOL,
+    DEFAULT_RTOL,
+    DEFAULT_T_MAX,
+    DENSE_DT,
+    REFERENCE_TOL,
+    Fall,
+    StepResult,
+    Trajectory,
+    Walk,
+)
 from bipedlab.passive.models.base import WalkerModel
 
 
-def step_map(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, *,
-             dense: bool = False, rtol: float | None = None, atol: float | None = None,
-             t_max: float | None = None, backend: str | None = None) -> StepResult | Fall:
+def step_map(
+    model: WalkerModel,
+    x: np.ndarray,
+    slope: float,
+    u: float | np.ndarray = 0.0,
+    *,
+    dense: bool = False,
+    rtol: float | None = None,
+    atol: float | None = None,
+    t_max: float | None = None,
+    backend: str | None = None,
+) -> StepResult | Fall:
     """One step of the walker from the post-impact state ``x`` on ``slope`` (rad) with input ``u``.
 
     Parameters
@@ -66,9 +84,16 @@ def step_map(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndar
     return b.step(model, x, slope, u, dense, t_max, rtol, atol)
 
 
-def simulate(model: WalkerModel, x0: np.ndarray, slope: float, n_steps: int, *,
-             controller: Callable[[int, np.ndarray], float | np.ndarray] | None = None,
-             dense: bool = False, **kwargs) -> Walk:
+def simulate(
+    model: WalkerModel,
+    x0: np.ndarray,
+    slope: float,
+    n_steps: int,
+    *,
+    controller: Callable[[int, np.ndarray], float | np.ndarray] | None = None,
+    dense: bool = False,
+    **kwargs,
+) -> Walk:
     """Walk ``n_steps`` steps from ``x0``: repeated :func:`step_map`, stopping at a fall.
 
     ``controller(k, x_k)`` gives the input held during step ``k`` (default 0).
@@ -89,11 +114,24 @@ def simulate(model: WalkerModel, x0: np.ndarray, slope: float, n_steps: int, *,
         x = r.x
         states.append(x)
     width = inputs[0].size if inputs else max(int(getattr(model, "n_u", 1)), 1)
-    return Walk(states=np.array(states), inputs=np.array(inputs, dtype=float).reshape(len(inputs), width),
-                steps=tuple(r for r in results if not r.fell), fall=fall)
+    return Walk(
+        states=np.array(states),
+        inputs=np.array(inputs, dtype=float).reshape(len(inputs), width),
+        steps=tuple(r for r in results if not r.fell),
+        fall=fall,
+    )
 
 
-
-
-__all__ = ["step_map", "simulate", "StepResult", "Fall", "Walk", "Trajectory", "DEFAULT_RTOL",
-           "DEFAULT_ATOL", "REFERENCE_TOL", "DEFAULT_T_MAX", "DENSE_DT"]
+__all__ = [
+    "step_map",
+    "simulate",
+    "StepResult",
+    "Fall",
+    "Walk",
+    "Trajectory",
+    "DEFAULT_RTOL",
+    "DEFAULT_ATOL",
+    "REFERENCE_TOL",
+    "DEFAULT_T_MAX",
+    "DENSE_DT",
+]

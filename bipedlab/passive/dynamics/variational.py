@@ -69,9 +69,17 @@ class StepJacobian:
     guard_gradient: np.ndarray | None = None
 
 
-def step_jacobian(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, *,
-                  backend: str | None = None, rtol: float | None = None, atol: float | None = None,
-                  t_max: float | None = None) -> StepJacobian:
+def step_jacobian(
+    model: WalkerModel,
+    x: np.ndarray,
+    slope: float,
+    u: float | np.ndarray = 0.0,
+    *,
+    backend: str | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    t_max: float | None = None,
+) -> StepJacobian:
     """The step from ``x`` on ``slope`` (rad) with input ``u`` and its derivatives ``A``, ``B``.
 
     Raises :class:`~bipedlab.errors.GaitNotFoundError` if the walker falls during the step (the step
@@ -93,17 +101,31 @@ def step_jacobian(model: WalkerModel, x: np.ndarray, slope: float, u: float | np
     nx = model.n_x
     gf = float(gx @ fm)
     if not abs(gf) > 1e-12 * max(1.0, float(np.linalg.norm(gx) * np.linalg.norm(fm))):
-        raise GaitNotFoundError("heel strike is tangential to the guard: the step map is not "
-                                "differentiable there")
+        raise GaitNotFoundError(
+            "heel strike is tangential to the guard: the step map is not differentiable there"
+        )
     P = np.eye(nx) - np.outer(fm, gx) / gf
     DP = Dd @ P
-    return StepJacobian(A=DP @ Phi, B=DP @ Psi, result=r, x_plus=r.x, x_minus=r.x_minus,
-                        time=r.time, dtime_dx=-(gx @ Phi) / gf, dtime_du=-(gx @ Psi) / gf,
-                        flow=Phi, flow_input=Psi, saltation=P, jump=Dd, guard_gradient=gx)
+    return StepJacobian(
+        A=DP @ Phi,
+        B=DP @ Psi,
+        result=r,
+        x_plus=r.x,
+        x_minus=r.x_minus,
+        time=r.time,
+        dtime_dx=-(gx @ Phi) / gf,
+        dtime_du=-(gx @ Psi) / gf,
+        flow=Phi,
+        flow_input=Psi,
+        saltation=P,
+        jump=Dd,
+        guard_gradient=gx,
+    )
 
 
-def exact_jacobian(model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0,
-                   **kwargs) -> tuple[np.ndarray, np.ndarray]:
+def exact_jacobian(
+    model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, **kwargs
+) -> tuple[np.ndarray, np.ndarray]:
     """``(A, B) = (dS/dx, dS/du)`` at ``(x, u)`` (see :func:`step_jacobian`; kept for callers of the
     old name). ``h`` (a finite-difference step of ``gaits.jacobian``) is accepted and ignored."""
     kwargs.pop("h", None)
@@ -112,7 +134,8 @@ def exact_jacobian(model: WalkerModel, x: np.ndarray, slope: float, u: float | n
 
 
 def floquet_multipliers(A: np.ndarray) -> np.ndarray:
-    """Eigenvalues of ``A`` by decreasing modulus (as :class:`~bipedlab.passive.analysis.gaits.Gait` sorts)."""
+    """Eigenvalues of ``A`` by decreasing modulus (the order of
+    :attr:`bipedlab.passive.analysis.orbits.PeriodicOrbit.eigenvalues`)."""
     eig = np.linalg.eigvals(A)
     return eig[np.argsort(-np.abs(eig), kind="stable")]
 

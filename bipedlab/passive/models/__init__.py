@@ -9,16 +9,37 @@ from bipedlab.passive.models.base import Guard, WalkerModel
 from bipedlab.passive.models.bodies import RigidBody
 from bipedlab.passive.models.compass import CompassGait, CompassGaitParams
 from bipedlab.passive.models.derivation import Definition, PointMass
-from bipedlab.passive.models.registry import MODELS, describe_model, describe_models, get_model, load_model
+from bipedlab.passive.models.registry import (
+    MODELS,
+    describe_model,
+    describe_models,
+    get_model,
+    load_model,
+)
 from bipedlab.passive.models.rimless import RimlessWheel
 from bipedlab.passive.models.simplest import SimplestWalker, SimplestWalkerParams
 from bipedlab.passive.models.spec import SpecError, load_spec, parse_spec
 from bipedlab.passive.models.torso import TorsoWalker, TorsoWalkerParams
 
 __all__ = [
-    "Guard", "WalkerModel", "Definition", "PointMass",
-    "TorsoWalker", "TorsoWalkerParams", "CompassGait", "CompassGaitParams",
-    "SimplestWalker", "SimplestWalkerParams",
-    "MODELS", "get_model", "load_model", "describe_model", "describe_models",
-    "RigidBody", "RimlessWheel", "SpecError", "load_spec", "parse_spec",
+    "Guard",
+    "WalkerModel",
+    "Definition",
+    "PointMass",
+    "TorsoWalker",
+    "TorsoWalkerParams",
+    "CompassGait",
+    "CompassGaitParams",
+    "SimplestWalker",
+    "SimplestWalkerParams",
+    "MODELS",
+    "get_model",
+    "load_model",
+    "describe_model",
+    "describe_models",
+    "RigidBody",
+    "RimlessWheel",
+    "SpecError",
+    "load_spec",
+    "parse_spec",
 ]

@@ -151,7 +151,9 @@ class WalkerModel:
     def check_state(self, x: Any, name: str = "state") -> np.ndarray:
         arr = np.asarray(x, dtype=float)
         if arr.shape != (self.n_x,) or not np.all(np.isfinite(arr)):
-            raise ParameterError(name, x, f"{self.n_x} finite numbers ({', '.join(self.state_names)})")
+            raise ParameterError(
+                name, x, f"{self.n_x} finite numbers ({', '.join(self.state_names)})"
+            )
         return arr
 
     def check_input(self, u: Any) -> np.ndarray:
@@ -163,7 +165,9 @@ class WalkerModel:
                 raise ParameterError("u", u, f"0: model {self.name!r} has no inputs")
             return np.zeros(0)
         if arr.shape != (self.n_u,) or not np.all(np.isfinite(arr)):
-            raise ParameterError("u", u, f"{self.n_u} finite numbers ({', '.join(self.input_names)})")
+            raise ParameterError(
+                "u", u, f"{self.n_u} finite numbers ({', '.join(self.input_names)})"
+            )
         return arr
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -182,7 +186,9 @@ class WalkerModel:
         self.compiled.input_matrix(q, self.p, out)
         return out
 
-    def acceleration(self, q: np.ndarray, qd: np.ndarray, u: np.ndarray | float = 0.0) -> np.ndarray:
+    def acceleration(
+        self, q: np.ndarray, qd: np.ndarray, u: np.ndarray | float = 0.0
+    ) -> np.ndarray:
         """``q'' = M^-1 (B u - N - G)``, rad/s^2."""
         rhs = -self.bias(q, qd)
         if self.n_u:
@@ -222,11 +228,11 @@ class WalkerModel:
         self.compiled.impact_matrices(x[:n], self.p, De, E)
         kkt = np.zeros((n + 4, n + 4))
         kkt[: n + 2, : n + 2] = De
-        kkt[: n + 2, n + 2:] = -E.T
-        kkt[n + 2:, : n + 2] = E
+        kkt[: n + 2, n + 2 :] = -E.T
+        kkt[n + 2 :, : n + 2] = E
         qe_minus = np.concatenate([[0.0, 0.0], x[n:]])
         rhs = np.concatenate([De @ qe_minus, [0.0, 0.0]])
-        return np.linalg.solve(kkt, rhs)[2: n + 2]
+        return np.linalg.solve(kkt, rhs)[2 : n + 2]
 
     def impact(self, x_minus: np.ndarray) -> np.ndarray:
         """The jump map: plastic impact, then relabelling. Returns the post-impact state."""
@@ -260,7 +266,8 @@ class WalkerModel:
         return c * self.section_offset(slope) / float(c @ c)
 
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
-        """Box ``(low, high)`` of states from which :func:`~bipedlab.passive.analysis.gaits.scan_gaits` seeds."""
+        """Box ``(low, high)`` of states from which
+        :func:`~bipedlab.passive.analysis.gaits.scan_gaits` seeds."""
         raise NotImplementedError
 
     def is_upright(self, x: np.ndarray) -> bool:

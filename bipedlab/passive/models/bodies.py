@@ -38,7 +38,7 @@ class RigidBody:
         pos = (self.com[0] + offset[0], self.com[1] + offset[1])
         v = [sum(sp.diff(c, s) * r for s, r in zip(coords, rates)) for c in pos]
         w = sum(sp.diff(self.angle, s) * r for s, r in zip(coords, rates))
-        return sp.Rational(1, 2) * (self.mass * (v[0] ** 2 + v[1] ** 2) + self.inertia * w ** 2)
+        return sp.Rational(1, 2) * (self.mass * (v[0] ** 2 + v[1] ** 2) + self.inertia * w**2)
 
     def potential_energy(self, gravity) -> sp.Expr:
         """``m g c_y`` (J), ground horizontal at height 0 through the stance foot."""

@@ -22,8 +22,8 @@ import numpy as np
 import sympy as sp
 
 from bipedlab.params import param, validate
-from bipedlab.passive.models.derivation import Definition, PointMass
 from bipedlab.passive.models.base import Guard, WalkerModel, hip_above_slope, standard_phase_guards
+from bipedlab.passive.models.derivation import Definition, PointMass
 
 
 @dataclass(frozen=True)
@@ -34,7 +34,9 @@ class CompassGaitParams:
     m_h: float = param(10.0, "kg", "hip point mass", low=0.0, high=1e4)
     a: float = param(0.5, "m", "foot to leg mass", low=0.0, high=10.0, low_open=True)
     b: float = param(0.5, "m", "leg mass to hip", low=0.0, high=10.0, low_open=True)
-    g: float = param(9.81, "m/s^2", "gravitational acceleration", low=0.0, high=100.0, low_open=True)
+    g: float = param(
+        9.81, "m/s^2", "gravitational acceleration", low=0.0, high=100.0, low_open=True
+    )
 
     def __post_init__(self) -> None:
         validate(self)

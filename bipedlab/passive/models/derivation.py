@@ -96,9 +96,17 @@ class Definition:
 
     def key(self) -> str:
         """A stable hash of the definition (used to name the generated module)."""
-        text = CODEGEN_VERSION + sp.srepr((self.q, self.params, self.gravity,
-                                           [(m.name, m.mass, m.position) for m in self.masses],
-                                           self.swing_foot, self.inputs, self.draw_points))
+        text = CODEGEN_VERSION + sp.srepr(
+            (
+                self.q,
+                self.params,
+                self.gravity,
+                [(m.name, m.mass, m.position) for m in self.masses],
+                self.swing_foot,
+                self.inputs,
+                self.draw_points,
+            )
+        )
         if self.limit is not None:  # only then: the keys of regular models stay as they were
             text += f"|limit {LIMIT_VERSION} " + sp.srepr(self.limit)
         if self.bodies:  # likewise: point-mass models keep their keys
@@ -127,10 +135,8 @@ class Derived:
 
 def derive(defn: Definition) -> Derived:
     """Lagrange's equations and the impact matrices of ``defn`` (sympy, no numbers)."""
-    q = sp.Matrix(defn.q)
     n = len(defn.q)
     qd = sp.symbols(f"qd0:{n}", real=True)
-    qdv = sp.Matrix(qd)
 
     def velocity(pos, coords, rates):
         return sp.Matrix([sum(sp.diff(c, s) * r for s, r in zip(coords, rates)) for c in pos])
@@ -149,11 +155,27 @@ def derive(defn: Definition) -> Derived:
     simp = sp.trigsimp if defn.limit is None else sp.expand
     M = sp.Matrix(n, n, lambda i, j: simp(sp.diff(T, qd[i], qd[j])))
     # N_i = sum_jk dM_ij/dq_k qd_j qd_k - dT/dq_i  (Coriolis and centrifugal terms)
-    N = sp.Matrix([simp(sp.expand(
-        sum(sp.diff(M[i, j], defn.q[k]) * qd[j] * qd[k] for j in range(n) for k in range(n))
-        - sp.diff(T, defn.q[i]))) for i in range(n)])
+    N = sp.Matrix(
+        [
+            simp(
+                sp.expand(
+                    sum(
+                        sp.diff(M[i, j], defn.q[k]) * qd[j] * qd[k]
+                        for j in range(n)
+                        for k in range(n)
+                    )
+                    - sp.diff(T, defn.q[i])
+                )
+            )
+            for i in range(n)
+        ]
+    )
     G = sp.Matrix([simp(sp.diff(V, s)) for s in defn.q])
-    B = sp.Matrix(n, len(defn.inputs), lambda i, j: defn.inputs[j][i]) if defn.inputs else sp.zeros(n, 0)
+    B = (
+        sp.Matrix(n, len(defn.inputs), lambda i, j: defn.inputs[j][i])
+        if defn.inputs
+        else sp.zeros(n, 0)
+    )
 
     # Extended coordinates: the stance foot free in the plane.
     xs, ys = sp.symbols("x_s y_s", real=True)
@@ -177,7 +199,9 @@ def derive(defn: Definition) -> Derived:
     M, N, G, B = _singular_limit(defn, M, N, G, B)
     z = {eps: 0}
     De0, E0 = De.subs(z).applyfunc(sp.trigsimp), E.subs(z).applyfunc(sp.trigsimp)
-    return Derived(defn, qd, M, N, G, B, sp.trigsimp(T.subs(z)), sp.trigsimp(V.subs(z)), De0, E0, impact)
+    return Derived(
+        defn, qd, M, N, G, B, sp.trigsimp(T.subs(z)), sp.trigsimp(V.subs(z)), De0, E0, impact
+    )
 
 
 def _trig_polynomial(exprs, q):
@@ -215,7 +239,9 @@ def _singular_limit(defn: Definition, M, N, G, B):
         row = [M[i, j] for j in range(n)] + [N[i], G[i]] + [B[i, j] for j in range(nu)]
         row = [sp.expand(e) for e in row]
         if any(sp.diff(e, eps, 2) != 0 for e in row):
-            raise ValueError(f"the masses of {defn.name!r} must be linear in the limit symbol {eps}")
+            raise ValueError(
+                f"the masses of {defn.name!r} must be linear in the limit symbol {eps}"
+            )
         lead = [e.subs(eps, 0) for e in row]
         polys, _, gens, circles = _trig_polynomial(lead, defn.q)
         if all(_normal_form(e, gens, circles) == 0 for e in polys):
@@ -248,12 +274,12 @@ def _impact_limit(defn: Definition, De: sp.Matrix, E: sp.Matrix, qd) -> sp.Matri
     eps, n = defn.limit, len(defn.q)
     K = sp.zeros(n + 4, n + 4)
     K[: n + 2, : n + 2] = De
-    K[: n + 2, n + 2:] = -E.T
-    K[n + 2:, : n + 2] = E
+    K[: n + 2, n + 2 :] = -E.T
+    K[n + 2 :, : n + 2] = E
     rhs = sp.Matrix.vstack(De * sp.Matrix([0, 0, *qd]), sp.zeros(2, 1))
     flat, back, tgens, circles = _trig_polynomial(list(K) + list(rhs), defn.q)
     Kp = sp.Matrix(n + 4, n + 4, flat[: (n + 4) ** 2])
-    rp = flat[(n + 4) ** 2:]
+    rp = flat[(n + 4) ** 2 :]
     params = [s for s in defn.params if isinstance(s, sp.Symbol)]
     dom = sp.QQ[tuple([eps, *tgens, *params])]
     dom_qd = sp.QQ[tuple([eps, *tgens, *params, *qd])]
@@ -291,8 +317,13 @@ class _Printer(PythonCodePrinter):
         return expr.name
 
 
-def _function(name: str, args: list[str], outputs: list[tuple[str, sp.Expr]],
-              subs: dict, returns: list[sp.Expr] | None = None) -> str:
+def _function(
+    name: str,
+    args: list[str],
+    outputs: list[tuple[str, sp.Expr]],
+    subs: dict,
+    returns: list[sp.Expr] | None = None,
+) -> str:
     """Source of ``def name(args)`` computing ``outputs`` (target, expr) with common subexpressions."""
     printer = _Printer({"fully_qualified_modules": True, "standard": "python3"})
     exprs = [e.subs(subs) for _, e in outputs] + [e.subs(subs) for e in (returns or [])]
@@ -303,7 +334,7 @@ def _function(name: str, args: list[str], outputs: list[tuple[str, sp.Expr]],
     for (target, _), e in zip(outputs, reduced[: len(outputs)]):
         lines.append(f"    {target} = {printer.doprint(sp.Float(e) if e.is_number else e)}")
     if returns:
-        rets = ", ".join(printer.doprint(e) for e in reduced[len(outputs):])
+        rets = ", ".join(printer.doprint(e) for e in reduced[len(outputs) :])
         lines.append(f"    return ({rets},)" if len(returns) == 1 else f"    return {rets}")
     elif not outputs:
         lines.append("    return None")
@@ -330,55 +361,147 @@ def generate_source(d: Derived) -> str:
 
     h = d.N + d.G
     funcs = []
-    funcs.append(with_unpack(_function(
-        "mass_matrix", ["q", "p", "out"],
-        [(f"out[{i}, {j}]", d.M[i, j]) for i in range(n) for j in range(n)], subs)))
-    funcs.append(with_unpack(_function(
-        "bias", ["q", "qd", "p", "out"], [(f"out[{i}]", h[i]) for i in range(n)], subs), use_qd=True))
-    funcs.append(with_unpack(_function(
-        "input_matrix", ["q", "p", "out"],
-        [(f"out[{i}, {j}]", d.B[i, j]) for i in range(n) for j in range(nu)], subs)))
-    funcs.append(with_unpack(_function(
-        "energy", ["q", "qd", "p"], [], subs, returns=[d.T, d.V]), use_qd=True))
-    funcs.append(with_unpack(_function(
-        "impact_matrices", ["q", "p", "De", "E"],
-        [(f"De[{i}, {j}]", d.De[i, j]) for i in range(n + 2) for j in range(n + 2)]
-        + [(f"E[{i}, {j}]", d.E[i, j]) for i in range(2) for j in range(n + 2)], subs)))
+    funcs.append(
+        with_unpack(
+            _function(
+                "mass_matrix",
+                ["q", "p", "out"],
+                [(f"out[{i}, {j}]", d.M[i, j]) for i in range(n) for j in range(n)],
+                subs,
+            )
+        )
+    )
+    funcs.append(
+        with_unpack(
+            _function(
+                "bias", ["q", "qd", "p", "out"], [(f"out[{i}]", h[i]) for i in range(n)], subs
+            ),
+            use_qd=True,
+        )
+    )
+    funcs.append(
+        with_unpack(
+            _function(
+                "input_matrix",
+                ["q", "p", "out"],
+                [(f"out[{i}, {j}]", d.B[i, j]) for i in range(n) for j in range(nu)],
+                subs,
+            )
+        )
+    )
+    funcs.append(
+        with_unpack(
+            _function("energy", ["q", "qd", "p"], [], subs, returns=[d.T, d.V]), use_qd=True
+        )
+    )
+    funcs.append(
+        with_unpack(
+            _function(
+                "impact_matrices",
+                ["q", "p", "De", "E"],
+                [(f"De[{i}, {j}]", d.De[i, j]) for i in range(n + 2) for j in range(n + 2)]
+                + [(f"E[{i}, {j}]", d.E[i, j]) for i in range(2) for j in range(n + 2)],
+                subs,
+            )
+        )
+    )
     pts = [(pm.name, pm.position) for pm in defn.masses] + list(defn.draw_points)
-    funcs.append(with_unpack(_function(
-        "points", ["q", "p", "out"],
-        [(f"out[{k}, {c}]", pos[c]) for k, (_, pos) in enumerate(pts) for c in range(2)], subs)))
-    funcs.append(with_unpack(_function(
-        "swing_foot", ["q", "p", "out"], [(f"out[{c}]", defn.swing_foot[c]) for c in range(2)], subs)))
+    funcs.append(
+        with_unpack(
+            _function(
+                "points",
+                ["q", "p", "out"],
+                [(f"out[{k}, {c}]", pos[c]) for k, (_, pos) in enumerate(pts) for c in range(2)],
+                subs,
+            )
+        )
+    )
+    funcs.append(
+        with_unpack(
+            _function(
+                "swing_foot",
+                ["q", "p", "out"],
+                [(f"out[{c}]", defn.swing_foot[c]) for c in range(2)],
+                subs,
+            )
+        )
+    )
     # Partial derivatives for the variational equations: dM/dq_k, dh/dq, dh/dqd, dB/dq_k.
-    funcs.append(with_unpack(_function(
-        "mass_matrix_dq", ["q", "p", "out"],
-        [(f"out[{k}, {i}, {j}]", sp.diff(d.M[i, j], defn.q[k]))
-         for k in range(n) for i in range(n) for j in range(n)], subs)))
-    funcs.append(with_unpack(_function(
-        "bias_jacobian", ["q", "qd", "p", "out_q", "out_qd"],
-        [(f"out_q[{i}, {k}]", sp.diff(h[i], defn.q[k])) for i in range(n) for k in range(n)]
-        + [(f"out_qd[{i}, {k}]", sp.diff(h[i], d.qd[k])) for i in range(n) for k in range(n)],
-        subs), use_qd=True))
-    funcs.append(with_unpack(_function(
-        "input_matrix_dq", ["q", "p", "out"],
-        [(f"out[{k}, {i}, {j}]", sp.diff(d.B[i, j], defn.q[k]))
-         for k in range(n) for i in range(n) for j in range(nu)], subs)))
+    funcs.append(
+        with_unpack(
+            _function(
+                "mass_matrix_dq",
+                ["q", "p", "out"],
+                [
+                    (f"out[{k}, {i}, {j}]", sp.diff(d.M[i, j], defn.q[k]))
+                    for k in range(n)
+                    for i in range(n)
+                    for j in range(n)
+                ],
+                subs,
+            )
+        )
+    )
+    funcs.append(
+        with_unpack(
+            _function(
+                "bias_jacobian",
+                ["q", "qd", "p", "out_q", "out_qd"],
+                [(f"out_q[{i}, {k}]", sp.diff(h[i], defn.q[k])) for i in range(n) for k in range(n)]
+                + [
+                    (f"out_qd[{i}, {k}]", sp.diff(h[i], d.qd[k]))
+                    for i in range(n)
+                    for k in range(n)
+                ],
+                subs,
+            ),
+            use_qd=True,
+        )
+    )
+    funcs.append(
+        with_unpack(
+            _function(
+                "input_matrix_dq",
+                ["q", "p", "out"],
+                [
+                    (f"out[{k}, {i}, {j}]", sp.diff(d.B[i, j], defn.q[k]))
+                    for k in range(n)
+                    for i in range(n)
+                    for j in range(nu)
+                ],
+                subs,
+            )
+        )
+    )
     extra = ""
-    if d.impact is not None:  # singular-limit models: the impact in closed form (see Definition.limit)
-        funcs.append(with_unpack(_function(
-            "impact_velocity", ["q", "qd", "p", "out"],
-            [(f"out[{i}]", d.impact[i]) for i in range(n)], subs), use_qd=True))
+    if (
+        d.impact is not None
+    ):  # singular-limit models: the impact in closed form (see Definition.limit)
+        funcs.append(
+            with_unpack(
+                _function(
+                    "impact_velocity",
+                    ["q", "qd", "p", "out"],
+                    [(f"out[{i}]", d.impact[i]) for i in range(n)],
+                    subs,
+                ),
+                use_qd=True,
+            )
+        )
         extra = "EXPLICIT_IMPACT = True\n"
-    header = (f'"""Generated by bipedlab.passive.models.derivation for model {defn.name!r} '
-              f'(key {defn.key()}); do not edit."""\nimport math\n\n'
-              f"N_Q = {n}\nN_U = {nu}\nPOINT_NAMES = {tuple(name for name, _ in pts)!r}\n{extra}\n")
+    header = (
+        f'"""Generated by bipedlab.passive.models.derivation for model {defn.name!r} '
+        f'(key {defn.key()}); do not edit."""\nimport math\n\n'
+        f"N_Q = {n}\nN_U = {nu}\nPOINT_NAMES = {tuple(name for name, _ in pts)!r}\n{extra}\n"
+    )
     return header + "\n\n\n".join(funcs) + "\n"
 
 
 def cache_dir() -> Path:
     """Where generated model modules live: ``$BIPEDLAB_CACHE`` or ``~/.cache/bipedlab``."""
-    base = os.environ.get("BIPEDLAB_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "bipedlab")
+    base = os.environ.get("BIPEDLAB_CACHE") or os.path.join(
+        os.path.expanduser("~"), ".cache", "bipedlab"
+    )
     path = Path(base) / "models"
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -410,8 +533,9 @@ def compile_definition(defn: Definition) -> ModuleType:
     return module
 
 
-def hoist_parameters(exprs: list[sp.Expr], params: tuple[sp.Symbol, ...],
-                     prefix: str = "_k") -> tuple[list[sp.Expr], list[sp.Symbol], list[sp.Expr]]:
+def hoist_parameters(
+    exprs: list[sp.Expr], params: tuple[sp.Symbol, ...], prefix: str = "_k"
+) -> tuple[list[sp.Expr], list[sp.Symbol], list[sp.Expr]]:
     """Replace the parameter-only factors and terms of ``exprs`` by new symbols.
 
     Returns ``(reduced, symbols, values)``: ``reduced[i]`` is ``exprs[i]`` with each maximal

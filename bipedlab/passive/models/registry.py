@@ -70,7 +70,9 @@ def model_class_of(name: str) -> type[WalkerModel]:
         return MODELS[text.lower()]
     if text.lower().endswith(".toml") or Path(text).is_file():
         return load_spec(text)
-    raise ParameterError("--model", name, f"one of {', '.join(MODELS)}, or a walker spec file (.toml)")
+    raise ParameterError(
+        "--model", name, f"one of {', '.join(MODELS)}, or a walker spec file (.toml)"
+    )
 
 
 def load_model(name_or_path: str, params: Mapping[str, Any] | None = None) -> WalkerModel:
@@ -107,10 +109,15 @@ def describe_model(model: WalkerModel) -> dict[str, Any]:
     (for ``--json`` listings); ``params`` as :meth:`WalkerModel.describe_params`."""
     cls = type(model)
     doc = (cls.__doc__ or "").strip().splitlines()
-    return {"name": model.name, "class": cls.__name__,
-            "description": DESCRIPTIONS.get(model.name, doc[0] if doc else ""),
-            "state_names": list(model.state_names), "params": model.describe_params(),
-            "reference_slope": cls.reference_slope, "slope_range": list(cls.slope_range)}
+    return {
+        "name": model.name,
+        "class": cls.__name__,
+        "description": DESCRIPTIONS.get(model.name, doc[0] if doc else ""),
+        "state_names": list(model.state_names),
+        "params": model.describe_params(),
+        "reference_slope": cls.reference_slope,
+        "slope_range": list(cls.slope_range),
+    }
 
 
 def describe_models() -> list[dict[str, Any]]:
@@ -118,5 +125,12 @@ def describe_models() -> list[dict[str, Any]]:
     return [describe_model(cls()) for cls in MODELS.values()]
 
 
-__all__ = ["DESCRIPTIONS", "MODELS", "describe_model", "describe_models", "get_model", "load_model",
-           "model_class_of"]
+__all__ = [
+    "DESCRIPTIONS",
+    "MODELS",
+    "describe_model",
+    "describe_models",
+    "get_model",
+    "load_model",
+    "model_class_of",
+]

@@ -50,15 +50,17 @@ def impact_ratio(spokes: float) -> float:
     return math.cos(2.0 * half_angle(spokes))
 
 
-def pre_impact_speed(w_plus: float, slope: float, spokes: float, leg_length: float = 1.0,
-                     g: float = 9.81) -> float:
+def pre_impact_speed(
+    w_plus: float, slope: float, spokes: float, leg_length: float = 1.0, g: float = 9.81
+) -> float:
     """``w-`` (rad/s) from ``w+`` on the section, by energy conservation in stance."""
     a = half_angle(spokes)
-    return math.sqrt(w_plus ** 2 + 4.0 * g / leg_length * math.sin(a) * math.sin(slope))
+    return math.sqrt(w_plus**2 + 4.0 * g / leg_length * math.sin(a) * math.sin(slope))
 
 
-def step_speed(w_plus: float, slope: float, spokes: float, leg_length: float = 1.0,
-               g: float = 9.81) -> float:
+def step_speed(
+    w_plus: float, slope: float, spokes: float, leg_length: float = 1.0, g: float = 9.81
+) -> float:
     """The step map ``w+_k -> w+_{k+1}`` (rad/s) for a wheel that clears the top."""
     return impact_ratio(spokes) * pre_impact_speed(w_plus, slope, spokes, leg_length, g)
 
@@ -83,5 +85,13 @@ def basin_threshold(slope: float, spokes: float, leg_length: float = 1.0, g: flo
     return math.sqrt(2.0 * g / leg_length * (1.0 - math.cos(slope - a)))
 
 
-__all__ = ["RimlessWheel", "basin_threshold", "eigenvalue", "half_angle", "impact_ratio",
-           "pre_impact_speed", "rolling_speed", "step_speed"]
+__all__ = [
+    "RimlessWheel",
+    "basin_threshold",
+    "eigenvalue",
+    "half_angle",
+    "impact_ratio",
+    "pre_impact_speed",
+    "rolling_speed",
+    "step_speed",
+]

@@ -37,8 +37,8 @@ import numpy as np
 import sympy as sp
 
 from bipedlab.params import validate
-from bipedlab.passive.models.derivation import Definition, PointMass
 from bipedlab.passive.models.base import Guard, WalkerModel, cos
+from bipedlab.passive.models.derivation import Definition, PointMass
 
 
 @dataclass(frozen=True)

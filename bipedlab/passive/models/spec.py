@@ -1,4 +1,4 @@
-'''Walker specs: a planar passive walker written down in TOML, turned into a :class:`WalkerModel`.
+"""Walker specs: a planar passive walker written down in TOML, turned into a :class:`WalkerModel`.
 
 A spec declares the walker (links, point masses, inputs, guards, impact, section, parameters); this
 module parses it with the standard library's :mod:`tomllib`, checks it, builds the sympy
@@ -119,7 +119,7 @@ Only the last phase carries a jump today (the swing foot's plastic impact, then 
 the step loop applies exactly one jump per step. ``impact`` on an earlier phase is rejected with an
 error naming its line; see the kneed-walker notes in the issue report for the interface a phase
 jump (e.g. a knee-strike) needs from the step loop.
-'''
+"""
 
 from __future__ import annotations
 
@@ -145,9 +145,20 @@ SPEC_DIR = Path(__file__).with_name("specs")
 ORIGIN = "stance_foot"
 GROUND = "ground"
 
-_FUNCTIONS = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "asin": sp.asin, "acos": sp.acos,
-              "atan": sp.atan, "atan2": sp.atan2, "sqrt": sp.sqrt, "exp": sp.exp, "log": sp.log,
-              "abs": sp.Abs, "pi": sp.pi}
+_FUNCTIONS = {
+    "sin": sp.sin,
+    "cos": sp.cos,
+    "tan": sp.tan,
+    "asin": sp.asin,
+    "acos": sp.acos,
+    "atan": sp.atan,
+    "atan2": sp.atan2,
+    "sqrt": sp.sqrt,
+    "exp": sp.exp,
+    "log": sp.log,
+    "abs": sp.Abs,
+    "pi": sp.pi,
+}
 # sympy parses by eval: only arithmetic over names and numbers gets there
 _SAFE = re.compile(r"[A-Za-z0-9_+\-*/().,\s]*")
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
@@ -164,6 +175,7 @@ class SpecError(BipedlabError, ValueError):
 
 
 # -- locating keys in the text (tomllib gives no positions) ------------------------------------
+
 
 class _Locator:
     """Line numbers of keys: ``("links", 1, "angle")`` is the ``angle`` of the second ``[[links]]``."""
@@ -207,7 +219,9 @@ class _Locator:
             rest = [p for p in path[cut:] if not isinstance(p, int)]
             lo = span[0] + 1
             for key in rest:
-                pat = re.compile(rf"\s*(\"?){re.escape(str(key))}\1\s*=|.*[{{,]\s*{re.escape(str(key))}\s*=")
+                pat = re.compile(
+                    rf"\s*(\"?){re.escape(str(key))}\1\s*=|.*[{{,]\s*{re.escape(str(key))}\s*="
+                )
                 for k in range(lo, span[1]):
                     if pat.match(self.lines[k]) and not self.lines[k].lstrip().startswith("#"):
                         best, lo = k + 1, k
@@ -223,6 +237,7 @@ class _Locator:
 
 
 # -- the parsed spec -----------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class ParamSpec:
@@ -284,11 +299,21 @@ class WalkerSpec:
         return self.q + self.qd
 
     def definition(self) -> Definition:
-        draw = tuple((n, p) for n, p in self.points.items()
-                     if n not in {m.name for m in self.masses})
-        return Definition(name=self.name, q=self.q, params=self.param_symbols, gravity=self.gravity,
-                          masses=self.masses, swing_foot=self.swing_foot, inputs=self.inputs,
-                          draw_points=draw, limit=self.limit, bodies=self.bodies)
+        draw = tuple(
+            (n, p) for n, p in self.points.items() if n not in {m.name for m in self.masses}
+        )
+        return Definition(
+            name=self.name,
+            q=self.q,
+            params=self.param_symbols,
+            gravity=self.gravity,
+            masses=self.masses,
+            swing_foot=self.swing_foot,
+            inputs=self.inputs,
+            draw_points=draw,
+            limit=self.limit,
+            bodies=self.bodies,
+        )
 
 
 class _Parser:
@@ -299,7 +324,9 @@ class _Parser:
             self.data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             m = re.search(r"at line (\d+)", str(e))
-            raise SpecError(source, int(m.group(1)) if m else None, "", f"not valid TOML: {e}") from None
+            raise SpecError(
+                source, int(m.group(1)) if m else None, "", f"not valid TOML: {e}"
+            ) from None
         self.symbols: dict[str, sp.Expr] = {}
 
     # errors and typed access
@@ -319,7 +346,9 @@ class _Parser:
                     raise self.error(path, "missing")
                 return default
         if not isinstance(cur, kind) or (kind in (int, float) and isinstance(cur, bool)):
-            names = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
+            names = (
+                kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
+            )
             raise self.error(path, f"expected {_toml_kind(names)}, got {cur!r}")
         return cur
 
@@ -351,29 +380,66 @@ class _Parser:
                 known = ", ".join(sorted(self.symbols))
                 raise self.error(path, f"unknown name {word!r} in {value!r} (known: {known})")
         try:
-            e = sp.parse_expr(value, local_dict=dict(self.symbols), global_dict={
-                "__builtins__": {}, **_FUNCTIONS, "Integer": sp.Integer, "Float": sp.Float,
-                "Rational": sp.Rational, "Symbol": sp.Symbol})
+            e = sp.parse_expr(
+                value,
+                local_dict=dict(self.symbols),
+                global_dict={
+                    "__builtins__": {},
+                    **_FUNCTIONS,
+                    "Integer": sp.Integer,
+                    "Float": sp.Float,
+                    "Rational": sp.Rational,
+                    "Symbol": sp.Symbol,
+                },
+            )
         except Exception as exc:  # noqa: BLE001 - any parse failure is the spec's error
             raise self.error(path, f"cannot parse {value!r}: {type(exc).__name__}") from None
         e = sp.sympify(e)
         if allowed is not None:
             bad = e.free_symbols - allowed
             if bad:
-                raise self.error(path, f"{', '.join(sorted(map(str, bad)))} not allowed here "
-                                       f"(only {', '.join(sorted(map(str, allowed))) or 'numbers'})")
+                raise self.error(
+                    path,
+                    f"{', '.join(sorted(map(str, bad)))} not allowed here "
+                    f"(only {', '.join(sorted(map(str, allowed))) or 'numbers'})",
+                )
         return e
 
     # -- the sections ---------------------------------------------------------------------------
     def parse(self) -> WalkerSpec:
         d = self.data
-        top = {"model", "parameters", "constants", "links", "masses", "inputs", "contact", "phases",
-               "falls", "impact", "section", "gaits"}
+        top = {
+            "model",
+            "parameters",
+            "constants",
+            "links",
+            "masses",
+            "inputs",
+            "contact",
+            "phases",
+            "falls",
+            "impact",
+            "section",
+            "gaits",
+        }
         self.check_keys((), d, top)
         model = self.table(("model",))
-        self.check_keys(("model",), model, {"name", "description", "coordinates", "gravity",
-                                            "slope_range", "reference_slope", "time_limit",
-                                            "length_unit", "time_unit", "limit"})
+        self.check_keys(
+            ("model",),
+            model,
+            {
+                "name",
+                "description",
+                "coordinates",
+                "gravity",
+                "slope_range",
+                "reference_slope",
+                "time_limit",
+                "length_unit",
+                "time_unit",
+                "limit",
+            },
+        )
         name = self.name(("model", "name"), self.get(("model", "name"), str))
         coords = self.get(("model", "coordinates"), list)
         if not coords:
@@ -384,18 +450,26 @@ class _Parser:
             raise self.error(("model", "coordinates"), "names must differ")
         slope = sp.Symbol("slope", real=True)
         params = self.parameters()
-        psyms = tuple(sp.Symbol(p.name, positive=True) if p.low is not None and p.low >= 0
-                      else sp.Symbol(p.name, real=True) for p in params)
+        psyms = tuple(
+            sp.Symbol(p.name, positive=True)
+            if p.low is not None and p.low >= 0
+            else sp.Symbol(p.name, real=True)
+            for p in params
+        )
         taken = {s.name for s in q + qd}
         for p in params:
             if p.name in taken:
-                raise self.error(("parameters", p.name), "name already used by a coordinate or rate")
+                raise self.error(
+                    ("parameters", p.name), "name already used by a coordinate or rate"
+                )
         self.symbols = {s.name: s for s in q + psyms}
         limit = None
         if "limit" in model:
             lname = self.name(("model", "limit"), self.get(("model", "limit"), str))
             if lname in self.symbols or lname in taken:
-                raise self.error(("model", "limit"), f"{lname!r} is already a coordinate or parameter")
+                raise self.error(
+                    ("model", "limit"), f"{lname!r} is already a coordinate or parameter"
+                )
             limit = sp.Symbol(lname, positive=True)
             self.symbols[lname] = limit
         # constants: substituted in order, each may use the earlier ones
@@ -417,8 +491,10 @@ class _Parser:
         self.check_keys(("contact",), contact, {"swing_foot"})
         foot_name = self.get(("contact", "swing_foot"), str)
         if foot_name not in points:
-            raise self.error(("contact", "swing_foot"), f"unknown point {foot_name!r} "
-                                                        f"(points: {', '.join(points)})")
+            raise self.error(
+                ("contact", "swing_foot"),
+                f"unknown point {foot_name!r} (points: {', '.join(points)})",
+            )
         input_names, inputs = self.inputs(angles, q, set(q) | set(psyms))
         # guards, relabelling, section, seeds may use the rates and the slope too
         self.symbols.update({s.name: s for s in qd})
@@ -433,13 +509,33 @@ class _Parser:
         seeds, upright, swing_leg = self.gaits(q, qd, slope, set(psyms), state_ok)
         settings = self.settings(model)
         return WalkerSpec(
-            source=self.source, text=self.text, name=name,
-            description=self.get(("model", "description"), str, ""), q=q, qd=qd, slope=slope,
-            params=params, param_symbols=psyms, gravity=gravity, limit=limit, masses=tuple(masses),
-            bodies=tuple(bodies), points=points, swing_foot=points[foot_name],
-            input_names=input_names, inputs=inputs, phases=phases, falls=falls, relabel=relabel,
-            section_normal=normal, section_offset=offset, seeds=seeds, upright=upright,
-            swing_leg=swing_leg, settings=settings)
+            source=self.source,
+            text=self.text,
+            name=name,
+            description=self.get(("model", "description"), str, ""),
+            q=q,
+            qd=qd,
+            slope=slope,
+            params=params,
+            param_symbols=psyms,
+            gravity=gravity,
+            limit=limit,
+            masses=tuple(masses),
+            bodies=tuple(bodies),
+            points=points,
+            swing_foot=points[foot_name],
+            input_names=input_names,
+            inputs=inputs,
+            phases=phases,
+            falls=falls,
+            relabel=relabel,
+            section_normal=normal,
+            section_offset=offset,
+            seeds=seeds,
+            upright=upright,
+            swing_leg=swing_leg,
+            settings=settings,
+        )
 
     def parameters(self) -> tuple[ParamSpec, ...]:
         out = []
@@ -460,10 +556,20 @@ class _Parser:
             except ValueError:
                 lo = hi = None
             if lo is None or not lo < hi:
-                raise self.error(path + ("range",), f"expected an interval like \"(0, 10]\", got {rng!r}")
-            spec = ParamSpec(pname, float(default), unit, doc, None if lo == -math.inf else lo,
-                             None if hi == math.inf else hi, m.group(1) == "(", m.group(4) == ")",
-                             integer)
+                raise self.error(
+                    path + ("range",), f'expected an interval like "(0, 10]", got {rng!r}'
+                )
+            spec = ParamSpec(
+                pname,
+                float(default),
+                unit,
+                doc,
+                None if lo == -math.inf else lo,
+                None if hi == math.inf else hi,
+                m.group(1) == "(",
+                m.group(4) == ")",
+                integer,
+            )
             try:
                 _check_param(spec, default)
             except ParameterError as e:
@@ -480,27 +586,40 @@ class _Parser:
             path = ("links", k)
             if not isinstance(node, dict):
                 raise self.error(path, "expected a table")
-            self.check_keys(path, node, {"name", "from", "end", "angle", "length", "mass", "com",
-                                         "inertia"})
+            self.check_keys(
+                path, node, {"name", "from", "end", "angle", "length", "mass", "com", "inertia"}
+            )
             lname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
             if lname in angles:
                 raise self.error(path + ("name",), f"link {lname!r} declared twice")
             start = self.get(path + ("from",), str, node=node)
             if start not in points:
-                raise self.error(path + ("from",), f"unknown point {start!r} (points so far: "
-                                                   f"{', '.join(points)})")
-            end = self.name(path + ("end",), self.get(path + ("end",), str, f"{lname}_end", node=node))
+                raise self.error(
+                    path + ("from",),
+                    f"unknown point {start!r} (points so far: {', '.join(points)})",
+                )
+            end = self.name(
+                path + ("end",), self.get(path + ("end",), str, f"{lname}_end", node=node)
+            )
             if end in points:
                 raise self.error(path + ("end",), f"point {end!r} already defined")
-            angle = self.expr(path + ("angle",), self.get(path + ("angle",), (str, int, float),
-                                                          node=node), allowed)
-            length = self.expr(path + ("length",), self.get(path + ("length",), (str, int, float),
-                                                            node=node), allowed)
+            angle = self.expr(
+                path + ("angle",),
+                self.get(path + ("angle",), (str, int, float), node=node),
+                allowed,
+            )
+            length = self.expr(
+                path + ("length",),
+                self.get(path + ("length",), (str, int, float), node=node),
+                allowed,
+            )
             mass = self.expr(path + ("mass",), node.get("mass", 0), allowed)
             inertia = self.expr(path + ("inertia",), node.get("inertia", 0), allowed)
             if mass != 0 and "com" not in node:
-                raise self.error(path, "a link with mass needs com (distance of its centre of "
-                                       "mass from `from`, m)")
+                raise self.error(
+                    path,
+                    "a link with mass needs com (distance of its centre of mass from `from`, m)",
+                )
             com = self.expr(path + ("com",), node.get("com", 0), allowed)
             x0, y0 = points[start]
             u = (sp.sin(angle), sp.cos(angle))
@@ -526,9 +645,12 @@ class _Parser:
             mname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
             at = self.get(path + ("at",), str, node=node)
             if at not in points:
-                raise self.error(path + ("at",), f"unknown point {at!r} (points: {', '.join(points)})")
-            mass = self.expr(path + ("mass",), self.get(path + ("mass",), (str, int, float),
-                                                        node=node), allowed)
+                raise self.error(
+                    path + ("at",), f"unknown point {at!r} (points: {', '.join(points)})"
+                )
+            mass = self.expr(
+                path + ("mass",), self.get(path + ("mass",), (str, int, float), node=node), allowed
+            )
             out.append(PointMass(mname, mass, points[at]))
         return out
 
@@ -541,7 +663,9 @@ class _Parser:
             self.check_keys(path, node, {"name", "between", "generalized"})
             iname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
             if ("between" in node) == ("generalized" in node):
-                raise self.error(path, "give exactly one of between = [A, B] or generalized = [...]")
+                raise self.error(
+                    path, "give exactly one of between = [A, B] or generalized = [...]"
+                )
             if "between" in node:
                 pair = self.get(path + ("between",), list, node=node)
                 if len(pair) != 2 or any(p not in angles for p in pair):
@@ -551,7 +675,9 @@ class _Parser:
             else:
                 vals = self.get(path + ("generalized",), list, node=node)
                 if len(vals) != len(q):
-                    raise self.error(path + ("generalized",), f"{len(q)} entries, one per coordinate")
+                    raise self.error(
+                        path + ("generalized",), f"{len(q)} entries, one per coordinate"
+                    )
                 row = tuple(self.expr(path + ("generalized",), v, allowed) for v in vals)
             names.append(iname)
             rows.append(row)
@@ -566,24 +692,40 @@ class _Parser:
             path = (key, k)
             if not isinstance(node, dict):
                 raise self.error(path, "expected a table")
-            self.check_keys(path, node, {"name", "guard", "direction"}
-                            | ({"impact"} if key == "phases" else set()))
+            self.check_keys(
+                path,
+                node,
+                {"name", "guard", "direction"} | ({"impact"} if key == "phases" else set()),
+            )
             gname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
-            expr = self.expr(path + ("guard",), self.get(path + ("guard",), (str, int, float),
-                                                         node=node), allowed)
+            expr = self.expr(
+                path + ("guard",),
+                self.get(path + ("guard",), (str, int, float), node=node),
+                allowed,
+            )
             dirn = node.get("direction")
-            direction = {"+": 1, "up": 1, 1: 1, "-": -1, "down": -1, -1: -1}.get(dirn) \
-                if not isinstance(dirn, bool) else None
+            direction = (
+                {"+": 1, "up": 1, 1: 1, "-": -1, "down": -1, -1: -1}.get(dirn)
+                if not isinstance(dirn, bool)
+                else None
+            )
             if direction is None:
-                raise self.error(path + ("direction",), f"\"+\" (rising through 0) or \"-\", got {dirn!r}")
+                raise self.error(
+                    path + ("direction",), f'"+" (rising through 0) or "-", got {dirn!r}'
+                )
             if key == "phases" and "impact" in node:
                 imp = node["impact"]
                 if k != len(nodes) - 1:
-                    raise self.error(path + ("impact",), "only the last phase (heel strike) can jump: "
-                                                         "the step loop applies one jump per step")
+                    raise self.error(
+                        path + ("impact",),
+                        "only the last phase (heel strike) can jump: "
+                        "the step loop applies one jump per step",
+                    )
                 if imp != "plastic":
-                    raise self.error(path + ("impact",), f"\"plastic\" (the swing foot's plastic "
-                                                         f"impact), got {imp!r}")
+                    raise self.error(
+                        path + ("impact",),
+                        f'"plastic" (the swing foot\'s plastic impact), got {imp!r}',
+                    )
             out.append(GuardSpec(gname, expr, direction))
         if len({g.name for g in out}) != len(out):
             raise self.error((key,), "guard names must differ")
@@ -603,9 +745,12 @@ class _Parser:
                 raise self.error(("impact", "relabel"), f"missing coordinate {s.name}")
             e = self.expr(("impact", "relabel", s.name), rel[s.name], allowed)
             if any(sp.diff(e, a, b) != 0 for a in q for b in q) or any(
-                    not sp.diff(e, a).is_number for a in q):
-                raise self.error(("impact", "relabel", s.name), "must be affine in the coordinates "
-                                                                "with numeric coefficients")
+                not sp.diff(e, a).is_number for a in q
+            ):
+                raise self.error(
+                    ("impact", "relabel", s.name),
+                    "must be affine in the coordinates with numeric coefficients",
+                )
             out_q.append(e)
         rates = [sum(sp.diff(e, a) * r for a, r in zip(q, qd)) for e in out_q]
         return tuple(out_q) + tuple(rates)
@@ -614,16 +759,21 @@ class _Parser:
         self.check_keys(("section",), self.table(("section",)), {"equation"})
         text = self.get(("section", "equation"), str)
         if text.count("=") != 1:
-            raise self.error(("section", "equation"), "one equation \"lhs = rhs\"")
+            raise self.error(("section", "equation"), 'one equation "lhs = rhs"')
         lhs, rhs = text.split("=")
-        e = sp.expand(self.expr(("section", "equation"), lhs) - self.expr(("section", "equation"), rhs))
+        e = sp.expand(
+            self.expr(("section", "equation"), lhs) - self.expr(("section", "equation"), rhs)
+        )
         normal = [sp.diff(e, s) for s in x]
         if any(not c.is_number for c in normal) or all(c == 0 for c in normal):
-            raise self.error(("section", "equation"), "must be linear in the state with numeric "
-                                                      "coefficients")
+            raise self.error(
+                ("section", "equation"), "must be linear in the state with numeric coefficients"
+            )
         offset = sp.expand(-(e - sum(c * s for c, s in zip(normal, x))))
         if offset.free_symbols - ({slope} | psyms):
-            raise self.error(("section", "equation"), "its constant may use only slope and parameters")
+            raise self.error(
+                ("section", "equation"), "its constant may use only slope and parameters"
+            )
         return tuple(float(c) for c in normal), offset
 
     def gaits(self, q, qd, slope, psyms, state_ok):
@@ -633,8 +783,11 @@ class _Parser:
         seeds = []
         for s in q + qd:
             if s.name not in seeds_node:
-                raise self.error(("gaits", "seeds"), f"missing {s.name} (give [low, high] for each "
-                                                     f"state: {', '.join(v.name for v in q + qd)})")
+                raise self.error(
+                    ("gaits", "seeds"),
+                    f"missing {s.name} (give [low, high] for each "
+                    f"state: {', '.join(v.name for v in q + qd)})",
+                )
             pair = seeds_node[s.name]
             path = ("gaits", "seeds", s.name)
             if not isinstance(pair, list) or len(pair) != 2:
@@ -648,11 +801,14 @@ class _Parser:
             path = ("gaits", "upright")
             m = re.fullmatch(r"(.+?)(<|>)(.+)", str(text))
             if not m:
-                raise self.error(path, f"\"lhs > rhs\" or \"lhs < rhs\", got {text!r}")
+                raise self.error(path, f'"lhs > rhs" or "lhs < rhs", got {text!r}')
             a, b = self.expr(path, m.group(1), state_ok), self.expr(path, m.group(3), state_ok)
             upright.append(a - b if m.group(2) == ">" else b - a)  # each > 0
-        swing = self.expr(("gaits", "swing_leg"), node.get("swing_leg", q[1].name if len(q) > 1
-                                                           else q[0].name), set(q) | psyms)
+        swing = self.expr(
+            ("gaits", "swing_leg"),
+            node.get("swing_leg", q[1].name if len(q) > 1 else q[0].name),
+            set(q) | psyms,
+        )
         return tuple(seeds), tuple(upright), swing
 
     def settings(self, model: dict) -> dict[str, Any]:
@@ -660,7 +816,9 @@ class _Parser:
         if "slope_range" in model:
             r = self.get(("model", "slope_range"), list)
             if len(r) != 2 or not all(isinstance(v, (int, float)) for v in r) or not r[0] < r[1]:
-                raise self.error(("model", "slope_range"), f"[low, high] with low < high, got {r!r}")
+                raise self.error(
+                    ("model", "slope_range"), f"[low, high] with low < high, got {r!r}"
+                )
             out["slope_range"] = (float(r[0]), float(r[1]))
         for key in ("reference_slope", "time_limit"):
             if key in model:
@@ -679,15 +837,22 @@ class _Parser:
 
 
 def _toml_kind(names: str) -> str:
-    return names.replace("dict", "a table").replace("list", "an array").replace("str", "a string") \
-        .replace("float", "a number").replace("int", "a number").replace("bool", "true or false")
+    return (
+        names.replace("dict", "a table")
+        .replace("list", "an array")
+        .replace("str", "a string")
+        .replace("float", "a number")
+        .replace("int", "a number")
+        .replace("bool", "true or false")
+    )
 
 
 def _check_param(p: ParamSpec, value: Any) -> float:
     from bipedlab.errors import check_range
 
-    v = check_range(p.name, value, p.low, p.high, low_open=p.low_open, high_open=p.high_open,
-                    unit=p.unit)
+    v = check_range(
+        p.name, value, p.low, p.high, low_open=p.low_open, high_open=p.high_open, unit=p.unit
+    )
     if p.integer and v != int(v):
         raise ParameterError(p.name, value, f"an integer in {_interval(p)} {p.unit}".rstrip())
     return v
@@ -705,6 +870,7 @@ def parse_spec(text: str, source: str = "<spec>") -> WalkerSpec:
 
 
 # -- numeric functions of the spec's expressions -------------------------------------------------
+
 
 def _guard_function(spec: WalkerSpec, g: GuardSpec, pvals: np.ndarray):
     """``fun(x, slope)`` of a guard with the parameter values substituted: over ``math`` for
@@ -745,15 +911,23 @@ class SpecWalker(WalkerModel):
         pv = {k: sp.Float(float(v)) for k, v in zip(s.param_symbols, self.p)}
         at_limit = {s.limit: sp.Integer(0)} if s.limit is not None else {}
         state = list(s.state_symbols)
-        total = sum((m.mass for m in s.masses), sp.Integer(0)) + sum((b.mass for b in s.bodies),
-                                                                      sp.Integer(0))
+        total = sum((m.mass for m in s.masses), sp.Integer(0)) + sum(
+            (b.mass for b in s.bodies), sp.Integer(0)
+        )
         swing_rate = sum(sp.diff(s.swing_leg, a) * r for a, r in zip(s.q, s.qd))
         return {
-            "phases": tuple(Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.phases),
-            "falls": tuple(Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.falls),
+            "phases": tuple(
+                Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.phases
+            ),
+            "falls": tuple(
+                Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.falls
+            ),
             "offset": _numeric(s, s.section_offset.xreplace(pv), [s.slope]),
-            "seeds": _numeric(s, [[lo.xreplace(pv) for lo, _ in s.seeds],
-                                  [hi.xreplace(pv) for _, hi in s.seeds]], [s.slope]),
+            "seeds": _numeric(
+                s,
+                [[lo.xreplace(pv) for lo, _ in s.seeds], [hi.xreplace(pv) for _, hi in s.seeds]],
+                [s.slope],
+            ),
             "upright": _numeric(s, [e.xreplace(pv) for e in s.upright], state),
             "swing": _numeric(s, [s.swing_leg.xreplace(pv), swing_rate.xreplace(pv)], state),
             "total_mass": float(total.xreplace(at_limit).xreplace(pv)),
@@ -779,7 +953,9 @@ class SpecWalker(WalkerModel):
         return np.array(lo, dtype=float), np.array(hi, dtype=float)
 
     def is_upright(self, x: np.ndarray) -> bool:
-        return bool(all(v > 0 for v in self._functions["upright"](*x))) if self.spec.upright else True
+        return (
+            bool(all(v > 0 for v in self._functions["upright"](*x))) if self.spec.upright else True
+        )
 
     def swing_leg_angle(self, x: np.ndarray) -> float:
         return float(self._functions["swing"](*x)[0])
@@ -804,7 +980,7 @@ class SpecWalker(WalkerModel):
 def _explicit_impact_velocity(self, x: np.ndarray) -> np.ndarray:
     """Rates just after heel strike, before relabelling: the generated ``limit -> 0`` impact."""
     out = np.empty(self.n_q)
-    self.compiled.impact_velocity(x[: self.n_q], x[self.n_q:], self.p, out)
+    self.compiled.impact_velocity(x[: self.n_q], x[self.n_q :], self.p, out)
     return out
 
 
@@ -820,8 +996,9 @@ def _affine(s: WalkerSpec, pv: dict) -> tuple[np.ndarray, np.ndarray]:
 _CLASSES: dict[str, type[SpecWalker]] = {}
 
 
-def model_class(text: str, source: str = "<spec>", *, module: str | None = None,
-                qualname: str | None = None) -> type[SpecWalker]:
+def model_class(
+    text: str, source: str = "<spec>", *, module: str | None = None, qualname: str | None = None
+) -> type[SpecWalker]:
     """The model class of a spec (TOML text), made once per distinct text.
 
     ``module``/``qualname`` place the class where ``importlib`` finds it again (the shipped specs,
@@ -832,9 +1009,22 @@ def model_class(text: str, source: str = "<spec>", *, module: str | None = None,
     if cls is not None:
         return cls
     spec = parse_spec(text, source)
-    fields_ = [(p.name, float, param(p.default, p.unit, p.doc, low=p.low, high=p.high,
-                                     low_open=p.low_open, high_open=p.high_open))
-               for p in spec.params]
+    fields_ = [
+        (
+            p.name,
+            float,
+            param(
+                p.default,
+                p.unit,
+                p.doc,
+                low=p.low,
+                high=p.high,
+                low_open=p.low_open,
+                high_open=p.high_open,
+            ),
+        )
+        for p in spec.params
+    ]
 
     def post_init(obj) -> None:
         validate(obj)
@@ -843,14 +1033,23 @@ def model_class(text: str, source: str = "<spec>", *, module: str | None = None,
                 _check_param(p, getattr(obj, p.name))
 
     title = "".join(w.capitalize() for w in spec.name.split("_"))
-    params_cls = make_dataclass(f"{title}Params", fields_, frozen=True,
-                                namespace={"__post_init__": post_init,
-                                           "__doc__": f"Parameters of the {spec.name} walker "
-                                                      f"(from {source})."})
+    params_cls = make_dataclass(
+        f"{title}Params",
+        fields_,
+        frozen=True,
+        namespace={
+            "__post_init__": post_init,
+            "__doc__": f"Parameters of the {spec.name} walker (from {source}).",
+        },
+    )
     ns: dict[str, Any] = {
-        "spec": spec, "name": spec.name, "Params": params_cls,
-        "coordinate_names": spec.coordinate_names, "input_names": spec.input_names,
-        "section_normal": spec.section_normal, "__doc__": spec.description or f"Walker {spec.name}.",
+        "spec": spec,
+        "name": spec.name,
+        "Params": params_cls,
+        "coordinate_names": spec.coordinate_names,
+        "input_names": spec.input_names,
+        "section_normal": spec.section_normal,
+        "__doc__": spec.description or f"Walker {spec.name}.",
         **spec.settings,
     }
     if spec.limit is not None:  # the KKT system is singular at the limit: the closed form jumps
@@ -871,7 +1070,9 @@ def load_spec(path: str | Path) -> type[SpecWalker]:
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
-        raise ParameterError("--model", str(path), f"a readable walker spec file ({e.strerror or e})") from None
+        raise ParameterError(
+            "--model", str(path), f"a readable walker spec file ({e.strerror or e})"
+        ) from None
     shipped = p.resolve().parent == SPEC_DIR.resolve()
     qual = f"shipped_{p.stem}" if shipped else "file_" + str(p.resolve()).encode().hex()
     return model_class(text, str(path), qualname=qual)
@@ -885,10 +1086,10 @@ def shipped_spec(name: str) -> Path:
 def __getattr__(name: str) -> Any:
     # ``module:qualname`` of spec classes (see load_spec): rebuilt on import in another process
     if name.startswith("shipped_"):
-        return load_spec(shipped_spec(name[len("shipped_"):]))
+        return load_spec(shipped_spec(name[len("shipped_") :]))
     if name.startswith("file_"):
         try:
-            path = bytes.fromhex(name[len("file_"):]).decode()
+            path = bytes.fromhex(name[len("file_") :]).decode()
         except ValueError:
             raise AttributeError(name) from None
         return load_spec(path)
@@ -899,5 +1100,13 @@ def _rebuild(text: str, source: str, params: dict[str, float]) -> SpecWalker:
     return model_class(text, source)(**params)
 
 
-__all__ = ["SPEC_DIR", "SpecError", "SpecWalker", "WalkerSpec", "load_spec", "model_class",
-           "parse_spec", "shipped_spec"]
+__all__ = [
+    "SPEC_DIR",
+    "SpecError",
+    "SpecWalker",
+    "WalkerSpec",
+    "load_spec",
+    "model_class",
+    "parse_spec",
+    "shipped_spec",
+]

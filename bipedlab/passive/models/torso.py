@@ -19,8 +19,14 @@ import numpy as np
 import sympy as sp
 
 from bipedlab.params import param, validate
+from bipedlab.passive.models.base import (
+    Guard,
+    WalkerModel,
+    cos_guard,
+    hip_above_slope,
+    standard_phase_guards,
+)
 from bipedlab.passive.models.derivation import Definition, PointMass
-from bipedlab.passive.models.base import Guard, WalkerModel, cos_guard, hip_above_slope, standard_phase_guards
 
 
 @dataclass(frozen=True)
@@ -33,7 +39,9 @@ class TorsoWalkerParams:
     l_u: float = param(0.5, "m", "hip to torso mass", low=0.0, high=10.0, low_open=True)
     l_a: float = param(0.5, "m", "foot to leg mass", low=0.0, high=10.0, low_open=True)
     l_b: float = param(0.5, "m", "leg mass to hip", low=0.0, high=10.0, low_open=True)
-    g: float = param(9.81, "m/s^2", "gravitational acceleration", low=0.0, high=100.0, low_open=True)
+    g: float = param(
+        9.81, "m/s^2", "gravitational acceleration", low=0.0, high=100.0, low_open=True
+    )
 
     def __post_init__(self) -> None:
         validate(self)
@@ -67,7 +75,9 @@ class TorsoWalker(WalkerModel):
             masses=(
                 PointMass("stance_leg", m_l, (l_a * sp.sin(th1), l_a * sp.cos(th1))),
                 PointMass("hip", m_h, hip),
-                PointMass("swing_leg", m_l, (hip[0] - l_b * sp.sin(th2), hip[1] - l_b * sp.cos(th2))),
+                PointMass(
+                    "swing_leg", m_l, (hip[0] - l_b * sp.sin(th2), hip[1] - l_b * sp.cos(th2))
+                ),
                 PointMass("torso", m_u, (hip[0] + l_u * sp.sin(th3), hip[1] + l_u * sp.cos(th3))),
             ),
             swing_foot=(hip[0] - l * sp.sin(th2), hip[1] - l * sp.cos(th2)),
@@ -79,7 +89,10 @@ class TorsoWalker(WalkerModel):
         return standard_phase_guards()
 
     def fall_guards(self) -> tuple[Guard, ...]:
-        return (Guard("hip_on_ground", hip_above_slope, -1), Guard("torso_past_horizontal", cos_guard(2), -1))
+        return (
+            Guard("hip_on_ground", hip_above_slope, -1),
+            Guard("torso_past_horizontal", cos_guard(2), -1),
+        )
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
         # th1+ = th2-, th2+ = th1-, th3+ = th3- (the paper prints "th2+ = th2-" for the last: a typo)

@@ -101,8 +101,12 @@ def test_equations_match_the_hand_derivation(model):
     w1, w2 = d.qd
     c, s = sp.cos(th1 - th2), sp.sin(th1 - th2)
     # T = 1/2 (m l^2/3 + m_h l^2 + m l^2) w1^2 - 1/2 m l^2 c w1 w2 + 1/2 (m l^2/3) w2^2
-    M = sp.Matrix([[m * l**2 / 3 + m_h * l**2 + m * l**2, -m * l**2 / 2 * c],
-                   [-m * l**2 / 2 * c, m * l**2 / 3]])
+    M = sp.Matrix(
+        [
+            [m * l**2 / 3 + m_h * l**2 + m * l**2, -m * l**2 / 2 * c],
+            [-m * l**2 / 2 * c, m * l**2 / 3],
+        ]
+    )
     N = sp.Matrix([-m * l**2 / 2 * s * w2**2, m * l**2 / 2 * s * w1**2])
     G = sp.Matrix([-(m * l / 2 + m_h * l + m * l) * g * sp.sin(th1), m * g * l / 2 * sp.sin(th2)])
     for name, got, want in (("M", d.M, M), ("N", d.N, N), ("G", d.G, G)):
@@ -121,7 +125,7 @@ def test_energy_is_conserved_in_swing(model, gait):
     E = np.array([sum(model.energy(x)) for x in r.trajectory.x])
     assert np.ptp(E) / abs(E[0]) < 1e-10
     # passive gait: the impact loss equals the potential energy released per step
-    drop = (model.total_mass() * model.gravity() * r.step_length * math.sin(SLOPE))
+    drop = model.total_mass() * model.gravity() * r.step_length * math.sin(SLOPE)
     assert r.energy_loss == pytest.approx(drop, rel=1e-8)
 
 

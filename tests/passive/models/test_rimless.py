@@ -38,8 +38,9 @@ def test_stance_conserves_energy_and_impact_scales_the_rate_by_cos_2alpha(wheel)
     assert r.energy_loss == pytest.approx(0.5 * r.x_minus[1] ** 2 * math.sin(2 * a) ** 2, rel=1e-11)
 
 
-@pytest.mark.parametrize("spokes,slope,backend", [(8, SLOPE, None), (6, 0.3, "scipy"),
-                                                  (12, 0.05, "scipy")])
+@pytest.mark.parametrize(
+    "spokes,slope,backend", [(8, SLOPE, None), (6, 0.3, "scipy"), (12, 0.05, "scipy")]
+)
 def test_rolling_gait_and_its_eigenvalue_match_the_closed_form(spokes, slope, backend):
     m = load_model("rimless", {"spokes": spokes, "leg_length": 0.8})
     gait = find_gait(m, slope, guess=np.array([slope - math.pi / spokes, 2.0]), backend=backend)
@@ -63,8 +64,15 @@ def test_basin_edge_is_the_closed_form_threshold(wheel):
     x_star = np.array([SLOPE - R.half_angle(8), R.rolling_speed(SLOPE, 8)])
     w_min = R.basin_threshold(SLOPE, 8)
     rates = np.linspace(0.2, 2.2, 101)  # dth on the section, 0.02 rad/s apart
-    res = B.basin(wheel, SLOPE, x_star, plane="th,dth", grid=(1, rates.size), steps=40,
-                  span=(0.0, 0.0, rates[0] - x_star[1], rates[-1] - x_star[1]))
+    res = B.basin(
+        wheel,
+        SLOPE,
+        x_star,
+        plane="th,dth",
+        grid=(1, rates.size),
+        steps=40,
+        span=(0.0, 0.0, rates[0] - x_star[1], rates[-1] - x_star[1]),
+    )
     conv = res.converged[0]
     assert conv.any() and not conv.all()
     edge = int(np.argmax(conv))  # the first converging rate

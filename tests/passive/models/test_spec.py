@@ -39,7 +39,9 @@ def test_a_spec_file_loads_by_path_with_parameter_overrides(tmp_path):
 
 
 def test_parameters_are_validated_against_their_declared_ranges():
-    with pytest.raises(ParameterError, match=r"invalid m = -1.0: expected 0.0 < value <= 10000.0 kg"):
+    with pytest.raises(
+        ParameterError, match=r"invalid m = -1.0: expected 0.0 < value <= 10000.0 kg"
+    ):
         load_model("compass", {"m": -1.0})
     with pytest.raises(ParameterError, match=r"invalid spokes = 2.0: expected 5.0 <= value"):
         load_model("rimless", {"spokes": 2.0})
@@ -51,29 +53,45 @@ def test_parameters_are_validated_against_their_declared_ranges():
         load_model("quadruped", {})
 
 
-@pytest.mark.parametrize("edit,key,needle", [
-    # an unknown name in an expression: the line of that key
-    (('angle = "th2 + pi"', 'angle = "th3 + pi"'), "links[1].angle", 'angle = "th3 + pi"'),
-    # a bad range
-    (('range = "(0, 10]" }\nb', 'range = "(0, ten]" }\nb'), "parameters.a.range", "a = {"),
-    # a default outside its own range
-    (("default = 9.81", "default = -9.81"), "parameters.g.default", "g = {"),
-    # an unknown point
-    (('from = "hip"', 'from = "knee"'), "links[1].from", 'from = "knee"'),
-    # a guard direction
-    (('guard = "th1 - th2"\ndirection = "+"', 'guard = "th1 - th2"\ndirection = "sideways"'),
-     "phases[0].direction", 'direction = "sideways"'),
-    # a jump on a phase that is not the last one
-    (('guard = "th1 - th2"', 'guard = "th1 - th2"\nimpact = "plastic"'), "phases[0].impact",
-     'impact = "plastic"'),
-    # a relabelling that is not affine
-    (('th1 = "th2", th2 = "th1"', 'th1 = "sin(th2)", th2 = "th1"'), "impact.relabel.th1", "relabel ="),
-    # a section that is not linear
-    (('equation = "th1 + th2 = 2*slope"', 'equation = "th1*th2 = 2*slope"'), "section.equation",
-     'equation = "th1*th2'),
-    # an unknown key
-    (("com = \"a\"", "com = \"a\"\ncolour = \"red\""), "links[0].colour", "colour ="),
-])
+@pytest.mark.parametrize(
+    "edit,key,needle",
+    [
+        # an unknown name in an expression: the line of that key
+        (('angle = "th2 + pi"', 'angle = "th3 + pi"'), "links[1].angle", 'angle = "th3 + pi"'),
+        # a bad range
+        (('range = "(0, 10]" }\nb', 'range = "(0, ten]" }\nb'), "parameters.a.range", "a = {"),
+        # a default outside its own range
+        (("default = 9.81", "default = -9.81"), "parameters.g.default", "g = {"),
+        # an unknown point
+        (('from = "hip"', 'from = "knee"'), "links[1].from", 'from = "knee"'),
+        # a guard direction
+        (
+            ('guard = "th1 - th2"\ndirection = "+"', 'guard = "th1 - th2"\ndirection = "sideways"'),
+            "phases[0].direction",
+            'direction = "sideways"',
+        ),
+        # a jump on a phase that is not the last one
+        (
+            ('guard = "th1 - th2"', 'guard = "th1 - th2"\nimpact = "plastic"'),
+            "phases[0].impact",
+            'impact = "plastic"',
+        ),
+        # a relabelling that is not affine
+        (
+            ('th1 = "th2", th2 = "th1"', 'th1 = "sin(th2)", th2 = "th1"'),
+            "impact.relabel.th1",
+            "relabel =",
+        ),
+        # a section that is not linear
+        (
+            ('equation = "th1 + th2 = 2*slope"', 'equation = "th1*th2 = 2*slope"'),
+            "section.equation",
+            'equation = "th1*th2',
+        ),
+        # an unknown key
+        (('com = "a"', 'com = "a"\ncolour = "red"'), "links[0].colour", "colour ="),
+    ],
+)
 def test_errors_name_the_line_and_the_key(edit, key, needle):
     old, new = edit
     assert old in COMPASS
@@ -88,7 +106,9 @@ def test_errors_name_the_line_and_the_key(edit, key, needle):
 
 def test_toml_syntax_errors_name_the_line():
     text = COMPASS.replace('length = "l"', 'length = = "l"', 1)
-    with pytest.raises(SpecError, match=rf"walker.toml:{_line_of(text, 'length = =')}: not valid TOML"):
+    with pytest.raises(
+        SpecError, match=rf"walker.toml:{_line_of(text, 'length = =')}: not valid TOML"
+    ):
         parse_spec(text, "walker.toml")
 
 
@@ -97,10 +117,10 @@ def test_a_missing_section_is_named():
     with pytest.raises(SpecError, match=r"sections: unknown key"):
         parse_spec(text, "w.toml")
     with pytest.raises(SpecError, match=r"w.toml: section: missing"):
-        parse_spec(COMPASS.replace("[section]\nequation = \"th1 + th2 = 2*slope\"\n", ""), "w.toml")
+        parse_spec(COMPASS.replace('[section]\nequation = "th1 + th2 = 2*slope"\n', ""), "w.toml")
 
 
 def test_expressions_are_arithmetic_only():
-    text = COMPASS.replace('mass = "m_h"', 'mass = "__import__(\'os\')"')
+    text = COMPASS.replace('mass = "m_h"', "mass = \"__import__('os')\"")
     with pytest.raises(SpecError, match=r"masses\[0\].mass: .* is not an expression"):
         parse_spec(text, "w.toml")

@@ -15,7 +15,12 @@ from bipedlab.passive.models.spec import load_spec, shipped_spec
 
 CASES = {
     "compass": (CompassGait, 0.0523599, [-0.2186688, 0.3233886, 1.0923836, 0.3773739], None),
-    "torso": (TorsoWalker, 0.05, [-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450], "scipy"),
+    "torso": (
+        TorsoWalker,
+        0.05,
+        [-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450],
+        "scipy",
+    ),
     "simplest": (SimplestWalker, 0.009, [0.19131, 0.40062, -0.19983, -0.01582], "scipy"),
 }
 
@@ -55,8 +60,9 @@ def test_same_gait_and_hybrid_structure(name):
     gb = find_gait(spec, slope, guess=np.array(guess), backend=backend)
     np.testing.assert_allclose(gb.state, ga.state, rtol=0, atol=1e-10)
     assert gb.period == pytest.approx(ga.period, abs=1e-10)
-    np.testing.assert_allclose(np.sort_complex(gb.eigenvalues), np.sort_complex(ga.eigenvalues),
-                               atol=1e-7)
+    np.testing.assert_allclose(
+        np.sort_complex(gb.eigenvalues), np.sort_complex(ga.eigenvalues), atol=1e-7
+    )
     assert spec.is_upright(gb.state) == ref.is_upright(ga.state)
     rng = np.random.default_rng(3)
     for _ in range(3):  # the relabelling, guards' effect and impact away from the gait too
