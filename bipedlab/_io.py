@@ -19,7 +19,17 @@ from typing import Any, Iterator
 
 import numpy as np
 
-__all__ = ["atomic_path", "atomic_write", "save_figure", "to_jsonable", "write_json"]
+from bipedlab.errors import ParameterError
+
+__all__ = [
+    "atomic_path",
+    "atomic_write",
+    "check_out_dir",
+    "check_out_file",
+    "save_figure",
+    "to_jsonable",
+    "write_json",
+]
 
 
 @contextlib.contextmanager
@@ -110,3 +120,74 @@ def to_jsonable(obj: Any) -> Any:
 def write_json(path: str | os.PathLike, obj: Any, *, indent: int | None = 1) -> Path:
     """``obj`` through :func:`to_jsonable` as a JSON file, atomically."""
     return atomic_write(path, json.dumps(to_jsonable(obj), indent=indent) + "\n")
+
+
+def check_out_file(name: str, path: str | os.PathLike, suffixes: tuple[str, ...] = ()) -> Path:
+    """A file that will be written, checked before any work: its folder exists or is created, it is
+    writable, not a folder, and (with ``suffixes``) ends in one of them.
+
+    Parameters
+    ----------
+    name : str
+        The keyword (or option) the path came from, named in the error.
+    path : path-like
+    suffixes : tuple of str
+        Accepted endings, lower case with the dot (``(".npz",)``); empty: any.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``, when the path cannot be written.
+    """
+    p = Path(path)
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise ParameterError(name, str(path), f"a file name ending in {', '.join(suffixes)}")
+    if p.is_dir():
+        raise ParameterError(name, str(path), "a file path (it is a folder)")
+    _make_folder(name, str(path), p.parent, "a writable file path")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise ParameterError(name, str(path), "a writable file path", "permission denied")
+    return p
+
+
+def check_out_dir(name: str, path: str | os.PathLike) -> Path:
+    """A folder that will be written into, created now.
+
+    Parameters
+    ----------
+    name : str
+        The keyword (or option) the path came from, named in the error.
+    path : path-like
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``, when it cannot be (a file of that name, an unwritable or impossible path).
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ParameterError(name, str(path), "a folder (a file of that name exists)")
+    _make_folder(name, str(path), p, "a writable folder")
+    return p
+
+
+def _make_folder(name: str, typed: str, folder: Path, valid: str) -> None:
+    for anc in (folder, *folder.parents):
+        if anc.exists():
+            if not anc.is_dir():
+                raise ParameterError(name, typed, valid, f"{anc} is not a folder")
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(name, typed, valid, exc.strerror or str(exc)) from None
+    if not os.access(folder, os.W_OK):
+        raise ParameterError(name, typed, valid, "permission denied")

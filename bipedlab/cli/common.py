@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -153,45 +151,6 @@ def _with_option_name(exc: ParameterError, options: set[str]) -> str:
     if option is None:
         return str(exc)
     return exc.render(f"{option} {rest}" if rest else option)
-
-
-def check_out_file(name: str, path: str | os.PathLike, suffixes: tuple[str, ...] = ()) -> Path:
-    """A file the command will write, checked before any work: its folder exists or is created, it
-    is writable, not a folder, and (with ``suffixes``) ends in one of them. ParameterError naming
-    ``name`` otherwise."""
-    p = Path(path)
-    if suffixes and p.suffix.lower() not in suffixes:
-        raise ParameterError(name, str(path), f"a file name ending in {', '.join(suffixes)}")
-    if p.is_dir():
-        raise ParameterError(name, str(path), "a file path (it is a folder)")
-    _make_folder(name, str(path), p.parent, "a writable file path")
-    if p.exists() and not os.access(p, os.W_OK):
-        raise ParameterError(name, str(path), "a writable file path", "permission denied")
-    return p
-
-
-def check_out_dir(name: str, path: str | os.PathLike) -> Path:
-    """A folder the command will write into, created now; ParameterError naming ``name`` when it
-    cannot be (a file of that name, an unwritable or impossible path)."""
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise ParameterError(name, str(path), "a folder (a file of that name exists)")
-    _make_folder(name, str(path), p, "a writable folder")
-    return p
-
-
-def _make_folder(name: str, typed: str, folder: Path, valid: str) -> None:
-    for anc in (folder, *folder.parents):
-        if anc.exists():
-            if not anc.is_dir():
-                raise ParameterError(name, typed, valid, f"{anc} is not a folder")
-            break
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ParameterError(name, typed, valid, exc.strerror or str(exc)) from None
-    if not os.access(folder, os.W_OK):
-        raise ParameterError(name, typed, valid, "permission denied")
 
 
 def print_json(obj: Any) -> None:

@@ -7,10 +7,9 @@ from pathlib import Path
 
 import typer
 
+from bipedlab._io import check_out_dir, check_out_file
 from bipedlab.cli.common import (
     JSON_OPTION,
-    check_out_dir,
-    check_out_file,
     lipm_app,
     parse_floats,
     print_json,

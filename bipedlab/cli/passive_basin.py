@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import typer
 
+from bipedlab._io import check_out_file
 from bipedlab.cli.common import (
     GAIN_OPTION,
     GAIT_OPTION,
@@ -13,7 +14,6 @@ from bipedlab.cli.common import (
     Q_OPTION,
     R_OPTION,
     SLOPE_OPTION,
-    check_out_file,
     controller_design,
     controller_option,
     err_console,

@@ -8,10 +8,10 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from bipedlab._io import check_out_file
 from bipedlab.cli.common import (
     JSON_OPTION,
     PARAM_OPTION,
-    check_out_file,
     err_console,
     load_model,
     model_option,
@@ -29,9 +29,7 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def _check_out(out: str) -> Path:
-    from bipedlab.passive.analysis.sweeps import check_out_file
-
-    path = check_out_file(out)
+    path = check_out_file("--out", out)
     if path.suffix.lower() not in FIGURE_SUFFIXES:
         raise ParameterError("--out", out, f"a figure file ending in {', '.join(FIGURE_SUFFIXES)}")
     return path

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
+from bipedlab._io import check_out_dir
 from bipedlab.cli.common import (
     GAIN_OPTION,
     GAIT_OPTION,
@@ -16,7 +17,6 @@ from bipedlab.cli.common import (
     Q_OPTION,
     R_OPTION,
     SLOPE_OPTION,
-    check_out_dir,
     controller_design,
     controller_option,
     load_model,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from bipedlab._io import check_out_dir, check_out_file
 from bipedlab.cli.common import (
     JSON_OPTION,
     PARAM_OPTION,
@@ -95,14 +96,14 @@ def sweep_cmd(
     One row per (gait, slope); where a family does not exist the row says so (exists = false, reason in
     note). With --out, an interrupted sweep resumes where it stopped when run again.
     """
-    from bipedlab.passive.analysis.sweeps import check_out_file, check_slopes, parse_gaits, sweep
+    from bipedlab.passive.analysis.sweeps import check_slopes, parse_gaits, sweep
 
     grid = parse_range("--slopes", slopes)
     gaits = parse_gaits(gait)
     m = load_model(model, param)
     check_slopes(m, grid)
     if out is not None:
-        check_out_file(out)
+        check_out_file("--out", out)
     with _progress() as bar:
         task = bar.add_task("sweep", total=len(gaits) * len(grid))
 
@@ -197,11 +198,11 @@ def figures_cmd(
     json: bool = JSON_OPTION,
 ) -> None:
     """The paper's Figs. 2-7 plus eigenvalues and retraction vs slope, both gait families."""
-    from bipedlab.viz.passive_plots import check_out_dir, make_figures
+    from bipedlab.viz.passive_plots import make_figures
 
     m = load_model(model, param)
     bounds = _family_range(m, slopes, (0.01, 0.15))
-    check_out_dir(out)
+    check_out_dir("--out", out)
     with _progress() as bar:
         task = bar.add_task("figures", total=None)
         fams = _families(m, bounds, ("long", "short"), bar, task)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import typer
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-from bipedlab.cli.common import app, check_out_dir, console, print_json, show_progress
+from bipedlab._io import check_out_dir
+from bipedlab.cli.common import app, console, print_json, show_progress
 
 
 @app.command("reproduce")

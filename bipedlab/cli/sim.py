@@ -7,8 +7,8 @@ from pathlib import Path
 
 import typer
 
+from bipedlab._io import check_out_dir
 from bipedlab.cli.common import (
-    check_out_dir,
     parse_range,
     print_json,
     print_table,

@@ -111,7 +111,7 @@ def parse_commands(path: str | os.PathLike) -> list[CommandRow]:
     """
     p = Path(path)
     if not p.is_file():
-        raise ParameterError("--commands", str(path), "a CSV file of rows t, vx, vy, wz")
+        raise ParameterError("commands", str(path), "a CSV file of rows t, vx, vy, wz")
     rows = []
     with p.open(newline="") as fh:
         for n, rec in enumerate(csv.reader(fh), start=1):
@@ -124,11 +124,11 @@ def parse_commands(path: str | os.PathLike) -> list[CommandRow]:
                 if not rows and n == 1:  # a header
                     continue
                 raise ParameterError(
-                    "--commands", f"{p.name} line {n}: {','.join(cells)}", "numbers t, vx, vy, wz"
+                    "commands", f"{p.name} line {n}: {','.join(cells)}", "numbers t, vx, vy, wz"
                 ) from None
             if len(values) != 4 or not all(math.isfinite(v) for v in values):
                 raise ParameterError(
-                    "--commands",
+                    "commands",
                     f"{p.name} line {n}: {','.join(cells)}",
                     "four finite numbers t, vx, vy, wz",
                 )
@@ -140,16 +140,16 @@ def check_commands(rows) -> list[CommandRow]:
     """``rows`` as :class:`CommandRow` s, checked: non-empty, times >= 0 and increasing."""
     rows = [r if isinstance(r, CommandRow) else CommandRow(*map(float, r)) for r in rows]
     if not rows:
-        raise ParameterError("--commands", "no rows", "at least one row t, vx, vy, wz")
+        raise ParameterError("commands", "no rows", "at least one row t, vx, vy, wz")
     times = [r.time for r in rows]
     if times[0] < 0 or any(b <= a for a, b in zip(times, times[1:])):
-        raise ParameterError("--commands", times, "times >= 0, strictly increasing")
+        raise ParameterError("commands", times, "times >= 0, strictly increasing")
     return rows
 
 
 def constant_command(vx: float, vy: float, wz: float, duration: float) -> list[CommandRow]:
     """One command for ``duration`` seconds, then a stop."""
-    check_range("--duration", duration, 0.0, 600.0, low_open=True, unit="s")
+    check_range("duration", duration, 0.0, 600.0, low_open=True, unit="s")
     return [CommandRow(0.0, vx, vy, wz), CommandRow(duration, 0.0, 0.0, 0.0)]
 
 

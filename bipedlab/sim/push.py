@@ -66,9 +66,9 @@ class TorsoPush:
         try:
             values = float(impulse), float(when)
         except ValueError:
-            raise ParameterError("--push", text, spec) from None
+            raise ParameterError("push", text, spec) from None
         if not at or not all(math.isfinite(v) for v in values):
-            raise ParameterError("--push", text, spec)
+            raise ParameterError("push", text, spec)
         return cls(values[0], values[1], direction or "lateral")
 
     def describe(self) -> str:

@@ -34,11 +34,11 @@ def check_video_path(path: str | os.PathLike) -> Path:
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in (".gif", ".mp4"):
-        raise ParameterError("--video", str(path), "a .gif or .mp4 file name")
+        raise ParameterError("video", str(path), "a .gif or .mp4 file name")
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
-        raise ParameterError("--video", str(path), "a .gif (an .mp4 needs ffmpeg on the PATH)")
+        raise ParameterError("video", str(path), "a .gif (an .mp4 needs ffmpeg on the PATH)")
     if not p.parent.exists():
-        raise ParameterError("--video", str(path), "a file in an existing folder")
+        raise ParameterError("video", str(path), "a file in an existing folder")
     return p
 
 
@@ -167,8 +167,6 @@ class _Mp4Sink:
         self.proc.stdin.close()
         err = self.proc.stderr.read().decode(errors="replace")
         if self.proc.wait() != 0:
-            raise ParameterError(
-                "--video", str(self.path), f"a file ffmpeg can write ({err[:200]})"
-            )
+            raise ParameterError("video", str(self.path), f"a file ffmpeg can write ({err[:200]})")
         os.replace(self.tmp, self.path)
         return self.path

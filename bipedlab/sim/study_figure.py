@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import save_figure
+
 MARKERS = {
     "servo torque": ("X", "tab:red"),
     "ZMP margin": ("X", "tab:orange"),
@@ -100,9 +102,4 @@ def plot_speed_study(study, path: str | os.PathLike) -> Path:
         f"{study.robot} in MuJoCo: what limits the walking speed ({fb}, {study.distance:g} m "
         f"walks, $T_d$ = {double:g} s; dashed: planned steady speed)"
     )
-    path = Path(path)
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    return save_figure(fig, path, dpi=110)

@@ -7,6 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
+from bipedlab._io import save_figure
 from bipedlab.passive.control.closed_loop import ClosedLoopWalk
 
 
@@ -47,8 +48,5 @@ def plot_convergence(walks: Sequence[tuple[str, ClosedLoopWalk]], path: str | Pa
     ax_u.set_xlabel("step k")
     ax_u.set_ylabel("hip torque u_k (N m)")
     ax_u.grid(True, alpha=0.3)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return save_figure(fig, path, dpi=120)

@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
+from bipedlab._io import save_figure
 from bipedlab.lipm.footsteps import sole_rectangles  # noqa: E402
 from bipedlab.lipm.kinematics import LEFT, RIGHT, leg_fk, leg_points  # noqa: E402
 from bipedlab.lipm.pattern import WalkPattern  # noqa: E402
@@ -217,8 +218,5 @@ def animate_pattern(
 
 
 def _save(fig, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return save_figure(fig, path, dpi=110)

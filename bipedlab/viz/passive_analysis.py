@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import atomic_path
 from bipedlab.errors import ParameterError
 from bipedlab.passive.analysis.basins import Basin
 from bipedlab.passive.analysis.bifurcation import (
@@ -56,10 +57,11 @@ def _write(fig, path: str | os.PathLike, **savefig_kw) -> Path:
     """
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.tmp{os.getpid()}{out.suffix}")
-    fig.savefig(tmp, **savefig_kw)
-    _plt().close(fig)
-    os.replace(tmp, out)
+    try:
+        with atomic_path(out) as tmp:
+            fig.savefig(tmp, format=out.suffix.lstrip(".") or "png", **savefig_kw)
+    finally:
+        _plt().close(fig)
     return out
 
 

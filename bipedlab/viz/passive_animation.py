@@ -55,7 +55,7 @@ class WalkFrames:
 def frame_interval(fps: float) -> float:
     """Frame interval (s) for ``fps`` frames per second, rounded to the 10 ms of a GIF delay."""
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 100):
-        raise ParameterError("--fps", fps, "1 <= fps <= 100 frames per second")
+        raise ParameterError("fps", fps, "1 <= fps <= 100 frames per second")
     return max(1, round(100.0 / fps)) / 100.0
 
 
@@ -75,7 +75,7 @@ def walk_frames(
 ) -> WalkFrames:
     """Sample ``steps`` steps from the post-impact ``state`` every ``1/fps`` s (see module doc)."""
     if int(steps) != steps or steps < 1:
-        raise ParameterError("--steps", steps, "an integer >= 1")
+        raise ParameterError("steps", steps, "an integer >= 1")
     if mode not in ("periodic", "simulate"):
         raise ParameterError("mode", mode, "'periodic' or 'simulate'")
     steps = int(steps)
@@ -247,10 +247,10 @@ def check_output(out: str | Path) -> tuple[Path, str]:
     path = Path(out)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in ("gif", "mp4"):
-        raise ParameterError("--out", str(out), "a file name ending in .gif or .mp4")
+        raise ParameterError("out", str(out), "a file name ending in .gif or .mp4")
     if fmt == "mp4" and shutil.which("ffmpeg") is None:
         raise ParameterError(
-            "--out",
+            "out",
             str(out),
             "a .gif file name",
             "writing .mp4 needs the ffmpeg program on PATH, which was not found; "
@@ -258,17 +258,15 @@ def check_output(out: str | Path) -> tuple[Path, str]:
         )
     parent = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
-        raise ParameterError("--out", str(out), "a file path (it is a directory)")
+        raise ParameterError("out", str(out), "a file path (it is a directory)")
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ParameterError(
-            "--out", str(out), "a writable path", exc.strerror or str(exc)
-        ) from None
+        raise ParameterError("out", str(out), "a writable path", exc.strerror or str(exc)) from None
     import os
 
     if not os.access(parent, os.W_OK):
-        raise ParameterError("--out", str(out), "a writable path", f"cannot write in {parent}")
+        raise ParameterError("out", str(out), "a writable path", f"cannot write in {parent}")
     return path, fmt
 
 
@@ -353,7 +351,7 @@ def animate_walk(
             err = writer.stderr.read().decode(errors="replace")
             if writer.wait() != 0:
                 raise ParameterError(
-                    "--out",
+                    "out",
                     str(path),
                     "an mp4 that ffmpeg can write",
                     "ffmpeg failed: " + " ".join(err.strip().splitlines()[-1:]),
@@ -378,7 +376,7 @@ def animate_walk(
             )
         except OSError as exc:
             raise ParameterError(
-                "--out", str(path), "a writable path", exc.strerror or str(exc)
+                "out", str(path), "a writable path", exc.strerror or str(exc)
             ) from None
     return AnimationInfo(
         path=path,

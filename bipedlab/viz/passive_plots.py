@@ -26,6 +26,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from bipedlab._io import check_out_dir, save_figure
 from bipedlab.errors import ParameterError
 from bipedlab.passive.analysis import Family
 from bipedlab.passive.dynamics import step_map
@@ -351,34 +352,18 @@ def plot_eigenvalues(families: dict[str, Family]):
 # ------------------------------------------------------------------------------------------------
 # all of them
 # ------------------------------------------------------------------------------------------------
-def save_figure(
+def save_formats(
     fig, out_dir: Path, stem: str, formats: Sequence[str] = ("png", "svg"), dpi: int = 120
 ) -> list[Path]:
-    paths = []
-    for fmt in formats:
-        p = out_dir / f"{stem}.{fmt}"
-        fig.savefig(p, dpi=dpi)
-        paths.append(p)
+    """``fig`` as ``out_dir/stem.FMT`` for each format, each written atomically; closes it.
+
+    Returns
+    -------
+    list of Path
+    """
+    paths = [save_figure(fig, out_dir / f"{stem}.{fmt}", dpi=dpi, close=False) for fmt in formats]
     _plt().close(fig)
     return paths
-
-
-def check_out_dir(out_dir: str | Path) -> Path:
-    """The figure folder, created; ParameterError when it cannot be."""
-    import os
-
-    p = Path(out_dir)
-    if p.exists() and not p.is_dir():
-        raise ParameterError("--out", str(out_dir), "a folder (a file of that name exists)")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ParameterError(
-            "--out", str(out_dir), "a writable folder", exc.strerror or str(exc)
-        ) from None
-    if not os.access(p, os.W_OK):
-        raise ParameterError("--out", str(out_dir), "a writable folder", "permission denied")
-    return p
 
 
 def make_figures(
@@ -391,7 +376,7 @@ def make_figures(
     progress: Callable[[str], None] | None = None,
 ) -> list[Path]:
     """Write every figure of :data:`FIGURES` for ``families`` to ``out_dir``; returns the paths."""
-    out = check_out_dir(out_dir)
+    out = check_out_dir("out_dir", out_dir)
     for fmt in formats:
         if fmt not in ("png", "svg", "pdf"):
             raise ParameterError("formats", fmt, "png, svg or pdf")
@@ -413,7 +398,7 @@ def make_figures(
     for stem in FIGURES:
         if progress is not None:
             progress(stem)
-        paths += save_figure(makers[stem](), out, stem, formats)
+        paths += save_formats(makers[stem](), out, stem, formats)
     return paths
 
 
@@ -429,5 +414,4 @@ __all__ = [
     "plot_eigenvalues",
     "plot_retraction",
     "typical_gaits",
-    "check_out_dir",
 ]

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -37,6 +36,7 @@ from matplotlib.patches import Polygon
 from matplotlib.path import Path as PolygonPath
 from scipy.spatial import ConvexHull
 
+from bipedlab._io import save_figure
 from bipedlab.lipm.footsteps import sole_rectangles
 from bipedlab.lipm.pattern import WalkPattern
 from bipedlab.lipm.pendulum import GRAVITY
@@ -382,13 +382,4 @@ def plot_joint_tracking(report, pattern: WalkPattern, path: str | os.PathLike) -
 
 
 def _save(fig, path: str | os.PathLike) -> Path:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        Path(tmp).unlink(missing_ok=True)
-    return path
+    return save_figure(fig, path, dpi=110)

@@ -149,24 +149,25 @@ def test_saved_basin_reads_back_to_the_same_values(model, x_star, tmp_path):
 @pytest.mark.parametrize(
     "kw, name",
     [
-        ({"plane": "th4,dth3"}, "--plane"),
-        ({"plane": "th3,th3"}, "--plane"),
+        ({"plane": "th4,dth3"}, "plane"),
+        ({"plane": "th3,th3"}, "plane"),
         (
             {"plane": "th1,th2"},
-            "--plane",
+            "plane",
         ),  # both on the section normal: nothing keeps th1 + th2 = 2 gamma
-        ({"plane": "th3"}, "--plane"),
-        ({"grid": "40"}, "--grid"),
-        ({"grid": "0x5"}, "--grid"),
-        ({"grid": "4x5x6"}, "--grid"),
-        ({"span": "0.1,0.2,0.3"}, "--span"),
-        ({"span": "0.1,abc"}, "--span"),
-        ({"span": "-0.1,0.2"}, "--span"),
-        ({"steps": 0}, "--steps"),
-        ({"gain": [1.0, 2.0]}, "--gain"),
+        ({"plane": "th3"}, "plane"),
+        ({"grid": "40"}, "grid"),
+        ({"grid": "0x5"}, "grid"),
+        ({"grid": "4x5x6"}, "grid"),
+        ({"span": "0.1,0.2,0.3"}, "span"),
+        ({"span": "0.1,abc"}, "span"),
+        ({"span": "-0.1,0.2"}, "span"),
+        ({"steps": 0}, "steps"),
+        ({"gain": [1.0, 2.0]}, "gain"),
     ],
 )
 def test_bad_input_is_a_parameter_error(model, x_star, kw, name):
     base = dict(plane="th3,dth3", span="0.01,0.1", grid="3x3", steps=2)
-    with pytest.raises(ParameterError, match=name):
+    with pytest.raises(ParameterError) as err:  # the library names its own keyword
         B.make_spec(model, 0.05, x_star, **(base | kw))
+    assert err.value.name == name

@@ -90,9 +90,9 @@ def test_map_slopes_keeps_order_and_reports_each_result():
 
 
 def test_bad_scheduler_is_a_parameter_error():
-    with pytest.raises(ParameterError, match="--scheduler"):
+    with pytest.raises(ParameterError, match="scheduler"):
         D.parse_scheduler("localhost:8786")
-    with pytest.raises(ParameterError, match="--scheduler"):
+    with pytest.raises(ParameterError, match="scheduler"):
         D.parse_scheduler(12)
 
 

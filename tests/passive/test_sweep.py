@@ -101,22 +101,22 @@ def test_absent_family_gives_rows_with_a_reason(model, tmp_path):
 
 
 def test_bad_input(model, tmp_path):
-    with pytest.raises(ParameterError, match="--gait"):
+    with pytest.raises(ParameterError, match="gait"):
         parse_gaits("fast")
     assert parse_gaits("both") == ("long", "short")
-    with pytest.raises(ParameterError, match="--slopes"):
+    with pytest.raises(ParameterError, match="slopes"):
         sweep(model, [0.6], "long", starts=STARTS)
-    with pytest.raises(ParameterError, match="--slopes"):
+    with pytest.raises(ParameterError, match="slopes"):
         sweep(model, [], "long", starts=STARTS)
     wrong = tmp_path / "other.csv"
     wrong.write_text("a,b,c\n1,2,3\n")
-    with pytest.raises(ParameterError, match="--out"):
+    with pytest.raises(ParameterError, match="out"):
         sweep(model, [0.05], "long", out=wrong, starts=STARTS)
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    with pytest.raises(ParameterError, match="--out"):
+    with pytest.raises(ParameterError, match="out"):
         sweep(model, [0.05], "long", out=blocker / "sweep.csv", starts=STARTS)
-    with pytest.raises(ParameterError, match="--out"):
+    with pytest.raises(ParameterError, match="out"):
         sweep(model, [0.05], "long", out=tmp_path, starts=STARTS)
 
 

@@ -33,12 +33,12 @@ def test_command_files_are_checked(tmp_path):
     assert parse_commands(good) == [CommandRow(0, 0.2, 0, 0), CommandRow(2.5, 0, 0, 0.5)]
     bad = tmp_path / "b.csv"
     bad.write_text("0,0.2,0,0\n1,0.1,0\n")
-    with pytest.raises(ParameterError, match="--commands"):
+    with pytest.raises(ParameterError, match="commands"):
         parse_commands(bad)
     bad.write_text("1,0.2,0,0\n0.5,0.1,0,0\n")
     with pytest.raises(ParameterError, match="increasing"):
         parse_commands(bad)
-    with pytest.raises(ParameterError, match="--duration"):
+    with pytest.raises(ParameterError, match="duration"):
         constant_command(0.1, 0, 0, -1)
 
 

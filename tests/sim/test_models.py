@@ -116,7 +116,7 @@ def test_missing_builtin_model_says_how_to_get_it(monkeypatch):
 
     monkeypatch.setattr(robot_model, "find_model_file", lambda name: None)
     monkeypatch.setitem(sys.modules, "mujoco_menagerie", None)  # import fails
-    with pytest.raises(ModelNotFoundError, match="--robot.*BIPEDLAB_T1_XML.*mujoco-menagerie"):
+    with pytest.raises(ModelNotFoundError, match="robot.*BIPEDLAB_T1_XML.*mujoco-menagerie"):
         robot_model.load_builtin("t1")
 
 

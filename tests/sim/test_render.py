@@ -30,7 +30,7 @@ def test_gif_of_a_few_frames_or_a_clear_skip(af10_sim, tmp_path):
 
 
 def test_video_names_are_checked_before_simulating(tmp_path):
-    with pytest.raises(ParameterError, match="--video"):
+    with pytest.raises(ParameterError, match="video"):
         check_video_path(tmp_path / "walk.avi")
     with pytest.raises(ParameterError, match="existing folder"):
         check_video_path(tmp_path / "missing" / "walk.gif")

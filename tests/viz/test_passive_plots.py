@@ -72,7 +72,7 @@ def test_every_figure_as_png_and_svg_with_content(model, families, tmp_path):
 
 def test_figures_refuse_an_unwritable_folder(model, families, tmp_path):
     (tmp_path / "file").write_text("x")
-    with pytest.raises(ParameterError, match="--out"):
+    with pytest.raises(ParameterError, match="out_dir"):
         make_figures(model, tmp_path / "file", families)
 
 
@@ -108,7 +108,7 @@ def test_animation_bad_output(model, tmp_path):
     if shutil.which("ffmpeg") is None:
         with pytest.raises(ParameterError, match="ffmpeg"):
             animate_walk(model, LONG, 0.05, 1, tmp_path / "walk.mp4")
-    with pytest.raises(ParameterError, match="--steps"):
+    with pytest.raises(ParameterError, match="steps"):
         animate_walk(model, LONG, 0.05, 0, tmp_path / "walk.gif")
 
 

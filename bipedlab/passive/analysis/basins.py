@@ -37,6 +37,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from bipedlab._io import atomic_path, to_jsonable
 from bipedlab.errors import ParameterError, check_range
 from bipedlab.passive.analysis import distributed
 from bipedlab.passive.analysis.stepping import fall_reasons, walk_batch
@@ -57,12 +58,12 @@ def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, in
     names = [s.strip() for s in plane.split(",")] if isinstance(plane, str) else list(plane)
     valid = f"two different state names of the {model.name} walker: {', '.join(model.state_names)}"
     if len(names) != 2 or names[0] == names[1] or any(n not in model.state_names for n in names):
-        raise ParameterError("--plane", plane if isinstance(plane, str) else ",".join(plane), valid)
+        raise ParameterError("plane", plane if isinstance(plane, str) else ",".join(plane), valid)
     i, j = (model.state_names.index(n) for n in names)
     c = np.asarray(model.section_normal, dtype=float)
     if c[i] != 0 and c[j] != 0 and not _compensator(model, (i, j)):
         raise ParameterError(
-            "--plane",
+            "plane",
             ",".join(names),
             "a plane that leaves a coordinate on the "
             "section normal free to keep the start on the Poincare section",
@@ -75,10 +76,10 @@ def parse_grid(grid: str | Sequence[int]) -> tuple[int, int]:
     text = grid if isinstance(grid, str) else "x".join(str(g) for g in grid)
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
     if not m:
-        raise ParameterError("--grid", text, "NxM with positive integers, e.g. 400x400")
+        raise ParameterError("grid", text, "NxM with positive integers, e.g. 400x400")
     n1, n2 = int(m.group(1)), int(m.group(2))
     if n1 < 1 or n2 < 1 or n1 * n2 > MAX_POINTS:
-        raise ParameterError("--grid", text, f"NxM with N, M >= 1 and N*M <= {MAX_POINTS}")
+        raise ParameterError("grid", text, f"NxM with N, M >= 1 and N*M <= {MAX_POINTS}")
     return n1, n2
 
 
@@ -88,24 +89,24 @@ def parse_span(span: str | Sequence[float]) -> tuple[tuple[float, float], tuple[
         try:
             vals = [float(s) for s in span.split(",") if s.strip() != ""]
         except ValueError:
-            raise ParameterError("--span", span, "2 or 4 comma-separated numbers") from None
+            raise ParameterError("span", span, "2 or 4 comma-separated numbers") from None
         text = span
     else:
         vals = [float(v) for v in span]
         text = ",".join(str(v) for v in span)
     if len(vals) not in (2, 4) or not all(np.isfinite(vals)):
         raise ParameterError(
-            "--span",
+            "span",
             text,
             "2 numbers (half-widths a,b: the grid spans [-a, a] x "
             "[-b, b]) or 4 (a0,a1,b0,b1), finite",
         )
     if len(vals) == 2:
         if vals[0] < 0 or vals[1] < 0:
-            raise ParameterError("--span", text, "half-widths >= 0")
+            raise ParameterError("span", text, "half-widths >= 0")
         return (-vals[0], vals[0]), (-vals[1], vals[1])
     if vals[1] < vals[0] or vals[3] < vals[2]:
-        raise ParameterError("--span", text, "a0 <= a1 and b0 <= b1")
+        raise ParameterError("span", text, "a0 <= a1 and b0 <= b1")
     return (vals[0], vals[1]), (vals[2], vals[3])
 
 
@@ -307,8 +308,7 @@ class Basin:
     def save(self, path: str | os.PathLike) -> Path:
         """Write an ``.npz`` (atomically: a temporary file, then a rename)."""
         path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-        with open(tmp, "wb") as fh:
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
             np.savez(
                 fh,
                 steps=self.steps,
@@ -322,9 +322,8 @@ class Basin:
                 x_star=np.array(self.spec.x_star),
                 gain=np.array(self.spec.gain if self.spec.gain is not None else []),
                 spec=np.array(json.dumps(asdict(self.spec))),
-                summary=np.array(json.dumps(_jsonable(self.summary()))),
+                summary=np.array(json.dumps(to_jsonable(self.summary()))),
             )
-        os.replace(tmp, path)
         return path
 
 
@@ -353,16 +352,6 @@ def load_basin(path: str | os.PathLike) -> Basin:
         )
 
 
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
-
-
 # -- tiles on disk ------------------------------------------------------------------------------
 
 
@@ -377,11 +366,8 @@ def _tile_path(d: Path, t: int) -> Path:
 
 def _save_tile(d: Path, t: int, res: dict[str, np.ndarray]) -> None:
     d.mkdir(parents=True, exist_ok=True)
-    final = _tile_path(d, t)
-    tmp = final.with_name(f".{final.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as fh:
+    with atomic_path(_tile_path(d, t)) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, **res)
-    os.replace(tmp, final)
 
 
 def _load_tile(d: Path, t: int, n: int) -> dict[str, np.ndarray] | None:
@@ -423,14 +409,14 @@ def make_spec(
     ra, rb = parse_span(span)
     n1, n2 = parse_grid(grid)
     if int(steps) != steps or not 1 <= steps <= 100000:
-        raise ParameterError("--steps", steps, "an integer 1..100000")
+        raise ParameterError("steps", steps, "an integer 1..100000")
     if gain is not None:
         if model.n_u == 0:
-            raise ParameterError("--gain", gain, f"no gain: the {model.name} walker has no input")
+            raise ParameterError("gain", gain, f"no gain: the {model.name} walker has no input")
         g = np.asarray(gain, dtype=float).ravel()
         if g.size != model.n_u * model.n_x or not np.all(np.isfinite(g)):
             raise ParameterError(
-                "--gain",
+                "gain",
                 gain,
                 f"{model.n_u * model.n_x} finite numbers "
                 f"({', '.join('L' + str(k + 1) for k in range(model.n_x))})",
@@ -604,24 +590,24 @@ def check_out(out: str | os.PathLike, spec: BasinSpec | None = None) -> Path:
     """
     p = Path(out)
     if p.is_dir():
-        raise ParameterError("--out", str(out), "a file path (e.g. basin.npz), not a folder")
+        raise ParameterError("out", str(out), "a file path (e.g. basin.npz), not a folder")
     if not p.parent.exists():
         raise ParameterError(
-            "--out", str(out), f"a path in an existing folder ({p.parent} is missing)"
+            "out", str(out), f"a path in an existing folder ({p.parent} is missing)"
         )
     if p.exists():
         try:
             old = load_basin(p)
         except Exception:  # noqa: BLE001 - any unreadable file is "not a basin"
             raise ParameterError(
-                "--out",
+                "out",
                 str(out),
                 "a new file or a basin file of the same run",
                 "the file exists and is not a basin: choose another file",
             ) from None
         if spec is not None and old.spec.key() != spec.key():
             raise ParameterError(
-                "--out",
+                "out",
                 str(out),
                 "a new file or a basin file of the same run",
                 "the file holds a basin of another specification: choose another file",

@@ -32,6 +32,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from bipedlab._io import atomic_path
 from bipedlab.errors import GaitNotFoundError, ParameterError
 from bipedlab.passive.analysis.continuation import (
     Bifurcation,
@@ -318,9 +319,8 @@ def _run_key(
 
 
 def _save_npz(path: Path, **arrays) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)  # atomic: a reader sees the old or the new checkpoint, never half of one
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # a reader sees one whole checkpoint
+        np.savez(fh, **arrays)
 
 
 def attractor_diagram(

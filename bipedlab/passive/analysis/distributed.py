@@ -50,7 +50,7 @@ def parse_scheduler(scheduler: Any) -> Any:
         s = scheduler.strip()
         if s not in LOCAL_SCHEDULERS and not _ADDRESS.match(s):
             raise ParameterError(
-                "--scheduler",
+                "scheduler",
                 scheduler,
                 "tcp://HOST:PORT (a dask.distributed "
                 f"scheduler) or one of {', '.join(LOCAL_SCHEDULERS)}",
@@ -61,7 +61,7 @@ def parse_scheduler(scheduler: Any) -> Any:
         return s
     if type(scheduler).__name__ == "Client":  # a distributed.Client already connected
         return scheduler
-    raise ParameterError("--scheduler", scheduler, "an address string or a distributed.Client")
+    raise ParameterError("scheduler", scheduler, "an address string or a distributed.Client")
 
 
 def _require(package: str, purpose: str) -> None:
@@ -83,7 +83,7 @@ def client(address: str) -> Any:
                 c = Client(address, set_as_default=False)
             except OSError as exc:  # nothing listens there, or it timed out
                 raise ParameterError(
-                    "--scheduler",
+                    "scheduler",
                     address,
                     "the address of a running dask.distributed scheduler",
                     str(exc).splitlines()[0],

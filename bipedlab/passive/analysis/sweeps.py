@@ -33,6 +33,7 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
+from bipedlab._io import check_out_file
 from bipedlab.errors import ConvergenceError, ParameterError
 from bipedlab.passive.analysis.continuation import follow
 from bipedlab.passive.analysis.gaits import scan_gaits
@@ -81,7 +82,7 @@ def parse_gaits(gait: str | Sequence[str]) -> tuple[str, ...]:
     out = tuple(dict.fromkeys(gait))
     if not out or any(g not in GAITS for g in out):
         raise ParameterError(
-            "--gait", gait if isinstance(gait, str) else ",".join(gait), "'long', 'short' or 'both'"
+            "gait", gait if isinstance(gait, str) else ",".join(gait), "'long', 'short' or 'both'"
         )
     return out
 
@@ -159,7 +160,7 @@ def read_sweep(path: str | os.PathLike, model: WalkerModel) -> list[dict[str, An
     reader = csv.DictReader(io.StringIO(text))
     if tuple(reader.fieldnames or ()) != cols:
         raise ParameterError(
-            "--out",
+            "out",
             str(path),
             f"a sweep CSV of the {model.name} walker with header {','.join(cols)}",
             "the file exists with another header: choose another file",
@@ -170,38 +171,14 @@ def read_sweep(path: str | os.PathLike, model: WalkerModel) -> list[dict[str, An
             out.append(_parse(rec, model.state_names))
         except (KeyError, ValueError, TypeError):
             raise ParameterError(
-                "--out", str(path), "a readable sweep CSV", f"row {len(out) + 1} cannot be parsed"
+                "out", str(path), "a readable sweep CSV", f"row {len(out) + 1} cannot be parsed"
             ) from None
     return out
 
 
-def check_out_file(out: str | os.PathLike) -> Path:
-    """The sweep CSV path, its folder created; ParameterError (naming ``--out``) when unwritable."""
-    path = Path(out)
-    if path.exists() and not path.is_file():
-        raise ParameterError("--out", str(out), "a file path (it is a folder)")
-    parent = path.parent
-    for anc in (parent, *parent.parents):
-        if anc.exists():
-            if not anc.is_dir():
-                raise ParameterError(
-                    "--out", str(out), "a writable file path", f"{anc} is not a folder"
-                )
-            break
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ParameterError(
-            "--out", str(out), "a writable file path", exc.strerror or str(exc)
-        ) from None
-    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise ParameterError("--out", str(out), "a writable file path", "permission denied")
-    return path
-
-
 def _open_for_append(path: Path, cols: Sequence[str]):
     """Open ``path`` for appending rows; drop a trailing partial line; write the header if new."""
-    check_out_file(path)
+    check_out_file("out", path)
     try:
         if path.exists():
             with open(path, "rb+") as fh:
@@ -211,7 +188,7 @@ def _open_for_append(path: Path, cols: Sequence[str]):
         fh = open(path, "a", newline="")
     except OSError as exc:
         raise ParameterError(
-            "--out", str(path), "a writable file path", exc.strerror or str(exc)
+            "out", str(path), "a writable file path", exc.strerror or str(exc)
         ) from None
     if fh.tell() == 0:
         fh.write(",".join(cols) + "\n")
@@ -263,7 +240,7 @@ def sweep(
     grid = check_slopes(model, slopes)
     names = model.state_names
     cols = columns(model)
-    path = check_out_file(out) if out is not None else None
+    path = check_out_file("out", out) if out is not None else None
     done: dict[tuple[str, float], dict[str, Any]] = {}
     if path is not None and path.exists():
         for r in read_sweep(path, model):
@@ -317,7 +294,7 @@ def check_slopes(model: WalkerModel, slopes: Iterable[float]) -> list[float]:
     bad = [s for s in vals if not lo < s < hi]
     if not vals or bad:
         raise ParameterError(
-            "--slopes",
+            "slopes",
             vals[:3] + (["..."] if len(vals) > 3 else []),
             f"at least one slope, each with {lo} < slope < {hi} rad"
             + (f" (got {bad[0]:g})" if bad else ""),
@@ -367,7 +344,6 @@ def rows_to_arrays(rows: Sequence[dict[str, Any]], gait: str) -> dict[str, np.nd
 __all__ = [
     "sweep",
     "read_sweep",
-    "check_out_file",
     "check_slopes",
     "columns",
     "parse_gaits",

@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from bipedlab._io import write_json
 from bipedlab.errors import ParameterError, check_range, check_seed
 from bipedlab.passive.analysis.gaits import find_gait
 from bipedlab.passive.analysis.orbits import PeriodicOrbit
@@ -408,9 +408,7 @@ def _save(path: Path | None, data: dict[str, Any]) -> None:
     if path is None:
         return
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
+    write_json(path, data)
 
 
 class _Progress:

@@ -71,7 +71,7 @@ def model_class_of(name: str) -> type[WalkerModel]:
     if text.lower().endswith(".toml") or Path(text).is_file():
         return load_spec(text)
     raise ParameterError(
-        "--model", name, f"one of {', '.join(MODELS)}, or a walker spec file (.toml)"
+        "model", name, f"one of {', '.join(MODELS)}, or a walker spec file (.toml)"
     )
 
 

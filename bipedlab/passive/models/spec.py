@@ -1071,7 +1071,7 @@ def load_spec(path: str | Path) -> type[SpecWalker]:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise ParameterError(
-            "--model", str(path), f"a readable walker spec file ({e.strerror or e})"
+            "model", str(path), f"a readable walker spec file ({e.strerror or e})"
         ) from None
     shipped = p.resolve().parent == SPEC_DIR.resolve()
     qual = f"shipped_{p.stem}" if shipped else "file_" + str(p.resolve()).encode().hex()

@@ -49,7 +49,7 @@ def test_parameters_are_validated_against_their_declared_ranges():
         load_model("compass", {"mass": 1.0})
     with pytest.raises(ParameterError, match="invalid g = 'fast': expected a number"):
         load_model("torso", {"g": "fast"})
-    with pytest.raises(ParameterError, match=r"--model.*or a walker spec file"):
+    with pytest.raises(ParameterError, match=r"model.*or a walker spec file"):
         load_model("quadruped", {})
 
 
