@@ -480,12 +480,57 @@ def _sample(robot, gait, plan, ph, sol, tc, t) -> WalkPattern:
     com_xy, vel_xy, _, zmp, phase = sample_phases(
         t, ph.start, ph.duration, sol.zmp_start, sol.zmp_end, sol.com, sol.com_velocity, tc
     )
-    tau = t - ph.start[phase]
-    left, right, pelvis_yaw = feet_trajectories(plan, ph, phase, tau, gait.step_height)
+    return assemble_pattern(
+        robot, gait, plan, ph, phase, t, t - ph.start[phase], com_xy, vel_xy, zmp
+    )
+
+
+def assemble_pattern(
+    robot: Robot,
+    gait: GaitDefaults,
+    plan: FootstepPlan,
+    phases: SupportPhases,
+    phase: np.ndarray,
+    t: np.ndarray,
+    tau: np.ndarray,
+    com_xy: np.ndarray,
+    com_velocity_xy: np.ndarray,
+    zmp: np.ndarray,
+) -> WalkPattern:
+    """A :class:`WalkPattern` from a generator's CoM and ZMP: swing feet, pelvis yaw and leg IK.
+
+    Every pattern generator (the closed-form LIPM here, ZMP preview control in
+    :mod:`bipedlab.lipm.preview`) ends the same way once it has its CoM; this is that end.
+
+    Parameters
+    ----------
+    robot, gait, plan, phases
+        The robot, its gait, the footstep plan and its support phases.
+    phase : ndarray (n,) of int
+        Support phase of each sample.
+    t : ndarray (n,)
+        Sample times, s.
+    tau : ndarray (n,)
+        Time since the start of each sample's phase, s.
+    com_xy, com_velocity_xy : ndarray (n, 2)
+        Horizontal CoM position (m) and velocity (m/s), world frame; the CoM height is
+        ``gait.com_height``.
+    zmp : ndarray (n, 2)
+        ZMP, m.
+
+    Returns
+    -------
+    WalkPattern
+
+    Raises
+    ------
+    UnreachableError
+        When a foot target is outside a leg's workspace.
+    """
+    left, right, pelvis_yaw = feet_trajectories(plan, phases, phase, tau, gait.step_height)
     n = len(t)
     com = np.column_stack([com_xy, np.full(n, gait.com_height)])
-    vel = np.column_stack([vel_xy, np.zeros(n)])
-    steps = ph.step[phase]
+    steps = phases.step[phase]
     joints = walk_ik(
         robot,
         pelvis_position(robot, com, pelvis_yaw),
@@ -498,11 +543,11 @@ def _sample(robot, gait, plan, ph, sol, tc, t) -> WalkPattern:
     return WalkPattern(
         time=t,
         com=com,
-        com_velocity=vel,
+        com_velocity=np.column_stack([com_velocity_xy, np.zeros(n)]),
         zmp=zmp,
         left_foot=left,
         right_foot=right,
-        support=ph.support[phase],
+        support=phases.support[phase],
         step=steps,
         pelvis_yaw=pelvis_yaw,
         joint_angles=joints,

@@ -33,11 +33,10 @@ import scipy.linalg
 
 from bipedlab.errors import ParameterError, check_range
 from bipedlab.lipm.footsteps import SupportPhases, arc_plan, goal_plan, support_phases
-from bipedlab.lipm.kinematics import pelvis_position, walk_ik
 from bipedlab.lipm.pattern import (
     DEFAULT_DISTANCE,
     WalkPattern,
-    feet_trajectories,
+    assemble_pattern,
     plan_walk,
 )
 from bipedlab.lipm.pendulum import GRAVITY, time_constant
@@ -338,36 +337,17 @@ double_support, step_height
     reference, phase = zmp_reference(phases, walk_t)
     controller = design_preview_controller(gait.com_height, dt, horizon=horizon)
     state = controller.track(reference, initial_com=phases.com_start)
-    left, right, pelvis_yaw = feet_trajectories(
-        plan, phases, phase, walk_t - phases.start[phase], gait.step_height
-    )
-    n = len(t)
-    com = np.column_stack([state[:, 0], np.full(n, gait.com_height)])
-    velocity = np.column_stack([state[:, 1], np.zeros(n)])
-    steps = phases.step[phase]
-    joints = walk_ik(
+    return assemble_pattern(
         robot,
-        pelvis_position(robot, com, pelvis_yaw),
-        pelvis_yaw,
-        left,
-        right,
-        steps=steps,
-        times=t,
-    )
-    return WalkPattern(
-        time=t,
-        com=com,
-        com_velocity=velocity,
-        zmp=controller.cart.zmp(state),
-        left_foot=left,
-        right_foot=right,
-        support=phases.support[phase],
-        step=steps,
-        pelvis_yaw=pelvis_yaw,
-        joint_angles=joints,
-        joint_names=robot.joint_names,
-        robot=robot.name,
-        com_height=gait.com_height,
+        gait,
+        plan,
+        phases,
+        phase,
+        t,
+        walk_t - phases.start[phase],
+        state[:, 0],
+        state[:, 1],
+        controller.cart.zmp(state),
     )
 
 
