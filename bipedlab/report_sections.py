@@ -249,7 +249,7 @@ def mujoco_section(out: Path, quick: bool) -> Section:
             ("op3", "lipm", True, TorsoPush.parse("0.3@5")),
             ("af10", "preview", False, None),
         ]
-    rows, data, skipped = [], [], []
+    rows, data, skipped, figures = [], [], [], []
     for robot, generator, feedback, push in runs:
         bot = sim_robot(robot, feedback)
         try:
@@ -275,6 +275,19 @@ def mujoco_section(out: Path, quick: bool) -> Section:
             Row(f"{label}: real-time factor", None, float(s["real_time_factor"]), "x"),
         ]
         data.append({"run": label} | s)
+        if (
+            robot == "op3" and not figures
+        ):  # one walk's measured-vs-planned figures: the first OP3's
+            from bipedlab.viz.sim_plots import walk_figures
+
+            paths = walk_figures(rep, pattern, out / "figures", bot)
+            captions = (
+                "CoM and capture point, measured vs planned",
+                "Centre of pressure vs planned ZMP, inside the support polygon",
+                "Foot placement, measured vs planned",
+                "Joint tracking error and torque vs limit",
+            )
+            figures = [(f"{label}: {c}", path) for c, path in zip(captions, paths)]
     if not rows:
         return Section(
             "Physics validation in MuJoCo", skipped="; ".join(skipped) or "no robot model"
@@ -290,6 +303,7 @@ def mujoco_section(out: Path, quick: bool) -> Section:
         "Physics validation in MuJoCo (af10 and the ROBOTIS OP3)",
         text=text,
         tables=[Table("mujoco", "MuJoCo walks: target vs measured", tuple(rows))],
+        figures=figures,
         data={"runs": data},
     )
 
@@ -301,11 +315,19 @@ def your_robot_section(out: Path, quick: bool) -> Section:
     from bipedlab.errors import BipedlabError
     from bipedlab.lipm.pattern import plan_walk
     from bipedlab.lipm.robots import get_robot
-    from bipedlab.sim import load_sim_model, simulate_walk
+    from bipedlab.sim import TorsoPush, load_sim_model, simulate_walk
 
-    distance = 0.8 if quick else 2.8
+    # The T1's walks take about a second each in MuJoCo, so --quick walks the full targets too.
+    walks = {
+        "op3": [("walk", 0.8 if quick else 2.8, 0.0, None)],
+        "t1": [
+            ("walk", 2.8, 0.0, None),
+            ("turn 90 deg", 1.5, 90.0, None),
+            ("5 N s lateral push at 4 s", 2.8, 0.0, TorsoPush(5.0, 4.0)),
+        ],
+    }
     rows, data, skipped = [], [], []
-    for name in ("op3", "t1"):
+    for name, runs in walks.items():
         try:
             robot = get_robot(name)
             sim = load_sim_model(robot)
@@ -313,47 +335,58 @@ def your_robot_section(out: Path, quick: bool) -> Section:
             skipped.append(f"{name}: {exc}")
             continue
         g = robot.gait
-        rep = simulate_walk(plan_walk(robot, distance=distance), robot, sim, feedback=True)
         label = f"{name} ({'closed-form' if robot.closed_form else 'Newton'} IK)"
-        # Targets only where bipedlab meets them (the OP3); the T1's untuned walk is reported as
-        # measured: with the derived gait its servos saturate and it falls (issue 13 is open there).
-        aim = name == "op3"
         rows += [
             Row(f"{label}: leg length", None, robot.leg_length, "m"),
             Row(f"{label}: mass", None, robot.mass, "kg"),
             Row(f"{label}: derived CoM height", None, g.com_height, "m"),
             Row(f"{label}: derived step length", None, g.step_length, "m"),
             Row(f"{label}: derived single support", None, g.single_support, "s"),
-            Row(
-                f"{label}: fell (0 = no)",
-                0.0 if aim else None,
-                float(rep.fell),
-                "",
-                0.0 if aim else None,
-            ),
-            Row(
-                f"{label}: distance",
-                distance if aim else None,
-                float(rep.distance),
-                "m",
-                0.15 * distance if aim else None,
-            ),
-            Row(f"{label}: speed", None, float(rep.speed), "m/s"),
-            Row(f"{label}: saturated fraction", None, float(rep.saturated_fraction), ""),
         ]
-        data.append({"robot": robot.describe(), "walk": rep.summary()})
+        walked = []
+        for what, distance, turn, push in runs:
+            pattern = plan_walk(robot, distance=distance, turn=math.radians(turn))
+            rep = simulate_walk(pattern, robot, sim, feedback=True, push=push)
+            run = f"{name} {what}, {distance:g} m"
+            # a push's recovery steps sideways lengthen the feet's path: +-10 %, else +-5 %
+            tol = (0.10 if push else 0.05) * distance
+            rows += [
+                Row(f"{run}: fell (0 = no)", 0.0, float(rep.fell), "", 0.0),
+                Row(f"{run}: distance", distance, float(rep.distance), "m", tol),
+                Row(
+                    f"{run}: standing at the end (1 = yes)",
+                    1.0,
+                    float(rep.standing_at_end),
+                    "",
+                    0.0,
+                ),
+            ]
+            if turn:
+                yaw = math.degrees(float(rep.trace.torso_rpy[-1, 2]))
+                rows.append(Row(f"{run}: final torso yaw", turn, yaw, "deg", 5.0))
+            rows += [
+                Row(f"{run}: speed", None, float(rep.speed), "m/s"),
+                Row(f"{run}: max torso tilt", None, float(rep.max_tilt_deg), "deg"),
+                Row(f"{run}: saturated fraction", None, float(rep.saturated_fraction), ""),
+            ]
+            walked.append({"walk": run, "turn_deg": turn} | rep.summary())
+        data.append({"robot": robot.describe(), "walks": walked})
     if not rows:
         return Section("Your robot", skipped="; ".join(skipped))
     text = (
         "Each robot is read from its MJCF (Robot.from_mjcf): legs, joints, sole, servos, mass; "
         "the gait comes from the rules of bipedlab.lipm.robots.derive_gait, untuned, and is "
-        "walked with the balance feedback."
+        "walked with the balance feedback (bipedlab sim walk --robot FILE --feedback), its gains "
+        "scaled to the robot's mass and servo stiffness (bipedlab.sim.feedback.robot_gains). "
+        "Targets for the Booster T1: walk 2.8 m, turn 90 deg over 1.5 m (final yaw within 5 deg) "
+        "and survive a 5 N s lateral push at 4 s, each ending standing; distances within 5 % "
+        "(10 % after the push, whose recovery steps lengthen the path)."
     )
     if skipped:
         text += " Skipped: " + "; ".join(skipped)
     return Section(
         "Your robot (OP3 and Booster T1 from their model files)",
         text=text,
-        tables=[Table("your_robot", "Detected, derived, walked", tuple(rows))],
+        tables=[Table("your_robot", "Detected, derived, walked: target vs measured", tuple(rows))],
         data={"robots": data},
     )

@@ -52,10 +52,11 @@ def reproduce_cmd(
             for h in ("quantity", "paper", "bipedlab", "difference", "unit", "ok"):
                 table.add_column(h, justify="right" if h != "quantity" else "left")
             for r in t.rows:
+                paper, ours = r.cells()  # a printed number as printed, ours to its decimals
                 table.add_row(
                     r.quantity,
-                    "—" if r.printed is None else f"{r.printed:g}",
-                    f"{r.ours:.6g}",
+                    paper,
+                    ours,
                     "—" if r.difference is None else f"{r.difference:+.2e}",
                     r.unit,
                     "" if r.ok is None else ("yes" if r.ok else "NO"),
