@@ -53,7 +53,26 @@ MAX_POINTS = 4_000_000
 
 
 def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, int]:
-    """Indices of the two state coordinates of ``plane`` (``"th3,dth3"`` or a pair of names)."""
+    """Indices of the two state coordinates of a basin's plane.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker whose ``state_names`` the plane names.
+    plane : str or sequence of str
+        ``"th3,dth3"`` or a pair of names, two different coordinates.
+
+    Returns
+    -------
+    (int, int)
+        Their indices into the state vector.
+
+    Raises
+    ------
+    ParameterError
+        Unknown or repeated names, or a plane of two coordinates that both lie on the Poincare
+        section's normal with no third one left to keep the start on the section.
+    """
     names = [s.strip() for s in plane.split(",")] if isinstance(plane, str) else list(plane)
     valid = f"two different state names of the {model.name} walker: {', '.join(model.state_names)}"
     if len(names) != 2 or names[0] == names[1] or any(n not in model.state_names for n in names):
@@ -71,7 +90,23 @@ def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, in
 
 
 def parse_grid(grid: str | Sequence[int]) -> tuple[int, int]:
-    """``"NxM"`` (or a pair) into ``(N, M)``, each 1..100000 and N*M <= 4e6 points."""
+    """The grid's size from ``"NxM"`` or a pair.
+
+    Parameters
+    ----------
+    grid : str or sequence of int
+        ``"400x400"`` or ``(400, 400)``: points along the first and the second plane coordinate.
+
+    Returns
+    -------
+    (int, int)
+        ``(N, M)``, each >= 1 and ``N * M <= 4e6`` (:data:`MAX_POINTS`).
+
+    Raises
+    ------
+    ParameterError
+        Anything else.
+    """
     text = grid if isinstance(grid, str) else "x".join(str(g) for g in grid)
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
     if not m:
@@ -83,7 +118,25 @@ def parse_grid(grid: str | Sequence[int]) -> tuple[int, int]:
 
 
 def parse_span(span: str | Sequence[float]) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Perturbation ranges: ``"a,b"`` for ``[-a, a] x [-b, b]`` or ``"a0,a1,b0,b1"``."""
+    """The perturbation ranges of the two plane coordinates.
+
+    Parameters
+    ----------
+    span : str or sequence of float
+        ``"a,b"`` (half-widths: ``[-a, a] x [-b, b]``, a, b >= 0) or ``"a0,a1,b0,b1"`` (explicit
+        ranges, a0 <= a1, b0 <= b1), in the coordinates' units (rad, rad/s); or the same numbers as
+        a sequence.
+
+    Returns
+    -------
+    ((float, float), (float, float))
+        ``((a0, a1), (b0, b1))``: the offsets added to ``x*``.
+
+    Raises
+    ------
+    ParameterError
+        Not 2 or 4 finite numbers, a negative half-width or a reversed range.
+    """
     if isinstance(span, str):
         try:
             vals = [float(s) for s in span.split(",") if s.strip() != ""]
@@ -123,7 +176,42 @@ def _compensator(model: WalkerModel, plane: tuple[int, int]) -> int | None:
 
 @dataclass(frozen=True)
 class BasinSpec:
-    """Everything a basin's numbers depend on (plain data: it travels to Dask workers)."""
+    """Everything a basin's numbers depend on (plain data: it travels to Dask workers).
+
+    Built by :func:`make_spec`, which checks every field; two runs with equal specifications give the
+    same bits, and :meth:`key` names their tile folder.
+
+    Attributes
+    ----------
+    model_class : str
+        ``"module:qualname"`` of the walker's class (rebuilt by :meth:`model` on a worker).
+    params : dict of str to float
+        The walker's parameters (SI units).
+    slope : float
+        Ground slope, rad.
+    x_star : tuple of float
+        The gait's post-impact state (rad, rad/s).
+    plane : (int, int)
+        Indices of the two perturbed coordinates.
+    range_a, range_b : (float, float)
+        Perturbation ranges of the two coordinates, their units.
+    grid : (int, int)
+        Points along each.
+    steps : int
+        Steps walked from each point.
+    gain : tuple of float or None
+        The feedback ``L`` flattened row-major from ``(n_u, n_x)``; None: passive.
+    u_star : tuple of float
+        Input on the gait (N m).
+    conv_tol : float
+        Convergence threshold on ``max |x_N - x*|``.
+    rtol, atol : float
+        Integration tolerances.
+    t_max : float
+        Longest step before it counts as a fall, s.
+    tile_size : int
+        Points per tile.
+    """
 
     model_class: str  # "module:qualname"
     params: dict[str, float]
@@ -144,25 +232,57 @@ class BasinSpec:
 
     @property
     def n_points(self) -> int:
+        """Points of the grid, ``N * M``."""
         return self.grid[0] * self.grid[1]
 
     @property
     def n_tiles(self) -> int:
+        """Tiles the grid is cut into (the last one may be shorter)."""
         return -(-self.n_points // self.tile_size)
 
     def key(self) -> str:
-        """Hash of the specification (names the tile folder)."""
+        """Hash of the specification (names the tile folder).
+
+        Returns
+        -------
+        str
+            16 hex digits of the SHA-256 of the fields and :data:`BASIN_VERSION`.
+        """
         text = json.dumps([BASIN_VERSION, asdict(self)], sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def offsets(self) -> tuple[np.ndarray, np.ndarray]:
+        """The perturbations along the grid's two axes.
+
+        Returns
+        -------
+        (ndarray (N,), ndarray (M,))
+            Evenly spaced over ``range_a`` and ``range_b`` (the coordinates' units).
+        """
         return (np.linspace(*self.range_a, self.grid[0]), np.linspace(*self.range_b, self.grid[1]))
 
     def tile_range(self, t: int) -> tuple[int, int]:
+        """The flat grid points of one tile.
+
+        Parameters
+        ----------
+        t : int
+            Tile index, ``0 .. n_tiles - 1``.
+
+        Returns
+        -------
+        (int, int)
+            ``(a, b)``: the tile holds points ``a .. b-1`` (row-major).
+        """
         return t * self.tile_size, min((t + 1) * self.tile_size, self.n_points)
 
     def model(self) -> WalkerModel:
-        """The model, rebuilt from its class and parameters (cached per process)."""
+        """The walker, rebuilt from its class and parameters (cached per process).
+
+        Returns
+        -------
+        WalkerModel
+        """
         key = (self.model_class, tuple(sorted(self.params.items())))
         m = _MODELS.get(key)
         if m is None:
@@ -178,7 +298,21 @@ _MODELS: dict[tuple, WalkerModel] = {}
 
 
 def initial_states(model: WalkerModel, spec: BasinSpec, a: int, b: int) -> np.ndarray:
-    """Start states of the flat grid points ``a .. b-1`` (row-major: first plane coordinate slowest)."""
+    """Start states of the flat grid points ``a .. b-1`` (row-major: first plane coordinate slowest).
+
+    Parameters
+    ----------
+    model : WalkerModel
+    spec : BasinSpec
+    a, b : int
+        The range of flat point indices.
+
+    Returns
+    -------
+    ndarray (b - a, n_x)
+        ``x*`` plus each point's offsets (rad, rad/s), moved back onto the Poincare section
+        ``c . x = d`` along the compensating coordinate where an offset has a component on ``c``.
+    """
     va, vb = spec.offsets()
     idx = np.arange(a, b)
     i, j = spec.plane
@@ -200,7 +334,26 @@ def compute_tile(
     parallel: bool = False,
     threads: int | None = None,
 ) -> dict[str, np.ndarray]:
-    """Steps survived, outcome codes and final distances of tile ``t`` (the unit of work)."""
+    """Steps survived, outcome codes and final distances of tile ``t`` (the unit of work).
+
+    Parameters
+    ----------
+    spec : BasinSpec
+    t : int
+        Tile index.
+    model : WalkerModel, optional
+        The walker (default: rebuilt from ``spec``; pass it to skip the rebuild).
+    parallel : bool
+        Spread the tile's walks over threads.
+    threads : int, optional
+        Threads when ``parallel`` (default: the CPU count).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``"steps"`` (int32, steps survived), ``"codes"`` (int8, 0 or the fall's code) and
+        ``"dist"`` (``max |x_N - x*|`` at the end, rad and rad/s mixed), one entry per point.
+    """
     model = spec.model() if model is None else model
     a, b = spec.tile_range(t)
     X0 = initial_states(model, spec, a, b)
@@ -274,9 +427,20 @@ class Basin:
 
     @property
     def steps_per_second(self) -> float:
+        """Steps integrated per second of this run (NaN when nothing was computed)."""
         return self.steps_integrated / self.elapsed if self.elapsed > 0 else float("nan")
 
     def summary(self) -> dict[str, Any]:
+        """The basin's numbers as one JSON-able dict.
+
+        Returns
+        -------
+        dict
+            The specification (model, slope, plane, grid, ranges, steps), the counts (``points``,
+            ``converged``, ``converged_fraction``, ``survived_all``, ``mean_steps_survived``, the falls
+            per reason) and the run's cost (``elapsed_s``, ``steps_integrated``, ``steps_per_second``,
+            ``tiles_resumed``).
+        """
         n = self.steps.size
         return {
             "model": self.model_name,
@@ -305,7 +469,18 @@ class Basin:
         } | self.extra
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write an ``.npz`` (atomically: a temporary file, then a rename)."""
+        """Write the basin as an ``.npz`` (atomically: a temporary file, then a rename).
+
+        Parameters
+        ----------
+        path : path-like
+            The file (overwritten; :func:`check_out` guards the CLI's ``--out``).
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``. :func:`load_basin` reads it back.
+        """
         path = Path(path)
         tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
         with open(tmp, "wb") as fh:
@@ -329,7 +504,24 @@ class Basin:
 
 
 def load_basin(path: str | os.PathLike) -> Basin:
-    """Read a basin written by :meth:`Basin.save`."""
+    """Read a basin written by :meth:`Basin.save`.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.npz`` file.
+
+    Returns
+    -------
+    Basin
+        With its specification, arrays and the run's cost; ``tiles_resumed`` is 0.
+
+    Raises
+    ------
+    OSError, KeyError, ValueError
+        The file is missing or not a basin file (:func:`check_out` turns these into a
+        :class:`~bipedlab.errors.ParameterError`).
+    """
     with np.load(path, allow_pickle=False) as z:
         d = json.loads(str(z["spec"]))
         for k in ("x_star", "plane", "range_a", "range_b", "grid", "u_star"):
@@ -367,7 +559,19 @@ def _jsonable(obj: Any) -> Any:
 
 
 def tile_dir(out: str | os.PathLike, spec: BasinSpec) -> Path:
-    """Where the finished tiles of ``spec`` computed for ``out`` are kept."""
+    """Where the finished tiles of ``spec`` computed for ``out`` are kept.
+
+    Parameters
+    ----------
+    out : path-like
+        The basin file.
+    spec : BasinSpec
+
+    Returns
+    -------
+    pathlib.Path
+        ``<out>.tiles/<spec.key()>/``.
+    """
     return Path(f"{out}.tiles") / spec.key()
 
 
@@ -416,7 +620,31 @@ def make_spec(
     t_max: float = 5.0,
     tile_size: int = DEFAULT_TILE,
 ) -> BasinSpec:
-    """Check the inputs and build the :class:`BasinSpec` (see :func:`basin`)."""
+    """Check a basin's inputs and build its :class:`BasinSpec`.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    slope : float
+        Ground slope, rad, in the model's range.
+    x_star : array_like (n_x,)
+        The gait's post-impact state, rad and rad/s.
+    plane, span, grid, steps, gain, u_star, conv_tol, rtol, atol
+        As in :func:`basin`.
+    t_max : float
+        Longest step before it counts as a fall, s (default 5).
+    tile_size : int
+        Points per tile (default 1024).
+
+    Returns
+    -------
+    BasinSpec
+
+    Raises
+    ------
+    ParameterError
+        Any input outside its range, naming it.
+    """
     slope = model.check_slope(slope)
     x_star = model.check_state(x_star, "x_star")
     ij = parse_plane(model, plane)
@@ -475,26 +703,36 @@ def basin(
     threads: int | None = None,
     **spec_kw: Any,
 ) -> Basin:
-    """The basin of attraction of the gait ``x_star`` on ``slope`` (rad).
+    """The basin of attraction of the gait ``x_star`` on ``slope``.
 
     Parameters
     ----------
+    model : WalkerModel
+        The walker.
+    slope : float
+        Ground slope, rad.
     x_star : array (n_x,)
-        The gait's post-impact state (the fixed point the feedback regulates to).
+        The gait's post-impact state (the fixed point the feedback regulates to), rad and rad/s.
     plane : "a,b" or (a, b)
-        The two state coordinates perturbed (names of ``model.state_names``).
+        The two state coordinates perturbed (names of ``model.state_names``; default
+        ``"th3,dth3"``).
     span : "a,b" / "a0,a1,b0,b1" or a sequence
-        Perturbation ranges (half-widths, or explicit ranges), in the coordinates' units.
+        Perturbation ranges (half-widths, or explicit ranges), in the coordinates' units
+        (default ``(0.01, 0.1)``).
     grid : "NxM" or (N, M)
-        Points along the two coordinates.
+        Points along the two coordinates (default 41 x 41).
     steps : int
-        Steps walked from each point.
+        Steps walked from each point (default 50).
     gain : array (n_x,) or (n_u, n_x), optional
-        Feedback ``L``; ``u_k = u* - L (x_k - x*)``. None: the passive walker.
-    u_star : input on the gait (default 0).
+        Feedback ``L`` in N m/rad and N m s/rad: ``u_k = u* - L (x_k - x*)``. None: the passive
+        walker.
+    u_star : float or array (n_u,), optional
+        Input on the gait, N m (default 0).
     conv_tol : float
-        A point converged when it walked all steps and ``max |x_N - x*| < conv_tol``.
-    rtol, atol : integration tolerances (default 1e-9).
+        A point converged when it walked all steps and ``max |x_N - x*| < conv_tol`` (default
+        1e-6).
+    rtol, atol : float
+        Integration tolerances (default 1e-9).
     out : path, optional
         Keep finished tiles next to it (resume after an interrupt) and save the result there.
     scheduler : None, "threads", "processes", "synchronous", "tcp://HOST:PORT" or a Client
@@ -503,6 +741,17 @@ def basin(
         Called after each finished (or resumed) tile, for progress bars.
     threads : int, optional
         Threads of the in-process path (default: the CPU count).
+
+    Returns
+    -------
+    Basin
+        Arrays indexed ``[i_a, i_b]``; saved to ``out`` when given.
+
+    Raises
+    ------
+    ParameterError
+        Any input out of range (see :func:`make_spec`), or an ``out`` that is not a basin of the
+        same specification (:func:`check_out`).
     """
     spec = make_spec(model, slope, x_star, **spec_kw)
     sched = distributed.parse_scheduler(scheduler)

@@ -88,12 +88,30 @@ class Branch:
         return np.array([o.flip_test for o in self.orbits])
 
     def values(self, quantity: str) -> np.ndarray:
-        """``(n_orbits, k)`` values of ``quantity`` (see
-        :data:`~bipedlab.passive.analysis.orbits.QUANTITIES`)."""
+        """The values of one quantity along the branch.
+
+        Parameters
+        ----------
+        quantity : str
+            One of :data:`~bipedlab.passive.analysis.orbits.QUANTITIES`: ``"period"`` (s),
+            ``"step_length"`` (m) or ``"stance"`` (rad).
+
+        Returns
+        -------
+        ndarray (n_orbits, k)
+            One row per orbit, its ``k`` steps' values.
+        """
         return np.array([o.values(quantity) for o in self.orbits]).reshape(len(self.orbits), self.k)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON summary (``period``: ``k``)."""
+        """Plain-JSON summary of the branch.
+
+        Returns
+        -------
+        dict
+            ``period`` (``k``), ``n_points``, ``slope_range`` and ``stable_slopes`` (rad, or None),
+            ``end`` and ``detail``.
+        """
         s, st = self.slopes, self.stable
         return {
             "period": self.k,
@@ -107,14 +125,31 @@ class Branch:
 
 @dataclass(frozen=True)
 class Cascade:
-    """The period-doubling cascade of a model: the branches of period 1, 2, 4... and their flips."""
+    """The period-doubling cascade of a model: the branches of period 1, 2, 4... and their flips.
+
+    Attributes
+    ----------
+    model : str
+        The walker's name.
+    branches : tuple of Branch
+        By increasing period.
+    flips : tuple of Bifurcation
+        ``flips[i]`` is where ``branches[i]`` period-doubles (slope in rad); one fewer than the
+        branches when the cascade ended on a branch without a flip.
+    """
 
     model: str
     branches: tuple[Branch, ...]
     flips: tuple[Bifurcation, ...]
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON summary."""
+        """Plain-JSON summary.
+
+        Returns
+        -------
+        dict
+            ``model``, ``branches`` (:meth:`Branch.to_dict` each) and ``flips``.
+        """
         return {
             "model": self.model,
             "branches": [b.to_dict() for b in self.branches],
@@ -269,9 +304,21 @@ def period_doubling_cascade(
 class AttractorDiagram:
     """Steady-state steps of long walks over slope.
 
-    ``slopes`` (m,); ``period``, ``step_length``, ``stance`` (m, n_keep): the kept steps' duration,
-    length and post-impact coordinate 0 (NaN after a fall); ``fell`` (m,): the walk fell at that
-    slope (during the transient or the kept steps); ``states`` (m, n_x): the last state of each walk.
+    Attributes
+    ----------
+    model : str
+        The walker's name.
+    slopes : ndarray (m,)
+        Ascending, rad.
+    period, step_length, stance : ndarray (m, n_keep)
+        The kept steps' duration (s), length (m) and post-impact coordinate 0 (rad); NaN after a
+        fall.
+    fell : ndarray (m,) bool
+        The walk fell at that slope (during the transient or the kept steps).
+    states : ndarray (m, n_x)
+        The last state of each walk.
+    n_transient, n_keep : int
+        Steps discarded and kept at each slope.
     """
 
     model: str
@@ -285,16 +332,53 @@ class AttractorDiagram:
     n_keep: int
 
     def values(self, quantity: str) -> np.ndarray:
+        """The kept steps' values of one quantity.
+
+        Parameters
+        ----------
+        quantity : str
+            ``"period"`` (s), ``"step_length"`` (m) or ``"stance"`` (rad).
+
+        Returns
+        -------
+        ndarray (m, n_keep)
+
+        Raises
+        ------
+        ParameterError
+            Another name.
+        """
         if quantity not in QUANTITIES:
             raise ParameterError("quantity", quantity, f"one of {', '.join(QUANTITIES)}")
         return getattr(self, quantity)
 
     def distinct_values(self, quantity: str = "period", decimals: int = 6) -> np.ndarray:
-        """Number of distinct kept values per slope (1: period 1, 2: period 2, many: chaos; 0: fell)."""
+        """Number of distinct kept values per slope.
+
+        Parameters
+        ----------
+        quantity : str
+            As in :meth:`values` (default ``"period"``).
+        decimals : int
+            Values equal after rounding to this many decimals count once (default 6).
+
+        Returns
+        -------
+        ndarray (m,) int
+            1: period 1, 2: period 2, many: chaos; 0: fell before keeping a step.
+        """
         v = self.values(quantity)
         return np.array([len(np.unique(np.round(r[np.isfinite(r)], decimals))) for r in v])
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON summary.
+
+        Returns
+        -------
+        dict
+            ``model``, ``n_slopes``, ``n_transient``, ``n_keep``, ``fallen_slopes`` (rad) and
+            ``distinct_periods`` (per slope).
+        """
         return {
             "model": self.model,
             "n_slopes": int(self.slopes.size),
@@ -342,6 +426,36 @@ def attractor_diagram(
     restarts from the last state that did not fall. With ``checkpoint`` (an ``.npz`` path) finished
     slopes are saved atomically every ``checkpoint_every`` s and at the end; a rerun with the same
     model, slopes and step counts resumes from it.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    slopes : sequence of float
+        Ground slopes, rad (sorted here), each in the model's range.
+    n_transient : int
+        Steps walked and discarded at each slope (default 200).
+    n_keep : int
+        Steps recorded after them (default 64).
+    x0 : array (n_x,), optional
+        Start of the first walk (rad, rad/s).
+    checkpoint : path-like, optional
+        ``.npz`` file to save progress to and resume from (a file of another run is overwritten).
+    progress : callable(done, total), optional
+        Called after each slope.
+    backend : str, optional
+        ``"heyoka"`` or ``"scipy"`` (default: the best installed,
+        :func:`bipedlab.passive.dynamics.get_backend`).
+    checkpoint_every : float
+        Seconds between checkpoint writes (default 5).
+
+    Returns
+    -------
+    AttractorDiagram
+
+    Raises
+    ------
+    ParameterError
+        No slope, a slope out of range, or a negative step count.
     """
     grid = np.sort(np.asarray(slopes, dtype=float))
     if grid.size < 1:

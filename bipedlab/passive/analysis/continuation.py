@@ -94,7 +94,12 @@ def default_slope_range(model: WalkerModel) -> tuple[float, float]:
 
 
 class BifurcationKind(StrEnum):
-    """Codimension-one bifurcations of a branch of periodic orbits."""
+    """Codimension-one bifurcations of a branch of periodic orbits.
+
+    ``FOLD``: a real multiplier crosses +1 and the branch turns back in slope; ``BRANCH_POINT``: +1
+    without a turn (another branch crosses); ``FLIP``: a real multiplier crosses -1 (period
+    doubling); ``NEIMARK_SACKER``: a complex pair crosses the unit circle.
+    """
 
     FOLD = "fold"
     BRANCH_POINT = "branch_point"
@@ -103,7 +108,12 @@ class BifurcationKind(StrEnum):
 
 
 class EndReason(StrEnum):
-    """Why a branch stopped."""
+    """Why a branch stopped.
+
+    A :class:`FamilyEnd`, :class:`StepFailedError` and
+    :class:`~bipedlab.passive.analysis.bifurcation.Branch` carry one; compare with the members, never
+    with their text.
+    """
 
     #: reached the end of the requested slope range (or the target slope)
     SLOPE_RANGE = "slope_range"
@@ -126,7 +136,16 @@ class EndReason(StrEnum):
 
 
 class StepFailedError(Exception):
-    """A predictor-corrector step failed (:attr:`reason`, an :class:`EndReason`, and ``detail``)."""
+    """A predictor-corrector step failed.
+
+    Parameters
+    ----------
+    reason : EndReason
+        Why (kept as :attr:`reason`); the engine halves its step, and ends the branch with this
+        reason at the smallest step.
+    detail : str
+        In words (kept as :attr:`detail`).
+    """
 
     def __init__(self, reason: EndReason, detail: str = ""):
         self.reason, self.detail = reason, detail
@@ -134,7 +153,14 @@ class StepFailedError(Exception):
 
 
 class BranchEndError(GaitNotFoundError):
-    """:func:`follow` did not reach its target: :attr:`end` says where and why."""
+    """:func:`follow` did not reach its target: :attr:`end` says where and why.
+
+    Parameters
+    ----------
+    message : str
+    end : FamilyEnd
+        The last slope reached (rad) and the :class:`EndReason`.
+    """
 
     def __init__(self, message: str, end: "FamilyEnd"):
         self.end = end
@@ -206,7 +232,15 @@ class Bifurcation:
         return self.orbit.k
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON summary (``period``: the branch's ``k``)."""
+        """Plain-JSON summary (``period``: the branch's ``k``).
+
+        Returns
+        -------
+        dict
+            ``kind``, ``period``, ``slope`` (rad) and ``slope_deg``, ``bracket`` (rad), ``state``,
+            ``arclength``, ``index``, ``critical`` and ``eigenvalues`` as ``[re, im]`` pairs,
+            ``located``, ``doubled`` (the period-doubled orbits born at a flip) and ``note``.
+        """
         return {
             "kind": str(self.kind),
             "period": self.k,
@@ -240,7 +274,13 @@ class FamilyEnd:
     folds: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON summary."""
+        """Plain-JSON summary.
+
+        Returns
+        -------
+        dict
+            ``direction``, ``slope`` (rad), ``reason``, ``detail``, ``folds``.
+        """
         return {
             "direction": self.direction,
             "slope": self.slope,
@@ -324,18 +364,52 @@ class Family:
         return float(np.min(self.slope)), float(np.max(self.slope))
 
     def main_branch(self) -> np.ndarray:
-        """Indices of the segment holding the start point (between the first folds), in slope order."""
+        """The points of the segment holding the start point (between the first folds).
+
+        Returns
+        -------
+        ndarray of int
+            Their indices, in slope order.
+        """
         idx = np.flatnonzero(self.branch == 0)
         return idx[np.argsort(self.slope[idx], kind="stable")]
 
     def exists_at(self, slope: float) -> bool:
-        """Whether the main branch reaches ``slope`` (rad)."""
+        """Whether the main branch reaches a slope.
+
+        Parameters
+        ----------
+        slope : float
+            rad.
+
+        Returns
+        -------
+        bool
+            True when ``slope`` lies within the main branch's extent (1e-12 rad of slack).
+        """
         s = self.slope[self.main_branch()]
         return bool(s.min() - 1e-12 <= slope <= s.max() + 1e-12)
 
     def state_at(self, slope: float) -> np.ndarray:
-        """Main-branch state interpolated (cubic in slope, from the 4 nearest points) at ``slope``:
-        a guess for :func:`~bipedlab.passive.analysis.orbits.newton_fixed_point`."""
+        """The main branch's state at a slope, interpolated (cubic in slope, from the 4 nearest points).
+
+        A guess for :func:`~bipedlab.passive.analysis.orbits.newton_fixed_point`, not a gait.
+
+        Parameters
+        ----------
+        slope : float
+            rad, within the main branch's extent.
+
+        Returns
+        -------
+        ndarray (n_x,)
+            rad and rad/s.
+
+        Raises
+        ------
+        ParameterError
+            ``slope`` outside the main branch.
+        """
         if not self.exists_at(slope):
             lo, hi = self.slope[self.main_branch()].min(), self.slope[self.main_branch()].max()
             raise ParameterError(
@@ -353,7 +427,21 @@ class Family:
         return coef[-1].copy()
 
     def point(self, i: int) -> dict[str, Any]:
-        """Point ``i`` as a plain dict."""
+        """One point of the family as a plain dict.
+
+        Parameters
+        ----------
+        i : int
+            Index along the arclength.
+
+        Returns
+        -------
+        dict
+            ``slope`` (rad), ``state``, ``period`` (s), ``step_length`` (m), ``speed`` (m/s),
+            ``cost_of_transport``, ``eigenvalues`` (``[re, im]`` pairs), ``max_abs_eigenvalue``,
+            ``stable``, ``retraction``, ``retraction_angle`` (rad), ``retraction_duration`` (s),
+            ``upright``, ``branch``, ``label``, ``arclength``.
+        """
         return {
             "slope": float(self.slope[i]),
             "state": self.state[i].tolist(),
@@ -374,6 +462,19 @@ class Family:
         }
 
     def to_dict(self, points: bool = True) -> dict[str, Any]:
+        """Plain-JSON summary of the family.
+
+        Parameters
+        ----------
+        points : bool
+            Include every point (:meth:`point`), default True.
+
+        Returns
+        -------
+        dict
+            ``model``, ``name``, ``kind``, ``slope_range`` and ``slope_extent`` (rad), ``n_points``,
+            ``state_names``, ``bifurcations``, ``ends`` and (with ``points``) ``points``.
+        """
         out = {
             "model": self.model,
             "name": self.name,
@@ -438,11 +539,37 @@ class ZeroCurve:
         self.tol = tol
 
     def G(self, y: np.ndarray) -> np.ndarray:
-        """``G(y)`` (n,); raise :class:`StepFailedError` where it is not defined."""
+        """The curve's equations.
+
+        Parameters
+        ----------
+        y : ndarray (n + 1,)
+            ``(z, slope)``, slope in rad.
+
+        Returns
+        -------
+        ndarray (n,)
+            ``G(y)``.
+
+        Raises
+        ------
+        StepFailedError
+            Where ``G`` is not defined (a fall, a slope out of range).
+        """
         raise NotImplementedError
 
     def jacobian(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        """``(dG/dy, M)``: (n, n + 1) and the full monodromy (None here: central differences)."""
+        """The Jacobian of :meth:`G` (central differences with step :data:`FD_STEP` here).
+
+        Parameters
+        ----------
+        y : ndarray (n + 1,)
+
+        Returns
+        -------
+        (ndarray (n, n + 1), ndarray or None)
+            ``dG/dy`` and the full monodromy ``d S^k / dx`` when the curve has one (None here).
+        """
         J = np.empty((self.n, self.n + 1))
         for j in range(self.n + 1):
             e = np.zeros(self.n + 1)
@@ -451,16 +578,54 @@ class ZeroCurve:
         return J, None
 
     def accept(self, pt: CurvePoint) -> EndReason | None:
-        """Called on every accepted point: raise :class:`StepFailedError` to reject it, return an
-        :class:`EndReason` to end the curve there (the point is kept before it), None to go on."""
+        """Hook called on every accepted point.
+
+        Parameters
+        ----------
+        pt : CurvePoint
+
+        Returns
+        -------
+        EndReason or None
+            A reason ends the curve there (the point is kept before it); None goes on.
+
+        Raises
+        ------
+        StepFailedError
+            To reject the point (the engine retries with a smaller step).
+        """
         return None
 
     # -- shared numerics ---------------------------------------------------------------------------
     def correct(
         self, y_p: np.ndarray, row: np.ndarray, rhs: float, J: np.ndarray, max_iter: int = 10
     ) -> tuple[np.ndarray, float, int]:
-        """Solve ``G(y) = 0, row . y = rhs`` from ``y_p``: chord Newton with ``J``, refreshed once
-        when the residual stops falling fast. Returns ``(y, |G|, iterations)``."""
+        """Solve ``G(y) = 0, row . y = rhs`` from ``y_p``.
+
+        Chord Newton with ``J``, refreshed once when the residual stops falling fast.
+
+        Parameters
+        ----------
+        y_p : ndarray (n + 1,)
+            The predicted point.
+        row, rhs : ndarray (n + 1,), float
+            The extra equation: the pseudo-arclength condition ``t . (y - y_0) = ds``, or
+            ``slope = const`` for a natural-parameter step.
+        J : ndarray (n, n + 1)
+            ``dG/dy`` near ``y_p``.
+        max_iter : int
+            Newton iterations at most (default 10).
+
+        Returns
+        -------
+        (ndarray, float, int)
+            ``(y, |G(y)|, iterations)``.
+
+        Raises
+        ------
+        StepFailedError
+            ``CORRECTOR_FAILED``: singular, diverging or not converged in ``max_iter``.
+        """
         y = y_p.copy()
         g = self.G(y)
         res = float(np.linalg.norm(g))
@@ -500,7 +665,25 @@ class ZeroCurve:
         sign: float = 1.0,
         JM: tuple[np.ndarray, np.ndarray | None] | None = None,
     ) -> CurvePoint:
-        """The point at ``y`` with its tangent oriented along ``t_ref`` (or ``sign`` in slope)."""
+        """The curve point at ``y`` with its tangent and reduced eigenvalues.
+
+        Parameters
+        ----------
+        y : ndarray (n + 1,)
+            A solution of ``G(y) = 0``.
+        residual : float
+            ``|G(y)|``.
+        t_ref : ndarray (n + 1,) or None
+            The previous tangent: the new one is oriented along it.
+        sign : float
+            Without ``t_ref``: the tangent's sign in slope (+1: increasing slope).
+        JM : (ndarray, ndarray or None), optional
+            :meth:`jacobian` at ``y`` when already computed.
+
+        Returns
+        -------
+        CurvePoint
+        """
         J, M = self.jacobian(y) if JM is None else JM
         t = _null_vector(J)
         if t_ref is not None:
@@ -829,11 +1012,34 @@ class OrbitCurve(ZeroCurve):
         super().__init__(self.P.shape[1], tol)
 
     def x_of(self, y: np.ndarray) -> np.ndarray:
-        """The state with section coordinates ``y[:-1]`` at slope ``y[-1]``."""
+        """The state with section coordinates ``y[:-1]`` at slope ``y[-1]``.
+
+        Parameters
+        ----------
+        y : ndarray (n + 1,)
+
+        Returns
+        -------
+        ndarray (n_x,)
+            On the Poincare section, rad and rad/s.
+        """
         return self.model.from_section(y[:-1], float(y[-1]))
 
     def y_of(self, x: np.ndarray, slope: float) -> np.ndarray:
-        """``(z, slope)`` of the state ``x``."""
+        """The curve coordinates of a state.
+
+        Parameters
+        ----------
+        x : ndarray (n_x,)
+            On the section at ``slope``.
+        slope : float
+            rad.
+
+        Returns
+        -------
+        ndarray (n + 1,)
+            ``(z, slope)``.
+        """
         return np.concatenate([self.model.to_section(x, slope), [slope]])
 
     def _check_slope(self, slope: float) -> None:
@@ -844,6 +1050,21 @@ class OrbitCurve(ZeroCurve):
             )
 
     def G(self, y: np.ndarray) -> np.ndarray:
+        """``P^T (S^k(x) - x)`` with ``x`` the state of ``y``.
+
+        Parameters
+        ----------
+        y : ndarray (n + 1,)
+
+        Returns
+        -------
+        ndarray (n,)
+
+        Raises
+        ------
+        StepFailedError
+            ``SLOPE_RANGE`` outside the model's slopes, ``FALL`` when a step falls.
+        """
         slope = float(y[-1])
         self._check_slope(slope)
         x = xk = self.x_of(y)
@@ -855,7 +1076,22 @@ class OrbitCurve(ZeroCurve):
         return self.P.T @ (xk - x)
 
     def jacobian(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``dG/dz = P^T (M - I) P`` exact, ``dG/dslope`` by central differences; and ``M``."""
+        """``dG/dz = P^T (M - I) P`` exact, ``dG/dslope`` by central differences; and ``M``.
+
+        Parameters
+        ----------
+        y : ndarray (n + 1,)
+
+        Returns
+        -------
+        (ndarray (n, n + 1), ndarray (n_x, n_x))
+            ``dG/dy`` and the monodromy ``M = d S^k / dx`` from the variational equations.
+
+        Raises
+        ------
+        StepFailedError
+            As :meth:`G`.
+        """
         slope = float(y[-1])
         self._check_slope(slope)
         xk = self.x_of(y)
@@ -873,7 +1109,21 @@ class OrbitCurve(ZeroCurve):
         return J, M
 
     def analyze(self, pt: CurvePoint) -> PeriodicOrbit:
-        """The orbit at ``pt`` (cached on it)."""
+        """The orbit at a curve point (cached on it).
+
+        Parameters
+        ----------
+        pt : CurvePoint
+
+        Returns
+        -------
+        PeriodicOrbit
+
+        Raises
+        ------
+        StepFailedError
+            ``COLLAPSED`` when the orbit has a lower period, ``FALL`` when it falls.
+        """
         if pt.orbit is None:
             try:
                 pt.orbit = analyze_orbit(
@@ -891,13 +1141,38 @@ class OrbitCurve(ZeroCurve):
         return pt.orbit
 
     def accept(self, pt: CurvePoint) -> EndReason | None:
+        """End an ``"upright"`` branch where its orbit stops being upright.
+
+        Parameters
+        ----------
+        pt : CurvePoint
+
+        Returns
+        -------
+        EndReason or None
+            ``NOT_UPRIGHT``, or None to go on.
+        """
         if not self.analyze(pt).upright and self.kind == "upright":
             return EndReason.NOT_UPRIGHT
         return None
 
     def start(self, x: np.ndarray, slope: float, sign: float = 1.0) -> CurvePoint:
-        """The point of the branch through (a guess ``x`` of) an orbit at ``slope``, corrected at
-        fixed slope; its tangent points toward ``sign`` in slope.
+        """The point of the branch through (a guess ``x`` of) an orbit at ``slope``.
+
+        Corrected at fixed slope; its tangent points toward ``sign`` in slope.
+
+        Parameters
+        ----------
+        x : ndarray (n_x,)
+            A guess of an orbit's first state, rad and rad/s.
+        slope : float
+            rad.
+        sign : float
+            +1: the tangent points to increasing slope, -1: decreasing.
+
+        Returns
+        -------
+        CurvePoint
 
         Raises
         ------
@@ -1371,7 +1646,20 @@ def follow(
 
 @dataclass(frozen=True)
 class FamilySummary:
-    """What a set of families says about the paper's claims (see :func:`summarize_families`)."""
+    """What a set of families says about the paper's claims (see :func:`summarize_families`).
+
+    Attributes
+    ----------
+    slope_range : (float, float)
+        The trend range the claims were checked over, rad.
+    families : tuple of dict
+        Per family: name, kind, slope extents (rad), points, stable points, smallest largest
+        multiplier, retraction fraction, bifurcations, ends.
+    claims : dict of str to dict
+        Per claim: ``holds`` (bool) and the numbers behind it.
+    text : str
+        The same in words.
+    """
 
     slope_range: tuple[float, float]
     families: tuple[dict[str, Any], ...]
@@ -1379,6 +1667,13 @@ class FamilySummary:
     text: str
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON summary.
+
+        Returns
+        -------
+        dict
+            ``slope_range``, ``families``, ``claims``, ``text``.
+        """
         return {
             "slope_range": list(self.slope_range),
             "families": list(self.families),
@@ -1396,6 +1691,22 @@ def summarize_families(
     multi-period gait (no flip with a period-2 branch), (4) over ``trend_range``: the long gait's
     period rises, the short gait's falls, step lengths rise and stay within 10 % of each other, the
     long one longer, and the long gait retracts its swing leg while the short one does not.
+
+    Parameters
+    ----------
+    families : dict of str to Family, or sequence of Family
+        From :func:`continue_family` (for the torso walker: ``"long"`` and ``"short"``).
+    trend_range : (float, float)
+        Slopes over which claim (4) is checked, rad (default 0.01 .. 0.15).
+
+    Returns
+    -------
+    FamilySummary
+
+    Raises
+    ------
+    ParameterError
+        No family.
     """
     fams = list(families.values()) if isinstance(families, dict) else list(families)
     if not fams:
