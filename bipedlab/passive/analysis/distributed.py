@@ -31,7 +31,12 @@ _LOCK = threading.Lock()
 
 
 def dask_available() -> bool:
-    """Whether ``dask`` can be imported."""
+    """Whether ``dask`` can be imported.
+
+    Returns
+    -------
+    bool
+    """
     try:
         import dask  # noqa: F401
     except ImportError:
@@ -40,9 +45,26 @@ def dask_available() -> bool:
 
 
 def parse_scheduler(scheduler: Any) -> Any:
-    """``None``, a local scheduler name, a cluster address or a Client; else ParameterError.
+    """Check where tasks should run.
 
-    Asking for Dask without it installed raises :class:`~bipedlab.errors.OptionalDependencyError`.
+    Parameters
+    ----------
+    scheduler : None, str or distributed.Client
+        None, ``""`` or ``"local"`` (this process), one of :data:`LOCAL_SCHEDULERS` (Dask's local
+        schedulers), a cluster address ``"tcp://HOST:PORT"`` (also ``tls``, ``inproc``, ``ucx``,
+        ``ws``, ``wss``), or a connected ``distributed.Client``.
+
+    Returns
+    -------
+    None, str or distributed.Client
+        None for this process, else the stripped name or address, or the client itself.
+
+    Raises
+    ------
+    ParameterError
+        Anything else (naming ``--scheduler``).
+    OptionalDependencyError
+        Dask (or dask.distributed, for an address) asked for but not installed.
     """
     if scheduler is None or (isinstance(scheduler, str) and scheduler.strip() in ("", "local")):
         return None
@@ -72,7 +94,24 @@ def _require(package: str, purpose: str) -> None:
 
 
 def client(address: str) -> Any:
-    """A ``distributed.Client`` connected to ``address`` (one per address, kept for reuse)."""
+    """A ``distributed.Client`` connected to ``address`` (one per address, kept for reuse).
+
+    Parameters
+    ----------
+    address : str
+        ``"tcp://HOST:PORT"`` of a running dask.distributed scheduler.
+
+    Returns
+    -------
+    distributed.Client
+
+    Raises
+    ------
+    ParameterError
+        Nothing listens there (naming ``--scheduler``).
+    OptionalDependencyError
+        dask.distributed is not installed.
+    """
     _require("distributed", "running on a dask.distributed cluster")
     from distributed import Client
 
@@ -99,10 +138,29 @@ def run_tasks(
     scheduler: Any = None,
     on_result: Callable[[int, Any], None] | None = None,
 ) -> list:
-    """``[fn(*a) for a in args]`` on ``scheduler``; ``on_result(i, result)`` is called in this
-    thread as each task finishes (in completion order), e.g. to save it. Returns results in order.
+    """``[fn(*a) for a in args]`` on ``scheduler``, each call an independent task.
 
-    ``fn`` and the arguments must be picklable for ``"processes"`` and clusters.
+    Parameters
+    ----------
+    fn : callable
+        Must be picklable (a module-level function) for ``"processes"`` and clusters, and so must
+        the arguments.
+    args : sequence of tuple
+        One tuple of positional arguments per task.
+    scheduler : optional
+        As :func:`parse_scheduler` (default: a loop in this thread).
+    on_result : callable(i, result), optional
+        Called in this thread as each task finishes (in completion order), e.g. to save it.
+
+    Returns
+    -------
+    list
+        The results, in the order of ``args``.
+
+    Raises
+    ------
+    ParameterError, OptionalDependencyError
+        As :func:`parse_scheduler`. An interrupted cluster run cancels its queued tasks first.
     """
     sched = parse_scheduler(scheduler)
     results: list = [None] * len(args)
@@ -162,9 +220,23 @@ def map_slopes(
 ) -> list:
     """``[fn(s) for s in slopes]``, in order, each slope an independent task.
 
-    ``scheduler="auto"`` (default): Dask's threaded scheduler when Dask is installed, else a loop
-    in this thread; otherwise as :func:`run_tasks`. ``fn`` must be picklable (a module-level
-    function or a ``functools.partial`` of one) for processes and clusters.
+    Parameters
+    ----------
+    fn : callable(float)
+        Called with a slope in rad; picklable (a module-level function or a ``functools.partial``
+        of one) for processes and clusters.
+    slopes : iterable of float
+        rad.
+    scheduler : optional
+        ``"auto"`` (default): Dask's threaded scheduler when Dask is installed and there is more than
+        one slope, else a loop in this thread; otherwise as :func:`run_tasks`.
+    on_result : callable(i, result), optional
+        As :func:`run_tasks`.
+
+    Returns
+    -------
+    list
+        ``fn``'s results, in the order of ``slopes``.
     """
     slopes = [float(s) for s in slopes]
     if scheduler == "auto":

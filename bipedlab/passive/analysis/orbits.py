@@ -39,7 +39,15 @@ QUANTITIES = ("period", "step_length", "stance")
 
 
 class CollapsedOrbitError(GaitNotFoundError):
-    """The period-``k`` search converged to a gait of a lower period ``d`` (attribute ``period``)."""
+    """The period-``k`` search converged to a gait of a lower period ``d``.
+
+    Parameters
+    ----------
+    k : int
+        The period asked for.
+    d : int
+        The period found, a proper divisor of ``k`` (kept as :attr:`period`).
+    """
 
     def __init__(self, k: int, d: int):
         self.period = d

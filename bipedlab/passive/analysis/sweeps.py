@@ -68,12 +68,38 @@ _BOOL_COLUMNS = ("exists", "stable", "retraction")
 
 
 def columns(model: WalkerModel) -> tuple[str, ...]:
-    """CSV header of a sweep of ``model``."""
+    """CSV header of a sweep of ``model``.
+
+    Parameters
+    ----------
+    model : WalkerModel
+
+    Returns
+    -------
+    tuple of str
+        :data:`BASE_COLUMNS`, then the model's state names, then ``"note"``.
+    """
     return BASE_COLUMNS + tuple(model.state_names) + ("note",)
 
 
 def parse_gaits(gait: str | Sequence[str]) -> tuple[str, ...]:
-    """``"long"``, ``"short"``, ``"both"`` (or a sequence of the first two) -> tuple of family names."""
+    """The gait families a sweep asks for.
+
+    Parameters
+    ----------
+    gait : str or sequence of str
+        ``"long"``, ``"short"``, ``"both"``, or a sequence of the first two.
+
+    Returns
+    -------
+    tuple of str
+        Family names, without repeats, in the order given.
+
+    Raises
+    ------
+    ParameterError
+        Any other name (naming ``--gait``).
+    """
     if isinstance(gait, str):
         if gait == "both":
             return GAITS
@@ -148,7 +174,27 @@ def _parse(rec: dict[str, str], names: Sequence[str]) -> dict[str, Any]:
 
 
 def read_sweep(path: str | os.PathLike, model: WalkerModel) -> list[dict[str, Any]]:
-    """Rows of a sweep CSV (a trailing partial line is ignored)."""
+    """Rows of a sweep CSV (a trailing partial line, left by an interrupted run, is ignored).
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV written by :func:`sweep`.
+    model : WalkerModel
+        The walker it was written for (its header is checked).
+
+    Returns
+    -------
+    list of dict
+        One dict per row: ``gait``, ``slope`` (rad), ``exists``, the gait's numbers (period s, step
+        length m, speed m/s, ...; None where it does not exist), ``state`` (rad, rad/s, or None),
+        ``state_names`` and ``note``.
+
+    Raises
+    ------
+    ParameterError
+        Another header, or a row that cannot be parsed (naming ``--out``).
+    """
     path = Path(path)
     text = path.read_text()
     if text and not text.endswith("\n"):
@@ -176,7 +222,22 @@ def read_sweep(path: str | os.PathLike, model: WalkerModel) -> list[dict[str, An
 
 
 def check_out_file(out: str | os.PathLike) -> Path:
-    """The sweep CSV path, its folder created; ParameterError (naming ``--out``) when unwritable."""
+    """Check the sweep's output path before any work, creating its folder.
+
+    Parameters
+    ----------
+    out : path-like
+        The CSV to write (or to resume).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ParameterError
+        A folder, an ancestor that is a file, or a path that cannot be written (naming ``--out``).
+    """
     path = Path(out)
     if path.exists() and not path.is_file():
         raise ParameterError("--out", str(out), "a file path (it is a folder)")
@@ -309,9 +370,25 @@ def sweep(
 
 
 def check_slopes(model: WalkerModel, slopes: Iterable[float]) -> list[float]:
-    """Sorted distinct slopes, each inside the model's slope range (ParameterError naming --slopes).
+    """Sorted distinct slopes, each inside the model's slope range.
 
-    Values are rounded to 12 decimals, so ``0.05 + 2 * 0.005`` is the row ``0.06``."""
+    Values are rounded to 12 decimals, so ``0.05 + 2 * 0.005`` is the row ``0.06``.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    slopes : iterable of float
+        rad.
+
+    Returns
+    -------
+    list of float
+
+    Raises
+    ------
+    ParameterError
+        No slope, or one outside ``model.slope_range`` (naming ``--slopes``).
+    """
     vals = [round(float(s), 12) for s in slopes]
     lo, hi = model.slope_range
     bad = [s for s in vals if not lo < s < hi]
@@ -355,7 +432,23 @@ def _one_line(text: str) -> str:
 
 
 def rows_to_arrays(rows: Sequence[dict[str, Any]], gait: str) -> dict[str, np.ndarray]:
-    """The existing rows of one gait as arrays (``slope``, ``period``... ``state``), for plotting."""
+    """The existing rows of one gait as arrays, for plotting.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        From :func:`sweep` or :func:`read_sweep`.
+    gait : str
+        ``"long"`` or ``"short"``.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``slope`` (rad), ``period`` (s), ``step_length`` (m), ``speed`` (m/s),
+        ``cost_of_transport``, ``max_abs_eigenvalue``, ``retraction_angle`` (rad),
+        ``retraction_duration`` (s), ``state`` (n, n_x) and ``retraction`` (bool), over the rows
+        where the gait exists.
+    """
     sel = [r for r in rows if r["gait"] == gait and r["exists"]]
     out = {k: np.array([r[k] for r in sel], dtype=float) for k in _FLOAT_COLUMNS}
     n_x = len(sel[0]["state"]) if sel else 0

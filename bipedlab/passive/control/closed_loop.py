@@ -35,7 +35,15 @@ class Push:
 
 @dataclass(frozen=True)
 class SlopeChange:
-    """The ground slope becomes ``slope`` (rad) from step ``step`` on (the stabilizer is not redesigned)."""
+    """The ground slope becomes ``slope`` from step ``step`` on (the stabilizer is not redesigned).
+
+    Attributes
+    ----------
+    step : int
+        The first step on the new slope, ``0 .. n_steps - 1``.
+    slope : float
+        The new ground slope, rad, in the model's range.
+    """
 
     step: int
     slope: float
@@ -94,22 +102,35 @@ class ClosedLoopWalk:
 
     @property
     def fell(self) -> bool:
+        """Whether the walk ended in a fall (:attr:`fall` is set)."""
         return self.fall is not None
 
     @property
     def steps_walked(self) -> int:
+        """Steps completed (a step that fell does not count)."""
         return len(self.step_times)
 
     @property
     def final_error_norm(self) -> float:
+        """``|x_k - x*|`` where the walk ended (2-norm, rad and rad/s mixed)."""
         return float(self.errors[-1])
 
     @property
     def max_abs_torque(self) -> float:
+        """Largest ``|u|`` applied over the walk, N m (0 for an empty walk)."""
         return float(np.max(np.abs(self.torques))) if self.torques.size else 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON summary with per-step series."""
+        """Plain-JSON summary with per-step series.
+
+        Returns
+        -------
+        dict
+            The controller, its gain and gait; the outcome (``fell``, ``fall_reason``, ``fall_time`` s,
+            ``steps_walked``, ``stopped_converged``, ``final_error_norm``); the effort
+            (``max_abs_torque`` N m, ``torque_limit``, ``saturated_steps``, ``total_work`` and
+            ``total_abs_work`` J); and every series of the attributes, as lists.
+        """
         return {
             "controller": self.stabilizer.method,
             "gain": self.stabilizer.L.ravel().tolist(),
@@ -160,32 +181,60 @@ def closed_loop_walk(
 ) -> ClosedLoopWalk:
     """Walk ``n_steps`` steps under the stabilizer, from ``x0`` (default the gait) plus ``perturbation``.
 
+    At each heel strike ``k`` the controller measures the post-impact state (plus noise) and holds
+    ``u_k = u* - L (x_k - x*)`` (torque between the torso and the stance leg, N m, positive as in
+    the model) over the step, saturated at ``torque_limit``. A fall ends the walk and is returned,
+    not raised.
+
     Parameters
     ----------
     model : WalkerModel
     slope : float
         Slope of the gait being stabilized (and of the ground until a ``slope_change``), rad.
     n_steps : int
+        Steps to walk, >= 1.
     controller : {"pole", "lqr", "deadbeat", "gain", "none"} or Stabilizer, optional
         A name designs one with :func:`~bipedlab.passive.control.stabilizer.stabilize` (``design``
         keywords: ``poles``, ``Q``, ``R``; default as there); a :class:`Stabilizer` is used as it is.
     gain : sequence of n_x floats, optional
-        The gain ``L`` of ``controller="gain"``.
+        The gain ``L`` of ``controller="gain"`` (N m/rad, N m s/rad).
     perturbation : sequence of n_x floats, optional
         Initial state ``x0 = x* + perturbation`` (rad, rad/s). A perturbation with
         ``d1 + d2 != 0`` starts the walker off the section (swing foot off the ground).
     x0 : sequence of n_x floats, optional
-        Initial post-impact state instead of the gait ``x*`` (the controller still regulates to ``x*``).
+        Initial post-impact state instead of the gait ``x*`` (the controller still regulates to
+        ``x*``).
     torque_limit : float, optional
         Saturate ``|u|`` at this, N m (saturated steps are reported).
     noise : float
         Standard deviation of Gaussian noise added to each measured state component (rad, rad/s),
         drawn from ``numpy.random.default_rng(seed)``.
+    seed : int
+        Seed of the noise (default 0).
     push : Push, optional
+        A velocity change at the start of one step.
     slope_change : SlopeChange, optional
     stop_below : float, optional
         Stop early once ``|x_k - x*|`` falls below this (the walk has converged; used by the
         robustness study). Checked every ``STOP_CHECK`` (5) steps.
+    gait : str
+        The family whose gait is stabilized when a controller is designed here (default
+        ``"long"``).
+    backend : str, optional
+        ``"heyoka"`` or ``"scipy"`` (default: the best installed).
+    **design
+        Passed to :func:`~bipedlab.passive.control.stabilizer.stabilize`.
+
+    Returns
+    -------
+    ClosedLoopWalk
+
+    Raises
+    ------
+    ParameterError
+        Any input out of range (checked before the gait search), naming it.
+    GaitNotFoundError
+        No gait to stabilize at ``slope``.
     """
     n_steps = check_held_steps(n_steps)
     # check everything before the (slow) gait search

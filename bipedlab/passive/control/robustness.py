@@ -83,13 +83,27 @@ class Margin:
 
     @property
     def key(self) -> str:
+        """``controller|torque_limit|direction``: the margin's name in ``robustness.json``."""
         return margin_key(self.controller, self.torque_limit, self.direction)
 
 
 @dataclass(frozen=True)
 class RobustnessStudy:
-    """Results of :func:`robustness_study`: ``margins`` and the passive walker's steps walked from
-    each of ``passive_magnitudes`` along each direction (``passive_steps[direction]``)."""
+    """Results of :func:`robustness_study`.
+
+    Attributes
+    ----------
+    config : dict
+        The study's settings (a rerun with other settings in the same folder is refused).
+    margins : tuple of Margin
+        One per controller configuration and direction.
+    passive_magnitudes : tuple of float
+        Perturbation magnitudes the passive walker was started from (2-norms, rad and rad/s mixed).
+    passive_steps : dict of str to list of int
+        ``passive_steps[direction][i]``: steps it walked from ``passive_magnitudes[i]`` along it.
+    path : pathlib.Path or None
+        The ``robustness.json`` written, if any.
+    """
 
     config: dict[str, Any]
     margins: tuple[Margin, ...]
@@ -98,6 +112,14 @@ class RobustnessStudy:
     path: Path | None = None
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON form (what ``robustness.json`` holds).
+
+        Returns
+        -------
+        dict
+            ``config``, ``margins`` (each with its ``key``), ``passive_magnitudes``, ``passive_steps``
+            and :meth:`summary`.
+        """
         return {
             "config": self.config,
             "margins": [asdict(m) | {"key": m.key} for m in self.margins],
@@ -107,7 +129,13 @@ class RobustnessStudy:
         }
 
     def summary(self) -> dict[str, dict[str, float]]:
-        """Per controller configuration: smallest and median margin over the directions."""
+        """Per controller configuration: smallest, median and largest margin over the directions.
+
+        Returns
+        -------
+        dict of str to dict
+            Keyed by :func:`config_label`; values ``{"min", "median", "max"}`` (rad and rad/s mixed).
+        """
         out: dict[str, dict[str, float]] = {}
         for label in dict.fromkeys(
             config_label(m.controller, m.torque_limit) for m in self.margins
@@ -126,13 +154,42 @@ class RobustnessStudy:
 
 
 def margin_key(controller: str, torque_limit: float | None, direction: str) -> str:
+    """The name of one margin in ``robustness.json``.
+
+    Parameters
+    ----------
+    controller : str
+        ``"none"``, ``"pole"``, ``"lqr"`` or ``"deadbeat"``.
+    torque_limit : float or None
+        N m.
+    direction : str
+        As :func:`study_directions` names it.
+
+    Returns
+    -------
+    str
+        ``"controller|limit|direction"`` (``limit`` as ``repr`` or ``"none"``).
+    """
     return (
         f"{controller}|{'none' if torque_limit is None else repr(float(torque_limit))}|{direction}"
     )
 
 
 def config_label(controller: str, torque_limit: float | None) -> str:
-    """``"lqr, |u| <= 1 N m"`` and the like."""
+    """A controller configuration in words.
+
+    Parameters
+    ----------
+    controller : str
+        ``"none"``, ``"pole"``, ``"lqr"`` or ``"deadbeat"``.
+    torque_limit : float or None
+        N m.
+
+    Returns
+    -------
+    str
+        ``"LQR, |u| <= 1 N m"`` and the like (``"passive"`` for ``"none"``).
+    """
     name = {"none": "passive", "pole": "pole placement", "lqr": "LQR"}.get(controller, controller)
     return name if torque_limit is None else f"{name}, |u| <= {torque_limit:g} N m"
 
@@ -140,8 +197,24 @@ def config_label(controller: str, torque_limit: float | None) -> str:
 def study_directions(
     model: WalkerModel, n_random: int = 4, seed: int = 0
 ) -> list[tuple[str, np.ndarray]]:
-    """Unit directions: ``+e_i`` and ``-e_i`` for each state, then ``n_random`` seeded random ones
-    (``default_rng(seed)``, one after the other, so the first ones do not depend on ``n_random``)."""
+    """The unit perturbation directions of the study.
+
+    ``+e_i`` and ``-e_i`` for each state, then ``n_random`` seeded random ones
+    (``default_rng(seed)``, one after the other, so the first ones do not depend on ``n_random``).
+
+    Parameters
+    ----------
+    model : WalkerModel
+    n_random : int
+        Random directions (default 4).
+    seed : int
+        Their seed (default 0).
+
+    Returns
+    -------
+    list of (str, ndarray (n_x,))
+        Name (``"+th1"``, ``"-dth3"``, ``"random 0"``...) and unit vector in state coordinates.
+    """
     out = []
     for i, name in enumerate(model.state_names):
         e = np.zeros(model.n_x)
@@ -168,8 +241,29 @@ def survival_margin(
 ) -> tuple[float, float | None, int]:
     """Bisect (in log space) on ``m`` for the largest ``x* + m d`` that survives ``n_steps``.
 
-    Returns ``(margin, failed_at, evaluations)``; ``margin = 0`` if ``min_magnitude`` falls,
-    ``failed_at = None`` if ``max_magnitude`` survives.
+    Parameters
+    ----------
+    model : WalkerModel
+    stabilizer : Stabilizer
+        The controller (``method="none"`` for the passive walker) and its gait ``x*``.
+    direction : ndarray (n_x,)
+        Perturbation direction ``d`` (normalized here).
+    n_steps : int
+        Steps that count as survival (default 100).
+    torque_limit : float, optional
+        Saturation of ``|u|``, N m.
+    min_magnitude, max_magnitude : float
+        Bisection bracket of ``m`` (2-norm, rad and rad/s mixed; default 1e-6 .. 0.5).
+    rel_tol : float
+        Stop when ``hi / lo <= 1 + rel_tol`` (default 0.05).
+    backend : str, optional
+        ``"heyoka"`` or ``"scipy"``.
+
+    Returns
+    -------
+    (float, float or None, int)
+        ``(margin, failed_at, evaluations)``; ``margin = 0`` if ``min_magnitude`` falls,
+        ``failed_at = None`` if ``max_magnitude`` survives.
     """
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
@@ -213,7 +307,26 @@ def passive_steps_walked(
     n_steps: int = 100,
     backend: str | None = None,
 ) -> list[int]:
-    """Steps walked (until the fall, at most ``n_steps``) from ``x* + m d`` for each ``m``."""
+    """Steps walked (until the fall, at most ``n_steps``) from ``x* + m d`` for each ``m``.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    stabilizer : Stabilizer
+        Its gait ``x*`` and controller (the study passes the passive one).
+    direction : ndarray (n_x,)
+        ``d``, normalized here.
+    magnitudes : sequence of float
+        ``m``, 2-norms (rad and rad/s mixed).
+    n_steps : int
+        Longest walk (default 100).
+    backend : str, optional
+
+    Returns
+    -------
+    list of int
+        One per magnitude.
+    """
     d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
     return [
         closed_loop_walk(
@@ -250,18 +363,42 @@ def robustness_study(
 
     Parameters
     ----------
+    model : WalkerModel
+    slope : float
+        Ground slope, rad (default 0.05).
+    n_steps : int
+        Steps that count as survival (default 100).
     controllers : sequence of {"none", "pole", "lqr", "deadbeat"}
         Each stabilized one runs without and, if ``torque_limit`` is given, with the limit.
-        The stabilizers use the default designs of :func:`~bipedlab.passive.control.stabilizer.stabilize`.
-    gait : {"long", "short"} or PeriodicOrbit
-        The gait family, or a gait already found on ``slope``.
+        The stabilizers use the default designs of
+        :func:`~bipedlab.passive.control.stabilizer.stabilize`.
+    torque_limit : float or None
+        N m (default :data:`DEFAULT_TORQUE_LIMIT`); None: unlimited runs only.
+    n_random, seed : int
+        Random directions and their seed (:func:`study_directions`).
     directions : sequence of str, optional
         Only these of :func:`study_directions` (by name, e.g. ``["+th3", "random 0"]``).
+    min_magnitude, max_magnitude, rel_tol : float
+        The bisection's bracket and tolerance (:func:`survival_margin`).
+    gait : {"long", "short"} or PeriodicOrbit
+        The gait family, or a gait already found on ``slope``.
     out : path, optional
         Folder for ``robustness.json`` (written after every margin; a rerun resumes from it) and
         the figure. Results of a study with other settings there raise :class:`ParameterError`.
     progress : bool
         Show a rich progress bar (on stderr).
+    backend : str, optional
+        ``"heyoka"`` or ``"scipy"``.
+
+    Returns
+    -------
+    RobustnessStudy
+
+    Raises
+    ------
+    ParameterError
+        Any setting out of range, an unknown controller or direction, or an ``out`` holding a study
+        of other settings.
     """
     slope = model.check_slope(slope)
     if int(n_steps) != n_steps or n_steps < 1:

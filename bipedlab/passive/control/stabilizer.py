@@ -15,9 +15,10 @@ quadratic cost (:func:`design_lqr`).
 any eigenvalue. The designs therefore work on the ``n_x - 1`` section coordinates
 ``(V^T A V, V^T B)`` and lift the gain back to the full state; the normal component is chosen to
 minimize the next-step error caused by a start off the section (least squares for pole placement,
-the cost-to-go for LQR). The finite-difference Jacobians carry ~1e-10 noise in the normal direction,
-which through the ill-conditioned zero mode would move the closed-loop eigenvalues by ~1e-5;
-:func:`linearize` removes it by projecting ``A`` and ``B`` onto the section.
+the cost-to-go for LQR). The Jacobians from the variational equations are exact only up to the
+integration tolerance, so they carry ~1e-10 noise in the normal direction, which through the
+ill-conditioned zero mode would move the closed-loop eigenvalues by ~1e-5; :func:`linearize` removes
+it by projecting ``A`` and ``B`` onto the section.
 """
 
 from __future__ import annotations
@@ -80,7 +81,18 @@ class Stabilizer:
     slope: float
 
     def u(self, x: np.ndarray) -> np.ndarray:
-        """The input for a step starting from ``x``: ``u* - L (x - x*)``, N m."""
+        """The input for a step starting from ``x``: ``u* - L (x - x*)``.
+
+        Parameters
+        ----------
+        x : array_like (n_x,)
+            Post-impact state, rad and rad/s.
+
+        Returns
+        -------
+        ndarray (n_u,)
+            Torque between the torso and the stance leg, N m (held over the step).
+        """
         return self.u_star - self.L @ (np.asarray(x, dtype=float) - self.x_star)
 
     @property
@@ -89,7 +101,15 @@ class Stabilizer:
         return float(np.max(np.abs(self.closed_loop_eigenvalues)))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON summary (``B`` and ``L`` flattened for a single input)."""
+        """Plain-JSON summary (``B`` and ``L`` flattened for a single input).
+
+        Returns
+        -------
+        dict
+            ``method``, ``slope`` (rad), ``gait_state``, ``u_star`` (N m), ``A``, ``B``, ``L``
+            (N m/rad, N m s/rad), ``closed_loop_eigenvalues`` (``[re, im]`` pairs) and
+            ``spectral_radius``.
+        """
         return {
             "method": self.method,
             "slope": self.slope,
@@ -141,7 +161,17 @@ def linearize(
 
 
 def section_projector(model: WalkerModel) -> np.ndarray:
-    """Orthogonal projector ``V V^T`` onto the tangent space of the model's Poincare section."""
+    """Orthogonal projector ``V V^T`` onto the tangent space of the model's Poincare section.
+
+    Parameters
+    ----------
+    model : WalkerModel
+
+    Returns
+    -------
+    ndarray (n_x, n_x)
+        Symmetric, idempotent, of rank ``n_x - 1``; ``P c = 0`` for the section normal ``c``.
+    """
     V = model.section_basis()
     return V @ V.T
 
@@ -188,7 +218,24 @@ def design_deadbeat(A: np.ndarray, B: np.ndarray, basis: np.ndarray | None = Non
     better conditioned than the raw coordinates when the eigenvalues are spread, as here: 69 to
     0.009). A nilpotent closed loop is intrinsically sensitive: an error ``e`` in ``A`` moves its
     eigenvalues by ~``e^(1/n)``, so the computed eigenvalues are ~1e-3 to 1e-2, not 0; the measure
-    of success is ``|(A - B L)^n|``. ``basis`` as in :func:`design_pole_placement`.
+    of success is ``|(A - B L)^n|``.
+
+    Parameters
+    ----------
+    A, B : ndarray (n, n), (n, 1)
+        ``dS/dx`` and ``dS/du``.
+    basis : ndarray (n, k), optional
+        As in :func:`design_pole_placement`.
+
+    Returns
+    -------
+    L : ndarray (1, n)
+        Such that ``A - B L`` is nilpotent (N m/rad, N m s/rad for the walkers).
+
+    Raises
+    ------
+    ParameterError
+        ``B`` with more than one column, or non-finite or mis-shaped matrices.
     """
     A, B = _check_system(A, B)
     if B.shape[1] != 1:
@@ -237,7 +284,18 @@ def design_lqr(
 
 
 def closed_loop_eigenvalues(A: np.ndarray, B: np.ndarray, L: np.ndarray) -> np.ndarray:
-    """Eigenvalues of ``A - B L``, by decreasing modulus."""
+    """Eigenvalues of ``A - B L``, by decreasing modulus.
+
+    Parameters
+    ----------
+    A, B : ndarray (n, n), (n, m)
+    L : ndarray (m, n) or (n,)
+        The gain of ``u = -L x``.
+
+    Returns
+    -------
+    ndarray (n,) complex
+    """
     return _sorted(np.linalg.eigvals(A - B @ np.atleast_2d(L)))
 
 
@@ -258,17 +316,46 @@ def stabilize(
 ) -> Stabilizer:
     """Find the gait on ``slope``, linearize the actuated step map there and design a gain.
 
+    The law is ``u_k = u* - L (x_k - x*)``; ``L`` is chosen such that ``A - B L`` (the python-control
+    convention, ``A = dS/dx``, ``B = dS/du`` at the gait) has the requested eigenvalues, or minimizes
+    the LQR cost. The design runs on the section coordinates (one mode is uncontrollable; see the
+    module docstring).
+
     Parameters
     ----------
+    model : WalkerModel
+        A walker with an input (the torso walker) unless ``controller="none"``.
+    slope : float
+        Ground slope, rad.
     controller : {"pole", "lqr", "deadbeat", "gain", "none"}, optional
         Pole placement at ``poles`` (default the paper's), LQR with ``Q`` (default identity) and
         ``R`` (default 1), deadbeat, the given ``gain``, or no feedback (``L = 0``, the passive
         walker). Default: ``"gain"`` when ``gain`` is given, else ``"pole"``. Each design takes only
         its own keywords.
+    poles : sequence of complex, optional
+        Closed-loop eigenvalues, inside the unit circle (:func:`design_pole_placement`).
+    Q : ndarray (n_x, n_x), optional
+        LQR state weight (per rad^2, (rad/s)^2).
+    R : ndarray (n_u, n_u) or float, optional
+        LQR input weight (per (N m)^2).
     gain : sequence of n_x floats, optional
-        The gain ``L`` of ``controller="gain"`` (``method = "gain"``).
+        The gain ``L`` of ``controller="gain"`` (``method = "gain"``), N m/rad and N m s/rad.
     gait : {"long", "short"} or PeriodicOrbit
         The gait family, or a gait already found (its state is polished to a residual of 1e-13).
+    backend : str, optional
+        ``"heyoka"`` or ``"scipy"`` (default: the best installed).
+
+    Returns
+    -------
+    Stabilizer
+
+    Raises
+    ------
+    ParameterError
+        An unknown controller, a keyword of another design, poles outside the unit circle, weights
+        that are not (semi)definite, a gait on another slope, or a passive walker with a design.
+    GaitNotFoundError
+        No gait of the family on ``slope``.
     """
     if controller is None:
         controller = "gain" if gain is not None else "pole"
@@ -341,8 +428,24 @@ def stabilize(
 def polish_gait(
     model: WalkerModel, x: np.ndarray, slope: float, *, backend: str | None = None
 ) -> np.ndarray:
-    """The fixed point refined to ``|S(x) - x| < 1e-13`` (the closed loop converges to it, so its
-    residual is the floor of the closed-loop error); ``x`` unchanged if Newton cannot get there."""
+    """The fixed point refined to ``|S(x) - x| < 1e-13``.
+
+    The closed loop converges to it, so its residual is the floor of the closed-loop error.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    x : ndarray (n_x,)
+        A gait's state, rad and rad/s.
+    slope : float
+        rad.
+    backend : str, optional
+
+    Returns
+    -------
+    ndarray (n_x,)
+        The refined state; ``x`` unchanged if Newton cannot get there in 4 iterations.
+    """
     try:
         return newton_fixed_point(model, x, slope, tol=POLISH_TOL, max_iter=4, backend=backend)
     except ConvergenceError:
@@ -352,8 +455,23 @@ def polish_gait(
 def closed_loop_jacobian(
     model: WalkerModel, stabilizer: Stabilizer, *, h: float = FD_STEP, backend: str | None = None
 ) -> np.ndarray:
-    """Jacobian of the nonlinear closed-loop step map ``x -> S(x, u(x))`` at ``x*``, by central
-    differences with step ``h`` (no projection: this is the check of the linear design)."""
+    """Jacobian of the nonlinear closed-loop step map ``x -> S(x, u(x))`` at ``x*``.
+
+    By central differences with step ``h`` (no projection: this is the independent check of the
+    linear design, whose eigenvalues it should reproduce).
+
+    Parameters
+    ----------
+    model : WalkerModel
+    stabilizer : Stabilizer
+    h : float
+        Difference step in every state coordinate (rad, rad/s; default ``FD_STEP``).
+    backend : str, optional
+
+    Returns
+    -------
+    ndarray (n_x, n_x)
+    """
     n = model.n_x
     J = np.empty((n, n))
     for j in range(n):
@@ -370,12 +488,42 @@ def closed_loop_jacobian(
 def nonlinear_closed_loop_eigenvalues(
     model: WalkerModel, stabilizer: Stabilizer, *, h: float = FD_STEP, backend: str | None = None
 ) -> np.ndarray:
-    """Eigenvalues of :func:`closed_loop_jacobian`, by decreasing modulus."""
+    """Eigenvalues of :func:`closed_loop_jacobian`, by decreasing modulus.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    stabilizer : Stabilizer
+    h : float
+        Difference step.
+    backend : str, optional
+
+    Returns
+    -------
+    ndarray (n_x,) complex
+    """
     return _sorted(np.linalg.eigvals(closed_loop_jacobian(model, stabilizer, h=h, backend=backend)))
 
 
 def check_gain(gain: Sequence[float] | np.ndarray, n_x: int) -> np.ndarray:
-    """A user-given gain as an ``(1, n_x)`` array, or :class:`ParameterError`."""
+    """A user-given gain as a ``(1, n_x)`` array.
+
+    Parameters
+    ----------
+    gain : sequence of float or ndarray
+        ``n_x`` finite numbers ``L1 .. Ln`` (N m/rad for angles, N m s/rad for rates).
+    n_x : int
+        The model's state size.
+
+    Returns
+    -------
+    ndarray (1, n_x)
+
+    Raises
+    ------
+    ParameterError
+        Another count, or a non-finite entry.
+    """
     arr = np.asarray(gain, dtype=float)
     if arr.size != n_x or not np.all(np.isfinite(arr)):
         raise ParameterError("gain", gain, f"{n_x} finite numbers L1..L{n_x} (N m per rad, rad/s)")
