@@ -87,8 +87,9 @@ class Retraction:
 
 @dataclass(frozen=True)
 class PeriodicOrbit:
-    """A period-``k`` gait ``x_0 -> x_1 -> ... -> x_{k-1} -> x_0`` on ``slope``; ``k = 1`` is a
-    period-1 gait.
+    """A period-``k`` gait on ``slope``: ``x_0 -> x_1 -> (...) -> x_{k-1} -> x_0``.
+
+    ``k = 1`` is a period-1 gait.
 
     Attributes
     ----------

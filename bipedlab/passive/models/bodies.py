@@ -2,7 +2,7 @@
 
 A :class:`RigidBody` is a link of mass ``m`` whose centre of mass sits at ``c(q)`` (stance foot at
 the origin, y up) and whose orientation is the angle ``phi(q)`` (rad, any fixed reference: only its
-rate enters). Its energies are
+rate enters). Its energies are::
 
     T = 1/2 m |dc/dt|^2 + 1/2 I (dphi/dt)^2,        V = m g c_y,
 
