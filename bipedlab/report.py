@@ -23,6 +23,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from bipedlab.errors import OptionalDependencyError
+
 
 @dataclass(frozen=True)
 class Row:
@@ -63,7 +65,14 @@ class Row:
         return abs(self.ours - p) <= self.tolerance
 
     def cells(self) -> tuple[str, str]:
-        """``(paper, ours)`` as shown: a printed text exactly, ours to its decimals; else 6 digits."""
+        """The ``(paper, ours)`` cells as shown.
+
+        Returns
+        -------
+        (str, str)
+            A printed text exactly, ours to as many decimals; otherwise both to 6 significant digits
+            (``"—"`` for a missing value).
+        """
         if isinstance(self.printed, str):
             d = len(self.printed.split(".")[1]) if "." in self.printed else 0
             return self.printed, f"{self.ours:.{d}f}"
@@ -72,6 +81,17 @@ class Row:
 
 @dataclass(frozen=True)
 class Table:
+    """One table of the report: compared rows under a title.
+
+    Attributes
+    ----------
+    name : str
+        Identifier: the HTML ``id`` and the CSV file ``<name>.csv``.
+    title : str
+        The caption.
+    rows : tuple of Row
+    """
+
     name: str
     title: str
     rows: tuple[Row, ...]
@@ -79,6 +99,22 @@ class Table:
 
 @dataclass
 class Section:
+    """One section of the report, as a section function returns it.
+
+    Attributes
+    ----------
+    title : str
+    text : str
+        A paragraph: what was computed and how.
+    tables : list of Table
+    figures : list of (str, pathlib.Path)
+        Caption and image file (PNG, GIF, SVG or JPEG), embedded in the HTML.
+    data : dict
+        Raw values for ``report.json``.
+    skipped : str
+        Why the section was skipped (an optional dependency or model file missing), else ``""``.
+    """
+
     title: str
     text: str = ""
     tables: list[Table] = field(default_factory=list)
@@ -102,7 +138,19 @@ def _atomic_write(path: Path, text: str | bytes) -> None:
 
 
 def passive_gait_section(out: Path, quick: bool) -> Section:
-    """Paper 000, section 2.1 and 3: the typical gait at slope 0.05 and its eigenvalues."""
+    """Paper 000, section 2.1 and 3: the typical gait at slope 0.05 and its eigenvalues.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder (for figures; this section writes none).
+    quick : bool
+        A fast smoke run (this section is the same either way).
+
+    Returns
+    -------
+    Section
+    """
     from bipedlab.passive import paper000 as P
     from bipedlab.passive.analysis import find_gait
     from bipedlab.passive.models import TorsoWalker
@@ -161,7 +209,18 @@ SECTIONS: list[Callable[[Path, bool], Section]] = [passive_gait_section]
 
 
 def register_section(fn: Callable[[Path, bool], Section]) -> Callable[[Path, bool], Section]:
-    """Add a section to the report (used by the modules that own each part)."""
+    """Add a section to the report (used by the modules that own each part).
+
+    Parameters
+    ----------
+    fn : callable(out, quick) -> Section
+        Registered once, in import order.
+
+    Returns
+    -------
+    callable
+        ``fn`` itself (a decorator).
+    """
     if fn not in SECTIONS:
         SECTIONS.append(fn)
     return fn
@@ -222,6 +281,21 @@ img{max-width:min(100%,820px);border:1px solid #eee}figure{margin:1em 0}.skipped
 
 
 def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
+    """Write ``report.html`` (self-contained), one CSV per table and ``report.json``, atomically.
+
+    Parameters
+    ----------
+    sections : list of Section
+    out : pathlib.Path
+        The folder.
+    elapsed : float
+        Seconds the sections took (shown in the report).
+
+    Returns
+    -------
+    pathlib.Path
+        ``out / "report.html"``.
+    """
     parts = [
         f"<!doctype html><html><head><meta charset='utf-8'><title>bipedlab: the papers reproduced"
         f"</title><style>{CSS}</style></head><body><h1>bipedlab: the two papers reproduced</h1>"
@@ -273,7 +347,23 @@ def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
 def reproduce(
     out: str | Path = "out", quick: bool = False, progress: Callable[[str], None] | None = None
 ) -> tuple[Path, list[Section]]:
-    """Run every section and write the report; returns its path and the sections."""
+    """Run every section and write the report.
+
+    Parameters
+    ----------
+    out : path-like
+        Output folder (created): ``report.html``, CSV tables, ``report.json``, ``figures/``.
+    quick : bool
+        Fewer slopes, steps and shorter walks: a fast smoke run (what the tests run).
+    progress : callable(str), optional
+        Called with each section's title before it runs.
+
+    Returns
+    -------
+    (pathlib.Path, list of Section)
+        The report's path and the sections (a section whose optional dependency is missing is
+        returned as skipped, with the reason).
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -285,6 +375,14 @@ def reproduce(
         try:
             sections.append(fn(out, quick))
         except ImportError as exc:
+            # Only a missing optional package skips a section; a broken import inside bipedlab is a
+            # bug and must fail the report, not hide as "optional dependency missing".
+            missing = getattr(exc, "name", None) or ""
+            optional = isinstance(exc, OptionalDependencyError) or (
+                isinstance(exc, ModuleNotFoundError) and not missing.startswith("bipedlab")
+            )
+            if not optional:
+                raise
             sections.append(
                 Section(
                     fn.__doc__.strip().splitlines()[0] if fn.__doc__ else fn.__name__,
