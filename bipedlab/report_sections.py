@@ -18,7 +18,19 @@ GAIN_TOL = 1e-4
 
 @register_section
 def stabilizer_section(out: Path, quick: bool) -> Section:
-    """Paper 000, section 4: the stabilizer (B, and closed-loop poles with the printed L)."""
+    """Paper 000, section 4: the stabilizer (B, and closed-loop poles with the printed L).
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder; figures go there.
+    quick : bool
+        A fast smoke run: the same design, a 30-step closed-loop walk instead of 100.
+
+    Returns
+    -------
+    Section
+    """
     from bipedlab.passive import paper000 as P
     from bipedlab.passive.control import nonlinear_closed_loop_eigenvalues, stabilize
     from bipedlab.passive.models.torso import TorsoWalker
@@ -114,7 +126,19 @@ def stabilizer_section(out: Path, quick: bool) -> Section:
 
 @register_section
 def lipm_section(out: Path, quick: bool) -> Section:
-    """Paper 002: the 3D-LIPM demo walk (0.34 s, 0.2 m, 0.05 m, z_c 0.3 m) on af10."""
+    """Paper 002: the 3D-LIPM demo walk (0.34 s, 0.2 m, 0.05 m, z_c 0.3 m) on af10.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder; figures go there.
+    quick : bool
+        A fast smoke run: the same plan (the section is the same either way).
+
+    Returns
+    -------
+    Section
+    """
     from bipedlab.lipm import paper002 as P
     from bipedlab.lipm.footsteps import LEFT
     from bipedlab.lipm.pattern import plan_walk
@@ -172,8 +196,20 @@ def lipm_section(out: Path, quick: bool) -> Section:
 
 @register_section
 def families_section(out: Path, quick: bool) -> Section:
-    """Paper 000, section 2.2 and Figs. 2-7: both gait families over slope, and the paper's claims."""
-    from bipedlab.passive.analysis.continuation import model_families, summarize_families
+    """Paper 000, section 2.2 and Figs. 2-7: both gait families over slope, and the paper's claims.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder; figures go there.
+    quick : bool
+        A fast smoke run: the families over 0.01..0.15 rad instead of 0.005..0.3, a 2-step animation.
+
+    Returns
+    -------
+    Section
+    """
+    from bipedlab.passive.analysis import model_families, summarize_families
     from bipedlab.passive.models.torso import TorsoWalker
     from bipedlab.viz.passive_animation import animate_walk
     from bipedlab.viz.passive_plots import make_figures
@@ -235,7 +271,23 @@ def families_section(out: Path, quick: bool) -> Section:
 
 @register_section
 def mujoco_section(out: Path, quick: bool) -> Section:
-    """Physics validation in MuJoCo: the planned walks played on af10 and the ROBOTIS OP3."""
+    """Physics validation in MuJoCo: the planned walks played on af10 and the ROBOTIS OP3.
+
+    Targets: each walk ends standing, walks its planned distance within 15 %, the OP3 at 0.2 m/s open
+    loop and 0.25 m/s with feedback; the first OP3 walk's measured-vs-planned figures
+    (:func:`bipedlab.viz.sim_plots.walk_figures`) are embedded.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder; figures go there.
+    quick : bool
+        A fast smoke run: two 0.8 m walks instead of five 2.8 m ones.
+
+    Returns
+    -------
+    Section
+    """
     from bipedlab.errors import ModelNotFoundError
     from bipedlab.lipm.preview import plan_with
     from bipedlab.sim import TorsoPush, load_sim_model, simulate_walk
@@ -249,7 +301,7 @@ def mujoco_section(out: Path, quick: bool) -> Section:
             ("op3", "lipm", True, TorsoPush.parse("0.3@5")),
             ("af10", "preview", False, None),
         ]
-    rows, data, skipped = [], [], []
+    rows, data, skipped, figures = [], [], [], []
     for robot, generator, feedback, push in runs:
         bot = sim_robot(robot, feedback)
         try:
@@ -275,6 +327,19 @@ def mujoco_section(out: Path, quick: bool) -> Section:
             Row(f"{label}: real-time factor", None, float(s["real_time_factor"]), "x"),
         ]
         data.append({"run": label} | s)
+        if (
+            robot == "op3" and not figures
+        ):  # one walk's measured-vs-planned figures: the first OP3's
+            from bipedlab.viz.sim_plots import walk_figures
+
+            paths = walk_figures(rep, pattern, out / "figures", bot)
+            captions = (
+                "CoM and capture point, measured vs planned",
+                "Centre of pressure vs planned ZMP, inside the support polygon",
+                "Foot placement, measured vs planned",
+                "Joint tracking error and torque vs limit",
+            )
+            figures = [(f"{label}: {c}", path) for c, path in zip(captions, paths)]
     if not rows:
         return Section(
             "Physics validation in MuJoCo", skipped="; ".join(skipped) or "no robot model"
@@ -290,22 +355,47 @@ def mujoco_section(out: Path, quick: bool) -> Section:
         "Physics validation in MuJoCo (af10 and the ROBOTIS OP3)",
         text=text,
         tables=[Table("mujoco", "MuJoCo walks: target vs measured", tuple(rows))],
+        figures=figures,
         data={"runs": data},
     )
 
 
 @register_section
 def your_robot_section(out: Path, quick: bool) -> Section:
-    """Your robot: the OP3 and the Booster T1 read from their model files, their derived gaits, and
-    their walks in MuJoCo with bipedlab's balance feedback."""
+    """Your robot: the OP3 and the Booster T1 read from their model files, their derived gaits, and their
+    walks in MuJoCo with bipedlab's balance feedback.
+
+    The T1's targets (its walks take about a second each, so ``quick`` walks them too): 2.8 m, a
+    90 deg turn over 1.5 m (final yaw within 5 deg) and a 5 N s lateral push at 4 s, each ending
+    standing.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder; figures go there.
+    quick : bool
+        A fast smoke run: the OP3 walks 0.8 m instead of 2.8 m.
+
+    Returns
+    -------
+    Section
+    """
     from bipedlab.errors import BipedlabError
     from bipedlab.lipm.pattern import plan_walk
     from bipedlab.lipm.robots import get_robot
-    from bipedlab.sim import load_sim_model, simulate_walk
+    from bipedlab.sim import TorsoPush, load_sim_model, simulate_walk
 
-    distance = 0.8 if quick else 2.8
+    # The T1's walks take about a second each in MuJoCo, so --quick walks the full targets too.
+    walks = {
+        "op3": [("walk", 0.8 if quick else 2.8, 0.0, None)],
+        "t1": [
+            ("walk", 2.8, 0.0, None),
+            ("turn 90 deg", 1.5, 90.0, None),
+            ("5 N s lateral push at 4 s", 2.8, 0.0, TorsoPush(5.0, 4.0)),
+        ],
+    }
     rows, data, skipped = [], [], []
-    for name in ("op3", "t1"):
+    for name, runs in walks.items():
         try:
             robot = get_robot(name)
             sim = load_sim_model(robot)
@@ -313,47 +403,61 @@ def your_robot_section(out: Path, quick: bool) -> Section:
             skipped.append(f"{name}: {exc}")
             continue
         g = robot.gait
-        rep = simulate_walk(plan_walk(robot, distance=distance), robot, sim, feedback=True)
         label = f"{name} ({'closed-form' if robot.closed_form else 'Newton'} IK)"
-        # Targets only where bipedlab meets them (the OP3); the T1's untuned walk is reported as
-        # measured: with the derived gait its servos saturate and it falls (issue 13 is open there).
-        aim = name == "op3"
         rows += [
             Row(f"{label}: leg length", None, robot.leg_length, "m"),
             Row(f"{label}: mass", None, robot.mass, "kg"),
             Row(f"{label}: derived CoM height", None, g.com_height, "m"),
             Row(f"{label}: derived step length", None, g.step_length, "m"),
             Row(f"{label}: derived single support", None, g.single_support, "s"),
-            Row(
-                f"{label}: fell (0 = no)",
-                0.0 if aim else None,
-                float(rep.fell),
-                "",
-                0.0 if aim else None,
-            ),
-            Row(
-                f"{label}: distance",
-                distance if aim else None,
-                float(rep.distance),
-                "m",
-                0.15 * distance if aim else None,
-            ),
-            Row(f"{label}: speed", None, float(rep.speed), "m/s"),
-            Row(f"{label}: saturated fraction", None, float(rep.saturated_fraction), ""),
         ]
-        data.append({"robot": robot.describe(), "walk": rep.summary()})
+        walked = []
+        for what, distance, turn, push in runs:
+            pattern = plan_walk(robot, distance=distance, turn=math.radians(turn))
+            rep = simulate_walk(pattern, robot, sim, feedback=True, push=push)
+            run = f"{name} {what}, {distance:g} m"
+            # The T1: +-5 % (+-10 % after a push, whose recovery steps sideways lengthen the feet's
+            # path). The OP3 on its description's gait: +-15 %, as in the MuJoCo section (its
+            # servos saturate through the swing, and the feedback's steps land up to ~6 % long).
+            frac = 0.15 if name == "op3" else (0.10 if push else 0.05)
+            tol = frac * distance
+            rows += [
+                Row(f"{run}: fell (0 = no)", 0.0, float(rep.fell), "", 0.0),
+                Row(f"{run}: distance", distance, float(rep.distance), "m", tol),
+                Row(
+                    f"{run}: standing at the end (1 = yes)",
+                    1.0,
+                    float(rep.standing_at_end),
+                    "",
+                    0.0,
+                ),
+            ]
+            if turn:
+                yaw = math.degrees(float(rep.trace.torso_rpy[-1, 2]))
+                rows.append(Row(f"{run}: final torso yaw", turn, yaw, "deg", 5.0))
+            rows += [
+                Row(f"{run}: speed", None, float(rep.speed), "m/s"),
+                Row(f"{run}: max torso tilt", None, float(rep.max_tilt_deg), "deg"),
+                Row(f"{run}: saturated fraction", None, float(rep.saturated_fraction), ""),
+            ]
+            walked.append({"walk": run, "turn_deg": turn} | rep.summary())
+        data.append({"robot": robot.describe(), "walks": walked})
     if not rows:
         return Section("Your robot", skipped="; ".join(skipped))
     text = (
         "Each robot is read from its MJCF (Robot.from_mjcf): legs, joints, sole, servos, mass; "
         "the gait comes from the rules of bipedlab.lipm.robots.derive_gait, untuned, and is "
-        "walked with the balance feedback."
+        "walked with the balance feedback (bipedlab sim walk --robot FILE --feedback), its gains "
+        "scaled to the robot's mass and servo stiffness (bipedlab.sim.feedback.robot_gains). "
+        "Targets for the Booster T1: walk 2.8 m, turn 90 deg over 1.5 m (final yaw within 5 deg) "
+        "and survive a 5 N s lateral push at 4 s, each ending standing; distances within 5 % "
+        "(10 % after the push, whose recovery steps lengthen the path); the OP3's within 15 %."
     )
     if skipped:
         text += " Skipped: " + "; ".join(skipped)
     return Section(
         "Your robot (OP3 and Booster T1 from their model files)",
         text=text,
-        tables=[Table("your_robot", "Detected, derived, walked", tuple(rows))],
+        tables=[Table("your_robot", "Detected, derived, walked: target vs measured", tuple(rows))],
         data={"robots": data},
     )

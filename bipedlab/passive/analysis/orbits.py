@@ -39,7 +39,15 @@ QUANTITIES = ("period", "step_length", "stance")
 
 
 class CollapsedOrbitError(GaitNotFoundError):
-    """The period-``k`` search converged to a gait of a lower period ``d`` (attribute ``period``)."""
+    """The period-``k`` search converged to a gait of a lower period ``d``.
+
+    Parameters
+    ----------
+    k : int
+        The period asked for.
+    d : int
+        The period found, a proper divisor of ``k`` (kept as :attr:`period`).
+    """
 
     def __init__(self, k: int, d: int):
         self.period = d
@@ -79,8 +87,9 @@ class Retraction:
 
 @dataclass(frozen=True)
 class PeriodicOrbit:
-    """A period-``k`` gait ``x_0 -> x_1 -> ... -> x_{k-1} -> x_0`` on ``slope``; ``k = 1`` is a
-    period-1 gait.
+    """A period-``k`` gait on ``slope``: ``x_0 -> x_1 -> (...) -> x_{k-1} -> x_0``.
+
+    ``k = 1`` is a period-1 gait.
 
     Attributes
     ----------
