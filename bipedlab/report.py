@@ -13,8 +13,6 @@ import base64
 import csv
 import html
 import io
-import json
-import os
 import time
 from dataclasses import dataclass, field
 from decimal import Decimal
@@ -23,6 +21,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from bipedlab._io import atomic_write, write_json
 from bipedlab.errors import OptionalDependencyError
 
 
@@ -121,16 +120,6 @@ class Section:
     figures: list[tuple[str, Path]] = field(default_factory=list)  # (caption, PNG or GIF path)
     data: dict[str, Any] = field(default_factory=dict)
     skipped: str = ""
-
-
-def _atomic_write(path: Path, text: str | bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    if isinstance(text, bytes):
-        tmp.write_bytes(text)
-    else:
-        tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -318,7 +307,7 @@ def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
             w.writerow(["quantity", "paper", "bipedlab", "difference", "unit", "agrees"])
             for r in t.rows:
                 w.writerow([r.quantity, r.printed, repr(r.ours), r.difference, r.unit, r.ok])
-            _atomic_write(out / f"{t.name}.csv", buf.getvalue())
+            atomic_write(out / f"{t.name}.csv", buf.getvalue())
         for caption, path in sec.figures:
             parts.append(_image_html(caption, path))
         parts.append("</section>")
@@ -336,11 +325,10 @@ def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
         "document.body.setAttribute('data-images-loaded',n+'/'+im.length);});</script>"
     )
     parts.append("</body></html>")
-    from bipedlab._io import to_jsonable
 
-    _atomic_write(out / "report.json", json.dumps(to_jsonable(raw), indent=1))
+    write_json(out / "report.json", raw)
     path = out / "report.html"
-    _atomic_write(path, "".join(parts))
+    atomic_write(path, "".join(parts))
     return path
 
 

@@ -114,6 +114,33 @@ def plan_cmd(
     print_table("3D-LIPM walk", rows, ("quantity", "value", "unit"))
 
 
+PATTERN_ROBOT_HELP = (
+    "The pattern's robot, a built-in name or its MJCF/URDF file (default: the "
+    "robot the CSV names, when that is a built-in one)."
+)
+
+
+def _pattern_robot(pattern, robot: str | None):
+    """The robot of ``pattern``: ``--robot`` if given (it must be the CSV's), else the CSV's name."""
+    from bipedlab.cli.robot import resolve_robot
+
+    if robot is None:
+        try:
+            return resolve_robot("--robot", pattern.robot)
+        except ParameterError:
+            raise ParameterError(
+                "--robot",
+                None,
+                f"the model file of the CSV's robot {pattern.robot!r} (not built in)",
+            ) from None
+    bot = resolve_robot("--robot", robot)
+    if bot.name != pattern.robot:
+        raise ParameterError(
+            "--robot", robot, f"the CSV's robot, {pattern.robot!r} (not {bot.name!r})"
+        )
+    return bot
+
+
 def _load(csv: Path):
     from bipedlab.lipm.pattern import WalkPattern
 
@@ -127,16 +154,18 @@ def _load(csv: Path):
 def plot_cmd(
     csv: Path = typer.Argument(..., help="Pattern CSV written by 'lipm plan --out'."),
     out: Path = typer.Option(Path("."), "--out", help="Directory for the PNG files."),
+    robot: str = typer.Option(None, "--robot", help=PATTERN_ROBOT_HELP),
     json: bool = JSON_OPTION,
 ) -> None:
     """Top view (footprints, CoM, ZMP), CoM/ZMP against time and joint angles against time (PNG)."""
     pattern = _load(csv)
+    bot = _pattern_robot(pattern, robot)
     check_out_dir("--out", out)
     from bipedlab.viz.lipm_plots import (
         plot_pattern,  # matplotlib only once there is a pattern
     )
 
-    paths = plot_pattern(pattern, out)
+    paths = plot_pattern(pattern, out, bot)
     if json:
         print_json({"files": [str(p) for p in paths]})
         return
@@ -148,6 +177,7 @@ def animate_cmd(
     csv: Path = typer.Argument(..., help="Pattern CSV written by 'lipm plan --out'."),
     out: Path = typer.Option(Path("walk.gif"), "--out", help="GIF file to write."),
     fps: float = typer.Option(20.0, "--fps", help="Frames per second of walk time (real time)."),
+    robot: str = typer.Option(None, "--robot", help=PATTERN_ROBOT_HELP),
     json: bool = JSON_OPTION,
 ) -> None:
     """A 3D stick figure with feet walking the pattern, as a GIF in real time."""
@@ -156,7 +186,7 @@ def animate_cmd(
     check_out_file("--out", out, (".gif",))
     from bipedlab.viz.lipm_plots import animate_pattern  # matplotlib only once there is a pattern
 
-    path, n_frames = animate_pattern(pattern, out, fps=fps)
+    path, n_frames = animate_pattern(pattern, out, _pattern_robot(pattern, robot), fps=fps)
     if json:
         print_json({"file": str(path), "frames": n_frames, "fps": fps})
         return

@@ -415,7 +415,7 @@ class Robot:
 
         desc = read_model(path, model=model, source=source, leg_joints=leg_joints)
         if name is None:
-            name = Path(str(path)).stem if path is not None else "robot"
+            name = _model_file_name(path) if path is not None else "robot"
         try:
             return _from_description(desc, name)
         except ParameterError as exc:  # a model whose legs bipedlab cannot describe
@@ -846,7 +846,7 @@ def _cached(key: str, mtime_ns: int) -> Robot:
         return _af10()
     if key in ROBOT_NAMES:
         return _builtin_file(key)
-    return Robot.from_mjcf(key, name=Path(key).stem)
+    return Robot.from_mjcf(key)
 
 
 def get_robot(name: str | os.PathLike | Robot) -> Robot:
@@ -889,3 +889,19 @@ __all__ = [
     "joint_roles",
     "swing_time",
 ]
+
+
+def _model_file_name(path) -> str:
+    """A robot's name from its file: MJCF ``<mujoco model="...">`` or URDF ``<robot name="...">``
+    with a trailing " scene" dropped ("op3 scene" -> "op3"), spaces as underscores; else the stem."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError):
+        return Path(str(path)).stem
+    text = (root.get("model") or root.get("name") or "").strip()
+    if text.lower().endswith(" scene"):
+        text = text[: -len(" scene")]
+    text = "_".join(text.split())
+    return text or Path(str(path)).stem

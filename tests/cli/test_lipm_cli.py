@@ -231,3 +231,36 @@ def test_plot_and_animate_bad_out_fail_before_drawing(capsys, short_walk, tmp_pa
     for out in ("walk.mp4", "a_file/walk.gif"):
         code, _, err = run(capsys, "lipm", "animate", str(csv), "--out", str(tmp_path / out))
         _one_line(code, err, "--out")
+
+
+def test_a_robot_from_its_own_file_is_named_by_its_model_and_plotted_with_robot(capsys, tmp_path):
+    from bipedlab.lipm.robot_model import find_model_file
+
+    scene = find_model_file("t1")
+    if scene is None:
+        pytest.skip("the Booster T1 model is absent (../shared/models/booster_t1/scene.xml)")
+    mine = tmp_path / "my_scene.xml"
+    mine.write_text(scene.read_text().replace('model="t1 scene"', 'model="my biped"'))
+    (tmp_path / "t1.xml").write_text((scene.parent / "t1.xml").read_text())
+    csv = tmp_path / "walk.csv"
+    code, out, err = run(
+        capsys,
+        "lipm",
+        "plan",
+        "--robot",
+        str(mine),
+        "--distance",
+        "0.5",
+        "--out",
+        str(csv),
+        "--json",
+    )
+    assert code == 0, err
+    assert json.loads(out)["robot"] == "my_biped"
+    code, out, err = run(capsys, "lipm", "plot", str(csv), "--out", str(tmp_path / "fig"))
+    assert code == 2 and "--robot" in err and "my_biped" in err
+    code, out, err = run(
+        capsys, "lipm", "plot", str(csv), "--out", str(tmp_path / "fig"), "--robot", str(mine)
+    )
+    assert code == 0, err
+    assert (tmp_path / "fig" / "top_view.png").stat().st_size > 10_000
