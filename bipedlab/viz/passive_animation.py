@@ -3,8 +3,9 @@
 The world frame is the model's drawing frame (x forward along the horizontal, y up) with the first
 stance foot at the origin; the slope is the line ``y = -tan(gamma) x`` and each heel strike moves the
 stance foot to where the swing foot landed, so the feet advance down the slope step after step. Legs
-are drawn from each foot to the hip, the torso from the hip to its mass, and every point mass as a disc
-whose area is proportional to its mass.
+are drawn from each foot to the hip (through the knee, ``knee`` and ``stance_knee`` drawing points, when
+the model has knees: thigh and shank), the torso from the hip to its mass, and every point mass and
+rigid link's centre of mass as a disc whose area is proportional to its mass.
 
 Pacing is real time: frames are sampled every ``dt`` seconds of simulated time and shown for ``dt``
 seconds each (``dt = 1/fps``, rounded to the 10 ms resolution of GIF frame delays).
@@ -120,14 +121,15 @@ def walk_frames(
 
 
 def mass_values(model: WalkerModel) -> dict[str, float]:
-    """Point-mass values (kg) by name, from the model's definition and parameters (a mass that is
-    a limit symbol, like the simplest walker's feet, counts as 0)."""
+    """Point-mass and rigid-link mass values (kg) by name, from the model's definition and
+    parameters (a mass that is a limit symbol, like the simplest walker's feet, counts as 0). A
+    link's disc is drawn where the model has a drawing point of its name (its centre of mass)."""
     import sympy as sp
 
     defn = model.definition()
     subs = dict(zip(defn.params, model.p))
     out = {}
-    for pm in defn.masses:
+    for pm in list(defn.masses) + list(defn.bodies):
         expr = sp.sympify(pm.mass).subs(subs)
         expr = expr.subs({s: 0 for s in expr.free_symbols})  # singular-limit masses (m/M -> 0)
         out[pm.name] = float(expr)
@@ -153,6 +155,9 @@ class WalkerArtist:
         names = model.compiled.POINT_NAMES
         self.hip = "hip" if "hip" in names else None
         self.torso = "torso" if "torso" in names else None
+        # knees: the legs are drawn as thigh and shank
+        self.knee = "knee" if "knee" in names else None
+        self.stance_knee = "stance_knee" if "stance_knee" in names else None
         kw = dict(color=color, alpha=alpha, solid_capstyle="round")
         (self.stance,) = ax.plot([], [], lw=2.5, **kw)
         (self.swing,) = ax.plot([], [], lw=2.5, ls="-", **{**kw, "alpha": 0.55 * alpha})
@@ -170,8 +175,10 @@ class WalkerArtist:
     def update(self, x: np.ndarray, foot: np.ndarray) -> list:
         p = world_points(self.model, x, foot)
         hip = p[self.hip] if self.hip else p["stance_foot"]
-        self.stance.set_data([p["stance_foot"][0], hip[0]], [p["stance_foot"][1], hip[1]])
-        self.swing.set_data([hip[0], p["swing_foot"][0]], [hip[1], p["swing_foot"][1]])
+        stance = [p["stance_foot"]] + ([p[self.stance_knee]] if self.stance_knee else []) + [hip]
+        swing = [hip] + ([p[self.knee]] if self.knee else []) + [p["swing_foot"]]
+        self.stance.set_data([v[0] for v in stance], [v[1] for v in stance])
+        self.swing.set_data([v[0] for v in swing], [v[1] for v in swing])
         if self.torso:
             self.body.set_data([hip[0], p[self.torso][0]], [hip[1], p[self.torso][1]])
         for name, art in self.discs.items():

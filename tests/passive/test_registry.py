@@ -6,6 +6,7 @@ from bipedlab.errors import ParameterError
 from bipedlab.passive.models import (
     MODELS,
     CompassGait,
+    KneedWalker,
     RimlessWheel,
     SimplestWalker,
     TorsoWalker,
@@ -20,6 +21,7 @@ def test_registry_builds_each_model_by_name():
         "compass": CompassGait,
         "simplest": SimplestWalker,
         "rimless": RimlessWheel,
+        "kneed": KneedWalker,
     }
     assert isinstance(get_model("compass"), CompassGait)
     assert get_model("compass", m_h=20.0).params.m_h == 20.0
@@ -31,3 +33,4 @@ def test_registry_builds_each_model_by_name():
     rows = {r["name"]: r for r in describe_models()}
     assert rows["simplest"]["state_names"] == ["th", "phi", "dth", "dphi"]
     assert rows["compass"]["state_names"] == ["th1", "th2", "dth1", "dth2"]
+    assert rows["kneed"]["state_names"] == ["th1", "th2", "th3", "dth1", "dth2", "dth3"]

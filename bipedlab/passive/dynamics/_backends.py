@@ -5,6 +5,13 @@ A backend provides ``tolerances(rtol, atol)``, ``step(...)`` (the hybrid step ma
 stderr naming conda-forge's ``heyoka.py`` (heyoka's wheels on PyPI are for Linux x86-64 and aarch64
 only). ``BIPEDLAB_BACKEND=scipy`` forces that fallback (as if heyoka were missing);
 ``BIPEDLAB_BACKEND=heyoka`` makes the default explicit.
+
+Given the model, :func:`get_backend` also checks that the backend can run it: the heyoka backend
+compiles one vector field and one set of fall guards per model, so a model whose phases have their
+own (a ``constraint`` or ``falls`` on a phase guard: the kneed walker's locked knee,
+:func:`~bipedlab.passive.models.base.phase_vector_fields`) runs on scipy by default (with a
+one-line notice on stderr), and asking for heyoka for it is a :class:`~bipedlab.errors.ParameterError`.
+On scipy the step Jacobian is the 5-point central difference of the step map.
 """
 
 from __future__ import annotations
@@ -50,12 +57,38 @@ def heyoka_available() -> bool:
 _NOTIFIED = []
 
 
-def get_backend(name: str | None = None):
+_PHASE_NOTIFIED: set = set()
+
+
+def get_backend(name: str | None = None, model=None):
     """The backend called ``name`` ("heyoka", "scipy"; None: heyoka where available, else scipy).
 
-    Raises :class:`~bipedlab.errors.ParameterError` for an unknown name, or for "heyoka" where it is
-    not available.
+    With ``model``, a backend that can run it: None gives scipy for a model with per-phase vector
+    fields (see the module docstring).
+
+    Raises :class:`~bipedlab.errors.ParameterError` for an unknown name, for "heyoka" where it is
+    not available, or for "heyoka" with a model it cannot run.
     """
+    if model is not None:
+        from bipedlab.passive.models.base import phase_vector_fields
+
+        if phase_vector_fields(model):
+            key = None if name is None else str(name).strip().lower()
+            if key == "heyoka":
+                raise ParameterError(
+                    "backend",
+                    name,
+                    f"scipy: the {model.name} walker's phases have their own vector fields, "
+                    "which the heyoka backend does not integrate",
+                )
+            if key is None and model.name not in _PHASE_NOTIFIED:
+                _PHASE_NOTIFIED.add(model.name)
+                print(
+                    f"bipedlab: the {model.name} walker runs on the scipy backend (its phases "
+                    "have their own vector fields); step Jacobians by finite differences",
+                    file=sys.stderr,
+                )
+            return get_backend("scipy" if key is None else name)
     key = None if name is None else str(name).strip().lower()
     if key is None:
         env = os.environ.get("BIPEDLAB_BACKEND", "").strip().lower()

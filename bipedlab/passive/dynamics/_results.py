@@ -41,9 +41,13 @@ class StepResult:
     step_length : float
         Distance between the feet at heel strike, m.
     energy_loss : float
-        Kinetic energy lost at impact, J (>= 0).
+        Kinetic energy lost in the step's impacts, J (>= 0): heel strike plus any intermediate
+        impact (a knee strike), so that the cost of transport counts them all.
     trajectory : Trajectory | None
         Dense swing-phase samples, when asked for.
+    impact_losses : tuple of (str, float)
+        Kinetic energy (J) lost at each impact of the step, by guard name, in order (heel strike
+        last); empty where a backend reports only the total.
     """
 
     x: np.ndarray
@@ -52,6 +56,7 @@ class StepResult:
     step_length: float
     energy_loss: float
     trajectory: Trajectory | None = None
+    impact_losses: tuple[tuple[str, float], ...] = ()
     fell: bool = field(default=False, init=False)
 
 
@@ -67,20 +72,28 @@ class Fall:
 
 
 def finish_step(
-    model: WalkerModel, x_minus: np.ndarray, t: float, trajectory: Trajectory | None
+    model: WalkerModel,
+    x_minus: np.ndarray,
+    t: float,
+    trajectory: Trajectory | None,
+    losses: tuple[tuple[str, float], ...] = (),
 ) -> StepResult:
-    """The jump at heel strike, shared by every backend."""
+    """The jump at heel strike, shared by every backend; ``losses``: the energy (J) lost at the
+    step's earlier impacts, by guard name."""
     x_plus = model.impact(x_minus)
     # T+ must be evaluated with the new stance foot pinned, i.e. on the relabelled state
     t_minus = model.energy(x_minus)[0]
     t_plus = model.energy(x_plus)[0]
+    heel = (model.phase_guards()[-1].name, float(t_minus - t_plus))
+    losses = tuple(losses) + (heel,)
     return StepResult(
         x=x_plus,
         time=t,
         x_minus=x_minus,
         step_length=model.step_length(x_minus),
-        energy_loss=float(t_minus - t_plus),
+        energy_loss=float(sum(v for _, v in losses)),
         trajectory=trajectory,
+        impact_losses=losses,
     )
 
 

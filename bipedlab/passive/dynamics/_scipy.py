@@ -1,7 +1,11 @@
 """The scipy reference backend: ``solve_ivp(DOP853)`` to each guard in turn.
 
 The right-hand side calls the generated ``mass_matrix``/``bias`` functions and ``numpy.linalg.solve``;
-each phase is a new ``solve_ivp`` call with the phase guard and the fall guards as terminal events.
+each phase is a new ``solve_ivp`` call with the phase guard and the fall guards (those armed
+throughout and the phase's own) as terminal events, and the phase's own vector field (a phase with a
+``constraint``, e.g. a locked knee, solves the constrained Lagrangian's KKT system). A fall decided
+by the initial state (:meth:`~bipedlab.passive.models.base.WalkerModel.start_fall`) is reported
+before integrating; an intermediate jump's energy loss is recorded in ``StepResult.impact_losses``.
 Its step Jacobian is the 5-point central difference of this step map (an independent check of the
 heyoka backend's variational equations, not a fast path).
 """
@@ -22,7 +26,7 @@ from bipedlab.passive.dynamics._results import (
     Trajectory,
     finish_step,
 )
-from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.models.base import WalkerModel, phase_constraint
 
 #: step of the central differences of the Jacobian (state and input units)
 FD_STEP = 1e-5
@@ -59,22 +63,42 @@ class ScipyBackend:
         Bu = model.input_matrix(x0[:n]) @ u if model.n_u else np.zeros(n)
         constant_input = model.n_u == 0 or not np.any(u)
 
-        def f(t, x):
-            q, qd = x[:n], x[n:]
-            mc.mass_matrix(q, p, M)
-            mc.bias(q, qd, p, h)
-            tau = Bu if constant_input else model.input_matrix(q) @ u
-            return np.concatenate([qd, np.linalg.solve(M, tau - h)])
+        def field(J):
+            """The vector field of a phase: free, or under the constant constraint ``J q' = 0``."""
+            r = 0 if J is None else len(J)
+            K = np.zeros((n + r, n + r))
+            rhs = np.zeros(n + r)
+            if r:
+                K[:n, n:] = J.T
+                K[n:, :n] = J
 
-        fall_guards = model.fall_guards()
-        falls = [_event(g.fun, slope, g.direction) for g in fall_guards]
+            def f(t, x):
+                q, qd = x[:n], x[n:]
+                mc.mass_matrix(q, p, M)
+                mc.bias(q, qd, p, h)
+                tau = Bu if constant_input else model.input_matrix(q) @ u
+                if not r:
+                    return np.concatenate([qd, np.linalg.solve(M, tau - h)])
+                K[:n, :n] = M
+                rhs[:n] = tau - h
+                return np.concatenate([qd, np.linalg.solve(K, rhs)[:n]])
+
+            return f
+
         t, x = 0.0, x0
-        sols, events = [], []
+        sols, events, losses = [], [], []
+        start = model.start_fall(x0, slope)
+        if start is not None:
+            traj = Trajectory(np.zeros(1), x0[None, :].copy(), ()) if dense else None
+            return Fall(start, 0.0, x0.copy(), traj)
         phases = model.phase_guards()
         for k, guard in enumerate(phases):
+            # fall guards armed throughout, then this phase's own
+            fall_guards = model.fall_guards() + tuple(guard.falls)
+            falls = [_event(g.fun, slope, g.direction) for g in fall_guards]
             target = _event(guard.fun, slope, guard.direction)
             sol = solve_ivp(
-                f,
+                field(phase_constraint(guard, n)),
                 (t, t_max),
                 x,
                 method="DOP853",
@@ -112,7 +136,8 @@ class ScipyBackend:
             t, x = float(te), xe
             if guard.jump is not None and k < len(phases) - 1:
                 x = np.asarray(guard.jump(x), dtype=float)
-        return finish_step(model, x, t, _sample(sols, events) if dense else None)
+                losses.append((guard.name, float(model.energy(xe)[0] - model.energy(x)[0])))
+        return finish_step(model, x, t, _sample(sols, events) if dense else None, tuple(losses))
 
     def jacobian(
         self,

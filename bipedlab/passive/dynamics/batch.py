@@ -39,11 +39,18 @@ class BatchWalk:
 
 
 def fall_reasons(model: WalkerModel) -> tuple[str, ...]:
-    """Names of the codes of :func:`walk_batch`: ``("ok", <fall guards>..., "no_heel_strike",
-    "integration_failed")``."""
+    """Names of the codes of :func:`walk_batch`: ``("ok", <fall guards>..., <phases' own fall
+    guards>..., <start falls>..., "no_heel_strike", "integration_failed")``."""
+    phase_falls = []
+    for g in model.phase_guards():
+        for f in g.falls:
+            if f.name not in phase_falls and f.name not in [h.name for h in model.fall_guards()]:
+                phase_falls.append(f.name)
     return (
         ("ok",)
         + tuple(g.name for g in model.fall_guards())
+        + tuple(phase_falls)
+        + tuple(model.start_fall_names)
         + ("no_heel_strike", "integration_failed")
     )
 
@@ -104,7 +111,7 @@ def walk_batch(
     UFF = _as_inputs(model, U, m)
     K, xr = _feedback(model, gain, x_ref)
     nthreads = _threads(threads) if parallel else 1
-    b = get_backend(backend)
+    b = get_backend(backend, model)
     rtol, atol = b.tolerances(rtol, atol)
     reasons = fall_reasons(model)
     steps = np.zeros(m, dtype=np.int64)

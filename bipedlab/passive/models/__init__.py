@@ -9,6 +9,7 @@ from bipedlab.passive.models.base import Guard, WalkerModel
 from bipedlab.passive.models.bodies import RigidBody
 from bipedlab.passive.models.compass import CompassGait, CompassGaitParams
 from bipedlab.passive.models.derivation import Definition, PointMass
+from bipedlab.passive.models.kneed import KneedWalker, KneedWalkerParams
 from bipedlab.passive.models.registry import (
     MODELS,
     describe_model,
@@ -39,6 +40,8 @@ __all__ = [
     "describe_models",
     "RigidBody",
     "RimlessWheel",
+    "KneedWalker",
+    "KneedWalkerParams",
     "SpecError",
     "load_spec",
     "parse_spec",

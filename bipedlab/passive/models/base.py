@@ -40,12 +40,24 @@ class Guard:
     ``jump`` (phase guards only): a jump ``x -> x'`` applied when this guard is crossed (e.g. a knee
     strike before heel strike). None: no jump, except at the last phase guard (heel strike), whose jump
     is :meth:`WalkerModel.impact`.
+
+    A phase guard also describes the phase that ends at it (the phase integrated toward it):
+
+    * ``constraint``: rows ``J`` (each ``n_q`` numbers) of a constant linear velocity constraint
+      ``J q' = 0`` holding during that phase (a locked joint). The phase's vector field is then the
+      constrained Lagrangian ``[[M, J^T], [J, 0]] [q'', -lambda] = [B u - N - G, 0]`` (``J`` is
+      constant, so ``J q`` stays what it was when the phase began), and at the last phase guard the
+      rows join the heel-strike impact (:meth:`WalkerModel.impact_velocity`). None: unconstrained.
+    * ``falls``: extra fall guards armed during that phase only (e.g. the swing foot touching the
+      ground while the knee is still free).
     """
 
     name: str
     fun: GuardFn
     direction: int
     jump: Callable[[np.ndarray], np.ndarray] | None = None
+    constraint: tuple[tuple[float, ...], ...] | None = None
+    falls: tuple["Guard", ...] = ()
 
     def expression(self, n_x: int) -> tuple[sp.Expr, tuple[sp.Symbol, ...], sp.Symbol]:
         """``(g, x, slope)``: the guard as a sympy expression in symbols ``x`` (n_x,) and ``slope``."""
@@ -80,6 +92,8 @@ class WalkerModel:
     time_limit: ClassVar[float] = 5.0
     #: slope (rad) where :meth:`gait_seeds` finds every family; other slopes are reached by continuation
     reference_slope: ClassVar[float] = 0.05
+    #: the outcomes :meth:`start_fall` can return
+    start_fall_names: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, params: Any | None = None, **overrides: float):
         if params is None:
@@ -220,19 +234,70 @@ class WalkerModel:
         """Rates just after a plastic heel strike, before relabelling (rad/s).
 
         Solves the floating-base impact ``[[D_e, -E^T], [E, 0]] [q_e'+, F] = [D_e q_e'-, 0]`` with
-        the old stance foot at rest before impact (``q_e'- = (0, 0, q'-)``).
+        the old stance foot at rest before impact (``q_e'- = (0, 0, q'-)``). When the heel-strike
+        phase has a ``constraint`` (:class:`Guard`; e.g. a locked knee), its rows join ``E``: the
+        lock holds through the impact too.
         """
         n = self.n_q
         De = np.empty((n + 2, n + 2))
         E = np.empty((2, n + 2))
         self.compiled.impact_matrices(x[:n], self.p, De, E)
-        kkt = np.zeros((n + 4, n + 4))
+        J = phase_constraint(self.phase_guards()[-1], n)
+        if J is not None:
+            E = np.vstack([E, np.hstack([np.zeros((len(J), 2)), J])])
+        r = E.shape[0]
+        kkt = np.zeros((n + 2 + r, n + 2 + r))
         kkt[: n + 2, : n + 2] = De
         kkt[: n + 2, n + 2 :] = -E.T
         kkt[n + 2 :, : n + 2] = E
         qe_minus = np.concatenate([[0.0, 0.0], x[n:]])
-        rhs = np.concatenate([De @ qe_minus, [0.0, 0.0]])
+        rhs = np.concatenate([De @ qe_minus, np.zeros(r)])
         return np.linalg.solve(kkt, rhs)[2 : n + 2]
+
+    def constrained_acceleration(
+        self, q: np.ndarray, qd: np.ndarray, J: np.ndarray, tau: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``q''`` (rad/s^2) of the swing phase under the constant constraint ``J q' = 0``.
+
+        Solves ``[[M, J^T], [J, 0]] [q'', -lambda] = [tau - N - G, 0]`` (``tau``: generalized
+        input forces, default none); ``lambda`` are the constraint's generalized forces.
+        """
+        return self.constrained_dynamics(q, qd, J, tau)[0]
+
+    def constrained_dynamics(
+        self, q: np.ndarray, qd: np.ndarray, J: np.ndarray, tau: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(q'', lambda)``: see :meth:`constrained_acceleration`; ``lambda`` (one per row of
+        ``J``, N m for an angle constraint) is the force ``J^T lambda`` the constraint exerts."""
+        n, r = self.n_q, len(J)
+        kkt = np.zeros((n + r, n + r))
+        kkt[:n, :n] = self.mass_matrix(q)
+        kkt[:n, n:] = J.T
+        kkt[n:, :n] = J
+        rhs = np.zeros(n + r)
+        rhs[:n] = -self.bias(q, qd) + (0.0 if tau is None else tau)
+        sol = np.linalg.solve(kkt, rhs)
+        return sol[:n], -sol[n:]
+
+    def lock_impact(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """The plastic impact that starts the constraint ``J q' = 0`` with the stance foot pinned
+        (e.g. a knee strike): ``M (q'+ - q'-) = J^T Lambda``, ``J q'+ = 0``. Returns the state
+        after it (angles unchanged)."""
+        n, r = self.n_q, len(J)
+        q, qd = x[:n], x[n:]
+        M = self.mass_matrix(q)
+        kkt = np.zeros((n + r, n + r))
+        kkt[:n, :n] = M
+        kkt[:n, n:] = -J.T
+        kkt[n:, :n] = J
+        rhs = np.concatenate([M @ qd, np.zeros(r)])
+        return np.concatenate([q, np.linalg.solve(kkt, rhs)[:n]])
+
+    def start_fall(self, x: np.ndarray, slope: float) -> str | None:
+        """A fall decided by the initial state of a step alone (the name of the outcome), checked
+        before integrating: e.g. a knee that leaves heel strike driven into hyperextension. None
+        (the default): no such fall."""
+        return None
 
     def impact(self, x_minus: np.ndarray) -> np.ndarray:
         """The jump map: plastic impact, then relabelling. Returns the post-impact state."""
@@ -308,6 +373,22 @@ class WalkerModel:
     def __repr__(self) -> str:
         vals = ", ".join(f"{f.name}={getattr(self.params, f.name):g}" for f in fields(self.params))
         return f"{type(self).__name__}({vals})"
+
+
+def phase_constraint(guard: Guard, n_q: int) -> np.ndarray | None:
+    """The constraint rows ``J`` (r, n_q) of the phase ending at ``guard``, or None."""
+    if guard.constraint is None:
+        return None
+    J = np.atleast_2d(np.asarray(guard.constraint, dtype=float))
+    if J.shape[1] != n_q:
+        raise ValueError(f"the constraint of guard {guard.name!r} needs {n_q} columns")
+    return J
+
+
+def phase_vector_fields(model: WalkerModel) -> bool:
+    """Whether a phase of ``model`` has its own vector field or its own fall guards (a
+    ``constraint`` or ``falls`` on a phase guard)."""
+    return any(g.constraint is not None or g.falls for g in model.phase_guards())
 
 
 def legs_crossing(x, slope):

@@ -1,4 +1,5 @@
-"""The walker models by name: ``torso``, ``compass`` and ``simplest``, and their state coordinates.
+"""The walker models by name: ``torso``, ``compass``, ``simplest``, ``rimless`` and ``kneed``, and
+their state coordinates.
 
 * ``torso`` — :class:`~bipedlab.passive.models.torso.TorsoWalker`, state ``(th1, th2, th3, dth1, dth2,
   dth3)``: stance leg, swing leg and torso angles from the vertical, clockwise positive; SI units.
@@ -10,6 +11,9 @@
 
 * ``rimless`` — :data:`~bipedlab.passive.models.rimless.RimlessWheel` (the shipped spec
   ``specs/rimless.toml``), state ``(th, dth)``: the stance spoke from the vertical, clockwise positive.
+* ``kneed`` — :class:`~bipedlab.passive.models.kneed.KneedWalker`, state ``(th1, th2, th3, dth1,
+  dth2, dth3)``: stance leg, swing thigh and swing shank from the vertical, clockwise positive (as
+  the compass gait's legs); knee strike, then heel strike; SI units; runs on the scipy backend.
 
 All walk toward +x down the slope, and all put the Poincare section at the state just after heel
 strike. :func:`get_model` builds one with optional parameter overrides; a name ending in ``.toml``
@@ -27,6 +31,7 @@ from typing import Any
 from bipedlab.errors import ParameterError
 from bipedlab.passive.models.base import WalkerModel
 from bipedlab.passive.models.compass import CompassGait
+from bipedlab.passive.models.kneed import KneedWalker
 from bipedlab.passive.models.rimless import RimlessWheel
 from bipedlab.passive.models.simplest import SimplestWalker
 from bipedlab.passive.models.spec import load_spec
@@ -37,6 +42,7 @@ MODELS: dict[str, type[WalkerModel]] = {
     "compass": CompassGait,
     "simplest": SimplestWalker,
     "rimless": RimlessWheel,
+    "kneed": KneedWalker,
 }
 
 #: one line per model, for help texts
@@ -45,6 +51,7 @@ DESCRIPTIONS: dict[str, str] = {
     "compass": "compass gait of Goswami, Thuilot & Espiau (1998)",
     "simplest": "simplest walking model of Garcia, Chatterjee, Ruina & Coleman (1998), m/M -> 0",
     "rimless": "rimless wheel (McGeer 1990; Coleman, Chatterjee & Ruina 1997)",
+    "kneed": "kneed walker with knee strike (McGeer 1990; Hsu Chen 2007's parameters)",
 }
 
 
