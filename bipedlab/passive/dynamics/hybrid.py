@@ -11,6 +11,10 @@ polynomial, the default where heyoka is installed) and ``"scipy"`` (the referenc
 DOP853 with event location). Both run the same hybrid loop: the phase guards in order, each a
 terminal event with its direction, the fall guards armed throughout; a phase guard may carry its own
 jump, and the last one (heel strike) applies :meth:`~bipedlab.passive.models.base.WalkerModel.impact`.
+A phase may also have its own vector field and fall guards (``Guard.constraint``, ``Guard.falls``:
+the kneed walker's locked knee); such models run on scipy (see
+:func:`~bipedlab.passive.dynamics.get_backend`), and ``StepResult.energy_loss`` sums every impact's
+loss (``StepResult.impact_losses``).
 """
 
 from __future__ import annotations
@@ -79,7 +83,7 @@ def step_map(
         t_max = model.time_limit
     if not t_max > 0:
         raise ParameterError("t_max", t_max, "t_max > 0 s")
-    b = get_backend(backend)
+    b = get_backend(backend, model)
     rtol, atol = b.tolerances(rtol, atol)
     return b.step(model, x, slope, u, dense, t_max, rtol, atol)
 
