@@ -56,17 +56,15 @@ def get_backend(name: str | None = None):
     Raises :class:`~bipedlab.errors.ParameterError` for an unknown name, or for "heyoka" where it is
     not available.
     """
-    key = None if name is None else str(name).strip().lower()
-    if key is None:
-        env = os.environ.get("BIPEDLAB_BACKEND", "").strip().lower()
-        if env and env not in NAMES:
-            raise ParameterError("BIPEDLAB_BACKEND", env, f"one of {', '.join(NAMES)}")
-        if heyoka_available():
-            return _heyoka()
-        if not _NOTIFIED:
-            _NOTIFIED.append(True)
-            print(NOTICE, file=sys.stderr)
-        return _scipy()
+    if name is None:
+        # the common call: the default for the environment as it is now (read at every call: tests
+        # and users switch it at run time), resolved once per value
+        raw = os.environ.get("BIPEDLAB_BACKEND", "")
+        b = _DEFAULT.get(raw)
+        if b is None:
+            b = _DEFAULT[raw] = _default_backend()
+        return b
+    key = str(name).strip().lower()
     if key == "scipy":
         return _scipy()
     if key == "heyoka":
@@ -78,3 +76,18 @@ def get_backend(name: str | None = None):
             )
         return _heyoka()
     raise ParameterError("backend", name, f"one of {', '.join(NAMES)}")
+
+
+_DEFAULT: dict[str, object] = {}
+
+
+def _default_backend():
+    env = os.environ.get("BIPEDLAB_BACKEND", "").strip().lower()
+    if env and env not in NAMES:
+        raise ParameterError("BIPEDLAB_BACKEND", env, f"one of {', '.join(NAMES)}")
+    if heyoka_available():
+        return _heyoka()
+    if not _NOTIFIED:
+        _NOTIFIED.append(True)
+        print(NOTICE, file=sys.stderr)
+    return _scipy()

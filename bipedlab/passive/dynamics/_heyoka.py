@@ -331,7 +331,10 @@ class Compiled:
             f["rhs"],
         )
         self.n_par = self.n_k + 1 + self.n_u + self.n_ph
+        self.g0 = self.n_k + 1 + self.n_u  # index of the first gate
         self.jump_ok = compiled_jump(model)  # per model class, as this object
+        # whether an intermediate phase guard carries a jump (then the step asks the model for it)
+        self.phase_jumps = any(g.jump is not None for g in model.phase_guards()[:-1])
 
     # -- building ---------------------------------------------------------------------------
     def sym(self) -> Symbolic:
@@ -372,13 +375,21 @@ class Compiled:
 
     def _build_batch(self):
         s = self.sym()
-        ev = [hy.t_event_batch(e, direction=_EV_POS[d]) for e, d in s.events]
+        run = hy.par[self.n_par]  # 1: the lane walks; 0: it is frozen (x' = 0, see walk_lanes)
+        sys = [(v, run * e) for v, e in s.sys]
+        ev = []
+        for i, (e, d) in enumerate(s.events):
+            if i < self.n_ph - 1:
+                cb = _OpenNext(self.g0 + i, i)
+            else:
+                cb = _Stop(0 if i == self.n_ph - 1 else i - self.n_ph + 1, self)
+            ev.append(hy.t_event_batch(e, direction=_EV_POS[d], callback=cb))
         B = BATCH_LANES
         return hy.taylor_adaptive_batch(
-            s.sys,
+            sys,
             np.zeros((self.n_x, B)),
             tol=self.tol,
-            pars=np.zeros((self.n_par, B)),
+            pars=np.zeros((self.n_par + 1, B)),
             t_events=ev,
         )
 
@@ -414,6 +425,23 @@ class Compiled:
             local[key + ("init",)] = np.array(ta.state)
         return ta, local[key + ("init",)]
 
+    def scalar(self) -> _Scalar:
+        """This thread's scalar integrator with its state and parameter views."""
+        local = _LOCAL.__dict__.setdefault("scalar", {})
+        r = local.get(id(self))
+        if r is None:
+            ta, _ = self.integrator("scalar")
+            r = local[id(self)] = _Scalar(ta)
+        return r
+
+    def set_pars(self, pv: np.ndarray, model: WalkerModel, slope: float, u: np.ndarray) -> None:
+        """Write the run-time parameters of ``model`` at ``slope`` and input ``u`` into ``pv`` (the
+        integrator's parameter view; gates closed)."""
+        pv[: self.n_k] = self.k_values(model.p)
+        pv[self.n_k] = slope
+        pv[self.n_k + 1 : self.g0] = u
+        pv[self.g0 :] = 0.0
+
     def k_values(self, p: np.ndarray) -> np.ndarray:
         key = p.tobytes()
         v = self._k_cache.get(key)
@@ -426,6 +454,19 @@ class Compiled:
                 v = np.asarray(self.k_fun(np.zeros(1)), dtype=float)
             self._k_cache[key] = v
         return v
+
+
+class _Scalar:
+    """A scalar integrator and the views of its state and parameters, kept to save the cost of
+    asking heyoka for them at every step (the views stay valid while the integrator lives)."""
+
+    __slots__ = ("ta", "state", "pars", "jump_pars")
+
+    def __init__(self, ta):
+        self.ta = ta
+        self.state = ta.state
+        self.pars = ta.pars
+        self.jump_pars = None
 
 
 def _call(cf, x: np.ndarray, pars: np.ndarray) -> np.ndarray:
@@ -441,6 +482,7 @@ def _copy(obj):
 
 _LOCAL = threading.local()
 _COMPILED: dict[tuple, Compiled] = {}
+_BY_TOL: dict[tuple, Compiled] = {}  # (model class, rtol, atol): the step's look-up
 _CLOCK = threading.Lock()
 
 
@@ -486,54 +528,55 @@ class HeyokaBackend:
         return max(t, 1e-15)
 
     def compiled(self, model: WalkerModel, rtol: float, atol: float) -> Compiled:
-        return get_compiled(model, self.tol(rtol, atol))
+        c = _BY_TOL.get((type(model), rtol, atol))
+        if c is None:
+            c = _BY_TOL[type(model), rtol, atol] = get_compiled(model, self.tol(rtol, atol))
+        return c
 
     # -- one step --------------------------------------------------------------------------
-    def _pars(self, c: Compiled, model: WalkerModel, slope: float, u: np.ndarray) -> np.ndarray:
-        p = np.zeros(c.n_par)
-        p[: c.n_k] = c.k_values(model.p)
-        p[c.n_k] = slope
-        p[c.n_k + 1 : c.n_k + 1 + c.n_u] = u
-        return p
-
     def _run_phases(
         self,
         c: Compiled,
         model: WalkerModel,
         ta,
-        pars: np.ndarray,
-        x0: np.ndarray,
+        pv: np.ndarray,
         t_max: float,
         dense: bool,
     ):
-        """Integrate the phases in order from ``x0`` (the first ``n_x`` entries of the state).
+        """Integrate the phases in order from the state in ``ta`` (its first ``n_x`` entries),
+        with the parameters already in ``pv`` (``ta``'s parameter view, gates closed).
 
-        Returns ``(status, name, t, events, samples)`` with status "ok" (heel strike reached, state
-        in ``ta``) or a fall reason."""
-        g0 = c.n_k + 1 + c.n_u
+        Returns ``(status, t, events, samples)`` with status "ok" (heel strike reached, state in
+        ``ta``) or a fall reason. The phase guard ``i`` is open while phase ``i`` runs: its event
+        (code ``-1 - i``) ends the phase."""
+        g0, n_ph = c.g0, c.n_ph
         ta.time = 0.0
         ta.reset_cooldowns()
         events, ts, xs = [], [], []
-        guards = model.phase_guards()
-        for i in range(c.n_ph):
-            pars[g0 : g0 + c.n_ph] = 0.0
-            pars[g0 + i] = 1.0
-            ta.pars[:] = pars
-            t0 = ta.time
-            res = ta.propagate_until(t_max, c_output=dense)
+        guards = model.phase_guards() if c.phase_jumps else None
+        for i in range(n_ph):
+            if i:
+                pv[g0 + i - 1] = 0.0
+            pv[g0 + i] = 1.0
             if dense:
+                t0 = ta.time
+                res = ta.propagate_until(t_max, c_output=True)
                 t1 = ta.time
                 tt = np.append(np.arange(t0, t1, DENSE_DT), t1)
                 ts.append(tt)
                 xs.append(np.atleast_2d(res[4](tt))[:, : c.n_x])
-            kind, j = _code(int(res[0]), c.n_ph, len(c.fall_names))
-            if kind == "phase" and j == i:
-                events.append((c.phase_names[i], float(ta.time)))
-                if guards[i].jump is not None and i < c.n_ph - 1:
+            else:
+                res = ta.propagate_until(t_max)
+            oc = int(res[0])
+            if oc == -1 - i:
+                if dense:
+                    events.append((c.phase_names[i], float(ta.time)))
+                if guards is not None and guards[i].jump is not None and i < n_ph - 1:
                     ta.state[: c.n_x] = guards[i].jump(np.array(ta.state[: c.n_x]))
                     ta.reset_cooldowns()
                 continue
             samples = (ts, xs) if dense else None
+            kind, j = _code(oc, n_ph, len(c.fall_names))
             if kind == "fall":
                 events.append((c.fall_names[j], float(ta.time)))
                 return c.fall_names[j], float(ta.time), events, samples
@@ -554,20 +597,23 @@ class HeyokaBackend:
         atol: float,
     ) -> StepResult | Fall:
         c = self.compiled(model, rtol, atol)
-        ta, _ = c.integrator("scalar")
-        ta.state[:] = x0
-        status, t, events, samples = self._run_phases(
-            c, model, ta, self._pars(c, model, slope, u), x0, t_max, dense
-        )
+        r = c.scalar()
+        ta, pv = r.ta, r.pars
+        r.state[:] = x0
+        c.set_pars(pv, model, slope, u)
+        status, t, events, samples = self._run_phases(c, model, ta, pv, t_max, dense)
         traj = None
         if dense:
             traj = Trajectory(np.concatenate(samples[0]), np.vstack(samples[1]), tuple(events))
-        x_minus = np.array(ta.state)
+        x_minus = np.array(r.state)
         if status != "ok":
             return Fall(status, t, x_minus, traj)
         if not c.jump_ok:
             return finish_step(model, x_minus, t, traj)
-        out = _call(c.jump_fun, x_minus, ta.pars)
+        jp = r.jump_pars
+        if jp is None:  # a view on the leading parameters the jump reads (slope, hoisted k)
+            jp = r.jump_pars = pv[: c.jump_fun.nparams]
+        out = c.jump_fun(x_minus, pars=jp)
         nx = c.n_x
         return StepResult(
             x=out[:nx],
@@ -600,8 +646,9 @@ class HeyokaBackend:
         st = init.copy()
         st[:nx] = x0
         ta.state[:] = st
-        pars = self._pars(c, model, slope, u)
-        status, t, _, _ = self._run_phases(c, model, ta, pars, x0, t_max, False)
+        pv = ta.pars
+        c.set_pars(pv, model, slope, u)
+        status, t, _, _ = self._run_phases(c, model, ta, pv, t_max, False)
         if status != "ok":
             raise GaitNotFoundError(
                 f"the walker fell ({status} at t = {t:.3f} s): the step map has no Jacobian there"
@@ -635,6 +682,52 @@ class HeyokaBackend:
 IMPACT_STEP = 1e-3
 
 
+class _OpenNext:
+    """Batch event callback of phase guard ``i`` (not the last): close its gate and open the next
+    one in that lane (applying the guard's own jump, if any), and let the batch go on."""
+
+    def __init__(self, gate: int, i: int):
+        self.gate, self.i = gate, i
+
+    def __call__(self, ta, d_sgn, lane: int) -> bool:
+        pv = ta.pars
+        pv[self.gate, lane] = 0.0
+        pv[self.gate + 1, lane] = 1.0
+        w = _LOCAL.walk
+        if w.guards is not None and w.guards[self.i].jump is not None:
+            st = ta.state
+            st[:, lane] = w.guards[self.i].jump(np.array(st[:, lane]))
+        return True
+
+
+class _Stop:
+    """Batch event callback of heel strike (code 0) or fall guard ``code - 1``: record the code and
+    the time in the walk's arrays, and freeze the lane (``run = 0``, gates closed) until the step's
+    end; the other lanes go on."""
+
+    def __init__(self, code: int, c: Compiled):
+        self.code, self.run, self.g0, self.g1 = code, c.n_par, c.g0, c.g0 + c.n_ph
+
+    def __call__(self, ta, d_sgn, lane: int) -> bool:
+        w = _LOCAL.walk
+        if w.code[lane] < 0:  # a frozen lane's guards are constant: never a second stop
+            w.code[lane] = self.code
+            w.t_stop[lane] = ta.time[lane]
+            pv = ta.pars
+            pv[self.run, lane] = 0.0
+            pv[self.g0 : self.g1, lane] = 0.0
+        return True
+
+
+class _Walk:
+    """What the batch callbacks of one thread write to (see :func:`walk_lanes`)."""
+
+    def __init__(self, B: int, guards):
+        self.code = np.full(B, -1, dtype=np.int64)
+        self.t_stop = np.zeros(B)
+        self.guards = guards
+
+
 def walk_lanes(
     c: Compiled,
     model: WalkerModel,
@@ -646,113 +739,112 @@ def walk_lanes(
     xr: np.ndarray,
     t_max: float,
 ):
-    """Walk the rows of ``X`` (at most ``BATCH_LANES``) on this thread's batch integrator.
+    """Walk the rows of ``X`` on this thread's batch integrator, ``BATCH_LANES`` at a time.
 
-    Returns ``(steps, codes, x, time)``. Each lane's arithmetic is its own (lanes only share the
-    moments the integration stops), so a row's result does not depend on the other rows.
+    The lanes walk in lockstep, one step per ``propagate_until`` call: the event callbacks open the
+    next phase guard in a lane at mid-stance, and at heel strike or a fall record it and freeze the
+    lane (its right-hand side times ``run = 0``), so the call returns once per step of all lanes,
+    not once per event of one of them. Between calls, vectorised over the lanes: the compiled jump,
+    the inputs, and the lanes whose row is done take the next row. Each lane's arithmetic is its
+    own (its steps, its events), so a row's result does not depend on the other rows.
+
+    Returns ``(steps, codes, x, time)``.
     """
     m = X.shape[0]
     B = BATCH_LANES
-    nx, nu, n_ph, nk = c.n_x, c.n_u, c.n_ph, c.n_k
+    nx, nu, n_ph, nk, g0 = c.n_x, c.n_u, c.n_ph, c.n_k, c.g0
     n_fall = len(c.fall_names)
-    g0 = nk + 1 + nu
-    ta, _ = c.integrator("batch")
-    Xp = np.vstack([X, np.repeat(X[-1:], B - m, axis=0)]) if m < B else X.copy()
-    Up = np.vstack([UFF, np.repeat(UFF[-1:], B - m, axis=0)]) if m < B else UFF
-    pars = np.zeros((c.n_par, B))
-    pars[:nk] = c.k_values(model.p)[:, None]
-    pars[nk] = slope
-    x_cur = Xp.copy()
-
-    def inputs(rows):
-        if nu:
-            pars[nk + 1 : nk + 1 + nu, rows] = (Up[rows, :nu] - (x_cur[rows] - xr) @ K[:nu].T).T
-
-    inputs(np.arange(B))
-    phase = np.zeros(B, dtype=np.int64)
-    pars[g0 : g0 + n_ph] = 0.0
-    pars[g0] = 1.0
-    ta.pars[:] = pars
-    ta.state[:] = x_cur.T
-    ta.set_time(np.zeros(B))
-    for i in range(B):
-        ta.reset_cooldowns(i)
-    steps = np.zeros(B, dtype=np.int64)
-    codes = np.zeros(B, dtype=np.int64)
-    t_walk = np.zeros(B)
-    active = np.ones(B, dtype=bool)
-    active[m:] = False
-    tf = np.full(B, float(t_max))
-    tf[~active] = 0.0
-    if n_steps == 0:
-        active[:] = False
-    jump_compiled = c.jump_ok
     code_nhs, code_fail = n_fall + 1, n_fall + 2
-    while active.any():
-        tf[~active] = np.array(ta.time)[~active]
-        ta.propagate_until(tf)
-        oc = np.array([int(r[0]) for r in ta.propagate_res], dtype=np.int64)
-        tnow = np.array(ta.time)
-        ev = active & (oc <= -1) & (oc >= -(n_ph + n_fall))
-        idx = -oc - 1
-        # phase guards passed (only the open gate's event can fire)
-        adv = ev & (idx < n_ph) & (idx < n_ph - 1)
-        heel = ev & (idx == n_ph - 1)
-        fall = ev & (idx >= n_ph)
-        timeout = active & (oc == _TIME_LIMIT)
-        failed = active & ~ev & ~timeout & (oc != int(hy.taylor_outcome.success))
-        changed = False
-        if adv.any():
-            rows = np.flatnonzero(adv)
-            for r in rows:
-                g = model.phase_guards()[phase[r]]
-                if g.jump is not None:
-                    st = np.array(ta.state)
-                    st[:, r] = g.jump(st[:, r])
-                    ta.state[:] = st
-            phase[rows] += 1
-            pars[g0 : g0 + n_ph, rows] = 0.0
-            pars[g0 + phase[rows], rows] = 1.0
-            changed = True
-        if fall.any():
-            codes[fall] = idx[fall] - n_ph + 1
-        codes[timeout] = code_nhs
-        codes[failed] = code_fail
-        stopped = fall | timeout | failed
-        if stopped.any():
-            st = np.array(ta.state).T
-            x_cur[stopped] = st[stopped]
-            t_walk[stopped] += tnow[stopped]
-            active &= ~stopped
+    ta, _ = c.integrator("batch")
+    pv, sv = ta.pars, ta.state  # views (n_par + 1, B) and (n_x, B)
+    w = _LOCAL.walk = _Walk(B, model.phase_guards() if c.phase_jumps else None)
+    steps = np.zeros(m, dtype=np.int64)
+    codes = np.zeros(m, dtype=np.int64)
+    t_walk = np.zeros(m)
+    x_out = X.copy()
+    row = np.full(B, -1, dtype=np.int64)  # the row each lane walks (-1: idle)
+    pv[:nk] = c.k_values(model.p)[:, None]
+    pv[nk] = slope
+    x_lane = np.zeros((B, nx))
+    nxt = 0
+    if n_steps > 0:
+        k = min(B, m)
+        row[:k] = np.arange(k)
+        x_lane[:k] = X[:k]
+        nxt = k
+    jp = c.jump_fun.nparams
+    tf = np.full(B, float(t_max))
+    zeros = np.zeros(B)
+    while (row >= 0).any():
+        alive = row >= 0
+        # start a step in every walking lane; idle lanes frozen
+        sv[:] = x_lane.T
+        ta.set_time(zeros)
+        ta.reset_cooldowns()
+        if nu:
+            r = row[alive]
+            pv[nk + 1 : g0, alive] = (UFF[r, :nu] - (x_lane[alive] - xr) @ K[:nu].T).T
+        pv[g0 : g0 + n_ph] = 0.0
+        pv[g0, alive] = 1.0
+        pv[c.n_par] = alive
+        w.code[:] = -1
+        x_fail = {}
+        while True:
+            ta.propagate_until(tf)
+            oc = np.array([int(q[0]) for q in ta.propagate_res], dtype=np.int64)
+            free = alive & (w.code < 0)
+            failed = free & (oc != _SUCCESS) & (oc != _TIME_LIMIT)
+            for lane in np.flatnonzero(failed):  # non-finite state: record it, freeze the lane
+                x_fail[lane] = np.array(sv[:, lane])
+                w.code[lane] = code_fail
+                w.t_stop[lane] = ta.time[lane]
+                sv[:, lane] = 0.0
+                pv[c.n_par, lane] = 0.0
+                pv[g0 : g0 + n_ph, lane] = 0.0
+            # a lane that neither stopped nor reached t_max: the batch stopped on another lane's
+            # error; go on with it
+            if not (free & ~failed & (oc == _SUCCESS)).any():
+                break
+        st = np.array(sv).T  # (B, n_x)
+        for lane, xf in x_fail.items():
+            st[lane] = xf
+        code = w.code
+        heel = alive & (code == 0)
+        ended = alive & ~heel
         if heel.any():
-            rows = np.flatnonzero(heel)
-            xm = np.array(ta.state)[:, rows]
-            if jump_compiled:
-                out = _call(c.jump_fun, np.ascontiguousarray(xm), pars[:, rows])
-                xp = out[:nx].T
+            lanes = np.flatnonzero(heel)
+            xm = np.ascontiguousarray(st[lanes].T)
+            if c.jump_ok:
+                x_lane[lanes] = _call(c.jump_fun, xm, np.ascontiguousarray(pv[:jp, lanes])).T[
+                    :, :nx
+                ]
             else:
-                xp = np.array([model.impact(xm[:, j]) for j in range(len(rows))])
-            x_cur[rows] = xp
-            t_walk[rows] += tnow[rows]
-            steps[rows] += 1
-            done = rows[steps[rows] >= n_steps]
-            active[done] = False
-            go = rows[steps[rows] < n_steps]
-            if go.size:
-                st = np.array(ta.state)
-                st[:, go] = x_cur[go].T
-                ta.state[:] = st
-                tt = np.array(ta.time)
-                tt[go] = 0.0
-                ta.set_time(tt)
-                for r in go:
-                    ta.reset_cooldowns(int(r))
-                phase[go] = 0
-                pars[g0 : g0 + n_ph, go] = 0.0
-                pars[g0, go] = 1.0
-                inputs(go)
-                tf[go] = t_max
-            changed = True
-        if changed:
-            ta.pars[:] = pars
-    return steps[:m], codes[:m], x_cur[:m], t_walk[:m]
+                x_lane[lanes] = [model.impact(xm[:, j]) for j in range(lanes.size)]
+            rr = row[lanes]
+            steps[rr] += 1
+            t_walk[rr] += w.t_stop[lanes]
+            done = lanes[steps[rr] >= n_steps]
+            x_out[row[done]] = x_lane[done]
+            ended[done] = True
+        if ended.any():
+            lanes = np.flatnonzero(ended & ~heel)
+            if lanes.size:
+                rr = row[lanes]
+                cl = code[lanes]
+                timeout = cl < 0  # no stop before t_max
+                codes[rr] = np.where(timeout, code_nhs, cl)
+                t_walk[rr] += np.where(timeout, np.array(ta.time)[lanes], w.t_stop[lanes])
+                x_out[rr] = st[lanes]
+            # the lanes whose row is done take the next rows
+            for lane in np.flatnonzero(ended):
+                if nxt < m:
+                    row[lane] = nxt
+                    x_lane[lane] = X[nxt]
+                    nxt += 1
+                else:
+                    row[lane] = -1
+                    x_lane[lane] = 0.0
+    return steps, codes, x_out, t_walk
+
+
+_SUCCESS = int(hy.taylor_outcome.success)

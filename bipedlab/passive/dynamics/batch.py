@@ -114,7 +114,10 @@ def walk_batch(
         from bipedlab.passive.dynamics._heyoka import BATCH_LANES, walk_lanes
 
         c = b.compiled(model, rtol, atol)
-        chunks = [(a, min(a + BATCH_LANES, m)) for a in range(0, m, BATCH_LANES)]
+        # fixed chunks (whatever the thread count) of a few batches each: a lane whose row is done
+        # takes the chunk's next row, so the lanes stay busy when rows fall early (basins)
+        size = CHUNK_BATCHES * BATCH_LANES
+        chunks = [(a, min(a + size, m)) for a in range(0, m, size)]
 
         def run(ab):
             a, e = ab
@@ -222,6 +225,8 @@ def _threads(threads: int | None) -> int:
     return int(threads)
 
 
+#: batches of rows per thread task
+CHUNK_BATCHES = 4
 _POOLS: dict[int, Any] = {}
 _LOCK = threading.Lock()
 

@@ -15,6 +15,7 @@ jump, and the last one (heel strike) applies :meth:`~bipedlab.passive.models.bas
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -73,8 +74,8 @@ def step_map(
     StepResult or Fall
     """
     slope = model.check_slope(slope)
-    x = model.check_state(x)
-    u = model.check_input(u)
+    x = _state(model, x)
+    u = _input(model, u)
     if t_max is None:
         t_max = model.time_limit
     if not t_max > 0:
@@ -82,6 +83,37 @@ def step_map(
     b = get_backend(backend)
     rtol, atol = b.tolerances(rtol, atol)
     return b.step(model, x, slope, u, dense, t_max, rtol, atol)
+
+
+def _state(model: WalkerModel, x) -> np.ndarray:
+    """``model.check_state(x)``, with a quick accept for a finite float array of the right shape
+    (the step map's common case: a state it returned itself). A finite sum means every entry is
+    finite; an overflowing sum takes the full check."""
+    if (
+        type(x) is np.ndarray
+        and x.dtype == np.float64
+        and x.ndim == 1
+        and x.size == 2 * len(model.coordinate_names)
+        and math.isfinite(x.sum())
+    ):
+        return x
+    return model.check_state(x)
+
+
+_ONE = {}  # float -> the 1-input array (read-only, shared): inputs are mostly 0 or a few values
+
+
+def _input(model: WalkerModel, u) -> np.ndarray:
+    """``model.check_input(u)``, with a quick path for a finite float on a one-input model."""
+    if type(u) is float and len(model.input_names) == 1 and math.isfinite(u):
+        a = _ONE.get(u)
+        if a is None:
+            if len(_ONE) > 256:
+                _ONE.clear()
+            a = _ONE[u] = np.array([u])
+            a.flags.writeable = False
+        return a
+    return model.check_input(u)
 
 
 def simulate(
