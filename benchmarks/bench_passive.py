@@ -88,6 +88,7 @@ def scipy_best_variant(model):
 
 
 def per_step(model) -> float:
+    from bipedlab.passive.analysis.gaits import newton_fixed_point
     from bipedlab.passive.dynamics import step_map, walk_batch
 
     print("\n== one step of the torso walker, rtol = atol = 1e-10 ==")
@@ -99,7 +100,12 @@ def per_step(model) -> float:
         float(np.max(np.abs(step_map(model, x, 0.05, rtol=TOL, atol=TOL).x - sc(x))))
         for x in states
     ]
-    X = np.tile(np.array(states), (16, 1))
+    # the batch walks the stabilized gait (the paper's L), so that every row walks every step
+    x_star = newton_fixed_point(model, PAPER_STATE, 0.05, tol=1e-12)
+    X = np.tile(np.array([x_star + (x - PAPER_STATE) for x in states]), (16, 1))
+    kw = dict(gain=PAPER_GAIN, x_ref=x_star, rtol=TOL, atol=TOL, threads=1)
+    w = walk_batch(model, X, 0.05, 5, **kw)
+    walked = int(w.steps.sum() + np.count_nonzero(w.codes))  # falls: a partial step each
     runs = {
         "scipy": (lambda: [sc(x) for x in states[:3]], 3, 1),
         "step_map": (
@@ -107,11 +113,7 @@ def per_step(model) -> float:
             10,
             10,
         ),
-        "batch": (
-            lambda: walk_batch(model, X, 0.05, 5, rtol=TOL, atol=TOL, threads=1),
-            5 * len(X),
-            1,
-        ),
+        "batch": (lambda: walk_batch(model, X, 0.05, 5, **kw), walked, 1),
     }
     best = {k: (float("inf"), float("inf")) for k in runs}
     for _ in range(5):
@@ -120,7 +122,11 @@ def per_step(model) -> float:
             best[k] = (min(best[k][0], w / per), min(best[k][1], c / per))
     line("best scipy variant (solve_ivp DOP853, math rhs)", fmt(best["scipy"], "ms") + " per step")
     line("step_map (heyoka), one call from Python", fmt(best["step_map"], "us"), "target <= 20 us")
-    line("walk_batch, per step per core (1 thread)", fmt(best["batch"], "us"), "target <= 8 us")
+    line(
+        f"walk_batch, per step per core (1 thread, {walked} steps)",
+        fmt(best["batch"], "us"),
+        "target <= 8 us",
+    )
     line("max |x_heyoka - x_scipy| after a step", f"{max(diffs):.2e}")
     line(
         "speedup step_map / batch vs scipy (CPU)",

@@ -791,8 +791,10 @@ def walk_lanes(
         x_fail = {}
         while True:
             ta.propagate_until(tf)
-            oc = np.array([int(q[0]) for q in ta.propagate_res], dtype=np.int64)
             free = alive & (w.code < 0)
+            if not free.any():  # the common case: every lane stopped in a callback
+                break
+            oc = np.array([int(q[0]) for q in ta.propagate_res], dtype=np.int64)
             failed = free & (oc != _SUCCESS) & (oc != _TIME_LIMIT)
             for lane in np.flatnonzero(failed):  # non-finite state: record it, freeze the lane
                 x_fail[lane] = np.array(sv[:, lane])

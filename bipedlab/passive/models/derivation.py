@@ -28,9 +28,10 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import os
+import pickle
 import sys
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
 
@@ -134,7 +135,50 @@ class Derived:
 
 
 def derive(defn: Definition) -> Derived:
-    """Lagrange's equations and the impact matrices of ``defn`` (sympy, no numbers)."""
+    """Lagrange's equations and the impact matrices of ``defn`` (sympy, no numbers).
+
+    Derived once per definition: kept in memory for the process and pickled beside the generated
+    module (``derived_<name>_<key>_<sympy version>.pkl``, written atomically; a file that cannot be
+    read is derived again), so the code generation and the heyoka backend share one derivation and
+    a later process with a cold compiled-code cache does not run sympy's simplification again.
+    """
+    key = defn.key()
+    d = _DERIVED.get(key)
+    if d is None:
+        path = cache_dir() / f"derived_{defn.name}_{key}_{sp.__version__}.pkl"
+        d = _read_pickle(path)
+        if not isinstance(d, Derived):
+            d = _derive(defn)
+            _write_pickle(path, d)
+        d = _DERIVED[key] = replace(d, definition=defn)
+    return d
+
+
+_DERIVED: dict[str, Derived] = {}
+
+
+def _read_pickle(path: Path):
+    try:
+        with open(path, "rb") as f:
+            return pickle.load(f)
+    except FileNotFoundError:
+        return None
+    except Exception:  # noqa: BLE001 - truncated or written by another sympy: derive again
+        return None
+
+
+def _write_pickle(path: Path, obj) -> None:
+    """Best effort (a definition holding something pickle cannot write is just not kept)."""
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    try:
+        with open(tmp, "wb") as f:
+            pickle.dump(obj, f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)  # atomic: concurrent processes never read half a file
+    except (pickle.PicklingError, TypeError, AttributeError, OSError):
+        tmp.unlink(missing_ok=True)
+
+
+def _derive(defn: Definition) -> Derived:
     n = len(defn.q)
     qd = sp.symbols(f"qd0:{n}", real=True)
 
