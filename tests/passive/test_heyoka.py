@@ -151,6 +151,18 @@ def test_walk_batch_is_bit_identical_for_any_thread_count(model):
     assert a.codes[-1] != 0 and a.steps[-1] == 0  # the thrown-forward torso falls in the first step
 
 
+def test_a_row_walks_the_same_alone_as_among_rows_that_fall_and_refill_its_lane(model):
+    # 150 rows: more than one chunk of lanes, so lanes freed by early falls take later rows
+    rng = np.random.default_rng(5)
+    X = PAPER_STATE + rng.normal(scale=3e-2, size=(150, 6)) * [0, 0, 1, 1, 1, 1]
+    w = walk_batch(model, X, 0.05, 6, gain=PAPER_GAIN, x_ref=PAPER_STATE, threads=1)
+    assert 0 < np.count_nonzero(w.codes) < len(X)  # some fall, some walk all six steps
+    for i in [0, 1, 77, 149] + list(np.flatnonzero(w.codes)[:2]):
+        one = walk_batch(model, X[i : i + 1], 0.05, 6, gain=PAPER_GAIN, x_ref=PAPER_STATE)
+        assert one.steps[0] == w.steps[i] and one.codes[0] == w.codes[i]
+        assert np.array_equal(one.x[0], w.x[i]) and one.time[0] == w.time[i]
+
+
 def test_walk_batch_with_feedback_matches_simulate_on_scipy(model):
     x_ref = PAPER_STATE
 
@@ -271,3 +283,18 @@ def test_bipedlab_backend_scipy_falls_back_with_a_one_line_notice():
     assert out.stdout.split() == ["scipy", "0.718"]
     lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "heyoka.py" in lines[0] and "conda-forge" in lines[0]
+
+
+def test_derivation_is_read_back_from_its_pickle(model, monkeypatch):
+    import bipedlab.passive.models.derivation as derivation
+
+    defn = model.definition()
+    first = derivation.derive(defn)
+    monkeypatch.setattr(derivation, "_DERIVED", {})
+
+    def fail(defn):
+        raise AssertionError("derived again although its pickle is on disk")
+
+    monkeypatch.setattr(derivation, "_derive", fail)
+    again = derivation.derive(defn)
+    assert again.definition is defn and again.M == first.M and again.De == first.De

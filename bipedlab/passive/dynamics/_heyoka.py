@@ -782,8 +782,14 @@ def walk_lanes(
         ta.set_time(zeros)
         ta.reset_cooldowns()
         if nu:
-            r = row[alive]
-            pv[nk + 1 : g0, alive] = (UFF[r, :nu] - (x_lane[alive] - xr) @ K[:nu].T).T
+            # u = U - K (x - x_ref), summed term by term: the same operations in every lane
+            # (a matrix product's rounding can depend on how many rows it is given)
+            dx = x_lane - xr
+            for j in range(nu):
+                uj = UFF[np.maximum(row, 0), j].copy()
+                for i in range(nx):
+                    uj -= K[j, i] * dx[:, i]
+                pv[nk + 1 + j] = np.where(alive, uj, 0.0)
         pv[g0 : g0 + n_ph] = 0.0
         pv[g0, alive] = 1.0
         pv[c.n_par] = alive
@@ -817,9 +823,10 @@ def walk_lanes(
             lanes = np.flatnonzero(heel)
             xm = np.ascontiguousarray(st[lanes].T)
             if c.jump_ok:
-                x_lane[lanes] = _call(c.jump_fun, xm, np.ascontiguousarray(pv[:jp, lanes])).T[
-                    :, :nx
-                ]
+                # over all lanes, so that each lane goes through the same (SIMD) code path of the
+                # compiled function whichever lanes strike together
+                out = _call(c.jump_fun, np.ascontiguousarray(st.T), np.ascontiguousarray(pv[:jp]))
+                x_lane[lanes] = out[:nx, lanes].T
             else:
                 x_lane[lanes] = [model.impact(xm[:, j]) for j in range(lanes.size)]
             rr = row[lanes]
