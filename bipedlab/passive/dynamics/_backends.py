@@ -69,37 +69,32 @@ def get_backend(name: str | None = None, model=None):
     Raises :class:`~bipedlab.errors.ParameterError` for an unknown name, for "heyoka" where it is
     not available, or for "heyoka" with a model it cannot run.
     """
-    if model is not None:
-        from bipedlab.passive.models.base import phase_vector_fields
-
-        if phase_vector_fields(model):
-            key = None if name is None else str(name).strip().lower()
-            if key == "heyoka":
-                raise ParameterError(
-                    "backend",
-                    name,
-                    f"scipy: the {model.name} walker's phases have their own vector fields, "
-                    "which the heyoka backend does not integrate",
-                )
-            if key is None and model.name not in _PHASE_NOTIFIED:
-                _PHASE_NOTIFIED.add(model.name)
-                print(
-                    f"bipedlab: the {model.name} walker runs on the scipy backend (its phases "
-                    "have their own vector fields); step Jacobians by finite differences",
-                    file=sys.stderr,
-                )
-            return get_backend("scipy" if key is None else name)
-    key = None if name is None else str(name).strip().lower()
-    if key is None:
-        env = os.environ.get("BIPEDLAB_BACKEND", "").strip().lower()
-        if env and env not in NAMES:
-            raise ParameterError("BIPEDLAB_BACKEND", env, f"one of {', '.join(NAMES)}")
-        if heyoka_available():
-            return _heyoka()
-        if not _NOTIFIED:
-            _NOTIFIED.append(True)
-            print(NOTICE, file=sys.stderr)
-        return _scipy()
+    if model is not None and _has_phase_fields(model):
+        key = None if name is None else str(name).strip().lower()
+        if key == "heyoka":
+            raise ParameterError(
+                "backend",
+                name,
+                f"scipy: the {model.name} walker's phases have their own vector fields, "
+                "which the heyoka backend does not integrate",
+            )
+        if key is None and model.name not in _PHASE_NOTIFIED:
+            _PHASE_NOTIFIED.add(model.name)
+            print(
+                f"bipedlab: the {model.name} walker runs on the scipy backend (its phases "
+                "have their own vector fields); step Jacobians by finite differences",
+                file=sys.stderr,
+            )
+        return get_backend("scipy" if key is None else name)
+    if name is None:
+        # the common call: the default for the environment as it is now (read at every call: tests
+        # and users switch it at run time), resolved once per value
+        raw = os.environ.get("BIPEDLAB_BACKEND", "")
+        b = _DEFAULT.get(raw)
+        if b is None:
+            b = _DEFAULT[raw] = _default_backend()
+        return b
+    key = str(name).strip().lower()
     if key == "scipy":
         return _scipy()
     if key == "heyoka":
@@ -111,3 +106,32 @@ def get_backend(name: str | None = None, model=None):
             )
         return _heyoka()
     raise ParameterError("backend", name, f"one of {', '.join(NAMES)}")
+
+
+_DEFAULT: dict[str, object] = {}
+
+
+_PHASE_FIELDS: dict[type, bool] = {}
+
+
+def _has_phase_fields(model) -> bool:
+    """Whether ``model`` has per-phase vector fields, looked up once per model class (the step map
+    asks at every call; the phase structure is the class's, whatever the parameter values)."""
+    found = _PHASE_FIELDS.get(type(model))
+    if found is None:
+        from bipedlab.passive.models.base import phase_vector_fields
+
+        found = _PHASE_FIELDS[type(model)] = phase_vector_fields(model)
+    return found
+
+
+def _default_backend():
+    env = os.environ.get("BIPEDLAB_BACKEND", "").strip().lower()
+    if env and env not in NAMES:
+        raise ParameterError("BIPEDLAB_BACKEND", env, f"one of {', '.join(NAMES)}")
+    if heyoka_available():
+        return _heyoka()
+    if not _NOTIFIED:
+        _NOTIFIED.append(True)
+        print(NOTICE, file=sys.stderr)
+    return _scipy()
