@@ -169,6 +169,11 @@ class WalkingParams:
         Largest such correction of a nominal step, m (and pose_reach / (width / 2) rad of yaw).
     goal_lead : tuple[float, float]
         How far the goal pose may run ahead of the feet's middle, m and rad.
+    bias_time : float
+        Time constant of the integral action that moves the pelvis along the heading until the
+        measured CoM follows the reference (a CoM offset estimate), s; 0: off.
+    max_bias : float
+        Largest such pelvis shift, m.
     balance : BalanceGains
     """
 
@@ -190,6 +195,8 @@ class WalkingParams:
     pose_gain: float = 0.5
     pose_reach: float = 0.02
     goal_lead: tuple[float, float] = (0.1, 0.3)
+    bias_time: float = 0.5
+    max_bias: float = 0.02
     balance: BalanceGains = field(default_factory=BalanceGains)
 
 
@@ -329,6 +336,7 @@ class WalkingController:
         self.last_ik_error = ""
         self._initialized = False
         self._last_q: np.ndarray | None = None
+        self.com_bias = 0.0
 
     # ------------------------------------------------------------------ command
 
@@ -628,6 +636,16 @@ class WalkingController:
         yaw = left[3] + 0.5 * _wrap(right[3] - left[3])
         error = xi_meas - (self.com + self.vel / self.omega)
         shift = np.clip(-bal.com_dcm * error, -bal.max_shift, bal.max_shift)
+        p = self.params
+        if p.bias_time > 0:
+            # Integral action on the sagittal CoM error: the model's CoM offset is off by a few mm
+            # (the pose of the arms, the servos' sag), and the LIPM gait's DCM offsets are ~1 cm.
+            heading = np.array([math.cos(yaw), math.sin(yaw)])
+            along = float(heading @ (np.asarray(state.com, dtype=float)[:2] - self.com))
+            self.com_bias = float(
+                np.clip(self.com_bias - self.dt / p.bias_time * along, -p.max_bias, p.max_bias)
+            )
+            shift = shift + self.com_bias * heading
         com = np.array([self.com[0] + shift[0], self.com[1] + shift[1], self.com_height])
         pelvis = pelvis_position(self.robot, com[None], np.array([yaw]))
         try:

@@ -4,8 +4,10 @@
 Every control tick (:data:`CONTROL_PERIOD`) the loop measures what a robot's IMU, encoders and
 foot sensors give (the whole-body CoM and its velocity, the torso attitude and rates, the ankles'
 poses, the leg joint angles), hands it to the controller, and sends the joint targets to the
-position servos plus a servo feedforward (the quasi-static inverse dynamics of the commanded pose:
-:func:`bipedlab.sim.feedforward.servo_feedforward` at rest: gravity, less the ground's wrench),
+position servos plus a servo feedforward (the inverse dynamics of the commanded pose moving with
+the reference CoM's LIPM velocity and acceleration, :func:`bipedlab.sim.feedforward.servo_feedforward`,
+less the ground's wrench: its centre of pressure is then on the reference ZMP, not under the CoM as
+a pose held at rest would put it),
 clipped so that no servo is asked for more than its torque limit around its measured angle
 (:func:`~bipedlab.lipm.walking_controller.torque_limited`). The servos' speed limit given to the
 controller is what the model's joint damping leaves of the torque limit at full torque,
@@ -448,6 +450,7 @@ def simulate_command_walk(
         "margin",
         "zmp_ref",
         "com_ref",
+        "cop",
     )
     tr = {k: [] for k in keys}
     fell, fall_time, fall_reason = False, None, ""
@@ -492,9 +495,16 @@ def simulate_command_walk(
             pel = pelvis_position(
                 robot, np.array([[*ctrl.com, ctrl.com_height]]), np.array([pel_yaw])
             )
-            # Quasi-static: the commanded pose at rest (finite differences of a trajectory that is
-            # replanned every tick would turn its small jumps into large accelerations).
-            window = [planned_qpos(sim, pel, np.array([pel_yaw]), q[None])[0]] * 3
+            # The commanded pose moving with the reference CoM's LIPM velocity and acceleration
+            # (finite differences of a trajectory replanned every tick would turn its small jumps
+            # into large accelerations): the ground wrench then has its CoP on the reference ZMP.
+            acc = ctrl.omega**2 * (ctrl.com - ctrl.zmp)
+            window = []
+            for sgn in (-1.0, 0.0, 1.0):
+                shift = sgn * ctrl.vel * dt + 0.5 * sgn * sgn * acc * dt * dt
+                pw = pel.copy()
+                pw[0, :2] += shift
+                window.append(planned_qpos(sim, pw, np.array([pel_yaw]), q[None])[0])
             share = foot_weights(ctrl.zmp[None], left[None], right[None], np.array([ctrl.support]))
             torque = servo_feedforward(
                 sim,
@@ -503,7 +513,7 @@ def simulate_command_walk(
                 np.repeat(share, len(window)),
                 np.tile(left[:3], (len(window), 1)),
                 np.tile(right[:3], (len(window), 1)),
-            )[-1]
+            )[1]
             target = target + torque / sim.leg_kp
         measured_q = data.qpos[sim.leg_qpos]
         if torque_clip:
@@ -542,6 +552,7 @@ def simulate_command_walk(
             tr["margin"].append(_cop_margin(robot, cop, per_foot, feet, feet_yaw))
             tr["zmp_ref"].append(ctrl.zmp.copy())
             tr["com_ref"].append(ctrl.com.copy())
+            tr["cop"].append(cop.copy())
             if t > end:
                 rest_ticks = (
                     rest_ticks + 1
