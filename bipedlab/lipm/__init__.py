@@ -7,9 +7,12 @@ eqs. 5-8 and a 6-DOF analytic solver) -> :class:`WalkPattern`. :func:`plan_walk`
 
 Frames: world and pelvis frames have x forward, y left, z up (ROS/MuJoCo); the paper's x is lateral
 and y forward. SI units, radians. ZMP preview control (the second generator) is in
-:mod:`bipedlab.lipm.preview`.
+:mod:`bipedlab.lipm.preview`. Walking on command: :class:`WalkingController` (velocity commands,
+footsteps replanned every tick from the measured DCM, :mod:`~bipedlab.lipm.dcm`), with the ankle and
+hip strategies of :mod:`~bipedlab.lipm.balance`.
 """
 
+from bipedlab.lipm.balance import BalanceGains
 from bipedlab.lipm.footsteps import (
     FootstepPlan,
     PathLeg,
@@ -48,14 +51,17 @@ from bipedlab.lipm.pendulum import (
     walking_primitive,
 )
 from bipedlab.lipm.robots import ROBOT_NAMES, GaitDefaults, Robot, StepLimits, get_robot
+from bipedlab.lipm.walking_controller import MeasuredState, WalkingController, WalkingParams
 
 __all__ = [
     "GRAVITY",
     "LEFT",
     "RIGHT",
     "ROBOT_NAMES",
+    "BalanceGains",
     "FootstepPlan",
     "GaitDefaults",
+    "MeasuredState",
     "PathLeg",
     "Primitive",
     "Robot",
@@ -64,6 +70,8 @@ __all__ = [
     "SupportPhases",
     "TransitionSizing",
     "WalkPattern",
+    "WalkingController",
+    "WalkingParams",
     "arc_plan",
     "capture_point",
     "generate_pattern",

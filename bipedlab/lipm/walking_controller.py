@@ -29,8 +29,8 @@ walking module (the OP3's, placo's) it starts, walks, turns and stops on its own
    ``64 h phi^3 (1 - phi)^3`` lift (peak h at mid-swing, zero vertical speed at lift-off and
    landing).
 5. **Joint targets.** The leg IK (:func:`bipedlab.lipm.kinematics.walk_ik`) for a level pelvis over
-   the CoM reference, plus the ankle and hip strategies of ``bipedlab.sim``'s balance feedback
-   (same formulas, restated here because ``lipm`` sits below ``sim``), then rate-limited to the
+   the CoM reference, plus the ankle and hip strategies of :mod:`bipedlab.lipm.balance` (those of
+   ``bipedlab.sim``'s balance feedback), then rate-limited to the
    servos' speed (:class:`ServoLimits`; :func:`torque_limited` clips a target to the torque
    limit around the measured angle).
 
@@ -45,13 +45,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bipedlab.errors import ParameterError, UnreachableError, check_range
+from bipedlab.lipm.balance import BalanceGains, pelvis_shift, strategy_angles
 from bipedlab.lipm.dcm import AdjustmentWeights, adjust_step, dcm, natural_frequency, nominal_offset
 from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
 from bipedlab.lipm.pendulum import lipm_state
 from bipedlab.lipm.robots import Robot, get_robot
-
-# Canonical joint order within a leg (bipedlab.lipm.robots.LEG_JOINTS).
-_HIP_ROLL, _HIP_PITCH, _ANKLE_PITCH, _ANKLE_ROLL = 1, 2, 4, 5
 
 STANDING, STARTING, WALKING = "standing", "starting", "walking"
 """Controller modes."""
@@ -93,35 +91,6 @@ def torque_limited(target, measured, limits: ServoLimits, margin: float = 0.95):
     reach = margin * limits.torque / limits.kp
     clipped = np.clip(target, q - reach, q + reach)
     return clipped, np.abs(clipped - target) > 1e-12
-
-
-@dataclass(frozen=True)
-class BalanceGains:
-    """Ankle and hip strategies (the formulas of ``bipedlab.sim.feedback``), SI units, rad.
-
-    Attributes
-    ----------
-    com_dcm : float
-        Pelvis shift per unit DCM error (measured - reference), m/m.
-    ankle_tilt, ankle_rate, ankle_dcm : float
-        Stance-ankle angle per rad of torso tilt, per rad/s of its rate, per rad of DCM error / z_c.
-    hip_tilt : float
-        Stance-hip angle per rad of torso tilt.
-    swing_tilt : float
-        Swing-hip angle per rad of torso tilt (1: the swing leg keeps its attitude in the world).
-    max_ankle, max_hip, max_shift : float
-        Clips, rad and m.
-    """
-
-    com_dcm: float = 0.1
-    ankle_tilt: float = 0.5
-    ankle_rate: float = 0.05
-    ankle_dcm: float = 0.5
-    hip_tilt: float = 0.3
-    swing_tilt: float = 1.0
-    max_ankle: float = 0.3
-    max_hip: float = 0.2
-    max_shift: float = 0.03
 
 
 @dataclass(frozen=True)
@@ -635,7 +604,7 @@ class WalkingController:
         left, right = self.foot_references()
         yaw = left[3] + 0.5 * _wrap(right[3] - left[3])
         error = xi_meas - (self.com + self.vel / self.omega)
-        shift = np.clip(-bal.com_dcm * error, -bal.max_shift, bal.max_shift)
+        shift = pelvis_shift(bal, error)
         p = self.params
         if p.bias_time > 0:
             # Integral action on the sagittal CoM error: the model's CoM offset is off by a few mm
@@ -663,31 +632,17 @@ class WalkingController:
         return q
 
     def _balance(self, state: MeasuredState, error: np.ndarray, heading: float) -> np.ndarray:
-        g = self.params.balance
-        c, s = math.cos(heading), math.sin(heading)
-        ex = c * error[0] + s * error[1]
-        ey = -s * error[0] + c * error[1]
-        stance = np.zeros(6)
-        stance[_ANKLE_PITCH] = _clamp(
-            g.ankle_tilt * state.pitch
-            + g.ankle_rate * state.pitch_rate
-            + g.ankle_dcm * ex / self.com_height,
-            g.max_ankle,
-        )
-        stance[_ANKLE_ROLL] = _clamp(
-            g.ankle_tilt * state.roll
-            + g.ankle_rate * state.roll_rate
-            - g.ankle_dcm * ey / self.com_height,
-            g.max_ankle,
-        )
-        stance[_HIP_PITCH] = _clamp(g.hip_tilt * state.pitch, g.max_hip)
-        stance[_HIP_ROLL] = _clamp(g.hip_tilt * state.roll, g.max_hip)
-        swing = np.zeros(6)
-        swing[_HIP_PITCH] = _clamp(-g.swing_tilt * state.pitch, g.max_hip)
-        swing[_HIP_ROLL] = _clamp(-g.swing_tilt * state.roll, g.max_hip)
-        support = self.support
-        legs = np.concatenate(
-            [stance if support >= 0 else swing, stance if support <= 0 else swing]
+        legs = strategy_angles(
+            self.params.balance,
+            state.roll,
+            state.pitch,
+            state.roll_rate,
+            state.pitch_rate,
+            error,
+            heading,
+            self.com_height,
+            self.support,
+            self.robot.roles,
         )
         return legs * self.robot.joint_signs
 
@@ -704,12 +659,7 @@ class WalkingController:
         )
 
 
-def _clamp(value: float, limit: float) -> float:
-    return max(-limit, min(limit, value))
-
-
 __all__ = [
-    "BalanceGains",
     "Footstep",
     "MeasuredState",
     "STANDING",

@@ -7,6 +7,8 @@
   servos, with the servo feedforward (:mod:`~bipedlab.sim.feedforward`), optional balance
   feedback (:mod:`~bipedlab.sim.feedback`, its gains scaled to the robot by :func:`robot_gains`)
   and a push (:class:`TorsoPush`); returns a :class:`WalkReport` (:mod:`~bipedlab.sim.metrics`).
+* :mod:`~bipedlab.sim.command_walk` — :func:`simulate_command_walk`: walking on command (the
+  :class:`bipedlab.lipm.WalkingController` driven from the measured state), with its metrics.
 * :mod:`~bipedlab.sim.render` — offscreen video (EGL), skipped with a message where no GL exists.
 * :mod:`~bipedlab.sim.study` — :func:`speed_limits`: step length x single support, walked or fell,
   and what limits the speed (figure: :mod:`~bipedlab.sim.study_figure`).
@@ -16,6 +18,7 @@ MuJoCo is imported only when a function needs it; without it they raise
 :class:`bipedlab.errors.OptionalDependencyError`.
 """
 
+from bipedlab.sim.command_walk import CommandWalkReport, simulate_command_walk
 from bipedlab.sim.feedback import DEFAULT_GAINS, BalanceFeedback, FeedbackGains, robot_gains
 from bipedlab.sim.metrics import WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
@@ -27,6 +30,7 @@ from bipedlab.sim.tuning import sim_robot
 __all__ = [
     "DEFAULT_GAINS",
     "BalanceFeedback",
+    "CommandWalkReport",
     "FeedbackGains",
     "SimModel",
     "SpeedStudy",
@@ -37,6 +41,7 @@ __all__ = [
     "load_sim_model",
     "robot_gains",
     "sim_robot",
+    "simulate_command_walk",
     "simulate_walk",
     "speed_limits",
 ]

@@ -69,13 +69,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from bipedlab.lipm.balance import BalanceGains, clamp, pelvis_shift, strategy_angles
 from bipedlab.lipm.pendulum import GRAVITY
 from bipedlab.lipm.robots import LEG_JOINTS
 
 
 @dataclass(frozen=True)
-class FeedbackGains:
-    """Gains of the stabilizer (SI units, angles in rad).
+class FeedbackGains(BalanceGains):
+    """Gains of the stabilizer (SI units, angles in rad): those of the ankle, hip and swing-leg
+    strategies (:class:`bipedlab.lipm.balance.BalanceGains`) and of the foot placement.
 
     Attributes
     ----------
@@ -105,15 +107,6 @@ class FeedbackGains:
         Largest swing-foot displacement, m, on each horizontal axis.
     """
 
-    com_dcm: float = 0.1
-    ankle_tilt: float = 0.5
-    ankle_rate: float = 0.05
-    ankle_dcm: float = 0.5
-    hip_tilt: float = 0.3
-    swing_tilt: float = 1.0
-    max_ankle: float = 0.3
-    max_hip: float = 0.2
-    max_shift: float = 0.03
     step_dcm: float = 1.0
     step_dcm_forward: float = 0.0
     max_step: float = 0.02
@@ -229,8 +222,7 @@ class BalanceFeedback:
         self.com_height = float(com_height)
         self.omega = float(np.sqrt(GRAVITY / com_height))
         self.sensitivity = pelvis_sensitivity
-        self._hip_roll, self._hip_pitch = roles.index("hip_roll"), roles.index("hip_pitch")
-        self._ankle_pitch, self._ankle_roll = roles.index("ankle_pitch"), roles.index("ankle_roll")
+        self.roles = tuple(roles)
         # Foot placement: each foot's displacement relative to the pelvis (world x, y), and where
         # the current support phase started from (see :meth:`_place_feet`).
         self._offset = np.zeros((2, 2))
@@ -267,37 +259,23 @@ class BalanceFeedback:
         foot placement (:attr:`FeedbackGains.step_dcm`) acts only when it is given.
         """
         g = self.gains
-        shift = np.clip(-g.com_dcm * dcm_error, -g.max_shift, g.max_shift)
-        delta = self.sensitivity[k] @ shift  # already in the pattern convention
+        delta = self.sensitivity[k] @ pelvis_shift(g, dcm_error)  # already the pattern convention
         if phase is not None and g.step_dcm > 0.0:
             offsets = self._place_feet(dcm_error, heading, support, phase)
             for leg in (0, 1):  # a foot moved by o relative to the pelvis = the pelvis moved by -o
                 rows = slice(6 * leg, 6 * leg + 6)
                 delta[rows] -= self.sensitivity[k][rows] @ offsets[leg]
-        c, s = math.cos(heading), math.sin(heading)
-        ex = c * dcm_error[0] + s * dcm_error[1]
-        ey = -s * dcm_error[0] + c * dcm_error[1]
-        stance = np.zeros(6)
-        stance[self._ankle_pitch] = _clamp(
-            g.ankle_tilt * state.pitch
-            + g.ankle_rate * state.pitch_rate
-            + g.ankle_dcm * ex / self.com_height,
-            g.max_ankle,
-        )
-        stance[self._ankle_roll] = _clamp(
-            g.ankle_tilt * state.roll
-            + g.ankle_rate * state.roll_rate
-            - g.ankle_dcm * ey / self.com_height,
-            g.max_ankle,
-        )
-        stance[self._hip_pitch] = _clamp(g.hip_tilt * state.pitch, g.max_hip)
-        stance[self._hip_roll] = _clamp(g.hip_tilt * state.roll, g.max_hip)
-        swing = np.zeros(6)
-        # The pelvis tilted by +a carries the swing leg with it; the hip turns it back by -a.
-        swing[self._hip_pitch] = _clamp(-g.swing_tilt * state.pitch, g.max_hip)
-        swing[self._hip_roll] = _clamp(-g.swing_tilt * state.roll, g.max_hip)
-        legs = np.concatenate(
-            [stance if support >= 0 else swing, stance if support <= 0 else swing]
+        legs = strategy_angles(
+            g,
+            state.roll,
+            state.pitch,
+            state.roll_rate,
+            state.pitch_rate,
+            dcm_error,
+            heading,
+            self.com_height,
+            support,
+            self.roles,
         )
         return delta + legs * self.signs
 
@@ -323,8 +301,8 @@ class BalanceFeedback:
         if support != 0:
             swing = 1 if support > 0 else 0
             c, s_ = math.cos(heading), math.sin(heading)
-            along = _clamp(g.step_dcm_forward * (c * dcm_error[0] + s_ * dcm_error[1]), g.max_step)
-            across = _clamp(g.step_dcm * (-s_ * dcm_error[0] + c * dcm_error[1]), g.max_step)
+            along = clamp(g.step_dcm_forward * (c * dcm_error[0] + s_ * dcm_error[1]), g.max_step)
+            across = clamp(g.step_dcm * (-s_ * dcm_error[0] + c * dcm_error[1]), g.max_step)
             target = np.array([c * along - s_ * across, s_ * along + c * across])
             self._offset[swing] = (1.0 - s) * self._phase_start[swing] + s * target
             # Without a double support the foot that just landed keeps its offset into its stance:
@@ -342,8 +320,3 @@ def _smoothstep(x: float) -> float:
     """3 x^2 - 2 x^3 on [0, 1], 0 before and 1 after."""
     x = max(0.0, min(1.0, x))
     return x * x * (3.0 - 2.0 * x)
-
-
-def _clamp(value: float, limit: float) -> float:
-    """``value`` clipped to [-limit, limit] (scalars: much cheaper than numpy's clip)."""
-    return max(-limit, min(limit, value))
