@@ -18,8 +18,11 @@ walking module (the OP3's, placo's) it starts, walks, turns and stops on its own
    then chosen by the step-adjustment QP of :func:`bipedlab.lipm.dcm.adjust_step` within the step
    box (:attr:`WalkingParams.step_box`) and the duration bounds; after :attr:`WalkingParams.freeze`
    of the step the landing point is kept (the swing foot could not follow late changes).
-3. **CoM reference.** A LIPM state integrated in closed form with the ZMP on the stance ankle in
-   single support; while standing and starting, the ZMP is set by the DCM law
+3. **CoM reference.** A LIPM state integrated in closed form; in single support the ZMP is the
+   stance ankle moved by the DCM tracking law ``p = ankle + (1 + k / omega) (xi - xi_nom)`` toward
+   the step's nominal DCM path (clipped to the sole less a margin): the CoP speeds a DCM that lags
+   back up and slows one that leads, the step adjustment takes what the sole cannot;
+   while standing and starting, the ZMP is set by the DCM law
    ``p = x + (1 + k / omega) (xi - x)`` that drives the DCM exponentially (rate k) to the target x
    (the middle of the feet, or the first stance foot's start offset). At touchdown the reference's
    DCM is moved toward the measured one (:attr:`WalkingParams.resync`), keeping its CoM position
@@ -131,6 +134,12 @@ class WalkingParams:
         Share of the DCM error (measured - reference) taken into the reference at touchdown.
     max_turn : float | None
         Largest yaw between the feet, rad; ``None``: the robot's limit.
+    zmp_gain : float
+        k of the single-support DCM tracking law that moves the ZMP within the sole (1/s; 0: the
+        ZMP stays on the ankle and only the steps catch the DCM, which cannot speed a lagging walk
+        back up).
+    zmp_margin : float
+        The tracking ZMP stays this far inside the sole's edges, m.
     pose_gain : float
         Share of the gap between the goal pose (the command integrated) and the feet's middle after
         the next step that the nominal step takes up.
@@ -139,8 +148,8 @@ class WalkingParams:
     goal_lead : tuple[float, float]
         How far the goal pose may run ahead of the feet's middle, m and rad.
     bias_time : float
-        Time constant of the integral action that moves the pelvis along the heading until the
-        measured CoM follows the reference (a CoM offset estimate), s; 0: off.
+        Time constant of the integral action that, while standing, moves the pelvis along the
+        heading until the measured CoM is on the reference (a CoM offset estimate), s; 0: off.
     max_bias : float
         Largest such pelvis shift, m.
     balance : BalanceGains
@@ -164,7 +173,9 @@ class WalkingParams:
     pose_gain: float = 0.5
     pose_reach: float = 0.02
     goal_lead: tuple[float, float] = (0.1, 0.3)
-    bias_time: float = 0.5
+    bias_time: float = 0.3
+    zmp_gain: float = 8.0
+    zmp_margin: float = 0.02
     max_bias: float = 0.02
     balance: BalanceGains = field(default_factory=BalanceGains)
 
@@ -265,6 +276,10 @@ class WalkingController:
         Steps landed so far.
     mode : str
         ``"standing"``, ``"starting"`` or ``"walking"``.
+    rate_limited : bool
+        Whether the last targets were slowed to the servos' speed.
+    com_bias : float
+        The integral action's pelvis shift along the heading, m (:attr:`WalkingParams.bias_time`).
     """
 
     def __init__(
@@ -306,6 +321,7 @@ class WalkingController:
         self._initialized = False
         self._last_q: np.ndarray | None = None
         self.com_bias = 0.0
+        self.rate_limited = False
 
     # ------------------------------------------------------------------ command
 
@@ -440,7 +456,7 @@ class WalkingController:
         self.u, self.swing_yaw_target, self.b = self._nominal(
             stance, -swing_side, self.T, self.is_stop
         )
-        self.u_nominal = self.u.copy()
+        self.u_nominal, self.b_nominal = self.u.copy(), self.b.copy()
         self.swing = self.feet[i].copy()  # x, y, yaw of the swing reference
         self.swing_v = np.zeros(3)
         self.swing_a = np.zeros(3)
@@ -455,7 +471,7 @@ class WalkingController:
         u_nom, yaw_nom, b_nom = self._nominal(
             stance, -self.swing_side, self.T_nominal, self.is_stop
         )
-        self.u_nominal = u_nom
+        self.u_nominal, self.b_nominal = u_nom, b_nom
         self.swing_yaw_target = yaw_nom
         lo = max(self.bounds[0], self.t + p.min_remaining)
         hi = max(self.bounds[1], lo)
@@ -557,13 +573,14 @@ class WalkingController:
                 self._begin_step(self.first_swing)
         if self.mode == WALKING:
             stance = self.feet[self._stance_index()]
-            self.zmp = stance[:2].copy()
             if self.t < p.freeze * self.T:
                 self._adjust(xi_meas)
-            # The reference DCM is on the path that ends at u + b (eq. 1 backward from T): the QP
-            # anchors it at the measured DCM; the reference CoM follows it stably.
+            self.zmp = self._stance_zmp(stance, xi_meas)
+            # The reference DCM is on the path that ends at u + b (eq. 1 backward from T, the ZMP on
+            # the ankle as the QP plans it): the QP anchors it at the measured DCM; the reference CoM
+            # follows it stably, with the LIPM driven by the tracking ZMP.
             growth = math.exp(self.omega * (self.t - self.T))
-            xi_d = self.zmp + (self.u + self.b - self.zmp) * growth
+            xi_d = stance[:2] + (self.u + self.b - stance[:2]) * growth
             self.vel = self.omega * (xi_d - self.com)
             self._advance_swing()
             self.t += dt
@@ -573,6 +590,27 @@ class WalkingController:
         c, v = lipm_state(dt, self.com, self.vel, 1.0 / self.omega, zmp=self.zmp)
         self.com, self.vel = np.asarray(c), np.asarray(v)
         return self._joint_targets(state, xi_meas)
+
+    def _stance_zmp(self, stance: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        """The ZMP in single support: the stance ankle, moved by the DCM tracking law
+        ``p = ankle + (1 + k / omega) (xi - xi_nom)`` toward where it drives the DCM back onto the
+        nominal path of this step, ``xi_nom(t) = ankle + (u_nom + b_nom - ankle) e^{omega (t - T)}``
+        (Englsberger 2015), within the sole less :attr:`WalkingParams.zmp_margin`."""
+        p = self.params
+        if p.zmp_gain <= 0:
+            return stance[:2].copy()
+        end = self.u_nominal + self.b_nominal - stance[:2]
+        xi_nom = stance[:2] + end * math.exp(self.omega * (self.t - self.T_nominal))
+        offset = (1.0 + p.zmp_gain / self.omega) * (xi - xi_nom)
+        rot = _rot(stance[2])
+        local = rot.T @ offset
+        side = -self.swing_side
+        cx, cy = self.robot.sole_center
+        hx = max(self.robot.foot_length / 2 - p.zmp_margin, 0.0)
+        hy = max(self.robot.foot_width / 2 - p.zmp_margin, 0.0)
+        local[0] = float(np.clip(local[0], cx - hx, cx + hx))
+        local[1] = float(np.clip(local[1], side * cy - hy, side * cy + hy))
+        return stance[:2] + rot @ local
 
     def _advance_swing(self) -> None:
         target = np.array([self.u[0], self.u[1], self.swing_yaw_target])
@@ -606,9 +644,11 @@ class WalkingController:
         error = xi_meas - (self.com + self.vel / self.omega)
         shift = pelvis_shift(bal, error)
         p = self.params
-        if p.bias_time > 0:
-            # Integral action on the sagittal CoM error: the model's CoM offset is off by a few mm
-            # (the pose of the arms, the servos' sag), and the LIPM gait's DCM offsets are ~1 cm.
+        if p.bias_time > 0 and self.mode == STANDING:
+            # Integral action on the sagittal CoM error while standing: the model's CoM offset is
+            # off by a few mm (the pose of the arms, the servos' sag), and the LIPM gait's DCM
+            # offsets are ~1 cm. Frozen while walking, where the error is mostly the servos' lag
+            # behind a moving reference: integrating it would push the robot ever faster forward.
             heading = np.array([math.cos(yaw), math.sin(yaw)])
             along = float(heading @ (np.asarray(state.com, dtype=float)[:2] - self.com))
             self.com_bias = float(
@@ -625,9 +665,12 @@ class WalkingController:
             q = self._last_q if self._last_q is not None else np.zeros(12)
             return q
         q = q + self._balance(state, error, yaw)
+        self.rate_limited = False
         if self.servo is not None and self._last_q is not None:
             step = self.servo.speed * self.dt
-            q = np.clip(q, self._last_q - step, self._last_q + step)
+            limited = np.clip(q, self._last_q - step, self._last_q + step)
+            self.rate_limited = bool(np.any(limited != q))
+            q = limited
         self._last_q = q
         return q
 

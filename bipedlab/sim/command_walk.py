@@ -451,6 +451,7 @@ def simulate_command_walk(
         "zmp_ref",
         "com_ref",
         "cop",
+        "rate_limited",
     )
     tr = {k: [] for k in keys}
     fell, fall_time, fall_reason = False, None, ""
@@ -553,6 +554,7 @@ def simulate_command_walk(
             tr["zmp_ref"].append(ctrl.zmp.copy())
             tr["com_ref"].append(ctrl.com.copy())
             tr["cop"].append(cop.copy())
+            tr["rate_limited"].append(ctrl.rate_limited)
             if t > end:
                 rest_ticks = (
                     rest_ticks + 1
