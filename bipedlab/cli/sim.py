@@ -1,4 +1,4 @@
-"""``bipedlab sim walk | speed-study``: MuJoCo physics validation of planned walks."""
+"""``bipedlab sim walk | speed-study | command-study``: MuJoCo physics validation of walks."""
 
 from __future__ import annotations
 
@@ -367,5 +367,71 @@ def speed_study_cmd(
             "single support, s",
             "failures by cause",
         ),
+    )
+    console.print(f"results: {study.results_path}\nfigure: {study.figure_path}")
+
+
+@sim_app.command("command-study")
+def command_study_cmd(
+    robot: str = typer.Option(
+        "op3", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."
+    ),
+    out: Path = typer.Option(..., "--out", help="Folder for the results (JSON) and the figure."),
+    axes: str = typer.Option(
+        "forward,sideways,turning", "--axes", help="Comma-separated: forward, sideways, turning."
+    ),
+    speeds: str = typer.Option(
+        None,
+        "--speeds",
+        help="Commanded speeds for every axis given, comma-separated (m/s or rad/s).",
+    ),
+    duration: float = typer.Option(10.0, "--duration", help="How long each command lasts, s."),
+    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+) -> None:
+    """Fastest sustained forward, sideways and turning speeds on command, and what limits each.
+
+    Results are written after every trial (atomically); rerunning the same command resumes.
+    """
+    from bipedlab.cli.common import console
+    from bipedlab.sim.command_study import AXES, UNITS, command_limits
+
+    check_out_dir("--out", out)
+    names = tuple(a.strip() for a in axes.split(",") if a.strip())
+    for a in names:
+        if a not in AXES:
+            raise ParameterError("--axes", a, "forward, sideways or turning")
+    ladders = None
+    if speeds is not None:
+        try:
+            values = tuple(float(v) for v in speeds.split(",") if v.strip())
+        except ValueError:
+            raise ParameterError("--speeds", speeds, "comma-separated numbers") from None
+        for v in values:
+            check_range("--speeds", v, -3.0, 3.0)
+        ladders = {a: values for a in names}
+    check_range("--duration", duration, 1.0, 600.0, unit="s")
+    bot = resolve_robot("--robot", robot)
+    model = _load_sim_model(bot, robot)
+
+    def progress(done: int, total: int, label: str) -> None:
+        if not json:
+            console.print(f"[{done}/{total}] {label}")
+
+    study = command_limits(
+        bot, out, axes=names, ladders=ladders, duration=duration, model=model, progress=progress
+    )
+    summary = study.summary()
+    if json:
+        print_json(summary)
+        return
+    rows = []
+    for a, s in summary["axes"].items():
+        fastest = "-" if s["fastest_sustained"] is None else f"{s['fastest_sustained']:.3f}"
+        fail = "-" if s["first_failure_command"] is None else f"{s['first_failure_command']:g}"
+        rows.append((a, fastest, fail, s["limit"] or "-", UNITS[a]))
+    print_table(
+        f"Walking on command: limits of {study.robot}",
+        rows,
+        ("axis", "fastest sustained", "first failure at", "limit", "unit"),
     )
     console.print(f"results: {study.results_path}\nfigure: {study.figure_path}")

@@ -66,3 +66,32 @@ def _one_line(code, err, needle):
 def test_bad_command_input_is_one_line_and_exit_2(capsys, args, needle):
     code, out, err = run(capsys, "sim", "walk", "--robot", "op3", *args)
     _one_line(code, err, needle)
+
+
+@requires_op3
+def test_command_study_cli_writes_results_and_a_figure_and_resumes(capsys, tmp_path):
+    args = ("sim", "command-study", "--robot", "op3", "--out", str(tmp_path))
+    args += ("--axes", "turning", "--speeds", "0.3", "--duration", "1.5", "--json")
+    code, out, err = run(capsys, *args)
+    assert code == 0, err
+    s = json.loads(out)
+    assert [t["command"] for t in s["trials"]] == [0.3]
+    assert (tmp_path / "command_study_op3.png").stat().st_size > 10_000
+    before = (tmp_path / "command_study_op3.json").read_text()
+    code, out, err = run(capsys, *args)  # resumed: nothing to run, the same trials
+    assert code == 0, err
+    assert json.loads(out)["trials"] == s["trials"]
+    assert json.loads((tmp_path / "command_study_op3.json").read_text()) == json.loads(before)
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (("--axes", "upward"), "--axes"),
+        (("--speeds", "fast"), "--speeds"),
+        (("--duration", "0.1"), "--duration"),
+    ],
+)
+def test_bad_command_study_input_is_one_line_and_exit_2(capsys, tmp_path, args, needle):
+    code, out, err = run(capsys, "sim", "command-study", "--out", str(tmp_path), *args)
+    _one_line(code, err, needle)
