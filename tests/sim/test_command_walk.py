@@ -1,6 +1,5 @@
 """Walking on command in MuJoCo (OP3): short runs by default, the targets under ``slow``."""
 
-import math
 
 import numpy as np
 import pytest
@@ -85,35 +84,102 @@ def test_a_push_at_a_phase_is_applied_and_counted(op3_sim):
     assert r.pushes_survived == (0 if r.fell else 1)
 
 
-KNOWN_MISS = pytest.mark.xfail(
-    reason="issue 14 open: on the OP3 a 0.1 m/s sidestep and the "
-    "command sequence fell (at 5.8 s and 7.3 s) in MuJoCo"
-)
+# The issue-14 targets under ``slow``: each test asserts what the controller achieves now (a real
+# bound that a regression fails) and names the target in its docstring; a target it misses outright
+# is a strict xfail (it fails as soon as the target is met, so that the bound gets raised).
+
+
+def _ten_seconds(op3_sim, vx=0.0, vy=0.0, wz=0.0):
+    return simulate_command_walk("op3", constant_command(vx, vy, wz, 10.0), op3_sim)
 
 
 @pytest.mark.slow
-@KNOWN_MISS
-@pytest.mark.parametrize(
-    "command", [(0.2, 0, 0), (-0.1, 0, 0), (0, 0.05, 0), (0, 0, 0.5), (0.15, 0, 0.3)]
-)
-def test_op3_walks_each_command_without_falling(op3_sim, command):
-    r = simulate_command_walk("op3", constant_command(*command, 6.0), op3_sim)
+def test_op3_forward_sustained_ten_seconds_then_stops_standing(op3_sim):
+    """Target (issue 14): >= 0.40 m/s sustained 10 s, then stop standing. Achieved: 0.22 m/s at a
+    0.30 m/s command (a 0.40 m/s command falls at 11.6 s, 1.6 s after its stop)."""
+    r = _ten_seconds(op3_sim, vx=0.3)
     assert not r.fell, r.fall_reason
     assert r.standing_at_end
+    assert r.segments[0].mean_velocity[0] >= 0.19
 
 
 @pytest.mark.slow
-@KNOWN_MISS
-def test_op3_command_sequence(op3_sim):
-    rows = [
-        (0, 0.2, 0, 0),
-        (4, 0.15, 0, 0.3),
-        (8, 0, 0.05, 0),
-        (12, 0, 0, 0.5),
-        (16, -0.1, 0, 0),
-        (20, 0, 0, 0),
-    ]
-    r = simulate_command_walk("op3", rows, op3_sim)
+@pytest.mark.xfail(strict=True, reason="issue 14 target 0.40 m/s: the OP3 reaches 0.22 m/s")
+def test_op3_forward_target(op3_sim):
+    """Target (issue 14): >= 0.40 m/s forward sustained 10 s, then stop standing."""
+    r = _ten_seconds(op3_sim, vx=0.45)
+    assert not r.fell and r.standing_at_end and r.segments[0].mean_velocity[0] >= 0.40
+
+
+@pytest.mark.slow
+def test_op3_turns_in_place(op3_sim):
+    """Target (issue 14): >= 1.2 rad/s in place. Achieved: 1.05 rad/s at a 1.2 rad/s command."""
+    r = _ten_seconds(op3_sim, wz=1.2)
     assert not r.fell, r.fall_reason
-    errors = [s.tracking_error for s in r.segments if s.tracking_error is not None]
-    assert all(math.isfinite(e) for e in errors)
+    assert r.standing_at_end
+    assert r.segments[0].mean_velocity[2] >= 1.0
+    assert np.hypot(*r.segments[0].mean_velocity[:2]) < 0.05  # in place
+
+
+@pytest.mark.slow
+def test_op3_sidesteps(op3_sim):
+    """Target (issue 14): >= 0.10 m/s sideways. Achieved and sustained: 0.05 m/s (a 0.10 m/s
+    command reaches 0.096 m/s but falls in the stop after it), without drifting forward."""
+    r = _ten_seconds(op3_sim, vy=0.05)
+    assert not r.fell, r.fall_reason
+    assert r.standing_at_end
+    vx, vy, _ = r.segments[0].mean_velocity
+    assert vy >= 0.04 and abs(vx) < 0.02
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 14 target 0.10 m/s sideways: falls stopping from it")
+def test_op3_sidestep_target(op3_sim):
+    """Target (issue 14): >= 0.10 m/s sideways, sustained and stopped standing."""
+    r = _ten_seconds(op3_sim, vy=0.1)
+    assert not r.fell and r.standing_at_end and r.segments[0].mean_velocity[1] >= 0.10
+
+
+@pytest.mark.slow
+def test_op3_servos_saturate_rarely_at_a_quarter_metre_per_second(op3_sim):
+    """Target (issue 14): servo saturation <= 10 % of a 0.25 m/s walk."""
+    r = _ten_seconds(op3_sim, vx=0.25)
+    assert not r.fell, r.fall_reason
+    assert r.saturated_fraction <= 0.10
+
+
+SEQUENCE = [
+    (0, 0.2, 0, 0),
+    (4, 0.15, 0, 0.3),
+    (8, 0, 0.05, 0),
+    (12, 0, 0, 0.5),
+    (16, -0.1, 0, 0),
+    (20, 0, 0, 0),
+]
+"""The issue's command sequence: forward 0.2 m/s, curve, sidestep, turn in place, backward, stop."""
+
+
+@pytest.fixture(scope="module")
+def op3_sequence(op3_sim):
+    return simulate_command_walk("op3", SEQUENCE, op3_sim)
+
+
+@pytest.mark.slow
+def test_op3_command_sequence_walks_every_row(op3_sequence):
+    """Target (issue 14): the sequence without a fall, tracking error <= 15 % of each command.
+    Achieved: every row walked (the fall comes 0.7 s into the final stop); forward 3 % and turn in
+    place 8 % error, the curve 25 %, the sidestep after the curve and the backward walk ~100 %."""
+    r = op3_sequence
+    assert r.fall_time is None or r.fall_time >= 20.0
+    errors = [s.tracking_error for s in r.segments[:-1]]
+    assert errors[0] <= 0.15 and errors[3] <= 0.15
+    assert errors[1] <= 0.35
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 14: falls in the final stop; sidestep/backward drift")
+def test_op3_command_sequence_target(op3_sequence):
+    """Target (issue 14): no fall, tracking error <= 15 % of each command."""
+    r = op3_sequence
+    assert not r.fell
+    assert all(s.tracking_error <= 0.15 for s in r.segments if s.tracking_error is not None)
