@@ -206,5 +206,5 @@ def test_op3_survives_sagittal_pushes_at_twenty_phases(op3_sim):
 @pytest.mark.slow
 def test_op3_survives_lateral_pushes_at_twenty_phases(op3_sim):
     """Target (issue 14): >= 18 of 20 lateral pushes of 0.5 N s survived during a 0.25 m/s walk.
-    Achieved: 14 of 20 (the step box's 0.16 m outer width bounds the catching step)."""
+    Achieved: 14 of 20 (what bounds it is not isolated yet)."""
     assert _pushes_survived(op3_sim, "lateral") >= 14
