@@ -18,8 +18,11 @@ walking module (the OP3's, placo's) it starts, walks, turns and stops on its own
    then chosen by the step-adjustment QP of :func:`bipedlab.lipm.dcm.adjust_step` within the step
    box (:attr:`WalkingParams.step_box`) and the duration bounds; after :attr:`WalkingParams.freeze`
    of the step the landing point is kept (the swing foot could not follow late changes).
-3. **CoM reference.** A LIPM state integrated in closed form with the ZMP on the stance ankle in
-   single support; while standing and starting, the ZMP is set by the DCM law
+3. **CoM reference.** A LIPM state integrated in closed form; in single support the ZMP is the
+   stance ankle moved by the DCM tracking law ``p = ankle + (1 + k / omega) (xi - xi_nom)`` toward
+   the step's nominal DCM path (clipped to the sole less a margin): the CoP speeds a DCM that lags
+   back up and slows one that leads, the step adjustment takes what the sole cannot;
+   while standing and starting, the ZMP is set by the DCM law
    ``p = x + (1 + k / omega) (xi - x)`` that drives the DCM exponentially (rate k) to the target x
    (the middle of the feet, or the first stance foot's start offset). At touchdown the reference's
    DCM is moved toward the measured one (:attr:`WalkingParams.resync`), keeping its CoM position
@@ -29,8 +32,8 @@ walking module (the OP3's, placo's) it starts, walks, turns and stops on its own
    ``64 h phi^3 (1 - phi)^3`` lift (peak h at mid-swing, zero vertical speed at lift-off and
    landing).
 5. **Joint targets.** The leg IK (:func:`bipedlab.lipm.kinematics.walk_ik`) for a level pelvis over
-   the CoM reference, plus the ankle and hip strategies of ``bipedlab.sim``'s balance feedback
-   (same formulas, restated here because ``lipm`` sits below ``sim``), then rate-limited to the
+   the CoM reference, plus the ankle and hip strategies of :mod:`bipedlab.lipm.balance` (those of
+   ``bipedlab.sim``'s balance feedback), then rate-limited to the
    servos' speed (:class:`ServoLimits`; :func:`torque_limited` clips a target to the torque
    limit around the measured angle).
 
@@ -45,13 +48,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bipedlab.errors import ParameterError, UnreachableError, check_range
+from bipedlab.lipm.balance import BalanceGains, pelvis_shift, strategy_angles
 from bipedlab.lipm.dcm import AdjustmentWeights, adjust_step, dcm, natural_frequency, nominal_offset
 from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
 from bipedlab.lipm.pendulum import lipm_state
 from bipedlab.lipm.robots import Robot, get_robot
-
-# Canonical joint order within a leg (bipedlab.lipm.robots.LEG_JOINTS).
-_HIP_ROLL, _HIP_PITCH, _ANKLE_PITCH, _ANKLE_ROLL = 1, 2, 4, 5
 
 STANDING, STARTING, WALKING = "standing", "starting", "walking"
 """Controller modes."""
@@ -96,35 +97,6 @@ def torque_limited(target, measured, limits: ServoLimits, margin: float = 0.95):
 
 
 @dataclass(frozen=True)
-class BalanceGains:
-    """Ankle and hip strategies (the formulas of ``bipedlab.sim.feedback``), SI units, rad.
-
-    Attributes
-    ----------
-    com_dcm : float
-        Pelvis shift per unit DCM error (measured - reference), m/m.
-    ankle_tilt, ankle_rate, ankle_dcm : float
-        Stance-ankle angle per rad of torso tilt, per rad/s of its rate, per rad of DCM error / z_c.
-    hip_tilt : float
-        Stance-hip angle per rad of torso tilt.
-    swing_tilt : float
-        Swing-hip angle per rad of torso tilt (1: the swing leg keeps its attitude in the world).
-    max_ankle, max_hip, max_shift : float
-        Clips, rad and m.
-    """
-
-    com_dcm: float = 0.1
-    ankle_tilt: float = 0.5
-    ankle_rate: float = 0.05
-    ankle_dcm: float = 0.5
-    hip_tilt: float = 0.3
-    swing_tilt: float = 1.0
-    max_ankle: float = 0.3
-    max_hip: float = 0.2
-    max_shift: float = 0.03
-
-
-@dataclass(frozen=True)
 class WalkingParams:
     """Parameters of :class:`WalkingController`; ``None`` takes the robot's default gait.
 
@@ -162,6 +134,12 @@ class WalkingParams:
         Share of the DCM error (measured - reference) taken into the reference at touchdown.
     max_turn : float | None
         Largest yaw between the feet, rad; ``None``: the robot's limit.
+    zmp_gain : float
+        k of the single-support DCM tracking law that moves the ZMP within the sole (1/s; 0: the
+        ZMP stays on the ankle and only the steps catch the DCM, which cannot speed a lagging walk
+        back up).
+    zmp_margin : float
+        The tracking ZMP stays this far inside the sole's edges, m.
     pose_gain : float
         Share of the gap between the goal pose (the command integrated) and the feet's middle after
         the next step that the nominal step takes up.
@@ -169,6 +147,11 @@ class WalkingParams:
         Largest such correction of a nominal step, m (and pose_reach / (width / 2) rad of yaw).
     goal_lead : tuple[float, float]
         How far the goal pose may run ahead of the feet's middle, m and rad.
+    bias_time : float
+        Time constant of the integral action that, while standing, moves the pelvis along the
+        heading until the measured CoM is on the reference (a CoM offset estimate), s; 0: off.
+    max_bias : float
+        Largest such pelvis shift, m.
     balance : BalanceGains
     """
 
@@ -190,6 +173,10 @@ class WalkingParams:
     pose_gain: float = 0.5
     pose_reach: float = 0.02
     goal_lead: tuple[float, float] = (0.1, 0.3)
+    bias_time: float = 0.3
+    zmp_gain: float = 8.0
+    zmp_margin: float = 0.02
+    max_bias: float = 0.02
     balance: BalanceGains = field(default_factory=BalanceGains)
 
 
@@ -289,6 +276,10 @@ class WalkingController:
         Steps landed so far.
     mode : str
         ``"standing"``, ``"starting"`` or ``"walking"``.
+    rate_limited : bool
+        Whether the last targets were slowed to the servos' speed.
+    com_bias : float
+        The integral action's pelvis shift along the heading, m (:attr:`WalkingParams.bias_time`).
     """
 
     def __init__(
@@ -329,6 +320,8 @@ class WalkingController:
         self.last_ik_error = ""
         self._initialized = False
         self._last_q: np.ndarray | None = None
+        self.com_bias = 0.0
+        self.rate_limited = False
 
     # ------------------------------------------------------------------ command
 
@@ -463,7 +456,7 @@ class WalkingController:
         self.u, self.swing_yaw_target, self.b = self._nominal(
             stance, -swing_side, self.T, self.is_stop
         )
-        self.u_nominal = self.u.copy()
+        self.u_nominal, self.b_nominal = self.u.copy(), self.b.copy()
         self.swing = self.feet[i].copy()  # x, y, yaw of the swing reference
         self.swing_v = np.zeros(3)
         self.swing_a = np.zeros(3)
@@ -478,7 +471,7 @@ class WalkingController:
         u_nom, yaw_nom, b_nom = self._nominal(
             stance, -self.swing_side, self.T_nominal, self.is_stop
         )
-        self.u_nominal = u_nom
+        self.u_nominal, self.b_nominal = u_nom, b_nom
         self.swing_yaw_target = yaw_nom
         lo = max(self.bounds[0], self.t + p.min_remaining)
         hi = max(self.bounds[1], lo)
@@ -580,13 +573,14 @@ class WalkingController:
                 self._begin_step(self.first_swing)
         if self.mode == WALKING:
             stance = self.feet[self._stance_index()]
-            self.zmp = stance[:2].copy()
             if self.t < p.freeze * self.T:
                 self._adjust(xi_meas)
-            # The reference DCM is on the path that ends at u + b (eq. 1 backward from T): the QP
-            # anchors it at the measured DCM; the reference CoM follows it stably.
+            self.zmp = self._stance_zmp(stance, xi_meas)
+            # The reference DCM is on the path that ends at u + b (eq. 1 backward from T, the ZMP on
+            # the ankle as the QP plans it): the QP anchors it at the measured DCM; the reference CoM
+            # follows it stably, with the LIPM driven by the tracking ZMP.
             growth = math.exp(self.omega * (self.t - self.T))
-            xi_d = self.zmp + (self.u + self.b - self.zmp) * growth
+            xi_d = stance[:2] + (self.u + self.b - stance[:2]) * growth
             self.vel = self.omega * (xi_d - self.com)
             self._advance_swing()
             self.t += dt
@@ -596,6 +590,27 @@ class WalkingController:
         c, v = lipm_state(dt, self.com, self.vel, 1.0 / self.omega, zmp=self.zmp)
         self.com, self.vel = np.asarray(c), np.asarray(v)
         return self._joint_targets(state, xi_meas)
+
+    def _stance_zmp(self, stance: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        """The ZMP in single support: the stance ankle, moved by the DCM tracking law
+        ``p = ankle + (1 + k / omega) (xi - xi_nom)`` toward where it drives the DCM back onto the
+        nominal path of this step, ``xi_nom(t) = ankle + (u_nom + b_nom - ankle) e^{omega (t - T)}``
+        (Englsberger 2015), within the sole less :attr:`WalkingParams.zmp_margin`."""
+        p = self.params
+        if p.zmp_gain <= 0:
+            return stance[:2].copy()
+        end = self.u_nominal + self.b_nominal - stance[:2]
+        xi_nom = stance[:2] + end * math.exp(self.omega * (self.t - self.T_nominal))
+        offset = (1.0 + p.zmp_gain / self.omega) * (xi - xi_nom)
+        rot = _rot(stance[2])
+        local = rot.T @ offset
+        side = -self.swing_side
+        cx, cy = self.robot.sole_center
+        hx = max(self.robot.foot_length / 2 - p.zmp_margin, 0.0)
+        hy = max(self.robot.foot_width / 2 - p.zmp_margin, 0.0)
+        local[0] = float(np.clip(local[0], cx - hx, cx + hx))
+        local[1] = float(np.clip(local[1], side * cy - hy, side * cy + hy))
+        return stance[:2] + rot @ local
 
     def _advance_swing(self) -> None:
         target = np.array([self.u[0], self.u[1], self.swing_yaw_target])
@@ -627,7 +642,19 @@ class WalkingController:
         left, right = self.foot_references()
         yaw = left[3] + 0.5 * _wrap(right[3] - left[3])
         error = xi_meas - (self.com + self.vel / self.omega)
-        shift = np.clip(-bal.com_dcm * error, -bal.max_shift, bal.max_shift)
+        shift = pelvis_shift(bal, error)
+        p = self.params
+        if p.bias_time > 0 and self.mode == STANDING:
+            # Integral action on the sagittal CoM error while standing: the model's CoM offset is
+            # off by a few mm (the pose of the arms, the servos' sag), and the LIPM gait's DCM
+            # offsets are ~1 cm. Frozen while walking, where the error is mostly the servos' lag
+            # behind a moving reference: integrating it would push the robot ever faster forward.
+            heading = np.array([math.cos(yaw), math.sin(yaw)])
+            along = float(heading @ (np.asarray(state.com, dtype=float)[:2] - self.com))
+            self.com_bias = float(
+                np.clip(self.com_bias - self.dt / p.bias_time * along, -p.max_bias, p.max_bias)
+            )
+            shift = shift + self.com_bias * heading
         com = np.array([self.com[0] + shift[0], self.com[1] + shift[1], self.com_height])
         pelvis = pelvis_position(self.robot, com[None], np.array([yaw]))
         try:
@@ -638,38 +665,27 @@ class WalkingController:
             q = self._last_q if self._last_q is not None else np.zeros(12)
             return q
         q = q + self._balance(state, error, yaw)
+        self.rate_limited = False
         if self.servo is not None and self._last_q is not None:
             step = self.servo.speed * self.dt
-            q = np.clip(q, self._last_q - step, self._last_q + step)
+            limited = np.clip(q, self._last_q - step, self._last_q + step)
+            self.rate_limited = bool(np.any(limited != q))
+            q = limited
         self._last_q = q
         return q
 
     def _balance(self, state: MeasuredState, error: np.ndarray, heading: float) -> np.ndarray:
-        g = self.params.balance
-        c, s = math.cos(heading), math.sin(heading)
-        ex = c * error[0] + s * error[1]
-        ey = -s * error[0] + c * error[1]
-        stance = np.zeros(6)
-        stance[_ANKLE_PITCH] = _clamp(
-            g.ankle_tilt * state.pitch
-            + g.ankle_rate * state.pitch_rate
-            + g.ankle_dcm * ex / self.com_height,
-            g.max_ankle,
-        )
-        stance[_ANKLE_ROLL] = _clamp(
-            g.ankle_tilt * state.roll
-            + g.ankle_rate * state.roll_rate
-            - g.ankle_dcm * ey / self.com_height,
-            g.max_ankle,
-        )
-        stance[_HIP_PITCH] = _clamp(g.hip_tilt * state.pitch, g.max_hip)
-        stance[_HIP_ROLL] = _clamp(g.hip_tilt * state.roll, g.max_hip)
-        swing = np.zeros(6)
-        swing[_HIP_PITCH] = _clamp(-g.swing_tilt * state.pitch, g.max_hip)
-        swing[_HIP_ROLL] = _clamp(-g.swing_tilt * state.roll, g.max_hip)
-        support = self.support
-        legs = np.concatenate(
-            [stance if support >= 0 else swing, stance if support <= 0 else swing]
+        legs = strategy_angles(
+            self.params.balance,
+            state.roll,
+            state.pitch,
+            state.roll_rate,
+            state.pitch_rate,
+            error,
+            heading,
+            self.com_height,
+            self.support,
+            self.robot.roles,
         )
         return legs * self.robot.joint_signs
 
@@ -686,12 +702,7 @@ class WalkingController:
         )
 
 
-def _clamp(value: float, limit: float) -> float:
-    return max(-limit, min(limit, value))
-
-
 __all__ = [
-    "BalanceGains",
     "Footstep",
     "MeasuredState",
     "STANDING",
