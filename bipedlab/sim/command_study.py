@@ -267,7 +267,7 @@ def command_limits(
     check_range("--duration", duration, 1.0, 600.0, unit="s")
     for a in axes:
         if a not in AXES:
-            raise ParameterError("--axes", a, "forward, sideways, turning")
+            raise ParameterError("axes", a, "forward, sideways, turning")
     ladders = {
         a: tuple(map(float, (ladders or DEFAULT_LADDERS).get(a, DEFAULT_LADDERS[a]))) for a in axes
     }
@@ -283,10 +283,10 @@ def command_limits(
         except (OSError, ValueError):
             old = None
         if not isinstance(old, dict) or old.get("format") != _FORMAT:
-            raise ParameterError("--out", str(results), "a folder without another program's file")
+            raise ParameterError("out", str(results), "a folder without another program's file")
         if old.get("settings") != settings:
             raise ParameterError(
-                "--out",
+                "out",
                 str(results),
                 f"a study of the same settings {settings} (or another folder)",
             )

@@ -37,7 +37,11 @@ def test_a_fall_is_given_the_limit_hit_most_often_before_it():
     margin[::2] = 0.001  # half of the ticks in single support at the edge: share 1 of those
     r = _Report(True, False, np.arange(n) % 4 == 0, np.zeros(n), margin)
     limit, rate, sat, edge = cs.classify(r)
-    assert limit == "ZMP margin" and edge == pytest.approx(1.0) and sat == pytest.approx(0.25, abs=0.01)
+    assert (
+        limit == "ZMP margin"
+        and edge == pytest.approx(1.0)
+        and sat == pytest.approx(0.25, abs=0.01)
+    )
     r = _Report(True, False, np.ones(n), np.zeros(n), np.full(n, 0.02))
     assert cs.classify(r)[0] == "servo torque"
     r = _Report(True, False, np.zeros(n), np.ones(n), np.full(n, 0.02))
