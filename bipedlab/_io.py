@@ -65,7 +65,20 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
 
 
 def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
-    """Write ``data`` (text as UTF-8, or bytes) to ``path`` atomically; returns ``path`` as a Path."""
+    """Write ``data`` to ``path`` atomically (see the module docstring).
+
+    Parameters
+    ----------
+    path : path-like
+        The target file. Its folder must exist; an existing file is replaced whole.
+    data : str or bytes
+        The content; text is encoded as UTF-8.
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
+    """
     with atomic_path(path) as tmp:
         tmp.write_bytes(data.encode() if isinstance(data, str) else data)
     return Path(path)
@@ -77,11 +90,18 @@ def save_figure(fig: Any, path: str | os.PathLike, *, dpi: int = 110, close: boo
     Parameters
     ----------
     fig : matplotlib.figure.Figure
+        The figure to save.
     path : path-like
+        The target file; no extension means PNG.
     dpi : int
         Resolution of raster formats, dots per inch.
     close : bool
         Close the figure afterwards (frees its memory in long runs).
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
     """
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
@@ -93,8 +113,22 @@ def save_figure(fig: Any, path: str | os.PathLike, *, dpi: int = 110, close: boo
 
 
 def to_jsonable(obj: Any) -> Any:
-    """Numpy arrays and scalars, complex numbers (as ``[re, im]``), dataclasses, paths and non-finite
-    floats (as ``None``) into plain JSON types."""
+    """Convert ``obj`` recursively into plain JSON types.
+
+    Dataclasses become dicts, tuples and numpy arrays lists, numpy scalars Python scalars, complex
+    numbers ``[re, im]``, paths strings, and non-finite floats (NaN, infinities) ``None``. Dict keys
+    become strings. Anything else is returned as it is.
+
+    Parameters
+    ----------
+    obj : object
+        The value to convert.
+
+    Returns
+    -------
+    object
+        The value made of dict, list, str, int, float, bool and None only.
+    """
     if is_dataclass(obj) and not isinstance(obj, type):
         return to_jsonable(asdict(obj))
     if isinstance(obj, dict):
@@ -118,7 +152,22 @@ def to_jsonable(obj: Any) -> Any:
 
 
 def write_json(path: str | os.PathLike, obj: Any, *, indent: int | None = 1) -> Path:
-    """``obj`` through :func:`to_jsonable` as a JSON file, atomically."""
+    """Write ``obj``, converted by :func:`to_jsonable`, as a JSON file, atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        The target file (its folder must exist).
+    obj : object
+        The value to write.
+    indent : int or None
+        Indentation passed to :func:`json.dumps`; ``None``: one line.
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
+    """
     return atomic_write(path, json.dumps(to_jsonable(obj), indent=indent) + "\n")
 
 

@@ -9,7 +9,12 @@ from __future__ import annotations
 
 
 class BipedlabError(Exception):
-    """Base class of every error bipedlab raises on purpose."""
+    """Base class of every error bipedlab raises on purpose.
+
+    Catch it to handle any user-caused error; the CLI turns it into a one-line message and exit code 2.
+    Subclasses also derive from the matching built-in (``ValueError``, ``RuntimeError``,
+    ``FileNotFoundError``, ``ImportError``), so generic handlers keep working.
+    """
 
 
 class ParameterError(BipedlabError, ValueError):
@@ -31,7 +36,19 @@ class ParameterError(BipedlabError, ValueError):
         super().__init__(self.render(name))
 
     def render(self, shown_name: str) -> str:
-        """The message with the parameter called ``shown_name`` (the CLI shows its option name)."""
+        """The message, naming the parameter as ``shown_name``.
+
+        Parameters
+        ----------
+        shown_name : str
+            How to call the parameter: the keyword (the library) or the option (``--step-length``, the
+            CLI).
+
+        Returns
+        -------
+        str
+            ``"invalid <shown_name> = <value>: expected <valid>"``, with the hint in parentheses if any.
+        """
         msg = f"invalid {shown_name} = {self.value!r}: expected {self.valid}"
         return msg + (f" ({self.hint})" if self.hint else "")
 
@@ -53,7 +70,10 @@ class ConvergenceError(BipedlabError, RuntimeError):
 
 
 class GaitNotFoundError(ConvergenceError):
-    """No period-1 gait was found where one was asked for."""
+    """No period-1 gait was found where one was asked for.
+
+    A :class:`ConvergenceError`: ``residuals`` holds the Newton residual history of the failed search.
+    """
 
 
 class UnreachableError(BipedlabError, ValueError):
@@ -80,15 +100,34 @@ class UnreachableError(BipedlabError, ValueError):
 
 
 class PlanError(BipedlabError, ValueError):
-    """A footstep plan cannot be built within the robot's limits."""
+    """A footstep plan cannot be built within the robot's limits.
+
+    Raised, for example, when a path needs a step longer or a turn sharper than the robot's gait limits
+    allow, or when two soles would overlap.
+    """
 
 
 class ModelNotFoundError(BipedlabError, FileNotFoundError):
-    """A robot model file (e.g. the ROBOTIS OP3 MJCF) cannot be found."""
+    """A robot model file, or a part of it that bipedlab needs, cannot be found.
+
+    Raised for a missing model file (e.g. the ROBOTIS OP3 MJCF) and for a model that lacks what a
+    simulation needs: a named joint or body, a position servo on a leg joint, a foot collision geom,
+    a floor plane.
+    """
 
 
 class OptionalDependencyError(BipedlabError, ImportError):
-    """An optional extra (``sim``, ``dask``, ``placo``) is needed but not installed."""
+    """An optional extra (``sim``, ``dask``, ``placo``) is needed but not installed.
+
+    Parameters
+    ----------
+    package : str
+        The missing importable package (``mujoco``).
+    extra : str
+        The bipedlab extra that installs it; the message says ``pip install 'bipedlab[<extra>]'``.
+    purpose : str
+        What needed it, shown first in the message (``"MuJoCo simulation"``).
+    """
 
     def __init__(self, package: str, extra: str, purpose: str):
         super().__init__(
@@ -106,9 +145,30 @@ def check_range(
     high_open: bool = False,
     unit: str = "",
 ) -> float:
-    """Return ``float(value)`` or raise :class:`ParameterError` naming ``name`` and the range.
+    """Check that ``value`` is a finite number within a range.
 
-    ``low_open``/``high_open`` make the bound strict. NaN and infinities are always rejected.
+    Parameters
+    ----------
+    name : str
+        The keyword the value came from, named in the error.
+    value : float
+        The value to check (anything ``float()`` accepts).
+    low, high : float, optional
+        The bounds; ``None``: unbounded on that side.
+    low_open, high_open : bool
+        Make the bound strict (``low < value`` instead of ``low <= value``).
+    unit : str
+        Unit shown after the range in the error (``"rad"``).
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not a number, is NaN or infinite, or lies outside the range.
     """
     try:
         v = float(value)
@@ -127,8 +187,25 @@ def check_range(
 
 
 def check_seed(seed: object, name: str = "seed") -> int:
-    """Return ``int(seed)`` for a random seed ``numpy.random.default_rng`` accepts (an integer
-    >= 0), or raise :class:`ParameterError` naming ``name``."""
+    """Check a random seed: an integer >= 0, as ``numpy.random.default_rng`` accepts.
+
+    Parameters
+    ----------
+    seed : object
+        The value to check; ``3.0`` passes, ``3.5`` and ``-1`` do not.
+    name : str
+        The keyword named in the error.
+
+    Returns
+    -------
+    int
+        ``int(seed)``.
+
+    Raises
+    ------
+    ParameterError
+        If ``seed`` is not a non-negative integer.
+    """
     try:
         ok = int(seed) == seed and int(seed) >= 0  # type: ignore[call-overload]
     except (TypeError, ValueError, OverflowError):

@@ -53,7 +53,18 @@ def _rot2(theta) -> np.ndarray:
 
 
 def wrap_angle(a):
-    """Angles wrapped to (-pi, pi], rad."""
+    """Angles wrapped to (-pi, pi].
+
+    Parameters
+    ----------
+    a : float or array_like
+        Angles, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        The same angles in (-pi, pi], rad, shape of ``a``.
+    """
     return np.angle(np.exp(1j * np.asarray(a, dtype=float)))
 
 
@@ -99,7 +110,19 @@ class FootstepPlan:
         return len(self.position) - 2
 
     def stance_pose(self, k: int) -> np.ndarray:
-        """``(x, y, yaw)`` between footprints k and k + 1 (yaw: their mean, in (-pi, pi]), m, rad."""
+        """Pose of the point between footprints ``k`` and ``k + 1``.
+
+        Parameters
+        ----------
+        k : int
+            Index of the first footprint, 0 .. m - 2.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(x, y, yaw)``: the midpoint of the two ankles (world frame, m) and their mean heading
+            (rad, in (-pi, pi]).
+        """
         mid = 0.5 * (self.position[k] + self.position[k + 1])
         yaw = wrap_angle(self.yaw[k] + 0.5 * wrap_angle(self.yaw[k + 1] - self.yaw[k]))
         return np.array([mid[0], mid[1], float(yaw)])
@@ -130,10 +153,15 @@ class FootstepPlan:
         return float(np.sum(wrap_angle(np.diff(self.yaw))))
 
     def step_geometry(self) -> np.ndarray:
-        """(n_steps, 3) forward length (m), width (m) and turn (rad) of each swing.
+        """Forward length, width and turn of each swing.
 
         Measured from the stance footprint k to the landing k + 1 in their mean heading, the width
-        positive when the feet are on their own sides.
+        positive when the feet are on their own sides (left foot to the left).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_steps, 3): forward length (m), width (m) and turn (rad, positive to the left).
         """
         k = np.arange(1, len(self.position) - 1)
         d = self.position[k + 1] - self.position[k]
@@ -146,10 +174,25 @@ class FootstepPlan:
 
     # -- limits ---------------------------------------------------------------------------------
     def check(self, robot: Robot) -> FootstepPlan:
-        """Return the plan, or raise :class:`PlanError` for the first step beyond ``robot``'s limits.
+        """Check every swing against ``robot``'s limits.
 
         Checked per swing: forward length, width, turn, and that the soles of the stance and the
         landing foot do not overlap.
+
+        Parameters
+        ----------
+        robot : Robot
+            The robot whose :attr:`Robot.limits` and sole size apply.
+
+        Returns
+        -------
+        FootstepPlan
+            The plan itself, so that calls chain.
+
+        Raises
+        ------
+        PlanError
+            For the first swing beyond a limit, naming the step, the value and the limit.
         """
         lim = robot.limits
         geom = self.step_geometry()
@@ -191,7 +234,20 @@ class FootstepPlan:
 
     # -- files ----------------------------------------------------------------------------------
     def to_csv(self, path: str | Path) -> Path:
-        """Write ``index, side, x, y, yaw`` rows (17 significant digits: reads back exactly)."""
+        """Write the plan as CSV rows ``index, side, x, y, yaw`` (m, rad) after a ``# bipedlab`` header.
+
+        Values carry 17 significant digits, so :meth:`from_csv` reads the plan back exactly.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write (overwritten).
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         path = Path(path)
         with path.open("w", newline="") as fh:
             fh.write(_CSV_MAGIC + "\n")
@@ -203,7 +259,24 @@ class FootstepPlan:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> FootstepPlan:
-        """Read a plan written by :meth:`to_csv`."""
+        """Read a plan written by :meth:`to_csv`.
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file.
+
+        Returns
+        -------
+        FootstepPlan
+
+        Raises
+        ------
+        ParameterError
+            If the file does not exist or is not a footstep CSV.
+        PlanError
+            If its footprints do not form a valid plan.
+        """
         path = Path(path)
         if not path.is_file():
             raise ParameterError("path", str(path), "an existing footstep CSV file")
@@ -217,7 +290,18 @@ class FootstepPlan:
             ) from None
 
     def to_npz(self, path: str | Path) -> Path:
-        """Write the arrays to a ``.npz`` file."""
+        """Write the arrays ``position``, ``yaw`` and ``side`` to a ``.npz`` file.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write (overwritten).
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         path = Path(path)
         with path.open("wb") as fh:
             np.savez(fh, position=self.position, yaw=self.yaw, side=self.side)
@@ -225,22 +309,75 @@ class FootstepPlan:
 
     @classmethod
     def from_npz(cls, path: str | Path) -> FootstepPlan:
-        """Read a plan written by :meth:`to_npz`."""
+        """Read a plan written by :meth:`to_npz`.
+
+        Parameters
+        ----------
+        path : str or Path
+            The ``.npz`` file.
+
+        Returns
+        -------
+        FootstepPlan
+        """
         with np.load(path) as data:
             return cls(data["position"], data["yaw"], data["side"])
 
     def save(self, path: str | Path) -> Path:
-        """Write CSV or NPZ by the file's suffix."""
+        """Write the plan as NPZ if ``path`` ends in ``.npz``, otherwise as CSV.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write.
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         return self.to_npz(path) if str(path).endswith(".npz") else self.to_csv(path)
 
     @classmethod
     def load(cls, path: str | Path) -> FootstepPlan:
-        """Read CSV or NPZ by the file's suffix."""
+        """Read a plan from NPZ if ``path`` ends in ``.npz``, otherwise from CSV.
+
+        Parameters
+        ----------
+        path : str or Path
+            A file written by :meth:`save`.
+
+        Returns
+        -------
+        FootstepPlan
+        """
         return cls.from_npz(path) if str(path).endswith(".npz") else cls.from_csv(path)
 
 
 def sole_rectangles(robot: Robot, position, yaw, side) -> tuple[np.ndarray, np.ndarray]:
-    """Sole centres (n, 2) and corners (n, 4, 2) of footprints, world frame, m."""
+    """The sole rectangles of footprints.
+
+    Each sole is ``robot.foot_length`` by ``robot.foot_width``, centred at ``robot.sole_center`` from
+    the ankle in the foot frame (its lateral offset mirrored by ``side``) and turned by ``yaw``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Sole size and offset.
+    position : array_like
+        (n, 2) ankle ground points, world frame, m.
+    yaw : array_like
+        (n,) headings, rad.
+    side : array_like
+        (n,) +1 left, -1 right.
+
+    Returns
+    -------
+    center : numpy.ndarray
+        (n, 2) sole centres, world frame, m.
+    corners : numpy.ndarray
+        (n, 4, 2) corners, counter-clockwise from front-left, m.
+    """
     position = np.asarray(position, dtype=float).reshape(-1, 2)
     yaw = np.asarray(yaw, dtype=float).reshape(-1)
     side = np.asarray(side).reshape(-1)
@@ -256,7 +393,24 @@ def sole_rectangles(robot: Robot, position, yaw, side) -> tuple[np.ndarray, np.n
 
 
 def soles_overlap(robot: Robot, pos_a, yaw_a, side_a, pos_b, yaw_b, side_b) -> np.ndarray:
-    """Whether the soles of footprint pairs overlap (separating-axis test), (n,) bool."""
+    """Whether the soles of footprint pairs (a[i], b[i]) overlap (separating-axis test).
+
+    Touching edges count as apart.
+
+    Parameters
+    ----------
+    robot : Robot
+        Sole size and offset.
+    pos_a, yaw_a, side_a : array_like
+        (n, 2) ankle points (m), (n,) headings (rad) and (n,) sides of the first footprints.
+    pos_b, yaw_b, side_b : array_like
+        The same for the second footprints.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) bool, True where the two soles overlap.
+    """
     _, ca = sole_rectangles(robot, pos_a, yaw_a, side_a)
     _, cb = sole_rectangles(robot, pos_b, yaw_b, side_b)
     yaw_a = np.asarray(yaw_a, dtype=float).reshape(-1)
@@ -322,6 +476,22 @@ def support_phases(plan: FootstepPlan, gait: GaitDefaults) -> SupportPhases:
     single support on footprint k (T_s, ZMP at the ankle, the paper) and, when T_d > 0, a double
     support ramping the ZMP to the next ankle; the stop shift (T_stop, ZMP from the last stance ankle
     to between the final feet); a settling phase (ZMP held there).
+
+    Parameters
+    ----------
+    plan : FootstepPlan
+        The footprints.
+    gait : GaitDefaults
+        The phase durations, s.
+
+    Returns
+    -------
+    SupportPhases
+
+    Raises
+    ------
+    PlanError
+        If the plan has no swing.
     """
     n = plan.n_steps
     if n < 1:
@@ -396,6 +566,17 @@ def transition_sizing(gait: GaitDefaults) -> TransitionSizing:
       an outward shift of the footprint before it (lateral);
     * start: the CoM, integrated forward from rest, must be on the orbit at the start of the third
       single support; unknowns: the second step's length and an outward shift of the first landing.
+
+    Parameters
+    ----------
+    gait : GaitDefaults
+        Only the timing (T_s, T_d, start, stop, settle, s) and the CoM height (m) matter; results are
+        cached per timing.
+
+    Returns
+    -------
+    TransitionSizing
+        Coefficients per unit step length and width.
     """
     return _sizing(
         gait.single_support,
@@ -486,6 +667,11 @@ def place_footprints(
         ``{footprint index: outward shift in m}`` applied after placement (start/stop sizing).
     start : tuple
         (x, y) of the point between the standing feet, m.
+
+    Returns
+    -------
+    FootstepPlan
+        n + 2 footprints, not checked against any robot's limits.
     """
     lengths = np.asarray(lengths, dtype=float)
     headings = np.asarray(headings, dtype=float)
@@ -510,18 +696,39 @@ def place_footprints(
 
 @dataclass(frozen=True)
 class PathLeg:
-    """A piece of the walking path: ``length`` m of path turning by ``turn`` rad (0 m: in place)."""
+    """A piece of the walking path: ``length`` m of path turning by ``turn`` rad (0 m: in place).
+
+    Attributes
+    ----------
+    length : float
+        Path length, m (>= 0).
+    turn : float
+        Heading change over the piece, rad, positive to the left.
+    """
 
     length: float
     turn: float = 0.0
 
 
 def run_lengths(length: float, step_length: float, sizing: TransitionSizing) -> list[float]:
-    """Step lengths of a walk of ``length`` m from standing to standing.
+    """Step lengths of a straight walk of ``length`` m from standing to standing.
 
     ``[first, second, steady..., last]``: the steady step is ``step_length`` when a first step between
-    1/4 and 1 step fits the distance, otherwise slightly shorter (with a half first step). The
-    returned lengths sum to ``length``.
+    1/4 and 1 step fits the distance, otherwise slightly shorter (with a half first step).
+
+    Parameters
+    ----------
+    length : float
+        Distance to walk, m.
+    step_length : float
+        The gait's steady step length, m.
+    sizing : TransitionSizing
+        How the second and last steps follow from the steady and first steps.
+
+    Returns
+    -------
+    list of float
+        Step lengths, m, summing to ``length``.
     """
     a, b, last = sizing.second_step_per_length, sizing.second_step_per_first, sizing.last_step
     s = step_length
@@ -539,10 +746,22 @@ def run_lengths(length: float, step_length: float, sizing: TransitionSizing) -> 
 
 @functools.lru_cache(maxsize=64)
 def free_turn(robot: Robot, width: float) -> float:
-    """Largest in-place turn per step (rad, <= the robot's limit) whose soles stay apart at ``width``.
+    """Largest in-place turn per step whose soles stay apart at ``width``.
 
     Found by bisection on the sole-overlap test of an in-place step, either foot first, either way;
     5 % is kept as a margin. Cached per robot and width.
+
+    Parameters
+    ----------
+    robot : Robot
+        Sole size and turn limit.
+    width : float
+        Lateral distance between the ankles, m.
+
+    Returns
+    -------
+    float
+        Turn per step, rad, at most ``robot.limits.max_turn``.
     """
     lo, hi = 0.0, robot.limits.max_turn
 
@@ -584,16 +803,23 @@ def plan_path(
     Parameters
     ----------
     robot : Robot
+        The robot whose limits and sole size apply.
     gait : GaitDefaults
-        Step length, width and timing (timing sizes the first and last steps).
+        Step length and width (m) and timing (s); the timing sizes the first and last steps.
     legs : list[PathLeg]
-    start : tuple
-        (x, y, yaw) of the point between the standing feet, m and rad.
+        The path, in order.
+    start : array_like
+        (x, y, yaw) of the point between the standing feet at the start, world frame, m and rad.
+
+    Returns
+    -------
+    FootstepPlan
+        The plan, checked against the robot's limits.
 
     Raises
     ------
     PlanError
-        When a step would exceed the robot's limits.
+        When the path is empty or a step would exceed the robot's limits.
     """
     legs = [leg for leg in legs if leg.length > 1e-12 or abs(leg.turn) > 1e-12]
     if not legs:
@@ -644,7 +870,31 @@ def _pose(name: str, pose, n: int = 3) -> np.ndarray:
 def straight_plan(
     robot: Robot, gait: GaitDefaults, distance: float, start=(0.0, 0.0, 0.0)
 ) -> FootstepPlan:
-    """Walk ``distance`` m straight ahead from standing to standing."""
+    """Walk ``distance`` m straight ahead (along the start heading) from standing to standing.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot whose limits and sole size apply.
+    gait : GaitDefaults
+        Step length and width (m) and timing (s); the timing sizes the first and last steps.
+    distance : float
+        Path length, m, 0 < distance <= 1000.
+    start : array_like
+        (x, y, yaw) of the point between the standing feet at the start, world frame, m and rad.
+
+    Returns
+    -------
+    FootstepPlan
+        The plan, checked against the robot's limits.
+
+    Raises
+    ------
+    ParameterError
+        For an argument out of range.
+    PlanError
+        When a step would exceed the robot's limits.
+    """
     distance = check_range("distance", distance, 0.0, 1000.0, low_open=True, unit="m")
     return plan_path(robot, gait, [PathLeg(distance)], _pose("start", start))
 
@@ -652,7 +902,33 @@ def straight_plan(
 def arc_plan(
     robot: Robot, gait: GaitDefaults, distance: float, turn: float, start=(0.0, 0.0, 0.0)
 ) -> FootstepPlan:
-    """Walk ``distance`` m of path while turning by ``turn`` rad in total (0 m: turn in place)."""
+    """Walk ``distance`` m of path while turning by ``turn`` rad in total (0 m: turn in place).
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot whose limits and sole size apply.
+    gait : GaitDefaults
+        Step length and width (m) and timing (s); the timing sizes the first and last steps.
+    distance : float
+        Path length, m, 0 <= distance <= 1000.
+    turn : float
+        Total heading change, rad, positive to the left, ``|turn| <= 4 pi``.
+    start : array_like
+        (x, y, yaw) of the point between the standing feet at the start, world frame, m and rad.
+
+    Returns
+    -------
+    FootstepPlan
+        The plan, checked against the robot's limits.
+
+    Raises
+    ------
+    ParameterError
+        For an argument out of range.
+    PlanError
+        When a step would exceed the robot's limits.
+    """
     distance = check_range("distance", distance, 0.0, 1000.0, unit="m")
     turn = check_range("turn", turn, -4 * math.pi, 4 * math.pi, unit="rad")
     return plan_path(robot, gait, [PathLeg(distance, turn)], _pose("start", start))
@@ -663,8 +939,24 @@ def goal_plan(robot: Robot, gait: GaitDefaults, goal, start=(0.0, 0.0, 0.0)) -> 
 
     Parameters
     ----------
+    robot : Robot
+        The robot whose limits and sole size apply.
+    gait : GaitDefaults
+        Step length and width (m) and timing (s); the timing sizes the first and last steps.
     goal, start : array_like
-        (x, y, yaw) of the point between the feet, m and rad.
+        (x, y, yaw) of the point between the feet at the end and at the start, world frame, m and rad.
+
+    Returns
+    -------
+    FootstepPlan
+        The plan, checked against the robot's limits.
+
+    Raises
+    ------
+    ParameterError
+        For an argument out of range.
+    PlanError
+        When a step would exceed the robot's limits.
     """
     return waypoint_plan(
         robot, gait, [_pose("goal", goal)[:2]], final_yaw=_pose("goal", goal)[2], start=start
@@ -678,7 +970,33 @@ def waypoint_plan(
     final_yaw: float | None = None,
     start=(0.0, 0.0, 0.0),
 ) -> FootstepPlan:
-    """Walk through (x, y) waypoints, turning in place at each, then turn to ``final_yaw`` (rad)."""
+    """Walk through (x, y) waypoints, turning in place toward each, then turn to ``final_yaw``.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot whose limits and sole size apply.
+    gait : GaitDefaults
+        Step length and width (m) and timing (s); the timing sizes the first and last steps.
+    waypoints : array_like
+        (k, 2) points to pass between the feet, world frame, m.
+    final_yaw : float, optional
+        Heading at the end, rad; ``None``: keep the heading of the last straight piece.
+    start : array_like
+        (x, y, yaw) of the point between the standing feet at the start, world frame, m and rad.
+
+    Returns
+    -------
+    FootstepPlan
+        The plan, checked against the robot's limits.
+
+    Raises
+    ------
+    ParameterError
+        For an argument out of range.
+    PlanError
+        When a step would exceed the robot's limits.
+    """
     start = _pose("start", start)
     pts = np.asarray(waypoints, dtype=float).reshape(-1, 2)
     if len(pts) == 0 or not np.all(np.isfinite(pts)):

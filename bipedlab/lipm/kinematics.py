@@ -50,7 +50,18 @@ UNREACHED_TOL = 1e-10
 
 
 def rot_x(a) -> np.ndarray:
-    """Rotations about x by angles ``a`` (...,), as (..., 3, 3)."""
+    """Rotation matrices about x (right-handed: positive angles turn counter-clockwise seen from +x).
+
+    Parameters
+    ----------
+    a : float or array_like
+        Angles, rad, any shape (...).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3, 3) rotation matrices.
+    """
     a = np.asarray(a, dtype=float)
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
     return np.stack(
@@ -59,7 +70,18 @@ def rot_x(a) -> np.ndarray:
 
 
 def rot_y(a) -> np.ndarray:
-    """Rotations about y by angles ``a`` (...,), as (..., 3, 3)."""
+    """Rotation matrices about y (right-handed: positive angles turn counter-clockwise seen from +y).
+
+    Parameters
+    ----------
+    a : float or array_like
+        Angles, rad, any shape (...).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3, 3) rotation matrices.
+    """
     a = np.asarray(a, dtype=float)
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
     return np.stack(
@@ -68,7 +90,18 @@ def rot_y(a) -> np.ndarray:
 
 
 def rot_z(a) -> np.ndarray:
-    """Rotations about z by angles ``a`` (...,), as (..., 3, 3)."""
+    """Rotation matrices about z (right-handed: positive angles turn counter-clockwise seen from +z).
+
+    Parameters
+    ----------
+    a : float or array_like
+        Angles, rad, any shape (...).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3, 3) rotation matrices.
+    """
     a = np.asarray(a, dtype=float)
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
     return np.stack(
@@ -115,6 +148,11 @@ def sagittal_leg_ik(dx, dz, thigh: float, shank: float) -> SagittalIK:
         Hip position relative to the ankle, forward and up, m (dz > 0).
     thigh, shank : float
         L1 and L2, m.
+
+    Returns
+    -------
+    SagittalIK
+        Link inclinations and joint angles, rad, shape of ``dx``.
 
     Raises
     ------
@@ -349,9 +387,21 @@ def _check_limits(robot: Robot, side: int, q: np.ndarray, steps, times) -> None:
 
 
 def leg_points(robot: Robot, side: int, q) -> np.ndarray:
-    """Points of the leg for given joint angles: (n, 5, 3) yaw-axis point, hip, knee, ankle, sole, m.
+    """Points of one leg for given joint angles, for drawing it.
 
-    ``q`` is (n, 6) or (6,) in the robot's convention; the points are in the pelvis frame.
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    side : int
+        +1 left, -1 right.
+    q : array_like
+        (n, 6) or (6,) joint angles in the robot's convention, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 5, 3) yaw-axis point, hip, knee, ankle and sole in the pelvis frame, m.
     """
     pts, _ = _forward(robot, side, q)
     return pts
@@ -415,7 +465,22 @@ def _forward_chain(robot: Robot, side: int, q) -> tuple[np.ndarray, np.ndarray]:
 
 
 def pelvis_position(robot: Robot, com, pelvis_yaw) -> np.ndarray:
-    """Pelvis origin (n, 3) for a CoM (n, 3) and a level pelvis of yaw (n,): com - Rz(yaw) com_offset."""
+    """Pelvis origin for a CoM and a level pelvis: ``com - Rz(yaw) com_offset``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Gives ``com_offset``, the CoM in the pelvis frame, m.
+    com : array_like
+        (n, 3) CoM, world frame, m.
+    pelvis_yaw : array_like
+        (n,) pelvis yaw, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) pelvis origin, world frame, m.
+    """
     com = np.asarray(com, dtype=float)
     yaw = np.asarray(pelvis_yaw, dtype=float)
     off = np.asarray(robot.com_offset)

@@ -80,14 +80,36 @@ class LegChain:
 
 
 def rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rodrigues: rotations (n, 3, 3) by ``angle`` (n,) about the unit ``axis`` (3,)."""
+    """Rodrigues' formula: rotations by ``angle`` about the unit ``axis``.
+
+    Parameters
+    ----------
+    axis : numpy.ndarray
+        (3,) unit axis.
+    angle : numpy.ndarray
+        (n,) angles, rad, right-handed about ``axis``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3, 3) rotation matrices.
+    """
     k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
     s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
 def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
-    """Sole pose of ``chain`` at joint angles ``q`` (n, 6), rad.
+    """Sole pose of ``chain`` at joint angles ``q`` (product of exponentials, module docstring).
+
+    Parameters
+    ----------
+    chain : LegChain
+        The leg at its zero pose.
+    q : array_like
+        (n, 6) or (6,) joint angles, rad, in the chain's (the model's) convention.
+    jacobian : bool
+        Also return the geometric Jacobian.
 
     Returns
     -------
@@ -122,9 +144,24 @@ def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
 
 
 def chain_transforms(chain: LegChain, q) -> tuple[np.ndarray, np.ndarray]:
-    """Partial products g_k = exp(xi_1 q_1) ... exp(xi_k q_k), k = 0..6, at angles ``q`` (n, 6):
-    rotations (n, 7, 3, 3) and translations (n, 7, 3); a point x fixed to link k is at
-    ``rot[:, k] @ x + trans[:, k]``."""
+    """Partial products g_k = exp(xi_1 q_1) ... exp(xi_k q_k), k = 0 .. 6, at angles ``q``.
+
+    A point x fixed to link k (g_0: the pelvis, g_6: the foot) is at ``rot[:, k] @ x + trans[:, k]``.
+
+    Parameters
+    ----------
+    chain : LegChain
+        The leg at its zero pose.
+    q : array_like
+        (n, 6) or (6,) joint angles, rad.
+
+    Returns
+    -------
+    rot : numpy.ndarray
+        (n, 7, 3, 3) rotations.
+    trans : numpy.ndarray
+        (n, 7, 3) translations, pelvis frame, m.
+    """
     q = np.asarray(q, dtype=float).reshape(-1, 6)
     n = len(q)
     rots = np.empty((n, 7, 3, 3))
@@ -138,7 +175,18 @@ def chain_transforms(chain: LegChain, q) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rotation_error(target: np.ndarray, rot: np.ndarray) -> np.ndarray:
-    """(n, 3) rotation vector of ``target @ rot^T`` (world frame), rad: zero when they agree."""
+    """The rotation vector of ``target @ rot^T``: zero when the two orientations agree.
+
+    Parameters
+    ----------
+    target, rot : numpy.ndarray
+        (n, 3, 3) rotation matrices in the same frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) axis times angle, rad, in that frame; the angle is in [0, pi].
+    """
     d = target @ np.swapaxes(rot, -1, -2)
     v = 0.5 * np.stack(
         [d[:, 2, 1] - d[:, 1, 2], d[:, 0, 2] - d[:, 2, 0], d[:, 1, 0] - d[:, 0, 1]], -1
