@@ -157,6 +157,7 @@ class WalkPattern:
     # -- derived quantities ---------------------------------------------------------------------
     @property
     def n_samples(self) -> int:
+        """Number of samples."""
         return len(self.time)
 
     @property
@@ -196,7 +197,14 @@ class WalkPattern:
         return self.com_velocity[-1, :2].copy()
 
     def footprints(self) -> FootstepPlan:
-        """The footstep plan walked, recovered from the samples (stance feet in touch-down order)."""
+        """The footstep plan walked, recovered from the samples (stance feet in touch-down order).
+
+        Returns
+        -------
+        FootstepPlan
+            The standing feet at the start (the first swing foot first), each single-support stance
+            foot, and the final feet, as they appear in ``left_foot`` and ``right_foot`` (m, rad).
+        """
         feet = {LEFT: self.left_foot, RIGHT: self.right_foot}
         single = self.support != DOUBLE
         pos, yaw, side = [], [], []
@@ -268,7 +276,18 @@ class WalkPattern:
         }
 
     def pelvis_position(self, robot: Robot | str | None = None) -> np.ndarray:
-        """(n, 3) pelvis origin for ``robot`` (default: the pattern's), m."""
+        """Pelvis origin at every sample, for a level pelvis carrying the CoM.
+
+        Parameters
+        ----------
+        robot : Robot or str, optional
+            The robot whose CoM offset applies (default: the pattern's own, by name).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, 3) pelvis origin, world frame, m.
+        """
         return pelvis_position(get_robot(robot or self.robot), self.com, self.pelvis_yaw)
 
     # -- files ----------------------------------------------------------------------------------
@@ -278,7 +297,22 @@ class WalkPattern:
         return _BASE_COLUMNS + self.joint_names
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write every array as one CSV row per sample (17 significant digits: reads back exactly)."""
+        """Write every array as one CSV row per sample.
+
+        A header line (``# bipedlab`` with the robot and CoM height) and the column names
+        (:attr:`columns`) come first; values carry 17 significant digits, so :meth:`from_csv` reads the
+        pattern back exactly.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write (overwritten).
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         path = Path(path)
         table = np.column_stack(
             [
@@ -304,10 +338,19 @@ class WalkPattern:
     def from_csv(cls, path: str | Path) -> WalkPattern:
         """Read a pattern written by :meth:`to_csv`.
 
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file.
+
+        Returns
+        -------
+        WalkPattern
+
         Raises
         ------
         ParameterError
-            When the file does not exist or is not a pattern CSV.
+            When the file does not exist, is not a pattern CSV, or is truncated.
         """
         path = Path(path)
         if not path.is_file():
@@ -368,13 +411,37 @@ class WalkPattern:
 
 
 def minimum_jerk(s) -> np.ndarray:
-    """10 s^3 - 15 s^4 + 6 s^5: 0 -> 1 with zero velocity and acceleration at both ends."""
+    """The minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5.
+
+    Parameters
+    ----------
+    s : float or array_like
+        Normalized time in [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        The blend, 0 -> 1 with zero velocity and acceleration at both ends.
+    """
     s = np.asarray(s, dtype=float)
     return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 
 def swing_lift(s, height: float) -> np.ndarray:
-    """Swing-foot lift 64 h s^3 (1 - s)^3: 0 at both ends with zero velocity and acceleration, h at 1/2."""
+    """Swing-foot lift 64 h s^3 (1 - s)^3.
+
+    Parameters
+    ----------
+    s : float or array_like
+        Normalized time of the single support, in [0, 1].
+    height : float
+        Peak lift h, m, reached at s = 1/2.
+
+    Returns
+    -------
+    numpy.ndarray
+        Sole height above the ground, m; 0 at both ends with zero velocity and acceleration.
+    """
     s = np.asarray(s, dtype=float)
     return 64.0 * height * (s * (1.0 - s)) ** 3
 
@@ -382,7 +449,32 @@ def swing_lift(s, height: float) -> np.ndarray:
 def feet_trajectories(
     plan: FootstepPlan, ph: SupportPhases, phase: np.ndarray, tau: np.ndarray, step_height: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Left and right sole poses (n, 4) and pelvis yaw (n,) at the samples."""
+    """Sole poses of both feet and the pelvis yaw at the samples.
+
+    In single support the swing foot moves from footprint k - 1 to k + 1 with a minimum-jerk blend
+    in x, y and yaw and :func:`swing_lift` in z; in double support both feet stand. The pelvis yaw
+    is midway between the two feet's yaws.
+
+    Parameters
+    ----------
+    plan : FootstepPlan
+        The footprints.
+    ph : SupportPhases
+        The phases of the walk.
+    phase : numpy.ndarray
+        (n,) index of the phase each sample lies in.
+    tau : numpy.ndarray
+        (n,) time since the start of that phase, s.
+    step_height : float
+        Peak swing lift, m.
+
+    Returns
+    -------
+    left, right : numpy.ndarray
+        (n, 4) sole poses (x, y, z, yaw), world frame, m and rad.
+    pelvis_yaw : numpy.ndarray
+        (n,) pelvis yaw, rad.
+    """
     n_steps = plan.n_steps
     k = ph.step[phase]
     single = ph.support[phase] != DOUBLE
@@ -444,10 +536,26 @@ def generate_pattern(robot: Robot, gait: GaitDefaults, plan: FootstepPlan) -> Wa
     Feasibility is checked at the phase boundaries before sampling: the solved start ZMP must lie
     under the standing feet and both legs must reach their feet (IK at every boundary).
 
+    Parameters
+    ----------
+    robot : Robot
+        Leg geometry and joint limits for the IK.
+    gait : GaitDefaults
+        CoM height (m), timing (s), step height (m) and sampling rate (Hz).
+    plan : FootstepPlan
+        The footprints to walk.
+
+    Returns
+    -------
+    WalkPattern
+        CoM, ZMP, feet, pelvis yaw and joint angles sampled at ``gait.rate``.
+
     Raises
     ------
     PlanError
         The start needs a ZMP outside the feet, or the plan has no step.
+    ParameterError
+        The walk would need more than ``MAX_SAMPLES`` samples at this rate.
     UnreachableError
         A foot is out of reach or a joint beyond its limits (naming the step and time).
     """

@@ -43,6 +43,16 @@ def time_constant(com_height: float, gravity: float = GRAVITY) -> float:
         CoM height z_c above the ground (the support ankle plane), m; > 0.
     gravity : float
         g, m/s^2; > 0.
+
+    Returns
+    -------
+    float
+        T_c, s.
+
+    Raises
+    ------
+    ParameterError
+        If ``com_height`` or ``gravity`` is not a positive finite number.
     """
     z = check_range("com_height", com_height, 0.0, None, low_open=True, unit="m")
     g = check_range("gravity", gravity, 0.0, None, low_open=True, unit="m/s^2")
@@ -89,17 +99,42 @@ def lipm_state(t, x0, v0, tc: float, zmp=0.0, zmp_rate=0.0) -> tuple[np.ndarray,
 def transition_matrix(duration: float, tc: float) -> np.ndarray:
     """The 2x2 map of ``(x, x')`` over a phase with the ZMP at the origin (eqs. 11-12).
 
-    ``[[C, T_c S], [S / T_c, C]]`` with C = cosh(T/T_c), S = sinh(T/T_c).
+    Parameters
+    ----------
+    duration : float
+        Phase duration T, s.
+    tc : float
+        T_c, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``[[C, T_c S], [S / T_c, C]]`` with C = cosh(T/T_c), S = sinh(T/T_c): ``(x, x')`` at the end
+        is this matrix times ``(x, x')`` at the start (m, m/s).
     """
     c, s = np.cosh(duration / tc), np.sinh(duration / tc)
     return np.array([[c, tc * s], [s / tc, c]])
 
 
 def orbital_energy(x, v, tc: float) -> np.ndarray:
-    """The LIPM's conserved orbital energy per unit mass, E = x'^2 / 2 - g / (2 z_c) x^2, J/kg.
+    """The LIPM's conserved orbital energy per unit mass, E = x'^2 / 2 - g / (2 z_c) x^2.
 
-    ``x`` is measured from the ZMP (m), ``v`` in m/s; g / z_c = 1 / T_c^2. E > 0: the CoM passes over
-    the ankle; E < 0: it falls back; E = 0: it comes to rest exactly above it.
+    E > 0: the CoM passes over the ankle; E < 0: it falls back; E = 0: it comes to rest exactly
+    above it.
+
+    Parameters
+    ----------
+    x : array_like
+        CoM position measured from the ZMP, m.
+    v : array_like
+        CoM velocity, m/s.
+    tc : float
+        T_c, s (g / z_c = 1 / T_c^2).
+
+    Returns
+    -------
+    numpy.ndarray
+        E, J/kg (m^2/s^2), shape of ``x`` and ``v`` broadcast.
     """
     x = np.asarray(x, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -107,10 +142,24 @@ def orbital_energy(x, v, tc: float) -> np.ndarray:
 
 
 def capture_point(x, v, tc: float) -> np.ndarray:
-    """The instantaneous capture point (DCM) xi = x + T_c x', m.
+    """The instantaneous capture point (DCM) xi = x + T_c x'.
 
     A ZMP placed at xi brings the CoM to rest exactly above it; it is where the paper's "one larger
     step" lands to stop the walk.
+
+    Parameters
+    ----------
+    x : array_like
+        CoM position, m (any frame; per axis).
+    v : array_like
+        CoM velocity, m/s.
+    tc : float
+        T_c, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        xi, m, in the frame of ``x``.
     """
     return np.asarray(x, dtype=float) + tc * np.asarray(v, dtype=float)
 
@@ -174,6 +223,12 @@ def walking_primitive(
         T_c, s.
     heading : float
         Turn angle theta of this step, rad (eqs. 14-15).
+
+    Returns
+    -------
+    Primitive
+        CoM positions (m) and velocities (m/s) at the start and end of the single support, relative
+        to the support ankle, bipedlab frame ``(forward, left)``.
     """
     c, s = np.cosh(single_support / tc), np.sinh(single_support / tc)
     sign = (-1.0) ** (n + 1)
@@ -245,7 +300,26 @@ def start_zmp_from_rest(
 
     At rest the DCM equals the CoM, so the first phase's DCM must start at ``com0``: with the ZMP
     ramping from the unknown p0 to ``zmp_end`` over ``duration`` this is linear in p0 (see
-    :func:`dcm_backward`): p0 (1 - k) + p1 k + (xi(T) - p1) exp(-T/T_c) = x0, k = T_c (1 - exp(-T/T_c)) / T.
+    :func:`dcm_backward`): p0 (1 - k) + p1 k + (xi(T) - p1) exp(-T/T_c) = x0,
+    k = T_c (1 - exp(-T/T_c)) / T.
+
+    Parameters
+    ----------
+    duration : float
+        T, the first phase's duration, s (> 0).
+    zmp_end : numpy.ndarray
+        (k,) ZMP p1 at the end of the first phase, m.
+    dcm_end : numpy.ndarray
+        (k,) DCM xi(T) at the end of the first phase, m.
+    com0 : numpy.ndarray
+        (k,) CoM at rest at the start, m.
+    tc : float
+        T_c, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k,) the starting ZMP p0, m.
     """
     decay = np.exp(-duration / tc)
     k = tc * (1.0 - decay) / duration  # < 1 for every duration > 0
@@ -264,6 +338,19 @@ def com_forward(
 
     The position is propagated forward with the closed form (stable that way); the velocity at each
     boundary comes from the DCM, x' = (xi - x) / T_c, so the divergent part never accumulates error.
+
+    Parameters
+    ----------
+    durations : numpy.ndarray
+        (m,) phase durations, s (> 0).
+    zmp_start, zmp_end : numpy.ndarray
+        (m, k) ZMP at the start and end of each phase (linear in between), m.
+    dcm : numpy.ndarray
+        (m + 1, k) DCM at the phase boundaries (from :func:`dcm_backward`), m.
+    com0 : numpy.ndarray
+        (k,) CoM at the start, m.
+    tc : float
+        T_c, s.
 
     Returns
     -------
@@ -414,6 +501,12 @@ def solve_chain(
         (k,) initial CoM, at rest, m.
     tc : float
         T_c, s.
+
+    Returns
+    -------
+    ChainSolution
+        The ZMPs (with the solved start), and the DCM, CoM position and velocity at the (m + 1)
+        phase boundaries, m and m/s.
     """
     durations = np.asarray(durations, dtype=float)
     zmp_end = np.asarray(zmp_end, dtype=float)

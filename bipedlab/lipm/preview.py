@@ -97,7 +97,18 @@ class CartTable:
         return np.array([[1.0, 0.0, -self.com_height / self.gravity]])
 
     def zmp(self, state: np.ndarray) -> np.ndarray:
-        """ZMP of states ``(..., 3, n_axes)`` (position, velocity, acceleration), m."""
+        """ZMP of cart-table states, ``p = x - z_c / g x''`` per axis.
+
+        Parameters
+        ----------
+        state : numpy.ndarray
+            (..., 3, n_axes) CoM position (m), velocity (m/s) and acceleration (m/s^2).
+
+        Returns
+        -------
+        numpy.ndarray
+            (..., n_axes) ZMP, m.
+        """
         return state[..., 0, :] - self.com_height / self.gravity * state[..., 2, :]
 
 
@@ -135,7 +146,20 @@ class PreviewController:
         return len(self.preview_gains) * self.cart.dt
 
     def augmented_system(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(A~, B~, Q~)`` of the system augmented with the ZMP error (Katayama's servo form)."""
+        """The system augmented with the summed ZMP error (Katayama's servo form).
+
+        The state is ``(e, dx)``: e the ZMP error and dx the increment of ``(x, x', x'')``; the input the
+        increment of jerk. The DARE of ``(A~, B~, Q~, R)`` gives :attr:`riccati`.
+
+        Returns
+        -------
+        A : numpy.ndarray
+            (4, 4) ``[[1, C A], [0, A]]``.
+        B : numpy.ndarray
+            (4, 1) ``[C B; B]``.
+        Q : numpy.ndarray
+            (4, 4) weight ``Q_e`` on the error alone.
+        """
         return _augmented(self.cart, self.error_weight)
 
     def track(self, zmp_reference: np.ndarray, initial_com: np.ndarray | None = None) -> np.ndarray:
@@ -252,10 +276,17 @@ def zmp_reference(phases: SupportPhases, t: np.ndarray) -> tuple[np.ndarray, np.
     from the CoM's rest point between the feet, since the preview servo does not need the LIPM
     generator's solved start ZMP.
 
+    Parameters
+    ----------
+    phases : SupportPhases
+        The walk's phases (times in s, ZMPs in m, world frame).
+    t : numpy.ndarray
+        (n,) sample times, s; times beyond the walk hold the last value.
+
     Returns
     -------
     zmp : numpy.ndarray
-        (n, 2) m.
+        (n, 2) reference ZMP, world frame, m.
     phase : numpy.ndarray
         (n,) phase index of each sample.
     """
@@ -356,9 +387,27 @@ GENERATORS = {"lipm": plan_walk, "preview": plan_walk_preview}
 
 
 def plan_with(generator: str, robot: Robot | str, **params) -> WalkPattern:
-    """Plan a walk with the generator named ``generator`` (``"lipm"`` or ``"preview"``).
+    """Plan a walk with the generator named ``generator``.
 
-    ``params`` are the keyword arguments of :func:`bipedlab.lipm.pattern.plan_walk`.
+    Parameters
+    ----------
+    generator : str
+        ``"lipm"`` (the paper's closed form, :func:`bipedlab.lipm.pattern.plan_walk`) or
+        ``"preview"`` (ZMP preview control, :func:`plan_walk_preview`); case-insensitive.
+    robot : Robot or str
+        The robot, or a built-in robot's name.
+    **params
+        The keyword arguments of :func:`bipedlab.lipm.pattern.plan_walk` (step length in m, timing in
+        s, ...).
+
+    Returns
+    -------
+    WalkPattern
+
+    Raises
+    ------
+    ParameterError
+        For an unknown generator or a parameter out of range.
     """
     try:
         plan = GENERATORS[str(generator).strip().lower()]
