@@ -30,7 +30,26 @@ def param(
     low_open: bool = False,
     high_open: bool = False,
 ) -> Any:
-    """A dataclass field with its unit, meaning and valid range in ``metadata``."""
+    """A dataclass field with its unit, meaning and valid range in ``metadata``.
+
+    Parameters
+    ----------
+    default : float
+        The default value, in ``unit``.
+    unit : str
+        The unit (``"m"``, ``"rad"``, ``"kg"``; ``""`` for a pure number).
+    doc : str
+        What the parameter means, for documentation and ``--json`` output.
+    low, high : float, optional
+        The valid range; ``None``: unbounded on that side.
+    low_open, high_open : bool
+        Make the bound strict.
+
+    Returns
+    -------
+    dataclasses.Field
+        The field, to assign to a class attribute of a dataclass.
+    """
     return field(
         default=default,
         metadata={
@@ -45,7 +64,21 @@ def param(
 
 
 def validate(obj: Any) -> None:
-    """Check every declared field of the dataclass ``obj`` against its range."""
+    """Check every declared field of the dataclass ``obj`` against its range.
+
+    Fields declared with :func:`param` are converted to ``float`` in place (the dataclass may be
+    frozen); others are left alone.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        The object, usually ``self`` in ``__post_init__``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first field out of range and its range.
+    """
     for f in fields(obj):
         md = f.metadata
         if "unit" not in md:
@@ -63,7 +96,19 @@ def validate(obj: Any) -> None:
 
 
 def describe(cls_or_obj: Any) -> list[dict[str, Any]]:
-    """Rows ``{name, default, value, unit, doc, range}`` for documentation and ``--json`` output."""
+    """One row per declared field, for documentation and ``--json`` output.
+
+    Parameters
+    ----------
+    cls_or_obj : dataclass type or instance
+        A class (``value`` is then the default) or an instance (its current value).
+
+    Returns
+    -------
+    list of dict
+        ``{name, default, value, unit, doc, range}`` per field, ``range`` in interval notation
+        (``"(0.0, inf]"``).
+    """
     rows = []
     for f in fields(cls_or_obj):
         md = f.metadata

@@ -37,11 +37,26 @@ from bipedlab.lipm.leg_ik import LegChain
 
 
 def require_mujoco(purpose: str = "MuJoCo simulation") -> ModuleType:
-    """Import and return the ``mujoco`` module, or raise :class:`OptionalDependencyError`.
+    """Import and return the ``mujoco`` module.
 
     On Linux, a first import selects the EGL backend for offscreen rendering unless ``MUJOCO_GL`` is
     already set: MuJoCo reads that variable once, at import, and EGL is the backend that works without
     a display. A missing EGL library only matters when rendering (see :mod:`bipedlab.sim.render`).
+
+    Parameters
+    ----------
+    purpose : str
+        What needs MuJoCo, named in the error.
+
+    Returns
+    -------
+    module
+        The ``mujoco`` module.
+
+    Raises
+    ------
+    OptionalDependencyError
+        If ``mujoco`` is not installed (the message names ``pip install 'bipedlab[sim]'``).
     """
     if "mujoco" not in sys.modules and platform.system() == "Linux":
         os.environ.setdefault("MUJOCO_GL", "egl")
@@ -81,7 +96,14 @@ class BuiltinModel:
     menagerie: str
 
     def not_found(self) -> str:
-        """The message when the model cannot be found."""
+        """The message when the model cannot be found.
+
+        Returns
+        -------
+        str
+            One line naming the three ways to provide the model: ``--robot PATH``, the environment
+            variable, the ``mujoco-menagerie`` package.
+        """
         return (
             f"the {self.title} model was not found: pass --robot PATH/TO/{self.dev_path.parent.name}"
             f"/scene.xml, set ${self.env_var}, or pip install mujoco-menagerie (downloads it "
@@ -109,14 +131,32 @@ BUILTIN_MODELS = {
 
 
 def repo_root() -> Path:
-    """The source tree's root (where ``pyproject.toml`` is) for an editable install."""
+    """The source tree's root (where ``pyproject.toml`` is) for an editable install.
+
+    Returns
+    -------
+    Path
+        Two folders above this package's ``lipm`` folder.
+    """
     return Path(__file__).resolve().parents[2]
 
 
 def find_model_file(name: str) -> Path | None:
-    """The scene file of built-in robot ``name``: ``$ENV_VAR`` (must exist), else
-    ``../shared/models/...`` relative to the repository root, else ``None`` (then
-    :func:`load_builtin` tries ``mujoco-menagerie``).
+    """The scene file of built-in robot ``name``.
+
+    Looked for in ``$ENV_VAR`` (:attr:`BuiltinModel.env_var`, which must then exist), else at
+    ``../shared/models/...`` relative to the repository root.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_MODELS` (``"op3"``, ``"t1"``).
+
+    Returns
+    -------
+    Path or None
+        The file, or ``None`` when neither place has it (then :func:`load_builtin` tries
+        ``mujoco-menagerie``).
 
     Raises
     ------
@@ -135,13 +175,27 @@ def find_model_file(name: str) -> Path | None:
 
 
 def load_builtin(name: str):
-    """``(MjModel, source)`` of built-in robot ``name``: the file found by :func:`find_model_file`,
-    else the ``mujoco-menagerie`` package's scene (it downloads on first use).
+    """The compiled model of built-in robot ``name``.
+
+    The file found by :func:`find_model_file`, else the ``mujoco-menagerie`` package's scene (it
+    downloads on first use).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_MODELS`.
+
+    Returns
+    -------
+    model : mujoco.MjModel
+        The compiled scene (shared: do not modify).
+    source : str
+        The file's path, or ``"mujoco-menagerie"``.
 
     Raises
     ------
     ModelNotFoundError
-        Neither exists.
+        Neither exists (or the menagerie cannot provide it, e.g. offline).
     """
     found = find_model_file(name)
     if found is not None:
@@ -164,10 +218,22 @@ def compile_file(path: str | os.PathLike):
     Callers share the returned model and must not modify it (the MuJoCo playback restores the one
     flag it changes).
 
+    Parameters
+    ----------
+    path : path-like
+        The MJCF (``.xml``) or URDF file; ``~`` is expanded.
+
+    Returns
+    -------
+    mujoco.MjModel
+        Cached per resolved path and modification time.
+
     Raises
     ------
     ModelNotFoundError
         The file does not exist or MuJoCo cannot load it.
+    OptionalDependencyError
+        ``mujoco`` is not installed.
     """
     p = Path(path).expanduser()
     if not p.is_file():
@@ -437,8 +503,17 @@ def read_model(
         An MJCF or URDF file.
     model : mujoco.MjModel, optional
         An already compiled model instead (``source`` names it).
+    source : str, optional
+        Where ``model`` came from, recorded in the description (with ``path``: the path;
+    default ``"model"``).
     leg_joints : (tuple[str, ...], tuple[str, ...]), optional
         The left and right leg joints, six each, pelvis to foot, when detection is ambiguous.
+
+    Returns
+    -------
+    ModelDescription
+        The legs (pelvis frame, x forward, y left, z up, m), soles, servos, mass (kg) and standing
+        pose found.
 
     Raises
     ------
@@ -550,8 +625,21 @@ def read_model(
 
 
 def pose_com(desc: ModelDescription, joint_angles) -> np.ndarray:
-    """Whole-body CoM in the base frame (m) with the legs at ``joint_angles`` (12,) and every other
-    joint at its standing-pose value."""
+    """Whole-body CoM with the legs at ``joint_angles`` and every other joint at its standing pose.
+
+    Parameters
+    ----------
+    desc : ModelDescription
+        The model, from :func:`read_model`.
+    joint_angles : array_like
+        (12,) leg joint angles, rad, in the model's own convention: the left leg's six joints then
+        the right leg's, pelvis to foot (``desc.legs`` order).
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) CoM in the base body's frame (x forward, y left, z up), m.
+    """
     mujoco = require_mujoco("reading a robot model file")
     model = desc.model
     data = mujoco.MjData(model)
@@ -573,8 +661,25 @@ def pose_com(desc: ModelDescription, joint_angles) -> np.ndarray:
 
 
 def swing_inertia(desc: ModelDescription, joint_angles, joint: str) -> float:
-    """Inertia felt by ``joint`` (kg m^2) with the legs at ``joint_angles``: the diagonal of the joint-
-    space inertia matrix (links below it and the rotor's armature)."""
+    """Inertia felt by ``joint`` with the legs at ``joint_angles``.
+
+    The diagonal entry of the joint-space inertia matrix: the links below the joint plus the rotor's
+    armature, with every other joint locked.
+
+    Parameters
+    ----------
+    desc : ModelDescription
+        The model, from :func:`read_model`.
+    joint_angles : array_like
+        (12,) leg joint angles, rad, in the model's convention (``desc.legs`` order).
+    joint : str
+        The joint's name in the model.
+
+    Returns
+    -------
+    float
+        Inertia, kg m^2.
+    """
     mujoco = require_mujoco("reading a robot model file")
     model = desc.model
     data = mujoco.MjData(model)

@@ -131,7 +131,18 @@ class GaitDefaults:
     rate: float
 
     def with_(self, **changes) -> GaitDefaults:
-        """A copy with the given fields changed; ``None`` values keep the current value."""
+        """A copy with the given fields changed; ``None`` values keep the current value.
+
+        Parameters
+        ----------
+        **changes
+            Field names and new values (m, s, Hz as the fields), e.g. ``step_length=0.05``.
+
+        Returns
+        -------
+        GaitDefaults
+            The new gait (not checked against a robot: see :meth:`Robot.check_gait`).
+        """
         return replace(self, **{k: v for k, v in changes.items() if v is not None})
 
 
@@ -140,6 +151,16 @@ def joint_roles(axes) -> tuple[str, ...]:
 
     The first three are the hip (their axes tell yaw, roll and pitch apart), the fourth the knee
     (a pitch axis), the last two the ankle (pitch and roll in either order).
+
+    Parameters
+    ----------
+    axes : array_like
+        (6, 3) joint axes in the pelvis frame at the zero pose (x forward, y left, z up).
+
+    Returns
+    -------
+    tuple of str
+        Six names from :data:`LEG_JOINTS` (``"hip_yaw"``, ..., ``"ankle_roll"``).
 
     Raises
     ------
@@ -312,7 +333,23 @@ class Robot:
         return self._roles
 
     def role_index(self, role: str) -> int:
-        """Index within a leg (0-5) of the joint with ``role`` (e.g. ``"ankle_pitch"``)."""
+        """Index within a leg (0-5) of the joint with ``role``.
+
+        Parameters
+        ----------
+        role : str
+            One of :data:`LEG_JOINTS`, e.g. ``"ankle_pitch"``.
+
+        Returns
+        -------
+        int
+            Its position in each leg's joints, pelvis to foot (add 6 for the right leg in 12-vectors).
+
+        Raises
+        ------
+        ValueError
+            For a name that is not a role.
+        """
         return self._roles.index(role)
 
     @property
@@ -352,7 +389,27 @@ class Robot:
         return self.straight_leg_com_height - 0.6 * self.leg_length
 
     def check_gait(self, gait: GaitDefaults) -> GaitDefaults:
-        """Return ``gait`` or raise :class:`ParameterError` naming the first bad field and its range."""
+        """Check ``gait`` against this robot's limits.
+
+        Checked: step length and width within :attr:`limits`, single support 0.05-5 s, double
+        support 0-5 s, CoM height between the lowest the legs allow and the straight-leg height, and the
+        remaining timing, height and rate fields.
+
+        Parameters
+        ----------
+        gait : GaitDefaults
+            The gait to check.
+
+        Returns
+        -------
+        GaitDefaults
+            ``gait`` itself.
+
+        Raises
+        ------
+        ParameterError
+            Naming the first field out of range and its range.
+        """
         lim = self.limits
         check_range("step_length", gait.step_length, 0.0, lim.max_length, unit=f"m ({self.name})")
         check_range(
@@ -404,6 +461,12 @@ class Robot:
         model : mujoco.MjModel, optional
             A compiled model instead of ``path`` (``source`` says where it came from).
 
+        Returns
+        -------
+        Robot
+            The robot; its joint angles are the model's own (:attr:`joint_signs` relates them to the
+            canonical axes).
+
         Raises
         ------
         ModelNotFoundError
@@ -422,8 +485,15 @@ class Robot:
             raise ModelNotFoundError(f"{desc.source}: {exc}") from None
 
     def describe(self) -> dict:
-        """What the robot is, as a JSON-ready dict: legs with joints (axis, anchor, limits, servo),
-        lengths, sole, mass, CoM heights, whether the closed-form IK fits, derived gait and limits."""
+        """What the robot is, as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Legs with joints (role, axis, anchor in the pelvis frame in m, limits in rad, servo),
+            link lengths (m), sole, mass (kg), CoM heights (m), whether the closed-form IK fits, and the
+            derived gait and step limits.
+        """
         legs = []
         for side, chain in zip(("left", "right"), self.chains):
             off = 0 if side == "left" else 6
@@ -614,6 +684,11 @@ def derive_gait(
     ankle_reach : float
         How far the ankle-pitch servo can move the CoP from the ankle in single support, its torque
         limit over m g, as a share of the sole's longer half (at most 1; the OP3 1, the T1 0.58).
+
+    Returns
+    -------
+    GaitDefaults
+        The gait, every field rounded as above.
     """
     single = max(PENDULUM_FACTOR * math.sqrt(leg_length / GRAVITY), SWING_MARGIN * swing_time)
     single = _round(single, 0.01)
@@ -633,8 +708,24 @@ def derive_gait(
 
 
 def swing_time(angle: float, inertia: float, torque: float) -> float:
-    """Fastest rest-to-rest rotation by ``angle`` (rad) of ``inertia`` (kg m^2) under a torque limit
-    (N m): full torque half way, full braking after, t = 2 sqrt(angle inertia / torque), s."""
+    """Fastest rest-to-rest rotation of ``inertia`` by ``angle`` under a torque limit.
+
+    Full torque half way, full braking after: t = 2 sqrt(angle inertia / torque).
+
+    Parameters
+    ----------
+    angle : float
+        Rotation, rad (its sign is ignored).
+    inertia : float
+        Inertia about the joint, kg m^2.
+    torque : float
+        Torque limit, N m.
+
+    Returns
+    -------
+    float
+        The time, s; 0 when the torque is not a positive finite number (no limit known).
+    """
     if not (torque > 0 and math.isfinite(torque)):
         return 0.0
     return 2.0 * math.sqrt(abs(angle) * inertia / torque)
@@ -643,9 +734,26 @@ def swing_time(angle: float, inertia: float, torque: float) -> float:
 def derive_limits(
     leg_length: float, hip_width: float, foot_width: float, sole_offset: float
 ) -> StepLimits:
-    """Per-step limits from the leg (m): forward 0.55 leg, backward 0.18 leg; width from the soles
-    not overlapping (inner edges 10 % of a foot width apart) to the hip width + 0.23 leg; turn 0.3
-    rad."""
+    """Per-step limits from the leg.
+
+    Forward 0.55 leg, backward 0.18 leg; width from the soles not overlapping (inner edges 10 % of a
+    foot width apart) to the hip width + 0.23 leg; turn 0.3 rad. Lengths rounded to 5 mm.
+
+    Parameters
+    ----------
+    leg_length : float
+        Thigh + shank, m.
+    hip_width : float
+        Lateral distance between the hips, m.
+    foot_width : float
+        Sole width, m.
+    sole_offset : float
+        Outward offset of the sole centre from the ankle, m.
+
+    Returns
+    -------
+    StepLimits
+    """
     min_width = _round(foot_width - 2.0 * sole_offset + 0.1 * foot_width, 0.005)
     return StepLimits(
         max_length=_round(0.55 * leg_length, 0.005),
@@ -850,8 +958,17 @@ def _cached(key: str, mtime_ns: int) -> Robot:
 
 
 def get_robot(name: str | os.PathLike | Robot) -> Robot:
-    """A robot by built-in name (``af10``, ``op3``, ``t1``) or model file (MJCF/URDF path); a
-    :class:`Robot` is returned unchanged. Files are read once per version.
+    """A robot by built-in name or model file; a :class:`Robot` is returned unchanged.
+
+    Parameters
+    ----------
+    name : str, path-like or Robot
+        A built-in name (``af10``, ``op3``, ``t1``; case-insensitive) or an MJCF/URDF path. Files
+        are read once per version.
+
+    Returns
+    -------
+    Robot
 
     Raises
     ------

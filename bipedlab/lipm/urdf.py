@@ -34,7 +34,19 @@ def _inertial(mass: float, com=(0.0, 0.0, 0.0), inertia: float = 1e-5) -> str:
 
 
 def robot_urdf(robot) -> str:
-    """The URDF text of ``robot`` (a :class:`bipedlab.lipm.robots.Robot`)."""
+    """The URDF text of ``robot``'s trunk and legs (see the module docstring).
+
+    Parameters
+    ----------
+    robot : bipedlab.lipm.robots.Robot
+        The robot; its leg chains give the joints, its mass and CoM offset the trunk's inertial.
+
+    Returns
+    -------
+    str
+        A complete URDF document: links in the pelvis frame's orientation (x forward, y left, z up),
+        lengths in m, masses in kg, joint limits in rad.
+    """
     base = robot.base_body or "pelvis"
     trunk_mass = max(robot.mass - 12 * LINK_MASS, LINK_MASS)
     out = [
