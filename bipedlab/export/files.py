@@ -24,10 +24,27 @@ from bipedlab.errors import ParameterError
 def check_target(
     path: str | os.PathLike, owned: Callable[[Path], bool], option: str = "out"
 ) -> Path:
-    """``path`` as a :class:`Path` if it may be written; ParameterError naming ``option`` otherwise.
+    """Check that ``path`` may be written: it does not exist or bipedlab wrote it; its folder exists.
 
-    It may be written when it does not exist or ``owned(path)`` says bipedlab wrote it; its folder
-    must exist.
+    Parameters
+    ----------
+    path : path-like
+        The file or bag folder to write.
+    owned : callable
+        ``owned(path) -> bool``: whether an existing ``path`` is an export bipedlab wrote (e.g.
+        :func:`~bipedlab.export.joint_table.is_joint_table`).
+    option : str
+        The keyword (or option) named in the error.
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
+
+    Raises
+    ------
+    ParameterError
+        If ``path`` exists and is not ours, or its folder does not exist.
     """
     p = Path(path)
     if p.exists() and not owned(p):
@@ -43,7 +60,21 @@ def check_target(
 
 
 def write_file_atomically(path: Path, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then move it onto ``path``."""
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then move it onto ``path``.
+
+    Parameters
+    ----------
+    path : Path
+        The target file (checked beforehand with :func:`check_target`).
+    write : callable
+        ``write(tmp)`` writes the whole content to the file ``tmp``. On an exception the temporary
+        file is removed and ``path`` is left as it was.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
     os.close(fd)
     try:
@@ -56,8 +87,23 @@ def write_file_atomically(path: Path, write: Callable[[Path], None]) -> Path:
 
 
 def write_folder_atomically(path: Path, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` with a new folder path beside ``path`` (not yet created), then rename it
-    to ``path``, replacing an existing folder there."""
+    """Call ``write(tmp)`` with a new folder path beside ``path``, then rename it onto ``path``.
+
+    An existing folder at ``path`` is renamed aside first, put back if the rename fails, and deleted
+    only once the new folder is in place.
+
+    Parameters
+    ----------
+    path : Path
+        The target folder (checked beforehand with :func:`check_target`).
+    write : callable
+        ``write(tmp)`` creates the folder ``tmp`` (not yet existing) and writes into it.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     work = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
     tmp = work / path.name  # writers such as rosbags' create the folder themselves
     try:

@@ -23,7 +23,25 @@ FORMATS = ("ros2-bag", "joint-table")
 
 
 def check_format(fmt: str, option: str = "format") -> str:
-    """``fmt`` if it is one of :data:`FORMATS`; ParameterError naming ``option`` otherwise."""
+    """Check an export format name.
+
+    Parameters
+    ----------
+    fmt : str
+        A name from :data:`FORMATS`; case and surrounding spaces are ignored.
+    option : str
+        The keyword (or option) named in the error.
+
+    Returns
+    -------
+    str
+        The format, lower case.
+
+    Raises
+    ------
+    ParameterError
+        For any other name.
+    """
     f = str(fmt).strip().lower()
     if f not in FORMATS:
         raise ParameterError(option, fmt, " or ".join(FORMATS))
@@ -39,9 +57,33 @@ def check_export(
     units: str = "rad",
     options: tuple[str, str, str, str] = ("out", "format", "period", "units"),
 ) -> str:
-    """Check an export before any work; ParameterError naming the option at fault.
+    """Check an export before any work is done.
 
-    ``options`` are the names of the path, format, period and units options. Returns the format.
+    Parameters
+    ----------
+    path : path-like
+        Where the export will go; it must be new or an export bipedlab wrote, in an existing folder.
+    fmt : str
+        One of :data:`FORMATS`.
+    robot : str
+        The robot's name (``ticks`` need a servo model from
+        :data:`~bipedlab.export.joint_table.SERVOS`).
+    period : float
+        Servo period of a joint table, s (checked only for ``joint-table``).
+    units : str
+        Units of a joint table: ``rad``, ``deg`` or ``ticks`` (checked only for ``joint-table``).
+    options : tuple of str
+        The names of the path, format, period and units options, used in the errors.
+
+    Returns
+    -------
+    str
+        The format, lower case.
+
+    Raises
+    ------
+    ParameterError
+        Naming the option at fault.
     """
     path_opt, fmt_opt, period_opt, units_opt = options
     fmt = check_format(fmt, fmt_opt)

@@ -73,8 +73,23 @@ class ServoUnits:
     highest: int
 
     def to_ticks(self, q) -> np.ndarray:
-        """Joint angles (rad) to the nearest goal positions (integers); ParameterError outside the
-        range."""
+        """Joint angles to the nearest goal positions.
+
+        Parameters
+        ----------
+        q : array_like
+            Joint angles, rad, in the robot's own convention.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``round(center + q * ticks_per_rev / (2 pi))``, int64, shape of ``q``.
+
+        Raises
+        ------
+        ParameterError
+            If a goal position falls outside ``[lowest, highest]``.
+        """
         scale = self.ticks_per_rev / (2 * math.pi)
         ticks = np.rint(self.center + np.asarray(q, dtype=float) * scale)
         if ticks.size and (ticks.min() < self.lowest or ticks.max() > self.highest):
@@ -86,7 +101,18 @@ class ServoUnits:
         return ticks.astype(np.int64)
 
     def to_radians(self, ticks) -> np.ndarray:
-        """Goal positions to joint angles, rad."""
+        """Goal positions to joint angles.
+
+        Parameters
+        ----------
+        ticks : array_like
+            Goal positions, ticks.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(ticks - center) * 2 pi / ticks_per_rev``, rad.
+        """
         return (np.asarray(ticks, dtype=float) - self.center) * (2 * math.pi / self.ticks_per_rev)
 
 
@@ -122,7 +148,13 @@ class JointTable:
     values: np.ndarray
 
     def radians(self) -> np.ndarray:
-        """(m, J) the values as joint angles, rad."""
+        """The values as joint angles, whatever :attr:`units` they are in.
+
+        Returns
+        -------
+        numpy.ndarray
+            (m, J) joint angles, rad.
+        """
         if self.units == "rad":
             return np.asarray(self.values, dtype=float)
         if self.units == "deg":
@@ -131,7 +163,27 @@ class JointTable:
 
 
 def check_units(units: str, robot: str, option: str = "units") -> str:
-    """``units`` if a table of ``robot`` can be written in it; ParameterError naming ``option``."""
+    """Check that a joint table of ``robot`` can be written in ``units``.
+
+    Parameters
+    ----------
+    units : str
+        One of :data:`UNITS`; ``ticks`` only for robots in :data:`SERVOS`. Case is ignored.
+    robot : str
+        The robot's name.
+    option : str
+        The keyword (or option) named in the error.
+
+    Returns
+    -------
+    str
+        The units, lower case.
+
+    Raises
+    ------
+    ParameterError
+        For other units (with a hint when ``ticks`` was asked of a robot without a servo model).
+    """
     u = str(units).strip().lower()
     valid = UNITS if robot in SERVOS else tuple(x for x in UNITS if x != "ticks")
     if u not in valid:
@@ -145,7 +197,25 @@ def check_units(units: str, robot: str, option: str = "units") -> str:
 
 
 def check_period(period: float, option: str = "period") -> float:
-    """A servo period in [0.5 ms, 100 ms], s."""
+    """Check a servo period.
+
+    Parameters
+    ----------
+    period : float
+        The period, s; 0.5 ms <= period <= 100 ms.
+    option : str
+        The keyword (or option) named in the error.
+
+    Returns
+    -------
+    float
+        ``period``, s.
+
+    Raises
+    ------
+    ParameterError
+        Outside that range.
+    """
     return check_range(option, period, 0.0005, 0.1, unit="s")
 
 
@@ -180,7 +250,18 @@ def resample_joints(
 
 
 def is_joint_table(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a joint table bipedlab wrote (its first line)."""
+    """Whether ``path`` is a joint table bipedlab wrote (its first line is the table's marker).
+
+    Parameters
+    ----------
+    path : path-like
+        Any path.
+
+    Returns
+    -------
+    bool
+        False also for a missing, unreadable or binary file.
+    """
     try:
         with open(path, encoding="utf-8") as fh:
             return fh.readline().startswith(_MAGIC)
@@ -190,6 +271,20 @@ def is_joint_table(path: str | os.PathLike) -> bool:
 
 def write_joint_table(table: JointTable, path: str | os.PathLike, option: str = "out") -> Path:
     """Write ``table`` as CSV (module docstring), atomically.
+
+    Parameters
+    ----------
+    table : JointTable
+        The table.
+    path : path-like
+        The CSV file; an existing one is replaced only if bipedlab wrote it.
+    option : str
+        The keyword (or option) named in errors about ``path``.
+
+    Returns
+    -------
+    Path
+        The file written.
 
     Raises
     ------
@@ -210,7 +305,23 @@ def write_joint_table(table: JointTable, path: str | os.PathLike, option: str = 
 
 
 def read_joint_table(path: str | os.PathLike) -> JointTable:
-    """Read a table written by :func:`write_joint_table`; ParameterError for any other file."""
+    """Read a table written by :func:`write_joint_table`.
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file.
+
+    Returns
+    -------
+    JointTable
+        Values in the file's units (int64 for ticks).
+
+    Raises
+    ------
+    ParameterError
+        If the file is not a bipedlab joint table.
+    """
     if not is_joint_table(path):
         raise ParameterError("path", str(path), f"a joint table (first line {_MAGIC!r})")
     with open(path, encoding="utf-8") as fh:

@@ -67,12 +67,34 @@ def _rosbags():
 
 
 def zmp_topic(series: WalkSeries) -> str:
-    """``/walk/zmp`` for a plan, ``/walk/cop`` for a measured walk."""
+    """The topic of the series' ZMP stream.
+
+    Parameters
+    ----------
+    series : WalkSeries
+        A planned or measured walk.
+
+    Returns
+    -------
+    str
+        ``/walk/zmp`` for a plan, ``/walk/cop`` for a measured walk (the centre of pressure).
+    """
     return f"/walk/{series.zmp_name}"
 
 
 def is_bipedlab_bag(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a bag folder this module wrote (its metadata has :data:`MARKER_KEY`)."""
+    """Whether ``path`` is a bag folder this module wrote (its metadata has :data:`MARKER_KEY`).
+
+    Parameters
+    ----------
+    path : path-like
+        Any path.
+
+    Returns
+    -------
+    bool
+        False also for a missing folder or unreadable metadata.
+    """
     meta = Path(path) / "metadata.yaml"
     try:
         return meta.is_file() and MARKER_KEY in meta.read_text(encoding="utf-8")
@@ -239,6 +261,11 @@ def _ns(stamp) -> int:
 def read_bag(path: str | os.PathLike) -> dict:
     """Read a bag written by :func:`write_bag` into arrays (the inverse, for checks and tools).
 
+    Parameters
+    ----------
+    path : path-like
+        The bag folder.
+
     Returns
     -------
     dict
@@ -248,6 +275,11 @@ def read_bag(path: str | os.PathLike) -> dict:
         and each foot topic a dict with ``stamp`` (m,) ns (header stamps) and ``log_time`` (m,) ns
         (bag times), plus ``position`` (m, J) for the joint states, ``point`` (m, 3) for the points,
         ``position`` (m, 3) and ``yaw`` (m,) rad for the feet; ``custom`` is the marker text.
+
+    Raises
+    ------
+    OptionalDependencyError
+        If ``rosbags`` is not installed (the ``export`` extra).
     """
     reader_cls, _, store = _rosbags()
     out: dict = {}

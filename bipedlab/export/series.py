@@ -73,6 +73,7 @@ class WalkSeries:
 
     @property
     def n_samples(self) -> int:
+        """Number of samples."""
         return len(self.time)
 
     @property
@@ -87,18 +88,43 @@ class WalkSeries:
 
 
 def joint_spline(time: np.ndarray, positions: np.ndarray) -> CubicSpline:
-    """The not-a-knot cubic spline through joint angle samples, (n,) s and (n, J) rad.
+    """The not-a-knot cubic spline through joint angle samples.
 
     A spline rather than straight lines between samples: a servo fed linearly interpolated targets
     sees a speed step at every pattern sample (every 10 ms at 100 Hz), which the joints feel as the
     jerk OP3 users report; the planned angles themselves are smooth (minimum-jerk feet, a CoM with a
     continuous acceleration).
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        (n,) sample times, s, increasing.
+    positions : numpy.ndarray
+        (n, J) joint angles, rad.
+
+    Returns
+    -------
+    scipy.interpolate.CubicSpline
+        ``spline(t)`` gives (len(t), J) angles in rad, ``spline(t, 1)`` velocities in rad/s.
     """
     return CubicSpline(np.asarray(time, dtype=float), np.asarray(positions, dtype=float), axis=0)
 
 
 def planned_series(pattern: WalkPattern) -> WalkSeries:
-    """The plan ``pattern`` at its own samples; see :class:`WalkSeries`."""
+    """The plan ``pattern`` at its own samples; see :class:`WalkSeries`.
+
+    Joint velocities are the derivative of :func:`joint_spline`; efforts are ``None``.
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The planned walk.
+
+    Returns
+    -------
+    WalkSeries
+        Source ``"planned"``; arrays copied from the pattern (world frame, m, rad).
+    """
     spline = joint_spline(pattern.time, pattern.joint_angles)
     return WalkSeries(
         PLANNED,
@@ -124,6 +150,12 @@ def measured_series(report, joint_names: tuple[str, ...]) -> WalkSeries:
         From :func:`bipedlab.sim.simulate_walk` (a walk that fell exports up to the fall).
     joint_names : tuple[str, ...]
         The pattern's joint names (the trace's joint columns are in that order).
+
+    Returns
+    -------
+    WalkSeries
+        Source ``"measured"``, at the trace's control ticks; the ``zmp`` array holds the measured
+        centre of pressure.
 
     Raises
     ------
