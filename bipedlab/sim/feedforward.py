@@ -24,7 +24,18 @@ from bipedlab.sim.models import SimModel
 
 
 def yaw_quaternions(yaw: np.ndarray) -> np.ndarray:
-    """(n, 4) unit quaternions (w, x, y, z) of rotations by ``yaw`` (n,) about z."""
+    """Unit quaternions of rotations about z (world up).
+
+    Parameters
+    ----------
+    yaw : numpy.ndarray
+        (n,) angles, rad, positive counter-clockwise seen from above (to the left).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 4) quaternions (w, x, y, z), MuJoCo's order.
+    """
     half = 0.5 * np.asarray(yaw, dtype=float)
     return np.column_stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)])
 
@@ -32,9 +43,25 @@ def yaw_quaternions(yaw: np.ndarray) -> np.ndarray:
 def planned_qpos(
     sim: SimModel, pelvis: np.ndarray, pelvis_yaw: np.ndarray, joint_angles: np.ndarray
 ) -> np.ndarray:
-    """(n, nq) model configurations of a plan: free base at the pelvis, legs at the planned angles.
+    """Model configurations of a plan: free base at the pelvis, legs at the planned angles.
 
     Joints not driven by the plan (arms, head, waist) stay in the standing pose (``sim.rest_qpos``).
+
+    Parameters
+    ----------
+    sim : SimModel
+        The model.
+    pelvis : numpy.ndarray
+        (n, 3) pelvis origin, world frame, m.
+    pelvis_yaw : numpy.ndarray
+        (n,) pelvis yaw, rad (the pelvis is level).
+    joint_angles : numpy.ndarray
+        (n, 12) leg joint angles, rad, in the pattern's convention (converted with ``sim.leg_signs``).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, nq) configurations.
     """
     n = len(pelvis)
     qpos = np.tile(sim.rest_qpos, (n, 1))
@@ -48,7 +75,25 @@ def planned_qpos(
 def foot_weights(
     zmp: np.ndarray, left: np.ndarray, right: np.ndarray, support: np.ndarray
 ) -> np.ndarray:
-    """(n,) share of the weight on the left foot: 1 or 0 in single support, by the ZMP in between."""
+    """Share of the weight on the left foot along a plan.
+
+    1 in left single support, 0 in right single support; in double support the ZMP's position
+    along the segment from the right to the left ankle, clipped to [0, 1].
+
+    Parameters
+    ----------
+    zmp : numpy.ndarray
+        (n, 2) ZMP, world frame, m.
+    left, right : numpy.ndarray
+        (n, >= 2) left and right foot positions (x, y first), world frame, m.
+    support : numpy.ndarray
+        (n,) +1 left, -1 right single support, 0 double support.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) share in [0, 1].
+    """
     seg = left[:, :2] - right[:, :2]
     along = np.einsum("ij,ij->i", zmp - right[:, :2], seg) / np.maximum(
         np.einsum("ij,ij->i", seg, seg), 1e-12
@@ -78,6 +123,11 @@ def servo_feedforward(
         (n,) share of the ground wrench on the left foot (:func:`foot_weights`).
     left_sole, right_sole : numpy.ndarray
         (n, 3) points where each foot's wrench acts (the planned sole points), m.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 12) torques, N m, in the model's joint convention and the pattern's joint order.
     """
     mujoco = require_mujoco()
     model = sim.model

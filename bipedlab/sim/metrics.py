@@ -164,7 +164,13 @@ class WalkReport:
     trace: WalkTrace = field(repr=False)
 
     def summary(self) -> dict:
-        """The scalar fields as a JSON-ready dict (no trace; NaN becomes None)."""
+        """The scalar fields as a JSON-ready dict (no trace; NaN becomes None).
+
+        Returns
+        -------
+        dict
+            Every field except ``trace``, in the units of the class's attributes.
+        """
         out = {k: v for k, v in asdict(self).items() if k != "trace"}
         return {
             k: (None if isinstance(v, float) and not math.isfinite(v) else v)
@@ -173,13 +179,39 @@ class WalkReport:
 
 
 def midpoint_path_length(feet: np.ndarray, support: np.ndarray) -> float:
-    """Path length of the midpoint between the feet, sampled in double support and at every
-    support exchange (a gait without double support exchanges instantly), m."""
+    """Path length of the midpoint between the feet.
+
+    Sampled in double support and at every support exchange (a gait without double support
+    exchanges instantly), so the swing foot's travel does not count.
+
+    Parameters
+    ----------
+    feet : numpy.ndarray
+        (n, 2, >= 2) left and right foot positions per tick, world frame, m.
+    support : numpy.ndarray
+        (n,) support code per tick (+1 left, -1 right, 0 double).
+
+    Returns
+    -------
+    float
+        Length of the polyline through those midpoints, m (0 with fewer than two).
+    """
     exchange = np.concatenate([[False], support[1:] != support[:-1]])
     mids = 0.5 * (feet[:, 0, :2] + feet[:, 1, :2])[(support == 0) | exchange]
     return float(np.sum(np.linalg.norm(np.diff(mids, axis=0), axis=1))) if len(mids) > 1 else 0.0
 
 
 def wrap(angle: float) -> float:
-    """Angle wrapped to (-pi, pi], rad."""
+    """Angle wrapped to [-pi, pi].
+
+    Parameters
+    ----------
+    angle : float
+        Angle, rad.
+
+    Returns
+    -------
+    float
+        ``angle`` minus the nearest multiple of 2 pi, rad.
+    """
     return float(math.remainder(angle, 2 * math.pi))

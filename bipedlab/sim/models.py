@@ -107,34 +107,58 @@ class SimModel:
 
     @property
     def leg_actuators(self) -> np.ndarray:
+        """(12,) index of the actuator driving each leg joint, in pattern order."""
         return np.array([j.actuator for j in self.legs])
 
     @property
     def leg_qpos(self) -> np.ndarray:
+        """(12,) address of each leg joint in ``qpos``, in pattern order."""
         return np.array([j.qpos for j in self.legs])
 
     @property
     def leg_dofs(self) -> np.ndarray:
+        """(12,) address of each leg joint in ``qvel``, in pattern order."""
         return np.array([j.dof for j in self.legs])
 
     @property
     def leg_signs(self) -> np.ndarray:
+        """(12,) +1 or -1 per leg joint: model angle = sign * pattern angle."""
         return np.array([j.sign for j in self.legs])
 
     @property
     def leg_kp(self) -> np.ndarray:
+        """(12,) position gain of each leg servo, N m/rad."""
         return np.array([j.kp for j in self.legs])
 
     def ankle_positions(self, data) -> np.ndarray:
-        """(2, 3) world positions of the left and right ankle centres in ``data``, m."""
+        """World positions of the left and right ankle centres (the pattern's foot points).
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            A state of this model after forward kinematics.
+
+        Returns
+        -------
+        numpy.ndarray
+            (2, 3) left then right ankle centre, world frame, m.
+        """
         out = np.empty((2, 3))
         for i, body in enumerate(self.foot_bodies):
             out[i] = data.xpos[body] + data.xmat[body].reshape(3, 3) @ self.ankle_offsets[i]
         return out
 
     def torque_limits(self) -> np.ndarray:
-        """Torque range (12, 2) of the leg servos, N m: the actuator's force range and the joint's
-        actuator-force range, whichever is tighter (the T1 declares the latter); +/-inf if none."""
+        """Torque range of the leg servos.
+
+        The actuator's force range and the joint's actuator-force range, whichever is tighter (the T1
+        declares the latter).
+
+        Returns
+        -------
+        numpy.ndarray
+            (12, 2) lower and upper torque per leg joint, N m, in pattern order; +/-inf if none.
+        """
         m = self.model
         out = np.tile([-np.inf, np.inf], (len(self.legs), 1))
         for i, j in enumerate(self.legs):
@@ -154,9 +178,30 @@ def resolve_legs(
 ) -> tuple[LegJoint, ...]:
     """Resolve the pattern's joints in ``model``; see :class:`LegJoint`.
 
-    ``joint_axes`` are the pattern's axes (:attr:`bipedlab.lipm.robots.Robot.joint_axes`, in the
-    straight-leg pelvis frame); the sign compares each with the model joint's axis at the zero pose,
-    seen in the base body's frame.
+    The sign compares each pattern axis with the model joint's axis at the zero pose, seen in the
+    base body's frame.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled model.
+    joint_names : tuple of str
+        The pattern's joint names (the model's).
+    joint_axes : array_like
+        (12, 3) the pattern's axes (:attr:`bipedlab.lipm.robots.Robot.joint_axes`, in the
+        straight-leg pelvis frame).
+    base : int
+        Id of the base (pelvis) body.
+
+    Returns
+    -------
+    tuple of LegJoint
+        One per joint, in ``joint_names`` order.
+
+    Raises
+    ------
+    ModelNotFoundError
+        A joint is missing, has no position servo, or turns about another axis than the pattern's.
     """
     mujoco = require_mujoco()
     data = mujoco.MjData(model)
@@ -234,10 +279,32 @@ def _standing_pose(model) -> tuple[np.ndarray, np.ndarray]:
 
 
 def build_sim_model(robot, source: str, model, torso: str, feet: tuple[str, str]) -> SimModel:
-    """Resolve a compiled model of ``robot`` into a :class:`SimModel` (torso and foot body names).
+    """Resolve a compiled model of ``robot`` into a :class:`SimModel`.
 
     The pattern's foot point (the ankle centre, ``robot.ankle_height`` above the sole point of each
     leg's chain) is located in each foot body's frame at the zero pose.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot the patterns are planned for.
+    source : str
+        Where the model came from (a path, or ``"generated"``), recorded in the result.
+    model : mujoco.MjModel
+        The compiled scene (with a floor).
+    torso : str
+        Name of the base (pelvis) body.
+    feet : tuple of str
+        Names of the left and right foot bodies.
+
+    Returns
+    -------
+    SimModel
+
+    Raises
+    ------
+    ModelNotFoundError
+        A body, joint, servo, foot collision geom or the floor is missing.
     """
     mujoco = require_mujoco()
     base = _body(model, torso)
@@ -283,6 +350,11 @@ def load_sim_model(robot, path: str | os.PathLike | None = None) -> SimModel:
         elsewhere, the ``mujoco-menagerie`` package's).
     path : path-like, optional
         An MJCF scene of the same robot to load instead.
+
+    Returns
+    -------
+    SimModel
+        The model resolved for playback of ``robot``'s patterns.
 
     Raises
     ------

@@ -156,8 +156,19 @@ def _gains(feedback) -> FeedbackGains | None:
 
 
 def support_phase(support: np.ndarray) -> np.ndarray:
-    """(n,) how far each tick is into its support phase (a run of equal ``support`` codes): 0 at
-    the phase's first tick, 1 at the tick after its last."""
+    """How far each tick is into its support phase (a run of equal ``support`` codes).
+
+    Parameters
+    ----------
+    support : numpy.ndarray
+        (n,) support code per tick (+1 left, -1 right, 0 double).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) 0 at a phase's first tick, rising by 1 / (its length in ticks) per tick, so that it
+        would reach 1 at the tick after its last.
+    """
     support = np.asarray(support)
     n = len(support)
     starts = np.flatnonzero(np.concatenate([[True], support[1:] != support[:-1]]))
