@@ -65,7 +65,14 @@ SOLE_THICKNESS = 0.01
 
 @dataclass(frozen=True)
 class LegMasses:
-    """Masses of one leg's links, kg (they sum to (1 - UPPER_BODY_FRACTION) TOTAL_MASS / 2)."""
+    """Masses of one leg's links, kg (they sum to (1 - UPPER_BODY_FRACTION) TOTAL_MASS / 2).
+
+    Attributes
+    ----------
+    hip, thigh, shank, ankle, foot : float
+        Mass of each link, kg: the hip yaw/roll servos, the thigh with its pitch servo, the shank
+        with the knee servo, the ankle bracket, the sole plate.
+    """
 
     hip: float = 0.04  # yaw and roll servos around the hip joint
     thigh: float = 0.10  # pitch servo and thigh frame
@@ -75,6 +82,7 @@ class LegMasses:
 
     @property
     def total(self) -> float:
+        """Mass of the whole leg, kg."""
         return self.hip + self.thigh + self.shank + self.ankle + self.foot
 
 
@@ -176,10 +184,20 @@ def _mjcf(robot, torso_com: np.ndarray, standing_height: float) -> str:
 
 
 def generate(robot) -> str:
-    """MJCF text of the AF10 for ``robot`` (``get_robot("af10")`` or a variant of it).
+    """MJCF text of the AF10 for ``robot``.
 
     The upper body's CoM is solved so that, standing with level soles under the hips at the robot's
     default CoM height, the whole-body CoM is at ``robot.com_offset`` in the pelvis frame.
+
+    Parameters
+    ----------
+    robot : Robot
+        ``get_robot("af10")`` or a variant of it (its leg geometry, mass and gait).
+
+    Returns
+    -------
+    str
+        A complete MJCF scene (floor, free-floating pelvis, 12 position-servo leg joints).
     """
     from bipedlab.lipm.robot_model import require_mujoco
 

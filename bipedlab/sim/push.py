@@ -45,18 +45,39 @@ class TorsoPush:
         return self.impulse / self.duration
 
     def active(self, t: float) -> bool:
-        """Whether the push acts at walk time ``t`` (s)."""
+        """Whether the push acts at walk time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time since the walk started, s.
+
+        Returns
+        -------
+        bool
+            True for ``time <= t < time + duration``.
+        """
         return self.time <= t < self.time + self.duration
 
     @classmethod
     def parse(cls, text: str) -> TorsoPush:
-        """``"IMPULSE@TIME"`` (N s @ s, e.g. ``0.3@4.5``; a negative impulse pushes to the right),
-        optionally ``":forward"`` at the end for a push from behind.
+        """A push from its command-line form.
+
+        Parameters
+        ----------
+        text : str
+            ``"IMPULSE@TIME"`` (N s @ s, e.g. ``0.3@4.5``; a negative impulse pushes to the right),
+            optionally ``":forward"`` at the end for a push from behind.
+
+        Returns
+        -------
+        TorsoPush
+            With the default duration.
 
         Raises
         ------
         ParameterError
-            On anything else.
+            On anything else, or a value out of range.
         """
         spec = (
             "NEWTON_SECONDS@TIME[:forward], e.g. 0.3@4.5 (a lateral push of 0.3 N s at t = 4.5 s)"
@@ -72,4 +93,5 @@ class TorsoPush:
         return cls(values[0], values[1], direction or "lateral")
 
     def describe(self) -> str:
+        """The push in words, e.g. ``+0.3 N s lateral at t = 4.5 s``."""
         return f"{self.impulse:+g} N s {self.direction} at t = {self.time:g} s"

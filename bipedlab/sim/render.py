@@ -30,7 +30,23 @@ CAMERA_DISTANCE = 1.1
 
 
 def check_video_path(path: str | os.PathLike) -> Path:
-    """``path`` if bipedlab can write that kind of video; :class:`ParameterError` otherwise."""
+    """Check that bipedlab can write a video at ``path``.
+
+    Parameters
+    ----------
+    path : path-like
+        A ``.gif`` or ``.mp4`` file (an MP4 needs ``ffmpeg`` on the PATH) in an existing folder.
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``video``, for another suffix, a missing ``ffmpeg`` or a missing folder.
+    """
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in (".gif", ".mp4"):
@@ -87,10 +103,17 @@ class VideoRecorder:
 
     @property
     def active(self) -> bool:
+        """Whether frames are being recorded (False when no OpenGL context could be made)."""
         return self._renderer is not None
 
     def maybe_capture(self, data) -> None:
-        """Render a frame if the simulated time has reached the next frame time."""
+        """Render a frame if the simulated time has reached the next frame time (every 1 / :data:`FPS` s).
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            The current simulation state.
+        """
         if self._renderer is None or data.time + 1e-9 < self._next_time:
             return
         self._next_time = data.time + 1.0 / FPS
@@ -98,7 +121,13 @@ class VideoRecorder:
         self._sink.add(self._renderer.render())
 
     def close(self) -> Path | None:
-        """Finish the file; returns its path, or None when rendering was skipped."""
+        """Finish the file.
+
+        Returns
+        -------
+        Path or None
+            The video written, or ``None`` when rendering was skipped (see ``skipped`` for why).
+        """
         if self._renderer is None:
             return None
         self._renderer.close()

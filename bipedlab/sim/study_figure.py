@@ -18,11 +18,23 @@ MARKERS = {
 
 
 def plot_speed_study(study, path: str | os.PathLike) -> Path:
-    """Draw ``study`` (a :class:`bipedlab.sim.study.SpeedStudy`) to a PNG, atomically.
+    """Draw ``study`` to a PNG, atomically.
 
     Walked trials are discs coloured by measured speed; falls are crosses coloured by their cause;
-    unplannable gaits are grey squares. Dashed lines are the planned steady speed
-    step_length / (T_s + T_d).
+    unplannable gaits are grey squares. Axes: step length (m) across, single support T_s (s) up.
+    Dashed lines are the planned steady speed step_length / (T_s + T_d).
+
+    Parameters
+    ----------
+    study : bipedlab.sim.study.SpeedStudy
+        The trials.
+    path : path-like
+        The PNG file.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     import matplotlib
 

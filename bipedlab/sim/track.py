@@ -80,20 +80,44 @@ class ControlTrack:
 
     @property
     def n_ticks(self) -> int:
+        """Number of control ticks."""
         return len(self.time)
 
     def support_point(self, k) -> np.ndarray:
-        """(2,) or (len(k), 2) planned support point at tick(s) ``k``: the stance ankle, or the
-        ankles weighted by the load share in double support, m."""
+        """Planned support point at control tick(s) ``k``.
+
+        The stance ankle in single support; in double support the two ankles weighted by the left
+        foot's load share.
+
+        Parameters
+        ----------
+        k : int or array_like
+            Tick index or indices.
+
+        Returns
+        -------
+        numpy.ndarray
+            (2,) or (len(k), 2) point, world frame, m.
+        """
         s = self.left_share[k][..., None]
         return s * self.left_foot[k, :2] + (1.0 - s) * self.right_foot[k, :2]
 
     def pelvis_sensitivity(self, sim: SimModel) -> np.ndarray:
-        """(n, 12, 2) d joint angles / d pelvis (x, y) with the feet kept in place, rad/m.
+        """How the leg joint angles change when the pelvis moves with the feet kept in place.
 
-        In the pattern's convention and world axes, from each leg's 6x6 Jacobian of the sole pose
-        (the model's, at the planned configuration), inverted with damping so that a nearly straight
-        leg gives bounded angles (:data:`IK_DAMPING`).
+        From each leg's 6x6 Jacobian of the sole pose (the model's, at the planned configuration),
+        inverted with damping so that a nearly straight leg gives bounded angles (:data:`IK_DAMPING`).
+
+        Parameters
+        ----------
+        sim : SimModel
+            The MuJoCo model of the robot.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_ticks, 12, 2) d joint angles / d pelvis (x, y), rad/m, in the pattern's joint
+            convention and world axes.
         """
         mujoco = require_mujoco()
         model = sim.model
@@ -131,7 +155,18 @@ def _unwrapped(yaw: np.ndarray) -> np.ndarray:
 
 
 def walk_end_time(pattern: WalkPattern) -> float:
-    """When the planned ZMP comes to rest between the final feet (then the robot stands), s."""
+    """When the planned ZMP comes to rest between the final feet (then the robot stands).
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The plan.
+
+    Returns
+    -------
+    float
+        :attr:`WalkPattern.walk_duration`, s.
+    """
     return pattern.walk_duration
 
 
@@ -151,6 +186,12 @@ def build_track(
         Control period, s (a multiple of the physics time step).
     feedforward : bool
         Add the inverse-dynamics servo feedforward to the targets.
+
+    Returns
+    -------
+    ControlTrack
+        The pattern at the control ticks with its servo targets (model convention, rad): the
+        joint angles plus, with ``feedforward``, the servo feedforward.
     """
     t = pattern.time
     n = int(np.floor(t[-1] / dt + 1e-9)) + 1

@@ -41,7 +41,20 @@ SIM_GAITS: dict[tuple[str, bool], dict[str, float]] = {
 
 
 def sim_robot(robot: Robot | str, feedback: bool = False) -> Robot:
-    """``robot`` with its default gait replaced by the one tuned in MuJoCo (:data:`SIM_GAITS`)."""
+    """``robot`` with its default gait replaced by the one tuned in MuJoCo (:data:`SIM_GAITS`).
+
+    Parameters
+    ----------
+    robot : Robot or str
+        A robot or a name/model path for :func:`~bipedlab.lipm.robots.get_robot`.
+    feedback : bool
+        Whether the walk runs with the feedback stabilizer (the tuned gaits differ).
+
+    Returns
+    -------
+    Robot
+        A copy with the tuned gait, or the robot unchanged when none is tuned for it.
+    """
     robot = get_robot(robot)
     changes = SIM_GAITS.get((robot.name, bool(feedback)))
     return replace(robot, gait=robot.gait.with_(**changes)) if changes else robot

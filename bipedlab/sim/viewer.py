@@ -30,7 +30,11 @@ CLOSE_TIMEOUT = 5.0
 
 
 class NoDisplayError(BipedlabError, RuntimeError):
-    """No window can be opened for the live viewer (no display, or no OpenGL through GLFW)."""
+    """No window can be opened for the live viewer (no display, or no OpenGL through GLFW).
+
+    Raised by :func:`check_display`; the message says what is missing. Offscreen video
+    (:mod:`bipedlab.sim.render`) still works without a display.
+    """
 
 
 def check_display() -> None:
