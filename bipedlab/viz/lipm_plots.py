@@ -28,7 +28,22 @@ LEFT_COLOR, RIGHT_COLOR, COM_COLOR, ZMP_COLOR = "tab:blue", "tab:red", "k", "tab
 
 
 def plot_top_view(pattern: WalkPattern, path: str | Path, robot: Robot | None = None) -> Path:
-    """Footprints (soles), CoM path and ZMP path seen from above; x forward, y left, m."""
+    """Footprints (soles), CoM path and ZMP path seen from above; x forward, y left, m.
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The walk to draw.
+    path : str or Path
+        The PNG file (written atomically; its folder is created if missing).
+    robot : Robot, optional
+        The robot (default: the pattern's, by name), for the sole size.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     robot = robot or get_robot(pattern.robot)
     plan = pattern.footprints()
     _, corners = sole_rectangles(robot, plan.position, plan.yaw, plan.side)
@@ -53,7 +68,20 @@ def plot_top_view(pattern: WalkPattern, path: str | Path, robot: Robot | None = 
 
 
 def plot_com_zmp(pattern: WalkPattern, path: str | Path) -> Path:
-    """CoM and ZMP coordinates and the CoM velocity against time."""
+    """CoM, ZMP and sole x and y (m) and the CoM velocity (m/s) against time (s), world frame.
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The walk to draw.
+    path : str or Path
+        The PNG file (written atomically; its folder is created if missing).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True, constrained_layout=True)
     t = pattern.time
     for ax, i, name in ((axes[0], 0, "x (forward)"), (axes[1], 1, "y (left)")):
@@ -77,7 +105,20 @@ def plot_com_zmp(pattern: WalkPattern, path: str | Path) -> Path:
 
 
 def plot_pattern_joints(pattern: WalkPattern, path: str | Path) -> Path:
-    """The 12 leg joint angles against time, one panel per leg, degrees."""
+    """The 12 leg joint angles against time, one panel per leg, degrees, robot's joint convention.
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The walk to draw.
+    path : str or Path
+        The PNG file (written atomically; its folder is created if missing).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True, constrained_layout=True)
     q = np.degrees(pattern.joint_angles)
     for ax, cols, leg in ((axes[0], range(6), "left"), (axes[1], range(6, 12), "right")):
@@ -94,7 +135,22 @@ def plot_pattern_joints(pattern: WalkPattern, path: str | Path) -> Path:
 def plot_pattern(
     pattern: WalkPattern, out_dir: str | Path, robot: Robot | None = None
 ) -> list[Path]:
-    """All figures into ``out_dir``: top_view.png, com_zmp.png, joint_angles.png."""
+    """All pattern figures into ``out_dir``: top_view.png, com_zmp.png, joint_angles.png.
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The walk to draw.
+    out_dir : str or Path
+        The folder (created if missing); files there of these names are replaced.
+    robot : Robot, optional
+        The robot (default: the pattern's, by name), for the sole size.
+
+    Returns
+    -------
+    list of Path
+        The three files.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [
@@ -105,7 +161,21 @@ def plot_pattern(
 
 
 def animation_frames(pattern: WalkPattern, fps: float) -> np.ndarray:
-    """Sample indices of the frames: one every 1/fps s of walk time, from 0 to the end."""
+    """Sample indices of the animation frames: one every 1/fps s of walk time, from 0 to the end.
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The walk.
+    fps : float
+        Frames per second of walk time.
+
+    Returns
+    -------
+    numpy.ndarray
+        Indices into the pattern's samples, one per frame (the first sample at or after each frame
+        time).
+    """
     n = int(math.floor(pattern.duration * fps + 1e-9)) + 1
     return np.searchsorted(pattern.time, np.arange(n) / fps - 1e-9).clip(0, pattern.n_samples - 1)
 
@@ -143,9 +213,24 @@ def animate_pattern(
 ) -> tuple[Path, int]:
     """A 3D stick figure with feet walking the pattern, as a GIF at real-time pacing.
 
+    Legs are drawn from the joint angles by forward kinematics, so the figure shows what the servos
+    are sent, not the planned foot poses.
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The walk to draw.
+    path : str or Path
+        The GIF file.
+    robot : Robot, optional
+        The robot (default: the pattern's, by name), for the sole size.
+    fps : float
+        Frames per second of walk time.
+
     Returns
     -------
     path, n_frames : Path, int
+        The file and its number of frames.
     """
     robot = robot or get_robot(pattern.robot)
     frames = animation_frames(pattern, fps)
