@@ -270,6 +270,74 @@ def families_section(out: Path, quick: bool) -> Section:
 
 
 @register_section
+def kneed_walker_section(out: Path, quick: bool) -> Section:
+    """Your own walker: the kneed walker (knee strike, then heel strike), its gait and family.
+
+    The cost of transport of a passive gait is the potential energy released per unit weight and
+    distance, ``sin(slope)``: the two impacts' losses summed must give it.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder; figures go to ``out/kneed``.
+    quick : bool
+        A fast smoke run: the family over 0.045..0.06 rad instead of 0.035..0.10, 2 animated steps.
+
+    Returns
+    -------
+    Section
+    """
+    from bipedlab.passive.analysis import continue_family, find_gait
+    from bipedlab.passive.dynamics import step_map
+    from bipedlab.passive.models import get_model
+    from bipedlab.viz.kneed_plots import make_kneed_figures
+
+    model = get_model("kneed")
+    gait = find_gait(model, model.reference_slope)
+    step = step_map(model, gait.state, gait.slope)
+    span = (0.045, 0.06) if quick else (0.035, 0.10)
+    family = continue_family(
+        model, gait, span, name="long", max_slope_step=0.01, locate=False, doubling=False
+    )
+    paths = make_kneed_figures(
+        model, gait, {"long": family}, out / "kneed", steps=2 if quick else 4
+    )
+    cot_error = float(np.max(np.abs(family.cost_of_transport - np.sin(family.slope))))
+    rows = [
+        Row("slope", None, gait.slope, "rad"),
+        Row("period", None, gait.period, "s"),
+        Row("step length", None, gait.step_length, "m"),
+        Row("max |eigenvalue| (stable below 1)", None, float(np.max(np.abs(gait.eigenvalues)))),
+        *(
+            Row(f"{name.replace('_', '-')} loss", None, loss, "J")
+            for name, loss in step.impact_losses
+        ),
+        Row(
+            "cost of transport vs sin(slope)",
+            float(np.sin(gait.slope)),
+            gait.cost_of_transport,
+            "",
+            1e-9,
+        ),
+        Row(f"max |COT - sin(slope)| over {span[0]:g}..{span[1]:g} rad", 0.0, cot_error, "", 1e-8),
+    ]
+    return Section(
+        "Your own walker: the kneed walker (Hsu Chen 2007 parameters)",
+        text=(
+            "A walker with rigid thigh and shank whose swing knee is free until it locks at full "
+            "extension (a plastic knee strike), then heel strike with the knee locked; built from "
+            "the same derivation and step map as every model (bipedlab passive gait --model kneed)."
+        ),
+        tables=[Table("kneed", "Kneed walker: gait and energy balance", tuple(rows))],
+        figures=[
+            ("The kneed gait: a pose every fifth of a step, and the angles", paths["gait"]),
+            ("The kneed walker's family over slope", paths["family"]),
+            ("Animation: the kneed gait, to scale, real time", paths["animation"]),
+        ],
+    )
+
+
+@register_section
 def mujoco_section(out: Path, quick: bool) -> Section:
     """Physics validation in MuJoCo: the planned walks played on af10 and the ROBOTIS OP3.
 

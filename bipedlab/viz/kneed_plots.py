@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import check_out_dir
 from bipedlab.errors import ParameterError
 from bipedlab.passive.analysis import Family, PeriodicOrbit
 from bipedlab.passive.dynamics import step_map
 from bipedlab.passive.models.base import WalkerModel
-from bipedlab.viz.passive_plots import COLORS, MARKERS, check_out_dir, save_figure
+from bipedlab.viz.passive_plots import COLORS, MARKERS, save_formats
 
 
 def _plt():
@@ -201,10 +202,10 @@ def make_kneed_figures(
     """
     from bipedlab.viz.passive_animation import animate_walk
 
-    out = check_out_dir(out_dir)
+    out = check_out_dir("out_dir", out_dir)
     paths = {
-        "gait": save_figure(plot_kneed_gait(model, gait), out, "kneed_gait", ("png",))[0],
-        "family": save_figure(plot_kneed_family(families), out, "kneed_family", ("png",))[0],
+        "gait": save_formats(plot_kneed_gait(model, gait), out, "kneed_gait", ("png",))[0],
+        "family": save_formats(plot_kneed_family(families), out, "kneed_family", ("png",))[0],
     }
     if animation:
         paths["animation"] = animate_walk(
