@@ -50,3 +50,19 @@ def test_to_jsonable_and_write_json(tmp_path):
     assert to_jsonable(obj) == {"a": [0, 1, 2], "c": [1.0, 2.0], "n": None, "i": 4, "b": True}
     write_json(tmp_path / "x.json", obj)
     assert json.loads((tmp_path / "x.json").read_text())["c"] == [1.0, 2.0]
+
+
+def test_a_new_file_gets_the_usual_permissions_and_an_old_one_keeps_its_own(tmp_path):
+    import os
+
+    umask = os.umask(0o022)
+    try:
+        p = atomic_write(tmp_path / "new.txt", "x")
+        assert p.stat().st_mode & 0o777 == 0o644
+        q = tmp_path / "old.txt"
+        q.write_text("y")
+        q.chmod(0o600)
+        atomic_write(q, "z")
+        assert q.stat().st_mode & 0o777 == 0o600
+    finally:
+        os.umask(umask)
