@@ -13,6 +13,7 @@ import json
 import math
 import os
 import tempfile
+import threading
 from dataclasses import asdict, is_dataclass
 from pathlib import Path
 from typing import Any, Iterator
@@ -66,14 +67,26 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
         raise
 
 
+def _process_umask() -> int:
+    """The process's umask (read by setting it, so at most once, under a lock: threads write too)."""
+    with _UMASK_LOCK:
+        if not _UMASK:
+            mask = os.umask(0)
+            os.umask(mask)
+            _UMASK.append(mask)
+    return _UMASK[0]
+
+
+_UMASK: list[int] = []
+_UMASK_LOCK = threading.Lock()
+
+
 def _new_file_mode(path: Path) -> int:
     """The permission bits of ``path`` if it exists, else those of a new file (0666 less the umask)."""
     try:
         return path.stat().st_mode & 0o777
     except FileNotFoundError:
-        umask = os.umask(0)
-        os.umask(umask)
-        return 0o666 & ~umask
+        return 0o666 & ~_process_umask()
 
 
 def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
