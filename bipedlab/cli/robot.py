@@ -1,10 +1,13 @@
-"""``bipedlab robot inspect``: what bipedlab reads from a robot's model file."""
+"""``bipedlab robot inspect | urdf``: what bipedlab reads from a robot's model file, and its URDF."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from bipedlab.cli.common import app, print_json, print_table
+from bipedlab._io import check_out_file
+from bipedlab.cli.common import JSON_OPTION, app, print_json, print_table
 from bipedlab.errors import ModelNotFoundError, ParameterError
 
 robot_app = typer.Typer(
@@ -83,3 +86,36 @@ def inspect_cmd(
                 )
             )
     print_table(f"Robot {info['name']}", rows, ("quantity", "value", "unit"))
+
+
+@robot_app.command("urdf")
+def urdf_cmd(
+    robot: str = typer.Argument(..., help="af10, op3, t1, or an MJCF/URDF file."),
+    out: Path = typer.Option(..., "--out", help="The URDF file to write (.urdf)."),
+    json: bool = JSON_OPTION,
+) -> None:
+    """The robot's trunk and legs as a URDF (kinematics, joint limits, soles) for RViz, Pinocchio
+    and placo. An existing file is replaced only if bipedlab wrote it."""
+    from bipedlab.lipm.urdf import GENERATOR
+
+    bot = resolve_robot("--robot", robot)
+    path = check_out_file("--out", out, (".urdf",))
+    if path.exists():
+        head = path.read_text(errors="replace")[:400]
+        if GENERATOR not in head:
+            raise ParameterError(
+                "--out",
+                str(out),
+                "a new file or a URDF bipedlab wrote (this one it did not: not overwritten)",
+            )
+    text = bot.to_urdf(path)
+    summary = {
+        "robot": bot.name,
+        "file": str(path),
+        "joints": text.count("<joint "),
+        "links": text.count("<link "),
+    }
+    if json:
+        print_json(summary)
+        return
+    print_table(f"URDF of {bot.name}", [(k, str(v)) for k, v in summary.items()], ("", ""))

@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import atomic_write
 from bipedlab.errors import ModelNotFoundError, ParameterError, check_range
 from bipedlab.lipm.leg_ik import LegChain, chain_fk, solve_chain_ik
 from bipedlab.lipm.pendulum import GRAVITY
@@ -574,7 +575,7 @@ class Robot:
 
         text = robot_urdf(self)
         if path is not None:
-            Path(path).write_text(text)
+            atomic_write(path, text)
         return text
 
 

@@ -33,6 +33,10 @@ def _inertial(mass: float, com=(0.0, 0.0, 0.0), inertia: float = 1e-5) -> str:
     )
 
 
+#: the comment every URDF bipedlab writes starts with (how a rerun knows the file is its own)
+GENERATOR = "written by bipedlab (Robot.to_urdf)"
+
+
 def robot_urdf(robot) -> str:
     """The URDF text of ``robot``'s trunk and legs (see the module docstring).
 
@@ -51,6 +55,7 @@ def robot_urdf(robot) -> str:
     trunk_mass = max(robot.mass - 12 * LINK_MASS, LINK_MASS)
     out = [
         '<?xml version="1.0"?>',
+        f"<!-- {GENERATOR} from {robot.source or robot.name} -->",
         f"<robot name={quoteattr(robot.name)}>",
         f"<link name={quoteattr(base)}>{_inertial(trunk_mass, robot.com_offset, 0.01)}</link>",
     ]

@@ -65,3 +65,19 @@ def test_bad_files_are_one_line_exit_2(capsys, tmp_path, content, needle):
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and needle in lines[0] and "Traceback" not in err
     assert out == ""
+
+
+def test_urdf_is_written_loads_in_mujoco_and_never_overwrites_a_foreign_file(capsys, tmp_path):
+    import mujoco
+
+    out = tmp_path / "af10.urdf"
+    code, text, err = run(capsys, "robot", "urdf", "af10", "--out", str(out), "--json")
+    assert code == 0, err
+    assert json.loads(text)["joints"] == 12
+    assert mujoco.MjModel.from_xml_path(str(out)).njnt == 12  # the FK round trip: test_robot_model
+    code, text, err = run(capsys, "robot", "urdf", "af10", "--out", str(out))  # its own: rewritten
+    assert code == 0, err
+    foreign = tmp_path / "mine.urdf"
+    foreign.write_text("<robot name='mine'/>")
+    code, text, err = run(capsys, "robot", "urdf", "af10", "--out", str(foreign))
+    assert code == 2 and "--out" in err and foreign.read_text() == "<robot name='mine'/>"
