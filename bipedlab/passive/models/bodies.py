@@ -34,18 +34,50 @@ class RigidBody:
     inertia: sp.Expr
 
     def kinetic_energy(self, coords, rates, offset=(0, 0)) -> sp.Expr:
-        """``1/2 m |v_c|^2 + 1/2 I w^2`` with ``v_c = d(com + offset)/dt`` along ``rates``."""
+        """``1/2 m |v_c|^2 + 1/2 I w^2`` with ``v_c = d(com + offset)/dt`` along ``rates``.
+
+        Parameters
+        ----------
+        coords : sequence of sympy.Symbol
+            The coordinates the body's expressions depend on (rad; the floating base adds m).
+        rates : sequence of sympy.Symbol
+            Their rates, in the same order (rad/s, m/s).
+        offset : tuple, optional
+            Added to ``com`` before differentiating (the stance foot translation ``(x_s, y_s)``), m.
+
+        Returns
+        -------
+        sympy.Expr
+            The kinetic energy, J.
+        """
         pos = (self.com[0] + offset[0], self.com[1] + offset[1])
         v = [sum(sp.diff(c, s) * r for s, r in zip(coords, rates)) for c in pos]
         w = sum(sp.diff(self.angle, s) * r for s, r in zip(coords, rates))
         return sp.Rational(1, 2) * (self.mass * (v[0] ** 2 + v[1] ** 2) + self.inertia * w**2)
 
     def potential_energy(self, gravity) -> sp.Expr:
-        """``m g c_y`` (J), ground horizontal at height 0 through the stance foot."""
+        """``m g c_y``, ground horizontal at height 0 through the stance foot.
+
+        Parameters
+        ----------
+        gravity : sympy.Expr
+            g, m/s^2.
+
+        Returns
+        -------
+        sympy.Expr
+            The potential energy, J.
+        """
         return self.mass * gravity * self.com[1]
 
     def key_terms(self) -> tuple:
-        """What the derived equations depend on (for :meth:`Definition.key`)."""
+        """What the derived equations depend on (for :meth:`Definition.key`).
+
+        Returns
+        -------
+        tuple
+            ``(name, mass, com, angle, inertia)``.
+        """
         return (self.name, self.mass, self.com, self.angle, self.inertia)
 
 

@@ -28,7 +28,19 @@ from bipedlab.passive.models.derivation import Definition, PointMass
 
 @dataclass(frozen=True)
 class CompassGaitParams:
-    """Parameters of the compass gait (Goswami, Thuilot & Espiau 1998, nominal values)."""
+    """Parameters of the compass gait (Goswami, Thuilot & Espiau 1998, nominal values).
+
+    Attributes
+    ----------
+    m : float
+        Point mass of each leg, kg.
+    m_h : float
+        Hip point mass, kg.
+    a, b : float
+        Foot to leg mass and leg mass to hip, m (leg length ``a + b``).
+    g : float
+        Gravitational acceleration, m/s^2.
+    """
 
     m: float = param(5.0, "kg", "point mass of each leg", low=0.0, high=1e4, low_open=True)
     m_h: float = param(10.0, "kg", "hip point mass", low=0.0, high=1e4)
@@ -48,7 +60,18 @@ class CompassGaitParams:
 
 
 class CompassGait(WalkerModel):
-    """Goswami et al.'s passive compass gait. State ``(th1, th2, dth1, dth2)`` (rad, rad/s)."""
+    """Goswami et al.'s passive compass gait. State ``(th1, th2, dth1, dth2)`` (rad, rad/s).
+
+    ``th1`` stance leg, ``th2`` swing leg, both from the vertical of the horizontal ground,
+    clockwise positive; walking toward +x down the slope. Section: ``th1 + th2 = 2 gamma``.
+
+    Parameters
+    ----------
+    params : CompassGaitParams, optional
+        Default: the paper's nominal values.
+    **overrides : float
+        Parameter values by field name.
+    """
 
     name = "compass"
     Params = CompassGaitParams
@@ -60,6 +83,13 @@ class CompassGait(WalkerModel):
 
     @classmethod
     def definition(cls) -> Definition:
+        """Three point masses (stance leg, hip, swing leg) over the stance foot at the origin.
+
+        Returns
+        -------
+        Definition
+            Coordinates ``(th1, th2)``, parameters ``(m, m_h, a, b, g)``.
+        """
         th1, th2 = sp.symbols("th1 th2", real=True)
         m, m_h, a, b, g = sp.symbols("m m_h a b g", positive=True)
         l = a + b
@@ -79,31 +109,106 @@ class CompassGait(WalkerModel):
         )
 
     def phase_guards(self) -> tuple[Guard, ...]:
+        """Mid-stance, then heel strike ``th1 + th2 = 2 gamma`` (:func:`standard_phase_guards`).
+
+        Returns
+        -------
+        tuple of Guard
+            ``(mid_stance, heel_strike)``.
+        """
         # Mid-stance first: th1 + th2 = 2 gamma also holds when the legs cross (scuffing, ignored).
         return standard_phase_guards()
 
     def fall_guards(self) -> tuple[Guard, ...]:
+        """The hip reaching the slope.
+
+        Returns
+        -------
+        tuple of Guard
+            ``(hip_on_ground,)``.
+        """
         return (Guard("hip_on_ground", hip_above_slope, -1),)
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
+        """Swap the legs: ``(th1, th2, dth1, dth2) -> (th2, th1, dth2, dth1)``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Post-impact state in the old labels, rad and rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            The state in the new labels.
+        """
         return x[[1, 0, 3, 2]]
 
     def section_offset(self, slope: float) -> float:
+        """``d = 2 gamma`` (section ``th1 + th2 = 2 gamma``).
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        float
+            ``2 gamma``, rad.
+        """
         return 2.0 * slope
 
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
+        """Seeds: the new stance leg behind the vertical, rolling forward; the swing leg moving either way.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle, rad (the box does not depend on it).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(low, high)``, rad and rad/s.
+        """
         # the new stance leg behind the vertical, rolling forward; the swing leg moving back or forward
         lo = np.array([-0.45, 0.0, 0.3, -3.0])
         hi = np.array([-0.05, 0.0, 2.5, 1.0])
         return lo, hi
 
     def is_upright(self, x: np.ndarray) -> bool:
-        """A forward walking gait: the new stance leg behind the vertical, rolling forward."""
+        """A forward walking gait: the new stance leg behind the vertical, rolling forward.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State on the section, rad and rad/s.
+
+        Returns
+        -------
+        bool
+            ``th1 < 0`` and ``dth1 > 0``.
+        """
         return bool(x[0] < 0.0 and x[2] > 0.0)
 
     def total_mass(self) -> float:
+        """``m_h + 2 m``, kg.
+
+        Returns
+        -------
+        float
+            Total mass, kg.
+        """
         p = self.params
         return p.m_h + 2.0 * p.m
 
     def gravity(self) -> float:
+        """The parameter ``g``.
+
+        Returns
+        -------
+        float
+            g, m/s^2.
+        """
         return self.params.g

@@ -44,7 +44,17 @@ LIMIT_VERSION = "2"
 
 @dataclass(frozen=True)
 class PointMass:
-    """A point mass ``mass`` at ``position = (x, y)`` (sympy expressions in q and the parameters)."""
+    """A point mass ``mass`` at ``position = (x, y)``.
+
+    Attributes
+    ----------
+    name : str
+        Point name (also a drawing point).
+    mass : sympy.Expr
+        Mass, kg, in the parameters.
+    position : tuple of sympy.Expr
+        ``(x, y)``, m, in q and the parameters; stance foot at the origin, y up.
+    """
 
     name: str
     mass: sp.Expr
@@ -96,7 +106,13 @@ class Definition:
     bodies: tuple = ()
 
     def key(self) -> str:
-        """A stable hash of the definition (used to name the generated module)."""
+        """A stable hash of the definition (used to name the generated module).
+
+        Returns
+        -------
+        str
+            16 hex digits.
+        """
         text = CODEGEN_VERSION + sp.srepr(
             (
                 self.q,
@@ -117,7 +133,23 @@ class Definition:
 
 @dataclass(frozen=True)
 class Derived:
-    """The derived symbolic model (sympy matrices)."""
+    """The derived symbolic model (sympy matrices).
+
+    Attributes
+    ----------
+    definition : Definition
+        What it was derived from.
+    qd : tuple of sympy.Symbol
+        The rate symbols (rad/s).
+    M, N, G, B : sympy.Matrix
+        ``M(q) q'' + N(q, q') + G(q) = B(q) u``: kg m^2, N m, N m, per unit input.
+    T, V : sympy.Expr
+        Kinetic and potential energy, J.
+    De, E : sympy.Matrix
+        Floating-base impact inertia ``(n+2, n+2)`` and swing-foot Jacobian ``(2, n+2)``.
+    impact : sympy.Matrix or None
+        Post-impact rates (singular-limit models only).
+    """
 
     definition: Definition
     qd: tuple[sp.Symbol, ...]
@@ -141,6 +173,16 @@ def derive(defn: Definition) -> Derived:
     module (``derived_<name>_<key>_<sympy version>.pkl``, written atomically; a file that cannot be
     read is derived again), so the code generation and the heyoka backend share one derivation and
     a later process with a cold compiled-code cache does not run sympy's simplification again.
+
+    Parameters
+    ----------
+    defn : Definition
+        The walker's description.
+
+    Returns
+    -------
+    Derived
+        The sympy equations, energies and impact matrices.
     """
     key = defn.key()
     d = _DERIVED.get(key)
@@ -386,7 +428,20 @@ def _function(
 
 
 def generate_source(d: Derived) -> str:
-    """Python source of the numeric model functions (see module docstring for the list)."""
+    """Python source of the numeric model functions (see module docstring for the list).
+
+    Parameters
+    ----------
+    d : Derived
+        The derived model.
+
+    Returns
+    -------
+    str
+        Module source: ``mass_matrix``, ``bias``, ``input_matrix``, ``energy``, ``impact_matrices``,
+        ``points``, ``swing_foot``, their partial derivatives, and ``impact_velocity`` for a
+        singular-limit model; each fills preallocated arrays from ``(q, qd, p)``.
+    """
     defn = d.definition
     n = len(defn.q)
     nu = d.B.shape[1]
@@ -542,7 +597,15 @@ def generate_source(d: Derived) -> str:
 
 
 def cache_dir() -> Path:
-    """Where generated model modules live: ``$BIPEDLAB_CACHE`` or ``~/.cache/bipedlab``."""
+    """Where generated model modules live: ``$BIPEDLAB_CACHE/models`` or ``~/.cache/bipedlab/models``.
+
+    Falls back to a folder under the system temp directory when that one is not writable.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder (created).
+    """
     base = os.environ.get("BIPEDLAB_CACHE") or os.path.join(
         os.path.expanduser("~"), ".cache", "bipedlab"
     )
@@ -559,7 +622,18 @@ def cache_dir() -> Path:
 
 
 def compile_definition(defn: Definition) -> ModuleType:
-    """The generated module of ``defn``: derived and written once, then imported from the cache."""
+    """The generated module of ``defn``: derived and written once, then imported from the cache.
+
+    Parameters
+    ----------
+    defn : Definition
+        The walker's description.
+
+    Returns
+    -------
+    types.ModuleType
+        The generated module (see :func:`generate_source`), kept in ``sys.modules``.
+    """
     modname = f"bipedlab_gen_{defn.name}_{defn.key()}"
     if modname in sys.modules:
         return sys.modules[modname]
@@ -588,6 +662,15 @@ def hoist_parameters(
     An integrator then takes ``values`` as run-time parameters: one compiled integrator serves every
     parameter set, and each step does no arithmetic on parameters alone (measured on the torso
     walker: a Taylor step of the hoisted system costs half that of the one with raw parameters).
+
+    Parameters
+    ----------
+    exprs : list of sympy.Expr
+        Expressions in the state and parameter symbols.
+    params : tuple of sympy.Symbol
+        The parameter symbols.
+    prefix : str
+        Name prefix of the new symbols (``_k0``, ``_k1``, ...).
     """
     pset = set(params)
     table: dict[sp.Expr, sp.Symbol] = {}

@@ -76,7 +76,26 @@ EXTENDED_TOL = 1e-9
 
 @dataclass(frozen=True)
 class KneedWalkerParams:
-    """Parameters of the kneed walker (Hsu Chen 2007's values; inertias 0 as her point masses)."""
+    """Parameters of the kneed walker (Hsu Chen 2007's values; inertias 0 as her point masses).
+
+    Attributes
+    ----------
+    m_h, m_t, m_s : float
+        Hip point mass, and the mass of each thigh and each shank, kg.
+    a1, b1 : float
+        Foot to shank centre of mass, and shank centre of mass to knee, m.
+    a2, b2 : float
+        Knee to thigh centre of mass, and thigh centre of mass to hip, m.
+    I_t, I_s : float
+        Thigh and shank moments of inertia about their centres of mass, kg m^2.
+    g : float
+        Gravitational acceleration, m/s^2.
+
+    Raises
+    ------
+    ParameterError
+        If a value is out of range, or the shank or thigh length is not positive.
+    """
 
     m_h: float = param(0.5, "kg", "hip point mass", low=0.0, high=1e4)
     m_t: float = param(0.5, "kg", "mass of each thigh", low=0.0, high=1e4, low_open=True)
@@ -131,6 +150,13 @@ class KneedWalker(WalkerModel):
 
     @classmethod
     def definition(cls) -> Definition:
+        """The hip point mass and four rigid links (stance shank and thigh, swing thigh and shank).
+
+        Returns
+        -------
+        Definition
+            Coordinates ``(th1, th2, th3)``, parameters ``(m_h, m_t, m_s, a1, b1, a2, b2, I_t, I_s, g)``.
+        """
         th1, th2, th3 = sp.symbols("th1 th2 th3", real=True)
         m_h, m_t, m_s = sp.symbols("m_h m_t m_s", positive=True)
         a1, b1, a2, b2 = sp.symbols("a1 b1 a2 b2", nonnegative=True)
@@ -176,7 +202,20 @@ class KneedWalker(WalkerModel):
 
     # -- the hybrid structure ----------------------------------------------------------------
     def swing_foot_height(self, x, slope):
-        """Height of the swing foot above the slope through the stance foot, m (any knee angle)."""
+        """Height of the swing foot above the slope through the stance foot, for any knee angle.
+
+        Parameters
+        ----------
+        x : array_like
+            State (only the angles are used), rad; numbers or sympy symbols.
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        float or sympy.Expr
+            The height, m (negative: below the slope).
+        """
         p = self.params
         return (
             p.leg_length * cos(x[0] - slope)
@@ -185,10 +224,33 @@ class KneedWalker(WalkerModel):
         )
 
     def knee_strike(self, x: np.ndarray) -> np.ndarray:
-        """The plastic knee strike (stance foot pinned): the state just after it."""
+        """The plastic knee strike (stance foot pinned, lock ``th2' = th3'``).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State just before knee strike, rad and rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            The state just after it (angles unchanged).
+        """
         return self.lock_impact(x, np.array(KNEE_LOCK))
 
     def phase_guards(self) -> tuple[Guard, ...]:
+        """Knee strike (knee angle decreasing through 0, with its jump), then heel strike with the knee
+        locked.
+
+        Knee free, the swing foot reaching the slope first is the fall
+        ``heel_strike_before_knee_strike``; knee locked, the straight leg crossing the stance leg or its
+        foot meeting the slope behind it is ``scuff_locked_knee``.
+
+        Returns
+        -------
+        tuple of Guard
+            ``(knee_strike, heel_strike)``.
+        """
         return (
             Guard(
                 "knee_strike",
@@ -211,12 +273,32 @@ class KneedWalker(WalkerModel):
         )
 
     def fall_guards(self) -> tuple[Guard, ...]:
+        """The hip reaching the slope.
+
+        Returns
+        -------
+        tuple of Guard
+            ``(hip_on_ground,)``.
+        """
         return (Guard("hip_on_ground", hip_above_slope, -1),)
 
     def start_fall(self, x: np.ndarray, slope: float) -> str | None:
-        """``knee_hyperextension`` when the knee starts at rest at full extension and its free
-        dynamics push it further; ``swing_foot_into_ground`` when the swing foot starts on the
-        slope moving into it."""
+        """Falls decided at the start of a step, before integrating.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State at the start of the step, rad and rad/s.
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        str or None
+            ``"knee_hyperextension"`` when the knee starts at rest at full extension and its free
+            dynamics push it further; ``"swing_foot_into_ground"`` when the swing foot starts on the slope
+            moving into it; None otherwise.
+        """
         n = self.n_q
         k, dk = x[2] - x[1], x[n + 2] - x[n + 1]
         if abs(k) <= EXTENDED_TOL and abs(dk) <= EXTENDED_TOL:
@@ -232,39 +314,127 @@ class KneedWalker(WalkerModel):
         return None
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
+        """The old stance leg (straight) becomes the swing leg, thigh and shank along it:
+        ``(th1, th2, th3) <- (th2, th1, th1)``, rates alike.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Post-impact state in the old labels, rad and rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            The state in the new labels.
+        """
         # the old stance leg (straight) becomes the swing leg: thigh and shank along it
         return x[[1, 0, 0, 4, 3, 3]]
 
     def section_offset(self, slope: float) -> float:
+        """``d = 2 gamma`` (section ``th1 + th2 = 2 gamma``).
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        float
+            ``2 gamma``, rad.
+        """
         return 2.0 * slope
 
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
+        """Seeds: stance leg behind the vertical rolling forward, swing knee straight.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle, rad (the box does not depend on it).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(low, high)``, rad and rad/s.
+        """
         lo = np.array([-0.30, 0.0, 0.0, 0.6, -0.6, 0.0])
         hi = np.array([-0.10, 0.0, 0.0, 1.6, 0.4, 0.0])
         return lo, hi
 
     def gait_seeds(self, slope: float, n: int = 64) -> np.ndarray:
-        """Seeds on the section with the swing knee straight (``th3 = th2``, ``dth3 = dth2``), as
-        every state after heel strike."""
+        """Seeds on the section with the swing knee straight (``th3 = th2``, ``dth3 = dth2``), as every
+        state after heel strike.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+        n : int
+            Number of seeds.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n, 6)`` states, rad and rad/s.
+        """
         seeds = super().gait_seeds(slope, n)
         seeds[:, 2] = seeds[:, 1]
         seeds[:, 5] = seeds[:, 4]
         return seeds
 
     def is_upright(self, x: np.ndarray) -> bool:
-        """A forward walking gait: the new stance leg behind the vertical, rolling forward."""
+        """A forward walking gait: the new stance leg behind the vertical, rolling forward.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State on the section, rad and rad/s.
+
+        Returns
+        -------
+        bool
+            ``th1 < 0`` and ``dth1 > 0``.
+        """
         return bool(x[0] < 0.0 and x[3] > 0.0)
 
     def total_mass(self) -> float:
+        """``m_h + 2 (m_t + m_s)``, kg.
+
+        Returns
+        -------
+        float
+            Total mass, kg.
+        """
         p = self.params
         return p.m_h + 2.0 * (p.m_t + p.m_s)
 
     def gravity(self) -> float:
+        """The parameter ``g``.
+
+        Returns
+        -------
+        float
+            g, m/s^2.
+        """
         return self.params.g
 
 
 def knee_angle(x, slope):
-    """``th3 - th2``: the swing knee's flexion, rad (0 at full extension)."""
+    """``th3 - th2``: the swing knee's flexion (0 at full extension, > 0 flexed).
+
+    Parameters
+    ----------
+    x : array_like
+        State, rad.
+    slope : float
+        Slope angle, rad (unused).
+
+    Returns
+    -------
+    float or sympy.Expr
+        The knee angle, rad.
+    """
     return x[2] - x[1]
 
 

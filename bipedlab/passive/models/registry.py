@@ -56,10 +56,24 @@ DESCRIPTIONS: dict[str, str] = {
 
 
 def get_model(name: str, **params: float) -> WalkerModel:
-    """The model called ``name`` with parameter overrides (names of its ``Params`` fields).
+    """The model called ``name`` with parameter overrides.
 
-    Raises :class:`~bipedlab.errors.ParameterError` for an unknown model or parameter name, or a
-    parameter outside its range.
+    Parameters
+    ----------
+    name : str
+        A built-in model name (see :data:`MODELS`) or a walker spec file (``*.toml``).
+    **params : float
+        Overrides by field name of the model's ``Params``, in each field's unit.
+
+    Returns
+    -------
+    WalkerModel
+        The model instance.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown model or parameter name, or a parameter outside its range.
     """
     cls = model_class_of(name)
     known = {f.name for f in fields(cls.Params)}
@@ -71,7 +85,26 @@ def get_model(name: str, **params: float) -> WalkerModel:
 
 
 def model_class_of(name: str) -> type[WalkerModel]:
-    """The model class of a built-in name or a walker spec file (``*.toml`` or an existing path)."""
+    """The model class of a built-in name or a walker spec file.
+
+    Parameters
+    ----------
+    name : str
+        A name in :data:`MODELS` (case-insensitive), or a path ending in ``.toml`` or naming an
+        existing file.
+
+    Returns
+    -------
+    type
+        The :class:`WalkerModel` subclass.
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is neither.
+    SpecError
+        For a malformed spec file.
+    """
     text = str(name).strip()
     if text.lower() in MODELS:
         return MODELS[text.lower()]
@@ -91,6 +124,11 @@ def load_model(name_or_path: str, params: Mapping[str, Any] | None = None) -> Wa
         A built-in model name (see :data:`MODELS`) or the path of a walker spec (TOML).
     params : mapping of str to float or str, optional
         Parameter overrides by name; values may be numeric strings.
+
+    Returns
+    -------
+    WalkerModel
+        The model instance.
 
     Raises
     ------
@@ -112,8 +150,19 @@ def load_model(name_or_path: str, params: Mapping[str, Any] | None = None) -> Wa
 
 
 def describe_model(model: WalkerModel) -> dict[str, Any]:
-    """``{name, class, description, state_names, params, reference_slope, slope_range}`` of a model
-    (for ``--json`` listings); ``params`` as :meth:`WalkerModel.describe_params`."""
+    """A model's description for ``--json`` listings.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The model.
+
+    Returns
+    -------
+    dict
+        ``{name, class, description, state_names, params, reference_slope, slope_range}``;
+        ``params`` as :meth:`WalkerModel.describe_params`, slopes in rad.
+    """
     cls = type(model)
     doc = (cls.__doc__ or "").strip().splitlines()
     return {
@@ -128,7 +177,13 @@ def describe_model(model: WalkerModel) -> dict[str, Any]:
 
 
 def describe_models() -> list[dict[str, Any]]:
-    """:func:`describe_model` of each built-in model at its default parameters."""
+    """:func:`describe_model` of each built-in model at its default parameters.
+
+    Returns
+    -------
+    list of dict
+        One entry per name in :data:`MODELS`.
+    """
     return [describe_model(cls()) for cls in MODELS.values()]
 
 

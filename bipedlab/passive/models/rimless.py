@@ -41,19 +41,60 @@ RimlessWheel = load_spec(shipped_spec("rimless"))
 
 
 def half_angle(spokes: float) -> float:
-    """``alpha = pi / spokes``, rad."""
+    """``alpha = pi / spokes``: half the angle between neighbouring spokes.
+
+    Parameters
+    ----------
+    spokes : float
+        Number of spokes ``n``.
+
+    Returns
+    -------
+    float
+        ``alpha``, rad.
+    """
     return math.pi / spokes
 
 
 def impact_ratio(spokes: float) -> float:
-    """``w+ / w- = cos(2 alpha)`` at a plastic spoke impact."""
+    """``w+ / w- = cos(2 alpha)`` at a plastic spoke impact.
+
+    Parameters
+    ----------
+    spokes : float
+        Number of spokes ``n``.
+
+    Returns
+    -------
+    float
+        The ratio (dimensionless).
+    """
     return math.cos(2.0 * half_angle(spokes))
 
 
 def pre_impact_speed(
     w_plus: float, slope: float, spokes: float, leg_length: float = 1.0, g: float = 9.81
 ) -> float:
-    """``w-`` (rad/s) from ``w+`` on the section, by energy conservation in stance."""
+    """``w-`` from ``w+`` on the section, by energy conservation in stance.
+
+    Parameters
+    ----------
+    w_plus : float
+        Rate just after impact, rad/s (clockwise positive, rolling forward).
+    slope : float
+        Slope angle ``gamma``, rad.
+    spokes : float
+        Number of spokes ``n``.
+    leg_length : float
+        Spoke length ``l``, m.
+    g : float
+        Gravitational acceleration, m/s^2.
+
+    Returns
+    -------
+    float
+        ``w-``, rad/s.
+    """
     a = half_angle(spokes)
     return math.sqrt(w_plus**2 + 4.0 * g / leg_length * math.sin(a) * math.sin(slope))
 
@@ -61,24 +102,73 @@ def pre_impact_speed(
 def step_speed(
     w_plus: float, slope: float, spokes: float, leg_length: float = 1.0, g: float = 9.81
 ) -> float:
-    """The step map ``w+_k -> w+_{k+1}`` (rad/s) for a wheel that clears the top."""
+    """The step map ``w+_k -> w+_{k+1}`` for a wheel that clears the top.
+
+    Parameters
+    ----------
+    w_plus : float
+        Rate after impact, rad/s.
+    slope, spokes, leg_length, g : float
+        As for :func:`pre_impact_speed` (rad, count, m, m/s^2).
+
+    Returns
+    -------
+    float
+        ``w+`` after the next impact, rad/s.
+    """
     return impact_ratio(spokes) * pre_impact_speed(w_plus, slope, spokes, leg_length, g)
 
 
 def rolling_speed(slope: float, spokes: float, leg_length: float = 1.0, g: float = 9.81) -> float:
-    """The fixed point ``w* = cot(2 alpha) sqrt(4 (g/l) sin alpha sin gamma)``, rad/s."""
+    """The fixed point ``w* = cot(2 alpha) sqrt(4 (g/l) sin alpha sin gamma)`` (Tedrake's
+    ``omega*_roll``).
+
+    Parameters
+    ----------
+    slope, spokes, leg_length, g : float
+        As for :func:`pre_impact_speed` (rad, count, m, m/s^2).
+
+    Returns
+    -------
+    float
+        ``w*``, rad/s.
+    """
     a = half_angle(spokes)
     return math.sqrt(4.0 * g / leg_length * math.sin(a) * math.sin(slope)) / math.tan(2.0 * a)
 
 
 def eigenvalue(spokes: float) -> float:
-    """The step map's derivative at the fixed point, ``cos^2(2 alpha)``."""
+    """The step map's derivative at the fixed point, ``cos^2(2 alpha)``.
+
+    Parameters
+    ----------
+    spokes : float
+        Number of spokes ``n``.
+
+    Returns
+    -------
+    float
+        The eigenvalue (dimensionless; < 1 for ``n > 4``).
+    """
     return impact_ratio(spokes) ** 2
 
 
 def basin_threshold(slope: float, spokes: float, leg_length: float = 1.0, g: float = 9.81) -> float:
-    """The least ``w+`` (rad/s) on the section that clears the top: ``sqrt((2g/l)(1 - cos(gamma -
-    alpha)))`` (0 when ``gamma >= alpha``: the hub starts past the top)."""
+    """The least ``w+`` on the section that clears the top.
+
+    ``sqrt((2g/l)(1 - cos(gamma - alpha)))``; 0 when ``gamma >= alpha`` (the hub starts past the
+    top).
+
+    Parameters
+    ----------
+    slope, spokes, leg_length, g : float
+        As for :func:`pre_impact_speed` (rad, count, m, m/s^2).
+
+    Returns
+    -------
+    float
+        The threshold, rad/s.
+    """
     a = half_angle(spokes)
     if slope >= a:
         return 0.0

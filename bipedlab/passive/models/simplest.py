@@ -43,7 +43,10 @@ from bipedlab.passive.models.derivation import Definition, PointMass
 
 @dataclass(frozen=True)
 class SimplestWalkerParams:
-    """The simplest walker has no parameters but the slope (scaled: hip mass, leg length, g = 1)."""
+    """The simplest walker has no parameters but the slope (scaled: hip mass, leg length, g = 1).
+
+    The dataclass is empty; the slope is passed to each step.
+    """
 
     def __post_init__(self) -> None:
         validate(self)
@@ -85,6 +88,13 @@ class SimplestWalker(WalkerModel):
 
     @classmethod
     def definition(cls) -> Definition:
+        """Hip mass 1 and two foot masses ``beta`` taken to 0 (``Definition.limit``), scaled units.
+
+        Returns
+        -------
+        Definition
+            Coordinates ``(th, phi)``, no parameters, ``g = 1``, limit symbol ``beta``.
+        """
         th, phi = sp.symbols("th phi", real=True)
         beta = sp.Symbol("beta", positive=True)  # foot mass / hip mass, taken to 0
         hip = (-sp.sin(th), sp.cos(th))
@@ -106,27 +116,90 @@ class SimplestWalker(WalkerModel):
         )
 
     def impact_velocity(self, x: np.ndarray) -> np.ndarray:
-        """Rates just after heel strike, before relabelling: the ``beta -> 0`` limit of the plastic
-        impact (the floating-base KKT system is singular at ``beta = 0``), generated in closed form."""
+        """Rates just after heel strike, before relabelling.
+
+        The ``beta -> 0`` limit of the plastic impact (the floating-base KKT system is singular at
+        ``beta = 0``), generated in closed form.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Pre-impact state ``(th, phi, dth, dphi)``, rad and ``sqrt(g/l)``.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(dth+, dphi+)`` in the pre-impact labels, units of ``sqrt(g/l)``.
+        """
         out = np.empty(2)
         self.compiled.impact_velocity(x[:2], x[2:], self.p, out)
         return out
 
     def phase_guards(self) -> tuple[Guard, ...]:
+        """Mid-stance (``phi`` decreasing through 0), then heel strike ``phi - 2 th = 2 gamma`` (increasing).
+
+        Returns
+        -------
+        tuple of Guard
+            ``(mid_stance, heel_strike)``.
+        """
         return (Guard("mid_stance", _legs_parallel, -1), Guard("heel_strike", _heel_strike, +1))
 
     def fall_guards(self) -> tuple[Guard, ...]:
+        """The hip reaching the slope (``cos(th + gamma)`` through 0).
+
+        Returns
+        -------
+        tuple of Guard
+            ``(hip_on_ground,)``.
+        """
         return (Guard("hip_on_ground", _hip_height, -1),)
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
+        """The old swing leg becomes the stance leg: ``(th, phi) -> (th - phi, -phi)``, rates alike.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Post-impact state in the old labels.
+
+        Returns
+        -------
+        numpy.ndarray
+            The state in the new labels.
+        """
         # the old swing leg (at th - phi) becomes the stance leg; the inter-leg angle changes sign
         th, phi, dth, dphi = x
         return np.array([th - phi, -phi, dth - dphi, -dphi])
 
     def section_offset(self, slope: float) -> float:
+        """``d = 2 gamma`` (section ``phi - 2 th = 2 gamma``).
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        float
+            ``2 gamma``, rad.
+        """
         return 2.0 * slope
 
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
+        """Seeds around the paper's scaling ``theta+ ~ gamma^(1/3)``, ``theta'+ ~ -theta+``.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(low, high)``, rad and ``sqrt(g/l)``.
+        """
         # theta+ ~ gamma^(1/3) (the paper's scaling), theta'+ ~ -theta+, phi+ = 2 theta+ (on the
         # section already), phi'+ = (1 - cos 2 theta+) theta'+ (small)
         s = slope ** (1.0 / 3.0)
@@ -135,32 +208,107 @@ class SimplestWalker(WalkerModel):
         return lo, hi
 
     def is_upright(self, x: np.ndarray) -> bool:
-        """A walking gait: hip behind the new stance foot, rolling forward."""
+        """A walking gait: hip behind the new stance foot, rolling forward.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State on the section.
+
+        Returns
+        -------
+        bool
+            ``phi > 0`` and ``dth < 0``.
+        """
         return bool(x[1] > 0.0 and x[2] < 0.0)
 
     def total_mass(self) -> float:
+        """The hip mass, 1 (scaled).
+
+        Returns
+        -------
+        float
+            1.0, in units of ``M``.
+        """
         return 1.0
 
     def gravity(self) -> float:
+        """g in scaled units.
+
+        Returns
+        -------
+        float
+            1.0.
+        """
         return 1.0
 
     # -- the paper's coordinates -----------------------------------------------------------------
     @staticmethod
     def to_paper(x: np.ndarray, slope: float) -> np.ndarray:
-        """``(theta, phi, theta', phi')`` of the paper (theta from the slope normal) from a state."""
+        """The paper's ``(theta, phi, theta', phi')`` (theta from the slope normal) from a state.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State ``(th, phi, dth, dphi)``, th from the vertical, counter-clockwise positive, rad.
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(th + gamma, phi, dth, dphi)``.
+        """
         x = np.asarray(x, dtype=float)
         return np.array([x[0] + slope, x[1], x[2], x[3]])
 
     @staticmethod
     def from_paper(y: np.ndarray, slope: float) -> np.ndarray:
-        """The state ``(th, phi, dth, dphi)`` from the paper's ``(theta, phi, theta', phi')``."""
+        """The state ``(th, phi, dth, dphi)`` from the paper's ``(theta, phi, theta', phi')``.
+
+        Parameters
+        ----------
+        y : numpy.ndarray
+            The paper's state (theta from the slope normal, rad).
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(theta - gamma, phi, theta', phi')``.
+        """
         y = np.asarray(y, dtype=float)
         return np.array([y[0] - slope, y[1], y[2], y[3]])
 
     def swing_leg_angle(self, x: np.ndarray) -> float:
-        """The swing leg's angle from the vertical in the torso walker's convention (clockwise
-        positive, decreasing as it swings forward): ``phi - th``."""
+        """The swing leg's angle from the vertical in the torso walker's convention: ``phi - th``.
+
+        Clockwise positive, decreasing as the leg swings forward.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State ``(th, phi, dth, dphi)``.
+
+        Returns
+        -------
+        float
+            The angle, rad.
+        """
         return float(x[1] - x[0])
 
     def swing_leg_rate(self, x: np.ndarray) -> float:
+        """The rate of :meth:`swing_leg_angle`: ``dphi - dth``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State ``(th, phi, dth, dphi)``.
+
+        Returns
+        -------
+        float
+            The rate, units of ``sqrt(g/l)`` (rad per scaled time).
+        """
         return float(x[3] - x[2])

@@ -166,7 +166,19 @@ _INTERVAL = re.compile(r"\s*([\[(])\s*([^,]+?)\s*,\s*([^,]+?)\s*([\])])\s*")
 
 
 class SpecError(BipedlabError, ValueError):
-    """A walker spec is malformed: ``source:line: key: message``."""
+    """A walker spec is malformed: ``source:line: key: message``.
+
+    Parameters
+    ----------
+    source : str
+        The spec's file name (or ``"<spec>"`` for text).
+    line : int or None
+        1-based line of the offending key, when known.
+    key : str
+        The key (dotted path) at fault; empty for a file-level error.
+    message : str
+        What is wrong and what is expected.
+    """
 
     def __init__(self, source: str, line: int | None, key: str, message: str):
         self.source, self.line, self.key = source, line, key
@@ -241,6 +253,22 @@ class _Locator:
 
 @dataclass(frozen=True)
 class ParamSpec:
+    """One declared parameter of a spec (a ``[parameters]`` entry).
+
+    Attributes
+    ----------
+    name : str
+        Parameter name (a symbol in the expressions).
+    default : float
+        Default value, in ``unit``.
+    unit, doc : str
+        Unit text (e.g. ``"kg"``) and one-line description.
+    low, high : float or None
+        Range bounds (None: unbounded); ``low_open``/``high_open`` say whether each is excluded.
+    integer : bool
+        Whether the value must be an integer (e.g. the rimless wheel's spokes).
+    """
+
     name: str
     default: float
     unit: str
@@ -254,6 +282,18 @@ class ParamSpec:
 
 @dataclass(frozen=True)
 class GuardSpec:
+    """One guard of a spec: a zero crossing of ``expr`` in ``direction``.
+
+    Attributes
+    ----------
+    name : str
+        Guard name (a phase, or a fall outcome).
+    expr : sympy.Expr
+        Expression in the state symbols, ``slope`` (rad) and the parameters.
+    direction : int
+        +1: crossing upward, -1: downward.
+    """
+
     name: str
     expr: sp.Expr
     direction: int
@@ -292,13 +332,22 @@ class WalkerSpec:
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
+        """The coordinate names, e.g. ``("th1", "th2")``."""
         return tuple(s.name for s in self.q)
 
     @property
     def state_symbols(self) -> tuple[sp.Symbol, ...]:
+        """The state symbols ``q + qd`` (angles, then their rates)."""
         return self.q + self.qd
 
     def definition(self) -> Definition:
+        """The :class:`~bipedlab.passive.models.derivation.Definition` the equations are derived from.
+
+        Returns
+        -------
+        Definition
+            Point masses, rigid bodies, swing foot, inputs and drawing points (those that are not masses).
+        """
         draw = tuple(
             (n, p) for n, p in self.points.items() if n not in {m.name for m in self.masses}
         )
@@ -865,7 +914,25 @@ def _interval(p: ParamSpec) -> str:
 
 
 def parse_spec(text: str, source: str = "<spec>") -> WalkerSpec:
-    """Parse and check a walker spec (TOML text). Raises :class:`SpecError` naming line and key."""
+    """Parse and check a walker spec.
+
+    Parameters
+    ----------
+    text : str
+        The spec, TOML text (format in the module docstring).
+    source : str
+        Name used in error messages (the file name).
+
+    Returns
+    -------
+    WalkerSpec
+        The checked spec, in sympy.
+
+    Raises
+    ------
+    SpecError
+        For any malformed or inconsistent entry, naming the line and the key.
+    """
     return _Parser(text, source).parse()
 
 
@@ -897,12 +964,24 @@ def _numeric(spec: WalkerSpec, exprs, args) -> Any:
 
 
 class SpecWalker(WalkerModel):
-    """A walker built from a :class:`WalkerSpec` (subclassed per spec by :func:`model_class`)."""
+    """A walker built from a :class:`WalkerSpec` (subclassed per spec by :func:`model_class`).
+
+    The hooks of :class:`~bipedlab.passive.models.base.WalkerModel` evaluate the spec's expressions
+    with the instance's parameter values substituted. Conventions as in the module docstring: angles
+    from the vertical, clockwise positive, rad; y up, stance foot at the origin.
+    """
 
     spec: WalkerSpec
 
     @classmethod
     def definition(cls) -> Definition:
+        """The spec's :class:`~bipedlab.passive.models.derivation.Definition` (:meth:`WalkerSpec.definition`).
+
+        Returns
+        -------
+        Definition
+            The symbolic description.
+        """
         return cls.spec.definition()
 
     @cached_property
@@ -936,37 +1015,137 @@ class SpecWalker(WalkerModel):
         }
 
     def phase_guards(self) -> tuple[Guard, ...]:
+        """The spec's ``[[phases]]`` guards, in order (the last is heel strike).
+
+        Returns
+        -------
+        tuple of Guard
+            Guards whose functions accept numbers or sympy symbols.
+        """
         return self._functions["phases"]
 
     def fall_guards(self) -> tuple[Guard, ...]:
+        """The spec's fall guards.
+
+        Returns
+        -------
+        tuple of Guard
+            One per fall entry.
+        """
         return self._functions["falls"]
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
+        """The spec's relabelling as the affine map ``x+ = c + R x``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Post-impact state in the old labels, rad and rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            The state in the new labels.
+        """
         c, R = self._functions["relabel"]
         return c + R @ np.asarray(x, dtype=float)
 
     def section_offset(self, slope: float) -> float:
+        """The spec's section offset ``d(slope)``.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        float
+            ``d``, rad.
+        """
         return float(self._functions["offset"](slope))
 
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
+        """The spec's seed box.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(low, high)``, each ``(n_x,)``, rad and rad/s.
+        """
         lo, hi = self._functions["seeds"](slope)
         return np.array(lo, dtype=float), np.array(hi, dtype=float)
 
     def is_upright(self, x: np.ndarray) -> bool:
+        """Whether every ``upright`` expression of the spec is positive (True when it has none).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State on the section, rad and rad/s.
+
+        Returns
+        -------
+        bool
+            Whether the fixed point counts as a walking gait.
+        """
         return (
             bool(all(v > 0 for v in self._functions["upright"](*x))) if self.spec.upright else True
         )
 
     def swing_leg_angle(self, x: np.ndarray) -> float:
+        """The spec's ``swing_leg`` expression: the swing leg from the vertical, clockwise positive.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State, rad and rad/s.
+
+        Returns
+        -------
+        float
+            The angle, rad.
+        """
         return float(self._functions["swing"](*x)[0])
 
     def swing_leg_rate(self, x: np.ndarray) -> float:
+        """The time derivative of :meth:`swing_leg_angle` along the state's rates.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State, rad and rad/s.
+
+        Returns
+        -------
+        float
+            The rate, rad/s.
+        """
         return float(self._functions["swing"](*x)[1])
 
     def total_mass(self) -> float:
+        """The sum of the spec's masses (at the limit, when it has one).
+
+        Returns
+        -------
+        float
+            Total mass, kg (or the spec's mass unit).
+        """
         return self._functions["total_mass"]
 
     def gravity(self) -> float:
+        """The spec's ``gravity`` expression at the parameter values.
+
+        Returns
+        -------
+        float
+            g, m/s^2 (or the spec's scaled unit).
+        """
         return self._functions["gravity"]
 
     def __reduce__(self):
@@ -974,6 +1153,13 @@ class SpecWalker(WalkerModel):
         return (_rebuild, (self.spec.text, self.spec.source, self.params_dict()))
 
     def params_dict(self) -> dict[str, float]:
+        """The parameter values by name.
+
+        Returns
+        -------
+        dict of str to float
+            Name to value, in each parameter's unit.
+        """
         return {p.name: getattr(self.params, p.name) for p in self.spec.params}
 
 
@@ -1001,8 +1187,25 @@ def model_class(
 ) -> type[SpecWalker]:
     """The model class of a spec (TOML text), made once per distinct text.
 
-    ``module``/``qualname`` place the class where ``importlib`` finds it again (the shipped specs,
-    and spec files, so a basin's workers can rebuild the model from ``module:qualname``).
+    Parameters
+    ----------
+    text : str
+        The spec, TOML text.
+    source : str
+        Name used in error messages and docstrings.
+    module, qualname : str, optional
+        Where ``importlib`` finds the class again (the shipped specs and spec files, so a basin's
+        workers can rebuild the model from ``module:qualname``).
+
+    Returns
+    -------
+    type
+        A :class:`SpecWalker` subclass with its own ``Params`` dataclass.
+
+    Raises
+    ------
+    SpecError
+        For a malformed spec.
     """
     key = hashlib.sha256(text.encode()).hexdigest()
     cls = _CLASSES.get(key)
@@ -1064,8 +1267,25 @@ def model_class(
 
 
 def load_spec(path: str | Path) -> type[SpecWalker]:
-    """The model class of the spec file ``path`` (TOML). Raises :class:`SpecError` for a bad spec,
-    :class:`~bipedlab.errors.ParameterError` naming ``--model`` for a file that cannot be read."""
+    """The model class of the spec file ``path`` (TOML).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The spec file.
+
+    Returns
+    -------
+    type
+        A :class:`SpecWalker` subclass (see :func:`model_class`).
+
+    Raises
+    ------
+    SpecError
+        For a bad spec.
+    ParameterError
+        Naming ``model`` for a file that cannot be read.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -1079,7 +1299,18 @@ def load_spec(path: str | Path) -> type[SpecWalker]:
 
 
 def shipped_spec(name: str) -> Path:
-    """Path of the shipped spec ``specs/<name>.toml``."""
+    """Path of the shipped spec ``specs/<name>.toml``.
+
+    Parameters
+    ----------
+    name : str
+        Spec name, e.g. ``"rimless"``.
+
+    Returns
+    -------
+    pathlib.Path
+        The file's path (not checked to exist).
+    """
     return SPEC_DIR / f"{name}.toml"
 
 

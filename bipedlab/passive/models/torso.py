@@ -31,7 +31,19 @@ from bipedlab.passive.models.derivation import Definition, PointMass
 
 @dataclass(frozen=True)
 class TorsoWalkerParams:
-    """Parameters of the torso walker (paper 000, Table 1)."""
+    """Parameters of the torso walker (paper 000, Table 1).
+
+    Attributes
+    ----------
+    m_u, m_h, m_l : float
+        Torso, hip and (each) leg point masses, kg.
+    l_u : float
+        Hip to torso mass, m.
+    l_a, l_b : float
+        Foot to leg mass and leg mass to hip, m (leg length ``l_a + l_b``).
+    g : float
+        Gravitational acceleration, m/s^2.
+    """
 
     m_u: float = param(10.0, "kg", "torso point mass", low=0.0, high=1e4, low_open=True)
     m_h: float = param(10.0, "kg", "hip point mass", low=0.0, high=1e4)
@@ -53,7 +65,20 @@ class TorsoWalkerParams:
 
 
 class TorsoWalker(WalkerModel):
-    """Passive biped with a torso (paper 000). State ``(th1, th2, th3, dth1, dth2, dth3)``."""
+    """Passive biped with a torso (paper 000). State ``(th1, th2, th3, dth1, dth2, dth3)``.
+
+    ``th1`` stance leg, ``th2`` swing leg, ``th3`` torso: angles from the vertical of the
+    horizontal ground, clockwise positive (rad; rates rad/s); walking toward +x down the slope. The
+    one input ``u`` (N m) is a hip torque between torso and stance leg (generalized force
+    ``(-u, 0, u)``). Section: ``th1 + th2 = 2 gamma``.
+
+    Parameters
+    ----------
+    params : TorsoWalkerParams, optional
+        Default: the paper's Table 1.
+    **overrides : float
+        Parameter values by field name.
+    """
 
     name = "torso"
     Params = TorsoWalkerParams
@@ -63,6 +88,13 @@ class TorsoWalker(WalkerModel):
 
     @classmethod
     def definition(cls) -> Definition:
+        """Four point masses (stance leg, hip, swing leg, torso) over the stance foot at the origin.
+
+        Returns
+        -------
+        Definition
+            Coordinates ``(th1, th2, th3)``, parameters ``(m_u, m_h, m_l, l_u, l_a, l_b, g)``, one input.
+        """
         th1, th2, th3 = sp.symbols("th1 th2 th3", real=True)
         m_u, m_h, m_l, l_u, l_a, l_b, g = sp.symbols("m_u m_h m_l l_u l_a l_b g", positive=True)
         l = l_a + l_b
@@ -86,34 +118,109 @@ class TorsoWalker(WalkerModel):
         )
 
     def phase_guards(self) -> tuple[Guard, ...]:
+        """Mid-stance, then heel strike ``th1 + th2 = 2 gamma`` (:func:`standard_phase_guards`).
+
+        Returns
+        -------
+        tuple of Guard
+            ``(mid_stance, heel_strike)``.
+        """
         return standard_phase_guards()
 
     def fall_guards(self) -> tuple[Guard, ...]:
+        """The hip reaching the slope, or the torso passing horizontal.
+
+        Returns
+        -------
+        tuple of Guard
+            ``(hip_on_ground, torso_past_horizontal)``.
+        """
         return (
             Guard("hip_on_ground", hip_above_slope, -1),
             Guard("torso_past_horizontal", cos_guard(2), -1),
         )
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
+        """Swap the legs, keep the torso: ``th1+ = th2-``, ``th2+ = th1-``, ``th3+ = th3-`` (rates alike).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Post-impact state in the old labels, rad and rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            The state in the new labels.
+        """
         # th1+ = th2-, th2+ = th1-, th3+ = th3- (the paper prints "th2+ = th2-" for the last: a typo)
         return x[[1, 0, 2, 4, 3, 5]]
 
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
+        """Seeds: stance leg behind the foot, torso near upright, stance leg rolling forward.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle, rad (the box does not depend on it).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(low, high)``, rad and rad/s.
+        """
         # stance angle behind the foot, torso near upright, forward-rolling stance leg
         lo = np.array([-0.45, 0.0, -0.3, 0.3, -2.0, -2.0])
         hi = np.array([-0.02, 0.0, 0.3, 2.0, 2.0, 2.0])
         return lo, hi
 
     def is_upright(self, x: np.ndarray) -> bool:
-        """Torso above the hip (fixed points with a hanging torso exist too; they are not walking)."""
+        """Torso above the hip (fixed points with a hanging torso exist too; they are not walking).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State on the section, rad and rad/s.
+
+        Returns
+        -------
+        bool
+            ``|th3| < pi/2`` (modulo ``2 pi``).
+        """
         return bool(abs(math.remainder(x[2], 2 * math.pi)) < math.pi / 2)
 
     def section_offset(self, slope: float) -> float:
+        """``d = 2 gamma`` (section ``th1 + th2 = 2 gamma``).
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        float
+            ``2 gamma``, rad.
+        """
         return 2.0 * slope
 
     def total_mass(self) -> float:
+        """``m_u + m_h + 2 m_l``, kg.
+
+        Returns
+        -------
+        float
+            Total mass, kg.
+        """
         p = self.params
         return p.m_u + p.m_h + 2.0 * p.m_l
 
     def gravity(self) -> float:
+        """The parameter ``g``.
+
+        Returns
+        -------
+        float
+            g, m/s^2.
+        """
         return self.params.g
