@@ -44,7 +44,13 @@ def _scipy():
 
 
 def heyoka_available() -> bool:
-    """Whether the heyoka backend can be used (importable, and not switched off by the environment)."""
+    """Whether the heyoka backend can be used (importable, and not switched off by the environment).
+
+    Returns
+    -------
+    bool
+        False when ``BIPEDLAB_BACKEND=scipy`` or heyoka cannot be imported.
+    """
     if os.environ.get("BIPEDLAB_BACKEND", "").strip().lower() == "scipy":
         return False
     try:
@@ -61,13 +67,29 @@ _PHASE_NOTIFIED: set = set()
 
 
 def get_backend(name: str | None = None, model=None):
-    """The backend called ``name`` ("heyoka", "scipy"; None: heyoka where available, else scipy).
+    """The backend called ``name``, checked against ``model`` when given.
 
     With ``model``, a backend that can run it: None gives scipy for a model with per-phase vector
     fields (see the module docstring).
 
-    Raises :class:`~bipedlab.errors.ParameterError` for an unknown name, for "heyoka" where it is
-    not available, or for "heyoka" with a model it cannot run.
+    Parameters
+    ----------
+    name : {"heyoka", "scipy", None}
+        Backend name (case-insensitive); None: heyoka where available (and not switched off by
+        ``BIPEDLAB_BACKEND``), else scipy.
+    model : WalkerModel, optional
+        The walker the backend will run.
+
+    Returns
+    -------
+    HeyokaBackend or ScipyBackend
+        The backend object (one per process), with ``tolerances``, ``step`` and ``jacobian``.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name (or ``BIPEDLAB_BACKEND`` value), for "heyoka" where it is not available,
+        or for "heyoka" with a model it cannot run.
     """
     if model is not None and _has_phase_fields(model):
         key = None if name is None else str(name).strip().lower()

@@ -34,7 +34,13 @@ BACKEND_VERSION = "2"
 
 @lru_cache(maxsize=1)
 def cpu_id() -> str:
-    """Machine, CPU model name and flags (Linux: from /proc/cpuinfo), hashed."""
+    """Machine, CPU model name and flags (Linux: from /proc/cpuinfo), hashed.
+
+    Returns
+    -------
+    str
+        16 hex digits; the same on every run on one CPU model.
+    """
     text = platform.machine() + platform.processor()
     try:
         with open("/proc/cpuinfo") as f:
@@ -49,12 +55,32 @@ def cpu_id() -> str:
 
 
 def heyoka_dir() -> Path:
+    """The folder of the compiled heyoka objects, ``<cache>/heyoka`` beside the models' folder.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder (created).
+    """
     path = cache_dir().parent / "heyoka"
     path.mkdir(parents=True, exist_ok=True)
     return path
 
 
 def cache_key(parts: dict[str, Any]) -> str:
+    """The cache key of a compiled object: a SHA-256 over ``parts``, the heyoka version,
+    :data:`BACKEND_VERSION` and :func:`cpu_id`.
+
+    Parameters
+    ----------
+    parts : dict
+        What the compiled code depends on (JSON-serialisable, ``str`` used for the rest).
+
+    Returns
+    -------
+    str
+        24 hex digits.
+    """
     import heyoka
 
     full = dict(parts, heyoka=heyoka.__version__, backend=BACKEND_VERSION, cpu=cpu_id())
@@ -62,7 +88,24 @@ def cache_key(parts: dict[str, Any]) -> str:
 
 
 def load_or_build(name: str, parts: dict[str, Any], build: Callable[[], Any]) -> Any:
-    """The object cached under ``name`` and ``parts``, built (and written) if absent or unreadable."""
+    """The object cached under ``name`` and ``parts``, built (and written) if absent or unreadable.
+
+    Writing is atomic and guarded by a lock file, so concurrent processes compile once.
+
+    Parameters
+    ----------
+    name : str
+        File name prefix, ``<model>-<kind>``.
+    parts : dict
+        Cache key parts (see :func:`cache_key`).
+    build : callable
+        ``build()`` makes the object on a miss; it must be picklable.
+
+    Returns
+    -------
+    object
+        The cached or freshly built object.
+    """
     path = heyoka_dir() / f"{name}-{cache_key(parts)}.pkl"
     obj = _read(path)
     if obj is not None:

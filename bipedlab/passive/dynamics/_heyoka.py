@@ -84,9 +84,22 @@ def _relabel_map(model: WalkerModel) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def compiled_jump(model: WalkerModel) -> bool:
-    """Whether the compiled jump is the model's: ``impact`` and ``impact_velocity`` not overridden
-    (or, for a singular-limit model, its ``impact_velocity`` the generated closed form), and an
-    affine relabelling."""
+    """Whether the compiled jump is the model's.
+
+    True when ``impact`` and ``impact_velocity`` are not overridden (or, for a singular-limit model,
+    its ``impact_velocity`` is the generated closed form), the relabelling is affine and ``D_e`` is
+    invertible.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+
+    Returns
+    -------
+    bool
+        Whether :class:`Compiled`'s jump function may replace ``model.impact``.
+    """
     cls = type(model)
     if cls.impact is not WalkerModel.impact or _relabel_map(model) is None:
         return False
@@ -151,7 +164,24 @@ def _z(e):
 
 @dataclass
 class Symbolic:
-    """The heyoka expressions of one model (built from sympy on a cache miss only)."""
+    """The heyoka expressions of one model (built from sympy on a cache miss only).
+
+    Attributes
+    ----------
+    x : list
+        State variables ``x0 .. x{n_x-1}`` (rad, rad/s).
+    sys : list
+        The ODE system ``(variable, rhs)``, parameters as in the module docstring.
+    k_values, p_vars : list
+        Hoisted parameter values as expressions in the model parameters ``p*``, and those variables.
+    events : list
+        ``(expr, direction)`` per phase guard (gated), then per fall guard.
+    jump, jump_jac, guard_grad, rhs : list
+        ``x+`` then step length (m) and energy loss (J); ``d x+ / d x-`` row-major; the heel-strike
+        guard's gradient; the vector field.
+    u_pars : list
+        The input parameters; ``n_k`` the number of hoisted parameters.
+    """
 
     x: list
     sys: list
@@ -167,6 +197,18 @@ class Symbolic:
 
 
 def build_symbolic(model: WalkerModel) -> Symbolic:
+    """The heyoka expressions of ``model``: vector field, gated events, jump and its derivatives.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker (its definition is derived with sympy, see :func:`derive`).
+
+    Returns
+    -------
+    Symbolic
+        Everything :class:`Compiled` compiles.
+    """
     defn = model.definition()
     d = derive(defn)
     n, nx, nu = model.n_q, model.n_x, model.n_u
@@ -290,7 +332,18 @@ def build_symbolic(model: WalkerModel) -> Symbolic:
 
 
 def model_key(model: WalkerModel) -> dict[str, Any]:
-    """What the compiled code of ``model`` depends on (cache key parts)."""
+    """What the compiled code of ``model`` depends on (cache key parts).
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+
+    Returns
+    -------
+    dict
+        The definition's key, the symbolic guards, the affine relabelling and the class path.
+    """
     nx = model.n_x
     guards = [
         (g.name, g.direction, sp.srepr(g.expression(nx)[0]))
@@ -306,7 +359,20 @@ def model_key(model: WalkerModel) -> dict[str, Any]:
 
 
 class Compiled:
-    """The compiled functions and integrators of one model class at one tolerance (lazy, cached)."""
+    """The compiled functions and integrators of one model class at one tolerance (lazy, cached).
+
+    Parameters
+    ----------
+    model : WalkerModel
+        A model of the class (its parameter values enter at run time only).
+    tol : float
+        heyoka's tolerance (see :meth:`HeyokaBackend.tol`).
+
+    Notes
+    -----
+    Run-time parameter vector: the hoisted ``k`` (``n_k``), the slope (rad), the inputs (``n_u``,
+    N m), one gate per phase guard; the batch integrator adds a ``run`` flag per lane.
+    """
 
     def __init__(self, model: WalkerModel, tol: float):
         self.name = model.name
@@ -338,6 +404,13 @@ class Compiled:
 
     # -- building ---------------------------------------------------------------------------
     def sym(self) -> Symbolic:
+        """The model's :class:`Symbolic` expressions, built on first use.
+
+        Returns
+        -------
+        Symbolic
+            The expressions (built only on a cache miss of some compiled object).
+        """
         if self._sym is None:
             self._sym = build_symbolic(self._model)
         return self._sym
@@ -408,7 +481,19 @@ class Compiled:
 
     # -- per-thread integrators ------------------------------------------------------------
     def integrator(self, kind: str):
-        """This thread's copy of the ``kind`` ("scalar", "batch", "var") integrator."""
+        """This thread's copy of the ``kind`` integrator.
+
+        Parameters
+        ----------
+        kind : {"scalar", "batch", "var"}
+            Scalar, SIMD batch (``BATCH_LANES`` lanes) or variational integrator.
+
+        Returns
+        -------
+        tuple
+            ``(ta, init)``: the heyoka integrator and its state as built (for ``"var"``: ``x = 0`` with
+            the identity/zero initial conditions of ``Phi`` and ``Psi``).
+        """
         local = _LOCAL.__dict__.setdefault("ints", {})
         key = (id(self), kind)
         ta = local.get(key)
@@ -426,7 +511,13 @@ class Compiled:
         return ta, local[key + ("init",)]
 
     def scalar(self) -> _Scalar:
-        """This thread's scalar integrator with its state and parameter views."""
+        """This thread's scalar integrator with its state and parameter views.
+
+        Returns
+        -------
+        _Scalar
+            The integrator ``ta`` with the views ``state``, ``pars`` and ``jump_pars``.
+        """
         local = _LOCAL.__dict__.setdefault("scalar", {})
         r = local.get(id(self))
         if r is None:
@@ -435,14 +526,37 @@ class Compiled:
         return r
 
     def set_pars(self, pv: np.ndarray, model: WalkerModel, slope: float, u: np.ndarray) -> None:
-        """Write the run-time parameters of ``model`` at ``slope`` and input ``u`` into ``pv`` (the
-        integrator's parameter view; gates closed)."""
+        """Write the run-time parameters into ``pv`` (the integrator's parameter view; gates closed).
+
+        Parameters
+        ----------
+        pv : numpy.ndarray
+            Parameter view ``(n_par,)``, written in place.
+        model : WalkerModel
+            The walker (its parameter values give ``k``).
+        slope : float
+            Slope angle, rad.
+        u : numpy.ndarray
+            Inputs ``(n_u,)``, N m.
+        """
         pv[: self.n_k] = self.k_values(model.p)
         pv[self.n_k] = slope
         pv[self.n_k + 1 : self.g0] = u
         pv[self.g0 :] = 0.0
 
     def k_values(self, p: np.ndarray) -> np.ndarray:
+        """The hoisted parameters ``k`` for the parameter vector ``p`` (cached per value).
+
+        Parameters
+        ----------
+        p : numpy.ndarray
+            The model's parameter values (``model.p``), in their units.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``k``, ``(n_k,)``.
+        """
         key = p.tobytes()
         v = self._k_cache.get(key)
         if v is None:
@@ -487,6 +601,20 @@ _CLOCK = threading.Lock()
 
 
 def get_compiled(model: WalkerModel, tol: float) -> Compiled:
+    """The :class:`Compiled` of ``model``'s class at ``tol``, made once per process (thread-safe).
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    tol : float
+        heyoka's tolerance.
+
+    Returns
+    -------
+    Compiled
+        The shared compiled object.
+    """
     key = (type(model), float(tol))
     c = _COMPILED.get(key)
     if c is None:
@@ -508,11 +636,32 @@ def _code(oc: int, n_ph: int, n_fall: int) -> tuple[str, int]:
 
 
 class HeyokaBackend:
-    """Taylor integration with heyoka (see the module docstring)."""
+    """Taylor integration with heyoka (see the module docstring).
+
+    Steps on the scalar integrator; Jacobians from the variational integrator (exact, no stencil);
+    batches on the SIMD batch integrator (:func:`walk_lanes`).
+    """
 
     name = "heyoka"
 
     def tolerances(self, rtol: float | None, atol: float | None) -> tuple[float, float]:
+        """The tolerances this backend integrates with.
+
+        Parameters
+        ----------
+        rtol, atol : float or None
+            Requested tolerances; None: :data:`DEFAULT_RTOL`, :data:`DEFAULT_ATOL`.
+
+        Returns
+        -------
+        tuple of float
+            ``(rtol, atol)``.
+
+        Raises
+        ------
+        ParameterError
+            If ``atol`` is negative or ``rtol`` not positive.
+        """
         rtol = DEFAULT_RTOL if rtol is None else float(rtol)
         atol = DEFAULT_ATOL if atol is None else float(atol)
         if not atol >= 0:
@@ -523,11 +672,36 @@ class HeyokaBackend:
 
     @staticmethod
     def tol(rtol: float, atol: float) -> float:
-        """heyoka's one tolerance (absolute below 1, relative above): the tighter of the two."""
+        """heyoka's one tolerance (absolute below 1, relative above): the tighter of the two.
+
+        Parameters
+        ----------
+        rtol, atol : float
+            Relative and absolute tolerances (``atol = 0``: ``rtol`` alone).
+
+        Returns
+        -------
+        float
+            The tolerance, at least 1e-15.
+        """
         t = min(rtol, atol) if atol > 0 else rtol
         return max(t, 1e-15)
 
     def compiled(self, model: WalkerModel, rtol: float, atol: float) -> Compiled:
+        """The :class:`Compiled` of ``model`` at these tolerances (looked up once per triple).
+
+        Parameters
+        ----------
+        model : WalkerModel
+            The walker.
+        rtol, atol : float
+            Tolerances (see :meth:`tol`).
+
+        Returns
+        -------
+        Compiled
+            The compiled object.
+        """
         c = _BY_TOL.get((type(model), rtol, atol))
         if c is None:
             c = _BY_TOL[type(model), rtol, atol] = get_compiled(model, self.tol(rtol, atol))
@@ -596,6 +770,30 @@ class HeyokaBackend:
         rtol: float,
         atol: float,
     ) -> StepResult | Fall:
+        """One step of the hybrid map on this thread's scalar integrator, then the compiled jump.
+
+        Parameters
+        ----------
+        model : WalkerModel
+            The walker.
+        x0 : numpy.ndarray
+            Post-impact state ``(n_x,)``, rad and rad/s.
+        slope : float
+            Slope angle, rad.
+        u : numpy.ndarray
+            Inputs ``(n_u,)`` held during the step, N m.
+        dense : bool
+            Also return samples every :data:`DENSE_DT` s.
+        t_max : float
+            No heel strike within this (s) is the fall ``no_heel_strike``.
+        rtol, atol : float
+            Tolerances (from :meth:`tolerances`).
+
+        Returns
+        -------
+        StepResult or Fall
+            The completed step, or the fall (a reported outcome, not an exception).
+        """
         c = self.compiled(model, rtol, atol)
         r = c.scalar()
         ta, pv = r.ta, r.pars
@@ -635,7 +833,28 @@ class HeyokaBackend:
         rtol: float,
         atol: float,
     ):
-        """``(A, B, result, parts)``: exact derivatives from the variational equations."""
+        """The step's parts for exact derivatives, from the variational equations.
+
+        Parameters
+        ----------
+        model, x0, slope, u, t_max, rtol, atol
+            As for :meth:`step` (rad, rad/s, N m, s).
+
+        Returns
+        -------
+        tuple
+            ``(Phi, Psi, f_minus, g_x, D_delta, result)``: the flow's derivatives ``dx/dx0``
+            ``(n_x, n_x)`` and ``dx/du`` ``(n_x, n_u)`` at heel strike, the vector field and the
+            heel-strike guard's gradient at ``x-``, the jump's derivative ``(n_x, n_x)``, and the
+            :class:`StepResult`. :func:`~bipedlab.passive.dynamics.step_jacobian` combines them.
+
+        Raises
+        ------
+        GaitNotFoundError
+            If the walker falls during the step.
+        NotImplementedError
+            For a model with a jump at an intermediate phase guard.
+        """
         from bipedlab.errors import GaitNotFoundError
 
         c = self.compiled(model, rtol, atol)
@@ -749,6 +968,24 @@ def walk_lanes(
     own (its steps, its events), so a row's result does not depend on the other rows.
 
     Returns ``(steps, codes, x, time)``.
+
+    Parameters
+    ----------
+    c : Compiled
+        The model's compiled object.
+    model : WalkerModel
+        The walker.
+    X : numpy.ndarray
+        Initial post-impact states ``(m, n_x)``, rad and rad/s.
+    slope : float
+        Slope angle, rad.
+    n_steps : int
+        Steps per row.
+    UFF, K, xr : numpy.ndarray
+        Feedforward inputs ``(m, n_u)`` (N m), gain ``(n_u, n_x)`` and reference state ``(n_x,)``:
+        ``u_k = UFF - K (x_k - xr)``.
+    t_max : float
+        No heel strike within this (s) ends a row with ``no_heel_strike``.
     """
     m = X.shape[0]
     B = BATCH_LANES

@@ -19,7 +19,17 @@ DENSE_DT = 1e-3  # s: sampling of the dense trajectory
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Swing-phase samples of one or more steps: ``t`` (n,), s and ``x`` (n, n_x)."""
+    """Swing-phase samples of one or more steps.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Sample times ``(n,)``, s (``time_unit``), from the start of the step.
+    x : numpy.ndarray
+        States ``(n, n_x)``, rad and rad/s.
+    events : tuple of (str, float)
+        Guards crossed, by name, with their times, s.
+    """
 
     t: np.ndarray
     x: np.ndarray
@@ -62,7 +72,19 @@ class StepResult:
 
 @dataclass(frozen=True)
 class Fall:
-    """The walker fell during a step: ``reason`` (guard name or ``"no_heel_strike"``) at ``time`` (s)."""
+    """The walker fell during a step.
+
+    Attributes
+    ----------
+    reason : str
+        A fall guard's name, a start-fall outcome, ``"no_heel_strike"`` or ``"integration_failed"``.
+    time : float
+        When, s from the start of the step.
+    x : numpy.ndarray
+        The state at the fall ``(n_x,)``, rad and rad/s.
+    trajectory : Trajectory or None
+        Dense samples, when asked for.
+    """
 
     reason: str
     time: float
@@ -78,8 +100,26 @@ def finish_step(
     trajectory: Trajectory | None,
     losses: tuple[tuple[str, float], ...] = (),
 ) -> StepResult:
-    """The jump at heel strike, shared by every backend; ``losses``: the energy (J) lost at the
-    step's earlier impacts, by guard name."""
+    """The jump at heel strike, shared by every backend.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    x_minus : numpy.ndarray
+        State just before heel strike ``(n_x,)``, rad and rad/s.
+    t : float
+        Step duration, s.
+    trajectory : Trajectory or None
+        Dense samples of the step.
+    losses : tuple of (str, float)
+        The energy (J) lost at the step's earlier impacts, by guard name.
+
+    Returns
+    -------
+    StepResult
+        With the post-impact relabelled state, the step length (m) and every impact's loss (J).
+    """
     x_plus = model.impact(x_minus)
     # T+ must be evaluated with the new stance foot pinned, i.e. on the relabelled state
     t_minus = model.energy(x_minus)[0]
@@ -99,7 +139,19 @@ def finish_step(
 
 @dataclass(frozen=True)
 class Walk:
-    """A sequence of steps: ``states`` (n_steps + 1, n_x) post-impact states, and the fall if any."""
+    """A sequence of steps, stopped at a fall.
+
+    Attributes
+    ----------
+    states : numpy.ndarray
+        Post-impact states ``(n_steps + 1, n_x)``, the first the initial state, rad and rad/s.
+    inputs : numpy.ndarray
+        Input held during each step tried ``(n_tried, n_u)`` (N m; one column of 0 for no inputs).
+    steps : tuple of StepResult
+        The completed steps.
+    fall : Fall or None
+        The fall that ended the walk, if any.
+    """
 
     states: np.ndarray
     inputs: np.ndarray
@@ -108,8 +160,10 @@ class Walk:
 
     @property
     def fell(self) -> bool:
+        """Whether the walk ended in a fall."""
         return self.fall is not None
 
     @property
     def steps_walked(self) -> int:
+        """Number of completed steps."""
         return len(self.steps)

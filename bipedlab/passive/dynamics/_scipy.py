@@ -33,11 +33,32 @@ FD_STEP = 1e-5
 
 
 class ScipyBackend:
-    """``solve_ivp(DOP853)`` with event location; the reference for tests and platforms without heyoka."""
+    """``solve_ivp(DOP853)`` with event location; the reference for tests and platforms without heyoka.
+
+    Its step Jacobian is the 5-point central difference of :meth:`step` (step :data:`FD_STEP`).
+    """
 
     name = "scipy"
 
     def tolerances(self, rtol: float | None, atol: float | None) -> tuple[float, float]:
+        """The tolerances this backend integrates with.
+
+        Parameters
+        ----------
+        rtol, atol : float or None
+            Requested tolerances; None: :data:`REFERENCE_TOL`. ``rtol`` is raised to at least 100
+            machine epsilons.
+
+        Returns
+        -------
+        tuple of float
+            ``(rtol, atol)``.
+
+        Raises
+        ------
+        ParameterError
+            If ``atol`` is negative.
+        """
         rtol = REFERENCE_TOL if rtol is None else max(float(rtol), 100 * np.finfo(float).eps)
         atol = REFERENCE_TOL if atol is None else float(atol)
         if not atol >= 0:
@@ -55,6 +76,30 @@ class ScipyBackend:
         rtol: float,
         atol: float,
     ) -> StepResult | Fall:
+        """One step of the hybrid map: each phase a ``solve_ivp`` call to its guard, then the jump.
+
+        Parameters
+        ----------
+        model : WalkerModel
+            The walker.
+        x0 : numpy.ndarray
+            Post-impact state ``(n_x,)``, rad and rad/s (checked by the caller).
+        slope : float
+            Slope angle, rad.
+        u : numpy.ndarray
+            Inputs ``(n_u,)`` held during the step, N m.
+        dense : bool
+            Also return samples every :data:`DENSE_DT` s.
+        t_max : float
+            No heel strike within this (s) is the fall ``no_heel_strike``.
+        rtol, atol : float
+            Tolerances (from :meth:`tolerances`).
+
+        Returns
+        -------
+        StepResult or Fall
+            The completed step, or the fall (a reported outcome, not an exception).
+        """
         n = model.n_q
         mc = model.compiled
         p = model.p
@@ -149,7 +194,24 @@ class ScipyBackend:
         rtol: float,
         atol: float,
     ):
-        """``(A, B, result)`` by 5-point central differences of :meth:`step`."""
+        """The step and its derivatives by 5-point central differences of :meth:`step`.
+
+        Parameters
+        ----------
+        model, x, slope, u, t_max, rtol, atol
+            As for :meth:`step` (rad, rad/s, N m, s).
+
+        Returns
+        -------
+        tuple
+            ``(A, B, result)``: ``dS/dx`` ``(n_x, n_x)``, ``dS/du`` ``(n_x, n_u)`` (rad/s per N m for
+            rates) and the :class:`StepResult` at ``(x, u)``.
+
+        Raises
+        ------
+        GaitNotFoundError
+            If the walker falls at ``x`` or within the difference stencil.
+        """
         r = self.step(model, x, slope, u, False, t_max, rtol, atol)
         if r.fell:
             raise GaitNotFoundError(
@@ -169,7 +231,22 @@ class ScipyBackend:
 
 
 def stencil(fun: Callable, x: np.ndarray, h: float) -> np.ndarray:
-    """``d fun / dx`` by the 5-point central stencil (error ~h^4 f^(5) / 30 + eps |f| / h)."""
+    """``d fun / dx`` by the 5-point central stencil (error ~h^4 f^(5) / 30 + eps |f| / h).
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(x)`` returning an array.
+    x : numpy.ndarray
+        Where to differentiate ``(n,)``.
+    h : float
+        Step, in the units of ``x``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The Jacobian ``(fun(x).size, n)``.
+    """
     f0 = np.asarray(fun(x), dtype=float)
     J = np.empty((f0.size, x.size))
     for j in range(x.size):

@@ -39,8 +39,19 @@ class BatchWalk:
 
 
 def fall_reasons(model: WalkerModel) -> tuple[str, ...]:
-    """Names of the codes of :func:`walk_batch`: ``("ok", <fall guards>..., <phases' own fall
-    guards>..., <start falls>..., "no_heel_strike", "integration_failed")``."""
+    """Names of the codes of :func:`walk_batch`.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+
+    Returns
+    -------
+    tuple of str
+        ``("ok", <fall guards>..., <phases' own fall guards>..., <start falls>...,
+        "no_heel_strike", "integration_failed")``: ``reasons[code]`` names a code.
+    """
     phase_falls = []
     for g in model.phase_guards():
         for f in g.falls:

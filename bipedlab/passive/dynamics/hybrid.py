@@ -132,7 +132,32 @@ def simulate(
 ) -> Walk:
     """Walk ``n_steps`` steps from ``x0``: repeated :func:`step_map`, stopping at a fall.
 
-    ``controller(k, x_k)`` gives the input held during step ``k`` (default 0).
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    x0 : array_like
+        Initial post-impact state ``(n_x,)``, rad and rad/s.
+    slope : float
+        Slope angle, rad.
+    n_steps : int
+        Steps to walk, >= 0.
+    controller : callable, optional
+        ``controller(k, x_k)`` gives the input (N m) held during step ``k``; default 0.
+    dense : bool
+        Keep each step's swing-phase samples.
+    **kwargs
+        Passed to :func:`step_map` (``rtol``, ``atol``, ``t_max``, ``backend``).
+
+    Returns
+    -------
+    Walk
+        The states, inputs, completed steps and the fall, if any (a fall is an outcome).
+
+    Raises
+    ------
+    ParameterError
+        If ``n_steps`` is not an integer >= 0, or ``x0``, ``slope`` or an input is invalid.
     """
     if int(n_steps) != n_steps or n_steps < 0:
         raise ParameterError("steps", n_steps, "an integer >= 0")

@@ -80,10 +80,38 @@ def step_jacobian(
     atol: float | None = None,
     t_max: float | None = None,
 ) -> StepJacobian:
-    """The step from ``x`` on ``slope`` (rad) with input ``u`` and its derivatives ``A``, ``B``.
+    """The step from ``x`` on ``slope`` with input ``u`` and its derivatives ``A``, ``B``.
 
-    Raises :class:`~bipedlab.errors.GaitNotFoundError` if the walker falls during the step (the step
-    map, and so its Jacobian, is not defined there) or heel strike is tangential to its guard.
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    x : array_like
+        Post-impact state ``(n_x,)``, rad and rad/s.
+    slope : float
+        Slope angle, rad.
+    u : float or array_like
+        Inputs ``(n_u,)`` held during the step, N m.
+    backend : {"heyoka", "scipy", None}
+        Integrator (see :func:`~bipedlab.passive.dynamics.get_backend`): heyoka integrates the
+        variational equations, scipy takes 5-point central differences.
+    rtol, atol : float, optional
+        Integration tolerances (default: the backend's).
+    t_max : float, optional
+        No heel strike within this (s) is a fall; default the model's ``time_limit``.
+
+    Returns
+    -------
+    StepJacobian
+        ``A = dS/dx``, ``B = dS/du`` and the step (plus its parts on heyoka).
+
+    Raises
+    ------
+    GaitNotFoundError
+        If the walker falls during the step (the step map, and so its Jacobian, is not defined
+        there) or heel strike is tangential to its guard.
+    ParameterError
+        For an invalid state, slope, input or ``t_max``.
     """
     slope = model.check_slope(slope)
     x = model.check_state(x)
@@ -126,16 +154,44 @@ def step_jacobian(
 def exact_jacobian(
     model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, **kwargs
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(A, B) = (dS/dx, dS/du)`` at ``(x, u)`` (see :func:`step_jacobian`; kept for callers of the
-    old name). ``h`` (a finite-difference step of ``gaits.jacobian``) is accepted and ignored."""
+    """``(A, B) = (dS/dx, dS/du)`` at ``(x, u)`` (see :func:`step_jacobian`).
+
+    Kept for callers of the old name; ``h`` (a finite-difference step of ``gaits.jacobian``) is
+    accepted and ignored.
+
+    Parameters
+    ----------
+    model, x, slope, u
+        As for :func:`step_jacobian` (rad, rad/s, N m).
+    **kwargs
+        ``backend``, ``rtol``, ``atol``, ``t_max`` of :func:`step_jacobian`.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``A`` ``(n_x, n_x)`` and ``B`` ``(n_x, n_u)``.
+    """
     kwargs.pop("h", None)
     j = step_jacobian(model, x, slope, u, **kwargs)
     return j.A, j.B
 
 
 def floquet_multipliers(A: np.ndarray) -> np.ndarray:
-    """Eigenvalues of ``A`` by decreasing modulus (the order of
-    :attr:`bipedlab.passive.analysis.orbits.PeriodicOrbit.eigenvalues`)."""
+    """Eigenvalues of ``A`` by decreasing modulus.
+
+    The order of :attr:`bipedlab.passive.analysis.orbits.PeriodicOrbit.eigenvalues`; ties keep
+    numpy's order.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        A square matrix (a step map's Jacobian).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex eigenvalues, largest modulus first.
+    """
     eig = np.linalg.eigvals(A)
     return eig[np.argsort(-np.abs(eig), kind="stable")]
 

@@ -301,7 +301,28 @@ class GuardSpec:
 
 @dataclass
 class WalkerSpec:
-    """A checked spec, in sympy. Built by :func:`parse_spec`; :func:`model_class` makes the model."""
+    """A checked spec, in sympy. Built by :func:`parse_spec`; :func:`model_class` makes the model.
+
+    Expressions are in the coordinates ``q`` (angles from the vertical, clockwise positive, rad),
+    their rates ``qd`` (rad/s), ``slope`` (rad) and the parameter symbols; positions in m with the
+    stance foot at the origin, y up.
+
+    Attributes
+    ----------
+    source, text, name, description : str
+        File name, TOML text, model name and one-line description.
+    q, qd, slope : sympy.Symbol
+        Coordinates, rates (tuples) and the slope symbol.
+    params, param_symbols : tuple
+        The :class:`ParamSpec` entries and their symbols, in parameter-vector order.
+    masses, bodies, points, swing_foot
+        Point masses, rigid links, named points and the swing foot's position.
+    phases, falls : tuple of GuardSpec
+        Phase guards in order (the last is heel strike) and fall guards.
+    relabel, section_normal, section_offset, seeds, upright, swing_leg
+        The hybrid structure and the gait-search hooks of
+        :class:`~bipedlab.passive.models.base.WalkerModel`.
+    """
 
     source: str
     text: str
