@@ -346,7 +346,7 @@ class KneedWalker(WalkerModel):
         return 2.0 * slope
 
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
-        """Seeds: stance leg behind the vertical rolling forward, swing knee straight.
+        """Seeds: stance leg behind the vertical, rolling forward (:meth:`gait_seeds` straightens the knee).
 
         Parameters
         ----------
