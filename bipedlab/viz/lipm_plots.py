@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-from bipedlab._io import save_figure
+from bipedlab._io import atomic_path, save_figure
 from bipedlab.lipm.footsteps import sole_rectangles  # noqa: E402
 from bipedlab.lipm.kinematics import LEFT, RIGHT, leg_fk, leg_points  # noqa: E402
 from bipedlab.lipm.pattern import WalkPattern  # noqa: E402
@@ -221,11 +221,12 @@ def animate_pattern(
     pattern : WalkPattern
         The walk to draw.
     path : str or Path
-        The GIF file.
+        The GIF file, written atomically (through a temporary file beside it, moved into place when
+        complete; an error leaves any existing file as it was). Its folder is created if missing.
     robot : Robot, optional
         The robot (default: the pattern's, by name), for the sole size.
     fps : float
-        Frames per second of walk time.
+        Frames per second of walk time, 1/s; one frame every ``1/fps`` s.
 
     Returns
     -------
@@ -297,8 +298,12 @@ def animate_pattern(
     anim = FuncAnimation(fig, draw, frames=len(frames), interval=1000.0 / fps, blit=False)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(str(path), writer=PillowWriter(fps=fps), dpi=80)
-    plt.close(fig)
+    try:
+        # through a temporary beside the target: an interrupted render leaves no half GIF
+        with atomic_path(path) as tmp:
+            anim.save(str(tmp), writer=PillowWriter(fps=fps), dpi=80)
+    finally:
+        plt.close(fig)
     return path, len(frames)
 
 
