@@ -14,10 +14,22 @@ from bipedlab.passive.control.closed_loop import ClosedLoopWalk
 def plot_convergence(walks: Sequence[tuple[str, ClosedLoopWalk]], path: str | Path) -> Path:
     """``|x_k - x*|`` (log scale) and the hip torque per step for each labelled walk; a fall is marked.
 
+    The top panel is the norm of the state error after each heel strike (mixed units: rad and rad/s,
+    floored at 1e-16 for the log axis), with an ``x`` at the last step of a walk that fell; the bottom
+    panel is the hip torque ``u_k`` applied during step ``k``, N m.
+
     Parameters
     ----------
-    walks : sequence of (label, ClosedLoopWalk)
-    path : output PNG (or SVG) path
+    walks : sequence of (str, ClosedLoopWalk)
+        The walks to draw, each with its legend label; colours ``C0``, ``C1``, ... in this order.
+    path : str or Path
+        The figure file (PNG, or SVG/PDF by extension), written atomically; its folder is created if
+        missing.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     import matplotlib
 

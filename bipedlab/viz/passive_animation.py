@@ -54,14 +54,45 @@ class WalkFrames:
 
 
 def frame_interval(fps: float) -> float:
-    """Frame interval (s) for ``fps`` frames per second, rounded to the 10 ms of a GIF delay."""
+    """Frame interval for ``fps`` frames per second, rounded to the 10 ms of a GIF delay.
+
+    Parameters
+    ----------
+    fps : float
+        Frames per second, 1/s; 1 to 100.
+
+    Returns
+    -------
+    float
+        The interval, s: ``round(100 / fps) / 100`` (at least 0.01), so the frames' timing and their
+        GIF delays agree exactly.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``fps``, when it is not a finite number in [1, 100].
+    """
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 100):
         raise ParameterError("fps", fps, "1 <= fps <= 100 frames per second")
     return max(1, round(100.0 / fps)) / 100.0
 
 
 def expected_frames(total_time: float, dt: float) -> int:
-    """Number of frames sampled every ``dt`` over ``[0, total_time]``."""
+    """Number of frames sampled every ``dt`` over ``[0, total_time]``, both ends included.
+
+    Parameters
+    ----------
+    total_time : float
+        Duration of the walk, s.
+    dt : float
+        Frame interval, s (see :func:`frame_interval`).
+
+    Returns
+    -------
+    int
+        ``floor(total_time / dt) + 1`` (a frame at ``t = 0`` and one every ``dt`` up to the end; a
+        1e-9 slack keeps an end that falls on a frame time from being lost to rounding).
+    """
     return int(math.floor(total_time / dt + 1e-9)) + 1
 
 
@@ -74,7 +105,38 @@ def walk_frames(
     fps: float = 25,
     mode: str = "periodic",
 ) -> WalkFrames:
-    """Sample ``steps`` steps from the post-impact ``state`` every ``1/fps`` s (see module doc)."""
+    """Sample ``steps`` steps from the post-impact ``state`` every ``1/fps`` s (see the module docstring).
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    state : numpy.ndarray
+        Post-impact state at the start of the first step, shape ``(model.n_x,)``, the model's
+        coordinates (rad, rad/s).
+    slope : float
+        Ground slope ``gamma``, rad (positive: downhill in +x).
+    steps : int
+        Number of steps, >= 1.
+    fps : float
+        Frames per second of simulated time, 1 to 100; the interval is rounded as in
+        :func:`frame_interval`.
+    mode : {"periodic", "simulate"}
+        ``"periodic"``: the one step from ``state``, repeated ``steps`` times (the exact gait);
+        ``"simulate"``: the steps integrated one after another (drift, and the fall if it comes; the
+        falling motion is included).
+
+    Returns
+    -------
+    WalkFrames
+        The sampled states, stance-foot positions (m, world frame) and step indices.
+
+    Raises
+    ------
+    ParameterError
+        For ``steps`` not an integer >= 1, an unknown ``mode``, an invalid ``slope``, ``state`` or
+        ``fps``, or a ``state`` from which the walker falls before completing its first step.
+    """
     if int(steps) != steps or steps < 1:
         raise ParameterError("steps", steps, "an integer >= 1")
     if mode not in ("periodic", "simulate"):
@@ -121,9 +183,22 @@ def walk_frames(
 
 
 def mass_values(model: WalkerModel) -> dict[str, float]:
-    """Point-mass and rigid-link mass values (kg) by name, from the model's definition and
-    parameters (a mass that is a limit symbol, like the simplest walker's feet, counts as 0). A
-    link's disc is drawn where the model has a drawing point of its name (its centre of mass)."""
+    """Point-mass and rigid-link mass values by name, from the model's definition and parameters.
+
+    A mass that is a limit symbol (like the simplest walker's feet, ``m/M -> 0``) counts as 0. A
+    link's disc is drawn where the model has a drawing point of its name (its centre of mass).
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker; its parameter values ``model.p`` are substituted into the mass expressions.
+
+    Returns
+    -------
+    dict of str to float
+        Mass of each point mass and rigid body, in the model's mass unit (kg for the dimensional
+        models; the simplest walker's unit hip mass for its scaled equations).
+    """
     import sympy as sp
 
     defn = model.definition()
@@ -137,7 +212,23 @@ def mass_values(model: WalkerModel) -> dict[str, float]:
 
 
 def world_points(model: WalkerModel, x: np.ndarray, foot: np.ndarray) -> dict[str, np.ndarray]:
-    """Drawing points of state ``x`` with the stance foot at world position ``foot`` (m)."""
+    """Drawing points of state ``x`` with the stance foot at world position ``foot``.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    x : numpy.ndarray
+        State, shape ``(model.n_x,)``, rad and rad/s.
+    foot : numpy.ndarray
+        World position of the stance foot ``(x, y)``, m (x forward along the horizontal, y up).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Each of the model's drawing points (``hip``, ``torso``, ``knee``, ...) as a world position
+        ``(x, y)``, m, plus ``stance_foot`` and ``swing_foot``.
+    """
     pts = {k: np.asarray(v) + foot for k, v in model.points(x).items()}
     pts.setdefault("stance_foot", np.asarray(foot, dtype=float))
     pts["swing_foot"] = model.swing_foot(x) + foot
@@ -145,7 +236,25 @@ def world_points(model: WalkerModel, x: np.ndarray, foot: np.ndarray) -> dict[st
 
 
 class WalkerArtist:
-    """Matplotlib artists of one walker pose (legs, torso, masses); :meth:`update` moves them."""
+    """Matplotlib artists of one walker pose (legs, torso, masses); :meth:`update` moves them.
+
+    The stance leg is drawn solid, the swing leg lighter, the torso from the hip to its mass, and each
+    positive mass as a disc whose area is proportional to its mass (the largest is ``mass_scale``
+    points across); the feet are triangles.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in (equal aspect, metres, for a figure to scale).
+    model : WalkerModel
+        The walker.
+    color : str
+        Matplotlib colour of every artist.
+    alpha : float
+        Opacity, 0 to 1 (the swing leg is drawn at 0.55 of it).
+    mass_scale : float
+        Marker size of the largest mass's disc, points.
+    """
 
     def __init__(
         self, ax, model: WalkerModel, color: str = "k", alpha: float = 1.0, mass_scale: float = 12.0
@@ -173,6 +282,20 @@ class WalkerArtist:
         (self.feet,) = ax.plot([], [], "^", color=color, alpha=alpha, ms=5)
 
     def update(self, x: np.ndarray, foot: np.ndarray) -> list:
+        """Move the artists to the pose of state ``x`` with the stance foot at ``foot``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State, shape ``(model.n_x,)``, rad and rad/s.
+        foot : numpy.ndarray
+            World position of the stance foot ``(x, y)``, m.
+
+        Returns
+        -------
+        list of matplotlib.artist.Artist
+            Every artist that moved, for blitting.
+        """
         p = world_points(self.model, x, foot)
         hip = p[self.hip] if self.hip else p["stance_foot"]
         stance = [p["stance_foot"]] + ([p[self.stance_knee]] if self.stance_knee else []) + [hip]
@@ -191,7 +314,19 @@ class WalkerArtist:
 
 
 def draw_slope(ax, slope: float, x0: float, x1: float, color: str = "0.3") -> None:
-    """The ground line ``y = -tan(slope) x`` from ``x0`` to ``x1`` (m), hatched below."""
+    """The ground line ``y = -tan(slope) x`` from ``x0`` to ``x1``, shaded 0.08 m below.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw in.
+    slope : float
+        Ground slope, rad (positive: downhill in +x).
+    x0, x1 : float
+        Horizontal extent of the line, m.
+    color : str
+        Matplotlib colour of the line and its shading.
+    """
     xs = np.array([x0, x1])
     ys = -math.tan(slope) * xs
     ax.plot(xs, ys, color=color, lw=1.5)
@@ -231,7 +366,21 @@ def _ffmpeg(path: Path, fig, fps: float):
 
 @dataclass(frozen=True)
 class AnimationInfo:
-    """What :func:`animate_walk` wrote: ``path``, ``frames``, ``dt`` (s per frame), ``duration`` (s)."""
+    """What :func:`animate_walk` wrote.
+
+    Attributes
+    ----------
+    path : Path
+        The animation file.
+    frames : int
+        Number of frames.
+    dt : float
+        Time per frame, s (simulated time and display time alike: real-time pacing).
+    duration : float
+        Simulated time of the last frame, s.
+    fell : bool
+        Whether the walk ended in a fall (only in ``mode="simulate"``).
+    """
 
     path: Path
     frames: int
@@ -240,6 +389,13 @@ class AnimationInfo:
     fell: bool
 
     def to_dict(self) -> dict:
+        """The fields as plain JSON types.
+
+        Returns
+        -------
+        dict
+            ``path`` (str), ``frames``, ``dt`` (s), ``duration`` (s) and ``fell``.
+        """
         return {
             "path": str(self.path),
             "frames": self.frames,
@@ -250,7 +406,24 @@ class AnimationInfo:
 
 
 def check_output(out: str | Path) -> tuple[Path, str]:
-    """``(path, format)`` for an animation file; ParameterError for a bad suffix or folder."""
+    """Check an animation file name before any drawing, creating its folder.
+
+    Parameters
+    ----------
+    out : str or Path
+        The file to write; ``.gif`` or ``.mp4`` (the latter needs ``ffmpeg`` on ``PATH``).
+
+    Returns
+    -------
+    path, format : Path, str
+        The path and ``"gif"`` or ``"mp4"``.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``out``: a suffix other than .gif/.mp4, .mp4 without ffmpeg, a folder of that name, or
+        a folder that cannot be created or written in.
+    """
     path = Path(out)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in ("gif", "mp4"):
@@ -290,7 +463,45 @@ def animate_walk(
     title: str | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> AnimationInfo:
-    """Write an animation of ``steps`` steps from ``state`` on ``slope`` to ``out`` (.gif or .mp4)."""
+    """Write an animation of ``steps`` steps from ``state`` on ``slope`` to ``out`` (.gif or .mp4).
+
+    The walker is drawn to scale in the world frame (see the module docstring) at real-time pacing:
+    one frame every ``dt = 1/fps`` s of simulated time (rounded to 10 ms), each shown for ``dt``.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    state : numpy.ndarray
+        Post-impact state at the start of the first step, shape ``(model.n_x,)``, rad and rad/s.
+    slope : float
+        Ground slope, rad.
+    steps : int
+        Number of steps, >= 1.
+    out : str or Path
+        The file: ``.gif`` (pillow, 64-colour palette) or ``.mp4`` (H.264 through ``ffmpeg``).
+    fps : float
+        Frames per second, 1 to 100.
+    mode : {"periodic", "simulate"}
+        The repeated exact step, or the integrated walk (see :func:`walk_frames`).
+    dpi : int
+        Resolution, dots per inch (the figure is 10 inches wide).
+    title : str, optional
+        Figure title (default: the model, slope and mode).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each frame.
+
+    Returns
+    -------
+    AnimationInfo
+        The file, frame count, frame interval (s), duration (s) and whether the walker fell.
+
+    Raises
+    ------
+    ParameterError
+        For invalid arguments (see :func:`check_output` and :func:`walk_frames`), or when the file
+        cannot be written (``ffmpeg`` failing included).
+    """
     path, fmt = check_output(out)
     frames = walk_frames(model, state, slope, steps, fps=fps, mode=mode)
     import matplotlib

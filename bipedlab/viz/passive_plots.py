@@ -60,7 +60,19 @@ def _color(name: str, i: int) -> str:
 
 
 def typical_gaits(families: dict[str, Family]) -> dict[str, tuple[np.ndarray, float]]:
-    """Each family's start point ``(state, slope)`` (the gait it was continued from)."""
+    """Each family's start point ``(state, slope)``: the gait it was continued from.
+
+    Parameters
+    ----------
+    families : dict of str to Family
+        The continued gait families by name.
+
+    Returns
+    -------
+    dict of str to (numpy.ndarray, float)
+        For each family, the post-impact state (rad, rad/s) and slope (rad) of its point labelled
+        ``"start"``, or of the point at its median arclength when none is.
+    """
     out = {}
     for name, f in families.items():
         idx = [i for i, lab in enumerate(f.labels) if lab == "start"]
@@ -87,8 +99,33 @@ def plot_stick_figure(
     steps: int = 2,
     snapshots_per_step: int = 5,
 ):
-    """Fig. 2: snapshots of ``steps`` steps of each gait on its slope (world frame, to scale; the
-    stance foot moves to the landing point at each heel strike)."""
+    """Fig. 2: snapshots of ``steps`` steps of each gait on its slope.
+
+    Drawn to scale in the world frame (x along the horizontal, y up, m); the stance foot moves to the
+    landing point at each heel strike. Poses are evenly spaced in time, light to dark.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    gaits : dict of str to (numpy.ndarray, float)
+        Gait name (``"long"``, ``"short"``, ...) to its post-impact fixed-point state (rad, rad/s)
+        and slope (rad), as from :func:`typical_gaits`; one panel (or curve) per gait.
+    steps : int
+        Steps shown per gait (the one periodic step, repeated).
+    snapshots_per_step : int
+        Poses drawn per step.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not saved; see :func:`save_formats`).
+
+    Raises
+    ------
+    ParameterError
+        When a gait's state falls before completing a step.
+    """
     from bipedlab.viz.passive_animation import WalkerArtist, draw_slope, world_points
 
     plt = _plt()
@@ -133,7 +170,31 @@ def plot_stick_figure(
 def plot_joint_angles(
     model: WalkerModel, gaits: dict[str, tuple[np.ndarray, float]], steps: int = 2
 ):
-    """Fig. 3: the angles vs time over ``steps`` steps of each gait (legs swap at heel strike)."""
+    """Fig. 3: the model's angles against time over ``steps`` steps of each gait.
+
+    Angles are the model's coordinates (rad, from the vertical); the legs swap roles at each heel
+    strike, drawn as a dash-dotted line.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    gaits : dict of str to (numpy.ndarray, float)
+        Gait name (``"long"``, ``"short"``, ...) to its post-impact fixed-point state (rad, rad/s)
+        and slope (rad), as from :func:`typical_gaits`; one panel (or curve) per gait.
+    steps : int
+        Steps shown per gait.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not saved; see :func:`save_formats`).
+
+    Raises
+    ------
+    ParameterError
+        When a gait's state falls before completing a step.
+    """
     plt = _plt()
     fig, axes = plt.subplots(
         1, len(gaits), figsize=(5.5 * len(gaits), 4), squeeze=False, sharey=True
@@ -166,7 +227,32 @@ def plot_joint_angles(
 def plot_torso_phase(
     model: WalkerModel, gaits: dict[str, tuple[np.ndarray, float]], coordinate: int | None = None
 ):
-    """Fig. 4: torso phase portrait (th3, dth3) over a step: the swing arc and the impact jump."""
+    """Fig. 4: torso phase portrait (th3, dth3) over a step: the swing arc and the impact jump.
+
+    A periodic gait's curve closes: the swing-phase arc from the post-impact state (dot) to the
+    pre-impact state, then the heel-strike jump (dashed arrow) back to the start.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker.
+    gaits : dict of str to (numpy.ndarray, float)
+        Gait name (``"long"``, ``"short"``, ...) to its post-impact fixed-point state (rad, rad/s)
+        and slope (rad), as from :func:`typical_gaits`; one panel (or curve) per gait.
+    coordinate : int, optional
+        Index of the coordinate to draw (default: ``th3`` if the model has it, else its last
+        coordinate).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not saved; see :func:`save_formats`).
+
+    Raises
+    ------
+    ParameterError
+        When a gait's state falls before completing a step.
+    """
     plt = _plt()
     j = (
         (model.coordinate_names.index("th3") if "th3" in model.coordinate_names else model.n_q - 1)
@@ -253,7 +339,19 @@ def _family_plot(
 
 
 def plot_step_length(families: dict[str, Family]):
-    """Fig. 5: step length vs slope."""
+    """Fig. 5: step length (m) against slope (rad).
+
+    Parameters
+    ----------
+    families : dict of str to Family
+        Gait family name (``"long"``, ``"short"``, ...) to its continued family; only upright points
+        are drawn, bifurcations marked (fold: square, flip: diamond, Neimark-Sacker: star).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not saved; see :func:`save_formats`).
+    """
     return _family_plot(
         families,
         "slope",
@@ -265,14 +363,41 @@ def plot_step_length(families: dict[str, Family]):
 
 
 def plot_period(families: dict[str, Family]):
-    """Fig. 6: step period vs slope."""
+    """Fig. 6: step period (s) against slope (rad).
+
+    Parameters
+    ----------
+    families : dict of str to Family
+        Gait family name (``"long"``, ``"short"``, ...) to its continued family; only upright points
+        are drawn, bifurcations marked (fold: square, flip: diamond, Neimark-Sacker: star).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not saved; see :func:`save_formats`).
+    """
     return _family_plot(
         families, "slope", "period", "slope (rad)", "step period (s)", "Fig. 6  Period vs slope"
     )
 
 
 def plot_cot_speed(families: dict[str, Family]):
-    """Fig. 7: cost of transport vs walking speed (for a passive gait COT = sin(slope))."""
+    """Fig. 7: cost of transport (dimensionless) against walking speed along the slope (m/s).
+
+    For a passive gait the cost of transport is ``sin(slope)``: the potential energy lost per weight
+    and distance walked.
+
+    Parameters
+    ----------
+    families : dict of str to Family
+        Gait family name (``"long"``, ``"short"``, ...) to its continued family; only upright points
+        are drawn, bifurcations marked (fold: square, flip: diamond, Neimark-Sacker: star).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not saved; see :func:`save_formats`).
+    """
     return _family_plot(
         families,
         "speed",
@@ -284,7 +409,19 @@ def plot_cot_speed(families: dict[str, Family]):
 
 
 def plot_retraction(families: dict[str, Family]):
-    """Swing-leg retraction angle vs slope (deg), with the 1 degree threshold."""
+    """Swing-leg retraction angle before heel strike (deg) against slope (rad), 1 degree threshold dashed.
+
+    Parameters
+    ----------
+    families : dict of str to Family
+        Gait family name (``"long"``, ``"short"``, ...) to its continued family; only upright points
+        are drawn, bifurcations marked (fold: square, flip: diamond, Neimark-Sacker: star).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not saved; see :func:`save_formats`).
+    """
     from bipedlab.passive.analysis.orbits import RETRACTION_THRESHOLD
 
     fig = _family_plot(
@@ -305,7 +442,22 @@ def plot_retraction(families: dict[str, Family]):
 
 
 def plot_eigenvalues(families: dict[str, Family]):
-    """|lambda| of every nonzero eigenvalue of dS/dx vs slope (log), against the unit circle."""
+    """``|lambda|`` of every nonzero eigenvalue of dS/dx against slope (log scale), with the unit circle.
+
+    The largest modulus per family is drawn thick; the Poincare section's exact zero eigenvalue
+    (moduli below 1e-6) is left out. Outside ``|lambda| = 1`` the gait is unstable.
+
+    Parameters
+    ----------
+    families : dict of str to Family
+        Gait family name (``"long"``, ``"short"``, ...) to its continued family; only upright points
+        are drawn, bifurcations marked (fold: square, flip: diamond, Neimark-Sacker: star).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not saved; see :func:`save_formats`).
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9.5, 5))
     for i, (name, f) in enumerate(families.items()):
@@ -355,11 +507,25 @@ def plot_eigenvalues(families: dict[str, Family]):
 def save_formats(
     fig, out_dir: Path, stem: str, formats: Sequence[str] = ("png", "svg"), dpi: int = 120
 ) -> list[Path]:
-    """``fig`` as ``out_dir/stem.FMT`` for each format, each written atomically; closes it.
+    """``fig`` as ``out_dir/stem.FMT`` for each format, each written atomically; then closes it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    out_dir : Path
+        Existing folder to write into.
+    stem : str
+        File name without the extension.
+    formats : sequence of str
+        Extensions, e.g. ``("png", "svg")``.
+    dpi : int
+        Resolution of raster formats, dots per inch.
 
     Returns
     -------
     list of Path
+        The files written, in the order of ``formats``.
     """
     paths = [save_figure(fig, out_dir / f"{stem}.{fmt}", dpi=dpi, close=False) for fmt in formats]
     _plt().close(fig)
@@ -375,7 +541,34 @@ def make_figures(
     formats: Sequence[str] = ("png", "svg"),
     progress: Callable[[str], None] | None = None,
 ) -> list[Path]:
-    """Write every figure of :data:`FIGURES` for ``families`` to ``out_dir``; returns the paths."""
+    """Write every figure of :data:`FIGURES` for ``families`` to ``out_dir``.
+
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker the families belong to.
+    out_dir : str or Path
+        Folder for the figures (created if missing).
+    families : dict of str to Family
+        The gait families by name; families whose kind is not ``"upright"`` are left out.
+    typical : dict of str to (numpy.ndarray, float), optional
+        The gaits of Figs. 2-4, name to (state, slope) (default: :func:`typical_gaits`).
+    formats : sequence of str
+        File formats, each of ``"png"``, ``"svg"``, ``"pdf"``.
+    progress : callable, optional
+        Called with each figure's stem before it is drawn.
+
+    Returns
+    -------
+    list of Path
+        The files written, figure by figure in :data:`FIGURES` order, each in every format.
+
+    Raises
+    ------
+    ParameterError
+        For an unwritable ``out_dir``, an unknown format, no upright family, or a typical gait that
+        falls.
+    """
     out = check_out_dir("out_dir", out_dir)
     for fmt in formats:
         if fmt not in ("png", "svg", "pdf"):

@@ -87,8 +87,22 @@ def walk_figures(
 
 
 def capture_points(time: np.ndarray, com: np.ndarray, com_height: float) -> np.ndarray:
-    """(n, 2) capture points c + c_dot / omega of a sampled CoM (n, 3), m; c_dot by central
-    differences (one-sided at the ends), omega = sqrt(g / com_height)."""
+    """Capture points ``xi = c + c_dot / omega`` of a sampled CoM, with ``omega = sqrt(g / com_height)``.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        (n,) sample times, s, increasing.
+    com : numpy.ndarray
+        (n, 3) CoM positions, m, world frame; only x and y are used.
+    com_height : float
+        The LIPM's CoM height ``z_c``, m.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 2) capture points (x, y), m; ``c_dot`` by central differences (one-sided at the ends).
+    """
     velocity = np.gradient(com[:, :2], time, axis=0)
     return com[:, :2] + velocity / math.sqrt(GRAVITY / com_height)
 
@@ -106,7 +120,25 @@ def _mark_fall(axes, report) -> None:
 
 
 def plot_com_capture(report, pattern: WalkPattern, path: str | os.PathLike) -> Path:
-    """CoM and capture point, measured and planned, against time (module docstring)."""
+    """CoM and capture point, measured and planned, against time (see the module docstring).
+
+    Panels: x and y (m) of each, then the distances ``|measured - planned|`` (mm); the title gives
+    their RMS while walking. A fall is marked by a dotted line.
+
+    Parameters
+    ----------
+    report : bipedlab.sim.metrics.WalkReport
+        The measured walk (from :func:`bipedlab.sim.simulate_walk`).
+    pattern : WalkPattern
+        The pattern that was walked.
+    path : path-like
+        The PNG file, written atomically.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     tr = report.trace
     cp = capture_points(tr.time, tr.com, pattern.com_height)
     omega = math.sqrt(GRAVITY / pattern.com_height)
@@ -152,8 +184,25 @@ def _rms(values: np.ndarray) -> float:
 
 
 def support_polygons(report, robot: Robot) -> tuple[np.ndarray, list[np.ndarray | None]]:
-    """Rows of the contact measurements and, for each, the measured support polygon (k, 2) m (the
-    convex hull of the loaded soles' corners) or None when no sole is loaded."""
+    """The measured support polygon at each contact measurement.
+
+    A sole counts when it carries more than :data:`LOADED_SHARE` of the total normal force; its
+    rectangle is placed at the measured ankle position and heading.
+
+    Parameters
+    ----------
+    report : bipedlab.sim.metrics.WalkReport
+        The measured walk.
+    robot : Robot
+        For the sole size.
+
+    Returns
+    -------
+    rows, polygons : numpy.ndarray, list of (numpy.ndarray or None)
+        The trace rows holding contact measurements (finite ``normal_force``) and, for each, the
+        convex hull of the loaded soles' corners, (k, 2) vertices in hull order, m (world x, y), or
+        None when no sole is loaded.
+    """
     tr = report.trace
     rows = np.flatnonzero(np.isfinite(tr.normal_force))
     weight = np.nansum(tr.foot_force[rows], axis=1)
@@ -175,8 +224,22 @@ def support_polygons(report, robot: Robot) -> tuple[np.ndarray, list[np.ndarray 
 
 
 def cop_inside(cop: np.ndarray, polygon: np.ndarray, tolerance: float = INSIDE_TOLERANCE) -> bool:
-    """Whether the point ``cop`` (2,) lies in the convex ``polygon`` (k, 2), within ``tolerance``
-    m."""
+    """Whether the point ``cop`` lies in the convex ``polygon``, within ``tolerance``.
+
+    Parameters
+    ----------
+    cop : numpy.ndarray
+        (2,) the point (x, y), m.
+    polygon : numpy.ndarray
+        (k, 2) vertices of a convex polygon, m, in either winding.
+    tolerance : float
+        Distance outside the polygon that still counts as inside, m.
+
+    Returns
+    -------
+    bool
+        True inside or on the polygon grown by about ``tolerance``.
+    """
     # matplotlib grows or shrinks the polygon by ``radius`` depending on its winding: of the two
     # windings, one grows it, so "either" is the grown polygon.
     return bool(
@@ -186,7 +249,27 @@ def cop_inside(cop: np.ndarray, polygon: np.ndarray, tolerance: float = INSIDE_T
 
 
 def plot_cop_zmp(report, pattern: WalkPattern, robot: Robot, path: str | os.PathLike) -> Path:
-    """Measured CoP against planned ZMP, inside the measured support polygon (module docstring)."""
+    """Measured CoP against planned ZMP, inside the measured support polygon (see the module docstring).
+
+    Top: seen from above over the planned soles, CoP samples outside the support polygon marked
+    ``x``; below: x and y (m) against time, with the polygon's extent as a band.
+
+    Parameters
+    ----------
+    report : bipedlab.sim.metrics.WalkReport
+        The measured walk (from :func:`bipedlab.sim.simulate_walk`).
+    pattern : WalkPattern
+        The pattern that was walked.
+    robot : Robot
+        For the sole size.
+    path : path-like
+        The PNG file, written atomically.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     tr = report.trace
     rows, polygons = support_polygons(report, robot)
     keep = [
@@ -251,8 +334,20 @@ def plot_cop_zmp(report, pattern: WalkPattern, robot: Robot, path: str | os.Path
 
 
 def footprint_stands(pattern: WalkPattern) -> list[tuple[int, float, np.ndarray]]:
-    """For each planned footprint (touch-down order): its side (+1 left, -1 right), the middle of
-    the planned time its foot rests on it (s), and its pose (x, y, yaw)."""
+    """When and where each planned footprint is stood on.
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The planned walk.
+
+    Returns
+    -------
+    list of (int, float, numpy.ndarray)
+        For each planned footprint, in touch-down order, that its foot rests on: its side (+1 left,
+        -1 right), the middle (median) of the planned time the foot rests there, s, and its pose
+        ``(x, y, yaw)``, m and rad.
+    """
     plan = pattern.footprints()
     out = []
     for pos, yaw, side in zip(plan.position, plan.yaw, plan.side):
@@ -266,8 +361,25 @@ def footprint_stands(pattern: WalkPattern) -> list[tuple[int, float, np.ndarray]
 
 
 def placement_errors(report, pattern: WalkPattern) -> np.ndarray:
-    """(k, 4): side, time (s), and the measured-minus-planned ankle position along and across the
-    planned heading (m) of each footprint stood on before the walk's end (NaN after a fall)."""
+    """Measured-minus-planned ankle position of each footprint, along and across the planned heading.
+
+    The measured ankle is taken at the middle of the planned time the foot rests on the footprint
+    (see :func:`footprint_stands`).
+
+    Parameters
+    ----------
+    report : bipedlab.sim.metrics.WalkReport
+        The measured walk.
+    pattern : WalkPattern
+        The pattern that was walked.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k, 4) rows ``side, time, along, across``: side +1 left, -1 right; time, s; the errors
+        along the heading (forward +) and across it (left +), m; NaN for a footprint after the
+        fall or after the trace ends.
+    """
     tr = report.trace
     rows = []
     for side, t, pose in footprint_stands(pattern):
@@ -284,7 +396,27 @@ def placement_errors(report, pattern: WalkPattern) -> np.ndarray:
 def plot_foot_placement(
     report, pattern: WalkPattern, robot: Robot, path: str | os.PathLike
 ) -> Path:
-    """Planned footprints and where the feet stood (module docstring)."""
+    """Planned footprints and where the feet stood (see the module docstring).
+
+    Top: planned soles dashed, the measured sole at mid-stance filled; bottom: the placement errors
+    along and across the heading per footprint, mm.
+
+    Parameters
+    ----------
+    report : bipedlab.sim.metrics.WalkReport
+        The measured walk (from :func:`bipedlab.sim.simulate_walk`).
+    pattern : WalkPattern
+        The pattern that was walked.
+    robot : Robot
+        For the sole size.
+    path : path-like
+        The PNG file, written atomically.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     tr = report.trace
     stands = footprint_stands(pattern)
     err = placement_errors(report, pattern)
@@ -335,7 +467,25 @@ def plot_foot_placement(
 
 
 def plot_joint_tracking(report, pattern: WalkPattern, path: str | os.PathLike) -> Path:
-    """Joint tracking error and servo torque against the limit, per leg (module docstring)."""
+    """Joint tracking error and servo torque against the limit, per leg (see the module docstring).
+
+    Top: measured minus planned angle per joint, deg, in the robot's own joint convention; bottom:
+    the servo torque, N m, with the torque limit dashed.
+
+    Parameters
+    ----------
+    report : bipedlab.sim.metrics.WalkReport
+        The measured walk (from :func:`bipedlab.sim.simulate_walk`).
+    pattern : WalkPattern
+        The pattern that was walked.
+    path : path-like
+        The PNG file, written atomically.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     tr = report.trace
     names = pattern.joint_names
     err = np.degrees(tr.joint_angles - tr.joint_reference)
