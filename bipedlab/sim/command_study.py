@@ -129,19 +129,52 @@ class CommandStudy:
     figure_path: Path
 
     def fastest(self, axis: str) -> CommandTrial | None:
-        """The sustained trial of ``axis`` with the largest achieved speed, or ``None``."""
+        """The sustained trial of ``axis`` with the largest achieved speed.
+
+        Parameters
+        ----------
+        axis : str
+            One of :data:`AXES`.
+
+        Returns
+        -------
+        CommandTrial or None
+            The sustained trial with the largest ``|achieved|`` (m/s or rad/s), or None when no trial of
+            the axis was sustained.
+        """
         ok = [
             t for t in self.trials if t.axis == axis and t.sustained and math.isfinite(t.achieved)
         ]
         return max(ok, key=lambda t: abs(t.achieved)) if ok else None
 
     def first_failure(self, axis: str) -> CommandTrial | None:
-        """The slowest commanded trial of ``axis`` that was not sustained, or ``None``."""
+        """The trial of ``axis`` with the smallest commanded speed that was not sustained.
+
+        Parameters
+        ----------
+        axis : str
+            One of :data:`AXES`.
+
+        Returns
+        -------
+        CommandTrial or None
+            The failure with the smallest ``|command|``, whose limit is the axis's limit, or None when
+            every trial was sustained.
+        """
         bad = sorted((t for t in self.trials if t.axis == axis and not t.sustained), key=_key)
         return bad[0] if bad else None
 
     def summary(self) -> dict:
-        """JSON-ready: per axis the fastest sustained speed and what limits it, and every trial."""
+        """The study as plain JSON: per axis the fastest sustained speed and what limits it, and every trial.
+
+        Returns
+        -------
+        dict
+            ``robot``, ``duration`` (s), ``axes`` (for each axis with trials: ``unit``,
+            ``fastest_sustained`` and ``at_command`` in that unit, ``first_failure_command`` and its
+            ``limit``; None where there is none), ``trials`` (the :class:`CommandTrial` fields,
+            non-finite floats as None), ``results`` and ``figure`` (paths as str).
+        """
         axes = {}
         for axis in AXES:
             best, fail = self.fastest(axis), self.first_failure(axis)
@@ -173,10 +206,27 @@ def _clean(d: dict) -> dict:
 
 
 def classify(report, window: float = FAIL_WINDOW) -> tuple[str, float, float, float]:
-    """(limit, rate-limited share, saturated share, CoP-at-edge share) of a command walk's end.
+    """The limit of a command walk's end, and the shares of ticks that hit each limit.
 
-    The ticks examined are the last ``window`` seconds before the fall, or of the commanded part
-    when the robot did not fall. The limit is ``""`` for a walk that was sustained.
+    The ticks examined are the last ``window`` seconds before the fall, or the whole commanded part
+    (``t`` from 0 to the end of the first segment) when the robot did not fall. The limit follows the
+    module docstring's rules: ``""`` for a sustained walk, ``"leg length"`` after any IK failure, else
+    the largest share (ties: servo speed, servo torque, ZMP margin), ``"ZMP margin"`` when all are 0.
+
+    Parameters
+    ----------
+    report : bipedlab.sim.command_walk.CommandWalkReport
+        The walk, with its per-tick trace.
+    window : float
+        Length of the window before a fall, s.
+
+    Returns
+    -------
+    limit, rate_limited, saturated, at_edge : str, float, float, float
+        The limit (one of :data:`LIMITS`, or ``""``), and the shares (0 to 1) of the examined ticks
+        whose joint targets were slowed to the servo speed, with a leg servo at its torque limit, and
+        (of single-support ticks) with the CoP within :data:`EDGE` of the sole's edge; NaN when the
+        trace is empty.
     """
     tr = report.trace
     t = tr["time"]
@@ -201,7 +251,27 @@ def classify(report, window: float = FAIL_WINDOW) -> tuple[str, float, float, fl
 
 
 def run_trial(robot: Robot, axis: str, command: float, duration: float, model=None) -> CommandTrial:
-    """Walk one constant command on ``axis`` for ``duration`` s and classify it."""
+    """Walk one constant command on ``axis`` for ``duration`` s, then a stop, and classify it.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    axis : str
+        One of :data:`AXES`; the other two command components are zero.
+    command : float
+        Commanded speed on the axis: m/s (forward, sideways) or rad/s (turning); nonzero.
+    duration : float
+        How long the command lasts, s.
+    model : SimModel or path-like, optional
+        The MuJoCo model (default: the robot's).
+
+    Returns
+    -------
+    CommandTrial
+        Whether it was sustained, the achieved speed and relative tracking error, the limit (see
+        :func:`classify`) and the step counts. A fall is an outcome, not an exception.
+    """
     i = AXES.index(axis)
     cmd = [0.0, 0.0, 0.0]
     cmd[i] = float(command)
@@ -338,7 +408,23 @@ _COLOURS = {
 
 
 def plot_command_study(study: CommandStudy, path: str | os.PathLike) -> Path:
-    """Achieved against commanded speed per axis: dots sustained, crosses coloured by their limit."""
+    """Achieved against commanded speed per axis: dots sustained, crosses coloured by their limit.
+
+    One panel per axis with trials (m/s or rad/s on both axes), the line ``achieved = commanded``
+    in grey and the fastest sustained speed dotted.
+
+    Parameters
+    ----------
+    study : CommandStudy
+        The study to draw.
+    path : path-like
+        The PNG file, written atomically.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -93,5 +93,11 @@ class TorsoPush:
         return cls(values[0], values[1], direction or "lateral")
 
     def describe(self) -> str:
-        """The push in words, e.g. ``+0.3 N s lateral at t = 4.5 s``."""
+        """The push in words, e.g. ``+0.3 N s lateral at t = 4.5 s``.
+
+        Returns
+        -------
+        str
+            The signed impulse (N s), the direction and the start time (s); the duration is left out.
+        """
         return f"{self.impulse:+g} N s {self.direction} at t = {self.time:g} s"

@@ -124,6 +124,9 @@ class SpeedTrial:
 
     @property
     def key(self) -> tuple[str, float, float]:
+        """The trial's place in the grid: ``(generator, step_length, single_support)``, the last two
+        rounded to 1e-6 (m, s) so a trial read back from JSON matches the grid point it was run at.
+        """
         return _key(self.generator, self.step_length, self.single_support)
 
 
@@ -160,20 +163,62 @@ class SpeedStudy:
     figure_path: Path
 
     def of(self, generator: str) -> list[SpeedTrial]:
+        """The trials of one generator.
+
+        Parameters
+        ----------
+        generator : str
+            One of :attr:`generators`.
+
+        Returns
+        -------
+        list of SpeedTrial
+            In grid order (step length major); empty for a generator not in the study.
+        """
         return [t for t in self.trials if t.generator == generator]
 
     def fastest(self, generator: str) -> SpeedTrial | None:
-        """The fastest trial that walked, or None."""
+        """The fastest trial of ``generator`` that walked.
+
+        Parameters
+        ----------
+        generator : str
+            One of :attr:`generators`.
+
+        Returns
+        -------
+        SpeedTrial or None
+            The walked trial with the largest measured speed (m/s), or None when none walked.
+        """
         walked = [t for t in self.of(generator) if t.outcome == "walked"]
         return max(walked, key=lambda t: t.speed) if walked else None
 
     def limit_counts(self, generator: str) -> str:
-        """Failures by cause, e.g. ``"servo torque 4, leg length 2"``."""
+        """Failures of ``generator`` by cause, most frequent first, e.g. ``"servo torque 4, leg length 2"``.
+
+        Parameters
+        ----------
+        generator : str
+            One of :attr:`generators`.
+
+        Returns
+        -------
+        str
+            Each limit of :data:`LIMITS` that caused a failure with its count, or ``"none"``.
+        """
         counts = Counter(t.limit for t in self.of(generator) if t.outcome != "walked")
         return ", ".join(f"{k} {v}" for k, v in counts.most_common()) or "none"
 
     def summary(self) -> dict:
-        """JSON-ready: the grid, every trial, and the fastest walk per generator."""
+        """The study as plain JSON: the grid, every trial, and the fastest walk per generator.
+
+        Returns
+        -------
+        dict
+            ``robot``, ``feedback``, ``generators``, ``step_lengths`` (m), ``single_supports`` (s),
+            ``distance`` (m), ``fastest`` (generator to a trial row or None), ``trials`` (rows of
+            :class:`SpeedTrial` fields, NaN as None), ``results`` and ``figure`` (paths as str).
+        """
         return {
             "robot": self.robot,
             "feedback": self.feedback,
@@ -194,7 +239,20 @@ class SpeedStudy:
 
 
 def leg_extension(pattern, robot: Robot) -> float:
-    """Largest hip-to-ankle distance of the pattern over the leg length (1: a straight leg)."""
+    """Largest hip-to-ankle distance of the pattern over the leg length (1: a straight leg).
+
+    Parameters
+    ----------
+    pattern : WalkPattern
+        The planned walk; its joint angles are put through the leg's forward kinematics.
+    robot : Robot
+        The robot, for the kinematics and ``leg_length`` (thigh + shank, m).
+
+    Returns
+    -------
+    float
+        The ratio, dimensionless, over both legs and every sample.
+    """
     worst = 0.0
     for side, cols in ((LEFT, slice(0, 6)), (RIGHT, slice(6, 12))):
         pts = leg_points(robot, side, pattern.joint_angles[:, cols])
@@ -203,10 +261,23 @@ def leg_extension(pattern, robot: Robot) -> float:
 
 
 def cop_margin(trace, robot: Robot) -> np.ndarray:
-    """(n,) distance of the measured CoP inside the loaded sole's rectangle, m.
+    """Distance of the measured CoP inside the loaded sole's rectangle, per trace sample.
 
-    Positive inside, negative outside; NaN unless one sole carries (nearly) all the load: in double
-    support the CoP may lie anywhere between the feet.
+    Positive inside, negative outside; NaN unless one sole carries (nearly) all the load (the other
+    below :data:`SINGLE_CONTACT_SHARE`): in double support the CoP may lie anywhere between the feet.
+
+    Parameters
+    ----------
+    trace : bipedlab.sim.metrics.WalkTrace
+        The measured walk: CoP, sole forces, ankle positions and headings.
+    robot : Robot
+        For the sole's size and its centre's offset from the ankle.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) the margin, m: the smaller of the distances to the sole's front/back and side edges, in
+        the sole's frame; for the sole the CoP is best inside.
     """
     force = np.nan_to_num(trace.foot_force)
     single = np.min(force, axis=1) < SINGLE_CONTACT_SHARE * np.sum(force, axis=1)
@@ -232,7 +303,24 @@ def cop_margin(trace, robot: Robot) -> np.ndarray:
 
 
 def failure_cause(report, robot: Robot) -> str:
-    """The limit behind a fall (see the module docstring)."""
+    """The limit behind a fall (see the module docstring).
+
+    Over the last :data:`FAIL_WINDOW` s before the fall, the share of samples with a saturated servo
+    is compared with the share with the CoP within :data:`EDGE` of the sole's edge; the larger names
+    the cause (ties go to the servo torque).
+
+    Parameters
+    ----------
+    report : bipedlab.sim.metrics.WalkReport
+        The walk that fell.
+    robot : Robot
+        For the sole size.
+
+    Returns
+    -------
+    str
+        ``"servo torque"`` or ``"ZMP margin"``.
+    """
     trace = report.trace
     window = trace.time >= (report.fall_time or trace.time[-1]) - FAIL_WINDOW
     saturated = float(np.mean(trace.torque_ratio[window] > SATURATED))
@@ -251,7 +339,32 @@ def run_trial(
     distance: float,
     feedback: bool,
 ) -> SpeedTrial:
-    """Plan and simulate one grid point."""
+    """Plan and simulate one grid point.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot, with the gait tuned for the simulator.
+    sim : SimModel
+        The MuJoCo model (from :func:`bipedlab.sim.models.load_sim_model`).
+    generator : str
+        Pattern generator, one of :data:`bipedlab.lipm.preview.GENERATORS`.
+    step_length : float
+        Step length, m.
+    single_support : float
+        Single-support time, s (the double support is the robot's gait's).
+    distance : float
+        Length of the walk, m.
+    feedback : bool
+        Run the stabilizer of :mod:`bipedlab.sim.feedback`.
+
+    Returns
+    -------
+    SpeedTrial
+        ``"walked"`` or ``"fell"`` with its cause and margins, or ``"unplannable"`` (limit
+        ``"leg length"``, with the planner's message) when the planner refuses the gait: a refusal is
+        an outcome, not an exception.
+    """
     double = robot.gait.double_support
     nan = math.nan
     try:
