@@ -33,13 +33,44 @@ err_console = Console(stderr=True)
 
 
 def show_progress(stream: Console | None = None) -> bool:
-    """Whether to draw a progress bar on ``stream`` (default stderr): only on a terminal. In a pipe,
-    a log or a test it would leave its last frame or a blank line beside the one-line error."""
+    """Whether to draw a progress bar on ``stream``: only on a terminal.
+
+    In a pipe, a log or a test a bar would leave its last frame or a blank line beside the one-line
+    error.
+
+    Parameters
+    ----------
+    stream : rich.console.Console, optional
+        The console the bar would draw on (default: the stderr console).
+
+    Returns
+    -------
+    bool
+        True when ``stream`` is a terminal.
+    """
     return (stream or err_console).is_terminal
 
 
 def run_app(application: typer.Typer, argv: list[str]) -> None:
-    """Run ``application``; a :class:`BipedlabError` becomes one line on stderr and exit code 2."""
+    """Run ``application`` on ``argv``, turning errors into one line on stderr and an exit code.
+
+    A :class:`~bipedlab.errors.BipedlabError` becomes ``error: ...`` with exit code 2 (a
+    :class:`~bipedlab.errors.ParameterError`'s library keyword replaced by the command's option
+    name, see :func:`option_for`); a click/typer usage error the same; Ctrl-C exit code 130 with a
+    note that finished work is kept. Other exceptions propagate (a bug shows its traceback).
+
+    Parameters
+    ----------
+    application : typer.Typer
+        The app (or group) to run.
+    argv : list of str
+        The command line after the program name.
+
+    Raises
+    ------
+    SystemExit
+        With the command's own exit code, 2 on a user error, 130 when interrupted.
+    """
     try:
         application(argv, standalone_mode=False)
     except BipedlabError as exc:
@@ -110,7 +141,19 @@ OPTION_FLAGS = {
 
 
 def option_for(keyword: str) -> str:
-    """The CLI option of a library keyword (``torque_limit`` -> ``--torque-limit``)."""
+    """The CLI option of a library keyword (``torque_limit`` -> ``--torque-limit``).
+
+    Parameters
+    ----------
+    keyword : str
+        A keyword argument name of a library function.
+
+    Returns
+    -------
+    str
+        The option from :data:`OPTION_FLAGS` where the two differ, else ``--`` + the keyword in lower
+        case with ``_`` as ``-``.
+    """
     return OPTION_FLAGS.get(keyword, "--" + keyword.lower().replace("_", "-"))
 
 
@@ -154,12 +197,28 @@ def _with_option_name(exc: ParameterError, options: set[str]) -> str:
 
 
 def print_json(obj: Any) -> None:
-    """One JSON object on stdout."""
+    """Print ``obj`` as one JSON object on one line of stdout.
+
+    Parameters
+    ----------
+    obj : object
+        Converted by :func:`bipedlab._io.to_jsonable` (numpy types, dataclasses, NaN as null).
+    """
     sys.stdout.write(json.dumps(to_jsonable(obj)) + "\n")
 
 
 def print_table(title: str, rows: list[tuple], headers: tuple[str, ...]) -> None:
-    """A readable table for people."""
+    """Print a table for people (rich) on stdout.
+
+    Parameters
+    ----------
+    title : str
+        Shown above the table.
+    rows : list of tuple
+        One tuple per row; each cell is shown with ``str``.
+    headers : tuple of str
+        Column headers, one per cell of a row.
+    """
     table = Table(title=title)
     for h in headers:
         table.add_column(h)
@@ -169,7 +228,27 @@ def print_table(title: str, rows: list[tuple], headers: tuple[str, ...]) -> None
 
 
 def parse_floats(name: str, text: str | None, n: int | None = None) -> list[float] | None:
-    """Parse ``"a,b,c"`` into floats, with a :class:`ParameterError` naming ``name`` on bad input."""
+    """Parse ``"a,b,c"`` into floats.
+
+    Parameters
+    ----------
+    name : str
+        The option the text came from, named in the error (e.g. ``"--poles"``).
+    text : str or None
+        Comma-separated numbers; empty items are skipped.
+    n : int, optional
+        The exact count required.
+
+    Returns
+    -------
+    list of float or None
+        The numbers, or None when ``text`` is None.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``: a non-number, a wrong count, or a non-finite value.
+    """
     if text is None:
         return None
     try:
@@ -184,7 +263,26 @@ def parse_floats(name: str, text: str | None, n: int | None = None) -> list[floa
 
 
 def parse_range(name: str, text: str) -> np.ndarray:
-    """Parse ``START:STOP:STEP`` (STOP inclusive within STEP/1000) into an array."""
+    """Parse ``START:STOP:STEP`` into the array of values, STOP included (within STEP/1e9).
+
+    Parameters
+    ----------
+    name : str
+        The option the text came from, named in the error.
+    text : str
+        E.g. ``"0.01:0.15:0.01"``; in the option's unit.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``START + STEP * k`` for ``k = 0, 1, ...`` up to STOP; at most 100000 values.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``: not three finite numbers, ``STEP <= 0``, ``STOP < START``, or too many
+        values.
+    """
     parts = text.split(":")
     if len(parts) != 3:
         raise ParameterError(name, text, "START:STOP:STEP, e.g. 0.01:0.15:0.01")
@@ -206,7 +304,18 @@ def parse_range(name: str, text: str) -> np.ndarray:
 
 
 def model_option(default: str = "torso") -> Any:
-    """``--model NAME|FILE``: a passive walker."""
+    """The ``--model NAME|FILE`` option: a passive walker (a built-in name or a walker spec file).
+
+    Parameters
+    ----------
+    default : str
+        The walker when the option is not given.
+
+    Returns
+    -------
+    typer.models.OptionInfo
+        The option, for a command parameter's default.
+    """
     return typer.Option(
         default,
         "--model",
@@ -226,7 +335,21 @@ CONTROLLER_KINDS = ("none", "pole", "lqr", "deadbeat", "gain")
 
 
 def controller_option(default: str = "none") -> Any:
-    """``--controller none|pole|lqr|deadbeat|gain``: how the step-to-step gain is chosen."""
+    """The ``--controller none|pole|lqr|deadbeat|gain`` option: how the step-to-step gain is chosen.
+
+    Its arguments are ``--poles`` (pole), ``--q``/``--r`` (lqr) and ``--gain`` (gain); see
+    :func:`controller_design`.
+
+    Parameters
+    ----------
+    default : str
+        The controller when the option is not given, one of :data:`CONTROLLER_KINDS`.
+
+    Returns
+    -------
+    typer.models.OptionInfo
+        The option, for a command parameter's default.
+    """
     return typer.Option(
         default,
         "--controller",
@@ -266,8 +389,26 @@ PARAM_OPTION = typer.Option(
 
 
 def load_model(name: str, param: list[str] | None = None) -> Any:
-    """The passive walker ``--model`` names (a built-in name or a spec file) with the ``--param``
-    values applied; an unknown key or a value out of range names ``--param KEY``."""
+    """The passive walker ``--model`` names, with the ``--param`` values applied.
+
+    Parameters
+    ----------
+    name : str
+        A built-in walker name or a walker spec file (.toml).
+    param : list of str, optional
+        ``KEY=VALUE`` items, each a parameter of that walker, checked against its declared range.
+
+    Returns
+    -------
+    WalkerModel
+        The walker.
+
+    Raises
+    ------
+    ParameterError
+        For an item not of the form ``KEY=VALUE`` (naming ``--param``), an unknown key or a value
+        out of range (naming ``--param KEY``), or an unknown walker.
+    """
     from bipedlab.passive.models import load_model as load_walker
 
     values: dict[str, str] = {}
@@ -296,9 +437,34 @@ def controller_design(
 
     Only parsing happens here (text to numbers); which combinations are valid is the library's to
     say, by keyword, and :func:`run_app` shows its error with the option names.
-    """
-    import numpy as np
 
+    Parameters
+    ----------
+    model : WalkerModel
+        The walker, for the sizes: ``n_x`` states, ``n_u`` inputs.
+    controller : str
+        One of :data:`CONTROLLER_KINDS`.
+    poles : str, optional
+        ``--poles``: comma-separated closed-loop poles (dimensionless, ``|p| < 1``).
+    gain : str, optional
+        ``--gain``: the gain L, ``n_x * max(n_u, 1)`` comma-separated numbers (N m per rad, per
+        rad/s).
+    q : str, optional
+        ``--q``: the diagonal of the LQR state weight Q, ``n_x`` numbers.
+    r : float, optional
+        ``--r``: the LQR input weight R, 1/(N m)^2.
+
+    Returns
+    -------
+    dict
+        ``controller`` and those of ``poles``, ``gain``, ``Q`` (an ``n_x`` x ``n_x`` diagonal array)
+        and ``R`` that were given.
+
+    Raises
+    ------
+    ParameterError
+        Naming the option, for text that is not the required count of finite numbers.
+    """
     kw: dict[str, Any] = {"controller": controller}
     if poles is not None:
         kw["poles"] = parse_floats("--poles", poles)
