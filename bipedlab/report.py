@@ -27,11 +27,21 @@ from bipedlab.errors import OptionalDependencyError
 
 @dataclass(frozen=True)
 class Row:
-    """One compared number.
+    """One compared number: a quantity as the paper prints it beside ours.
 
-    ``printed`` is the paper's text of the number (a ``str``, shown exactly as printed, and ``ours``
-    shown with as many decimals), or a target value that no paper prints (a float), or None.
-    ``tolerance``: the agreement asked for, when there is one, in the unit of the number.
+    Attributes
+    ----------
+    quantity : str
+        What is compared, in words.
+    printed : str or float or None
+        The paper's text of the number (a ``str``, shown exactly as printed, and ``ours`` shown with
+        as many decimals), or a target value that no paper prints (a float), or None.
+    ours : float
+        Our value, in ``unit``.
+    unit : str
+        The unit of both numbers (``""``: dimensionless).
+    tolerance : float or None
+        The agreement asked for, when there is one, in ``unit``.
     """
 
     quantity: str
