@@ -27,6 +27,7 @@ from typing import Callable
 
 import numpy as np
 
+from bipedlab._io import atomic_path
 from bipedlab.errors import ParameterError
 from bipedlab.passive.dynamics.hybrid import simulate, step_map
 from bipedlab.passive.models.base import WalkerModel
@@ -479,7 +480,9 @@ def animate_walk(
     steps : int
         Number of steps, >= 1.
     out : str or Path
-        The file: ``.gif`` (pillow, 64-colour palette) or ``.mp4`` (H.264 through ``ffmpeg``).
+        The file: ``.gif`` (pillow, 64-colour palette) or ``.mp4`` (H.264 through ``ffmpeg``),
+        written atomically (through a temporary file beside it; an error leaves no partial file
+        and any existing one as it was).
     fps : float
         Frames per second, 1 to 100.
     mode : {"periodic", "simulate"}
@@ -539,63 +542,69 @@ def animate_walk(
         title or f"{model.name} walker on a {frames.slope:g} rad slope ({mode}, real time)"
     )
     fig.tight_layout()
-    images = []
-    writer = None
-    if fmt == "mp4":
-        writer = _ffmpeg(path, fig, 1.0 / frames.dt)
-    moving = walker.update(frames.states[0], frames.feet[0]) + [label]
-    for a in moving:
-        a.set_animated(True)
-    canvas = fig.canvas
-    canvas.draw()  # the static background once; the walker is blitted over it per frame
-    background = canvas.copy_from_bbox(fig.bbox)
-    try:
-        for i in range(len(frames)):
-            walker.update(frames.states[i], frames.feet[i])
-            label.set_text(f"t = {frames.times[i]:5.2f} s  step {frames.step_index[i] + 1}")
-            canvas.restore_region(background)
-            for a in moving:
-                ax.draw_artist(a)
-            buf = np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
-            if writer is not None:
-                writer.stdin.write(np.ascontiguousarray(np.asarray(canvas.buffer_rgba())).tobytes())
-            else:
-                images.append(buf)
-            if progress is not None:
-                progress(i + 1, len(frames))
-    finally:
-        if writer is not None:
-            writer.stdin.close()
-            err = writer.stderr.read().decode(errors="replace")
-            if writer.wait() != 0:
-                raise ParameterError(
-                    "out",
-                    str(path),
-                    "an mp4 that ffmpeg can write",
-                    "ffmpeg failed: " + " ".join(err.strip().splitlines()[-1:]),
-                )
-        plt.close(fig)
-    if fmt == "gif":
-        from PIL import Image
-
-        first = Image.fromarray(images[0]).quantize(colors=64, method=Image.Quantize.FASTOCTREE)
-        pil = [first] + [
-            Image.fromarray(a).quantize(palette=first, dither=Image.Dither.NONE) for a in images[1:]
-        ]
+    # Written through a temporary beside the target, moved into place when complete: an
+    # interrupted or failed render leaves no half file (and any earlier file as it was).
+    with atomic_path(path) as tmp:
+        images = []
+        writer = None
+        if fmt == "mp4":
+            writer = _ffmpeg(tmp, fig, 1.0 / frames.dt)
+        moving = walker.update(frames.states[0], frames.feet[0]) + [label]
+        for a in moving:
+            a.set_animated(True)
+        canvas = fig.canvas
+        canvas.draw()  # the static background once; the walker is blitted over it per frame
+        background = canvas.copy_from_bbox(fig.bbox)
         try:
-            pil[0].save(
-                path,
-                save_all=True,
-                append_images=pil[1:],
-                duration=int(round(frames.dt * 1000)),
-                loop=0,
-                optimize=False,
-                disposal=1,
-            )
-        except OSError as exc:
-            raise ParameterError(
-                "out", str(path), "a writable path", exc.strerror or str(exc)
-            ) from None
+            for i in range(len(frames)):
+                walker.update(frames.states[i], frames.feet[i])
+                label.set_text(f"t = {frames.times[i]:5.2f} s  step {frames.step_index[i] + 1}")
+                canvas.restore_region(background)
+                for a in moving:
+                    ax.draw_artist(a)
+                buf = np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
+                if writer is not None:
+                    writer.stdin.write(
+                        np.ascontiguousarray(np.asarray(canvas.buffer_rgba())).tobytes()
+                    )
+                else:
+                    images.append(buf)
+                if progress is not None:
+                    progress(i + 1, len(frames))
+        finally:
+            if writer is not None:
+                writer.stdin.close()
+                err = writer.stderr.read().decode(errors="replace")
+                if writer.wait() != 0:
+                    raise ParameterError(
+                        "out",
+                        str(path),
+                        "an mp4 that ffmpeg can write",
+                        "ffmpeg failed: " + " ".join(err.strip().splitlines()[-1:]),
+                    )
+            plt.close(fig)
+        if fmt == "gif":
+            from PIL import Image
+
+            first = Image.fromarray(images[0]).quantize(colors=64, method=Image.Quantize.FASTOCTREE)
+            pil = [first] + [
+                Image.fromarray(a).quantize(palette=first, dither=Image.Dither.NONE)
+                for a in images[1:]
+            ]
+            try:
+                pil[0].save(
+                    tmp,
+                    save_all=True,
+                    append_images=pil[1:],
+                    duration=int(round(frames.dt * 1000)),
+                    loop=0,
+                    optimize=False,
+                    disposal=1,
+                )
+            except OSError as exc:
+                raise ParameterError(
+                    "out", str(path), "a writable path", exc.strerror or str(exc)
+                ) from None
     return AnimationInfo(
         path=path,
         frames=len(frames),

@@ -102,6 +102,27 @@ def test_gif_has_the_expected_frames_at_real_time_pacing(model, tmp_path):
     assert frames[0].std() > 5 and np.abs(frames[0] - frames[4]).sum() > 0  # it moves
 
 
+def test_a_gif_that_fails_mid_write_leaves_the_old_file_and_no_partial_one(
+    model, tmp_path, monkeypatch
+):
+    gif = tmp_path / "walk.gif"
+    gif.write_bytes(b"the previous animation")
+    seen = []
+
+    def failing_save(self, fp, *args, **kwargs):  # a full disk after the header was written
+        seen.append(str(fp))
+        with open(fp, "wb") as f:
+            f.write(b"GIF89a")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(Image.Image, "save", failing_save)
+    with pytest.raises(ParameterError, match="No space left"):
+        animate_walk(model, LONG, 0.05, 1, gif, fps=10)
+    assert seen and str(gif) not in seen  # written under a temporary name beside the target
+    assert gif.read_bytes() == b"the previous animation"
+    assert [p.name for p in tmp_path.iterdir()] == ["walk.gif"]
+
+
 def test_animation_bad_output(model, tmp_path):
     with pytest.raises(ParameterError, match="gif or .mp4"):
         animate_walk(model, LONG, 0.05, 1, tmp_path / "walk.avi")
