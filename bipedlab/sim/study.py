@@ -13,7 +13,7 @@ limit that caused it:
   leg extension) to show which limit it was closest to.
 
 Results go to ``speed_study_<robot>[_feedback].json`` after every trial, written to a temporary file
-and moved into place (``os.replace``), so an interrupted study loses at most the trial in progress;
+and moved into place (:func:`bipedlab._io.write_json`), so an interrupted study loses at most the trial in progress;
 rerunning it skips the trials already in the file. The figure is ``speed_study_<robot>[...].png``.
 """
 
@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import write_json
 from bipedlab.errors import (
     BipedlabError,
     ParameterError,
@@ -433,15 +434,6 @@ def _trial(row: dict) -> SpeedTrial:
     )
 
 
-def _write_json_atomic(path: Path, payload: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w") as fh:
-        json.dump(payload, fh, indent=1, allow_nan=False)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 def _load_trials(path: Path, robot: str, feedback: bool, distance: float) -> dict:
     """Trials already in ``path`` for the same robot, feedback and distance (others are redone)."""
     if not path.is_file():
@@ -449,7 +441,7 @@ def _load_trials(path: Path, robot: str, feedback: bool, distance: float) -> dic
     try:
         payload = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
-        return {}  # a torn file cannot happen with os.replace; a foreign one is ignored
+        return {}  # a torn file cannot happen (atomic writes); a foreign one is ignored
     same = (
         payload.get("format") == _FORMAT
         and payload.get("robot") == robot
@@ -546,7 +538,7 @@ def speed_limits(
     total = len(grid)
 
     def save() -> None:
-        _write_json_atomic(
+        write_json(
             results_path,
             {
                 "format": _FORMAT,
