@@ -13,8 +13,8 @@ limit that caused it:
   leg extension) to show which limit it was closest to.
 
 Results go to ``speed_study_<robot>[_feedback].json`` after every trial, written to a temporary file
-and moved into place (:func:`bipedlab._io.write_json`), so an interrupted study loses at most the trial in progress;
-rerunning it skips the trials already in the file. The figure is ``speed_study_<robot>[...].png``.
+and moved into place (:func:`bipedlab._io.write_json`), so an interrupted study loses at most the
+trial in progress; rerunning it skips the trials already in the file. The figure is ``speed_study_<robot>[...].png``.
 """
 
 from __future__ import annotations
