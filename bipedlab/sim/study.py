@@ -14,7 +14,8 @@ limit that caused it:
 
 Results go to ``speed_study_<robot>[_feedback].json`` after every trial, written to a temporary file
 and moved into place (:func:`bipedlab._io.write_json`), so an interrupted study loses at most the
-trial in progress; rerunning it skips the trials already in the file. The figure is ``speed_study_<robot>[...].png``.
+trial in progress; rerunning it skips the trials already in the file. The figure is
+``speed_study_<robot>[...].png``.
 """
 
 from __future__ import annotations
