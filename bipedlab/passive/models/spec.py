@@ -127,7 +127,7 @@ import hashlib
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field, make_dataclass
+from dataclasses import dataclass, field, make_dataclass, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -137,7 +137,7 @@ import sympy as sp
 
 from bipedlab.errors import BipedlabError, ParameterError
 from bipedlab.params import param, validate
-from bipedlab.passive.models.base import Guard, WalkerModel
+from bipedlab.passive.models.base import Guard, WalkerModel, phase_constraint
 from bipedlab.passive.models.bodies import RigidBody
 from bipedlab.passive.models.derivation import Definition, PointMass
 
@@ -216,9 +216,15 @@ class _Locator:
             if span is None:
                 continue
             best = span[0] + 1
-            rest = [p for p in path[cut:] if not isinstance(p, int)]
+            rest = list(path[cut:])
             lo = span[0] + 1
             for key in rest:
+                if isinstance(key, int):  # the key-th inline table of the array found last
+                    k = _nth_inline_table(self.lines, lo, span[1], key)
+                    if k is None:
+                        break
+                    best, lo = k + 1, k
+                    continue
                 pat = re.compile(
                     rf"\s*(\"?){re.escape(str(key))}\1\s*=|.*[{{,]\s*{re.escape(str(key))}\s*="
                 )
@@ -234,6 +240,20 @@ class _Locator:
             if parts and re.match(rf"\s*{re.escape(str(parts[0]))}\s*[=.]", raw):
                 return k + 1
         return best
+
+
+def _nth_inline_table(lines: list[str], lo: int, hi: int, index: int) -> int | None:
+    """The line (0-based) of the ``index``-th inline table (``{``) of the array whose key is on
+    line ``lo``, before line ``hi``; None if there is none."""
+    seen = 0
+    for k in range(lo, hi):
+        text = lines[k].split("=", 1)[-1] if k == lo else lines[k]
+        if text.lstrip().startswith("#"):
+            continue
+        seen += text.split("#", 1)[0].count("{")
+        if seen > index:
+            return k
+    return None
 
 
 # -- the parsed spec -----------------------------------------------------------------------------
@@ -257,6 +277,22 @@ class GuardSpec:
     name: str
     expr: sp.Expr
     direction: int
+    #: phases only: the lock this guard engages (its impact ``{ lock = NAME }``), or None
+    lock: str | None = None
+    #: phases only: the fall guards armed during the phase that ends at this guard
+    falls: tuple["GuardSpec", ...] = ()
+    #: the outcome of a step that starts on this guard (``start_fall``, see the module docstring)
+    start_fall: str | None = None
+
+
+@dataclass(frozen=True)
+class LockSpec:
+    """A ``[[locks]]`` entry: the locked ``angle`` and its constant gradient ``row`` (the
+    constraint ``row . q' = 0``, first nonzero coefficient positive)."""
+
+    name: str
+    angle: sp.Expr
+    row: tuple[float, ...]
 
 
 @dataclass
@@ -289,6 +325,9 @@ class WalkerSpec:
     upright: tuple[sp.Expr, ...]
     swing_leg: sp.Expr
     settings: dict[str, Any] = field(default_factory=dict)
+    locks: tuple[LockSpec, ...] = ()
+    #: ``(state index, expression)``: seeds set from the other states after sampling
+    seed_ties: tuple[tuple[int, sp.Expr], ...] = ()
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
@@ -418,6 +457,7 @@ class _Parser:
             "contact",
             "phases",
             "falls",
+            "locks",
             "impact",
             "section",
             "gaits",
@@ -500,13 +540,17 @@ class _Parser:
         self.symbols.update({s.name: s for s in qd})
         self.symbols["slope"] = slope
         state_ok = set(q) | set(qd) | set(psyms) | {slope}
-        phases = self.guards("phases", state_ok)
+        self.rates = set(qd)
+        locks = self.locks(q, set(q) | set(psyms))
+        phases = self.guards("phases", state_ok, locks)
         if not phases:
             raise self.error(("phases",), "at least one phase guard (heel strike, the last)")
         falls = self.guards("falls", state_ok)
+        self.check_locks(locks, phases)
         relabel = self.relabel(q, qd, set(q) | set(psyms))
         normal, offset = self.section(q + qd, slope, set(psyms))
         seeds, upright, swing_leg = self.gaits(q, qd, slope, set(psyms), state_ok)
+        ties = self.seed_ties(q + qd, normal, state_ok)
         settings = self.settings(model)
         return WalkerSpec(
             source=self.source,
@@ -535,6 +579,8 @@ class _Parser:
             upright=upright,
             swing_leg=swing_leg,
             settings=settings,
+            locks=locks,
+            seed_ties=ties,
         )
 
     def parameters(self) -> tuple[ParamSpec, ...]:
@@ -685,50 +731,143 @@ class _Parser:
             raise self.error(("inputs",), "input names must differ")
         return tuple(names), tuple(rows)
 
-    def guards(self, key: str, allowed) -> tuple[GuardSpec, ...]:
-        out = []
+    def guards(self, key: str, allowed, locks=()) -> tuple[GuardSpec, ...]:
         nodes = self.get((key,), list, [])
+        out = []
         for k, node in enumerate(nodes):
             path = (key, k)
-            if not isinstance(node, dict):
-                raise self.error(path, "expected a table")
-            self.check_keys(
-                path,
-                node,
-                {"name", "guard", "direction"} | ({"impact"} if key == "phases" else set()),
-            )
-            gname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
-            expr = self.expr(
-                path + ("guard",),
-                self.get(path + ("guard",), (str, int, float), node=node),
-                allowed,
-            )
-            dirn = node.get("direction")
-            direction = (
-                {"+": 1, "up": 1, 1: 1, "-": -1, "down": -1, -1: -1}.get(dirn)
-                if not isinstance(dirn, bool)
-                else None
-            )
-            if direction is None:
-                raise self.error(
-                    path + ("direction",), f'"+" (rising through 0) or "-", got {dirn!r}'
-                )
-            if key == "phases" and "impact" in node:
-                imp = node["impact"]
-                if k != len(nodes) - 1:
+            if key != "phases":
+                out.append(self.guard(path, node, allowed, start=True))
+                continue
+            g = self.guard(path, node, allowed, start=k == 0, phase=True)
+            lock = None
+            if "impact" in node:
+                lock = self.phase_impact(path + ("impact",), node["impact"], k == len(nodes) - 1)
+                if lock is not None and lock not in {lk.name for lk in locks}:
+                    known = ", ".join(lk.name for lk in locks) or "none declared"
                     raise self.error(
-                        path + ("impact",),
-                        "only the last phase (heel strike) can jump: "
-                        "the step loop applies one jump per step",
+                        path + ("impact", "lock"), f"unknown lock {lock!r} ([[locks]]: {known})"
                     )
-                if imp != "plastic":
-                    raise self.error(
-                        path + ("impact",),
-                        f'"plastic" (the swing foot\'s plastic impact), got {imp!r}',
-                    )
-            out.append(GuardSpec(gname, expr, direction))
+            falls = []
+            for i, fnode in enumerate(self.get(path + ("falls",), list, [], node=node)):
+                falls.append(self.guard(path + ("falls", i), fnode, allowed, start=k == 0))
+            out.append(replace(g, lock=lock, falls=tuple(falls)))
         if len({g.name for g in out}) != len(out):
             raise self.error((key,), "guard names must differ")
+        return tuple(out)
+
+    def guard(self, path: tuple, node: Any, allowed, start: bool, phase: bool = False) -> GuardSpec:
+        """One guard table ``{name, guard, direction[, start_fall]}`` (a phase's also ``impact``
+        and ``falls``); ``start``: whether ``start_fall`` may be given here (the first phase's
+        guard and falls, and the [[falls]])."""
+        if not isinstance(node, dict):
+            raise self.error(path, "expected a table")
+        keys = {"name", "guard", "direction", "start_fall"}
+        self.check_keys(path, node, keys | ({"impact", "falls"} if phase else set()))
+        gname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
+        expr = self.expr(
+            path + ("guard",),
+            self.get(path + ("guard",), (str, int, float), node=node),
+            allowed,
+        )
+        dirn = node.get("direction")
+        direction = (
+            {"+": 1, "up": 1, 1: 1, "-": -1, "down": -1, -1: -1}.get(dirn)
+            if not isinstance(dirn, bool)
+            else None
+        )
+        if direction is None:
+            raise self.error(path + ("direction",), f'"+" (rising through 0) or "-", got {dirn!r}')
+        start_fall = None
+        if "start_fall" in node:
+            if not start:
+                raise self.error(
+                    path + ("start_fall",),
+                    "only on the first phase's guard and falls, and on [[falls]] (a step starts "
+                    "in the first phase)",
+                )
+            start_fall = self.name(
+                path + ("start_fall",), self.get(path + ("start_fall",), str, node=node)
+            )
+            if phase and expr.free_symbols & self.rates:
+                raise self.error(
+                    path + ("start_fall",),
+                    "a phase guard with start_fall may use only the coordinates "
+                    "(its second time derivative is taken)",
+                )
+        return GuardSpec(gname, expr, direction, start_fall=start_fall)
+
+    def phase_impact(self, path: tuple, imp: Any, last: bool) -> str | None:
+        """A phase's ``impact``: ``"plastic"`` (the last phase: heel strike) or ``{ lock = NAME
+        }`` (an earlier phase: a lock impact). Returns the lock's name, or None."""
+        if last:
+            if imp != "plastic":
+                raise self.error(
+                    path,
+                    f'"plastic" (the last phase is heel strike: the swing foot\'s plastic '
+                    f"impact, keeping the active locks), got {imp!r}",
+                )
+            return None
+        if not isinstance(imp, dict):
+            raise self.error(
+                path,
+                f'{{ lock = "NAME" }} (an impact before heel strike locks a joint), got {imp!r}',
+            )
+        self.check_keys(path, imp, {"lock"})
+        return self.name(path + ("lock",), self.get(path + ("lock",), str, node=imp))
+
+    def locks(self, q, allowed) -> tuple[LockSpec, ...]:
+        """The ``[[locks]]``: each a ``name`` and an ``angle`` linear in the coordinates."""
+        out = []
+        for k, node in enumerate(self.get(("locks",), list, [])):
+            path = ("locks", k)
+            if not isinstance(node, dict):
+                raise self.error(path, "expected a table")
+            self.check_keys(path, node, {"name", "angle"})
+            lname = self.name(path + ("name",), self.get(path + ("name",), str, node=node))
+            if lname in {lk.name for lk in out}:
+                raise self.error(path + ("name",), f"lock {lname!r} declared twice")
+            angle = self.expr(
+                path + ("angle",),
+                self.get(path + ("angle",), (str, int, float), node=node),
+                allowed,
+            )
+            grad = [sp.diff(angle, s) for s in q]
+            if any(not c.is_number for c in grad) or all(c == 0 for c in grad):
+                raise self.error(
+                    path + ("angle",),
+                    "must be linear in the coordinates with numeric coefficients "
+                    "(its gradient is the constant constraint row)",
+                )
+            row = [float(c) for c in grad]
+            sign = next(1.0 if c > 0 else -1.0 for c in row if c != 0)
+            out.append(LockSpec(lname, angle, tuple(sign * c + 0.0 for c in row)))
+        return tuple(out)
+
+    def check_locks(self, locks, phases) -> None:
+        """Each declared lock engaged by exactly one phase."""
+        for k, lk in enumerate(locks):
+            users = [g.name for g in phases if g.lock == lk.name]
+            if len(users) != 1:
+                raise self.error(
+                    ("locks", k, "name"),
+                    f"lock {lk.name!r} must be engaged by one phase (impact = "
+                    f'{{ lock = "{lk.name}" }}), found {len(users)}',
+                )
+
+    def seed_ties(self, x, normal, allowed) -> tuple[tuple[int, sp.Expr], ...]:
+        """Seeds given as an expression (``th3 = "th2"``): set from the others after sampling."""
+        out = []
+        for i, s in enumerate(x):
+            path = ("gaits", "seeds", s.name)
+            value = self.data["gaits"]["seeds"][s.name]
+            if not isinstance(value, str):
+                continue
+            if normal[i] != 0:
+                raise self.error(
+                    path, "a tied seed must not enter the section equation (it is set after it)"
+                )
+            out.append((i, self.expr(path, value, allowed)))
         return tuple(out)
 
     def relabel(self, q, qd, allowed) -> tuple[sp.Expr, ...]:
@@ -790,8 +929,11 @@ class _Parser:
                 )
             pair = seeds_node[s.name]
             path = ("gaits", "seeds", s.name)
+            if isinstance(pair, str):  # tied to the others (see seed_ties): 0 in the box
+                seeds.append((sp.Integer(0), sp.Integer(0)))
+                continue
             if not isinstance(pair, list) or len(pair) != 2:
-                raise self.error(path, f"[low, high], got {pair!r}")
+                raise self.error(path, f'[low, high] or a tie "expression", got {pair!r}')
             seeds.append(tuple(self.expr(path, v, {slope} | psyms) for v in pair))
         for k in seeds_node:
             if k not in [s.name for s in q + qd]:
@@ -916,8 +1058,10 @@ class SpecWalker(WalkerModel):
         )
         swing_rate = sum(sp.diff(s.swing_leg, a) * r for a, r in zip(s.q, s.qd))
         return {
-            "phases": tuple(
-                Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.phases
+            "phases": _phase_guards(self, pv),
+            "start": _start_checks(self, pv),
+            "ties": tuple(
+                (i, _numeric(s, e.xreplace(pv), state + [s.slope])) for i, e in s.seed_ties
             ),
             "falls": tuple(
                 Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.falls
@@ -937,6 +1081,40 @@ class SpecWalker(WalkerModel):
 
     def phase_guards(self) -> tuple[Guard, ...]:
         return self._functions["phases"]
+
+    def start_fall(self, x: np.ndarray, slope: float) -> str | None:
+        """The ``start_fall`` outcome of the first guard the step starts on (see the module
+        docstring: at rest on the first phase's guard and accelerated across it, or on a fall
+        guard moving across it), in the spec's order; None if there is none."""
+        n = self.n_q
+        x = np.asarray(x, dtype=float)
+        accel = None
+        for name, at_rest, direction, g, g1, g2 in self._functions["start"]:
+            if abs(g(*x, *np.zeros(n), slope)) > START_TOL:  # g uses no accelerations
+                continue
+            if accel is None:  # the first phase's (free or constrained) accelerations
+                J = phase_constraint(self.phase_guards()[0], n)
+                qq, qd = x[:n], x[n:]
+                accel = (
+                    self.acceleration(qq, qd)
+                    if J is None
+                    else self.constrained_acceleration(qq, qd, J)
+                )
+            rate = g1(*x, *accel, slope)
+            if at_rest:
+                if abs(rate) <= START_TOL and direction * g2(*x, *accel, slope) > 0.0:
+                    return name
+            elif direction * rate > START_TOL:
+                return name
+        return None
+
+    def gait_seeds(self, slope: float, n: int = 64) -> np.ndarray:
+        """The seeds of :meth:`WalkerModel.gait_seeds`, then the tied states (``[gaits] seeds``
+        given as an expression) set from the others."""
+        seeds = super().gait_seeds(slope, n)
+        for i, f in self._functions["ties"]:
+            seeds[:, i] = [f(*row, slope) for row in seeds]
+        return seeds
 
     def fall_guards(self) -> tuple[Guard, ...]:
         return self._functions["falls"]
@@ -975,6 +1153,80 @@ class SpecWalker(WalkerModel):
 
     def params_dict(self) -> dict[str, float]:
         return {p.name: getattr(self.params, p.name) for p in self.spec.params}
+
+
+#: |guard| and |its rate| below which a step starts on a guard (``start_fall``), guard units
+START_TOL = 1e-9
+
+
+def _phase_guards(model: SpecWalker, pv: dict) -> tuple[Guard, ...]:
+    """The phase guards with their impact sequence: a phase ``impact = { lock = L }`` jumps by the
+    plastic lock impact (:meth:`WalkerModel.lock_impact`) onto the rows of every lock engaged so
+    far, and every later phase (heel strike included) holds those rows as its ``constraint``."""
+    s = model.spec
+    rows = {lk.name: lk.row for lk in s.locks}
+    active: list[tuple[float, ...]] = []
+    out = []
+    for g in s.phases:
+        constraint = tuple(active) if active else None
+        jump = None
+        if g.lock is not None:
+            active.append(rows[g.lock])
+            jump = _lock_jump(model, np.array(active))
+        falls = tuple(Guard(f.name, _guard_function(s, f, model.p), f.direction) for f in g.falls)
+        out.append(
+            Guard(
+                g.name,
+                _guard_function(s, g, model.p),
+                g.direction,
+                jump=jump,
+                constraint=constraint,
+                falls=falls,
+            )
+        )
+    return tuple(out)
+
+
+def _lock_jump(model: SpecWalker, J: np.ndarray):
+    def jump(x: np.ndarray) -> np.ndarray:
+        return model.lock_impact(x, J)
+
+    return jump
+
+
+def _start_checks(model: SpecWalker, pv: dict) -> tuple:
+    """``(name, at_rest, direction, g, g', g'')`` of each guard with a ``start_fall``, in order:
+    the first phase's guard (``at_rest``), its falls, the [[falls]]. ``g'`` and ``g''`` are the
+    time derivatives along ``x' = (q', q'')``, functions of ``(x, q'', slope)``."""
+    s = model.spec
+    qdd = [sp.Symbol("dd" + c.name, real=True) for c in s.q]
+    rate = list(s.qd) + qdd
+    args = list(s.state_symbols) + qdd + [s.slope]
+
+    def deriv(e):
+        return sum(sp.diff(e, v) * r for v, r in zip(s.state_symbols, rate))
+
+    first = s.phases[0]
+    todo = [(first, True)] + [(f, False) for f in first.falls] + [(f, False) for f in s.falls]
+    out = []
+    for g, at_rest in todo:
+        if g.start_fall is None:
+            continue
+        e = g.expr.xreplace(pv)
+        e1 = deriv(e)
+        # a phase guard with start_fall uses only q (checked), so g'' needs no third derivative
+        e2 = deriv(e1) if at_rest else sp.Integer(0)
+        out.append(
+            (
+                g.start_fall,
+                at_rest,
+                g.direction,
+                _numeric(s, e, args),
+                _numeric(s, e1, args),
+                _numeric(s, e2, args),
+            )
+        )
+    return tuple(out)
 
 
 def _explicit_impact_velocity(self, x: np.ndarray) -> np.ndarray:
@@ -1049,6 +1301,7 @@ def model_class(
         "coordinate_names": spec.coordinate_names,
         "input_names": spec.input_names,
         "section_normal": spec.section_normal,
+        "start_fall_names": _start_fall_names(spec),
         "__doc__": spec.description or f"Walker {spec.name}.",
         **spec.settings,
     }
@@ -1061,6 +1314,11 @@ def model_class(
     params_cls.__qualname__ = f"{cls.__qualname__}.Params"
     _CLASSES[key] = cls
     return cls
+
+
+def _start_fall_names(spec: WalkerSpec) -> tuple[str, ...]:
+    guards = (spec.phases[0],) + spec.phases[0].falls + spec.falls
+    return tuple(dict.fromkeys(g.start_fall for g in guards if g.start_fall is not None))
 
 
 def load_spec(path: str | Path) -> type[SpecWalker]:
