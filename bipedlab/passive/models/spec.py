@@ -90,7 +90,7 @@ The format (the shipped ``specs/compass.toml``, with every optional key shown)
     name = "heel_strike"
     guard = "th1 + th2 - 2*slope"
     direction = "+"
-    impact = "plastic"               # the impact sequence: only the last phase jumps (for now)
+    impact = "plastic"               # heel strike; an earlier phase may lock a joint (below)
 
     [[falls]]                        # crossings that are a fall
     name = "hip_on_ground"
@@ -113,12 +113,76 @@ Seed bounds and the section's constant may be expressions in ``slope`` and the p
 expressions may use the parameters, whose values are compiled into the guard functions (a guard
 sees only ``(x, slope)``).
 
-The impact sequence
--------------------
-Only the last phase carries a jump today (the swing foot's plastic impact, then the relabelling), as
-the step loop applies exactly one jump per step. ``impact`` on an earlier phase is rejected with an
-error naming its line; see the kneed-walker notes in the issue report for the interface a phase
-jump (e.g. a knee-strike) needs from the step loop.
+The impact sequence: locks, phase constraints, per-phase falls
+--------------------------------------------------------------
+A step may hold more than one impact: a joint that locks inside the step (a knee strike), then heel
+strike. The keys (all optional; a spec without them is the one-impact walker above):
+
+* ``[[locks]]``: ``name`` and ``angle``, an expression linear in the coordinates with numeric
+  coefficients (the locked joint angle). Its gradient is the constant constraint row ``J`` of the
+  lock, ``J q' = 0`` (signed so that its first nonzero coefficient is positive).
+* a phase's ``impact = { lock = "NAME" }`` (any phase but the last): crossing its guard is the
+  plastic lock impact with the stance foot pinned, ``M (q'+ - q'-) = J^T Lambda``, ``J q'+ = 0``
+  (:meth:`~bipedlab.passive.models.base.WalkerModel.lock_impact`), on the rows of every lock
+  engaged so far; every later phase holds those rows (``Guard.constraint``: the constrained
+  Lagrangian ``[[M, J^T], [J, 0]] [q'', -lambda] = [B u - N - G, 0]``), and heel strike (the last
+  phase, ``impact = "plastic"``) keeps them in its impact: the floating-base impact with the swing
+  foot's rows and the lock rows. Each lock is engaged by exactly one phase; the next step starts
+  with every lock released (after the relabelling).
+* a phase's ``falls = [{ name, guard, direction }, ...]``: fall guards armed only during the phase
+  that ends at this guard (``Guard.falls``); several crossings may share one outcome's name.
+* ``start_fall = "NAME"`` on the first phase's guard, its falls or a ``[[falls]]`` entry: the
+  outcome of a step that starts on that guard (``|g| <= 1e-9``), decided before integrating
+  (:meth:`~bipedlab.passive.models.base.WalkerModel.start_fall`). On the first phase's guard
+  (which must use only the coordinates): the step starts at rest on it (``|g'| <= 1e-9``) and the
+  first phase's dynamics accelerate it across, ``direction * g'' > 0`` (a knee at full extension
+  driven further would never unlock). On a fall guard: the step starts moving across it,
+  ``direction * g' > 1e-9``. Checked in the spec's order; ``g'`` and ``g''`` are exact (sympy)
+  time derivatives along ``x' = (q', q'')``.
+* a ``[gaits] seeds`` entry given as an expression, ``th3 = "th2"``, ties that state to the others:
+  it is set after the seeds are sampled and put on the section (so it may not enter the section
+  equation), and the seed box holds 0 for it.
+
+The kneed walker (the shipped ``specs/kneed.toml``: the Python
+:class:`~bipedlab.passive.models.kneed.KneedWalker` written as a spec; its links, masses and
+parameters left out)::
+
+    [[locks]]
+    name = "knee"
+    angle = "th3 - th2"              # the knee's flexion; locked: dth2 - dth3 = 0
+
+    [[phases]]                       # knee free, to full extension
+    name = "knee_strike"
+    guard = "th3 - th2"
+    direction = "-"
+    impact = { lock = "knee" }       # the plastic knee strike
+    start_fall = "knee_hyperextension"
+    falls = [
+        { name = "heel_strike_before_knee_strike", direction = "-",
+          start_fall = "swing_foot_into_ground",
+          guard = "(l_s + l_t)*cos(th1 - slope) - l_t*cos(th2 - slope) - l_s*cos(th3 - slope)" },
+    ]
+
+    [[phases]]                       # knee locked, to heel strike with the lock row
+    name = "heel_strike"
+    guard = "th1 + th2 - 2*slope"
+    direction = "+"
+    impact = "plastic"
+    falls = [
+        { name = "scuff_locked_knee", guard = "th1 - th2", direction = "+" },
+        { name = "scuff_locked_knee", guard = "th1 + th2 - 2*slope", direction = "-" },
+    ]
+
+    [impact]
+    relabel = { th1 = "th2", th2 = "th1", th3 = "th1" }   # the new swing leg starts straight
+
+    [gaits]
+    seeds = { th1 = [-0.30, -0.10], th2 = [0.0, 0.0], th3 = "th2",
+              dth1 = [0.6, 1.6], dth2 = [-0.6, 0.4], dth3 = "dth2" }
+
+(TOML writes each inline table on one line; they are wrapped here to fit.) A walker with a phase
+constraint or per-phase falls runs on the scipy backend
+(:func:`~bipedlab.passive.dynamics.get_backend`), as the Python kneed walker.
 """
 
 from __future__ import annotations
