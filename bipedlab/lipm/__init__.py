@@ -9,10 +9,10 @@ Frames: world and pelvis frames have x forward, y left, z up (ROS/MuJoCo); the p
 and y forward. SI units, radians. ZMP preview control (the second generator) is in
 :mod:`bipedlab.lipm.preview`. Walking on command: :class:`WalkingController` (velocity commands,
 footsteps replanned every tick from the measured DCM, :mod:`~bipedlab.lipm.dcm`), with the ankle and
-hip strategies of :mod:`~bipedlab.lipm.balance`.
+hip strategies of :mod:`~bipedlab.lipm.balance` (scaled to the robot by :func:`scale_to_robot`).
 """
 
-from bipedlab.lipm.balance import BalanceGains
+from bipedlab.lipm.balance import BalanceGains, scale_to_robot
 from bipedlab.lipm.footsteps import (
     FootstepPlan,
     PathLeg,
@@ -87,6 +87,7 @@ __all__ = [
     "plan_path",
     "plan_walk",
     "sagittal_leg_ik",
+    "scale_to_robot",
     "solve_leg_ik",
     "straight_plan",
     "support_phases",

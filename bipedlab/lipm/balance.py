@@ -17,16 +17,31 @@ convention (pitch about +y, roll about +x):
 
 Each correction is clipped (``max_ankle``, ``max_hip``); the pelvis shift ``-k_com e`` (clipped to
 ``max_shift``) is :func:`pelvis_shift`. Both legs are stance legs in double support.
+
+**Scaling to a robot** (:func:`robot_scale`, :func:`scale_to_robot`). The default gains were tuned
+on the OP3. A correction d (rad) of a position-servo target makes the servo push with k_p d (N m)
+against gravity's toppling torque m g z_c per rad of tilt, so the gains that make torques are
+multiplied by ``s = max(1, (m g z_c / k_p) / 0.345)`` (0.345: the OP3's ratio) and the length
+limits by ``max(1, leg / 0.22 m)``. The simulator's balance feedback and the walking controller
+both scale through these two functions.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from bipedlab.lipm.pendulum import GRAVITY
 from bipedlab.lipm.robots import LEG_JOINTS
+
+REFERENCE_STIFFNESS_RATIO = 0.345
+"""m g z_c / k_p of the OP3 (3.15 kg, z_c = 0.236 m, k_p = 21.1 N m/rad), on which the default
+gains were tuned: how soft its servos are against gravity's toppling stiffness."""
+
+REFERENCE_LEG = 0.22
+"""Leg length of the OP3, m: the length limits of the default gains are for it."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +79,76 @@ class BalanceGains:
     max_ankle: float = 0.3
     max_hip: float = 0.2
     max_shift: float = 0.03
+
+
+def robot_scale(
+    *, mass: float, com_height: float, servo_kp: float, leg_length: float
+) -> tuple[float, float]:
+    """How much a robot's balance gains are scaled against the OP3's.
+
+    Parameters
+    ----------
+    mass : float
+        Robot mass, kg.
+    com_height : float
+        z_c, m.
+    servo_kp : float
+        Position gain of the ankle-pitch servo, N m/rad.
+    leg_length : float
+        m.
+
+    Returns
+    -------
+    tuple[float, float]
+        ``s = max(1, (m g z_c / k_p) / REFERENCE_STIFFNESS_RATIO)`` for the torque-making gains and
+        their clips (1 for the OP3 and the stiffer AF10, 6.6 for the Booster T1), and
+        ``max(1, leg / REFERENCE_LEG)`` for the length limits.
+    """
+    s = max(1.0, mass * GRAVITY * com_height / servo_kp / REFERENCE_STIFFNESS_RATIO)
+    return s, max(1.0, leg_length / REFERENCE_LEG)
+
+
+def scale_to_robot(
+    gains: BalanceGains, *, mass: float, com_height: float, servo_kp: float, leg_length: float
+) -> BalanceGains:
+    """``gains`` scaled to a robot, so that they ask of it the torques per weight they ask of the OP3.
+
+    The angle gains that make torques (``ankle_tilt``, ``ankle_rate``, ``ankle_dcm``, ``hip_tilt``)
+    and ``max_ankle``, ``max_hip`` are multiplied by the torque factor of :func:`robot_scale`,
+    ``max_shift`` by its length factor; the kinematic gains (``com_dcm``, ``swing_tilt``) are ratios
+    and stay. A subclass's further fields are kept as they are (a copy of the same class).
+
+    Parameters
+    ----------
+    gains : BalanceGains
+        Or a subclass (``bipedlab.sim.feedback.FeedbackGains``).
+    mass : float
+        Robot mass, kg.
+    com_height : float
+        z_c, m.
+    servo_kp : float
+        Position gain of the ankle-pitch servo, N m/rad.
+    leg_length : float
+        m.
+
+    Returns
+    -------
+    BalanceGains
+        Of the class of ``gains``.
+    """
+    s, s_len = robot_scale(
+        mass=mass, com_height=com_height, servo_kp=servo_kp, leg_length=leg_length
+    )
+    return replace(
+        gains,
+        ankle_tilt=s * gains.ankle_tilt,
+        ankle_rate=s * gains.ankle_rate,
+        ankle_dcm=s * gains.ankle_dcm,
+        hip_tilt=s * gains.hip_tilt,
+        max_ankle=s * gains.max_ankle,
+        max_hip=s * gains.max_hip,
+        max_shift=s_len * gains.max_shift,
+    )
 
 
 def pelvis_shift(gains: BalanceGains, dcm_error) -> np.ndarray:
@@ -139,4 +224,13 @@ def clamp(value: float, limit: float) -> float:
     return max(-limit, min(limit, value))
 
 
-__all__ = ["BalanceGains", "clamp", "pelvis_shift", "strategy_angles"]
+__all__ = [
+    "BalanceGains",
+    "REFERENCE_LEG",
+    "REFERENCE_STIFFNESS_RATIO",
+    "clamp",
+    "pelvis_shift",
+    "robot_scale",
+    "scale_to_robot",
+    "strategy_angles",
+]

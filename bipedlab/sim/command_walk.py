@@ -29,12 +29,13 @@ import csv
 import math
 import os
 import time as wallclock
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range
+from bipedlab.lipm.balance import scale_to_robot
 from bipedlab.lipm.kinematics import pelvis_position
 from bipedlab.lipm.robot_model import require_mujoco
 from bipedlab.lipm.robots import Robot, get_robot
@@ -372,6 +373,7 @@ def simulate_command_walk(
     control_period: float = CONTROL_PERIOD,
     servo_feedforward_on: bool = True,
     torque_clip: bool = True,
+    scale_balance: bool = True,
 ) -> CommandWalkReport:
     """Walk the command table on the MuJoCo model of ``robot`` and measure it.
 
@@ -393,6 +395,10 @@ def simulate_command_walk(
         Add the quasi-static servo feedforward.
     torque_clip : bool
         Clip the servo targets to the torque limits around the measured angles.
+    scale_balance : bool
+        Scale the controller's balance gains to the robot's mass and servo stiffness
+        (:func:`bipedlab.lipm.balance.scale_to_robot`, the rule of ``sim walk --feedback``; a no-op
+        on the OP3, 6.6-fold on the Booster T1).
 
     Returns
     -------
@@ -412,6 +418,16 @@ def simulate_command_walk(
     dt = substeps * m.opt.timestep
     limits = servo_limits(sim)
     params = params or COMMAND_PARAMS.get(robot.name, WalkingParams())
+    if scale_balance:
+        com_height = params.com_height if params.com_height is not None else robot.gait.com_height
+        balance = scale_to_robot(
+            params.balance,
+            mass=sim.mass,
+            com_height=com_height,
+            servo_kp=float(sim.leg_kp[robot.role_index("ankle_pitch")]),
+            leg_length=robot.leg_length,
+        )
+        params = replace(params, balance=balance)
     ctrl = WalkingController(robot, dt, params, servo=limits)
     signs = sim.leg_signs
     actuators = sim.leg_actuators

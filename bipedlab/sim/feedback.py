@@ -69,7 +69,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from bipedlab.lipm.balance import BalanceGains, clamp, pelvis_shift, strategy_angles
+from bipedlab.lipm.balance import (
+    REFERENCE_LEG,
+    REFERENCE_STIFFNESS_RATIO,
+    BalanceGains,
+    clamp,
+    pelvis_shift,
+    robot_scale,
+    scale_to_robot,
+    strategy_angles,
+)
 from bipedlab.lipm.pendulum import GRAVITY
 from bipedlab.lipm.robots import LEG_JOINTS
 
@@ -115,26 +124,18 @@ class FeedbackGains(BalanceGains):
 DEFAULT_GAINS = FeedbackGains()
 """The gains ``--feedback`` uses, before :func:`robot_gains` scales them to the robot."""
 
-REFERENCE_STIFFNESS_RATIO = 0.345
-"""m g z_c / k_p of the OP3 (3.15 kg, z_c = 0.236 m, k_p = 21.1 N m/rad), on which
-:data:`DEFAULT_GAINS` were tuned: how soft its servos are against gravity's toppling stiffness."""
-
-REFERENCE_LEG = 0.22
-"""Leg length of the OP3, m: the length limits of :data:`DEFAULT_GAINS` are for it."""
-
 
 def robot_gains(
     gains: FeedbackGains, *, mass: float, com_height: float, servo_kp: float, leg_length: float
 ) -> FeedbackGains:
     """``gains`` scaled to a robot, so that they ask of it the torques per weight they ask of the OP3.
 
-    A correction of the servo target by d (rad) makes a position servo push with k_p d (N m) against
-    the toppling torque m g z_c per rad of tilt. The angle gains that make torques (``ankle_tilt``,
-    ``ankle_rate``, ``ankle_dcm``, ``hip_tilt``) and ``max_ankle``, ``max_hip`` are therefore
-    multiplied by ``s = max(1, (m g z_c / k_p) / REFERENCE_STIFFNESS_RATIO)``: 1 for the OP3 and
-    the AF10 (stiffer), 6.6 for the Booster T1 (31.6 kg on 75 N m/rad servos). The length limits
-    (``max_shift``, ``max_step``) scale with ``max(1, leg / REFERENCE_LEG)``. The kinematic gains
-    (``com_dcm``, ``swing_tilt``, ``step_dcm``) are ratios and stay.
+    The rule shared with the walking controller, :func:`bipedlab.lipm.balance.scale_to_robot`: the
+    angle gains that make torques and ``max_ankle``, ``max_hip`` are multiplied by
+    ``s = max(1, (m g z_c / k_p) / REFERENCE_STIFFNESS_RATIO)`` (1 for the OP3 and the AF10, 6.6
+    for the Booster T1: 31.6 kg on 75 N m/rad servos); the length limits (``max_shift`` and here
+    ``max_step``) by ``max(1, leg / REFERENCE_LEG)``; the kinematic gains (``com_dcm``,
+    ``swing_tilt``, ``step_dcm``) are ratios and stay.
 
     Parameters
     ----------
@@ -147,20 +148,14 @@ def robot_gains(
         Position gain of the ankle-pitch servo, N m/rad.
     leg_length : float
         m.
+
+    Returns
+    -------
+    FeedbackGains
     """
-    s = max(1.0, mass * GRAVITY * com_height / servo_kp / REFERENCE_STIFFNESS_RATIO)
-    s_len = max(1.0, leg_length / REFERENCE_LEG)
-    return replace(
-        gains,
-        ankle_tilt=s * gains.ankle_tilt,
-        ankle_rate=s * gains.ankle_rate,
-        ankle_dcm=s * gains.ankle_dcm,
-        hip_tilt=s * gains.hip_tilt,
-        max_ankle=s * gains.max_ankle,
-        max_hip=s * gains.max_hip,
-        max_shift=s_len * gains.max_shift,
-        max_step=s_len * gains.max_step,
-    )
+    size = dict(mass=mass, com_height=com_height, servo_kp=servo_kp, leg_length=leg_length)
+    _, s_len = robot_scale(**size)
+    return replace(scale_to_robot(gains, **size), max_step=s_len * gains.max_step)
 
 
 @dataclass(frozen=True)
@@ -320,3 +315,14 @@ def _smoothstep(x: float) -> float:
     """3 x^2 - 2 x^3 on [0, 1], 0 before and 1 after."""
     x = max(0.0, min(1.0, x))
     return x * x * (3.0 - 2.0 * x)
+
+
+__all__ = [
+    "DEFAULT_GAINS",
+    "REFERENCE_LEG",
+    "REFERENCE_STIFFNESS_RATIO",
+    "BalanceFeedback",
+    "BodyState",
+    "FeedbackGains",
+    "robot_gains",
+]

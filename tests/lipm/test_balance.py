@@ -34,3 +34,26 @@ def test_double_support_makes_both_legs_stance_and_clips():
     assert q[ANKLE_PITCH] == pytest.approx(0.01)  # clipped
     assert q[HIP_PITCH] == pytest.approx(0.2)  # max_hip
     np.testing.assert_allclose(pelvis_shift(g, (0.5, -0.1)), [-0.03, 0.01])
+
+
+def test_robot_scale_by_hand_and_shared_with_the_feedback():
+    """s = max(1, (m g z_c / k_p) / 0.345), length factor max(1, leg / 0.22); the simulator's
+    robot_gains is the same rule plus its foot placement clip."""
+    from dataclasses import fields
+
+    from bipedlab.lipm.balance import robot_scale, scale_to_robot
+    from bipedlab.sim.feedback import DEFAULT_GAINS, robot_gains
+
+    size = dict(mass=31.6, com_height=0.548, servo_kp=75.0, leg_length=0.512)
+    s, s_len = robot_scale(**size)
+    assert s == pytest.approx(31.6 * 9.81 * 0.548 / 75.0 / 0.345)
+    assert s_len == pytest.approx(0.512 / 0.22)
+    assert robot_scale(mass=3.15, com_height=0.236, servo_kp=30.0, leg_length=0.2) == (1.0, 1.0)
+    g = scale_to_robot(BalanceGains(), **size)
+    assert g.ankle_dcm == pytest.approx(s * 0.5) and g.max_hip == pytest.approx(s * 0.2)
+    assert g.max_shift == pytest.approx(s_len * 0.03)
+    assert (g.com_dcm, g.swing_tilt) == (0.1, 1.0)
+    fb = robot_gains(DEFAULT_GAINS, **size)
+    for f in fields(BalanceGains):
+        assert getattr(fb, f.name) == pytest.approx(getattr(g, f.name))
+    assert fb.max_step == pytest.approx(s_len * DEFAULT_GAINS.max_step)
