@@ -56,6 +56,11 @@ def natural_frequency(com_height: float, gravity: float = GRAVITY) -> float:
         z_c, m (> 0).
     gravity : float
         g, m/s^2.
+
+    Returns
+    -------
+    float
+        omega, 1/s.
     """
     z = check_range("com_height", com_height, 0.0, None, low_open=True, unit="m")
     return math.sqrt(gravity / z)
@@ -72,6 +77,11 @@ def dcm(com, com_velocity, omega: float) -> np.ndarray:
         CoM velocity, m/s.
     omega : float
         1/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        xi, m, of the broadcast shape of ``com`` and ``com_velocity``.
     """
     return np.asarray(com, dtype=float) + np.asarray(com_velocity, dtype=float) / omega
 
@@ -89,6 +99,11 @@ def dcm_after(t, xi0, zmp, omega: float) -> np.ndarray:
         (..., 2) ZMP, m.
     omega : float
         1/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 2) ``zmp + (xi0 - zmp) e^{omega t}``, m.
     """
     p = np.asarray(zmp, dtype=float)
     growth = np.exp(omega * np.asarray(t, dtype=float))

@@ -88,6 +88,11 @@ def torque_limited(target, measured, limits: ServoLimits, margin: float = 0.95):
     limits : ServoLimits
     margin : float
         Share of the torque limit allowed.
+
+    Returns
+    -------
+    tuple[numpy.ndarray, numpy.ndarray]
+        The clipped target (12,), rad, and the mask (12,) of the joints it clipped.
     """
     target = np.asarray(target, dtype=float)
     q = np.asarray(measured, dtype=float)
@@ -326,10 +331,29 @@ class WalkingController:
     # ------------------------------------------------------------------ command
 
     def command(self, vx: float, vy: float = 0.0, wz: float = 0.0) -> None:
-        """Request a velocity (m/s forward, m/s left, rad/s counter-clockwise), robot heading frame.
+        """Request a velocity in the robot's heading frame.
 
         Values beyond :attr:`WalkingParams.max_speed` are clipped; the command itself moves toward
-        the request at the acceleration limits.
+        the request at the acceleration limits. All zero: stop (the robot closes its feet and
+        stands).
+
+        Parameters
+        ----------
+        vx : float
+            Forward speed, m/s.
+        vy : float
+            Leftward speed, m/s.
+        wz : float
+            Turn rate, rad/s, counter-clockwise.
+
+        Returns
+        -------
+        None
+
+        Raises
+        ------
+        ParameterError
+            For a value that is not finite.
         """
         fwd, back, side, turn = self.params.max_speed
         for name, v in (("vx", vx), ("vy", vy), ("wz", wz)):
@@ -341,7 +365,12 @@ class WalkingController:
 
     @property
     def steps_adjusted(self) -> int:
-        """Footsteps the DCM adjustment moved or retimed."""
+        """Footsteps the DCM adjustment moved (> 5 mm) or retimed (> 10 ms) so far.
+
+        Returns
+        -------
+        int
+        """
         return sum(f.adjusted for f in self.footsteps)
 
     # ------------------------------------------------------------------ planning
@@ -544,7 +573,19 @@ class WalkingController:
             self._begin_step(next_swing)
 
     def step(self, state: MeasuredState) -> np.ndarray:
-        """Joint targets (12,) for the next control period, the robot's convention, rad."""
+        """Advance the controller by one control period from the measured state.
+
+        Parameters
+        ----------
+        state : MeasuredState
+            What the robot measures now (world frame, m, m/s, rad, rad/s).
+
+        Returns
+        -------
+        numpy.ndarray
+            (12,) leg joint targets for the next period, :attr:`Robot.joint_names` order, the
+            robot's convention, rad.
+        """
         if not self._initialized:
             self._init(state)
         self._update_command()
@@ -625,7 +666,14 @@ class WalkingController:
     # ------------------------------------------------------------------ joints
 
     def foot_references(self) -> tuple[np.ndarray, np.ndarray]:
-        """Left and right sole references (x, y, z, yaw), m and rad."""
+        """Where the controller wants the soles now.
+
+        Returns
+        -------
+        tuple[numpy.ndarray, numpy.ndarray]
+            Left and right sole references (4,) (x, y, z, yaw), world frame, m and rad; the swing
+            foot's along its trajectory.
+        """
         feet = [np.array([f[0], f[1], 0.0, f[2]]) for f in self.feet]
         if self.mode == WALKING and self.swing_side:
             i = 0 if self.swing_side == LEFT else 1
@@ -634,7 +682,13 @@ class WalkingController:
 
     @property
     def support(self) -> int:
-        """+1 left stance, -1 right stance, 0 both feet down."""
+        """The support the controller plans now.
+
+        Returns
+        -------
+        int
+            +1 left stance, -1 right stance, 0 both feet down (standing, starting).
+        """
         return -self.swing_side if self.mode == WALKING else 0
 
     def _joint_targets(self, state: MeasuredState, xi_meas: np.ndarray) -> np.ndarray:
@@ -692,7 +746,14 @@ class WalkingController:
     # ------------------------------------------------------------------ introspection
 
     def reference_state(self) -> MeasuredState:
-        """The controller's own reference as a :class:`MeasuredState` (perfect tracking)."""
+        """The controller's own reference as a :class:`MeasuredState` (perfect tracking).
+
+        Returns
+        -------
+        MeasuredState
+            Reference CoM (m) and velocity (m/s), sole references (m) and yaws (rad); attitude
+            zero.
+        """
         left, right = self.foot_references() if self._initialized else (None, None)
         return MeasuredState(
             self.com.copy(),

@@ -129,19 +129,49 @@ class CommandStudy:
     figure_path: Path
 
     def fastest(self, axis: str) -> CommandTrial | None:
-        """The sustained trial of ``axis`` with the largest achieved speed, or ``None``."""
+        """The sustained trial of ``axis`` with the largest achieved speed.
+
+        Parameters
+        ----------
+        axis : str
+            One of :data:`AXES`.
+
+        Returns
+        -------
+        CommandTrial or None
+            ``None`` when no trial of ``axis`` was sustained.
+        """
         ok = [
             t for t in self.trials if t.axis == axis and t.sustained and math.isfinite(t.achieved)
         ]
         return max(ok, key=lambda t: abs(t.achieved)) if ok else None
 
     def first_failure(self, axis: str) -> CommandTrial | None:
-        """The slowest commanded trial of ``axis`` that was not sustained, or ``None``."""
+        """The slowest commanded trial of ``axis`` that was not sustained.
+
+        Parameters
+        ----------
+        axis : str
+            One of :data:`AXES`.
+
+        Returns
+        -------
+        CommandTrial or None
+            ``None`` when every trial of ``axis`` was sustained.
+        """
         bad = sorted((t for t in self.trials if t.axis == axis and not t.sustained), key=_key)
         return bad[0] if bad else None
 
     def summary(self) -> dict:
-        """JSON-ready: per axis the fastest sustained speed and what limits it, and every trial."""
+        """JSON-ready: per axis the fastest sustained speed and what limits it, and every trial.
+
+        Returns
+        -------
+        dict
+            ``robot``, ``duration`` (s), ``axes`` (per axis: ``unit``, ``fastest_sustained``,
+            ``at_command``, ``first_failure_command``, ``limit``), ``trials``, ``results`` and
+            ``figure`` paths.
+        """
         axes = {}
         for axis in AXES:
             best, fail = self.fastest(axis), self.first_failure(axis)
@@ -177,6 +207,19 @@ def classify(report, window: float = FAIL_WINDOW) -> tuple[str, float, float, fl
 
     The ticks examined are the last ``window`` seconds before the fall, or of the commanded part
     when the robot did not fall. The limit is ``""`` for a walk that was sustained.
+
+    Parameters
+    ----------
+    report : CommandWalkReport
+    window : float
+        s.
+
+    Returns
+    -------
+    tuple[str, float, float, float]
+        The limit (``""``, ``"servo speed"``, ``"servo torque"``, ``"ZMP margin"``,
+        ``"leg length"``) and the shares (0-1) of the ticks examined that were rate-limited,
+        saturated and had the CoP within the edge distance of the sole.
     """
     tr = report.trace
     t = tr["time"]
@@ -201,7 +244,23 @@ def classify(report, window: float = FAIL_WINDOW) -> tuple[str, float, float, fl
 
 
 def run_trial(robot: Robot, axis: str, command: float, duration: float, model=None) -> CommandTrial:
-    """Walk one constant command on ``axis`` for ``duration`` s and classify it."""
+    """Walk one constant command on ``axis`` for ``duration`` s and classify it.
+
+    Parameters
+    ----------
+    robot : Robot
+    axis : str
+        One of :data:`AXES`.
+    command : float
+        m/s (forward, sideways) or rad/s (turn).
+    duration : float
+        s.
+    model : SimModel or path-like, optional
+
+    Returns
+    -------
+    CommandTrial
+    """
     i = AXES.index(axis)
     cmd = [0.0, 0.0, 0.0]
     cmd[i] = float(command)
@@ -338,7 +397,19 @@ _COLOURS = {
 
 
 def plot_command_study(study: CommandStudy, path: str | os.PathLike) -> Path:
-    """Achieved against commanded speed per axis: dots sustained, crosses coloured by their limit."""
+    """Achieved against commanded speed per axis: dots sustained, crosses coloured by their limit.
+
+    Parameters
+    ----------
+    study : CommandStudy
+    path : str or os.PathLike
+        The PNG to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written (atomically).
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -86,6 +86,10 @@ COMMAND_PARAMS: dict[str, WalkingParams] = {
         step_box=((-0.06, 0.06), (0.14, 0.16)),
         max_turn=0.8,
     ),
+    # The T1's 0.6 s step of its planned gait (0.46 s single + 0.14 s double support) is all single
+    # support here, and its DCM grows 12-fold over it: with 0.45 s and the landing point frozen at
+    # half the step it stays up longest (a 0.3 m/s command: 6 s and more instead of 2.2 s).
+    "t1": WalkingParams(step_time=0.45, freeze=0.5),
 }
 """Controller parameters per robot, tuned in MuJoCo; absent: :class:`WalkingParams` defaults."""
 
@@ -101,11 +105,22 @@ class CommandRow:
 
     @property
     def is_stop(self) -> bool:
+        """Whether the row commands standing still (all three zero)."""
         return self.vx == 0.0 and self.vy == 0.0 and self.wz == 0.0
 
 
 def parse_commands(path: str | os.PathLike) -> list[CommandRow]:
     """Command rows from a CSV file of ``t, vx, vy, wz`` (a header row is skipped; ``#`` comments).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file: t in s, vx and vy in m/s, wz in rad/s.
+
+    Returns
+    -------
+    list[CommandRow]
+        Checked by :func:`check_commands`.
 
     Raises
     ------
@@ -140,7 +155,22 @@ def parse_commands(path: str | os.PathLike) -> list[CommandRow]:
 
 
 def check_commands(rows) -> list[CommandRow]:
-    """``rows`` as :class:`CommandRow` s, checked: non-empty, times >= 0 and increasing."""
+    """``rows`` as :class:`CommandRow` s, checked: non-empty, times >= 0 and increasing.
+
+    Parameters
+    ----------
+    rows : sequence of CommandRow or (t, vx, vy, wz)
+        s, m/s, m/s, rad/s.
+
+    Returns
+    -------
+    list[CommandRow]
+
+    Raises
+    ------
+    ParameterError
+        For no rows or times that are negative or not strictly increasing.
+    """
     rows = [r if isinstance(r, CommandRow) else CommandRow(*map(float, r)) for r in rows]
     if not rows:
         raise ParameterError("commands", "no rows", "at least one row t, vx, vy, wz")
@@ -151,7 +181,22 @@ def check_commands(rows) -> list[CommandRow]:
 
 
 def constant_command(vx: float, vy: float, wz: float, duration: float) -> list[CommandRow]:
-    """One command for ``duration`` seconds, then a stop."""
+    """One command for ``duration`` seconds, then a stop.
+
+    Parameters
+    ----------
+    vx, vy : float
+        Forward and leftward speed, m/s.
+    wz : float
+        Turn rate, rad/s.
+    duration : float
+        s, in (0, 600].
+
+    Returns
+    -------
+    list[CommandRow]
+        The command at t = 0 and the stop at t = ``duration``.
+    """
     check_range("duration", duration, 0.0, 600.0, low_open=True, unit="s")
     return [CommandRow(0.0, vx, vy, wz), CommandRow(duration, 0.0, 0.0, 0.0)]
 
@@ -251,7 +296,14 @@ class CommandWalkReport:
     trace: dict = field(repr=False)
 
     def summary(self) -> dict:
-        """JSON-ready scalars and segments (NaN as None), without the trace."""
+        """JSON-ready scalars and segments (NaN as None), without the trace.
+
+        Returns
+        -------
+        dict
+            The report's fields (units as in :class:`CommandWalkReport`), ``segments`` a list of
+            dicts of :class:`Segment`'s fields.
+        """
 
         def clean(v):
             if isinstance(v, float) and not math.isfinite(v):
@@ -291,7 +343,17 @@ class CommandWalkReport:
 
 
 def servo_limits(sim: SimModel) -> ServoLimits:
-    """The leg servos' limits read from the model (robot convention, :class:`ServoLimits`)."""
+    """The leg servos' limits read from the model (robot convention).
+
+    Parameters
+    ----------
+    sim : SimModel
+
+    Returns
+    -------
+    ServoLimits
+        Speed ``forcerange / damping`` (rad/s), torque limit (N m), position gain (N m/rad).
+    """
     m = sim.model
     torque = np.abs(sim.torque_limits()).max(axis=1)
     damping = np.maximum(m.dof_damping[sim.leg_dofs], 1e-6)

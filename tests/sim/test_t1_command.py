@@ -4,12 +4,74 @@ import pytest
 
 from bipedlab.sim.command_walk import constant_command, simulate_command_walk
 
+SEQUENCE = [
+    (0, 0.2, 0, 0),
+    (4, 0.15, 0, 0.3),
+    (8, 0, 0.05, 0),
+    (12, 0, 0, 0.5),
+    (16, -0.1, 0, 0),
+    (20, 0, 0, 0),
+]
+"""The issue's command sequence (as on the OP3)."""
+
+
+def test_t1_balance_gains_are_scaled_like_the_feedback(t1_sim, monkeypatch):
+    """The command walk hands the controller the balance gains of sim.feedback.robot_gains's rule."""
+    import bipedlab.sim.command_walk as cw
+    from bipedlab.lipm.robots import get_robot
+    from bipedlab.sim.feedback import DEFAULT_GAINS, robot_gains
+
+    seen = {}
+    original = cw.WalkingController
+
+    def spy(robot, dt, params=None, servo=None):
+        seen["balance"] = params.balance
+        return original(robot, dt, params, servo)
+
+    monkeypatch.setattr(cw, "WalkingController", spy)
+    cw.simulate_command_walk("t1", [(0, 0, 0, 0)], t1_sim, settle_time=0.02, stop_time=0.02)
+    robot = get_robot("t1")
+    fb = robot_gains(
+        DEFAULT_GAINS,
+        mass=t1_sim.mass,
+        com_height=robot.gait.com_height,
+        servo_kp=float(t1_sim.leg_kp[robot.role_index("ankle_pitch")]),
+        leg_length=robot.leg_length,
+    )
+    got = seen["balance"]
+    assert got.ankle_tilt == pytest.approx(fb.ankle_tilt) and got.ankle_tilt > 3.0
+    assert (got.hip_tilt, got.max_ankle, got.max_shift) == pytest.approx(
+        (fb.hip_tilt, fb.max_ankle, fb.max_shift)
+    )
+
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 14 T1 target: falls at 3.6 s of a 0.3 m/s command")
+def test_t1_stands_up_through_a_slow_command(t1_sim):
+    """Achieved now: a 0.3 m/s command for 6 s without falling (before the gains were scaled it
+    fell at 3.6 s, 57 % saturated), but it makes no headway: |mean vx| < 0.1 m/s."""
+    r = simulate_command_walk("t1", constant_command(0.3, 0, 0, 6.0), t1_sim)
+    assert r.fall_time is None or r.fall_time > 6.0
+    assert r.saturated_fraction < 0.45
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 14 T1 target: at 0.5 m/s it falls at 4.0 s, mean vx -0.29 m/s, 38 % saturated",
+)
 def test_t1_walks_forward_on_command(t1_sim):
-    """Target (issue 14): the T1 forward >= 0.5 m/s (and a command sequence without falling).
-    Achieved: it falls at 3.6 s of a 0.3 m/s command, 57 % of the time with a servo saturated (the
-    controller's balance gains are not scaled to the T1 as BalanceFeedback's are)."""
+    """Target (issue 14): the T1 forward >= 0.5 m/s. Achieved: it falls at 4.0 s of a 0.5 m/s
+    command (38 % of the time a servo saturated); the scaled ankle strategy brakes it (the CoP runs
+    to the toe when the torso pitches forward, ~8 degrees each step) and the DCM-anchored reference
+    follows the lag, so it makes no headway at any command."""
     r = simulate_command_walk("t1", constant_command(0.5, 0, 0, 10.0), t1_sim)
     assert not r.fell and r.segments[0].mean_velocity[0] >= 0.5
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 14 T1 target: the sequence falls at 6.6 s")
+def test_t1_command_sequence_without_falling(t1_sim):
+    """Target (issue 14): the command sequence without falling. Achieved: it falls at 6.6 s, in the
+    curve, having walked the first row at 0.04 of 0.2 m/s (80 % error)."""
+    r = simulate_command_walk("t1", SEQUENCE, t1_sim)
+    assert not r.fell
