@@ -334,7 +334,7 @@ def command_limits(
         For an unknown axis, a bad duration, or a results file of other settings.
     """
     robot = get_robot(robot)
-    check_range("--duration", duration, 1.0, 600.0, unit="s")
+    check_range("duration", duration, 1.0, 600.0, unit="s")
     for a in axes:
         if a not in AXES:
             raise ParameterError("axes", a, "forward, sideways, turning")
