@@ -6,9 +6,20 @@ A period-``k`` gait is a state ``x_0`` on the Poincare section ``c . x = d(slope
 
 **Solver.** Newton on the section coordinates ``z`` (``x = from_section(z, slope)``, ``dx/dz = V``
 the section basis, ``n_x - 1`` unknowns): ``F(z) = V^T (S^k(x) - x)``, ``F'(z) = V^T (M - I) V`` with
-the monodromy ``M = A_{k-1} ... A_0``, the product of the exact one-step Jacobians ``A_i = dS/dx``
-(variational equations) along the orbit -- far less noisy than differencing ``S^k``, whose error
-grows like ``|lambda|^k``. Backtracking halves the Newton step while the residual grows.
+the monodromy ``M = A_{k-1} ... A_0``. Two phases:
+
+1. quasi-Newton on plain steps of the step map (a variational step costs ~10-20 plain ones): for
+   ``k = 1`` ``F'`` is a forward difference of ``F`` (step ``QN_STEP``); for ``k > 1`` the exact
+   ``V^T (M - I) V`` (differences of ``S^k`` carry an error growing like ``|lambda|^k``). Far from the
+   orbit (residual above ``QN_NEAR``) it is taken afresh at every iteration, so the iterates follow
+   Newton's path; close to it Broyden rank-one updates replace it while the residual falls by
+   ``QN_RATE`` or more per iteration;
+2. exact Newton: ``M`` is the product of the exact one-step Jacobians ``A_i = dS/dx`` (variational
+   equations). When phase 1 has converged its first evaluation confirms the residual and gives
+   ``d S^k / dx`` at the solution; otherwise it goes on from there.
+
+Both phases backtrack, halving the step while the residual grows. Without ``return_jacobian`` the
+solution of phase 1 is returned (its residual is that of the plain step map).
 
 **Stability.** The eigenvalues of ``M`` at ``x_0`` (for ``k = 1`` of ``A = dS/dx``); one of them is
 exactly 0 because ``S`` lands on the section. The orbit is stable when all are inside the unit circle.
@@ -34,6 +45,16 @@ GAIT_TOL = 1e-10
 ORBIT_TOL = 1e-9
 #: a period-k orbit whose ``|S^d(x) - x|`` (d a proper divisor of k) is below this has collapsed
 MIN_SEPARATION = 1e-6
+#: forward-difference step (section coordinates, rad and rad/s) of the quasi-Newton Jacobian
+QN_STEP = 1e-6
+#: the quasi-Newton phase stops at this fraction of the tolerance before the exact evaluation, so
+#: that the variational step (a separate integration, agreeing to ~1e-12) confirms it at once
+QN_MARGIN = 0.1
+#: Broyden updates only below this residual (state units); farther out every iteration takes a
+#: fresh difference Jacobian, so that Newton follows the path (and reaches the gait) exact Newton does
+QN_NEAR = 1e-3
+#: a Broyden update is kept while the residual falls at least this much per iteration
+QN_RATE = 0.25
 #: quantities an orbit has one value of per step (for the bifurcation diagram)
 QUANTITIES = ("period", "step_length", "stance")
 
@@ -271,7 +292,7 @@ def newton_fixed_point(
     tol : float, optional
         Residual ``|V^T (S^k(x) - x)|`` to reach (default :func:`orbit_tol`).
     max_iter : int
-        Newton iterations.
+        Newton iterations (of both phases together).
     backend : str, optional
         Integrator.
     return_jacobian : bool
@@ -295,38 +316,99 @@ def newton_fixed_point(
     z = model.to_section(model.check_state(guess, "guess"), slope)
     residuals: list[float] = []
     eye = np.eye(model.n_x)
+    n_z = V.shape[1]
+    x0 = model.section_point(slope)  # x = x0 + V z (model.from_section, without its look-ups)
 
-    def evaluate(zz):
-        x = model.from_section(zz, slope)
+    def plain(zz):
+        x = x0 + V @ zz
+        y = x
+        for _ in range(k):
+            y = step(model, y, slope, u, backend=backend).x
+        return V.T @ (y - x)
+
+    def exact(zz):
+        x = x0 + V @ zz
         y, M = x, eye
         for _ in range(k):
             y, A, _ = linearized_step(model, y, slope, u, backend=backend)
             M = A @ M
         return V.T @ (y - x), M
 
+    def line_search(zz, dz, res, evaluate):
+        """Backtracking: the first of ``dz, dz/2, ...`` that reduces the residual (and its value)."""
+        lam = 1.0
+        while True:
+            try:
+                out = evaluate(zz + lam * dz)
+                Fn = out[0] if isinstance(out, tuple) else out
+                if np.linalg.norm(Fn) < res or lam < 1e-3:
+                    return lam, out
+            except GaitNotFoundError:
+                if lam < 1e-3:
+                    raise
+            lam *= 0.5
+
+    def fd_jacobian(zz, F0):
+        if k > 1:  # differences of S^k carry |lambda|^k times the step error: use the exact one
+            return V.T @ (exact(zz)[1] - eye) @ V
+        J = np.empty((n_z, n_z))
+        for i in range(n_z):
+            e = np.zeros(n_z)
+            e[i] = QN_STEP
+            J[:, i] = (plain(zz + e) - F0) / QN_STEP
+        return J
+
     try:
-        Fz, M = evaluate(z)
-        for _ in range(max_iter):
+        # 1. quasi-Newton on plain steps: a difference Jacobian, Broyden updates while the residual
+        # falls fast, a fresh difference Jacobian when it does not
+        it = 0
+        F = plain(z)
+        J = fd_jacobian(z, F)
+        target = tol * QN_MARGIN if return_jacobian else tol
+        rate = 1.0
+        while it < max_iter:
+            res = float(np.linalg.norm(F))
+            residuals.append(res)
+            if res < target:
+                break
+            it += 1
+            try:
+                dz = np.linalg.solve(J, -F)
+            except np.linalg.LinAlgError:
+                break  # leave it to exact Newton
+            if return_jacobian and res * rate < target:
+                # converging fast enough that this step lands below the target: the exact
+                # evaluation at the new point checks that (and costs no extra plain step)
+                z = z + dz
+                break
+            lam, Fn = line_search(z, dz, res, plain)
+            s_z, z = lam * dz, z + lam * dz
+            rate = float(np.linalg.norm(Fn)) / res
+            if lam < 1.0 or rate > QN_RATE or res > QN_NEAR:
+                J = fd_jacobian(z, Fn)
+            else:
+                J = J + np.outer(Fn - F - J @ s_z, s_z) / float(s_z @ s_z)
+            F = Fn
+        if not return_jacobian and residuals and residuals[-1] < tol:
+            return model.from_section(z, slope)
+        # 2. Newton with the exact Jacobian (variational equations): it confirms the residual and
+        # gives dS^k/dx at the solution in one evaluation when the quasi-Newton phase converged
+        Fz, M = exact(z)
+        while True:
             res = float(np.linalg.norm(Fz))
             residuals.append(res)
             if res < tol:
                 x = model.from_section(z, slope)
                 return (x, M) if return_jacobian else x
+            if it >= max_iter:
+                break
+            it += 1
             try:
                 dz = np.linalg.solve(V.T @ (M - eye) @ V, -Fz)
             except np.linalg.LinAlgError:
                 raise GaitNotFoundError("singular Newton Jacobian", residuals) from None
-            lam = 1.0
-            while True:  # backtracking: accept the first step that reduces the residual
-                try:
-                    Fn, Mn = evaluate(z + lam * dz)
-                    if np.linalg.norm(Fn) < res or lam < 1e-3:
-                        break
-                except GaitNotFoundError:
-                    if lam < 1e-3:
-                        raise
-                lam *= 0.5
-            z, Fz, M = z + lam * dz, Fn, Mn
+            lam, (Fz, M) = line_search(z, dz, res, exact)
+            z = z + lam * dz
     except GaitNotFoundError as exc:  # a fall inside a step: its message carries no residuals
         raise GaitNotFoundError(str(exc), residuals) from None
     raise GaitNotFoundError(
@@ -524,5 +606,9 @@ __all__ = [
     "GAIT_TOL",
     "ORBIT_TOL",
     "MIN_SEPARATION",
+    "QN_STEP",
+    "QN_MARGIN",
+    "QN_NEAR",
+    "QN_RATE",
     "QUANTITIES",
 ]

@@ -29,7 +29,7 @@ from typing import Any, Callable
 from bipedlab.passive.models.derivation import cache_dir
 
 #: bump when the meaning of the compiled objects changes without their inputs changing
-BACKEND_VERSION = "2"
+BACKEND_VERSION = "3"
 
 
 @lru_cache(maxsize=1)

@@ -403,7 +403,9 @@ class Compiled:
             tol=self.tol,
             pars=self._pars0(),
             t_events=ev,
-            compact_mode=True,
+            # full (not compact) mode: the same compile time here (~0.2 s for the torso walker)
+            # and half the run time of compact mode (0.47 vs 0.92 ms CPU per torso step)
+            compact_mode=False,
         )
 
     # -- per-thread integrators ------------------------------------------------------------

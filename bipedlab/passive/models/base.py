@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import astuple, dataclass, fields, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from types import ModuleType
 from typing import Any, Callable, ClassVar
 
@@ -314,9 +314,7 @@ class WalkerModel:
 
     def section_basis(self) -> np.ndarray:
         """Orthonormal basis ``(n_x, n_x - 1)`` of the section's tangent space."""
-        c = np.asarray(self.section_normal, dtype=float)[None, :]
-        _, _, vt = np.linalg.svd(c)
-        return vt[1:].T
+        return _section_basis(tuple(self.section_normal)).copy()
 
     def to_section(self, x: np.ndarray, slope: float) -> np.ndarray:
         """Section coordinates ``z`` of a state (its component along the section)."""
@@ -373,6 +371,13 @@ class WalkerModel:
     def __repr__(self) -> str:
         vals = ", ".join(f"{f.name}={getattr(self.params, f.name):g}" for f in fields(self.params))
         return f"{type(self).__name__}({vals})"
+
+
+@lru_cache(maxsize=None)
+def _section_basis(normal: tuple[float, ...]) -> np.ndarray:
+    # one SVD per section normal: Newton asks for the basis at every evaluation
+    _, _, vt = np.linalg.svd(np.asarray(normal, dtype=float)[None, :])
+    return vt[1:].T
 
 
 def phase_constraint(guard: Guard, n_q: int) -> np.ndarray | None:
