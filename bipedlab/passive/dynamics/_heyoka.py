@@ -54,7 +54,7 @@ from bipedlab.passive.dynamics._results import (
     finish_step,
 )
 from bipedlab.passive.models.base import WalkerModel
-from bipedlab.passive.models.derivation import derive, hoist_parameters
+from bipedlab.passive.models.derivation import Derived, derive, hoist_parameters, keyed_by_code
 
 #: lanes of the batch integrator (a multiple of the SIMD width: fewer stops per lane-step)
 BATCH_LANES = 4 * max(1, hy.recommended_simd_size())
@@ -90,22 +90,27 @@ def compiled_jump(model: WalkerModel) -> bool:
     cls = type(model)
     if cls.impact is not WalkerModel.impact or _relabel_map(model) is None:
         return False
-    if getattr(model.compiled, "EXPLICIT_IMPACT", False):
+    # asked of the derivation, not of the generated module: on a cold cache the backend needs the
+    # derivation anyway, and generating the module's source costs ~1 s more (torso walker)
+    d = derive(model.definition())
+    if d.impact is not None:
         return True  # the model's impact_velocity calls the same generated expression
-    return cls.impact_velocity is WalkerModel.impact_velocity and _regular_floating_inertia(model)
+    return cls.impact_velocity is WalkerModel.impact_velocity and _regular_floating_inertia(
+        model, d
+    )
 
 
-def _regular_floating_inertia(model: WalkerModel) -> bool:
+def _regular_floating_inertia(model: WalkerModel, d: Derived) -> bool:
     """Whether ``D_e`` is invertible (the compiled jump eliminates through ``D_e^-1``).
 
     A walker whose point masses have fewer degrees of freedom than its floating-base coordinates
     (the rimless wheel: one hub mass, three coordinates) has a singular ``D_e``; its impact is
     still well posed as the full KKT system, which the model's own ``impact`` solves.
     """
-    n = model.n_q
-    De, E = np.empty((n + 2, n + 2)), np.empty((2, n + 2))
-    q = np.random.default_rng(3).uniform(-0.3, 0.3, n)
-    model.compiled.impact_matrices(q, model.p, De, E)
+    defn = d.definition
+    q = np.random.default_rng(3).uniform(-0.3, 0.3, model.n_q)
+    values = dict(zip(defn.q, q.tolist())) | dict(zip(defn.params, model.p.tolist()))
+    De = np.array(d.De.xreplace({k: sp.Float(v) for k, v in values.items()}), dtype=float)
     return bool(np.linalg.cond(De) < 1e10)
 
 
@@ -315,7 +320,8 @@ class Compiled:
         self.phase_names = tuple(g.name for g in model.phase_guards())
         self.fall_names = tuple(g.name for g in model.fall_guards())
         self.n_ph = len(self.phase_names)
-        self._key = model_key(model)
+        # read back from the disk cache while the model's code is unchanged (no sympy work)
+        self._key = keyed_by_code(type(model), "heyoka", lambda: model_key(model), (__file__,))
         self._model = model
         self._sym: Symbolic | None = None
         self._lock = threading.RLock()

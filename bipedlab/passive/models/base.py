@@ -24,7 +24,13 @@ import numpy as np
 import sympy as sp
 
 from bipedlab.errors import ParameterError, check_range
-from bipedlab.passive.models.derivation import Definition, compile_definition
+from bipedlab.passive.models.derivation import (
+    Definition,
+    compile_definition,
+    import_generated,
+    keyed_by_code,
+    module_name,
+)
 
 GuardFn = Callable[[np.ndarray, float], float]
 
@@ -140,7 +146,10 @@ class WalkerModel:
     @cached_property
     def compiled(self) -> ModuleType:
         """The generated numeric functions (see :mod:`bipedlab.passive.models.derivation`)."""
-        return compile_definition(self.definition())
+        cls = type(self)
+        name = keyed_by_code(cls, "module", lambda: module_name(cls.definition()))
+        module = import_generated(name)
+        return compile_definition(self.definition()) if module is None else module
 
     @property
     def n_q(self) -> int:

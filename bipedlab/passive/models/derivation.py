@@ -26,7 +26,9 @@ parameter-only subexpressions hoisted out (:func:`hoist_parameters`).
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import importlib.util
+import json
 import os
 import pickle
 import sys
@@ -38,7 +40,7 @@ from types import ModuleType
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-CODEGEN_VERSION = "3"
+CODEGEN_VERSION = "4"
 LIMIT_VERSION = "2"
 
 
@@ -196,7 +198,7 @@ def _derive(defn: Definition) -> Derived:
         V += body.potential_energy(defn.gravity)
     T = sp.expand(T)
     # (with a singular limit these are intermediate and simplified after the limit instead)
-    simp = sp.trigsimp if defn.limit is None else sp.expand
+    simp = _trig_collect if defn.limit is None else sp.expand
     M = sp.Matrix(n, n, lambda i, j: simp(sp.diff(T, qd[i], qd[j])))
     # N_i = sum_jk dM_ij/dq_k qd_j qd_k - dT/dq_i  (Coriolis and centrifugal terms)
     N = sp.Matrix(
@@ -246,6 +248,20 @@ def _derive(defn: Definition) -> Derived:
     return Derived(
         defn, qd, M, N, G, B, sp.trigsimp(T.subs(z)), sp.trigsimp(V.subs(z)), De0, E0, impact
     )
+
+
+def _trig_collect(expr: sp.Expr) -> sp.Expr:
+    """``expr`` (a polynomial in sines and cosines of the coordinates) with its products of sines
+    and cosines turned into sums (sympy's ``TR8``: ``sin a sin b + cos a cos b = cos(a - b)``,
+    ``sin^2 + cos^2 = 1``), the terms collected by trigonometric factor and their coefficients
+    factored. The same function as ``trigsimp`` gives (equal to ~1e-16 at random points for the
+    built-in walkers), in a similar form, at a third of the cost (0.7 s instead of 2.3 s CPU for
+    the torso walker, 2.6 s instead of 9.5 s for the kneed one: the cold start is bound by it)."""
+    from sympy.simplify.fu import TR8
+
+    e = sp.expand(TR8(sp.expand(expr)))
+    trig = sorted(e.atoms(sp.sin, sp.cos), key=sp.default_sort_key)
+    return sp.collect(e, trig, func=sp.factor) if trig else sp.factor(e)
 
 
 def _trig_polynomial(exprs, q):
@@ -558,23 +574,109 @@ def cache_dir() -> Path:
     return path
 
 
+def module_name(defn: Definition) -> str:
+    """Name of the generated module of ``defn`` (and of its file in :func:`cache_dir`)."""
+    return f"bipedlab_gen_{defn.name}_{defn.key()}"
+
+
 def compile_definition(defn: Definition) -> ModuleType:
     """The generated module of ``defn``: derived and written once, then imported from the cache."""
-    modname = f"bipedlab_gen_{defn.name}_{defn.key()}"
+    modname = module_name(defn)
+    module = import_generated(modname)
+    if module is not None:
+        return module
+    path = cache_dir() / f"{modname}.py"
+    src = generate_source(derive(defn))
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    tmp.write_text(src)
+    os.replace(tmp, path)  # atomic: concurrent processes never read half a file
+    return import_generated(modname)
+
+
+def import_generated(modname: str) -> ModuleType | None:
+    """The generated module ``modname`` from the cache, or None if its file is not there."""
     if modname in sys.modules:
         return sys.modules[modname]
     path = cache_dir() / f"{modname}.py"
     if not path.exists():
-        src = generate_source(derive(defn))
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(src)
-        os.replace(tmp, path)  # atomic: concurrent processes never read half a file
+        return None
     spec = importlib.util.spec_from_file_location(modname, path)
     module = importlib.util.module_from_spec(spec)
     assert spec.loader is not None
     spec.loader.exec_module(module)
     sys.modules[modname] = module
     return module
+
+
+def code_key(cls: type, extra: tuple[str, ...] = ()) -> str | None:
+    """A hash of the code a model class's symbolic description comes from: the source files of the
+    bipedlab modules defining ``cls`` and its bases, of this module and :mod:`.bodies`, of
+    ``extra`` (module files), and the sympy version; None for a class not defined in a module's
+    source (one made from a spec file).
+
+    Parameters
+    ----------
+    cls : type
+        A :class:`~bipedlab.passive.models.base.WalkerModel` subclass.
+    extra : tuple of str
+        Further source files the value depends on.
+
+    Returns
+    -------
+    str or None
+    """
+    mod = sys.modules.get(cls.__module__)
+    if mod is None or mod.__dict__.get(cls.__qualname__) is not cls:
+        return None
+    files = {__file__, str(Path(__file__).with_name("bodies.py")), *extra}
+    for c in cls.__mro__:
+        m = sys.modules.get(c.__module__)
+        if c.__module__.startswith("bipedlab.") and m is not None and m.__file__:
+            files.add(m.__file__)
+    h = hashlib.sha256(importlib.metadata.version("sympy").encode())
+    for f in sorted(files):
+        h.update(f.encode() + b"\0" + Path(f).read_bytes())
+    return h.hexdigest()[:24]
+
+
+def keyed_by_code(cls: type, what: str, compute, extra: tuple[str, ...] = ()):
+    """``compute()`` (a JSON value) for the model class ``cls``, kept on disk under
+    :func:`code_key`: with a warm cache, what the class's symbolic description determines (its
+    definition's key, the compiled integrators' key) is read back without building the sympy
+    description (~0.15 s of a warm ``passive gait`` for the torso walker). Any change to that code,
+    or another sympy, names a new file; the file is written atomically.
+
+    Parameters
+    ----------
+    cls : type
+        The model class.
+    what : str
+        Name of the value (part of the file name).
+    compute : callable
+        ``() -> value``; its result must survive a JSON round trip unchanged in meaning.
+    extra : tuple of str
+        Further source files the value depends on (see :func:`code_key`).
+
+    Returns
+    -------
+    The value.
+    """
+    key = code_key(cls, extra)
+    if key is None:
+        return compute()
+    path = cache_dir() / f"code_{cls.__name__}_{what}_{key}.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        pass
+    value = compute()
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    try:
+        tmp.write_text(json.dumps(value))
+        os.replace(tmp, path)  # atomic: concurrent processes never read half a file
+    except OSError:
+        tmp.unlink(missing_ok=True)
+    return value
 
 
 def hoist_parameters(
