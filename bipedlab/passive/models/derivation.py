@@ -610,9 +610,9 @@ def import_generated(modname: str) -> ModuleType | None:
 
 def code_key(cls: type, extra: tuple[str, ...] = ()) -> str | None:
     """A hash of the code a model class's symbolic description comes from: the source files of the
-    bipedlab modules defining ``cls`` and its bases, of this module and :mod:`.bodies`, of
-    ``extra`` (module files), and the sympy version; None for a class not defined in a module's
-    source (one made from a spec file).
+    bipedlab modules defining ``cls`` and its bases, of this module and
+    :mod:`bipedlab.passive.models.bodies`, of ``extra`` (module files), and the sympy version; None
+    for a class not defined in a module's source (one made from a spec file).
 
     Parameters
     ----------
