@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import astuple, dataclass, fields, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from types import ModuleType
 from typing import Any, Callable, ClassVar
 
@@ -24,7 +24,13 @@ import numpy as np
 import sympy as sp
 
 from bipedlab.errors import ParameterError, check_range
-from bipedlab.passive.models.derivation import Definition, compile_definition
+from bipedlab.passive.models.derivation import (
+    Definition,
+    compile_definition,
+    import_generated,
+    keyed_by_code,
+    module_name,
+)
 
 GuardFn = Callable[[np.ndarray, float], float]
 
@@ -249,7 +255,10 @@ class WalkerModel:
     @cached_property
     def compiled(self) -> ModuleType:
         """The generated numeric functions (see :mod:`bipedlab.passive.models.derivation`)."""
-        return compile_definition(self.definition())
+        cls = type(self)
+        name = keyed_by_code(cls, "module", lambda: module_name(cls.definition()))
+        module = import_generated(name)
+        return compile_definition(self.definition()) if module is None else module
 
     @property
     def n_q(self) -> int:
@@ -679,16 +688,14 @@ class WalkerModel:
         return float(np.dot(self.section_normal, x) - self.section_offset(slope))
 
     def section_basis(self) -> np.ndarray:
-        """Orthonormal basis of the section's tangent space.
+        """Orthonormal basis of the section's tangent space (computed once per section normal).
 
         Returns
         -------
         numpy.ndarray
             ``(n_x, n_x - 1)``, columns orthogonal to ``section_normal``.
         """
-        c = np.asarray(self.section_normal, dtype=float)[None, :]
-        _, _, vt = np.linalg.svd(c)
-        return vt[1:].T
+        return _section_basis(tuple(self.section_normal)).copy()
 
     def to_section(self, x: np.ndarray, slope: float) -> np.ndarray:
         """Section coordinates ``z`` of a state (its component along the section).
@@ -849,6 +856,13 @@ class WalkerModel:
     def __repr__(self) -> str:
         vals = ", ".join(f"{f.name}={getattr(self.params, f.name):g}" for f in fields(self.params))
         return f"{type(self).__name__}({vals})"
+
+
+@lru_cache(maxsize=None)
+def _section_basis(normal: tuple[float, ...]) -> np.ndarray:
+    # one SVD per section normal: Newton asks for the basis at every evaluation
+    _, _, vt = np.linalg.svd(np.asarray(normal, dtype=float)[None, :])
+    return vt[1:].T
 
 
 def phase_constraint(guard: Guard, n_q: int) -> np.ndarray | None:
