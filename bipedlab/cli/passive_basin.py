@@ -64,9 +64,8 @@ def basin_cmd(
     scheduler: str = typer.Option(
         None,
         "--scheduler",
-        help="tcp://HOST:PORT of a dask.distributed "
-        "scheduler, or threads/processes (Dask local); default: this "
-        "process on all its cores.",
+        help="tcp://HOST:PORT of a dask.distributed scheduler, or threads/processes (Dask local; "
+        "processes use every core); default: this process, one core.",
     ),
     conv_tol: float = typer.Option(
         1e-6, "--conv-tol", help="Converged: all steps walked and max |x_N - x*| below this."

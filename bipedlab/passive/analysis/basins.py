@@ -347,7 +347,7 @@ def compute_tile(
     parallel : bool
         Spread the tile's walks over threads.
     threads : int, optional
-        Threads when ``parallel`` (default: the CPU count).
+        Threads when ``parallel`` (default 1; see :func:`bipedlab.passive.dynamics.walk_batch`).
 
     Returns
     -------
@@ -726,7 +726,7 @@ def basin(
     on_tile : callable(done, total), optional
         Called after each finished (or resumed) tile, for progress bars.
     threads : int, optional
-        Threads of the in-process path (default: the CPU count).
+        Threads of the in-process path (default 1; processes scale: ``scheduler="processes"``).
 
     Returns
     -------

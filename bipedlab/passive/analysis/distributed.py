@@ -4,9 +4,9 @@ Dask is an optional extra (``pip install 'bipedlab[dask]'``) and is only importe
 scheduler is asked for. The ``scheduler`` argument of :func:`run_tasks`, :func:`map_slopes` and
 :func:`bipedlab.passive.analysis.basins.basin`:
 
-* ``None`` — in this process. For a basin: tile after tile, each spread over the cores by the
-  batch walker's thread pool (no Dask needed). For :func:`map_slopes`: Dask's threaded scheduler when
-  Dask is installed, else a plain loop;
+* ``None`` — in this process. For a basin: tile after tile on one core (the batch walker's loop
+  holds the GIL, so threads do not add speed; ``"processes"`` does). For :func:`map_slopes`:
+  Dask's threaded scheduler when Dask is installed, else a plain loop;
 * ``"threads"``, ``"processes"``, ``"synchronous"`` — Dask's local schedulers (``processes`` pickles
   the tasks to worker processes; each loads the compiled integrator from the disk cache);
 * ``"tcp://HOST:PORT"`` (or ``tls://``, ``inproc://``...) or a ``distributed.Client`` — a

@@ -9,7 +9,6 @@ bit-identical for any thread count. On scipy each row is a loop of
 
 from __future__ import annotations
 
-import os
 import threading
 from dataclasses import dataclass
 from typing import Any
@@ -104,8 +103,10 @@ def walk_batch(
     rtol, atol : float, optional
         Tolerances (default: the backend's).
     threads : int, optional
-        Threads (default: the CPU count); ``parallel=False`` means one. Results are bit-identical
-        for any number.
+        Threads (default 1: the lockstep loop returns to Python between heyoka calls holding the
+        GIL, and a second thread measured half the throughput of one on 2 cores — 3.4e4 vs 6.7e4
+        steps/s; processes scale, see :mod:`bipedlab.passive.analysis.distributed`);
+        ``parallel=False`` means one. Results are bit-identical for any number.
     backend : {"heyoka", "scipy", None}
 
     Returns
@@ -232,12 +233,7 @@ def _feedback(model: WalkerModel, gain: Any, x_ref: Any) -> tuple[np.ndarray, np
 
 def _threads(threads: int | None) -> int:
     if threads is None:
-        return max(
-            1,
-            len(os.sched_getaffinity(0))
-            if hasattr(os, "sched_getaffinity")
-            else (os.cpu_count() or 1),
-        )
+        return 1  # see walk_batch's ``threads``: more threads contend for the GIL
     if int(threads) != threads or threads < 1:
         raise ParameterError("threads", threads, "an integer >= 1")
     return int(threads)
