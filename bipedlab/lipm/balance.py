@@ -152,7 +152,20 @@ def scale_to_robot(
 
 
 def pelvis_shift(gains: BalanceGains, dcm_error) -> np.ndarray:
-    """``-k_com e`` clipped to ``max_shift`` per axis, m (same axes as ``dcm_error``)."""
+    """The DCM pelvis shift: ``-k_com e`` clipped to ``max_shift`` per axis.
+
+    Parameters
+    ----------
+    gains : BalanceGains
+        ``com_dcm`` (m/m) and ``max_shift`` (m).
+    dcm_error : array_like (2,) or (3,)
+        Measured minus planned DCM, m, in any fixed axes.
+
+    Returns
+    -------
+    numpy.ndarray
+        The shift of the pelvis target, m, in the axes of ``dcm_error``.
+    """
     return np.clip(
         -gains.com_dcm * np.asarray(dcm_error, dtype=float), -gains.max_shift, gains.max_shift
     )
@@ -220,7 +233,17 @@ def strategy_angles(
 
 
 def clamp(value: float, limit: float) -> float:
-    """``value`` clipped to [-limit, limit] (scalars: much cheaper than numpy's clip)."""
+    """``value`` clipped to ``[-limit, limit]`` (scalars: much cheaper than numpy's clip).
+
+    Parameters
+    ----------
+    value, limit : float
+        The number and the bound (``limit >= 0``), in the same unit.
+
+    Returns
+    -------
+    float
+    """
     return max(-limit, min(limit, value))
 
 

@@ -96,7 +96,17 @@ COMMAND_PARAMS: dict[str, WalkingParams] = {
 
 @dataclass(frozen=True)
 class CommandRow:
-    """From ``time`` on, command (vx m/s, vy m/s, wz rad/s)."""
+    """One row of a command table: from ``time`` on, walk at this velocity.
+
+    Attributes
+    ----------
+    time : float
+        Start of the row, s from the walk's start.
+    vx, vy : float
+        Forward and leftward speed in the robot's heading frame, m/s.
+    wz : float
+        Turn rate, rad/s (positive: to the left).
+    """
 
     time: float
     vx: float

@@ -232,7 +232,20 @@ class BalanceFeedback:
         com_velocity_ref: np.ndarray,
         support_ref: np.ndarray,
     ) -> np.ndarray:
-        """(2,) DCM error relative to the support point, world axes, m."""
+        """The DCM error relative to the support point: measured minus planned.
+
+        Parameters
+        ----------
+        state : BodyState
+            Measured CoM (m), its velocity (m/s) and support point (m), world axes.
+        com_ref, com_velocity_ref, support_ref : numpy.ndarray
+            The plan's CoM (m), CoM velocity (m/s) and support point (m) at this tick.
+
+        Returns
+        -------
+        numpy.ndarray (2,)
+            ``(c + c'/omega - p)_measured - (c + c'/omega - p)_planned``, m, world x and y.
+        """
         measured = state.com + state.com_velocity / self.omega - state.support
         planned = com_ref + com_velocity_ref / self.omega - support_ref
         return measured - planned
@@ -247,11 +260,29 @@ class BalanceFeedback:
         *,
         phase: float | None = None,
     ) -> np.ndarray:
-        """(12,) joint-angle corrections at tick ``k``, pattern convention, rad.
+        """Joint-angle corrections at tick ``k``: pelvis shift, foot placement, ankle and hip.
 
-        ``heading`` is the planned pelvis yaw (rad) and ``support`` the planned support (+1, -1, 0).
-        ``phase`` is how far the current support phase has run (0 at its start, 1 at its end); the
-        foot placement (:attr:`FeedbackGains.step_dcm`) acts only when it is given.
+        Parameters
+        ----------
+        k : int
+            Tick index into the plan (selects the leg sensitivity).
+        state : BodyState
+            Measured torso attitude (roll, pitch, rad) and rates (rad/s).
+        dcm_error : numpy.ndarray (2,)
+            From :meth:`dcm_error`, m.
+        heading : float
+            Planned pelvis yaw, rad.
+        support : int
+            Planned support: +1 left, -1 right, 0 double.
+        phase : float, optional
+            How far the current support phase has run (0 at its start, 1 at its end); the foot
+            placement (:attr:`FeedbackGains.step_dcm`) acts only when it is given. Call once per
+            tick in order: the object keeps the foot offsets between ticks.
+
+        Returns
+        -------
+        numpy.ndarray (12,)
+            Corrections to add to the planned joint angles, rad, pattern convention.
         """
         g = self.gains
         delta = self.sensitivity[k] @ pelvis_shift(g, dcm_error)  # already the pattern convention

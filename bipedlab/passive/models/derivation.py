@@ -638,7 +638,17 @@ def cache_dir() -> Path:
 
 
 def module_name(defn: Definition) -> str:
-    """Name of the generated module of ``defn`` (and of its file in :func:`cache_dir`)."""
+    """Name of the generated module of ``defn`` (and of its file in :func:`cache_dir`).
+
+    Parameters
+    ----------
+    defn : Definition
+
+    Returns
+    -------
+    str
+        ``bipedlab_gen_<name>_<key>``: a new key (a changed definition) is a new module.
+    """
     return f"bipedlab_gen_{defn.name}_{defn.key()}"
 
 
@@ -665,7 +675,18 @@ def compile_definition(defn: Definition) -> ModuleType:
 
 
 def import_generated(modname: str) -> ModuleType | None:
-    """The generated module ``modname`` from the cache, or None if its file is not there."""
+    """The generated module ``modname`` from the cache, imported once per process.
+
+    Parameters
+    ----------
+    modname : str
+        As :func:`module_name` gives it.
+
+    Returns
+    -------
+    types.ModuleType or None
+        None if its file is not in :func:`cache_dir` (yet).
+    """
     if modname in sys.modules:
         return sys.modules[modname]
     path = cache_dir() / f"{modname}.py"

@@ -1254,9 +1254,23 @@ class SpecWalker(WalkerModel):
         return self._functions["phases"]
 
     def start_fall(self, x: np.ndarray, slope: float) -> str | None:
-        """The ``start_fall`` outcome of the first guard the step starts on (see the module
-        docstring: at rest on the first phase's guard and accelerated across it, or on a fall
-        guard moving across it), in the spec's order; None if there is none."""
+        """The ``start_fall`` outcome of the first guard the step starts on, in the spec's order.
+
+        See the module docstring: at rest on the first phase's guard and accelerated across it, or
+        on a fall guard moving across it (both within ``START_TOL``).
+
+        Parameters
+        ----------
+        x : numpy.ndarray (n_x,)
+            Post-impact state, rad and rad/s.
+        slope : float
+            Slope angle, rad.
+
+        Returns
+        -------
+        str or None
+            The outcome's name, or None when the step starts on no such guard.
+        """
         n = self.n_q
         x = np.asarray(x, dtype=float)
         accel = None
@@ -1281,7 +1295,20 @@ class SpecWalker(WalkerModel):
 
     def gait_seeds(self, slope: float, n: int = 64) -> np.ndarray:
         """The seeds of :meth:`WalkerModel.gait_seeds`, then the tied states (``[gaits] seeds``
-        given as an expression) set from the others."""
+        given as an expression) set from the others.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle, rad.
+        n : int
+            Number of seeds.
+
+        Returns
+        -------
+        numpy.ndarray (n, n_x)
+            Post-impact states on the section, rad and rad/s.
+        """
         seeds = super().gait_seeds(slope, n)
         for i, f in self._functions["ties"]:
             seeds[:, i] = [f(*row, slope) for row in seeds]
