@@ -319,8 +319,10 @@ def model_option(default: str = "torso") -> Any:
     return typer.Option(
         default,
         "--model",
-        help="Passive walker: a built-in name (torso, compass, "
-        "simplest, rimless) or a walker spec file (.toml).",
+        # the names of bipedlab.passive.models.MODELS, written out (importing the registry here would
+        # slow every command's start by ~0.4 s); a test keeps the two in step
+        help="Passive walker: a built-in name (torso, compass, simplest, rimless, kneed; "
+        "'bipedlab passive models' describes them) or a walker spec file (.toml).",
     )
 
 

@@ -47,6 +47,7 @@ def plan_cmd(
 ) -> None:
     """Plan a walk from standing to standing; options not given take the robot's defaults."""
     from bipedlab.cli.robot import resolve_robot
+    from bipedlab.lipm.pattern import WalkPattern
     from bipedlab.lipm.preview import plan_with
 
     turn_deg = check_range("--turn", turn, -720.0, 720.0, unit="deg")
@@ -63,7 +64,7 @@ def plan_cmd(
             )
         goal_xyyaw = [goal_xyyaw[0], goal_xyyaw[1], math.radians(goal_xyyaw[2])]
     if out is not None:
-        check_out_file("--out", out)
+        WalkPattern.check_csv_target(check_out_file("--out", out), "--out")
     bot = resolve_robot("--robot", robot)
     pattern = plan_with(
         generator,

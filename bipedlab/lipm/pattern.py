@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import atomic_path
 from bipedlab.errors import ParameterError, PlanError, UnreachableError, check_range
 from bipedlab.lipm.footsteps import (
     DOUBLE,
@@ -306,14 +307,20 @@ class WalkPattern:
         Parameters
         ----------
         path : str or Path
-            The file to write (overwritten).
+            The file to write, atomically; an existing one is replaced only if it is a pattern CSV
+            (see :meth:`check_csv_target`).
 
         Returns
         -------
         Path
             ``path``.
+
+        Raises
+        ------
+        ParameterError
+            Naming ``path``, when it exists and is not a pattern CSV.
         """
-        path = Path(path)
+        path = self.check_csv_target(path)
         table = np.column_stack(
             [
                 self.time,
@@ -331,7 +338,47 @@ class WalkPattern:
         header = f"{_CSV_MAGIC} robot={self.robot} com_height={self.com_height!r}\n" + ",".join(
             self.columns
         )
-        np.savetxt(path, table, delimiter=",", fmt="%.17g", header=header, comments="")
+        with atomic_path(path) as tmp:
+            np.savetxt(tmp, table, delimiter=",", fmt="%.17g", header=header, comments="")
+        return path
+
+    @staticmethod
+    def check_csv_target(path: str | Path, name: str = "path") -> Path:
+        """Check, before any work, that :meth:`to_csv` may write ``path``: it is new, or a pattern
+        CSV (its first line the marker ``# bipedlab WalkPattern``), never a file bipedlab did not
+        write.
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file to write.
+        name : str
+            The keyword (or option) named in the error.
+
+        Returns
+        -------
+        Path
+            ``path`` as a :class:`~pathlib.Path`.
+
+        Raises
+        ------
+        ParameterError
+            Naming ``name``, when ``path`` exists and is not a pattern CSV.
+        """
+        path = Path(path)
+        if path.exists():
+            try:
+                with path.open("rb") as fh:
+                    ours = fh.readline().startswith(_CSV_MAGIC.encode())
+            except OSError:
+                ours = False
+            if not ours:
+                raise ParameterError(
+                    name,
+                    str(path),
+                    "a new file or a walk CSV bipedlab wrote",
+                    "it exists and bipedlab did not write it: not overwritten",
+                )
         return path
 
     @classmethod

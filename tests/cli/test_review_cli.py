@@ -1,0 +1,40 @@
+"""Regressions from a newcomer's review of the command line: help texts and bad input."""
+
+import typer
+from cli_runner import run_in_process as run
+
+from bipedlab.cli import app
+
+
+def _option_help(path, option):
+    cmd = typer.main.get_command(app)
+    for name in path:
+        cmd = cmd.commands[name]
+    return next(p.help for p in cmd.params if option in p.opts)
+
+
+def test_model_help_names_every_built_in_walker():
+    from bipedlab.passive.models import MODELS
+
+    for path in (("passive", "gait"), ("passive", "bifurcation"), ("passive", "basin")):
+        text = _option_help(path, "--model")
+        assert all(name in text for name in MODELS), (path, text)
+
+
+def _one_error_line(code, err, *needles):
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("error: "), (code, err)
+    assert all(n in lines[0] for n in needles), lines[0]
+
+
+def test_lipm_plan_never_overwrites_a_file_it_did_not_write(capsys, tmp_path):
+    foreign = tmp_path / "notes.csv"
+    foreign.write_text("my notes\n")
+    code, _, err = run(capsys, "lipm", "plan", "--distance", "0.3", "--out", str(foreign))
+    _one_error_line(code, err, "--out", "did not write")
+    assert foreign.read_text() == "my notes\n"
+    ours = tmp_path / "walk.csv"
+    for _ in range(2):  # a pattern CSV it wrote is replaced
+        code, _, err = run(capsys, "lipm", "plan", "--distance", "0.3", "--out", str(ours))
+        assert code == 0, err
+    assert ours.read_text().startswith("# bipedlab WalkPattern")
