@@ -203,7 +203,7 @@ def export_cmd(
     csv: Path = typer.Argument(..., help="Pattern CSV written by 'lipm plan --out'."),
     fmt: str = typer.Option(..., "--format", help="ros2-bag (a bag folder) or joint-table (CSV)."),
     out: Path = typer.Option(..., "--out", help="Bag folder or CSV file to write."),
-    robot: str = typer.Option(None, "--robot", help="The pattern's robot (default: the CSV's)."),
+    robot: str = typer.Option(None, "--robot", help=PATTERN_ROBOT_HELP),
     period: float = typer.Option(0.008, "--period", help="Joint table: servo period, s."),
     units: str = typer.Option("rad", "--units", help="Joint table: rad, deg or ticks (op3)."),
     json: bool = JSON_OPTION,
@@ -215,10 +215,10 @@ def export_cmd(
     seconds with the robot's own joint names and signs (bipedlab.export.joint_table). An existing
     --out is replaced only if bipedlab wrote it.
     """
-    from bipedlab.lipm.robots import get_robot
+    from bipedlab.cli.robot import resolve_robot
 
     pattern = _load(csv)
-    name = get_robot(robot).name if robot is not None else pattern.robot
+    name = resolve_robot("--robot", robot).name if robot is not None else pattern.robot
     if name != pattern.robot:
         raise ParameterError("--robot", robot, f"the CSV's robot, {pattern.robot!r}")
     from bipedlab.export import check_export, export_walk, planned_series

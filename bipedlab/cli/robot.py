@@ -98,7 +98,7 @@ def urdf_cmd(
     and placo. An existing file is replaced only if bipedlab wrote it."""
     from bipedlab.lipm.urdf import GENERATOR
 
-    bot = resolve_robot("--robot", robot)
+    bot = resolve_robot("ROBOT", robot)
     path = check_out_file("--out", out, (".urdf",))
     if path.exists():
         head = path.read_text(errors="replace")[:400]

@@ -38,3 +38,25 @@ def test_lipm_plan_never_overwrites_a_file_it_did_not_write(capsys, tmp_path):
         code, _, err = run(capsys, "lipm", "plan", "--distance", "0.3", "--out", str(ours))
         assert code == 0, err
     assert ours.read_text().startswith("# bipedlab WalkPattern")
+
+
+def test_lqr_weights_out_of_range_are_named_by_their_values(capsys):
+    code, _, err = run(capsys, "passive", "stabilize", "--controller", "lqr", "--r", "-1")
+    _one_error_line(code, err, "--r = -1.0", "> 0")
+    code, _, err = run(capsys, "passive", "stabilize", "--controller", "lqr", "--q=-1,1,1,1,1,1")
+    _one_error_line(code, err, "--q = [-1.0, 1.0", ">= 0")
+
+
+def test_robot_file_errors_name_the_option_everywhere(capsys, tmp_path):
+    missing = str(tmp_path / "missing.xml")
+    code, out, err = run(
+        capsys, "lipm", "plan", "--distance", "0.3", "--out", str(tmp_path / "p.csv")
+    )
+    assert code == 0, err
+    code, _, err = run(
+        capsys, "lipm", "export", str(tmp_path / "p.csv"), "--format", "joint-table",
+        "--out", str(tmp_path / "t.csv"), "--robot", missing,
+    )  # fmt: skip
+    _one_error_line(code, err, "--robot", "does not exist")
+    code, _, err = run(capsys, "robot", "urdf", missing, "--out", str(tmp_path / "r.urdf"))
+    _one_error_line(code, err, "ROBOT", "does not exist")

@@ -628,6 +628,14 @@ def _check_weight(name, W, n: int, *, definite: bool) -> np.ndarray:
         raise ParameterError(name, getattr(W, "shape", W), valid)
     lo = float(np.min(np.linalg.eigvalsh(W)))
     if lo <= 0 if definite else lo < -1e-12:
+        if (
+            np.count_nonzero(W - np.diag(np.diag(W))) == 0
+        ):  # diagonal (a scalar R, --q): its entries
+            bound = "> 0" if definite else ">= 0"
+            d = np.diag(W).tolist()
+            if n == 1:
+                raise ParameterError(name, d[0], f"a number {bound}")
+            raise ParameterError(name, d, f"diagonal entries {bound}")
         raise ParameterError(name, f"smallest eigenvalue {lo:g}", valid)
     return W
 
