@@ -26,6 +26,7 @@ __all__ = [
     "atomic_path",
     "atomic_write",
     "check_out_dir",
+    "check_out_figure",
     "check_out_file",
     "save_figure",
     "to_jsonable",
@@ -225,6 +226,49 @@ def check_out_file(name: str, path: str | os.PathLike, suffixes: tuple[str, ...]
     _make_folder(name, str(path), p.parent, "a writable file path")
     if p.exists() and not os.access(p, os.W_OK):
         raise ParameterError(name, str(path), "a writable file path", "permission denied")
+    return p
+
+
+def check_out_figure(name: str, path: str | os.PathLike, suffixes: tuple[str, ...]) -> Path:
+    """A figure file that will be written, checked as :func:`check_out_file` does; an existing one
+    must be a figure matplotlib wrote (a file bipedlab did not write is never replaced).
+
+    matplotlib names itself in every file it saves (PNG ``Software``, SVG ``Created with
+    matplotlib``, PDF ``Producer``), near the start or, for PDF, the end: the test reads those.
+
+    Parameters
+    ----------
+    name : str
+        The keyword (or option) the path came from, named in the error.
+    path : path-like
+    suffixes : tuple of str
+        Accepted endings, lower case with the dot (``(".png", ".svg")``).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``, when the path cannot be written or holds a file matplotlib did not write.
+    """
+    p = check_out_file(name, path, suffixes)
+    if p.exists():
+        try:
+            with p.open("rb") as fh:
+                ends = fh.read(4096)
+                fh.seek(max(0, p.stat().st_size - 65536))  # a PDF's xref table follows its Info
+                ends += fh.read()
+        except OSError:
+            ends = b""
+        if b"matplotlib" not in ends.lower():
+            raise ParameterError(
+                name,
+                str(path),
+                "a new file or a figure bipedlab wrote",
+                "it exists and bipedlab did not write it: not overwritten",
+            )
     return p
 
 

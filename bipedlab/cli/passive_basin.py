@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from bipedlab._io import check_out_file
+from bipedlab._io import check_out_figure
 from bipedlab.cli.common import (
     GAIN_OPTION,
     GAIT_OPTION,
@@ -105,7 +105,7 @@ def basin_cmd(
     )
     B.check_out(out)
     if plot is not None:
-        check_out_file("--plot", plot, FIGURE_SUFFIXES)
+        check_out_figure("--plot", plot, FIGURE_SUFFIXES)
 
     st = stabilize(m, slope, gait=gait, **design)
     x_star, method = st.x_star, st.method

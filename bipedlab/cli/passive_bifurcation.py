@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from bipedlab._io import check_out_file
+from bipedlab._io import check_out_figure, check_out_file
 from bipedlab.cli.common import (
     JSON_OPTION,
     PARAM_OPTION,
@@ -29,10 +29,9 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def _check_out(out: str) -> Path:
-    path = check_out_file("--out", out)
-    if path.suffix.lower() not in FIGURE_SUFFIXES:
+    if Path(out).suffix.lower() not in FIGURE_SUFFIXES:
         raise ParameterError("--out", out, f"a figure file ending in {', '.join(FIGURE_SUFFIXES)}")
-    return path
+    return check_out_figure("--out", out, FIGURE_SUFFIXES)
 
 
 @passive_app.command("bifurcation")

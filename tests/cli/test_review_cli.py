@@ -60,3 +60,26 @@ def test_robot_file_errors_name_the_option_everywhere(capsys, tmp_path):
     _one_error_line(code, err, "--robot", "does not exist")
     code, _, err = run(capsys, "robot", "urdf", missing, "--out", str(tmp_path / "r.urdf"))
     _one_error_line(code, err, "ROBOT", "does not exist")
+
+
+def test_figure_outputs_never_overwrite_a_file_bipedlab_did_not_write(capsys, tmp_path):
+    foreign = tmp_path / "holiday.png"
+    foreign.write_bytes(b"\\x89PNG not a bipedlab figure")
+    code, _, err = run(
+        capsys, "passive", "bifurcation", "--out", str(foreign), "--slopes", "0.07:0.07:0.01",
+        "--transient", "1", "--keep", "1", "--no-branches",
+    )  # fmt: skip
+    _one_error_line(code, err, "--out", "did not write")
+    code, _, err = run(
+        capsys, "passive", "basin", "--grid", "2x2", "--steps", "1",
+        "--out", str(tmp_path / "b.npz"), "--plot", str(foreign),
+    )  # fmt: skip
+    _one_error_line(code, err, "--plot", "did not write")
+    assert foreign.read_bytes() == b"\\x89PNG not a bipedlab figure"
+    ours = tmp_path / "bif.png"
+    for _ in range(2):  # a figure it wrote is replaced
+        code, _, err = run(
+            capsys, "passive", "bifurcation", "--out", str(ours), "--slopes", "0.07:0.07:0.01",
+            "--transient", "1", "--keep", "1", "--no-branches", "--quiet",
+        )  # fmt: skip
+        assert code == 0, err
