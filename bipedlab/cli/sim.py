@@ -56,7 +56,12 @@ def walk_cmd(
         None, "--distance", help="Path length to walk, m (default 2.8)."
     ),
     turn: float = typer.Option(0.0, "--turn", help="Total heading change over the walk, deg."),
-    push: str = typer.Option(None, "--push", help="Lateral push NEWTON_SECONDS@TIME, e.g. 0.3@4."),
+    push: str = typer.Option(
+        None,
+        "--push",
+        help="Push NEWTON_SECONDS@TIME[:forward], e.g. 0.3@4: an impulse in N s at TIME s, toward "
+        "the robot's left (lateral, the default) or, with :forward, its front.",
+    ),
     video: Path = typer.Option(None, "--video", help="Write a video (.gif; .mp4 needs ffmpeg)."),
     step_length: float = typer.Option(None, "--step-length", help="Steady step length, m."),
     step_width: float = typer.Option(None, "--step-width", help="Step width, m."),

@@ -83,3 +83,8 @@ def test_figure_outputs_never_overwrite_a_file_bipedlab_did_not_write(capsys, tm
             "--transient", "1", "--keep", "1", "--no-branches", "--quiet",
         )  # fmt: skip
         assert code == 0, err
+
+
+def test_sim_push_help_gives_the_form_the_parser_takes():
+    text = _option_help(("sim", "walk"), "--push")
+    assert "NEWTON_SECONDS@TIME[:forward]" in text and "N s" in text
