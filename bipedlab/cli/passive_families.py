@@ -9,6 +9,7 @@ from bipedlab._io import check_out_dir, check_out_file
 from bipedlab.cli.common import (
     JSON_OPTION,
     PARAM_OPTION,
+    SLOPE_OPTION,
     err_console,
     load_model,
     model_option,
@@ -218,7 +219,7 @@ def figures_cmd(
 
 @passive_app.command("animate")
 def animate_cmd(
-    slope: float = typer.Option(0.05, "--slope", help="Ground slope, rad."),
+    slope: float = SLOPE_OPTION,
     gait: str = typer.Option("long", "--gait", help="long or short."),
     steps: int = typer.Option(6, "--steps", help="Number of steps (>= 1)."),
     out: str = typer.Option(

@@ -97,6 +97,31 @@ def walk_cmd(
     tracking figures; --export writes what MuJoCo measured (bipedlab.export).
     """
     if commands is not None or any(v is not None for v in (vx, vy, wz, duration)):
+        planned_only = {  # option: its value, when given
+            "--distance": distance,
+            "--turn": turn or None,
+            "--generator": None if generator == "lipm" else generator,
+            "--feedback": feedback or None,
+            "--push": push,
+            "--video": video,
+            "--viewer": viewer or None,
+            "--plots": plots,
+            "--export": export,
+            "--step-length": step_length,
+            "--step-width": step_width,
+            "--single-support": single_support,
+            "--double-support": double_support,
+            "--com-height": com_height,
+            "--step-height": step_height,
+        }
+        for name, value in planned_only.items():
+            if value is not None:
+                raise ParameterError(
+                    name,
+                    str(value) if isinstance(value, Path) else value,
+                    "nothing with --commands or --vx/--vy/--wz/--duration: it belongs to planned "
+                    "walks (walking on command replans its own steps and balances by itself)",
+                )
         _command_walk(robot, commands, vx, vy, wz, duration, json)
         return
     from bipedlab.lipm.preview import plan_with

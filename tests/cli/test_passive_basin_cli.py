@@ -200,3 +200,8 @@ def test_out_refuses_a_file_it_did_not_write_and_a_basin_of_another_run(capsys, 
     assert (
         cli(capsys, "passive", "basin", "--grid", "2x2", "--steps", "2", "--out", str(out))[0] == 0
     )
+
+
+def test_out_must_be_an_npz(capsys, tmp_path):
+    code, stdout, err = cli(capsys, "passive", "basin", "--out", str(tmp_path / "b.txt"))
+    assert code == 2 and "--out" in err and ".npz" in err and not (tmp_path / "b.txt").exists()

@@ -95,3 +95,17 @@ def test_command_study_cli_writes_results_and_a_figure_and_resumes(capsys, tmp_p
 def test_bad_command_study_input_is_one_line_and_exit_2(capsys, tmp_path, args, needle):
     code, out, err = run(capsys, "sim", "command-study", "--out", str(tmp_path), *args)
     _one_line(code, err, needle)
+
+
+@pytest.mark.parametrize(
+    "extra, name",
+    [
+        (("--distance", "2"), "--distance"),
+        (("--feedback",), "--feedback"),
+        (("--turn", "30"), "--turn"),
+    ],
+)
+def test_a_planned_walk_option_with_a_command_is_refused_not_ignored(capsys, extra, name):
+    code, out, err = run(capsys, "sim", "walk", "--vx", "0.1", "--duration", "1", *extra)
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and name in lines[0] and "planned" in lines[0], err

@@ -840,6 +840,8 @@ def check_out(out: str | os.PathLike, spec: BasinSpec | None = None) -> Path:
     p = Path(out)
     if p.is_dir():
         raise ParameterError("out", str(out), "a file path (e.g. basin.npz), not a folder")
+    if p.suffix.lower() != ".npz":
+        raise ParameterError("out", str(out), "a file name ending in .npz (the basin is an npz)")
     if not p.parent.exists():
         raise ParameterError(
             "out", str(out), f"a path in an existing folder ({p.parent} is missing)"
