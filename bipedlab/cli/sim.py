@@ -248,9 +248,6 @@ def _command_walk(robot, commands, vx, vy, wz, duration, json) -> None:
     else:
         if duration is None:
             raise ParameterError("--duration", None, "a time > 0 s with --vx/--vy/--wz")
-        for name, v, hi in (("--vx", vx, 1.0), ("--vy", vy, 0.5), ("--wz", wz, 3.0)):
-            if v is not None:
-                check_range(name, v, -hi, hi, unit="m/s" if name != "--wz" else "rad/s")
         rows = constant_command(vx or 0.0, vy or 0.0, wz or 0.0, duration)
     bot = resolve_robot("--robot", robot)
     report = simulate_command_walk(bot, rows, _load_sim_model(bot, robot))

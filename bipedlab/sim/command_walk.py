@@ -164,6 +164,10 @@ def parse_commands(path: str | os.PathLike) -> list[CommandRow]:
     return check_commands(rows)
 
 
+#: the largest command accepted on each axis (m/s, m/s, rad/s): beyond any biped's reach here
+MAX_COMMAND = {"vx": 1.0, "vy": 0.5, "wz": 3.0}
+
+
 def check_commands(rows) -> list[CommandRow]:
     """``rows`` as :class:`CommandRow` s, checked: non-empty, times >= 0 and increasing.
 
@@ -179,7 +183,8 @@ def check_commands(rows) -> list[CommandRow]:
     Raises
     ------
     ParameterError
-        For no rows or times that are negative or not strictly increasing.
+        For no rows, times that are negative or not strictly increasing, or a command beyond
+        :data:`MAX_COMMAND`.
     """
     rows = [r if isinstance(r, CommandRow) else CommandRow(*map(float, r)) for r in rows]
     if not rows:
@@ -187,6 +192,15 @@ def check_commands(rows) -> list[CommandRow]:
     times = [r.time for r in rows]
     if times[0] < 0 or any(b <= a for a, b in zip(times, times[1:])):
         raise ParameterError("commands", times, "times >= 0, strictly increasing")
+    for r in rows:
+        for axis, unit in (("vx", "m/s"), ("vy", "m/s"), ("wz", "rad/s")):
+            value, limit = getattr(r, axis), MAX_COMMAND[axis]
+            if not abs(value) <= limit:
+                raise ParameterError(
+                    "commands",
+                    f"t = {r.time:g} s: {axis} = {value:g}",
+                    f"|{axis}| <= {limit:g} {unit}",
+                )
     return rows
 
 
@@ -208,6 +222,9 @@ def constant_command(vx: float, vy: float, wz: float, duration: float) -> list[C
         The command at t = 0 and the stop at t = ``duration``.
     """
     check_range("duration", duration, 0.0, 600.0, low_open=True, unit="s")
+    check_range("vx", vx, -MAX_COMMAND["vx"], MAX_COMMAND["vx"], unit="m/s")
+    check_range("vy", vy, -MAX_COMMAND["vy"], MAX_COMMAND["vy"], unit="m/s")
+    check_range("wz", wz, -MAX_COMMAND["wz"], MAX_COMMAND["wz"], unit="rad/s")
     return [CommandRow(0.0, vx, vy, wz), CommandRow(duration, 0.0, 0.0, 0.0)]
 
 

@@ -86,28 +86,11 @@ from bipedlab.lipm.robots import LEG_JOINTS
 @dataclass(frozen=True)
 class FeedbackGains(BalanceGains):
     """Gains of the stabilizer (SI units, angles in rad): those of the ankle, hip and swing-leg
-    strategies (:class:`bipedlab.lipm.balance.BalanceGains`) and of the foot placement.
+    strategies and the pelvis shift (the attributes of :class:`bipedlab.lipm.balance.BalanceGains`)
+    and, added here, those of the foot placement.
 
     Attributes
     ----------
-    com_dcm : float
-        Pelvis shift per unit DCM error, m/m.
-    ankle_tilt : float
-        Stance-ankle angle per unit torso tilt, rad/rad.
-    ankle_rate : float
-        Stance-ankle angle per unit torso angular velocity, rad/(rad/s), i.e. s.
-    ankle_dcm : float
-        Stance-ankle angle per unit DCM error over z_c, rad/rad.
-    hip_tilt : float
-        Stance-hip angle per unit torso tilt, rad/rad.
-    swing_tilt : float
-        Swing-hip angle per unit torso tilt, rad/rad (1: the swing leg ignores the torso's tilt).
-    max_ankle : float
-        Largest ankle correction, rad.
-    max_hip : float
-        Largest hip correction, rad.
-    max_shift : float
-        Largest pelvis shift, m.
     step_dcm : float
         Sideways swing-foot displacement per unit sideways DCM error, m/m (foot placement; 0: off).
     step_dcm_forward : float

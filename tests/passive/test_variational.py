@@ -7,7 +7,7 @@ import pytest
 from bipedlab.errors import GaitNotFoundError
 from bipedlab.passive.analysis.gaits import newton_fixed_point
 from bipedlab.passive.dynamics.hybrid import step_map
-from bipedlab.passive.dynamics.variational import exact_jacobian, floquet_multipliers, step_jacobian
+from bipedlab.passive.dynamics.variational import floquet_multipliers, step_jacobian
 from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
@@ -84,12 +84,6 @@ def test_structure_of_the_hybrid_jacobian(model, fixed_point, jac):
     r = step_map(model, fixed_point, 0.05)
     np.testing.assert_allclose(jac.x_plus, r.x, rtol=0, atol=1e-11)
     assert jac.time == pytest.approx(r.time, abs=1e-12)
-
-
-def test_exact_jacobian_has_the_gaits_jacobian_signature(model, fixed_point, jac):
-    A, B = exact_jacobian(model, fixed_point, 0.05, 0.0, h=1e-6, backend=None)
-    assert A.shape == (6, 6) and B.shape == (6, 1)
-    np.testing.assert_allclose(A, jac.A, rtol=0, atol=1e-12)
 
 
 def test_a_python_impact_goes_through_the_stencil(model, fixed_point, jac):

@@ -332,7 +332,6 @@ def compute_tile(
     t: int,
     model: WalkerModel | None = None,
     *,
-    parallel: bool = False,
     threads: int | None = None,
 ) -> dict[str, np.ndarray]:
     """Steps survived, outcome codes and final distances of tile ``t`` (the unit of work).
@@ -344,10 +343,8 @@ def compute_tile(
         Tile index.
     model : WalkerModel, optional
         The walker (default: rebuilt from ``spec``; pass it to skip the rebuild).
-    parallel : bool
-        Spread the tile's walks over threads.
     threads : int, optional
-        Threads when ``parallel`` (default 1; see :func:`bipedlab.passive.dynamics.walk_batch`).
+        Threads for the tile's walks (default 1; see :func:`bipedlab.passive.dynamics.walk_batch`).
 
     Returns
     -------
@@ -371,7 +368,6 @@ def compute_tile(
         t_max=spec.t_max,
         rtol=spec.rtol,
         atol=spec.atol,
-        parallel=parallel,
         threads=threads,
     )
     dist = np.max(np.abs(w.x - x_star), axis=1)
@@ -778,7 +774,7 @@ def basin(
     t0 = time.perf_counter()
     if sched is None:
         for t in todo:
-            finished(t, compute_tile(spec, t, model, parallel=True, threads=threads))
+            finished(t, compute_tile(spec, t, model, threads=threads))
     else:
         distributed.run_tasks(
             _tile_task,

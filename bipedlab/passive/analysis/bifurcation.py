@@ -522,7 +522,7 @@ def attractor_diagram(
             ok = True
             if n_transient:
                 if batch:
-                    w = walk_batch(model, x[None, :], s, n_transient, parallel=False)
+                    w = walk_batch(model, x[None, :], s, n_transient)
                     ok = int(w.codes[0]) == 0
                     x = np.asarray(w.x[0], dtype=float)
                 else:

@@ -24,7 +24,6 @@ from bipedlab.passive.dynamics.hybrid import (
 )
 from bipedlab.passive.dynamics.variational import (
     StepJacobian,
-    exact_jacobian,
     floquet_multipliers,
     step_jacobian,
 )
@@ -41,7 +40,6 @@ __all__ = [
     "Trajectory",
     "StepJacobian",
     "step_jacobian",
-    "exact_jacobian",
     "floquet_multipliers",
     "get_backend",
     "heyoka_available",

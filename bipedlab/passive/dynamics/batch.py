@@ -78,7 +78,6 @@ def walk_batch(
     rtol: float | None = None,
     atol: float | None = None,
     threads: int | None = None,
-    parallel: bool = True,
     backend: str | None = None,
 ) -> BatchWalk:
     """``n_steps`` steps from each row of ``X0`` under ``u_k = U - gain (x_k - x_ref)``.
@@ -106,7 +105,7 @@ def walk_batch(
         Threads (default 1: the lockstep loop returns to Python between heyoka calls holding the
         GIL, and a second thread measured half the throughput of one on 2 cores — 3.4e4 vs 6.7e4
         steps/s; processes scale, see :mod:`bipedlab.passive.analysis.distributed`);
-        ``parallel=False`` means one. Results are bit-identical for any number.
+        Results are bit-identical for any number.
     backend : {"heyoka", "scipy", None}
 
     Returns
@@ -122,7 +121,7 @@ def walk_batch(
     m = X.shape[0]
     UFF = _as_inputs(model, U, m)
     K, xr = _feedback(model, gain, x_ref)
-    nthreads = _threads(threads) if parallel else 1
+    nthreads = _threads(threads)
     b = get_backend(backend, model)
     rtol, atol = b.tolerances(rtol, atol)
     reasons = fall_reasons(model)

@@ -151,31 +151,6 @@ def step_jacobian(
     )
 
 
-def exact_jacobian(
-    model: WalkerModel, x: np.ndarray, slope: float, u: float | np.ndarray = 0.0, **kwargs
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(A, B) = (dS/dx, dS/du)`` at ``(x, u)`` (see :func:`step_jacobian`).
-
-    Kept for callers of the old name; ``h`` (a finite-difference step of ``gaits.jacobian``) is
-    accepted and ignored.
-
-    Parameters
-    ----------
-    model, x, slope, u
-        As for :func:`step_jacobian` (rad, rad/s, N m).
-    **kwargs
-        ``backend``, ``rtol``, ``atol``, ``t_max`` of :func:`step_jacobian`.
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        ``A`` ``(n_x, n_x)`` and ``B`` ``(n_x, n_u)``.
-    """
-    kwargs.pop("h", None)
-    j = step_jacobian(model, x, slope, u, **kwargs)
-    return j.A, j.B
-
-
 def floquet_multipliers(A: np.ndarray) -> np.ndarray:
     """Eigenvalues of ``A`` by decreasing modulus.
 
@@ -196,4 +171,4 @@ def floquet_multipliers(A: np.ndarray) -> np.ndarray:
     return eig[np.argsort(-np.abs(eig), kind="stable")]
 
 
-__all__ = ["StepJacobian", "step_jacobian", "exact_jacobian", "floquet_multipliers"]
+__all__ = ["StepJacobian", "step_jacobian", "floquet_multipliers"]

@@ -1176,6 +1176,8 @@ def _guard_function(spec: WalkerSpec, g: GuardSpec, pvals: np.ndarray):
     numeric = sp.lambdify([list(spec.state_symbols[: 2 * n]), slope_sym], e, modules="math")
 
     def fun(x, slope):
+        if isinstance(x, np.ndarray) and x.dtype.kind == "f":  # the integrators' call: numbers
+            return float(numeric(list(x), slope))
         if isinstance(slope, sp.Basic) or any(isinstance(v, sp.Basic) for v in x):
             return e.xreplace(dict(zip(spec.state_symbols, x)) | {slope_sym: slope})
         return float(numeric(list(x), slope))
