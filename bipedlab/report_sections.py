@@ -529,3 +529,87 @@ def your_robot_section(out: Path, quick: bool) -> Section:
         tables=[Table("your_robot", "Detected, derived, walked: target vs measured", tuple(rows))],
         data={"robots": data},
     )
+
+
+@register_section
+def command_walk_section(out: Path, quick: bool) -> Section:
+    """Walking on command in MuJoCo (issue 14): the OP3's walking controller on velocity commands.
+
+    Targets: turn in place >= 1.2 rad/s, sidestep >= 0.10 m/s, the command sequence (forward
+    0.2 m/s, curve, sidestep, turn in place, backward, stop) without a fall within 15 % of each
+    command, forward >= 0.40 m/s; each walk ends standing. Every number is measured.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder (unused: the section has no figure).
+    quick : bool
+        A fast smoke run: a 2 s forward walk only.
+
+    Returns
+    -------
+    Section
+    """
+    from bipedlab.errors import BipedlabError
+    from bipedlab.lipm.robots import get_robot
+    from bipedlab.sim import load_sim_model
+    from bipedlab.sim.command_walk import (
+        COMMAND_SEQUENCE,
+        constant_command,
+        simulate_command_walk,
+    )
+
+    try:
+        robot = get_robot("op3")
+        sim = load_sim_model(robot)
+    except BipedlabError as exc:
+        return Section("Walking on command in MuJoCo", skipped=str(exc))
+    runs = [("forward 0.3 m/s command", constant_command(0.3, 0, 0, 2.0 if quick else 10.0))]
+    if not quick:
+        runs += [
+            ("turn in place, 1.5 rad/s command", constant_command(0, 0, 1.5, 6.0)),
+            ("sidestep, 0.11 m/s command", constant_command(0, 0.11, 0, 6.0)),
+            ("command sequence", COMMAND_SEQUENCE),
+        ]
+    rows, data = [], []
+    for label, commands in runs:
+        rep = simulate_command_walk(robot, commands, sim)
+        first = rep.segments[0].mean_velocity
+        rows += [
+            Row(f"{label}: fell (0 = no)", 0.0, float(rep.fell), "", 0.0),
+            Row(
+                f"{label}: standing at the end (1 = yes)", 1.0, float(rep.standing_at_end), "", 0.0
+            ),
+        ]
+        if label.startswith("forward") and not quick:
+            rows.append(
+                Row(f"{label}: >= 0.40 m/s (1 = met)", 1.0, float(first[0] >= 0.40), "", 0.0)
+            )
+            rows.append(Row(f"{label}: achieved speed", None, float(first[0]), "m/s"))
+        elif label.startswith("turn"):
+            rows.append(
+                Row(f"{label}: >= 1.2 rad/s (1 = met)", 1.0, float(first[2] >= 1.2), "", 0.0)
+            )
+            rows.append(Row(f"{label}: achieved rate", None, float(first[2]), "rad/s"))
+        elif label.startswith("sidestep"):
+            rows.append(
+                Row(f"{label}: >= 0.10 m/s (1 = met)", 1.0, float(first[1] >= 0.10), "", 0.0)
+            )
+            rows.append(Row(f"{label}: achieved speed", None, float(first[1]), "m/s"))
+        elif label == "command sequence":
+            worst = max(s.tracking_error for s in rep.segments if s.tracking_error is not None)
+            rows.append(Row(f"{label}: largest tracking error", 0.0, float(worst), "", 0.15))
+        rows.append(Row(f"{label}: saturated fraction", None, float(rep.saturated_fraction), ""))
+        data.append({"run": label} | rep.summary())
+    text = (
+        "The walking controller (bipedlab.lipm.walking_controller) on velocity commands, replanning "
+        "every 4 ms from the measured state. Saturated: a servo at its torque limit or asked for "
+        "more than the torque clip lets through. What bounds the forward speed is measured by "
+        "`bipedlab sim speed-study --commanded`."
+    )
+    return Section(
+        "Walking on command in MuJoCo (the ROBOTIS OP3)",
+        text=text,
+        tables=[Table("command", "Walking on command: target vs measured", tuple(rows))],
+        data={"runs": data},
+    )

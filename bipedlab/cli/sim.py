@@ -1,4 +1,4 @@
-"""``bipedlab sim walk | speed-study | command-study``: MuJoCo physics validation of walks."""
+"""``bipedlab sim walk | speed-study [--commanded]``: MuJoCo physics validation of walks."""
 
 from __future__ import annotations
 
@@ -70,7 +70,12 @@ def walk_cmd(
     com_height: float = typer.Option(None, "--com-height", help="CoM height z_c, m."),
     step_height: float = typer.Option(None, "--step-height", help="Swing-foot lift, m."),
     viewer: bool = typer.Option(False, "--viewer", help="Show the walk live in MuJoCo's viewer."),
-    plots: Path = typer.Option(None, "--plots", help="Folder for measured-vs-planned figures."),
+    plots: Path = typer.Option(
+        None,
+        "--plots",
+        help="Folder for the figures: measured vs planned, or (on command) the path, the speeds "
+        "against the command and the CoP margin.",
+    ),
     export: Path = typer.Option(None, "--export", help="Export the walk as measured to this path."),
     export_format: str = typer.Option(
         "ros2-bag", "--export-format", help="--export as ros2-bag (a folder) or joint-table (CSV)."
@@ -105,7 +110,6 @@ def walk_cmd(
             "--push": push,
             "--video": video,
             "--viewer": viewer or None,
-            "--plots": plots,
             "--export": export,
             "--step-length": step_length,
             "--step-width": step_width,
@@ -122,7 +126,7 @@ def walk_cmd(
                     "nothing with --commands or --vx/--vy/--wz/--duration: it belongs to planned "
                     "walks (walking on command replans its own steps and balances by itself)",
                 )
-        _command_walk(robot, commands, vx, vy, wz, duration, json)
+        _command_walk(robot, commands, vx, vy, wz, duration, plots, json)
         return
     from bipedlab.lipm.preview import plan_with
     from bipedlab.sim import TorsoPush, simulate_walk
@@ -233,7 +237,7 @@ def walk_cmd(
     print_table("MuJoCo walk", rows, ("quantity", "value", "unit"))
 
 
-def _command_walk(robot, commands, vx, vy, wz, duration, json) -> None:
+def _command_walk(robot, commands, vx, vy, wz, duration, plots, json) -> None:
     """``sim walk`` on command: a command table or one constant command."""
     from bipedlab.sim.command_walk import constant_command, parse_commands, simulate_command_walk
 
@@ -250,8 +254,18 @@ def _command_walk(robot, commands, vx, vy, wz, duration, json) -> None:
             raise ParameterError("--duration", None, "a time > 0 s with --vx/--vy/--wz")
         rows = constant_command(vx or 0.0, vy or 0.0, wz or 0.0, duration)
     bot = resolve_robot("--robot", robot)
+    figure = None
+    if plots is not None:
+        from bipedlab._io import check_out_figure
+
+        check_out_dir("--plots", plots)
+        figure = check_out_figure("--plots", plots / f"{bot.name}_command_walk.png", (".png",))
     report = simulate_command_walk(bot, rows, _load_sim_model(bot, robot))
     summary = report.summary()
+    if figure is not None:
+        from bipedlab.viz.command_plots import plot_command_walk
+
+        summary["plots"] = [str(plot_command_walk(report, figure, report.step_time))]
     if json:
         print_json(summary)
         return
@@ -282,6 +296,10 @@ def _command_walk(robot, commands, vx, vy, wz, duration, json) -> None:
             )
         )
     print_table("MuJoCo walk on command", rows_out, ("quantity", "value", "unit"))
+    if figure is not None:
+        from bipedlab.cli.common import console
+
+        console.print(f"figure: {summary['plots'][0]}")
 
 
 def _load_sim_model(bot, typed: str):
@@ -308,23 +326,88 @@ def speed_study_cmd(
         "op3", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."
     ),
     out: Path = typer.Option(..., "--out", help="Folder for the results (JSON) and the figure."),
-    generators: str = typer.Option(
-        "lipm,preview", "--generators", help="Comma-separated generators."
+    commanded: bool = typer.Option(
+        False,
+        "--commanded",
+        help="Study walking on command: the fastest forward, sideways and turning speed each "
+        "sustained for --duration, and what limits each (servo speed, torque, ZMP margin, leg "
+        "length). Without it: planned walks over step length x single support.",
     ),
-    feedback: bool = typer.Option(False, "--feedback", help="Run the stabilizer in every walk."),
+    generators: str = typer.Option(
+        None, "--generators", help="Planned: comma-separated generators (default lipm,preview)."
+    ),
+    feedback: bool = typer.Option(
+        False, "--feedback", help="Planned: run the stabilizer in every walk."
+    ),
     step_lengths: str = typer.Option(
-        None, "--step-lengths", help="START:STOP:STEP, m (default: the robot's range)."
+        None, "--step-lengths", help="Planned: START:STOP:STEP, m (default: the robot's range)."
     ),
     single_supports: str = typer.Option(
-        None, "--single-supports", help="START:STOP:STEP, s (default: the robot's range)."
+        None,
+        "--single-supports",
+        help="Planned: START:STOP:STEP, s (default: the robot's range).",
     ),
-    distance: float = typer.Option(None, "--distance", help="Walk length of each trial, m."),
+    distance: float = typer.Option(
+        None, "--distance", help="Planned: walk length of each trial, m."
+    ),
+    axes: str = typer.Option(
+        None,
+        "--axes",
+        help="Commanded: comma-separated forward, sideways, turning (default all three).",
+    ),
+    speeds: str = typer.Option(
+        None,
+        "--speeds",
+        help="Commanded: speeds tried on every axis given, comma-separated (m/s or rad/s).",
+    ),
+    duration: float = typer.Option(
+        None, "--duration", help="Commanded: how long each command lasts, s (default 10)."
+    ),
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
-    """Sweep step length x single-support time: walked or fell, and what limits the speed.
+    """How fast a robot walks in MuJoCo, and what limits it.
 
-    Results are written after every trial (atomically); rerunning the same command resumes.
+    Planned walks (default): step length x single-support time, walked or fell. With --commanded:
+    the walking controller on constant commands, per axis. Results are written after every trial
+    (atomically); rerunning the same command resumes.
     """
+    check_out_dir("--out", out)
+    planned_only = {
+        "--generators": generators is not None,
+        "--feedback": feedback,
+        "--step-lengths": step_lengths is not None,
+        "--single-supports": single_supports is not None,
+        "--distance": distance is not None,
+    }
+    commanded_only = {
+        "--axes": axes is not None,
+        "--speeds": speeds is not None,
+        "--duration": duration is not None,
+    }
+    if commanded:
+        for name, given in planned_only.items():
+            if given:
+                raise ParameterError(
+                    name, "given with --commanded", "an option of the planned study only"
+                )
+        _commanded_study(robot, out, axes, speeds, duration, json)
+        return
+    for name, given in commanded_only.items():
+        if given:
+            raise ParameterError(name, "given without --commanded", "an option of --commanded")
+    _planned_study(
+        robot,
+        out,
+        generators or "lipm,preview",
+        feedback,
+        step_lengths,
+        single_supports,
+        distance,
+        json,
+    )
+
+
+def _planned_study(robot, out, generators, feedback, step_lengths, single_supports, distance, json):
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -335,8 +418,6 @@ def speed_study_cmd(
 
     from bipedlab.cli.common import console, show_progress
     from bipedlab.sim.study import speed_limits
-
-    check_out_dir("--out", out)
     from bipedlab.sim.tuning import sim_robot
 
     bot = sim_robot(resolve_robot("--robot", robot), feedback)
@@ -398,32 +479,11 @@ def speed_study_cmd(
     console.print(f"results: {study.results_path}\nfigure: {study.figure_path}")
 
 
-@sim_app.command("command-study")
-def command_study_cmd(
-    robot: str = typer.Option(
-        "op3", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."
-    ),
-    out: Path = typer.Option(..., "--out", help="Folder for the results (JSON) and the figure."),
-    axes: str = typer.Option(
-        "forward,sideways,turning", "--axes", help="Comma-separated: forward, sideways, turning."
-    ),
-    speeds: str = typer.Option(
-        None,
-        "--speeds",
-        help="Commanded speeds for every axis given, comma-separated (m/s or rad/s).",
-    ),
-    duration: float = typer.Option(10.0, "--duration", help="How long each command lasts, s."),
-    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
-) -> None:
-    """Fastest sustained forward, sideways and turning speeds on command, and what limits each.
-
-    Results are written after every trial (atomically); rerunning the same command resumes.
-    """
+def _commanded_study(robot, out, axes, speeds, duration, json):
     from bipedlab.cli.common import console
     from bipedlab.sim.command_study import AXES, UNITS, command_limits
 
-    check_out_dir("--out", out)
-    names = tuple(a.strip() for a in axes.split(",") if a.strip())
+    names = AXES if axes is None else tuple(a.strip() for a in axes.split(",") if a.strip())
     for a in names:
         if a not in AXES:
             raise ParameterError("--axes", a, "forward, sideways or turning")
@@ -436,6 +496,7 @@ def command_study_cmd(
         for v in values:
             check_range("--speeds", v, -3.0, 3.0)
         ladders = {a: values for a in names}
+    duration = 10.0 if duration is None else duration
     check_range("--duration", duration, 1.0, 600.0, unit="s")
     bot = resolve_robot("--robot", robot)
     model = _load_sim_model(bot, robot)
@@ -455,10 +516,11 @@ def command_study_cmd(
     for a, s in summary["axes"].items():
         fastest = "-" if s["fastest_sustained"] is None else f"{s['fastest_sustained']:.3f}"
         fail = "-" if s["first_failure_command"] is None else f"{s['first_failure_command']:g}"
-        rows.append((a, fastest, fail, s["limit"] or "-", UNITS[a]))
+        off = "-" if s["levels_off"] is None else f"{s['levels_off'][0]} ({s['levels_off'][1]:.0%})"
+        rows.append((a, fastest, fail, s["limit"] or "-", off, UNITS[a]))
     print_table(
         f"Walking on command: limits of {study.robot}",
         rows,
-        ("axis", "fastest sustained", "first failure at", "limit", "unit"),
+        ("axis", "fastest sustained", "first failure at", "limit", "levels off by", "unit"),
     )
     console.print(f"results: {study.results_path}\nfigure: {study.figure_path}")

@@ -26,13 +26,18 @@ with the measured DCM ``xi``, the next footstep ``u``, the step duration through
 
     u + b = p + (xi - p) e^{-omega t} tau                                      (3)
 
-linear in (u, tau, b). Minimizing ``a_u |u - u_nom|^2 + a_t (tau - tau_nom)^2 + a_b |b - b_nom|^2``
-under (3), a box on u in the stance foot's frame (the step limits) and bounds on T is a 3-variable
-box-constrained convex QP once b is eliminated: :func:`adjust_step` solves it exactly by enumerating
-its 27 active sets (lower / upper / free per variable; the first that meets the KKT conditions),
-which is cheaper at this size than calling a QP library every control tick and needs no
-tolerance. ``a_b`` large keeps the DCM on its nominal path (the step takes the error); ``a_u``
-large keeps the footstep (the timing and the offset take it).
+linear in (u, tau, b). Minimizing::
+
+    a_u e_x^2 + a_v e_y^2 + a_t (tau - tau_nom)^2 + a_b |b - b_nom|^2
+
+(``e = u - u_nom`` in the stance foot's frame: the forward and sideways step errors may weigh
+differently) under (3), a box on u in the stance foot's frame (the step limits) and bounds on T
+is a 3-variable box-constrained convex QP once b is eliminated: :func:`adjust_step` solves it
+exactly by enumerating its 27 active sets (lower / upper / free per variable; the first that
+meets the KKT conditions), which is cheaper at this size than calling a QP library every control
+tick and needs no tolerance. ``a_b`` large keeps the DCM on its nominal path (the step takes the
+error); ``a_u`` large keeps the footstep (the timing and the offset take it); ``a_v > a_u`` keeps
+the width while the forward step still catches the DCM.
 """
 
 from __future__ import annotations
@@ -168,7 +173,9 @@ class AdjustmentWeights:
     Attributes
     ----------
     step : float
-        a_u, on |u - u_nom|^2 (1/m^2).
+        a_u, on the step's forward error (u - u_nom)_x^2 in the stance frame (1/m^2).
+    step_lateral : float | None
+        On the sideways error (u - u_nom)_y^2 (1/m^2); ``None``: ``step``.
     timing : float
         a_t, on (tau - tau_nom)^2 (tau = e^{omega T}, dimensionless).
     offset : float
@@ -178,6 +185,7 @@ class AdjustmentWeights:
     step: float = 1.0
     timing: float = 2e-3
     offset: float = 20.0
+    step_lateral: float | None = None
 
 
 _ACTIVE_SETS = sorted(
@@ -251,9 +259,10 @@ def adjust_step(
         lo[:2], hi[:2] = box[0], box[1]
     # Residuals A z - r with z = (u_x, u_y, tau): sqrt(a_u)(u - un), sqrt(a_t)(tau - tau_n),
     # sqrt(a_b)(q tau - u - bn) (= b - bn by eq. 3).
-    wu, wt, wb = (math.sqrt(w) for w in (weights.step, weights.timing, weights.offset))
-    a = np.array([[wu, 0, 0], [0, wu, 0], [0, 0, wt], [-wb, 0, wb * q[0]], [0, -wb, wb * q[1]]])
-    r = np.array([wu * un[0], wu * un[1], wt * tau_n, wb * bn[0], wb * bn[1]])
+    lateral = weights.step if weights.step_lateral is None else weights.step_lateral
+    wu, wv, wt, wb = (math.sqrt(w) for w in (weights.step, lateral, weights.timing, weights.offset))
+    a = np.array([[wu, 0, 0], [0, wv, 0], [0, 0, wt], [-wb, 0, wb * q[0]], [0, -wb, wb * q[1]]])
+    r = np.array([wu * un[0], wv * un[1], wt * tau_n, wb * bn[0], wb * bn[1]])
     h = a.T @ a
     g = a.T @ r
     best = None

@@ -28,14 +28,24 @@ walking module (the OP3's, placo's) it starts, walks, turns and stops on its own
    DCM is moved toward the measured one (:attr:`WalkingParams.resync`), keeping its CoM position
    so that the pelvis target stays continuous.
 4. **Swing foot.** A quintic from the swing foot's current reference position, velocity and
-   acceleration to the (moving) target over the remaining step time, replanned every tick, and a
-   ``64 h phi^3 (1 - phi)^3`` lift (peak h at mid-swing, zero vertical speed at lift-off and
-   landing).
+   acceleration to the (moving) target over the remaining step time, replanned every tick, and
+   a ``64 h phi^3 (1 - phi)^3`` lift (peak h at mid-swing, zero vertical speed at lift-off and
+   landing). **Landing bias**: on a straight step the swing foot aims at the planned landing less
+   a bias learnt per foot in the stance foot's frame, ``beta <- beta + lambda (miss - beta)``
+   with ``miss`` where it landed relative to where it aimed (:attr:`WalkingParams.landing_learning`):
+   a soft robot's swing foot lands 1-2 cm wider than aimed, step after step, and the DCM
+   adjustment would take each such miss for a disturbance.
 5. **Joint targets.** The leg IK (:func:`bipedlab.lipm.kinematics.walk_ik`) for a level pelvis over
    the CoM reference, plus the ankle and hip strategies of :mod:`bipedlab.lipm.balance` (those of
    ``bipedlab.sim``'s balance feedback), then rate-limited to the
    servos' speed (:class:`ServoLimits`; :func:`torque_limited` clips a target to the torque
    limit around the measured angle).
+6. **Centre-of-pressure feedback** (with a measured CoP, :attr:`MeasuredState.cop`; Kajita's
+   damping control). A position-controlled ankle puts the CoP where the servos' errors put it,
+   not on the reference ZMP (on the OP3 in MuJoCo 1-3 cm ahead and 1.6 cm inward of it): each
+   stance ankle integrates ``theta' = K (p_ref - p_measured) - theta / T`` in its sole's frame
+   (pitch from the forward error, roll from the sideways one; :attr:`WalkingParams.cop_gain`,
+   :attr:`WalkingParams.cop_leak`).
 
 Frames as in :mod:`bipedlab.lipm`: world x forward, y left, z up; yaw counter-clockwise; SI units.
 """
@@ -56,6 +66,10 @@ from bipedlab.lipm.robots import Robot, get_robot
 
 STANDING, STARTING, WALKING = "standing", "starting", "walking"
 """Controller modes."""
+
+STRAIGHT_STEP = 0.15
+"""Largest yaw between the swing foot's target and the stance foot for which the landing bias is
+learnt and applied, rad (a turning step misses in other ways)."""
 
 
 @dataclass(frozen=True)
@@ -157,6 +171,16 @@ class WalkingParams:
         heading until the measured CoM is on the reference (a CoM offset estimate), s; 0: off.
     max_bias : float
         Largest such pelvis shift, m.
+    cop_gain : float
+        K of the CoP feedback, rad/s per m of CoP error (0: off).
+    cop_leak : float
+        Its time constant T, s (the correction decays back to zero without an error).
+    max_cop_correction : float
+        Largest CoP-feedback ankle correction, rad.
+    landing_learning : float
+        lambda of the landing-bias estimate (0: off).
+    max_landing_bias : float
+        Largest landing bias per axis, m.
     balance : BalanceGains
     """
 
@@ -182,6 +206,11 @@ class WalkingParams:
     zmp_gain: float = 8.0
     zmp_margin: float = 0.02
     max_bias: float = 0.02
+    cop_gain: float = 0.0
+    cop_leak: float = 1.0
+    max_cop_correction: float = 0.1
+    landing_learning: float = 0.0
+    max_landing_bias: float = 0.04
     balance: BalanceGains = field(default_factory=BalanceGains)
 
 
@@ -199,6 +228,9 @@ class MeasuredState:
         (2,) left and right foot headings, rad.
     roll, pitch, roll_rate, pitch_rate : float
         Torso attitude (rad) and rates (rad/s); zero when unknown.
+    cop : numpy.ndarray | None
+        (2,) measured centre of pressure of the ground reaction (foot force sensors), world frame,
+        m; ``None`` (or NaN) when unknown or airborne.
     """
 
     com: np.ndarray
@@ -209,6 +241,7 @@ class MeasuredState:
     pitch: float = 0.0
     roll_rate: float = 0.0
     pitch_rate: float = 0.0
+    cop: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -327,6 +360,8 @@ class WalkingController:
         self._last_q: np.ndarray | None = None
         self.com_bias = 0.0
         self.rate_limited = False
+        self.landing_bias = {LEFT: np.zeros(2), RIGHT: np.zeros(2)}
+        self.cop_correction = np.zeros((2, 2))  # per leg: ankle pitch, roll (canonical), rad
 
     # ------------------------------------------------------------------ command
 
@@ -430,8 +465,9 @@ class WalkingController:
     def _update_goal(self, state: MeasuredState) -> None:
         """Integrate the command into the goal pose, kept near the measured middle of the feet."""
         vx, vy, wz = self.cmd
-        self.goal[:2] += _rot(self.goal[2]) @ np.array([vx, vy]) * self.dt
-        self.goal[2] += wz * self.dt
+        if self.mode == WALKING:  # not while the first step waits: no lead to catch up
+            self.goal[:2] += _rot(self.goal[2]) @ np.array([vx, vy]) * self.dt
+            self.goal[2] += wz * self.dt
         feet_yaw = np.asarray(state.feet_yaw, dtype=float)
         mid = np.asarray(state.feet, dtype=float)[:, :2].mean(axis=0)
         mid_yaw = feet_yaw[0] + 0.5 * _wrap(feet_yaw[1] - feet_yaw[0])
@@ -558,6 +594,17 @@ class WalkingController:
             )
         )
         # The foot is where it landed: the next steps are planned from there.
+        lam = self.params.landing_learning
+        if lam > 0 and self._straight_step():
+            rot = _rot(self.feet[1 - i][2])
+            aim = self.u - rot @ self.landing_bias[self.swing_side]
+            miss = rot.T @ (measured[:2] - aim)
+            bias = self.landing_bias[self.swing_side]
+            self.landing_bias[self.swing_side] = np.clip(
+                bias + lam * (miss - bias),
+                -self.params.max_landing_bias,
+                self.params.max_landing_bias,
+            )
         self.feet[i] = measured
         xi_ref = self.com + self.vel / self.omega
         xi_meas = dcm(np.asarray(state.com)[:2], np.asarray(state.com_velocity)[:2], self.omega)
@@ -653,12 +700,19 @@ class WalkingController:
         local[1] = float(np.clip(local[1], side * cy - hy, side * cy + hy))
         return stance[:2] + rot @ local
 
+    def _straight_step(self) -> bool:
+        """Whether the swing foot keeps the stance foot's heading within :data:`STRAIGHT_STEP`."""
+        stance_yaw = self.feet[self._stance_index()][2]
+        return abs(_wrap(self.swing_yaw_target - stance_yaw)) < STRAIGHT_STEP
+
     def _advance_swing(self) -> None:
-        target = np.array([self.u[0], self.u[1], self.swing_yaw_target])
+        aim = self.u.copy()
+        if self._straight_step():
+            aim -= _rot(self.feet[self._stance_index()][2]) @ self.landing_bias[self.swing_side]
+        target = np.array([aim[0], aim[1], self.swing_yaw_target])
         target[2] = self.swing[2] + _wrap(target[2] - self.swing[2])
-        remaining = self.T - self.t
         self.swing, self.swing_v, self.swing_a = _quintic_step(
-            self.swing, self.swing_v, self.swing_a, target, remaining, self.dt
+            self.swing, self.swing_v, self.swing_a, target, self.T - self.t, self.dt
         )
         phi = min(1.0, (self.t + self.dt) / self.T)
         self.swing_z = 64.0 * self.step_height * phi**3 * (1.0 - phi) ** 3
@@ -741,6 +795,29 @@ class WalkingController:
             self.support,
             self.robot.roles,
         )
+        p = self.params
+        cop = None if state.cop is None else np.asarray(state.cop, dtype=float)
+        sensed = p.cop_gain > 0 and cop is not None and bool(np.all(np.isfinite(cop)))
+        roles = self.robot.roles
+        a_pitch, a_roll = roles.index("ankle_pitch"), roles.index("ankle_roll")
+        for leg, on in ((0, self.support >= 0), (1, self.support <= 0)):
+            if not on:  # a swing ankle lets its correction go
+                self.cop_correction[leg] -= self.dt / p.cop_leak * self.cop_correction[leg]
+                continue
+            if sensed:
+                # The error in this sole's frame. Ankle pitch +: the toes press, the CoP moves
+                # forward; ankle roll -: it moves to the sole's left.
+                c, s = math.cos(self.feet[leg, 2]), math.sin(self.feet[leg, 2])
+                d = self.zmp - cop
+                ex, ey = c * d[0] + s * d[1], -s * d[0] + c * d[1]
+                rate = p.cop_gain * np.array([ex, -ey]) - self.cop_correction[leg] / p.cop_leak
+                self.cop_correction[leg] = np.clip(
+                    self.cop_correction[leg] + self.dt * rate,
+                    -p.max_cop_correction,
+                    p.max_cop_correction,
+                )
+            legs[6 * leg + a_pitch] += self.cop_correction[leg, 0]
+            legs[6 * leg + a_roll] += self.cop_correction[leg, 1]
         return legs * self.robot.joint_signs
 
     # ------------------------------------------------------------------ introspection
@@ -768,6 +845,7 @@ __all__ = [
     "MeasuredState",
     "STANDING",
     "STARTING",
+    "STRAIGHT_STEP",
     "ServoLimits",
     "WALKING",
     "WalkingController",

@@ -16,7 +16,9 @@ its trace before the fall (or of the command, when it stopped but did not come t
 
 whichever share is largest (ties: the order above); *ZMP margin* when none is hit (the DCM left the
 feet: the step adjustment could not catch it). A walk that is sustained keeps the same shares over
-its whole command, to show which limit it came closest to. The ladder of an axis stops after
+its whole command, to show which limit it came closest to; when the fastest sustained walk fell
+short of its command (below :data:`TRACKED` of it) its largest share is what the speed *levels off*
+by (:meth:`CommandStudy.levels_off`). The ladder of an axis stops after
 :data:`STOP_AFTER` trials in a row that are not sustained.
 
 Results go to ``command_study_<robot>.json`` after every trial (atomically, :mod:`bipedlab._io`);
@@ -60,6 +62,9 @@ FAIL_WINDOW = 0.5
 
 EDGE = 0.005
 """Distance from the sole's edge within which the CoP counts as at the edge, m."""
+
+TRACKED = 0.85
+"""A sustained trial that achieved less than this share of its command fell short of it."""
 
 STOP_AFTER = 2
 """An axis's ladder stops after this many trials in a row that were not sustained."""
@@ -164,6 +169,33 @@ class CommandStudy:
         bad = sorted((t for t in self.trials if t.axis == axis and not t.sustained), key=_key)
         return bad[0] if bad else None
 
+    def levels_off(self, axis: str) -> tuple[str, float] | None:
+        """What the axis's fastest sustained walk was closest to, when it fell short of its command.
+
+        Parameters
+        ----------
+        axis : str
+            One of :data:`AXES`.
+
+        Returns
+        -------
+        tuple[str, float] or None
+            The largest of the fastest sustained trial's shares (servo speed, servo torque, ZMP
+            margin: see the module docstring) and its value (0 to 1), when that trial achieved
+            less than :data:`TRACKED` of its command (the speed levels off below the command);
+            None when it tracked its command or no trial was sustained.
+        """
+        best = self.fastest(axis)
+        if best is None or abs(best.achieved) >= TRACKED * abs(best.command):
+            return None
+        shares = {
+            "servo speed": best.rate_limited,
+            "servo torque": best.saturated,
+            "ZMP margin": best.at_edge,
+        }
+        name = max(shares, key=lambda k: shares[k])
+        return name, shares[name]
+
     def summary(self) -> dict:
         """The study as plain JSON: per axis the fastest sustained speed and what limits it, and every trial.
 
@@ -172,12 +204,13 @@ class CommandStudy:
         dict
             ``robot``, ``duration`` (s), ``axes`` (for each axis with trials: ``unit``,
             ``fastest_sustained`` and ``at_command`` in that unit, ``first_failure_command`` and its
-            ``limit``; None where there is none), ``trials`` (the :class:`CommandTrial` fields,
+            ``limit``, ``levels_off`` [limit, share] of :meth:`levels_off`; None where there is
+            none), ``trials`` (the :class:`CommandTrial` fields,
             non-finite floats as None), ``results`` and ``figure`` (paths as str).
         """
         axes = {}
         for axis in AXES:
-            best, fail = self.fastest(axis), self.first_failure(axis)
+            best, fail, off = self.fastest(axis), self.first_failure(axis), self.levels_off(axis)
             if best is None and fail is None:
                 continue
             axes[axis] = {
@@ -186,6 +219,7 @@ class CommandStudy:
                 "at_command": None if best is None else best.command,
                 "first_failure_command": None if fail is None else fail.command,
                 "limit": None if fail is None else fail.limit,
+                "levels_off": None if off is None else list(off),
             }
         return {
             "robot": self.robot,

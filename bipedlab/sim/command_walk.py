@@ -36,6 +36,7 @@ import numpy as np
 
 from bipedlab.errors import ParameterError, check_range
 from bipedlab.lipm.balance import scale_to_robot
+from bipedlab.lipm.dcm import AdjustmentWeights
 from bipedlab.lipm.kinematics import pelvis_position
 from bipedlab.lipm.robot_model import require_mujoco
 from bipedlab.lipm.robots import Robot, get_robot
@@ -79,12 +80,24 @@ SINGLE_SUPPORT_SHARE = 0.95
 COMMAND_PARAMS: dict[str, WalkingParams] = {
     # The OP3's 0.07 m description width leaves 1 cm for inward step adjustment above its 0.06 m
     # soles-touching limit; 0.08 m leaves 2 cm. Step time 0.32 s: the feedback gait of sim.tuning.
+    # The OP3's soft servos (kp 21.1 N m/rad, damping 1.084 N m s/rad: a 51 ms lag) land its swing
+    # foot 1-2 cm wider than aimed and put its CoP 1-3 cm off the reference ZMP: hence the
+    # landing bias, the CoP feedback and a lateral step weight that keeps the width while the DCM
+    # is caught forward; a goal lead of 3 cm corrects drift without catching up (tuned on the
+    # issue-14 scenarios: turn, sidestep, backward, the command sequence, pushes at 40 phases).
     "op3": WalkingParams(
         step_time=0.32,
         step_width=0.08,
         step_height=0.025,
         step_box=((-0.06, 0.06), (0.14, 0.16)),
-        max_turn=0.8,
+        max_turn=1.0,
+        weights=AdjustmentWeights(step_lateral=10.0),
+        goal_lead=(0.03, 0.3),
+        landing_learning=0.3,
+        max_landing_bias=0.015,
+        cop_gain=10.0,
+        cop_leak=0.3,
+        max_cop_correction=0.03,
     ),
     # The T1's 0.6 s step of its planned gait (0.46 s single + 0.14 s double support) is all single
     # support here, and its DCM grows 12-fold over it: with 0.45 s and the landing point frozen at
@@ -92,6 +105,19 @@ COMMAND_PARAMS: dict[str, WalkingParams] = {
     "t1": WalkingParams(step_time=0.45, freeze=0.5),
 }
 """Controller parameters per robot, tuned in MuJoCo; absent: :class:`WalkingParams` defaults."""
+
+
+COMMAND_SEQUENCE = (
+    (0.0, 0.2, 0.0, 0.0),
+    (4.0, 0.15, 0.0, 0.3),
+    (8.0, 0.0, 0.05, 0.0),
+    (12.0, 0.0, 0.0, 0.5),
+    (16.0, -0.1, 0.0, 0.0),
+    (20.0, 0.0, 0.0, 0.0),
+)
+"""A command table (rows ``t, vx, vy, wz``: s, m/s, m/s, rad/s) that exercises every kind of
+command: forward 0.2 m/s, a curve, a sidestep, a turn in place, backward, stop (the tests' and the
+report's)."""
 
 
 @dataclass(frozen=True)
@@ -311,6 +337,7 @@ class CommandWalkReport:
     turn_rate: float
     segments: tuple[Segment, ...]
     steps: int
+    step_time: float
     steps_adjusted: int
     min_cop_margin: float
     saturated_fraction: float
@@ -352,6 +379,7 @@ class CommandWalkReport:
                 "mean_speed",
                 "turn_rate",
                 "steps",
+                "step_time",
                 "steps_adjusted",
                 "min_cop_margin",
                 "saturated_fraction",
@@ -463,6 +491,7 @@ def simulate_command_walk(
     servo_feedforward_on: bool = True,
     torque_clip: bool = True,
     scale_balance: bool = True,
+    speed_share: float = 1.0,
 ) -> CommandWalkReport:
     """Walk the command table on the MuJoCo model of ``robot`` and measure it.
 
@@ -488,6 +517,11 @@ def simulate_command_walk(
         Scale the controller's balance gains to the robot's mass and servo stiffness
         (:func:`bipedlab.lipm.balance.scale_to_robot`, the rule of ``sim walk --feedback``; a no-op
         on the OP3, 6.6-fold on the Booster T1).
+    speed_share : float
+        The controller moves the joint targets at most at this share of the servos' speed
+        ``forcerange / damping`` (in (0, 1]): below 1 the damping leaves torque to hold and
+        accelerate the legs (on the OP3, 0.6 keeps the servos off their limits but caps the walk
+        near 0.2 m/s).
 
     Returns
     -------
@@ -506,6 +540,8 @@ def simulate_command_walk(
     substeps = max(1, int(round(control_period / m.opt.timestep)))
     dt = substeps * m.opt.timestep
     limits = servo_limits(sim)
+    check_range("speed_share", speed_share, 0.0, 1.0, low_open=True)
+    planned = replace(limits, speed=speed_share * limits.speed)
     params = params or COMMAND_PARAMS.get(robot.name, WalkingParams())
     if scale_balance:
         com_height = params.com_height if params.com_height is not None else robot.gait.com_height
@@ -517,7 +553,7 @@ def simulate_command_walk(
             leg_length=robot.leg_length,
         )
         params = replace(params, balance=balance)
-    ctrl = WalkingController(robot, dt, params, servo=limits)
+    ctrl = WalkingController(robot, dt, params, servo=planned)
     signs = sim.leg_signs
     actuators = sim.leg_actuators
 
@@ -591,7 +627,7 @@ def simulate_command_walk(
         row = _command_at(rows, t) if t >= 0 else CommandRow(0.0, 0.0, 0.0, 0.0)
         ctrl.command(row.vx, row.vy, row.wz)
         state = MeasuredState(
-            com[:2], vel[:2], feet, feet_yaw, roll, pitch, float(ang[0]), float(ang[1])
+            com[:2], vel[:2], feet, feet_yaw, roll, pitch, float(ang[0]), float(ang[1]), cop
         )
         q = ctrl.step(state)
         target = q * signs
@@ -651,8 +687,14 @@ def simulate_command_walk(
             tr["feet_yaw"].append(feet_yaw)
             tr["command"].append((row.vx, row.vy, row.wz))
             tr["support"].append(ctrl.support)
+            # Saturated: a servo at its torque limit, or asked for more than the clip let through
+            # (the clip keeps the output just under the limit; the joint lags its target all the
+            # same).
             tr["saturated"].append(
-                bool(np.any(np.abs(data.actuator_force[actuators]) >= SATURATED * torque_lim))
+                bool(
+                    clipped.any()
+                    or np.any(np.abs(data.actuator_force[actuators]) >= SATURATED * torque_lim)
+                )
             )
             tr["clipped"].append(bool(clipped.any()))
             tr["margin"].append(_cop_margin(robot, cop, per_foot, feet, feet_yaw))
@@ -785,6 +827,7 @@ def _summarize(
         turn_rate=turn_rate,
         segments=tuple(segments),
         steps=len(ctrl.footsteps),
+        step_time=ctrl.step_time,
         steps_adjusted=ctrl.steps_adjusted,
         min_cop_margin=float(finite.min()) if len(finite) else math.nan,
         saturated_fraction=saturated,
@@ -800,6 +843,7 @@ def _summarize(
 
 __all__ = [
     "COMMAND_PARAMS",
+    "COMMAND_SEQUENCE",
     "CommandRow",
     "CommandWalkReport",
     "PhasePush",

@@ -70,7 +70,7 @@ def test_bad_command_input_is_one_line_and_exit_2(capsys, args, needle):
 
 @requires_op3
 def test_command_study_cli_writes_results_and_a_figure_and_resumes(capsys, tmp_path):
-    args = ("sim", "command-study", "--robot", "op3", "--out", str(tmp_path))
+    args = ("sim", "speed-study", "--commanded", "--robot", "op3", "--out", str(tmp_path))
     args += ("--axes", "turning", "--speeds", "0.3", "--duration", "1.5", "--json")
     code, out, err = run(capsys, *args)
     assert code == 0, err
@@ -90,10 +90,20 @@ def test_command_study_cli_writes_results_and_a_figure_and_resumes(capsys, tmp_p
         (("--axes", "upward"), "--axes"),
         (("--speeds", "fast"), "--speeds"),
         (("--duration", "0.1"), "--duration"),
+        (("--distance", "2"), "--distance"),
+        (("--generators", "lipm"), "--generators"),
     ],
 )
 def test_bad_command_study_input_is_one_line_and_exit_2(capsys, tmp_path, args, needle):
-    code, out, err = run(capsys, "sim", "command-study", "--out", str(tmp_path), *args)
+    code, out, err = run(capsys, "sim", "speed-study", "--commanded", "--out", str(tmp_path), *args)
+    _one_line(code, err, needle)
+
+
+@pytest.mark.parametrize(
+    "args,needle", [(("--axes", "turning"), "--axes"), (("--duration", "5"), "--duration")]
+)
+def test_a_commanded_study_option_without_commanded_is_refused(capsys, tmp_path, args, needle):
+    code, out, err = run(capsys, "sim", "speed-study", "--out", str(tmp_path), *args)
     _one_line(code, err, needle)
 
 
@@ -109,3 +119,17 @@ def test_a_planned_walk_option_with_a_command_is_refused_not_ignored(capsys, ext
     code, out, err = run(capsys, "sim", "walk", "--vx", "0.1", "--duration", "1", *extra)
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]
     assert code == 2 and len(lines) == 1 and name in lines[0] and "planned" in lines[0], err
+
+
+@requires_op3
+def test_a_walk_on_command_writes_its_figure(capsys, tmp_path):
+    args = ("sim", "walk", "--robot", "op3", "--vx", "0.1", "--duration", "1")
+    code, out, err = run(capsys, *args, "--plots", str(tmp_path), "--json")
+    assert code == 0, err
+    png = tmp_path / "op3_command_walk.png"
+    assert json.loads(out)["plots"] == [str(png)]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+    png.write_text("not a figure")  # a file bipedlab did not write is refused, not replaced
+    code, out, err = run(capsys, *args, "--plots", str(tmp_path))
+    assert code == 2 and "--plots" in err
+    assert png.read_text() == "not a figure"

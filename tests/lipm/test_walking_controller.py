@@ -93,11 +93,13 @@ def test_step_adjustment_brings_a_pushed_dcm_back_to_its_path():
     assert res.position[0] > u_nom[0] and res.position[1] < u_nom[1]  # it steps with the push
 
 
-def test_step_adjustment_matches_a_general_qp_solver_with_bounds_active():
+@pytest.mark.parametrize("weights", [AdjustmentWeights(), AdjustmentWeights(step_lateral=5.0)])
+def test_step_adjustment_matches_a_general_qp_solver_with_bounds_active(weights):
     T, p, u_nom, b_nom, xi = _nominal_case()
     pushed = xi + np.array([0.03, -0.02])
     box = ((-0.04, -0.16), (0.10, -0.06))  # the right foot: lateral bounds negative
-    bounds, weights = (0.25, 0.40), AdjustmentWeights()
+    bounds = (0.25, 0.40)
+    lateral = weights.step if weights.step_lateral is None else weights.step_lateral
     res = adjust_step(
         pushed,
         p,
@@ -115,8 +117,10 @@ def test_step_adjustment_matches_a_general_qp_solver_with_bounds_active():
     def cost(z):
         u, tau = z[:2], z[2]
         b = q * tau - u  # relative to p
+        e = u - (u_nom - p)
         return (
-            weights.step * np.sum((u - (u_nom - p)) ** 2)
+            weights.step * e[0] ** 2
+            + lateral * e[1] ** 2
             + weights.timing * (tau - math.exp(OMEGA * T)) ** 2
             + weights.offset * np.sum((b - b_nom) ** 2)
         )
@@ -203,6 +207,44 @@ def test_stop_command_stops_standing():
     left, right = ctrl.feet
     assert abs(left[0] - right[0]) < 0.02  # side by side
     assert np.linalg.norm(ctrl.vel) < 0.02
+
+
+def test_the_landing_bias_learns_a_constant_miss_and_aims_against_it():
+    """A swing foot that always lands 1 cm further out than aimed: the learnt bias converges to
+    the miss, and the aim moves in by it, so that the feet land where the steps were planned."""
+    miss = 0.01
+    ctrl = _controller(landing_learning=0.5, max_landing_bias=0.03)
+    ctrl.command(0.1, 0.0, 0.0)
+    landed = []
+    for _ in range(2000):
+        state = ctrl.reference_state()
+        if ctrl.mode == "walking" and ctrl.t + ctrl.dt >= ctrl.T - 1e-9:
+            i = 0 if ctrl.swing_side > 0 else 1  # the foot about to land: out by `miss`
+            state.feet[i, 1] += ctrl.swing_side * miss
+            landed.append((ctrl.swing_side, ctrl.u.copy(), state.feet[i, :2].copy()))
+        ctrl.step(state)
+    for side in (1, -1):
+        np.testing.assert_allclose(ctrl.landing_bias[side], [0.0, side * miss], atol=1e-3)
+    side, planned, where = landed[-1]
+    assert abs(where[1] - planned[1]) < 2e-3  # the aim moved in: it lands as planned
+
+
+def test_the_cop_correction_moves_the_ankles_toward_the_reference_zmp():
+    """A measured CoP behind and to the right of the reference ZMP: the stance ankles pitch toes
+    down (moves the CoP forward) and roll to move it left, growing at cop_gain per metre."""
+    ctrl = _controller(cop_gain=10.0, cop_leak=1e9)
+    state = ctrl.reference_state()
+    state.cop = ctrl.zmp + np.array([-0.02, -0.01])
+    for _ in range(25):
+        ctrl.step(state)
+        state = ctrl.reference_state()
+        state.cop = ctrl.zmp + np.array([-0.02, -0.01])
+    assert ctrl.mode == "standing"  # both ankles stance, both feet heading 0
+    np.testing.assert_allclose(ctrl.cop_correction, [[0.2 * 0.1, -0.1 * 0.1]] * 2, rtol=1e-6)
+    state.cop = None  # no sensor: the correction holds
+    before = ctrl.cop_correction.copy()
+    ctrl.step(state)
+    np.testing.assert_allclose(ctrl.cop_correction, before)
 
 
 def test_bad_commands_are_refused():

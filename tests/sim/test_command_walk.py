@@ -5,6 +5,7 @@ import pytest
 
 from bipedlab.errors import ParameterError
 from bipedlab.sim.command_walk import (
+    COMMAND_SEQUENCE,
     CommandRow,
     PhasePush,
     constant_command,
@@ -68,6 +69,8 @@ def test_op3_walks_forward_on_command_and_reports_the_metrics(op3_forward):
     assert seg["mean_velocity"][0] > 0.05
     assert r.ik_failures == 0
     assert 0.0 <= s["saturated_fraction"] <= 1.0
+    # a tick whose target the torque clip cut counts as saturated
+    assert s["saturated_fraction"] >= s["torque_clipped_fraction"]
     assert s["steps"] >= 5
 
 
@@ -94,16 +97,16 @@ def _ten_seconds(op3_sim, vx=0.0, vy=0.0, wz=0.0):
 
 @pytest.mark.slow
 def test_op3_forward_sustained_ten_seconds_then_stops_standing(op3_sim):
-    """Target (issue 14): >= 0.40 m/s sustained 10 s, then stop standing. Achieved: 0.22 m/s at a
-    0.30 m/s command (a 0.40 m/s command falls at 11.6 s, 1.6 s after its stop)."""
+    """Target (issue 14): >= 0.40 m/s sustained 10 s, then stop standing. Achieved: 0.24 m/s at a
+    0.30 m/s command, and no faster at any command (see the strict xfail below)."""
     r = _ten_seconds(op3_sim, vx=0.3)
     assert not r.fell, r.fall_reason
     assert r.standing_at_end
-    assert r.segments[0].mean_velocity[0] >= 0.19
+    assert r.segments[0].mean_velocity[0] >= 0.22
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 14 target 0.40 m/s: the OP3 reaches 0.22 m/s")
+@pytest.mark.xfail(strict=True, reason="issue 14 target 0.40 m/s: the OP3 levels off at 0.24 m/s")
 def test_op3_forward_target(op3_sim):
     """Target (issue 14): >= 0.40 m/s forward sustained 10 s, then stop standing."""
     r = _ten_seconds(op3_sim, vx=0.45)
@@ -112,76 +115,67 @@ def test_op3_forward_target(op3_sim):
 
 @pytest.mark.slow
 def test_op3_turns_in_place(op3_sim):
-    """Target (issue 14): >= 1.2 rad/s in place. Achieved: 1.05 rad/s at a 1.2 rad/s command."""
-    r = _ten_seconds(op3_sim, wz=1.2)
+    """Target (issue 14): >= 1.2 rad/s in place. Met: 1.4 rad/s at a 1.5 rad/s command."""
+    r = _ten_seconds(op3_sim, wz=1.5)
     assert not r.fell, r.fall_reason
     assert r.standing_at_end
-    assert r.segments[0].mean_velocity[2] >= 1.0
+    assert r.segments[0].mean_velocity[2] >= 1.2
     assert np.hypot(*r.segments[0].mean_velocity[:2]) < 0.05  # in place
 
 
 @pytest.mark.slow
 def test_op3_sidesteps(op3_sim):
-    """Target (issue 14): >= 0.10 m/s sideways. Achieved and sustained: 0.05 m/s (a 0.10 m/s
-    command reaches 0.096 m/s but falls in the stop after it), without drifting forward."""
-    r = _ten_seconds(op3_sim, vy=0.05)
+    """Target (issue 14): >= 0.10 m/s sideways. Met: 0.106 m/s at a 0.11 m/s command, sustained
+    10 s and stopped standing, without drifting forward."""
+    r = _ten_seconds(op3_sim, vy=0.11)
     assert not r.fell, r.fall_reason
     assert r.standing_at_end
     vx, vy, _ = r.segments[0].mean_velocity
-    assert vy >= 0.04 and abs(vx) < 0.02
+    assert vy >= 0.10 and abs(vx) < 0.02
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 14 target 0.10 m/s sideways: falls stopping from it")
-def test_op3_sidestep_target(op3_sim):
-    """Target (issue 14): >= 0.10 m/s sideways, sustained and stopped standing."""
-    r = _ten_seconds(op3_sim, vy=0.1)
-    assert not r.fell and r.standing_at_end and r.segments[0].mean_velocity[1] >= 0.10
-
-
-@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True, reason="issue 14 target <= 10 %: the OP3's servos saturate ~50 % of a 0.25 walk"
+)
 def test_op3_servos_saturate_rarely_at_a_quarter_metre_per_second(op3_sim):
-    """Target (issue 14): servo saturation <= 10 % of a 0.25 m/s walk."""
+    """Target (issue 14): servo saturation <= 10 % of a 0.25 m/s walk (a servo at its torque
+    limit, or asked for more than the torque clip lets through)."""
     r = _ten_seconds(op3_sim, vx=0.25)
     assert not r.fell, r.fall_reason
     assert r.saturated_fraction <= 0.10
 
 
-SEQUENCE = [
-    (0, 0.2, 0, 0),
-    (4, 0.15, 0, 0.3),
-    (8, 0, 0.05, 0),
-    (12, 0, 0, 0.5),
-    (16, -0.1, 0, 0),
-    (20, 0, 0, 0),
-]
-"""The issue's command sequence: forward 0.2 m/s, curve, sidestep, turn in place, backward, stop."""
+@pytest.mark.slow
+def test_op3_saturation_is_the_price_of_the_servos_speed(op3_sim):
+    """What bounds the saturation target: planning the joints at 60 % of the servos' speed keeps
+    them off their limits (<= 10 %) but the walk then reaches only ~0.2 m/s of a 0.25 command;
+    at the full speed it reaches 0.23 m/s with the servos saturated about half the time."""
+    slow = simulate_command_walk(
+        "op3", constant_command(0.25, 0, 0, 10.0), op3_sim, speed_share=0.6
+    )
+    full = _ten_seconds(op3_sim, vx=0.25)
+    assert not slow.fell and not full.fell
+    assert slow.saturated_fraction <= 0.10 < 0.3 <= full.saturated_fraction
+    assert slow.segments[0].mean_velocity[0] < 0.22 <= full.segments[0].mean_velocity[0]
 
 
 @pytest.fixture(scope="module")
 def op3_sequence(op3_sim):
-    return simulate_command_walk("op3", SEQUENCE, op3_sim)
+    return simulate_command_walk("op3", COMMAND_SEQUENCE, op3_sim)
 
 
 @pytest.mark.slow
-def test_op3_command_sequence_walks_every_row(op3_sequence):
+def test_op3_command_sequence(op3_sequence):
     """Target (issue 14): the sequence without a fall, tracking error <= 15 % of each command.
-    Achieved: every row walked (the fall comes 0.7 s into the final stop); forward 3 % and turn in
-    place 8 % error, the curve 25 %, the sidestep after the curve and the backward walk ~100 %."""
+    Met: no fall, stops standing; errors 2 / 9 / 11 / 4 / 7 % (forward, curve, sidestep, turn in
+    place, backward)."""
     r = op3_sequence
-    assert r.fall_time is None or r.fall_time >= 20.0
-    errors = [s.tracking_error for s in r.segments[:-1]]
-    assert errors[0] <= 0.15 and errors[3] <= 0.15
-    assert errors[1] <= 0.35
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 14: falls in the final stop; sidestep/backward drift")
-def test_op3_command_sequence_target(op3_sequence):
-    """Target (issue 14): no fall, tracking error <= 15 % of each command."""
-    r = op3_sequence
-    assert not r.fell
-    assert all(s.tracking_error <= 0.15 for s in r.segments if s.tracking_error is not None)
+    assert not r.fell, r.fall_reason
+    assert r.standing_at_end
+    errors = [s.tracking_error for s in r.segments if s.tracking_error is not None]
+    assert len(errors) == 5
+    assert max(errors) <= 0.15, errors
 
 
 def _pushes_survived(op3_sim, direction):
@@ -199,12 +193,12 @@ def _pushes_survived(op3_sim, direction):
 @pytest.mark.slow
 def test_op3_survives_sagittal_pushes_at_twenty_phases(op3_sim):
     """Target (issue 14): >= 18 of 20 pushes of 0.5 N s survived during a 0.25 m/s walk. Met:
-    20 of 20 sagittal."""
+    20 of 20."""
     assert _pushes_survived(op3_sim, "sagittal") >= 18
 
 
 @pytest.mark.slow
 def test_op3_survives_lateral_pushes_at_twenty_phases(op3_sim):
     """Target (issue 14): >= 18 of 20 lateral pushes of 0.5 N s survived during a 0.25 m/s walk.
-    Achieved: 14 of 20 (what bounds it is not isolated yet)."""
-    assert _pushes_survived(op3_sim, "lateral") >= 14
+    Met: 20 of 20 (14 before the landing bias, the CoP feedback and the lateral step weight)."""
+    assert _pushes_survived(op3_sim, "lateral") >= 18

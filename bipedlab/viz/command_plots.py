@@ -1,0 +1,164 @@
+"""A walk on command in MuJoCo, as measured: one figure (PNG), :func:`plot_command_walk`.
+
+Four panels: the path seen from above (the CoM, and each foot where it landed: the measured ankle
+when the controller's support switched to it), the forward and sideways speed and the turn rate
+against the command (measured over a sliding window of two steps, in the torso's heading frame, as
+:func:`bipedlab.sim.command_walk.simulate_command_walk` measures its segments), and the centre of
+pressure's margin inside the loaded sole in single support with the ticks on which a servo was
+saturated. Renders off-screen (Agg); written atomically.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from bipedlab._io import save_figure  # noqa: E402
+
+
+def windowed_velocity(time, com, yaw, window: float) -> tuple[np.ndarray, np.ndarray]:
+    """Heading-frame velocity over a centred sliding window.
+
+    Parameters
+    ----------
+    time : array_like
+        (n,) s, increasing.
+    com : array_like
+        (n, 2) CoM position, world frame, m.
+    yaw : array_like
+        (n,) torso heading, rad (unwrapped here).
+    window : float
+        Window length, s.
+
+    Returns
+    -------
+    tuple[numpy.ndarray, numpy.ndarray]
+        The window centres' times (m,), s, and (m, 3) velocities: forward and leftward (m/s) in the
+        heading at the window's middle, and the turn rate (rad/s).
+    """
+    t = np.asarray(time, dtype=float)
+    c = np.asarray(com, dtype=float)[:, :2]
+    h = np.unwrap(np.asarray(yaw, dtype=float))
+    half = window / 2
+    lo = np.searchsorted(t, t - half)
+    hi = np.minimum(np.searchsorted(t, t + half), len(t) - 1)
+    ok = (t - half >= t[0] - 1e-9) & (t + half <= t[-1] + 1e-9) & (hi > lo)
+    a, b = lo[ok], hi[ok]
+    span = t[b] - t[a]
+    d = (c[b] - c[a]) / span[:, None]
+    mid = 0.5 * (h[a] + h[b])
+    cos, sin = np.cos(mid), np.sin(mid)
+    v = np.column_stack([cos * d[:, 0] + sin * d[:, 1], -sin * d[:, 0] + cos * d[:, 1]])
+    return t[ok], np.column_stack([v, (h[b] - h[a]) / span])
+
+
+def landings(report) -> list[tuple[int, np.ndarray]]:
+    """Where each foot landed: at every switch of the controller's support to a foot, its measured
+    ankle (x, y), with the side (+1 left, -1 right).
+
+    Parameters
+    ----------
+    report : bipedlab.sim.command_walk.CommandWalkReport
+
+    Returns
+    -------
+    list[tuple[int, numpy.ndarray]]
+    """
+    tr = report.trace
+    support = np.asarray(tr["support"])
+    out = []
+    for k in np.flatnonzero(np.diff(support) != 0) + 1:
+        s = int(support[k])
+        if s:  # the foot that now carries the robot landed
+            out.append((s, np.asarray(tr["feet"][k][0 if s > 0 else 1][:2], dtype=float)))
+    return out
+
+
+def plot_command_walk(report, path: str | os.PathLike, step_time: float) -> Path:
+    """The figure of the module docstring for one command walk.
+
+    Parameters
+    ----------
+    report : bipedlab.sim.command_walk.CommandWalkReport
+    path : str or os.PathLike
+        The PNG to write.
+    step_time : float
+        The controller's step duration, s (the velocity window is two steps).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    tr = report.trace
+    t = np.asarray(tr["time"])
+    fig = plt.figure(figsize=(13, 8.5))
+    grid = fig.add_gridspec(3, 2, width_ratios=(1.0, 1.25))
+    top = fig.add_subplot(grid[:, 0])
+    axes = [fig.add_subplot(grid[i, 1]) for i in range(3)]
+    for i in range(1, 3):
+        axes[i].sharex(axes[0])
+    status = (
+        f"fell at {report.fall_time:.2f} s ({report.fall_reason})"
+        if report.fell
+        else ("stopped standing" if report.standing_at_end else "did not come to rest")
+    )
+    fig.suptitle(
+        f"{report.robot}: walking on command, {report.steps} steps ({report.steps_adjusted} "
+        f"adjusted), {status}; servos saturated {report.saturated_fraction:.0%} of the time",
+        fontsize=10,
+    )
+    if len(t):
+        com = np.asarray(tr["com"])[:, :2]
+        top.plot(com[:, 0], com[:, 1], color="k", lw=1.2, label="CoM")
+        for side, colour, name in ((1, "tab:blue", "left foot"), (-1, "tab:red", "right foot")):
+            pts = np.array([p for s, p in landings(report) if s == side]).reshape(-1, 2)
+            top.plot(pts[:, 0], pts[:, 1], "s", ms=4, color=colour, label=f"{name} landed")
+        for seg in report.segments:
+            k = min(int(np.searchsorted(t, seg.start)), len(t) - 1)
+            top.annotate(f"{seg.start:g} s", com[k], fontsize=7, color="0.3")
+        top.plot(*com[0], "o", color="tab:green", label="start")
+        top.plot(*com[-1], "x", color="k", ms=8, label="end")
+        top.set_aspect("equal", adjustable="datalim")
+        top.set_xlabel("x, m")
+        top.set_ylabel("y, m")
+        top.set_title("path from above", fontsize=9)
+        top.legend(fontsize=7, loc="best")
+        tc, vel = windowed_velocity(t, com, np.asarray(tr["rpy"])[:, 2], 2.0 * step_time)
+        cmd = np.asarray(tr["command"])
+        labels = ("forward, m/s", "sideways, m/s")
+        for j, (ax, label) in enumerate(zip(axes[:2], labels)):
+            ax.plot(t, cmd[:, j], color="0.5", drawstyle="steps-post", label="command")
+            ax.plot(tc, vel[:, j], color="tab:blue", label="measured (two-step window)")
+            ax.set_ylabel(label, fontsize=8)
+        twin = axes[1].twinx()
+        twin.plot(t, cmd[:, 2], color="0.5", ls=":", drawstyle="steps-post")
+        twin.plot(tc, vel[:, 2], color="tab:orange", label="turn rate, measured")
+        twin.set_ylabel("turn rate, rad/s (dotted: command)", fontsize=8, color="tab:orange")
+        axes[0].legend(fontsize=7, loc="best")
+        margin = np.asarray(tr["margin"], dtype=float) * 1000
+        axes[2].plot(t, margin, ".", ms=1.5, color="tab:green", label="CoP margin in the sole")
+        sat = np.asarray(tr["saturated"], dtype=bool)
+        axes[2].plot(
+            t[sat], np.zeros(int(sat.sum())), "|", color="tab:red", ms=6, label="saturated"
+        )
+        axes[2].set_ylabel("CoP margin, mm", fontsize=8)
+        axes[2].set_xlabel("time since the first command, s")
+        axes[2].legend(fontsize=7, loc="best")
+        if report.fell:
+            for ax in axes:
+                ax.axvline(report.fall_time, color="k", ls="--", lw=0.8)
+    for ax in (top, *axes):
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=8)
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=110)
+
+
+__all__ = ["landings", "plot_command_walk", "windowed_velocity"]
