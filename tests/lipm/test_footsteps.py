@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from bipedlab.errors import ParameterError, PlanError
+from bipedlab.errors import ModelNotFoundError, OptionalDependencyError, ParameterError, PlanError
 from bipedlab.lipm.footsteps import (
     FootstepPlan,
     arc_plan,
@@ -21,7 +21,14 @@ from bipedlab.lipm.pendulum import time_constant
 from bipedlab.lipm.robots import get_robot
 
 AF10 = get_robot("af10")
-OP3 = get_robot("op3")
+
+
+def _robot(name: str):
+    """A built-in robot; the OP3 is read from its model file, and the test skips without it."""
+    try:
+        return get_robot(name)
+    except (ModelNotFoundError, OptionalDependencyError) as exc:
+        pytest.skip(f"{name} is not available here: {exc}")
 
 
 @pytest.fixture(scope="module")
@@ -95,8 +102,9 @@ def test_eq_14_placement_of_a_turning_step():
     assert np.allclose(plan.position[2], plan.position[1] + half + rot @ half, atol=1e-15)
 
 
-@pytest.mark.parametrize("robot", [AF10, OP3], ids=["af10", "op3"])
-def test_turning_in_place_keeps_the_soles_apart(robot):
+@pytest.mark.parametrize("name", ["af10", "op3"])
+def test_turning_in_place_keeps_the_soles_apart(name):
+    robot = _robot(name)
     plan = arc_plan(robot, robot.gait, 0.0, math.pi)
     assert np.allclose(plan.final_pose[:2], 0.0, atol=1e-12)
     assert abs(plan.final_pose[2]) == pytest.approx(math.pi, abs=1e-9)
@@ -107,14 +115,16 @@ def test_turning_in_place_keeps_the_soles_apart(robot):
 
 @pytest.mark.parametrize("goal", [(1.0, 0.5, math.pi / 2), (-0.4, 0.3, -1.0), (0.5, -0.2, 0.0)])
 def test_goal_plans_end_exactly_at_the_goal(goal):
-    plan = goal_plan(OP3, OP3.gait, goal)
+    op3 = _robot("op3")
+    plan = goal_plan(op3, op3.gait, goal)
     assert np.allclose(plan.final_pose[:2], goal[:2], atol=1e-9)
     assert math.remainder(plan.final_pose[2] - goal[2], 2 * math.pi) == pytest.approx(0, abs=1e-9)
 
 
 def test_waypoints_are_visited_in_order():
     pts = [(0.5, 0.0), (0.5, 0.5)]
-    plan = waypoint_plan(OP3, OP3.gait, pts, final_yaw=math.pi)
+    op3 = _robot("op3")
+    plan = waypoint_plan(op3, op3.gait, pts, final_yaw=math.pi)
     mids = 0.5 * (plan.position[1:] + plan.position[:-1])
     for p in pts:
         assert np.min(np.linalg.norm(mids - p, axis=1)) < 0.06
