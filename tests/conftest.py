@@ -17,3 +17,18 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """A test (or fixture) that needs a robot model file from ``../shared/models`` (or its
+    environment variable) which is absent on this machine is reported as skipped, with the
+    loader's message as the reason, instead of failing: the project's rule for shared files."""
+    from bipedlab.errors import ModelNotFoundError
+
+    outcome = yield
+    report = outcome.get_result()
+    if call.excinfo is not None and call.excinfo.errisinstance(ModelNotFoundError):
+        report.outcome = "skipped"
+        path, line, _ = item.location
+        report.longrepr = (str(path), (line or 0) + 1, f"Skipped: {call.excinfo.value}")

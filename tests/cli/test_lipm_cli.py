@@ -10,6 +10,8 @@ import pytest
 from cli_runner import run_in_process as run
 from PIL import Image
 
+from bipedlab.lipm.robot_model import find_model_file
+
 
 def test_plan_json_has_the_documented_keys_and_the_demo_numbers(capsys):
     code, out, err = run(
@@ -42,6 +44,9 @@ def test_plan_json_has_the_documented_keys_and_the_demo_numbers(capsys):
     assert 0 < d["max_joint_speed"] < 50
 
 
+@pytest.mark.skipif(
+    find_model_file("op3") is None, reason="the ROBOTIS OP3 model file is absent on this machine"
+)
 def test_plan_writes_every_column_and_prints_a_table(capsys, tmp_path):
     csv = tmp_path / "walk.csv"
     code, out, err = run(
