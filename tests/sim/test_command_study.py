@@ -99,3 +99,33 @@ def test_study_resumes_stops_a_failing_ladder_and_refuses_other_settings(tmp_pat
         cs.command_limits("op3", other, axes=("forward",), ladders=ladder, duration=5.0)
     rec = json.loads((tmp_path / "command_study_op3.json").read_text())
     assert all(math.isfinite(t["achieved"]) for t in rec["trials"])
+
+
+def test_an_axis_that_falls_short_of_its_command_levels_off_by_its_largest_share(tmp_path):
+    def trial(command, achieved, shares, sustained=True):
+        return cs.CommandTrial(
+            "forward",
+            command,
+            sustained,
+            achieved,
+            abs(achieved - command) / command,
+            None,
+            "",
+            *shares,
+            0,
+            30,
+            20,
+        )
+
+    paths = (tmp_path / "a.json", tmp_path / "a.png")
+    tracked = cs.CommandStudy("op3", 10.0, (trial(0.2, 0.19, (0.3, 0.2, 0.1)),), *paths)
+    assert tracked.levels_off("forward") is None  # 95 % of the command: it tracks
+    short = cs.CommandStudy(
+        "op3",
+        10.0,
+        (trial(0.2, 0.19, (0.3, 0.2, 0.1)), trial(0.3, 0.24, (0.58, 0.58, 0.63))),
+        *paths,
+    )
+    assert short.levels_off("forward") == ("ZMP margin", 0.63)  # 80 %: short, the edge most
+    assert short.summary()["axes"]["forward"]["levels_off"] == ["ZMP margin", 0.63]
+    assert short.levels_off("turning") is None  # no trial
