@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from typing import Any
 
@@ -260,6 +261,28 @@ def parse_floats(name: str, text: str | None, n: int | None = None) -> list[floa
     if any(not math.isfinite(v) for v in vals):
         raise ParameterError(name, text, "finite numbers")
     return vals
+
+
+def refuse_options(given: dict[str, Any], valid: str) -> None:
+    """Refuse the first option that was given where it does not apply (its value not None).
+
+    Parameters
+    ----------
+    given : dict
+        Option name -> its value, None when not given (a flag: ``True`` or None).
+    valid : str
+        What is valid instead, for the error.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first option given.
+    """
+    for name, value in given.items():
+        if value is not None:
+            raise ParameterError(
+                name, str(value) if isinstance(value, os.PathLike) else value, valid
+            )
 
 
 def parse_range(name: str, text: str) -> np.ndarray:

@@ -9,9 +9,11 @@ import typer
 
 from bipedlab._io import check_out_dir
 from bipedlab.cli.common import (
+    parse_floats,
     parse_range,
     print_json,
     print_table,
+    refuse_options,
     sim_app,
 )
 from bipedlab.cli.robot import resolve_robot
@@ -118,14 +120,11 @@ def walk_cmd(
             "--com-height": com_height,
             "--step-height": step_height,
         }
-        for name, value in planned_only.items():
-            if value is not None:
-                raise ParameterError(
-                    name,
-                    str(value) if isinstance(value, Path) else value,
-                    "nothing with --commands or --vx/--vy/--wz/--duration: it belongs to planned "
-                    "walks (walking on command replans its own steps and balances by itself)",
-                )
+        refuse_options(
+            planned_only,
+            "nothing with --commands or --vx/--vy/--wz/--duration: it belongs to planned walks "
+            "(walking on command replans its own steps and balances by itself)",
+        )
         _command_walk(robot, commands, vx, vy, wz, duration, plots, json)
         return
     from bipedlab.lipm.preview import plan_with
@@ -265,7 +264,7 @@ def _command_walk(robot, commands, vx, vy, wz, duration, plots, json) -> None:
     if figure is not None:
         from bipedlab.viz.command_plots import plot_command_walk
 
-        summary["plots"] = [str(plot_command_walk(report, figure, report.step_time))]
+        summary["plots"] = [str(plot_command_walk(report, figure))]
     if json:
         print_json(summary)
         return
@@ -372,29 +371,23 @@ def speed_study_cmd(
     (atomically); rerunning the same command resumes.
     """
     check_out_dir("--out", out)
-    planned_only = {
-        "--generators": generators is not None,
-        "--feedback": feedback,
-        "--step-lengths": step_lengths is not None,
-        "--single-supports": single_supports is not None,
-        "--distance": distance is not None,
-    }
-    commanded_only = {
-        "--axes": axes is not None,
-        "--speeds": speeds is not None,
-        "--duration": duration is not None,
-    }
     if commanded:
-        for name, given in planned_only.items():
-            if given:
-                raise ParameterError(
-                    name, "given with --commanded", "an option of the planned study only"
-                )
+        refuse_options(
+            {
+                "--generators": generators,
+                "--feedback": feedback or None,
+                "--step-lengths": step_lengths,
+                "--single-supports": single_supports,
+                "--distance": distance,
+            },
+            "nothing with --commanded: it belongs to the planned study",
+        )
         _commanded_study(robot, out, axes, speeds, duration, json)
         return
-    for name, given in commanded_only.items():
-        if given:
-            raise ParameterError(name, "given without --commanded", "an option of --commanded")
+    refuse_options(
+        {"--axes": axes, "--speeds": speeds, "--duration": duration},
+        "nothing without --commanded: it belongs to the study on command",
+    )
     _planned_study(
         robot,
         out,
@@ -489,10 +482,7 @@ def _commanded_study(robot, out, axes, speeds, duration, json):
             raise ParameterError("--axes", a, "forward, sideways or turning")
     ladders = None
     if speeds is not None:
-        try:
-            values = tuple(float(v) for v in speeds.split(",") if v.strip())
-        except ValueError:
-            raise ParameterError("--speeds", speeds, "comma-separated numbers") from None
+        values = tuple(parse_floats("--speeds", speeds))
         for v in values:
             check_range("--speeds", v, -3.0, 3.0)
         ladders = {a: values for a in names}

@@ -81,16 +81,14 @@ def landings(report) -> list[tuple[int, np.ndarray]]:
     return out
 
 
-def plot_command_walk(report, path: str | os.PathLike, step_time: float) -> Path:
+def plot_command_walk(report, path: str | os.PathLike) -> Path:
     """The figure of the module docstring for one command walk.
 
     Parameters
     ----------
     report : bipedlab.sim.command_walk.CommandWalkReport
     path : str or os.PathLike
-        The PNG to write.
-    step_time : float
-        The controller's step duration, s (the velocity window is two steps).
+        The PNG to write (the velocity window is two of the report's ``step_time``).
 
     Returns
     -------
@@ -130,7 +128,7 @@ def plot_command_walk(report, path: str | os.PathLike, step_time: float) -> Path
         top.set_ylabel("y, m")
         top.set_title("path from above", fontsize=9)
         top.legend(fontsize=7, loc="best")
-        tc, vel = windowed_velocity(t, com, np.asarray(tr["rpy"])[:, 2], 2.0 * step_time)
+        tc, vel = windowed_velocity(t, com, np.asarray(tr["rpy"])[:, 2], 2.0 * report.step_time)
         cmd = np.asarray(tr["command"])
         labels = ("forward, m/s", "sideways, m/s")
         for j, (ax, label) in enumerate(zip(axes[:2], labels)):
