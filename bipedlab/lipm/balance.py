@@ -1,6 +1,7 @@
 """Ankle, hip and swing-leg strategies: joint-angle corrections against torso tilt and DCM error.
 
-The math shared by the simulator's balance feedback (:class:`bipedlab.sim.feedback.BalanceFeedback`)
+The math shared by the simulator's balance feedback (:class:`bipedlab.sim.feedback.BalanceFeedback`,
+its gains :class:`FeedbackGains`)
 and the walking controller (:class:`bipedlab.lipm.walking_controller.WalkingController`). With the
 torso attitude (roll, pitch, rad; rates, rad/s), the DCM error ``e`` (measured - reference, m) in
 the heading frame (``e_x`` along, ``e_y`` across) and the CoM height z_c, in the canonical
@@ -81,6 +82,31 @@ class BalanceGains:
     max_shift: float = 0.03
 
 
+@dataclass(frozen=True)
+class FeedbackGains(BalanceGains):
+    """Gains of a planned walk's stabilizer (:class:`bipedlab.sim.feedback.BalanceFeedback`): those
+    of the ankle, hip and swing-leg strategies and the pelvis shift (:class:`BalanceGains`) and of
+    the foot placement.
+
+    Attributes
+    ----------
+    step_dcm : float
+        Sideways swing-foot displacement per unit sideways DCM error, m/m (foot placement; 0: off).
+    step_dcm_forward : float
+        The same along the heading, m/m.
+    max_step : float
+        Largest swing-foot displacement, m, on each horizontal axis.
+    """
+
+    step_dcm: float = 1.0
+    step_dcm_forward: float = 0.0
+    max_step: float = 0.02
+
+
+DEFAULT_FEEDBACK = FeedbackGains()
+"""The stabilizer's gains before :func:`scale_to_robot` scales them to a robot (tuned on the OP3)."""
+
+
 def robot_scale(
     *, mass: float, com_height: float, servo_kp: float, leg_length: float
 ) -> tuple[float, float]:
@@ -115,13 +141,13 @@ def scale_to_robot(
 
     The angle gains that make torques (``ankle_tilt``, ``ankle_rate``, ``ankle_dcm``, ``hip_tilt``)
     and ``max_ankle``, ``max_hip`` are multiplied by the torque factor of :func:`robot_scale`,
-    ``max_shift`` by its length factor; the kinematic gains (``com_dcm``, ``swing_tilt``) are ratios
-    and stay. A subclass's further fields are kept as they are (a copy of the same class).
+    ``max_shift`` (and a :class:`FeedbackGains`' ``max_step``) by its length factor; the kinematic
+    gains (``com_dcm``, ``swing_tilt``, ``step_dcm``) are ratios and stay.
 
     Parameters
     ----------
     gains : BalanceGains
-        Or a subclass (``bipedlab.sim.feedback.FeedbackGains``).
+        Or :class:`FeedbackGains`.
     mass : float
         Robot mass, kg.
     com_height : float
@@ -139,6 +165,7 @@ def scale_to_robot(
     s, s_len = robot_scale(
         mass=mass, com_height=com_height, servo_kp=servo_kp, leg_length=leg_length
     )
+    lengths = {"max_step": s_len * gains.max_step} if isinstance(gains, FeedbackGains) else {}
     return replace(
         gains,
         ankle_tilt=s * gains.ankle_tilt,
@@ -148,6 +175,7 @@ def scale_to_robot(
         max_ankle=s * gains.max_ankle,
         max_hip=s * gains.max_hip,
         max_shift=s_len * gains.max_shift,
+        **lengths,
     )
 
 
@@ -249,6 +277,8 @@ def clamp(value: float, limit: float) -> float:
 
 __all__ = [
     "BalanceGains",
+    "DEFAULT_FEEDBACK",
+    "FeedbackGains",
     "REFERENCE_LEG",
     "REFERENCE_STIFFNESS_RATIO",
     "clamp",

@@ -1,47 +1,56 @@
-"""MuJoCo physics validation of planned walks (optional extra ``sim``: the ``mujoco`` package).
+"""MuJoCo physics validation of walks (optional extra ``sim``: the ``mujoco`` package): one engine.
 
 * :mod:`~bipedlab.sim.models` — the robots' MuJoCo models: the AF10 generated from bipedlab's own
-  description (:mod:`~bipedlab.sim.af10_mjcf`), any robot read from its model file (the OP3, the
-  T1, a user's MJCF); :func:`load_sim_model`.
-* :mod:`~bipedlab.sim.playback` — :func:`simulate_walk`: a pattern played through the position
-  servos, with the servo feedforward (:mod:`~bipedlab.sim.feedforward`), optional balance
-  feedback (:mod:`~bipedlab.sim.feedback`, its gains scaled to the robot by :func:`robot_gains`)
-  and a push (:class:`TorsoPush`); returns a :class:`WalkReport` (:mod:`~bipedlab.sim.metrics`).
-* :mod:`~bipedlab.sim.command_walk` — :func:`simulate_command_walk`: walking on command (the
-  :class:`bipedlab.lipm.WalkingController` driven from the measured state), with its metrics.
-* :mod:`~bipedlab.sim.render` — offscreen video (EGL), skipped with a message where no GL exists.
-* :mod:`~bipedlab.sim.study` — :func:`speed_limits`: step length x single support, walked or fell,
-  and what limits the speed (figure: :mod:`~bipedlab.sim.study_figure`).
-* :mod:`~bipedlab.sim.tuning` — :func:`sim_robot`: the gaits each robot walks with in MuJoCo.
+  description (:mod:`~bipedlab.sim.af10_mjcf`), any robot read from its model file;
+  :func:`load_sim_model`.
+* :mod:`~bipedlab.sim.sensing` — :class:`Sensors`: what a robot's IMU, encoders and foot sensors
+  give, read once per tick (:class:`Measurement`), with one definition of the support phase.
+* :mod:`~bipedlab.sim.controller` — the one :class:`Controller` protocol; its implementations are
+  :class:`PlannedWalk` (:mod:`~bipedlab.sim.playback`: a pattern, open loop or with the
+  :class:`BalanceFeedback` stabilizer of :mod:`~bipedlab.sim.feedback`) and :class:`CommandedWalk`
+  (:mod:`~bipedlab.sim.command_walk`: the walking controller on velocity commands).
+* :mod:`~bipedlab.sim.engine` — :func:`run`: the one loop (clock, servos, pushes, falls, trace).
+* :mod:`~bipedlab.sim.metrics` — every metric of a trace, once: :class:`WalkReport`,
+  :class:`CommandWalkReport`.
+* :func:`simulate_walk` (a planned walk) and :func:`simulate_command_walk` (on command): a
+  controller, the loop, the report.
+* :mod:`~bipedlab.sim.study` — speed studies on one resumable runner (planned and commanded
+  trials).
+* :mod:`~bipedlab.sim.render`, :mod:`~bipedlab.sim.viewer` — offscreen video, live viewer.
 
-MuJoCo is imported only when a function needs it; without it they raise
+What a robot walks with comes from its profile (:mod:`bipedlab.lipm.profile`). MuJoCo is imported
+only when a function needs it; without it they raise
 :class:`bipedlab.errors.OptionalDependencyError`.
 """
 
-from bipedlab.sim.command_walk import CommandWalkReport, simulate_command_walk
-from bipedlab.sim.feedback import DEFAULT_GAINS, BalanceFeedback, FeedbackGains, robot_gains
-from bipedlab.sim.metrics import WalkReport, WalkTrace
+from bipedlab.sim.command_walk import CommandedWalk, simulate_command_walk
+from bipedlab.sim.controller import Controller, Reference, StartPose, Targets
+from bipedlab.sim.engine import Run, run
+from bipedlab.sim.feedback import BalanceFeedback
+from bipedlab.sim.metrics import CommandWalkReport, WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
-from bipedlab.sim.playback import simulate_walk
+from bipedlab.sim.playback import PlannedWalk, simulate_walk
 from bipedlab.sim.push import TorsoPush
-from bipedlab.sim.study import SpeedStudy, SpeedTrial, speed_limits
-from bipedlab.sim.tuning import sim_robot
+from bipedlab.sim.sensing import Measurement, Sensors
 
 __all__ = [
-    "DEFAULT_GAINS",
     "BalanceFeedback",
     "CommandWalkReport",
-    "FeedbackGains",
+    "CommandedWalk",
+    "Controller",
+    "Measurement",
+    "PlannedWalk",
+    "Reference",
+    "Run",
+    "Sensors",
     "SimModel",
-    "SpeedStudy",
-    "SpeedTrial",
+    "StartPose",
+    "Targets",
     "TorsoPush",
     "WalkReport",
     "WalkTrace",
     "load_sim_model",
-    "robot_gains",
-    "sim_robot",
+    "run",
     "simulate_command_walk",
     "simulate_walk",
-    "speed_limits",
 ]

@@ -1,26 +1,22 @@
-"""Walking on command in MuJoCo: :func:`simulate_command_walk` drives a
-:class:`~bipedlab.lipm.walking_controller.WalkingController` from the measured state.
+"""Walking on command in MuJoCo: the :class:`CommandedWalk` controller and
+:func:`simulate_command_walk`.
 
-Every control tick (:data:`CONTROL_PERIOD`) the loop measures what a robot's IMU, encoders and
-foot sensors give (the whole-body CoM and its velocity, the torso attitude and rates, the ankles'
-poses, the leg joint angles), hands it to the controller, and sends the joint targets to the
-position servos plus a servo feedforward (the inverse dynamics of the commanded pose moving with
+Every control tick the :class:`~bipedlab.lipm.walking_controller.WalkingController` gets what a
+robot's IMU, encoders and foot sensors give (the whole-body CoM and its velocity, the torso attitude
+and rates, the ankles' poses, the measured centre of pressure) and returns the 12 leg joint targets;
+the servos get them plus a servo feedforward (the inverse dynamics of the commanded pose moving with
 the reference CoM's LIPM velocity and acceleration, :func:`bipedlab.sim.feedforward.servo_feedforward`,
 less the ground's wrench: its centre of pressure is then on the reference ZMP, not under the CoM as
-a pose held at rest would put it),
-clipped so that no servo is asked for more than its torque limit around its measured angle
-(:func:`~bipedlab.lipm.walking_controller.torque_limited`). The servos' speed limit given to the
-controller is what the model's joint damping leaves of the torque limit at full torque,
-``forcerange / damping`` (the OP3: 5 N m / 1.084 N m s/rad = 4.6 rad/s).
+a pose held at rest would put it), clipped so that no servo is asked for more than its torque limit
+around its measured angle (:func:`bipedlab.sim.engine.servo_targets`). The servos' speed limit
+given to the controller is what the model's joint damping leaves of the torque limit at full
+torque, ``forcerange / damping`` (the OP3: 5 N m / 1.084 N m s/rad = 4.6 rad/s), times the
+profile's ``servos.speed_share``.
 
 A walk is a table of commands (``t, vx, vy, wz`` rows: from time t the command is (vx, vy, wz),
 until the next row; the last row lasts :data:`LAST_ROW_TIME` unless it is a stop), preceded by
-:data:`SETTLE_TIME` of standing and followed by standing until the robot has stopped.
-
-Metrics (:class:`CommandWalkReport`) are measured, never planned: the robot's pose, the CoM's
-velocity over windows of two steps (the sway cancels over a left-right cycle) in the torso's heading
-frame, the centre of pressure's margin inside the loaded sole in single support,
-the servo saturation.
+:data:`SETTLE_TIME` of standing and followed by standing until the robot has stopped (at most
+:data:`STOP_TIME`). The metrics are :mod:`bipedlab.sim.metrics`'.
 """
 
 from __future__ import annotations
@@ -28,33 +24,26 @@ from __future__ import annotations
 import csv
 import math
 import os
-import time as wallclock
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from bipedlab.errors import ParameterError, check_range
-from bipedlab.lipm.balance import scale_to_robot
-from bipedlab.lipm.dcm import AdjustmentWeights
 from bipedlab.lipm.kinematics import pelvis_position
-from bipedlab.lipm.robot_model import require_mujoco
+from bipedlab.lipm.profile import RobotProfile, robot_profile
 from bipedlab.lipm.robots import Robot, get_robot
-from bipedlab.lipm.walking_controller import (
-    MeasuredState,
-    ServoLimits,
-    WalkingController,
-    WalkingParams,
-    torque_limited,
-)
+from bipedlab.lipm.walking_controller import MeasuredState, ServoLimits, WalkingController
+from bipedlab.sim.controller import Reference, StartPose, Targets
+from bipedlab.sim.engine import run
 from bipedlab.sim.feedforward import foot_weights, planned_qpos, servo_feedforward
+from bipedlab.sim.metrics import CommandWalkReport, command_walk_report
 from bipedlab.sim.models import SimModel, load_sim_model
+from bipedlab.sim.sensing import Measurement
+from bipedlab.spatial import mean_yaw
 
 SETTLE_TIME = 1.0
 """Standing time before the first command, s."""
-
-CONTROL_PERIOD = 0.004
-"""Controller period, s (250 Hz)."""
 
 LAST_ROW_TIME = 2.0
 """How long the last command row lasts when it is not a stop, s (then the robot is stopped)."""
@@ -62,50 +51,8 @@ LAST_ROW_TIME = 2.0
 STOP_TIME = 3.0
 """Standing time allowed after the last command to come to rest, s."""
 
-FALL_TILT = math.radians(60.0)
-"""Torso tilt beyond which the robot has fallen, rad."""
-
-FALL_HEIGHT_RATIO = 0.5
-"""Fallen when the CoM is below this share of z_c."""
-
-AT_REST_SPEED = 0.05
-"""CoM speed below which the robot stands still, m/s."""
-
-SATURATED = 0.999
-"""Torque ratio from which a servo counts as saturated."""
-
-SINGLE_SUPPORT_SHARE = 0.95
-"""A foot carrying at least this share of the load is the single support (for the CoP margin)."""
-
-COMMAND_PARAMS: dict[str, WalkingParams] = {
-    # The OP3's 0.07 m description width leaves 1 cm for inward step adjustment above its 0.06 m
-    # soles-touching limit; 0.08 m leaves 2 cm. Step time 0.32 s: the feedback gait of sim.tuning.
-    # The OP3's soft servos (kp 21.1 N m/rad, damping 1.084 N m s/rad: a 51 ms lag) land its swing
-    # foot 1-2 cm wider than aimed and put its CoP 1-3 cm off the reference ZMP: hence the
-    # landing bias, the CoP feedback and a lateral step weight that keeps the width while the DCM
-    # is caught forward; a goal lead of 3 cm corrects drift without catching up (tuned on the
-    # issue-14 scenarios: turn, sidestep, backward, the command sequence, pushes at 40 phases).
-    "op3": WalkingParams(
-        step_time=0.32,
-        step_width=0.08,
-        step_height=0.025,
-        step_box=((-0.06, 0.06), (0.14, 0.16)),
-        max_turn=1.0,
-        weights=AdjustmentWeights(step_lateral=10.0),
-        goal_lead=(0.03, 0.3),
-        landing_learning=0.3,
-        max_landing_bias=0.015,
-        cop_gain=10.0,
-        cop_leak=0.3,
-        max_cop_correction=0.03,
-    ),
-    # The T1's 0.6 s step of its planned gait (0.46 s single + 0.14 s double support) is all single
-    # support here, and its DCM grows 12-fold over it: with 0.45 s and the landing point frozen at
-    # half the step it stays up longest (a 0.3 m/s command: 6 s and more instead of 2.2 s).
-    "t1": WalkingParams(step_time=0.45, freeze=0.5),
-}
-"""Controller parameters per robot, tuned in MuJoCo; absent: :class:`WalkingParams` defaults."""
-
+REST_TIME = 0.5
+"""How long the robot must stand at rest after the stop for the walk to be over, s."""
 
 COMMAND_SEQUENCE = (
     (0.0, 0.2, 0.0, 0.0),
@@ -254,244 +201,153 @@ def constant_command(vx: float, vy: float, wz: float, duration: float) -> list[C
     return [CommandRow(0.0, vx, vy, wz), CommandRow(duration, 0.0, 0.0, 0.0)]
 
 
-@dataclass(frozen=True)
-class PhasePush:
-    """A horizontal push on the torso at a phase of a step.
-
-    Attributes
-    ----------
-    impulse : float
-        N s (positive: forward / to the left of the torso's heading).
-    direction : str
-        ``"lateral"`` or ``"sagittal"``.
-    step : int
-        Index of the controller's step (footsteps landed so far) during which it starts.
-    phase : float
-        Share of that step elapsed when it starts, in [0, 1).
-    duration : float
-        s.
-    """
-
-    impulse: float
-    direction: str
-    step: int
-    phase: float
-    duration: float = 0.1
-
-    def __post_init__(self):
-        if self.direction not in ("lateral", "sagittal"):
-            raise ParameterError("push direction", self.direction, "'lateral' or 'sagittal'")
-        check_range("push phase", self.phase, 0.0, 1.0, high_open=True)
-        check_range("push duration", self.duration, 0.0, 5.0, low_open=True, unit="s")
-
-
-@dataclass(frozen=True)
-class Segment:
-    """What one command row achieved (measured over its steady part).
-
-    Attributes
-    ----------
-    start, end : float
-        Row times, s.
-    command : tuple[float, float, float]
-        (vx, vy, wz), m/s and rad/s.
-    mean_velocity : tuple[float, float, float]
-        Achieved mean (vx, vy, wz) in the torso heading frame, m/s and rad/s.
-    mean_speed, peak_speed : float
-        Mean and peak horizontal CoM speed over two-step windows, m/s.
-    tracking_error : float | None
-        Largest of |achieved - commanded| / |commanded| over the linear velocity (as a vector) and
-        the turn rate, among those commanded; ``None`` for a stop.
-    measured_from : float
-        Start of the steady part (after the acceleration limits and two steps), s.
-    """
-
-    start: float
-    end: float
-    command: tuple[float, float, float]
-    mean_velocity: tuple[float, float, float]
-    mean_speed: float
-    peak_speed: float
-    tracking_error: float | None
-    measured_from: float
-
-
-@dataclass(frozen=True, eq=False)
-class CommandWalkReport:
-    """Outcome of :func:`simulate_command_walk` (SI units; ``final_pose`` yaw in degrees).
-
-    ``summary()`` holds the keys scripts rely on: ``final_pose`` [x m, y m, yaw deg] (the measured
-    midpoint of the ankles and torso heading), ``mean_speed`` (m/s, commanded part), ``turn_rate``
-    (rad/s, commanded part), ``segments``, ``steps_adjusted``, ``min_cop_margin`` (m),
-    ``saturated_fraction``, ``pushes_survived``.
-    """
-
-    robot: str
-    model_source: str
-    fell: bool
-    fall_time: float | None
-    fall_reason: str
-    standing_at_end: bool
-    final_pose: tuple[float, float, float]
-    mean_speed: float
-    turn_rate: float
-    segments: tuple[Segment, ...]
-    steps: int
-    step_time: float
-    steps_adjusted: int
-    min_cop_margin: float
-    saturated_fraction: float
-    torque_clipped_fraction: float
-    pushes: int
-    pushes_survived: int
-    ik_failures: int
-    sim_time: float
-    wall_time: float
-    trace: dict = field(repr=False)
-
-    def summary(self) -> dict:
-        """JSON-ready scalars and segments (NaN as None), without the trace.
-
-        Returns
-        -------
-        dict
-            The report's fields (units as in :class:`CommandWalkReport`), ``segments`` a list of
-            dicts of :class:`Segment`'s fields.
-        """
-
-        def clean(v):
-            if isinstance(v, float) and not math.isfinite(v):
-                return None
-            if isinstance(v, (tuple, list)):
-                return [clean(x) for x in v]
-            return v
-
-        out = {
-            k: getattr(self, k)
-            for k in (
-                "robot",
-                "model_source",
-                "fell",
-                "fall_time",
-                "fall_reason",
-                "standing_at_end",
-                "final_pose",
-                "mean_speed",
-                "turn_rate",
-                "steps",
-                "step_time",
-                "steps_adjusted",
-                "min_cop_margin",
-                "saturated_fraction",
-                "torque_clipped_fraction",
-                "pushes",
-                "pushes_survived",
-                "ik_failures",
-                "sim_time",
-                "wall_time",
-            )
-        }
-        out["segments"] = [
-            {k: clean(getattr(s, k)) for k in Segment.__dataclass_fields__} for s in self.segments
-        ]
-        return {k: clean(v) for k, v in out.items()}
-
-
-def servo_limits(sim: SimModel) -> ServoLimits:
-    """The leg servos' limits read from the model (robot convention).
+def servo_limits(sim: SimModel, speed_share: float = 1.0) -> ServoLimits:
+    """The leg servos' limits read from the model (pattern order).
 
     Parameters
     ----------
     sim : SimModel
+    speed_share : float
+        Share of the servos' speed the controller may use, in (0, 1].
 
     Returns
     -------
     ServoLimits
-        Speed ``forcerange / damping`` (rad/s), torque limit (N m), position gain (N m/rad).
+        Speed ``speed_share * forcerange / damping`` (rad/s), torque limit (N m), position gain
+        (N m/rad).
     """
     m = sim.model
-    torque = np.abs(sim.torque_limits()).max(axis=1)
     damping = np.maximum(m.dof_damping[sim.leg_dofs], 1e-6)
-    return ServoLimits(speed=torque / damping, torque=torque, kp=sim.leg_kp)
-
-
-def _rpy(xmat) -> tuple[float, float, float]:
-    return (
-        math.atan2(xmat[7], xmat[8]),
-        math.asin(max(-1.0, min(1.0, -xmat[6]))),
-        math.atan2(xmat[3], xmat[0]),
+    return ServoLimits(
+        speed=speed_share * sim.torque_limit / damping, torque=sim.torque_limit, kp=sim.leg_kp
     )
 
 
-def _contacts(sim: SimModel, data, mujoco) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Sole CoP (2,) (NaN without load), per-foot normal force (2,), whether the floor touches
-    anything but the feet and shanks' ankle bodies."""
-    model = sim.model
-    force6 = np.zeros(6)
-    per_foot = np.zeros(2)
-    moment = np.zeros(2)
-    foreign = False
-    allowed = set(sim.foot_bodies) | {int(model.body_parentid[b]) for b in sim.foot_bodies}
-    for i in range(data.ncon):
-        con = data.contact[i]
-        g1, g2 = int(con.geom1), int(con.geom2)
-        if sim.floor_geom not in (g1, g2):
-            continue
-        other = g2 if g1 == sim.floor_geom else g1
-        body = int(model.geom_bodyid[other])
-        if body not in allowed:
-            foreign = True
-            continue
-        side = 0 if other in sim.foot_geoms[0] else 1 if other in sim.foot_geoms[1] else -1
-        if side < 0:
-            continue
-        mujoco.mj_contactForce(model, data, i, force6)
-        fn = float(force6[0])
-        per_foot[side] += fn
-        moment += fn * con.pos[:2]
-    total = per_foot.sum()
-    cop = moment / total if total > 1e-9 else np.full(2, np.nan)
-    return cop, per_foot, foreign
+class CommandedWalk:
+    """Walking on a command table: a :class:`~bipedlab.sim.controller.Controller`.
 
+    Parameters
+    ----------
+    sim : SimModel
+    robot : Robot
+    rows : list[CommandRow]
+        Checked, ending with a stop (:func:`simulate_command_walk` appends one).
+    profile : RobotProfile
+    """
 
-def _cop_margin(robot: Robot, cop, per_foot, feet, feet_yaw) -> float:
-    """Distance of the CoP inside the single-support sole's rectangle, m (NaN in double support)."""
-    total = per_foot.sum()
-    if total <= 0 or not np.isfinite(cop[0]):
-        return math.nan
-    side = int(np.argmax(per_foot))
-    if per_foot[side] < SINGLE_SUPPORT_SHARE * total:
-        return math.nan
-    code = 1 if side == 0 else -1
-    c, s = math.cos(feet_yaw[side]), math.sin(feet_yaw[side])
-    d = cop - feet[side, :2]
-    lx = c * d[0] + s * d[1] - robot.sole_center[0]
-    ly = -s * d[0] + c * d[1] - code * robot.sole_center[1]
-    return min(robot.foot_length / 2 - abs(lx), robot.foot_width / 2 - abs(ly))
+    def __init__(self, sim: SimModel, robot: Robot, rows, profile: RobotProfile):
+        self.sim = sim
+        self.robot = robot
+        self.rows = rows
+        self.end = rows[-1].time
+        substeps = max(1, int(round(profile.servos.control_period / sim.timestep)))
+        self.dt = substeps * sim.timestep
+        self.feedforward = profile.servos.feedforward
+        self.ctrl = WalkingController(
+            robot, self.dt, profile.walking, servo=servo_limits(sim, profile.servos.speed_share)
+        )
+        self._row = 0
+        self._rest = 0
+        self._command = (0.0, 0.0, 0.0)
 
+    def start_pose(self) -> StartPose:
+        ctrl = self.ctrl
+        w = ctrl.width
+        q0 = ctrl.step(
+            MeasuredState(
+                np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]), np.zeros(2)
+            )
+        )
+        pelvis = pelvis_position(self.robot, np.array([[*ctrl.com, ctrl.com_height]]), np.zeros(1))
+        return StartPose(pelvis[0], 0.0, q0)
 
-def _command_at(rows: list[CommandRow], t: float) -> CommandRow:
-    current = rows[0]
-    for r in rows:
-        if r.time <= t + 1e-12:
-            current = r
-    return current
+    def _command_at(self, t: float):
+        if t < 0:
+            return 0.0, 0.0, 0.0
+        rows = self.rows
+        while self._row + 1 < len(rows) and rows[self._row + 1].time <= t + 1e-12:
+            self._row += 1
+        r = rows[self._row]
+        return r.vx, r.vy, r.wz
+
+    def step(self, sensed: Measurement) -> Targets:
+        ctrl = self.ctrl
+        self._command = self._command_at(sensed.time)
+        ctrl.command(*self._command)
+        state = MeasuredState(
+            sensed.com[:2],
+            sensed.com_velocity[:2],
+            sensed.feet,
+            sensed.feet_yaw,
+            sensed.roll,
+            sensed.pitch,
+            float(sensed.base_rate[0]),
+            float(sensed.base_rate[1]),
+            sensed.cop,
+        )
+        q = ctrl.step(state)
+        if sensed.time > self.end:
+            speed = math.hypot(sensed.com_velocity[0], sensed.com_velocity[1])
+            at_rest = ctrl.mode == "standing" and speed < 0.05
+            self._rest = self._rest + 1 if at_rest else 0
+        return Targets(q, self._feedforward(q) if self.feedforward else None)
+
+    def _feedforward(self, q: np.ndarray) -> np.ndarray:
+        """The inverse dynamics of the commanded pose moving with the reference CoM's LIPM velocity
+        and acceleration, pattern convention, N m (finite differences of a trajectory replanned every
+        tick would turn its small jumps into large accelerations)."""
+        ctrl, sim, dt = self.ctrl, self.sim, self.dt
+        left, right = ctrl.foot_references()
+        yaw = mean_yaw(left[3], right[3])
+        pel = pelvis_position(self.robot, np.array([[*ctrl.com, ctrl.com_height]]), np.array([yaw]))
+        acc = ctrl.omega**2 * (ctrl.com - ctrl.zmp)
+        window = []
+        for sgn in (-1.0, 0.0, 1.0):
+            pw = pel.copy()
+            pw[0, :2] += sgn * ctrl.vel * dt + 0.5 * sgn * sgn * acc * dt * dt
+            window.append(planned_qpos(sim, pw, np.array([yaw]), q[None])[0])
+        share = foot_weights(ctrl.zmp[None], left[None], right[None], np.array([ctrl.support]))
+        torque = servo_feedforward(
+            sim,
+            np.array(window),
+            dt,
+            np.repeat(share, 3),
+            np.tile(left[:3], (3, 1)),
+            np.tile(right[:3], (3, 1)),
+        )[1]
+        return torque * sim.leg_signs
+
+    def reference(self) -> Reference:
+        ctrl = self.ctrl
+        return Reference(
+            np.array([ctrl.com[0], ctrl.com[1], ctrl.com_height]),
+            ctrl.zmp,
+            ctrl.support,
+            self._command,
+            ctrl.rate_limited,
+        )
+
+    def finished(self, sensed: Measurement) -> bool:
+        return self._rest * self.dt >= REST_TIME
+
+    def gait_phase(self) -> tuple[int, float]:
+        ctrl = self.ctrl
+        if ctrl.mode != "walking":
+            return -1, 0.0
+        return len(ctrl.footsteps), ctrl.t / ctrl.T
 
 
 def simulate_command_walk(
     robot: Robot | str,
     commands,
     model=None,
-    params: WalkingParams | None = None,
+    profile: RobotProfile | None = None,
     pushes=(),
     *,
     settle_time: float = SETTLE_TIME,
     stop_time: float = STOP_TIME,
-    control_period: float = CONTROL_PERIOD,
-    servo_feedforward_on: bool = True,
-    torque_clip: bool = True,
-    scale_balance: bool = True,
-    speed_share: float = 1.0,
+    video: str | os.PathLike | None = None,
+    on_tick=None,
 ) -> CommandWalkReport:
     """Walk the command table on the MuJoCo model of ``robot`` and measure it.
 
@@ -502,32 +358,22 @@ def simulate_command_walk(
         From t (s, since the first command) on, the velocity command (m/s, m/s, rad/s).
     model : SimModel or path-like, optional
         Default :func:`bipedlab.sim.models.load_sim_model`.
-    params : WalkingParams, optional
-        Default :data:`COMMAND_PARAMS` of the robot.
-    pushes : sequence of PhasePush
+    profile : RobotProfile, optional
+        What the robot walks with (default :func:`bipedlab.lipm.profile.robot_profile`): the walking
+        controller's parameters and the servo settings.
+    pushes : sequence of TorsoPush
+        At walk times or gait phases (:meth:`TorsoPush.at_phase`).
     settle_time, stop_time : float
         Standing before the first command, and the most standing after the last one, s.
-    control_period : float
-        s (rounded to a multiple of the physics step).
-    servo_feedforward_on : bool
-        Add the quasi-static servo feedforward.
-    torque_clip : bool
-        Clip the servo targets to the torque limits around the measured angles.
-    scale_balance : bool
-        Scale the controller's balance gains to the robot's mass and servo stiffness
-        (:func:`bipedlab.lipm.balance.scale_to_robot`, the rule of ``sim walk --feedback``; a no-op
-        on the OP3, 6.6-fold on the Booster T1).
-    speed_share : float
-        The controller moves the joint targets at most at this share of the servos' speed
-        ``forcerange / damping`` (in (0, 1]): below 1 the damping leaves torque to hold and
-        accelerate the legs (on the OP3, 0.6 keeps the servos off their limits but caps the walk
-        near 0.2 m/s).
+    video : path-like, optional
+        An offscreen rendering.
+    on_tick : callable, optional
+        Called with the ``MjData`` after every tick (a live viewer).
 
     Returns
     -------
     CommandWalkReport
     """
-    mujoco = require_mujoco()
     robot = get_robot(robot)
     rows = check_commands(commands)
     if rows[-1].is_stop:
@@ -536,318 +382,42 @@ def simulate_command_walk(
         end = rows[-1].time + LAST_ROW_TIME
         rows = rows + [CommandRow(end, 0.0, 0.0, 0.0)]
     sim = model if isinstance(model, SimModel) else load_sim_model(robot, model)
-    m = sim.model
-    substeps = max(1, int(round(control_period / m.opt.timestep)))
-    dt = substeps * m.opt.timestep
-    limits = servo_limits(sim)
-    check_range("speed_share", speed_share, 0.0, 1.0, low_open=True)
-    planned = replace(limits, speed=speed_share * limits.speed)
-    params = params or COMMAND_PARAMS.get(robot.name, WalkingParams())
-    if scale_balance:
-        com_height = params.com_height if params.com_height is not None else robot.gait.com_height
-        balance = scale_to_robot(
-            params.balance,
-            mass=sim.mass,
-            com_height=com_height,
-            servo_kp=float(sim.leg_kp[robot.role_index("ankle_pitch")]),
-            leg_length=robot.leg_length,
-        )
-        params = replace(params, balance=balance)
-    ctrl = WalkingController(robot, dt, params, servo=planned)
-    signs = sim.leg_signs
-    actuators = sim.leg_actuators
-
-    # Start: standing on the nominal stance, soles on the floor.
-    w = ctrl.width
-    state0 = MeasuredState(
-        np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]), np.zeros(2)
-    )
-    q0 = ctrl.step(state0)
-    data = mujoco.MjData(m)
-    pelvis0 = pelvis_position(robot, np.array([[*ctrl.com, ctrl.com_height]]), np.zeros(1))
-    data.qpos[:] = planned_qpos(sim, pelvis0, np.zeros(1), q0[None])[0]
-    mujoco.mj_kinematics(m, data)
-    data.qpos[2] -= sim.ankle_positions(data)[:, 2].min() - sim.sole_depth
-    data.ctrl[:] = 0.0
-    data.ctrl[actuators] = q0 * signs
-    mujoco.mj_forward(m, data)
-
-    torso = sim.torso_body
-    angular = slice(int(m.body_dofadr[torso]) + 3, int(m.body_dofadr[torso]) + 6)
-    torque_lim = limits.torque
-    n_settle = int(round(settle_time / dt))
-    n_total = n_settle + int(round((end + stop_time) / dt))
-    keys = (
-        "time",
-        "com",
-        "com_velocity",
-        "rpy",
-        "feet",
-        "feet_yaw",
-        "command",
-        "support",
-        "saturated",
-        "clipped",
-        "margin",
-        "zmp_ref",
-        "com_ref",
-        "cop",
-        "rate_limited",
-    )
-    tr = {k: [] for k in keys}
-    fell, fall_time, fall_reason = False, None, ""
-    min_height = FALL_HEIGHT_RATIO * ctrl.com_height
-    push_list = list(pushes)
-    push_start: list[float | None] = [None] * len(push_list)
-    rest_ticks = 0
-    wall0 = wallclock.perf_counter()
-    cop, per_foot = np.full(2, np.nan), np.zeros(2)
-    t = -settle_time
-    for k in range(n_total):
-        t = (k - n_settle) * dt
-        mujoco.mj_subtreeVel(m, data)
-        xmat = data.xmat[torso]
-        roll, pitch, yaw = _rpy(xmat)
-        com = data.subtree_com[torso].copy()
-        vel = data.subtree_linvel[torso].copy()
-        feet = sim.ankle_positions(data)
-        feet_yaw = np.array([math.atan2(data.xmat[b][3], data.xmat[b][0]) for b in sim.foot_bodies])
-        ang = data.qvel[angular]
-        cop, per_foot, foreign = _contacts(sim, data, mujoco)
-        if math.cos(roll) * math.cos(pitch) < math.cos(FALL_TILT) or com[2] < min_height or foreign:
-            fell, fall_time = True, t
-            fall_reason = (
-                "a link other than the feet touched the floor"
-                if foreign
-                else "the CoM dropped"
-                if com[2] < min_height
-                else "the torso tipped over"
-            )
-            break
-        row = _command_at(rows, t) if t >= 0 else CommandRow(0.0, 0.0, 0.0, 0.0)
-        ctrl.command(row.vx, row.vy, row.wz)
-        state = MeasuredState(
-            com[:2], vel[:2], feet, feet_yaw, roll, pitch, float(ang[0]), float(ang[1]), cop
-        )
-        q = ctrl.step(state)
-        target = q * signs
-        if servo_feedforward_on:
-            left, right = ctrl.foot_references()
-            pel_yaw = left[3] + 0.5 * math.remainder(right[3] - left[3], 2 * math.pi)
-            pel = pelvis_position(
-                robot, np.array([[*ctrl.com, ctrl.com_height]]), np.array([pel_yaw])
-            )
-            # The commanded pose moving with the reference CoM's LIPM velocity and acceleration
-            # (finite differences of a trajectory replanned every tick would turn its small jumps
-            # into large accelerations): the ground wrench then has its CoP on the reference ZMP.
-            acc = ctrl.omega**2 * (ctrl.com - ctrl.zmp)
-            window = []
-            for sgn in (-1.0, 0.0, 1.0):
-                shift = sgn * ctrl.vel * dt + 0.5 * sgn * sgn * acc * dt * dt
-                pw = pel.copy()
-                pw[0, :2] += shift
-                window.append(planned_qpos(sim, pw, np.array([pel_yaw]), q[None])[0])
-            share = foot_weights(ctrl.zmp[None], left[None], right[None], np.array([ctrl.support]))
-            torque = servo_feedforward(
-                sim,
-                np.array(window),
-                dt,
-                np.repeat(share, len(window)),
-                np.tile(left[:3], (len(window), 1)),
-                np.tile(right[:3], (len(window), 1)),
-            )[1]
-            target = target + torque / sim.leg_kp
-        measured_q = data.qpos[sim.leg_qpos]
-        if torque_clip:
-            target, clipped = torque_limited(target, measured_q, limits)
-        else:
-            clipped = np.zeros(len(target), dtype=bool)
-        data.ctrl[actuators] = target
-        # Pushes: start at their step and phase, last their duration.
-        data.xfrc_applied[torso, :3] = 0.0
-        for i, push in enumerate(push_list):
-            if (
-                push_start[i] is None
-                and ctrl.mode == "walking"
-                and len(ctrl.footsteps) == push.step
-                and ctrl.t >= push.phase * ctrl.T
-            ):
-                push_start[i] = t
-            if push_start[i] is not None and push_start[i] <= t < push_start[i] + push.duration:
-                heading = yaw + (math.pi / 2 if push.direction == "lateral" else 0.0)
-                data.xfrc_applied[torso, :2] += (push.impulse / push.duration) * np.array(
-                    [math.cos(heading), math.sin(heading)]
-                )
-        if t >= 0:
-            tr["time"].append(t)
-            tr["com"].append(com)
-            tr["com_velocity"].append(vel[:2])
-            tr["rpy"].append((roll, pitch, yaw))
-            tr["feet"].append(feet)
-            tr["feet_yaw"].append(feet_yaw)
-            tr["command"].append((row.vx, row.vy, row.wz))
-            tr["support"].append(ctrl.support)
-            # Saturated: a servo at its torque limit, or asked for more than the clip let through
-            # (the clip keeps the output just under the limit; the joint lags its target all the
-            # same).
-            tr["saturated"].append(
-                bool(
-                    clipped.any()
-                    or np.any(np.abs(data.actuator_force[actuators]) >= SATURATED * torque_lim)
-                )
-            )
-            tr["clipped"].append(bool(clipped.any()))
-            tr["margin"].append(_cop_margin(robot, cop, per_foot, feet, feet_yaw))
-            tr["zmp_ref"].append(ctrl.zmp.copy())
-            tr["com_ref"].append(ctrl.com.copy())
-            tr["cop"].append(cop.copy())
-            tr["rate_limited"].append(ctrl.rate_limited)
-            if t > end:
-                rest_ticks = (
-                    rest_ticks + 1
-                    if (ctrl.mode == "standing" and np.linalg.norm(vel[:2]) < AT_REST_SPEED)
-                    else 0
-                )
-                if rest_ticks * dt >= 0.5:
-                    break
-        mujoco.mj_step(m, data, substeps)
-    wall = wallclock.perf_counter() - wall0
-    trace = {k: np.array(v) for k, v in tr.items()}
-    return _summarize(
-        robot,
+    profile = profile or robot_profile(robot)
+    controller = CommandedWalk(sim, robot, rows, profile)
+    result = run(
         sim,
-        ctrl,
-        rows,
-        end,
-        trace,
-        fell,
-        fall_time,
-        fall_reason,
-        rest_ticks * dt >= 0.5,
-        push_start,
-        wall,
+        controller,
+        settle_time=settle_time,
+        max_time=end + stop_time,
+        pushes=tuple(pushes),
+        torque_clip=profile.servos.torque_clip,
+        video=video,
+        on_tick=on_tick,
     )
-
-
-def _windowed_velocity(trace: dict, t0: float, t1: float, window: float):
-    """Mean heading-frame velocity (vx, vy, wz) over [t0, t1] and the speeds (m/s) of consecutive
-    ``window``-long pieces."""
-    t = trace["time"]
-    sel = np.flatnonzero((t >= t0 - 1e-9) & (t <= t1 + 1e-9))
-    if len(sel) < 2:
-        return (math.nan, math.nan, math.nan), np.array([])
-    yaw = np.unwrap(trace["rpy"][:, 2])
-    com = trace["com"][:, :2]
-    edges = np.arange(t[sel[0]], t[sel[-1]] + 1e-9, window)
-    if len(edges) < 2:
-        edges = np.array([t[sel[0]], t[sel[-1]]])
-    idx = np.searchsorted(t, edges - 1e-9)
-    idx = np.minimum(idx, len(t) - 1)
-    speeds, local = [], []
-    for a, b in zip(idx[:-1], idx[1:]):
-        d = com[b] - com[a]
-        h = 0.5 * (yaw[a] + yaw[b])
-        c, s = math.cos(h), math.sin(h)
-        span = t[b] - t[a]
-        local.append((c * d[0] + s * d[1], -s * d[0] + c * d[1]))
-        speeds.append(float(np.hypot(*d)) / span)
-    span = t[idx[-1]] - t[idx[0]]
-    mean_local = np.sum(local, axis=0) / span
-    wz = (yaw[idx[-1]] - yaw[idx[0]]) / span
-    return (float(mean_local[0]), float(mean_local[1]), float(wz)), np.array(speeds)
-
-
-def _summarize(
-    robot, sim, ctrl, rows, end, trace, fell, fall_time, fall_reason, at_rest, push_start, wall
-) -> CommandWalkReport:
-    t = trace["time"]
-    window = 2.0 * ctrl.step_time
-    accel = np.asarray(ctrl.params.max_accel)
-    segments = []
-    previous = np.zeros(3)
-    for r, nxt in zip(rows[:-1], rows[1:]):
-        cmd = np.array([r.vx, r.vy, r.wz])
-        ramp = float(np.max(np.abs(cmd - previous) / accel))
-        previous = cmd
-        start = r.time + ramp + window
-        if nxt.time - start < window:  # a short row: its second half
-            start = 0.5 * (r.time + nxt.time)
-        last = min(nxt.time, t[-1]) if len(t) else r.time
-        vel, speeds = _windowed_velocity(trace, start, last, window)
-        error = None
-        if not r.is_stop:
-            errs = []
-            lin = np.hypot(r.vx, r.vy)
-            if lin > 0:
-                errs.append(float(np.hypot(vel[0] - r.vx, vel[1] - r.vy)) / lin)
-            if r.wz != 0:
-                errs.append(abs(vel[2] - r.wz) / abs(r.wz))
-            error = max(errs) if all(math.isfinite(e) for e in errs) else math.nan
-        segments.append(
-            Segment(
-                r.time,
-                nxt.time,
-                (r.vx, r.vy, r.wz),
-                vel,
-                float(speeds.mean()) if len(speeds) else math.nan,
-                float(speeds.max()) if len(speeds) else math.nan,
-                error,
-                start,
-            )
-        )
-    commanded = (t >= 0) & (t <= end)
-    if commanded.sum() > 1:
-        vel, speeds = _windowed_velocity(trace, 0.0, min(end, t[-1]), window)
-        mean_speed = float(speeds.mean()) if len(speeds) else math.nan
-        yaw = np.unwrap(trace["rpy"][:, 2])
-        last = int(np.flatnonzero(commanded)[-1])
-        turn_rate = float((yaw[last] - yaw[0]) / max(t[last], 1e-9))
-        saturated = float(np.mean(trace["saturated"][commanded]))
-        clipped = float(np.mean(trace["clipped"][commanded]))
-    else:
-        mean_speed = turn_rate = saturated = clipped = math.nan
-    margins = trace["margin"] if len(t) else np.array([])
-    finite = margins[np.isfinite(margins)] if len(margins) else margins
-    if len(t):
-        mid = trace["feet"][-1, :, :2].mean(axis=0)
-        final = (float(mid[0]), float(mid[1]), math.degrees(float(trace["rpy"][-1, 2])))
-    else:
-        final = (math.nan, math.nan, math.nan)
-    pushed = [s for s in push_start if s is not None]
-    survived = sum(1 for s in pushed if not fell or (fall_time is not None and fall_time < s))
-    return CommandWalkReport(
-        robot=robot.name,
-        model_source=sim.source,
-        fell=fell,
-        fall_time=fall_time,
-        fall_reason=fall_reason,
-        standing_at_end=(not fell) and at_rest,
-        final_pose=final,
-        mean_speed=mean_speed,
-        turn_rate=turn_rate,
-        segments=tuple(segments),
-        steps=len(ctrl.footsteps),
-        step_time=ctrl.step_time,
+    ctrl = controller.ctrl
+    return command_walk_report(
+        result,
+        robot=robot,
+        sim=sim,
+        rows=rows,
+        end=end,
+        window=2.0 * ctrl.step_time,
+        max_accel=ctrl.params.max_accel,
+        footsteps=len(ctrl.footsteps),
         steps_adjusted=ctrl.steps_adjusted,
-        min_cop_margin=float(finite.min()) if len(finite) else math.nan,
-        saturated_fraction=saturated,
-        torque_clipped_fraction=clipped,
-        pushes=len(pushed),
-        pushes_survived=survived,
         ik_failures=ctrl.ik_failures,
-        sim_time=float(t[-1]) if len(t) else 0.0,
-        wall_time=wall,
-        trace=trace,
+        step_time=ctrl.step_time,
+        rest_time=REST_TIME,
     )
 
 
 __all__ = [
-    "COMMAND_PARAMS",
     "COMMAND_SEQUENCE",
+    "LAST_ROW_TIME",
+    "SETTLE_TIME",
+    "STOP_TIME",
     "CommandRow",
-    "CommandWalkReport",
-    "PhasePush",
-    "Segment",
+    "CommandedWalk",
     "check_commands",
     "constant_command",
     "parse_commands",

@@ -31,9 +31,11 @@ the last two, of the swing leg:
   caught by the next step. Along the heading it is off by default: a robot lagging its plan would
   shorten every step and lag more.
 
-Each strategy is switched off by a zero gain (``FeedbackGains(ankle_tilt=0, ...)``); the foot
-placement needs the support phase (``phase`` of :meth:`BalanceFeedback.corrections`). The default
-gains (:data:`DEFAULT_GAINS`), tuned by hand on the OP3 and the AF10 in MuJoCo, are
+The gains are a :class:`bipedlab.lipm.balance.FeedbackGains`; each strategy is switched off by a
+zero gain (``FeedbackGains(ankle_tilt=0, ...)``); the foot placement needs the support phase
+(``phase`` of :meth:`BalanceFeedback.corrections`). The default gains
+(:data:`bipedlab.lipm.balance.DEFAULT_FEEDBACK`), tuned by hand on the OP3 and the AF10 in MuJoCo,
+are
 
 ====================  ======  =================================================================
 gain                  value   meaning
@@ -50,11 +52,12 @@ gain                  value   meaning
 
 and every correction is clipped (:attr:`FeedbackGains.max_ankle`, :attr:`FeedbackGains.max_hip`,
 :attr:`FeedbackGains.max_shift`, :attr:`FeedbackGains.max_step`). ``--feedback`` scales them to the
-robot (:func:`robot_gains`): the gains that make torques grow with how soft the servos are against
-gravity (``m g z_c / k_p``), 6.6-fold for the Booster T1, whose unscaled stabilizer lets it fall
-within 4 s. On the OP3's fast gait (:mod:`bipedlab.sim.tuning`) the stabilizer is what keeps it up
-(without it the walk falls); removing one strategy at a time, the swing-leg levelling is worth
-~10 % of the distance walked and the DCM pelvis shift ~3 %, while the ankle and hip strategies back
+robot's profile (:func:`bipedlab.lipm.profile.derive_profile`, through
+:func:`bipedlab.lipm.balance.scale_to_robot`): the gains that make torques grow with how soft the
+servos are against gravity (``m g z_c / k_p``), 6.6-fold for the Booster T1, whose unscaled
+stabilizer lets it fall within 4 s. On the OP3's fast gait (its shipped profile) the stabilizer
+is what keeps it up (without it the walk falls); removing one strategy at a time, the swing-leg
+levelling is worth ~10 % of the distance walked and the DCM pelvis shift ~3 %, while the ankle and hip strategies back
 each other up (either alone suffices there). On the T1 the foot placement is what makes the walk
 robust to its gait: over step widths 0.16 and 0.21 m and double supports 0.12 and 0.16 s, the 5 N s
 lateral push at 4 s felled 3 of 3 walks without it and none with it (on the derived gait, 0.165 m and
@@ -65,80 +68,13 @@ less with the gait.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from bipedlab.lipm.balance import (
-    REFERENCE_LEG,
-    REFERENCE_STIFFNESS_RATIO,
-    BalanceGains,
-    clamp,
-    pelvis_shift,
-    robot_scale,
-    scale_to_robot,
-    strategy_angles,
-)
+from bipedlab.lipm.balance import FeedbackGains, clamp, pelvis_shift, strategy_angles
 from bipedlab.lipm.pendulum import GRAVITY
 from bipedlab.lipm.robots import LEG_JOINTS
-
-
-@dataclass(frozen=True)
-class FeedbackGains(BalanceGains):
-    """Gains of the stabilizer (SI units, angles in rad): those of the ankle, hip and swing-leg
-    strategies and the pelvis shift (the attributes of :class:`bipedlab.lipm.balance.BalanceGains`)
-    and, added here, those of the foot placement.
-
-    Attributes
-    ----------
-    step_dcm : float
-        Sideways swing-foot displacement per unit sideways DCM error, m/m (foot placement; 0: off).
-    step_dcm_forward : float
-        The same along the heading, m/m.
-    max_step : float
-        Largest swing-foot displacement, m, on each horizontal axis.
-    """
-
-    step_dcm: float = 1.0
-    step_dcm_forward: float = 0.0
-    max_step: float = 0.02
-
-
-DEFAULT_GAINS = FeedbackGains()
-"""The gains ``--feedback`` uses, before :func:`robot_gains` scales them to the robot."""
-
-
-def robot_gains(
-    gains: FeedbackGains, *, mass: float, com_height: float, servo_kp: float, leg_length: float
-) -> FeedbackGains:
-    """``gains`` scaled to a robot, so that they ask of it the torques per weight they ask of the OP3.
-
-    The rule shared with the walking controller, :func:`bipedlab.lipm.balance.scale_to_robot`: the
-    angle gains that make torques and ``max_ankle``, ``max_hip`` are multiplied by
-    ``s = max(1, (m g z_c / k_p) / REFERENCE_STIFFNESS_RATIO)`` (1 for the OP3 and the AF10, 6.6
-    for the Booster T1: 31.6 kg on 75 N m/rad servos); the length limits (``max_shift`` and here
-    ``max_step``) by ``max(1, leg / REFERENCE_LEG)``; the kinematic gains (``com_dcm``,
-    ``swing_tilt``, ``step_dcm``) are ratios and stay.
-
-    Parameters
-    ----------
-    gains : FeedbackGains
-    mass : float
-        kg.
-    com_height : float
-        z_c, m.
-    servo_kp : float
-        Position gain of the ankle-pitch servo, N m/rad.
-    leg_length : float
-        m.
-
-    Returns
-    -------
-    FeedbackGains
-    """
-    size = dict(mass=mass, com_height=com_height, servo_kp=servo_kp, leg_length=leg_length)
-    _, s_len = robot_scale(**size)
-    return replace(scale_to_robot(gains, **size), max_step=s_len * gains.max_step)
 
 
 @dataclass(frozen=True)
@@ -331,12 +267,4 @@ def _smoothstep(x: float) -> float:
     return x * x * (3.0 - 2.0 * x)
 
 
-__all__ = [
-    "DEFAULT_GAINS",
-    "REFERENCE_LEG",
-    "REFERENCE_STIFFNESS_RATIO",
-    "BalanceFeedback",
-    "BodyState",
-    "FeedbackGains",
-    "robot_gains",
-]
+__all__ = ["BalanceFeedback", "BodyState"]

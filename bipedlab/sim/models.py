@@ -148,6 +148,11 @@ class SimModel:
             out[i] = data.xpos[body] + data.xmat[body].reshape(3, 3) @ self.ankle_offsets[i]
         return out
 
+    @property
+    def torque_limit(self) -> np.ndarray:
+        """(12,) largest |torque| of each leg servo, N m (inf if none), in pattern order."""
+        return np.abs(self.torque_limits()).max(axis=1)
+
     def torque_limits(self) -> np.ndarray:
         """Torque range of the leg servos.
 

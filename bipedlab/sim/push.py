@@ -1,4 +1,4 @@
-"""A push: a short horizontal force on the torso, sized by its impulse."""
+"""A push: a short horizontal force on the torso, sized by its impulse, at a time or a gait phase."""
 
 from __future__ import annotations
 
@@ -15,29 +15,59 @@ DEFAULT_PUSH_DURATION = 0.1
 class TorsoPush:
     """A constant horizontal force on the torso's CoM for ``duration``, along or across its heading.
 
+    It starts at a walk time (``time``) or at a gait phase: during step ``step`` (footsteps landed so
+    far) once ``phase`` of it has elapsed (the controller's :meth:`~bipedlab.sim.controller.
+    Controller.gait_phase`).
+
     Attributes
     ----------
     impulse : float
         Force times duration, N s; positive toward the robot's left (lateral) or front (forward).
-    time : float
-        Start of the push after the walk starts, s.
+    time : float or None
+        Start of the push after the walk starts, s; ``None`` for a push at a gait phase.
     direction : str
         ``"lateral"`` (across the torso's heading) or ``"forward"`` (along it).
     duration : float
         s.
+    step : int or None
+        The step during which a push at a gait phase starts.
+    phase : float or None
+        Share of that step elapsed when it starts, in [0, 1).
     """
 
     impulse: float
-    time: float
+    time: float | None
     direction: str = "lateral"
     duration: float = DEFAULT_PUSH_DURATION
+    step: int | None = None
+    phase: float | None = None
 
     def __post_init__(self):
         check_range("push impulse", self.impulse, -100.0, 100.0, unit="N s")
-        check_range("push time", self.time, 0.0, None, unit="s")
+        if (self.time is None) == (self.step is None):
+            raise ParameterError("push", self, "a time, or a step and a phase")
+        if self.time is not None:
+            check_range("push time", self.time, 0.0, None, unit="s")
+        else:
+            check_range("push step", self.step, 0, None)
+            check_range(
+                "push phase", 0.0 if self.phase is None else self.phase, 0.0, 1.0, high_open=True
+            )
         check_range("push duration", self.duration, 0.0, 10.0, low_open=True, unit="s")
         if self.direction not in ("lateral", "forward"):
             raise ParameterError("push direction", self.direction, "'lateral' or 'forward'")
+
+    @classmethod
+    def at_phase(
+        cls,
+        impulse: float,
+        step: int,
+        phase: float,
+        direction: str = "lateral",
+        duration: float = DEFAULT_PUSH_DURATION,
+    ) -> TorsoPush:
+        """A push that starts once ``phase`` of step ``step`` has elapsed (see the class)."""
+        return cls(impulse, None, direction, duration, int(step), float(phase))
 
     @property
     def force(self) -> float:
@@ -57,7 +87,7 @@ class TorsoPush:
         bool
             True for ``time <= t < time + duration``.
         """
-        return self.time <= t < self.time + self.duration
+        return self.time is not None and self.time <= t < self.time + self.duration
 
     @classmethod
     def parse(cls, text: str) -> TorsoPush:
@@ -100,4 +130,6 @@ class TorsoPush:
         str
             The signed impulse (N s), the direction and the start time (s); the duration is left out.
         """
+        if self.time is None:
+            return f"{self.impulse:+g} N s {self.direction} at {self.phase:g} of step {self.step}"
         return f"{self.impulse:+g} N s {self.direction} at t = {self.time:g} s"

@@ -1,0 +1,413 @@
+"""What a robot walks with: its :class:`RobotProfile`, derived by one rule set or read from a file.
+
+A robot is its model file plus a profile. The profile holds everything bipedlab walks it with: the
+planned gait (with and without the stabilizer), the stabilizer's gains, the walking controller's
+parameters and command limits, how the servos are driven, and the units its joint tables are
+exported in. Nothing in the library asks which robot it is: every walking command takes the
+profile.
+
+**The rules** (:func:`derive_profile`), from the robot's model (:class:`~bipedlab.lipm.robots.Robot`):
+
+* the gait: the one derived from the model (:func:`bipedlab.lipm.robots.derive_gait`: CoM height
+  from the leg, step length and timing from the leg and the hip servo's torque, width from the
+  hips), for planned walks with and without feedback;
+* the stabilizer's gains (:data:`~bipedlab.lipm.balance.DEFAULT_FEEDBACK`) and the walking
+  controller's balance gains scaled to the robot's mass, CoM height and ankle servo stiffness
+  (:func:`~bipedlab.lipm.balance.scale_to_robot`);
+* the walking controller's step time, width, CoM height and lift: the gait's (the step time is
+  single plus double support); its command limits scaled with the leg length (a leg of
+  :data:`~bipedlab.lipm.balance.REFERENCE_LEG` gets :data:`REFERENCE_SPEEDS`);
+* the servos driven at their full speed with the inverse-dynamics feedforward and the torque clip;
+* joint tables in rad or deg (no servo units: ticks need a profile that names the servo).
+
+**A profile file** (TOML; ``bipedlab robot profile ROBOT --out profile.toml`` writes the whole
+profile of a robot) may hold any part of a profile: what it gives replaces the rule's value, what it
+leaves out keeps it. Its tables are ``[gait]``, ``[feedback_gait]``, ``[feedback]``, ``[walking]``
+(with ``[walking.weights]`` and ``[walking.balance]``), ``[servos]`` and ``[export]``, their keys
+the fields of :class:`~bipedlab.lipm.robots.GaitDefaults`,
+:class:`~bipedlab.lipm.balance.FeedbackGains`,
+:class:`~bipedlab.lipm.walking_controller.WalkingParams`, :class:`ServoSettings` and
+:class:`ServoUnits`. The built-in robots' files (``bipedlab/lipm/profiles/``) hold what they need
+beyond the rules, each found by the model file it belongs to.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass, fields, is_dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bipedlab._io import atomic_write
+from bipedlab.errors import ModelNotFoundError, ParameterError, check_range
+from bipedlab.lipm.balance import (
+    DEFAULT_FEEDBACK,
+    REFERENCE_LEG,
+    BalanceGains,
+    FeedbackGains,
+    scale_to_robot,
+)
+from bipedlab.lipm.robots import GaitDefaults, Robot, get_robot
+from bipedlab.lipm.walking_controller import WalkingParams
+
+PROFILE_FORMAT = 1
+"""The profile file format's version (``format`` at the top of a file)."""
+
+PROFILES_DIR = Path(__file__).with_name("profiles")
+"""The built-in robots' profile files."""
+
+REFERENCE_SPEEDS = (0.5, 0.25, 0.15, 1.5)
+"""Command limits (forward, backward, sideways m/s, turn rad/s) of a leg of REFERENCE_LEG."""
+
+__all__ = [
+    "PROFILE_FORMAT",
+    "REFERENCE_SPEEDS",
+    "RobotProfile",
+    "ServoSettings",
+    "ServoUnits",
+    "derive_profile",
+    "load_profile",
+    "robot_profile",
+]
+
+
+@dataclass(frozen=True)
+class ServoSettings:
+    """How the leg servos are driven.
+
+    Attributes
+    ----------
+    speed_share : float
+        The walking controller moves the joint targets at most at this share of the servos' speed
+        (``torque limit / joint damping``), in (0, 1].
+    feedforward : bool
+        Add the inverse-dynamics torque of the planned motion to the targets.
+    torque_clip : bool
+        Keep each target within the torque limit of the measured angle (walking on command).
+    control_period : float
+        Controller period, s.
+    """
+
+    speed_share: float = 1.0
+    feedforward: bool = True
+    torque_clip: bool = True
+    control_period: float = 0.004
+
+    def __post_init__(self):
+        check_range("servos.speed_share", self.speed_share, 0.0, 1.0, low_open=True)
+        check_range("servos.control_period", self.control_period, 0.0005, 0.05, unit="s")
+
+
+@dataclass(frozen=True)
+class ServoUnits:
+    """A position servo's units: ``ticks = center + q * ticks_per_rev / (2 pi)`` in [lowest,
+    highest].
+
+    Attributes
+    ----------
+    model : str
+        The servo, e.g. ``"Dynamixel XM430-W350"``.
+    ticks_per_rev : int
+        Position resolution, ticks per turn.
+    center : int
+        The ticks at q = 0.
+    lowest, highest : int
+        The range of goal positions.
+    """
+
+    model: str
+    ticks_per_rev: int
+    center: int
+    lowest: int
+    highest: int
+
+    def to_ticks(self, q) -> np.ndarray:
+        """Joint angles (rad, the robot's convention) to the nearest goal positions (int64).
+
+        Raises
+        ------
+        ParameterError
+            If a goal position falls outside ``[lowest, highest]``.
+        """
+        scale = self.ticks_per_rev / (2 * math.pi)
+        ticks = np.rint(self.center + np.asarray(q, dtype=float) * scale)
+        if ticks.size and (ticks.min() < self.lowest or ticks.max() > self.highest):
+            raise ParameterError(
+                "joint angle",
+                f"{float(np.abs(np.asarray(q)).max()):.3f} rad",
+                f"angles the {self.model} reaches ({self.lowest} .. {self.highest} ticks)",
+            )
+        return ticks.astype(np.int64)
+
+    def to_radians(self, ticks) -> np.ndarray:
+        """Goal positions to joint angles: ``(ticks - center) * 2 pi / ticks_per_rev``, rad."""
+        return (np.asarray(ticks, dtype=float) - self.center) * (2 * math.pi / self.ticks_per_rev)
+
+
+@dataclass(frozen=True)
+class RobotProfile:
+    """Everything a robot walks with (see the module docstring).
+
+    Attributes
+    ----------
+    robot : str
+        The robot's name.
+    source : str
+        ``"derived"``, or the profile files read over the rules (``;``-separated).
+    gait : GaitDefaults
+        The planned walk's gait.
+    feedback_gait : GaitDefaults
+        The planned walk's gait with the stabilizer.
+    feedback : FeedbackGains
+        The stabilizer's gains (already scaled to the robot).
+    walking : WalkingParams
+        The walking controller's parameters (command limits and balance gains included).
+    servos : ServoSettings
+    export : ServoUnits or None
+        The servo's units for joint tables in ticks; ``None``: rad and deg only.
+    """
+
+    robot: str
+    source: str
+    gait: GaitDefaults
+    feedback_gait: GaitDefaults
+    feedback: FeedbackGains
+    walking: WalkingParams
+    servos: ServoSettings
+    export: ServoUnits | None = None
+
+    def gait_for(self, feedback: bool) -> GaitDefaults:
+        """The planned gait with or without the stabilizer."""
+        return self.feedback_gait if feedback else self.gait
+
+    def to_dict(self) -> dict:
+        """The profile as TOML-ready tables (``None`` values left out)."""
+        out: dict[str, Any] = {"format": PROFILE_FORMAT, "robot": self.robot}
+        for f in fields(self):
+            if f.name in ("robot", "source"):
+                continue
+            value = getattr(self, f.name)
+            if value is not None:
+                out[f.name] = _table(value)
+        return out
+
+    def to_toml(self, path: str | os.PathLike | None = None) -> str:
+        """The profile as a TOML file's text; with ``path``, also written there (atomically).
+
+        Parameters
+        ----------
+        path : path-like, optional
+
+        Returns
+        -------
+        str
+        """
+        import tomli_w
+
+        text = (
+            f"# bipedlab robot profile of {self.robot} ({self.source})\n"
+            "# Every key may be left out: the rules of bipedlab.lipm.profile fill it in.\n"
+            + tomli_w.dumps(self.to_dict())
+        )
+        if path is not None:
+            atomic_write(path, text)
+        return text
+
+
+def _table(value) -> Any:
+    if is_dataclass(value):
+        return {
+            f.name: _table(getattr(value, f.name))
+            for f in fields(value)
+            if getattr(value, f.name) is not None
+        }
+    if isinstance(value, (tuple, list)):
+        return [_table(v) for v in value]
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    return value
+
+
+def _ankle_kp(robot: Robot) -> float:
+    """The ankle-pitch servo's position gain, N m/rad (the servos read from the model)."""
+    if not robot.servos:
+        return math.inf  # a generated robot's stiff servos: no scaling
+    return float(robot.servos[robot.role_index("ankle_pitch")].kp) or math.inf
+
+
+def derive_profile(robot: Robot | str) -> RobotProfile:
+    """The profile of ``robot`` by the rules of the module docstring.
+
+    Parameters
+    ----------
+    robot : Robot or str
+
+    Returns
+    -------
+    RobotProfile
+        ``source = "derived"``.
+    """
+    robot = get_robot(robot)
+    gait = robot.gait
+    size = dict(
+        mass=robot.mass if robot.mass > 0 else 1.0,
+        com_height=gait.com_height,
+        servo_kp=_ankle_kp(robot),
+        leg_length=robot.leg_length,
+    )
+    scale = robot.leg_length / REFERENCE_LEG
+    fwd, back, side, turn = REFERENCE_SPEEDS
+    walking = WalkingParams(
+        step_time=round(gait.single_support + gait.double_support, 6),
+        step_width=gait.step_width,
+        com_height=gait.com_height,
+        step_height=gait.step_height,
+        max_speed=(round(fwd * scale, 3), round(back * scale, 3), round(side * scale, 3), turn),
+        balance=scale_to_robot(BalanceGains(), **size),
+    )
+    return RobotProfile(
+        robot=robot.name,
+        source="derived",
+        gait=gait,
+        feedback_gait=gait,
+        feedback=scale_to_robot(DEFAULT_FEEDBACK, **size),
+        walking=walking,
+        servos=ServoSettings(),
+    )
+
+
+def _merge(obj, table: dict, where: str):
+    """``obj`` (a dataclass) with the values of ``table``; nested dataclasses merge recursively."""
+    if not isinstance(table, dict):
+        raise ParameterError(where, table, "a table of keys")
+    names = {f.name: f for f in fields(obj)}
+    changes = {}
+    for key, value in table.items():
+        if key not in names:
+            raise ParameterError(f"{where}.{key}", value, "one of " + ", ".join(sorted(names)))
+        current = getattr(obj, key)
+        if is_dataclass(current):
+            changes[key] = _merge(current, value, f"{where}.{key}")
+        elif isinstance(current, tuple) or (isinstance(value, list) and current is None):
+            changes[key] = _tuple(value, f"{where}.{key}")
+        elif isinstance(current, bool):
+            if not isinstance(value, bool):
+                raise ParameterError(f"{where}.{key}", value, "true or false")
+            changes[key] = value
+        elif isinstance(current, (int, float)) or current is None:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f"{where}.{key}", value, "a number")
+            if not math.isfinite(value):
+                raise ParameterError(f"{where}.{key}", value, "a finite number")
+            changes[key] = type(current)(value) if isinstance(current, int) else float(value)
+        else:
+            changes[key] = value
+    return replace(obj, **changes)
+
+
+def _tuple(value, where: str):
+    if not isinstance(value, list):
+        raise ParameterError(where, value, "a list")
+    return tuple(_tuple(v, where) if isinstance(v, list) else float(v) for v in value)
+
+
+def _read(path: str | os.PathLike) -> dict:
+    p = Path(path).expanduser()
+    if len(str(p)) > 4096 or not p.is_file():
+        raise ParameterError("profile", str(path)[:200], "a profile file (TOML) that exists")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError("profile", str(path), "a TOML profile file", str(exc)) from None
+    fmt = data.pop("format", PROFILE_FORMAT)
+    if fmt != PROFILE_FORMAT:
+        raise ParameterError("profile", f"{p.name}: format = {fmt}", f"format = {PROFILE_FORMAT}")
+    data.pop("robot", None)
+    return data
+
+
+def load_profile(path: str | os.PathLike, robot: Robot | str, base: RobotProfile | None = None):
+    """``base`` (default: the robot's :func:`robot_profile`) with a profile file read over it.
+
+    Parameters
+    ----------
+    path : path-like
+        The TOML file (see the module docstring).
+    robot : Robot or str
+    base : RobotProfile, optional
+
+    Returns
+    -------
+    RobotProfile
+
+    Raises
+    ------
+    ParameterError
+        For a missing or malformed file, an unknown table or key (named ``table.key``), or a value
+        of the wrong type.
+    """
+    robot = get_robot(robot)
+    base = base or robot_profile(robot)
+    data = _read(path)
+    changes = {}
+    for key, table in data.items():
+        names = {f.name for f in fields(RobotProfile)} - {"robot", "source"}
+        if key not in names:
+            raise ParameterError(
+                f"profile [{key}]", Path(path).name, "one of " + ", ".join(sorted(names))
+            )
+        if key == "export":
+            changes[key] = _merge(base.export or ServoUnits("", 1, 0, 0, 0), table, key)
+        else:
+            changes[key] = _merge(getattr(base, key), table, key)
+    source = str(path) if base.source == "derived" else f"{base.source};{path}"
+    profile = replace(base, source=source, **changes)
+    robot.check_gait(profile.gait)
+    robot.check_gait(profile.feedback_gait)
+    return profile
+
+
+def shipped_profile(robot: Robot) -> Path | None:
+    """The built-in profile file of ``robot``: the one of the built-in whose model file it was read
+    from (``bipedlab/lipm/profiles/<name>.toml``), or ``None``."""
+    from bipedlab.lipm.robot_model import BUILTIN_MODELS, find_model_file
+
+    for name in BUILTIN_MODELS:
+        try:
+            found = find_model_file(name)
+        except ModelNotFoundError:
+            found = None
+        same = (found is not None and str(found) == robot.source) or (
+            robot.source == "mujoco-menagerie" and robot.name == name
+        )
+        path = PROFILES_DIR / f"{name}.toml"
+        if same and path.is_file():
+            return path
+    return None
+
+
+def robot_profile(robot: Robot | str, path: str | os.PathLike | None = None) -> RobotProfile:
+    """What ``robot`` walks with: the rules, its built-in profile file if it has one, then ``path``.
+
+    Parameters
+    ----------
+    robot : Robot or str
+    path : path-like, optional
+        A profile file (``--profile``).
+
+    Returns
+    -------
+    RobotProfile
+    """
+    robot = get_robot(robot)
+    profile = derive_profile(robot)
+    shipped = shipped_profile(robot)
+    if shipped is not None:
+        profile = load_profile(shipped, robot, profile)
+    if path is not None:
+        profile = load_profile(path, robot, profile)
+    return profile

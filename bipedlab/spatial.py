@@ -1,0 +1,59 @@
+"""Planar and spatial rotations the walking code shares: angle wrapping, yaw rotations, attitude.
+
+Conventions: world x forward, y left, z up; yaw counter-clockwise seen from above; a rotation matrix
+row-major as MuJoCo stores it (``xmat``: 9 numbers); roll, pitch, yaw the intrinsic z-y-x angles
+(``R = Rz(yaw) Ry(pitch) Rx(roll)``). Scalar functions use :mod:`math` on purpose: they run every
+control tick, where a numpy call on a 3-vector costs more than the arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["mean_yaw", "rot2", "rpy", "tilt", "wrap", "yaw_of", "yaw_quaternions"]
+
+_TWO_PI = 2.0 * math.pi
+
+
+def wrap(angle: float) -> float:
+    """``angle`` minus the nearest multiple of 2 pi: in [-pi, pi], rad."""
+    return math.remainder(angle, _TWO_PI)
+
+
+def mean_yaw(a: float, b: float) -> float:
+    """The heading half way from ``a`` to ``b`` along the shorter arc, rad."""
+    return a + 0.5 * math.remainder(b - a, _TWO_PI)
+
+
+def rot2(yaw: float) -> np.ndarray:
+    """(2, 2) rotation by ``yaw`` (counter-clockwise), rad."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def rpy(xmat) -> tuple[float, float, float]:
+    """Roll, pitch, yaw (intrinsic z-y-x) of a row-major rotation matrix (9,), rad."""
+    return (
+        math.atan2(xmat[7], xmat[8]),
+        math.asin(max(-1.0, min(1.0, -xmat[6]))),
+        math.atan2(xmat[3], xmat[0]),
+    )
+
+
+def yaw_of(xmat) -> float:
+    """Heading of a body's x axis (row-major rotation matrix (9,)) seen from above, rad."""
+    return math.atan2(xmat[3], xmat[0])
+
+
+def tilt(roll, pitch):
+    """Angle between a body's z axis and the vertical from its roll and pitch, rad (arrays work)."""
+    return np.arccos(np.clip(np.cos(roll) * np.cos(pitch), -1.0, 1.0))
+
+
+def yaw_quaternions(yaw) -> np.ndarray:
+    """(n, 4) unit quaternions (w, x, y, z: MuJoCo's order) of rotations by ``yaw`` (n,) about z."""
+    half = 0.5 * np.asarray(yaw, dtype=float)
+    zero = np.zeros_like(half)
+    return np.column_stack([np.cos(half), zero, zero, np.sin(half)])
