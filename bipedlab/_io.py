@@ -4,6 +4,12 @@ Atomic writes: the content goes to a temporary file beside the target (same fold
 system), is flushed to disk, and is moved over the target with :func:`os.replace`, which is atomic on
 POSIX and Windows. A reader, or a run interrupted at any instant, sees the old file or the new one,
 never half of one; two processes writing the same target both succeed and one of them wins whole.
+Every file gets the permissions a plain ``open()`` would give it (or keeps those it had).
+
+Owned writes (:func:`write_owned`, :func:`write_owned_folder`): an existing target is replaced only
+when bipedlab wrote it, as the format's ``owned`` test says (a marker in the file:
+:func:`first_line_is`); anything else is refused with a :class:`~bipedlab.errors.ParameterError`
+naming the option.
 """
 
 from __future__ import annotations
@@ -28,9 +34,13 @@ __all__ = [
     "check_out_dir",
     "check_out_figure",
     "check_out_file",
+    "check_owned",
+    "first_line_is",
     "save_figure",
     "to_jsonable",
     "write_json",
+    "write_owned",
+    "write_owned_folder",
 ]
 
 
@@ -309,3 +319,135 @@ def _make_folder(name: str, typed: str, folder: Path, valid: str) -> None:
         raise ParameterError(name, typed, valid, exc.strerror or str(exc)) from None
     if not os.access(folder, os.W_OK):
         raise ParameterError(name, typed, valid, "permission denied")
+
+
+def first_line_is(marker: str):
+    """An ``owned`` test: whether a file's first line starts with ``marker`` (False for a missing,
+    unreadable or binary file)."""
+    prefix = marker.encode()
+
+    def owned(path: Path) -> bool:
+        try:
+            with open(path, "rb") as fh:
+                return fh.readline().startswith(prefix)
+        except OSError:
+            return False
+
+    return owned
+
+
+def check_owned(name: str, path: str | os.PathLike, owned, suffixes: tuple[str, ...] = ()) -> Path:
+    """A file or folder that will be written, checked before any work: :func:`check_out_file`'s
+    checks for a file, and an existing target must be one bipedlab wrote (``owned(path)``).
+
+    Parameters
+    ----------
+    name : str
+        The keyword (or option) the path came from, named in the error.
+    path : path-like
+    owned : callable
+        ``owned(path) -> bool`` for an existing target.
+    suffixes : tuple of str
+        Accepted endings of a file, lower case with the dot; empty: any.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``: the target exists and bipedlab did not write it, or cannot be written.
+    """
+    p = Path(path)
+    if p.exists() and not owned(p):
+        raise ParameterError(
+            name,
+            str(path),
+            "a new path or one bipedlab wrote",
+            "it exists and bipedlab did not write it: not overwritten",
+        )
+    if p.is_dir():
+        _make_folder(name, str(path), p.parent, "a writable path")
+        return p
+    return check_out_file(name, p, suffixes)
+
+
+def write_owned(path: str | os.PathLike, write, owned, name: str = "path") -> Path:
+    """Call ``write(tmp)`` on a temporary file and move it onto ``path`` atomically, when ``path``
+    is new or bipedlab wrote it (``owned``); see :func:`check_owned`.
+
+    Parameters
+    ----------
+    path : path-like
+    write : callable
+        ``write(tmp)`` writes the whole content to the file ``tmp`` (same suffix as ``path``).
+    owned : callable
+        ``owned(path) -> bool``.
+    name : str
+        The keyword (or option) named in the error.
+
+    Returns
+    -------
+    Path
+    """
+    p = check_owned(name, path, owned)
+    with atomic_path(p) as tmp:
+        write(tmp)
+    return p
+
+
+def write_owned_folder(path: str | os.PathLike, write, owned, name: str = "path") -> Path:
+    """Call ``write(tmp)`` with a new folder path beside ``path``, then rename it onto ``path``,
+    when ``path`` is new or bipedlab wrote it (``owned``).
+
+    An existing folder at ``path`` is renamed aside first, put back if the rename fails, and deleted
+    only once the new folder is in place.
+
+    Parameters
+    ----------
+    path : path-like
+    write : callable
+        ``write(tmp)`` creates the folder ``tmp`` (not yet existing) and writes into it.
+    owned : callable
+        ``owned(path) -> bool``.
+    name : str
+        The keyword (or option) named in the error.
+
+    Returns
+    -------
+    Path
+    """
+    import shutil
+
+    p = Path(path)
+    if p.exists() and not owned(p):
+        raise ParameterError(
+            name,
+            str(path),
+            "a new path or one bipedlab wrote",
+            "it exists and bipedlab did not write it: not overwritten",
+        )
+    _make_folder(name, str(path), p.parent, "a writable path")
+    work = Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".partial", dir=p.parent))
+    tmp = work / p.name  # writers such as rosbags' create the folder themselves
+    try:
+        write(tmp)
+        mode = 0o777 & ~_process_umask()
+        for sub in (tmp, *tmp.rglob("*")):
+            os.chmod(sub, mode if sub.is_dir() else mode & 0o666)
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    aside = work / (p.name + ".old") if p.exists() else None
+    if aside is not None:
+        os.replace(p, aside)
+    try:
+        os.replace(tmp, p)
+    except BaseException:
+        if aside is not None:  # put the old one back
+            os.replace(aside, p)
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    shutil.rmtree(work, ignore_errors=True)  # the old one, if any
+    return p

@@ -358,8 +358,9 @@ def mujoco_section(out: Path, quick: bool) -> Section:
     """
     from bipedlab.errors import ModelNotFoundError
     from bipedlab.lipm.preview import plan_with
+    from bipedlab.lipm.profile import robot_profile
+    from bipedlab.lipm.robots import get_robot
     from bipedlab.sim import TorsoPush, load_sim_model, simulate_walk
-    from bipedlab.sim.tuning import sim_robot
 
     distance = 0.8 if quick else 2.8
     runs = [("af10", "lipm", False, None), ("op3", "lipm", False, None)]
@@ -371,14 +372,16 @@ def mujoco_section(out: Path, quick: bool) -> Section:
         ]
     rows, data, skipped, figures = [], [], [], []
     for robot, generator, feedback, push in runs:
-        bot = sim_robot(robot, feedback)
         try:
-            sim = load_sim_model(bot)
+            model_robot = get_robot(robot)
+            sim = load_sim_model(model_robot)
         except ModelNotFoundError as exc:
             skipped.append(f"{robot}: {exc}")
             continue
+        profile = robot_profile(model_robot)
+        bot = profile.with_gait(model_robot, feedback)
         pattern = plan_with(generator, bot, distance=distance)
-        rep = simulate_walk(pattern, bot, sim, feedback=feedback, push=push)
+        rep = simulate_walk(pattern, bot, sim, feedback=feedback, push=push, profile=profile)
         s = rep.summary()
         label = f"{robot}, {generator}" + (", feedback" if feedback else "")
         label += f", push {push.describe()}" if push else ""
@@ -450,6 +453,7 @@ def your_robot_section(out: Path, quick: bool) -> Section:
     """
     from bipedlab.errors import BipedlabError
     from bipedlab.lipm.pattern import plan_walk
+    from bipedlab.lipm.profile import derive_profile
     from bipedlab.lipm.robots import get_robot
     from bipedlab.sim import TorsoPush, load_sim_model, simulate_walk
 
@@ -482,7 +486,9 @@ def your_robot_section(out: Path, quick: bool) -> Section:
         walked = []
         for what, distance, turn, push in runs:
             pattern = plan_walk(robot, distance=distance, turn=math.radians(turn))
-            rep = simulate_walk(pattern, robot, sim, feedback=True, push=push)
+            rep = simulate_walk(
+                pattern, robot, sim, feedback=True, push=push, profile=derive_profile(robot)
+            )
             run = f"{name} {what}, {distance:g} m"
             # The T1: +-5 % (+-10 % after a push, whose recovery steps sideways lengthen the feet's
             # path). The OP3 on its description's gait: +-15 %, as in the MuJoCo section (its
@@ -516,7 +522,8 @@ def your_robot_section(out: Path, quick: bool) -> Section:
         "Each robot is read from its MJCF (Robot.from_mjcf): legs, joints, sole, servos, mass; "
         "the gait comes from the rules of bipedlab.lipm.robots.derive_gait, untuned, and is "
         "walked with the balance feedback (bipedlab sim walk --robot FILE --feedback), its gains "
-        "scaled to the robot's mass and servo stiffness (bipedlab.sim.feedback.robot_gains). "
+        "scaled to the robot's mass and servo stiffness by the profile's rules "
+        "(bipedlab.lipm.profile.derive_profile). "
         "Targets for the Booster T1: walk 2.8 m, turn 90 deg over 1.5 m (final yaw within 5 deg) "
         "and survive a 5 N s lateral push at 4 s, each ending standing; distances within 5 % "
         "(10 % after the push, whose recovery steps lengthen the path); the OP3's within 15 %."

@@ -17,9 +17,13 @@ __all__ = ["mean_yaw", "rot2", "rpy", "tilt", "wrap", "yaw_of", "yaw_quaternions
 _TWO_PI = 2.0 * math.pi
 
 
-def wrap(angle: float) -> float:
-    """``angle`` minus the nearest multiple of 2 pi: in [-pi, pi], rad."""
-    return math.remainder(angle, _TWO_PI)
+def wrap(angle):
+    """``angle`` minus the nearest multiple of 2 pi: in [-pi, pi], rad (a float, or an array of the
+    shape of ``angle``)."""
+    if isinstance(angle, (float, int)):
+        return math.remainder(angle, _TWO_PI)
+    a = np.asarray(angle, dtype=float)
+    return a - _TWO_PI * np.round(a / _TWO_PI)
 
 
 def mean_yaw(a: float, b: float) -> float:
@@ -27,10 +31,13 @@ def mean_yaw(a: float, b: float) -> float:
     return a + 0.5 * math.remainder(b - a, _TWO_PI)
 
 
-def rot2(yaw: float) -> np.ndarray:
-    """(2, 2) rotation by ``yaw`` (counter-clockwise), rad."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
+def rot2(yaw) -> np.ndarray:
+    """Rotation by ``yaw`` (counter-clockwise), rad: (2, 2), or (..., 2, 2) for an array of yaws."""
+    if isinstance(yaw, (float, int)):
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([[c, -s], [s, c]])
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
 
 
 def rpy(xmat) -> tuple[float, float, float]:

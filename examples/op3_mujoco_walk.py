@@ -4,7 +4,7 @@
 
 Needs ``pip install bipedlab[sim]`` and the OP3's MJCF (``$BIPEDLAB_OP3_XML``, the repository's
 ``../shared/models/robotis_op3/scene.xml``, or the ``mujoco-menagerie`` package). Walks 0.5 m with
-the gait tuned for MuJoCo (:func:`bipedlab.sim.sim_robot`), prints the measured metrics and writes
+the gait of its profile with the stabilizer (:func:`bipedlab.lipm.robot_profile`), prints the measured metrics and writes
 them to ``op3_walk.json`` in OUT_DIR (default: ``$BIPEDLAB_EXAMPLES_OUT``, else a new temporary
 folder). Without MuJoCo or the model it prints why on one line and exits with code 2.
 """
@@ -16,8 +16,8 @@ import tempfile
 from pathlib import Path
 
 from bipedlab.errors import BipedlabError
-from bipedlab.lipm import plan_walk
-from bipedlab.sim import load_sim_model, sim_robot, simulate_walk
+from bipedlab.lipm import get_robot, plan_walk, robot_profile
+from bipedlab.sim import load_sim_model, simulate_walk
 
 
 def out_dir() -> Path:
@@ -30,13 +30,15 @@ def out_dir() -> Path:
 
 def main() -> None:
     out = out_dir()
-    robot = sim_robot("op3", feedback=True)  # the gait validated in MuJoCo, with feedback
     try:
-        model = load_sim_model(robot)
+        op3 = get_robot("op3")
+        model = load_sim_model(op3)
     except BipedlabError as exc:  # no mujoco, or no OP3 model on this machine
         sys.exit(f"error: {exc}")
+    profile = robot_profile(op3)  # what the OP3 walks with: its shipped profile over the rules
+    robot = profile.with_gait(op3, feedback=True)
     pattern = plan_walk(robot, distance=0.5)
-    report = simulate_walk(pattern, robot, model, feedback=True)
+    report = simulate_walk(pattern, robot, model, feedback=True, profile=profile)
     print(
         f"fell: {report.fell}; distance {report.distance:.3f} m of "
         f"{report.planned_distance:.3f} m in {report.duration:.2f} s"

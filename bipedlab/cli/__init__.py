@@ -21,6 +21,7 @@ _COMMAND_MODULES = [
     "bipedlab.cli.passive_basin",
     "bipedlab.cli.passive_bifurcation",
     "bipedlab.cli.robot",
+    "bipedlab.cli.robot_profile",
     "bipedlab.cli.lipm",
     "bipedlab.cli.sim",
     "bipedlab.cli.reproduce",

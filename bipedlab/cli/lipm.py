@@ -15,6 +15,7 @@ from bipedlab.cli.common import (
     print_json,
     print_table,
 )
+from bipedlab.cli.robot_profile import PROFILE_OPTION, profile_for
 from bipedlab.errors import ParameterError, check_range
 
 
@@ -43,9 +44,11 @@ def plan_cmd(
         help="lipm (the paper's primitives) or preview (ZMP preview control).",
     ),
     out: Path = typer.Option(None, "--out", help="Write the pattern as CSV here."),
+    profile: Path = PROFILE_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
-    """Plan a walk from standing to standing; options not given take the robot's defaults."""
+    """Plan a walk from standing to standing; options not given take the robot's profile (its gait:
+    derived from its model, its built-in profile, --profile)."""
     from bipedlab.cli.robot import resolve_robot
     from bipedlab.lipm.pattern import WalkPattern
     from bipedlab.lipm.preview import plan_with
@@ -65,7 +68,8 @@ def plan_cmd(
         goal_xyyaw = [goal_xyyaw[0], goal_xyyaw[1], math.radians(goal_xyyaw[2])]
     if out is not None:
         WalkPattern.check_csv_target(check_out_file("--out", out), "--out")
-    bot = resolve_robot("--robot", robot)
+    model_robot = resolve_robot("--robot", robot)
+    bot = profile_for(model_robot, profile).with_gait(model_robot)
     pattern = plan_with(
         generator,
         bot,
@@ -205,7 +209,10 @@ def export_cmd(
     out: Path = typer.Option(..., "--out", help="Bag folder or CSV file to write."),
     robot: str = typer.Option(None, "--robot", help=PATTERN_ROBOT_HELP),
     period: float = typer.Option(0.008, "--period", help="Joint table: servo period, s."),
-    units: str = typer.Option("rad", "--units", help="Joint table: rad, deg or ticks (op3)."),
+    units: str = typer.Option(
+        "rad", "--units", help="Joint table: rad, deg or ticks (when the profile names a servo)."
+    ),
+    profile: Path = PROFILE_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
     """Export a planned walk for a robot's stack: a ROS 2 bag or a servo-rate joint table.
@@ -215,24 +222,30 @@ def export_cmd(
     seconds with the robot's own joint names and signs (bipedlab.export.joint_table). An existing
     --out is replaced only if bipedlab wrote it.
     """
-    from bipedlab.cli.robot import resolve_robot
-
     pattern = _load(csv)
-    name = resolve_robot("--robot", robot).name if robot is not None else pattern.robot
-    if name != pattern.robot:
-        raise ParameterError("--robot", robot, f"the CSV's robot, {pattern.robot!r}")
+    servo = None
+    if robot is not None or profile is not None or units.strip().lower() == "ticks":
+        # ticks need the servo's units, from the robot's profile
+        servo = profile_for(_pattern_robot(pattern, robot), profile).export
     from bipedlab.export import check_export, export_walk, planned_series
 
     fmt = check_export(
         out,
         fmt,
-        name,
+        pattern.robot,
         period=period,
         units=units,
+        servo=servo,
         options=("--out", "--format", "--period", "--units"),
     )
     info = export_walk(
-        planned_series(pattern), out, fmt, period=period, units=units, option="--out"
+        planned_series(pattern),
+        out,
+        fmt,
+        period=period,
+        units=units,
+        servo=servo,
+        option="--out",
     )
     if json:
         print_json(info)

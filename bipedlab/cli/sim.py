@@ -17,6 +17,7 @@ from bipedlab.cli.common import (
     sim_app,
 )
 from bipedlab.cli.robot import resolve_robot
+from bipedlab.cli.robot_profile import PROFILE_OPTION, profile_for
 from bipedlab.errors import ParameterError, check_range
 
 
@@ -83,7 +84,9 @@ def walk_cmd(
         "ros2-bag", "--export-format", help="--export as ros2-bag (a folder) or joint-table (CSV)."
     ),
     period: float = typer.Option(0.008, "--period", help="Joint table: servo period, s."),
-    units: str = typer.Option("rad", "--units", help="Joint table: rad, deg or ticks (op3)."),
+    units: str = typer.Option(
+        "rad", "--units", help="Joint table: rad, deg or ticks (when the profile names a servo)."
+    ),
     commands: Path = typer.Option(
         None, "--commands", help="Walk on command: CSV rows t, vx, vy, wz (s, m/s, rad/s)."
     ),
@@ -91,6 +94,7 @@ def walk_cmd(
     vy: float = typer.Option(None, "--vy", help="Walk on command: leftward speed, m/s."),
     wz: float = typer.Option(None, "--wz", help="Walk on command: turn rate, rad/s."),
     duration: float = typer.Option(None, "--duration", help="Walk on command: for this long, s."),
+    profile: Path = PROFILE_OPTION,
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
     """Plan a walk and play it on the robot in MuJoCo.
@@ -98,10 +102,10 @@ def walk_cmd(
     With --commands or --vx/--vy/--wz/--duration the walking controller walks on command instead
     (bipedlab.sim.command_walk): footsteps replanned every tick from the measured DCM.
 
-    Options not given take the robot's defaults: derived from its model file (bipedlab.lipm.robots.
-    derive_gait), or as tuned in MuJoCo (bipedlab.sim.tuning). --viewer plays it live at real
-    time (it needs a display); --plots writes CoM/capture point, CoP/ZMP, foot placement and joint
-    tracking figures; --export writes what MuJoCo measured (bipedlab.export).
+    Options not given take the robot's profile (bipedlab.lipm.profile: derived from its model file,
+    its built-in profile, --profile). --viewer plays it live at real time (it needs a display);
+    --plots writes CoM/capture point, CoP/ZMP, foot placement and joint tracking figures; --export
+    writes what MuJoCo measured (bipedlab.export).
     """
     if commands is not None or any(v is not None for v in (vx, vy, wz, duration)):
         planned_only = {  # option: its value, when given
@@ -125,12 +129,11 @@ def walk_cmd(
             "nothing with --commands or --vx/--vy/--wz/--duration: it belongs to planned walks "
             "(walking on command replans its own steps and balances by itself)",
         )
-        _command_walk(robot, commands, vx, vy, wz, duration, plots, json)
+        _command_walk(robot, commands, vx, vy, wz, duration, plots, profile, json)
         return
     from bipedlab.lipm.preview import plan_with
     from bipedlab.sim import TorsoPush, simulate_walk
     from bipedlab.sim.render import check_video_path
-    from bipedlab.sim.tuning import sim_robot
 
     params = _gait_options(
         step_length,
@@ -151,7 +154,9 @@ def walk_cmd(
         check_display()
     if plots is not None:
         check_out_dir("--plots", plots)
-    bot = sim_robot(resolve_robot("--robot", robot), feedback)
+    model_robot = resolve_robot("--robot", robot)
+    prof = profile_for(model_robot, profile)
+    bot = prof.with_gait(model_robot, feedback)
     if export is not None:
         from bipedlab.export import check_export
 
@@ -161,6 +166,7 @@ def walk_cmd(
             bot.name,
             period=period,
             units=units,
+            servo=prof.export,
             options=("--export", "--export-format", "--period", "--units"),
         )
     sim = _load_sim_model(bot, robot)
@@ -172,12 +178,24 @@ def walk_cmd(
         live = LiveViewer(sim.model)
     try:
         report = simulate_walk(
-            pattern, bot, sim, feedback=feedback, push=disturbance, video=video, on_tick=live
+            pattern,
+            bot,
+            sim,
+            feedback=feedback,
+            push=disturbance,
+            video=video,
+            profile=prof,
+            on_tick=live,
         )
     finally:
         if live is not None:
             live.close()
-    summary = {"generator": generator, **report.summary(), "video": str(video) if video else None}
+    summary = {
+        "generator": generator,
+        "profile": prof.source,
+        **report.summary(),
+        "video": str(video) if video else None,
+    }
     if plots is not None:
         from bipedlab.viz.sim_plots import walk_figures
 
@@ -191,6 +209,7 @@ def walk_cmd(
             export_format,
             period=period,
             units=units,
+            servo=prof.export,
             option="--export",
         )
     if json:
@@ -198,6 +217,7 @@ def walk_cmd(
         return
     rows = [
         ("robot", f"{report.robot} ({report.model_source})", ""),
+        ("profile", prof.source, ""),
         ("generator / feedback", f"{generator} / {'on' if feedback else 'off'}", ""),
         ("push", report.push or "none", ""),
         (
@@ -236,7 +256,7 @@ def walk_cmd(
     print_table("MuJoCo walk", rows, ("quantity", "value", "unit"))
 
 
-def _command_walk(robot, commands, vx, vy, wz, duration, plots, json) -> None:
+def _command_walk(robot, commands, vx, vy, wz, duration, plots, profile, json) -> None:
     """``sim walk`` on command: a command table or one constant command."""
     from bipedlab.sim.command_walk import constant_command, parse_commands, simulate_command_walk
 
@@ -259,17 +279,19 @@ def _command_walk(robot, commands, vx, vy, wz, duration, plots, json) -> None:
 
         check_out_dir("--plots", plots)
         figure = check_out_figure("--plots", plots / f"{bot.name}_command_walk.png", (".png",))
-    report = simulate_command_walk(bot, rows, _load_sim_model(bot, robot))
-    summary = report.summary()
+    prof = profile_for(bot, profile)
+    report = simulate_command_walk(bot, rows, _load_sim_model(bot, robot), prof)
+    summary = {"profile": prof.source, **report.summary()}
     if figure is not None:
         from bipedlab.viz.command_plots import plot_command_walk
 
-        summary["plots"] = [str(plot_command_walk(report, figure))]
+        summary["plots"] = [str(plot_command_walk(report, figure, bot))]
     if json:
         print_json(summary)
         return
     rows_out = [
         ("robot", f"{report.robot} ({report.model_source})", ""),
+        ("profile", prof.source, ""),
         (
             "fell",
             "no" if not report.fell else f"yes, at {report.fall_time:.2f} s ({report.fall_reason})",
@@ -284,6 +306,7 @@ def _command_walk(robot, commands, vx, vy, wz, duration, plots, json) -> None:
         ("steps (adjusted)", f"{report.steps} ({report.steps_adjusted})", ""),
         ("min CoP margin", f"{report.min_cop_margin * 1000:.1f}", "mm"),
         ("servo saturated", f"{report.saturated_fraction:.0%}", "of time"),
+        ("real-time factor", f"{report.real_time_factor:.1f}", "x"),
     ]
     for seg in report.segments:
         err = "-" if seg.tracking_error is None else f"{seg.tracking_error:.0%}"
@@ -362,6 +385,7 @@ def speed_study_cmd(
     duration: float = typer.Option(
         None, "--duration", help="Commanded: how long each command lasts, s (default 10)."
     ),
+    profile: Path = PROFILE_OPTION,
     json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
 ) -> None:
     """How fast a robot walks in MuJoCo, and what limits it.
@@ -382,7 +406,7 @@ def speed_study_cmd(
             },
             "nothing with --commanded: it belongs to the planned study",
         )
-        _commanded_study(robot, out, axes, speeds, duration, json)
+        _commanded_study(robot, out, axes, speeds, duration, profile, json)
         return
     refuse_options(
         {"--axes": axes, "--speeds": speeds, "--duration": duration},
@@ -396,11 +420,14 @@ def speed_study_cmd(
         step_lengths,
         single_supports,
         distance,
+        profile,
         json,
     )
 
 
-def _planned_study(robot, out, generators, feedback, step_lengths, single_supports, distance, json):
+def _planned_study(
+    robot, out, generators, feedback, step_lengths, single_supports, distance, profile, json
+):
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -411,9 +438,9 @@ def _planned_study(robot, out, generators, feedback, step_lengths, single_suppor
 
     from bipedlab.cli.common import console, show_progress
     from bipedlab.sim.study import speed_limits
-    from bipedlab.sim.tuning import sim_robot
 
-    bot = sim_robot(resolve_robot("--robot", robot), feedback)
+    bot = resolve_robot("--robot", robot)
+    prof = profile_for(bot, profile)
     model = _load_sim_model(bot, robot)
     lengths = None if step_lengths is None else parse_range("--step-lengths", step_lengths)
     supports = (
@@ -440,6 +467,7 @@ def _planned_study(robot, out, generators, feedback, step_lengths, single_suppor
             generators=names,
             feedback=feedback,
             model=model,
+            profile=prof,
             step_lengths=lengths,
             single_supports=supports,
             distance=distance,
@@ -472,9 +500,9 @@ def _planned_study(robot, out, generators, feedback, step_lengths, single_suppor
     console.print(f"results: {study.results_path}\nfigure: {study.figure_path}")
 
 
-def _commanded_study(robot, out, axes, speeds, duration, json):
+def _commanded_study(robot, out, axes, speeds, duration, profile, json):
     from bipedlab.cli.common import console
-    from bipedlab.sim.command_study import AXES, UNITS, command_limits
+    from bipedlab.sim.study import AXES, UNITS, command_limits
 
     names = AXES if axes is None else tuple(a.strip() for a in axes.split(",") if a.strip())
     for a in names:
@@ -489,6 +517,7 @@ def _commanded_study(robot, out, axes, speeds, duration, json):
     duration = 10.0 if duration is None else duration
     check_range("--duration", duration, 1.0, 600.0, unit="s")
     bot = resolve_robot("--robot", robot)
+    prof = profile_for(bot, profile)
     model = _load_sim_model(bot, robot)
 
     def progress(done: int, total: int, label: str) -> None:
@@ -496,7 +525,14 @@ def _commanded_study(robot, out, axes, speeds, duration, json):
             console.print(f"[{done}/{total}] {label}")
 
     study = command_limits(
-        bot, out, axes=names, ladders=ladders, duration=duration, model=model, progress=progress
+        bot,
+        out,
+        axes=names,
+        ladders=ladders,
+        duration=duration,
+        model=model,
+        profile=prof,
+        progress=progress,
     )
     summary = study.summary()
     if json:

@@ -14,10 +14,8 @@
 from bipedlab.export.formats import FORMATS, check_export, export_walk
 from bipedlab.export.joint_table import (
     DEFAULT_PERIOD,
-    SERVOS,
     UNITS,
     JointTable,
-    ServoUnits,
     read_joint_table,
     resample_joints,
     write_joint_table,
@@ -28,10 +26,8 @@ from bipedlab.export.series import WalkSeries, measured_series, planned_series
 __all__ = [
     "DEFAULT_PERIOD",
     "FORMATS",
-    "SERVOS",
     "UNITS",
     "JointTable",
-    "ServoUnits",
     "WalkSeries",
     "check_export",
     "export_walk",

@@ -5,8 +5,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from bipedlab._io import check_owned
 from bipedlab.errors import ParameterError
-from bipedlab.export.files import check_target
 from bipedlab.export.joint_table import (
     DEFAULT_PERIOD,
     check_period,
@@ -55,6 +55,7 @@ def check_export(
     *,
     period: float = DEFAULT_PERIOD,
     units: str = "rad",
+    servo=None,
     options: tuple[str, str, str, str] = ("out", "format", "period", "units"),
 ) -> str:
     """Check an export before any work is done.
@@ -66,12 +67,13 @@ def check_export(
     fmt : str
         One of :data:`FORMATS`.
     robot : str
-        The robot's name (``ticks`` need a servo model from
-        :data:`~bipedlab.export.joint_table.SERVOS`).
+        The robot's name.
     period : float
         Servo period of a joint table, s (checked only for ``joint-table``).
     units : str
         Units of a joint table: ``rad``, ``deg`` or ``ticks`` (checked only for ``joint-table``).
+    servo : bipedlab.lipm.profile.ServoUnits, optional
+        The servo's units, which ``ticks`` need (the robot profile's ``export``).
     options : tuple of str
         The names of the path, format, period and units options, used in the errors.
 
@@ -89,8 +91,8 @@ def check_export(
     fmt = check_format(fmt, fmt_opt)
     if fmt == "joint-table":
         check_period(period, period_opt)
-        check_units(units, robot, units_opt)
-    check_target(path, is_bipedlab_bag if fmt == "ros2-bag" else is_joint_table, path_opt)
+        check_units(units, robot, servo, units_opt)
+    check_owned(path_opt, path, is_bipedlab_bag if fmt == "ros2-bag" else is_joint_table)
     return fmt
 
 
@@ -101,6 +103,7 @@ def export_walk(
     *,
     period: float = DEFAULT_PERIOD,
     units: str = "rad",
+    servo=None,
     option: str = "out",
 ) -> dict:
     """Write ``series`` at ``path`` in format ``fmt`` (:data:`FORMATS`).
@@ -117,6 +120,8 @@ def export_walk(
         Servo period of a joint table, s.
     units : str
         Units of a joint table: ``rad``, ``deg`` or ``ticks``.
+    servo : bipedlab.lipm.profile.ServoUnits, optional
+        The servo's units, which ``ticks`` need (the robot profile's ``export``).
     option : str
         The option named in errors about ``path``.
 
@@ -131,6 +136,8 @@ def export_walk(
     if fmt == "ros2-bag":
         write_bag(series, path, option=option)
         return {**info, "samples": series.n_samples}
-    table = resample_joints(series, check_period(period), check_units(units, series.robot))
+    table = resample_joints(
+        series, check_period(period), check_units(units, series.robot, servo), servo
+    )
     write_joint_table(table, Path(path), option=option)
     return {**info, "samples": len(table.time), "period": table.period, "units": table.units}

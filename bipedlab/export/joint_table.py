@@ -23,8 +23,9 @@ as ROBOTIS's ``op3_description`` from which MuJoCo Menagerie's model comes). The
     tick) with 2048 at q = 0, so ``round(2048 + q * 4096 / (2 pi))`` in 0 .. 4095 (q in [-pi, pi)).
     The ROBOTIS framework maps q > 0 with 2047/pi ticks/rad instead of 2048/pi (its XM-430
     device file: 0 rad -> 2048, +pi -> 4095): under 0.83 tick apart within the OP3's +/-2.6 rad
-    joint range, less than the 0.5-tick rounding. Only robots with a known servo (:data:`SERVOS`)
-    offer ticks.
+    joint range, less than the 0.5-tick rounding. Only robots whose profile names their servo
+    (:class:`bipedlab.lipm.profile.ServoUnits`, the profile's ``[export]``) offer ticks; a table in
+    ticks records the servo's units in its first line, so it reads back without the profile.
 """
 
 from __future__ import annotations
@@ -36,9 +37,10 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import first_line_is, write_owned
 from bipedlab.errors import ParameterError, check_range
-from bipedlab.export.files import check_target, write_file_atomically
 from bipedlab.export.series import WalkSeries, joint_spline
+from bipedlab.lipm.profile import ServoUnits
 
 DEFAULT_PERIOD = 0.008
 """The OP3's control cycle, s."""
@@ -47,77 +49,7 @@ UNITS = ("rad", "deg", "ticks")
 """Units a joint table can be written in."""
 
 _MAGIC = "# bipedlab joint table v1"
-
-
-@dataclass(frozen=True)
-class ServoUnits:
-    """A position servo's units: ``ticks = center + q * ticks_per_rev / (2 pi)`` in [lowest,
-    highest].
-
-    Attributes
-    ----------
-    model : str
-        The servo, e.g. ``"Dynamixel XM430-W350"``.
-    ticks_per_rev : int
-        Position resolution, ticks per turn.
-    center : int
-        The ticks at q = 0.
-    lowest, highest : int
-        The range of goal positions.
-    """
-
-    model: str
-    ticks_per_rev: int
-    center: int
-    lowest: int
-    highest: int
-
-    def to_ticks(self, q) -> np.ndarray:
-        """Joint angles to the nearest goal positions.
-
-        Parameters
-        ----------
-        q : array_like
-            Joint angles, rad, in the robot's own convention.
-
-        Returns
-        -------
-        numpy.ndarray
-            ``round(center + q * ticks_per_rev / (2 pi))``, int64, shape of ``q``.
-
-        Raises
-        ------
-        ParameterError
-            If a goal position falls outside ``[lowest, highest]``.
-        """
-        scale = self.ticks_per_rev / (2 * math.pi)
-        ticks = np.rint(self.center + np.asarray(q, dtype=float) * scale)
-        if ticks.size and (ticks.min() < self.lowest or ticks.max() > self.highest):
-            raise ParameterError(
-                "joint angle",
-                f"{float(np.abs(np.asarray(q)).max()):.3f} rad",
-                f"angles the {self.model} reaches ({self.lowest} .. {self.highest} ticks)",
-            )
-        return ticks.astype(np.int64)
-
-    def to_radians(self, ticks) -> np.ndarray:
-        """Goal positions to joint angles.
-
-        Parameters
-        ----------
-        ticks : array_like
-            Goal positions, ticks.
-
-        Returns
-        -------
-        numpy.ndarray
-            ``(ticks - center) * 2 pi / ticks_per_rev``, rad.
-        """
-        return (np.asarray(ticks, dtype=float) - self.center) * (2 * math.pi / self.ticks_per_rev)
-
-
-SERVOS = {"op3": ServoUnits("Dynamixel XM430-W350", 4096, 2048, 0, 4095)}
-"""The servos of the robots whose joint tables can be written in ticks."""
+_owned = first_line_is(_MAGIC)
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,6 +69,8 @@ class JointTable:
         (m,) ``k * period``, s.
     values : numpy.ndarray
         (m, J) joint angles in ``units`` (integers for ticks).
+    servo : ServoUnits or None
+        The servo's units of a table in ticks.
     """
 
     robot: str
@@ -146,6 +80,7 @@ class JointTable:
     joint_names: tuple[str, ...]
     time: np.ndarray
     values: np.ndarray
+    servo: ServoUnits | None = None
 
     def radians(self) -> np.ndarray:
         """The values as joint angles, whatever :attr:`units` they are in.
@@ -159,18 +94,20 @@ class JointTable:
             return np.asarray(self.values, dtype=float)
         if self.units == "deg":
             return np.radians(self.values)
-        return SERVOS[self.robot].to_radians(self.values)
+        return self.servo.to_radians(self.values)
 
 
-def check_units(units: str, robot: str, option: str = "units") -> str:
+def check_units(units: str, robot: str, servo: ServoUnits | None, option: str = "units") -> str:
     """Check that a joint table of ``robot`` can be written in ``units``.
 
     Parameters
     ----------
     units : str
-        One of :data:`UNITS`; ``ticks`` only for robots in :data:`SERVOS`. Case is ignored.
+        One of :data:`UNITS`; ``ticks`` only with a ``servo``. Case is ignored.
     robot : str
         The robot's name.
+    servo : ServoUnits or None
+        The servo's units (the robot profile's ``export``).
     option : str
         The keyword (or option) named in the error.
 
@@ -185,12 +122,12 @@ def check_units(units: str, robot: str, option: str = "units") -> str:
         For other units (with a hint when ``ticks`` was asked of a robot without a servo model).
     """
     u = str(units).strip().lower()
-    valid = UNITS if robot in SERVOS else tuple(x for x in UNITS if x != "ticks")
+    valid = UNITS if servo is not None else tuple(x for x in UNITS if x != "ticks")
     if u not in valid:
         hint = (
             ""
             if u not in UNITS
-            else f"{robot} has no servo model; ticks are for {', '.join(SERVOS)}"
+            else f"{robot}'s profile names no servo ([export] in a --profile file gives ticks)"
         )
         raise ParameterError(option, units, " or ".join(valid), hint)
     return u
@@ -220,7 +157,10 @@ def check_period(period: float, option: str = "period") -> float:
 
 
 def resample_joints(
-    series: WalkSeries, period: float = DEFAULT_PERIOD, units: str = "rad"
+    series: WalkSeries,
+    period: float = DEFAULT_PERIOD,
+    units: str = "rad",
+    servo: ServoUnits | None = None,
 ) -> JointTable:
     """Resample ``series``'s joint angles every ``period`` seconds (module docstring).
 
@@ -230,22 +170,31 @@ def resample_joints(
     period : float
         Servo period, s (default :data:`DEFAULT_PERIOD`, the OP3's 8 ms).
     units : str
-        ``rad``, ``deg`` or ``ticks`` (:data:`SERVOS` robots only).
+        ``rad``, ``deg`` or ``ticks`` (with a ``servo``).
+    servo : ServoUnits, optional
+        The servo's units (the robot profile's ``export``).
 
     Returns
     -------
     JointTable
     """
     period = check_period(period)
-    units = check_units(units, series.robot)
+    units = check_units(units, series.robot, servo)
     n = math.floor(series.duration / period + 1e-9) + 1
     time = np.arange(n) * period
     q = joint_spline(series.time, series.positions)(time)
     values = {"rad": q, "deg": np.degrees(q)}.get(units)
     if values is None:
-        values = SERVOS[series.robot].to_ticks(q)
+        values = servo.to_ticks(q)
     return JointTable(
-        series.robot, series.source, period, units, tuple(series.joint_names), time, values
+        series.robot,
+        series.source,
+        period,
+        units,
+        tuple(series.joint_names),
+        time,
+        values,
+        servo if units == "ticks" else None,
     )
 
 
@@ -262,11 +211,7 @@ def is_joint_table(path: str | os.PathLike) -> bool:
     bool
         False also for a missing, unreadable or binary file.
     """
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return fh.readline().startswith(_MAGIC)
-    except (OSError, UnicodeDecodeError):
-        return False
+    return _owned(Path(path))
 
 
 def write_joint_table(table: JointTable, path: str | os.PathLike, option: str = "out") -> Path:
@@ -291,16 +236,24 @@ def write_joint_table(table: JointTable, path: str | os.PathLike, option: str = 
     ParameterError
         ``path`` exists and bipedlab did not write it, or is in a missing folder (named ``option``).
     """
-    target = check_target(path, is_joint_table, option)
+    servo = ""
+    if table.servo is not None:
+        u = table.servo
+        servo = (
+            f" servo={u.model.replace(' ', '_')} ticks_per_rev={u.ticks_per_rev} center={u.center}"
+            f" lowest={u.lowest} highest={u.highest}"
+        )
     header = (
         f"{_MAGIC} robot={table.robot} source={table.source} period={table.period!r} "
-        f"units={table.units}\n" + ",".join(("time",) + table.joint_names)
+        f"units={table.units}{servo}\n" + ",".join(("time",) + table.joint_names)
     )
     fmt = ["%.12g"] + ["%d" if table.units == "ticks" else "%.17g"] * len(table.joint_names)
     rows = np.column_stack([table.time, table.values])
-    return write_file_atomically(
-        target,
+    return write_owned(
+        path,
         lambda tmp: np.savetxt(tmp, rows, delimiter=",", fmt=fmt, header=header, comments=""),
+        is_joint_table,
+        option,
     )
 
 
@@ -329,8 +282,16 @@ def read_joint_table(path: str | os.PathLike) -> JointTable:
         names = fh.readline().strip().split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=2, ndmin=2)
     values = data[:, 1:]
+    servo = None
     if meta["units"] == "ticks":
         values = values.astype(np.int64)
+        servo = ServoUnits(
+            meta["servo"].replace("_", " "),
+            int(meta["ticks_per_rev"]),
+            int(meta["center"]),
+            int(meta["lowest"]),
+            int(meta["highest"]),
+        )
     return JointTable(
         meta["robot"],
         meta["source"],
@@ -339,4 +300,5 @@ def read_joint_table(path: str | os.PathLike) -> JointTable:
         tuple(names[1:]),
         data[:, 0],
         values,
+        servo,
     )

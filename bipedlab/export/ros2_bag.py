@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import write_owned_folder
 from bipedlab.errors import OptionalDependencyError
-from bipedlab.export.files import check_target, write_folder_atomically
 from bipedlab.export.series import WalkSeries
 
 FRAME = "world"
@@ -131,11 +131,13 @@ def write_bag(
     OptionalDependencyError
         ``rosbags`` is not installed (the ``export`` extra).
     """
-    target = check_target(path, is_bipedlab_bag, option)
     _, writer_cls, store = _rosbags()
     stamps = int(start_ns) + np.round(np.asarray(series.time) * 1e9).astype(np.int64)
-    return write_folder_atomically(
-        target, lambda tmp: _write(series, tmp, int(start_ns), stamps, writer_cls, store)
+    return write_owned_folder(
+        path,
+        lambda tmp: _write(series, tmp, int(start_ns), stamps, writer_cls, store),
+        is_bipedlab_bag,
+        option,
     )
 
 

@@ -10,9 +10,12 @@ and y forward. SI units, radians. ZMP preview control (the second generator) is 
 :mod:`bipedlab.lipm.preview`. Walking on command: :class:`WalkingController` (velocity commands,
 footsteps replanned every tick from the measured DCM, :mod:`~bipedlab.lipm.dcm`), with the ankle and
 hip strategies of :mod:`~bipedlab.lipm.balance` (scaled to the robot by :func:`scale_to_robot`).
+What a robot walks with (gait, gains, controller parameters, servo settings, export units) is its
+:class:`RobotProfile` (:mod:`~bipedlab.lipm.profile`: derived by rules, or read from a file).
 """
 
-from bipedlab.lipm.balance import BalanceGains, scale_to_robot
+from bipedlab.lipm.balance import DEFAULT_FEEDBACK, BalanceGains, FeedbackGains, scale_to_robot
+from bipedlab.lipm.dcm import dcm, natural_frequency
 from bipedlab.lipm.footsteps import (
     FootstepPlan,
     PathLeg,
@@ -42,13 +45,20 @@ from bipedlab.lipm.pattern import WalkPattern, generate_pattern, plan_walk
 from bipedlab.lipm.pendulum import (
     GRAVITY,
     Primitive,
-    capture_point,
     lipm_state,
     orbital_energy,
     periodic_state,
     time_constant,
     transition_matrix,
     walking_primitive,
+)
+from bipedlab.lipm.profile import (
+    RobotProfile,
+    ServoSettings,
+    ServoUnits,
+    derive_profile,
+    load_profile,
+    robot_profile,
 )
 from bipedlab.lipm.robots import ROBOT_NAMES, GaitDefaults, Robot, StepLimits, get_robot
 from bipedlab.lipm.walking_controller import MeasuredState, WalkingController, WalkingParams
@@ -58,7 +68,12 @@ __all__ = [
     "LEFT",
     "RIGHT",
     "ROBOT_NAMES",
+    "DEFAULT_FEEDBACK",
     "BalanceGains",
+    "FeedbackGains",
+    "RobotProfile",
+    "ServoSettings",
+    "ServoUnits",
     "FootstepPlan",
     "GaitDefaults",
     "MeasuredState",
@@ -73,7 +88,11 @@ __all__ = [
     "WalkingController",
     "WalkingParams",
     "arc_plan",
-    "capture_point",
+    "dcm",
+    "derive_profile",
+    "load_profile",
+    "natural_frequency",
+    "robot_profile",
     "generate_pattern",
     "get_robot",
     "goal_plan",

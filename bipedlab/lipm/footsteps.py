@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bipedlab._io import first_line_is, write_owned
 from bipedlab.errors import ParameterError, PlanError, check_range
 from bipedlab.lipm.kinematics import LEFT, RIGHT
 from bipedlab.lipm.pendulum import (
@@ -43,29 +44,18 @@ from bipedlab.lipm.pendulum import (
     time_constant,
 )
 from bipedlab.lipm.robots import GaitDefaults, Robot
+from bipedlab.spatial import rot2, wrap
 
 _CSV_MAGIC = "# bipedlab FootstepPlan v1"
 
 
-def _rot2(theta) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
-def wrap_angle(a):
-    """Angles wrapped to (-pi, pi].
-
-    Parameters
-    ----------
-    a : float or array_like
-        Angles, rad.
-
-    Returns
-    -------
-    numpy.ndarray
-        The same angles in (-pi, pi], rad, shape of ``a``.
-    """
-    return np.angle(np.exp(1j * np.asarray(a, dtype=float)))
+def _is_plan_npz(path: Path) -> bool:
+    """Whether ``path`` is an ``.npz`` a :class:`FootstepPlan` wrote (its ``format`` entry)."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return "format" in data.files and str(data["format"]) == _CSV_MAGIC.lstrip("# ")
+    except (OSError, ValueError, EOFError):
+        return False
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,7 +114,7 @@ class FootstepPlan:
             (rad, in (-pi, pi]).
         """
         mid = 0.5 * (self.position[k] + self.position[k + 1])
-        yaw = wrap_angle(self.yaw[k] + 0.5 * wrap_angle(self.yaw[k + 1] - self.yaw[k]))
+        yaw = wrap(self.yaw[k] + 0.5 * wrap(self.yaw[k + 1] - self.yaw[k]))
         return np.array([mid[0], mid[1], float(yaw)])
 
     @property
@@ -150,7 +140,7 @@ class FootstepPlan:
     @property
     def total_turn(self) -> float:
         """Heading change from the start to the end, rad (unwrapped along the plan)."""
-        return float(np.sum(wrap_angle(np.diff(self.yaw))))
+        return float(np.sum(wrap(np.diff(self.yaw))))
 
     def step_geometry(self) -> np.ndarray:
         """Forward length, width and turn of each swing.
@@ -165,7 +155,7 @@ class FootstepPlan:
         """
         k = np.arange(1, len(self.position) - 1)
         d = self.position[k + 1] - self.position[k]
-        turn = wrap_angle(self.yaw[k + 1] - self.yaw[k])
+        turn = wrap(self.yaw[k + 1] - self.yaw[k])
         mean = self.yaw[k] + 0.5 * turn
         c, s = np.cos(mean), np.sin(mean)
         forward = c * d[:, 0] + s * d[:, 1]
@@ -241,21 +231,28 @@ class FootstepPlan:
         Parameters
         ----------
         path : str or Path
-            The file to write (overwritten).
+            The file to write, atomically; an existing one only if it is a footstep CSV.
 
         Returns
         -------
         Path
             ``path``.
+
+        Raises
+        ------
+        ParameterError
+            ``path`` exists and bipedlab did not write it.
         """
-        path = Path(path)
-        with path.open("w", newline="") as fh:
-            fh.write(_CSV_MAGIC + "\n")
-            w = csv.writer(fh)
-            w.writerow(["index", "side", "x", "y", "yaw"])
-            for i, ((x, y), yaw, side) in enumerate(zip(self.position, self.yaw, self.side)):
-                w.writerow([i, int(side), repr(float(x)), repr(float(y)), repr(float(yaw))])
-        return path
+
+        def write(tmp: Path) -> None:
+            with tmp.open("w", newline="") as fh:
+                fh.write(_CSV_MAGIC + "\n")
+                w = csv.writer(fh)
+                w.writerow(["index", "side", "x", "y", "yaw"])
+                for i, ((x, y), yaw, side) in enumerate(zip(self.position, self.yaw, self.side)):
+                    w.writerow([i, int(side), repr(float(x)), repr(float(y)), repr(float(yaw))])
+
+        return write_owned(path, write, first_line_is(_CSV_MAGIC))
 
     @classmethod
     def from_csv(cls, path: str | Path) -> FootstepPlan:
@@ -295,17 +292,30 @@ class FootstepPlan:
         Parameters
         ----------
         path : str or Path
-            The file to write (overwritten).
+            The file to write, atomically; an existing one only if it is a footstep plan's.
 
         Returns
         -------
         Path
             ``path``.
+
+        Raises
+        ------
+        ParameterError
+            ``path`` exists and bipedlab did not write it.
         """
-        path = Path(path)
-        with path.open("wb") as fh:
-            np.savez(fh, position=self.position, yaw=self.yaw, side=self.side)
-        return path
+
+        def write(tmp: Path) -> None:
+            with tmp.open("wb") as fh:
+                np.savez(
+                    fh,
+                    position=self.position,
+                    yaw=self.yaw,
+                    side=self.side,
+                    format=np.array(_CSV_MAGIC.lstrip("# ")),
+                )
+
+        return write_owned(path, write, _is_plan_npz)
 
     @classmethod
     def from_npz(cls, path: str | Path) -> FootstepPlan:
@@ -678,14 +688,14 @@ def place_footprints(
     n = len(lengths)
     side = first_swing * (-1) ** np.arange(n + 2)
     pos = np.empty((n + 2, 2))
-    left_of = lambda k: _rot2(headings[k]) @ np.array([0.0, side[k] * width / 2])  # noqa: E731
+    left_of = lambda k: rot2(headings[k]) @ np.array([0.0, side[k] * width / 2])  # noqa: E731
     pos[0] = np.asarray(start, dtype=float) + left_of(0)
     pos[1] = np.asarray(start, dtype=float) + left_of(1)
     for k in range(1, n + 1):  # eq. 14: end of primitive k, then start of primitive k + 1
         half = np.array([lengths[k - 1] / 2, -side[k] * width / 2])
-        pos[k + 1] = pos[k] + _rot2(headings[k]) @ half + _rot2(headings[k + 1]) @ half
+        pos[k + 1] = pos[k] + rot2(headings[k]) @ half + rot2(headings[k + 1]) @ half
     for k, shift in (lateral_offsets or {}).items():
-        pos[k] += _rot2(headings[k]) @ np.array([0.0, side[k] * shift])
+        pos[k] += rot2(headings[k]) @ np.array([0.0, side[k] * shift])
     return FootstepPlan(pos, headings, side)
 
 
@@ -1008,10 +1018,10 @@ def waypoint_plan(
         dist = float(np.hypot(*d))
         if dist > 1e-9:
             bearing = math.atan2(d[1], d[0])
-            legs.append(PathLeg(0.0, float(wrap_angle(bearing - heading))))
+            legs.append(PathLeg(0.0, float(wrap(bearing - heading))))
             legs.append(PathLeg(dist, 0.0))
             heading = bearing
         here = p
     if final_yaw is not None:
-        legs.append(PathLeg(0.0, float(wrap_angle(final_yaw - heading))))
+        legs.append(PathLeg(0.0, float(wrap(final_yaw - heading))))
     return plan_path(robot, gait, legs, start)

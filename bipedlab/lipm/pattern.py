@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bipedlab._io import atomic_path
+from bipedlab._io import atomic_path, check_owned, first_line_is
 from bipedlab.errors import ParameterError, PlanError, UnreachableError, check_range
 from bipedlab.lipm.footsteps import (
     DOUBLE,
@@ -41,11 +41,11 @@ from bipedlab.lipm.footsteps import (
     sole_rectangles,
     support_phases,
     transition_sizing,
-    wrap_angle,
 )
 from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
 from bipedlab.lipm.pendulum import GRAVITY, sample_phases, solve_chain, time_constant
 from bipedlab.lipm.robots import GaitDefaults, Robot, get_robot
+from bipedlab.spatial import wrap
 
 DEFAULT_DISTANCE = 2.8
 """Path length of :func:`plan_walk` when neither ``distance`` nor ``goal`` is given, m (paper's demo)."""
@@ -365,21 +365,7 @@ class WalkPattern:
         ParameterError
             Naming ``name``, when ``path`` exists and is not a pattern CSV.
         """
-        path = Path(path)
-        if path.exists():
-            try:
-                with path.open("rb") as fh:
-                    ours = fh.readline().startswith(_CSV_MAGIC.encode())
-            except OSError:
-                ours = False
-            if not ours:
-                raise ParameterError(
-                    name,
-                    str(path),
-                    "a new file or a walk CSV bipedlab wrote",
-                    "it exists and bipedlab did not write it: not overwritten",
-                )
-        return path
+        return check_owned(name, path, first_line_is(_CSV_MAGIC))
 
     @classmethod
     def from_csv(cls, path: str | Path) -> WalkPattern:
@@ -534,7 +520,7 @@ def feet_trajectories(
     blend = minimum_jerk(s)
     pos, yaw = plan.position, plan.yaw
     moving_xy = pos[frm] + (pos[to] - pos[frm]) * blend[:, None]
-    moving_yaw = yaw[frm] + wrap_angle(yaw[to] - yaw[frm]) * blend
+    moving_yaw = yaw[frm] + wrap(yaw[to] - yaw[frm]) * blend
     moving = np.column_stack(
         [moving_xy, np.where(single, swing_lift(s, step_height), 0.0), moving_yaw]
     )
@@ -542,7 +528,7 @@ def feet_trajectories(
     fixed_is_left = (plan.side[fixed] == LEFT)[:, None]
     left = np.where(fixed_is_left, staying, moving)
     right = np.where(fixed_is_left, moving, staying)
-    pelvis_yaw = staying[:, 3] + 0.5 * wrap_angle(moving[:, 3] - staying[:, 3])
+    pelvis_yaw = staying[:, 3] + 0.5 * wrap(moving[:, 3] - staying[:, 3])
     return left, right, pelvis_yaw
 
 

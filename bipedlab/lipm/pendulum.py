@@ -141,29 +141,6 @@ def orbital_energy(x, v, tc: float) -> np.ndarray:
     return 0.5 * v * v - 0.5 * x * x / (tc * tc)
 
 
-def capture_point(x, v, tc: float) -> np.ndarray:
-    """The instantaneous capture point (DCM) xi = x + T_c x'.
-
-    A ZMP placed at xi brings the CoM to rest exactly above it; it is where the paper's "one larger
-    step" lands to stop the walk.
-
-    Parameters
-    ----------
-    x : array_like
-        CoM position, m (any frame; per axis).
-    v : array_like
-        CoM velocity, m/s.
-    tc : float
-        T_c, s.
-
-    Returns
-    -------
-    numpy.ndarray
-        xi, m, in the frame of ``x``.
-    """
-    return np.asarray(x, dtype=float) + tc * np.asarray(v, dtype=float)
-
-
 @dataclass(frozen=True)
 class Primitive:
     """One walking primitive (paper section 3.2) relative to its support ankle, bipedlab frame.

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from bipedlab._io import atomic_write
+from bipedlab._io import first_line_is, write_owned
 from bipedlab.errors import ModelNotFoundError, ParameterError, check_range
 from bipedlab.lipm.balance import (
     DEFAULT_FEEDBACK,
@@ -57,6 +57,9 @@ from bipedlab.lipm.walking_controller import WalkingParams
 PROFILE_FORMAT = 1
 """The profile file format's version (``format`` at the top of a file)."""
 
+PROFILE_MARKER = "# bipedlab robot profile"
+"""The first line of every profile file bipedlab writes: the one it may replace."""
+
 PROFILES_DIR = Path(__file__).with_name("profiles")
 """The built-in robots' profile files."""
 
@@ -65,6 +68,7 @@ REFERENCE_SPEEDS = (0.5, 0.25, 0.15, 1.5)
 
 __all__ = [
     "PROFILE_FORMAT",
+    "PROFILE_MARKER",
     "REFERENCE_SPEEDS",
     "RobotProfile",
     "ServoSettings",
@@ -184,6 +188,11 @@ class RobotProfile:
         """The planned gait with or without the stabilizer."""
         return self.feedback_gait if feedback else self.gait
 
+    def with_gait(self, robot: Robot, feedback: bool = False) -> Robot:
+        """``robot`` with this profile's planned gait (:meth:`gait_for`) as its default gait: what
+        :func:`bipedlab.lipm.pattern.plan_walk` plans with."""
+        return replace(robot, gait=self.gait_for(feedback))
+
     def to_dict(self) -> dict:
         """The profile as TOML-ready tables (``None`` values left out)."""
         out: dict[str, Any] = {"format": PROFILE_FORMAT, "robot": self.robot}
@@ -195,26 +204,39 @@ class RobotProfile:
                 out[f.name] = _table(value)
         return out
 
-    def to_toml(self, path: str | os.PathLike | None = None) -> str:
-        """The profile as a TOML file's text; with ``path``, also written there (atomically).
+    def to_toml(self, path: str | os.PathLike | None = None, option: str = "path") -> str:
+        """The profile as a TOML file's text; with ``path``, also written there (atomically, and
+        only over a profile file bipedlab wrote).
 
         Parameters
         ----------
         path : path-like, optional
+        option : str
+            The keyword (or option) named in an error about ``path``.
 
         Returns
         -------
         str
+
+        Raises
+        ------
+        ParameterError
+            ``path`` exists and bipedlab did not write it.
         """
         import tomli_w
 
         text = (
-            f"# bipedlab robot profile of {self.robot} ({self.source})\n"
+            f"{PROFILE_MARKER} of {self.robot} ({self.source})\n"
             "# Every key may be left out: the rules of bipedlab.lipm.profile fill it in.\n"
             + tomli_w.dumps(self.to_dict())
         )
         if path is not None:
-            atomic_write(path, text)
+            write_owned(
+                path,
+                lambda tmp: tmp.write_text(text, encoding="utf-8"),
+                first_line_is(PROFILE_MARKER),
+                option,
+            )
         return text
 
 
@@ -280,39 +302,59 @@ def derive_profile(robot: Robot | str) -> RobotProfile:
     )
 
 
-def _merge(obj, table: dict, where: str):
-    """``obj`` (a dataclass) with the values of ``table``; nested dataclasses merge recursively."""
+def _merge(obj, table: dict, where: str, file: str):
+    """``obj`` (a dataclass) with the values of ``table``; nested dataclasses merge recursively.
+    Errors name the file and the key (``op3.toml: walking.step_time = ...``)."""
+
+    def bad(key, value, valid):
+        return ParameterError("profile", f"{file}: {where}.{key} = {value!r}", valid)
+
     if not isinstance(table, dict):
-        raise ParameterError(where, table, "a table of keys")
-    names = {f.name: f for f in fields(obj)}
+        raise ParameterError("profile", f"{file}: {where} = {table!r}", "a table of keys")
+    names = {f.name for f in fields(obj)}
     changes = {}
     for key, value in table.items():
         if key not in names:
-            raise ParameterError(f"{where}.{key}", value, "one of " + ", ".join(sorted(names)))
+            raise bad(key, value, "a key of [" + where + "]: " + ", ".join(sorted(names)))
         current = getattr(obj, key)
         if is_dataclass(current):
-            changes[key] = _merge(current, value, f"{where}.{key}")
+            changes[key] = _merge(current, value, f"{where}.{key}", file)
         elif isinstance(current, tuple) or (isinstance(value, list) and current is None):
-            changes[key] = _tuple(value, f"{where}.{key}")
+            if not isinstance(value, list):
+                raise bad(key, value, "a list of numbers")
+            changes[key] = _tuple(value, lambda v: bad(key, v, "a list of finite numbers"))
         elif isinstance(current, bool):
             if not isinstance(value, bool):
-                raise ParameterError(f"{where}.{key}", value, "true or false")
+                raise bad(key, value, "true or false")
             changes[key] = value
         elif isinstance(current, (int, float)) or current is None:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(f"{where}.{key}", value, "a number")
+                raise bad(key, value, "a number")
             if not math.isfinite(value):
-                raise ParameterError(f"{where}.{key}", value, "a finite number")
-            changes[key] = type(current)(value) if isinstance(current, int) else float(value)
-        else:
+                raise bad(key, value, "a finite number")
+            changes[key] = int(value) if isinstance(current, int) else float(value)
+        elif isinstance(current, str):
+            if not isinstance(value, str):
+                raise bad(key, value, "a string")
             changes[key] = value
-    return replace(obj, **changes)
+        else:
+            raise bad(key, value, "a value of the field's type")
+    try:
+        return replace(obj, **changes)
+    except ParameterError as exc:
+        raise ParameterError("profile", f"{file}: [{where}] {exc}", "values in range") from None
 
 
-def _tuple(value, where: str):
-    if not isinstance(value, list):
-        raise ParameterError(where, value, "a list")
-    return tuple(_tuple(v, where) if isinstance(v, list) else float(v) for v in value)
+def _tuple(value, error):
+    out = []
+    for v in value:
+        if isinstance(v, list):
+            out.append(_tuple(v, error))
+        elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise error(v)
+        else:
+            out.append(float(v))
+    return tuple(out)
 
 
 def _read(path: str | os.PathLike) -> dict:
@@ -354,20 +396,33 @@ def load_profile(path: str | os.PathLike, robot: Robot | str, base: RobotProfile
     base = base or robot_profile(robot)
     data = _read(path)
     changes = {}
+    file = Path(path).name
+    names = {f.name for f in fields(RobotProfile)} - {"robot", "source"}
     for key, table in data.items():
-        names = {f.name for f in fields(RobotProfile)} - {"robot", "source"}
         if key not in names:
             raise ParameterError(
-                f"profile [{key}]", Path(path).name, "one of " + ", ".join(sorted(names))
+                "profile",
+                f"{file}: [{key}]",
+                "tables " + ", ".join(f"[{n}]" for n in sorted(names)),
             )
         if key == "export":
-            changes[key] = _merge(base.export or ServoUnits("", 1, 0, 0, 0), table, key)
+            missing = {f.name for f in fields(ServoUnits)} - set(table)
+            if base.export is None and missing:
+                raise ParameterError(
+                    "profile", f"{file}: [export]", "all of " + ", ".join(sorted(missing))
+                )
+            changes[key] = _merge(base.export or ServoUnits("", 1, 0, 0, 0), table, key, file)
         else:
-            changes[key] = _merge(getattr(base, key), table, key)
+            changes[key] = _merge(getattr(base, key), table, key, file)
     source = str(path) if base.source == "derived" else f"{base.source};{path}"
     profile = replace(base, source=source, **changes)
-    robot.check_gait(profile.gait)
-    robot.check_gait(profile.feedback_gait)
+    for name in ("gait", "feedback_gait"):
+        try:
+            robot.check_gait(getattr(profile, name))
+        except ParameterError as exc:
+            raise ParameterError(
+                "profile", f"{file}: [{name}] {exc}", "a gait the robot can walk"
+            ) from None
     return profile
 
 

@@ -38,8 +38,7 @@ walking module (the OP3's, placo's) it starts, walks, turns and stops on its own
 5. **Joint targets.** The leg IK (:func:`bipedlab.lipm.kinematics.walk_ik`) for a level pelvis over
    the CoM reference, plus the ankle and hip strategies of :mod:`bipedlab.lipm.balance` (those of
    ``bipedlab.sim``'s balance feedback), then rate-limited to the
-   servos' speed (:class:`ServoLimits`; :func:`torque_limited` clips a target to the torque
-   limit around the measured angle).
+   servos' speed (:class:`ServoLimits`).
 6. **Centre-of-pressure feedback** (with a measured CoP, :attr:`MeasuredState.cop`; Kajita's
    damping control). A position-controlled ankle puts the CoP where the servos' errors put it,
    not on the reference ZMP (on the OP3 in MuJoCo 1-3 cm ahead and 1.6 cm inward of it): each
@@ -63,6 +62,7 @@ from bipedlab.lipm.dcm import AdjustmentWeights, adjust_step, dcm, natural_frequ
 from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
 from bipedlab.lipm.pendulum import lipm_state
 from bipedlab.lipm.robots import Robot, get_robot
+from bipedlab.spatial import mean_yaw, rot2, wrap
 
 STANDING, STARTING, WALKING = "standing", "starting", "walking"
 """Controller modes."""
@@ -89,30 +89,6 @@ class ServoLimits:
     speed: np.ndarray
     torque: np.ndarray
     kp: np.ndarray
-
-
-def torque_limited(target, measured, limits: ServoLimits, margin: float = 0.95):
-    """A position-servo target clipped so that ``kp (target - q)`` stays within ``margin`` of the
-    torque limit; returns the target (12,) and a mask (12,) of the clipped joints.
-
-    Parameters
-    ----------
-    target, measured : array_like
-        (12,) target and measured joint angles in one convention, rad.
-    limits : ServoLimits
-    margin : float
-        Share of the torque limit allowed.
-
-    Returns
-    -------
-    tuple[numpy.ndarray, numpy.ndarray]
-        The clipped target (12,), rad, and the mask (12,) of the joints it clipped.
-    """
-    target = np.asarray(target, dtype=float)
-    q = np.asarray(measured, dtype=float)
-    reach = margin * limits.torque / limits.kp
-    clipped = np.clip(target, q - reach, q + reach)
-    return clipped, np.abs(clipped - target) > 1e-12
 
 
 @dataclass(frozen=True)
@@ -269,15 +245,6 @@ class Footstep:
     adjusted: bool
 
 
-def _rot(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
-
-
-def _wrap(a: float) -> float:
-    return math.remainder(a, 2 * math.pi)
-
-
 def _quintic_step(x0, v0, a0, x1, remaining: float, dt: float):
     """Position, velocity, acceleration ``dt`` later on the quintic from (x0, v0, a0) to (x1, 0, 0)
     over ``remaining`` seconds (arrays broadcast)."""
@@ -428,8 +395,8 @@ class WalkingController:
         width = float(np.clip(width, self.box[0, 1], self.box[1, 1]))
         yaw = stance[2]
         centre = np.array([0.0, s_sw * width / 2])
-        local = _rot(dyaw / 2) @ np.array([vx * T, 0.0]) + centre + _rot(dyaw) @ centre
-        u = stance[:2] + _rot(yaw) @ local
+        local = rot2(dyaw / 2) @ np.array([vx * T, 0.0]) + centre + rot2(dyaw) @ centre
+        u = stance[:2] + rot2(yaw) @ local
         # Pose tracking: the middle of the feet after this step is pulled toward the goal pose (the
         # command integrated), so that biases do not add up to a drift.
         goal_pos, goal_yaw = self._goal_after(T - (self.t if self.mode == WALKING else 0.0))
@@ -438,42 +405,42 @@ class WalkingController:
         u = u + np.clip(gain * (goal_pos - mid), -reach, reach)
         dyaw += float(
             np.clip(
-                gain * _wrap(goal_yaw - (yaw + 0.5 * dyaw)),
+                gain * wrap(goal_yaw - (yaw + 0.5 * dyaw)),
                 -2 * reach / self.width,
                 2 * reach / self.width,
             )
         )
-        local = _rot(yaw).T @ (u - stance[:2])
+        local = rot2(yaw).T @ (u - stance[:2])
         local[0] = float(np.clip(local[0], self.box[0, 0], self.box[1, 0]))
-        u = stance[:2] + _rot(yaw) @ local
+        u = stance[:2] + rot2(yaw) @ local
         if stop:
             b = 0.5 * (stance[:2] - u)
         else:
             # The offset of the periodic gait with this step (pose correction included): the step
             # less its alternating part is the mean displacement.
-            alt = _rot(yaw) @ np.array([0.0, s_sw * (self.width + abs(vy) * T)])
+            alt = rot2(yaw) @ np.array([0.0, s_sw * (self.width + abs(vy) * T)])
             b = nominal_offset(u - stance[:2] - alt, alt, T, self.omega)
-        return u, _wrap(yaw + dyaw), b
+        return u, wrap(yaw + dyaw), b
 
     def _goal_after(self, horizon: float):
         """The goal pose ``horizon`` seconds ahead at the current command: (x, y), yaw."""
         vx, vy, wz = self.cmd
         yaw = self.goal[2] + 0.5 * wz * horizon
-        pos = self.goal[:2] + _rot(yaw) @ np.array([vx, vy]) * horizon
+        pos = self.goal[:2] + rot2(yaw) @ np.array([vx, vy]) * horizon
         return pos, self.goal[2] + wz * horizon
 
     def _update_goal(self, state: MeasuredState) -> None:
         """Integrate the command into the goal pose, kept near the measured middle of the feet."""
         vx, vy, wz = self.cmd
         if self.mode == WALKING:  # not while the first step waits: no lead to catch up
-            self.goal[:2] += _rot(self.goal[2]) @ np.array([vx, vy]) * self.dt
+            self.goal[:2] += rot2(self.goal[2]) @ np.array([vx, vy]) * self.dt
             self.goal[2] += wz * self.dt
         feet_yaw = np.asarray(state.feet_yaw, dtype=float)
         mid = np.asarray(state.feet, dtype=float)[:, :2].mean(axis=0)
-        mid_yaw = feet_yaw[0] + 0.5 * _wrap(feet_yaw[1] - feet_yaw[0])
+        mid_yaw = mean_yaw(feet_yaw[0], feet_yaw[1])
         lead = self.params.goal_lead
         self.goal[:2] = mid + np.clip(self.goal[:2] - mid, -lead[0], lead[0])
-        self.goal[2] = mid_yaw + float(np.clip(_wrap(self.goal[2] - mid_yaw), -lead[1], lead[1]))
+        self.goal[2] = mid_yaw + float(np.clip(wrap(self.goal[2] - mid_yaw), -lead[1], lead[1]))
 
     def _start_offset(self, stance_side: int, yaw: float) -> np.ndarray:
         """DCM offset from the first stance ankle at the start of the first step: the end offset of
@@ -481,13 +448,13 @@ class WalkingController:
         reach = np.asarray(self.params.max_accel) * self.params.start_time
         vx, vy, _ = np.clip(self.target, -reach, reach)
         T = self.step_time
-        alt = _rot(yaw) @ np.array([0.0, stance_side * (self.width + abs(vy) * T)])
-        return nominal_offset(_rot(yaw) @ np.array([vx * T, vy * T]), alt, T, self.omega)
+        alt = rot2(yaw) @ np.array([0.0, stance_side * (self.width + abs(vy) * T)])
+        return nominal_offset(rot2(yaw) @ np.array([vx * T, vy * T]), alt, T, self.omega)
 
     def _support_clip(self, zmp: np.ndarray) -> np.ndarray:
         """``zmp`` clipped to the box around both soles, in the feet's mean heading frame."""
-        yaw = self.feet[0, 2] + 0.5 * _wrap(self.feet[1, 2] - self.feet[0, 2])
-        rot = _rot(yaw)
+        yaw = mean_yaw(self.feet[0, 2], self.feet[1, 2])
+        rot = rot2(yaw)
         local = (self.feet[:, :2] - self.feet[:, :2].mean(axis=0)) @ rot
         half = np.array([self.robot.foot_length, self.robot.foot_width]) / 2
         lo, hi = local.min(axis=0) - half, local.max(axis=0) + half
@@ -505,7 +472,7 @@ class WalkingController:
         self.zmp = self.com.copy()
         self.stand_target = self.feet[:, :2].mean(axis=0)
         self.swing_side = 0
-        mid_yaw = self.feet[0, 2] + 0.5 * _wrap(self.feet[1, 2] - self.feet[0, 2])
+        mid_yaw = mean_yaw(self.feet[0, 2], self.feet[1, 2])
         self.goal = np.array([*self.stand_target, mid_yaw])
         self.t = 0.0
         self._initialized = True
@@ -596,7 +563,7 @@ class WalkingController:
         # The foot is where it landed: the next steps are planned from there.
         lam = self.params.landing_learning
         if lam > 0 and self._straight_step():
-            rot = _rot(self.feet[1 - i][2])
+            rot = rot2(self.feet[1 - i][2])
             aim = self.u - rot @ self.landing_bias[self.swing_side]
             miss = rot.T @ (measured[:2] - aim)
             bias = self.landing_bias[self.swing_side]
@@ -690,7 +657,7 @@ class WalkingController:
         end = self.u_nominal + self.b_nominal - stance[:2]
         xi_nom = stance[:2] + end * math.exp(self.omega * (self.t - self.T_nominal))
         offset = (1.0 + p.zmp_gain / self.omega) * (xi - xi_nom)
-        rot = _rot(stance[2])
+        rot = rot2(stance[2])
         local = rot.T @ offset
         side = -self.swing_side
         cx, cy = self.robot.sole_center
@@ -703,14 +670,14 @@ class WalkingController:
     def _straight_step(self) -> bool:
         """Whether the swing foot keeps the stance foot's heading within :data:`STRAIGHT_STEP`."""
         stance_yaw = self.feet[self._stance_index()][2]
-        return abs(_wrap(self.swing_yaw_target - stance_yaw)) < STRAIGHT_STEP
+        return abs(wrap(self.swing_yaw_target - stance_yaw)) < STRAIGHT_STEP
 
     def _advance_swing(self) -> None:
         aim = self.u.copy()
         if self._straight_step():
-            aim -= _rot(self.feet[self._stance_index()][2]) @ self.landing_bias[self.swing_side]
+            aim -= rot2(self.feet[self._stance_index()][2]) @ self.landing_bias[self.swing_side]
         target = np.array([aim[0], aim[1], self.swing_yaw_target])
-        target[2] = self.swing[2] + _wrap(target[2] - self.swing[2])
+        target[2] = self.swing[2] + wrap(target[2] - self.swing[2])
         self.swing, self.swing_v, self.swing_a = _quintic_step(
             self.swing, self.swing_v, self.swing_a, target, self.T - self.t, self.dt
         )
@@ -748,7 +715,7 @@ class WalkingController:
     def _joint_targets(self, state: MeasuredState, xi_meas: np.ndarray) -> np.ndarray:
         bal = self.params.balance
         left, right = self.foot_references()
-        yaw = left[3] + 0.5 * _wrap(right[3] - left[3])
+        yaw = mean_yaw(left[3], right[3])
         error = xi_meas - (self.com + self.vel / self.omega)
         shift = pelvis_shift(bal, error)
         p = self.params
@@ -850,5 +817,4 @@ __all__ = [
     "WALKING",
     "WalkingController",
     "WalkingParams",
-    "torque_limited",
 ]

@@ -55,14 +55,14 @@ and every correction is clipped (:attr:`FeedbackGains.max_ankle`, :attr:`Feedbac
 robot's profile (:func:`bipedlab.lipm.profile.derive_profile`, through
 :func:`bipedlab.lipm.balance.scale_to_robot`): the gains that make torques grow with how soft the
 servos are against gravity (``m g z_c / k_p``), 6.6-fold for the Booster T1, whose unscaled
-stabilizer lets it fall within 4 s. On the OP3's fast gait (its shipped profile) the stabilizer
-is what keeps it up (without it the walk falls); removing one strategy at a time, the swing-leg
-levelling is worth ~10 % of the distance walked and the DCM pelvis shift ~3 %, while the ankle and hip strategies back
-each other up (either alone suffices there). On the T1 the foot placement is what makes the walk
-robust to its gait: over step widths 0.16 and 0.21 m and double supports 0.12 and 0.16 s, the 5 N s
-lateral push at 4 s felled 3 of 3 walks without it and none with it (on the derived gait, 0.165 m and
-0.14 s, the scaled ankle and hip strategies alone also carry it), and the walked distance swings
-less with the gait.
+stabilizer lets it fall within 4 s. On the OP3's fast gait (its shipped profile) the stabilizer is
+what keeps it up (without it the walk falls); removing one strategy at a time, the swing-leg
+levelling is worth ~10 % of the distance walked and the DCM pelvis shift ~3 %, while the ankle and
+hip strategies back each other up (either alone suffices there). On the T1 the foot placement is
+what makes the walk robust to its gait: over step widths 0.16 and 0.21 m and double supports 0.12
+and 0.16 s, the 5 N s lateral push at 4 s felled 3 of 3 walks without it and none with it (on the
+derived gait, 0.165 m and 0.14 s, the scaled ankle and hip strategies alone also carry it), and the
+walked distance swings less with the gait.
 """
 
 from __future__ import annotations

@@ -1,11 +1,11 @@
 """A walk on command in MuJoCo, as measured: one figure (PNG), :func:`plot_command_walk`.
 
-Four panels: the path seen from above (the CoM, and each foot where it landed: the measured ankle
-when the controller's support switched to it), the forward and sideways speed and the turn rate
-against the command (measured over a sliding window of two steps, in the torso's heading frame, as
-:func:`bipedlab.sim.command_walk.simulate_command_walk` measures its segments), and the centre of
-pressure's margin inside the loaded sole in single support with the ticks on which a servo was
-saturated. Renders off-screen (Agg); written atomically.
+Four panels: the path seen from above (the CoM, and each foot where it touched down, as measured),
+the forward and sideways speed and the turn rate against the command (the one velocity of
+:func:`bipedlab.sim.metrics.heading_velocity`: a sliding window of two steps in the torso's heading
+frame, the series the report's segments average), and the centre of pressure's margin inside the
+loaded sole in single support (:func:`bipedlab.sim.metrics.cop_margin`) with the ticks on which a
+servo was saturated. Renders off-screen (Agg); written atomically.
 """
 
 from __future__ import annotations
@@ -21,81 +21,49 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bipedlab._io import save_figure  # noqa: E402
-
-
-def windowed_velocity(time, com, yaw, window: float) -> tuple[np.ndarray, np.ndarray]:
-    """Heading-frame velocity over a centred sliding window.
-
-    Parameters
-    ----------
-    time : array_like
-        (n,) s, increasing.
-    com : array_like
-        (n, 2) CoM position, world frame, m.
-    yaw : array_like
-        (n,) torso heading, rad (unwrapped here).
-    window : float
-        Window length, s.
-
-    Returns
-    -------
-    tuple[numpy.ndarray, numpy.ndarray]
-        The window centres' times (m,), s, and (m, 3) velocities: forward and leftward (m/s) in the
-        heading at the window's middle, and the turn rate (rad/s).
-    """
-    t = np.asarray(time, dtype=float)
-    c = np.asarray(com, dtype=float)[:, :2]
-    h = np.unwrap(np.asarray(yaw, dtype=float))
-    half = window / 2
-    lo = np.searchsorted(t, t - half)
-    hi = np.minimum(np.searchsorted(t, t + half), len(t) - 1)
-    ok = (t - half >= t[0] - 1e-9) & (t + half <= t[-1] + 1e-9) & (hi > lo)
-    a, b = lo[ok], hi[ok]
-    span = t[b] - t[a]
-    d = (c[b] - c[a]) / span[:, None]
-    mid = 0.5 * (h[a] + h[b])
-    cos, sin = np.cos(mid), np.sin(mid)
-    v = np.column_stack([cos * d[:, 0] + sin * d[:, 1], -sin * d[:, 0] + cos * d[:, 1]])
-    return t[ok], np.column_stack([v, (h[b] - h[a]) / span])
+from bipedlab.sim.metrics import cop_margin, heading_velocity  # noqa: E402
 
 
 def landings(report) -> list[tuple[int, np.ndarray]]:
-    """Where each foot landed: at every switch of the controller's support to a foot, its measured
-    ankle (x, y), with the side (+1 left, -1 right).
+    """Where each foot landed: at every tick a foot touches down (it is on the ground as measured,
+    :data:`bipedlab.sim.sensing.CONTACT_LOAD`, and was not the tick before), its ankle (x, y), with
+    the side (+1 left, -1 right), in time order.
 
     Parameters
     ----------
-    report : bipedlab.sim.command_walk.CommandWalkReport
+    report : bipedlab.sim.metrics.CommandWalkReport
 
     Returns
     -------
     list[tuple[int, numpy.ndarray]]
     """
     tr = report.trace
-    support = np.asarray(tr["support"])
-    out = []
-    for k in np.flatnonzero(np.diff(support) != 0) + 1:
-        s = int(support[k])
-        if s:  # the foot that now carries the robot landed
-            out.append((s, np.asarray(tr["feet"][k][0 if s > 0 else 1][:2], dtype=float)))
-    return out
+    support = np.asarray(tr.support_measured)
+    events = []
+    for side, index, codes in ((1, 0, (0, 1)), (-1, 1, (0, -1))):
+        on = np.isin(support, codes)
+        for k in np.flatnonzero(on[1:] & ~on[:-1]) + 1:
+            events.append((int(k), side, np.asarray(tr.feet[k, index, :2], dtype=float)))
+    return [(side, point) for _, side, point in sorted(events, key=lambda e: e[0])]
 
 
-def plot_command_walk(report, path: str | os.PathLike) -> Path:
+def plot_command_walk(report, path: str | os.PathLike, robot) -> Path:
     """The figure of the module docstring for one command walk.
 
     Parameters
     ----------
-    report : bipedlab.sim.command_walk.CommandWalkReport
+    report : bipedlab.sim.metrics.CommandWalkReport
     path : str or os.PathLike
         The PNG to write (the velocity window is two of the report's ``step_time``).
+    robot : bipedlab.lipm.robots.Robot
+        The robot (its sole, for the CoP margin).
 
     Returns
     -------
     pathlib.Path
     """
     tr = report.trace
-    t = np.asarray(tr["time"])
+    t = tr.time
     fig = plt.figure(figsize=(13, 8.5))
     grid = fig.add_gridspec(3, 2, width_ratios=(1.0, 1.25))
     top = fig.add_subplot(grid[:, 0])
@@ -113,7 +81,7 @@ def plot_command_walk(report, path: str | os.PathLike) -> Path:
         fontsize=10,
     )
     if len(t):
-        com = np.asarray(tr["com"])[:, :2]
+        com = tr.com[:, :2]
         top.plot(com[:, 0], com[:, 1], color="k", lw=1.2, label="CoM")
         for side, colour, name in ((1, "tab:blue", "left foot"), (-1, "tab:red", "right foot")):
             pts = np.array([p for s, p in landings(report) if s == side]).reshape(-1, 2)
@@ -128,8 +96,8 @@ def plot_command_walk(report, path: str | os.PathLike) -> Path:
         top.set_ylabel("y, m")
         top.set_title("path from above", fontsize=9)
         top.legend(fontsize=7, loc="best")
-        tc, vel = windowed_velocity(t, com, np.asarray(tr["rpy"])[:, 2], 2.0 * report.step_time)
-        cmd = np.asarray(tr["command"])
+        tc, vel = heading_velocity(t, com, tr.torso_rpy[:, 2], 2.0 * report.step_time)
+        cmd = tr.command
         labels = ("forward, m/s", "sideways, m/s")
         for j, (ax, label) in enumerate(zip(axes[:2], labels)):
             ax.plot(t, cmd[:, j], color="0.5", drawstyle="steps-post", label="command")
@@ -140,9 +108,9 @@ def plot_command_walk(report, path: str | os.PathLike) -> Path:
         twin.plot(tc, vel[:, 2], color="tab:orange", label="turn rate, measured")
         twin.set_ylabel("turn rate, rad/s (dotted: command)", fontsize=8, color="tab:orange")
         axes[0].legend(fontsize=7, loc="best")
-        margin = np.asarray(tr["margin"], dtype=float) * 1000
+        margin = cop_margin(tr, robot.foot_length, robot.foot_width, robot.sole_center) * 1000
         axes[2].plot(t, margin, ".", ms=1.5, color="tab:green", label="CoP margin in the sole")
-        sat = np.asarray(tr["saturated"], dtype=bool)
+        sat = tr.saturated
         axes[2].plot(
             t[sat], np.zeros(int(sat.sum())), "|", color="tab:red", ms=6, label="saturated"
         )
@@ -159,4 +127,4 @@ def plot_command_walk(report, path: str | os.PathLike) -> Path:
     return save_figure(fig, path, dpi=110)
 
 
-__all__ = ["landings", "plot_command_walk", "windowed_velocity"]
+__all__ = ["landings", "plot_command_walk"]

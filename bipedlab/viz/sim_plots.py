@@ -1,10 +1,9 @@
 """Measured against planned, for a MuJoCo walk: four figures (PNG), :func:`walk_figures`.
 
 * ``*_com_capture.png`` — CoM and capture point, measured and planned, x and y against time, and the
-  distance between measured and planned. The capture point is xi = c + c_dot / omega with
-  omega = sqrt(g / z_c) (the LIPM's, z_c the planned CoM height); the measured c_dot is the central
-  difference of the measured CoM over the control ticks (MuJoCo's CoM is exact state, so the
-  difference adds no noise beyond O(dt^2)).
+  distance between measured and planned. The capture point is the DCM xi = c + c_dot / omega
+  (:func:`bipedlab.lipm.dcm.dcm`) with omega = sqrt(g / z_c) (the LIPM's, z_c the planned CoM
+  height) and the measured CoM velocity.
 * ``*_cop_zmp.png`` — the measured centre of pressure against the planned ZMP: seen from above over
   the planned soles, and x, y against time inside the band of the measured support polygon (the
   convex hull of the soles carrying more than :data:`LOADED_SHARE` of the weight, placed at the
@@ -37,9 +36,9 @@ from matplotlib.path import Path as PolygonPath
 from scipy.spatial import ConvexHull
 
 from bipedlab._io import save_figure
+from bipedlab.lipm.dcm import dcm, natural_frequency
 from bipedlab.lipm.footsteps import sole_rectangles
 from bipedlab.lipm.pattern import WalkPattern
-from bipedlab.lipm.pendulum import GRAVITY
 from bipedlab.lipm.robots import Robot, get_robot
 
 LOADED_SHARE = 0.05
@@ -86,27 +85,6 @@ def walk_figures(
     ]
 
 
-def capture_points(time: np.ndarray, com: np.ndarray, com_height: float) -> np.ndarray:
-    """Capture points ``xi = c + c_dot / omega`` of a sampled CoM, with ``omega = sqrt(g / com_height)``.
-
-    Parameters
-    ----------
-    time : numpy.ndarray
-        (n,) sample times, s, increasing.
-    com : numpy.ndarray
-        (n, 3) CoM positions, m, world frame; only x and y are used.
-    com_height : float
-        The LIPM's CoM height ``z_c``, m.
-
-    Returns
-    -------
-    numpy.ndarray
-        (n, 2) capture points (x, y), m; ``c_dot`` by central differences (one-sided at the ends).
-    """
-    velocity = np.gradient(com[:, :2], time, axis=0)
-    return com[:, :2] + velocity / math.sqrt(GRAVITY / com_height)
-
-
 def _subtitle(report) -> str:
     state = f"fell at {report.fall_time:.2f} s ({report.fall_reason})" if report.fell else "walked"
     fb = "with feedback" if report.feedback else "open loop"
@@ -140,9 +118,9 @@ def plot_com_capture(report, pattern: WalkPattern, path: str | os.PathLike) -> P
         ``path``.
     """
     tr = report.trace
-    cp = capture_points(tr.time, tr.com, pattern.com_height)
-    omega = math.sqrt(GRAVITY / pattern.com_height)
-    plan_cp = pattern.com[:, :2] + pattern.com_velocity[:, :2] / omega
+    omega = natural_frequency(pattern.com_height)
+    cp = dcm(tr.com[:, :2], tr.com_velocity[:, :2], omega)
+    plan_cp = dcm(pattern.com[:, :2], pattern.com_velocity[:, :2], omega)
     plan_at = np.column_stack([np.interp(tr.time, pattern.time, plan_cp[:, i]) for i in (0, 1)])
     plan_com_at = tr.com_reference[:, :2]
     com_err = np.linalg.norm(tr.com[:, :2] - plan_com_at, axis=1) * 1000

@@ -7,13 +7,18 @@ import pytest
 
 from bipedlab.errors import ParameterError
 from bipedlab.export import (
-    SERVOS,
     planned_series,
     read_joint_table,
     resample_joints,
     write_joint_table,
 )
 from bipedlab.lipm.pattern import plan_walk
+from bipedlab.lipm.profile import robot_profile
+
+
+@pytest.fixture(scope="module")
+def servo():
+    return robot_profile("op3").export  # the OP3's shipped profile names its Dynamixel
 
 
 @pytest.fixture(scope="module")
@@ -45,13 +50,12 @@ def test_between_samples_it_matches_the_same_walk_planned_at_1_khz(table, op3_pa
     assert err < 0.05 * np.abs(linear - fine.joint_angles[rows]).max()  # linear: 1.8e-3 rad
 
 
-def test_units_degrees_and_dynamixel_ticks(op3_pattern, table):
+def test_units_degrees_and_dynamixel_ticks(op3_pattern, table, servo):
     series = planned_series(op3_pattern)
     deg = resample_joints(series, units="deg")
     np.testing.assert_allclose(deg.values, np.degrees(table.values), rtol=1e-15)
-    ticks = resample_joints(series, units="ticks")
+    ticks = resample_joints(series, units="ticks", servo=servo)
     assert ticks.values.dtype.kind == "i"
-    servo = SERVOS["op3"]
     assert servo.to_ticks([0.0, math.pi / 2, -math.pi / 2, -math.pi]).tolist() == [
         2048,
         3072,
@@ -62,24 +66,26 @@ def test_units_degrees_and_dynamixel_ticks(op3_pattern, table):
     with pytest.raises(ParameterError, match="0 .. 4095"):
         servo.to_ticks([math.pi])  # 4096: one turn, beyond the goal-position range
     af10 = planned_series(plan_walk("af10", distance=0.3))
-    with pytest.raises(ParameterError, match="ticks are for op3"):
+    with pytest.raises(ParameterError, match="names no servo"):
         resample_joints(af10, units="ticks")
     with pytest.raises(ParameterError, match="period"):
         resample_joints(series, period=0.0)
 
 
-def test_csv_round_trip_header_and_safe_overwrite(op3_pattern, tmp_path):
+def test_csv_round_trip_header_and_safe_overwrite(op3_pattern, tmp_path, servo):
     series = planned_series(op3_pattern)
     path = tmp_path / "walk_ticks.csv"
-    ticks = resample_joints(series, units="ticks")
+    ticks = resample_joints(series, units="ticks", servo=servo)
     write_joint_table(ticks, path)
     lines = path.read_text().splitlines()
     assert lines[0] == (
         "# bipedlab joint table v1 robot=op3 source=planned period=0.008 units=ticks"
+        " servo=Dynamixel_XM430-W350 ticks_per_rev=4096 center=2048 lowest=0 highest=4095"
     )
     assert lines[1].split(",") == ["time", *op3_pattern.joint_names]
     assert lines[2].startswith("0,2048,2048,")  # standing: yaw and roll at the centre tick
-    back = read_joint_table(path)
+    back = read_joint_table(path)  # the servo's units come back from the file itself
+    assert back.servo == servo
     np.testing.assert_array_equal(back.values, ticks.values)
     np.testing.assert_allclose(back.time, ticks.time, atol=1e-12)
     rad = resample_joints(series)

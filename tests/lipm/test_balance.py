@@ -38,11 +38,10 @@ def test_double_support_makes_both_legs_stance_and_clips():
 
 def test_robot_scale_by_hand_and_shared_with_the_feedback():
     """s = max(1, (m g z_c / k_p) / 0.345), length factor max(1, leg / 0.22); the simulator's
-    robot_gains is the same rule plus its foot placement clip."""
+    stabilizer's gains follow the same rule plus its foot placement clip."""
     from dataclasses import fields
 
-    from bipedlab.lipm.balance import robot_scale, scale_to_robot
-    from bipedlab.sim.feedback import DEFAULT_GAINS, robot_gains
+    from bipedlab.lipm.balance import DEFAULT_FEEDBACK, robot_scale, scale_to_robot
 
     size = dict(mass=31.6, com_height=0.548, servo_kp=75.0, leg_length=0.512)
     s, s_len = robot_scale(**size)
@@ -53,7 +52,8 @@ def test_robot_scale_by_hand_and_shared_with_the_feedback():
     assert g.ankle_dcm == pytest.approx(s * 0.5) and g.max_hip == pytest.approx(s * 0.2)
     assert g.max_shift == pytest.approx(s_len * 0.03)
     assert (g.com_dcm, g.swing_tilt) == (0.1, 1.0)
-    fb = robot_gains(DEFAULT_GAINS, **size)
+    fb = scale_to_robot(DEFAULT_FEEDBACK, **size)
     for f in fields(BalanceGains):
         assert getattr(fb, f.name) == pytest.approx(getattr(g, f.name))
-    assert fb.max_step == pytest.approx(s_len * DEFAULT_GAINS.max_step)
+    assert fb.max_step == pytest.approx(s_len * DEFAULT_FEEDBACK.max_step)
+    assert fb.step_dcm == DEFAULT_FEEDBACK.step_dcm

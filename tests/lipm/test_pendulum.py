@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
+from bipedlab.lipm.dcm import dcm
 from bipedlab.lipm.pendulum import (
     GRAVITY,
-    capture_point,
     lipm_state,
     orbital_energy,
     periodic_state,
@@ -59,7 +59,7 @@ def test_transition_matrices_compose_and_conserve_orbital_energy():
 
 def test_a_zmp_at_the_capture_point_brings_the_com_to_rest_above_it():
     x0, v0 = 0.0, 0.4
-    xi = capture_point(x0, v0, TC)
+    xi = float(dcm(x0, v0, 1.0 / TC))  # the capture point: the DCM, omega = 1 / T_c
     assert xi == pytest.approx(TC * 0.4)
     t = np.array([0.5, 1.0])
     x, v = lipm_state(t, x0, v0, TC, zmp=xi)

@@ -29,3 +29,12 @@ def absent(name: str) -> str:
 
 requires_op3 = pytest.mark.skipif(op3_scene() is None, reason=absent("op3"))
 requires_t1 = pytest.mark.skipif(scene("t1") is None, reason=absent("t1"))
+
+
+def profiled(name: str, feedback: bool = False):
+    """Built-in robot ``name`` with its profile's planned gait (with or without the stabilizer)."""
+    from bipedlab.lipm.profile import robot_profile
+    from bipedlab.lipm.robots import get_robot
+
+    robot = get_robot(name)
+    return robot_profile(robot).with_gait(robot, feedback)

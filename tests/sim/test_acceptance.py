@@ -6,11 +6,10 @@ The short forms of these walks run in the normal suite (test_playback.py).
 import math
 
 import pytest
-from sim_marks import requires_op3
+from sim_marks import profiled, requires_op3
 
 from bipedlab.lipm.preview import plan_with
 from bipedlab.sim import TorsoPush, simulate_walk
-from bipedlab.sim.tuning import sim_robot
 
 pytestmark = pytest.mark.slow
 
@@ -18,7 +17,7 @@ GENERATORS = ["lipm", "preview"]
 
 
 def walk(sim, generator, feedback=False, turn_deg=0.0, push=None, robot="op3"):
-    bot = sim_robot(robot, feedback)
+    bot = profiled(robot, feedback)
     pattern = plan_with(generator, bot, distance=2.8, turn=math.radians(turn_deg))
     return simulate_walk(pattern, bot, sim, feedback=feedback, push=push)
 

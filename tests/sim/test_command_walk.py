@@ -1,18 +1,21 @@
 """Walking on command in MuJoCo (OP3): short runs by default, the targets under ``slow``."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from bipedlab.errors import ParameterError
+from bipedlab.lipm.profile import robot_profile
 from bipedlab.sim.command_walk import (
     COMMAND_SEQUENCE,
     CommandRow,
-    PhasePush,
     constant_command,
     parse_commands,
     servo_limits,
     simulate_command_walk,
 )
+from bipedlab.sim.push import TorsoPush
 
 KEYS = (
     "final_pose",
@@ -79,7 +82,7 @@ def test_a_push_at_a_phase_is_applied_and_counted(op3_sim):
         "op3",
         constant_command(0.15, 0.0, 0.0, 1.6),
         op3_sim,
-        pushes=[PhasePush(0.3, "lateral", step=2, phase=0.5)],
+        pushes=[TorsoPush.at_phase(0.3, step=2, phase=0.5)],
         stop_time=1.0,
     )
     assert r.pushes == 1
@@ -151,9 +154,9 @@ def test_op3_saturation_is_the_price_of_the_servos_speed(op3_sim):
     """What bounds the saturation target: planning the joints at 60 % of the servos' speed keeps
     them off their limits (<= 10 %) but the walk then reaches only ~0.2 m/s of a 0.25 command;
     at the full speed it reaches 0.23 m/s with the servos saturated about half the time."""
-    slow = simulate_command_walk(
-        "op3", constant_command(0.25, 0, 0, 10.0), op3_sim, speed_share=0.6
-    )
+    base = robot_profile("op3")
+    share = replace(base, servos=replace(base.servos, speed_share=0.6))
+    slow = simulate_command_walk("op3", constant_command(0.25, 0, 0, 10.0), op3_sim, share)
     full = _ten_seconds(op3_sim, vx=0.25)
     assert not slow.fell and not full.fell
     assert slow.saturated_fraction <= 0.10 < 0.3 <= full.saturated_fraction
@@ -181,7 +184,7 @@ def test_op3_command_sequence(op3_sequence):
 def _pushes_survived(op3_sim, direction):
     survived = 0
     for i in range(20):  # 20 phases: tenths of steps 4 and 5
-        push = PhasePush(0.5, direction, step=4 + i // 10, phase=(i % 10) / 10)
+        push = TorsoPush.at_phase(0.5, 4 + i // 10, (i % 10) / 10, direction)
         r = simulate_command_walk(
             "op3", constant_command(0.25, 0, 0, 5.0), op3_sim, pushes=[push], stop_time=2.0
         )
@@ -194,7 +197,7 @@ def _pushes_survived(op3_sim, direction):
 def test_op3_survives_sagittal_pushes_at_twenty_phases(op3_sim):
     """Target (issue 14): >= 18 of 20 pushes of 0.5 N s survived during a 0.25 m/s walk. Met:
     20 of 20."""
-    assert _pushes_survived(op3_sim, "sagittal") >= 18
+    assert _pushes_survived(op3_sim, "forward") >= 18
 
 
 @pytest.mark.slow

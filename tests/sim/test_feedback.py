@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from bipedlab.sim.feedback import BalanceFeedback, BodyState, FeedbackGains
+from bipedlab.lipm.balance import FeedbackGains
+from bipedlab.sim.feedback import BalanceFeedback, BodyState
 from bipedlab.sim.playback import support_phase
 
 ONLY_STEPPING = FeedbackGains(

@@ -2,10 +2,9 @@
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
-from sim_marks import requires_op3
+from sim_marks import profiled, requires_op3
 
 from bipedlab.errors import ParameterError
 from bipedlab.lipm.kinematics import walk_ik
@@ -13,9 +12,7 @@ from bipedlab.lipm.pattern import plan_walk
 from bipedlab.lipm.preview import plan_with
 from bipedlab.lipm.robots import get_robot
 from bipedlab.sim import TorsoPush, simulate_walk
-from bipedlab.sim.playback import _Contacts, _start_state
 from bipedlab.sim.track import build_track
-from bipedlab.sim.tuning import sim_robot
 
 SHORT = 0.5  # m: a few steps
 
@@ -56,36 +53,13 @@ def test_af10_short_walk_stays_up_and_reports_everything(af10_short):
 @pytest.mark.parametrize("generator", ["lipm", "preview"])
 @pytest.mark.parametrize("feedback", [False, True])
 def test_op3_short_walk(op3_sim, generator, feedback):
-    robot = sim_robot("op3", feedback)
+    robot = profiled("op3", feedback)
     pattern = plan_with(generator, robot, distance=SHORT)
     report = simulate_walk(pattern, robot, op3_sim, feedback=feedback)
     assert not report.fell, report.fall_reason
     assert report.standing_at_end
     assert report.distance > 0.8 * pattern.distance
     assert report.max_tilt_deg < 15
-
-
-@requires_op3
-def test_cop_of_a_standing_op3_is_under_its_com(op3_sim):
-    pattern = plan_walk("op3", distance=SHORT)
-    robot = get_robot("op3")
-    track = build_track(pattern, robot, op3_sim, 0.004)
-    data = mujoco.MjData(op3_sim.model)
-    _start_state(op3_sim, track, data)
-    for _ in range(500):
-        data.ctrl[op3_sim.leg_actuators] = track.targets[0]
-        mujoco.mj_step(op3_sim.model, data)
-    cop, total, per_foot, foreign = _Contacts(op3_sim).measure(data)
-    assert total == pytest.approx(op3_sim.mass * 9.81, rel=0.01)
-    assert per_foot.sum() == pytest.approx(total) and not foreign
-    np.testing.assert_allclose(cop, data.subtree_com[op3_sim.torso_body][:2], atol=2e-3)
-    # The same normal force as MuJoCo's own per-contact decoding.
-    force = np.zeros(6)
-    reference = 0.0
-    for i in range(data.ncon):
-        mujoco.mj_contactForce(op3_sim.model, data, i, force)
-        reference += force[0]
-    assert total == pytest.approx(reference, rel=1e-9)
 
 
 def test_feedforward_removes_the_servo_sag(af10_sim):

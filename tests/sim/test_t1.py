@@ -59,22 +59,24 @@ def t1_walk(t1_sim, distance, turn_deg=0.0, push=None, **kwargs):
     return simulate_walk(pattern, robot, t1_sim, feedback=True, push=push, **kwargs)
 
 
-def test_t1_gains_are_scaled_by_its_servo_softness(t1_sim):
-    """m g z_c / k_p from the compiled model, against the OP3's ratio the defaults were tuned on."""
-    from bipedlab.sim.feedback import DEFAULT_GAINS, REFERENCE_STIFFNESS_RATIO, robot_gains
+def test_t1_profile_gains_are_scaled_by_its_servo_softness(t1_sim):
+    """The profile's rule: m g z_c / k_p from the compiled model, against the OP3's ratio the
+    defaults were tuned on, multiplies the torque-making gains of the stabilizer and of the walking
+    controller; the ratios stay; the length clips grow with the leg."""
+    from bipedlab.lipm.balance import DEFAULT_FEEDBACK, REFERENCE_STIFFNESS_RATIO, BalanceGains
+    from bipedlab.lipm.profile import derive_profile
 
+    DEFAULT_GAINS = DEFAULT_FEEDBACK
     robot = get_robot("t1")
     mass = float(t1_sim.model.body_subtreemass[t1_sim.model.body("Trunk").id])
     kp = float(t1_sim.model.actuator("Left_Ankle_Pitch").gainprm[0])
     expected = mass * 9.81 * robot.gait.com_height / kp / REFERENCE_STIFFNESS_RATIO
     assert 6.0 < expected < 7.0  # 31.6 kg on 75 N m/rad servos
-    g = robot_gains(
-        DEFAULT_GAINS,
-        mass=mass,
-        com_height=robot.gait.com_height,
-        servo_kp=kp,
-        leg_length=robot.leg_length,
-    )
+    profile = derive_profile(robot)
+    g = profile.feedback
+    walking = profile.walking.balance
+    assert walking.ankle_tilt == pytest.approx(expected * BalanceGains().ankle_tilt, rel=1e-3)
+    assert walking.max_ankle == pytest.approx(expected * BalanceGains().max_ankle, rel=1e-3)
     assert g.ankle_tilt == pytest.approx(expected * DEFAULT_GAINS.ankle_tilt, rel=1e-3)
     assert g.hip_tilt == pytest.approx(expected * DEFAULT_GAINS.hip_tilt, rel=1e-3)
     assert (g.com_dcm, g.swing_tilt, g.step_dcm) == (

@@ -5,36 +5,6 @@ import pytest
 from bipedlab.sim.command_walk import COMMAND_SEQUENCE, constant_command, simulate_command_walk
 
 
-def test_t1_balance_gains_are_scaled_like_the_feedback(t1_sim, monkeypatch):
-    """The command walk hands the controller the balance gains of sim.feedback.robot_gains's rule."""
-    import bipedlab.sim.command_walk as cw
-    from bipedlab.lipm.robots import get_robot
-    from bipedlab.sim.feedback import DEFAULT_GAINS, robot_gains
-
-    seen = {}
-    original = cw.WalkingController
-
-    def spy(robot, dt, params=None, servo=None):
-        seen["balance"] = params.balance
-        return original(robot, dt, params, servo)
-
-    monkeypatch.setattr(cw, "WalkingController", spy)
-    cw.simulate_command_walk("t1", [(0, 0, 0, 0)], t1_sim, settle_time=0.02, stop_time=0.02)
-    robot = get_robot("t1")
-    fb = robot_gains(
-        DEFAULT_GAINS,
-        mass=t1_sim.mass,
-        com_height=robot.gait.com_height,
-        servo_kp=float(t1_sim.leg_kp[robot.role_index("ankle_pitch")]),
-        leg_length=robot.leg_length,
-    )
-    got = seen["balance"]
-    assert got.ankle_tilt == pytest.approx(fb.ankle_tilt) and got.ankle_tilt > 3.0
-    assert (got.hip_tilt, got.max_ankle, got.max_shift) == pytest.approx(
-        (fb.hip_tilt, fb.max_ankle, fb.max_shift)
-    )
-
-
 @pytest.mark.slow
 def test_t1_stands_up_through_a_slow_command(t1_sim):
     """Achieved now: a 0.3 m/s command for 6 s without falling (before the gains were scaled it

@@ -1,16 +1,13 @@
 """Measured-vs-planned figures of a MuJoCo walk, and the numbers they show."""
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
 
 from bipedlab.lipm.pattern import plan_walk
-from bipedlab.lipm.pendulum import GRAVITY
 from bipedlab.lipm.robots import get_robot
 from bipedlab.viz.sim_plots import (
-    capture_points,
     cop_inside,
     placement_errors,
     support_polygons,
@@ -41,19 +38,15 @@ def test_four_figures_are_written(walk, tmp_path):
     assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == sorted(p.name for p in paths)
 
 
-def test_capture_point_of_a_sampled_sine_matches_the_closed_form():
-    z = 0.3
-    omega = math.sqrt(GRAVITY / z)
-    t = np.arange(0, 2, 0.004)
-    com = np.column_stack([0.02 * np.sin(3 * t), 0.01 * np.cos(2 * t), np.full_like(t, z)])
-    exact = np.column_stack(
-        [
-            0.02 * np.sin(3 * t) + 0.06 * np.cos(3 * t) / omega,
-            0.01 * np.cos(2 * t) - 0.02 * np.sin(2 * t) / omega,
-        ]
-    )
-    # central differences: error ~ (dt^2 / 6) * |c'''| / omega, ~1e-7 m here
-    assert np.max(np.abs(capture_points(t, com, z)[1:-1] - exact[1:-1])) < 1e-6
+def test_the_measured_capture_point_is_the_dcm_of_the_measured_com_velocity(walk):
+    """The figure's capture point: the trace's CoM velocity (MuJoCo's subtree velocity) agrees with
+    the central difference of its CoM, so xi = c + c' / omega is the DCM of the measured motion."""
+    _, report = walk
+    tr = report.trace
+    diff = np.gradient(tr.com[:, :2], tr.time, axis=0)
+    inner = slice(5, -5)
+    scale = np.max(np.abs(tr.com_velocity[inner, :2]))
+    assert np.max(np.abs(diff[inner] - tr.com_velocity[inner, :2])) < 0.05 * scale
 
 
 def test_inside_the_support_polygon_with_its_tolerance():

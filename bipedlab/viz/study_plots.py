@@ -1,7 +1,10 @@
-"""The speed-study figure: one panel per generator, step length x single support."""
+"""The speed studies' figures (:mod:`bipedlab.sim.study`): :func:`plot_speed_study` (planned: one
+panel per generator, step length x single support) and :func:`plot_command_study` (commanded:
+achieved against commanded speed per axis). Rendered off-screen (Agg), written atomically."""
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -115,3 +118,74 @@ def plot_speed_study(study, path: str | os.PathLike) -> Path:
         f"walks, $T_d$ = {double:g} s; dashed: planned steady speed)"
     )
     return save_figure(fig, path, dpi=110)
+
+
+_COLOURS = {
+    "servo speed": "tab:orange",
+    "servo torque": "tab:red",
+    "ZMP margin": "tab:purple",
+    "leg length": "tab:brown",
+}
+
+
+def plot_command_study(study, path: str | os.PathLike) -> Path:
+    """Achieved against commanded speed per axis: dots sustained, crosses coloured by their limit.
+
+    One panel per axis with trials (m/s or rad/s on both axes), the line ``achieved = commanded``
+    in grey and the fastest sustained speed dotted.
+
+    Parameters
+    ----------
+    study : CommandStudy
+        The study to draw.
+    path : path-like
+        The PNG file, written atomically.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    AXES, UNITS = study.AXES, study.UNITS
+    axes_present = [a for a in AXES if any(t.axis == a for t in study.trials)] or list(AXES)
+    fig, axs = plt.subplots(1, len(axes_present), figsize=(4.2 * len(axes_present), 3.8))
+    axs = np.atleast_1d(axs)
+    for ax, axis in zip(axs, axes_present):
+        trials = sorted((t for t in study.trials if t.axis == axis), key=lambda t: abs(t.command))
+        top = max([abs(t.command) for t in trials] + [1e-3])
+        ax.plot([0, top], [0, top], color="0.7", lw=1, label="achieved = commanded")
+        for t in trials:
+            y = t.achieved if math.isfinite(t.achieved) else 0.0
+            if t.sustained:
+                ax.plot(t.command, y, "o", color="tab:green")
+            else:
+                ax.plot(t.command, y, "x", ms=9, mew=2, color=_COLOURS.get(t.limit, "k"))
+        best = study.fastest(axis)
+        if best is not None:
+            ax.axhline(best.achieved, color="tab:green", ls=":", lw=1)
+        ax.set_xlabel(f"commanded {axis} speed, {UNITS[axis]}")
+        ax.set_ylabel(f"achieved, {UNITS[axis]}")
+        ax.set_title(
+            f"{axis}: fastest sustained "
+            + (f"{best.achieved:.3g} {UNITS[axis]}" if best is not None else "none")
+        )
+        ax.grid(alpha=0.3)
+    handles = [plt.Line2D([], [], marker="o", ls="", color="tab:green", label="sustained")]
+    handles += [
+        plt.Line2D([], [], marker="x", ls="", mew=2, color=c, label=f"fell/failed: {k}")
+        for k, c in _COLOURS.items()
+        if any(t.limit == k for t in study.trials)
+    ]
+    axs[0].legend(handles=handles, fontsize=8, loc="upper left")
+    fig.suptitle(f"{study.robot}: walking on command, {study.duration:g} s per command")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+
+__all__ = ["MARKERS", "plot_command_study", "plot_speed_study"]
