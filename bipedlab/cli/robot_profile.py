@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from bipedlab.cli.common import JSON_OPTION, console, print_json, print_table
+from bipedlab.cli.common import JSON_OPTION, print_json, print_table
 from bipedlab.cli.robot import resolve_robot, robot_app
 
 PROFILE_OPTION = typer.Option(

@@ -36,7 +36,7 @@ from bipedlab.lipm.robots import Robot, get_robot
 from bipedlab.lipm.walking_controller import MeasuredState, ServoLimits, WalkingController
 from bipedlab.sim.controller import Reference, StartPose, Targets
 from bipedlab.sim.engine import run
-from bipedlab.sim.feedforward import foot_weights, planned_qpos, servo_feedforward
+from bipedlab.sim.feedforward import InverseDynamics, foot_weights, planned_qpos
 from bipedlab.sim.metrics import CommandWalkReport, command_walk_report
 from bipedlab.sim.models import SimModel, load_sim_model
 from bipedlab.sim.sensing import Measurement
@@ -249,6 +249,10 @@ class CommandedWalk:
         self._row = 0
         self._rest = 0
         self._command = (0.0, 0.0, 0.0)
+        self.inverse = InverseDynamics(sim)
+        self._base = int(sim.model.body_dofadr[sim.torso_body])
+        self._qvel = np.zeros(sim.model.nv)
+        self._qacc = np.zeros(sim.model.nv)
 
     def start_pose(self) -> StartPose:
         ctrl = self.ctrl
@@ -294,27 +298,22 @@ class CommandedWalk:
 
     def _feedforward(self, q: np.ndarray) -> np.ndarray:
         """The inverse dynamics of the commanded pose moving with the reference CoM's LIPM velocity
-        and acceleration, pattern convention, N m (finite differences of a trajectory replanned every
-        tick would turn its small jumps into large accelerations)."""
-        ctrl, sim, dt = self.ctrl, self.sim, self.dt
+        and acceleration (the legs held: a trajectory replanned every tick, differentiated, would
+        turn its small jumps into large accelerations), pattern convention, N m."""
+        ctrl, sim = self.ctrl, self.sim
         left, right = ctrl.foot_references()
         yaw = mean_yaw(left[3], right[3])
         pel = pelvis_position(self.robot, np.array([[*ctrl.com, ctrl.com_height]]), np.array([yaw]))
-        acc = ctrl.omega**2 * (ctrl.com - ctrl.zmp)
-        window = []
-        for sgn in (-1.0, 0.0, 1.0):
-            pw = pel.copy()
-            pw[0, :2] += sgn * ctrl.vel * dt + 0.5 * sgn * sgn * acc * dt * dt
-            window.append(planned_qpos(sim, pw, np.array([yaw]), q[None])[0])
-        share = foot_weights(ctrl.zmp[None], left[None], right[None], np.array([ctrl.support]))
-        torque = servo_feedforward(
-            sim,
-            np.array(window),
-            dt,
-            np.repeat(share, 3),
-            np.tile(left[:3], (3, 1)),
-            np.tile(right[:3], (3, 1)),
-        )[1]
+        qpos = planned_qpos(sim, pel, np.array([yaw]), q[None])[0]
+        qvel, qacc = self._qvel, self._qacc
+        qvel[self._base : self._base + 2] = ctrl.vel
+        qacc[self._base : self._base + 2] = ctrl.omega**2 * (ctrl.com - ctrl.zmp)
+        support = ctrl.support
+        if support:
+            share = 1.0 if support > 0 else 0.0
+        else:
+            share = float(foot_weights(ctrl.zmp[None], left[None], right[None], np.zeros(1))[0])
+        torque = self.inverse.torques(qpos, qvel, qacc, share, left[:3], right[:3])
         return torque * sim.leg_signs
 
     def reference(self) -> Reference:

@@ -10,34 +10,19 @@ gravity, joint damping, armature), minus what the ground supplies: the 6-D wrenc
 floating base, carried by the stance foot in single support and shared between the feet in double
 support in proportion to where the planned ZMP lies between them (the least-norm split).
 
-It is computed once per walk from the plan alone (open loop), before the simulation runs.
+A planned walk computes it once from the plan (:func:`servo_feedforward`), before the simulation
+runs; walking on command computes it every tick for the commanded pose (:class:`InverseDynamics`).
 """
 
 from __future__ import annotations
 
-from contextlib import contextmanager
+import copy
 
 import numpy as np
 
 from bipedlab.lipm.robot_model import require_mujoco
 from bipedlab.sim.models import SimModel
-
-
-def yaw_quaternions(yaw: np.ndarray) -> np.ndarray:
-    """Unit quaternions of rotations about z (world up).
-
-    Parameters
-    ----------
-    yaw : numpy.ndarray
-        (n,) angles, rad, positive counter-clockwise seen from above (to the left).
-
-    Returns
-    -------
-    numpy.ndarray
-        (n, 4) quaternions (w, x, y, z), MuJoCo's order.
-    """
-    half = 0.5 * np.asarray(yaw, dtype=float)
-    return np.column_stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)])
+from bipedlab.spatial import yaw_quaternions
 
 
 def planned_qpos(
@@ -102,6 +87,68 @@ def foot_weights(
     return np.where(support > 0, 1.0, np.where(support < 0, 0.0, share))
 
 
+class InverseDynamics:
+    """The leg torques of a motion less the ground's wrench, one configuration at a time.
+
+    Holds a copy of the model with contacts and dry friction disabled (the plan's ground forces
+    are the feet's wrenches, not contacts) and one ``MjData``, made once: a control loop calls
+    :meth:`torques` every tick.
+
+    Parameters
+    ----------
+    sim : SimModel
+    """
+
+    def __init__(self, sim: SimModel):
+        mujoco = require_mujoco()
+        self._mujoco = mujoco
+        self.sim = sim
+        model = copy.copy(sim.model)
+        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
+            mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
+        )
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self._jac_p = np.zeros((3, model.nv))
+        self._jac_r = np.zeros((3, model.nv))
+        self._jac = np.zeros((2, 6, model.nv))
+        self._dofs = sim.leg_dofs
+        self._feet = sim.foot_bodies
+
+    def torques(self, qpos, qvel, qacc, left_share: float, left_sole, right_sole) -> np.ndarray:
+        """(12,) leg torques, model convention, N m.
+
+        ``M qacc + C qvel + g`` (MuJoCo's inverse dynamics, with armature and joint damping) less
+        the 6-D wrenches at the soles that balance the floating base: all on the stance foot in
+        single support (``left_share`` 1 or 0), shared in proportion to ``left_share`` in double
+        support (the least-norm split weighted by the shares).
+
+        Parameters
+        ----------
+        qpos : array_like
+            (nq,) configuration.
+        qvel, qacc : array_like
+            (nv,) velocity and acceleration.
+        left_share : float
+            Share of the ground wrench on the left foot, in [0, 1].
+        left_sole, right_sole : array_like
+            (3,) points where each foot's wrench acts, m.
+        """
+        mujoco, model, data = self._mujoco, self.model, self.data
+        data.qpos[:], data.qvel[:], data.qacc[:] = qpos, qvel, qacc
+        mujoco.mj_inverse(model, data)
+        needed = data.qfrc_inverse
+        jac = self._jac
+        for i, (body, point) in enumerate(zip(self._feet, (left_sole, right_sole))):
+            mujoco.mj_jac(model, data, self._jac_p, self._jac_r, point, body)
+            jac[i, :3], jac[i, 3:] = self._jac_p, self._jac_r
+        w = np.repeat([max(left_share, 1e-6), max(1.0 - left_share, 1e-6)], 6)
+        base = np.concatenate([jac[0, :, :6], jac[1, :, :6]]).T  # (6, 12): wrenches -> base
+        wrench = w * (base.T @ np.linalg.solve((base * w) @ base.T, needed[:6]))
+        applied = needed - jac[0].T @ wrench[:6] - jac[1].T @ wrench[6:]
+        return applied[self._dofs]
+
+
 def servo_feedforward(
     sim: SimModel,
     qpos: np.ndarray,
@@ -111,6 +158,9 @@ def servo_feedforward(
     right_sole: np.ndarray,
 ) -> np.ndarray:
     """Joint torques (n, 12) of the leg actuators along a planned motion, N m (model convention).
+
+    Velocities and accelerations by finite differences along the plan (on the manifold: the base's
+    quaternion), then :meth:`InverseDynamics.torques` at every sample.
 
     Parameters
     ----------
@@ -130,54 +180,16 @@ def servo_feedforward(
         (n, 12) torques, N m, in the model's joint convention and the pattern's joint order.
     """
     mujoco = require_mujoco()
-    model = sim.model
-    with _contacts_off(model):
-        return _inverse_dynamics(mujoco, sim, model, qpos, dt, left_share, left_sole, right_sole)
-
-
-def _inverse_dynamics(mujoco, sim, model, qpos, dt, left_share, left_sole, right_sole):
-    data = mujoco.MjData(model)
+    inverse = InverseDynamics(sim)
     n = len(qpos)
-    qvel = np.empty((n, model.nv))
-    for k in range(n):  # finite differences on the manifold (the base quaternion)
-        a, b = max(k - 1, 0), min(k + 1, n - 1)
-        mujoco.mj_differentiatePos(model, qvel[k], (b - a) * dt, qpos[a], qpos[b])
-    qacc = np.gradient(qvel, dt, axis=0)
-    jac_p = np.zeros((3, model.nv))
-    jac_r = np.zeros((3, model.nv))
-    base_dofs = slice(0, 6)
-    left_foot, right_foot = sim.foot_bodies
-    torques = np.empty((n, len(sim.legs)))
+    qvel = np.empty((n, sim.model.nv))
     for k in range(n):
-        data.qpos[:], data.qvel[:], data.qacc[:] = qpos[k], qvel[k], qacc[k]
-        mujoco.mj_inverse(model, data)
-        needed = data.qfrc_inverse.copy()
-        jacobians = []
-        for body, point in ((left_foot, left_sole[k]), (right_foot, right_sole[k])):
-            mujoco.mj_jac(model, data, jac_p, jac_r, point, body)
-            jacobians.append(np.vstack([jac_p, jac_r]))
-        w = np.repeat([max(left_share[k], 1e-6), max(1.0 - left_share[k], 1e-6)], 6)
-        base = np.hstack([j[:, base_dofs].T for j in jacobians])  # (6, 12): wrenches -> base forces
-        wrench = w * (base.T @ np.linalg.solve((base * w) @ base.T, needed[base_dofs]))
-        applied = needed - jacobians[0].T @ wrench[:6] - jacobians[1].T @ wrench[6:]
-        torques[k] = applied[sim.leg_dofs]
-    return torques
-
-
-@contextmanager
-def _contacts_off(model):
-    """Contacts and dry friction off while inside: the plan's ground forces are the feet's wrenches.
-
-    The model may be shared (it is cached), so its flags are restored on the way out.
-    """
-    mujoco = require_mujoco()
-    saved = model.opt.disableflags
-    model.opt.disableflags = (
-        saved
-        | int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-        | int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
+        a, b = max(k - 1, 0), min(k + 1, n - 1)
+        mujoco.mj_differentiatePos(sim.model, qvel[k], (b - a) * dt, qpos[a], qpos[b])
+    qacc = np.gradient(qvel, dt, axis=0)
+    return np.array(
+        [
+            inverse.torques(qpos[k], qvel[k], qacc[k], left_share[k], left_sole[k], right_sole[k])
+            for k in range(n)
+        ]
     )
-    try:
-        yield
-    finally:
-        model.opt.disableflags = saved

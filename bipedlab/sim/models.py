@@ -12,6 +12,7 @@ other joints (arms, head, waist) hold: the keyframe ``home`` if the model has on
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 
@@ -105,27 +106,27 @@ class SimModel:
         """Total mass, kg."""
         return float(self.model.body_subtreemass[self.torso_body])
 
-    @property
+    @functools.cached_property
     def leg_actuators(self) -> np.ndarray:
         """(12,) index of the actuator driving each leg joint, in pattern order."""
         return np.array([j.actuator for j in self.legs])
 
-    @property
+    @functools.cached_property
     def leg_qpos(self) -> np.ndarray:
         """(12,) address of each leg joint in ``qpos``, in pattern order."""
         return np.array([j.qpos for j in self.legs])
 
-    @property
+    @functools.cached_property
     def leg_dofs(self) -> np.ndarray:
         """(12,) address of each leg joint in ``qvel``, in pattern order."""
         return np.array([j.dof for j in self.legs])
 
-    @property
+    @functools.cached_property
     def leg_signs(self) -> np.ndarray:
         """(12,) +1 or -1 per leg joint: model angle = sign * pattern angle."""
         return np.array([j.sign for j in self.legs])
 
-    @property
+    @functools.cached_property
     def leg_kp(self) -> np.ndarray:
         """(12,) position gain of each leg servo, N m/rad."""
         return np.array([j.kp for j in self.legs])
@@ -148,7 +149,7 @@ class SimModel:
             out[i] = data.xpos[body] + data.xmat[body].reshape(3, 3) @ self.ankle_offsets[i]
         return out
 
-    @property
+    @functools.cached_property
     def torque_limit(self) -> np.ndarray:
         """(12,) largest |torque| of each leg servo, N m (inf if none), in pattern order."""
         return np.abs(self.torque_limits()).max(axis=1)

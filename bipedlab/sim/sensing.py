@@ -9,8 +9,7 @@ force/torque sensors):
 * **feet**: the ankle centres (the pattern's foot points) and headings;
 * **contact**: per foot the normal force and the centre of pressure of its contacts with the floor,
   and the CoP of both; whether the floor touches anything but the feet and the bodies that carry
-  them (a fall). The normal force of a contact is read from the constraint solver's forces
-  (``efc_force``; a pyramidal cone's normal is the sum of its edges' forces);
+  them (a fall). The normal force of a contact is MuJoCo's own (``mj_contactForce``, any cone);
 * **support**, with one definition: a foot is *on the ground* when it carries at least
   :data:`CONTACT_LOAD` of the robot's weight; the support is +1 (left only), -1 (right only), 0 (both)
   or :data:`AIRBORNE`;
@@ -128,7 +127,7 @@ class Sensors:
             self.foot_of[list(geoms)] = side
         carriers = set(sim.foot_bodies) | {int(model.body_parentid[b]) for b in sim.foot_bodies}
         self.allowed = np.isin(model.geom_bodyid, sorted(carriers))
-        self.pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+        self._f6 = np.zeros(6)
         self.threshold = CONTACT_LOAD * sim.mass * GRAVITY
         self.base = sim.torso_body
         dof = int(model.body_dofadr[self.base])
@@ -150,29 +149,29 @@ class Sensors:
         other = np.where(first, geom[:, 1], geom[:, 0])
         foreign = bool(np.any(on_floor & ~self.allowed[other]))
         foot = np.where(on_floor, self.foot_of[other], -1)
-        sole = foot >= 0
-        if not sole.any():
-            return force, foot_cop, np.full(2, np.nan), foreign
-        adr = con.efc_address[sole]
-        if self.pyramidal:  # the normal force is the sum of the pyramid's edge forces
-            rows = np.maximum(2 * (con.dim[sole] - 1), 1)
-            starts = np.cumsum(rows) - rows
-            idx = np.repeat(adr - starts, rows) + np.arange(rows.sum())
-            normal = np.add.reduceat(data.efc_force[idx], starts)
-        else:
-            normal = data.efc_force[adr]
-        pos = con.pos[sole, :2]
-        which = foot[sole]
-        moment = np.zeros((2, 2))
+        # A handful of sole contacts: MuJoCo's own decoding of each contact's normal force (any
+        # cone) in a short loop costs less than the vectorised bookkeeping would.
+        pos = con.pos
+        f6 = self._f6
+        model = self.sim.model
+        mx, my = [0.0, 0.0], [0.0, 0.0]
+        fn = [0.0, 0.0]
+        for i in np.flatnonzero(foot >= 0).tolist():
+            self._mujoco.mj_contactForce(model, data, i, f6)
+            side = int(foot[i])
+            n = float(f6[0])
+            fn[side] += n
+            mx[side] += n * float(pos[i, 0])
+            my[side] += n * float(pos[i, 1])
         for side in (0, 1):
-            mine = which == side
-            if mine.any():
-                force[side] = normal[mine].sum()
-                moment[side] = normal[mine] @ pos[mine]
-                if force[side] > 1e-9:
-                    foot_cop[side] = moment[side] / force[side]
-        total = force[0] + force[1]
-        cop = (moment[0] + moment[1]) / total if total > 1e-9 else np.full(2, np.nan)
+            force[side] = fn[side]
+            if fn[side] > 1e-9:
+                foot_cop[side] = mx[side] / fn[side], my[side] / fn[side]
+        total = fn[0] + fn[1]
+        if total > 1e-9:
+            cop = np.array([(mx[0] + mx[1]) / total, (my[0] + my[1]) / total])
+        else:
+            cop = np.full(2, np.nan)
         return force, foot_cop, cop, foreign
 
     def ankle_positions(self, data) -> np.ndarray:
