@@ -14,8 +14,9 @@ profile.
 * the stabilizer's gains (:data:`~bipedlab.lipm.balance.DEFAULT_FEEDBACK`) and the walking
   controller's balance gains scaled to the robot's mass, CoM height and ankle servo stiffness
   (:func:`~bipedlab.lipm.balance.scale_to_robot`);
-* the walking controller's step time, width, CoM height and lift: the gait's (the step time is
-  single plus double support); its command limits scaled with the leg length (a leg of
+* the walking controller's step time, double-support share, width, CoM height and lift: the
+  gait's (the step time is single plus double support); its servo lag from the servos
+  (:func:`servo_lag`); its command limits scaled with the leg length (a leg of
   :data:`~bipedlab.lipm.balance.REFERENCE_LEG` gets :data:`REFERENCE_SPEEDS`);
 * the servos driven at their full speed with the inverse-dynamics feedforward and the torque clip;
 * joint tables in rad or deg (no servo units: ticks need a profile that names the servo).
@@ -76,6 +77,7 @@ __all__ = [
     "derive_profile",
     "load_profile",
     "robot_profile",
+    "servo_lag",
 ]
 
 
@@ -261,6 +263,14 @@ def _ankle_kp(robot: Robot) -> float:
     return float(robot.servos[robot.role_index("ankle_pitch")].kp) or math.inf
 
 
+def servo_lag(robot: Robot) -> float:
+    """The leg servos' first-order lag, s: the median over the leg joints of ``(k_v + b) / k_p``
+    (a position servo ``k_p (u - q) - (k_v + b) q'`` against a slow load follows its target with
+    that time constant); 0 for a robot without servo data."""
+    lags = [(s.kv + s.damping) / s.kp for s in robot.servos if s.kp > 0]
+    return float(np.median(lags)) if lags else 0.0
+
+
 def derive_profile(robot: Robot | str) -> RobotProfile:
     """The profile of ``robot`` by the rules of the module docstring.
 
@@ -283,8 +293,11 @@ def derive_profile(robot: Robot | str) -> RobotProfile:
     )
     scale = robot.leg_length / REFERENCE_LEG
     fwd, back, side, turn = REFERENCE_SPEEDS
+    step = gait.single_support + gait.double_support
     walking = WalkingParams(
-        step_time=round(gait.single_support + gait.double_support, 6),
+        step_time=round(step, 6),
+        double_support=round(gait.double_support / step, 6),
+        servo_lag=round(servo_lag(robot), 6),
         step_width=gait.step_width,
         com_height=gait.com_height,
         step_height=gait.step_height,

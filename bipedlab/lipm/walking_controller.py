@@ -1,52 +1,60 @@
-"""Walking on command: a velocity-driven walking controller that replans every step from the DCM.
+"""Walking on command: a DCM walking controller that replans every tick from the measured state.
 
-``WalkingController(robot).command(vx, vy, wz)`` sets a velocity command (m/s forward and to the
-left in the robot's heading frame, rad/s counter-clockwise); every control tick
-``step(measured_state)`` returns the 12 leg joint targets (the robot's convention). Like a robot's
-walking module (the OP3's, placo's) it starts, walks, turns and stops on its own:
+``WalkingController(robot, dt, params, servo).command(vx, vy, wz)`` sets a velocity command (m/s
+forward and to the left in the robot's heading frame, rad/s counter-clockwise); every control tick
+``step(measured_state)`` returns the 12 leg joint targets (the robot's convention). Like the DCM
+walkers it follows (Englsberger et al. 2015; Caron's lipm_walking_controller; IHMC's ICP control)
+it starts, walks, turns and stops on its own:
 
-1. **Command.** The command moves toward the requested one at most at the acceleration limits
-   (:attr:`WalkingParams.max_accel`) and is clipped to :attr:`WalkingParams.max_speed`.
-2. **Footsteps, replanned every tick from the measured DCM.** The next footstep's nominal pose
-   follows the command over one step of duration T: forward ``vx T``; sideways the leading foot
-   (the one on the side of the motion) opens the width by ``2 |vy| T`` and the trailing one closes
-   it back; turning likewise, the leading foot turns by ``2 |wz| T`` relative to the stance foot and
-   the trailing one realigns, so that the soles never cross (a two-step cycle averaging the
-   command).
-   Its DCM end offset is the periodic one (:func:`bipedlab.lipm.dcm.nominal_offset`), or the middle
-   of the feet for the step that stops. From the measured DCM the step location **and** duration are
-   then chosen by the step-adjustment QP of :func:`bipedlab.lipm.dcm.adjust_step` within the step
-   box (:attr:`WalkingParams.step_box`) and the duration bounds; after :attr:`WalkingParams.freeze`
-   of the step the landing point is kept (the swing foot could not follow late changes).
-3. **CoM reference.** A LIPM state integrated in closed form; in single support the ZMP is the
-   stance ankle moved by the DCM tracking law ``p = ankle + (1 + k / omega) (xi - xi_nom)`` toward
-   the step's nominal DCM path (clipped to the sole less a margin): the CoP speeds a DCM that lags
-   back up and slows one that leads, the step adjustment takes what the sole cannot;
-   while standing and starting, the ZMP is set by the DCM law
-   ``p = x + (1 + k / omega) (xi - x)`` that drives the DCM exponentially (rate k) to the target x
-   (the middle of the feet, or the first stance foot's start offset). At touchdown the reference's
-   DCM is moved toward the measured one (:attr:`WalkingParams.resync`), keeping its CoM position
-   so that the pelvis target stays continuous.
-4. **Swing foot.** A quintic from the swing foot's current reference position, velocity and
-   acceleration to the (moving) target over the remaining step time, replanned every tick, and
-   a ``64 h phi^3 (1 - phi)^3`` lift (peak h at mid-swing, zero vertical speed at lift-off and
-   landing). **Landing bias**: on a straight step the swing foot aims at the planned landing less
-   a bias learnt per foot in the stance foot's frame, ``beta <- beta + lambda (miss - beta)``
-   with ``miss`` where it landed relative to where it aimed (:attr:`WalkingParams.landing_learning`):
-   a soft robot's swing foot lands 1-2 cm wider than aimed, step after step, and the DCM
-   adjustment would take each such miss for a disturbance.
-5. **Joint targets.** The leg IK (:func:`bipedlab.lipm.kinematics.walk_ik`) for a level pelvis over
-   the CoM reference, plus the ankle and hip strategies of :mod:`bipedlab.lipm.balance` (those of
-   ``bipedlab.sim``'s balance feedback), then rate-limited to the
-   servos' speed (:class:`ServoLimits`).
-6. **Centre-of-pressure feedback** (with a measured CoP, :attr:`MeasuredState.cop`; Kajita's
-   damping control). A position-controlled ankle puts the CoP where the servos' errors put it,
-   not on the reference ZMP (on the OP3 in MuJoCo 1-3 cm ahead and 1.6 cm inward of it): each
-   stance ankle integrates ``theta' = K (p_ref - p_measured) - theta / T`` in its sole's frame
-   (pitch from the forward error, roll from the sideways one; :attr:`WalkingParams.cop_gain`,
-   :attr:`WalkingParams.cop_leak`).
+1. **Command and footsteps.** The command moves toward the requested one at the acceleration
+   limits (:attr:`WalkingParams.max_accel`). A step is a single support (the swing) followed by a
+   double support of :attr:`WalkingParams.double_support` of the step time. The next footsteps
+   follow the command over a step time T: forward ``vx T``; sideways the leading foot opens the
+   width by ``2 |vy| T`` and the trailing one closes it; turning likewise, the leading foot turns by
+   ``2 |wz| T`` (a two-step cycle averaging the command, the soles never crossing); each step's
+   middle is pulled toward the goal pose (the command integrated), so biases do not add up.
+2. **The reference DCM** ``xi_ref`` of the ZMP plan over the next steps: the ZMP ``r`` on the stance
+   sole in single support and moving linearly to the next sole in double support. For a ZMP moving
+   linearly at rate ``rho`` over a segment, ``xi = r + rho / omega + (xi(T) - r(T) - rho / omega)
+   e^{-omega (T - t)}``: the DCM is computed backward in closed form from the periodic gait's offset
+   at the end of the preview (:data:`PREVIEW_STEPS` steps; the preview's tail weighs
+   ``e^{-omega T PREVIEW_STEPS}``).
+3. **DCM feedback with the CoP kept in the sole.** The measured DCM, predicted ahead by the servos'
+   lag (:attr:`WalkingParams.servo_lag`, the first-order lag ``(k_v + b) / k_p`` of a position
+   servo: ``xi(t + tau) = p + (xi - p) e^{omega tau}`` with the measured CoP p), gives the desired
+   ZMP ``p_d = r + (1 + k / omega) (xi_pred - xi_ref)`` (:attr:`WalkingParams.dcm_gain`, low), kept
+   in the support: the stance sole in single support, both soles in double support, less
+   :attr:`WalkingParams.zmp_margin`, and within the ankle servos' reach (their torque limit over the
+   robot's weight: the Booster T1's 15 N m ankle roll under 31.6 kg moves the CoP about 5 cm).
+4. **Step placement takes what the CoP cannot.** The part of the DCM error the support cannot
+   absorb (the desired ZMP beyond the support) is carried to the end of the swing,
+   ``e_end = e e^{omega t_rem}``, and the landing point moves by it (per axis within the step box
+   :attr:`WalkingParams.step_box`; frozen after :attr:`WalkingParams.freeze` of the swing, when the
+   swing foot could not follow): laterally this is where a weak ankle roll balances.
+5. **Commanded CoM.** The commanded DCM is driven by the desired ZMP and pulled toward the measured
+   one, ``xi_d' = omega (xi_d - p_d) + K_a (xi_pred - xi_d)`` (:attr:`WalkingParams.dcm_anchor`;
+   with K_a > omega it is stable, and a perfectly tracking robot's ZMP is then
+   ``p_d - (K_a / omega) (xi - xi_d)``, the desired one), and the commanded CoM follows it,
+   ``c' = omega (xi_d - c)``, within :attr:`WalkingParams.max_lead` of the measured CoM so that a
+   robot that cannot follow is not pulled over; the pelvis is placed over it
+   (:attr:`WalkingParams.torso_lean` pitches it forward).
+6. **Touchdown from contact.** The swing ends when the swing foot is measured on the ground near
+   its landing point (after :data:`EARLIEST_TOUCHDOWN` of the swing, within
+   :data:`TOUCHDOWN_REACH` foot lengths: a toe that scuffs on the way is not a landing), or, if it
+   is not down by the end of the swing, the foot keeps descending for up to
+   :data:`LATEST_TOUCHDOWN` more of it.
+7. **Swing foot.** A quintic from the swing reference's position, velocity and acceleration to the
+   (moving) landing point over the remaining swing, replanned every tick, and a lift
+   ``h phi^a (1 - phi)^b / max`` peaking at :attr:`WalkingParams.swing_apex` of the swing. A learnt
+   landing bias (:attr:`WalkingParams.landing_learning`) aims against a soft robot's systematic miss.
+8. **Joint targets.** The leg IK for the pelvis and the soles, plus the ankle and hip strategies of
+   :mod:`bipedlab.lipm.balance` and the CoP feedback (each stance ankle integrates
+   ``theta' = K (p_d - p_measured) - theta / T``: :attr:`WalkingParams.cop_gain`, Kajita's damping
+   control), rate-limited to the servos' speed (:class:`ServoLimits`).
 
-Frames as in :mod:`bipedlab.lipm`: world x forward, y left, z up; yaw counter-clockwise; SI units.
+The tick uses Python floats for 2-vectors on purpose: it runs every few milliseconds, and a numpy
+call on a 2-vector costs more than its arithmetic. Frames as in :mod:`bipedlab.lipm`: world x
+forward, y left, z up; yaw counter-clockwise; SI units.
 """
 
 from __future__ import annotations
@@ -57,19 +65,59 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bipedlab.errors import ParameterError, UnreachableError, check_range
-from bipedlab.lipm.balance import BalanceGains, pelvis_shift, strategy_angles
-from bipedlab.lipm.dcm import AdjustmentWeights, adjust_step, dcm, natural_frequency, nominal_offset
-from bipedlab.lipm.kinematics import LEFT, RIGHT, pelvis_position, walk_ik
-from bipedlab.lipm.pendulum import lipm_state
+from bipedlab.lipm.balance import BalanceGains, clamp, strategy_angles
+from bipedlab.lipm.dcm import natural_frequency
+from bipedlab.lipm.kinematics import LEFT, RIGHT, solve_leg_ik
 from bipedlab.lipm.robots import Robot, get_robot
-from bipedlab.spatial import mean_yaw, rot2, wrap
+from bipedlab.params import param, validate
+from bipedlab.spatial import mean_yaw, wrap
 
 STANDING, STARTING, WALKING = "standing", "starting", "walking"
 """Controller modes."""
 
+PREVIEW_STEPS = 3
+"""Footsteps of the ZMP plan beyond the current one from which the reference DCM is computed."""
+
+EARLIEST_TOUCHDOWN = 0.6
+"""Share of the swing after which a measured contact of the swing foot ends it."""
+
+TOUCHDOWN_REACH = 0.25
+"""A swing foot's contact ends the swing only within this many foot lengths of its landing point."""
+
+TOUCHDOWN_TURN = 0.3
+"""... and within this of its landing heading, rad."""
+
+LATEST_TOUCHDOWN = 0.3
+"""Share of the swing the foot may keep descending after the swing's end when it has not touched."""
+
+DESCENT = 0.2
+"""How far below the floor the late swing foot's target descends, as a share of the lift."""
+
+SWING_PEAK = 1.875
+"""Peak over mean speed of the swing's quintic (rest to rest): how much faster than its mean a joint
+must turn to swing the foot."""
+
 STRAIGHT_STEP = 0.15
 """Largest yaw between the swing foot's target and the stance foot for which the landing bias is
 learnt and applied, rad (a turning step misses in other ways)."""
+
+__all__ = [
+    "EARLIEST_TOUCHDOWN",
+    "Footstep",
+    "LATEST_TOUCHDOWN",
+    "MeasuredState",
+    "PREVIEW_STEPS",
+    "STANDING",
+    "STARTING",
+    "STRAIGHT_STEP",
+    "SWING_PEAK",
+    "TOUCHDOWN_REACH",
+    "TOUCHDOWN_TURN",
+    "ServoLimits",
+    "WALKING",
+    "WalkingController",
+    "WalkingParams",
+]
 
 
 @dataclass(frozen=True)
@@ -93,18 +141,48 @@ class ServoLimits:
 
 @dataclass(frozen=True)
 class WalkingParams:
-    """Parameters of :class:`WalkingController`; ``None`` takes the robot's default gait.
+    """Parameters of :class:`WalkingController` (SI units); ``None`` takes the robot's gait.
+
+    The declared ones (unit, range: :func:`bipedlab.params.describe`) are what a search may tune.
 
     Attributes
     ----------
     step_time : float
-        Nominal step duration T (single support; the exchange is instantaneous), s.
+        Nominal step duration T: single support plus double support, s.
+    double_support : float
+        Share of the step in double support.
     step_width : float
         Nominal lateral distance between the ankles, m.
     com_height : float
         z_c, m.
     step_height : float
         Swing-foot lift, m.
+    swing_apex : float
+        Share of the swing at which the foot is highest.
+    torso_lean : float
+        Forward pitch of the pelvis while walking (scaled by the forward command over the largest
+        one), rad.
+    dcm_gain : float
+        k of the DCM feedback, 1/s.
+    zmp_margin : float
+        The desired ZMP stays this far inside the support's edges, m.
+    servo_lag : float
+        tau of the measured DCM's prediction, s; ``None``: from the servos (the profile's rule).
+    dcm_anchor : float
+        K_a: the commanded DCM obeys ``xi_d' = omega (xi_d - p_d) + K_a (xi_pred - xi_d)``, s^-1.
+    max_lead : float
+        Largest distance of the commanded CoM from the measured one, m.
+    cop_gain : float
+        K of the CoP feedback, rad/s per m of CoP error (0: off).
+    cop_leak : float
+        Its time constant T, s.
+    max_cop_correction : float
+        Largest CoP-feedback ankle correction, rad.
+    step_gain : float
+        Share of the uncorrectable DCM error at the end of the swing the landing point takes.
+    swing_reach : float
+        Share of what the servos can swing in one swing (module docstring, step 1) that a step may
+        plan: above 1 the swing leans on the servos' lag and the late touchdown.
     max_speed : tuple[float, float, float, float]
         Largest forward, backward, sideways speed (m/s) and turn rate (rad/s) of a command.
     max_accel : tuple[float, float, float]
@@ -113,81 +191,76 @@ class WalkingParams:
         ((back, inner), (front, outer)) limits of the next ankle relative to the stance ankle in the
         stance foot's frame, lateral measured toward the swing side, m; ``None``: from the robot's
         :class:`~bipedlab.lipm.robots.StepLimits`.
-    duration_bounds : tuple[float, float] | None
-        Step durations the timing adjustment may choose, s; ``None``: (0.8 T, 1.3 T).
-    weights : AdjustmentWeights
-        Of the step-adjustment QP.
     freeze : float
-        Share of the step after which the landing point is no longer changed.
-    min_remaining : float
-        The timing adjustment leaves at least this much of the step, s.
+        Share of the swing after which the landing point is no longer changed.
     start_time : float
-        Time to move the DCM onto the first stance foot before the first step, s.
+        Double support at the start, in which the ZMP moves onto the first stance foot, s.
     stand_gain : float
-        k of the standing/starting DCM law, 1/s.
-    resync : float
-        Share of the DCM error (measured - reference) taken into the reference at touchdown.
+        k of the DCM feedback while standing, 1/s.
     max_turn : float | None
         Largest yaw between the feet, rad; ``None``: the robot's limit.
-    zmp_gain : float
-        k of the single-support DCM tracking law that moves the ZMP within the sole (1/s; 0: the
-        ZMP stays on the ankle and only the steps catch the DCM, which cannot speed a lagging walk
-        back up).
-    zmp_margin : float
-        The tracking ZMP stays this far inside the sole's edges, m.
     pose_gain : float
-        Share of the gap between the goal pose (the command integrated) and the feet's middle after
-        the next step that the nominal step takes up.
+        Share of the gap between the goal pose and the feet's middle after the next step that the
+        nominal step takes up.
     pose_reach : float
         Largest such correction of a nominal step, m (and pose_reach / (width / 2) rad of yaw).
     goal_lead : tuple[float, float]
         How far the goal pose may run ahead of the feet's middle, m and rad.
-    bias_time : float
-        Time constant of the integral action that, while standing, moves the pelvis along the
-        heading until the measured CoM is on the reference (a CoM offset estimate), s; 0: off.
-    max_bias : float
-        Largest such pelvis shift, m.
-    cop_gain : float
-        K of the CoP feedback, rad/s per m of CoP error (0: off).
-    cop_leak : float
-        Its time constant T, s (the correction decays back to zero without an error).
-    max_cop_correction : float
-        Largest CoP-feedback ankle correction, rad.
     landing_learning : float
-        lambda of the landing-bias estimate (0: off).
+        lambda of the landing-bias estimate ``beta <- beta + lambda (miss - beta)`` (0: off).
     max_landing_bias : float
         Largest landing bias per axis, m.
     balance : BalanceGains
+        The ankle and hip strategies against the torso's tilt.
     """
 
     step_time: float | None = None
+    double_support: float | None = None
     step_width: float | None = None
     com_height: float | None = None
     step_height: float | None = None
+    swing_apex: float = param(0.5, "", "share of the swing at its highest", low=0.2, high=0.8)
+    torso_lean: float = param(0.0, "rad", "forward pelvis pitch at full speed", low=-0.2, high=0.3)
+    dcm_gain: float = param(2.0, "1/s", "DCM feedback gain", low=0.0, high=30.0)
+    zmp_margin: float = param(0.01, "m", "ZMP margin inside the support", low=0.0, high=0.05)
+    servo_lag: float | None = None
+    dcm_anchor: float = param(
+        10.0, "1/s", "pull of the commanded DCM toward the measured", low=0.0, high=200.0
+    )
+    max_lead: float = param(0.05, "m", "commanded CoM lead over the measured", low=0.0, high=0.5)
+    cop_gain: float = param(0.0, "rad/(m s)", "CoP feedback gain", low=0.0, high=100.0)
+    cop_leak: float = param(0.3, "s", "CoP feedback time constant", low=0.01, high=10.0)
+    max_cop_correction: float = param(0.05, "rad", "largest CoP correction", low=0.0, high=0.3)
+    step_gain: float = param(
+        1.0, "", "share of the DCM excess taken by the step", low=0.0, high=2.0
+    )
+    swing_reach: float = param(
+        1.0, "", "share of the servos' swing reach a step may plan", low=0.2, high=3.0
+    )
     max_speed: tuple[float, float, float, float] = (0.5, 0.25, 0.15, 1.5)
     max_accel: tuple[float, float, float] = (0.5, 0.5, 3.0)
     step_box: tuple[tuple[float, float], tuple[float, float]] | None = None
-    duration_bounds: tuple[float, float] | None = None
-    weights: AdjustmentWeights = field(default_factory=AdjustmentWeights)
-    freeze: float = 0.75
-    min_remaining: float = 0.06
-    start_time: float = 0.4
-    stand_gain: float = 8.0
-    resync: float = 0.5
+    freeze: float = param(
+        0.7, "", "share of the swing after which it lands where aimed", low=0.0, high=1.0
+    )
+    start_time: float = param(0.4, "s", "weight shift before the first step", low=0.05, high=3.0)
+    stand_gain: float = param(4.0, "1/s", "DCM feedback gain while standing", low=0.0, high=30.0)
     max_turn: float | None = None
-    pose_gain: float = 0.5
-    pose_reach: float = 0.02
-    goal_lead: tuple[float, float] = (0.1, 0.3)
-    bias_time: float = 0.3
-    zmp_gain: float = 8.0
-    zmp_margin: float = 0.02
-    max_bias: float = 0.02
-    cop_gain: float = 0.0
-    cop_leak: float = 1.0
-    max_cop_correction: float = 0.1
-    landing_learning: float = 0.0
-    max_landing_bias: float = 0.04
+    pose_gain: float = param(0.5, "", "share of the goal-pose gap a step takes", low=0.0, high=1.0)
+    pose_reach: float = param(
+        0.02, "m", "largest goal-pose correction of a step", low=0.0, high=0.2
+    )
+    goal_lead: tuple[float, float] = (0.05, 0.3)
+    landing_learning: float = param(0.0, "", "landing-bias learning rate", low=0.0, high=1.0)
+    max_landing_bias: float = param(0.02, "m", "largest landing bias", low=0.0, high=0.1)
     balance: BalanceGains = field(default_factory=BalanceGains)
+
+    def __post_init__(self):
+        validate(self)
+        for name, low, high in (("step_time", 0.1, 2.0), ("double_support", 0.0, 0.6)):
+            value = getattr(self, name)
+            if value is not None:
+                check_range(name, value, low, high)
 
 
 @dataclass
@@ -197,7 +270,7 @@ class MeasuredState:
     Attributes
     ----------
     com, com_velocity : numpy.ndarray
-        (2,) or (3,) measured CoM position (m) and velocity (m/s), world frame; only x, y are used.
+        (2,) or (3,) measured CoM position (m) and velocity (m/s), world frame; x, y are used.
     feet : numpy.ndarray
         (2, 3) left and right ankle centres' ground projections (x, y used), m.
     feet_yaw : numpy.ndarray
@@ -205,8 +278,11 @@ class MeasuredState:
     roll, pitch, roll_rate, pitch_rate : float
         Torso attitude (rad) and rates (rad/s); zero when unknown.
     cop : numpy.ndarray | None
-        (2,) measured centre of pressure of the ground reaction (foot force sensors), world frame,
-        m; ``None`` (or NaN) when unknown or airborne.
+        (2,) measured centre of pressure (foot force sensors), world frame, m; ``None`` (or NaN)
+        when unknown or airborne.
+    contact : tuple[bool, bool] | None
+        Whether the left and right foot are on the ground; ``None`` when unknown (then a swing
+        ends by the clock).
     """
 
     com: np.ndarray
@@ -218,6 +294,7 @@ class MeasuredState:
     roll_rate: float = 0.0
     pitch_rate: float = 0.0
     cop: np.ndarray | None = None
+    contact: tuple[bool, bool] | None = None
 
 
 @dataclass(frozen=True)
@@ -232,27 +309,29 @@ class Footstep:
         Planned landing (x, y, yaw), m and rad.
     nominal : tuple[float, float]
         The nominal landing (x, y) of the command alone, m.
+    landed : tuple[float, float]
+        Where it landed (x, y), m.
     duration : float
-        Step duration, s.
+        Swing duration, s.
     adjusted : bool
-        Whether the DCM adjustment moved it (> 5 mm) or retimed it (> 10 ms).
+        Whether the DCM moved the landing point by more than 5 mm.
     """
 
     side: int
     pose: tuple[float, float, float]
     nominal: tuple[float, float]
+    landed: tuple[float, float]
     duration: float
     adjusted: bool
 
 
 def _quintic_step(x0, v0, a0, x1, remaining: float, dt: float):
     """Position, velocity, acceleration ``dt`` later on the quintic from (x0, v0, a0) to (x1, 0, 0)
-    over ``remaining`` seconds (arrays broadcast)."""
+    over ``remaining`` seconds (floats)."""
     if remaining <= dt:
-        z = np.zeros_like(np.asarray(x0, dtype=float))
-        return np.asarray(x1, dtype=float) + z, z, z
+        return x1, 0.0, 0.0
     r = remaining
-    d = np.asarray(x1, dtype=float) - x0
+    d = x1 - x0
     c3 = (20 * d - 12 * v0 * r - 3 * a0 * r * r) / (2 * r**3)
     c4 = (-30 * d + 16 * v0 * r + 3 * a0 * r * r) / (2 * r**4)
     c5 = (12 * d - 6 * v0 * r - a0 * r * r) / (2 * r**5)
@@ -263,8 +342,26 @@ def _quintic_step(x0, v0, a0, x1, remaining: float, dt: float):
     return x, v, a
 
 
+def _rotate(x: float, y: float, yaw: float) -> tuple[float, float]:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return c * x - s * y, s * x + c * y
+
+
+def _segment_start(xi_end, r0, r1, duration: float, omega: float):
+    """DCM at the start of a segment whose ZMP moves linearly from r0 to r1 over ``duration``, given
+    the DCM at its end (the closed form of the module docstring, 2-vectors as tuples)."""
+    if duration <= 0:
+        return xi_end
+    decay = math.exp(-omega * duration)
+    out = []
+    for e, a, b in zip(xi_end, r0, r1):
+        lead = (b - a) / (duration * omega)
+        out.append(a + lead + (e - b - lead) * decay)
+    return out[0], out[1]
+
+
 class WalkingController:
-    """Velocity-commanded walking with online DCM step adjustment (see the module docstring).
+    """Velocity-commanded DCM walking (see the module docstring).
 
     Parameters
     ----------
@@ -273,7 +370,8 @@ class WalkingController:
         Control period, s.
     params : WalkingParams, optional
     servo : ServoLimits, optional
-        Rate-limits the joint targets to the servos' speed; ``None``: no limit.
+        Rate-limits the joint targets to the servos' speed, and bounds the CoP the ankles can move;
+        ``None``: no limit.
 
     Attributes
     ----------
@@ -283,8 +381,8 @@ class WalkingController:
         ``"standing"``, ``"starting"`` or ``"walking"``.
     rate_limited : bool
         Whether the last targets were slowed to the servos' speed.
-    com_bias : float
-        The integral action's pelvis shift along the heading, m (:attr:`WalkingParams.bias_time`).
+    ik_failures : int
+        Ticks on which the leg IK could not reach (the last targets were kept).
     """
 
     def __init__(
@@ -294,63 +392,91 @@ class WalkingController:
         params: WalkingParams | None = None,
         servo: ServoLimits | None = None,
     ):
-        self.robot = get_robot(robot)
+        self.robot = r = get_robot(robot)
         self.dt = check_range("dt", dt, 0.0, 0.1, low_open=True, unit="s")
         p = params or WalkingParams()
-        g = self.robot.gait
-        lim = self.robot.limits
-        self.step_time = (
-            p.step_time if p.step_time is not None else (g.single_support + g.double_support)
-        )
+        g, lim = r.gait, r.limits
+        step = p.step_time if p.step_time is not None else g.single_support + g.double_support
+        share = p.double_support if p.double_support is not None else g.double_support / step
+        self.step_time = check_range("step_time", step, 0.1, 2.0, unit="s")
+        self.T_ds = dt * round(share * step / dt)
+        self.T_ss = max(dt * round(step / dt) - self.T_ds, 3 * dt)
         self.width = p.step_width if p.step_width is not None else g.step_width
         self.com_height = p.com_height if p.com_height is not None else g.com_height
         self.step_height = p.step_height if p.step_height is not None else g.step_height
-        check_range("step_time", self.step_time, 0.1, 2.0, unit="s")
         check_range("step_width", self.width, lim.min_width, lim.max_width, unit="m")
-        self.box = np.array(
-            p.step_box
-            if p.step_box is not None
-            else ((-lim.max_backward, lim.min_width), (lim.max_length, lim.max_width))
-        )
-        self.bounds = p.duration_bounds or (0.8 * self.step_time, 1.3 * self.step_time)
+        box = p.step_box or ((-lim.max_backward, lim.min_width), (lim.max_length, lim.max_width))
+        self.box = tuple(tuple(map(float, b)) for b in box)
         self.max_turn = p.max_turn if p.max_turn is not None else lim.max_turn
         self.params = p
         self.servo = servo
         self.omega = natural_frequency(self.com_height)
-        self.target = np.zeros(3)
-        self.cmd = np.zeros(3)
+        self.lag = float(p.servo_lag) if p.servo_lag is not None else 0.0
+        apex = p.swing_apex
+        self._lift = (6.0 * apex, 6.0 * (1.0 - apex))
+        self._lift_peak = apex ** self._lift[0] * (1 - apex) ** self._lift[1]
+        # The CoP the ankles can move from the ankle: the sole, and the ankle servos' torque over
+        # the robot's weight (pitch moves it along the foot, roll across).
+        half_x = r.foot_length / 2 - p.zmp_margin
+        half_y = r.foot_width / 2 - p.zmp_margin
+        if servo is not None and r.mass > 0:
+            weight = r.mass * 9.81
+            tp = float(
+                np.min(servo.torque[[r.role_index("ankle_pitch"), 6 + r.role_index("ankle_pitch")]])
+            )
+            tr = float(
+                np.min(servo.torque[[r.role_index("ankle_roll"), 6 + r.role_index("ankle_roll")]])
+            )
+            half_x = min(half_x, tp / weight if math.isfinite(tp) else half_x)
+            half_y = min(half_y, tr / weight if math.isfinite(tr) else half_y)
+        self._reach = (max(half_x, 0.002), max(half_y, 0.002))
+        # What the servos can swing in one swing (step 1): the hip pitch turns the leg forward by
+        # at most speed T_ss / SWING_PEAK, so a step (the swing foot moves twice its length
+        # relative to the pelvis) is at most leg sin(that / 2); the hip roll opens the width and
+        # the hip yaw turns the foot likewise.
+        self._swing_reach = (math.inf, math.inf, math.inf)
+        if servo is not None:
+            swing = [
+                float(np.min(servo.speed[[r.role_index(j), 6 + r.role_index(j)]]))
+                * self.T_ss
+                / SWING_PEAK
+                * p.swing_reach
+                for j in ("hip_pitch", "hip_roll", "hip_yaw")
+            ]
+            leg = r.leg_length
+            self._swing_reach = (
+                leg * math.sin(min(swing[0], math.pi) / 2) if math.isfinite(swing[0]) else math.inf,
+                leg * swing[1],
+                swing[2],
+            )
+        self._roles = r.roles
+        self._signs = np.asarray(r.joint_signs, dtype=float)
+        self._a_pitch, self._a_roll = r.roles.index("ankle_pitch"), r.roles.index("ankle_roll")
+        self.target = (0.0, 0.0, 0.0)
+        self.cmd = [0.0, 0.0, 0.0]
         self.mode = STANDING
         self.footsteps: list[Footstep] = []
         self.ik_failures = 0
         self.last_ik_error = ""
+        self.rate_limited = False
+        self.landing_bias = {LEFT: [0.0, 0.0], RIGHT: [0.0, 0.0]}
+        self.cop_correction = [[0.0, 0.0], [0.0, 0.0]]  # per leg: ankle pitch, roll (canonical)
         self._initialized = False
         self._last_q: np.ndarray | None = None
-        self.com_bias = 0.0
-        self.rate_limited = False
-        self.landing_bias = {LEFT: np.zeros(2), RIGHT: np.zeros(2)}
-        self.cop_correction = np.zeros((2, 2))  # per leg: ankle pitch, roll (canonical), rad
 
     # ------------------------------------------------------------------ command
 
     def command(self, vx: float, vy: float = 0.0, wz: float = 0.0) -> None:
-        """Request a velocity in the robot's heading frame.
-
-        Values beyond :attr:`WalkingParams.max_speed` are clipped; the command itself moves toward
-        the request at the acceleration limits. All zero: stop (the robot closes its feet and
-        stands).
+        """Request a velocity in the robot's heading frame (clipped to
+        :attr:`WalkingParams.max_speed`; the command moves toward it at the acceleration limits).
+        All zero: stop (the robot closes its feet and stands).
 
         Parameters
         ----------
-        vx : float
-            Forward speed, m/s.
-        vy : float
-            Leftward speed, m/s.
+        vx, vy : float
+            Forward and leftward speed, m/s.
         wz : float
             Turn rate, rad/s, counter-clockwise.
-
-        Returns
-        -------
-        None
 
         Raises
         ------
@@ -361,230 +487,280 @@ class WalkingController:
         for name, v in (("vx", vx), ("vy", vy), ("wz", wz)):
             if not math.isfinite(v):
                 raise ParameterError(name, v, "a finite number")
-        self.target = np.array(
-            [min(max(vx, -back), fwd), min(max(vy, -side), side), min(max(wz, -turn), turn)]
+        self.target = (
+            min(max(vx, -back), fwd),
+            min(max(vy, -side), side),
+            min(max(wz, -turn), turn),
         )
 
     @property
     def steps_adjusted(self) -> int:
-        """Footsteps the DCM adjustment moved (> 5 mm) or retimed (> 10 ms) so far.
-
-        Returns
-        -------
-        int
-        """
+        """Footsteps the DCM moved by more than 5 mm so far."""
         return sum(f.adjusted for f in self.footsteps)
+
+    @property
+    def support(self) -> int:
+        """The planned support: +1 left stance, -1 right stance, 0 both feet (double support,
+        standing, starting)."""
+        return -self.swing_side if (self.mode == WALKING and self.phase == "single") else 0
+
+    @property
+    def T(self) -> float:
+        """The current swing's duration, s."""
+        return self.T_ss
 
     # ------------------------------------------------------------------ planning
 
     def _update_command(self) -> None:
-        accel = np.asarray(self.params.max_accel) * self.dt
-        self.cmd = self.cmd + np.clip(self.target - self.cmd, -accel, accel)
+        accel = self.params.max_accel
+        for i in range(3):
+            a = accel[i] * self.dt
+            self.cmd[i] += max(-a, min(a, self.target[i] - self.cmd[i]))
 
     def _stopping(self) -> bool:
-        return not np.any(self.target) and float(np.max(np.abs(self.cmd))) < 1e-9
-
-    def _nominal(self, stance: np.ndarray, side_st: int, T: float, stop: bool):
-        """Nominal next ankle (x, y), yaw and DCM end offset for the command, world frame."""
-        vx, vy, wz = self.cmd
-        s_sw = -side_st
-        lead_turn = wz * s_sw > 0
-        dyaw = float(np.clip(2.0 * wz * T, -self.max_turn, self.max_turn)) if lead_turn else 0.0
-        lead_side = vy * s_sw > 0
-        width = self.width + (2.0 * abs(vy) * T if lead_side else 0.0)
-        width = float(np.clip(width, self.box[0, 1], self.box[1, 1]))
-        yaw = stance[2]
-        centre = np.array([0.0, s_sw * width / 2])
-        local = rot2(dyaw / 2) @ np.array([vx * T, 0.0]) + centre + rot2(dyaw) @ centre
-        u = stance[:2] + rot2(yaw) @ local
-        # Pose tracking: the middle of the feet after this step is pulled toward the goal pose (the
-        # command integrated), so that biases do not add up to a drift.
-        goal_pos, goal_yaw = self._goal_after(T - (self.t if self.mode == WALKING else 0.0))
-        gain, reach = self.params.pose_gain, self.params.pose_reach
-        mid = 0.5 * (stance[:2] + u)
-        u = u + np.clip(gain * (goal_pos - mid), -reach, reach)
-        dyaw += float(
-            np.clip(
-                gain * wrap(goal_yaw - (yaw + 0.5 * dyaw)),
-                -2 * reach / self.width,
-                2 * reach / self.width,
-            )
-        )
-        local = rot2(yaw).T @ (u - stance[:2])
-        local[0] = float(np.clip(local[0], self.box[0, 0], self.box[1, 0]))
-        u = stance[:2] + rot2(yaw) @ local
-        if stop:
-            b = 0.5 * (stance[:2] - u)
-        else:
-            # The offset of the periodic gait with this step (pose correction included): the step
-            # less its alternating part is the mean displacement.
-            alt = rot2(yaw) @ np.array([0.0, s_sw * (self.width + abs(vy) * T)])
-            b = nominal_offset(u - stance[:2] - alt, alt, T, self.omega)
-        return u, wrap(yaw + dyaw), b
+        return not any(self.target) and max(abs(c) for c in self.cmd) < 1e-9
 
     def _goal_after(self, horizon: float):
-        """The goal pose ``horizon`` seconds ahead at the current command: (x, y), yaw."""
         vx, vy, wz = self.cmd
         yaw = self.goal[2] + 0.5 * wz * horizon
-        pos = self.goal[:2] + rot2(yaw) @ np.array([vx, vy]) * horizon
-        return pos, self.goal[2] + wz * horizon
+        dx, dy = _rotate(vx * horizon, vy * horizon, yaw)
+        return self.goal[0] + dx, self.goal[1] + dy, self.goal[2] + wz * horizon
 
-    def _update_goal(self, state: MeasuredState) -> None:
+    def _update_goal(self, feet, feet_yaw) -> None:
         """Integrate the command into the goal pose, kept near the measured middle of the feet."""
         vx, vy, wz = self.cmd
-        if self.mode == WALKING:  # not while the first step waits: no lead to catch up
-            self.goal[:2] += rot2(self.goal[2]) @ np.array([vx, vy]) * self.dt
-            self.goal[2] += wz * self.dt
-        feet_yaw = np.asarray(state.feet_yaw, dtype=float)
-        mid = np.asarray(state.feet, dtype=float)[:, :2].mean(axis=0)
-        mid_yaw = mean_yaw(feet_yaw[0], feet_yaw[1])
-        lead = self.params.goal_lead
-        self.goal[:2] = mid + np.clip(self.goal[:2] - mid, -lead[0], lead[0])
-        self.goal[2] = mid_yaw + float(np.clip(wrap(self.goal[2] - mid_yaw), -lead[1], lead[1]))
+        g = self.goal
+        if self.mode == WALKING:
+            dx, dy = _rotate(vx * self.dt, vy * self.dt, g[2])
+            g[0] += dx
+            g[1] += dy
+            g[2] += wz * self.dt
+        mx = 0.5 * (feet[0][0] + feet[1][0])
+        my = 0.5 * (feet[0][1] + feet[1][1])
+        myaw = mean_yaw(feet_yaw[0], feet_yaw[1])
+        lead_p, lead_y = self.params.goal_lead
+        g[0] = mx + clamp(g[0] - mx, lead_p)
+        g[1] = my + clamp(g[1] - my, lead_p)
+        g[2] = myaw + clamp(wrap(g[2] - myaw), lead_y)
 
-    def _start_offset(self, stance_side: int, yaw: float) -> np.ndarray:
-        """DCM offset from the first stance ankle at the start of the first step: the end offset of
-        a step that landed that foot, at the command the acceleration limits allow by then."""
-        reach = np.asarray(self.params.max_accel) * self.params.start_time
-        vx, vy, _ = np.clip(self.target, -reach, reach)
+    def _nominal(self, stance, side_st: int, horizon: float, stop: bool):
+        """Nominal next ankle (x, y, yaw) from ``stance`` (x, y, yaw) at the command, world frame."""
         T = self.step_time
-        alt = rot2(yaw) @ np.array([0.0, stance_side * (self.width + abs(vy) * T)])
-        return nominal_offset(rot2(yaw) @ np.array([vx * T, vy * T]), alt, T, self.omega)
+        vx, vy, wz = self.cmd
+        s_sw = -side_st
+        reach_x, reach_y, reach_yaw = self._swing_reach
+        if stop:
+            dyaw = 0.0
+            width = self.width
+            vx = 0.0
+        else:
+            turn = min(self.max_turn, reach_yaw)
+            dyaw = clamp(2.0 * wz * T, turn) if wz * s_sw > 0 else 0.0
+            width = self.width + (min(2.0 * abs(vy) * T, reach_y) if vy * s_sw > 0 else 0.0)
+            vx = clamp(vx * T, reach_x) / T
+        (lo_x, lo_y), (hi_x, hi_y) = self.box
+        width = min(max(width, lo_y), hi_y)
+        yaw = stance[2]
+        # the step's middle: forward by vx T turned half the step's yaw; the feet width apart
+        cx, cy = _rotate(vx * T, 0.0, 0.5 * dyaw)
+        ox, oy = _rotate(0.0, s_sw * width / 2, dyaw)
+        lx, ly = cx + ox, cy + oy + s_sw * width / 2
+        ux, uy = _rotate(lx, ly, yaw)
+        ux += stance[0]
+        uy += stance[1]
+        if not stop:
+            gx, gy, gyaw = self._goal_after(horizon)
+            gain, reach = self.params.pose_gain, self.params.pose_reach
+            mx, my = 0.5 * (stance[0] + ux), 0.5 * (stance[1] + uy)
+            ux += clamp(gain * (gx - mx), reach)
+            uy += clamp(gain * (gy - my), reach)
+            dyaw += clamp(gain * wrap(gyaw - (yaw + 0.5 * dyaw)), 2 * reach / self.width)
+        # the step box along the stance heading (lateral toward the swing side), within what the
+        # servos can swing
+        ax, ay = _rotate(ux - stance[0], uy - stance[1], -yaw)
+        ax = min(max(ax, max(lo_x, -reach_x)), min(hi_x, reach_x))
+        lat = min(max(s_sw * ay, lo_y), min(hi_y, self.width + reach_y))
+        dyaw = clamp(dyaw, min(self.max_turn, reach_yaw))
+        ux, uy = _rotate(ax, s_sw * lat, yaw)
+        return stance[0] + ux, stance[1] + uy, wrap(yaw + dyaw)
 
-    def _support_clip(self, zmp: np.ndarray) -> np.ndarray:
-        """``zmp`` clipped to the box around both soles, in the feet's mean heading frame."""
-        yaw = mean_yaw(self.feet[0, 2], self.feet[1, 2])
-        rot = rot2(yaw)
-        local = (self.feet[:, :2] - self.feet[:, :2].mean(axis=0)) @ rot
-        half = np.array([self.robot.foot_length, self.robot.foot_width]) / 2
-        lo, hi = local.min(axis=0) - half, local.max(axis=0) + half
-        centre = self.feet[:, :2].mean(axis=0)
-        return centre + rot @ np.clip(rot.T @ (zmp - centre), lo, hi)
+    def _zmp_point(self, foot, side: int):
+        """Where the plan puts the ZMP on a foot: its sole's centre."""
+        cx, cy = self.robot.sole_center
+        dx, dy = _rotate(cx, side * cy, foot[2])
+        return foot[0] + dx, foot[1] + dy
+
+    def _preview(self):
+        """The ZMP plan from now: [(r_start, r_end, duration), ...] and the DCM at its end."""
+        om = self.omega
+        segments = []
+        if self.mode == STANDING:
+            return [(self.stand_target, self.stand_target, 0.0)], self.stand_target
+        if self.mode == STARTING:
+            stance_side = -self.first_swing
+            stance = self.feet[0 if stance_side == LEFT else 1]
+            r_st = self._zmp_point(stance, stance_side)
+            segments.append((self.zmp_from, r_st, max(self.start_time_left, 0.0)))
+            swing_side, t_ss = self.first_swing, self.T_ss
+            u = None
+        else:
+            swing_side = self.swing_side
+            stance_side = -swing_side
+            stance = self.feet[0 if stance_side == LEFT else 1]
+            r_st = self._zmp_point(stance, stance_side)
+            if self.phase == "single":
+                # the nominal landing: the step adjustment's share is the step's, not the plan's
+                t_ss = max(self.T_ss - self.t, 0.0)
+                u = self.u_nominal
+            else:  # double support: the ZMP moves to the foot that landed (a stop: between them)
+                landed = self.feet[0 if swing_side == LEFT else 1]
+                r_new = self._zmp_point(landed, swing_side)
+                stop_now = self.is_stop and self._stopping()
+                if stop_now:
+                    r_new = (0.5 * (r_st[0] + r_new[0]), 0.5 * (r_st[1] + r_new[1]))
+                left = max(self.T_ds - self.t_ds, 0.0)
+                frac = left / self.T_ds if self.T_ds > 0 else 0.0
+                r_now = (
+                    r_new[0] + (r_st[0] - r_new[0]) * frac,
+                    r_new[1] + (r_st[1] - r_new[1]) * frac,
+                )
+                segments.append((r_now, r_new, left))
+                if stop_now:
+                    return segments, r_new
+                stance, stance_side, r_st = landed, swing_side, r_new
+                swing_side = -swing_side
+                t_ss, u = self.T_ss, None
+        stop = self.is_stop if self.mode == WALKING and self.phase == "single" else self._stopping()
+        horizon = 0.0
+        for k in range(PREVIEW_STEPS):
+            segments.append((r_st, r_st, t_ss))
+            horizon += t_ss
+            if u is None:
+                u = self._nominal(stance, stance_side, horizon + self.T_ds, stop)
+            r_u = self._zmp_point(u, swing_side)
+            if stop:
+                mid = (0.5 * (r_st[0] + r_u[0]), 0.5 * (r_st[1] + r_u[1]))
+                segments.append((r_st, mid, self.T_ds))
+                return segments, mid
+            segments.append((r_st, r_u, self.T_ds))
+            horizon += self.T_ds
+            stance, stance_side, r_st, swing_side = u, swing_side, r_u, stance_side
+            u, t_ss = None, self.T_ss
+            stop = stop or self._stopping()
+        # The periodic gait's offset past the preview: the next step's displacement split into
+        # its mean and alternating parts (Khadiv 2016, eq. 2 of bipedlab.lipm.dcm).
+        nxt = self._nominal(stance, stance_side, horizon, stop)
+        r_n = self._zmp_point(nxt, swing_side)
+        sigma = math.exp(om * self.step_time)
+        dx, dy = r_n[0] - r_st[0], r_n[1] - r_st[1]
+        ax_, ay_ = _rotate(0.0, swing_side * self.width, stance[2])
+        bx = (dx - ax_) / (sigma - 1.0) - ax_ / (sigma + 1.0)
+        by = (dy - ay_) / (sigma - 1.0) - ay_ / (sigma + 1.0)
+        return segments, (r_st[0] + bx, r_st[1] + by)
+
+    def _reference_dcm(self):
+        """The reference DCM now and the reference ZMP now, from the plan (module docstring)."""
+        segments, xi = self._preview()
+        for r0, r1, duration in reversed(segments):
+            xi = _segment_start(xi, r0, r1, duration, self.omega)
+        return xi, segments[0][0]
 
     # ------------------------------------------------------------------ tick
 
     def _init(self, state: MeasuredState) -> None:
-        self.feet = np.column_stack(
-            [np.asarray(state.feet, dtype=float)[:, :2], np.asarray(state.feet_yaw, dtype=float)]
-        )  # (2, 3) x, y, yaw
-        self.com = np.asarray(state.com, dtype=float)[:2].copy()
-        self.vel = np.zeros(2)
-        self.zmp = self.com.copy()
-        self.stand_target = self.feet[:, :2].mean(axis=0)
+        feet = np.asarray(state.feet, dtype=float)
+        yaws = np.asarray(state.feet_yaw, dtype=float)
+        self.feet = [[float(feet[i, 0]), float(feet[i, 1]), float(yaws[i])] for i in (0, 1)]
+        com = np.asarray(state.com, dtype=float)
+        self.com = [float(com[0]), float(com[1])]
+        self.vel = [0.0, 0.0]
+        self.xi_d = [float(com[0]), float(com[1])]
+        self.zmp = (self.com[0], self.com[1])
+        self.stand_target = self._mid_zmp()
+        self.goal = [
+            0.5 * (self.feet[0][0] + self.feet[1][0]),
+            0.5 * (self.feet[0][1] + self.feet[1][1]),
+            mean_yaw(self.feet[0][2], self.feet[1][2]),
+        ]
         self.swing_side = 0
-        mid_yaw = mean_yaw(self.feet[0, 2], self.feet[1, 2])
-        self.goal = np.array([*self.stand_target, mid_yaw])
+        self.phase = "double"
         self.t = 0.0
+        self.t_ds = 0.0
+        self.lean = 0.0
         self._initialized = True
 
-    def _begin_step(self, swing_side: int) -> None:
+    def _mid_zmp(self):
+        a = self._zmp_point(self.feet[0], LEFT)
+        b = self._zmp_point(self.feet[1], RIGHT)
+        return 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
+
+    def _begin_swing(self, swing_side: int) -> None:
         i = 0 if swing_side == LEFT else 1
+        self.mode = WALKING
+        self.phase = "single"
         self.swing_side = swing_side
         self.t = 0.0
-        self.T_nominal = self.dt * round(self.step_time / self.dt)
-        self.T = self.T_nominal
-        stance = self.feet[1 - i]
         self.is_stop = self._stopping()
-        self.u, self.swing_yaw_target, self.b = self._nominal(
-            stance, -swing_side, self.T, self.is_stop
-        )
-        self.u_nominal, self.b_nominal = self.u.copy(), self.b.copy()
-        self.swing = self.feet[i].copy()  # x, y, yaw of the swing reference
-        self.swing_v = np.zeros(3)
-        self.swing_a = np.zeros(3)
+        stance = self.feet[1 - i]
+        self.u_nominal = self._nominal(stance, -swing_side, self.T_ss + self.T_ds, self.is_stop)
+        self.u = list(self.u_nominal)
+        self.swing = list(self.feet[i])
+        self.swing_v = [0.0, 0.0, 0.0]
+        self.swing_a = [0.0, 0.0, 0.0]
         self.swing_z = 0.0
-
-    def _stance_index(self) -> int:
-        return 1 if self.swing_side == LEFT else 0
-
-    def _adjust(self, xi: np.ndarray) -> None:
-        p = self.params
-        stance = self.feet[self._stance_index()]
-        u_nom, yaw_nom, b_nom = self._nominal(
-            stance, -self.swing_side, self.T_nominal, self.is_stop
-        )
-        self.u_nominal, self.b_nominal = u_nom, b_nom
-        self.swing_yaw_target = yaw_nom
-        lo = max(self.bounds[0], self.t + p.min_remaining)
-        hi = max(self.bounds[1], lo)
-        box = self.box.copy()
-        if self.swing_side == RIGHT:  # lateral measured toward the swing side: mirror
-            box[:, 1] = -box[::-1, 1]
-        zmp = stance[:2]
-        res = adjust_step(
-            xi,
-            zmp,
-            self.t,
-            self.omega,
-            u_nom,
-            self.T_nominal,
-            b_nom,
-            heading=stance[2],
-            step_box=box,
-            duration_bounds=(lo, hi) if not self.is_stop else None,
-            weights=p.weights,
-        )
-        if not self.is_stop:
-            # The step lasts whole control ticks: re-solve at the duration rounded to the tick grid.
-            T = self.dt * round(max(res.duration, self.t + p.min_remaining) / self.dt)
-            if abs(T - res.duration) > 1e-9:
-                res = adjust_step(
-                    xi,
-                    zmp,
-                    self.t,
-                    self.omega,
-                    u_nom,
-                    self.T_nominal,
-                    b_nom,
-                    heading=stance[2],
-                    step_box=box,
-                    duration_bounds=(T, T),
-                    weights=p.weights,
-                )
-            self.T = T
-        self.u, self.b = res.position, res.offset
 
     def _land(self, state: MeasuredState) -> None:
         i = 0 if self.swing_side == LEFT else 1
-        measured = np.array([state.feet[i][0], state.feet[i][1], state.feet_yaw[i]])
-        adjusted = (
-            float(np.linalg.norm(self.u - self.u_nominal)) > 0.005
-            or abs(self.T - self.T_nominal) > 0.010
-        )
+        feet = np.asarray(state.feet, dtype=float)
+        measured = [float(feet[i, 0]), float(feet[i, 1]), float(np.asarray(state.feet_yaw)[i])]
+        moved = math.hypot(self.u[0] - self.u_nominal[0], self.u[1] - self.u_nominal[1])
         self.footsteps.append(
             Footstep(
                 self.swing_side,
-                (float(self.u[0]), float(self.u[1]), float(self.swing_yaw_target)),
-                (float(self.u_nominal[0]), float(self.u_nominal[1])),
-                float(self.T),
-                bool(adjusted),
+                (self.u[0], self.u[1], self.u[2]),
+                (self.u_nominal[0], self.u_nominal[1]),
+                (measured[0], measured[1]),
+                self.t,
+                moved > 0.005,
             )
         )
-        # The foot is where it landed: the next steps are planned from there.
         lam = self.params.landing_learning
         if lam > 0 and self._straight_step():
-            rot = rot2(self.feet[1 - i][2])
-            aim = self.u - rot @ self.landing_bias[self.swing_side]
-            miss = rot.T @ (measured[:2] - aim)
+            yaw = self.feet[1 - i][2]
             bias = self.landing_bias[self.swing_side]
-            self.landing_bias[self.swing_side] = np.clip(
-                bias + lam * (miss - bias),
-                -self.params.max_landing_bias,
-                self.params.max_landing_bias,
-            )
+            ax, ay = _rotate(bias[0], bias[1], yaw)
+            mx, my = _rotate(measured[0] - (self.u[0] - ax), measured[1] - (self.u[1] - ay), -yaw)
+            lim = self.params.max_landing_bias
+            bias[0] = clamp(bias[0] + lam * (mx - bias[0]), lim)
+            bias[1] = clamp(bias[1] + lam * (my - bias[1]), lim)
         self.feet[i] = measured
-        xi_ref = self.com + self.vel / self.omega
-        xi_meas = dcm(np.asarray(state.com)[:2], np.asarray(state.com_velocity)[:2], self.omega)
-        xi_new = xi_ref + self.params.resync * (xi_meas - xi_ref)
-        self.vel = self.omega * (xi_new - self.com)
-        was_stop = self.is_stop
-        next_swing = -self.swing_side
-        self.swing_side = 0
-        if was_stop and self._stopping():
+        self.phase = "double"
+        self.t_ds = 0.0
+
+    def _end_double_support(self) -> None:
+        """The double support after a landing is over: swing the other foot, or stand."""
+        if self.is_stop and self._stopping():
             self.mode = STANDING
-            self.stand_target = self.feet[:, :2].mean(axis=0)
+            self.phase = "double"
+            self.swing_side = 0
+            self.stand_target = self._mid_zmp()
         else:
-            self._begin_step(next_swing)
+            self._begin_swing(-self.swing_side)
+
+    def _near_target(self, state: MeasuredState, i: int) -> bool:
+        """Whether the swing foot is within :data:`TOUCHDOWN_REACH` foot lengths of its landing
+        point and :data:`TOUCHDOWN_TURN` of its heading (a contact farther away is a scuff, not the
+        landing)."""
+        foot = np.asarray(state.feet, dtype=float)[i]
+        yaw = float(np.asarray(state.feet_yaw, dtype=float)[i])
+        near = math.hypot(foot[0] - self.u[0], foot[1] - self.u[1]) < TOUCHDOWN_REACH * max(
+            self.robot.foot_length, 1e-3
+        )
+        return near and abs(wrap(yaw - self.u[2])) < TOUCHDOWN_TURN
+
+    def _straight_step(self) -> bool:
+        stance_yaw = self.feet[0 if self.swing_side == RIGHT else 1][2]
+        return abs(wrap(self.u[2] - stance_yaw)) < STRAIGHT_STEP
 
     def step(self, state: MeasuredState) -> np.ndarray:
         """Advance the controller by one control period from the measured state.
@@ -602,219 +778,254 @@ class WalkingController:
         """
         if not self._initialized:
             self._init(state)
+        p, dt, om = self.params, self.dt, self.omega
+        feet_m = np.asarray(state.feet, dtype=float)
+        yaw_m = np.asarray(state.feet_yaw, dtype=float)
         self._update_command()
-        self._update_goal(state)
-        p = self.params
-        dt = self.dt
-        xi_meas = dcm(np.asarray(state.com)[:2], np.asarray(state.com_velocity)[:2], self.omega)
-        xi_ref = self.com + self.vel / self.omega
-        k = 1.0 + p.stand_gain / self.omega
-        if self.mode == STANDING:
-            if np.any(self.target):
-                first = (
-                    (LEFT if self.target[1] > 0 else RIGHT)
-                    if self.target[1]
-                    else ((LEFT if self.target[2] > 0 else RIGHT) if self.target[2] else RIGHT)
-                )
-                self.mode, self.start_clock, self.first_swing = STARTING, 0.0, first
-                stance = self.feet[1 if first == LEFT else 0]
-                self.stand_target = stance[:2] + self._start_offset(-first, stance[2])
-            self.zmp = self._support_clip(self.stand_target + k * (xi_ref - self.stand_target))
+        self._update_goal(feet_m, yaw_m)
+        com = np.asarray(state.com, dtype=float)
+        vel = np.asarray(state.com_velocity, dtype=float)
+        cx, cy = float(com[0]), float(com[1])
+        xi_m = (cx + float(vel[0]) / om, cy + float(vel[1]) / om)
+        cop = state.cop
+        have_cop = cop is not None and bool(np.all(np.isfinite(cop)))
+        # The measured DCM predicted ahead by the servos' lag, diverging from the CoP.
+        base = (float(cop[0]), float(cop[1])) if have_cop else self.zmp
+        grow = math.exp(om * self.lag)
+        xi_p = (base[0] + (xi_m[0] - base[0]) * grow, base[1] + (xi_m[1] - base[1]) * grow)
+
+        # Mode changes.
+        if self.mode == STANDING and any(self.target):
+            vy, wz = self.target[1], self.target[2]
+            self.first_swing = (
+                (LEFT if vy > 0 else RIGHT)
+                if vy
+                else ((LEFT if wz > 0 else RIGHT) if wz else RIGHT)
+            )
+            self.mode = STARTING
+            self.zmp_from = self.zmp
+            self.start_time_left = p.start_time
         if self.mode == STARTING:
-            self.start_clock += dt
-            self.zmp = self._support_clip(self.stand_target + k * (xi_ref - self.stand_target))
-            if self.start_clock >= p.start_time:
-                self.mode = WALKING
-                self._begin_step(self.first_swing)
-        if self.mode == WALKING:
-            stance = self.feet[self._stance_index()]
-            if self.t < p.freeze * self.T:
-                self._adjust(xi_meas)
-            self.zmp = self._stance_zmp(stance, xi_meas)
-            # The reference DCM is on the path that ends at u + b (eq. 1 backward from T, the ZMP on
-            # the ankle as the QP plans it): the QP anchors it at the measured DCM; the reference CoM
-            # follows it stably, with the LIPM driven by the tracking ZMP.
-            growth = math.exp(self.omega * (self.t - self.T))
-            xi_d = stance[:2] + (self.u + self.b - stance[:2]) * growth
-            self.vel = self.omega * (xi_d - self.com)
+            self.start_time_left -= dt
+            if self.start_time_left <= 0:
+                self._begin_swing(self.first_swing)
+        contact = state.contact
+        if self.mode == WALKING and self.phase == "single":
+            i = 0 if self.swing_side == LEFT else 1
+            touched = contact is not None and bool(contact[i]) and self._near_target(state, i)
+            late = self.t >= self.T_ss * (1.0 + LATEST_TOUCHDOWN) - 1e-9
+            on_time = contact is None and self.t >= self.T_ss - 1e-9
+            if (touched and self.t >= EARLIEST_TOUCHDOWN * self.T_ss) or late or on_time:
+                self._land(state)
+        elif self.mode == WALKING and self.t_ds >= self.T_ds - 1e-9:
+            self._end_double_support()
+
+        # The reference DCM and ZMP, and the desired ZMP kept in the support.
+        xi_r, r_now = self._reference_dcm()
+        k = p.stand_gain if self.mode == STANDING else p.dcm_gain
+        gain = 1.0 + k / om
+        ex, ey = xi_p[0] - xi_r[0], xi_p[1] - xi_r[1]
+        want = (r_now[0] + gain * ex, r_now[1] + gain * ey)
+        zmp = self._support_clip(want)
+        if self.mode == WALKING and self.phase == "single":
+            self._place_step(want, zmp, ex, ey, gain)
             self._advance_swing()
             self.t += dt
-            if self.t >= self.T - 1e-9:
-                self._land(state)
-        # Reference CoM: the LIPM over dt with the ZMP held (closed form).
-        c, v = lipm_state(dt, self.com, self.vel, 1.0 / self.omega, zmp=self.zmp)
-        self.com, self.vel = np.asarray(c), np.asarray(v)
-        return self._joint_targets(state, xi_meas)
+        elif self.mode == WALKING:
+            self.t_ds += dt
+        self.zmp = zmp
 
-    def _stance_zmp(self, stance: np.ndarray, xi: np.ndarray) -> np.ndarray:
-        """The ZMP in single support: the stance ankle, moved by the DCM tracking law
-        ``p = ankle + (1 + k / omega) (xi - xi_nom)`` toward where it drives the DCM back onto the
-        nominal path of this step, ``xi_nom(t) = ankle + (u_nom + b_nom - ankle) e^{omega (t - T)}``
-        (Englsberger 2015), within the sole less :attr:`WalkingParams.zmp_margin`."""
-        p = self.params
-        if p.zmp_gain <= 0:
-            return stance[:2].copy()
-        end = self.u_nominal + self.b_nominal - stance[:2]
-        xi_nom = stance[:2] + end * math.exp(self.omega * (self.t - self.T_nominal))
-        offset = (1.0 + p.zmp_gain / self.omega) * (xi - xi_nom)
-        rot = rot2(stance[2])
-        local = rot.T @ offset
-        side = -self.swing_side
-        cx, cy = self.robot.sole_center
-        hx = max(self.robot.foot_length / 2 - p.zmp_margin, 0.0)
-        hy = max(self.robot.foot_width / 2 - p.zmp_margin, 0.0)
-        local[0] = float(np.clip(local[0], cx - hx, cx + hx))
-        local[1] = float(np.clip(local[1], side * cy - hy, side * cy + hy))
-        return stance[:2] + rot @ local
+        # The commanded DCM drifts as the desired ZMP drives it and is pulled toward the (predicted)
+        # measured one; the commanded CoM follows it (step 5).
+        ka = p.dcm_anchor
+        for a in (0, 1):
+            xd = self.xi_d[a]
+            xd += dt * (om * (xd - zmp[a]) + ka * (xi_p[a] - xd))
+            self.xi_d[a] = xd
+            self.vel[a] = om * (xd - self.com[a])
+            self.com[a] += dt * self.vel[a]
+        lead = p.max_lead
+        dx, dy = self.com[0] - cx, self.com[1] - cy
+        dist = math.hypot(dx, dy)
+        if dist > lead:
+            self.com[0], self.com[1] = cx + dx * lead / dist, cy + dy * lead / dist
+        fwd = self.params.max_speed[0]
+        self.lean = p.torso_lean * (max(self.cmd[0], 0.0) / fwd if fwd > 0 else 0.0)
+        return self._joint_targets(state, (ex, ey))
 
-    def _straight_step(self) -> bool:
-        """Whether the swing foot keeps the stance foot's heading within :data:`STRAIGHT_STEP`."""
-        stance_yaw = self.feet[self._stance_index()][2]
-        return abs(wrap(self.swing_yaw_target - stance_yaw)) < STRAIGHT_STEP
+    def _support_clip(self, want):
+        """``want`` kept in the support now (module docstring, step 3)."""
+        hx, hy = self._reach
+        if self.mode == WALKING and self.phase == "single":
+            side = -self.swing_side
+            foot = self.feet[0 if side == LEFT else 1]
+            zx, zy = self._zmp_point(foot, side)
+            lx, ly = _rotate(want[0] - zx, want[1] - zy, -foot[2])
+            lx, ly = clamp(lx, hx), clamp(ly, hy)
+            dx, dy = _rotate(lx, ly, foot[2])
+            return zx + dx, zy + dy
+        # both feet: the box around both soles' reachable regions, in the feet's mean heading
+        a = self._zmp_point(self.feet[0], LEFT)
+        b = self._zmp_point(self.feet[1], RIGHT)
+        yaw = mean_yaw(self.feet[0][2], self.feet[1][2])
+        mx, my = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
+        ax, ay = _rotate(a[0] - mx, a[1] - my, -yaw)
+        bx, by = -ax, -ay
+        lx, ly = _rotate(want[0] - mx, want[1] - my, -yaw)
+        lx = min(max(lx, min(ax, bx) - hx), max(ax, bx) + hx)
+        ly = min(max(ly, min(ay, by) - hy), max(ay, by) + hy)
+        dx, dy = _rotate(lx, ly, yaw)
+        return mx + dx, my + dy
+
+    def _place_step(self, want, zmp, ex: float, ey: float, gain: float) -> None:
+        """Move the landing point by the DCM error the support cannot absorb (step 4)."""
+        if self.t >= self.params.freeze * self.T_ss:
+            return
+        # the error the clipped ZMP leaves, carried to the end of the swing
+        rem = max(self.T_ss - self.t, 0.0) + 0.5 * self.T_ds
+        grow = math.exp(self.omega * rem) * self.params.step_gain / gain
+        excess_x, excess_y = (want[0] - zmp[0]) * grow, (want[1] - zmp[1]) * grow
+        stance_side = -self.swing_side
+        stance = self.feet[0 if stance_side == LEFT else 1]
+        self.u_nominal = self._nominal(stance, stance_side, rem, self.is_stop)
+        ux, uy = self.u_nominal[0] + excess_x, self.u_nominal[1] + excess_y
+        (lo_x, lo_y), (hi_x, hi_y) = self.box
+        ax, ay = _rotate(ux - stance[0], uy - stance[1], -stance[2])
+        s_sw = self.swing_side
+        ax = min(max(ax, lo_x), hi_x)
+        lat = min(max(s_sw * ay, lo_y), hi_y)
+        dx, dy = _rotate(ax, s_sw * lat, stance[2])
+        self.u = [stance[0] + dx, stance[1] + dy, self.u_nominal[2]]
 
     def _advance_swing(self) -> None:
-        aim = self.u.copy()
+        aim = [self.u[0], self.u[1]]
         if self._straight_step():
-            aim -= rot2(self.feet[self._stance_index()][2]) @ self.landing_bias[self.swing_side]
-        target = np.array([aim[0], aim[1], self.swing_yaw_target])
-        target[2] = self.swing[2] + wrap(target[2] - self.swing[2])
-        self.swing, self.swing_v, self.swing_a = _quintic_step(
-            self.swing, self.swing_v, self.swing_a, target, self.T - self.t, self.dt
-        )
-        phi = min(1.0, (self.t + self.dt) / self.T)
-        self.swing_z = 64.0 * self.step_height * phi**3 * (1.0 - phi) ** 3
+            bias = self.landing_bias[self.swing_side]
+            yaw = self.feet[0 if self.swing_side == RIGHT else 1][2]
+            bx, by = _rotate(bias[0], bias[1], yaw)
+            aim[0] -= bx
+            aim[1] -= by
+        target = (aim[0], aim[1], self.swing[2] + wrap(self.u[2] - self.swing[2]))
+        remaining = max(self.T_ss - self.t, 0.0)
+        for j in range(3):
+            self.swing[j], self.swing_v[j], self.swing_a[j] = _quintic_step(
+                self.swing[j], self.swing_v[j], self.swing_a[j], target[j], remaining, self.dt
+            )
+        phi = (self.t + self.dt) / self.T_ss
+        h = self.step_height
+        if phi < 1.0:
+            a, b = self._lift
+            self.swing_z = h * phi**a * (1.0 - phi) ** b / self._lift_peak
+        else:  # late: keep descending toward the floor
+            over = min((phi - 1.0) / LATEST_TOUCHDOWN, 1.0)
+            self.swing_z = -DESCENT * h * over
 
     # ------------------------------------------------------------------ joints
 
     def foot_references(self) -> tuple[np.ndarray, np.ndarray]:
-        """Where the controller wants the soles now.
-
-        Returns
-        -------
-        tuple[numpy.ndarray, numpy.ndarray]
-            Left and right sole references (4,) (x, y, z, yaw), world frame, m and rad; the swing
-            foot's along its trajectory.
-        """
+        """Where the controller wants the soles now: left and right (4,) (x, y, z, yaw), world
+        frame, m and rad; the swing foot's along its trajectory."""
         feet = [np.array([f[0], f[1], 0.0, f[2]]) for f in self.feet]
-        if self.mode == WALKING and self.swing_side:
+        if self.mode == WALKING and self.phase == "single":
             i = 0 if self.swing_side == LEFT else 1
             feet[i] = np.array([self.swing[0], self.swing[1], self.swing_z, self.swing[2]])
         return feet[0], feet[1]
 
-    @property
-    def support(self) -> int:
-        """The support the controller plans now.
-
-        Returns
-        -------
-        int
-            +1 left stance, -1 right stance, 0 both feet down (standing, starting).
-        """
-        return -self.swing_side if self.mode == WALKING else 0
-
-    def _joint_targets(self, state: MeasuredState, xi_meas: np.ndarray) -> np.ndarray:
-        bal = self.params.balance
+    def _joint_targets(self, state: MeasuredState, error) -> np.ndarray:
         left, right = self.foot_references()
-        yaw = mean_yaw(left[3], right[3])
-        error = xi_meas - (self.com + self.vel / self.omega)
-        shift = pelvis_shift(bal, error)
-        p = self.params
-        if p.bias_time > 0 and self.mode == STANDING:
-            # Integral action on the sagittal CoM error while standing: the model's CoM offset is
-            # off by a few mm (the pose of the arms, the servos' sag), and the LIPM gait's DCM
-            # offsets are ~1 cm. Frozen while walking, where the error is mostly the servos' lag
-            # behind a moving reference: integrating it would push the robot ever faster forward.
-            heading = np.array([math.cos(yaw), math.sin(yaw)])
-            along = float(heading @ (np.asarray(state.com, dtype=float)[:2] - self.com))
-            self.com_bias = float(
-                np.clip(self.com_bias - self.dt / p.bias_time * along, -p.max_bias, p.max_bias)
-            )
-            shift = shift + self.com_bias * heading
-        com = np.array([self.com[0] + shift[0], self.com[1] + shift[1], self.com_height])
-        pelvis = pelvis_position(self.robot, com[None], np.array([yaw]))
+        yaw = mean_yaw(float(left[3]), float(right[3]))
+        r = self.robot
+        ox, oy = _rotate(r.com_offset[0], r.com_offset[1], yaw)
+        pelvis = (self.com[0] - ox, self.com[1] - oy, self.com_height - r.com_offset[2])
         try:
-            q = walk_ik(self.robot, pelvis, np.array([yaw]), left[None], right[None])[0]
+            q = self._leg_ik(pelvis, yaw, self.lean, left, right)
         except UnreachableError as exc:
             self.ik_failures += 1
             self.last_ik_error = str(exc)
-            q = self._last_q if self._last_q is not None else np.zeros(12)
-            return q
+            return self._last_q if self._last_q is not None else np.zeros(12)
         q = q + self._balance(state, error, yaw)
         self.rate_limited = False
         if self.servo is not None and self._last_q is not None:
             step = self.servo.speed * self.dt
-            limited = np.clip(q, self._last_q - step, self._last_q + step)
+            limited = np.minimum(np.maximum(q, self._last_q - step), self._last_q + step)
             self.rate_limited = bool(np.any(limited != q))
             q = limited
         self._last_q = q
         return q
 
-    def _balance(self, state: MeasuredState, error: np.ndarray, heading: float) -> np.ndarray:
+    def _leg_ik(self, pelvis, yaw: float, pitch: float, left, right) -> np.ndarray:
+        """Both legs' angles for the pelvis at ``pelvis`` (x, y, z) turned by ``yaw`` and pitched
+        forward by ``pitch``, and level soles at ``left``, ``right`` (x, y, z, yaw)."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        out = np.empty(12)
+        for side, foot, cols in ((LEFT, left, slice(0, 6)), (RIGHT, right, slice(6, 12))):
+            dx, dy, dz = foot[0] - pelvis[0], foot[1] - pelvis[1], foot[2] - pelvis[2]
+            lx, ly = c * dx + s * dy, -s * dx + c * dy
+            if pitch == 0.0:
+                out[cols] = solve_leg_ik(
+                    self.robot, side, (lx, ly, dz), foot_yaw=np.array([foot[3] - yaw])
+                )
+                continue
+            # the pelvis frame pitched by +pitch about its y axis: R_y(pitch)^T applied
+            px, pz = cp * lx - sp * dz, sp * lx + cp * dz
+            cf, sf = math.cos(foot[3] - yaw), math.sin(foot[3] - yaw)
+            rot = np.array([[cp * cf, -cp * sf, -sp], [sf, cf, 0.0], [sp * cf, -sp * sf, cp]])
+            out[cols] = solve_leg_ik(self.robot, side, (px, ly, pz), rot)
+        return out
+
+    def _balance(self, state: MeasuredState, error, heading: float) -> np.ndarray:
+        p = self.params
         legs = strategy_angles(
-            self.params.balance,
+            p.balance,
             state.roll,
-            state.pitch,
+            state.pitch - self.lean,
             state.roll_rate,
             state.pitch_rate,
             error,
             heading,
             self.com_height,
             self.support,
-            self.robot.roles,
+            self._roles,
         )
-        p = self.params
-        cop = None if state.cop is None else np.asarray(state.cop, dtype=float)
+        cop = state.cop
         sensed = p.cop_gain > 0 and cop is not None and bool(np.all(np.isfinite(cop)))
-        roles = self.robot.roles
-        a_pitch, a_roll = roles.index("ankle_pitch"), roles.index("ankle_roll")
-        for leg, on in ((0, self.support >= 0), (1, self.support <= 0)):
+        support = self.support
+        lim = p.max_cop_correction
+        for leg, on in ((0, support >= 0), (1, support <= 0)):
+            corr = self.cop_correction[leg]
             if not on:  # a swing ankle lets its correction go
-                self.cop_correction[leg] -= self.dt / p.cop_leak * self.cop_correction[leg]
+                corr[0] -= self.dt / p.cop_leak * corr[0]
+                corr[1] -= self.dt / p.cop_leak * corr[1]
                 continue
             if sensed:
-                # The error in this sole's frame. Ankle pitch +: the toes press, the CoP moves
-                # forward; ankle roll -: it moves to the sole's left.
-                c, s = math.cos(self.feet[leg, 2]), math.sin(self.feet[leg, 2])
-                d = self.zmp - cop
-                ex, ey = c * d[0] + s * d[1], -s * d[0] + c * d[1]
-                rate = p.cop_gain * np.array([ex, -ey]) - self.cop_correction[leg] / p.cop_leak
-                self.cop_correction[leg] = np.clip(
-                    self.cop_correction[leg] + self.dt * rate,
-                    -p.max_cop_correction,
-                    p.max_cop_correction,
-                )
-            legs[6 * leg + a_pitch] += self.cop_correction[leg, 0]
-            legs[6 * leg + a_roll] += self.cop_correction[leg, 1]
-        return legs * self.robot.joint_signs
+                # the error in this sole's frame: ankle pitch +: the toes press, the CoP moves
+                # forward; ankle roll -: it moves to the sole's left
+                yaw = self.feet[leg][2]
+                ex, ey = _rotate(self.zmp[0] - float(cop[0]), self.zmp[1] - float(cop[1]), -yaw)
+                corr[0] = clamp(corr[0] + self.dt * (p.cop_gain * ex - corr[0] / p.cop_leak), lim)
+                corr[1] = clamp(corr[1] + self.dt * (-p.cop_gain * ey - corr[1] / p.cop_leak), lim)
+            legs[6 * leg + self._a_pitch] += corr[0]
+            legs[6 * leg + self._a_roll] += corr[1]
+        return legs * self._signs
 
     # ------------------------------------------------------------------ introspection
 
-    def reference_state(self) -> MeasuredState:
-        """The controller's own reference as a :class:`MeasuredState` (perfect tracking).
+    def gait_phase(self) -> tuple[int, float]:
+        """(steps landed so far, share of the current step elapsed: the swing, then the double
+        support); (-1, 0) while not walking."""
+        if self.mode != WALKING:
+            return -1, 0.0
+        elapsed = self.t if self.phase == "single" else self.T_ss + self.t_ds
+        return len(self.footsteps), min(elapsed / (self.T_ss + self.T_ds), 0.999999)
 
-        Returns
-        -------
-        MeasuredState
-            Reference CoM (m) and velocity (m/s), sole references (m) and yaws (rad); attitude
-            zero.
-        """
-        left, right = self.foot_references() if self._initialized else (None, None)
+    def reference_state(self) -> MeasuredState:
+        """The controller's own commanded state as a :class:`MeasuredState` (perfect tracking):
+        commanded CoM (m) and velocity (m/s), sole references (m) and yaws (rad)."""
+        left, right = self.foot_references()
         return MeasuredState(
-            self.com.copy(),
-            self.vel.copy(),
+            np.array(self.com),
+            np.array(self.vel),
             np.array([left[:3], right[:3]]),
             np.array([left[3], right[3]]),
         )
-
-
-__all__ = [
-    "Footstep",
-    "MeasuredState",
-    "STANDING",
-    "STARTING",
-    "STRAIGHT_STEP",
-    "ServoLimits",
-    "WALKING",
-    "WalkingController",
-    "WalkingParams",
-]

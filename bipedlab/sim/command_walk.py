@@ -288,6 +288,7 @@ class CommandedWalk:
             float(sensed.base_rate[0]),
             float(sensed.base_rate[1]),
             sensed.cop,
+            sensed.on_ground,
         )
         q = ctrl.step(state)
         if sensed.time > self.end:
@@ -303,16 +304,23 @@ class CommandedWalk:
         ctrl, sim = self.ctrl, self.sim
         left, right = ctrl.foot_references()
         yaw = mean_yaw(left[3], right[3])
-        pel = pelvis_position(self.robot, np.array([[*ctrl.com, ctrl.com_height]]), np.array([yaw]))
+        pel = pelvis_position(
+            self.robot, np.array([[ctrl.com[0], ctrl.com[1], ctrl.com_height]]), np.array([yaw])
+        )
         qpos = planned_qpos(sim, pel, np.array([yaw]), q[None])[0]
         qvel, qacc = self._qvel, self._qacc
         qvel[self._base : self._base + 2] = ctrl.vel
-        qacc[self._base : self._base + 2] = ctrl.omega**2 * (ctrl.com - ctrl.zmp)
+        om2 = ctrl.omega**2
+        qacc[self._base : self._base + 2] = (
+            om2 * (ctrl.com[0] - ctrl.zmp[0]),
+            om2 * (ctrl.com[1] - ctrl.zmp[1]),
+        )
         support = ctrl.support
         if support:
             share = 1.0 if support > 0 else 0.0
         else:
-            share = float(foot_weights(ctrl.zmp[None], left[None], right[None], np.zeros(1))[0])
+            zmp = np.array([ctrl.zmp])
+            share = float(foot_weights(zmp, left[None], right[None], np.zeros(1))[0])
         torque = self.inverse.torques(qpos, qvel, qacc, share, left[:3], right[:3])
         return torque * sim.leg_signs
 
@@ -320,7 +328,7 @@ class CommandedWalk:
         ctrl = self.ctrl
         return Reference(
             np.array([ctrl.com[0], ctrl.com[1], ctrl.com_height]),
-            ctrl.zmp,
+            np.array(ctrl.zmp),
             ctrl.support,
             self._command,
             ctrl.rate_limited,
@@ -330,10 +338,7 @@ class CommandedWalk:
         return self._rest * self.dt >= REST_TIME
 
     def gait_phase(self) -> tuple[int, float]:
-        ctrl = self.ctrl
-        if ctrl.mode != "walking":
-            return -1, 0.0
-        return len(ctrl.footsteps), ctrl.t / ctrl.T
+        return self.ctrl.gait_phase()
 
 
 def simulate_command_walk(
