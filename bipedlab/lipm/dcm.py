@@ -1,4 +1,4 @@
-"""Divergent component of motion (DCM) of the LIPM, and step location + timing adjustment.
+"""Divergent component of motion (DCM) of the LIPM: its dynamics and the periodic gait's offsets.
 
 DCM (Englsberger et al. 2015; the instantaneous capture point of Pratt et al. 2006). For the LIPM
 ``c'' = omega^2 (c - p)`` with ``omega = sqrt(g / z_c)`` and ZMP ``p``, the DCM
@@ -20,31 +20,13 @@ d_m (the walking displacement) and a part d_a that alternates in sign (the step 
 
     b = d_m / (sigma - 1) - d_a / (sigma + 1)                                  (2)
 
-Step adjustment (Khadiv 2016, Griffin 2017). During single support on ``p``, at elapsed time ``t``,
-with the measured DCM ``xi``, the next footstep ``u``, the step duration through
-``tau = e^{omega T}`` and the end offset ``b`` satisfy, by (1),
-
-    u + b = p + (xi - p) e^{-omega t} tau                                      (3)
-
-linear in (u, tau, b). Minimizing::
-
-    a_u e_x^2 + a_v e_y^2 + a_t (tau - tau_nom)^2 + a_b |b - b_nom|^2
-
-(``e = u - u_nom`` in the stance foot's frame: the forward and sideways step errors may weigh
-differently) under (3), a box on u in the stance foot's frame (the step limits) and bounds on T
-is a 3-variable box-constrained convex QP once b is eliminated: :func:`adjust_step` solves it
-exactly by enumerating its 27 active sets (lower / upper / free per variable; the first that
-meets the KKT conditions), which is cheaper at this size than calling a QP library every control
-tick and needs no tolerance. ``a_b`` large keeps the DCM on its nominal path (the step takes the
-error); ``a_u`` large keeps the footstep (the timing and the offset take it); ``a_v > a_u`` keeps
-the width while the forward step still catches the DCM.
+The walking controller (:mod:`bipedlab.lipm.walking_controller`) plans its reference DCM with (1)
+over segments of a ZMP plan and its periodic tail with (2).
 """
 
 from __future__ import annotations
 
-import itertools
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -141,169 +123,7 @@ def nominal_offset(mean_step, alternating_step, duration: float, omega: float) -
     ) / (sigma + 1.0)
 
 
-@dataclass(frozen=True)
-class StepAdjustment:
-    """The result of :func:`adjust_step`.
-
-    Attributes
-    ----------
-    position : numpy.ndarray
-        (2,) next footstep u (ZMP of the next step), world frame, m.
-    duration : float
-        Step duration T from the start of the step, s.
-    offset : numpy.ndarray
-        (2,) DCM offset b = xi(T) - u at the end of the step, m.
-    cost : float
-        Value of the QP's objective.
-    clipped : bool
-        Whether a bound is active (the step or the timing is at a limit).
-    """
-
-    position: np.ndarray
-    duration: float
-    offset: np.ndarray
-    cost: float
-    clipped: bool
-
-
-@dataclass(frozen=True)
-class AdjustmentWeights:
-    """Weights of the step-adjustment QP (see the module docstring).
-
-    Attributes
-    ----------
-    step : float
-        a_u, on the step's forward error (u - u_nom)_x^2 in the stance frame (1/m^2).
-    step_lateral : float | None
-        On the sideways error (u - u_nom)_y^2 (1/m^2); ``None``: ``step``.
-    timing : float
-        a_t, on (tau - tau_nom)^2 (tau = e^{omega T}, dimensionless).
-    offset : float
-        a_b, on |b - b_nom|^2 (1/m^2).
-    """
-
-    step: float = 1.0
-    timing: float = 2e-3
-    offset: float = 20.0
-    step_lateral: float | None = None
-
-
-_ACTIVE_SETS = sorted(
-    (np.array(s) for s in itertools.product((0, -1, 1), repeat=3)),
-    key=lambda s: int(np.count_nonzero(s)),
-)
-"""The 27 active sets (-1 lower bound, 0 free, +1 upper bound) of (u_x, u_y, tau), fewest first."""
-
-
-def adjust_step(
-    xi,
-    zmp,
-    elapsed: float,
-    omega: float,
-    nominal_position,
-    nominal_duration: float,
-    nominal_offset_,
-    *,
-    heading: float = 0.0,
-    step_box=None,
-    duration_bounds: tuple[float, float] | None = None,
-    weights: AdjustmentWeights = AdjustmentWeights(),
-) -> StepAdjustment:
-    """Next footstep and step duration from the measured DCM (the QP of the module docstring).
-
-    Parameters
-    ----------
-    xi : array_like
-        (2,) measured DCM, m.
-    zmp : array_like
-        (2,) the stance foot's ZMP p, m.
-    elapsed : float
-        Time since the step began, s.
-    omega : float
-        1/s.
-    nominal_position : array_like
-        (2,) u_nom, m.
-    nominal_duration : float
-        T_nom, s.
-    nominal_offset_ : array_like
-        (2,) b_nom, m.
-    heading : float
-        Yaw of the stance foot's frame in which ``step_box`` is given, rad.
-    step_box : array_like, optional
-        ((x_lo, y_lo), (x_hi, y_hi)): u - p in the stance frame must lie in it, m. Default: free.
-    duration_bounds : (float, float), optional
-        (T_lo, T_hi), s; default: T fixed at ``nominal_duration``.
-    weights : AdjustmentWeights
-
-    Returns
-    -------
-    StepAdjustment
-    """
-    p = np.asarray(zmp, dtype=float)
-    c, s = math.cos(heading), math.sin(heading)
-    rot = np.array([[c, -s], [s, c]])
-    # Everything in the stance frame, origin at p.
-    q = rot.T @ (np.asarray(xi, dtype=float) - p) * math.exp(-omega * elapsed)
-    un = rot.T @ (np.asarray(nominal_position, dtype=float) - p)
-    bn = rot.T @ np.asarray(nominal_offset_, dtype=float)
-    tau_n = math.exp(omega * nominal_duration)
-    if duration_bounds is None:
-        t_lo = t_hi = tau_n
-    else:
-        t_lo, t_hi = (math.exp(omega * d) for d in duration_bounds)
-    big = 1e9
-    lo = np.array([-big, -big, t_lo])
-    hi = np.array([big, big, t_hi])
-    if step_box is not None:
-        box = np.asarray(step_box, dtype=float)
-        lo[:2], hi[:2] = box[0], box[1]
-    # Residuals A z - r with z = (u_x, u_y, tau): sqrt(a_u)(u - un), sqrt(a_t)(tau - tau_n),
-    # sqrt(a_b)(q tau - u - bn) (= b - bn by eq. 3).
-    lateral = weights.step if weights.step_lateral is None else weights.step_lateral
-    wu, wv, wt, wb = (math.sqrt(w) for w in (weights.step, lateral, weights.timing, weights.offset))
-    a = np.array([[wu, 0, 0], [0, wv, 0], [0, 0, wt], [-wb, 0, wb * q[0]], [0, -wb, wb * q[1]]])
-    r = np.array([wu * un[0], wv * un[1], wt * tau_n, wb * bn[0], wb * bn[1]])
-    h = a.T @ a
-    g = a.T @ r
-    best = None
-    # Active sets with the fewest active bounds first; the first point that is feasible and meets
-    # the KKT sign conditions is the optimum (the problem is strictly convex).
-    for active in _ACTIVE_SETS:
-        free = active == 0
-        z = np.where(active < 0, lo, np.where(active > 0, hi, 0.0))
-        if np.any(np.abs(z[~free]) >= big):
-            continue
-        if free.any():
-            fixed = ~free
-            rhs = g[free] - h[free][:, fixed] @ z[fixed]
-            z[free] = np.linalg.solve(h[free][:, free], rhs)
-        if np.any(z < lo - 1e-12) or np.any(z > hi + 1e-12):
-            continue
-        grad = h @ z - g
-        if np.all(grad[active < 0] >= -1e-9) and np.all(grad[active > 0] <= 1e-9):
-            best = z
-            break
-    res = a @ best - r
-    best_cost = float(res @ res)
-    u_local, tau = best[:2], float(best[2])
-    offset_local = q * tau - u_local
-    clipped = bool(
-        np.any(np.isclose(best[:2], lo[:2], atol=1e-12) | np.isclose(best[:2], hi[:2], atol=1e-12))
-        or (
-            duration_bounds is not None
-            and t_hi > t_lo
-            and (math.isclose(tau, t_lo) or math.isclose(tau, t_hi))
-        )
-    )
-    return StepAdjustment(
-        p + rot @ u_local, math.log(tau) / omega, rot @ offset_local, best_cost, clipped
-    )
-
-
 __all__ = [
-    "AdjustmentWeights",
-    "StepAdjustment",
-    "adjust_step",
     "dcm",
     "dcm_after",
     "natural_frequency",

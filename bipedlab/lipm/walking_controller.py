@@ -229,7 +229,7 @@ class WalkingParams:
     )
     max_lead: float = param(0.05, "m", "commanded CoM lead over the measured", low=0.0, high=0.5)
     cop_gain: float = param(0.0, "rad/(m s)", "CoP feedback gain", low=0.0, high=100.0)
-    cop_leak: float = param(0.3, "s", "CoP feedback time constant", low=0.01, high=10.0)
+    cop_leak: float = param(0.3, "s", "CoP feedback time constant", low=0.01)
     max_cop_correction: float = param(0.05, "rad", "largest CoP correction", low=0.0, high=0.3)
     step_gain: float = param(
         1.0, "", "share of the DCM excess taken by the step", low=0.0, high=2.0
@@ -312,7 +312,7 @@ class Footstep:
     landed : tuple[float, float]
         Where it landed (x, y), m.
     duration : float
-        Swing duration, s.
+        Time since the previous landing (the first step: since it lifted off), s.
     adjusted : bool
         Whether the DCM moved the landing point by more than 5 mm.
     """
@@ -687,6 +687,8 @@ class WalkingController:
         self.t = 0.0
         self.t_ds = 0.0
         self.lean = 0.0
+        self.clock = 0.0
+        self.last_landing = 0.0
         self._initialized = True
 
     def _mid_zmp(self):
@@ -708,6 +710,8 @@ class WalkingController:
         self.swing_v = [0.0, 0.0, 0.0]
         self.swing_a = [0.0, 0.0, 0.0]
         self.swing_z = 0.0
+        if not self.footsteps:
+            self.last_landing = self.clock
 
     def _land(self, state: MeasuredState) -> None:
         i = 0 if self.swing_side == LEFT else 1
@@ -720,10 +724,11 @@ class WalkingController:
                 (self.u[0], self.u[1], self.u[2]),
                 (self.u_nominal[0], self.u_nominal[1]),
                 (measured[0], measured[1]),
-                self.t,
+                self.clock - self.last_landing,
                 moved > 0.005,
             )
         )
+        self.last_landing = self.clock
         lam = self.params.landing_learning
         if lam > 0 and self._straight_step():
             yaw = self.feet[1 - i][2]
@@ -746,6 +751,20 @@ class WalkingController:
             self.stand_target = self._mid_zmp()
         else:
             self._begin_swing(-self.swing_side)
+
+    def _touchdown(self, state: MeasuredState) -> None:
+        """End the swing at a contact near the landing point, or by the clock (step 6)."""
+        i = 0 if self.swing_side == LEFT else 1
+        contact = state.contact
+        if contact is None:
+            if self.t >= self.T_ss - 1e-9:
+                self._land(state)
+            return
+        touched = bool(contact[i]) and self.t >= EARLIEST_TOUCHDOWN * self.T_ss
+        if (touched and self._near_target(state, i)) or self.t >= self.T_ss * (
+            1.0 + LATEST_TOUCHDOWN
+        ) - 1e-9:
+            self._land(state)
 
     def _near_target(self, state: MeasuredState, i: int) -> bool:
         """Whether the swing foot is within :data:`TOUCHDOWN_REACH` foot lengths of its landing
@@ -809,17 +828,8 @@ class WalkingController:
             self.start_time_left -= dt
             if self.start_time_left <= 0:
                 self._begin_swing(self.first_swing)
-        contact = state.contact
-        if self.mode == WALKING and self.phase == "single":
-            i = 0 if self.swing_side == LEFT else 1
-            touched = contact is not None and bool(contact[i]) and self._near_target(state, i)
-            late = self.t >= self.T_ss * (1.0 + LATEST_TOUCHDOWN) - 1e-9
-            on_time = contact is None and self.t >= self.T_ss - 1e-9
-            if (touched and self.t >= EARLIEST_TOUCHDOWN * self.T_ss) or late or on_time:
-                self._land(state)
-        elif self.mode == WALKING and self.t_ds >= self.T_ds - 1e-9:
+        if self.mode == WALKING and self.phase == "double" and self.t_ds >= self.T_ds - 1e-9:
             self._end_double_support()
-
         # The reference DCM and ZMP, and the desired ZMP kept in the support.
         xi_r, r_now = self._reference_dcm()
         k = p.stand_gain if self.mode == STANDING else p.dcm_gain
@@ -831,8 +841,10 @@ class WalkingController:
             self._place_step(want, zmp, ex, ey, gain)
             self._advance_swing()
             self.t += dt
+            self._touchdown(state)
         elif self.mode == WALKING:
             self.t_ds += dt
+        self.clock += dt
         self.zmp = zmp
 
         # The commanded DCM drifts as the desired ZMP drives it and is pulled toward the (predicted)

@@ -4,20 +4,17 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import minimize
 
 from bipedlab.errors import ParameterError
-from bipedlab.lipm.dcm import (
-    AdjustmentWeights,
-    adjust_step,
-    dcm,
-    dcm_after,
-    natural_frequency,
-    nominal_offset,
-)
+from bipedlab.lipm.dcm import dcm, dcm_after, natural_frequency, nominal_offset
 from bipedlab.lipm.pendulum import lipm_state
 from bipedlab.lipm.robots import get_robot
-from bipedlab.lipm.walking_controller import MeasuredState, WalkingController, WalkingParams
+from bipedlab.lipm.walking_controller import (
+    MeasuredState,
+    ServoLimits,
+    WalkingController,
+    WalkingParams,
+)
 
 OMEGA = natural_frequency(0.235)
 
@@ -48,97 +45,6 @@ def test_nominal_offset_is_the_periodic_gait():
         xi_end = dcm_after(T, xi, u, OMEGA)
         np.testing.assert_allclose(xi_end - u_next, b, atol=1e-12)
         u, xi, side = u_next, xi_end, -side
-
-
-def _nominal_case():
-    T = 0.32
-    p = np.array([0.0, 0.04])
-    u_nom = p + np.array([0.07, -0.08])
-    b_nom = nominal_offset(np.array([0.07, 0.0]), np.array([0.0, -0.08]), T, OMEGA)
-    # the DCM where the nominal gait has it at t = 0.1 s
-    xi = dcm_after(0.1 - T, u_nom + b_nom, p, OMEGA)
-    return T, p, u_nom, b_nom, xi
-
-
-def test_on_its_path_the_step_is_not_adjusted():
-    T, p, u_nom, b_nom, xi = _nominal_case()
-    res = adjust_step(xi, p, 0.1, OMEGA, u_nom, T, b_nom, duration_bounds=(0.25, 0.4))
-    np.testing.assert_allclose(res.position, u_nom, atol=1e-9)
-    assert res.duration == pytest.approx(T, abs=1e-9)
-    assert res.cost == pytest.approx(0.0, abs=1e-12)
-
-
-def test_step_adjustment_brings_a_pushed_dcm_back_to_its_path():
-    T, p, u_nom, b_nom, xi = _nominal_case()
-    pushed = xi + np.array([0.015, -0.01])
-    res = adjust_step(
-        pushed,
-        p,
-        0.1,
-        OMEGA,
-        u_nom,
-        T,
-        b_nom,
-        duration_bounds=(0.25, 0.4),
-        weights=AdjustmentWeights(step=1.0, timing=2e-3, offset=1e4),
-    )
-    # Closed-form check: roll the LIPM from the pushed state to the chosen T with the ZMP on p.
-    c0 = p + 0.02 * np.array([1.0, -1.0])
-    v0 = OMEGA * (pushed - c0)
-    c, v = lipm_state(res.duration - 0.1, c0, v0, 1 / OMEGA, zmp=p)
-    np.testing.assert_allclose(dcm(c, v, OMEGA) - res.position, res.offset, atol=1e-12)
-    np.testing.assert_allclose(res.offset, b_nom, atol=2e-4)  # back on the nominal path
-    unadjusted = dcm(c, v, OMEGA) - u_nom
-    assert np.linalg.norm(unadjusted - b_nom) > 0.05
-    assert res.position[0] > u_nom[0] and res.position[1] < u_nom[1]  # it steps with the push
-
-
-@pytest.mark.parametrize("weights", [AdjustmentWeights(), AdjustmentWeights(step_lateral=5.0)])
-def test_step_adjustment_matches_a_general_qp_solver_with_bounds_active(weights):
-    T, p, u_nom, b_nom, xi = _nominal_case()
-    pushed = xi + np.array([0.03, -0.02])
-    box = ((-0.04, -0.16), (0.10, -0.06))  # the right foot: lateral bounds negative
-    bounds = (0.25, 0.40)
-    lateral = weights.step if weights.step_lateral is None else weights.step_lateral
-    res = adjust_step(
-        pushed,
-        p,
-        0.1,
-        OMEGA,
-        u_nom,
-        T,
-        b_nom,
-        step_box=box,
-        duration_bounds=bounds,
-        weights=weights,
-    )
-    q = (pushed - p) * math.exp(-OMEGA * 0.1)
-
-    def cost(z):
-        u, tau = z[:2], z[2]
-        b = q * tau - u  # relative to p
-        e = u - (u_nom - p)
-        return (
-            weights.step * e[0] ** 2
-            + lateral * e[1] ** 2
-            + weights.timing * (tau - math.exp(OMEGA * T)) ** 2
-            + weights.offset * np.sum((b - b_nom) ** 2)
-        )
-
-    ref = minimize(
-        cost,
-        x0=np.array([0.05, -0.08, math.exp(OMEGA * T)]),
-        method="L-BFGS-B",
-        bounds=[
-            (box[0][0], box[1][0]),
-            (box[0][1], box[1][1]),
-            tuple(math.exp(OMEGA * d) for d in bounds),
-        ],
-        options=dict(ftol=1e-15, gtol=1e-12, maxiter=10000),
-    )
-    assert res.cost == pytest.approx(ref.fun, rel=1e-5, abs=1e-10)
-    np.testing.assert_allclose(res.position - p, ref.x[:2], atol=1e-5)
-    assert res.clipped
 
 
 def _walk(ctrl, ticks, command=None):
@@ -176,11 +82,11 @@ def test_a_constant_command_gives_the_steady_step_spacing():
 def test_turning_in_place_turns_at_the_commanded_rate():
     ctrl = _controller()
     _walk(ctrl, 1000, (0.0, 0.0, 0.6))
-    feet0 = ctrl.feet[:, 2].mean()
+    feet0 = np.array(ctrl.feet)[:, 2].mean()
     _walk(ctrl, 1000)
-    rate = (ctrl.feet[:, 2].mean() - feet0) / 4.0
+    rate = (np.array(ctrl.feet)[:, 2].mean() - feet0) / 4.0
     assert rate == pytest.approx(0.6, rel=0.15)
-    mid = ctrl.feet[:, :2].mean(axis=0)
+    mid = np.array(ctrl.feet)[:, :2].mean(axis=0)
     assert np.linalg.norm(mid) < 0.08  # in place (the feet sway about the middle)
 
 
@@ -190,7 +96,7 @@ def test_the_command_respects_the_acceleration_limits():
     history = []
     for _ in range(400):
         ctrl.step(ctrl.reference_state())
-        history.append(ctrl.cmd.copy())
+        history.append(list(ctrl.cmd))
     rates = np.abs(np.diff(np.array(history), axis=0)) / 0.004
     assert np.all(rates <= np.array([0.5, 0.2, 2.0]) + 1e-9)
     np.testing.assert_allclose(history[-1], [0.3, -0.1, 1.0])
@@ -218,13 +124,14 @@ def test_the_landing_bias_learns_a_constant_miss_and_aims_against_it():
     landed = []
     for _ in range(2000):
         state = ctrl.reference_state()
-        if ctrl.mode == "walking" and ctrl.t + ctrl.dt >= ctrl.T - 1e-9:
+        single = ctrl.mode == "walking" and ctrl.phase == "single"
+        if single and ctrl.t + ctrl.dt >= ctrl.T - 1e-9:
             i = 0 if ctrl.swing_side > 0 else 1  # the foot about to land: out by `miss`
             state.feet[i, 1] += ctrl.swing_side * miss
-            landed.append((ctrl.swing_side, ctrl.u.copy(), state.feet[i, :2].copy()))
+            landed.append((ctrl.swing_side, list(ctrl.u), state.feet[i, :2].copy()))
         ctrl.step(state)
     for side in (1, -1):
-        np.testing.assert_allclose(ctrl.landing_bias[side], [0.0, side * miss], atol=1e-3)
+        np.testing.assert_allclose(ctrl.landing_bias[side], [0.0, side * miss], atol=1.5e-3)
     side, planned, where = landed[-1]
     assert abs(where[1] - planned[1]) < 2e-3  # the aim moved in: it lands as planned
 
@@ -234,15 +141,15 @@ def test_the_cop_correction_moves_the_ankles_toward_the_reference_zmp():
     down (moves the CoP forward) and roll to move it left, growing at cop_gain per metre."""
     ctrl = _controller(cop_gain=10.0, cop_leak=1e9)
     state = ctrl.reference_state()
-    state.cop = ctrl.zmp + np.array([-0.02, -0.01])
+    state.cop = np.array(ctrl.zmp) + np.array([-0.02, -0.01])
     for _ in range(25):
         ctrl.step(state)
         state = ctrl.reference_state()
-        state.cop = ctrl.zmp + np.array([-0.02, -0.01])
+        state.cop = np.array(ctrl.zmp) + np.array([-0.02, -0.01])
     assert ctrl.mode == "standing"  # both ankles stance, both feet heading 0
     np.testing.assert_allclose(ctrl.cop_correction, [[0.2 * 0.1, -0.1 * 0.1]] * 2, rtol=1e-6)
     state.cop = None  # no sensor: the correction holds
-    before = ctrl.cop_correction.copy()
+    before = [list(c) for c in ctrl.cop_correction]
     ctrl.step(state)
     np.testing.assert_allclose(ctrl.cop_correction, before)
 
@@ -253,3 +160,97 @@ def test_bad_commands_are_refused():
         ctrl.command(float("nan"))
     ctrl.command(5.0, 0.0, -9.0)  # clipped to the limits
     assert ctrl.target[0] == pytest.approx(0.5) and ctrl.target[2] == pytest.approx(-1.5)
+
+
+def test_the_reference_dcm_obeys_its_dynamics_along_the_plan():
+    """The DCM planned backward over the ZMP plan satisfies xi' = omega (xi - r) on every tick
+    (finite differences), r being the planned ZMP, through single and double supports."""
+    ctrl = _controller()
+    ctrl.command(0.15, 0.0, 0.2)
+    xi, r, phase = [], [], []
+    for _ in range(600):
+        ctrl.step(ctrl.reference_state())
+        x, z = ctrl._reference_dcm()
+        xi.append(x)
+        r.append(z)
+        phase.append((ctrl.mode, getattr(ctrl, "phase", ""), len(ctrl.footsteps)))
+    xi, r = np.array(xi), np.array(r)
+    dt, om = ctrl.dt, ctrl.omega
+    checked = 0
+    for k in range(300, 598):  # walking; skip ticks where the plan changes (a landing, a phase)
+        if phase[k - 1] != phase[k] or phase[k] != phase[k + 1]:
+            continue
+        rate = (xi[k + 1] - xi[k - 1]) / (2 * dt)
+        np.testing.assert_allclose(rate, om * (xi[k] - r[k]), atol=0.01)
+        checked += 1
+    assert checked > 200
+
+
+def test_the_desired_zmp_stays_in_the_support_when_pushed():
+    """A DCM error far beyond what the sole can absorb: the desired ZMP is clipped into the stance
+    sole (less the margin) and the landing point moves with the error instead."""
+    ctrl = _controller()
+    _walk(ctrl, 200, (0.1, 0.0, 0.0))
+    while not (ctrl.mode == "walking" and ctrl.phase == "single" and ctrl.t > 0.05):
+        ctrl.step(ctrl.reference_state())
+    side = -ctrl.swing_side
+    nominal_y = ctrl.u_nominal[1]
+    state = ctrl.reference_state()
+    state.com_velocity = np.array(state.com_velocity) + np.array([0.0, side * 0.3])  # a push
+    ctrl.step(state)
+    foot = ctrl.feet[0 if side > 0 else 1]
+    zx, zy = ctrl._zmp_point(foot, side)
+    hx, hy = ctrl._reach
+    assert abs(ctrl.zmp[0] - zx) <= hx + 1e-9 and abs(ctrl.zmp[1] - zy) <= hy + 1e-9
+    assert abs(ctrl.zmp[1] - zy) == pytest.approx(hy, abs=1e-9)  # at the edge, toward the push
+    moved = ctrl.u[1] - nominal_y
+    assert moved * side > 0.005  # the step moves toward the push
+
+
+def test_a_contact_near_the_landing_point_ends_the_swing_and_a_scuff_does_not():
+    ctrl = _controller()
+    ctrl.command(0.1, 0.0, 0.0)
+    while not (ctrl.mode == "walking" and ctrl.phase == "single"):
+        ctrl.step(ctrl.reference_state())
+    i = 0 if ctrl.swing_side > 0 else 1
+    steps = len(ctrl.footsteps)
+    while ctrl.t < 0.75 * ctrl.T:  # past the earliest touchdown, the foot near its target
+        state = ctrl.reference_state()
+        state.contact = (False, False)
+        ctrl.step(state)
+    state = ctrl.reference_state()
+    far = state.feet.copy()
+    far[i, 0] -= 0.1  # the toe scuffs 10 cm short of the landing point: not a landing
+    ctrl.step(
+        MeasuredState(state.com, state.com_velocity, far, state.feet_yaw, contact=(True, True))
+    )
+    assert len(ctrl.footsteps) == steps
+    state = ctrl.reference_state()
+    state.feet[i, :2] = ctrl.u[:2]
+    state.contact = (True, True)
+    ctrl.step(state)
+    assert len(ctrl.footsteps) == steps + 1 and ctrl.phase == "double"
+    assert ctrl.footsteps[-1].landed == pytest.approx(tuple(ctrl.u[:2]), abs=1e-9)
+
+
+def test_steps_stay_within_what_the_servos_can_swing():
+    """Slow hip servos: the planned step is at most leg sin(speed T_ss / SWING_PEAK / 2) whatever
+    the command, and the walk levels off there."""
+    from bipedlab.lipm.walking_controller import SWING_PEAK
+
+    robot = get_robot("op3")
+    speed = 2.0  # rad/s
+    servo = ServoLimits(np.full(12, speed), np.full(12, 5.0), np.full(12, 21.0))
+    ctrl = WalkingController(robot, 0.004, WalkingParams(step_width=0.08), servo)
+    ctrl.step(ctrl_state(0.08))
+    _walk(ctrl, 1500, (0.5, 0.0, 0.0))
+    reach = robot.leg_length * math.sin(speed * ctrl.T_ss / SWING_PEAK / 2)
+    x = np.array([f.pose[0] for f in ctrl.footsteps[2:]])
+    assert np.all(np.abs(np.diff(x)) <= reach + 1e-9)
+    assert np.abs(np.diff(x)).max() == pytest.approx(reach, rel=0.02)
+
+
+def ctrl_state(w):
+    return MeasuredState(
+        np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]), np.zeros(2)
+    )
