@@ -456,12 +456,11 @@ def _forward_chain(robot: Robot, side: int, q) -> tuple[np.ndarray, np.ndarray]:
     hip = origin + np.asarray(robot.hip_offset) * mirror
     anchors = chain.anchor_array
     knee = anchors[robot.role_index("knee")]
-    ankle = hip.copy()
-    ankle[2] = chain.sole[2] + robot.ankle_height
-    ankle[:2] = chain.sole[:2]
-    points = [(origin, 0), (hip, 3), (knee, 4), (ankle, 6), (np.asarray(chain.sole), 6)]
+    sole = np.asarray(chain.sole)
+    ankle = sole + chain.sole_matrix[:, 2] * robot.ankle_height
+    points = [(origin, 0), (hip, 3), (knee, 4), (ankle, 6), (sole, 6)]
     pts = np.stack([np.einsum("nij,j->ni", rots[:, k], p) + trans[:, k] for p, k in points], 1)
-    return pts, rots[:, 6]
+    return pts, rots[:, 6] @ chain.sole_matrix
 
 
 def pelvis_position(robot: Robot, com, pelvis_yaw) -> np.ndarray:

@@ -7,7 +7,8 @@ foot frame is the pelvis frame at the zero pose). With the product of exponentia
 
     g(q) = exp(xi_1 q_1) ... exp(xi_6 q_6) g0,    exp(xi_i q) x = a_i + R(w_i, q) (x - a_i),
 
-so the sole sits at p(q) = g(q) s0 with orientation R(q) = R(w_1, q_1) ... R(w_6, q_6). Joint i's
+so the sole sits at p(q) = g(q) s0 with orientation R(q) = R(w_1, q_1) ... R(w_6, q_6) R_s (R_s: the
+sole frame at the zero pose, the identity for a level sole). Joint i's
 current axis is w'_i = R(w_1, q_1) ... R(w_{i-1}, q_{i-1}) w_i through the moved point a'_i, and the
 geometric Jacobian of the sole pose (velocity of the sole point, angular velocity) is
 
@@ -44,6 +45,10 @@ _DAMPING = 1e-6  # lambda, in m or rad: keeps a step bounded at a singular (stra
 _MAX_STEP = 0.5  # rad: largest joint change of one step, so that far seeds do not overshoot
 
 
+IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+"""The identity rotation as nested tuples (a level sole's :attr:`LegChain.sole_rotation`)."""
+
+
 @dataclass(frozen=True)
 class LegChain:
     """One leg at its zero pose, in the pelvis frame (x forward, y left, z up).
@@ -60,6 +65,10 @@ class LegChain:
         The sole point (the ankle's projection on the sole plane), m.
     foot_body : str
         The model's body that carries the sole ("" for a generated robot).
+    sole_rotation : tuple[tuple[float, float, float], ...]
+        The sole frame at the zero pose: its x, y, z axes as the columns of a rotation matrix in the
+        pelvis frame (z up along the sole's normal); the identity for a sole that is level when
+        the legs are at zero (most models; the Berkeley Humanoid's are pitched 10 deg).
     """
 
     joint_names: tuple[str, ...]
@@ -67,6 +76,7 @@ class LegChain:
     axes: tuple[tuple[float, float, float], ...]
     sole: tuple[float, float, float]
     foot_body: str = ""
+    sole_rotation: tuple[tuple[float, float, float], ...] = IDENTITY
 
     @property
     def anchor_array(self) -> np.ndarray:
@@ -77,6 +87,11 @@ class LegChain:
     def axis_array(self) -> np.ndarray:
         """(6, 3) unit joint axes."""
         return np.asarray(self.axes, dtype=float)
+
+    @property
+    def sole_matrix(self) -> np.ndarray:
+        """(3, 3) :attr:`sole_rotation` as an array."""
+        return np.asarray(self.sole_rotation, dtype=float)
 
 
 def rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -116,7 +131,7 @@ def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
     position : numpy.ndarray
         (n, 3) sole point in the pelvis frame, m.
     rotation : numpy.ndarray
-        (n, 3, 3) sole orientation.
+        (n, 3, 3) sole orientation (the sole frame's axes in the pelvis frame).
     jac : numpy.ndarray
         With ``jacobian``: (n, 6, 6) d(sole velocity, angular velocity) / dq, m/rad and rad/rad.
     """
@@ -135,6 +150,7 @@ def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
         trans = trans + np.einsum("nij,nj->ni", rot, anchors[i] - r_i @ anchors[i])
         rot = rot @ r_i
     pos = rot @ np.asarray(chain.sole, dtype=float) + trans
+    rot = rot @ chain.sole_matrix
     if not jacobian:
         return pos, rot
     jac = np.empty((n, 6, 6))

@@ -1,20 +1,24 @@
 """Read a biped from its MuJoCo model file (MJCF, or URDF through MuJoCo's own URDF loader).
 
-What is detected (:func:`read_model`), with the model compiled by ``mujoco.MjModel.from_xml_path``:
+What is detected (:func:`read_model`), with the model compiled by ``mujoco.MjModel.from_xml_path``,
+whatever conventions its maker used:
 
-* **the base**: the body with the free joint (the pelvis/trunk); without one (a URDF), the first body;
-* **the feet**: in the standing pose (keyframe ``home`` if the model has one, else the zero pose) the
-  two bodies with collision geoms whose lowest point is nearest the ground, one left (y > 0) and one
-  right of the base;
-* **the legs**: the hinge joints on the path from each foot up to the bodies both legs share (the
-  T1's waist joint lies above: it is not a leg joint); there must be six per leg, or the twelve
-  names are given (``leg_joints``);
+* **the base**: the body with the free joint (the pelvis/trunk); without one (a URDF), the root link
+  (the world's child with the most mass below it);
+* **the legs**: from the kinematic tree, not from collision flags: the two branches below the base
+  that reach lowest at the zero pose (:func:`find_legs`; a waist above them is not part of a leg),
+  each followed down to the end of its chain. Their hinge joints are the leg joints, six per leg in
+  any order and about any axes (roles are told apart by :func:`bipedlab.lipm.robots.joint_roles`),
+  or the twelve names are given (``leg_joints``);
+* **the feet**: the bodies of the last joint of each chain; their floor-contact geoms, whether the
+  model declares contacts by collision bitmasks or by explicit ``<pair>`` elements, and the sole from the
+  compiled geoms' extents (:mod:`bipedlab.lipm.soles`);
 * **each joint**: its axis and a point on it in the base frame at the zero pose, its limits (when
-  the model has none, ``None``), and the actuator driving it: kind (position servo, motor...),
-  gains ``kp``/``kv``, torque limit;
-* **the sole**: the bounding rectangle of the foot's collision boxes seen from below, and its plane
-  (their lowest face);
-* **mass** (the base's subtree) and the **CoM height** above the soles in the standing pose.
+  the model has none, ``None``), and the actuator driving it as declared
+  (:func:`bipedlab.lipm.servos.read_servo`);
+* **the standing keyframe**: keyframe ``home``, else the model's first, if it stands (level soles at
+  one height, the CoM above the support polygon, joints in range; else why not);
+* **mass** (the base's subtree) and the keyframe's **CoM height** above the soles.
 
 MuJoCo is imported here and only here (with :mod:`bipedlab.sim`, which imports it through
 :func:`require_mujoco`): reading a model file needs the optional extra ``sim``.
@@ -34,6 +38,7 @@ import numpy as np
 
 from bipedlab.errors import ModelNotFoundError, OptionalDependencyError
 from bipedlab.lipm.leg_ik import LegChain
+from bipedlab.lipm.soles import contact_geoms, sole_rectangle, sole_rotation, support_points
 
 
 def require_mujoco(purpose: str = "MuJoCo simulation") -> ModuleType:
@@ -255,36 +260,6 @@ def _compiled(path: str, mtime_ns: int):
 # What a model file says about its legs.
 
 
-@dataclass(frozen=True)
-class Servo:
-    """The actuator of one leg joint as the model declares it.
-
-    Attributes
-    ----------
-    joint : str
-    kind : str
-        ``position`` (a PD servo: kp, kv), ``motor`` (torque), ``velocity``, ``general`` or ``none``.
-    kp : float
-        Position gain, N m/rad (0 for other kinds).
-    kv : float
-        Velocity gain (damping), N m s/rad.
-    torque_limit : float
-        Largest |torque|, N m (``inf`` when unlimited).
-    armature : float
-        Rotor inertia reflected to the joint, kg m^2.
-    damping : float
-        Joint damping, N m s/rad.
-    """
-
-    joint: str
-    kind: str
-    kp: float
-    kv: float
-    torque_limit: float
-    armature: float
-    damping: float
-
-
 @dataclass(frozen=True, eq=False)
 class ModelDescription:
     """What :func:`read_model` found (lengths in m, angles in rad, the base frame at the zero pose).
@@ -301,19 +276,24 @@ class ModelDescription:
     lower, upper : tuple[float | None, ...]
         The 12 joint limits (left then right, chain order), ``None`` where the model has none.
     servos : tuple[Servo, ...]
-        The 12 leg actuators.
+        The 12 leg actuators as the model declares them (:func:`bipedlab.lipm.servos.read_servo`).
+    foot_contacts : tuple[tuple[str, ...], tuple[str, ...]]
+        Each foot's floor-contact geoms, described (``"box 'l_sole' (pair)"``).
     sole_rect : tuple[float, float, float, float]
-        Left sole in the base frame at the zero pose: x_min, x_max, y_min, y_max, m.
+        Left sole at the zero pose in its sole frame (the base frame turned by
+        ``legs[0].sole_rotation``, the identity for a level sole): x_min, x_max, y_min, y_max, m.
     sole_z : float
-        Height of the sole plane in the base frame at the zero pose, m.
+        Height of the left sole plane in that frame, m.
     mass : float
         Total mass, kg.
-    standing_pose : str
-        ``"keyframe home"`` or ``"zero pose"``.
+    keyframe : str
+        The standing keyframe's label (``"keyframe home"``), or ``""`` when the model has none.
+    keyframe_problem : str
+        Why that keyframe does not stand (``""`` when it does, or there is none).
     standing_com_height : float
-        CoM above the lowest sole point in that pose, m.
+        CoM above the soles in the keyframe, m (0 without a standing keyframe).
     home_qpos : numpy.ndarray
-        (nq,) the standing pose's configuration.
+        (nq,) the keyframe's configuration, else ``qpos0``.
     home_ctrl : numpy.ndarray
         (nu,) its actuator targets (keyframe ``ctrl``, else zeros).
     """
@@ -324,39 +304,53 @@ class ModelDescription:
     legs: tuple[LegChain, LegChain]
     lower: tuple
     upper: tuple
-    servos: tuple[Servo, ...]
+    servos: tuple
+    foot_contacts: tuple
     sole_rect: tuple[float, float, float, float]
     sole_z: float
     mass: float
-    standing_pose: str
+    keyframe: str
+    keyframe_problem: str
     standing_com_height: float
     home_qpos: np.ndarray
     home_ctrl: np.ndarray
+
+    @property
+    def standing_pose(self) -> str:
+        """``"keyframe NAME"`` when the model's keyframe stands, else ``""``."""
+        return "" if self.keyframe_problem else self.keyframe
 
 
 def _name(mujoco, model, kind, i: int) -> str:
     return mujoco.mj_id2name(model, kind, i) or f"#{i}"
 
 
-def _base(mujoco, model) -> int:
+def base_body_id(mujoco, model) -> int:
+    """The floating base: the body with the free joint; without one (a URDF), the child of the world
+    with the largest subtree mass (the root link).
+
+    Parameters
+    ----------
+    mujoco : module
+    model : mujoco.MjModel
+
+    Returns
+    -------
+    int
+        Body id.
+
+    Raises
+    ------
+    ModelNotFoundError
+        The model has no body.
+    """
     for j in range(model.njnt):
         if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
             return int(model.jnt_bodyid[j])
-    if model.nbody < 2:
+    roots = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
+    if not roots:
         raise ModelNotFoundError("the model has no bodies")
-    return 1  # a fixed-base model (URDF): its first body
-
-
-def _is_collision(model, g: int) -> bool:
-    return bool(model.geom_contype[g] or model.geom_conaffinity[g])
-
-
-def _lowest_point(mujoco, model, data, g: int) -> float:
-    """Lowest world z of geom ``g``'s bounding box (MuJoCo's ``geom_aabb`` in the geom frame: exact
-    for boxes, tight for meshes), m."""
-    rot = data.geom_xmat[g].reshape(3, 3)
-    centre = data.geom_xpos[g] + rot @ model.geom_aabb[g, :3]
-    return float(centre[2] - np.abs(rot[2]) @ model.geom_aabb[g, 3:])
+    return max(roots, key=lambda b: (float(model.body_subtreemass[b]), -b))
 
 
 def _ancestors(model, body: int) -> list[int]:
@@ -366,126 +360,195 @@ def _ancestors(model, body: int) -> list[int]:
     return out
 
 
-def _standing(mujoco, model):
-    """(data at the standing pose, pose label, qpos, ctrl)."""
+def zero_pose_data(mujoco, model, base: int):
+    """MjData at the zero pose (``qpos0``) with a free base at the origin, level, after kinematics.
+
+    Parameters
+    ----------
+    mujoco : module
+    model : mujoco.MjModel
+    base : int
+        The base body.
+
+    Returns
+    -------
+    mujoco.MjData
+    """
     data = mujoco.MjData(model)
-    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
-    if key >= 0:
-        qpos, ctrl, label = model.key_qpos[key].copy(), model.key_ctrl[key].copy(), "keyframe home"
-    else:
-        qpos, ctrl, label = model.qpos0.copy(), np.zeros(model.nu), "zero pose"
-    data.qpos[:] = qpos
+    data.qpos[:] = model.qpos0
+    free = model.body_jntadr[base]
+    if free >= 0 and model.jnt_type[free] == mujoco.mjtJoint.mjJNT_FREE:
+        adr = model.jnt_qposadr[free]
+        data.qpos[adr : adr + 7] = [0, 0, 0, 1, 0, 0, 0]
     mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    return data, label, qpos, ctrl
+    return data
 
 
-def _find_feet(mujoco, model, data, base: int) -> tuple[int, int]:
-    lowest: dict[int, float] = {}
+def _reach(mujoco, model, data, base: int) -> np.ndarray:
+    """Lowest point (base-frame z) of each body's subtree: its body origins and geoms, m."""
+    rot, origin = data.xmat[base].reshape(3, 3), data.xpos[base]
+    low = np.array([(rot.T @ (data.xpos[b] - origin))[2] for b in range(model.nbody)])
     for g in range(model.ngeom):
         b = int(model.geom_bodyid[g])
-        if b == 0 or not _is_collision(model, g) or base not in _ancestors(model, b) or b == base:
-            continue
-        lowest[b] = min(lowest.get(b, np.inf), _lowest_point(mujoco, model, data, g))
-    base_rot, base_pos = data.xmat[base].reshape(3, 3), data.xpos[base]
-    sides: dict[int, tuple[float, int]] = {}
-    for b, z in lowest.items():
-        y = float((base_rot.T @ (data.xpos[b] - base_pos))[1])
-        side = 0 if y > 0 else 1
-        if side not in sides or z < sides[side][0] - 1e-9:
-            sides[side] = (z, b)
-    if len(sides) < 2:
-        raise ModelNotFoundError(
-            "cannot find two feet: no collision geoms left and right of the base"
-        )
-    return sides[0][1], sides[1][1]
+        if b and model.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE:
+            z = float(support_points(mujoco, model, data, g, rot, origin)[:, 2].min())
+            low[b] = min(low[b], z)
+    for b in range(model.nbody - 1, 0, -1):  # children come after their parents
+        parent = int(model.body_parentid[b])
+        low[parent] = min(low[parent], low[b])
+    return low
 
 
-def _leg_joints_of(mujoco, model, foot: int, other_foot: int) -> list[int]:
-    """Hinge joints from the shared bodies down to ``foot``, pelvis first."""
-    shared = set(_ancestors(model, other_foot))
-    path = []
-    for b in _ancestors(model, foot):
-        if b in shared:
+LEG_SPLIT_TOLERANCE = 0.05
+"""Two branches of the body tree are the legs when their lowest points (zero pose) differ by less
+than this share of the branching body's height above the lowest point."""
+
+
+def find_legs(mujoco, model, base: int) -> tuple[list[int], list[int]]:
+    """The two leg chains of the body tree, as lists of bodies from the hip down (left, right).
+
+    From the base down, the first body with two child branches that reach (nearly) equally low at
+    the zero pose (within :data:`LEG_SPLIT_TOLERANCE`) is where the legs branch (the T1's waist lies
+    above it); a body whose branches do not is passed through toward its lowest branch. Each leg
+    then follows its lowest-reaching child to the end of the chain; the left leg is the one whose
+    end lies at y > 0 in the base frame.
+
+    Parameters
+    ----------
+    mujoco : module
+    model : mujoco.MjModel
+    base : int
+
+    Returns
+    -------
+    left, right : list of int
+        Body ids, the hip body first.
+
+    Raises
+    ------
+    ModelNotFoundError
+        No body has two such branches.
+    """
+    data = zero_pose_data(mujoco, model, base)
+    low = _reach(mujoco, model, data, base)
+    children: dict[int, list[int]] = {}
+    for b in range(1, model.nbody):
+        children.setdefault(int(model.body_parentid[b]), []).append(b)
+    rot, origin = data.xmat[base].reshape(3, 3), data.xpos[base]
+    node = base
+    while True:
+        kids = sorted(children.get(node, []), key=lambda b: (low[b], b))
+        if not kids:
+            raise ModelNotFoundError(
+                "cannot find two feet: no body below the base has two branches (the legs) that "
+                "reach the ground"
+            )
+        height = float((rot.T @ (data.xpos[node] - origin))[2] - low[kids[0]])
+        if len(kids) >= 2 and low[kids[1]] - low[kids[0]] <= LEG_SPLIT_TOLERANCE * max(height, 0):
             break
-        path.append(b)
+        node = kids[0]
+    legs = []
+    for top in kids[:2]:
+        chain = [top]
+        while children.get(chain[-1]):
+            chain.append(min(children[chain[-1]], key=lambda b: (low[b], b)))
+        legs.append(chain)
+    ys = [(rot.T @ (data.xpos[chain[-1]] - origin))[1] for chain in legs]
+    return (legs[0], legs[1]) if ys[0] > ys[1] else (legs[1], legs[0])
+
+
+def _leg_joints(mujoco, model, chain: list[int], side: str) -> list[int]:
+    """The hinge joints along a leg chain, hip first; anything else than hinges is an error."""
     joints = []
-    for b in reversed(path):
+    for b in chain:
         for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
             if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
                 joints.append(j)
+            else:
+                kind = {1: "ball", 2: "slide"}.get(int(model.jnt_type[j]), "free")
+                raise ModelNotFoundError(
+                    f"the {side} leg has a {kind} joint "
+                    f"{_name(mujoco, model, mujoco.mjtObj.mjOBJ_JOINT, j)!r}: bipedlab walks legs "
+                    "of six hinge joints"
+                )
+    if len(joints) != 6:
+        names = [_name(mujoco, model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
+        raise ModelNotFoundError(
+            f"the {side} leg has {len(joints)} hinge joints {names}, not 6: bipedlab walks legs of "
+            "six (hip yaw, roll, pitch, knee, ankle pitch, roll; a leg with fewer cannot keep its "
+            "sole level as the pelvis sways), or name the twelve leg joints (leg_joints)"
+        )
     return joints
 
 
-def _servo(mujoco, model, j: int, name: str) -> Servo:
-    dof = int(model.jnt_dofadr[j])
-    acts = [
-        a
-        for a in range(model.nu)
-        if model.actuator_trnid[a, 0] == j
-        and model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
-    ]
-    armature, damping = float(model.dof_armature[dof]), float(model.dof_damping[dof])
-    if not acts:
-        return Servo(name, "none", 0.0, 0.0, 0.0, armature, damping)
-    a = acts[0]
-    gain, bias = model.actuator_gainprm[a], model.actuator_biasprm[a]
-    kp = float(gain[0])
-    # MuJoCo's position servo: force = kp ctrl - kp q - kv qdot (biasprm = 0, -kp, -kv).
-    if (
-        model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE
-        and abs(bias[1] + kp) < 1e-9 * max(kp, 1.0)
-        and kp > 0
-    ):
-        kind, kv = "position", float(-bias[2]) + 0.0
-    elif model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE:
-        kind, kp, kv = "motor", 0.0, 0.0
-    elif (
-        model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE and bias[1] == 0 and bias[2] < 0
-    ):
-        kind, kp, kv = "velocity", 0.0, float(-bias[2])
-    else:
-        kind, kv = "general", 0.0
-    limit = np.inf
-    if model.actuator_forcelimited[a]:
-        limit = float(np.max(np.abs(model.actuator_forcerange[a])))
-    if model.jnt_actfrclimited[j]:
-        limit = min(limit, float(np.max(np.abs(model.jnt_actfrcrange[j]))))
-    if kind == "motor" and model.actuator_ctrllimited[a]:
-        limit = min(limit, float(np.max(np.abs(model.actuator_ctrlrange[a]))) * float(gain[0]))
-    return Servo(name, kind, kp, kv, limit, armature, damping)
+def _keyframe(mujoco, model) -> tuple[str, np.ndarray, np.ndarray]:
+    """(label, qpos, ctrl) of keyframe ``home``, else the model's first keyframe; ("", qpos0, 0)."""
+    if model.nkey == 0:
+        return "", model.qpos0.copy(), np.zeros(model.nu)
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
+    key = key if key >= 0 else 0
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_KEY, key)
+    label = f"keyframe {name}" if name else f"keyframe {key}"
+    return label, model.key_qpos[key].copy(), model.key_ctrl[key].copy()
 
 
-def _sole(mujoco, model, data, foot: int):
-    """Sole rectangle (x0, x1, y0, y1) and plane height of ``foot``'s collision boxes, base frame."""
-    boxes = [
-        g for g in range(model.ngeom) if model.geom_bodyid[g] == foot and _is_collision(model, g)
-    ]
-    if not boxes:
-        raise ModelNotFoundError(
-            f"foot body {_name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, foot)!r}"
-            " has no collision geom"
-        )
-    lo = np.full(3, np.inf)
-    hi = np.full(3, -np.inf)
-    for g in boxes:
-        rot, c, size = data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g], model.geom_size[g]
-        c = c + rot @ model.geom_aabb[g, :3]
-        half = np.abs(rot) @ (
-            size if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX else model.geom_aabb[g, 3:]
-        )
-        lo, hi = np.minimum(lo, c - half), np.maximum(hi, c + half)
-    return (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])), float(lo[2])
+KEYFRAME_TILT = 0.05
+"""Largest sole tilt (rad) of a keyframe that stands."""
+
+KEYFRAME_STEP = 0.005
+"""Largest height difference between the two soles (m) of a keyframe that stands."""
 
 
-def _ankle_centre(data, j_pitch: int, j_roll: int) -> np.ndarray:
-    """Midpoint of the closest points of the two ankle axes (their crossing when they cross)."""
-    p1, d1 = data.xanchor[j_pitch], data.xaxis[j_pitch]
-    p2, d2 = data.xanchor[j_roll], data.xaxis[j_roll]
-    if np.linalg.norm(np.cross(d1, d2)) < 1e-9:
-        raise ModelNotFoundError("the two ankle joints turn about parallel axes")
-    a, b = np.linalg.lstsq(np.column_stack([d1, -d2]), p2 - p1, rcond=None)[0]
-    return 0.5 * (p1 + a * d1 + p2 + b * d2)
+def _support(mujoco, model, data, geoms, rot=np.eye(3), origin=np.zeros(3)) -> np.ndarray:
+    return np.concatenate([support_points(mujoco, model, data, g, rot, origin) for g in geoms])
+
+
+def _keyframe_problem(mujoco, model, qpos, base, feet, soles, joints) -> str:
+    """Why keyframe ``qpos`` does not stand ("" when it does): soles level and at one height, the
+    CoM above the support polygon, leg joints within their limits.
+
+    ``soles`` holds, per foot, its zero-pose body pose (position, rotation) and its sole's corners
+    and normal in the world at the zero pose."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    for j in joints:
+        q = float(qpos[model.jnt_qposadr[j]])
+        lo, hi = model.jnt_range[j]
+        if model.jnt_limited[j] and not lo - 1e-6 <= q <= hi + 1e-6:
+            name = _name(mujoco, model, mujoco.mjtObj.mjOBJ_JOINT, j)
+            return f"joint {name} = {q:.3f} rad is outside its range"
+    corners = []
+    for foot, (pos0, rot0, sole_corners, normal) in zip(feet, soles):
+        moved = data.xmat[foot].reshape(3, 3) @ rot0.T  # the foot's rotation from the zero pose
+        tilt = float(np.arccos(np.clip((moved @ normal)[2], -1.0, 1.0)))
+        if tilt > KEYFRAME_TILT:
+            return f"a sole is tilted {tilt:.3f} rad"
+        corners.append((sole_corners - pos0) @ moved.T + data.xpos[foot])
+    heights = [float(c[:, 2].mean()) for c in corners]
+    if abs(heights[0] - heights[1]) > KEYFRAME_STEP:
+        return f"the soles are {abs(heights[0] - heights[1]):.3f} m apart in height"
+    if not _inside_hull(data.subtree_com[base][:2], np.concatenate(corners)[:, :2]):
+        return "its CoM is outside the support polygon"
+    return ""
+
+
+def _inside_hull(point: np.ndarray, points: np.ndarray) -> bool:
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        hull = ConvexHull(points)
+    except QhullError:  # degenerate (collinear) support: nothing is strictly inside
+        return False
+    return bool(np.all(hull.equations[:, :2] @ point + hull.equations[:, 2] <= 1e-9))
+
+
+def _describe_geom(mujoco, model, g: int) -> str:
+    kind = mujoco.mjtGeom(int(model.geom_type[g])).name.removeprefix("mjGEOM_").lower()
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)
+    paired = any(g in (model.pair_geom1[p], model.pair_geom2[p]) for p in range(model.npair))
+    return f"{kind}" + (f" {name!r}" if name else "") + (" (pair)" if paired else "")
 
 
 def read_model(
@@ -505,7 +568,7 @@ def read_model(
         An already compiled model instead (``source`` names it).
     source : str, optional
         Where ``model`` came from, recorded in the description (with ``path``: the path;
-    default ``"model"``).
+        default ``"model"``).
     leg_joints : (tuple[str, ...], tuple[str, ...]), optional
         The left and right leg joints, six each, pelvis to foot, when detection is ambiguous.
 
@@ -513,21 +576,22 @@ def read_model(
     -------
     ModelDescription
         The legs (pelvis frame, x forward, y left, z up, m), soles, servos, mass (kg) and standing
-        pose found.
+        keyframe found.
 
     Raises
     ------
     ModelNotFoundError
-        The file does not load, or has no two 6-joint legs with feet.
+        The file does not load, or has no two 6-joint legs with feet that can touch the floor.
     """
+    from bipedlab.lipm.servos import read_servo
+
     mujoco = require_mujoco("reading a robot model file")
     if model is None:
         if path is None:
             raise ModelNotFoundError("read_model needs a path or a compiled model")
         model, source = compile_file(path), str(path)
     source = source or "model"
-    base = _base(mujoco, model)
-    data_home, label, home_qpos, home_ctrl = _standing(mujoco, model)
+    base = base_body_id(mujoco, model)
     joint_id = functools.partial(mujoco.mj_name2id, model, mujoco.mjtObj.mjOBJ_JOINT)
     if leg_joints is not None:
         ids = []
@@ -540,48 +604,43 @@ def read_model(
             ids.append([joint_id(n) for n in names])
         feet = tuple(int(model.jnt_bodyid[j[-1]]) for j in ids)
     else:
-        feet = _find_feet(mujoco, model, data_home, base)
-        ids = [
-            _leg_joints_of(mujoco, model, feet[0], feet[1]),
-            _leg_joints_of(mujoco, model, feet[1], feet[0]),
-        ]
-        for side, j in zip(("left", "right"), ids):
-            if len(j) != 6:
-                names = [_name(mujoco, model, mujoco.mjtObj.mjOBJ_JOINT, i) for i in j]
-                raise ModelNotFoundError(
-                    f"the {side} leg has {len(j)} hinge joints {names}, not 6: "
-                    "name the twelve leg joints (leg_joints)"
-                )
+        chains = find_legs(mujoco, model, base)
+        ids = [_leg_joints(mujoco, model, c, s) for c, s in zip(chains, ("left", "right"))]
+        feet = tuple(int(model.jnt_bodyid[j[-1]]) for j in ids)
+    geoms = []
+    for foot in feet:
+        found = contact_geoms(mujoco, model, foot)
+        if not found:
+            raise ModelNotFoundError(
+                f"foot body {_name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, foot)!r} has no geom "
+                "that can touch the floor (by contype/conaffinity or a <pair> with the floor)"
+            )
+        geoms.append(found)
     # The zero pose with the base at the origin: the legs' reference geometry.
-    data = mujoco.MjData(model)
-    data.qpos[:] = model.qpos0
-    free = model.body_jntadr[base]
-    if free >= 0 and model.jnt_type[free] == mujoco.mjtJoint.mjJNT_FREE:
-        adr = model.jnt_qposadr[free]
-        data.qpos[adr : adr + 7] = [0, 0, 0, 1, 0, 0, 0]
-    mujoco.mj_kinematics(model, data)
+    data = zero_pose_data(mujoco, model, base)
     rot0, pos0 = data.xmat[base].reshape(3, 3), data.xpos[base].copy()
 
     def local(p):
         return rot0.T @ (np.asarray(p) - pos0)
 
-    legs, lower, upper, servos = [], [], [], []
+    legs, lower, upper, servos, soles = [], [], [], [], []
     rect, sole_z = None, None
     for side, (j_ids, foot) in enumerate(zip(ids, feet)):
-        r, z = _sole(mujoco, model, data, foot)
-        ankle = local(_ankle_centre(data, j_ids[4], j_ids[5]))
-        sole_pt = np.array([ankle[0], ankle[1], local([0, 0, z])[2]])
+        foot_name = _name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, foot)
+        try:
+            r_sole = sole_rotation(mujoco, model, data, geoms[side], rot0)
+        except ValueError as exc:
+            raise ModelNotFoundError(f"foot body {foot_name!r}: {exc}") from None
+        frame = rot0 @ r_sole  # the sole frame's axes in the world
+        r, z = sole_rectangle(_support(mujoco, model, data, geoms[side], frame, pos0))
+        ankle = r_sole.T @ local(_ankle_centre(data, j_ids[4], j_ids[5]))  # in the sole frame
+        sole_pt = r_sole @ np.array([ankle[0], ankle[1], z])
         if side == 0:
-            rect = tuple(
-                float(v)
-                for v in (
-                    local([r[0], r[2], z])[0],
-                    local([r[1], r[3], z])[0],
-                    local([r[0], r[2], z])[1],
-                    local([r[1], r[3], z])[1],
-                )
-            )
-            sole_z = float(sole_pt[2])
+            rect, sole_z = r, float(z)
+        corners = np.array([[x, y, z] for x in r[:2] for y in r[2:]]) @ frame.T + pos0
+        soles.append(
+            (data.xpos[foot].copy(), data.xmat[foot].reshape(3, 3).copy(), corners, frame[:, 2])
+        )
         names = tuple(_name(mujoco, model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in j_ids)
         legs.append(
             LegChain(
@@ -589,23 +648,28 @@ def read_model(
                 tuple(tuple(float(v) for v in local(data.xanchor[j])) for j in j_ids),
                 tuple(tuple(float(v) for v in rot0.T @ data.xaxis[j]) for j in j_ids),
                 tuple(float(v) for v in sole_pt),
-                _name(mujoco, model, mujoco.mjtObj.mjOBJ_BODY, foot),
+                foot_name,
+                tuple(tuple(float(v) for v in row) for row in r_sole),
             )
         )
         for j, name in zip(j_ids, names):
             limited = bool(model.jnt_limited[j])
             lower.append(float(model.jnt_range[j, 0]) if limited else None)
             upper.append(float(model.jnt_range[j, 1]) if limited else None)
-            servos.append(_servo(mujoco, model, j, name))
-    soles = [
-        min(
-            _lowest_point(mujoco, model, data_home, g)
-            for g in range(model.ngeom)
-            if model.geom_bodyid[g] == f and _is_collision(model, g)
+            servos.append(read_servo(mujoco, model, j, name))
+    label, home_qpos, home_ctrl = _keyframe(mujoco, model)
+    problem, com_height = "", 0.0
+    if label:
+        problem = _keyframe_problem(
+            mujoco, model, home_qpos, base, feet, soles, [j for j_ids in ids for j in j_ids]
         )
-        for f in feet
-    ]
-    com_height = float(data_home.subtree_com[base][2] - min(soles))
+        if not problem:
+            key = mujoco.MjData(model)
+            key.qpos[:] = home_qpos
+            mujoco.mj_kinematics(model, key)
+            mujoco.mj_comPos(model, key)
+            lowest = min(float(_support(mujoco, model, key, g)[:, 2].min()) for g in geoms)
+            com_height = float(key.subtree_com[base][2] - lowest)
     return ModelDescription(
         source=source,
         model=model,
@@ -614,14 +678,43 @@ def read_model(
         lower=tuple(lower),
         upper=tuple(upper),
         servos=tuple(servos),
+        foot_contacts=tuple(tuple(_describe_geom(mujoco, model, g) for g in gs) for gs in geoms),
         sole_rect=rect,
         sole_z=sole_z,
         mass=float(model.body_subtreemass[base]),
-        standing_pose=label,
+        keyframe=label,
+        keyframe_problem=problem,
         standing_com_height=com_height,
         home_qpos=home_qpos,
         home_ctrl=home_ctrl,
     )
+
+
+def _ankle_centre(data, j_a: int, j_b: int) -> np.ndarray:
+    """Midpoint of the closest points of the two ankle axes (their crossing when they cross)."""
+    p1, d1 = data.xanchor[j_a], data.xaxis[j_a]
+    p2, d2 = data.xanchor[j_b], data.xaxis[j_b]
+    if np.linalg.norm(np.cross(d1, d2)) < 1e-9:
+        raise ModelNotFoundError("the two ankle joints turn about parallel axes")
+    a, b = np.linalg.lstsq(np.column_stack([d1, -d2]), p2 - p1, rcond=None)[0]
+    return 0.5 * (p1 + a * d1 + p2 + b * d2)
+
+
+def _posed_data(mujoco, desc: ModelDescription, joint_angles, base_at_origin: bool):
+    model = desc.model
+    data = mujoco.MjData(model)
+    data.qpos[:] = desc.home_qpos
+    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, desc.base_body)
+    free = model.body_jntadr[base]
+    if base_at_origin and free >= 0 and model.jnt_type[free] == mujoco.mjtJoint.mjJNT_FREE:
+        adr = model.jnt_qposadr[free]
+        data.qpos[adr : adr + 7] = [0, 0, 0, 1, 0, 0, 0]
+    for leg, q in zip(desc.legs, np.reshape(joint_angles, (2, 6))):
+        for name, angle in zip(leg.joint_names, q):
+            data.qpos[
+                model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
+            ] = angle
+    return data, base
 
 
 def pose_com(desc: ModelDescription, joint_angles) -> np.ndarray:
@@ -641,29 +734,17 @@ def pose_com(desc: ModelDescription, joint_angles) -> np.ndarray:
         (3,) CoM in the base body's frame (x forward, y left, z up), m.
     """
     mujoco = require_mujoco("reading a robot model file")
-    model = desc.model
-    data = mujoco.MjData(model)
-    data.qpos[:] = desc.home_qpos
-    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, desc.base_body)
-    free = model.body_jntadr[base]
-    if free >= 0 and model.jnt_type[free] == mujoco.mjtJoint.mjJNT_FREE:
-        adr = model.jnt_qposadr[free]
-        data.qpos[adr : adr + 7] = [0, 0, 0, 1, 0, 0, 0]
-    for leg, q in zip(desc.legs, np.reshape(joint_angles, (2, 6))):
-        for name, angle in zip(leg.joint_names, q):
-            data.qpos[
-                model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
-            ] = angle
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
+    data, base = _posed_data(mujoco, desc, joint_angles, True)
+    mujoco.mj_kinematics(desc.model, data)
+    mujoco.mj_comPos(desc.model, data)
     rot = data.xmat[base].reshape(3, 3)
     return rot.T @ (data.subtree_com[base] - data.xpos[base])
 
 
-def swing_inertia(desc: ModelDescription, joint_angles, joint: str) -> float:
-    """Inertia felt by ``joint`` with the legs at ``joint_angles``.
+def joint_inertias(desc: ModelDescription, joint_angles) -> np.ndarray:
+    """Inertia felt by each leg joint with the legs at ``joint_angles``.
 
-    The diagonal entry of the joint-space inertia matrix: the links below the joint plus the rotor's
+    The diagonal of the joint-space inertia matrix: the links below each joint plus its rotor's
     armature, with every other joint locked.
 
     Parameters
@@ -672,42 +753,46 @@ def swing_inertia(desc: ModelDescription, joint_angles, joint: str) -> float:
         The model, from :func:`read_model`.
     joint_angles : array_like
         (12,) leg joint angles, rad, in the model's convention (``desc.legs`` order).
-    joint : str
-        The joint's name in the model.
 
     Returns
     -------
-    float
-        Inertia, kg m^2.
+    numpy.ndarray
+        (12,) inertias, kg m^2, in ``desc.legs`` order.
     """
     mujoco = require_mujoco("reading a robot model file")
     model = desc.model
-    data = mujoco.MjData(model)
-    data.qpos[:] = desc.home_qpos
-    for leg, q in zip(desc.legs, np.reshape(joint_angles, (2, 6))):
-        for name, angle in zip(leg.joint_names, q):
-            data.qpos[
-                model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
-            ] = angle
-    mujoco.mj_forward(model, data)
-    dof = model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint)]
+    data, _ = _posed_data(mujoco, desc, joint_angles, False)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_crb(model, data)  # the joint-space inertia matrix
+    out = []
     unit, column = np.zeros(model.nv), np.zeros(model.nv)
-    unit[dof] = 1.0
-    mujoco.mj_mulM(model, data, column, unit)  # M e_dof: its dof entry is M[dof, dof]
-    return float(column[dof])
+    for leg in desc.legs:
+        for name in leg.joint_names:
+            dof = model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
+            unit[:] = 0.0
+            unit[dof] = 1.0
+            mujoco.mj_mulM(model, data, column, unit)  # M e_dof: its dof entry is M[dof, dof]
+            out.append(float(column[dof]))
+    return np.array(out)
 
 
 __all__ = [
     "BUILTIN_MODELS",
+    "KEYFRAME_STEP",
+    "KEYFRAME_TILT",
+    "LEG_SPLIT_TOLERANCE",
     "BuiltinModel",
     "ModelDescription",
-    "Servo",
+    "base_body_id",
     "compile_file",
+    "find_legs",
     "find_model_file",
+    "joint_inertias",
     "load_builtin",
     "pose_com",
     "read_model",
     "repo_root",
     "require_mujoco",
-    "swing_inertia",
+    "zero_pose_data",
 ]

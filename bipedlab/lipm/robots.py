@@ -37,6 +37,7 @@ straight below the level pelvis (the model's zero pose).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import os
 from dataclasses import dataclass, field, replace
@@ -64,7 +65,7 @@ CANONICAL_AXES = (
 angle convention."""
 
 _ROLE_AXIS = dict(zip(LEG_JOINTS, CANONICAL_AXES))
-_AXIS_TOL = 1e-6  # |cos| of a joint axis with its canonical direction must be within this of 1
+_ROLE_DIRECTION = {role: "xyz"[int(np.argmax(axis))] for role, axis in _ROLE_AXIS.items()}
 
 
 @dataclass(frozen=True)
@@ -147,11 +148,23 @@ class GaitDefaults:
         return replace(self, **{k: v for k, v in changes.items() if v is not None})
 
 
+ROLE_AXIS_TOLERANCE = math.radians(60.0)
+"""Largest angle between a joint's axis and the pelvis axis of its role (x roll, y pitch, z yaw) at
+the zero pose: a tilted axis (the Berkeley Humanoid's hips at 45 deg, the Apollo's at 35 deg) keeps
+its role by its dominant direction."""
+
+_HIP_ORDERS = tuple(itertools.permutations(("hip_yaw", "hip_roll", "hip_pitch")))
+
+
 def joint_roles(axes) -> tuple[str, ...]:
     """The role (:data:`LEG_JOINTS`) of each of a leg's six joints, pelvis to foot.
 
-    The first three are the hip (their axes tell yaw, roll and pitch apart), the fourth the knee
-    (a pitch axis), the last two the ankle (pitch and roll in either order).
+    The first three joints are the hip, the fourth the knee, the last two the ankle. Within the hip
+    the roles yaw (z), roll (x) and pitch (y) go to the three axes by the assignment that aligns them
+    best with the pelvis axes (the largest sum of ``|cos|``; a tie, as two hip axes 45 deg from both
+    x and z, goes to the order yaw, roll, pitch from the pelvis), and likewise pitch and roll within
+    the ankle, in either order; the knee is a pitch axis. Every axis may point either way and be
+    tilted up to :data:`ROLE_AXIS_TOLERANCE` from its role's axis.
 
     Parameters
     ----------
@@ -166,32 +179,34 @@ def joint_roles(axes) -> tuple[str, ...]:
     Raises
     ------
     ParameterError
-        When an axis is not along x, y or z of the pelvis frame, or the axes do not make a hip,
-        a knee and an ankle.
+        When an axis is farther than :data:`ROLE_AXIS_TOLERANCE` from the axis of every role its
+        place in the leg allows.
     """
-    roles = []
-    for i, axis in enumerate(axes):
-        a = np.asarray(axis, dtype=float)
-        k = int(np.argmax(np.abs(a)))
-        if abs(abs(a[k]) - 1.0) > _AXIS_TOL:
+    a = np.asarray(axes, dtype=float).reshape(6, 3)
+    a = a / np.linalg.norm(a, axis=1, keepdims=True)
+    cos = np.abs(a)  # |cos| with x, y, z
+    column = {role: "xyz".index(_ROLE_DIRECTION[role]) for role in LEG_JOINTS}
+
+    def best(indices, orders):
+        scored = [
+            (round(sum(cos[i, column[r]] for i, r in zip(indices, o)), 9), -k, o)
+            for k, o in enumerate(orders)
+        ]
+        return max(scored)[2]
+
+    roles = list(best((0, 1, 2), _HIP_ORDERS))
+    roles.append("knee")
+    roles += best((4, 5), (("ankle_pitch", "ankle_roll"), ("ankle_roll", "ankle_pitch")))
+    limit = math.cos(ROLE_AXIS_TOLERANCE)
+    for i, role in enumerate(roles):
+        if cos[i, column[role]] < limit - 1e-12:
             raise ParameterError(
                 f"joint_axes[{i}]",
-                tuple(a.round(4)),
-                "an axis along x, y or z of the pelvis frame at the zero pose",
+                tuple(float(v) for v in a[i].round(4)),
+                f"a {role.replace('_', ' ')} axis within "
+                f"{math.degrees(ROLE_AXIS_TOLERANCE):.0f} deg of the pelvis {_ROLE_DIRECTION[role]}"
+                " axis at the zero pose (joints 1-3: the hip, 4: the knee, 5-6: the ankle)",
             )
-        direction = "xyz"[k]
-        if i < 3:
-            roles.append({"z": "hip_yaw", "x": "hip_roll", "y": "hip_pitch"}[direction])
-        elif i == 3:
-            roles.append("knee" if direction == "y" else "?")
-        else:
-            roles.append({"y": "ankle_pitch", "x": "ankle_roll"}.get(direction, "?"))
-    if sorted(roles) != sorted(LEG_JOINTS):
-        raise ParameterError(
-            "joint_axes",
-            roles,
-            "a hip (yaw, roll, pitch in any order), a knee (pitch) and an ankle (pitch and roll)",
-        )
     return tuple(roles)
 
 
@@ -244,9 +259,20 @@ class Robot:
     base_body : str
         The model's floating-base (pelvis/trunk) body.
     servos : tuple
-        The 12 leg actuators (:class:`bipedlab.lipm.robot_model.Servo`) of a model file.
+        The 12 servos (:class:`bipedlab.lipm.servos.Servo`) that drive the legs in simulation: the
+        model's position servos, or bipedlab's joint PD (``source="derived"``) where the model has
+        torque motors, no actuator or servos too weak to hold it up (:mod:`bipedlab.lipm.servos`);
+        a profile may replace them.
     standing_com_height : float or None
-        CoM height above the soles in the model's standing pose (keyframe ``home`` or zero pose), m.
+        CoM height above the soles in the standing pose (:attr:`standing_pose`), m.
+    foot_contacts : tuple[tuple[str, ...], tuple[str, ...]]
+        Each foot's floor-contact geoms, described (:mod:`bipedlab.lipm.soles`).
+    standing_pose : str
+        Where the standing pose comes from: ``"keyframe NAME"`` (the model's, when it stands) or
+        ``"derived"`` (the legs by IK at the gait's CoM height, soles level under the hips).
+    standing_joints : tuple[float, ...]
+        The standing pose's 12 leg joint angles, rad (model convention); every simulation starts
+        from it.
     """
 
     name: str
@@ -271,6 +297,9 @@ class Robot:
     base_body: str = ""
     servos: tuple = ()
     standing_com_height: float | None = None
+    foot_contacts: tuple = ()
+    standing_pose: str = ""
+    standing_joints: tuple = ()
     _signs: np.ndarray = field(init=False, repr=False, compare=False)
     _roles: tuple[str, ...] = field(init=False, repr=False, compare=False)
     _chains: tuple[LegChain, LegChain] = field(init=False, repr=False, compare=False)
@@ -371,8 +400,8 @@ class Robot:
 
     @property
     def hip_width(self) -> float:
-        """Distance between the hips' first axes, m."""
-        return 2.0 * abs(self.hip_yaw_origin[1])
+        """Distance between the hip centres (:attr:`hip_yaw_origin` + :attr:`hip_offset`), m."""
+        return 2.0 * abs(self.hip_yaw_origin[1] + self.hip_offset[1])
 
     @property
     def pelvis_to_sole(self) -> float:
@@ -803,8 +832,10 @@ def _from_description(desc, name: str) -> Robot:
     )
     thigh = float(np.linalg.norm(hip - knee_point))
     shank = float(np.linalg.norm(ankle - _line_point(anchors[3], axes[3], ankle)))
-    sole = np.asarray(left.sole)
-    ankle_height = float(ankle[2] - sole[2])
+    # Along the sole frame (the pelvis frame at the zero pose for a level sole).
+    to_sole = left.sole_matrix.T
+    sole = to_sole @ np.asarray(left.sole)
+    ankle_height = float((to_sole @ ankle)[2] - sole[2])
     x0, x1, y0, y1 = desc.sole_rect
     sole_center = (
         round(float((x0 + x1) / 2 - sole[0]), 9),
@@ -820,7 +851,7 @@ def _from_description(desc, name: str) -> Robot:
         c_lo, c_hi = _CANONICAL_RANGE[role]
         lower.append(lo if lo is not None else (c_lo if sign > 0 else -c_hi))
         upper.append(hi if hi is not None else (c_hi if sign > 0 else -c_lo))
-    hip_width = 2.0 * abs(origin[1])
+    hip_width = 2.0 * abs(hip[1])
     leg = thigh + shank
     foot_width = y1 - y0
     limits = derive_limits(leg, hip_width, foot_width, abs(sole_center[1]))
@@ -847,12 +878,13 @@ def _from_description(desc, name: str) -> Robot:
         source=desc.source,
         base_body=desc.base_body,
         servos=desc.servos,
-        standing_com_height=desc.standing_com_height,
+        foot_contacts=desc.foot_contacts,
     )
+    _check_six_dof(robot)
     # The stance: level soles under the hips, hip-to-ankle STANCE_EXTENSION of the leg. The CoM
     # offset is the whole body's CoM in that stance; z_c follows from it (two passes: the legs'
     # mass moves a little as the knees bend).
-    from bipedlab.lipm.robot_model import pose_com, swing_inertia
+    from bipedlab.lipm.robot_model import joint_inertias, pose_com
 
     lower_a, upper_a = np.asarray(lower), np.asarray(upper)
     extension = STANCE_EXTENSION
@@ -866,17 +898,102 @@ def _from_description(desc, name: str) -> Robot:
         extension = round(extension + 0.02, 2)
     com = pose_com(desc, q)
     com_height = hip_height + float(com[2])
+    inertias = joint_inertias(desc, q)
+    servos = _drive_servos(robot, desc, q, inertias)
     step = STEP_LENGTH_RATIO * leg
     reach = extension * leg
-    pitch = names[idx["hip_pitch"]]
-    inertia = swing_inertia(desc, q, pitch)
-    torque = desc.servos[idx["hip_pitch"]].torque_limit
-    t_swing = swing_time(2.0 * math.asin(min(1.0, 0.5 * step / reach)), inertia, torque)
-    ankle = desc.servos[idx["ankle_pitch"]].torque_limit
+    hip_pitch = idx["hip_pitch"]
+    torque = servos[hip_pitch].torque_limit
+    t_swing = swing_time(2.0 * math.asin(min(1.0, 0.5 * step / reach)), inertias[hip_pitch], torque)
+    ankle = servos[idx["ankle_pitch"]].torque_limit
     half_sole = max(x1 - sole[0], sole[0] - x0)
     reach = ankle / (desc.mass * GRAVITY * half_sole) if desc.mass > 0 else 1.0
     gait = derive_gait(leg, hip_width, com_height, t_swing, ankle_reach=reach)
-    return replace(robot, com_offset=tuple(round(float(v), 6) for v in com), gait=gait)
+    if desc.standing_pose:  # the model's keyframe stands
+        key = desc.home_qpos
+        model = desc.model
+        adr = [int(model.jnt_qposadr[model.joint(n).id]) for n in names]
+        standing = (desc.standing_pose, tuple(float(key[a]) for a in adr), desc.standing_com_height)
+    else:
+        standing = ("derived", tuple(float(v) for v in q), gait.com_height)
+    return replace(
+        robot,
+        com_offset=tuple(round(float(v), 6) for v in com),
+        gait=gait,
+        servos=servos,
+        standing_pose=standing[0],
+        standing_joints=standing[1],
+        standing_com_height=standing[2],
+    )
+
+
+def _drive_servos(robot: Robot, desc, q: np.ndarray, inertias: np.ndarray) -> tuple:
+    """The servos that drive the legs: the model's, when all twelve are position servos strong
+    enough to hold the robot up; else bipedlab's PD on all twelve (a consistent set), from the
+    loads of the stance ``q`` (:mod:`bipedlab.lipm.servos`)."""
+    from bipedlab.lipm.servos import derive_servo, stance_loads, too_weak
+
+    weight = desc.mass * GRAVITY
+    x0, x1, y0, y1 = desc.sole_rect
+    loads = np.concatenate(
+        [
+            stance_loads(chain, q[6 * leg : 6 * leg + 6], rect, weight)[0]
+            for leg, (chain, rect) in enumerate(
+                zip(robot.chains, ((x0, x1, y0, y1), (x0, x1, -y1, -y0)))
+            )
+        ]
+    )
+    notes = []
+    for servo, load in zip(desc.servos, loads):
+        if servo.kind == "position":
+            weak = too_weak(servo, float(load))
+            notes.append(
+                f"position servo kp {servo.kp:g} too weak: {load:.3g} N m on one leg needs "
+                f"{load / servo.kp:.2f} rad of error"
+                if weak
+                else ""
+            )
+        else:
+            notes.append(
+                {"none": "no actuator", "motor": "torque motor"}.get(
+                    servo.kind, f"{servo.kind} actuator"
+                )
+            )
+    if not any(notes):
+        return tuple(desc.servos)
+    first = next(i for i, n in enumerate(notes) if n)
+    out = []
+    for k, (servo, note) in enumerate(zip(desc.servos, notes)):
+        out.append(
+            derive_servo(
+                servo,
+                float(loads[k]),
+                float(inertias[k]),
+                weight * robot.leg_length,
+                float(desc.model.opt.timestep),
+                note or f"with the set ({desc.servos[first].joint}: {notes[first].split(':')[0]})",
+            )
+        )
+    return tuple(out)
+
+
+def _check_six_dof(robot: Robot) -> None:
+    """Refuse a leg whose six axes cannot set the sole's position and orientation (a singular
+    Jacobian with the knee bent)."""
+    for side, chain in zip(("left", "right"), robot.chains):
+        q = np.zeros(6)
+        q[robot.role_index("knee")] = 0.6 * robot.joint_signs[robot.role_index("knee")]
+        _, _, jac = chain_fk(chain, q[None], jacobian=True)
+        scaled = jac[0].copy()
+        scaled[:3] /= max(robot.leg_length, 1e-9)  # metres per leg length, like the radians
+        sv = np.linalg.svd(scaled, compute_uv=False)
+        if sv[-1] < 1e-6 * sv[0]:
+            raise ParameterError(
+                f"{side} leg",
+                chain.joint_names,
+                "six joint axes that can set the sole's position and orientation (these span "
+                "fewer than six directions)",
+            )
 
 
 def _stance(robot: Robot, pelvis_height: float) -> np.ndarray:
