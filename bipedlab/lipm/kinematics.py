@@ -37,7 +37,13 @@ from typing import NamedTuple
 import numpy as np
 
 from bipedlab.errors import ParameterError, UnreachableError
-from bipedlab.lipm.leg_ik import chain_transforms, solve_chain_ik
+from bipedlab.lipm.leg_ik import (
+    chain_fk,
+    chain_transforms,
+    rotation_error,
+    rotation_matrices,
+    solve_chain_ik,
+)
 from bipedlab.lipm.robots import LEG_JOINTS, Robot
 
 LEFT, RIGHT = 1, -1
@@ -304,13 +310,46 @@ def solve_leg_ik(
     return q[0] if single else q
 
 
+KNEE_SEED = 0.25
+"""Least knee flexion (rad) of the general IK's seed: Newton started on the flexed branch stays
+there."""
+
+HOMOTOPY_STEPS = 12
+"""Targets a pose that Newton misses from its seed is approached in, from the standing pose."""
+
+
 def _general(robot: Robot, side: int, pos, rot, q_can, dist, steps, times) -> np.ndarray:
-    """Newton on the exact chain from the closed form of the nearest canonical leg."""
+    """Newton on the exact chain from the closed form of the nearest canonical leg; a pose it misses
+    (or reaches with the knee bent backward) is approached again step by step from the standing
+    pose (a homotopy: the same branch throughout)."""
+    leg = 0 if side == LEFT else 1
     order = [LEG_JOINTS.index(role) for role in robot.roles]
-    seed = q_can[:, order] * _signs(robot, side)
-    chain = robot.chains[0 if side == LEFT else 1]
+    signs = _signs(robot, side)
+    knee = robot.role_index("knee")
+    seed = q_can[:, order] * signs
+    straight = robot.knee_straight[leg]
+    seed[:, knee] = straight + signs[knee] * np.maximum(q_can[:, 3], KNEE_SEED)
+    chain = robot.chains[leg]
     q, residual = solve_chain_ik(chain, pos, rot, seed)
-    bad = residual > UNREACHED_TOL
+
+    def missed(q, residual):
+        backward = signs[knee] * (q[:, knee] - straight) < -1e-9
+        return ~(residual <= UNREACHED_TOL) | backward
+
+    bad = missed(q, residual)
+    if np.any(bad):
+        q_ref = _reference_stance(robot, leg)
+        p_ref, r_ref = chain_fk(chain, q_ref[None])
+        idx = np.flatnonzero(bad)
+        q_h = np.repeat(q_ref[None], len(idx), 0)
+        turn = rotation_error(rot[idx], np.repeat(r_ref, len(idx), 0))  # R* R_ref^T as a vector
+        for k in range(1, HOMOTOPY_STEPS + 1):
+            s = k / HOMOTOPY_STEPS
+            target_p = p_ref + s * (pos[idx] - p_ref)
+            target_r = rotation_matrices(s * turn) @ r_ref
+            q_h, res_h = solve_chain_ik(chain, target_p, target_r, q_h)
+        q[idx], residual[idx] = q_h, res_h
+        bad = missed(q, residual)
     if np.any(bad):
         i, step, time = _first_bad(bad, steps, times)
         raise UnreachableError(
@@ -321,6 +360,21 @@ def _general(robot: Robot, side: int, pos, rot, q_can, dist, steps, times) -> np
             time,
         )
     return q
+
+
+def _reference_stance(robot: Robot, leg: int) -> np.ndarray:
+    """(6,) a leg's standing joint angles: the robot's standing pose, else the knee flexed by
+    ``2 KNEE_SEED`` with the sole level under it (solved once from the straight leg)."""
+    if robot.standing_joints:
+        return np.asarray(robot.standing_joints[6 * leg : 6 * leg + 6], dtype=float)
+    chain = robot.chains[leg]
+    signs = _signs(robot, LEFT if leg == 0 else RIGHT)
+    knee = robot.role_index("knee")
+    q = np.zeros(6)
+    q[knee] = robot.knee_straight[leg] + signs[knee] * 2 * KNEE_SEED
+    pos, _ = chain_fk(chain, q[None])
+    q, _ = solve_chain_ik(chain, pos, np.eye(3)[None], q[None])
+    return q[0]
 
 
 def _closed_form(robot: Robot, side: int, pos, r, yaw):

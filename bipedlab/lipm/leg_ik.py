@@ -114,6 +114,29 @@ def rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
+def rotation_matrices(vectors) -> np.ndarray:
+    """Rotations given as axis times angle (the inverse of :func:`rotation_error`'s vector).
+
+    Parameters
+    ----------
+    vectors : array_like
+        (n, 3) rotation vectors, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3, 3) rotation matrices.
+    """
+    v = np.asarray(vectors, dtype=float).reshape(-1, 3)
+    angle = np.linalg.norm(v, axis=1)
+    axis = v / np.maximum(angle, 1e-300)[:, None]
+    k = np.zeros((len(v), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    k -= np.swapaxes(k, 1, 2)
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
 def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
     """Sole pose of ``chain`` at joint angles ``q`` (product of exponentials, module docstring).
 
@@ -273,6 +296,7 @@ __all__ = [
     "chain_fk",
     "chain_transforms",
     "rotation_error",
+    "rotation_matrices",
     "rotations",
     "solve_chain_ik",
 ]

@@ -304,6 +304,7 @@ class Robot:
     _roles: tuple[str, ...] = field(init=False, repr=False, compare=False)
     _chains: tuple[LegChain, LegChain] = field(init=False, repr=False, compare=False)
     _closed_form: bool = field(init=False, repr=False, compare=False)
+    _knee_straight: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if len(self.joint_names) != 12 or len(self.joint_axes) != 12:
@@ -325,6 +326,22 @@ class Robot:
             "_closed_form",
             roles == LEG_JOINTS and (self.legs is None or _same_kinematics(chains, canonical)),
         )
+        object.__setattr__(self, "_knee_straight", self._straight_knees())
+
+    def _straight_knees(self) -> np.ndarray:
+        """(2,) the knee angle of each leg at which the hip centre and the ankle centre are farthest
+        apart (the straight leg, the IK's branch boundary), the hip joints at zero."""
+        k = self._roles.index("knee")
+        out = []
+        for side, chain in zip((1.0, -1.0), self._chains):
+            hip = (np.asarray(self.hip_yaw_origin) + np.asarray(self.hip_offset)) * [1, side, 1]
+            ankle = np.asarray(chain.sole) + chain.sole_matrix[:, 2] * self.ankle_height
+            w, a = chain.axis_array[k], chain.anchor_array[k]
+            w = w / np.linalg.norm(w)
+            u, v = hip - a, ankle - a
+            u, v = u - w * (w @ u), v - w * (w @ v)
+            out.append(float(np.arctan2(w @ np.cross(v, -u), v @ -u)))
+        return np.array(out)
 
     def _canonical_chains(self) -> tuple[LegChain, LegChain]:
         """The closed-form leg of the scalar lengths as two chains (left, right)."""
@@ -381,6 +398,13 @@ class Robot:
             For a name that is not a role.
         """
         return self._roles.index(role)
+
+    @property
+    def knee_straight(self) -> np.ndarray:
+        """(2,) left and right knee angle (model convention) that straightens the leg, rad: 0 for
+        a leg whose thigh and shank line up at the zero pose; the knee flexes from it in the
+        direction of :attr:`joint_signs`."""
+        return self._knee_straight
 
     @property
     def chains(self) -> tuple[LegChain, LegChain]:
