@@ -24,12 +24,13 @@ def resolve_robot(option: str, text: str):
     :class:`ParameterError` naming ``option`` (one line, exit code 2)."""
     from bipedlab.lipm.robots import get_robot
 
+    shown = text if len(text) <= 80 else f"{text[:48]}...{text[-24:]}"
     try:
         return get_robot(text)
     except ModelNotFoundError as exc:
-        raise ParameterError(option, text, ROBOT_VALID, str(exc)) from None
+        raise ParameterError(option, shown, ROBOT_VALID, str(exc)) from None
     except ParameterError as exc:
-        raise ParameterError(option, text, ROBOT_VALID) from exc
+        raise ParameterError(option, shown, ROBOT_VALID) from exc
 
 
 @robot_app.command("inspect")
@@ -56,6 +57,8 @@ def inspect_cmd(
         ),
         ("hip width", f"{info['hip_width']:.4f}", "m"),
         ("sole", f"{info['sole']['length']:.3f} x {info['sole']['width']:.3f}", "m"),
+        ("foot contacts (left)", _contacts(info["legs"][0]["foot_contacts"]), ""),
+        ("standing pose", info["standing_pose"] or "-", ""),
         (
             "CoM height: straight legs / standing pose",
             f"{info['straight_leg_com_height']:.3f} / "
@@ -73,19 +76,45 @@ def inspect_cmd(
             "s",
         ),
     ]
+    print_table(f"Robot {info['name']}", rows, ("quantity", "value", "unit"))
+    joints = []
     for leg in info["legs"]:
         for j in leg["joints"]:
-            servo = j["servo"]
-            rows.append(
+            servo = j["servo"] or {}
+            limit = servo.get("torque_limit")
+            joints.append(
                 (
-                    f"{leg['side']} {j['role']}",
-                    f"{j['name']} axis {j['axis']} "
-                    f"[{j['lower']:.2f}, {j['upper']:.2f}]"
-                    + (f" {servo['kind']} kp {servo['kp']:g}" if servo else ""),
-                    "rad",
+                    j["name"],
+                    j["role"],
+                    " ".join(f"{v:.2f}" for v in j["axis"]),
+                    f"{j['lower']:.2f} {j['upper']:.2f}",
+                    f"{servo.get('kp', 0):.4g} / {servo.get('kv', 0):.3g}",
+                    "-" if limit is None else f"{limit:.4g}",
+                    f"{servo.get('source', '-')} {servo.get('kind', '')}",
                 )
             )
-    print_table(f"Robot {info['name']}", rows, ("quantity", "value", "unit"))
+    print_table(
+        "Leg joints, left then right (axis in the pelvis frame; kp N m/rad, kv N m s/rad)",
+        joints,
+        ("joint", "role", "axis", "range rad", "kp / kv", "max N m", "servo"),
+    )
+    notes = {
+        j["servo"]["note"]
+        for leg in info["legs"]
+        for j in leg["joints"]
+        if j["servo"] and j["servo"]["source"] != "model"
+    }
+    if notes:
+        print("derived: bipedlab's joint PD (bipedlab.lipm.servos) for " + "; ".join(sorted(notes)))
+
+
+def _contacts(contacts: list[str]) -> str:
+    """``"3 capsule (pair)"``-like summary of a foot's contact geoms."""
+    kinds: dict[str, int] = {}
+    for text in contacts:
+        key = text.split(" ")[0] + (" (pair)" if text.endswith("(pair)") else "")
+        kinds[key] = kinds.get(key, 0) + 1
+    return ", ".join(f"{n} {k}" for k, n in kinds.items()) or "-"
 
 
 @robot_app.command("urdf")

@@ -240,20 +240,103 @@ def compile_file(path: str | os.PathLike):
     OptionalDependencyError
         ``mujoco`` is not installed.
     """
-    p = Path(path).expanduser()
-    if not p.is_file():
-        raise ModelNotFoundError(f"model file {str(p)!r} does not exist")
-    resolved = p.resolve()
+    resolved = model_file(path).resolve()
     return _compiled(str(resolved), resolved.stat().st_mtime_ns)
+
+
+def _shown(text: str) -> str:
+    return text if len(text) <= 80 else f"{text[:48]}...{text[-24:]}"
+
+
+def model_file(path: str | os.PathLike, *, must_exist: bool = True) -> Path | None:
+    """``path`` as an existing model file (``~`` expanded).
+
+    Parameters
+    ----------
+    path : path-like
+    must_exist : bool
+        Raise when it is not a file; else return ``None``.
+
+    Returns
+    -------
+    Path or None
+
+    Raises
+    ------
+    ModelNotFoundError
+        It does not exist, is a directory, or cannot be read (a name too long for the system),
+        in one line with the name shortened to 80 characters.
+    """
+    p = Path(path).expanduser()
+    shown = _shown(str(path))
+    try:
+        if p.is_file():
+            return p
+        problem = "is a directory, not a model file" if p.is_dir() else "does not exist"
+    except OSError as exc:  # a name too long, a path through a file
+        problem = f"cannot be read ({exc.strerror or exc})"
+    if not must_exist:
+        return None
+    raise ModelNotFoundError(f"model file {shown!r} {problem}")
 
 
 @functools.lru_cache(maxsize=8)
 def _compiled(path: str, mtime_ns: int):
     mujoco = require_mujoco("reading a robot model file")
     try:
-        return mujoco.MjModel.from_xml_path(path)
+        if not is_urdf(path):
+            return mujoco.MjModel.from_xml_path(path)
+        return model_spec(path).compile()
     except ValueError as exc:  # MuJoCo's parse/compile errors
         raise ModelNotFoundError(f"cannot load {path!r}: {str(exc).splitlines()[0]}") from None
+
+
+def is_urdf(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a URDF (``.urdf``, or a ``<robot>`` document), not an MJCF.
+
+    Parameters
+    ----------
+    path : path-like
+
+    Returns
+    -------
+    bool
+    """
+    p = Path(path)
+    if p.suffix.lower() == ".urdf":
+        return True
+    try:
+        head = p.read_text(errors="replace")[:4000]
+    except OSError:
+        return False
+    return "<robot" in head and "<mujoco" not in head
+
+
+def model_spec(path: str | os.PathLike):
+    """The ``mujoco.MjSpec`` of a model file, as bipedlab compiles it.
+
+    A URDF keeps its links as bodies: MuJoCo's URDF loader would fuse the links fixed to their
+    parent, the root link (the base) into the world among them; ``fusestatic`` is turned off.
+
+    Parameters
+    ----------
+    path : path-like
+        An MJCF or URDF file.
+
+    Returns
+    -------
+    mujoco.MjSpec
+
+    Raises
+    ------
+    ValueError
+        MuJoCo cannot parse it.
+    """
+    mujoco = require_mujoco("reading a robot model file")
+    spec = mujoco.MjSpec.from_file(str(path))
+    if is_urdf(path):
+        spec.compiler.fusestatic = False
+    return spec
 
 
 # ---------------------------------------------------------------------------------------------
@@ -788,8 +871,11 @@ __all__ = [
     "compile_file",
     "find_legs",
     "find_model_file",
+    "is_urdf",
     "joint_inertias",
     "load_builtin",
+    "model_file",
+    "model_spec",
     "pose_com",
     "read_model",
     "repo_root",

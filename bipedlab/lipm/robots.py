@@ -544,9 +544,10 @@ class Robot:
         Returns
         -------
         dict
-            Legs with joints (role, axis, anchor in the pelvis frame in m, limits in rad, servo),
-            link lengths (m), sole, mass (kg), CoM heights (m), whether the closed-form IK fits, and the
-            derived gait and step limits.
+            Legs with joints (role, axis, anchor in the pelvis frame in m, limits in rad, servo and
+            where it comes from: ``"model"`` or ``"derived"`` with the reason), foot contact geoms,
+            link lengths (m), sole, mass (kg), CoM heights (m), the standing pose, whether the
+            closed-form IK fits, and the derived gait and step limits.
         """
         legs = []
         for side, chain in zip(("left", "right"), self.chains):
@@ -573,6 +574,8 @@ class Robot:
                             else None,
                             "armature": servo.armature,
                             "damping": servo.damping,
+                            "source": servo.source,
+                            "note": servo.note,
                         },
                     }
                 )
@@ -580,7 +583,11 @@ class Robot:
                 {
                     "side": side,
                     "foot_body": chain.foot_body,
+                    "foot_contacts": list(self.foot_contacts[off // 6])
+                    if self.foot_contacts
+                    else [],
                     "sole_point": list(chain.sole),
+                    "sole_rotation": [list(row) for row in chain.sole_rotation],
                     "joints": joints,
                 }
             )
@@ -605,6 +612,8 @@ class Robot:
             "com_offset": list(self.com_offset),
             "straight_leg_com_height": self.straight_leg_com_height,
             "standing_com_height": self.standing_com_height,
+            "standing_pose": self.standing_pose,
+            "standing_joints": list(self.standing_joints),
             "gait": dict(vars(self.gait)),
             "step_limits": dict(vars(self.limits)),
             "legs": legs,
@@ -1125,11 +1134,15 @@ def get_robot(name: str | os.PathLike | Robot) -> Robot:
     key = text.lower()
     if key in ROBOT_NAMES:
         return _cached(key, 0)
+    from bipedlab.lipm.robot_model import model_file
+
     p = Path(text).expanduser()
-    if p.suffix.lower() in MODEL_SUFFIXES or p.is_file():
-        if not p.is_file():
-            raise ModelNotFoundError(f"model file {text!r} does not exist")
-        resolved = p.resolve()
+    try:
+        exists = p.exists()
+    except OSError:  # a name too long for the system: not a file
+        exists = False
+    if p.suffix.lower() in MODEL_SUFFIXES or exists:
+        resolved = model_file(p).resolve()
         return _cached(str(resolved), resolved.stat().st_mtime_ns)
     raise ParameterError("robot", name, " or ".join(ROBOT_NAMES) + " or an MJCF/URDF file")
 

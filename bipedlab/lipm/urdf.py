@@ -3,7 +3,8 @@ Pinocchio and placo.
 
 Every link frame is the pelvis frame translated to its joint's anchor (the model's zero pose), so
 each joint's ``origin`` is the difference of consecutive anchors and its ``axis`` the joint axis;
-the foot link carries the sole as a 5 mm box under the sole point. Masses: the whole mass in the
+the foot link carries the sole as a 5 mm box whose bottom face is the sole (turned with the sole
+frame when the sole is not level at the zero pose). Masses: the whole mass in the
 trunk at the CoM offset, 10 g per leg link (URDF loaders reject massless moving links); the leg
 links' real inertias are the model file's business, this file is for kinematics.
 """
@@ -65,14 +66,15 @@ def robot_urdf(robot) -> str:
         for i, name in enumerate(chain.joint_names):
             link = f"{name}_link"
             extra = ""
-            if i == 5:  # the foot: the sole box
+            if i == 5:  # the foot: the sole box, its bottom face the sole
                 side = 1.0 if leg == 0 else -1.0
-                centre = np.asarray(chain.sole) + np.array(
-                    [robot.sole_center[0], side * robot.sole_center[1], -SOLE_THICKNESS / 2]
+                frame = chain.sole_matrix
+                centre = np.asarray(chain.sole) + frame @ np.array(
+                    [robot.sole_center[0], side * robot.sole_center[1], SOLE_THICKNESS / 2]
                 )
                 extra = (
-                    f'<collision><origin xyz="{_v(centre - anchors[i])}"/><geometry><box '
-                    f'size="{_v((robot.foot_length, robot.foot_width, SOLE_THICKNESS))}"/>'
+                    f'<collision><origin xyz="{_v(centre - anchors[i])}" rpy="{_v(_rpy(frame))}"/>'
+                    f'<geometry><box size="{_v((robot.foot_length, robot.foot_width, SOLE_THICKNESS))}"/>'
                     "</geometry></collision>"
                 )
             out.append(f"<link name={quoteattr(link)}>{_inertial(LINK_MASS)}{extra}</link>")
@@ -86,6 +88,12 @@ def robot_urdf(robot) -> str:
             parent, previous = link, anchors[i]
     out.append("</robot>")
     return "\n".join(out) + "\n"
+
+
+def _rpy(rot: np.ndarray) -> tuple[float, float, float]:
+    """URDF's fixed-axis roll, pitch, yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    pitch = float(np.arcsin(np.clip(-rot[2, 0], -1.0, 1.0)))
+    return float(np.arctan2(rot[2, 1], rot[2, 2])), pitch, float(np.arctan2(rot[1, 0], rot[0, 0]))
 
 
 def _effort(robot, i: int) -> float:

@@ -38,7 +38,13 @@ from pathlib import Path
 import numpy as np
 
 from bipedlab.errors import ModelNotFoundError
-from bipedlab.lipm.robot_model import base_body_id, compile_file, load_builtin, require_mujoco
+from bipedlab.lipm.robot_model import (
+    base_body_id,
+    compile_file,
+    load_builtin,
+    model_spec,
+    require_mujoco,
+)
 from bipedlab.lipm.robots import ROBOT_NAMES
 from bipedlab.lipm.servos import Servo, hold_servo, read_servo
 from bipedlab.lipm.soles import contact_geoms, floor_geoms, support_points
@@ -402,7 +408,7 @@ def completed_model(path: str | os.PathLike, base_body: str, joint_names, feet) 
 def _completed(path: str, mtime_ns: int, base_body: str, joint_names, feet):
     mujoco = require_mujoco()
     try:
-        spec = mujoco.MjSpec.from_file(path)
+        spec = model_spec(path)
         base = spec.body(base_body)
         if base is None:
             raise ModelNotFoundError(f"{path}: no body named {base_body!r}")
@@ -413,7 +419,7 @@ def _completed(path: str, mtime_ns: int, base_body: str, joint_names, feet):
             floor = spec.worldbody.add_geom(
                 name=FLOOR_NAME, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05]
             )
-            spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], directional=True)
+            spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1])
             _pair_feet_with(mujoco, spec, floor, feet)
         actuated = {a.target for a in spec.actuators if a.trntype == mujoco.mjtTrn.mjTRN_JOINT}
         for name in joint_names:
