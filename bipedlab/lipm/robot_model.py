@@ -575,7 +575,7 @@ def _keyframe(mujoco, model) -> tuple[str, np.ndarray, np.ndarray]:
     return label, model.key_qpos[key].copy(), model.key_ctrl[key].copy()
 
 
-KEYFRAME_TILT = 0.05
+KEYFRAME_TILT = 0.02
 """Largest sole tilt (rad) of a keyframe that stands."""
 
 KEYFRAME_STEP = 0.005

@@ -10,8 +10,9 @@ geoms in the world body; a model without one (a bare robot, a URDF) has the geom
 bitmask (or, failing those, those named in any ``<pair>``) as its contact geoms.
 
 **The sole frame.** The sole is the plane a foot rests flat on: of the supporting planes of the
-convex hull of its contact geoms (box corners, mesh vertices, cylinder rims, the centres of spheres
-and the segments of capsules, whose radius offsets the plane), the one whose normal is nearest the
+convex hull of its contact geoms (box corners, mesh vertices, the rims of a standing cylinder's
+discs; the centres of spheres and the axes of capsules and lying cylinders, whose radius offsets the
+plane), the one whose normal is nearest the
 pelvis' down direction at the zero pose (:func:`sole_rotation`); when the geoms are coplanar (the
 G1's four spheres), their plane; when collinear (one capsule), the plane through the line nearest
 level. Most models have level soles at the zero pose; the Berkeley Humanoid's are pitched 10 deg.
@@ -195,7 +196,9 @@ def _core_points(mujoco, model, data, g: int) -> np.ndarray:
         return c[None]
     if kind == types.mjGEOM_CAPSULE:
         return np.array([c + r[:, 2] * size[1], c - r[:, 2] * size[1]])
-    if kind == types.mjGEOM_CYLINDER:
+    if kind == types.mjGEOM_CYLINDER and abs(r[2, 2]) < np.sqrt(0.5):  # lying: rests on its side
+        return np.array([c + r[:, 2] * size[1], c - r[:, 2] * size[1]])
+    if kind == types.mjGEOM_CYLINDER:  # standing: rests on an end disc
         angle = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
         rim = size[0] * (np.outer(np.cos(angle), r[:, 0]) + np.outer(np.sin(angle), r[:, 1]))
         return np.concatenate([c + r[:, 2] * size[1] + rim, c - r[:, 2] * size[1] + rim])

@@ -118,7 +118,9 @@ class SimModel:
         :attr:`~bipedlab.lipm.robots.Robot.standing_joints`, the other joints at ``rest_qpos``, the
         base level (or as the standing keyframe has it) with the lowest sole point on the floor.
     standing_ctrl : numpy.ndarray
-        (nu,) the actuator targets that hold it.
+        (nu,) the actuator targets that hold it: each position servo's target is its joint's
+        standing angle plus the static torque it carries there over its kp (the weight shared
+        by the two feet).
     """
 
     name: str
@@ -617,9 +619,7 @@ def build_sim_model(robot, source: str, model, torso: str, feet: tuple[str, str]
         world = base_pos + base_rot @ ankle
         offsets[i] = data.xmat[body].reshape(3, 3).T @ (world - data.xpos[body])
     standing = _standing_qpos(mujoco, model, robot, legs, rest_qpos, foot_bodies, foot_geoms, base)
-    ctrl = np.zeros(model.nu)
-    ctrl[held] = held_targets
-    ctrl[[j.actuator for j in legs]] = standing[[j.qpos for j in legs]]
+    ctrl = _standing_ctrl(mujoco, model, standing, legs, held, held_targets, foot_bodies, offsets)
     return SimModel(
         robot.name,
         source,
@@ -639,6 +639,52 @@ def build_sim_model(robot, source: str, model, torso: str, feet: tuple[str, str]
         standing,
         ctrl,
     )
+
+
+def _standing_ctrl(mujoco, model, qpos, legs, held, held_targets, feet, ankles) -> np.ndarray:
+    """Targets holding ``qpos`` still on both feet: each position servo's target is its joint's
+    angle plus the static torque it must supply over its kp (``mj_inverse`` at rest, the ground
+    carrying the base's load as the least-norm pair of wrenches at the two ankles)."""
+    ctrl = np.zeros(model.nu)
+    ctrl[held] = held_targets
+    ctrl[[j.actuator for j in legs]] = qpos[[j.qpos for j in legs]]
+    base_adr = model.body_jntadr[model.body_rootid[feet[0]]]
+    if base_adr < 0 or model.jnt_type[base_adr] != mujoco.mjtJoint.mjJNT_FREE:
+        return ctrl
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    saved = model.opt.disableflags
+    model.opt.disableflags = saved | int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)  # the feet's
+    try:  # wrenches below stand for the contacts; the model may be shared: restore its flags
+        mujoco.mj_forward(model, data)
+        data.qacc[:] = 0.0
+        mujoco.mj_inverse(model, data)
+    finally:
+        model.opt.disableflags = saved
+    needed = data.qfrc_inverse.copy()
+    base = slice(int(model.jnt_dofadr[base_adr]), int(model.jnt_dofadr[base_adr]) + 6)
+    jacobians = []
+    jac_p, jac_r = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    for body, offset in zip(feet, ankles):
+        point = data.xpos[body] + data.xmat[body].reshape(3, 3) @ offset
+        mujoco.mj_jac(model, data, jac_p, jac_r, point, body)
+        jacobians.append(np.vstack([jac_p, jac_r]))
+    b = np.hstack([j[:, base].T for j in jacobians])  # (6, 12): the wrenches' force on the base
+    wrench = b.T @ np.linalg.lstsq(b @ b.T, needed[base], rcond=None)[0]
+    torque = needed - jacobians[0].T @ wrench[:6] - jacobians[1].T @ wrench[6:]
+    for a in range(model.nu):
+        kp = float(model.actuator_gainprm[a, 0])
+        position = (
+            model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE
+            and kp > 0
+            and abs(model.actuator_biasprm[a, 1] + kp) < 1e-9 * kp
+            and model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+        )
+        if position:
+            gear = float(model.actuator_gear[a, 0])
+            dof = int(model.jnt_dofadr[model.actuator_trnid[a, 0]])
+            ctrl[a] += torque[dof] / (kp * gear * gear) * gear  # length target = gear q
+    return ctrl
 
 
 def _held(mujoco, model, held, rest_qpos, rest_ctrl):
