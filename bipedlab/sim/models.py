@@ -9,8 +9,9 @@ What a model file lacks for simulation is added, the same way for every robot:
 * **a free base, a floor, leg actuators** (a URDF through MuJoCo's loader has a fixed base, no floor
   and no actuators; a bare MJCF robot no floor): the file is read as a ``mujoco.MjSpec``, the base
   gets a free joint, the world a floor plane (and a ``<pair>`` with each foot contact geom that the
-  floor's collision bitmask would miss) and a light, each unactuated leg joint a motor; the spec is
-  compiled once per file version (:func:`completed_model`);
+  floor's collision bitmask would miss) and a light, each unactuated leg joint a motor, and a URDF
+  MuJoCo's ``implicitfast`` integrator (URDF cannot name one); the spec is compiled once per file
+  version (:func:`completed_model`);
 * **the servos**: the robot's :attr:`~bipedlab.lipm.robots.Robot.servos` (the model's position
   servos, or bipedlab's derived joint PD, or a profile's) are written into a copy of the compiled
   model, each leg actuator becoming the position servo ``kp (target - q) - kv qdot`` with gear 1 and
@@ -41,6 +42,7 @@ from bipedlab.errors import ModelNotFoundError
 from bipedlab.lipm.robot_model import (
     base_body_id,
     compile_file,
+    is_urdf,
     load_builtin,
     model_spec,
     require_mujoco,
@@ -416,6 +418,10 @@ def _completed(path: str, mtime_ns: int, base_body: str, joint_names, feet):
             raise ModelNotFoundError(f"{path}: no body named {base_body!r}")
         if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in base.joints):
             base.add_freejoint()
+        if is_urdf(path):  # URDF cannot choose one: MuJoCo's implicit-in-velocity integrator, the
+            # one it recommends for servo-driven robots (light URDF links without rotor inertia
+            # make the explicit Euler default unstable under PD gains)
+            spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         planes = [g for g in spec.worldbody.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE]
         if not planes:
             floor = spec.worldbody.add_geom(
