@@ -58,7 +58,12 @@ def inspect_cmd(
         ("hip width", f"{info['hip_width']:.4f}", "m"),
         ("sole", f"{info['sole']['length']:.3f} x {info['sole']['width']:.3f}", "m"),
         ("foot contacts (left)", _contacts(info["legs"][0]["foot_contacts"]), ""),
-        ("standing pose", info["standing_pose"] or "-", ""),
+        (
+            "standing pose",
+            (info["standing_pose"] or "-")
+            + (f" ({info['standing_note']})" if info["standing_note"] else ""),
+            "",
+        ),
         (
             "CoM height: straight legs / standing pose",
             f"{info['straight_leg_com_height']:.3f} / "

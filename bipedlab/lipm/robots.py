@@ -273,6 +273,8 @@ class Robot:
     standing_joints : tuple[float, ...]
         The standing pose's 12 leg joint angles, rad (model convention); every simulation starts
         from it.
+    standing_note : str
+        Why a derived standing pose: ``"no keyframe"``, or why the model's keyframe does not stand.
     """
 
     name: str
@@ -300,6 +302,7 @@ class Robot:
     foot_contacts: tuple = ()
     standing_pose: str = ""
     standing_joints: tuple = ()
+    standing_note: str = ""
     _signs: np.ndarray = field(init=False, repr=False, compare=False)
     _roles: tuple[str, ...] = field(init=False, repr=False, compare=False)
     _chains: tuple[LegChain, LegChain] = field(init=False, repr=False, compare=False)
@@ -614,6 +617,7 @@ class Robot:
             "standing_com_height": self.standing_com_height,
             "standing_pose": self.standing_pose,
             "standing_joints": list(self.standing_joints),
+            "standing_note": self.standing_note,
             "gait": dict(vars(self.gait)),
             "step_limits": dict(vars(self.limits)),
             "legs": legs,
@@ -949,6 +953,9 @@ def _from_description(desc, name: str) -> Robot:
         standing = (desc.standing_pose, tuple(float(key[a]) for a in adr), desc.standing_com_height)
     else:
         standing = ("derived", tuple(float(v) for v in q), gait.com_height)
+    note = ""
+    if not desc.standing_pose:
+        note = f"{desc.keyframe}: {desc.keyframe_problem}" if desc.keyframe else "no keyframe"
     return replace(
         robot,
         com_offset=tuple(round(float(v), 6) for v in com),
@@ -957,6 +964,7 @@ def _from_description(desc, name: str) -> Robot:
         standing_pose=standing[0],
         standing_joints=standing[1],
         standing_com_height=standing[2],
+        standing_note=note,
     )
 
 
