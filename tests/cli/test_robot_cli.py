@@ -81,3 +81,60 @@ def test_urdf_is_written_loads_in_mujoco_and_never_overwrites_a_foreign_file(cap
     foreign.write_text("<robot name='mine'/>")
     code, text, err = run(capsys, "robot", "urdf", "af10", "--out", str(foreign))
     assert code == 2 and "--out" in err and foreign.read_text() == "<robot name='mine'/>"
+
+
+FIVE_JOINT_LEGS = """<mujoco><worldbody><geom name="floor" type="plane" size="0 0 1"/>
+<body name="pelvis" pos="0 0 0.6"><freejoint/><geom type="box" size="0.1 0.15 0.1"/>
+{legs}</body></worldbody></mujoco>"""
+LEG = """<body pos="0 {y} -0.1"><joint name="{s}1" axis="0 0 1"/><geom size="0.02" mass="0.1"/>
+<body><joint name="{s}2" axis="1 0 0"/><geom size="0.02" mass="0.1"/>
+<body><joint name="{s}3" axis="0 1 0"/><geom size="0.02" mass="0.5"/>
+<body pos="0 0 -0.2"><joint name="{s}4" axis="0 1 0"/><geom size="0.02" mass="0.3"/>
+<body pos="0 0 -0.2"><joint name="{s}5" axis="0 1 0"/>
+<geom type="box" size="0.08 0.04 0.01" pos="0.02 0 -0.04"/></body></body></body></body></body>"""
+
+
+@pytest.mark.parametrize("case", ["directory", "long name", "five-joint legs"])
+def test_bad_robot_arguments_are_one_line_exit_2(capsys, tmp_path, case):
+    if case == "directory":
+        arg, needle = str(tmp_path), "is a directory"
+    elif case == "long name":
+        arg, needle = "r" * 300 + ".xml", "ROBOT"
+    else:
+        path = tmp_path / "five.xml"
+        legs = LEG.format(y=0.1, s="l") + LEG.format(y=-0.1, s="r")
+        path.write_text(FIVE_JOINT_LEGS.format(legs=legs))
+        arg, needle = str(path), "left leg has 5 hinge joints"
+    code, out, err = run(capsys, "robot", "inspect", arg)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "ROBOT" in lines[0] and needle in lines[0], err
+    assert "Traceback" not in err and out == "" and len(lines[0]) < 600
+
+
+def test_inspect_marks_the_derived_servos_of_torque_motors(capsys, tmp_path):
+    six = LEG.replace(
+        '<body pos="0 0 -0.2"><joint name="{s}5" axis="0 1 0"/>',
+        '<body pos="0 0 -0.2"><joint name="{s}5" axis="0 1 0"/><geom size="0.02" mass="0.1"/>'
+        '<body><joint name="{s}6" axis="1 0 0"/>',
+    ).replace("</body></body></body></body></body>", "</body></body></body></body></body></body>")
+    legs = six.format(y=0.1, s="l") + six.format(y=-0.1, s="r")
+    motors = "".join(
+        f'<motor joint="{s}{i}" ctrlrange="-40 40"/>' for s in "lr" for i in range(1, 7)
+    )
+    path = tmp_path / "motors.xml"
+    path.write_text(
+        FIVE_JOINT_LEGS.format(legs=legs).replace(
+            "</mujoco>", f"<actuator>{motors}</actuator></mujoco>"
+        )
+    )
+    code, out, err = run(capsys, "robot", "inspect", str(path), "--json")
+    assert code == 0, err
+    info = json.loads(out)
+    servos = [j["servo"] for leg in info["legs"] for j in leg["joints"]]
+    assert {s["source"] for s in servos} == {"derived"} and {s["note"] for s in servos} == {
+        "torque motor"
+    }
+    assert all(s["kind"] == "position" and s["kp"] > 0 and s["torque_limit"] == 40 for s in servos)
+    assert info["standing_pose"] == "derived" and info["standing_note"] == "no keyframe"
+    code, out, err = run(capsys, "robot", "inspect", str(path))
+    assert code == 0 and "derived" in out and "for torque motor" in out
