@@ -7,7 +7,8 @@ foot frame is the pelvis frame at the zero pose). With the product of exponentia
 
     g(q) = exp(xi_1 q_1) ... exp(xi_6 q_6) g0,    exp(xi_i q) x = a_i + R(w_i, q) (x - a_i),
 
-so the sole sits at p(q) = g(q) s0 with orientation R(q) = R(w_1, q_1) ... R(w_6, q_6). Joint i's
+so the sole sits at p(q) = g(q) s0 with orientation R(q) = R(w_1, q_1) ... R(w_6, q_6) R_s (R_s: the
+sole frame at the zero pose, the identity for a level sole). Joint i's
 current axis is w'_i = R(w_1, q_1) ... R(w_{i-1}, q_{i-1}) w_i through the moved point a'_i, and the
 geometric Jacobian of the sole pose (velocity of the sole point, angular velocity) is
 
@@ -44,6 +45,10 @@ _DAMPING = 1e-6  # lambda, in m or rad: keeps a step bounded at a singular (stra
 _MAX_STEP = 0.5  # rad: largest joint change of one step, so that far seeds do not overshoot
 
 
+IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+"""The identity rotation as nested tuples (a level sole's :attr:`LegChain.sole_rotation`)."""
+
+
 @dataclass(frozen=True)
 class LegChain:
     """One leg at its zero pose, in the pelvis frame (x forward, y left, z up).
@@ -60,6 +65,10 @@ class LegChain:
         The sole point (the ankle's projection on the sole plane), m.
     foot_body : str
         The model's body that carries the sole ("" for a generated robot).
+    sole_rotation : tuple[tuple[float, float, float], ...]
+        The sole frame at the zero pose: its x, y, z axes as the columns of a rotation matrix in the
+        pelvis frame (z up along the sole's normal); the identity for a sole that is level when
+        the legs are at zero (most models; the Berkeley Humanoid's are pitched 10 deg).
     """
 
     joint_names: tuple[str, ...]
@@ -67,6 +76,7 @@ class LegChain:
     axes: tuple[tuple[float, float, float], ...]
     sole: tuple[float, float, float]
     foot_body: str = ""
+    sole_rotation: tuple[tuple[float, float, float], ...] = IDENTITY
 
     @property
     def anchor_array(self) -> np.ndarray:
@@ -77,6 +87,11 @@ class LegChain:
     def axis_array(self) -> np.ndarray:
         """(6, 3) unit joint axes."""
         return np.asarray(self.axes, dtype=float)
+
+    @property
+    def sole_matrix(self) -> np.ndarray:
+        """(3, 3) :attr:`sole_rotation` as an array."""
+        return np.asarray(self.sole_rotation, dtype=float)
 
 
 def rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -99,6 +114,29 @@ def rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
+def rotation_matrices(vectors) -> np.ndarray:
+    """Rotations given as axis times angle (the inverse of :func:`rotation_error`'s vector).
+
+    Parameters
+    ----------
+    vectors : array_like
+        (n, 3) rotation vectors, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3, 3) rotation matrices.
+    """
+    v = np.asarray(vectors, dtype=float).reshape(-1, 3)
+    angle = np.linalg.norm(v, axis=1)
+    axis = v / np.maximum(angle, 1e-300)[:, None]
+    k = np.zeros((len(v), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    k -= np.swapaxes(k, 1, 2)
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
 def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
     """Sole pose of ``chain`` at joint angles ``q`` (product of exponentials, module docstring).
 
@@ -116,7 +154,7 @@ def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
     position : numpy.ndarray
         (n, 3) sole point in the pelvis frame, m.
     rotation : numpy.ndarray
-        (n, 3, 3) sole orientation.
+        (n, 3, 3) sole orientation (the sole frame's axes in the pelvis frame).
     jac : numpy.ndarray
         With ``jacobian``: (n, 6, 6) d(sole velocity, angular velocity) / dq, m/rad and rad/rad.
     """
@@ -135,6 +173,7 @@ def chain_fk(chain: LegChain, q, *, jacobian: bool = False):
         trans = trans + np.einsum("nij,nj->ni", rot, anchors[i] - r_i @ anchors[i])
         rot = rot @ r_i
     pos = rot @ np.asarray(chain.sole, dtype=float) + trans
+    rot = rot @ chain.sole_matrix
     if not jacobian:
         return pos, rot
     jac = np.empty((n, 6, 6))
@@ -257,6 +296,7 @@ __all__ = [
     "chain_fk",
     "chain_transforms",
     "rotation_error",
+    "rotation_matrices",
     "rotations",
     "solve_chain_ik",
 ]

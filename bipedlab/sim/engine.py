@@ -253,7 +253,9 @@ def run(
     dt = substeps * m.opt.timestep
     data = mujoco.MjData(m)
     data.ctrl[:] = 0.0
-    data.ctrl[sim.held_actuators] = sim.held_targets
+    # the joints the controller does not drive hold the standing pose (with their static torque)
+    held = sim.held_actuators
+    data.ctrl[held] = sim.held_targets if sim.standing_ctrl is None else sim.standing_ctrl[held]
     place_on_floor(sim, data, controller.start_pose())
     sensors = Sensors(sim)
     recorder = None

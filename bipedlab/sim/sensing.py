@@ -125,7 +125,9 @@ class Sensors:
         self.foot_of = np.full(model.ngeom, -1)
         for side, geoms in enumerate(sim.foot_geoms):
             self.foot_of[list(geoms)] = side
+        # the feet, the bodies their sole geoms sit on, and the bodies that carry the feet
         carriers = set(sim.foot_bodies) | {int(model.body_parentid[b]) for b in sim.foot_bodies}
+        carriers |= {int(model.geom_bodyid[g]) for geoms in sim.foot_geoms for g in geoms}
         self.allowed = np.isin(model.geom_bodyid, sorted(carriers))
         self._f6 = np.zeros(6)
         self.threshold = CONTACT_LOAD * sim.mass * GRAVITY
