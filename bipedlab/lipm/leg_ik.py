@@ -28,6 +28,7 @@ and inequality constraints over a whole body, is not needed for one leg with one
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,11 @@ MAX_ITERATIONS = 50
 
 _DAMPING = 1e-6  # lambda, in m or rad: keeps a step bounded at a singular (straight) knee
 _MAX_STEP = 0.5  # rad: largest joint change of one step, so that far seeds do not overshoot
+_EYE6 = np.eye(6)
+
+CONVERGED = 3e-3
+"""Error (m or rad) below which one Newton step of :class:`ChainSolver` is taken as converged: the
+error after it is of the order of its square."""
 
 
 IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
@@ -288,8 +294,139 @@ def solve_chain_ik(chain: LegChain, position, rotation, seed) -> tuple[np.ndarra
     return q, residual
 
 
+class ChainSolver:
+    """The same Newton IK for one pose at a time, warm-started from the last solution: the leg IK of
+    a control loop.
+
+    A control tick asks for a pose next to the last one, so one or two Newton steps from the last
+    angles reach it; this class does them with Python floats on the chain's constants, resolved
+    once (numpy's per-call cost on 3-vectors is larger than the arithmetic here), and keeps the
+    angles within the joint limits (a target beyond them is reached as closely as they allow).
+
+    Parameters
+    ----------
+    chain : LegChain
+    lower, upper : sequence of float
+        The six joints' limits, rad.
+    seed : sequence of float
+        The starting angles, rad.
+    """
+
+    def __init__(self, chain: LegChain, lower, upper, seed):
+        self.axes = [tuple(map(float, w)) for w in chain.axes]
+        self.anchors = [tuple(map(float, a)) for a in chain.anchors]
+        # Rodrigues: R(w, q) = cos q I + sin q [w]x + (1 - cos q) w w^T, its parts per joint
+        self._outer = [[[wi * wj for wj in w] for wi in w] for w in self.axes]
+        self.sole = tuple(map(float, chain.sole))
+        self.sole_rot = tuple(tuple(map(float, r)) for r in chain.sole_rotation)
+        self.lower = [float(v) for v in lower]
+        self.upper = [float(v) for v in upper]
+        self.q = [float(v) for v in seed]
+        self.residual = math.inf
+
+    def fk(self, q):
+        """Sole point (3,), sole rotation (3 rows of 3) and the Jacobian columns (6 of 6) at
+        ``q``, as floats."""
+        R = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        t = [0.0, 0.0, 0.0]
+        axes, points = [], []
+        for (wx, wy, wz), (ax, ay, az), outer, qi in zip(self.axes, self.anchors, self._outer, q):
+            axes.append(
+                (
+                    R[0][0] * wx + R[0][1] * wy + R[0][2] * wz,
+                    R[1][0] * wx + R[1][1] * wy + R[1][2] * wz,
+                    R[2][0] * wx + R[2][1] * wy + R[2][2] * wz,
+                )
+            )
+            points.append(
+                (
+                    R[0][0] * ax + R[0][1] * ay + R[0][2] * az + t[0],
+                    R[1][0] * ax + R[1][1] * ay + R[1][2] * az + t[1],
+                    R[2][0] * ax + R[2][1] * ay + R[2][2] * az + t[2],
+                )
+            )
+            c, s = math.cos(qi), math.sin(qi)
+            v = 1.0 - c
+            ri = (
+                (c + v * outer[0][0], v * outer[0][1] - s * wz, v * outer[0][2] + s * wy),
+                (v * outer[1][0] + s * wz, c + v * outer[1][1], v * outer[1][2] - s * wx),
+                (v * outer[2][0] - s * wy, v * outer[2][1] + s * wx, c + v * outer[2][2]),
+            )
+            # g <- g exp(xi q): translation += R (a - R_i a), rotation = R R_i
+            da = (
+                ax - (ri[0][0] * ax + ri[0][1] * ay + ri[0][2] * az),
+                ay - (ri[1][0] * ax + ri[1][1] * ay + ri[1][2] * az),
+                az - (ri[2][0] * ax + ri[2][1] * ay + ri[2][2] * az),
+            )
+            for r in range(3):
+                row = R[r]
+                t[r] += row[0] * da[0] + row[1] * da[1] + row[2] * da[2]
+                R[r] = [row[0] * ri[0][k] + row[1] * ri[1][k] + row[2] * ri[2][k] for k in range(3)]
+        sx, sy, sz = self.sole
+        p = [R[r][0] * sx + R[r][1] * sy + R[r][2] * sz + t[r] for r in range(3)]
+        S = self.sole_rot
+        rot = [[sum(R[r][k] * S[k][c] for k in range(3)) for c in range(3)] for r in range(3)]
+        cols = []
+        for (wx, wy, wz), (ax, ay, az) in zip(axes, points):
+            dx, dy, dz = p[0] - ax, p[1] - ay, p[2] - az
+            cols.append((wy * dz - wz * dy, wz * dx - wx * dz, wx * dy - wy * dx, wx, wy, wz))
+        return p, rot, cols
+
+    def solve(self, position, rotation, tol: float = 1e-9, iterations: int = 10):
+        """Angles (6 floats) putting the sole at ``position`` (3,) with ``rotation`` (3x3), from the
+        last solution; :attr:`residual` is then the error before the last step (m or rad, the
+        larger).
+
+        A step from an error below :data:`CONVERGED` (Newton's: the next error is of its square) is
+        taken as the solution without another evaluation: a control tick's target moves little, so
+        one forward kinematics and one 6x6 solve a tick is the usual cost.
+        """
+        q = self.q
+        for _ in range(iterations):
+            p, rot, cols = self.fk(q)
+            e = [position[0] - p[0], position[1] - p[1], position[2] - p[2]]
+            # the rotation vector of target R^T: the skew part, scaled to the angle from the trace
+            d = [
+                [
+                    rotation[r][0] * rot[c][0]
+                    + rotation[r][1] * rot[c][1]
+                    + rotation[r][2] * rot[c][2]
+                    for c in range(3)
+                ]
+                for r in range(3)
+            ]
+            vx, vy, vz = (
+                0.5 * (d[2][1] - d[1][2]),
+                0.5 * (d[0][2] - d[2][0]),
+                0.5 * (d[1][0] - d[0][1]),
+            )
+            sin = math.sqrt(vx * vx + vy * vy + vz * vz)
+            if sin > 1e-12:
+                scale = math.atan2(sin, 0.5 * (d[0][0] + d[1][1] + d[2][2] - 1.0)) / sin
+                vx, vy, vz = vx * scale, vy * scale, vz * scale
+            e += [vx, vy, vz]
+            self.residual = max(abs(v) for v in e)
+            if self.residual <= tol:
+                break
+            jac = np.array(cols)  # rows: the joints' columns of J
+            step = np.linalg.solve(jac @ jac.T + _DAMPING**2 * _EYE6, jac @ np.array(e))
+            biggest = float(np.abs(step).max())
+            if biggest > _MAX_STEP:
+                step *= _MAX_STEP / biggest
+            q = [
+                min(max(qi + di, lo), hi)
+                for qi, di, lo, hi in zip(q, step.tolist(), self.lower, self.upper)
+            ]
+            if self.residual <= CONVERGED:
+                break
+        self.q = q
+        return q
+
+
 __all__ = [
     "ANGLE_TOL",
+    "CONVERGED",
+    "ChainSolver",
     "MAX_ITERATIONS",
     "POSITION_TOL",
     "LegChain",

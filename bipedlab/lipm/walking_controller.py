@@ -68,6 +68,7 @@ from bipedlab.errors import ParameterError, UnreachableError, check_range
 from bipedlab.lipm.balance import BalanceGains, clamp, strategy_angles
 from bipedlab.lipm.dcm import natural_frequency
 from bipedlab.lipm.kinematics import LEFT, RIGHT, solve_leg_ik
+from bipedlab.lipm.leg_ik import ChainSolver
 from bipedlab.lipm.robots import Robot, get_robot
 from bipedlab.params import param, validate
 from bipedlab.spatial import mean_yaw, wrap
@@ -96,6 +97,12 @@ DESCENT = 0.2
 SWING_PEAK = 1.875
 """Peak over mean speed of the swing's quintic (rest to rest): how much faster than its mean a joint
 must turn to swing the foot."""
+
+IK_TOLERANCE = 1e-6
+"""Sole pose error at which the leg IK of a tick stops, m or rad."""
+
+IK_REACH = 0.005
+"""A sole this far (m or rad) from its target after the IK counts as an IK failure (out of reach)."""
 
 STRAIGHT_STEP = 0.15
 """Largest yaw between the swing foot's target and the stance foot for which the landing bias is
@@ -463,6 +470,7 @@ class WalkingController:
         self.cop_correction = [[0.0, 0.0], [0.0, 0.0]]  # per leg: ankle pitch, roll (canonical)
         self._initialized = False
         self._last_q: np.ndarray | None = None
+        self._solvers: list[ChainSolver] | None = None
 
     # ------------------------------------------------------------------ command
 
@@ -949,12 +957,7 @@ class WalkingController:
         r = self.robot
         ox, oy = _rotate(r.com_offset[0], r.com_offset[1], yaw)
         pelvis = (self.com[0] - ox, self.com[1] - oy, self.com_height - r.com_offset[2])
-        try:
-            q = self._leg_ik(pelvis, yaw, self.lean, left, right)
-        except UnreachableError as exc:
-            self.ik_failures += 1
-            self.last_ik_error = str(exc)
-            return self._last_q if self._last_q is not None else np.zeros(12)
+        q = self._leg_ik(pelvis, yaw, self.lean, left, right)
         q = q + self._balance(state, error, yaw)
         self.rate_limited = False
         if self.servo is not None and self._last_q is not None:
@@ -967,24 +970,55 @@ class WalkingController:
 
     def _leg_ik(self, pelvis, yaw: float, pitch: float, left, right) -> np.ndarray:
         """Both legs' angles for the pelvis at ``pelvis`` (x, y, z) turned by ``yaw`` and pitched
-        forward by ``pitch``, and level soles at ``left``, ``right`` (x, y, z, yaw)."""
+        forward by ``pitch``, and level soles at ``left``, ``right`` (x, y, z, yaw).
+
+        Warm-started Newton from the last tick's angles (:class:`bipedlab.lipm.leg_ik.ChainSolver`),
+        seeded on the first tick by the leg IK of a plan; a pose out of reach is reached as closely
+        as the leg and its limits allow and counted in :attr:`ik_failures`.
+        """
         c, s = math.cos(yaw), math.sin(yaw)
         cp, sp = math.cos(pitch), math.sin(pitch)
+        if self._solvers is None:
+            self._solvers = self._seed_solvers(pelvis, yaw, left, right)
         out = np.empty(12)
-        for side, foot, cols in ((LEFT, left, slice(0, 6)), (RIGHT, right, slice(6, 12))):
+        failed = ""
+        for k, foot in enumerate((left, right)):
             dx, dy, dz = foot[0] - pelvis[0], foot[1] - pelvis[1], foot[2] - pelvis[2]
             lx, ly = c * dx + s * dy, -s * dx + c * dy
-            if pitch == 0.0:
-                out[cols] = solve_leg_ik(
-                    self.robot, side, (lx, ly, dz), foot_yaw=np.array([foot[3] - yaw])
-                )
-                continue
-            # the pelvis frame pitched by +pitch about its y axis: R_y(pitch)^T applied
+            # the target in the pelvis frame pitched by +pitch about its y axis
             px, pz = cp * lx - sp * dz, sp * lx + cp * dz
             cf, sf = math.cos(foot[3] - yaw), math.sin(foot[3] - yaw)
-            rot = np.array([[cp * cf, -cp * sf, -sp], [sf, cf, 0.0], [sp * cf, -sp * sf, cp]])
-            out[cols] = solve_leg_ik(self.robot, side, (px, ly, pz), rot)
+            rot = ((cp * cf, -cp * sf, -sp), (sf, cf, 0.0), (sp * cf, -sp * sf, cp))
+            solver = self._solvers[k]
+            out[6 * k : 6 * k + 6] = solver.solve((px, ly, pz), rot, tol=IK_TOLERANCE)
+            if solver.residual > IK_REACH:
+                failed = (
+                    f"{'left' if k == 0 else 'right'} foot {solver.residual:.3f} from its target"
+                )
+        if failed:
+            self.ik_failures += 1
+            self.last_ik_error = failed
         return out
+
+    def _seed_solvers(self, pelvis, yaw: float, left, right):
+        """The two legs' warm-started solvers, seeded by the plan's leg IK at the first pose (or the
+        robot's standing angles when that pose is out of reach)."""
+        r = self.robot
+        seeds = []
+        for side, foot, k in ((LEFT, left, 0), (RIGHT, right, 1)):
+            d = (foot[0] - pelvis[0], foot[1] - pelvis[1], foot[2] - pelvis[2])
+            local = (*_rotate(d[0], d[1], -yaw), d[2])
+            try:
+                seeds.append(solve_leg_ik(r, side, local, foot_yaw=np.array([foot[3] - yaw])))
+            except UnreachableError:
+                standing = r.standing_joints or (0.0,) * 12
+                seeds.append(np.asarray(standing[6 * k : 6 * k + 6], dtype=float))
+        return [
+            ChainSolver(
+                chain, r.joint_lower[6 * k : 6 * k + 6], r.joint_upper[6 * k : 6 * k + 6], q
+            )
+            for k, (chain, q) in enumerate(zip(r.chains, seeds))
+        ]
 
     def _balance(self, state: MeasuredState, error, heading: float) -> np.ndarray:
         p = self.params
