@@ -602,7 +602,8 @@ class ZeroCurve:
     ) -> tuple[np.ndarray, float, int]:
         """Solve ``G(y) = 0, row . y = rhs`` from ``y_p``.
 
-        Chord Newton with ``J``, refreshed once when the residual stops falling fast.
+        Chord Newton with ``J``, refreshed whenever the residual falls too slowly to meet the
+        tolerance in the iterations left.
 
         Parameters
         ----------
@@ -629,7 +630,6 @@ class ZeroCurve:
         y = y_p.copy()
         g = self.G(y)
         res = float(np.linalg.norm(g))
-        refreshed = False
         history = [res]
         if res < self.tol and abs(row @ y - rhs) < 1e-14:
             return y, res, 0
@@ -648,9 +648,13 @@ class ZeroCurve:
                 return y, new, it
             if not np.isfinite(new) or new > 1e3:
                 raise StepFailedError(EndReason.CORRECTOR_FAILED, "corrector diverged")
-            if new > 0.3 * res and not refreshed and it >= 2:
-                J = self.jacobian(y)[0]  # chord stalled: refresh the Jacobian once
-                refreshed = True
+            # A chord step shrinks |G| linearly, by the rate new / res: refresh the Jacobian
+            # whenever that rate would not reach the tolerance in the iterations left (on a
+            # strongly curved branch -- the simplest walker's period-4 orbits -- a Jacobian from
+            # the bracket's end contracts by ~0.3 a step even after one refresh, too slow for 10)
+            rate = new / res
+            if it >= 2 and (rate >= 1.0 or new * rate ** (max_iter - it) > self.tol):
+                J = self.jacobian(y)[0]
             res = new
         raise StepFailedError(
             EndReason.CORRECTOR_FAILED,
@@ -847,6 +851,12 @@ def trace_curve(
                     f"the corrector jumped {dist:.3g} for a step of {h_try:.3g}",
                 )
             pt = curve.point(y, res, prev.t)
+            if method == "natural" and pt.t[-1] * prev.t[-1] < 0:
+                # at fixed slope the corrector can only have crossed onto the other branch
+                raise StepFailedError(
+                    EndReason.CORRECTOR_FAILED,
+                    "natural-parameter stepping does not pass a fold (the slope turned back)",
+                )
             if float(pt.t @ prev.t) < math.cos(MAX_TURN):
                 raise StepFailedError(
                     EndReason.CORRECTOR_FAILED,
@@ -925,9 +935,12 @@ def locate_on_curve(
 ) -> CurvePoint:
     """The zero of test function ``kind`` between the points ``a`` and ``b`` of ``curve``.
 
-    Illinois (modified regula falsi) on the arclength along ``a``'s tangent, each trial point
-    corrected onto the curve on the hyperplane through it, until the bracket is narrower than
-    ``tol`` (units of ``y``).
+    Illinois (modified regula falsi) between the two ends of the bracket: each trial point lies on
+    the secant through them and is corrected onto the curve on the hyperplane normal to that
+    secant (chord Jacobian: the nearer end's), until the ends are closer than ``tol`` (units of
+    ``y``). The secant stays near a curved branch where the tangent line of one end leaves it (a
+    period-4 branch of the compass gait falls there); a trial whose correction fails is tried
+    again at the secant's midpoint.
 
     Parameters
     ----------
@@ -944,38 +957,44 @@ def locate_on_curve(
         ``located`` True when the bracket closed to ``tol``; ``bracket`` the final end slopes (rad).
     """
     fa, fb = _tests(a)[kind], _tests(b)[kind]
-    sa, sb = 0.0, float(a.t @ (b.y - a.y))
-    ya, yb = a.y, b.y
+    pa, pb = a, b
     best = b
     side = 0
+    width = float(np.linalg.norm(b.y - a.y))
     for _ in range(max_evals):
-        if abs(sb - sa) < tol:
+        if width < tol:
             break
-        sm = sb - fb * (sb - sa) / (fb - fa) if fb != fa else 0.5 * (sa + sb)
-        if not (min(sa, sb) < sm < max(sa, sb)):
-            sm = 0.5 * (sa + sb)
-        try:
-            y, res, _ = curve.correct(a.y + sm * a.t, a.t, float(a.t @ a.y) + sm, a.J)
-            pt = curve.point(y, res, a.t)
-            curve.accept(pt)
-        except StepFailedError:
+        d = (pb.y - pa.y) / width
+        w = fa / (fa - fb) if fb != fa else 0.5
+        pt = None
+        for frac in dict.fromkeys((w if 0.0 < w < 1.0 else 0.5, 0.5)):
+            y_p = pa.y + frac * width * d
+            try:
+                y, res, _ = curve.correct(y_p, d, float(d @ y_p), (pa if frac < 0.5 else pb).J)
+                pt = curve.point(y, res, a.t)
+                curve.accept(pt)
+                break
+            except StepFailedError:
+                pt = None
+        if pt is None:
             break
         fm = _tests(pt)[kind]
         best = pt
         if fm == 0.0:
-            sa = sb = sm
-            ya = yb = y
+            pa = pb = pt
+            width = 0.0
             break
         if fm * fb < 0:
-            sa, fa, ya = sb, fb, yb
+            pa, fa = pb, fb
             side = 0
         else:
             fa = fa / 2 if side == -1 else fa
             side = -1
-        sb, fb, yb = sm, fm, y
-    lo_s, hi_s = sorted((float(ya[-1]), float(yb[-1])))
-    f_hi = fa if ya[-1] > yb[-1] else fb
-    best.located = abs(sb - sa) < max(tol, 1e-6)
+        pb, fb = pt, fm
+        width = float(np.linalg.norm(pb.y - pa.y))
+    lo_s, hi_s = sorted((float(pa.y[-1]), float(pb.y[-1])))
+    f_hi = fa if pa.y[-1] > pb.y[-1] else fb
+    best.located = width < max(tol, 1e-6)
     best.bracket = (lo_s, hi_s)
     best.unstable_above = bool(f_hi < 0)
     return best
