@@ -213,7 +213,7 @@ import json, time
 t0 = time.perf_counter()
 import numpy as np
 from bipedlab.passive.dynamics import step_map, step_jacobian, walk_batch
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.models import TorsoWalker
 x = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.6045])
 m = TorsoWalker(); t = {}
 s = time.perf_counter(); step_map(m, x, 0.05); t["step_map"] = time.perf_counter() - s
@@ -269,7 +269,7 @@ def main() -> None:
     import scipy
 
     from bipedlab.passive.dynamics import step_jacobian, walk_batch
-    from bipedlab.passive.models.torso import TorsoWalker
+    from bipedlab.passive.models import TorsoWalker
 
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     print(

@@ -12,6 +12,7 @@ import contextlib
 import json
 import math
 import os
+import stat
 import tempfile
 import threading
 from dataclasses import asdict, is_dataclass
@@ -226,6 +227,50 @@ def check_out_file(name: str, path: str | os.PathLike, suffixes: tuple[str, ...]
     _make_folder(name, str(path), p.parent, "a writable file path")
     if p.exists() and not os.access(p, os.W_OK):
         raise ParameterError(name, str(path), "a writable file path", "permission denied")
+    return p
+
+
+def check_in_file(
+    name: str, path: str | os.PathLike, suffixes: tuple[str, ...], valid: str
+) -> Path:
+    """A file that will be read, checked before it is opened: it ends in one of ``suffixes``,
+    and its name is one the file system takes, of a file that exists, is not a folder and can be
+    read.
+
+    Parameters
+    ----------
+    name : str
+        The keyword (or option) the path came from, named in the error.
+    path : path-like
+        ``~`` is expanded.
+    suffixes : tuple of str
+        Accepted endings, lower case with the dot (``(".toml",)``).
+    valid : str
+        What is valid, for the error (``"a walker spec file (.toml)"``).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name`` (and, in the error, what is wrong: too long a name, no such file, a
+        folder, not readable), the path shortened to 80 characters.
+    """
+    typed = str(path)
+    shown = typed if len(typed) <= 80 else f"{typed[:60]}...{typed[-17:]}"
+    p = Path(typed).expanduser()
+    if p.suffix.lower() not in suffixes:
+        raise ParameterError(name, shown, valid)
+    try:
+        info = p.stat()  # raises for a name too long, a missing file or an unreachable folder
+    except OSError as exc:
+        raise ParameterError(name, shown, valid, exc.strerror or type(exc).__name__) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ParameterError(name, shown, valid, "it is a folder")
+    if not (stat.S_ISREG(info.st_mode) and os.access(p, os.R_OK)):
+        raise ParameterError(name, shown, valid, "not a readable file")
     return p
 
 

@@ -1,131 +1,247 @@
-"""Declared parameters: one frozen dataclass per model, each field with unit, doc and valid range.
+"""Declared parameters: each with a unit, a meaning and a valid range; their values by name.
 
-A field is declared with :func:`param`; :func:`validate` (called from ``__post_init__``) checks every
-field against its range and raises :class:`bipedlab.errors.ParameterError` naming the field.
+A walker spec declares its parameters (:class:`Param`, one ``[parameters]`` entry each); a walker
+holds their values as a :class:`ParamVector`, a named vector in the manner of Drake's: ``p.m_h`` or
+``p["m_h"]`` by name, :meth:`ParamVector.as_array` in declaration order, :meth:`ParamVector.replace`
+for new values. Every value is checked against its declaration when a vector is made, and the error
+(:class:`bipedlab.errors.ParameterError`) names the parameter and its range.
 
 Example
 -------
->>> @dataclass(frozen=True)
-... class Pendulum:
-...     length: float = param(1.0, "m", "rod length", low=0.0, low_open=True)
-...     def __post_init__(self):
-...         validate(self)
+>>> length = Param("length", 1.0, "m", "rod length", low=0.0, low_open=True)
+>>> p = ParamVector((length,), {"length": 2.0})
+>>> p.length, p.replace(length=3.0)["length"]
+(2.0, 3.0)
 """
 
 from __future__ import annotations
 
-from dataclasses import MISSING, field, fields
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
-from bipedlab.errors import check_range
+import numpy as np
+
+from bipedlab.errors import ParameterError, check_range
 
 
-def param(
-    default: float,
-    unit: str,
-    doc: str,
-    *,
-    low: float | None = None,
-    high: float | None = None,
-    low_open: bool = False,
-    high_open: bool = False,
-) -> Any:
-    """A dataclass field with its unit, meaning and valid range in ``metadata``.
+@dataclass(frozen=True)
+class Param:
+    """One declared parameter.
 
-    Parameters
+    Attributes
     ----------
+    name : str
+        The parameter's name (a symbol in a spec's expressions).
     default : float
-        The default value, in ``unit``.
+        Its value when none is given, in ``unit``.
     unit : str
-        The unit (``"m"``, ``"rad"``, ``"kg"``; ``""`` for a pure number).
+        E.g. ``"kg"``, ``"m"``; ``""`` for a pure number.
     doc : str
-        What the parameter means, for documentation and ``--json`` output.
-    low, high : float, optional
-        The valid range; ``None``: unbounded on that side.
+        What it means, one line.
+    low, high : float or None
+        The valid range; None: unbounded on that side.
     low_open, high_open : bool
-        Make the bound strict.
-
-    Returns
-    -------
-    dataclasses.Field
-        The field, to assign to a class attribute of a dataclass.
+        Whether each bound is excluded.
+    integer : bool
+        Whether the value must be a whole number (e.g. the rimless wheel's spokes).
     """
-    return field(
-        default=default,
-        metadata={
-            "unit": unit,
-            "doc": doc,
-            "low": low,
-            "high": high,
-            "low_open": low_open,
-            "high_open": high_open,
-        },
-    )
+
+    name: str
+    default: float
+    unit: str = ""
+    doc: str = ""
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    integer: bool = False
+
+    @property
+    def interval(self) -> str:
+        """The range in interval notation, e.g. ``"(0.0, 10000.0]"`` (``inf`` where unbounded)."""
+        lo = "-inf" if self.low is None else f"{float(self.low)}"
+        hi = "inf" if self.high is None else f"{float(self.high)}"
+        return f"{'(' if self.low_open else '['}{lo}, {hi}{')' if self.high_open else ']'}"
+
+    def check(self, value: Any) -> float:
+        """``value`` as a float, checked against the declared range.
+
+        Parameters
+        ----------
+        value : float or str
+            The value, in :attr:`unit` (anything ``float()`` accepts).
+
+        Returns
+        -------
+        float
+
+        Raises
+        ------
+        ParameterError
+            Naming the parameter: not a finite number, outside the range, or not whole for an
+            integer parameter.
+        """
+        v = check_range(
+            self.name,
+            value,
+            self.low,
+            self.high,
+            low_open=self.low_open,
+            high_open=self.high_open,
+            unit=self.unit,
+        )
+        if self.integer and v != math.floor(v):
+            raise ParameterError(
+                self.name, value, f"an integer in {self.interval} {self.unit}".rstrip()
+            )
+        return v
+
+    def describe(self, value: float) -> dict[str, Any]:
+        """The declaration with a value, for listings and ``--json``.
+
+        Parameters
+        ----------
+        value : float
+            The current value.
+
+        Returns
+        -------
+        dict
+            ``{name, default, value, unit, doc, range}``, ``range`` as :attr:`interval`.
+        """
+        return {
+            "name": self.name,
+            "default": self.default,
+            "value": value,
+            "unit": self.unit,
+            "doc": self.doc,
+            "range": self.interval,
+        }
 
 
-def validate(obj: Any) -> None:
-    """Check every declared field of the dataclass ``obj`` against its range.
-
-    Fields declared with :func:`param` are converted to ``float`` in place (the dataclass may be
-    frozen); others are left alone.
+class ParamVector:
+    """The values of declared parameters, by name (immutable).
 
     Parameters
     ----------
-    obj : dataclass instance
-        The object, usually ``self`` in ``__post_init__``.
+    declared : sequence of Param
+        The declarations, in vector order.
+    values : mapping of str to float or str, optional
+        Values by name (numeric strings are accepted, as ``--param KEY=VALUE`` gives them); the
+        others take their defaults.
+    owner : str
+        What the parameters belong to, for the error naming an unknown one (``"the compass
+        walker"``).
 
     Raises
     ------
     ParameterError
-        Naming the first field out of range and its range.
+        For an unknown name (naming it and the known ones) or a value outside its range.
+
+    Notes
+    -----
+    ``p.NAME`` and ``p["NAME"]`` give a value; the names of this class's own attributes
+    (:data:`RESERVED`) cannot be parameter names.
     """
-    for f in fields(obj):
-        md = f.metadata
-        if "unit" not in md:
-            continue
-        value = check_range(
-            f.name,
-            getattr(obj, f.name),
-            md["low"],
-            md["high"],
-            low_open=md["low_open"],
-            high_open=md["high_open"],
-            unit=md["unit"],
+
+    __slots__ = ("_declared", "_values")
+
+    def __init__(
+        self,
+        declared: Sequence[Param],
+        values: Mapping[str, Any] | None = None,
+        owner: str = "the model",
+    ):
+        declared = tuple(declared)
+        given = dict(values or {})
+        names = [p.name for p in declared]
+        for key, value in given.items():
+            if key not in names:
+                valid = ", ".join(sorted(names)) if names else "none (it has no parameters)"
+                raise ParameterError(key, value, f"a parameter of {owner}: {valid}")
+        checked = tuple(p.check(given.get(p.name, p.default)) for p in declared)
+        object.__setattr__(self, "_declared", declared)
+        object.__setattr__(self, "_values", checked)
+
+    @property
+    def declared(self) -> tuple[Param, ...]:
+        """The declarations, in vector order."""
+        return self._declared
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The parameter names, in vector order."""
+        return tuple(p.name for p in self._declared)
+
+    def as_array(self) -> np.ndarray:
+        """The values in vector order (a new float array)."""
+        return np.array(self._values, dtype=float)
+
+    def as_dict(self) -> dict[str, float]:
+        """The values by name (a new dict)."""
+        return dict(zip(self.names, self._values))
+
+    def replace(self, **values: Any) -> ParamVector:
+        """A vector with some values changed (checked as the constructor checks them).
+
+        Parameters
+        ----------
+        **values : float or str
+            New values by name.
+
+        Returns
+        -------
+        ParamVector
+        """
+        return ParamVector(self._declared, self.as_dict() | values)
+
+    def describe(self) -> list[dict[str, Any]]:
+        """:meth:`Param.describe` of each parameter with its value, in vector order."""
+        return [p.describe(v) for p, v in zip(self._declared, self._values)]
+
+    def __getitem__(self, name: str) -> float:
+        try:
+            return self._values[self.names.index(name)]
+        except ValueError:
+            raise KeyError(name) from None
+
+    def __getattr__(self, name: str) -> float:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(f"no parameter {name!r} (parameters: {self.names})") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("a ParamVector is immutable: use replace()")
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __iter__(self):
+        return iter(self.names)
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, ParamVector)
+            and self.names == other.names
+            and self._values == other._values
         )
-        object.__setattr__(obj, f.name, value)
+
+    def __hash__(self) -> int:
+        return hash((self.names, self._values))
+
+    def __reduce__(self):
+        return (ParamVector, (self._declared, self.as_dict()))
+
+    def __repr__(self) -> str:
+        return f"ParamVector({', '.join(f'{k}={v:g}' for k, v in self.as_dict().items())})"
 
 
-def describe(cls_or_obj: Any) -> list[dict[str, Any]]:
-    """One row per declared field, for documentation and ``--json`` output.
+#: attribute names of :class:`ParamVector` (no parameter may be called so)
+RESERVED = frozenset(n for n in dir(ParamVector) if not n.startswith("_"))
 
-    Parameters
-    ----------
-    cls_or_obj : dataclass type or instance
-        A class (``value`` is then the default) or an instance (its current value).
-
-    Returns
-    -------
-    list of dict
-        ``{name, default, value, unit, doc, range}`` per field, ``range`` in interval notation
-        (``"(0.0, inf]"``).
-    """
-    rows = []
-    for f in fields(cls_or_obj):
-        md = f.metadata
-        if "unit" not in md:
-            continue
-        lo = "-inf" if md["low"] is None else f"{md['low']}"
-        hi = "inf" if md["high"] is None else f"{md['high']}"
-        rng = f"{'(' if md['low_open'] else '['}{lo}, {hi}{')' if md['high_open'] else ']'}"
-        value = getattr(cls_or_obj, f.name) if not isinstance(cls_or_obj, type) else f.default
-        rows.append(
-            {
-                "name": f.name,
-                "default": None if f.default is MISSING else f.default,
-                "value": value,
-                "unit": md["unit"],
-                "doc": md["doc"],
-                "range": rng,
-            }
-        )
-    return rows
+__all__ = ["Param", "ParamVector", "RESERVED"]

@@ -33,7 +33,7 @@ def stabilizer_section(out: Path, quick: bool) -> Section:
     """
     from bipedlab.passive import paper000 as P
     from bipedlab.passive.control import nonlinear_closed_loop_eigenvalues, stabilize
-    from bipedlab.passive.models.torso import TorsoWalker
+    from bipedlab.passive.models import TorsoWalker
 
     model = TorsoWalker()
     paper = stabilize(model, P.SLOPE, gain=P.GAIN)
@@ -210,7 +210,7 @@ def families_section(out: Path, quick: bool) -> Section:
     Section
     """
     from bipedlab.passive.analysis import model_families, summarize_families
-    from bipedlab.passive.models.torso import TorsoWalker
+    from bipedlab.passive.models import TorsoWalker
     from bipedlab.viz.passive_animation import animate_walk
     from bipedlab.viz.passive_plots import make_figures
 
@@ -289,10 +289,10 @@ def kneed_walker_section(out: Path, quick: bool) -> Section:
     """
     from bipedlab.passive.analysis import continue_family, find_gait
     from bipedlab.passive.dynamics import step_map
-    from bipedlab.passive.models import get_model
+    from bipedlab.passive.models import load_model
     from bipedlab.viz.kneed_plots import make_kneed_figures
 
-    model = get_model("kneed")
+    model = load_model("kneed")
     gait = find_gait(model, model.reference_slope)
     step = step_map(model, gait.state, gait.slope)
     span = (0.045, 0.06) if quick else (0.035, 0.10)

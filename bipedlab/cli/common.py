@@ -136,6 +136,8 @@ OPTION_FLAGS = {
     "x0": "--state",
     "guess": "--state",
     "slopes": "--slopes",
+    "slope_range": "--slopes",
+    "max_slope_step": "--slopes",
     "Q": "--q",
     "R": "--r",
 }
@@ -432,8 +434,10 @@ def load_model(name: str, param: list[str] | None = None) -> Any:
     ------
     ParameterError
         For an item not of the form ``KEY=VALUE`` (naming ``--param``), an unknown key or a value
-        out of range (naming ``--param KEY``), or an unknown walker.
+        out of range (naming ``--param KEY``), or an unknown walker, a path that is not a readable
+        ``.toml`` file or a malformed spec (naming ``model``: ``--model`` on the command line).
     """
+    from bipedlab.passive.models import SpecError
     from bipedlab.passive.models import load_model as load_walker
 
     values: dict[str, str] = {}
@@ -448,6 +452,8 @@ def load_model(name: str, param: list[str] | None = None) -> Any:
         if exc.name in values:
             raise ParameterError(f"--param {exc.name}", exc.value, exc.valid, exc.hint) from None
         raise
+    except SpecError as exc:  # the file's line and key, under the option's name
+        raise ParameterError("model", name, "a valid walker spec", str(exc)) from None
 
 
 def controller_design(

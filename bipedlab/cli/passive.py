@@ -137,19 +137,21 @@ def models_cmd(
 ) -> None:
     """The passive walkers: state coordinates, slope range and parameters (unit, range, default),
     the names --param sets."""
-    from bipedlab.passive.models import describe_model, describe_models
+    from bipedlab.passive.models import describe_models
 
-    info = describe_models() if model is None else [describe_model(load_model(model))]
+    info = describe_models() if model is None else [load_model(model).describe()]
     if json:
         print_json({"models": info})
         return
     for d in info:
-        rows = [
-            (p["name"], f"{p['value']:g}", p["unit"], p["range"], p["doc"]) for p in d["params"]
+        rows = [("coordinate", c["name"], "", "rad", "", c["doc"]) for c in d["coordinates"]]
+        rows += [
+            ("parameter", p["name"], f"{p['value']:g}", p["unit"], p["range"], p["doc"])
+            for p in d["params"]
         ]
         print_table(
-            f"{d['name']}: {d['description']} (state {', '.join(d['state_names'])}; slope "
-            f"{d['slope_range'][0]:g}..{d['slope_range'][1]:g} rad)",
+            f"{d['name']}: {d['description']} (slope {d['slope_range'][0]:g}.."
+            f"{d['slope_range'][1]:g} rad; {d['source']})",
             rows,
-            ("parameter", "value", "unit", "range", "meaning"),
+            ("", "name", "value", "unit", "range", "meaning"),
         )

@@ -23,8 +23,6 @@ from bipedlab.cli.common import (
 )
 from bipedlab.errors import ParameterError
 
-#: slope ranges (rad) that show each model's cascade, used when --slopes is not given
-DEFAULT_SLOPES = {"compass": "0.06:0.095:0.0002", "simplest": "0.012:0.0195:0.00005"}
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
@@ -39,14 +37,20 @@ def bifurcation_cmd(
     model: str = model_option("compass"),
     param: list[str] = PARAM_OPTION,
     slopes: str = typer.Option(
-        None, "--slopes", help="START:STOP:STEP slope grid, rad (default: the model's cascade)."
+        None,
+        "--slopes",
+        help="START:STOP:STEP slope grid, rad (default: the walker spec's cascade_slopes).",
     ),
     out: str = typer.Option("bifurcation.png", "--out", help="Figure file (.png, .pdf or .svg)."),
     quantity: str = typer.Option(
         "period", "--quantity", help="Plotted: period, step_length or stance."
     ),
-    transient: int = typer.Option(300, "--transient", help="Steps discarded at each slope (>= 0)."),
-    keep: int = typer.Option(64, "--keep", help="Steps kept and plotted at each slope (>= 1)."),
+    transient: int = typer.Option(
+        None, "--transient", help="Steps discarded at each slope (>= 0; default 300)."
+    ),
+    keep: int = typer.Option(
+        None, "--keep", help="Steps kept and plotted at each slope (>= 1; default 64)."
+    ),
     max_period: int = typer.Option(
         4, "--max-period", help="Continue the branches of period 1, 2, ... up to this one."
     ),
@@ -68,33 +72,16 @@ def bifurcation_cmd(
     from bipedlab.viz.passive_analysis import plot_bifurcation
 
     m = load_model(model, param)
-    if slopes is None:
-        if m.name not in DEFAULT_SLOPES:
-            raise ParameterError(
-                "--slopes", None, f"START:STOP:STEP (no default range for {m.name!r})"
-            )
-        slopes = DEFAULT_SLOPES[m.name]
-    grid = parse_range("--slopes", slopes)
-    lo, hi = m.slope_range
-    if not (grid[0] > lo and grid[-1] < hi):
-        raise ParameterError(
-            "--slopes", slopes, f"slopes within {lo} < slope < {hi} rad for {m.name!r}"
-        )
+    grid = None if slopes is None else parse_range("--slopes", slopes)
     if quantity not in bif.QUANTITIES:
         raise ParameterError("--quantity", quantity, f"one of {', '.join(bif.QUANTITIES)}")
-    if transient < 0:
-        raise ParameterError("--transient", transient, "an integer >= 0")
-    if keep < 1:
-        raise ParameterError("--keep", keep, "an integer >= 1")
-    if max_period < 1 or max_period & (max_period - 1):
-        raise ParameterError("--max-period", max_period, "a power of two >= 1")
     path = _check_out(out)
     ck = (
         check_out_file("--checkpoint", checkpoint, (".npz",))
         if checkpoint
         else path.with_name(path.name + ".walks.npz")
     )
-
+    steps = {"n_transient": transient, "n_keep": keep}
     bar = Progress(
         TextColumn("{task.description}"),
         BarColumn(),
@@ -104,33 +91,18 @@ def bifurcation_cmd(
         transient=True,
         disable=quiet or not show_progress(),
     )
-    cascade = None
     with bar:
         task = bar.add_task("period-1 gait", total=None)
-        if branches and grid.size >= 2:
-            cascade = bif.period_doubling_cascade(
-                m,
-                grid,
-                max_period=max_period,
-                progress=lambda msg: bar.update(task, description=msg),
-            )
-        bar.update(
-            task,
-            description=f"walking {transient + keep} steps per slope",
-            total=grid.size,
-            completed=0,
-        )
-        x0 = None
-        if cascade is not None and cascade.branches and cascade.branches[0].orbits:
-            x0 = cascade.branches[0].orbits[0].states[0]
-        diagram = bif.attractor_diagram(
+        cascade, diagram = bif.bifurcation_diagram(
             m,
             grid,
-            n_transient=transient,
-            n_keep=keep,
-            x0=x0,
+            max_period=max_period,
+            branches=branches,
             checkpoint=ck,
-            progress=lambda i, n: bar.update(task, completed=i, total=n),
+            progress=lambda msg, done, total: bar.update(
+                task, description=msg, completed=done or 0, total=total
+            ),
+            **{k: v for k, v in steps.items() if v is not None},
         )
         bar.update(task, description="drawing")
         plot_bifurcation(
@@ -144,9 +116,13 @@ def bifurcation_cmd(
         "out": str(path),
         "checkpoint": str(ck),
         "quantity": quantity,
-        "slopes": {"start": float(grid[0]), "stop": float(grid[-1]), "n": int(grid.size)},
-        "n_transient": transient,
-        "n_keep": keep,
+        "slopes": {
+            "start": float(diagram.slopes[0]),
+            "stop": float(diagram.slopes[-1]),
+            "n": int(diagram.slopes.size),
+        },
+        "n_transient": diagram.n_transient,
+        "n_keep": diagram.n_keep,
         "flips": [f.to_dict() for f in cascade.flips] if cascade else [],
         "branches": [b.to_dict() for b in cascade.branches] if cascade else [],
         "attractor": {

@@ -21,6 +21,12 @@ from bipedlab.cli.common import (
 )
 from bipedlab.errors import ParameterError
 
+FAMILY_SLOPES_HELP = (
+    "Range START:STOP:STEP in rad, around the walker's reference slope; STEP is the largest "
+    "slope step (default: the walker spec's family_slopes, else 0.005..0.3 inside its slope "
+    "range)."
+)
+
 
 def _progress(disable: bool = False) -> Progress:
     return Progress(
@@ -34,41 +40,21 @@ def _progress(disable: bool = False) -> Progress:
     )
 
 
-def _family_range(
-    m, slopes: str | None, default: tuple[float, float]
-) -> tuple[float, float, float]:
-    """Validated ``(low, high, max step)`` of a family range, before any work starts.
-
-    ``slopes`` is ``START:STOP:STEP`` (STEP: the largest slope step of the continuation); without
-    it, ``default`` clipped to the model's slope range and stretched to its reference slope."""
-    from bipedlab.passive.analysis.sweeps import check_slopes
+def _family_slopes(m, slopes: str | None) -> dict:
+    """``--slopes START:STOP:STEP`` as :func:`~bipedlab.passive.analysis.gaits.model_families`'
+    keywords, checked before any work: the range, and STEP as the largest slope step of the
+    continuation (none given: the library's defaults)."""
+    from bipedlab.passive.analysis.gaits import family_slope_range
 
     if slopes is None:
-        mlo, mhi = m.slope_range
-        lo = max(min(default[0], m.reference_slope), mlo + 1e-4)
-        hi = min(max(default[1], m.reference_slope), mhi - 1e-4)
-        return lo, hi, 0.005
+        return {}
     parse_range("--slopes", slopes)
     lo, hi, step = (float(p) for p in slopes.split(":"))
-    if not hi > lo:
-        raise ParameterError("--slopes", slopes, "START < STOP for a family")
-    check_slopes(m, [lo, hi])
-    if not lo <= m.reference_slope <= hi:
-        raise ParameterError(
-            "--slopes",
-            slopes,
-            f"a range containing the reference slope {m.reference_slope:g} "
-            "rad, where the gait scan starts the families",
-        )
-    return lo, hi, step
+    return {"slope_range": family_slope_range(m, (lo, hi)), "max_slope_step": step}
 
 
-def _families(
-    m, bounds: tuple[float, float, float], gaits: tuple[str, ...], progress_bar: Progress, task
-) -> dict:
+def _families(m, slopes: dict, gaits: tuple[str, ...], progress_bar: Progress, task) -> dict:
     from bipedlab.passive.analysis.gaits import model_families
-
-    lo, hi, step = bounds
 
     def cb(direction, s, n):
         progress_bar.update(
@@ -76,7 +62,7 @@ def _families(
         )
 
     progress_bar.update(task, description=f"gait scan at {m.reference_slope:g} rad")
-    return model_families(m, (lo, hi), gaits=gaits, max_slope_step=step, progress=cb)
+    return model_families(m, gaits=gaits, progress=cb, **slopes)
 
 
 @passive_app.command("sweep")
@@ -157,8 +143,7 @@ def families_cmd(
     slopes: str = typer.Option(
         None,
         "--slopes",
-        help="Range START:STOP:STEP in rad; STEP is the largest "
-        "slope step (default 0.005:0.3:0.005 inside the model's slope range).",
+        help=FAMILY_SLOPES_HELP,
     ),
     gait: str = typer.Option("both", "--gait", help="long, short or both."),
     model: str = model_option(),
@@ -171,10 +156,10 @@ def families_cmd(
 
     gaits = parse_gaits(gait)
     m = load_model(model, param)
-    bounds = _family_range(m, slopes, (0.005, 0.3))
+    rng = _family_slopes(m, slopes)
     with _progress() as bar:
         task = bar.add_task("families", total=None)
-        fams = _families(m, bounds, gaits, bar, task)
+        fams = _families(m, rng, gaits, bar, task)
     summary = summarize_families(fams)
     if json:
         print_json(
@@ -187,13 +172,7 @@ def families_cmd(
 @passive_app.command("figures")
 def figures_cmd(
     out: str = typer.Option(..., "--out", help="Output folder for the PNG and SVG files."),
-    slopes: str = typer.Option(
-        None,
-        "--slopes",
-        help="Slope range START:STOP:STEP in rad (STEP: largest "
-        "continuation step; default 0.01:0.15:0.005, the paper's range, inside the "
-        "model's).",
-    ),
+    slopes: str = typer.Option(None, "--slopes", help=FAMILY_SLOPES_HELP),
     model: str = model_option(),
     param: list[str] = PARAM_OPTION,
     json: bool = JSON_OPTION,
@@ -202,11 +181,11 @@ def figures_cmd(
     from bipedlab.viz.passive_plots import make_figures
 
     m = load_model(model, param)
-    bounds = _family_range(m, slopes, (0.01, 0.15))
+    rng = _family_slopes(m, slopes)
     check_out_dir("--out", out)
     with _progress() as bar:
         task = bar.add_task("figures", total=None)
-        fams = _families(m, bounds, ("long", "short"), bar, task)
+        fams = _families(m, rng, ("long", "short"), bar, task)
         paths = make_figures(
             m, out, fams, progress=lambda s: bar.update(task, description=f"drawing {s}")
         )
@@ -239,8 +218,7 @@ def animate_cmd(
     json: bool = JSON_OPTION,
 ) -> None:
     """Animate a gait to scale in the world frame (feet advance down the slope), in real time."""
-    from bipedlab.passive.analysis.continuation import follow
-    from bipedlab.passive.analysis.gaits import scan_gaits
+    from bipedlab.passive.analysis.gaits import find_gait
     from bipedlab.viz.passive_animation import animate_walk, check_output, frame_interval
 
     m = load_model(model, param)
@@ -253,13 +231,7 @@ def animate_cmd(
     check_output(out)
     with _progress() as bar:
         task = bar.add_task(f"finding the {gait} gait", total=None)
-        scan = scan_gaits(m, m.reference_slope)
-        if not scan or (gait == "short" and len(scan) < 2):
-            raise ParameterError(
-                "--gait", gait, "a gait the scan finds", f"no {gait} gait of the {m.name} walker"
-            )
-        x0 = (scan[-1] if gait == "long" else scan[0]).state
-        p = follow(m, x0, m.reference_slope, slope)
+        p = find_gait(m, slope, gait=gait)
         bar.update(task, description="drawing frames")
         info = animate_walk(
             m,

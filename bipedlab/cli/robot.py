@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from bipedlab._io import check_out_file
+from bipedlab._io import check_in_file, check_out_file
 from bipedlab.cli.common import JSON_OPTION, app, print_json, print_table
 from bipedlab.errors import ModelNotFoundError, ParameterError
 
@@ -20,10 +20,13 @@ ROBOT_VALID = "af10, op3, t1 or an MJCF/URDF file MuJoCo can load"
 
 
 def resolve_robot(option: str, text: str):
-    """The robot named or pointed at by ``text``; a missing or unreadable file becomes a
-    :class:`ParameterError` naming ``option`` (one line, exit code 2)."""
-    from bipedlab.lipm.robots import get_robot
+    """The robot named or pointed at by ``text``; a path is checked before it is opened (too long
+    a name, a folder, a missing file, not an MJCF/URDF file), and that, or a file that cannot be
+    read, becomes a :class:`ParameterError` naming ``option`` (one line, exit code 2)."""
+    from bipedlab.lipm.robots import MODEL_SUFFIXES, ROBOT_NAMES, get_robot
 
+    if str(text).strip().lower() not in ROBOT_NAMES:
+        text = str(check_in_file(option, str(text).strip(), MODEL_SUFFIXES, ROBOT_VALID))
     try:
         return get_robot(text)
     except ModelNotFoundError as exc:

@@ -1,4 +1,4 @@
-"""Figures of the kneed walker (:mod:`bipedlab.passive.models.kneed`): its gait and its family.
+"""Figures of the kneed walker (the shipped spec ``specs/kneed.toml``): its gait and its family.
 
 * :func:`plot_kneed_gait` — one step of a gait, to scale on its slope (thigh and shank drawn, a pose
   every fifth of the step) beside the knee angle ``th3 - th2`` and the leg angles over the step, the

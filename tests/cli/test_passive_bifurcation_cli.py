@@ -143,3 +143,17 @@ def test_bad_checkpoint_is_refused_before_walking_and_not_overwritten(checkpoint
     err = capsys.readouterr().err
     assert exc.value.code == 2 and err.count("\n") == 1 and "--checkpoint" in err, err
     assert (tmp_path / "notes.csv").read_text() == "my notes\n"
+
+
+def test_step_defaults_are_the_librarys():
+    """The help texts state the library's defaults (the CLI passes none of its own)."""
+    import typer
+
+    from bipedlab.cli import app
+    from bipedlab.passive.analysis.bifurcation import DEFAULT_KEEP, DEFAULT_TRANSIENT
+
+    cmd = typer.main.get_command(app).commands["passive"].commands["bifurcation"]
+    helps = {o: p for p in cmd.params for o in p.opts}
+    assert helps["--transient"].default is None and helps["--keep"].default is None
+    assert f"default {DEFAULT_TRANSIENT})" in helps["--transient"].help
+    assert f"default {DEFAULT_KEEP})" in helps["--keep"].help

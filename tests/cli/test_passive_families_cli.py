@@ -29,7 +29,7 @@ def _has_compiled_backend() -> bool:
 def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
     from bipedlab.cli.common import parse_range
     from bipedlab.passive.analysis.sweeps import sweep
-    from bipedlab.passive.models.torso import TorsoWalker
+    from bipedlab.passive.models import TorsoWalker
 
     # enough rows that the kill lands mid-run (heyoka: ~0.1 s a row; scipy: ~3 s)
     slopes = "0.05:0.1:0.0025" if _has_compiled_backend() else "0.05:0.06:0.005"
@@ -113,6 +113,7 @@ def test_animate_writes_a_gif_with_the_expected_frames(tmp_path):
         (("families", "--gait", "medium"), "--gait"),
         (("figures", "--out", "/dev/null/figs"), "--out"),
         (("figures", "--out", "figs", "--slopes", "a:b:c"), "--slopes"),
+        (("figures", "--out", "figs", "--slopes", "0.06:0.1:0.01"), "--slopes"),
         (("animate", "--gait", "fast"), "--gait"),
         (("animate", "--out", "walk.avi"), "--out"),
         (("animate", "--out", "/dev/null/walk.gif"), "--out"),

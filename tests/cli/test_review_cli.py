@@ -57,9 +57,9 @@ def test_robot_file_errors_name_the_option_everywhere(capsys, tmp_path):
         capsys, "lipm", "export", str(tmp_path / "p.csv"), "--format", "joint-table",
         "--out", str(tmp_path / "t.csv"), "--robot", missing,
     )  # fmt: skip
-    _one_error_line(code, err, "--robot", "does not exist")
+    _one_error_line(code, err, "--robot", "No such file")
     code, _, err = run(capsys, "robot", "urdf", missing, "--out", str(tmp_path / "r.urdf"))
-    _one_error_line(code, err, "ROBOT", "does not exist")
+    _one_error_line(code, err, "ROBOT", "No such file")
 
 
 def test_figure_outputs_never_overwrite_a_file_bipedlab_did_not_write(capsys, tmp_path):

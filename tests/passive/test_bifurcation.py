@@ -12,6 +12,8 @@ import pytest
 from bipedlab.errors import GaitNotFoundError, ParameterError
 from bipedlab.passive.analysis import (
     attractor_diagram,
+    bifurcation_diagram,
+    cascade_slopes,
     continue_family,
     find_gait,
     period_doubled_orbit,
@@ -19,7 +21,7 @@ from bipedlab.passive.analysis import (
     periodic_orbit,
 )
 from bipedlab.passive.dynamics import step_map
-from bipedlab.passive.models import CompassGait, SimplestWalker
+from bipedlab.passive.models import CompassGait, SimplestWalker, TorsoWalker
 from bipedlab.viz.passive_analysis import plot_bifurcation
 
 # ours: period 1 -> 2, 2 -> 4, 4 -> 8 (rad)
@@ -170,3 +172,14 @@ def test_flips_agree_with_the_pseudo_arclength_continuation(simplest):
     fam = continue_family(simplest, find_gait(simplest, 0.014), (0.013, 0.016), doubling=False)
     flips = [b.slope for b in fam.bifurcations if b.kind == "flip"]
     assert len(flips) == 1 and flips[0] == pytest.approx(SIMPLEST_FLIPS[0], abs=1e-6)
+
+
+def test_default_grids_come_from_the_specs():
+    np.testing.assert_allclose(cascade_slopes(CompassGait())[[0, -1]], [0.06, 0.095])
+    assert cascade_slopes(SimplestWalker()).size == 151
+    with pytest.raises(ParameterError, match="slopes.*the torso spec gives no cascade_slopes"):
+        bifurcation_diagram(TorsoWalker())
+    with pytest.raises(ParameterError, match="max_period"):
+        bifurcation_diagram(CompassGait(), max_period=3)
+    with pytest.raises(ParameterError, match="slope"):  # checked before any work
+        bifurcation_diagram(CompassGait(), [0.05, 0.4])

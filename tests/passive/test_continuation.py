@@ -23,7 +23,7 @@ from bipedlab.passive.analysis import (
     summarize_families,
 )
 from bipedlab.passive.analysis.continuation import CurvePoint, ZeroCurve, trace_curve
-from bipedlab.passive.models import TorsoWalker, get_model
+from bipedlab.passive.models import TorsoWalker, load_model
 
 FULL = os.environ.get("BIPEDLAB_FULL") == "1"
 slow = [pytest.mark.slow, pytest.mark.skipif(not FULL, reason="slow: runs with BIPEDLAB_FULL=1")]
@@ -258,7 +258,7 @@ def test_full_families_and_the_papers_claims(model, dummy):
 
 @pytest.mark.parametrize("name", ["simplest", "compass"])
 def test_other_walker_models_work_unchanged(name):
-    m = get_model(name)
+    m = load_model(name)
     s0 = m.reference_slope
     fams = model_families(m, (s0 - 0.002, s0 + 0.002), doubling=False)
     assert set(fams) == {"long", "short"}
@@ -274,7 +274,7 @@ def test_other_walker_models_work_unchanged(name):
 def test_simplest_walker_period_doubling_at_the_known_slope():
     """Garcia et al. (1998): the simplest walker's long-period gait period-doubles at gamma ~ 0.0151,
     to a stable period-2 gait; an independent check of the flip location and branch switching."""
-    m = get_model("simplest")
+    m = load_model("simplest")
     fams = model_families(m, (0.009, 0.0165), gaits=("long",))
     (b,) = [b for b in fams["long"].bifurcations if b.kind == "flip"]
     assert b.slope == pytest.approx(0.0151, abs=2e-4) and abs(b.critical + 1) < 1e-4
@@ -353,3 +353,18 @@ def test_flip_and_neimark_sacker_are_located():
     pts, _ = _toy_trace(G, [0.0, 0.0, 0.05], 0.01, 0.2)
     (ns,) = [p for p in pts if p.label == BifurcationKind.NEIMARK_SACKER]
     assert ns.y[2] == pytest.approx(0.1, abs=1e-8)
+
+
+def test_default_family_range_is_the_specs_or_the_library_one_fitted_to_the_walker():
+    from bipedlab.passive.analysis.continuation import default_slope_range
+    from bipedlab.passive.analysis.gaits import family_slope_range
+    from bipedlab.passive.models import WalkerModel, parse_spec
+    from bipedlab.passive.models.spec import shipped_spec
+
+    assert default_slope_range(TorsoWalker()) == (0.005, 0.3)
+    assert default_slope_range(load_model("simplest")) == (0.005, pytest.approx(0.0999))
+    text = shipped_spec("compass").read_text()
+    text = text.replace("time_limit = 5.0\n", "time_limit = 5.0\nfamily_slopes = [0.03, 0.2]\n")
+    assert default_slope_range(WalkerModel(parse_spec(text, "c.toml"))) == (0.03, 0.2)
+    with pytest.raises(ParameterError, match="slope_range.*around the reference slope 0.05"):
+        family_slope_range(TorsoWalker(), (0.06, 0.1))

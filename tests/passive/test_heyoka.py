@@ -19,8 +19,7 @@ from bipedlab.passive.dynamics import (
     step_map,
     walk_batch,
 )
-from bipedlab.passive.models import get_model
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.models import TorsoWalker, WalkerModel, load_model
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 PAPER_GAIN = np.array([-45.03174, 5.17955, 35.86010, -6.32360, 0.67410, 6.00108])
@@ -49,7 +48,7 @@ def test_heyoka_is_the_default_backend():
 
 
 def _gait(name):
-    m = get_model(name)
+    m = load_model(name)
     if name == "compass":
         from bipedlab.passive.analysis.gaits import scan_gaits
 
@@ -207,14 +206,14 @@ def test_exact_jacobian_matches_the_scipy_reference(model):
 
 
 def test_a_model_with_its_own_impact_keeps_it(model):
-    class OwnImpact(TorsoWalker):
+    class OwnImpact(WalkerModel):
         calls = 0
 
         def impact(self, x_minus):
             OwnImpact.calls += 1
             return super().impact(x_minus)
 
-    m2 = OwnImpact()
+    m2 = OwnImpact(model.spec)
     r = step_map(m2, PAPER_STATE, 0.05)
     assert OwnImpact.calls == 1
     np.testing.assert_allclose(r.x, step_map(model, PAPER_STATE, 0.05).x, rtol=0, atol=1e-12)
@@ -254,7 +253,7 @@ def test_a_new_process_loads_the_compiled_integrators_from_the_disk_cache(model,
     code = (
         "import time, numpy as np\n"
         "from bipedlab.passive.dynamics import _heyoka as H, step_map\n"
-        "from bipedlab.passive.models.torso import TorsoWalker\n"
+        "from bipedlab.passive.models import TorsoWalker\n"
         "H.build_symbolic = None  # a cache miss would need it\n"
         "t = time.perf_counter()\n"
         "r = step_map(TorsoWalker(), np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413,"
@@ -272,7 +271,7 @@ def test_bipedlab_backend_scipy_falls_back_with_a_one_line_notice():
     code = (
         "import numpy as np\n"
         "from bipedlab.passive.dynamics import get_backend, step_map\n"
-        "from bipedlab.passive.models.torso import TorsoWalker\n"
+        "from bipedlab.passive.models import TorsoWalker\n"
         "r = step_map(TorsoWalker(), np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413,"
         " -0.6045]), 0.05)\n"
         "step_map(TorsoWalker(), r.x, 0.05)\n"

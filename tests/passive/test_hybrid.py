@@ -5,7 +5,7 @@ import pytest
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive.dynamics.hybrid import Fall, StepResult, simulate, step_map
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.models import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 

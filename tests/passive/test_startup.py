@@ -10,16 +10,14 @@ from bipedlab.passive.analysis.orbits import GAIT_TOL, newton_fixed_point
 from bipedlab.passive.dynamics import _heyoka as heyoka_backend
 from bipedlab.passive.dynamics import step_jacobian, step_map
 from bipedlab.passive.dynamics._heyoka import model_key
-from bipedlab.passive.models import get_model
-from bipedlab.passive.models.compass import CompassGait
+from bipedlab.passive.models import CompassGait, TorsoWalker, load_model
 from bipedlab.passive.models.derivation import _derive, _trig_collect, code_key, keyed_by_code
-from bipedlab.passive.models.torso import TorsoWalker
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 
 
 def test_trig_collect_gives_the_equations_trigsimp_gives():
-    defn = CompassGait.definition()
+    defn = CompassGait().definition()
     d = _derive(defn)  # M, N, G simplified by _trig_collect
     rng = np.random.default_rng(0)
     syms = sorted(set().union(*[e.free_symbols for e in (d.M, d.N, d.G, d.De)]), key=str)
@@ -37,13 +35,16 @@ def test_trig_collect_gives_the_equations_trigsimp_gives():
 
 def test_keys_read_back_by_code_hash_equal_the_computed_ones():
     m = TorsoWalker()
-    assert code_key(TorsoWalker) is not None and code_key(TorsoWalker) == code_key(TorsoWalker)
-    assert code_key(TorsoWalker) != code_key(CompassGait)
-    assert code_key(type(get_model("rimless"))) is None  # made from a spec: always computed
+    assert code_key(m) == code_key(TorsoWalker()) != code_key(CompassGait())
+    # parameters the equations take at run time share the code; those a guard holds do not
+    assert code_key(m.with_params(m_h=12.0)) == code_key(m)
+    wheel = load_model("rimless")
+    assert code_key(wheel.with_params(spokes=6)) != code_key(wheel)
+    assert code_key(wheel.with_params(leg_length=0.8)) == code_key(wheel)
     direct = json.loads(json.dumps(model_key(m)))  # as a JSON round trip gives it back
     extra = (heyoka_backend.__file__,)  # as the backend asks for it
-    assert json.loads(json.dumps(keyed_by_code(TorsoWalker, "heyoka", lambda: model_key(m), extra)))
-    assert keyed_by_code(TorsoWalker, "heyoka", lambda: 1 / 0, extra) == direct  # read from disk
+    assert json.loads(json.dumps(keyed_by_code(m, "heyoka", lambda: model_key(m), extra)))
+    assert keyed_by_code(m, "heyoka", lambda: 1 / 0, extra) == direct  # read from disk
 
 
 def test_quasi_newton_reaches_the_gait_and_the_exact_jacobian_there():

@@ -8,7 +8,7 @@ import pytest
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive.analysis.sweeps import columns, parse_gaits, read_sweep, rows_to_arrays, sweep
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.models import TorsoWalker
 
 FULL = os.environ.get("BIPEDLAB_FULL") == "1"
 LONG = np.array(

@@ -8,7 +8,7 @@ from bipedlab.errors import GaitNotFoundError
 from bipedlab.passive.analysis.gaits import newton_fixed_point
 from bipedlab.passive.dynamics.hybrid import step_map
 from bipedlab.passive.dynamics.variational import floquet_multipliers, step_jacobian
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.models import TorsoWalker, WalkerModel
 
 PAPER_STATE = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450])
 PAPER_EIG = [
@@ -87,11 +87,11 @@ def test_structure_of_the_hybrid_jacobian(model, fixed_point, jac):
 
 
 def test_a_python_impact_goes_through_the_stencil(model, fixed_point, jac):
-    class OwnImpact(TorsoWalker):
+    class OwnImpact(WalkerModel):
         def impact(self, x_minus):
             return super().impact(x_minus)
 
-    j2 = step_jacobian(OwnImpact(), fixed_point, 0.05)
+    j2 = step_jacobian(OwnImpact(model.spec), fixed_point, 0.05)
     np.testing.assert_allclose(j2.jump, jac.jump, rtol=0, atol=1e-9)
     np.testing.assert_allclose(j2.A, jac.A, rtol=0, atol=1e-7)
 

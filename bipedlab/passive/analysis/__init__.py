@@ -11,6 +11,8 @@ from bipedlab.passive.analysis.bifurcation import (
     Branch,
     Cascade,
     attractor_diagram,
+    bifurcation_diagram,
+    cascade_slopes,
     period_doubling_cascade,
 )
 from bipedlab.passive.analysis.continuation import (
@@ -66,6 +68,8 @@ __all__ = [
     "AttractorDiagram",
     "period_doubling_cascade",
     "attractor_diagram",
+    "bifurcation_diagram",
+    "cascade_slopes",
     "Basin",
     "BasinSpec",
     "basin",

@@ -25,7 +25,6 @@ local schedulers; ``"tcp://HOST:PORT"`` on a dask.distributed cluster.
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 import os
 import re
@@ -42,6 +41,7 @@ from bipedlab.errors import ParameterError, check_range
 from bipedlab.passive.analysis import distributed
 from bipedlab.passive.analysis.stepping import fall_reasons, walk_batch
 from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.models.spec import parse_spec
 
 BASIN_VERSION = "1"
 DEFAULT_TILE = 1024
@@ -184,8 +184,8 @@ class BasinSpec:
 
     Attributes
     ----------
-    model_class : str
-        ``"module:qualname"`` of the walker's class (rebuilt by :meth:`model` on a worker).
+    walker : str
+        The walker's spec, TOML text (parsed again by :meth:`model` on a worker).
     params : dict of str to float
         The walker's parameters (SI units).
     slope : float
@@ -214,7 +214,7 @@ class BasinSpec:
         Points per tile.
     """
 
-    model_class: str  # "module:qualname"
+    walker: str  # the spec's TOML text
     params: dict[str, float]
     slope: float
     x_star: tuple[float, ...]
@@ -278,20 +278,16 @@ class BasinSpec:
         return t * self.tile_size, min((t + 1) * self.tile_size, self.n_points)
 
     def model(self) -> WalkerModel:
-        """The walker, rebuilt from its class and parameters (cached per process).
+        """The walker, rebuilt from its spec and parameters (cached per process).
 
         Returns
         -------
         WalkerModel
         """
-        key = (self.model_class, tuple(sorted(self.params.items())))
+        key = (self.walker, tuple(sorted(self.params.items())))
         m = _MODELS.get(key)
         if m is None:
-            mod, qual = self.model_class.split(":")
-            cls: Any = importlib.import_module(mod)
-            for part in qual.split("."):
-                cls = getattr(cls, part)
-            m = _MODELS[key] = cls(cls.Params(**self.params))
+            m = _MODELS[key] = WalkerModel(parse_spec(self.walker), self.params)
         return m
 
 
@@ -522,7 +518,10 @@ def load_basin(path: str | os.PathLike) -> Basin:
         for k in ("x_star", "plane", "range_a", "range_b", "grid", "u_star"):
             d[k] = tuple(d[k])
         d["gain"] = None if d["gain"] is None else tuple(d["gain"])
-        spec = BasinSpec(**d)
+        try:
+            spec = BasinSpec(**d)
+        except TypeError as exc:  # another version's fields
+            raise ValueError(f"not a basin file of this bipedlab version ({exc})") from None
         summ = json.loads(str(z["summary"]))
         return Basin(
             steps=z["steps"],
@@ -653,10 +652,9 @@ def make_spec(
     t_max = check_range("t_max", t_max, 0.0, low_open=True, unit="s")
     if int(tile_size) != tile_size or tile_size < 1:
         raise ParameterError("tile_size", tile_size, "an integer >= 1")
-    cls = type(model)
     return BasinSpec(
-        model_class=f"{cls.__module__}:{cls.__qualname__}",
-        params=asdict(model.params),
+        walker=model.spec.text,
+        params=model.params.as_dict(),
         slope=float(slope),
         x_star=tuple(float(v) for v in x_star),
         plane=ij,

@@ -51,6 +51,10 @@ from bipedlab.passive.models.base import WalkerModel
 
 #: default width of the final bracket of a located flip (arclength, about rad of slope)
 FLIP_TOL = 1e-9
+#: steps a long walk discards at each slope before it records (the attractor's transient)
+DEFAULT_TRANSIENT = 300
+#: steps it then records at each slope
+DEFAULT_KEEP = 64
 QUANTITY_LABELS = {
     "period": "step period",
     "step_length": "step length",
@@ -394,12 +398,29 @@ def _run_key(
     model: WalkerModel, slopes: np.ndarray, n_transient: int, n_keep: int, x0: np.ndarray | None
 ) -> str:
     h = hashlib.sha256()
-    h.update(repr(model).encode())
+    h.update(repr((model.spec.key, model.params.as_dict())).encode())
     h.update(np.ascontiguousarray(slopes, dtype=float).tobytes())
     h.update(f"{n_transient},{n_keep}".encode())
     if x0 is not None:
         h.update(np.ascontiguousarray(x0, dtype=float).tobytes())
     return h.hexdigest()[:20]
+
+
+def _checked_grid(model: WalkerModel, slopes: Sequence[float]) -> np.ndarray:
+    grid = np.sort(np.asarray(slopes, dtype=float).ravel())
+    if grid.size < 1:
+        raise ParameterError("slopes", list(grid), "at least one slope")
+    for s in grid:
+        model.check_slope(s)
+    return grid
+
+
+def _checked_steps(n_transient: int, n_keep: int) -> tuple[int, int]:
+    if int(n_transient) != n_transient or n_transient < 0:
+        raise ParameterError("transient", n_transient, "an integer >= 0")
+    if int(n_keep) != n_keep or n_keep < 1:
+        raise ParameterError("keep", n_keep, "an integer >= 1")
+    return int(n_transient), int(n_keep)
 
 
 def _save_npz(path: Path, **arrays) -> None:
@@ -411,8 +432,8 @@ def attractor_diagram(
     model: WalkerModel,
     slopes: Sequence[float],
     *,
-    n_transient: int = 200,
-    n_keep: int = 64,
+    n_transient: int = DEFAULT_TRANSIENT,
+    n_keep: int = DEFAULT_KEEP,
     x0: np.ndarray | None = None,
     checkpoint: str | os.PathLike | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -433,9 +454,9 @@ def attractor_diagram(
     slopes : sequence of float
         Ground slopes, rad (sorted here), each in the model's range.
     n_transient : int
-        Steps walked and discarded at each slope (default 200).
+        Steps walked and discarded at each slope (default :data:`DEFAULT_TRANSIENT`).
     n_keep : int
-        Steps recorded after them (default 64).
+        Steps recorded after them (default :data:`DEFAULT_KEEP`).
     x0 : array (n_x,), optional
         Start of the first walk (rad, rad/s).
     checkpoint : path-like, optional
@@ -457,16 +478,8 @@ def attractor_diagram(
     ParameterError
         No slope, a slope out of range, or a negative step count.
     """
-    grid = np.sort(np.asarray(slopes, dtype=float))
-    if grid.size < 1:
-        raise ParameterError("slopes", list(grid), "at least one slope")
-    for s in grid:
-        model.check_slope(s)
-    if int(n_transient) != n_transient or n_transient < 0:
-        raise ParameterError("transient", n_transient, "an integer >= 0")
-    if int(n_keep) != n_keep or n_keep < 1:
-        raise ParameterError("keep", n_keep, "an integer >= 1")
-    n_transient, n_keep = int(n_transient), int(n_keep)
+    grid = _checked_grid(model, slopes)
+    n_transient, n_keep = _checked_steps(n_transient, n_keep)
     m = grid.size
     key = _run_key(model, grid, n_transient, n_keep, x0)
     period = np.full((m, n_keep), np.nan)
@@ -565,6 +578,110 @@ def attractor_diagram(
     )
 
 
+def cascade_slopes(model: WalkerModel) -> np.ndarray:
+    """The default slope grid of ``model``'s bifurcation diagram: its spec's ``cascade_slopes``.
+
+    Parameters
+    ----------
+    model : WalkerModel
+
+    Returns
+    -------
+    ndarray
+        ``start, start + step, ...`` up to ``stop`` (within ``step / 1e9``), rad.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``slopes``, when the spec gives no ``cascade_slopes``.
+    """
+    if model.spec.cascade_slopes is None:
+        raise ParameterError(
+            "slopes",
+            None,
+            f"START:STOP:STEP in rad (the {model.name} spec gives no cascade_slopes)",
+        )
+    start, stop, step = model.spec.cascade_slopes
+    return start + step * np.arange(int(np.floor((stop - start) / step + 1e-9)) + 1)
+
+
+def bifurcation_diagram(
+    model: WalkerModel,
+    slopes: Sequence[float] | None = None,
+    *,
+    n_transient: int = DEFAULT_TRANSIENT,
+    n_keep: int = DEFAULT_KEEP,
+    max_period: int = 4,
+    branches: bool = True,
+    checkpoint: str | os.PathLike | None = None,
+    progress: Callable[[str, int | None, int | None], None] | None = None,
+    backend: str | None = None,
+) -> tuple[Cascade | None, AttractorDiagram]:
+    """The bifurcation diagram over ``slopes``: the period-doubling cascade and the attractor of
+    long walks.
+
+    With ``branches`` (and two slopes or more) :func:`period_doubling_cascade` follows the
+    branches of period 1, 2, ... ``max_period`` and locates their flips; then
+    :func:`attractor_diagram` walks, starting on the period-1 branch's first gait. Every argument
+    is checked before any work starts.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    slopes : sequence of float, optional
+        rad (default :func:`cascade_slopes`: the spec's grid).
+    n_transient, n_keep : int
+        Steps discarded and recorded at each slope (defaults :data:`DEFAULT_TRANSIENT`,
+        :data:`DEFAULT_KEEP`).
+    max_period : int
+        A power of two: the longest period whose branch is followed.
+    branches : bool
+        Follow the branches and locate the flips (else only the walks).
+    checkpoint : path-like, optional
+        ``.npz`` file the walks resume from (see :func:`attractor_diagram`).
+    progress : callable(message, done, total), optional
+        Called as the work goes on; ``done``/``total`` count slopes of the walks (None while the
+        branches are followed).
+    backend : str, optional
+
+    Returns
+    -------
+    (Cascade or None, AttractorDiagram)
+
+    Raises
+    ------
+    ParameterError
+        For a slope out of the model's range (or no default grid), a step count or
+        ``max_period`` out of range.
+    """
+    grid = _checked_grid(model, cascade_slopes(model) if slopes is None else slopes)
+    n_transient, n_keep = _checked_steps(n_transient, n_keep)
+    k = int(max_period) if int(max_period) == max_period else 0
+    if k < 1 or k & (k - 1):
+        raise ParameterError("max_period", max_period, "a power of two >= 1")
+    say = progress or (lambda message, done, total: None)
+    cascade = None
+    if branches and grid.size >= 2:
+        cascade = period_doubling_cascade(
+            model, grid, max_period=k, backend=backend, progress=lambda msg: say(msg, None, None)
+        )
+    x0 = None
+    if cascade is not None and cascade.branches and cascade.branches[0].orbits:
+        x0 = cascade.branches[0].orbits[0].states[0]
+    walking = f"walking {n_transient + n_keep} steps per slope"
+    diagram = attractor_diagram(
+        model,
+        grid,
+        n_transient=n_transient,
+        n_keep=n_keep,
+        x0=x0,
+        checkpoint=checkpoint,
+        backend=backend,
+        progress=lambda done, total: say(walking, done, total),
+    )
+    return cascade, diagram
+
+
 __all__ = [
     "Branch",
     "Cascade",
@@ -573,6 +690,10 @@ __all__ = [
     "first_flip",
     "period_doubling_cascade",
     "attractor_diagram",
+    "bifurcation_diagram",
+    "cascade_slopes",
+    "DEFAULT_TRANSIENT",
+    "DEFAULT_KEEP",
     "QUANTITIES",
     "QUANTITY_LABELS",
     "FLIP_TOL",

@@ -64,8 +64,8 @@ from bipedlab.passive.analysis.orbits import (
 from bipedlab.passive.analysis.stepping import FD_STEP, linearized_step, step
 from bipedlab.passive.models.base import WalkerModel
 
-#: default slope range of a family, rad (from a near-level slope to a steep one), clipped to the
-#: model's own range by :func:`default_slope_range`
+#: default slope range of a family, rad (from a near-level slope to a steep one), for a spec without
+#: ``family_slopes``, fitted to the model by :func:`default_slope_range`
 DEFAULT_SLOPE_RANGE = (0.005, 0.3)
 #: tolerance on ``|G|`` (= ``|S^k(x) - x|`` on the section) at every accepted point
 DEFAULT_TOL = 1e-10
@@ -78,7 +78,9 @@ LOCATE_TOL = 1e-9
 
 
 def default_slope_range(model: WalkerModel) -> tuple[float, float]:
-    """:data:`DEFAULT_SLOPE_RANGE` inside the model's open slope range.
+    """A family's default slope range: the spec's ``family_slopes``, else
+    :data:`DEFAULT_SLOPE_RANGE` reaching the model's reference slope (where the gait scan starts
+    the families) and inside its open slope range.
 
     Parameters
     ----------
@@ -89,8 +91,13 @@ def default_slope_range(model: WalkerModel) -> tuple[float, float]:
     (low, high) : tuple of float
         Slopes, rad, 1e-4 rad clear of the model's range ends (so differences in slope stay inside).
     """
+    if model.spec.family_slopes is not None:
+        return model.spec.family_slopes
     mlo, mhi = model.slope_range
-    return max(DEFAULT_SLOPE_RANGE[0], mlo + 1e-4), min(DEFAULT_SLOPE_RANGE[1], mhi - 1e-4)
+    ref = model.reference_slope
+    lo = max(min(DEFAULT_SLOPE_RANGE[0], ref), mlo + 1e-4)
+    hi = min(max(DEFAULT_SLOPE_RANGE[1], ref), mhi - 1e-4)
+    return lo, hi
 
 
 class BifurcationKind(StrEnum):

@@ -19,7 +19,12 @@ from typing import Sequence
 import numpy as np
 
 from bipedlab.errors import GaitNotFoundError, ParameterError
-from bipedlab.passive.analysis.continuation import Family, continue_family, follow
+from bipedlab.passive.analysis.continuation import (
+    Family,
+    continue_family,
+    default_slope_range,
+    follow,
+)
 from bipedlab.passive.analysis.orbits import (
     PeriodicOrbit,
     analyze_orbit,
@@ -186,6 +191,42 @@ def flipped_seeds(model: WalkerModel, slope: float, coordinate: str, n: int = 64
     return seeds
 
 
+def family_slope_range(
+    model: WalkerModel, slope_range: Sequence[float] | None = None
+) -> tuple[float, float]:
+    """The slope range of ``model``'s families: ``slope_range`` checked, or the default.
+
+    Parameters
+    ----------
+    model : WalkerModel
+    slope_range : (low, high), rad, optional
+        Default :func:`~bipedlab.passive.analysis.continuation.default_slope_range`.
+
+    Returns
+    -------
+    (float, float)
+
+    Raises
+    ------
+    ParameterError
+        Naming ``slope_range``: not inside the model's slope range, or not around its reference
+        slope (where the gait scan starts the families).
+    """
+    s0 = model.reference_slope
+    if slope_range is None:
+        return default_slope_range(model)
+    lo, hi = (float(v) for v in slope_range)
+    mlo, mhi = model.slope_range
+    if not (mlo < lo <= s0 <= hi < mhi and lo < hi):
+        raise ParameterError(
+            "slope_range",
+            (lo, hi),
+            f"{mlo} < low < high < {mhi} rad around the reference slope {s0:g} rad, where the "
+            "gait scan starts the families",
+        )
+    return lo, hi
+
+
 def model_families(
     model: WalkerModel,
     slope_range: Sequence[float] | None = None,
@@ -202,6 +243,9 @@ def model_families(
     ----------
     model : WalkerModel
     slope_range : (low, high), rad, optional
+        Within the model's slope range and around its reference slope (default:
+        :func:`~bipedlab.passive.analysis.continuation.default_slope_range`); checked before any
+        work.
     gaits : sequence of {"long", "short"}
     starts : dict family -> ndarray (n_x,), optional
         Gait guesses at the reference slope (skipping the scan).
@@ -213,11 +257,19 @@ def model_families(
     -------
     dict family -> Family
         The families found (a model with one gait has no ``"short"``).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``slope_range``: not inside the model's slope range, or not around its reference
+        slope; naming ``gait`` for another family name.
     """
     s0 = model.reference_slope
-    out: dict[str, Family] = {}
+    lo, hi = family_slope_range(model, slope_range)
     for g in gaits:
         _check_family(g)
+    out: dict[str, Family] = {}
+    for g in gaits:
         if starts and g in starts:
             x0 = np.asarray(starts[g], dtype=float)
         else:
@@ -225,10 +277,15 @@ def model_families(
             if not scan or (g == "short" and len(scan) < 2):
                 continue
             x0 = (scan[-1] if g == "long" else scan[0]).state
-        out[g] = continue_family(
-            model, x0, slope_range, slope=s0, name=g, backend=backend, **kwargs
-        )
+        out[g] = continue_family(model, x0, (lo, hi), slope=s0, name=g, backend=backend, **kwargs)
     return out
 
 
-__all__ = ["find_gait", "scan_gaits", "flipped_seeds", "model_families", "FAMILIES"]
+__all__ = [
+    "find_gait",
+    "scan_gaits",
+    "flipped_seeds",
+    "family_slope_range",
+    "model_families",
+    "FAMILIES",
+]

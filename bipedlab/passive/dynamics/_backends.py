@@ -133,17 +133,17 @@ def get_backend(name: str | None = None, model=None):
 _DEFAULT: dict[str, object] = {}
 
 
-_PHASE_FIELDS: dict[type, bool] = {}
+_PHASE_FIELDS: dict[str, bool] = {}
 
 
 def _has_phase_fields(model) -> bool:
-    """Whether ``model`` has per-phase vector fields, looked up once per model class (the step map
-    asks at every call; the phase structure is the class's, whatever the parameter values)."""
-    found = _PHASE_FIELDS.get(type(model))
+    """Whether ``model`` has per-phase vector fields, looked up once per spec (the step map asks at
+    every call; the phase structure is the spec's, whatever the parameter values)."""
+    found = _PHASE_FIELDS.get(model.spec.key)
     if found is None:
         from bipedlab.passive.models.base import phase_vector_fields
 
-        found = _PHASE_FIELDS[type(model)] = phase_vector_fields(model)
+        found = _PHASE_FIELDS[model.spec.key] = phase_vector_fields(model)
     return found
 
 

@@ -364,12 +364,12 @@ def model_key(model: WalkerModel) -> dict[str, Any]:
 
 
 class Compiled:
-    """The compiled functions and integrators of one model class at one tolerance (lazy, cached).
+    """The compiled functions and integrators of a walker (one per compile_key) at one tolerance.
 
     Parameters
     ----------
     model : WalkerModel
-        A model of the class (its parameter values enter at run time only).
+        A walker with that compile_key (its other parameter values enter at run time only).
     tol : float
         heyoka's tolerance (see :meth:`HeyokaBackend.tol`).
 
@@ -387,7 +387,7 @@ class Compiled:
         self.fall_names = tuple(g.name for g in model.fall_guards())
         self.n_ph = len(self.phase_names)
         # read back from the disk cache while the model's code is unchanged (no sympy work)
-        self._key = keyed_by_code(type(model), "heyoka", lambda: model_key(model), (__file__,))
+        self._key = keyed_by_code(model, "heyoka", lambda: model_key(model), (__file__,))
         self._model = model
         self._sym: Symbolic | None = None
         self._lock = threading.RLock()
@@ -404,7 +404,7 @@ class Compiled:
         )
         self.n_par = self.n_k + 1 + self.n_u + self.n_ph
         self.g0 = self.n_k + 1 + self.n_u  # index of the first gate
-        self.jump_ok = compiled_jump(model)  # per model class, as this object
+        self.jump_ok = compiled_jump(model)  # per compile_key, as this object
         # whether an intermediate phase guard carries a jump (then the step asks the model for it)
         self.phase_jumps = any(g.jump is not None for g in model.phase_guards()[:-1])
 
@@ -604,12 +604,12 @@ def _copy(obj):
 
 _LOCAL = threading.local()
 _COMPILED: dict[tuple, Compiled] = {}
-_BY_TOL: dict[tuple, Compiled] = {}  # (model class, rtol, atol): the step's look-up
+_BY_TOL: dict[tuple, Compiled] = {}  # (compile_key, rtol, atol): the step's look-up
 _CLOCK = threading.Lock()
 
 
 def get_compiled(model: WalkerModel, tol: float) -> Compiled:
-    """The :class:`Compiled` of ``model``'s class at ``tol``, made once per process (thread-safe).
+    """The :class:`Compiled` of ``model``'s compile_key at ``tol``, made once per process (thread-safe).
 
     Parameters
     ----------
@@ -623,7 +623,7 @@ def get_compiled(model: WalkerModel, tol: float) -> Compiled:
     Compiled
         The shared compiled object.
     """
-    key = (type(model), float(tol))
+    key = (model.compile_key, float(tol))
     c = _COMPILED.get(key)
     if c is None:
         with _CLOCK:
@@ -710,9 +710,9 @@ class HeyokaBackend:
         Compiled
             The compiled object.
         """
-        c = _BY_TOL.get((type(model), rtol, atol))
+        c = _BY_TOL.get((model.compile_key, rtol, atol))
         if c is None:
-            c = _BY_TOL[type(model), rtol, atol] = get_compiled(model, self.tol(rtol, atol))
+            c = _BY_TOL[model.compile_key, rtol, atol] = get_compiled(model, self.tol(rtol, atol))
         return c
 
     # -- one step --------------------------------------------------------------------------

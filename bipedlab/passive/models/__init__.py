@@ -1,47 +1,44 @@
-"""Walker models: the interface, the sympy derivation, the built-in walkers and their registry.
+"""Walker models: the spec format, the walker model, the sympy derivation and the built-in walkers.
 
-A model is data (coordinates, declared parameters, the bodies the equations are derived from, the
-Poincare section, guards, impact and relabelling, what counts as a fall); everything downstream takes a
-:class:`WalkerModel` and never asks which one it is.
+A walker is data: a spec (:mod:`~bipedlab.passive.models.spec`, a TOML file: links, masses,
+inputs, guards, impacts, section, parameters) and the values of its parameters, together a
+:class:`WalkerModel`. The built-in walkers are the shipped specs (``torso``, ``compass``,
+``simplest``, ``rimless``, ``kneed``: :func:`load_model` by name, or :func:`TorsoWalker` and its
+siblings); everything downstream takes a :class:`WalkerModel` and never asks which one it is.
 """
 
 from bipedlab.passive.models.base import Guard, WalkerModel
 from bipedlab.passive.models.bodies import RigidBody
-from bipedlab.passive.models.compass import CompassGait, CompassGaitParams
 from bipedlab.passive.models.derivation import Definition, PointMass
-from bipedlab.passive.models.kneed import KneedWalker, KneedWalkerParams
 from bipedlab.passive.models.registry import (
     MODELS,
-    describe_model,
+    CompassGait,
+    KneedWalker,
+    RimlessWheel,
+    SimplestWalker,
+    TorsoWalker,
     describe_models,
-    get_model,
     load_model,
+    walker_spec,
 )
-from bipedlab.passive.models.rimless import RimlessWheel
-from bipedlab.passive.models.simplest import SimplestWalker, SimplestWalkerParams
-from bipedlab.passive.models.spec import SpecError, load_spec, parse_spec
-from bipedlab.passive.models.torso import TorsoWalker, TorsoWalkerParams
+from bipedlab.passive.models.spec import SpecError, WalkerSpec, load_spec, parse_spec
 
 __all__ = [
     "Guard",
     "WalkerModel",
+    "WalkerSpec",
     "Definition",
     "PointMass",
-    "TorsoWalker",
-    "TorsoWalkerParams",
-    "CompassGait",
-    "CompassGaitParams",
-    "SimplestWalker",
-    "SimplestWalkerParams",
-    "MODELS",
-    "get_model",
-    "load_model",
-    "describe_model",
-    "describe_models",
     "RigidBody",
+    "MODELS",
+    "load_model",
+    "walker_spec",
+    "describe_models",
+    "TorsoWalker",
+    "CompassGait",
+    "SimplestWalker",
     "RimlessWheel",
     "KneedWalker",
-    "KneedWalkerParams",
     "SpecError",
     "load_spec",
     "parse_spec",

@@ -1,29 +1,34 @@
-"""The walker-model interface: a definition plus a few functions, nothing else.
+"""The walker model: a walker spec with parameter values, and everything computed from it.
 
-Everything downstream (the hybrid step map, gait search, Jacobians, continuation, stabilizers, basins,
-plots) takes a :class:`WalkerModel` and never asks which one it is. A concrete model supplies
+A walker is data: its :class:`~bipedlab.passive.models.spec.WalkerSpec` (the shipped specs are the
+built-in walkers, a user's TOML file is theirs) and the values of the parameters the spec declares
+(a :class:`~bipedlab.params.ParamVector`, ``walker.params.m_h``). :class:`WalkerModel` is the one
+walker class: everything downstream (the hybrid step map, gait search, Jacobians, continuation,
+stabilizers, basins, plots) takes one and never asks which walker it is. It gives
 
-* ``Params``: a frozen parameter dataclass (see :mod:`bipedlab.params`),
-* :meth:`definition`: the point masses and positions that :mod:`~bipedlab.passive.models.derivation` derives
-  the equations from,
-* the hybrid structure: the guards passed in order during a step (the last one is heel strike), what
-  counts as a fall, the relabelling at impact, and the Poincare section ``c . x = d(slope)``.
+* the equations of motion, energies and impact, generated from the spec's
+  :class:`~bipedlab.passive.models.derivation.Definition` (sympy, cached on disk),
+* the hybrid structure: the guards passed in order during a step (the last one is heel strike; an
+  earlier one may lock a joint), what counts as a fall, the relabelling at impact, the Poincare
+  section ``c . x = d(slope)``, the falls decided at the start of a step,
+* the gait search's seeds and tests, and the settings (slope range, units, default slopes).
 
-The state is ``x = (q, q')`` with ``q`` the model's angles (rad) and ``q'`` their rates (rad/s).
+The state is ``x = (q, q')`` with ``q`` the spec's angles (rad) and ``q'`` their rates (rad/s).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import astuple, dataclass, fields, replace
+from collections.abc import Mapping
+from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from types import ModuleType
-from typing import Any, Callable, ClassVar
+from typing import Any, Callable
 
 import numpy as np
 import sympy as sp
 
 from bipedlab.errors import ParameterError, check_range
+from bipedlab.params import ParamVector
 from bipedlab.passive.models.derivation import (
     Definition,
     compile_definition,
@@ -31,17 +36,21 @@ from bipedlab.passive.models.derivation import (
     keyed_by_code,
     module_name,
 )
+from bipedlab.passive.models.spec import GuardSpec, WalkerSpec
 
 GuardFn = Callable[[np.ndarray, float], float]
+
+#: |guard| and |its rate| below which a step starts on a guard (``start_fall``), guard units
+START_TOL = 1e-9
 
 
 @dataclass(frozen=True)
 class Guard:
     """A zero crossing of ``fun(x, slope)`` in ``direction`` (+1 up, -1 down) ends a phase or a walk.
 
-    ``fun`` must also accept sympy symbols (write trigonometry with :func:`cos`/:func:`sin` of this
-    module, which dispatch on the argument): :meth:`expression` turns it into the symbolic guard that
-    the heyoka backend compiles into an event, and differentiates for the saltation matrix.
+    ``fun`` also accepts sympy symbols: :meth:`expression` turns it into the symbolic guard that the
+    heyoka backend compiles into an event, and differentiates for the saltation matrix (a spec's
+    guards are such functions, with the walker's parameter values in them).
 
     ``jump`` (phase guards only): a jump ``x -> x'`` applied when this guard is crossed (e.g. a knee
     strike before heel strike). None: no jump, except at the last phase guard (heel strike), whose jump
@@ -84,179 +93,140 @@ class Guard:
         return sp.sympify(self.fun(x, slope)), x, slope
 
 
-def cos(a):
-    """``cos`` of a number (``math``) or of a sympy expression (for guards, see :class:`Guard`).
-
-    Parameters
-    ----------
-    a : float or sympy.Expr
-        Angle, rad.
-
-    Returns
-    -------
-    float or sympy.Expr
-        ``math.cos(a)`` for a number, ``sympy.cos(a)`` otherwise.
-    """
-    return math.cos(a) if isinstance(a, (float, int)) else sp.cos(a)
-
-
-def sin(a):
-    """``sin`` of a number (``math``) or of a sympy expression (for guards, see :class:`Guard`).
-
-    Parameters
-    ----------
-    a : float or sympy.Expr
-        Angle, rad.
-
-    Returns
-    -------
-    float or sympy.Expr
-        ``math.sin(a)`` for a number, ``sympy.sin(a)`` otherwise.
-    """
-    return math.sin(a) if isinstance(a, (float, int)) else sp.sin(a)
-
-
 class WalkerModel:
-    """Base class of the planar walkers. Subclasses set the class attributes and the hooks below.
+    """A planar walker: a spec and its parameter values.
 
     Parameters
     ----------
-    params : Params, optional
-        The model's frozen parameter dataclass; default ``Params()`` (its nominal values).
+    spec : WalkerSpec
+        The walker's definition (:func:`~bipedlab.passive.models.spec.parse_spec`; a built-in one
+        by name: :func:`~bipedlab.passive.models.registry.load_model`).
+    params : ParamVector or mapping of str to float, optional
+        Parameter values by name (numeric strings accepted); the others take the spec's defaults.
     **overrides : float
-        Parameter values by field name (in the field's unit), applied over ``params``.
+        More values by name, applied over ``params``.
 
     Raises
     ------
     ParameterError
-        If ``params`` is not an instance of the model's ``Params``, or an override is out of range.
+        For an unknown parameter, a value outside its declared range or a failed ``[[checks]]``
+        condition (naming the parameter).
 
     Notes
     -----
-    The state is ``x = (q, q')``: the angles ``q`` (rad, each model states its reference and sign)
-    and their rates (rad/s); positions are in ``length_unit``, times in ``time_unit``.
+    The state is ``x = (q, q')``: the angles ``q`` (rad, the spec says what each is) and their
+    rates (rad/s); positions are in :attr:`length_unit`, times in :attr:`time_unit`. Two walkers are
+    equal when their specs' texts and their parameter values are; a walker pickles as its spec's
+    text and its values.
     """
 
-    name: ClassVar[str]
-    Params: ClassVar[type]
-    coordinate_names: ClassVar[tuple[str, ...]]
-    input_names: ClassVar[tuple[str, ...]] = ()
-    #: valid slope range (rad), open at both ends
-    slope_range: ClassVar[tuple[float, float]] = (0.0, 0.5)
-    #: units of length and time in results (scaled models say so)
-    length_unit: ClassVar[str] = "m"
-    time_unit: ClassVar[str] = "s"
-    #: no heel strike within this time (in ``time_unit``) is a fall
-    time_limit: ClassVar[float] = 5.0
-    #: slope (rad) where :meth:`gait_seeds` finds every family; other slopes are reached by continuation
-    reference_slope: ClassVar[float] = 0.05
-    #: the outcomes :meth:`start_fall` can return
-    start_fall_names: ClassVar[tuple[str, ...]] = ()
+    def __init__(
+        self,
+        spec: WalkerSpec,
+        params: ParamVector | Mapping[str, Any] | None = None,
+        **overrides: Any,
+    ):
+        values = params.as_dict() if isinstance(params, ParamVector) else dict(params or {})
+        self.spec = spec
+        self.params = spec.parameters(values | overrides)
+        self.p = self.params.as_array()
 
-    def __init__(self, params: Any | None = None, **overrides: float):
-        if params is None:
-            params = self.Params(**overrides)
-        elif overrides:
-            params = replace(params, **overrides)
-        if not isinstance(params, self.Params):
-            raise ParameterError("params", type(params).__name__, f"a {self.Params.__name__}")
-        self.params = params
-        self.p = np.array(astuple(params), dtype=float)
+    def with_params(self, **values: Any) -> WalkerModel:
+        """The same walker with some parameter values changed (checked as the constructor does).
 
-    # -- to be supplied by a model -------------------------------------------------------------
-    @classmethod
-    def definition(cls) -> Definition:
-        """The symbolic description (point masses, positions) the equations are derived from.
+        Parameters
+        ----------
+        **values : float or str
+            New values by name.
+
+        Returns
+        -------
+        WalkerModel
+        """
+        return WalkerModel(self.spec, self.params.as_dict() | values)
+
+    # -- what the spec says -------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        """The spec's name (``"torso"``)."""
+        return self.spec.name
+
+    @property
+    def description(self) -> str:
+        """The spec's one-line description."""
+        return self.spec.description
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """The generalized coordinates (angles, rad), e.g. ``("th1", "th2")``."""
+        return self.spec.coordinate_names
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """The inputs (torques held over a step, N m); empty for a passive walker."""
+        return self.spec.input_names
+
+    @property
+    def section_normal(self) -> tuple[float, ...]:
+        """Normal ``c`` of the Poincare section ``c . x = section_offset(slope)``."""
+        return self.spec.section_normal
+
+    @property
+    def slope_range(self) -> tuple[float, float]:
+        """Valid slopes, rad, an open interval."""
+        return self.spec.slope_range
+
+    @property
+    def reference_slope(self) -> float:
+        """Slope (rad) where :meth:`gait_seeds` finds every family; others are reached by
+        continuation."""
+        return self.spec.reference_slope
+
+    @property
+    def time_limit(self) -> float:
+        """No heel strike within this time (:attr:`time_unit`) is a fall."""
+        return self.spec.time_limit
+
+    @property
+    def length_unit(self) -> str:
+        """Unit of lengths in results (``"m"``; ``"l"`` in scaled walkers)."""
+        return self.spec.length_unit
+
+    @property
+    def time_unit(self) -> str:
+        """Unit of times in results (``"s"``; ``"sqrt(l/g)"`` in scaled walkers)."""
+        return self.spec.time_unit
+
+    @property
+    def start_fall_names(self) -> tuple[str, ...]:
+        """The outcomes :meth:`start_fall` can return."""
+        return self.spec.start_fall_names
+
+    @cached_property
+    def compile_key(self) -> tuple:
+        """What compiled code of this walker depends on: its spec (the hash of its text) and the
+        values of the parameters its guards, section and relabelling hold as numbers; the
+        equations of motion take every parameter at run time, so walkers that differ only there
+        share one compiled integrator. A subclass (one that brings its own impact, say) is part
+        of the key."""
+        key = (self.spec.key,) + tuple(self.params[n] for n in self.spec.structural_params)
+        return key if type(self) is WalkerModel else key + (type(self),)
+
+    def definition(self) -> Definition:
+        """The symbolic description the equations are derived from (the spec's).
 
         Returns
         -------
         Definition
-            Coordinates, parameters, masses and swing foot, stance foot at the origin, y up.
+            Coordinates, parameters, masses, bodies and swing foot, stance foot at the origin, y up.
         """
-        raise NotImplementedError
+        return self.spec.definition()
 
-    def phase_guards(self) -> tuple[Guard, ...]:
-        """Guards crossed in order during one step.
-
-        Crossing the last one is heel strike (its jump is :meth:`impact`); an earlier guard may carry
-        its own ``jump`` (an impact sequence).
-
-        Returns
-        -------
-        tuple of Guard
-            The phase guards, in the order they are crossed.
-        """
-        raise NotImplementedError
-
-    def fall_guards(self) -> tuple[Guard, ...]:
-        """Crossings that mean the walker has fallen (hip on the ground, torso past horizontal...).
-
-        Returns
-        -------
-        tuple of Guard
-            Guards armed during the whole step; crossing any of them ends the walk.
-        """
-        raise NotImplementedError
-
-    def relabel(self, x: np.ndarray) -> np.ndarray:
-        """Swap stance and swing roles after impact (applied to the post-impact state).
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State just after impact in the old labels, ``(n_x,)`` (rad, rad/s).
-
-        Returns
-        -------
-        numpy.ndarray
-            The same state in the new labels (the old swing leg is the new stance leg).
-        """
-        raise NotImplementedError
-
-    #: normal ``c`` of the Poincare section ``c . x = section_offset(slope)``
-    section_normal: ClassVar[tuple[float, ...]]
-
-    def section_offset(self, slope: float) -> float:
-        """The offset ``d`` of the Poincare section ``c . x = d(slope)``.
-
-        Parameters
-        ----------
-        slope : float
-            Slope angle ``gamma``, rad.
-
-        Returns
-        -------
-        float
-            ``d``, rad (e.g. ``2 gamma`` for ``th1 + th2 = 2 gamma``).
-        """
-        raise NotImplementedError
-
-    def total_mass(self) -> float:
-        """The walker's total mass, kg (or the model's scaled mass unit).
-
-        Returns
-        -------
-        float
-            Sum of all masses.
-        """
-        raise NotImplementedError
-
-    def gravity(self) -> float:
-        """The gravitational acceleration of the model's parameters.
-
-        Returns
-        -------
-        float
-            g, m/s^2 (1 in scaled models).
-        """
-        raise NotImplementedError
-
-    # -- derived once, shared by every model ---------------------------------------------------
+    # -- derived once, shared by every walker of the spec ----------------------------------------
     @cached_property
     def compiled(self) -> ModuleType:
         """The generated numeric functions (see :mod:`bipedlab.passive.models.derivation`)."""
-        cls = type(self)
-        name = keyed_by_code(cls, "module", lambda: module_name(cls.definition()))
+        name = keyed_by_code(self, "module", lambda: module_name(self.definition()))
         module = import_generated(name)
         return compile_definition(self.definition()) if module is None else module
 
@@ -508,7 +478,9 @@ class WalkerModel:
     def impact_velocity(self, x: np.ndarray) -> np.ndarray:
         """Rates just after a plastic heel strike, before relabelling.
 
-        Solves the floating-base impact ``[[D_e, -E^T], [E, 0]] [q_e'+, F] = [D_e q_e'-, 0]`` with
+        A spec with a mass ``limit`` taken to 0 (the simplest walker) has a singular KKT system
+        there: its rates are the generated closed form of the limit. Otherwise this solves the
+        floating-base impact ``[[D_e, -E^T], [E, 0]] [q_e'+, F] = [D_e q_e'-, 0]`` with
         the old stance foot at rest before impact (``q_e'- = (0, 0, q'-)``). When the heel-strike
         phase has a ``constraint`` (:class:`Guard`; e.g. a locked knee), its rows join ``E``: the
         lock holds through the impact too.
@@ -524,6 +496,10 @@ class WalkerModel:
             Post-impact rates ``q'+`` ``(n_q,)``, rad/s, in the pre-impact labels.
         """
         n = self.n_q
+        if self.spec.limit is not None:
+            out = np.empty(n)
+            self.compiled.impact_velocity(x[:n], x[n:], self.p, out)
+            return out
         De = np.empty((n + 2, n + 2))
         E = np.empty((2, n + 2))
         self.compiled.impact_matrices(x[:n], self.p, De, E)
@@ -619,25 +595,6 @@ class WalkerModel:
         kkt[n:, :n] = J
         rhs = np.concatenate([M @ qd, np.zeros(r)])
         return np.concatenate([q, np.linalg.solve(kkt, rhs)[:n]])
-
-    def start_fall(self, x: np.ndarray, slope: float) -> str | None:
-        """A fall decided by the initial state of a step alone, checked before integrating.
-
-        E.g. a knee that leaves heel strike driven into hyperextension.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State at the start of the step ``(n_x,)``, rad and rad/s.
-        slope : float
-            Slope angle ``gamma``, rad.
-
-        Returns
-        -------
-        str or None
-            The outcome's name (one of :attr:`start_fall_names`); None (the default): no such fall.
-        """
-        return None
 
     def impact(self, x_minus: np.ndarray) -> np.ndarray:
         """The jump map: plastic impact, then relabelling.
@@ -747,8 +704,193 @@ class WalkerModel:
         c = np.asarray(self.section_normal, dtype=float)
         return c * self.section_offset(slope) / float(c @ c)
 
+    # -- the hybrid structure and the gait search, from the spec's expressions -----------------
+    @cached_property
+    def _values(self) -> dict[sp.Symbol, sp.Float]:
+        return {k: sp.Float(float(v)) for k, v in zip(self.spec.param_symbols, self.p)}
+
+    @cached_property
+    def _phase_guards(self) -> tuple[Guard, ...]:
+        # a phase ``impact = { lock = L }`` jumps by the plastic lock impact onto the rows of every
+        # lock engaged so far, and every later phase (heel strike too) holds those rows
+        s = self.spec
+        rows = {lk.name: lk.row for lk in s.locks}
+        active: list[tuple[float, ...]] = []
+        out = []
+        for g in s.phases:
+            constraint = tuple(active) if active else None
+            jump = None
+            if g.lock is not None:
+                active.append(rows[g.lock])
+                jump = _lock_jump(self, np.array(active))
+            falls = tuple(self._guard(f) for f in g.falls)
+            out.append(
+                Guard(
+                    g.name,
+                    _guard_function(s, g, self._values),
+                    g.direction,
+                    jump=jump,
+                    constraint=constraint,
+                    falls=falls,
+                )
+            )
+        return tuple(out)
+
+    def _guard(self, g: GuardSpec) -> Guard:
+        return Guard(g.name, _guard_function(self.spec, g, self._values), g.direction)
+
+    def phase_guards(self) -> tuple[Guard, ...]:
+        """The spec's ``[[phases]]`` guards, crossed in order during one step.
+
+        Crossing the last one is heel strike (its jump is :meth:`impact`); an earlier one may carry
+        its own ``jump`` (a lock impact), and each says the ``constraint`` and ``falls`` of the
+        phase that ends at it.
+
+        Returns
+        -------
+        tuple of Guard
+            Guards whose functions accept numbers or sympy symbols.
+        """
+        return self._phase_guards
+
+    @cached_property
+    def _fall_guards(self) -> tuple[Guard, ...]:
+        return tuple(self._guard(g) for g in self.spec.falls)
+
+    def fall_guards(self) -> tuple[Guard, ...]:
+        """The spec's ``[[falls]]``: crossings that end the walk, armed during the whole step.
+
+        Returns
+        -------
+        tuple of Guard
+        """
+        return self._fall_guards
+
+    @cached_property
+    def _start_checks(self) -> tuple:
+        # (name, at_rest, direction, g, g', g'') of each guard with a start_fall, in order: the
+        # first phase's guard (at rest), its falls, the [[falls]]; g' and g'' are the time
+        # derivatives along x' = (q', q''), functions of (x, q'', slope)
+        s = self.spec
+        qdd = [sp.Symbol("dd" + c.name, real=True) for c in s.q]
+        rate = list(s.qd) + qdd
+        args = list(s.state_symbols) + qdd + [s.slope]
+
+        def deriv(e):
+            return sum(sp.diff(e, v) * r for v, r in zip(s.state_symbols, rate))
+
+        first = s.phases[0]
+        todo = [(first, True)] + [(f, False) for f in first.falls] + [(f, False) for f in s.falls]
+        out = []
+        for g, at_rest in todo:
+            if g.start_fall is None:
+                continue
+            e = g.expr.xreplace(self._values)
+            e1 = deriv(e)
+            # a phase guard with start_fall uses only q (the parser checks), so g'' needs no
+            # third derivative
+            e2 = deriv(e1) if at_rest else sp.Integer(0)
+            funs = tuple(_numeric(f, args) for f in (e, e1, e2))
+            out.append((g.start_fall, at_rest, g.direction, *funs))
+        return tuple(out)
+
+    def start_fall(self, x: np.ndarray, slope: float) -> str | None:
+        """A fall decided by the initial state of a step alone, checked before integrating.
+
+        The ``start_fall`` of the first guard, in the spec's order, that the step starts on
+        (within :data:`START_TOL`): at rest on the first phase's guard and accelerated across it
+        (a knee at full extension driven further would never unlock), or on a fall guard moving
+        across it.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State at the start of the step ``(n_x,)``, rad and rad/s.
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        str or None
+            The outcome's name (one of :attr:`start_fall_names`); None: no such fall.
+        """
+        if not self._start_checks:
+            return None
+        n = self.n_q
+        x = np.asarray(x, dtype=float)
+        accel = None
+        for name, at_rest, direction, g, g1, g2 in self._start_checks:
+            if abs(g(*x, *np.zeros(n), slope)) > START_TOL:  # g uses no accelerations
+                continue
+            if accel is None:  # the first phase's (free or constrained) accelerations
+                J = phase_constraint(self.phase_guards()[0], n)
+                qq, qd = x[:n], x[n:]
+                accel = (
+                    self.acceleration(qq, qd)
+                    if J is None
+                    else self.constrained_acceleration(qq, qd, J)
+                )
+            rate = g1(*x, *accel, slope)
+            if at_rest:
+                if abs(rate) <= START_TOL and direction * g2(*x, *accel, slope) > 0.0:
+                    return name
+            elif direction * rate > START_TOL:
+                return name
+        return None
+
+    @cached_property
+    def _relabel(self) -> tuple[np.ndarray, np.ndarray]:
+        # x+ = c + R x (the constant may hold parameters: their values here)
+        s = self.spec
+        x = s.state_symbols
+        zero = dict.fromkeys(x, sp.Integer(0))
+        c = np.array([float(e.xreplace(zero).xreplace(self._values)) for e in s.relabel])
+        R = np.array([[float(sp.diff(e, v)) for v in x] for e in s.relabel])
+        return c, R
+
+    def relabel(self, x: np.ndarray) -> np.ndarray:
+        """Swap stance and swing roles after impact: the spec's affine ``x+ = c + R x``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State just after impact in the old labels, ``(n_x,)`` (rad, rad/s).
+
+        Returns
+        -------
+        numpy.ndarray
+            The same state in the new labels (the old swing leg is the new stance leg).
+        """
+        c, R = self._relabel
+        return c + R @ np.asarray(x, dtype=float)
+
+    @cached_property
+    def _offset(self) -> Callable[[float], float]:
+        return _numeric(self.spec.section_offset.xreplace(self._values), [self.spec.slope])
+
+    def section_offset(self, slope: float) -> float:
+        """The offset ``d`` of the Poincare section ``c . x = d(slope)``.
+
+        Parameters
+        ----------
+        slope : float
+            Slope angle ``gamma``, rad.
+
+        Returns
+        -------
+        float
+            ``d``, rad (e.g. ``2 gamma`` for ``th1 + th2 = 2 gamma``).
+        """
+        return float(self._offset(slope))
+
+    @cached_property
+    def _seeds(self) -> Callable[[float], list]:
+        s, pv = self.spec, self._values
+        box = [[lo.xreplace(pv) for lo, _ in s.seeds], [hi.xreplace(pv) for _, hi in s.seeds]]
+        return _numeric(box, [s.slope])
+
     def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
-        """Box of states from which :func:`~bipedlab.passive.analysis.gaits.scan_gaits` seeds.
+        """The spec's box of gait seeds, from which :meth:`gait_seeds` samples.
 
         Parameters
         ----------
@@ -758,61 +900,21 @@ class WalkerModel:
         Returns
         -------
         tuple of numpy.ndarray
-            ``(low, high)``, each ``(n_x,)``, rad and rad/s.
+            ``(low, high)``, each ``(n_x,)``, rad and rad/s (0 for a tied state).
         """
-        raise NotImplementedError
+        lo, hi = self._seeds(slope)
+        return np.array(lo, dtype=float), np.array(hi, dtype=float)
 
-    def is_upright(self, x: np.ndarray) -> bool:
-        """Whether a fixed point is a walking gait of interest (e.g. torso above the hip).
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State on the section ``(n_x,)``, rad and rad/s.
-
-        Returns
-        -------
-        bool
-            True by default.
-        """
-        return True
-
-    def swing_leg_angle(self, x: np.ndarray) -> float:
-        """The swing leg's angle from the vertical, clockwise positive.
-
-        It decreases as the leg swings forward, as the torso walker's ``th2``: coordinate 1 unless a
-        model says otherwise.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State ``(n_x,)``, rad and rad/s.
-
-        Returns
-        -------
-        float
-            The angle, rad.
-        """
-        return float(x[1])
-
-    def swing_leg_rate(self, x: np.ndarray) -> float:
-        """The rate of :meth:`swing_leg_angle` (positive: the swing leg moves backward).
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State ``(n_x,)``, rad and rad/s.
-
-        Returns
-        -------
-        float
-            The rate, rad/s.
-        """
-        return float(x[self.n_q + 1])
+    @cached_property
+    def _ties(self) -> tuple:
+        s = self.spec
+        args = list(s.state_symbols) + [s.slope]
+        return tuple((i, _numeric(e.xreplace(self._values), args)) for i, e in s.seed_ties)
 
     def gait_seeds(self, slope: float, n: int = 64) -> np.ndarray:
-        """Deterministic seeds for the gait search: fixed-seed uniform samples of :meth:`seed_box`,
-        projected onto the section.
+        """Deterministic seeds for the gait search: fixed-seed uniform samples of
+        :meth:`seed_box` projected onto the section, then the tied states (``[gaits] seeds``
+        given as an expression) set from the others.
 
         Parameters
         ----------
@@ -829,33 +931,141 @@ class WalkerModel:
         lo, hi = self.seed_box(slope)
         rng = np.random.default_rng(20100601)
         raw = lo + (hi - lo) * rng.random((n, self.n_x))
-        return np.array([self.from_section(self.to_section(x, slope), slope) for x in raw])
+        seeds = np.array([self.from_section(self.to_section(x, slope), slope) for x in raw])
+        for i, f in self._ties:
+            seeds[:, i] = [f(*row, slope) for row in seeds]
+        return seeds
 
-    def describe_params(self) -> list[dict[str, Any]]:
-        """The model's parameters with their values, units, descriptions and ranges.
+    @cached_property
+    def _upright(self) -> Callable | None:
+        s = self.spec
+        exprs = [e.xreplace(self._values) for e in s.upright]
+        return _numeric(exprs, list(s.state_symbols)) if exprs else None
+
+    def is_upright(self, x: np.ndarray) -> bool:
+        """Whether a fixed point is a walking gait of interest: every ``upright`` expression of
+        the spec positive (e.g. the torso above the hip); True when it has none.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State on the section ``(n_x,)``, rad and rad/s.
 
         Returns
         -------
-        list of dict
-            One entry per parameter, as :func:`bipedlab.params.describe`.
+        bool
         """
-        from bipedlab.params import describe
+        return self._upright is None or bool(all(v > 0 for v in self._upright(*x)))
 
-        return describe(self.params)
+    @cached_property
+    def _swing(self) -> Callable:
+        s = self.spec
+        angle = s.swing_leg.xreplace(self._values)
+        rate = sum(sp.diff(angle, a) * r for a, r in zip(s.q, s.qd))
+        return _numeric([angle, rate], list(s.state_symbols))
+
+    def swing_leg_angle(self, x: np.ndarray) -> float:
+        """The spec's ``swing_leg``: the swing leg's angle from the vertical, clockwise positive
+        (it decreases as the leg swings forward).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State ``(n_x,)``, rad and rad/s.
+
+        Returns
+        -------
+        float
+            The angle, rad.
+        """
+        return float(self._swing(*x)[0])
+
+    def swing_leg_rate(self, x: np.ndarray) -> float:
+        """The rate of :meth:`swing_leg_angle` (positive: the swing leg moves backward).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State ``(n_x,)``, rad and rad/s.
+
+        Returns
+        -------
+        float
+            The rate, rad/s.
+        """
+        return float(self._swing(*x)[1])
+
+    @cached_property
+    def _total_mass(self) -> float:
+        s = self.spec
+        total = sum((m.mass for m in s.masses), sp.Integer(0))
+        total += sum((b.mass for b in s.bodies), sp.Integer(0))
+        at_limit = {s.limit: sp.Integer(0)} if s.limit is not None else {}
+        return float(total.xreplace(at_limit).xreplace(self._values))
+
+    def total_mass(self) -> float:
+        """The sum of the spec's masses (at the mass limit, when it has one).
+
+        Returns
+        -------
+        float
+            Total mass, kg (or the spec's scaled mass unit).
+        """
+        return self._total_mass
+
+    def gravity(self) -> float:
+        """The spec's ``gravity`` at the parameter values.
+
+        Returns
+        -------
+        float
+            g, m/s^2 (1 in scaled walkers).
+        """
+        return float(self.spec.gravity.xreplace(self._values))
+
+    def describe(self) -> dict[str, Any]:
+        """The walker for listings and ``--json``.
+
+        Returns
+        -------
+        dict
+            ``{name, description, source, coordinates, state_names, params, slope_range,
+            reference_slope, length_unit, time_unit}``: ``coordinates`` a list of ``{name, doc}``,
+            ``params`` as :meth:`~bipedlab.params.ParamVector.describe`, slopes in rad.
+        """
+        s = self.spec
+        return {
+            "name": self.name,
+            "description": self.description,
+            "source": s.source,
+            "coordinates": [
+                {"name": n, "doc": d} for n, d in zip(self.coordinate_names, s.coordinate_docs)
+            ],
+            "state_names": list(self.state_names),
+            "params": self.params.describe(),
+            "slope_range": list(self.slope_range),
+            "reference_slope": self.reference_slope,
+            "length_unit": self.length_unit,
+            "time_unit": self.time_unit,
+        }
 
     def __reduce__(self):
-        # pickle by parameters (the compiled module and integrators are reloaded from the disk cache)
-        return (type(self), (self.params,))
+        # plain data: the spec (pickled as its text) and the values
+        return (WalkerModel, (self.spec, self.params.as_dict()))
 
     def __eq__(self, other: object) -> bool:
-        return type(other) is type(self) and other.params == self.params
+        return (
+            isinstance(other, WalkerModel)
+            and other.spec.key == self.spec.key
+            and other.params == self.params
+        )
 
     def __hash__(self) -> int:
-        return hash((type(self), self.params))
+        return hash((self.spec.key, self.params))
 
     def __repr__(self) -> str:
-        vals = ", ".join(f"{f.name}={getattr(self.params, f.name):g}" for f in fields(self.params))
-        return f"{type(self).__name__}({vals})"
+        vals = ", ".join(f"{k}={v:g}" for k, v in self.params.as_dict().items())
+        return f"WalkerModel({self.name!r}{', ' if vals else ''}{vals})"
 
 
 @lru_cache(maxsize=None)
@@ -909,91 +1119,37 @@ def phase_vector_fields(model: WalkerModel) -> bool:
     return any(g.constraint is not None or g.falls for g in model.phase_guards())
 
 
-def legs_crossing(x, slope):
-    """``th1 - th2``: zero when the legs pass each other (mid-stance).
+def _lock_jump(model: WalkerModel, J: np.ndarray):
+    def jump(x: np.ndarray) -> np.ndarray:
+        return model.lock_impact(x, J)
 
-    Parameters
-    ----------
-    x : array_like
-        State with the stance and swing leg angles from the vertical (clockwise positive, rad) in
-        coordinates 0 and 1.
-    slope : float
-        Slope angle, rad (unused).
-
-    Returns
-    -------
-    float or sympy.Expr
-        ``th1 - th2``, rad.
-    """
-    return x[0] - x[1]
+    return jump
 
 
-def feet_on_slope(x, slope):
-    """``th1 + th2 - 2 gamma``: zero when both feet are on the slope (heel strike, or scuffing at
-    mid-stance).
-
-    Parameters
-    ----------
-    x : array_like
-        State, leg angles as for :func:`legs_crossing`, rad.
-    slope : float
-        Slope angle ``gamma``, rad.
-
-    Returns
-    -------
-    float or sympy.Expr
-        The residual, rad.
-    """
-    return x[0] + x[1] - 2.0 * slope
-
-
-def hip_above_slope(x, slope):
-    """``cos(th1 - gamma)``: the hip's height above the slope over the leg length.
-
-    Parameters
-    ----------
-    x : array_like
-        State, stance leg angle from the vertical (clockwise positive, rad) in coordinate 0.
-    slope : float
-        Slope angle ``gamma``, rad.
-
-    Returns
-    -------
-    float or sympy.Expr
-        Dimensionless height; crossing 0 downward is the hip reaching the slope.
-    """
-    return cos(x[0] - slope)
-
-
-def standard_phase_guards() -> tuple[Guard, ...]:
-    """Mid-stance, then heel strike.
-
-    ``th1 + th2 = 2 gamma`` also holds when the legs cross (scuffing, ignored), so heel strike only
-    counts after mid-stance.
-
-    Returns
-    -------
-    tuple of Guard
-        ``(mid_stance, heel_strike)``, both crossed upward.
-    """
-    return (Guard("mid_stance", legs_crossing, +1), Guard("heel_strike", feet_on_slope, +1))
-
-
-def cos_guard(index: int) -> GuardFn:
-    """Guard function ``cos(x[index])``: crosses zero when that angle passes horizontal.
-
-    Parameters
-    ----------
-    index : int
-        The state coordinate (an angle from the vertical, rad).
-
-    Returns
-    -------
-    callable
-        ``fun(x, slope)`` for :class:`Guard` (zero at ``|x[index]| = pi/2``).
-    """
+def _guard_function(spec: WalkerSpec, g: GuardSpec, values: dict) -> GuardFn:
+    """``fun(x, slope)`` of a guard with the parameter values substituted: over ``math`` for
+    numbers, and the sympy expression itself for sympy arguments (the heyoka backend compiles that
+    into an event, see :class:`Guard`)."""
+    n = len(spec.q)
+    slope_sym = spec.slope
+    e = g.expr.xreplace(values)
+    numeric = sp.lambdify([list(spec.state_symbols[: 2 * n]), slope_sym], e, modules="math")
 
     def fun(x, slope):
-        return cos(x[index])
+        if isinstance(x, np.ndarray) and x.dtype.kind == "f":  # the integrators' call: numbers
+            return float(numeric(list(x), slope))
+        if isinstance(slope, sp.Basic) or any(isinstance(v, sp.Basic) for v in x):
+            return e.xreplace(dict(zip(spec.state_symbols, x)) | {slope_sym: slope})
+        return float(numeric(list(x), slope))
 
+    fun.__name__ = g.name
+    fun.__doc__ = f"{g.name}: {g.expr} (from {spec.source})"
     return fun
+
+
+def _numeric(exprs, args) -> Any:
+    """``sympy.lambdify`` over ``math`` of ``exprs`` in ``args`` (symbols)."""
+    return sp.lambdify(args, exprs, modules="math")
+
+
+__all__ = ["Guard", "WalkerModel", "START_TOL", "phase_constraint", "phase_vector_fields"]

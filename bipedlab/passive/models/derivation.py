@@ -34,6 +34,7 @@ import pickle
 import sys
 import tempfile
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from pathlib import Path
 from types import ModuleType
 
@@ -700,48 +701,51 @@ def import_generated(modname: str) -> ModuleType | None:
     return module
 
 
-def code_key(cls: type, extra: tuple[str, ...] = ()) -> str | None:
-    """A hash of the code a model class's symbolic description comes from: the source files of the
-    bipedlab modules defining ``cls`` and its bases, of this module and
-    :mod:`bipedlab.passive.models.bodies`, of ``extra`` (module files), and the sympy version; None
-    for a class not defined in a module's source (one made from a spec file).
+def code_key(model, extra: tuple[str, ...] = ()) -> str:
+    """A hash of what a walker's compiled code comes from: its ``compile_key`` (the hash of its
+    spec's text and the parameter values its guards hold), the source files that turn a spec into
+    equations and guards (this module, ``bodies.py``, ``spec.py``, ``base.py``), ``extra`` (module
+    files) and the sympy version.
 
     Parameters
     ----------
-    cls : type
-        A :class:`~bipedlab.passive.models.base.WalkerModel` subclass.
+    model : WalkerModel
+        The walker.
     extra : tuple of str
         Further source files the value depends on.
 
     Returns
     -------
-    str or None
+    str
+        24 hex digits.
     """
-    mod = sys.modules.get(cls.__module__)
-    if mod is None or mod.__dict__.get(cls.__qualname__) is not cls:
-        return None
-    files = {__file__, str(Path(__file__).with_name("bodies.py")), *extra}
-    for c in cls.__mro__:
-        m = sys.modules.get(c.__module__)
-        if c.__module__.startswith("bipedlab.") and m is not None and m.__file__:
-            files.add(m.__file__)
-    h = hashlib.sha256(importlib.metadata.version("sympy").encode())
-    for f in sorted(files):
-        h.update(f.encode() + b"\0" + Path(f).read_bytes())
+    here = Path(__file__)
+    files = {str(here), *(str(here.with_name(f)) for f in ("bodies.py", "spec.py", "base.py"))}
+    h = hashlib.sha256(_sources_hash(tuple(sorted(files | set(extra)))).encode())
+    h.update(repr(model.compile_key).encode())
     return h.hexdigest()[:24]
 
 
-def keyed_by_code(cls: type, what: str, compute, extra: tuple[str, ...] = ()):
-    """``compute()`` (a JSON value) for the model class ``cls``, kept on disk under
-    :func:`code_key`: with a warm cache, what the class's symbolic description determines (its
-    definition's key, the compiled integrators' key) is read back without building the sympy
-    description (~0.15 s of a warm ``passive gait`` for the torso walker). Any change to that code,
-    or another sympy, names a new file; the file is written atomically.
+@lru_cache(maxsize=None)
+def _sources_hash(files: tuple[str, ...]) -> str:
+    # once per process: the sources do not change under a running program
+    h = hashlib.sha256(importlib.metadata.version("sympy").encode())
+    for f in files:
+        h.update(f.encode() + b"\0" + Path(f).read_bytes())
+    return h.hexdigest()
+
+
+def keyed_by_code(model, what: str, compute, extra: tuple[str, ...] = ()):
+    """``compute()`` (a JSON value) for the walker ``model``, kept on disk under
+    :func:`code_key`: with a warm cache, what the walker's spec determines (its definition's key,
+    the compiled integrators' key) is read back without building the sympy description (~0.15 s of
+    a warm ``passive gait`` for the torso walker). Any change to the spec or to that code, or
+    another sympy, names a new file; the file is written atomically.
 
     Parameters
     ----------
-    cls : type
-        The model class.
+    model : WalkerModel
+        The walker.
     what : str
         Name of the value (part of the file name).
     compute : callable
@@ -753,10 +757,7 @@ def keyed_by_code(cls: type, what: str, compute, extra: tuple[str, ...] = ()):
     -------
     The value.
     """
-    key = code_key(cls, extra)
-    if key is None:
-        return compute()
-    path = cache_dir() / f"code_{cls.__name__}_{what}_{key}.json"
+    path = cache_dir() / f"code_{model.name}_{what}_{code_key(model, extra)}.json"
     try:
         return json.loads(path.read_text())
     except (OSError, ValueError):

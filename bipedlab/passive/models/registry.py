@@ -1,198 +1,145 @@
-"""The walker models by name: ``torso``, ``compass``, ``simplest``, ``rimless`` and ``kneed``, and
-their state coordinates.
+"""The built-in walkers by name, and walker spec files by path.
 
-* ``torso`` — :class:`~bipedlab.passive.models.torso.TorsoWalker`, state ``(th1, th2, th3, dth1, dth2,
-  dth3)``: stance leg, swing leg and torso angles from the vertical, clockwise positive; SI units.
-* ``compass`` — :class:`~bipedlab.passive.models.compass.CompassGait`, state ``(th1, th2, dth1, dth2)``:
-  stance and swing leg from the vertical, clockwise positive (as the torso walker's legs); SI units.
-* ``simplest`` — :class:`~bipedlab.passive.models.simplest.SimplestWalker`, state ``(th, phi, dth, dphi)``:
-  stance leg from the vertical, counter-clockwise positive (the paper's ``theta`` minus the slope),
-  and the inter-leg angle; scaled units (``l = g = M = 1``, time in ``sqrt(l / g)``).
+A built-in walker is a shipped spec, ``specs/<name>.toml``, which says what its coordinates are,
+its parameters (unit, range, meaning), its slope range and its analyses' default slopes
+(``bipedlab passive models`` lists them):
 
-* ``rimless`` — :data:`~bipedlab.passive.models.rimless.RimlessWheel` (the shipped spec
-  ``specs/rimless.toml``), state ``(th, dth)``: the stance spoke from the vertical, clockwise positive.
-* ``kneed`` — :class:`~bipedlab.passive.models.kneed.KneedWalker`, state ``(th1, th2, th3, dth1,
-  dth2, dth3)``: stance leg, swing thigh and swing shank from the vertical, clockwise positive (as
-  the compass gait's legs); knee strike, then heel strike; SI units; runs on the scipy backend.
+* ``torso`` -- the planar biped with a torso of paper 000 (Table 1's parameters);
+* ``compass`` -- the compass gait of Goswami, Thuilot & Espiau (1998);
+* ``simplest`` -- the simplest walking model of Garcia, Chatterjee, Ruina & Coleman (1998),
+  ``m/M -> 0``, scaled units ``l = g = M = 1``;
+* ``rimless`` -- the rimless wheel (McGeer 1990; Coleman, Chatterjee & Ruina 1997);
+* ``kneed`` -- the kneed walker with knee strike (McGeer 1990; Hsu Chen 2007's parameters).
 
-All walk toward +x down the slope, and all put the Poincare section at the state just after heel
-strike. :func:`get_model` builds one with optional parameter overrides; a name ending in ``.toml``
-(or naming an existing file) is a walker spec (:mod:`bipedlab.passive.models.spec`).
-:func:`load_model` takes the overrides as a dict of strings or numbers (``--param KEY=VALUE``).
+All walk toward +x down the slope and put the Poincare section just after heel strike.
+:func:`load_model` gives a walker (a :class:`~bipedlab.passive.models.base.WalkerModel`) with
+parameter values, from a built-in name or a spec file's path; the path is checked before it is
+opened. :func:`TorsoWalker` and its siblings are the built-in walkers by their own names.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
-from dataclasses import fields
-from pathlib import Path
 from typing import Any
 
-from bipedlab.errors import ParameterError
+from bipedlab._io import check_in_file
 from bipedlab.passive.models.base import WalkerModel
-from bipedlab.passive.models.compass import CompassGait
-from bipedlab.passive.models.kneed import KneedWalker
-from bipedlab.passive.models.rimless import RimlessWheel
-from bipedlab.passive.models.simplest import SimplestWalker
-from bipedlab.passive.models.spec import load_spec
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.models.spec import WalkerSpec, load_spec, shipped_spec
 
-MODELS: dict[str, type[WalkerModel]] = {
-    "torso": TorsoWalker,
-    "compass": CompassGait,
-    "simplest": SimplestWalker,
-    "rimless": RimlessWheel,
-    "kneed": KneedWalker,
-}
-
-#: one line per model, for help texts
-DESCRIPTIONS: dict[str, str] = {
-    "torso": "planar biped with a torso (paper 000)",
-    "compass": "compass gait of Goswami, Thuilot & Espiau (1998)",
-    "simplest": "simplest walking model of Garcia, Chatterjee, Ruina & Coleman (1998), m/M -> 0",
-    "rimless": "rimless wheel (McGeer 1990; Coleman, Chatterjee & Ruina 1997)",
-    "kneed": "kneed walker with knee strike (McGeer 1990; Hsu Chen 2007's parameters)",
-}
+#: the built-in walkers: the names of the shipped specs, in listing order
+MODELS = ("torso", "compass", "simplest", "rimless", "kneed")
+#: what ``model`` accepts, for errors
+MODEL_VALID = f"one of {', '.join(MODELS)}, or a walker spec file (.toml)"
 
 
-def get_model(name: str, **params: float) -> WalkerModel:
-    """The model called ``name`` with parameter overrides.
+def walker_spec(name_or_path: str | os.PathLike) -> WalkerSpec:
+    """The spec of a built-in walker or of a spec file.
 
     Parameters
     ----------
-    name : str
-        A built-in model name (see :data:`MODELS`) or a walker spec file (``*.toml``).
-    **params : float
-        Overrides by field name of the model's ``Params``, in each field's unit.
+    name_or_path : str or path-like
+        A name in :data:`MODELS` (case-insensitive) or the path of a walker spec (``*.toml``).
 
     Returns
     -------
-    WalkerModel
-        The model instance.
+    WalkerSpec
 
     Raises
     ------
     ParameterError
-        For an unknown model or parameter name, or a parameter outside its range.
-    """
-    cls = model_class_of(name)
-    known = {f.name for f in fields(cls.Params)}
-    for key in params:
-        if key not in known:
-            valid = ", ".join(sorted(known)) if known else "none (the model has no parameters)"
-            raise ParameterError(key, params[key], f"a parameter of the {cls.name} model: {valid}")
-    return cls(**params)
-
-
-def model_class_of(name: str) -> type[WalkerModel]:
-    """The model class of a built-in name or a walker spec file.
-
-    Parameters
-    ----------
-    name : str
-        A name in :data:`MODELS` (case-insensitive), or a path ending in ``.toml`` or naming an
-        existing file.
-
-    Returns
-    -------
-    type
-        The :class:`WalkerModel` subclass.
-
-    Raises
-    ------
-    ParameterError
-        If ``name`` is neither.
+        Naming ``model``: neither a built-in name nor a readable ``.toml`` file (checked before it
+        is opened: too long a name, a folder, a missing file, another kind of file).
     SpecError
-        For a malformed spec file.
+        For a malformed spec (naming the file, the line and the key).
     """
-    text = str(name).strip()
+    text = str(name_or_path).strip()
     if text.lower() in MODELS:
-        return MODELS[text.lower()]
-    if text.lower().endswith(".toml") or Path(text).is_file():
-        return load_spec(text)
-    raise ParameterError(
-        "model", name, f"one of {', '.join(MODELS)}, or a walker spec file (.toml)"
-    )
+        return load_spec(shipped_spec(text.lower()))
+    return load_spec(check_in_file("model", text, (".toml",), MODEL_VALID))
 
 
-def load_model(name_or_path: str, params: Mapping[str, Any] | None = None) -> WalkerModel:
-    """The model ``name_or_path`` with the parameter values ``params`` (``--param KEY=VALUE``).
+def load_model(
+    name_or_path: str | os.PathLike,
+    params: Mapping[str, Any] | None = None,
+    **overrides: Any,
+) -> WalkerModel:
+    """A walker: a built-in one or a spec file, with parameter values (``--param KEY=VALUE``).
 
     Parameters
     ----------
-    name_or_path : str
-        A built-in model name (see :data:`MODELS`) or the path of a walker spec (TOML).
+    name_or_path : str or path-like
+        A built-in walker name (see :data:`MODELS`) or the path of a walker spec (TOML).
     params : mapping of str to float or str, optional
-        Parameter overrides by name; values may be numeric strings.
+        Parameter values by name; values may be numeric strings.
+    **overrides : float
+        More values by name (``load_model("compass", m_h=20.0)``).
 
     Returns
     -------
     WalkerModel
-        The model instance.
 
     Raises
     ------
     ParameterError
-        For an unknown model or parameter (naming it and the valid names), or a value outside its
-        declared range (naming the key and the range).
+        For an unknown walker or parameter (naming it and the valid names), or a value outside
+        its declared range or failing a ``[[checks]]`` condition (naming the key and the range).
     SpecError
         For a malformed spec file (naming the line and the key).
     """
-    values: dict[str, float] = {}
-    for key, value in (params or {}).items():
-        if isinstance(value, str):
-            try:
-                value = float(value)
-            except ValueError:
-                raise ParameterError(key, value, "a number") from None
-        values[key] = value
-    return get_model(name_or_path, **values)
-
-
-def describe_model(model: WalkerModel) -> dict[str, Any]:
-    """A model's description for ``--json`` listings.
-
-    Parameters
-    ----------
-    model : WalkerModel
-        The model.
-
-    Returns
-    -------
-    dict
-        ``{name, class, description, state_names, params, reference_slope, slope_range}``;
-        ``params`` as :meth:`WalkerModel.describe_params`, slopes in rad.
-    """
-    cls = type(model)
-    doc = (cls.__doc__ or "").strip().splitlines()
-    return {
-        "name": model.name,
-        "class": cls.__name__,
-        "description": DESCRIPTIONS.get(model.name, doc[0] if doc else ""),
-        "state_names": list(model.state_names),
-        "params": model.describe_params(),
-        "reference_slope": cls.reference_slope,
-        "slope_range": list(cls.slope_range),
-    }
+    return WalkerModel(walker_spec(name_or_path), dict(params or {}) | overrides)
 
 
 def describe_models() -> list[dict[str, Any]]:
-    """:func:`describe_model` of each built-in model at its default parameters.
+    """:meth:`~bipedlab.passive.models.base.WalkerModel.describe` of each built-in walker at its
+    default parameters.
 
     Returns
     -------
     list of dict
         One entry per name in :data:`MODELS`.
     """
-    return [describe_model(cls()) for cls in MODELS.values()]
+    return [load_model(name).describe() for name in MODELS]
+
+
+def TorsoWalker(**params: float) -> WalkerModel:  # noqa: N802 - the walker's name
+    """The planar biped with a torso of paper 000 (``specs/torso.toml``; Table 1's parameters
+    unless given), state ``(th1, th2, th3, dth1, dth2, dth3)``."""
+    return load_model("torso", params)
+
+
+def CompassGait(**params: float) -> WalkerModel:  # noqa: N802 - the walker's name
+    """The compass gait of Goswami, Thuilot & Espiau 1998 (``specs/compass.toml``), state
+    ``(th1, th2, dth1, dth2)``."""
+    return load_model("compass", params)
+
+
+def SimplestWalker(**params: float) -> WalkerModel:  # noqa: N802 - the walker's name
+    """The simplest walking model of Garcia et al. 1998 (``specs/simplest.toml``; no parameters,
+    scaled units), state ``(th, phi, dth, dphi)``."""
+    return load_model("simplest", params)
+
+
+def RimlessWheel(**params: float) -> WalkerModel:  # noqa: N802 - the walker's name
+    """The rimless wheel (``specs/rimless.toml``), state ``(th, dth)``."""
+    return load_model("rimless", params)
+
+
+def KneedWalker(**params: float) -> WalkerModel:  # noqa: N802 - the walker's name
+    """The kneed walker with knee strike, Hsu Chen 2007's parameters (``specs/kneed.toml``),
+    state ``(th1, th2, th3, dth1, dth2, dth3)``."""
+    return load_model("kneed", params)
 
 
 __all__ = [
-    "DESCRIPTIONS",
     "MODELS",
-    "describe_model",
+    "MODEL_VALID",
+    "CompassGait",
+    "KneedWalker",
+    "RimlessWheel",
+    "SimplestWalker",
+    "TorsoWalker",
     "describe_models",
-    "get_model",
     "load_model",
-    "model_class_of",
+    "walker_spec",
 ]

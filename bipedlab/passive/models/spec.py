@@ -1,11 +1,13 @@
-"""Walker specs: a planar passive walker written down in TOML, turned into a :class:`WalkerModel`.
+"""Walker specs: a planar passive walker written down in TOML, the one definition of a walker.
 
-A spec declares the walker (links, point masses, inputs, guards, impact, section, parameters); this
-module parses it with the standard library's :mod:`tomllib`, checks it, builds the sympy
-:class:`~bipedlab.passive.models.derivation.Definition` (point masses, and rigid links with inertia
-as :class:`~bipedlab.passive.models.bodies.RigidBody`) and a model class with the same interface as
-the built-in walkers, so the step map, gaits, continuation, basins and stabilizer run on it unchanged.
-Every error names the file, the line and the key (:class:`SpecError`).
+A spec declares the walker (links, point masses, inputs, guards, impact, section, parameters, the
+analyses' default slopes); this module parses it with the standard library's :mod:`tomllib`, checks
+it and builds the sympy :class:`~bipedlab.passive.models.derivation.Definition` (point masses, and
+rigid links with inertia as :class:`~bipedlab.passive.models.bodies.RigidBody`). A walker is a spec
+with parameter values, :class:`~bipedlab.passive.models.base.WalkerModel`; the built-in walkers are
+the shipped specs (``specs/*.toml``), so the step map, gaits, continuation, basins and stabilizer run
+on a user's spec exactly as on them. Every error names the file, the line and the key
+(:class:`SpecError`).
 
 Conventions
 -----------
@@ -30,15 +32,22 @@ The format (the shipped ``specs/compass.toml``, with every optional key shown)
 
     [model]
     name = "compass"                 # identifier: model name, cache file names
-    description = "compass gait of Goswami, Thuilot & Espiau (1998)"
-    coordinates = ["th1", "th2"]     # generalized coordinates (rad); rates are dth1, dth2
+    description = "compass gait of Goswami, Thuilot & Espiau (1998)"   # one line, for listings
+    coordinates = [                  # generalized coordinates (rad); rates are dth1, dth2
+        { name = "th1", doc = "stance leg from the vertical, clockwise positive" },
+        { name = "th2", doc = "swing leg from the vertical, clockwise positive" },
+    ]                                # (or just names: coordinates = ["th1", "th2"])
     gravity = "g"                    # expression for g (default "g")
-    slope_range = [0.0, 0.3]         # rad, open interval
-    reference_slope = 0.0523599      # rad: where the gait scan finds the families
-    time_limit = 5.0                 # no heel strike within this: a fall (time_unit)
+    slope_range = [0.0, 0.3]         # rad, open interval (default [0, 0.5])
+    reference_slope = 0.0523599      # rad: where the gait scan finds the families (default 0.05)
+    time_limit = 5.0                 # no heel strike within this: a fall (time_unit; default 5)
     length_unit = "m"                # units of results (scaled models: "l", "sqrt(l/g)")
     time_unit = "s"
     # limit = "beta"                 # optional: a mass-ratio symbol taken to 0 (simplest walker)
+    # family_slopes = [0.005, 0.3]   # optional: a family's default slope range, rad (default
+                                     # 0.005..0.3 inside slope_range, reaching reference_slope)
+    cascade_slopes = [0.06, 0.095, 0.0002]  # optional: the default grid of a bifurcation
+                                            # diagram, start, stop, step in rad
 
     [parameters]                     # declared once; order = parameter vector order
     m   = { default = 5.0,  unit = "kg",    doc = "point mass of each leg", range = "(0, 1e4]" }
@@ -47,6 +56,11 @@ The format (the shipped ``specs/compass.toml``, with every optional key shown)
     b   = { default = 0.5,  unit = "m",     doc = "leg mass to hip",        range = "(0, 10]" }
     g   = { default = 9.81, unit = "m/s^2", doc = "gravity",                range = "(0, 100]" }
     # integer = true makes a parameter an integer (e.g. the rimless wheel's spokes)
+
+    # [[checks]]                     # optional: conditions across parameters (the kneed walker's)
+    # condition = "a1 + b1 > 0"      # >, >=, <, <= between expressions of the parameters
+    # parameter = "b1"               # named in the error (default: the condition's last one)
+    # doc = "a shank length a1 + b1 > 0 m"   # what the error says is expected
 
     [constants]                      # named abbreviations, substituted before deriving
     l = "a + b"
@@ -111,7 +125,9 @@ The format (the shipped ``specs/compass.toml``, with every optional key shown)
 
 Seed bounds and the section's constant may be expressions in ``slope`` and the parameters; guard
 expressions may use the parameters, whose values are compiled into the guard functions (a guard
-sees only ``(x, slope)``).
+sees only ``(x, slope)``). Parameter names may not be those of the parameter vector's own methods
+(:data:`bipedlab.params.RESERVED`: ``replace``, ``names``...). A ``[[checks]]`` condition must hold
+at the defaults, and is checked, with the ranges, whenever parameter values are set.
 
 The impact sequence: locks, phase constraints, per-phase falls
 --------------------------------------------------------------
@@ -143,9 +159,8 @@ strike. The keys (all optional; a spec without them is the one-impact walker abo
   it is set after the seeds are sampled and put on the section (so it may not enter the section
   equation), and the seed box holds 0 for it.
 
-The kneed walker (the shipped ``specs/kneed.toml``: the Python
-:class:`~bipedlab.passive.models.kneed.KneedWalker` written as a spec; its links, masses and
-parameters left out)::
+The kneed walker (the shipped ``specs/kneed.toml``; its links, masses and parameters left
+out)::
 
     [[locks]]
     name = "knee"
@@ -182,7 +197,7 @@ parameters left out)::
 
 (TOML writes each inline table on one line; they are wrapped here to fit.) A walker with a phase
 constraint or per-phase falls runs on the scipy backend
-(:func:`~bipedlab.passive.dynamics.get_backend`), as the Python kneed walker.
+(:func:`~bipedlab.passive.dynamics.get_backend`).
 """
 
 from __future__ import annotations
@@ -191,23 +206,25 @@ import hashlib
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field, make_dataclass, replace
-from functools import cached_property
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import sympy as sp
 
 from bipedlab.errors import BipedlabError, ParameterError
-from bipedlab.params import param, validate
-from bipedlab.passive.models.base import Guard, WalkerModel, phase_constraint
+from bipedlab.params import RESERVED, Param, ParamVector
 from bipedlab.passive.models.bodies import RigidBody
 from bipedlab.passive.models.derivation import Definition, PointMass
 
 SPEC_DIR = Path(__file__).with_name("specs")
 ORIGIN = "stance_foot"
 GROUND = "ground"
+#: ``[model]`` defaults: slope range (rad, open), reference slope (rad), time limit of a step
+SLOPE_RANGE = (0.0, 0.5)
+REFERENCE_SLOPE = 0.05
+TIME_LIMIT = 5.0
 
 _FUNCTIONS = {
     "sin": sp.sin,
@@ -336,32 +353,34 @@ def _nth_inline_table(lines: list[str], lo: int, hi: int, index: int) -> int | N
 
 
 @dataclass(frozen=True)
-class ParamSpec:
-    """One declared parameter of a spec (a ``[parameters]`` entry).
+class ParamCheck:
+    """A ``[[checks]]`` entry: a condition on the parameters that their ranges cannot say.
 
     Attributes
     ----------
+    condition : str
+        As written, e.g. ``"a1 + b1 > 0"``.
+    margin : sympy.Expr
+        ``lhs - rhs`` (or ``rhs - lhs``), in the parameter symbols: positive (or, with ``strict``
+        False, zero) where the condition holds.
+    strict : bool
+        ``>``/``<`` (True) or ``>=``/``<=``.
     name : str
-        Parameter name (a symbol in the expressions).
-    default : float
-        Default value, in ``unit``.
-    unit, doc : str
-        Unit text (e.g. ``"kg"``) and one-line description.
-    low, high : float or None
-        Range bounds (None: unbounded); ``low_open``/``high_open`` say whether each is excluded.
-    integer : bool
-        Whether the value must be an integer (e.g. the rimless wheel's spokes).
+        The parameter the error names.
+    doc : str
+        What the error says is expected.
     """
 
+    condition: str
+    margin: sp.Expr
+    strict: bool
     name: str
-    default: float
-    unit: str
     doc: str
-    low: float | None
-    high: float | None
-    low_open: bool
-    high_open: bool
-    integer: bool
+
+    def holds(self, values: Mapping[sp.Symbol, float]) -> bool:
+        """Whether the condition holds at the parameter values ``values`` (symbol to value)."""
+        m = float(self.margin.xreplace(values))
+        return m > 0.0 if self.strict else m >= 0.0
 
 
 @dataclass(frozen=True)
@@ -399,9 +418,10 @@ class LockSpec:
     row: tuple[float, ...]
 
 
-@dataclass
+@dataclass(eq=False)
 class WalkerSpec:
-    """A checked spec, in sympy. Built by :func:`parse_spec`; :func:`model_class` makes the model.
+    """A checked spec, in sympy. Built by :func:`parse_spec`; a walker is a spec with parameter
+    values (:class:`~bipedlab.passive.models.base.WalkerModel`).
 
     Expressions are in the coordinates ``q`` (angles from the vertical, clockwise positive, rad),
     their rates ``qd`` (rad/s), ``slope`` (rad) and the parameter symbols; positions in m with the
@@ -411,10 +431,17 @@ class WalkerSpec:
     ----------
     source, text, name, description : str
         File name, TOML text, model name and one-line description.
+    key : str
+        A hash of the text (24 hex digits): equal texts, equal walkers.
     q, qd, slope : sympy.Symbol
         Coordinates, rates (tuples) and the slope symbol.
+    coordinate_docs : tuple of str
+        What each coordinate is (``""`` where the spec does not say).
     params, param_symbols : tuple
-        The :class:`ParamSpec` entries and their symbols, in parameter-vector order.
+        The :class:`~bipedlab.params.Param` declarations and their symbols, in parameter-vector
+        order.
+    checks : tuple of ParamCheck
+        Conditions across parameters (``[[checks]]``).
     masses, bodies, points, swing_foot
         Point masses, rigid links, named points and the swing foot's position.
     phases, falls : tuple of GuardSpec
@@ -422,17 +449,28 @@ class WalkerSpec:
     relabel, section_normal, section_offset, seeds, upright, swing_leg
         The hybrid structure and the gait-search hooks of
         :class:`~bipedlab.passive.models.base.WalkerModel`.
+    slope_range, reference_slope, time_limit, length_unit, time_unit
+        The ``[model]`` settings (rad, rad, ``time_unit``).
+    family_slopes, cascade_slopes : tuple or None
+        The analyses' default slopes: a family's range ``(low, high)`` and a bifurcation
+        diagram's grid ``(start, stop, step)``, rad (None: the library's defaults).
+    structural_params : tuple of str
+        The parameters that enter the guards, the section or the relabelling (what compiled code
+        holds as numbers; the equations of motion take every parameter at run time).
     """
 
     source: str
     text: str
+    key: str
     name: str
     description: str
     q: tuple[sp.Symbol, ...]
     qd: tuple[sp.Symbol, ...]
+    coordinate_docs: tuple[str, ...]
     slope: sp.Symbol
-    params: tuple[ParamSpec, ...]
+    params: tuple[Param, ...]
     param_symbols: tuple[sp.Symbol, ...]
+    checks: tuple[ParamCheck, ...]
     gravity: sp.Expr
     limit: sp.Symbol | None
     masses: tuple[PointMass, ...]
@@ -449,10 +487,17 @@ class WalkerSpec:
     seeds: tuple[tuple[sp.Expr, sp.Expr], ...]
     upright: tuple[sp.Expr, ...]
     swing_leg: sp.Expr
-    settings: dict[str, Any] = field(default_factory=dict)
+    slope_range: tuple[float, float] = SLOPE_RANGE
+    reference_slope: float = REFERENCE_SLOPE
+    time_limit: float = TIME_LIMIT
+    length_unit: str = "m"
+    time_unit: str = "s"
+    family_slopes: tuple[float, float] | None = None
+    cascade_slopes: tuple[float, float, float] | None = None
     locks: tuple[LockSpec, ...] = ()
     #: ``(state index, expression)``: seeds set from the other states after sampling
     seed_ties: tuple[tuple[int, sp.Expr], ...] = ()
+    structural_params: tuple[str, ...] = ()
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
@@ -463,6 +508,42 @@ class WalkerSpec:
     def state_symbols(self) -> tuple[sp.Symbol, ...]:
         """The state symbols ``q + qd`` (angles, then their rates)."""
         return self.q + self.qd
+
+    @property
+    def start_fall_names(self) -> tuple[str, ...]:
+        """The outcomes a step may have before it is integrated (``start_fall``), in order."""
+        guards = (self.phases[0],) + self.phases[0].falls + self.falls
+        return tuple(dict.fromkeys(g.start_fall for g in guards if g.start_fall is not None))
+
+    def parameters(self, values: Mapping[str, Any] | None = None) -> ParamVector:
+        """Parameter values checked against the declared ranges and the ``[[checks]]``.
+
+        Parameters
+        ----------
+        values : mapping of str to float or str, optional
+            Values by name (numeric strings accepted); the others take their defaults.
+
+        Returns
+        -------
+        ParamVector
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name, a value outside its range, or a failed check (naming its
+            parameter).
+        """
+        vec = ParamVector(self.params, values, owner=f"the {self.name} model")
+        if self.checks:
+            at = dict(zip(self.param_symbols, vec.as_array().tolist()))
+            for c in self.checks:
+                if not c.holds(at):
+                    raise ParameterError(c.name, vec[c.name], c.doc)
+        return vec
+
+    def __reduce__(self):
+        # a spec is its text: parsed again (once per process) where it is unpickled
+        return (parse_spec, (self.text, self.source))
 
     def definition(self) -> Definition:
         """The :class:`~bipedlab.passive.models.derivation.Definition` the equations are derived from.
@@ -595,6 +676,7 @@ class _Parser:
             "impact",
             "section",
             "gaits",
+            "checks",
         }
         self.check_keys((), d, top)
         model = self.table(("model",))
@@ -612,13 +694,13 @@ class _Parser:
                 "length_unit",
                 "time_unit",
                 "limit",
+                "family_slopes",
+                "cascade_slopes",
             },
         )
         name = self.name(("model", "name"), self.get(("model", "name"), str))
-        coords = self.get(("model", "coordinates"), list)
-        if not coords:
-            raise self.error(("model", "coordinates"), "at least one coordinate")
-        q = tuple(sp.Symbol(self.name(("model", "coordinates"), c), real=True) for c in coords)
+        coords, coord_docs = self.coordinates()
+        q = tuple(sp.Symbol(c, real=True) for c in coords)
         qd = tuple(sp.Symbol("d" + s.name, real=True) for s in q)
         if len(set(q)) != len(q):
             raise self.error(("model", "coordinates"), "names must differ")
@@ -686,16 +768,23 @@ class _Parser:
         seeds, upright, swing_leg = self.gaits(q, qd, slope, set(psyms), state_ok)
         ties = self.seed_ties(q + qd, normal, state_ok)
         settings = self.settings(model)
+        checks = self.checks(params, psyms)
+        guards = phases + falls + tuple(f for g in phases for f in g.falls)
+        used = set().union(*(g.expr.free_symbols for g in guards), offset.free_symbols)
+        used |= set().union(*(e.free_symbols for e in relabel))
         return WalkerSpec(
             source=self.source,
             text=self.text,
+            key=spec_key(self.text),
             name=name,
             description=self.get(("model", "description"), str, ""),
             q=q,
             qd=qd,
+            coordinate_docs=coord_docs,
             slope=slope,
             params=params,
             param_symbols=psyms,
+            checks=checks,
             gravity=gravity,
             limit=limit,
             masses=tuple(masses),
@@ -712,16 +801,72 @@ class _Parser:
             seeds=seeds,
             upright=upright,
             swing_leg=swing_leg,
-            settings=settings,
             locks=locks,
             seed_ties=ties,
+            structural_params=tuple(p.name for p, s in zip(params, psyms) if s in used),
+            **settings,
         )
 
-    def parameters(self) -> tuple[ParamSpec, ...]:
+    def coordinates(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """``[model] coordinates``: names, or ``{ name, doc }`` tables; the names and the docs."""
+        path = ("model", "coordinates")
+        entries = self.get(path, list)
+        if not entries:
+            raise self.error(path, "at least one coordinate")
+        names, docs = [], []
+        for k, entry in enumerate(entries):
+            if isinstance(entry, dict):
+                self.check_keys(path + (k,), entry, {"name", "doc"})
+                names.append(
+                    self.name(path + (k, "name"), self.get(path + (k, "name"), str, node=entry))
+                )
+                docs.append(self.get(path + (k, "doc"), str, "", node=entry))
+            else:
+                names.append(self.name(path, entry))
+                docs.append("")
+        if len(set(names)) != len(names):
+            raise self.error(path, "names must differ")
+        return tuple(names), tuple(docs)
+
+    def checks(self, params, psyms) -> tuple[ParamCheck, ...]:
+        """``[[checks]]``: ``condition`` over the parameters, the ``parameter`` its error names
+        (default: the last declared one in the condition) and ``doc`` (default: the condition)."""
+        out = []
+        for k, node in enumerate(self.get(("checks",), list, [])):
+            path = ("checks", k)
+            if not isinstance(node, dict):
+                raise self.error(path, "expected a table {condition, parameter, doc}")
+            self.check_keys(path, node, {"condition", "parameter", "doc"})
+            text = self.get(path + ("condition",), str, node=node)
+            m = re.fullmatch(r"(.+?)(>=|<=|>|<)(.+)", text)
+            if not m:
+                raise self.error(path + ("condition",), f'"lhs > rhs" (or >=, <, <=), got {text!r}')
+            lhs, op, rhs = m.groups()
+            a = self.expr(path + ("condition",), lhs, set(psyms))
+            b = self.expr(path + ("condition",), rhs, set(psyms))
+            margin = a - b if op.startswith(">") else b - a
+            used = [p.name for p, s in zip(params, psyms) if s in margin.free_symbols]
+            if not used:
+                raise self.error(path + ("condition",), "must use a parameter")
+            name = self.get(path + ("parameter",), str, used[-1], node=node)
+            if name not in used:
+                raise self.error(
+                    path + ("parameter",), f"one of the condition's parameters ({', '.join(used)})"
+                )
+            doc = self.get(path + ("doc",), str, text.strip(), node=node)
+            check = ParamCheck(text.strip(), margin, len(op) == 1, name, doc)
+            if not check.holds({s: p.default for p, s in zip(params, psyms)}):
+                raise self.error(path + ("condition",), "the defaults do not satisfy it")
+            out.append(check)
+        return tuple(out)
+
+    def parameters(self) -> tuple[Param, ...]:
         out = []
         for pname, node in self.table(("parameters",), required=False).items():
             path = ("parameters", pname)
             self.name(path, pname)
+            if pname in RESERVED:
+                raise self.error(path, f"{pname!r} is reserved (a method of the parameter vector)")
             if not isinstance(node, dict):
                 raise self.error(path, "expected a table {default, unit, doc, range}")
             self.check_keys(path, node, {"default", "unit", "doc", "range", "integer"})
@@ -739,7 +884,7 @@ class _Parser:
                 raise self.error(
                     path + ("range",), f'expected an interval like "(0, 10]", got {rng!r}'
                 )
-            spec = ParamSpec(
+            decl = Param(
                 pname,
                 float(default),
                 unit,
@@ -751,10 +896,10 @@ class _Parser:
                 integer,
             )
             try:
-                _check_param(spec, default)
+                decl.check(default)
             except ParameterError as e:
                 raise self.error(path + ("default",), str(e)) from None
-            out.append(spec)
+            out.append(decl)
         return tuple(out)
 
     def links(self, allowed):
@@ -1088,10 +1233,11 @@ class _Parser:
         return tuple(seeds), tuple(upright), swing
 
     def settings(self, model: dict) -> dict[str, Any]:
+        """The ``[model]`` settings, as :class:`WalkerSpec` fields."""
         out: dict[str, Any] = {}
         if "slope_range" in model:
             r = self.get(("model", "slope_range"), list)
-            if len(r) != 2 or not all(isinstance(v, (int, float)) for v in r) or not r[0] < r[1]:
+            if len(r) != 2 or not all(_is_number(v) for v in r) or not r[0] < r[1]:
                 raise self.error(
                     ("model", "slope_range"), f"[low, high] with low < high, got {r!r}"
                 )
@@ -1102,14 +1248,44 @@ class _Parser:
                 if key == "time_limit" and not v > 0:
                     raise self.error(("model", key), "a positive number")
                 out[key] = v
-        lo, hi = out.get("slope_range", WalkerModel.slope_range)
-        ref = out.get("reference_slope", WalkerModel.reference_slope)
+        lo, hi = out.get("slope_range", SLOPE_RANGE)
+        ref = out.get("reference_slope", REFERENCE_SLOPE)
         if not lo < ref < hi:
             raise self.error(("model", "reference_slope"), f"inside slope_range ({lo}, {hi})")
         for key in ("length_unit", "time_unit"):
             if key in model:
                 out[key] = self.get(("model", key), str)
+        if "family_slopes" in model:
+            r = self.get(("model", "family_slopes"), list)
+            if (
+                len(r) != 2
+                or not all(_is_number(v) for v in r)
+                or not lo < r[0] <= ref <= r[1] < hi
+            ):
+                raise self.error(
+                    ("model", "family_slopes"),
+                    f"[low, high] with {lo} < low <= reference_slope ({ref}) <= high < {hi}, "
+                    f"got {r!r}",
+                )
+            out["family_slopes"] = (float(r[0]), float(r[1]))
+        if "cascade_slopes" in model:
+            r = self.get(("model", "cascade_slopes"), list)
+            if (
+                len(r) != 3
+                or not all(_is_number(v) for v in r)
+                or not (lo < r[0] < r[1] < hi and 0 < r[2] <= r[1] - r[0])
+            ):
+                raise self.error(
+                    ("model", "cascade_slopes"),
+                    f"[start, stop, step] with {lo} < start < stop < {hi} and "
+                    f"0 < step <= stop - start, got {r!r}",
+                )
+            out["cascade_slopes"] = (float(r[0]), float(r[1]), float(r[2]))
         return out
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _toml_kind(names: str) -> str:
@@ -1121,23 +1297,6 @@ def _toml_kind(names: str) -> str:
         .replace("int", "a number")
         .replace("bool", "true or false")
     )
-
-
-def _check_param(p: ParamSpec, value: Any) -> float:
-    from bipedlab.errors import check_range
-
-    v = check_range(
-        p.name, value, p.low, p.high, low_open=p.low_open, high_open=p.high_open, unit=p.unit
-    )
-    if p.integer and v != int(v):
-        raise ParameterError(p.name, value, f"an integer in {_interval(p)} {p.unit}".rstrip())
-    return v
-
-
-def _interval(p: ParamSpec) -> str:
-    lo = "-inf" if p.low is None else f"{p.low:g}"
-    hi = "inf" if p.high is None else f"{p.high:g}"
-    return f"{'(' if p.low_open else '['}{lo}, {hi}{')' if p.high_open else ']'}"
 
 
 def parse_spec(text: str, source: str = "<spec>") -> WalkerSpec:
@@ -1159,487 +1318,40 @@ def parse_spec(text: str, source: str = "<spec>") -> WalkerSpec:
     ------
     SpecError
         For any malformed or inconsistent entry, naming the line and the key.
+
+    Notes
+    -----
+    Parsed once per distinct text in a process: the same text gives the same :class:`WalkerSpec`
+    (whose ``source`` is the first one's).
     """
-    return _Parser(text, source).parse()
+    key = spec_key(text)
+    spec = _PARSED.get(key)
+    if spec is None:
+        spec = _PARSED[key] = _Parser(text, source).parse()
+    return spec
 
 
-# -- numeric functions of the spec's expressions -------------------------------------------------
+_PARSED: dict[str, WalkerSpec] = {}
 
 
-def _guard_function(spec: WalkerSpec, g: GuardSpec, pvals: np.ndarray):
-    """``fun(x, slope)`` of a guard with the parameter values substituted: over ``math`` for
-    numbers, and the sympy expression itself for sympy arguments (the heyoka backend compiles that
-    into an event, see :class:`~bipedlab.passive.models.base.Guard`)."""
-    n = len(spec.q)
-    slope_sym = spec.slope
-    e = g.expr.xreplace({s: sp.Float(float(v)) for s, v in zip(spec.param_symbols, pvals)})
-    numeric = sp.lambdify([list(spec.state_symbols[: 2 * n]), slope_sym], e, modules="math")
-
-    def fun(x, slope):
-        if isinstance(x, np.ndarray) and x.dtype.kind == "f":  # the integrators' call: numbers
-            return float(numeric(list(x), slope))
-        if isinstance(slope, sp.Basic) or any(isinstance(v, sp.Basic) for v in x):
-            return e.xreplace(dict(zip(spec.state_symbols, x)) | {slope_sym: slope})
-        return float(numeric(list(x), slope))
-
-    fun.__name__ = g.name
-    fun.__doc__ = f"{g.name}: {g.expr} (from {spec.source})"
-    return fun
-
-
-def _numeric(spec: WalkerSpec, exprs, args) -> Any:
-    """``sympy.lambdify`` over ``math`` of ``exprs`` in ``args`` (symbols)."""
-    return sp.lambdify(args, exprs, modules="math")
-
-
-class SpecWalker(WalkerModel):
-    """A walker built from a :class:`WalkerSpec` (subclassed per spec by :func:`model_class`).
-
-    The hooks of :class:`~bipedlab.passive.models.base.WalkerModel` evaluate the spec's expressions
-    with the instance's parameter values substituted. Conventions as in the module docstring: angles
-    from the vertical, clockwise positive, rad; y up, stance foot at the origin.
-    """
-
-    spec: WalkerSpec
-
-    @classmethod
-    def definition(cls) -> Definition:
-        """The spec's :class:`~bipedlab.passive.models.derivation.Definition` (:meth:`WalkerSpec.definition`).
-
-        Returns
-        -------
-        Definition
-            The symbolic description.
-        """
-        return cls.spec.definition()
-
-    @cached_property
-    def _functions(self) -> dict[str, Any]:
-        s = self.spec
-        pv = {k: sp.Float(float(v)) for k, v in zip(s.param_symbols, self.p)}
-        at_limit = {s.limit: sp.Integer(0)} if s.limit is not None else {}
-        state = list(s.state_symbols)
-        total = sum((m.mass for m in s.masses), sp.Integer(0)) + sum(
-            (b.mass for b in s.bodies), sp.Integer(0)
-        )
-        swing_rate = sum(sp.diff(s.swing_leg, a) * r for a, r in zip(s.q, s.qd))
-        return {
-            "phases": _phase_guards(self, pv),
-            "start": _start_checks(self, pv),
-            "ties": tuple(
-                (i, _numeric(s, e.xreplace(pv), state + [s.slope])) for i, e in s.seed_ties
-            ),
-            "falls": tuple(
-                Guard(g.name, _guard_function(s, g, self.p), g.direction) for g in s.falls
-            ),
-            "offset": _numeric(s, s.section_offset.xreplace(pv), [s.slope]),
-            "seeds": _numeric(
-                s,
-                [[lo.xreplace(pv) for lo, _ in s.seeds], [hi.xreplace(pv) for _, hi in s.seeds]],
-                [s.slope],
-            ),
-            "upright": _numeric(s, [e.xreplace(pv) for e in s.upright], state),
-            "swing": _numeric(s, [s.swing_leg.xreplace(pv), swing_rate.xreplace(pv)], state),
-            "total_mass": float(total.xreplace(at_limit).xreplace(pv)),
-            "gravity": float(s.gravity.xreplace(pv)),
-            "relabel": _affine(s, pv),
-        }
-
-    def phase_guards(self) -> tuple[Guard, ...]:
-        """The spec's ``[[phases]]`` guards, in order (the last is heel strike).
-
-        Returns
-        -------
-        tuple of Guard
-            Guards whose functions accept numbers or sympy symbols.
-        """
-        return self._functions["phases"]
-
-    def start_fall(self, x: np.ndarray, slope: float) -> str | None:
-        """The ``start_fall`` outcome of the first guard the step starts on, in the spec's order.
-
-        See the module docstring: at rest on the first phase's guard and accelerated across it, or
-        on a fall guard moving across it (both within ``START_TOL``).
-
-        Parameters
-        ----------
-        x : numpy.ndarray (n_x,)
-            Post-impact state, rad and rad/s.
-        slope : float
-            Slope angle, rad.
-
-        Returns
-        -------
-        str or None
-            The outcome's name, or None when the step starts on no such guard.
-        """
-        n = self.n_q
-        x = np.asarray(x, dtype=float)
-        accel = None
-        for name, at_rest, direction, g, g1, g2 in self._functions["start"]:
-            if abs(g(*x, *np.zeros(n), slope)) > START_TOL:  # g uses no accelerations
-                continue
-            if accel is None:  # the first phase's (free or constrained) accelerations
-                J = phase_constraint(self.phase_guards()[0], n)
-                qq, qd = x[:n], x[n:]
-                accel = (
-                    self.acceleration(qq, qd)
-                    if J is None
-                    else self.constrained_acceleration(qq, qd, J)
-                )
-            rate = g1(*x, *accel, slope)
-            if at_rest:
-                if abs(rate) <= START_TOL and direction * g2(*x, *accel, slope) > 0.0:
-                    return name
-            elif direction * rate > START_TOL:
-                return name
-        return None
-
-    def gait_seeds(self, slope: float, n: int = 64) -> np.ndarray:
-        """The seeds of :meth:`WalkerModel.gait_seeds`, then the tied states (``[gaits] seeds``
-        given as an expression) set from the others.
-
-        Parameters
-        ----------
-        slope : float
-            Slope angle, rad.
-        n : int
-            Number of seeds.
-
-        Returns
-        -------
-        numpy.ndarray (n, n_x)
-            Post-impact states on the section, rad and rad/s.
-        """
-        seeds = super().gait_seeds(slope, n)
-        for i, f in self._functions["ties"]:
-            seeds[:, i] = [f(*row, slope) for row in seeds]
-        return seeds
-
-    def fall_guards(self) -> tuple[Guard, ...]:
-        """The spec's fall guards.
-
-        Returns
-        -------
-        tuple of Guard
-            One per fall entry.
-        """
-        return self._functions["falls"]
-
-    def relabel(self, x: np.ndarray) -> np.ndarray:
-        """The spec's relabelling as the affine map ``x+ = c + R x``.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            Post-impact state in the old labels, rad and rad/s.
-
-        Returns
-        -------
-        numpy.ndarray
-            The state in the new labels.
-        """
-        c, R = self._functions["relabel"]
-        return c + R @ np.asarray(x, dtype=float)
-
-    def section_offset(self, slope: float) -> float:
-        """The spec's section offset ``d(slope)``.
-
-        Parameters
-        ----------
-        slope : float
-            Slope angle ``gamma``, rad.
-
-        Returns
-        -------
-        float
-            ``d``, rad.
-        """
-        return float(self._functions["offset"](slope))
-
-    def seed_box(self, slope: float) -> tuple[np.ndarray, np.ndarray]:
-        """The spec's seed box.
-
-        Parameters
-        ----------
-        slope : float
-            Slope angle ``gamma``, rad.
-
-        Returns
-        -------
-        tuple of numpy.ndarray
-            ``(low, high)``, each ``(n_x,)``, rad and rad/s.
-        """
-        lo, hi = self._functions["seeds"](slope)
-        return np.array(lo, dtype=float), np.array(hi, dtype=float)
-
-    def is_upright(self, x: np.ndarray) -> bool:
-        """Whether every ``upright`` expression of the spec is positive (True when it has none).
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State on the section, rad and rad/s.
-
-        Returns
-        -------
-        bool
-            Whether the fixed point counts as a walking gait.
-        """
-        return (
-            bool(all(v > 0 for v in self._functions["upright"](*x))) if self.spec.upright else True
-        )
-
-    def swing_leg_angle(self, x: np.ndarray) -> float:
-        """The spec's ``swing_leg`` expression: the swing leg from the vertical, clockwise positive.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State, rad and rad/s.
-
-        Returns
-        -------
-        float
-            The angle, rad.
-        """
-        return float(self._functions["swing"](*x)[0])
-
-    def swing_leg_rate(self, x: np.ndarray) -> float:
-        """The time derivative of :meth:`swing_leg_angle` along the state's rates.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State, rad and rad/s.
-
-        Returns
-        -------
-        float
-            The rate, rad/s.
-        """
-        return float(self._functions["swing"](*x)[1])
-
-    def total_mass(self) -> float:
-        """The sum of the spec's masses (at the limit, when it has one).
-
-        Returns
-        -------
-        float
-            Total mass, kg (or the spec's mass unit).
-        """
-        return self._functions["total_mass"]
-
-    def gravity(self) -> float:
-        """The spec's ``gravity`` expression at the parameter values.
-
-        Returns
-        -------
-        float
-            g, m/s^2 (or the spec's scaled unit).
-        """
-        return self._functions["gravity"]
-
-    def __reduce__(self):
-        # a spec class is made at run time: pickle by its text and the parameter values
-        return (_rebuild, (self.spec.text, self.spec.source, self.params_dict()))
-
-    def params_dict(self) -> dict[str, float]:
-        """The parameter values by name.
-
-        Returns
-        -------
-        dict of str to float
-            Name to value, in each parameter's unit.
-        """
-        return {p.name: getattr(self.params, p.name) for p in self.spec.params}
-
-
-#: |guard| and |its rate| below which a step starts on a guard (``start_fall``), guard units
-START_TOL = 1e-9
-
-
-def _phase_guards(model: SpecWalker, pv: dict) -> tuple[Guard, ...]:
-    """The phase guards with their impact sequence: a phase ``impact = { lock = L }`` jumps by the
-    plastic lock impact (:meth:`WalkerModel.lock_impact`) onto the rows of every lock engaged so
-    far, and every later phase (heel strike included) holds those rows as its ``constraint``."""
-    s = model.spec
-    rows = {lk.name: lk.row for lk in s.locks}
-    active: list[tuple[float, ...]] = []
-    out = []
-    for g in s.phases:
-        constraint = tuple(active) if active else None
-        jump = None
-        if g.lock is not None:
-            active.append(rows[g.lock])
-            jump = _lock_jump(model, np.array(active))
-        falls = tuple(Guard(f.name, _guard_function(s, f, model.p), f.direction) for f in g.falls)
-        out.append(
-            Guard(
-                g.name,
-                _guard_function(s, g, model.p),
-                g.direction,
-                jump=jump,
-                constraint=constraint,
-                falls=falls,
-            )
-        )
-    return tuple(out)
-
-
-def _lock_jump(model: SpecWalker, J: np.ndarray):
-    def jump(x: np.ndarray) -> np.ndarray:
-        return model.lock_impact(x, J)
-
-    return jump
-
-
-def _start_checks(model: SpecWalker, pv: dict) -> tuple:
-    """``(name, at_rest, direction, g, g', g'')`` of each guard with a ``start_fall``, in order:
-    the first phase's guard (``at_rest``), its falls, the [[falls]]. ``g'`` and ``g''`` are the
-    time derivatives along ``x' = (q', q'')``, functions of ``(x, q'', slope)``."""
-    s = model.spec
-    qdd = [sp.Symbol("dd" + c.name, real=True) for c in s.q]
-    rate = list(s.qd) + qdd
-    args = list(s.state_symbols) + qdd + [s.slope]
-
-    def deriv(e):
-        return sum(sp.diff(e, v) * r for v, r in zip(s.state_symbols, rate))
-
-    first = s.phases[0]
-    todo = [(first, True)] + [(f, False) for f in first.falls] + [(f, False) for f in s.falls]
-    out = []
-    for g, at_rest in todo:
-        if g.start_fall is None:
-            continue
-        e = g.expr.xreplace(pv)
-        e1 = deriv(e)
-        # a phase guard with start_fall uses only q (checked), so g'' needs no third derivative
-        e2 = deriv(e1) if at_rest else sp.Integer(0)
-        out.append(
-            (
-                g.start_fall,
-                at_rest,
-                g.direction,
-                _numeric(s, e, args),
-                _numeric(s, e1, args),
-                _numeric(s, e2, args),
-            )
-        )
-    return tuple(out)
-
-
-def _explicit_impact_velocity(self, x: np.ndarray) -> np.ndarray:
-    """Rates just after heel strike, before relabelling: the generated ``limit -> 0`` impact."""
-    out = np.empty(self.n_q)
-    self.compiled.impact_velocity(x[: self.n_q], x[self.n_q :], self.p, out)
-    return out
-
-
-def _affine(s: WalkerSpec, pv: dict) -> tuple[np.ndarray, np.ndarray]:
-    """The relabelling as ``x+ = c + R x`` (its constant may hold parameters: their values here)."""
-    x = s.state_symbols
-    zero = dict.fromkeys(x, sp.Integer(0))
-    c = np.array([float(e.xreplace(zero).xreplace(pv)) for e in s.relabel])
-    R = np.array([[float(sp.diff(e, v)) for v in x] for e in s.relabel])
-    return c, R
-
-
-_CLASSES: dict[str, type[SpecWalker]] = {}
-
-
-def model_class(
-    text: str, source: str = "<spec>", *, module: str | None = None, qualname: str | None = None
-) -> type[SpecWalker]:
-    """The model class of a spec (TOML text), made once per distinct text.
+def spec_key(text: str) -> str:
+    """The hash of a spec's text that names it (24 hex digits of its SHA-256).
 
     Parameters
     ----------
     text : str
-        The spec, TOML text.
-    source : str
-        Name used in error messages and docstrings.
-    module, qualname : str, optional
-        Where ``importlib`` finds the class again (the shipped specs and spec files, so a basin's
-        workers can rebuild the model from ``module:qualname``).
+        TOML text.
 
     Returns
     -------
-    type
-        A :class:`SpecWalker` subclass with its own ``Params`` dataclass.
-
-    Raises
-    ------
-    SpecError
-        For a malformed spec.
+    str
     """
-    key = hashlib.sha256(text.encode()).hexdigest()
-    cls = _CLASSES.get(key)
-    if cls is not None:
-        return cls
-    spec = parse_spec(text, source)
-    fields_ = [
-        (
-            p.name,
-            float,
-            param(
-                p.default,
-                p.unit,
-                p.doc,
-                low=p.low,
-                high=p.high,
-                low_open=p.low_open,
-                high_open=p.high_open,
-            ),
-        )
-        for p in spec.params
-    ]
-
-    def post_init(obj) -> None:
-        validate(obj)
-        for p in spec.params:
-            if p.integer:
-                _check_param(p, getattr(obj, p.name))
-
-    title = "".join(w.capitalize() for w in spec.name.split("_"))
-    params_cls = make_dataclass(
-        f"{title}Params",
-        fields_,
-        frozen=True,
-        namespace={
-            "__post_init__": post_init,
-            "__doc__": f"Parameters of the {spec.name} walker (from {source}).",
-        },
-    )
-    ns: dict[str, Any] = {
-        "spec": spec,
-        "name": spec.name,
-        "Params": params_cls,
-        "coordinate_names": spec.coordinate_names,
-        "input_names": spec.input_names,
-        "section_normal": spec.section_normal,
-        "start_fall_names": _start_fall_names(spec),
-        "__doc__": spec.description or f"Walker {spec.name}.",
-        **spec.settings,
-    }
-    if spec.limit is not None:  # the KKT system is singular at the limit: the closed form jumps
-        ns["impact_velocity"] = _explicit_impact_velocity
-    cls = type(title or "Walker", (SpecWalker,), ns)
-    cls.__module__ = module or __name__
-    cls.__qualname__ = qualname or f"spec_{key[:16]}"
-    params_cls.__module__ = cls.__module__
-    params_cls.__qualname__ = f"{cls.__qualname__}.Params"
-    _CLASSES[key] = cls
-    return cls
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
-def _start_fall_names(spec: WalkerSpec) -> tuple[str, ...]:
-    guards = (spec.phases[0],) + spec.phases[0].falls + spec.falls
-    return tuple(dict.fromkeys(g.start_fall for g in guards if g.start_fall is not None))
-
-
-def load_spec(path: str | Path) -> type[SpecWalker]:
-    """The model class of the spec file ``path`` (TOML).
+def load_spec(path: str | Path) -> WalkerSpec:
+    """The walker spec in the file ``path`` (TOML; the path is not checked first, see
+    :func:`~bipedlab.passive.models.registry.walker_spec`).
 
     Parameters
     ----------
@@ -1648,26 +1360,23 @@ def load_spec(path: str | Path) -> type[SpecWalker]:
 
     Returns
     -------
-    type
-        A :class:`SpecWalker` subclass (see :func:`model_class`).
+    WalkerSpec
 
     Raises
     ------
     SpecError
-        For a bad spec.
+        For a bad spec (naming the file, the line and the key).
     ParameterError
         Naming ``model`` for a file that cannot be read.
     """
-    p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
+        reason = getattr(e, "strerror", None) or str(e)
         raise ParameterError(
-            "model", str(path), f"a readable walker spec file ({e.strerror or e})"
+            "model", str(path), f"a readable walker spec file ({reason})"
         ) from None
-    shipped = p.resolve().parent == SPEC_DIR.resolve()
-    qual = f"shipped_{p.stem}" if shipped else "file_" + str(p.resolve()).encode().hex()
-    return model_class(text, str(path), qualname=qual)
+    return parse_spec(text, str(path))
 
 
 def shipped_spec(name: str) -> Path:
@@ -1686,30 +1395,13 @@ def shipped_spec(name: str) -> Path:
     return SPEC_DIR / f"{name}.toml"
 
 
-def __getattr__(name: str) -> Any:
-    # ``module:qualname`` of spec classes (see load_spec): rebuilt on import in another process
-    if name.startswith("shipped_"):
-        return load_spec(shipped_spec(name[len("shipped_") :]))
-    if name.startswith("file_"):
-        try:
-            path = bytes.fromhex(name[len("file_") :]).decode()
-        except ValueError:
-            raise AttributeError(name) from None
-        return load_spec(path)
-    raise AttributeError(name)
-
-
-def _rebuild(text: str, source: str, params: dict[str, float]) -> SpecWalker:
-    return model_class(text, source)(**params)
-
-
 __all__ = [
     "SPEC_DIR",
+    "ParamCheck",
     "SpecError",
-    "SpecWalker",
     "WalkerSpec",
     "load_spec",
-    "model_class",
     "parse_spec",
     "shipped_spec",
+    "spec_key",
 ]

@@ -1,4 +1,8 @@
-"""The kneed walker: gait, stability, cost of transport, each against an independent check.
+"""The kneed walker (its spec ``specs/kneed.toml``): gait, stability, cost of transport, each
+against an independent check.
+
+* the spec's guards against the kinematics: the swing foot's height above the slope (the knee
+  strike's fall guard) from the drawn swing foot, the knee angle from the drawn knee and foot;
 
 * energy balance: the mechanical cost of transport of a passive gait is ``sin(slope)``, with the
   energy lost at both impacts (knee strike and heel strike) summed, and ``T + V`` is constant within
@@ -23,8 +27,7 @@ from scipy.integrate import solve_ivp
 from bipedlab.errors import ParameterError
 from bipedlab.passive.analysis import continue_family, find_gait
 from bipedlab.passive.dynamics import fall_reasons, step_jacobian, step_map, walk_batch
-from bipedlab.passive.models import KneedWalker, get_model, load_model
-from bipedlab.passive.models.kneed import KNEE_LOCK
+from bipedlab.passive.models import KneedWalker, load_model
 
 SLOPE = 0.0504  # Hsu Chen's slope, rad
 #: near the gait of Hsu Chen's walker at 0.0504 rad (a Newton start)
@@ -34,6 +37,39 @@ GUESS = np.array([-0.188, 0.289, 0.289, 1.11, 0.057, 0.057])
 @pytest.fixture(scope="module")
 def model():
     return KneedWalker()
+
+
+def knee_strike(model, x):
+    """The first phase's jump: the plastic knee strike."""
+    return model.phase_guards()[0].jump(x)
+
+
+def test_the_knee_lock_and_the_guards_against_the_kinematics(model):
+    """The lock row is the knee's ``(0, 1, -1)``; the knee strike's fall guard is the swing foot's
+    height above the slope (from the drawn foot, rotated into the slope frame) and its guard the knee
+    angle (the shank's direction from the drawn knee and foot against the thigh's)."""
+    assert model.spec.locks[0].row == (0.0, 1.0, -1.0)
+    knee, heel = model.phase_guards()
+    assert (knee.name, knee.direction, knee.constraint) == ("knee_strike", -1, None)
+    assert heel.constraint == ((0.0, 1.0, -1.0),)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        x = GUESS + 0.2 * rng.standard_normal(6)
+        foot, pts = model.swing_foot(x), model.points(x)
+        height = np.sin(SLOPE) * foot[0] + np.cos(SLOPE) * foot[1]  # along the slope's normal
+        assert knee.falls[0].fun(x, SLOPE) == pytest.approx(height, abs=1e-14)
+        shank = pts["knee"] - foot
+        angle = np.arctan2(shank[0], shank[1])  # the shank's foot-to-knee direction, clockwise
+        assert angle == pytest.approx(x[2], abs=1e-12)
+        assert knee.fun(x, SLOPE) == pytest.approx(x[2] - x[1], abs=1e-15)
+
+
+def test_cross_parameter_checks_name_the_parameter():
+    with pytest.raises(ParameterError, match=r"invalid b1 = 0.0: expected a shank length a1 \+ b1"):
+        KneedWalker(a1=0.0, b1=0.0)
+    with pytest.raises(ParameterError, match="b2.*a thigh length"):
+        KneedWalker().with_params(a2=0.0, b2=0.0)
+    assert KneedWalker(a1=0.0, b1=0.5).params.a1 == 0.0  # a shank with its mass at the foot
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +114,7 @@ def heavy():
 
 def test_knee_strike_conserves_angular_momentum(heavy):
     x = np.array([0.05, -0.26, -0.26, 0.76, -0.74, -8.5])  # knee straight, shank overtaking
-    y = heavy.knee_strike(x)
+    y = knee_strike(heavy, x)
     assert np.allclose(y[:3], x[:3]) and y[4] == pytest.approx(y[5], abs=1e-12)
     swing = ["swing_thigh", "swing_shank"]
     hip = heavy.points(x)["hip"]
@@ -175,7 +211,7 @@ def test_knee_strike_is_the_limit_of_a_stiff_knee_stop(model, gait):
     t_ks = dict(tr.events)["knee_strike"]
     ia = int(np.searchsorted(tr.t, t_ks - 0.05))
     ta, xa = tr.t[ia], tr.x[ia]
-    n, J = 3, np.array(KNEE_LOCK)
+    n, J = 3, np.array(model.spec.locks[0].row)[None, :]
     tau = 0.03  # s after the knee strike
 
     # plastic: free to the lock, the knee strike, then the locked dynamics
@@ -193,7 +229,7 @@ def test_knee_strike_is_the_limit_of_a_stiff_knee_stop(model, gait):
     te, xe = s1.t_events[0][0], s1.y_events[0][0]
     assert te == pytest.approx(t_ks, abs=1e-9)
     s2 = solve_ivp(
-        locked, (te, te + tau), model.knee_strike(xe), method="DOP853", rtol=1e-12, atol=1e-12
+        locked, (te, te + tau), knee_strike(model, xe), method="DOP853", rtol=1e-12, atol=1e-12
     )
     plastic = s2.y[:, -1]
     inertia = 1.0 / float((J @ np.linalg.solve(model.mass_matrix(xe[:n]), J.T))[0, 0])
@@ -242,7 +278,7 @@ def test_outcomes_are_reported_falls(model, gait):
 def test_backend_choice_and_registry(model):
     with pytest.raises(ParameterError, match="backend"):
         step_map(model, GUESS, SLOPE, backend="heyoka")
-    assert isinstance(get_model("kneed"), KneedWalker)
+    assert load_model("kneed") == KneedWalker()
     assert load_model("kneed", {"I_s": "0.001"}).params.I_s == 0.001
     with pytest.raises(ParameterError, match="m_t"):
         load_model("kneed", {"m_t": "-1"})

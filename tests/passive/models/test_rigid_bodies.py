@@ -15,8 +15,8 @@ import sympy as sp
 
 from bipedlab.passive.analysis.gaits import find_gait
 from bipedlab.passive.dynamics.hybrid import step_map
+from bipedlab.passive.models import WalkerModel, parse_spec
 from bipedlab.passive.models.derivation import derive
-from bipedlab.passive.models.spec import model_class
 
 SPEC = """
 [model]
@@ -91,7 +91,7 @@ SLOPE = 0.05
 
 @pytest.fixture(scope="module")
 def model():
-    return model_class(SPEC, "compass_rods.toml")()
+    return WalkerModel(parse_spec(SPEC, "compass_rods.toml"))
 
 
 def test_equations_match_the_hand_derivation(model):

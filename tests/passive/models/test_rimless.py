@@ -1,5 +1,5 @@
 """The rimless wheel (shipped spec ``specs/rimless.toml``) against its closed form
-(:mod:`bipedlab.passive.models.rimless`: Coleman, Chatterjee & Ruina 1997; Tedrake's notes):
+(``rimless_closed_form.py`` here: Coleman, Chatterjee & Ruina 1997; Tedrake's notes):
 energy conservation in stance, ``w+ = cos(2 alpha) w-`` at impact, the rolling fixed point
 ``w* = cot(2 alpha) sqrt(4 (g/l) sin alpha sin gamma)``, its eigenvalue ``cos^2(2 alpha)`` and the
 basin edge ``w+^2 = (2 g / l)(1 - cos(gamma - alpha))``."""
@@ -8,20 +8,20 @@ import math
 
 import numpy as np
 import pytest
+import rimless_closed_form as R
 
 import bipedlab.passive.analysis.basins as B
 from bipedlab.errors import ParameterError
 from bipedlab.passive.analysis.gaits import find_gait
 from bipedlab.passive.dynamics.hybrid import step_map
-from bipedlab.passive.models import get_model, load_model
-from bipedlab.passive.models import rimless as R
+from bipedlab.passive.models import load_model
 
 SLOPE = 0.1
 
 
 @pytest.fixture(scope="module")
 def wheel():
-    return get_model("rimless")
+    return load_model("rimless")
 
 
 def test_stance_conserves_energy_and_impact_scales_the_rate_by_cos_2alpha(wheel):
@@ -39,7 +39,7 @@ def test_stance_conserves_energy_and_impact_scales_the_rate_by_cos_2alpha(wheel)
 
 
 @pytest.mark.parametrize(
-    "spokes,slope,backend", [(8, SLOPE, None), (6, 0.3, "scipy"), (12, 0.05, "scipy")]
+    "spokes,slope,backend", [(8, SLOPE, None), (6, 0.3, None), (12, 0.05, "scipy")]
 )
 def test_rolling_gait_and_its_eigenvalue_match_the_closed_form(spokes, slope, backend):
     m = load_model("rimless", {"spokes": spokes, "leg_length": 0.8})

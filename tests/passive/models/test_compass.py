@@ -118,7 +118,8 @@ def independent_step(x, slope, rtol=1e-11):
 
 # -- tests -----------------------------------------------------------------------------------------
 def test_derived_equations_match_the_hand_written_ones(model):
-    """The generated M(q) and N + G against the textbook compass-gait matrices at random states."""
+    """The spec's generated M(q) and N + G against the textbook compass-gait matrices (GTE98's
+    closed form, written out in ``_rhs``) at random states."""
     rng = np.random.default_rng(3)
     for _ in range(20):
         t1, t2, w1, w2 = rng.uniform(-1.5, 1.5, 4)

@@ -43,6 +43,19 @@ LONG = {
 SHORT = {"theta": 0.19393736960624, "theta_dot": -0.20386692731962, "eig_abs": (4.000, 0.459)}
 
 
+def to_paper(x, slope):
+    """GCRC98's ``(theta, phi, theta', phi')`` (theta from the slope normal) from the spec's state
+    ``(th, phi, dth, dphi)`` (th from the vertical): ``theta = th + gamma``."""
+    x = np.asarray(x, dtype=float)
+    return np.array([x[0] + slope, x[1], x[2], x[3]])
+
+
+def from_paper(y, slope):
+    """The spec's state from GCRC98's ``(theta, phi, theta', phi')``."""
+    y = np.asarray(y, dtype=float)
+    return np.array([y[0] - slope, y[1], y[2], y[3]])
+
+
 @pytest.fixture(scope="module")
 def model():
     return SimplestWalker()
@@ -90,7 +103,7 @@ def paper_step(y, gam, rtol=1e-12):
 
 @pytest.fixture(scope="module")
 def derived():
-    return derive(SimplestWalker.definition())
+    return derive(SimplestWalker().definition())
 
 
 def test_derived_equations_are_the_papers_m_over_M_to_zero_limit(derived):
@@ -118,8 +131,8 @@ def test_derived_impact_is_the_papers_on_the_heel_strike_surface(model, derived)
     assert sp.simplify(new_dphi - sp.cos(phi) * (1 - sp.cos(phi)) * dth) == 0
     # and numerically through the model's jump map, from a pre-impact state on the guard
     theta = -0.21
-    x_minus = model.from_paper([theta, 2 * theta, -0.23, -0.1], GAMMA)
-    y_plus = model.to_paper(model.impact(x_minus), GAMMA)
+    x_minus = from_paper([theta, 2 * theta, -0.23, -0.1], GAMMA)
+    y_plus = to_paper(model.impact(x_minus), GAMMA)
     c = math.cos(2 * theta)
     np.testing.assert_allclose(
         y_plus, [-theta, -2 * theta, c * -0.23, c * (1 - c) * -0.23], rtol=0, atol=1e-15
@@ -127,7 +140,7 @@ def test_derived_impact_is_the_papers_on_the_heel_strike_surface(model, derived)
 
 
 def test_long_gait_without_a_guess_matches_garcia_at_gamma_0009(model, long_gait):
-    y = model.to_paper(long_gait.state, GAMMA)
+    y = to_paper(long_gait.state, GAMMA)
     assert y[0] == pytest.approx(LONG["theta"], abs=1e-8)
     assert y[2] == pytest.approx(LONG["theta_dot"], abs=1e-8)
     assert y[1] == pytest.approx(2 * LONG["theta"], abs=1e-8)  # phi* = 2 theta* (on the section)
@@ -152,7 +165,7 @@ def test_long_gait_is_stable_with_the_published_eigenvalues(long_gait):
 
 def test_eigenvalues_agree_with_an_independent_solve_ivp_step_map(long_gait, model):
     """Finite differences of the Radau map of the paper's equations, on (theta, theta')."""
-    y = model.to_paper(long_gait.state, GAMMA)
+    y = to_paper(long_gait.state, GAMMA)
 
     def reduced(z):
         th, dth = z
@@ -168,20 +181,20 @@ def test_eigenvalues_agree_with_an_independent_solve_ivp_step_map(long_gait, mod
 
 def test_step_map_agrees_with_the_independent_integration(model, long_gait):
     for y0 in (
-        model.to_paper(long_gait.state, GAMMA),
+        to_paper(long_gait.state, GAMMA),
         np.array([0.195, 0.39, -0.205, -0.01]),
         np.array([0.21, 0.42, -0.21, -0.01]),
     ):
-        r = step_map(model, model.from_paper(y0, GAMMA), GAMMA)
+        r = step_map(model, from_paper(y0, GAMMA), GAMMA)
         y1, t = paper_step(y0, GAMMA)
         assert isinstance(r, StepResult)
-        np.testing.assert_allclose(model.to_paper(r.x, GAMMA), y1, atol=1e-9)
+        np.testing.assert_allclose(to_paper(r.x, GAMMA), y1, atol=1e-9)
         assert r.time == pytest.approx(t, abs=1e-9)
 
 
 def test_short_gait_is_the_papers_unstable_one(model):
     g = find_gait(model, GAMMA, gait="short")
-    y = model.to_paper(g.state, GAMMA)
+    y = to_paper(g.state, GAMMA)
     assert y[0] == pytest.approx(SHORT["theta"], abs=1e-8)
     assert y[2] == pytest.approx(SHORT["theta_dot"], abs=1e-8)
     mods = np.abs(g.eigenvalues[:2])
@@ -193,12 +206,12 @@ def test_swing_energy_is_conserved_and_the_impact_only_loses_energy(model, long_
     r = step_map(model, long_gait.state, GAMMA, dense=True)
     T_V = np.array([sum(model.energy(x)) for x in r.trajectory.x])
     assert np.ptp(T_V) < 1e-10  # T + V = th'^2 / 2 + cos th in the swing phase
-    x = model.from_paper([0.21, 0.42, -0.21, -0.01], GAMMA)
+    x = from_paper([0.21, 0.42, -0.21, -0.01], GAMMA)
     for _ in range(5):
         s = step_map(model, x, GAMMA)
         assert not s.fell and s.energy_loss >= 0.0
         # the loss is (1 - cos^2 2 theta) th'^2 / 2 and, over a gait, the potential released
-        theta = model.to_paper(s.x_minus, GAMMA)[0]
+        theta = to_paper(s.x_minus, GAMMA)[0]
         assert s.energy_loss == pytest.approx(
             0.5 * s.x_minus[2] ** 2 * math.sin(2 * theta) ** 2, rel=1e-12
         )
@@ -214,13 +227,13 @@ def test_scuffing_at_mid_stance_is_not_heel_strike(model, long_gait):
     t_mid = r.trajectory.events[0][1]
     # the collision function is positive early, crosses zero (scuffing) and comes back at heel strike
     assert np.any(h[r.trajectory.t < t_mid + 0.5] < 0) and np.max(h) > 0.1
-    assert r.time > 3.5 and model.to_paper(r.x_minus, GAMMA)[0] < -0.19
+    assert r.time > 3.5 and to_paper(r.x_minus, GAMMA)[0] < -0.19
 
 
 def test_stance_angle_scales_as_gamma_to_the_one_third(model):
     """GCRC98 (abstract, and its small-gamma analysis): stance angle proportional to gamma^(1/3)."""
     gammas = np.geomspace(1e-4, 1e-3, 4)
-    theta = [model.to_paper(find_gait(model, g).state, g)[0] for g in gammas]
+    theta = [to_paper(find_gait(model, g).state, g)[0] for g in gammas]
     exponent = np.polyfit(np.log(gammas), np.log(theta), 1)[0]
     assert exponent == pytest.approx(1 / 3, rel=0.02)
 
@@ -253,8 +266,6 @@ def test_gait_json_and_coordinates(model, long_gait):
     d = long_gait.to_dict()
     json.dumps(d)
     assert len(d["state"]) == 4 and model.state_names == ("th", "phi", "dth", "dphi")
-    assert model.describe_params() == []
-    np.testing.assert_allclose(
-        model.from_paper(model.to_paper(long_gait.state, 0.01), 0.01), long_gait.state
-    )
+    assert model.params.describe() == [] and len(model.params) == 0
+    np.testing.assert_allclose(from_paper(to_paper(long_gait.state, 0.01), 0.01), long_gait.state)
     assert model.on_section(long_gait.state, GAMMA) == pytest.approx(0, abs=1e-12)

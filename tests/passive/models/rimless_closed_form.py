@@ -1,4 +1,4 @@
-"""The rimless wheel: the shipped spec ``specs/rimless.toml`` and its closed form.
+"""The closed form of the rimless wheel, against which its spec ``specs/rimless.toml`` is tested.
 
 A hub point mass ``m`` on ``n`` massless spokes of length ``l`` (``--model rimless``, parameters
 ``spokes``, ``leg_length``, ``g``), rolling down a slope ``gamma``; ``alpha = pi / n`` is the half
@@ -33,11 +33,6 @@ walking", section "The rimless wheel"):
 from __future__ import annotations
 
 import math
-
-from bipedlab.passive.models.spec import load_spec, shipped_spec
-
-#: the model class of the shipped spec (``get_model("rimless")``)
-RimlessWheel = load_spec(shipped_spec("rimless"))
 
 
 def half_angle(spokes: float) -> float:
@@ -176,7 +171,6 @@ def basin_threshold(slope: float, spokes: float, leg_length: float = 1.0, g: flo
 
 
 __all__ = [
-    "RimlessWheel",
     "basin_threshold",
     "eigenvalue",
     "half_angle",
