@@ -26,9 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-import control
 import numpy as np
-import scipy.linalg
 
 from bipedlab.errors import ConvergenceError, ParameterError
 from bipedlab.passive import paper000
@@ -574,7 +572,17 @@ def _check_poles(poles, n: int, basis) -> np.ndarray:
     raise ParameterError("poles", _show(p), counts)
 
 
+def _python_control():
+    # imported where a gain is designed: python-control loads scipy.signal and matplotlib (~3 s
+    # on this machine), scipy.linalg ~0.2 s, which "import bipedlab.passive" and every walker
+    # command would pay
+    import control
+
+    return control
+
+
 def _place(A, B, poles) -> np.ndarray:
+    control = _python_control()
     p = poles.real if np.all(poles.imag == 0) else poles
     try:
         return np.atleast_2d(control.place(A, B, p))
@@ -588,6 +596,9 @@ def _place(A, B, poles) -> np.ndarray:
 
 
 def _acker_zero(A, B) -> np.ndarray:
+    import scipy.linalg  # where it is used (see _python_control)
+
+    control = _python_control()
     T, Z = scipy.linalg.schur(A, output="real")
     Lt = np.atleast_2d(control.acker(T, Z.T @ B, np.zeros(A.shape[0])))
     L = Lt @ Z.T
@@ -597,6 +608,7 @@ def _acker_zero(A, B) -> np.ndarray:
 
 
 def _dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
+    control = _python_control()
     try:
         K, P, _ = control.dlqr(A, B, Q, R)
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
@@ -618,6 +630,8 @@ def _split(basis, n: int) -> tuple[np.ndarray, np.ndarray]:
         or not np.allclose(V.T @ V, np.eye(V.shape[1]), atol=1e-10)
     ):
         raise ParameterError("basis", getattr(V, "shape", V), f"an orthonormal ({n}, k) basis")
+    import scipy.linalg  # where it is used (see _python_control)
+
     return V, scipy.linalg.null_space(V.T)
 
 

@@ -93,6 +93,19 @@ class Guard:
         return sp.sympify(self.fun(x, slope)), x, slope
 
 
+class _FromSpec:
+    """A read-only walker attribute that is its spec's attribute of the same name."""
+
+    def __init__(self, doc: str):
+        self.__doc__ = doc
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, walker: Any, owner: type | None = None) -> Any:
+        return self if walker is None else getattr(walker.spec, self.name)
+
+
 class WalkerModel:
     """A planar walker: a spec and its parameter values.
 
@@ -146,61 +159,25 @@ class WalkerModel:
         return WalkerModel(self.spec, self.params.as_dict() | values)
 
     # -- what the spec says -------------------------------------------------------------------
-    @property
-    def name(self) -> str:
-        """The spec's name (``"torso"``)."""
-        return self.spec.name
-
-    @property
-    def description(self) -> str:
-        """The spec's one-line description."""
-        return self.spec.description
-
-    @property
-    def coordinate_names(self) -> tuple[str, ...]:
-        """The generalized coordinates (angles, rad), e.g. ``("th1", "th2")``."""
-        return self.spec.coordinate_names
-
-    @property
-    def input_names(self) -> tuple[str, ...]:
-        """The inputs (torques held over a step, N m); empty for a passive walker."""
-        return self.spec.input_names
-
-    @property
-    def section_normal(self) -> tuple[float, ...]:
-        """Normal ``c`` of the Poincare section ``c . x = section_offset(slope)``."""
-        return self.spec.section_normal
-
-    @property
-    def slope_range(self) -> tuple[float, float]:
-        """Valid slopes, rad, an open interval."""
-        return self.spec.slope_range
-
-    @property
-    def reference_slope(self) -> float:
-        """Slope (rad) where :meth:`gait_seeds` finds every family; others are reached by
-        continuation."""
-        return self.spec.reference_slope
-
-    @property
-    def time_limit(self) -> float:
-        """No heel strike within this time (:attr:`time_unit`) is a fall."""
-        return self.spec.time_limit
-
-    @property
-    def length_unit(self) -> str:
-        """Unit of lengths in results (``"m"``; ``"l"`` in scaled walkers)."""
-        return self.spec.length_unit
-
-    @property
-    def time_unit(self) -> str:
-        """Unit of times in results (``"s"``; ``"sqrt(l/g)"`` in scaled walkers)."""
-        return self.spec.time_unit
-
-    @property
-    def start_fall_names(self) -> tuple[str, ...]:
-        """The outcomes :meth:`start_fall` can return."""
-        return self.spec.start_fall_names
+    name = _FromSpec('The spec\'s name (``"torso"``).')
+    description = _FromSpec("The spec's one-line description.")
+    coordinate_names = _FromSpec(
+        'The generalized coordinates (angles, rad), e.g. ``("th1", "th2")``.'
+    )
+    input_names = _FromSpec(
+        "The inputs (torques held over a step, N m); empty for a passive walker."
+    )
+    section_normal = _FromSpec(
+        "Normal ``c`` of the Poincare section ``c . x = section_offset(slope)``."
+    )
+    slope_range = _FromSpec("Valid slopes, rad, an open interval.")
+    reference_slope = _FromSpec(
+        "Slope (rad) where :meth:`gait_seeds` finds every family; others are reached by continuation."
+    )
+    time_limit = _FromSpec("No heel strike within this time (:attr:`time_unit`) is a fall.")
+    length_unit = _FromSpec('Unit of lengths in results (``"m"``; ``"l"`` in scaled walkers).')
+    time_unit = _FromSpec('Unit of times in results (``"s"``; ``"sqrt(l/g)"`` in scaled walkers).')
+    start_fall_names = _FromSpec("The outcomes :meth:`start_fall` can return.")
 
     @cached_property
     def compile_key(self) -> tuple:

@@ -203,20 +203,25 @@ constraint or per-phase falls runs on the scipy backend
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import math
+import pickle
 import re
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import sympy as sp
 
+import bipedlab.params
+from bipedlab._io import atomic_path
 from bipedlab.errors import BipedlabError, ParameterError
 from bipedlab.params import RESERVED, Param, ParamVector
 from bipedlab.passive.models.bodies import RigidBody
-from bipedlab.passive.models.derivation import Definition, PointMass
+from bipedlab.passive.models.derivation import Definition, PointMass, cache_dir
 
 SPEC_DIR = Path(__file__).with_name("specs")
 ORIGIN = "stance_foot"
@@ -1322,16 +1327,47 @@ def parse_spec(text: str, source: str = "<spec>") -> WalkerSpec:
     Notes
     -----
     Parsed once per distinct text in a process: the same text gives the same :class:`WalkerSpec`
-    (whose ``source`` is the first one's).
+    (whose ``source`` is the first one's); a text parsed before by this code is read back from
+    the disk cache (:func:`~bipedlab.passive.models.derivation.cache_dir`).
     """
     key = spec_key(text)
     spec = _PARSED.get(key)
     if spec is None:
-        spec = _PARSED[key] = _Parser(text, source).parse()
+        spec = _PARSED[key] = _parse_cached(text, source)
     return spec
 
 
 _PARSED: dict[str, WalkerSpec] = {}
+
+
+def _parse_cached(text: str, source: str) -> WalkerSpec:
+    # sympy's parsing is most of a warm start's model set-up (~0.2 s of a warm `passive gait`);
+    # the parsed fields unpickle in ~2 ms. Keyed by the text and the code that parses it.
+    path = cache_dir() / f"spec_{spec_key(text)}_{_parser_key()}.pkl"
+    try:
+        with open(path, "rb") as fh:
+            spec = WalkerSpec(**pickle.load(fh))
+        if spec.text == text:
+            return replace(spec, source=source)
+    except Exception:  # noqa: BLE001 - missing, truncated, or of another version: parse again
+        pass
+    spec = _Parser(text, source).parse()
+    try:
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            pickle.dump({f.name: getattr(spec, f.name) for f in fields(spec)}, fh)
+    except (OSError, pickle.PicklingError, TypeError, AttributeError):
+        pass  # a read-only cache: parsed again next time
+    return spec
+
+
+@lru_cache(maxsize=None)
+def _parser_key() -> str:
+    here = Path(__file__)
+    h = hashlib.sha256(importlib.metadata.version("sympy").encode())
+    for name in ("spec.py", "bodies.py", "derivation.py"):
+        h.update(here.with_name(name).read_bytes())
+    h.update(Path(bipedlab.params.__file__).read_bytes())
+    return h.hexdigest()[:16]
 
 
 def spec_key(text: str) -> str:
