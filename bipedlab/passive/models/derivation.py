@@ -77,7 +77,7 @@ class Definition:
     q : tuple of sympy.Symbol
         Generalized coordinates (angles, rad).
     params : tuple of sympy.Symbol
-        Parameters, in the order of the model's parameter dataclass fields.
+        Parameters, in the order of the walker's parameter vector (the spec's ``[parameters]``).
     gravity : sympy.Symbol
         The gravity parameter (one of ``params``), m/s^2; potential is ``sum m g y``.
     masses : tuple of PointMass

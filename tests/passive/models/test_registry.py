@@ -87,3 +87,27 @@ def test_a_spec_path_is_checked_before_it_is_opened(case, reason, tmp_path):
     assert "\n" not in str(err) and len(str(err)) < 300
     if reason:
         assert reason in str(err)
+
+
+def test_the_passive_package_exports_what_a_user_needs_first():
+    import bipedlab.passive as P
+
+    needed = {"load_model", "find_gait", "continue_family", "stabilize", "closed_loop_walk"}
+    needed |= {"basin", "TorsoWalker", "CompassGait", "SimplestWalker", "RimlessWheel"}
+    needed |= {"KneedWalker", "WalkerModel", "step_map", "simulate"}
+    assert needed <= set(P.__all__) and all(hasattr(P, n) for n in P.__all__)
+    assert P.find_gait(P.TorsoWalker(), 0.05, guess=None).period == pytest.approx(0.71753, abs=1e-5)
+
+
+def test_importing_the_package_leaves_python_control_unloaded():
+    """python-control (with scipy.signal and matplotlib, ~3 s) loads where a gain is designed, not
+    with every walker command."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, bipedlab.passive; print('control' in sys.modules, 'matplotlib' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "False"]
