@@ -44,7 +44,8 @@ def basin_cmd(
         "--plane",
         help="The two state coordinates perturbed, "
         "e.g. th3,dth3 or th1,dth1 (th2 then keeps the start on the section). "
-        "Default: th3,dth3, or th1,dth1 for a walker without a torso.",
+        "Default: the walker spec's basin_plane (th3,dth3 for the torso walker, else its first "
+        "coordinate and rate).",
     ),
     span: str = typer.Option(
         "0.01,0.1",
@@ -83,8 +84,6 @@ def basin_cmd(
     from bipedlab.viz.passive_analysis import plot_basin
 
     m = load_model(model, param)
-    if plane is None:
-        plane = "th3,dth3" if {"th3", "dth3"} <= set(m.state_names) else "th1,dth1"
     design = controller_design(m, controller, poles, gain, q, r)
     # everything the user typed is checked before the (slow) gait search
     B.parse_plane(m, plane)

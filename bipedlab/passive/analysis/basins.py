@@ -53,15 +53,16 @@ MAX_POINTS = 4_000_000
 # -- input parsing (shared with the CLI) -------------------------------------------------------
 
 
-def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, int]:
+def parse_plane(model: WalkerModel, plane: str | Sequence[str] | None = None) -> tuple[int, int]:
     """Indices of the two state coordinates of a basin's plane.
 
     Parameters
     ----------
     model : WalkerModel
         The walker whose ``state_names`` the plane names.
-    plane : str or sequence of str
-        ``"th3,dth3"`` or a pair of names, two different coordinates.
+    plane : str or sequence of str, optional
+        ``"th3,dth3"`` or a pair of names, two different coordinates (default: the spec's
+        ``basin_plane``).
 
     Returns
     -------
@@ -74,6 +75,7 @@ def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, in
         Unknown or repeated names, or a plane of two coordinates that both lie on the Poincare
         section's normal with no third one left to keep the start on the section.
     """
+    plane = model.spec.basin_plane if plane is None else plane
     names = [s.strip() for s in plane.split(",")] if isinstance(plane, str) else list(plane)
     valid = f"two different state names of the {model.name} walker: {', '.join(model.state_names)}"
     if len(names) != 2 or names[0] == names[1] or any(n not in model.state_names for n in names):
@@ -589,7 +591,7 @@ def make_spec(
     slope: float,
     x_star: Any,
     *,
-    plane: str | Sequence[str] = "th3,dth3",
+    plane: str | Sequence[str] | None = None,
     span: str | Sequence[float] = (0.01, 0.1),
     grid: str | Sequence[int] = (41, 41),
     steps: int = 50,
@@ -694,8 +696,8 @@ def basin(
     x_star : array (n_x,)
         The gait's post-impact state (the fixed point the feedback regulates to), rad and rad/s.
     plane : "a,b" or (a, b)
-        The two state coordinates perturbed (names of ``model.state_names``; default
-        ``"th3,dth3"``).
+        The two state coordinates perturbed (names of ``model.state_names``; default: the spec's
+        ``basin_plane``, ``"th3,dth3"`` for the torso walker).
     span : "a,b" / "a0,a1,b0,b1" or a sequence
         Perturbation ranges (half-widths, or explicit ranges), in the coordinates' units
         (default ``(0.01, 0.1)``).

@@ -48,6 +48,8 @@ The format (the shipped ``specs/compass.toml``, with every optional key shown)
                                      # 0.005..0.3 inside slope_range, reaching reference_slope)
     cascade_slopes = [0.06, 0.095, 0.0002]  # optional: the default grid of a bifurcation
                                             # diagram, start, stop, step in rad
+    # basin_plane = ["th1", "dth1"]  # optional: the two states a basin perturbs by default
+                                     # (default: the first coordinate and its rate)
 
     [parameters]                     # declared once; order = parameter vector order
     m   = { default = 5.0,  unit = "kg",    doc = "point mass of each leg", range = "(0, 1e4]" }
@@ -459,6 +461,8 @@ class WalkerSpec:
     family_slopes, cascade_slopes : tuple or None
         The analyses' default slopes: a family's range ``(low, high)`` and a bifurcation
         diagram's grid ``(start, stop, step)``, rad (None: the library's defaults).
+    basin_plane : (str, str)
+        The two states a basin perturbs by default.
     structural_params : tuple of str
         The parameters that enter the guards, the section or the relabelling (what compiled code
         holds as numbers; the equations of motion take every parameter at run time).
@@ -499,6 +503,7 @@ class WalkerSpec:
     time_unit: str = "s"
     family_slopes: tuple[float, float] | None = None
     cascade_slopes: tuple[float, float, float] | None = None
+    basin_plane: tuple[str, str] = ("", "")
     locks: tuple[LockSpec, ...] = ()
     #: ``(state index, expression)``: seeds set from the other states after sampling
     seed_ties: tuple[tuple[int, sp.Expr], ...] = ()
@@ -701,6 +706,7 @@ class _Parser:
                 "limit",
                 "family_slopes",
                 "cascade_slopes",
+                "basin_plane",
             },
         )
         name = self.name(("model", "name"), self.get(("model", "name"), str))
@@ -773,6 +779,7 @@ class _Parser:
         seeds, upright, swing_leg = self.gaits(q, qd, slope, set(psyms), state_ok)
         ties = self.seed_ties(q + qd, normal, state_ok)
         settings = self.settings(model)
+        settings["basin_plane"] = self.basin_plane(model, q + qd)
         checks = self.checks(params, psyms)
         guards = phases + falls + tuple(f for g in phases for f in g.falls)
         used = set().union(*(g.expr.free_symbols for g in guards), offset.free_symbols)
@@ -811,6 +818,20 @@ class _Parser:
             structural_params=tuple(p.name for p, s in zip(params, psyms) if s in used),
             **settings,
         )
+
+    def basin_plane(self, model: dict, x) -> tuple[str, str]:
+        """``[model] basin_plane``: two different state names (default: the first coordinate
+        and its rate)."""
+        names = [s.name for s in x]
+        if "basin_plane" not in model:
+            return names[0], "d" + names[0]
+        pair = self.get(("model", "basin_plane"), list)
+        if len(pair) != 2 or pair[0] == pair[1] or any(p not in names for p in pair):
+            raise self.error(
+                ("model", "basin_plane"),
+                f"two different state names ({', '.join(names)}), got {pair!r}",
+            )
+        return pair[0], pair[1]
 
     def coordinates(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         """``[model] coordinates``: names, or ``{ name, doc }`` tables; the names and the docs."""

@@ -22,6 +22,7 @@ import sympy as sp
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive.analysis import find_gait
+from bipedlab.passive.analysis.basins import parse_plane
 from bipedlab.passive.dynamics import step_map
 from bipedlab.passive.models import MODELS, load_model, parse_spec
 
@@ -46,6 +47,7 @@ def test_the_spec_says_what_everything_is(walker):
     lo, hi = walker.slope_range
     assert lo < walker.reference_slope < hi
     walker.describe()  # a listing without errors, its coordinates and parameters named
+    parse_plane(walker)  # its basin's default plane is a valid one
     assert [c["name"] for c in walker.describe()["coordinates"]] == list(walker.coordinate_names)
 
 

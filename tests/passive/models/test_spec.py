@@ -150,6 +150,8 @@ def test_coordinates_say_what_they_are():
 def test_the_analyses_default_slopes_are_spec_data():
     assert load_model("compass").spec.cascade_slopes == (0.06, 0.095, 0.0002)
     assert load_model("torso").spec.family_slopes is None  # the library's default
+    assert load_model("torso").spec.basin_plane == ("th3", "dth3")  # the torso
+    assert load_model("compass").spec.basin_plane == ("th1", "dth1")  # the default
     text = COMPASS.replace("time_limit = 5.0\n", "time_limit = 5.0\nfamily_slopes = [0.01, 0.2]\n")
     assert parse_spec(text, "w.toml").family_slopes == (0.01, 0.2)
 
@@ -199,6 +201,12 @@ def _compass_with(old, new):
             ),
             "checks[0].parameter",
             'parameter = "m"',
+        ),
+        # a basin plane of one state twice
+        (
+            _compass_with("time_limit = 5.0\n", 'time_limit = 5.0\nbasin_plane = ["th1", "th1"]\n'),
+            "model.basin_plane",
+            "basin_plane =",
         ),
         # a parameter named like a method of the parameter vector
         (_compass_with("\nb = {", "\nreplace = {"), "parameters.replace", "replace = {"),
