@@ -156,7 +156,7 @@ class WalkerModel:
         -------
         WalkerModel
         """
-        return WalkerModel(self.spec, self.params.as_dict() | values)
+        return type(self)(self.spec, self.params.as_dict() | values)
 
     # -- what the spec says -------------------------------------------------------------------
     name = _FromSpec('The spec\'s name (``"torso"``).')
@@ -1028,11 +1028,11 @@ class WalkerModel:
 
     def __reduce__(self):
         # plain data: the spec (pickled as its text) and the values
-        return (WalkerModel, (self.spec, self.params.as_dict()))
+        return (type(self), (self.spec, self.params.as_dict()))
 
     def __eq__(self, other: object) -> bool:
         return (
-            isinstance(other, WalkerModel)
+            type(other) is type(self)
             and other.spec.key == self.spec.key
             and other.params == self.params
         )
