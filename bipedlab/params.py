@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -244,4 +244,54 @@ class ParamVector:
 #: attribute names of :class:`ParamVector` (no parameter may be called so)
 RESERVED = frozenset(n for n in dir(ParamVector) if not n.startswith("_"))
 
-__all__ = ["Param", "ParamVector", "RESERVED"]
+
+def param(
+    default: float,
+    unit: str,
+    doc: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> Any:
+    """A dataclass field declared as a :class:`Param` (its unit, meaning and range in the field's
+    metadata): the parameters of a controller, checked by :func:`validate` and listed by
+    :func:`declarations` (what a search may tune).
+
+    Parameters
+    ----------
+    default : float
+        The field's default, in ``unit``.
+    unit, doc : str
+        As :class:`Param`'s.
+    low, high : float, optional
+        The valid range.
+    low_open, high_open : bool
+        Whether each bound is excluded.
+
+    Returns
+    -------
+    dataclasses.Field
+    """
+    declared = Param("", default, unit, doc, low, high, low_open, high_open)
+    return field(default=default, metadata={"param": declared})
+
+
+def declarations(cls_or_obj) -> tuple[Param, ...]:
+    """The :func:`param` fields of a dataclass as :class:`Param` s named after their fields."""
+    return tuple(
+        replace(f.metadata["param"], name=f.name)
+        for f in fields(cls_or_obj)
+        if "param" in f.metadata
+    )
+
+
+def validate(obj) -> None:
+    """Check every :func:`param` field of the dataclass ``obj`` (may be frozen) against its range,
+    converting it to float; the error names the field and its range."""
+    for p in declarations(obj):
+        object.__setattr__(obj, p.name, p.check(getattr(obj, p.name)))
+
+
+__all__ = ["Param", "ParamVector", "RESERVED", "declarations", "param", "validate"]

@@ -372,16 +372,51 @@ class ChainSolver:
             cols.append((wy * dz - wz * dy, wz * dx - wx * dz, wx * dy - wy * dx, wx, wy, wz))
         return p, rot, cols
 
-    def solve(self, position, rotation, tol: float = 1e-9, iterations: int = 10):
+    def joint_points(self, q) -> list[tuple[float, float, float]]:
+        """The six joints' anchors moved by ``q`` (the pelvis frame), m."""
+        R = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        t = [0.0, 0.0, 0.0]
+        out = []
+        for (wx, wy, wz), (ax, ay, az), outer, qi in zip(self.axes, self.anchors, self._outer, q):
+            out.append(tuple(R[r][0] * ax + R[r][1] * ay + R[r][2] * az + t[r] for r in range(3)))
+            c, s = math.cos(qi), math.sin(qi)
+            v = 1.0 - c
+            ri = (
+                (c + v * outer[0][0], v * outer[0][1] - s * wz, v * outer[0][2] + s * wy),
+                (v * outer[1][0] + s * wz, c + v * outer[1][1], v * outer[1][2] - s * wx),
+                (v * outer[2][0] - s * wy, v * outer[2][1] + s * wx, c + v * outer[2][2]),
+            )
+            a = (ax, ay, az)
+            da = [a[r] - (ri[r][0] * ax + ri[r][1] * ay + ri[r][2] * az) for r in range(3)]
+            for r in range(3):
+                row = R[r]
+                t[r] += row[0] * da[0] + row[1] * da[1] + row[2] * da[2]
+                R[r] = [row[0] * ri[0][j] + row[1] * ri[1][j] + row[2] * ri[2][j] for j in range(3)]
+        return out
+
+    def solve(
+        self,
+        position,
+        rotation,
+        tol: float = 1e-9,
+        iterations: int = 10,
+        max_step: float = _MAX_STEP,
+        converged: float = CONVERGED,
+    ):
         """Angles (6 floats) putting the sole at ``position`` (3,) with ``rotation`` (3x3), from the
         last solution; :attr:`residual` is then the error before the last step (m or rad, the
         larger).
 
-        A step from an error below :data:`CONVERGED` (Newton's: the next error is of its square) is
-        taken as the solution without another evaluation: a control tick's target moves little, so
-        one forward kinematics and one 6x6 solve a tick is the usual cost.
+        A step from an error below ``converged`` (Newton's: the next error is of its square;
+        :data:`CONVERGED` by default, 0 for a residual of the final angles) is taken as the solution
+        without another evaluation: a control tick's target moves little, so
+        one forward kinematics and one 6x6 solve a tick is the usual cost. No joint moves by more
+        than ``max_step`` (rad) in one step, and a joint at its limit is left out of the next step,
+        so that a target out of reach is approached along the joints that can still move rather
+        than through the null space of those that cannot.
         """
         q = self.q
+        previous, stalled = math.inf, 0
         for _ in range(iterations):
             p, rot, cols = self.fk(q)
             e = [position[0] - p[0], position[1] - p[1], position[2] - p[2]]
@@ -408,16 +443,26 @@ class ChainSolver:
             self.residual = max(abs(v) for v in e)
             if self.residual <= tol:
                 break
+            # a joint limit that holds the foot off its target: the error stops shrinking
+            stalled = stalled + 1 if self.residual > 0.9 * previous else 0
+            if stalled >= 3:
+                break
+            previous = self.residual
             jac = np.array(cols)  # rows: the joints' columns of J
+            # joints at a limit and pushed past it stay out of the step
+            grad = (jac @ np.array(e)).tolist()
+            for j, (qj, g, lo, hi) in enumerate(zip(q, grad, self.lower, self.upper)):
+                if (qj <= lo and g < 0) or (qj >= hi and g > 0):
+                    jac[j] = 0.0
             step = np.linalg.solve(jac @ jac.T + _DAMPING**2 * _EYE6, jac @ np.array(e))
             biggest = float(np.abs(step).max())
-            if biggest > _MAX_STEP:
-                step *= _MAX_STEP / biggest
+            if biggest > max_step:
+                step *= max_step / biggest
             q = [
                 min(max(qi + di, lo), hi)
                 for qi, di, lo, hi in zip(q, step.tolist(), self.lower, self.upper)
             ]
-            if self.residual <= CONVERGED:
+            if self.residual <= converged:
                 break
         self.q = q
         return q

@@ -10,12 +10,17 @@ profile.
 
 * the gait: the one derived from the model (:func:`bipedlab.lipm.robots.derive_gait`: CoM height
   from the leg, step length and timing from the leg and the hip servo's torque, width from the
-  hips), for planned walks with and without feedback;
-* the stabilizer's gains (:data:`~bipedlab.lipm.balance.DEFAULT_FEEDBACK`) and the walking
-  controller's balance gains scaled to the robot's mass, CoM height and ankle servo stiffness
-  (:func:`~bipedlab.lipm.balance.scale_to_robot`);
+  hips), changed as little as it takes for the pattern generator to plan it
+  (:func:`feasible_gait`: a lower lift, a shorter step), for planned walks with and without
+  feedback;
+* the planned walk's stabilizer gains (:data:`~bipedlab.lipm.balance.DEFAULT_FEEDBACK`, which act
+  as joint-angle corrections) scaled to the robot's mass, CoM height and ankle servo stiffness
+  (:func:`~bipedlab.lipm.balance.scale_to_robot`); the walking controller's balance gains as they
+  are (:class:`~bipedlab.lipm.balance.BalanceGains`: they tilt the commanded pelvis and soles, and
+  its DCM feedback, not the tilts, carries the robot's weight);
 * the walking controller's step time, double-support share, width, CoM height and lift: the
-  gait's (the step time is single plus double support); its servo lag from the servos
+  gait's (the step time is single plus double support); its steps at most the gait's step length
+  forward and half of it backward (within the robot's step limits); its servo lag from the servos
   (:func:`servo_lag`); its command limits scaled with the leg length (a leg of
   :data:`~bipedlab.lipm.balance.REFERENCE_LEG` gets :data:`REFERENCE_SPEEDS`);
 * the servos driven at their full speed with the inverse-dynamics feedforward and the torque clip;
@@ -34,6 +39,7 @@ beyond the rules, each found by the model file it belongs to.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import tomllib
@@ -75,6 +81,8 @@ __all__ = [
     "ServoSettings",
     "ServoUnits",
     "derive_profile",
+    "feasible_gait",
+    "plans",
     "load_profile",
     "robot_profile",
     "servo_lag",
@@ -263,6 +271,44 @@ def _ankle_kp(robot: Robot) -> float:
     return float(robot.servos[robot.role_index("ankle_pitch")].kp) or math.inf
 
 
+SHRINK = (0.8, 0.64, 0.5, 0.4)
+"""The factors :func:`feasible_gait` tries on the lift, then on the step length."""
+
+
+def plans(robot: Robot, gait: GaitDefaults) -> bool:
+    """Whether the pattern generator plans a walk of ``gait`` (start, three steady steps, stop):
+    every pose of it within the legs' reach and joint limits."""
+    from bipedlab.errors import PlanError, UnreachableError
+    from bipedlab.lipm.footsteps import straight_plan
+    from bipedlab.lipm.pattern import generate_pattern
+
+    walker = replace(robot, gait=gait)
+    try:
+        plan = straight_plan(walker, gait, 4 * max(gait.step_length, 1e-3))
+        generate_pattern(walker, gait, plan)
+    except (ParameterError, PlanError, UnreachableError):
+        return False
+    return True
+
+
+def feasible_gait(robot: Robot, gait: GaitDefaults) -> GaitDefaults:
+    """``gait``, or the least change of it that the pattern generator plans (:func:`plans`): the
+    lift lowered (by the factors of :data:`SHRINK`: a level sole lifted high is what most robots'
+    ankle dorsiflexion cannot follow), then the step shortened (with each lift again); the gait
+    unchanged when it plans already or nothing does."""
+    if plans(robot, gait):
+        return gait
+    for fl in (1.0, *SHRINK):
+        for fh in (1.0, *SHRINK):
+            g = gait.with_(
+                step_length=round(fl * gait.step_length, 4),
+                step_height=round(fh * gait.step_height, 4),
+            )
+            if (fl, fh) != (1.0, 1.0) and plans(robot, g):
+                return g
+    return gait
+
+
 def servo_lag(robot: Robot) -> float:
     """The leg servos' first-order lag, s: the median over the leg joints of ``(k_v + b) / k_p``
     (a position servo ``k_p (u - q) - (k_v + b) q'`` against a slow load follows its target with
@@ -283,8 +329,12 @@ def derive_profile(robot: Robot | str) -> RobotProfile:
     RobotProfile
         ``source = "derived"``.
     """
-    robot = get_robot(robot)
-    gait = robot.gait
+    return _derived(get_robot(robot))
+
+
+@functools.lru_cache(maxsize=32)
+def _derived(robot: Robot) -> RobotProfile:
+    gait = feasible_gait(robot, robot.gait) if robot.legs is not None else robot.gait
     size = dict(
         mass=robot.mass if robot.mass > 0 else 1.0,
         com_height=gait.com_height,
@@ -294,7 +344,13 @@ def derive_profile(robot: Robot | str) -> RobotProfile:
     scale = robot.leg_length / REFERENCE_LEG
     fwd, back, side, turn = REFERENCE_SPEEDS
     step = gait.single_support + gait.double_support
+    lim = robot.limits
+    box = (
+        (-min(lim.max_backward, 0.5 * gait.step_length), lim.min_width),
+        (min(lim.max_length, gait.step_length), lim.max_width),
+    )
     walking = WalkingParams(
+        step_box=box,
         step_time=round(step, 6),
         double_support=round(gait.double_support / step, 6),
         servo_lag=round(servo_lag(robot), 6),
@@ -302,7 +358,7 @@ def derive_profile(robot: Robot | str) -> RobotProfile:
         com_height=gait.com_height,
         step_height=gait.step_height,
         max_speed=(round(fwd * scale, 3), round(back * scale, 3), round(side * scale, 3), turn),
-        balance=scale_to_robot(BalanceGains(), **size),
+        balance=BalanceGains(),
     )
     return RobotProfile(
         robot=robot.name,

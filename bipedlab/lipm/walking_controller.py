@@ -47,10 +47,11 @@ it starts, walks, turns and stops on its own:
    (moving) landing point over the remaining swing, replanned every tick, and a lift
    ``h phi^a (1 - phi)^b / max`` peaking at :attr:`WalkingParams.swing_apex` of the swing. A learnt
    landing bias (:attr:`WalkingParams.landing_learning`) aims against a soft robot's systematic miss.
-8. **Joint targets.** The leg IK for the pelvis and the soles, plus the ankle and hip strategies of
-   :mod:`bipedlab.lipm.balance` and the CoP feedback (each stance ankle integrates
-   ``theta' = K (p_d - p_measured) - theta / T``: :attr:`WalkingParams.cop_gain`, Kajita's damping
-   control), rate-limited to the servos' speed (:class:`ServoLimits`).
+8. **Joint targets.** The leg IK for the pelvis and the soles, with the ankle and hip strategies
+   (the gains of :class:`bipedlab.lipm.balance.BalanceGains`) and the CoP feedback (each stance
+   ankle integrates ``theta' = K (p_d - p_measured) - theta / T``: :attr:`WalkingParams.cop_gain`,
+   Kajita's damping control) as tilts of the commanded pelvis and soles, so that any joint layout
+   gets them through its IK; rate-limited to the servos' speed (:class:`ServoLimits`).
 
 The tick uses Python floats for 2-vectors on purpose: it runs every few milliseconds, and a numpy
 call on a 2-vector costs more than its arithmetic. Frames as in :mod:`bipedlab.lipm`: world x
@@ -65,7 +66,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bipedlab.errors import ParameterError, UnreachableError, check_range
-from bipedlab.lipm.balance import BalanceGains, clamp, strategy_angles
+from bipedlab.lipm.balance import BalanceGains, clamp
 from bipedlab.lipm.dcm import natural_frequency
 from bipedlab.lipm.kinematics import LEFT, RIGHT, solve_leg_ik
 from bipedlab.lipm.leg_ik import ChainSolver
@@ -100,6 +101,10 @@ must turn to swing the foot."""
 
 IK_TOLERANCE = 1e-6
 """Sole pose error at which the leg IK of a tick stops, m or rad."""
+
+IK_STEP = 0.1
+"""Largest change of a joint in one IK iteration of a tick, rad (a servo moves far less in a tick: a
+larger jump is a target out of reach)."""
 
 IK_REACH = 0.005
 """A sole this far (m or rad) from its target after the IK counts as an IK failure (out of reach)."""
@@ -349,6 +354,18 @@ def _quintic_step(x0, v0, a0, x1, remaining: float, dt: float):
     return x, v, a
 
 
+def _rpy_matrix(yaw: float, pitch: float, roll: float):
+    """``Rz(yaw) Ry(pitch) Rx(roll)`` as three rows of three floats."""
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cr, sr = math.cos(roll), math.sin(roll)
+    return (
+        (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+        (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+        (-sp, cp * sr, cp * cr),
+    )
+
+
 def _rotate(x: float, y: float, yaw: float) -> tuple[float, float]:
     c, s = math.cos(yaw), math.sin(yaw)
     return c * x - s * y, s * x + c * y
@@ -457,8 +474,6 @@ class WalkingController:
                 swing[2],
             )
         self._roles = r.roles
-        self._signs = np.asarray(r.joint_signs, dtype=float)
-        self._a_pitch, self._a_roll = r.roles.index("ankle_pitch"), r.roles.index("ankle_roll")
         self.target = (0.0, 0.0, 0.0)
         self.cmd = [0.0, 0.0, 0.0]
         self.mode = STANDING
@@ -957,8 +972,8 @@ class WalkingController:
         r = self.robot
         ox, oy = _rotate(r.com_offset[0], r.com_offset[1], yaw)
         pelvis = (self.com[0] - ox, self.com[1] - oy, self.com_height - r.com_offset[2])
-        q = self._leg_ik(pelvis, yaw, self.lean, left, right)
-        q = q + self._balance(state, error, yaw)
+        tilt, soles = self._balance(state, error, yaw)
+        q = self._leg_ik(pelvis, yaw, tilt, (left, right), soles, state)
         self.rate_limited = False
         if self.servo is not None and self._last_q is not None:
             step = self.servo.speed * self.dt
@@ -968,29 +983,97 @@ class WalkingController:
         self._last_q = q
         return q
 
-    def _leg_ik(self, pelvis, yaw: float, pitch: float, left, right) -> np.ndarray:
-        """Both legs' angles for the pelvis at ``pelvis`` (x, y, z) turned by ``yaw`` and pitched
-        forward by ``pitch``, and level soles at ``left``, ``right`` (x, y, z, yaw).
+    def _balance(self, state: MeasuredState, error, heading: float):
+        """The balance strategies as orientations (step 8): the commanded pelvis tilt (pitch, roll)
+        and each sole's (pitch, roll), rad.
 
-        Warm-started Newton from the last tick's angles (:class:`bipedlab.lipm.leg_ik.ChainSolver`),
-        seeded on the first tick by the leg IK of a plan; a pose out of reach is reached as closely
-        as the leg and its limits allow and counted in :attr:`ik_failures`.
+        In task space, so that every joint layout (tilted hip axes included) gets them through its
+        IK: the hip strategy tilts the commanded pelvis against the torso's tilt
+        (``-k_h (pitch, roll)``, the stance hips turning it back toward level); the ankle strategy and
+        the CoP feedback tilt each stance sole (``k_t tilt + k_r rate + k_x e / z_c`` about the
+        sole's axes: its leading edge presses and the CoP moves toward the fall).
         """
-        c, s = math.cos(yaw), math.sin(yaw)
-        cp, sp = math.cos(pitch), math.sin(pitch)
+        p = self.params
+        g = p.balance
+        c, s = math.cos(heading), math.sin(heading)
+        ex = c * error[0] + s * error[1]
+        ey = -s * error[0] + c * error[1]
+        pitch = state.pitch - self.lean
+        ankle_pitch = clamp(
+            g.ankle_tilt * pitch
+            + g.ankle_rate * state.pitch_rate
+            + g.ankle_dcm * ex / self.com_height,
+            g.max_ankle,
+        )
+        ankle_roll = clamp(
+            g.ankle_tilt * state.roll
+            + g.ankle_rate * state.roll_rate
+            - g.ankle_dcm * ey / self.com_height,
+            g.max_ankle,
+        )
+        tilt = (
+            self.lean - clamp(g.hip_tilt * pitch, g.max_hip),
+            -clamp(g.hip_tilt * state.roll, g.max_hip),
+        )
+        cop = state.cop
+        sensed = p.cop_gain > 0 and cop is not None and bool(np.all(np.isfinite(cop)))
+        support = self.support
+        lim = p.max_cop_correction
+        soles = []
+        for leg, on in ((0, support >= 0), (1, support <= 0)):
+            corr = self.cop_correction[leg]
+            if not on:  # a swing sole lets its correction go and stays level
+                corr[0] -= self.dt / p.cop_leak * corr[0]
+                corr[1] -= self.dt / p.cop_leak * corr[1]
+                soles.append((0.0, 0.0))
+                continue
+            if sensed:
+                # the error in this sole's frame: pitched toes down, the CoP moves forward; rolled
+                # to the right (negative), it moves to the left
+                yaw = self.feet[leg][2]
+                dx, dy = _rotate(self.zmp[0] - float(cop[0]), self.zmp[1] - float(cop[1]), -yaw)
+                corr[0] = clamp(corr[0] + self.dt * (p.cop_gain * dx - corr[0] / p.cop_leak), lim)
+                corr[1] = clamp(corr[1] + self.dt * (-p.cop_gain * dy - corr[1] / p.cop_leak), lim)
+            soles.append((ankle_pitch + corr[0], ankle_roll + corr[1]))
+        return tilt, soles
+
+    def _leg_ik(self, pelvis, yaw: float, tilt, feet, soles, state: MeasuredState) -> np.ndarray:
+        """Both legs' angles for the pelvis at ``pelvis`` (x, y, z) turned by ``yaw`` and tilted by
+        ``tilt`` (pitch, roll), and the soles at ``feet`` (x, y, z, yaw) tilted by ``soles``
+        (pitch, roll each).
+
+        The swing leg is solved for the pelvis as measured (its tilt by the torso's, times the
+        swing-leg levelling gain): its foot then keeps its course in the world however the torso
+        tilts. Warm-started Newton from the last tick's angles
+        (:class:`bipedlab.lipm.leg_ik.ChainSolver`), seeded on the first tick by the leg IK of a
+        plan; a pose out of reach is reached as closely as the leg and its limits allow and counted
+        in :attr:`ik_failures`.
+        """
         if self._solvers is None:
-            self._solvers = self._seed_solvers(pelvis, yaw, left, right)
+            self._solvers = self._seed_solvers(pelvis, yaw, feet[0], feet[1])
+        level = self.params.balance.swing_tilt
         out = np.empty(12)
         failed = ""
-        for k, foot in enumerate((left, right)):
-            dx, dy, dz = foot[0] - pelvis[0], foot[1] - pelvis[1], foot[2] - pelvis[2]
-            lx, ly = c * dx + s * dy, -s * dx + c * dy
-            # the target in the pelvis frame pitched by +pitch about its y axis
-            px, pz = cp * lx - sp * dz, sp * lx + cp * dz
-            cf, sf = math.cos(foot[3] - yaw), math.sin(foot[3] - yaw)
-            rot = ((cp * cf, -cp * sf, -sp), (sf, cf, 0.0), (sp * cf, -sp * sf, cp))
+        support = self.support
+        for k, foot in enumerate(feet):
+            swing = (k == 0 and support < 0) or (k == 1 and support > 0)
+            if swing:
+                pitch = tilt[0] + level * (state.pitch - tilt[0])
+                roll = tilt[1] + level * (state.roll - tilt[1])
+            else:
+                pitch, roll = tilt
+            rp = _rpy_matrix(yaw, pitch, roll)
+            d = (foot[0] - pelvis[0], foot[1] - pelvis[1], foot[2] - pelvis[2])
+            local = tuple(rp[0][i] * d[0] + rp[1][i] * d[1] + rp[2][i] * d[2] for i in range(3))
+            rf = _rpy_matrix(foot[3], soles[k][0], soles[k][1])
+            rel = tuple(
+                tuple(sum(rp[m][i] * rf[m][j] for m in range(3)) for j in range(3))
+                for i in range(3)
+            )
             solver = self._solvers[k]
-            out[6 * k : 6 * k + 6] = solver.solve((px, ly, pz), rot, tol=IK_TOLERANCE)
+            out[6 * k : 6 * k + 6] = solver.solve(
+                local, rel, tol=IK_TOLERANCE, iterations=4, max_step=IK_STEP
+            )
             if solver.residual > IK_REACH:
                 failed = (
                     f"{'left' if k == 0 else 'right'} foot {solver.residual:.3f} from its target"
@@ -1019,41 +1102,6 @@ class WalkingController:
             )
             for k, (chain, q) in enumerate(zip(r.chains, seeds))
         ]
-
-    def _balance(self, state: MeasuredState, error, heading: float) -> np.ndarray:
-        p = self.params
-        legs = strategy_angles(
-            p.balance,
-            state.roll,
-            state.pitch - self.lean,
-            state.roll_rate,
-            state.pitch_rate,
-            error,
-            heading,
-            self.com_height,
-            self.support,
-            self._roles,
-        )
-        cop = state.cop
-        sensed = p.cop_gain > 0 and cop is not None and bool(np.all(np.isfinite(cop)))
-        support = self.support
-        lim = p.max_cop_correction
-        for leg, on in ((0, support >= 0), (1, support <= 0)):
-            corr = self.cop_correction[leg]
-            if not on:  # a swing ankle lets its correction go
-                corr[0] -= self.dt / p.cop_leak * corr[0]
-                corr[1] -= self.dt / p.cop_leak * corr[1]
-                continue
-            if sensed:
-                # the error in this sole's frame: ankle pitch +: the toes press, the CoP moves
-                # forward; ankle roll -: it moves to the sole's left
-                yaw = self.feet[leg][2]
-                ex, ey = _rotate(self.zmp[0] - float(cop[0]), self.zmp[1] - float(cop[1]), -yaw)
-                corr[0] = clamp(corr[0] + self.dt * (p.cop_gain * ex - corr[0] / p.cop_leak), lim)
-                corr[1] = clamp(corr[1] + self.dt * (-p.cop_gain * ey - corr[1] / p.cop_leak), lim)
-            legs[6 * leg + self._a_pitch] += corr[0]
-            legs[6 * leg + self._a_roll] += corr[1]
-        return legs * self._signs
 
     # ------------------------------------------------------------------ introspection
 

@@ -213,11 +213,12 @@ def servo_limits(sim: SimModel, speed_share: float = 1.0) -> ServoLimits:
     Returns
     -------
     ServoLimits
-        Speed ``speed_share * forcerange / damping`` (rad/s), torque limit (N m), position gain
-        (N m/rad).
+        Speed ``speed_share * torque limit / b`` (rad/s: where the joint's own damping b, which the
+        actuator must overcome, eats its whole torque; infinite without joint damping), torque limit
+        (N m), position gain (N m/rad).
     """
     m = sim.model
-    damping = np.maximum(m.dof_damping[sim.leg_dofs], 1e-6)
+    damping = np.maximum(m.dof_damping[sim.leg_dofs], 1e-9)
     return ServoLimits(
         speed=speed_share * sim.torque_limit / damping, torque=sim.torque_limit, kp=sim.leg_kp
     )
