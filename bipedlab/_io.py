@@ -271,14 +271,16 @@ def check_in_file(
     typed = str(path)
     shown = typed if len(typed) <= 80 else f"{typed[:60]}...{typed[-17:]}"
     p = Path(typed).expanduser()
-    if p.suffix.lower() not in suffixes:
-        raise ParameterError(name, shown, valid)
     try:
         info = p.stat()  # raises for a name too long, a missing file or an unreachable folder
     except OSError as exc:
+        if p.suffix.lower() not in suffixes:
+            raise ParameterError(name, shown, valid) from None
         raise ParameterError(name, shown, valid, exc.strerror or type(exc).__name__) from None
     if stat.S_ISDIR(info.st_mode):
         raise ParameterError(name, shown, valid, "it is a folder")
+    if p.suffix.lower() not in suffixes:
+        raise ParameterError(name, shown, valid)
     if not (stat.S_ISREG(info.st_mode) and os.access(p, os.R_OK)):
         raise ParameterError(name, shown, valid, "not a readable file")
     return p

@@ -49,7 +49,7 @@ def test_inspect_t1_file_json(capsys):
 @pytest.mark.parametrize(
     "content, needle",
     [
-        (None, "does not exist"),
+        (None, "No such file"),
         ("<mujoco><worldbody><body></mujoco>", "cannot load"),
         (
             '<mujoco><worldbody><body><freejoint/><geom size=".1"/></body></worldbody></mujoco>',
@@ -97,7 +97,7 @@ LEG = """<body pos="0 {y} -0.1"><joint name="{s}1" axis="0 0 1"/><geom size="0.0
 @pytest.mark.parametrize("case", ["directory", "long name", "five-joint legs"])
 def test_bad_robot_arguments_are_one_line_exit_2(capsys, tmp_path, case):
     if case == "directory":
-        arg, needle = str(tmp_path), "is a directory"
+        arg, needle = str(tmp_path), "it is a folder"
     elif case == "long name":
         arg, needle = "r" * 300 + ".xml", "ROBOT"
     else:

@@ -64,7 +64,7 @@ def test_walk_table_with_preview_feedback_turn_and_push(capsys):
         (["--push", "0.3"], "--push"),
         (["--push", "abc@1"], "--push"),
         (["--robot", "asimo"], "robot"),
-        (["--robot", "/no/such/scene.xml"], "does not exist"),
+        (["--robot", "/no/such/scene.xml"], "No such file"),
         (["--generator", "spline"], "generator"),
         (["--step-width", "0.001"], "--step-width"),
         (["--turn", "1000"], "--turn"),

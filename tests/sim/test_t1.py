@@ -61,8 +61,9 @@ def t1_walk(t1_sim, distance, turn_deg=0.0, push=None, **kwargs):
 
 def test_t1_profile_gains_are_scaled_by_its_servo_softness(t1_sim):
     """The profile's rule: m g z_c / k_p from the compiled model, against the OP3's ratio the
-    defaults were tuned on, multiplies the torque-making gains of the stabilizer and of the walking
-    controller; the ratios stay; the length clips grow with the leg."""
+    defaults were tuned on, multiplies the torque-making gains of the planned walk's stabilizer
+    (joint-angle corrections); the ratios stay; the length clips grow with the leg. The walking
+    controller's tilts of the pelvis and soles keep the unscaled gains."""
     from bipedlab.lipm.balance import DEFAULT_FEEDBACK, REFERENCE_STIFFNESS_RATIO, BalanceGains
     from bipedlab.lipm.profile import derive_profile
 
@@ -75,8 +76,7 @@ def test_t1_profile_gains_are_scaled_by_its_servo_softness(t1_sim):
     profile = derive_profile(robot)
     g = profile.feedback
     walking = profile.walking.balance
-    assert walking.ankle_tilt == pytest.approx(expected * BalanceGains().ankle_tilt, rel=1e-3)
-    assert walking.max_ankle == pytest.approx(expected * BalanceGains().max_ankle, rel=1e-3)
+    assert walking == BalanceGains()
     assert g.ankle_tilt == pytest.approx(expected * DEFAULT_GAINS.ankle_tilt, rel=1e-3)
     assert g.hip_tilt == pytest.approx(expected * DEFAULT_GAINS.hip_tilt, rel=1e-3)
     assert (g.com_dcm, g.swing_tilt, g.step_dcm) == (
