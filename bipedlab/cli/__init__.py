@@ -20,6 +20,7 @@ _COMMAND_MODULES = [
     "bipedlab.cli.passive_control",
     "bipedlab.cli.passive_basin",
     "bipedlab.cli.passive_bifurcation",
+    "bipedlab.cli.passive_mujoco",
     "bipedlab.cli.robot",
     "bipedlab.cli.lipm",
     "bipedlab.cli.sim",

@@ -28,6 +28,9 @@ SIZE = (480, 360)
 CAMERA_DISTANCE = 1.1
 """Distance of the tracking camera from the torso, m."""
 
+VIDEO_MARK = b"written by bipedlab"
+"""The comment every video bipedlab writes carries: an existing file without it is not replaced."""
+
 
 def check_video_path(path: str | os.PathLike) -> Path:
     """Check that bipedlab can write a video at ``path``.
@@ -45,7 +48,8 @@ def check_video_path(path: str | os.PathLike) -> Path:
     Raises
     ------
     ParameterError
-        Naming ``video``, for another suffix, a missing ``ffmpeg`` or a missing folder.
+        Naming ``video``, for another suffix, a missing ``ffmpeg``, a missing or unwritable folder,
+        or an existing file that bipedlab did not write (:data:`VIDEO_MARK`).
     """
     p = Path(path)
     suffix = p.suffix.lower()
@@ -55,7 +59,30 @@ def check_video_path(path: str | os.PathLike) -> Path:
         raise ParameterError("video", str(path), "a .gif (an .mp4 needs ffmpeg on the PATH)")
     if not p.parent.exists():
         raise ParameterError("video", str(path), "a file in an existing folder")
+    if p.is_dir():
+        raise ParameterError("video", str(path), "a file path (it is a folder)")
+    if not os.access(p.parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise ParameterError("video", str(path), "a writable file path", "permission denied")
+    if p.exists() and not _written_by_bipedlab(p):
+        raise ParameterError(
+            "video",
+            str(path),
+            "a new file or a video bipedlab wrote",
+            "it exists and bipedlab did not write it: not overwritten",
+        )
     return p
+
+
+def _written_by_bipedlab(path: Path) -> bool:
+    # the GIF comment follows the header; ffmpeg writes an MP4's metadata in its trailing moov box
+    try:
+        with path.open("rb") as fh:
+            text = fh.read(65536)
+            fh.seek(max(0, path.stat().st_size - 65536))
+            text += fh.read()
+    except OSError:
+        return False
+    return VIDEO_MARK in text
 
 
 class VideoRecorder:
@@ -71,9 +98,21 @@ class VideoRecorder:
         ``.gif`` or ``.mp4``.
     track_body : int
         Body the camera follows.
+    distance, azimuth, elevation : float
+        The camera's distance from the body (m) and its direction (deg, MuJoCo's convention:
+        azimuth 90 looks along +y, a side view of a walk along +x).
     """
 
-    def __init__(self, model, path: str | os.PathLike, track_body: int = 1):
+    def __init__(
+        self,
+        model,
+        path: str | os.PathLike,
+        track_body: int = 1,
+        *,
+        distance: float = CAMERA_DISTANCE,
+        azimuth: float = 150.0,
+        elevation: float = -15.0,
+    ):
         self.path = check_video_path(path)
         self.skipped = ""
         self._next_time = 0.0
@@ -94,9 +133,9 @@ class VideoRecorder:
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         self._camera.trackbodyid = track_body
-        self._camera.distance = CAMERA_DISTANCE
-        self._camera.azimuth = 150.0
-        self._camera.elevation = -15.0
+        self._camera.distance = distance
+        self._camera.azimuth = azimuth
+        self._camera.elevation = elevation
         self._sink = (
             _GifSink(self.path) if self.path.suffix.lower() == ".gif" else _Mp4Sink(self.path)
         )
@@ -151,7 +190,12 @@ class _GifSink:
             return None
         tmp = self.path.with_name(self.path.name + ".tmp.gif")
         self.images[0].save(
-            tmp, save_all=True, append_images=self.images[1:], duration=int(1000 / FPS), loop=0
+            tmp,
+            save_all=True,
+            append_images=self.images[1:],
+            duration=int(1000 / FPS),
+            loop=0,
+            comment=VIDEO_MARK,
         )
         os.replace(tmp, self.path)
         return self.path
@@ -183,6 +227,8 @@ class _Mp4Sink:
                 "-",
                 "-pix_fmt",
                 "yuv420p",
+                "-metadata",
+                f"comment={VIDEO_MARK.decode()}",
                 "-vcodec",
                 "libx264",
                 str(self.tmp),
