@@ -429,6 +429,80 @@ def mujoco_section(out: Path, quick: bool) -> Section:
 
 
 @register_section
+def passive_mujoco_section(out: Path, quick: bool) -> Section:
+    """The passive gait in MuJoCo: the torso walker with the stabilizer in the loop, the compass gait
+    with none (issue 23's targets: 100 steps, period and step length within 1 % of the hybrid model).
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The report's folder; the figure goes to ``out/figures``.
+    quick : bool
+        A fast smoke run: 10 steps each instead of 100.
+
+    Returns
+    -------
+    Section
+    """
+    from bipedlab.passive.models import load_model
+    from bipedlab.sim import walk_in_mujoco
+    from bipedlab.viz.passive_mujoco_plots import plot_mujoco_walk
+
+    steps, slope = (10 if quick else 100), 0.05
+    rows, data, figures = [], {}, []
+    for name, controller in (("torso", "pole"), ("compass", "none")):
+        walk = walk_in_mujoco(load_model(name), slope, steps, controller)
+        s = walk.summary()
+        label = f"{name} ({walk.controller})"
+        rows += [
+            Row(f"{label}: steps walked", float(steps), float(walk.steps_walked), "", 0.0),
+            Row(
+                f"{label}: period vs the hybrid gait's",
+                s["gait_period"],
+                s["period"],
+                "s",
+                0.01 * s["gait_period"],
+            ),
+            Row(
+                f"{label}: step length vs the hybrid gait's",
+                s["gait_step_length"],
+                s["step_length"],
+                "m",
+                0.01 * s["gait_step_length"],
+            ),
+            Row(f"{label}: largest step-time error", None, s["max_step_time_error"]),
+            Row(f"{label}: impact, rates vs the plastic map", None, s["max_impact_error"], "rad/s"),
+            Row(f"{label}: stance foot slip (largest)", None, s["max_slip"], "m"),
+        ]
+        data[name] = s
+        path = out / "figures" / f"mujoco_{name}_walker.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        plot_mujoco_walk(walk, path)
+        figures.append(
+            (f"The {name} walker in MuJoCo ({walk.controller}) vs the hybrid model", path)
+        )
+    c = data["torso"]["contact"]
+    text = (
+        f"The torso walker and the compass gait as planar MJCF models of their own parameters on a "
+        f"{slope:g} rad slope, started on the hybrid model's gait (bipedlab passive mujoco). "
+        "MuJoCo's contact replaces the plastic impact and the pinned stance foot: a pure damper "
+        f"(solref 0 {c['solref'][1]:.3g}, solimp {' '.join(map(str, c['solimp']))}, friction "
+        f"{c['friction']:g}, elliptic cone, impratio {c['impratio']:g}), RK4 at {c['timestep']:.2g} s, "
+        f"each heel strike in steps of {c['impact_timestep']:.1g} s. The swing foot touches the floor "
+        "only once it has passed the stance leg (the usual remedy for a straight leg's scuffing); "
+        "heel strike is where MuJoCo's foot-floor distance reaches zero; the stabilizer's torque is "
+        "computed from the state MuJoCo measures there and held during the step."
+    )
+    return Section(
+        "The passive gait in MuJoCo",
+        text=text,
+        tables=[Table("passive_mujoco", "MuJoCo walks vs the hybrid model", tuple(rows))],
+        figures=figures,
+        data=data,
+    )
+
+
+@register_section
 def your_robot_section(out: Path, quick: bool) -> Section:
     """Your robot: the OP3 and the Booster T1 read from their model files, their derived gaits, and their
     walks in MuJoCo with bipedlab's balance feedback.

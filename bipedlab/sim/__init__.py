@@ -9,6 +9,10 @@
   and a push (:class:`TorsoPush`); returns a :class:`WalkReport` (:mod:`~bipedlab.sim.metrics`).
 * :mod:`~bipedlab.sim.command_walk` — :func:`simulate_command_walk`: walking on command (the
   :class:`bipedlab.lipm.WalkingController` driven from the measured state), with its metrics.
+* :mod:`~bipedlab.sim.passive_walker` — :func:`walk_in_mujoco`: a passive walker (torso walker,
+  compass gait) as a planar MJCF of its own parameters (:mod:`~bipedlab.sim.passive_mjcf`) on a
+  MuJoCo slope, the step-to-step stabilizer fed the state MuJoCo measures at each heel strike;
+  returns a :class:`MujocoWalk` beside the hybrid model's gait.
 * :mod:`~bipedlab.sim.render` — offscreen video (EGL), skipped with a message where no GL exists.
 * :mod:`~bipedlab.sim.study` — :func:`speed_limits`: step length x single support, walked or fell,
   and what limits the speed (figure: :mod:`~bipedlab.sim.study_figure`).
@@ -22,6 +26,7 @@ from bipedlab.sim.command_walk import CommandWalkReport, simulate_command_walk
 from bipedlab.sim.feedback import DEFAULT_GAINS, BalanceFeedback, FeedbackGains, robot_gains
 from bipedlab.sim.metrics import WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
+from bipedlab.sim.passive_walker import MujocoWalk, walk_in_mujoco
 from bipedlab.sim.playback import simulate_walk
 from bipedlab.sim.push import TorsoPush
 from bipedlab.sim.study import SpeedStudy, SpeedTrial, speed_limits
@@ -32,6 +37,7 @@ __all__ = [
     "BalanceFeedback",
     "CommandWalkReport",
     "FeedbackGains",
+    "MujocoWalk",
     "SimModel",
     "SpeedStudy",
     "SpeedTrial",
@@ -44,4 +50,5 @@ __all__ = [
     "simulate_command_walk",
     "simulate_walk",
     "speed_limits",
+    "walk_in_mujoco",
 ]

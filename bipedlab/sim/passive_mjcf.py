@@ -11,7 +11,8 @@ gravity, read by name; nothing typed by hand):
   positive seen with x forward and z up: exactly the walker's ``th1``/``th2``/``th3`` (the leg angle
   gives the foot-to-hip direction, ``R_y(th) (0, 0, -l)`` is the hip-to-foot vector);
 * each link's point mass as an inertial at its place (``l_b`` below the hip on a leg, ``l_u`` above
-  it on the torso) with a rotational inertia of 1e-9 of ``m l^2`` (MuJoCo needs one);
+  it on the torso) with a rotational inertia of 1e-12 of ``M l^2`` (``M`` the total mass; MuJoCo
+  needs one);
 * a point foot: a sphere of radius ``1e-5 l`` whose surface point at the leg's end is where the
   walker's foot is (its centre ``l - r`` from the hip), so rolling moves the pivot by ``r`` per rad;
 * the slope as a floor plane tilted by ``gamma`` about +y (it descends toward +x), gravity along -z.
@@ -141,8 +142,10 @@ class ContactModel:
     ----------
     timestep : float
         Integration step over the walker's time scale ``sqrt(l / g)`` (3.1e-4: 1e-4 s for a 1 m
-        leg). RK4: the torso walker's gait multiplies a step's errors by 69, and RK4 at this step
-        ends a step within 1e-3 rad/s of the hybrid model where semi-implicit Euler is 15x off.
+        leg), RK4. The torso walker's gait multiplies a step's errors by 69; RK4 ends its first step
+        within 4e-4 (rad, rad/s) of the hybrid model, at this step or half of it (what is left is the
+        contact), where semi-implicit Euler and implicitfast are 1.4e-2 off (7e-3 at half the step).
+        At twice this step the stabilized torso walker falls after 22 steps.
     damping : float
         The contact's damping times the timestep, ``b dt`` (1.6: RK4's fastest decay of
         ``v' = -b v``). The contact is a pure damper, ``solref = (0, -b)`` (no spring): a foot
@@ -160,8 +163,8 @@ class ContactModel:
         Impedance ``(d0, dwidth, width)``: 0.999-0.9999, nearly hard (the foot creeps into the floor
         at ``(1 - d) g / b``, ~1e-6 m/s).
     friction : float
-        Sliding friction coefficient, elliptic cone (the torso walker's heel strike needs a
-        tangential-to-normal impulse ratio of ~0.4 and its stance forces less).
+        Sliding friction coefficient, elliptic cone (2; the gaits of the torso walker and the compass
+        gait at 0.05 rad ask at most 0.27 of the normal force, at heel strike and in stance).
     impratio : float
         Friction-to-normal impedance ratio (10: friction nearly as hard as the normal direction, so
         the stance foot does not creep sideways).
@@ -244,7 +247,7 @@ def passive_mjcf(body: PlanarBiped, slope: float, contact: ContactModel = Contac
         # a point mass: its inertial, and a sphere to see it (no collision, no mass of its own)
         if m <= 0.0:
             return ""
-        inertia = 1e-9 * m * l * l
+        inertia = _tiny_inertia(body)
         return (
             f'<inertial pos="0 0 {z:.12g}" mass="{m:.12g}" diaginertia="{inertia:.6g} '
             f'{inertia:.6g} {inertia:.6g}"/>\n'
@@ -274,9 +277,9 @@ def passive_mjcf(body: PlanarBiped, slope: float, contact: ContactModel = Contac
         <geom name="torso_link" type="capsule" fromto="0 0 0 0 0 {body.torso_length:.12g}"
               size="{0.008 * l:.6g}" rgba="{_TORSO_RGBA}" {_VISUAL}/>
       </body>"""
-    # MuJoCo refuses a moving body without mass: a hip mass of 0 becomes 1e-9 of the total
-    hip_mass = body.hip_mass if body.hip_mass > 0.0 else 1e-9 * body.total_mass
-    hip_inertia = " ".join([f"{1e-9 * hip_mass * l * l:.6g}"] * 3)
+    # MuJoCo refuses a moving body without mass: a hip mass of 0 becomes 1e-12 of the total
+    hip_mass = body.hip_mass if body.hip_mass > 0.0 else HIP_MASS_FLOOR * body.total_mass
+    hip_inertia = " ".join([f"{_tiny_inertia(body):.6g}"] * 3)
     hip_size = scale * max(body.hip_mass, 0.0) ** (1 / 3) + 0.01 * l
     children = "".join(legs) + torso
     return f"""<mujoco model="passive_{"torso" if body.has_torso else "compass"}_walker">
@@ -308,6 +311,17 @@ def passive_mjcf(body: PlanarBiped, slope: float, contact: ContactModel = Contac
 
 
 _VISUAL = 'contype="0" conaffinity="0" mass="0"'
+
+
+#: a hip mass of 0 becomes this fraction of the total mass (MuJoCo needs mass on a moving body)
+HIP_MASS_FLOOR = 1e-12
+
+
+def _tiny_inertia(body: PlanarBiped) -> float:
+    # a point mass has none; MuJoCo needs more than mjMINVAL (1e-15) on a moving body
+    return max(1e-12 * body.total_mass * body.leg_length**2, 1e-13)
+
+
 _LEG_RGBA = (".20 .45 .75 1", ".85 .45 .15 1")
 _TORSO_RGBA = ".35 .35 .38 1"
 
@@ -372,6 +386,7 @@ def walker_mass_matrix(mj_model, body: PlanarBiped, q: np.ndarray) -> np.ndarray
 
 
 __all__ = [
+    "HIP_MASS_FLOOR",
     "MJCF_WALKERS",
     "LEG_NAMES",
     "ContactModel",

@@ -366,13 +366,14 @@ class PassiveSim:
         return float(np.linalg.norm(vel[3:] + np.cross(vel[:3], -self.radius * self.normal)))
 
     def _fall(self) -> str | None:
-        d = self.data
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            return "simulation_unstable"
-        if d.warning[self.mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
-            return "simulation_unstable"
-        hip = np.array([d.qpos[0], 0.0, d.qpos[1]])
-        if hip @ self.normal < HIP_FALL_HEIGHT * self.body.leg_length:
+        # scalars only: this runs every few integration steps
+        d, mj = self.data, self.mujoco
+        warn = mj.mjtWarning
+        for w in (warn.mjWARN_BADQACC, warn.mjWARN_BADQVEL, warn.mjWARN_BADQPOS):
+            if d.warning[w].number > 0:  # MuJoCo resets the data after non-finite values
+                return "simulation_unstable"
+        x, z = d.qpos[0], d.qpos[1]
+        if x * self.normal[0] + z * self.normal[2] < HIP_FALL_HEIGHT * self.body.leg_length:
             return "hip_on_ground"
         if self.torso is not None and math.cos(d.qpos[self.torso]) < 0.0:
             return "torso_past_horizontal"
@@ -408,7 +409,9 @@ class PassiveSim:
                 return "no_heel_strike", d.time - t0
             if not armed:
                 self._advance(CHUNK)
-                ahead = (self.contact_point(swing) - self.contact_point(self.stance)) @ self.tangent
+                # passed: the swing foot is ahead of the stance foot along the slope
+                xpos = d.geom_xpos
+                ahead = (xpos[self.feet[swing]] - xpos[self.feet[self.stance]]) @ self.tangent
                 if ahead > 0.0 and self._distance(swing) > ARM_CLEARANCE * self.body.leg_length:
                     armed = True
                 continue
