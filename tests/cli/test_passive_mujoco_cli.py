@@ -17,7 +17,16 @@ except OptionalDependencyError:
 def test_json_has_the_walk_against_the_hybrid_model_and_the_figure(capsys, tmp_path):
     fig = tmp_path / "mujoco.png"
     code, out, err = run(
-        capsys, "passive", "mujoco", "--model", "compass", "--steps", "2", "--json", "--out", str(fig)
+        capsys,
+        "passive",
+        "mujoco",
+        "--model",
+        "compass",
+        "--steps",
+        "2",
+        "--json",
+        "--out",
+        str(fig),
     )
     assert code == 0, err
     d = json.loads(out)
