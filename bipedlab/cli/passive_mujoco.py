@@ -36,7 +36,9 @@ def mujoco_cmd(
     model: str = model_option(),
     param: list[str] = PARAM_OPTION,
     slope: float = SLOPE_OPTION,
-    steps: int = typer.Option(100, "--steps", help="Heel strikes to walk, 1 to 10000."),
+    steps: int = typer.Option(
+        100, "--steps", help="Heel strikes to walk, 1 to 1000 (100 take ~40 s)."
+    ),
     controller: str = controller_option(),
     poles: str = POLES_OPTION,
     gain: str = GAIN_OPTION,

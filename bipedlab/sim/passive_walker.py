@@ -58,7 +58,8 @@ HIP_FALL_HEIGHT = 0.25
 ARM_CLEARANCE = 1e-4
 #: integration steps taken at once while no event is near (one Python call)
 CHUNK = 10
-MAX_STEPS = 10000
+#: the longest walk (~5 min at 2.5x real time): no longer walk without a checkpoint
+MAX_STEPS = 1000
 
 
 @dataclass(frozen=True, eq=False)
@@ -537,7 +538,7 @@ def walk_in_mujoco(
     slope : float
         Slope angle, rad, in the model's range.
     steps : int
-        Heel strikes to walk, 1 to 10000.
+        Heel strikes to walk, 1 to ``MAX_STEPS`` (1000).
     controller : str
         The stabilizer (:func:`bipedlab.passive.control.stabilize`): ``"none"`` (no feedback: the
         compass gait's stable gait walks so), ``"pole"``, ``"lqr"``, ``"deadbeat"``, ``"gain"``.

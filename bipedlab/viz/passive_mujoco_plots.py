@@ -143,16 +143,21 @@ def plot_mujoco_walk(walk: Any, path: str | Path | None = None):
             label="stance foot slip during the step, m",
         )
         ax.set_xlabel("step")
+        ax.set_ylabel("rate error, rad/s; slip, m")
         ax.set_title("MuJoCo's contact against the hybrid model's assumptions", fontsize=10)
         ax.legend(fontsize=7.5, frameon=False)
     outcome = f"fell in step {n}: {walk.fall_reason}" if walk.fell else f"walked {n} steps"
     s = walk.summary()
     fig.suptitle(
         f"{walk.model} walker in MuJoCo vs the hybrid model, slope {walk.slope:g} rad, "
-        f"controller {walk.controller}: {outcome}; period {100 * s['period_error']:+.2f} %, "
-        f"step length {100 * s['step_length_error']:+.2f} % (mean vs gait)",
+        f"controller {walk.controller}: {outcome}; period {100 * s['period_error']:+.3f} %, "
+        f"step length {100 * s['step_length_error']:+.3f} % (mean vs gait)",
         fontsize=10.5,
     )
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes.flat:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if path is None:
         return fig
     return save_figure(fig, path)

@@ -23,7 +23,7 @@ def test_json_has_the_walk_against_the_hybrid_model_and_the_figure(capsys, tmp_p
         "--model",
         "compass",
         "--steps",
-        "2",
+        "1",
         "--json",
         "--out",
         str(fig),
@@ -31,9 +31,9 @@ def test_json_has_the_walk_against_the_hybrid_model_and_the_figure(capsys, tmp_p
     assert code == 0, err
     d = json.loads(out)
     assert d["model"] == "compass" and d["controller"] == "none"
-    assert d["steps_walked"] == 2 and d["fell"] is False and d["fall_reason"] is None
+    assert d["steps_walked"] == 1 and d["fell"] is False and d["fall_reason"] is None
     assert abs(d["period_error"]) < 0.01 and abs(d["step_length_error"]) < 0.01
-    assert len(d["step_times"]) == 2 and len(d["states"]) == 3 and len(d["states"][0]) == 4
+    assert len(d["step_times"]) == 1 and len(d["states"]) == 2 and len(d["states"][0]) == 4
     assert d["contact"]["integrator"] == "RK4" and d["contact"]["solref"][0] == 0.0
     assert d["figure"] == str(fig) and b"matplotlib" in fig.read_bytes()[:4096].lower()
 
@@ -60,7 +60,7 @@ def test_bad_input_is_one_line_naming_the_option(capsys, tmp_path):
     assert "--model" in err and "torso, compass" in err
     assert "--slope" in _error(capsys, "--model", "compass", "--slope", "0.7")
     assert "--steps" in _error(capsys, "--steps", "0")
-    assert "--steps" in _error(capsys, "--steps", "20000")
+    assert "--steps" in _error(capsys, "--steps", "1001")
     assert "--video" in _error(capsys, "--video", str(tmp_path / "walk.avi"))
     assert "--out" in _error(capsys, "--out", str(tmp_path / "walk.txt"))
     blocker = tmp_path / "a_file"

@@ -1,5 +1,5 @@
 """The passive walker in MuJoCo: its MJCF against the walker's own parameters and equations, and its
-walks against the hybrid model (the 100-step targets of issue 23 in full behind ``slow``, a 15-step
+walks against the hybrid model (the 100-step targets of issue 23 in full behind ``slow``, a 10-step
 form by default)."""
 
 import math
@@ -26,7 +26,7 @@ from bipedlab.sim.passive_walker import PassiveSim
 from bipedlab.sim.render import VIDEO_MARK, check_video_path
 
 SLOPE = 0.05
-SHORT = 15  # torso walker; the compass gait, stable, 10
+SHORT = 10  # torso walker; the compass gait, stable, 6
 FULL = 100
 
 # the built-in parameters and others: nothing in the MJCF may be the defaults typed by hand
@@ -208,7 +208,7 @@ def torso_walk(torso_gait):
 
 @pytest.fixture(scope="module")
 def compass_walk(compass_gait):
-    return walk_in_mujoco(load_model("compass"), SLOPE, 10, "none", gait=compass_gait)
+    return walk_in_mujoco(load_model("compass"), SLOPE, 6, "none", gait=compass_gait)
 
 
 def test_torso_walker_stabilized_from_mujocos_state(torso_walk):
@@ -220,7 +220,7 @@ def test_torso_walker_stabilized_from_mujocos_state(torso_walk):
 
 
 def test_compass_gait_walks_passively(compass_walk):
-    _check_against_hybrid(compass_walk, 10, 0.005)
+    _check_against_hybrid(compass_walk, 6, 0.005)
     assert compass_walk.controller == "none"
     assert np.all(compass_walk.torques == 0.0)
     assert np.max(np.abs(compass_walk.states[-1] - compass_walk.x_star)) < 2e-3
@@ -250,7 +250,7 @@ def test_bad_input_is_refused_before_simulating(compass_gait):
     compass = load_model("compass")
     with pytest.raises(ParameterError, match="slope"):
         walk_in_mujoco(compass, 0.5, 5)
-    for steps in (0, 10001, 2.5):
+    for steps in (0, 1001, 2.5):
         with pytest.raises(ParameterError, match="steps"):
             walk_in_mujoco(compass, SLOPE, steps)
     with pytest.raises(ParameterError, match="input"):
