@@ -27,6 +27,7 @@ from bipedlab.cli.common import (
     print_table,
     show_progress,
 )
+from bipedlab.errors import ParameterError
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -65,7 +66,12 @@ def mujoco_cmd(
     from bipedlab.sim.passive_walker import walk_in_mujoco
 
     m = load_model(model, param)
-    planar_biped(m)  # refuses a walker without a MuJoCo model before anything else
+    try:  # a walker without a MuJoCo model, or parameters it cannot take, before anything else
+        planar_biped(m)
+    except ParameterError as exc:
+        if exc.name == "model":
+            raise
+        raise ParameterError(f"--param {exc.name}", exc.value, exc.valid) from None
     if out is not None:
         check_out_figure("--out", out, FIGURE_SUFFIXES)
     design = controller_design(m, controller, poles, gain, q, r)

@@ -99,6 +99,12 @@ def _compass_gait(p: Callable[[str], float]) -> PlanarBiped:
     )
 
 
+#: the smallest hip mass, over the total, that MuJoCo can walk: with less, the floating walker has a
+#: mode of (almost) no mass when the legs cross (the hip swinging about the leg masses), which its
+#: soft contact excites and RK4 cannot integrate (at 1e-4 of the total the compass gait's stance
+#: foot is thrown off the floor as the legs cross; at 1e-3 it walks)
+HIP_MASS_MIN = 1e-3
+
 #: the walkers with a MuJoCo model: name -> their bodies from the parameter values (by name)
 MJCF_WALKERS: dict[str, Callable[[Callable[[str], float]], PlanarBiped]] = {
     "torso": _torso_walker,
@@ -121,7 +127,8 @@ def planar_biped(model: Any) -> PlanarBiped:
     Raises
     ------
     ParameterError
-        Naming ``model``, for a walker without a MuJoCo mapping (the error lists those with one).
+        Naming ``model``, for a walker without a MuJoCo mapping (the error lists those with one);
+        naming ``m_h``, for a hip mass below :data:`HIP_MASS_MIN` of the total.
     """
     build = MJCF_WALKERS.get(model.name)
     if build is None:
@@ -131,7 +138,15 @@ def planar_biped(model: Any) -> PlanarBiped:
             f"a walker with a MuJoCo model: {', '.join(MJCF_WALKERS)} (the kneed walker, the "
             "simplest walker, the rimless wheel and spec files have none yet)",
         )
-    return build(lambda name: float(getattr(model.params, name)))
+    body = build(lambda name: float(getattr(model.params, name)))
+    if body.hip_mass < HIP_MASS_MIN * body.total_mass:
+        raise ParameterError(
+            "m_h",
+            body.hip_mass,
+            f">= {HIP_MASS_MIN * body.total_mass:.3g} kg ({HIP_MASS_MIN:g} of the total) for the "
+            "MuJoCo model: a near-massless hip leaves it a mode without mass as the legs cross",
+        )
+    return body
 
 
 @dataclass(frozen=True)
@@ -277,8 +292,7 @@ def passive_mjcf(body: PlanarBiped, slope: float, contact: ContactModel = Contac
         <geom name="torso_link" type="capsule" fromto="0 0 0 0 0 {body.torso_length:.12g}"
               size="{0.008 * l:.6g}" rgba="{_TORSO_RGBA}" {_VISUAL}/>
       </body>"""
-    # MuJoCo refuses a moving body without mass: a hip mass of 0 becomes 1e-12 of the total
-    hip_mass = body.hip_mass if body.hip_mass > 0.0 else HIP_MASS_FLOOR * body.total_mass
+    hip_mass = body.hip_mass
     hip_inertia = " ".join([f"{_tiny_inertia(body):.6g}"] * 3)
     hip_size = scale * max(body.hip_mass, 0.0) ** (1 / 3) + 0.01 * l
     children = "".join(legs) + torso
@@ -311,10 +325,6 @@ def passive_mjcf(body: PlanarBiped, slope: float, contact: ContactModel = Contac
 
 
 _VISUAL = 'contype="0" conaffinity="0" mass="0"'
-
-
-#: a hip mass of 0 becomes this fraction of the total mass (MuJoCo needs mass on a moving body)
-HIP_MASS_FLOOR = 1e-12
 
 
 def _tiny_inertia(body: PlanarBiped) -> float:
@@ -386,7 +396,7 @@ def walker_mass_matrix(mj_model, body: PlanarBiped, q: np.ndarray) -> np.ndarray
 
 
 __all__ = [
-    "HIP_MASS_FLOOR",
+    "HIP_MASS_MIN",
     "MJCF_WALKERS",
     "LEG_NAMES",
     "ContactModel",

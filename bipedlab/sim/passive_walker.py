@@ -56,6 +56,9 @@ from bipedlab.sim.passive_mjcf import (
 HIP_FALL_HEIGHT = 0.25
 #: the swing foot is armed once this far above the floor (over the leg length) after passing
 ARM_CLEARANCE = 1e-4
+#: a stance foot this far above the floor (over the leg length) has left it (the hybrid model's
+#: pinned foot never does: it would pull the walker down if the gait asked for it)
+LIFT_OFF = 1e-4
 #: integration steps taken at once while no event is near (one Python call)
 CHUNK = 10
 #: the longest walk (~5 min at 2.5x real time): no longer walk without a checkpoint
@@ -110,8 +113,9 @@ class MujocoWalk:
         The gait's post-impact state.
     fall_reason : str or None
         ``hip_on_ground`` (the hip within a quarter leg of the slope), ``torso_past_horizontal``,
-        ``no_heel_strike`` (none within the model's time limit), ``simulation_unstable``; None: no
-        fall.
+        ``stance_foot_lifted`` (the stance foot left the floor, which the hybrid model's pinned foot
+        never does), ``no_heel_strike`` (none within the model's time limit),
+        ``simulation_unstable``; None: no fall.
     fall_time : float or None
         When, s into the step that fell.
     contact : dict
@@ -293,6 +297,12 @@ class PassiveSim:
         self.torque = 0.0
         self.stance_start = np.zeros(3)
         self.stance_angle = 0.0
+        warn = self.mujoco.mjtWarning
+        self._bad = [
+            int(w) for w in (warn.mjWARN_BADQACC, warn.mjWARN_BADQVEL, warn.mjWARN_BADQPOS)
+        ]
+        self._state_kind = self.mujoco.mjtState.mjSTATE_INTEGRATION
+        self._checkpoint = np.zeros(self.mujoco.mj_stateSize(self.model, self._state_kind))
         self.on_chunk: Callable[[Any], None] | None = None
 
     # -- the walker's coordinates <-> MuJoCo -------------------------------------------------------
@@ -368,22 +378,42 @@ class PassiveSim:
 
     def _fall(self) -> str | None:
         # scalars only: this runs every few integration steps
-        d, mj = self.data, self.mujoco
-        warn = mj.mjtWarning
-        for w in (warn.mjWARN_BADQACC, warn.mjWARN_BADQVEL, warn.mjWARN_BADQPOS):
-            if d.warning[w].number > 0:  # MuJoCo resets the data after non-finite values
-                return "simulation_unstable"
+        d = self.data
+        if self._diverged():
+            return "simulation_unstable"
         x, z = d.qpos[0], d.qpos[1]
         if x * self.normal[0] + z * self.normal[2] < HIP_FALL_HEIGHT * self.body.leg_length:
             return "hip_on_ground"
         if self.torso is not None and math.cos(d.qpos[self.torso]) < 0.0:
             return "torso_past_horizontal"
+        if self._distance(self.stance) > LIFT_OFF * self.body.leg_length:
+            return "stance_foot_lifted"
         return None
 
     def _advance(self, n: int) -> None:
-        self.mujoco.mj_step(self.model, self.data, nstep=n)
+        mj, m, d = self.mujoco, self.model, self.data
+        mj.mj_getState(m, d, self._checkpoint, self._state_kind)
+        mj.mj_step(m, d, nstep=n)
+        if n > 1 and self._diverged():
+            # MuJoCo reset the data: replay the chunk one step at a time to find what went first
+            # (a stance foot that lifts off, then a flight it cannot integrate, takes < 1 ms)
+            self._clear_warnings()
+            mj.mj_setState(m, d, self._checkpoint, self._state_kind)
+            for _ in range(n):
+                mj.mj_getState(m, d, self._checkpoint, self._state_kind)
+                mj.mj_step(m, d)
+                if self._diverged() or self._fall() is not None:
+                    break
         if self.on_chunk is not None:
-            self.on_chunk(self.data)
+            self.on_chunk(d)
+
+    def _diverged(self) -> bool:
+        w = self.data.warning
+        return w[self._bad[0]].number + w[self._bad[1]].number + w[self._bad[2]].number > 0
+
+    def _clear_warnings(self) -> None:
+        for w in self.data.warning:
+            w.number = 0
 
     # -- one step ------------------------------------------------------------------------------
     def step(self, t0: float) -> _Touchdown | tuple[str, float]:
@@ -405,7 +435,9 @@ class PassiveSim:
         prev: tuple[float, float] | None = None  # (time, distance) of the last look
         while True:
             if (reason := self._fall()) is not None:
-                return reason, d.time - t0
+                # after a divergence MuJoCo has reset the data: the time is the last good step's
+                when = self._checkpoint[0] if reason == "simulation_unstable" else d.time
+                return reason, when - t0
             if d.time - t0 > self.time_limit:
                 return "no_heel_strike", d.time - t0
             if not armed:

@@ -67,6 +67,7 @@ def test_bad_input_is_one_line_naming_the_option(capsys, tmp_path):
     blocker.write_text("x")
     assert "--out" in _error(capsys, "--out", str(blocker / "fig.png"))
     assert "--param" in _error(capsys, "--param", "m_u=-1")
+    assert "--param m_h" in _error(capsys, "--param", "m_h=0")
 
 
 def test_files_bipedlab_did_not_write_are_kept(capsys, tmp_path):

@@ -14,7 +14,6 @@ from bipedlab.passive.analysis import find_gait
 from bipedlab.passive.models import load_model
 from bipedlab.sim import walk_in_mujoco
 from bipedlab.sim.passive_mjcf import (
-    HIP_MASS_FLOOR,
     MJCF_WALKERS,
     ContactModel,
     compile_passive,
@@ -32,7 +31,7 @@ FULL = 100
 # the built-in parameters and others: nothing in the MJCF may be the defaults typed by hand
 WALKERS = [
     ("torso", {}),
-    ("torso", {"m_h": 0.0, "m_u": 7.0, "l_u": 0.7, "m_l": 3.0, "l_a": 0.6, "l_b": 0.3}),
+    ("torso", {"m_h": 0.05, "m_u": 7.0, "l_u": 0.7, "m_l": 3.0, "l_a": 0.6, "l_b": 0.3}),
     ("compass", {}),
     ("compass", {"m": 2.0, "m_h": 4.0, "a": 0.3, "b": 0.6, "g": 3.7}),
 ]
@@ -69,8 +68,7 @@ def _data_at(mj_model, q, qd=None):
 
 def test_total_mass_is_the_walkers(built):
     model, body, mj = built
-    extra = HIP_MASS_FLOOR * model.total_mass() if body.hip_mass == 0.0 else 0.0  # MuJoCo needs one
-    assert mj.body_mass.sum() == pytest.approx(model.total_mass() + extra, rel=1e-12)
+    assert mj.body_mass.sum() == pytest.approx(model.total_mass(), rel=1e-12)
 
 
 def test_centre_of_mass_height_is_the_walkers(built):
@@ -147,6 +145,16 @@ def test_walkers_without_a_mujoco_model_are_refused_by_name():
         planar_biped(load_model("kneed"))
     assert exc.value.name == "model"
     assert set(MJCF_WALKERS) == {"torso", "compass"}
+
+
+def test_a_near_massless_hip_is_refused():
+    # the model's range allows m_h = 0; MuJoCo's floating walker cannot integrate it (see
+    # HIP_MASS_MIN): refused by name, not walked into a false fall
+    for name in ("torso", "compass"):
+        with pytest.raises(ParameterError, match="total") as exc:
+            planar_biped(load_model(name, {"m_h": 0.0}))
+        assert exc.value.name == "m_h"
+    planar_biped(load_model("compass", {"m_h": 0.02}))  # above 1e-3 of 10.02 kg
 
 
 def test_an_mjcf_that_does_not_hold_the_walker_is_refused():
