@@ -312,6 +312,7 @@ class PassiveSim:
 
     def state(self) -> np.ndarray:
         """The walker's state ``(th1, th2[, th3], rates)``: stance leg, swing leg, torso hinges."""
+        # every joint here has one degree of freedom: its qpos and qvel addresses are the same
         order = self._order()
         d = self.data
         return np.array([d.qpos[i] for i in order] + [d.qvel[i] for i in order])
@@ -636,41 +637,41 @@ def walk_in_mujoco(
 
     wall0 = time.perf_counter()
     x = np.array(stab.x_star, dtype=float)
-    sim.start(x)
-    if recorder is not None:
-        recorder.maybe_capture(sim.data)
     states, residuals, pre, torques = [x], [], [], []
     times, lengths, durations, slips, impact_errors = [], [], [], [], []
     fall_reason, fall_time = None, None
     t_last = 0.0
-    for k in range(steps):
-        u = torque(x)
-        sim.apply(u)
-        torques.append(u)
-        outcome = sim.step(t_last)
-        if isinstance(outcome, tuple):
-            fall_reason, fall_time = outcome
-            break
-        raw = outcome.x_plus
-        residuals.append(model.on_section(raw, slope))
-        x = model.from_section(model.to_section(raw, slope), slope)
-        plastic = model.impact(outcome.x_minus)
-        impact_errors.append(float(np.max(np.abs(raw[model.n_q :] - plastic[model.n_q :]))))
-        states.append(x)
-        pre.append(outcome.x_minus)
-        times.append(outcome.time - t_last)
-        lengths.append(outcome.length)
-        durations.append(outcome.impact_duration)
-        slips.append(outcome.slip)
-        t_last = outcome.time
-        if progress is not None:
-            progress(k + 1, steps)
+    try:
+        sim.start(x)
+        if recorder is not None:
+            recorder.maybe_capture(sim.data)
+        for k in range(steps):
+            u = torque(x)
+            sim.apply(u)
+            torques.append(u)
+            outcome = sim.step(t_last)
+            if isinstance(outcome, tuple):
+                fall_reason, fall_time = outcome
+                break
+            raw = outcome.x_plus
+            residuals.append(model.on_section(raw, slope))
+            x = model.from_section(model.to_section(raw, slope), slope)
+            plastic = model.impact(outcome.x_minus)
+            impact_errors.append(float(np.max(np.abs(raw[model.n_q :] - plastic[model.n_q :]))))
+            states.append(x)
+            pre.append(outcome.x_minus)
+            times.append(outcome.time - t_last)
+            lengths.append(outcome.length)
+            durations.append(outcome.impact_duration)
+            slips.append(outcome.slip)
+            t_last = outcome.time
+            if progress is not None:
+                progress(k + 1, steps)
+    finally:  # an interrupted walk still leaves the video of what it walked, and no ffmpeg behind
+        written = recorder.close() if recorder is not None else None
     wall = time.perf_counter() - wall0
-    video_path, skipped = None, ""
-    if recorder is not None:
-        written = recorder.close()
-        video_path = str(written) if written is not None else None
-        skipped = recorder.skipped
+    video_path = str(written) if written is not None else None
+    skipped = recorder.skipped if recorder is not None else ""
     hybrid_t, hybrid_l = [], []
     for xk, uk in zip(states[: len(times)], torques):
         res = step_map(model, xk, slope, uk if n_u else 0.0)
