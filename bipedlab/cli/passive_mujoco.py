@@ -21,7 +21,6 @@ from bipedlab.cli.common import (
     controller_option,
     err_console,
     load_model,
-    model_option,
     passive_app,
     print_json,
     print_table,
@@ -34,7 +33,11 @@ FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 @passive_app.command("mujoco")
 def mujoco_cmd(
-    model: str = model_option(),
+    model: str = typer.Option(
+        "torso",
+        "--model",
+        help="Passive walker with a MuJoCo model: torso or compass (any --param values).",
+    ),
     param: list[str] = PARAM_OPTION,
     slope: float = SLOPE_OPTION,
     steps: int = typer.Option(

@@ -13,9 +13,9 @@ gait and walks it step by step:
   its collision test) and ends the integration step where it reaches zero.
 * **Heel strike.** There the swing foot's contact is switched on and the old stance foot's off
   (instantaneous transfer of support, as the hybrid model assumes; left on, the straight trailing
-  leg would scuff as it swings forward). MuJoCo then stops the
-  new stance foot with its contact (:class:`~bipedlab.sim.passive_mjcf.ContactModel`: a pure
-  damper, integrated in ``impact_substeps`` smaller steps) until its contact point is at rest.
+  leg would scuff as it swings forward). MuJoCo then stops the new stance foot with its contact
+  (:class:`~bipedlab.sim.passive_mjcf.ContactModel`: a pure damper, integrated in
+  ``impact_substeps`` smaller steps) until its contact point is at rest.
 * **Measurement.** The state at heel strike is read from MuJoCo: the angles where the foot touched,
   the rates once it has stopped (~6 us later), each hinge's angle and rate being the walker's
   coordinate (relabelled: the new stance leg is ``th1``). The heel strike is found from the contact,
