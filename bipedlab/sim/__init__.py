@@ -16,6 +16,10 @@
   controller, the loop, the report.
 * :mod:`~bipedlab.sim.study` — speed studies on one resumable runner (planned and commanded
   trials).
+* :mod:`~bipedlab.sim.passive_walker` — :func:`walk_in_mujoco`: a passive walker (torso walker,
+  compass gait) as a planar MJCF of its own parameters (:mod:`~bipedlab.sim.passive_mjcf`) on a
+  MuJoCo slope, the step-to-step stabilizer fed the state MuJoCo measures at each heel strike;
+  returns a :class:`MujocoWalk` beside the hybrid model's gait.
 * :mod:`~bipedlab.sim.render`, :mod:`~bipedlab.sim.viewer` — offscreen video, live viewer.
 
 What a robot walks with comes from its profile (:mod:`bipedlab.lipm.profile`). MuJoCo is imported
@@ -29,6 +33,7 @@ from bipedlab.sim.engine import Run, run
 from bipedlab.sim.feedback import BalanceFeedback
 from bipedlab.sim.metrics import CommandWalkReport, WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
+from bipedlab.sim.passive_walker import MujocoWalk, walk_in_mujoco
 from bipedlab.sim.playback import PlannedWalk, simulate_walk
 from bipedlab.sim.push import TorsoPush
 from bipedlab.sim.sensing import Measurement, Sensors
@@ -39,6 +44,7 @@ __all__ = [
     "CommandedWalk",
     "Controller",
     "Measurement",
+    "MujocoWalk",
     "PlannedWalk",
     "Reference",
     "Run",
@@ -53,4 +59,5 @@ __all__ = [
     "run",
     "simulate_command_walk",
     "simulate_walk",
+    "walk_in_mujoco",
 ]
