@@ -35,6 +35,7 @@ test-full: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_passive.py
 	$(BIN)/python benchmarks/bench_lipm.py
+	$(BIN)/python benchmarks/bench_controller.py
 
 # The site, warnings as errors. The generated API pages and the environment are made afresh each time
 # (-E), so a page of a removed name cannot linger and a warning cannot hide in a cached page.

@@ -307,6 +307,7 @@ def _command_walk(robot, commands, vx, vy, wz, duration, plots, profile, json) -
         ("min CoP margin", f"{report.min_cop_margin * 1000:.1f}", "mm"),
         ("servo saturated", f"{report.saturated_fraction:.0%}", "of time"),
         ("real-time factor", f"{report.real_time_factor:.1f}", "x"),
+        ("controller tick", f"{report.controller_tick * 1e3:.2f}", "ms"),
     ]
     for seg in report.segments:
         err = "-" if seg.tracking_error is None else f"{seg.tracking_error:.0%}"

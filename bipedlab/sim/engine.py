@@ -80,6 +80,10 @@ class Run:
         Simulated time, settling included, s.
     wall_time : float
         Wall-clock time of the loop, s.
+    controller_time : float
+        The part of it spent in the controller's :meth:`~Controller.step`, s.
+    ticks : int
+        Controller ticks run (settling included).
     video : str
         The video written, ``"skipped: <why>"``, or ``""`` when none was asked for.
     """
@@ -91,6 +95,8 @@ class Run:
     push_starts: tuple
     sim_time: float
     wall_time: float
+    controller_time: float = 0.0
+    ticks: int = 0
     video: str = ""
 
     @property
@@ -275,6 +281,7 @@ def run(
     rec = _Recorder(min(n_max - n_settle, int(round(60.0 / dt))) + 1)
     fell, fall_time, reason = False, None, ""
     wall0 = wallclock.perf_counter()
+    in_controller, ticks = 0.0, 0
     k = 0
     for k in range(n_max + 1):
         t = (k - n_settle) * dt
@@ -285,7 +292,10 @@ def run(
             break
         if t >= 0 and controller.finished(sensed):
             break
+        tick0 = wallclock.perf_counter()
         out = controller.step(sensed)
+        in_controller += wallclock.perf_counter() - tick0
+        ticks += 1
         ctrl, clipped = servo_targets(sim, out, sensed.joint_angles, torque_clip)
         data.ctrl[actuators] = ctrl
         if pushes:
@@ -347,5 +357,7 @@ def run(
         tuple(starts),
         k * dt,
         wall,
+        in_controller,
+        ticks,
         video_note,
     )

@@ -511,7 +511,8 @@ class CommandWalkReport:
     midpoint of the ankles and torso heading), ``mean_speed`` (m/s, commanded part), ``turn_rate``
     (rad/s, commanded part), ``segments``, ``steps_adjusted``, ``min_cop_margin`` (m),
     ``saturated_fraction``, ``pushes_survived``, and ``limits`` (the shares of :func:`limit_shares`
-    over the commanded part, or the last 0.5 s before a fall).
+    over the commanded part, or the last 0.5 s before a fall). ``controller_tick`` is the mean
+    wall-clock time of one controller tick (its feedforward included), s.
     """
 
     robot: str
@@ -537,6 +538,7 @@ class CommandWalkReport:
     sim_time: float
     wall_time: float
     real_time_factor: float
+    controller_tick: float
     trace: WalkTrace = field(repr=False)
 
     def summary(self) -> dict:
@@ -685,5 +687,6 @@ def command_walk_report(
         sim_time=run.sim_time,
         wall_time=run.wall_time,
         real_time_factor=run.real_time_factor,
+        controller_tick=run.controller_time / max(run.ticks, 1),
         trace=trace,
     )
