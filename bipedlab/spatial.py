@@ -12,7 +12,16 @@ import math
 
 import numpy as np
 
-__all__ = ["mean_yaw", "rot2", "rpy", "tilt", "wrap", "yaw_of", "yaw_quaternions"]
+__all__ = [
+    "mean_yaw",
+    "rectangles_apart",
+    "rot2",
+    "rpy",
+    "tilt",
+    "wrap",
+    "yaw_of",
+    "yaw_quaternions",
+]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -64,3 +73,38 @@ def yaw_quaternions(yaw) -> np.ndarray:
     half = 0.5 * np.asarray(yaw, dtype=float)
     zero = np.zeros_like(half)
     return np.column_stack([np.cos(half), zero, zero, np.sin(half)])
+
+
+def rectangles_apart(a, b, direction: float, margin: float = 0.0) -> float:
+    """How far to move rectangle ``b`` along the heading ``direction`` (rad) so that it is
+    ``margin`` clear of rectangle ``a``: 0 when it already is, m.
+
+    A rectangle is ``(x, y, yaw, half_length, half_width)``: its centre, its heading and its half
+    extents along and across it (a sole seen from above). By the separating-axis theorem two
+    rectangles are apart when their projections on one of the four edge normals are; moving ``b``
+    by ``d`` along ``n`` shifts its projection on an axis ``k`` by ``d (n . k)``, so each axis gives
+    the ``d >= 0`` that separates along it (none when ``n . k = 0``), and the smallest is the
+    answer (``inf`` when no move along ``n`` separates them).
+    """
+    nx, ny = math.cos(direction), math.sin(direction)
+    cx, cy = b[0] - a[0], b[1] - a[1]
+    frames = []
+    for x, y, yaw, hl, hw in (a, b):
+        c, s = math.cos(yaw), math.sin(yaw)
+        frames.append(((c, s), (-s, c), hl, hw))
+    best = math.inf
+    for axis in (frames[0][0], frames[0][1], frames[1][0], frames[1][1]):
+        kx, ky = axis
+        # both rectangles' half extents projected on the axis, and the margin
+        reach = margin
+        for (ux, uy), (vx, vy), hl, hw in frames:
+            reach += hl * abs(ux * kx + uy * ky) + hw * abs(vx * kx + vy * ky)
+        gap = cx * kx + cy * ky
+        if abs(gap) >= reach:
+            return 0.0
+        along = nx * kx + ny * ky
+        if along > 1e-12:
+            best = min(best, (reach - gap) / along)
+        elif along < -1e-12:
+            best = min(best, (-reach - gap) / along)
+    return best

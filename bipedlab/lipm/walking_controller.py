@@ -21,7 +21,8 @@ it starts, walks, turns and stops on its own:
    ``e^{-omega T PREVIEW_STEPS}``).
 3. **DCM feedback with the CoP kept in the sole.** The measured DCM, predicted ahead by the servos'
    lag (:attr:`WalkingParams.servo_lag`, the first-order lag ``(k_v + b) / k_p`` of a position
-   servo: ``xi(t + tau) = p + (xi - p) e^{omega tau}`` with the measured CoP p), gives the desired
+   servo: ``xi(t + tau) = p + (xi - p) e^{omega tau}`` with the measured CoP p, low-passed over
+   :data:`COP_FILTER`), gives the desired
    ZMP ``p_d = r + (1 + k / omega) (xi_pred - xi_ref)`` (:attr:`WalkingParams.dcm_gain`, low), kept
    in the support: the stance sole in single support, both soles in double support, less
    :attr:`WalkingParams.zmp_margin`, and within the ankle servos' reach (their torque limit over the
@@ -72,7 +73,7 @@ from bipedlab.lipm.kinematics import LEFT, RIGHT, solve_leg_ik
 from bipedlab.lipm.leg_ik import ChainSolver
 from bipedlab.lipm.robots import Robot, get_robot
 from bipedlab.params import param, validate
-from bipedlab.spatial import mean_yaw, wrap
+from bipedlab.spatial import mean_yaw, rectangles_apart, wrap
 
 STANDING, STARTING, WALKING = "standing", "starting", "walking"
 """Controller modes."""
@@ -109,6 +110,12 @@ larger jump is a target out of reach)."""
 IK_REACH = 0.005
 """A sole this far (m or rad) from its target after the IK counts as an IK failure (out of reach)."""
 
+COP_FILTER = 0.02
+"""Time constant of the low-pass on the measured CoP that the DCM prediction starts from, s."""
+
+SOLE_CLEARANCE = 0.15
+"""Least gap between the landing sole and the stance sole, in foot widths."""
+
 STRAIGHT_STEP = 0.15
 """Largest yaw between the swing foot's target and the stance foot for which the landing bias is
 learnt and applied, rad (a turning step misses in other ways)."""
@@ -121,6 +128,8 @@ __all__ = [
     "PREVIEW_STEPS",
     "STANDING",
     "STARTING",
+    "COP_FILTER",
+    "SOLE_CLEARANCE",
     "STRAIGHT_STEP",
     "SWING_PEAK",
     "TOUCHDOWN_REACH",
@@ -321,8 +330,8 @@ class Footstep:
         Planned landing (x, y, yaw), m and rad.
     nominal : tuple[float, float]
         The nominal landing (x, y) of the command alone, m.
-    landed : tuple[float, float]
-        Where it landed (x, y), m.
+    landed : tuple[float, float, float]
+        Where it landed (x, y, yaw) as measured, m and rad.
     duration : float
         Time since the previous landing (the first step: since it lifted off), s.
     adjusted : bool
@@ -332,7 +341,7 @@ class Footstep:
     side: int
     pose: tuple[float, float, float]
     nominal: tuple[float, float]
-    landed: tuple[float, float]
+    landed: tuple[float, float, float]
     duration: float
     adjusted: bool
 
@@ -456,8 +465,9 @@ class WalkingController:
         self._reach = (max(half_x, 0.002), max(half_y, 0.002))
         # What the servos can swing in one swing (step 1): the hip pitch turns the leg forward by
         # at most speed T_ss / SWING_PEAK, so a step (the swing foot moves twice its length
-        # relative to the pelvis) is at most leg sin(that / 2); the hip roll opens the width and
-        # the hip yaw turns the foot likewise.
+        # relative to the pelvis) is at most leg sin(that / 2); the hip roll opens the width
+        # likewise; the hip yaw turns the foot by twice its own swing (the pelvis, heading along
+        # the feet's mean yaw, turns half the foot's turn with it).
         self._swing_reach = (math.inf, math.inf, math.inf)
         if servo is not None:
             swing = [
@@ -471,7 +481,7 @@ class WalkingController:
             self._swing_reach = (
                 leg * math.sin(min(swing[0], math.pi) / 2) if math.isfinite(swing[0]) else math.inf,
                 leg * swing[1],
-                swing[2],
+                2.0 * swing[2],
             )
         self._roles = r.roles
         self.target = (0.0, 0.0, 0.0)
@@ -483,6 +493,7 @@ class WalkingController:
         self.rate_limited = False
         self.landing_bias = {LEFT: [0.0, 0.0], RIGHT: [0.0, 0.0]}
         self.cop_correction = [[0.0, 0.0], [0.0, 0.0]]  # per leg: ankle pitch, roll (canonical)
+        self._cop_filtered = None
         self._initialized = False
         self._last_q: np.ndarray | None = None
         self._solvers: list[ChainSolver] | None = None
@@ -605,7 +616,32 @@ class WalkingController:
         lat = min(max(s_sw * ay, lo_y), min(hi_y, self.width + reach_y))
         dyaw = clamp(dyaw, min(self.max_turn, reach_yaw))
         ux, uy = _rotate(ax, s_sw * lat, yaw)
-        return stance[0] + ux, stance[1] + uy, wrap(yaw + dyaw)
+        return self._clear_of(stance, side_st, stance[0] + ux, stance[1] + uy, wrap(yaw + dyaw))
+
+    def _clear_of(self, stance, side_st: int, x: float, y: float, yaw: float):
+        """The landing (x, y, yaw), moved sideways (along the stance foot's lateral axis, away from
+        it) until its sole is :data:`SOLE_CLEARANCE` foot widths clear of the stance sole: a turning
+        step's heel swings over the other foot, and a foot landing on the other stands on nothing."""
+        r = self.robot
+        hl, hw = 0.5 * r.foot_length, 0.5 * r.foot_width
+        cx, cy = r.sole_center
+
+        def sole(px, py, pyaw, side):
+            dx, dy = _rotate(cx, side * cy, pyaw)
+            return (px + dx, py + dy, pyaw, hl, hw)
+
+        s_sw = -side_st
+        away = stance[2] + s_sw * 0.5 * math.pi
+        d = rectangles_apart(
+            sole(stance[0], stance[1], stance[2], side_st),
+            sole(x, y, yaw, s_sw),
+            away,
+            SOLE_CLEARANCE * r.foot_width,
+        )
+        if 0.0 < d < math.inf:
+            x += d * math.cos(away)
+            y += d * math.sin(away)
+        return x, y, yaw
 
     def _zmp_point(self, foot, side: int):
         """Where the plan puts the ZMP on a foot: its sole's centre."""
@@ -712,6 +748,7 @@ class WalkingController:
         self.lean = 0.0
         self.clock = 0.0
         self.last_landing = 0.0
+        self.landing_z, self._landed = 0.0, 0
         self._initialized = True
 
     def _mid_zmp(self):
@@ -746,7 +783,7 @@ class WalkingController:
                 self.swing_side,
                 (self.u[0], self.u[1], self.u[2]),
                 (self.u_nominal[0], self.u_nominal[1]),
-                (measured[0], measured[1]),
+                (measured[0], measured[1], measured[2]),
                 self.clock - self.last_landing,
                 moved > 0.005,
             )
@@ -762,8 +799,30 @@ class WalkingController:
             bias[0] = clamp(bias[0] + lam * (mx - bias[0]), lim)
             bias[1] = clamp(bias[1] + lam * (my - bias[1]), lim)
         self.feet[i] = measured
+        self.landing_z, self._landed = min(self.swing_z, 0.0), i
         self.phase = "double"
         self.t_ds = 0.0
+
+    def _settle_landing(self, state: MeasuredState) -> None:
+        """A foot landed by the clock above the floor keeps descending (as in the late swing) until
+        it is measured down; then its target rises back to the floor at the same speed."""
+        if not self.landing_z and not (self.phase == "double" and self.swing_side):
+            return
+        rate = DESCENT * self.step_height * self.dt / (LATEST_TOUCHDOWN * self.T_ss)
+        contact = state.contact
+        if self.phase == "double" and contact is not None and not contact[self._landed]:
+            self.landing_z = max(self.landing_z - rate, -DESCENT * self.step_height)
+        else:
+            self.landing_z = min(self.landing_z + rate, 0.0)
+
+    def _landed_foot_down(self, state: MeasuredState) -> bool:
+        """Whether the foot that landed last is measured on the ground (always, without contact
+        sensing), or has been given :data:`LATEST_TOUCHDOWN` of a swing more to get there: the other
+        foot must not lift while this one carries nothing."""
+        if state.contact is None or not self.swing_side:
+            return True
+        i = 0 if self.swing_side == LEFT else 1
+        return bool(state.contact[i]) or self.t_ds >= self.T_ds + LATEST_TOUCHDOWN * self.T_ss
 
     def _end_double_support(self) -> None:
         """The double support after a landing is over: swing the other foot, or stand."""
@@ -831,8 +890,18 @@ class WalkingController:
         xi_m = (cx + float(vel[0]) / om, cy + float(vel[1]) / om)
         cop = state.cop
         have_cop = cop is not None and bool(np.all(np.isfinite(cop)))
-        # The measured DCM predicted ahead by the servos' lag, diverging from the CoP.
-        base = (float(cop[0]), float(cop[1])) if have_cop else self.zmp
+        # The measured DCM predicted ahead by the servos' lag, diverging from the CoP (low-passed:
+        # a sole's load jumps between its contact points from one tick to the next).
+        if have_cop:
+            f = self._cop_filtered
+            if f is None:
+                f = self._cop_filtered = [float(cop[0]), float(cop[1])]
+            a = dt / (COP_FILTER + dt)
+            f[0] += a * (float(cop[0]) - f[0])
+            f[1] += a * (float(cop[1]) - f[1])
+            base = (f[0], f[1])
+        else:
+            base = self.zmp
         grow = math.exp(om * self.lag)
         xi_p = (base[0] + (xi_m[0] - base[0]) * grow, base[1] + (xi_m[1] - base[1]) * grow)
 
@@ -851,7 +920,12 @@ class WalkingController:
             self.start_time_left -= dt
             if self.start_time_left <= 0:
                 self._begin_swing(self.first_swing)
-        if self.mode == WALKING and self.phase == "double" and self.t_ds >= self.T_ds - 1e-9:
+        if (
+            self.mode == WALKING
+            and self.phase == "double"
+            and self.t_ds >= self.T_ds - 1e-9
+            and self._landed_foot_down(state)
+        ):
             self._end_double_support()
         # The reference DCM and ZMP, and the desired ZMP kept in the support.
         xi_r, r_now = self._reference_dcm()
@@ -867,6 +941,7 @@ class WalkingController:
             self._touchdown(state)
         elif self.mode == WALKING:
             self.t_ds += dt
+        self._settle_landing(state)
         self.clock += dt
         self.zmp = zmp
 
@@ -930,7 +1005,11 @@ class WalkingController:
         ax = min(max(ax, lo_x), hi_x)
         lat = min(max(s_sw * ay, lo_y), hi_y)
         dx, dy = _rotate(ax, s_sw * lat, stance[2])
-        self.u = [stance[0] + dx, stance[1] + dy, self.u_nominal[2]]
+        self.u = list(
+            self._clear_of(
+                stance, stance_side, stance[0] + dx, stance[1] + dy, self.u_nominal[2]
+            )
+        )
 
     def _advance_swing(self) -> None:
         aim = [self.u[0], self.u[1]]
@@ -961,6 +1040,8 @@ class WalkingController:
         """Where the controller wants the soles now: left and right (4,) (x, y, z, yaw), world
         frame, m and rad; the swing foot's along its trajectory."""
         feet = [np.array([f[0], f[1], 0.0, f[2]]) for f in self.feet]
+        if self.landing_z:
+            feet[self._landed][2] = self.landing_z
         if self.mode == WALKING and self.phase == "single":
             i = 0 if self.swing_side == LEFT else 1
             feet[i] = np.array([self.swing[0], self.swing[1], self.swing_z, self.swing[2]])
@@ -1015,8 +1096,13 @@ class WalkingController:
             self.lean - clamp(g.hip_tilt * pitch, g.max_hip),
             -clamp(g.hip_tilt * state.roll, g.max_hip),
         )
-        cop = state.cop
-        sensed = p.cop_gain > 0 and cop is not None and bool(np.all(np.isfinite(cop)))
+        cop = self._cop_filtered
+        sensed = (
+            p.cop_gain > 0
+            and cop is not None
+            and state.cop is not None
+            and bool(np.all(np.isfinite(state.cop)))
+        )
         support = self.support
         lim = p.max_cop_correction
         soles = []

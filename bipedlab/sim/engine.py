@@ -135,13 +135,19 @@ def place_on_floor(sim: SimModel, data, pose) -> None:
 
 
 def servo_targets(
-    sim: SimModel, targets: Targets, measured: np.ndarray, torque_clip: bool
+    sim: SimModel,
+    targets: Targets,
+    measured: np.ndarray,
+    torque_clip: bool,
+    measured_velocity: np.ndarray | None = None,
 ) -> tuple[np.ndarray, bool]:
     """Actuator targets (model convention) for the leg servos, and whether the clip cut any.
 
-    A position servo of gain k_p exerts ``k_p (target - q)``: the feedforward torque ``tau`` is sent
-    as ``tau / k_p`` added to the target; with ``torque_clip`` the target is kept within
-    ``CLIP_MARGIN * limit / k_p`` of the measured angle, so no servo is asked for more than it has.
+    A position servo of gains k_p, k_v exerts ``k_p (target - q) - k_v q'``: the feedforward torque
+    ``tau`` is sent as ``tau / k_p`` added to the target. With ``torque_clip`` the target is kept
+    where the servo's force stays within
+    ``CLIP_MARGIN`` of its limit at the measured angle and speed (within ``CLIP_MARGIN limit / k_p``
+    of ``q + k_v q' / k_p``), so no servo is asked for more than it has.
 
     Parameters
     ----------
@@ -151,6 +157,9 @@ def servo_targets(
     measured : numpy.ndarray
         (12,) measured joint angles, pattern convention, rad.
     torque_clip : bool
+    measured_velocity : numpy.ndarray, optional
+        (12,) measured joint velocities, pattern convention, rad/s (the clip's centre; zero if
+        left out).
 
     Returns
     -------
@@ -158,12 +167,18 @@ def servo_targets(
         (12,) targets in the model's convention, and whether any was clipped.
     """
     q = targets.joint_angles
+    kp = sim.leg_kp
     if targets.torque is not None:
-        q = q + targets.torque / sim.leg_kp
+        q = q + targets.torque / kp
     clipped = False
     if torque_clip:
-        reach = CLIP_MARGIN * sim.torque_limit / sim.leg_kp
-        limited = np.minimum(np.maximum(q, measured - reach), measured + reach)
+        reach = CLIP_MARGIN * sim.torque_limit / kp
+        centre = (
+            measured
+            if measured_velocity is None
+            else measured + measured_velocity * (sim.leg_kv / kp)
+        )
+        limited = np.minimum(np.maximum(q, centre - reach), centre + reach)
         clipped = bool(np.any(np.abs(limited - q) > 1e-12))
         q = limited
     return q * sim.leg_signs, clipped
@@ -296,7 +311,9 @@ def run(
         out = controller.step(sensed)
         in_controller += wallclock.perf_counter() - tick0
         ticks += 1
-        ctrl, clipped = servo_targets(sim, out, sensed.joint_angles, torque_clip)
+        ctrl, clipped = servo_targets(
+            sim, out, sensed.joint_angles, torque_clip, sensed.joint_velocities
+        )
         data.ctrl[actuators] = ctrl
         if pushes:
             data.xfrc_applied[torso, :3] = 0.0

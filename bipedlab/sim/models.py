@@ -178,6 +178,11 @@ class SimModel:
         """(12,) position gain of each leg servo, N m/rad."""
         return np.array([j.kp for j in self.legs])
 
+    @functools.cached_property
+    def leg_kv(self) -> np.ndarray:
+        """(12,) velocity gain of each leg servo (``force = kp (ctrl - q) - kv q'``), N m s/rad."""
+        return np.array([-float(self.model.actuator_biasprm[j.actuator, 2]) for j in self.legs])
+
     def ankle_positions(self, data) -> np.ndarray:
         """World positions of the left and right ankle centres (the pattern's foot points).
 

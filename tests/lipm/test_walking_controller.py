@@ -10,6 +10,7 @@ from bipedlab.lipm.dcm import dcm, dcm_after, natural_frequency, nominal_offset
 from bipedlab.lipm.pendulum import lipm_state
 from bipedlab.lipm.robots import get_robot
 from bipedlab.lipm.walking_controller import (
+    SOLE_CLEARANCE,
     MeasuredState,
     ServoLimits,
     WalkingController,
@@ -88,6 +89,55 @@ def test_turning_in_place_turns_at_the_commanded_rate():
     assert rate == pytest.approx(0.6, rel=0.15)
     mid = np.array(ctrl.feet)[:, :2].mean(axis=0)
     assert np.linalg.norm(mid) < 0.08  # in place (the feet sway about the middle)
+
+
+def _sole_outline(robot, pose, side, n=60):
+    """Points on a sole's boundary seen from above (ankle pose (x, y, yaw), the sole's centre
+    offset and size from the robot)."""
+    x, y, yaw = pose
+    cx, cy = robot.sole_center
+    hl, hw = robot.foot_length / 2, robot.foot_width / 2
+    t = np.linspace(-1.0, 1.0, n)
+    local = np.concatenate(
+        [
+            np.c_[hl * t, np.full(n, hw)],
+            np.c_[hl * t, np.full(n, -hw)],
+            np.c_[np.full(n, hl), hw * t],
+            np.c_[np.full(n, -hl), hw * t],
+        ]
+    ) + [cx, side * cy]
+    c, s = math.cos(yaw), math.sin(yaw)
+    return local @ np.array([[c, s], [-s, c]]) + [x, y]
+
+
+def test_a_fast_turn_never_lands_a_sole_on_the_other():
+    ctrl = _controller(max_turn=1.2)
+    _walk(ctrl, 1000, (0.0, 0.0, 1.5))
+    robot = ctrl.robot
+    steps = ctrl.footsteps
+    assert len(steps) >= 8
+    turned = 0
+    for before, after in zip(steps[:-1], steps[1:]):
+        stance = _sole_outline(robot, before.pose, before.side)
+        landing = _sole_outline(robot, after.pose, after.side)
+        gap = np.sqrt(((stance[:, None] - landing[None]) ** 2).sum(-1)).min()
+        # the soles do not overlap (no point of one inside the other) and keep their clearance
+        inside = np.abs(
+            (landing - before.pose[:2])
+            @ np.array(
+                [
+                    [math.cos(before.pose[2]), -math.sin(before.pose[2])],
+                    [math.sin(before.pose[2]), math.cos(before.pose[2])],
+                ]
+            )
+            - [robot.sole_center[0], before.side * robot.sole_center[1]]
+        )
+        assert not np.any(
+            (inside[:, 0] < robot.foot_length / 2) & (inside[:, 1] < robot.foot_width / 2)
+        )
+        assert gap >= 0.9 * SOLE_CLEARANCE * robot.foot_width
+        turned += abs(after.pose[2] - before.pose[2]) > 0.3
+    assert turned >= 3  # the steps did turn
 
 
 def test_the_command_respects_the_acceleration_limits():
@@ -231,7 +281,7 @@ def test_a_contact_near_the_landing_point_ends_the_swing_and_a_scuff_does_not():
     state.contact = (True, True)
     ctrl.step(state)
     assert len(ctrl.footsteps) == steps + 1 and ctrl.phase == "double"
-    assert ctrl.footsteps[-1].landed == pytest.approx(tuple(ctrl.u[:2]), abs=1e-9)
+    assert ctrl.footsteps[-1].landed[:2] == pytest.approx(tuple(ctrl.u[:2]), abs=1e-9)
 
 
 def test_steps_stay_within_what_the_servos_can_swing():
