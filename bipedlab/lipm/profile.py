@@ -18,9 +18,12 @@ profile.
   (:func:`~bipedlab.lipm.balance.scale_to_robot`); the walking controller's balance gains as they
   are (:class:`~bipedlab.lipm.balance.BalanceGains`: they tilt the commanded pelvis and soles, and
   its DCM feedback, not the tilts, carries the robot's weight);
-* the walking controller's step time, double-support share, width, CoM height and lift: the
-  gait's (the step time is single plus double support); its steps at most the gait's step length
-  forward and half of it backward (within the robot's step limits); its servo lag from the servos
+* the walking controller's step time, double-support share, width and CoM height: the gait's (the
+  step time is single plus double support); its lift and longest step forward those of the
+  model's gait before :func:`feasible_gait` shortened them (the controller's leg IK holds a joint
+  at its limit where a planned pattern may not pass it: an ankle short of its dorsiflexion tilts
+  the swing sole toes down), backward half of that step (within the robot's step limits); its
+  servo lag from the servos
   (:func:`servo_lag`); its command limits scaled with the leg length (a leg of
   :data:`~bipedlab.lipm.balance.REFERENCE_LEG` gets :data:`REFERENCE_SPEEDS`);
 * the servos driven at their full speed with the inverse-dynamics feedforward and the torque clip;
@@ -335,6 +338,7 @@ def derive_profile(robot: Robot | str) -> RobotProfile:
 @functools.lru_cache(maxsize=32)
 def _derived(robot: Robot) -> RobotProfile:
     gait = feasible_gait(robot, robot.gait) if robot.legs is not None else robot.gait
+    walk_gait = robot.gait
     size = dict(
         mass=robot.mass if robot.mass > 0 else 1.0,
         com_height=gait.com_height,
@@ -346,8 +350,8 @@ def _derived(robot: Robot) -> RobotProfile:
     step = gait.single_support + gait.double_support
     lim = robot.limits
     box = (
-        (-min(lim.max_backward, 0.5 * gait.step_length), lim.min_width),
-        (min(lim.max_length, gait.step_length), lim.max_width),
+        (-min(lim.max_backward, 0.5 * walk_gait.step_length), lim.min_width),
+        (min(lim.max_length, walk_gait.step_length), lim.max_width),
     )
     walking = WalkingParams(
         step_box=box,
@@ -356,7 +360,7 @@ def _derived(robot: Robot) -> RobotProfile:
         servo_lag=round(servo_lag(robot), 6),
         step_width=gait.step_width,
         com_height=gait.com_height,
-        step_height=gait.step_height,
+        step_height=walk_gait.step_height,
         max_speed=(round(fwd * scale, 3), round(back * scale, 3), round(side * scale, 3), turn),
         balance=BalanceGains(),
     )

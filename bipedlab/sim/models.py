@@ -104,6 +104,10 @@ class SimModel:
     ankle_offsets : numpy.ndarray
         (2, 3) the ankle centre (where the ankle pitch and roll axes cross: the pattern's foot point
         above the sole) in each foot body's frame, m; the OP3's foot frames are not centred there.
+    sole_frames : numpy.ndarray
+        (2, 3, 3) each sole's frame (x forward along the sole, z along its normal: the leg IK's
+        sole frame) in its foot body's frame: a foot body's own axes may point anywhere (the
+        Berkeley Humanoid's x points sideways).
     sole_depth : float
         Distance from the ankle centre to the sole along the sole's normal, m.
     rest_qpos : numpy.ndarray
@@ -135,6 +139,7 @@ class SimModel:
     foot_geoms: tuple[frozenset[int], frozenset[int]]
     floor_geom: int
     ankle_offsets: np.ndarray
+    sole_frames: np.ndarray
     sole_depth: float
     rest_qpos: np.ndarray
     held_targets: np.ndarray
@@ -627,13 +632,15 @@ def build_sim_model(robot, source: str, model, torso: str, feet: tuple[str, str]
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     base_rot, base_pos = data.xmat[base].reshape(3, 3), data.xpos[base]
-    offsets = np.empty((2, 3))
+    offsets, frames = np.empty((2, 3)), np.empty((2, 3, 3))
     for i, (chain, body) in enumerate(zip(robot.chains, foot_bodies)):
         ankle = np.asarray(chain.sole) + chain.sole_matrix @ np.array(
             [0.0, 0.0, robot.ankle_height]
         )
         world = base_pos + base_rot @ ankle
-        offsets[i] = data.xmat[body].reshape(3, 3).T @ (world - data.xpos[body])
+        foot_rot = data.xmat[body].reshape(3, 3)
+        offsets[i] = foot_rot.T @ (world - data.xpos[body])
+        frames[i] = foot_rot.T @ base_rot @ chain.sole_matrix
     standing = _standing_qpos(mujoco, model, robot, legs, rest_qpos, foot_bodies, foot_geoms, base)
     ctrl = _standing_ctrl(mujoco, model, standing, legs, held, held_targets, foot_bodies, offsets)
     return SimModel(
@@ -647,6 +654,7 @@ def build_sim_model(robot, source: str, model, torso: str, feet: tuple[str, str]
         foot_geoms,
         _floor(model),
         offsets,
+        frames,
         float(robot.ankle_height),
         rest_qpos,
         held_targets,

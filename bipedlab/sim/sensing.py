@@ -26,7 +26,7 @@ import numpy as np
 from bipedlab.lipm.pendulum import GRAVITY
 from bipedlab.lipm.robot_model import require_mujoco
 from bipedlab.sim.models import SimModel
-from bipedlab.spatial import rpy, yaw_of
+from bipedlab.spatial import rpy
 
 CONTACT_LOAD = 0.05
 """Share of the robot's weight from which a foot counts as on the ground."""
@@ -137,6 +137,18 @@ class Sensors:
         self._qpos, self._dofs, self._signs = sim.leg_qpos, sim.leg_dofs, sim.leg_signs
         self._feet = sim.foot_bodies
         self._offsets = sim.ankle_offsets
+        # a sole's heading: the x axis of its frame, the foot body's rotation times the sole frame
+        self._sole_x = [sim.sole_frames[i][:, 0].copy() for i in (0, 1)]
+
+    def feet_yaw(self, data) -> np.ndarray:
+        """(2,) the left and right soles' headings, rad."""
+        out = np.empty(2)
+        for i, (body, x) in enumerate(zip(self._feet, self._sole_x)):
+            r = data.xmat[body]
+            out[i] = math.atan2(
+                r[3] * x[0] + r[4] * x[1] + r[5] * x[2], r[0] * x[0] + r[1] * x[1] + r[2] * x[2]
+            )
+        return out
 
     def contacts(self, data) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """Per-foot normal force (2,), per-foot CoP (2, 2), CoP of both (2,), foreign contact."""
@@ -211,7 +223,7 @@ class Sensors:
             yaw=yaw,
             base_rate=data.qvel[self._rate].copy(),
             feet=self.ankle_positions(data),
-            feet_yaw=np.array([yaw_of(data.xmat[b]) for b in self._feet]),
+            feet_yaw=self.feet_yaw(data),
             foot_force=force,
             foot_cop=foot_cop,
             cop=cop,

@@ -105,6 +105,9 @@ class Humanoid:
         The first hip joint's anchor along its own axis from the hip centre, share of ``leg``.
     floor : bool
         Include a floor plane (a scene), else a bare robot.
+    foot_yaw_deg : float
+        The foot body's frame turned about z from the pelvis's at the zero pose (its contents
+        turned back: the same foot, described in other axes; the Berkeley Humanoid's turn 90).
     """
 
     name: str = "gen"
@@ -125,6 +128,7 @@ class Humanoid:
     knee_forward: float = 0.0
     first_axis_offset: float = 0.0
     floor: bool = True
+    foot_yaw_deg: float = 0.0
 
     # -- what a reader must find ------------------------------------------------------------
     @property
@@ -268,10 +272,12 @@ class Humanoid:
         return self.hip_drop + self.thigh_drop + self.shank_drop + self.ankle_drop
 
 
-def _inertial(mass: float, half: tuple[float, float, float], pos=(0.0, 0.0, 0.0)) -> str:
+def _inertial(
+    mass: float, half: tuple[float, float, float], pos=(0.0, 0.0, 0.0), turn: str = ""
+) -> str:
     a, b, c = (2 * h for h in half)
     diag = (mass * (b * b + c * c) / 12, mass * (a * a + c * c) / 12, mass * (a * a + b * b) / 12)
-    return f'<inertial pos="{_v(pos)}" mass="{mass:.10g}" diaginertia="{_v(diag)}"/>'
+    return f'<inertial pos="{_v(pos)}"{turn} mass="{mass:.10g}" diaginertia="{_v(diag)}"/>'
 
 
 def _foot_geoms(h: Humanoid, side: int, cls: str) -> str:
@@ -405,15 +411,33 @@ def mjcf(h: Humanoid) -> str:
             else:
                 inertial = _inertial(mass, (link, link, link))
                 visual = f'<geom class="visual" type="sphere" size="{link:.10g}"/>'
-            lines.append(f'<body name="{bname}" pos="{_v(pos)}">')
+            axis = np.asarray(axes[i], dtype=float)
+            frame = ""
+            if bname.endswith("foot") and h.foot_yaw_deg:
+                # the body turned by the yaw; what it holds described in its turned axes
+                turn = math.radians(h.foot_yaw_deg)
+                c, sn = math.cos(turn), math.sin(turn)
+                back = np.array([[c, sn, 0.0], [-sn, c, 0.0], [0.0, 0.0, 1.0]])
+                axis, anchor = back @ axis, back @ np.asarray(anchor, dtype=float)
+                frame = f' euler="0 0 {turn:.10g}"'
+                centre = (h.foot_centre[0], side * h.foot_centre[1], -h.ankle_drop / 2)
+                inertial = _inertial(
+                    mass,
+                    (h.foot_length / 2, h.foot_width / 2, h.ankle_drop / 2),
+                    back @ np.array(centre),
+                    f' euler="0 0 {-turn:.10g}"',
+                )
+            lines.append(f'<body name="{bname}" pos="{_v(pos)}"{frame}>')
             lines.append(inertial)
             lines.append(
-                f'<joint name="{names[i]}" pos="{_v(anchor)}" axis="{_v(axes[i])}" '
+                f'<joint name="{names[i]}" pos="{_v(anchor)}" axis="{_v(axis)}" '
                 f'range="{lo:.10g} {hi:.10g}"/>'
             )
             if visual:
                 lines.append(visual)
         sole_pos = (0.0, 0.0, -h.ankle_drop)
+        if h.foot_yaw_deg:  # back to the pelvis's axes for the sole
+            lines.append(f'<frame euler="0 0 {-math.radians(h.foot_yaw_deg):.10g}">')
         if h.welded_sole or h.sole_tilt_deg:
             lines.append(
                 f'<body name="{s}_sole_plate" pos="{_v(sole_pos)}" '
@@ -424,6 +448,8 @@ def mjcf(h: Humanoid) -> str:
         else:
             geoms = _foot_geoms(h, side, "contact")
             lines.append(f'<frame pos="{_v(sole_pos)}">{geoms}</frame>')
+        if h.foot_yaw_deg:
+            lines.append("</frame>")
         lines.append("</body>" * len(bodies))
     for side in (1, -1):  # an arm each side: a shoulder pitch hinge
         s = "l" if side > 0 else "r"
@@ -598,6 +624,7 @@ def variety() -> list[Humanoid]:
             actuators="weak",
             foot="capsules",
             signs=(1, -1, 1, 1, -1, 1),
+            foot_yaw_deg=90.0,
         ),
         Humanoid(
             "pry_motor_rp",

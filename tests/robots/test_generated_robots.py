@@ -279,3 +279,23 @@ def test_reading_is_fast(generated):
     start = time.perf_counter()
     read(path)
     assert time.perf_counter() - start < 0.5
+
+
+@pytest.mark.parametrize("name", VARIETY)
+def test_a_sole_heading_is_measured_along_the_sole_whatever_the_foot_frame(generated, name):
+    """The standing robot turned by a yaw: both soles head that way (a foot body's own x axis may
+    point sideways: the tilted45 robot's is turned 90 degrees)."""
+    from bipedlab.sim.sensing import Sensors
+
+    _, _, robot = generated[name]
+    sim = load_sim_model(robot)
+    data = mujoco.MjData(sim.model)
+    data.qpos[:] = sim.standing_qpos
+    turn = 0.7
+    base = sim.model.jnt_qposadr[sim.model.body_jntadr[sim.torso_body]]
+    q0 = data.qpos[base + 3 : base + 7].copy()
+    spin = np.array([math.cos(turn / 2), 0.0, 0.0, math.sin(turn / 2)])
+    mujoco.mju_mulQuat(data.qpos[base + 3 : base + 7], spin, q0)
+    mujoco.mj_forward(sim.model, data)
+    sensed = Sensors(sim).read(data, 0.0)
+    np.testing.assert_allclose(sensed.feet_yaw, [turn, turn], atol=1e-6)
