@@ -33,6 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bipedlab.errors import ParameterError
+from bipedlab.lipm import _chain_step
+
 POSITION_TOL = 1e-11
 """Sole position error at which Newton stops, m."""
 
@@ -299,9 +302,11 @@ class ChainSolver:
     a control loop.
 
     A control tick asks for a pose next to the last one, so one or two Newton steps from the last
-    angles reach it; this class does them with Python floats on the chain's constants, resolved
-    once (numpy's per-call cost on 3-vectors is larger than the arithmetic here), and keeps the
-    angles within the joint limits (a target beyond them is reached as closely as they allow).
+    angles reach it. Each step is the module's damped Newton step, and keeps the angles within the
+    joint limits (a target beyond them is reached as closely as they allow). The step runs compiled
+    (:mod:`bipedlab.lipm._chain_step`: heyoka, one function for every chain, ~20x faster) where
+    heyoka is available, else in Python floats on the chain's constants (numpy's per-call cost on
+    3-vectors is larger than the arithmetic here); the two agree to rounding.
 
     Parameters
     ----------
@@ -310,9 +315,12 @@ class ChainSolver:
         The six joints' limits, rad.
     seed : sequence of float
         The starting angles, rad.
+    compiled : bool, optional
+        Whether the step runs compiled; default: where heyoka is available (not switched off by
+        ``BIPEDLAB_BACKEND=scipy``). True where it is not is a :class:`ParameterError`.
     """
 
-    def __init__(self, chain: LegChain, lower, upper, seed):
+    def __init__(self, chain: LegChain, lower, upper, seed, *, compiled: bool | None = None):
         self.axes = [tuple(map(float, w)) for w in chain.axes]
         self.anchors = [tuple(map(float, a)) for a in chain.anchors]
         # Rodrigues: R(w, q) = cos q I + sin q [w]x + (1 - cos q) w w^T, its parts per joint
@@ -323,6 +331,29 @@ class ChainSolver:
         self.upper = [float(v) for v in upper]
         self.q = [float(v) for v in seed]
         self.residual = math.inf
+        if compiled is None:
+            compiled = _chain_step.available()
+        elif compiled and not _chain_step.available():
+            raise ParameterError("compiled", True, "False where heyoka is not available")
+        self.compiled = bool(compiled)
+        if self.compiled:
+            self._cfunc = _chain_step.newton_step()
+            pars = np.zeros(_chain_step.N_PARAMS)
+            pars[_chain_step.AXES] = np.ravel(self.axes)
+            pars[_chain_step.ANCHORS] = np.ravel(self.anchors)
+            pars[_chain_step.SOLE] = self.sole
+            pars[_chain_step.SOLE_ROTATION] = np.ravel(self.sole_rot)
+            pars[_chain_step.LOWER] = self.lower
+            pars[_chain_step.UPPER] = self.upper
+            pars[_chain_step.DAMPING] = _DAMPING
+            self._pars = pars
+            self._target_p = pars[_chain_step.TARGET_POSITION]
+            self._target_r = pars[_chain_step.TARGET_ROTATION].reshape(3, 3)
+            self._q_in = np.zeros(6)
+            self._out = np.zeros(_chain_step.N_OUTPUTS)
+            self.step = self.compiled_step
+        else:
+            self.step = self.python_step
 
     def fk(self, q):
         """Sole point (3,), sole rotation (3 rows of 3) and the Jacobian columns (6 of 6) at
@@ -394,6 +425,64 @@ class ChainSolver:
                 R[r] = [row[0] * ri[0][j] + row[1] * ri[1][j] + row[2] * ri[2][j] for j in range(3)]
         return out
 
+    def python_step(self, q, position, rotation, max_step: float, tol: float):
+        """One damped Newton step from ``q`` in Python floats: (the new angles, the error at ``q``).
+
+        The error is ``max |e|`` (m or rad) of the sole's position error and the rotation vector of
+        ``rotation @ R(q)^T``; at or below ``tol`` the step is not taken (``q`` is returned). Joints
+        at a limit and pushed past it (by the gradient ``J^T e``) stay out of the step, which solves
+        ``(J^T J + lambda^2 I) dq = J^T e``, is scaled so that no joint moves by more than
+        ``max_step`` (rad), and is clamped to the limits.
+        """
+        p, rot, cols = self.fk(q)
+        e = [position[0] - p[0], position[1] - p[1], position[2] - p[2]]
+        # the rotation vector of target R^T: the skew part, scaled to the angle from the trace
+        d = [
+            [
+                rotation[r][0] * rot[c][0] + rotation[r][1] * rot[c][1] + rotation[r][2] * rot[c][2]
+                for c in range(3)
+            ]
+            for r in range(3)
+        ]
+        vx, vy, vz = (
+            0.5 * (d[2][1] - d[1][2]),
+            0.5 * (d[0][2] - d[2][0]),
+            0.5 * (d[1][0] - d[0][1]),
+        )
+        sin = math.sqrt(vx * vx + vy * vy + vz * vz)
+        if sin > 1e-12:
+            scale = math.atan2(sin, 0.5 * (d[0][0] + d[1][1] + d[2][2] - 1.0)) / sin
+            vx, vy, vz = vx * scale, vy * scale, vz * scale
+        e += [vx, vy, vz]
+        residual = max(abs(v) for v in e)
+        if residual <= tol:
+            return q, residual
+        jac = np.array(cols)  # rows: the joints' columns of J
+        grad = (jac @ np.array(e)).tolist()
+        for j, (qj, g, lo, hi) in enumerate(zip(q, grad, self.lower, self.upper)):
+            if (qj <= lo and g < 0) or (qj >= hi and g > 0):
+                jac[j] = 0.0
+        step = np.linalg.solve(jac @ jac.T + _DAMPING**2 * _EYE6, jac @ np.array(e))
+        biggest = float(np.abs(step).max())
+        if biggest > max_step:
+            step *= max_step / biggest
+        new_q = [
+            min(max(qi + di, lo), hi)
+            for qi, di, lo, hi in zip(q, step.tolist(), self.lower, self.upper)
+        ]
+        return new_q, residual
+
+    def compiled_step(self, q, position, rotation, max_step: float, tol: float):
+        """:meth:`python_step`, compiled (:mod:`bipedlab.lipm._chain_step`); the step is computed
+        also where the error is below ``tol`` (and ``q`` returned)."""
+        self._q_in[:] = q
+        self._target_p[:] = position
+        self._target_r[:] = rotation
+        self._pars[_chain_step.MAX_STEP] = max_step
+        self._cfunc(self._q_in, pars=self._pars, outputs=self._out)
+        *new_q, residual = self._out.tolist()
+        return (q if residual <= tol else new_q), residual
+
     def solve(
         self,
         position,
@@ -418,29 +507,7 @@ class ChainSolver:
         q = self.q
         previous, stalled = math.inf, 0
         for _ in range(iterations):
-            p, rot, cols = self.fk(q)
-            e = [position[0] - p[0], position[1] - p[1], position[2] - p[2]]
-            # the rotation vector of target R^T: the skew part, scaled to the angle from the trace
-            d = [
-                [
-                    rotation[r][0] * rot[c][0]
-                    + rotation[r][1] * rot[c][1]
-                    + rotation[r][2] * rot[c][2]
-                    for c in range(3)
-                ]
-                for r in range(3)
-            ]
-            vx, vy, vz = (
-                0.5 * (d[2][1] - d[1][2]),
-                0.5 * (d[0][2] - d[2][0]),
-                0.5 * (d[1][0] - d[0][1]),
-            )
-            sin = math.sqrt(vx * vx + vy * vy + vz * vz)
-            if sin > 1e-12:
-                scale = math.atan2(sin, 0.5 * (d[0][0] + d[1][1] + d[2][2] - 1.0)) / sin
-                vx, vy, vz = vx * scale, vy * scale, vz * scale
-            e += [vx, vy, vz]
-            self.residual = max(abs(v) for v in e)
+            new_q, self.residual = self.step(q, position, rotation, max_step, tol)
             if self.residual <= tol:
                 break
             # a joint limit that holds the foot off its target: the error stops shrinking
@@ -448,20 +515,7 @@ class ChainSolver:
             if stalled >= 3:
                 break
             previous = self.residual
-            jac = np.array(cols)  # rows: the joints' columns of J
-            # joints at a limit and pushed past it stay out of the step
-            grad = (jac @ np.array(e)).tolist()
-            for j, (qj, g, lo, hi) in enumerate(zip(q, grad, self.lower, self.upper)):
-                if (qj <= lo and g < 0) or (qj >= hi and g > 0):
-                    jac[j] = 0.0
-            step = np.linalg.solve(jac @ jac.T + _DAMPING**2 * _EYE6, jac @ np.array(e))
-            biggest = float(np.abs(step).max())
-            if biggest > max_step:
-                step *= max_step / biggest
-            q = [
-                min(max(qi + di, lo), hi)
-                for qi, di, lo, hi in zip(q, step.tolist(), self.lower, self.upper)
-            ]
+            q = new_q
             if self.residual <= converged:
                 break
         self.q = q

@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 
 from bipedlab.lipm.kinematics import LEFT, RIGHT, leg_fk, solve_leg_ik
+from bipedlab.lipm.leg_ik import ChainSolver
 
 
 def reachable_poses(robot, side: int, n: int, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -39,6 +40,26 @@ def ik_round_trip(robot, n: int = 200, seed: int = 5) -> tuple[float, float, flo
             max(worst[1], float(np.abs(r2 - rot).max())),
             max(worst[2], float(np.abs(q2 - q).max())),
         ]
+    return tuple(worst)
+
+
+def chain_solvers_agree(robot, n: int = 60, seed: int = 7) -> tuple[float, float]:
+    """Largest joint and residual difference (rad; m or rad) between the compiled and the Python
+    :class:`ChainSolver` of both legs, warm-started through ``n`` random reachable poses as a
+    control loop calls them (the compiled step must be available)."""
+    rng = np.random.default_rng(seed)
+    worst = [0.0, 0.0]
+    for side, chain in zip((LEFT, RIGHT), robot.chains):
+        sl = slice(0, 6) if side == LEFT else slice(6, 12)
+        q, pos, rot = reachable_poses(robot, side, n, rng)
+        solvers = [
+            ChainSolver(chain, robot.joint_lower[sl], robot.joint_upper[sl], q[0], compiled=c)
+            for c in (True, False)
+        ]
+        for p, r in zip(pos, rot):
+            a, b = (s.solve(tuple(p), tuple(map(tuple, r)), iterations=6) for s in solvers)
+            worst[0] = max(worst[0], float(np.abs(np.subtract(a, b)).max()))
+            worst[1] = max(worst[1], abs(solvers[0].residual - solvers[1].residual))
     return tuple(worst)
 
 

@@ -3,6 +3,7 @@ reads against what was built, the general IK against FK, standing in MuJoCo, URD
 
 import dataclasses
 import math
+import os
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ except OptionalDependencyError:
 
 import humanoid_generator as hg  # noqa: E402
 import mujoco  # noqa: E402
-from robot_checks import hold_standing, ik_round_trip, stood  # noqa: E402
+from robot_checks import chain_solvers_agree, hold_standing, ik_round_trip, stood  # noqa: E402
 
 from bipedlab.lipm.kinematics import LEFT, solve_leg_ik  # noqa: E402
 from bipedlab.lipm.robots import Robot  # noqa: E402
@@ -131,6 +132,15 @@ def test_general_ik_meets_fk_on_random_reachable_poses(generated, name):
     position, angle, joints = ik_round_trip(robot)
     assert position < 1e-9 and angle < 1e-9
     assert joints < 1e-7  # the same branch as the angles the poses came from
+
+
+@pytest.mark.parametrize("name", VARIETY)
+def test_the_compiled_control_ik_is_the_python_one(generated, name):
+    pytest.importorskip("heyoka")
+    if os.environ.get("BIPEDLAB_BACKEND", "").strip().lower() == "scipy":
+        pytest.skip("BIPEDLAB_BACKEND=scipy switches heyoka off")
+    joints, residual = chain_solvers_agree(generated[name][2])
+    assert joints < 1e-10 and residual < 1e-12
 
 
 @pytest.mark.parametrize("name", ["tilted45_pairs", "apollo_like"])
