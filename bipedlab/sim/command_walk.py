@@ -36,7 +36,7 @@ from bipedlab.lipm.robots import Robot, get_robot
 from bipedlab.lipm.walking_controller import MeasuredState, ServoLimits, WalkingController
 from bipedlab.sim.controller import Reference, StartPose, Targets
 from bipedlab.sim.engine import run
-from bipedlab.sim.feedforward import InverseDynamics, foot_weights, planned_qpos
+from bipedlab.sim.feedforward import InverseDynamics, left_share
 from bipedlab.sim.metrics import CommandWalkReport, command_walk_report
 from bipedlab.sim.models import SimModel, load_sim_model
 from bipedlab.sim.sensing import Measurement
@@ -251,9 +251,7 @@ class CommandedWalk:
         self._rest = 0
         self._command = (0.0, 0.0, 0.0)
         self.inverse = InverseDynamics(sim)
-        self._base = int(sim.model.body_dofadr[sim.torso_body])
-        self._qvel = np.zeros(sim.model.nv)
-        self._qacc = np.zeros(sim.model.nv)
+        self._com_offset = tuple(map(float, robot.com_offset))
 
     def start_pose(self) -> StartPose:
         ctrl = self.ctrl
@@ -302,28 +300,21 @@ class CommandedWalk:
         """The inverse dynamics of the commanded pose moving with the reference CoM's LIPM velocity
         and acceleration (the legs held: a trajectory replanned every tick, differentiated, would
         turn its small jumps into large accelerations), pattern convention, N m."""
-        ctrl, sim = self.ctrl, self.sim
+        ctrl = self.ctrl
         left, right = ctrl.foot_references()
         yaw = mean_yaw(left[3], right[3])
-        pel = pelvis_position(
-            self.robot, np.array([[ctrl.com[0], ctrl.com[1], ctrl.com_height]]), np.array([yaw])
-        )
-        qpos = planned_qpos(sim, pel, np.array([yaw]), q[None])[0]
-        qvel, qacc = self._qvel, self._qacc
-        qvel[self._base : self._base + 2] = ctrl.vel
+        # pelvis_position for one pose, in floats
+        c, s = math.cos(yaw), math.sin(yaw)
+        ox, oy, oz = self._com_offset
+        com = ctrl.com
+        pelvis = (com[0] - (c * ox - s * oy), com[1] - (s * ox + c * oy), ctrl.com_height - oz)
         om2 = ctrl.omega**2
-        qacc[self._base : self._base + 2] = (
-            om2 * (ctrl.com[0] - ctrl.zmp[0]),
-            om2 * (ctrl.com[1] - ctrl.zmp[1]),
+        accel = (om2 * (com[0] - ctrl.zmp[0]), om2 * (com[1] - ctrl.zmp[1]))
+        share = left_share(ctrl.zmp, left, right, ctrl.support)
+        torque = self.inverse.pose_torques(
+            pelvis, yaw, q, ctrl.vel, accel, share, left[:3], right[:3]
         )
-        support = ctrl.support
-        if support:
-            share = 1.0 if support > 0 else 0.0
-        else:
-            zmp = np.array([ctrl.zmp])
-            share = float(foot_weights(zmp, left[None], right[None], np.zeros(1))[0])
-        torque = self.inverse.torques(qpos, qvel, qacc, share, left[:3], right[:3])
-        return torque * sim.leg_signs
+        return torque * self.sim.leg_signs
 
     def reference(self) -> Reference:
         ctrl = self.ctrl

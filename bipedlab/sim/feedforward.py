@@ -17,6 +17,7 @@ runs; walking on command computes it every tick for the commanded pose (:class:`
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 
@@ -87,12 +88,36 @@ def foot_weights(
     return np.where(support > 0, 1.0, np.where(support < 0, 0.0, share))
 
 
+def left_share(zmp, left, right, support: int) -> float:
+    """:func:`foot_weights` at one instant, in floats (a control tick's).
+
+    Parameters
+    ----------
+    zmp : sequence of float
+        (x, y) ZMP, world frame, m.
+    left, right : sequence of float
+        Foot positions (x, y first), world frame, m.
+    support : int
+        +1 left, -1 right single support, 0 double support.
+
+    Returns
+    -------
+    float
+        Share of the weight on the left foot, in [0, 1].
+    """
+    if support:
+        return 1.0 if support > 0 else 0.0
+    sx, sy = left[0] - right[0], left[1] - right[1]
+    along = ((zmp[0] - right[0]) * sx + (zmp[1] - right[1]) * sy) / max(sx * sx + sy * sy, 1e-12)
+    return min(max(along, 0.0), 1.0)
+
+
 class InverseDynamics:
     """The leg torques of a motion less the ground's wrench, one configuration at a time.
 
     Holds a copy of the model with contacts and dry friction disabled (the plan's ground forces
     are the feet's wrenches, not contacts) and one ``MjData``, made once: a control loop calls
-    :meth:`torques` every tick.
+    :meth:`torques` (or :meth:`pose_torques`) every tick.
 
     Parameters
     ----------
@@ -109,11 +134,21 @@ class InverseDynamics:
         )
         self.model = model
         self.data = mujoco.MjData(model)
-        self._jac_p = np.zeros((3, model.nv))
-        self._jac_r = np.zeros((3, model.nv))
-        self._jac = np.zeros((2, 6, model.nv))
+        # the feet's Jacobians stacked: left linear, left angular, right linear, right angular
+        self._jac = np.zeros((12, model.nv))
+        self._jac_views = [
+            (self._jac[6 * i : 6 * i + 3], self._jac[6 * i + 3 : 6 * i + 6]) for i in range(2)
+        ]
+        self._weights = np.zeros(12)
+        self._normal = np.zeros((6, 6))
+        self._multiplier = np.zeros(6)
         self._dofs = sim.leg_dofs
         self._feet = sim.foot_bodies
+        self._base_q = int(model.jnt_qposadr[model.body_jntadr[sim.torso_body]])
+        self._base_v = int(model.body_dofadr[sim.torso_body])
+        self._leg_qpos = sim.leg_qpos
+        self._leg_signs = sim.leg_signs
+        self._rest = sim.rest_qpos.copy()
 
     def torques(self, qpos, qvel, qacc, left_share: float, left_sole, right_sole) -> np.ndarray:
         """(12,) leg torques, model convention, N m.
@@ -134,19 +169,66 @@ class InverseDynamics:
         left_sole, right_sole : array_like
             (3,) points where each foot's wrench acts, m.
         """
-        mujoco, model, data = self._mujoco, self.model, self.data
+        data = self.data
         data.qpos[:], data.qvel[:], data.qacc[:] = qpos, qvel, qacc
+        return self._less_ground(left_share, left_sole, right_sole)
+
+    def pose_torques(
+        self,
+        pelvis,
+        yaw: float,
+        joint_angles,
+        base_velocity,
+        base_acceleration,
+        left_share: float,
+        left_sole,
+        right_sole,
+    ) -> np.ndarray:
+        """:meth:`torques` of one pose of a plan (:func:`planned_qpos`'s configuration: the level
+        pelvis at ``pelvis`` (3,) turned by ``yaw`` (rad), the legs at ``joint_angles`` (12,) in
+        the pattern's convention, the other joints at rest) with the base moving horizontally at
+        ``base_velocity`` (2,) m/s and accelerating at ``base_acceleration`` (2,) m/s^2, the
+        joints held still; written straight into the ``MjData`` (a control tick's cost)."""
+        data, b, v = self.data, self._base_q, self._base_v
+        qpos = data.qpos
+        qpos[:] = self._rest
+        qpos[b : b + 3] = pelvis
+        half = 0.5 * yaw
+        qpos[b + 3 : b + 7] = (math.cos(half), 0.0, 0.0, math.sin(half))
+        qpos[self._leg_qpos] = joint_angles * self._leg_signs
+        data.qvel[:] = 0.0
+        data.qvel[v : v + 2] = base_velocity
+        data.qacc[:] = 0.0
+        data.qacc[v : v + 2] = base_acceleration
+        return self._less_ground(left_share, left_sole, right_sole)
+
+    def _less_ground(self, left_share: float, left_sole, right_sole) -> np.ndarray:
+        """Inverse dynamics at the state in ``self.data``, less the soles' wrenches (:meth:`torques`).
+
+        The split: f = W B (B^T W B)^-1 tau_b, with B (12, 6) the two feet's Jacobians on the
+        base's six dofs stacked, W = diag(w_left I6, w_right I6) and tau_b the base's generalised
+        force: the least-norm split weighted by the shares. B^T W B is symmetric positive definite
+        (each foot's 6x6 block is invertible), so a Cholesky factorisation solves it.
+        """
+        mujoco, model, data = self._mujoco, self.model, self.data
         mujoco.mj_inverse(model, data)
         needed = data.qfrc_inverse
-        jac = self._jac
-        for i, (body, point) in enumerate(zip(self._feet, (left_sole, right_sole))):
-            mujoco.mj_jac(model, data, self._jac_p, self._jac_r, point, body)
-            jac[i, :3], jac[i, 3:] = self._jac_p, self._jac_r
-        w = np.repeat([max(left_share, 1e-6), max(1.0 - left_share, 1e-6)], 6)
-        base = np.concatenate([jac[0, :, :6], jac[1, :, :6]]).T  # (6, 12): wrenches -> base
-        wrench = w * (base.T @ np.linalg.solve((base * w) @ base.T, needed[:6]))
-        applied = needed - jac[0].T @ wrench[:6] - jac[1].T @ wrench[6:]
-        return applied[self._dofs]
+        for body, point, (jac_p, jac_r) in zip(
+            self._feet, (left_sole, right_sole), self._jac_views
+        ):
+            mujoco.mj_jac(model, data, jac_p, jac_r, point, body)
+        v = self._base_v
+        weights = self._weights
+        weights[:6] = max(left_share, 1e-6)
+        weights[6:] = max(1.0 - left_share, 1e-6)
+        base = self._jac[:, v : v + 6]
+        weighted = base * weights[:, None]
+        normal = self._normal
+        np.matmul(base.T, weighted, out=normal)
+        mujoco.mju_cholFactor(normal, 0.0)
+        mujoco.mju_cholSolve(self._multiplier, normal, needed[v : v + 6])
+        wrench = weighted @ self._multiplier
+        return (needed - wrench @ self._jac)[self._dofs]
 
 
 def servo_feedforward(
