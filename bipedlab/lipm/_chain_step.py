@@ -156,46 +156,65 @@ def _step_expressions(hy):
         )
         keep = hy.select(blocked, zero, one)
         cols[j] = [keep * x for x in cols[j]]
-
-    # (J^T J + lambda^2 I) step = J^T e by Cholesky, unrolled: the matrix is SPD
     lam2 = par[DAMPING] * par[DAMPING]
-    A = [
-        [dot(cols[i], cols[j]) + (lam2 if i == j else 0.0) for j in range(i + 1)] for i in range(6)
-    ]
-    b = [dot(cols[i], e) for i in range(6)]
-    L = [[None] * 6 for _ in range(6)]
-    for j in range(6):
-        s = A[j][j]
-        for k in range(j):
-            s = s - L[j][k] * L[j][k]
-        L[j][j] = hy.sqrt(s)
-        for i in range(j + 1, 6):
-            s = A[i][j]
-            for k in range(j):
-                s = s - L[i][k] * L[j][k]
-            L[i][j] = s / L[j][j]
-    y = []
-    for i in range(6):
-        s = b[i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y.append(s / L[i][i])
-    step = [None] * 6
-    for i in reversed(range(6)):
-        s = y[i]
-        for k in range(i + 1, 6):
-            s = s - L[k][i] * step[k]
-        step[i] = s / L[i][i]
 
-    # no joint moves by more than max_step; the angles stay within the limits
-    biggest = absolute(step[0])
-    for x in step[1:]:
-        biggest = larger(biggest, absolute(x))
-    factor = hy.select(hy.gt(biggest, par[MAX_STEP]), par[MAX_STEP] / biggest, one)
+    def damped_step(cols, err):
+        """(J^T J + lambda^2 I) step = J^T e by Cholesky, unrolled (the matrix is SPD), then
+        scaled so that no joint moves by more than max_step."""
+        A = [
+            [dot(cols[i], cols[j]) + (lam2 if i == j else 0.0) for j in range(i + 1)]
+            for i in range(6)
+        ]
+        b = [dot(cols[i], err) for i in range(6)]
+        L = [[None] * 6 for _ in range(6)]
+        for j in range(6):
+            s = A[j][j]
+            for k in range(j):
+                s = s - L[j][k] * L[j][k]
+            L[j][j] = hy.sqrt(s)
+            for i in range(j + 1, 6):
+                s = A[i][j]
+                for k in range(j):
+                    s = s - L[i][k] * L[j][k]
+                L[i][j] = s / L[j][j]
+        y = []
+        for i in range(6):
+            s = b[i]
+            for k in range(i):
+                s = s - L[i][k] * y[k]
+            y.append(s / L[i][i])
+        step = [None] * 6
+        for i in reversed(range(6)):
+            s = y[i]
+            for k in range(i + 1, 6):
+                s = s - L[k][i] * step[k]
+            step[i] = s / L[i][i]
+        biggest = absolute(step[0])
+        for x in step[1:]:
+            biggest = larger(biggest, absolute(x))
+        factor = hy.select(hy.gt(biggest, par[MAX_STEP]), par[MAX_STEP] / biggest, one)
+        return [x * factor for x in step]
+
+    def clamp(x, j):  # min(max(x, lower), upper)
+        x = hy.select(hy.gt(lower[j], x), lower[j], x)
+        return hy.select(hy.lt(upper[j], x), upper[j], x)
+
+    first = [q[j] + d for j, d in enumerate(damped_step(cols, e))]
+    # joints the step takes past a limit go to it; the others solve for what remains
+    crossing = [
+        hy.logical_or([hy.lt(x, lower[j]), hy.gt(x, upper[j])]) for j, x in enumerate(first)
+    ]
+    to_limit = [
+        hy.select(c, clamp(x, j) - q[j], zero) for j, (c, x) in enumerate(zip(crossing, first))
+    ]
+    rest = list(e)
+    for j in range(6):
+        rest = [r - to_limit[j] * x for r, x in zip(rest, cols[j])]
+    free = [[hy.select(c, zero, x) for x in col] for c, col in zip(crossing, cols)]
+    second = [q[j] + d for j, d in enumerate(damped_step(free, rest))]
+    any_crossing = hy.logical_or(crossing)
     new_q = []
     for j in range(6):
-        x = q[j] + step[j] * factor
-        x = hy.select(hy.gt(lower[j], x), lower[j], x)  # max(x, lower)
-        x = hy.select(hy.lt(upper[j], x), upper[j], x)  # min(., upper)
-        new_q.append(x)
+        x = hy.select(crossing[j], q[j] + to_limit[j], second[j])
+        new_q.append(clamp(hy.select(any_crossing, x, first[j]), j))
     return new_q + [residual], list(q)

@@ -297,6 +297,16 @@ def solve_chain_ik(chain: LegChain, position, rotation, seed) -> tuple[np.ndarra
     return q, residual
 
 
+def _damped_step(jac: np.ndarray, err: np.ndarray, max_step: float) -> list[float]:
+    """The damped least-squares step ``(J^T J + lambda^2 I)^-1 J^T e`` (``jac``: J^T, a joint a
+    row), scaled so that no joint moves by more than ``max_step``."""
+    step = np.linalg.solve(jac @ jac.T + _DAMPING**2 * _EYE6, jac @ err)
+    biggest = float(np.abs(step).max())
+    if biggest > max_step:
+        step *= max_step / biggest
+    return step.tolist()
+
+
 class ChainSolver:
     """The same Newton IK for one pose at a time, warm-started from the last solution: the leg IK of
     a control loop.
@@ -431,8 +441,11 @@ class ChainSolver:
         The error is ``max |e|`` (m or rad) of the sole's position error and the rotation vector of
         ``rotation @ R(q)^T``; at or below ``tol`` the step is not taken (``q`` is returned). Joints
         at a limit and pushed past it (by the gradient ``J^T e``) stay out of the step, which solves
-        ``(J^T J + lambda^2 I) dq = J^T e``, is scaled so that no joint moves by more than
-        ``max_step`` (rad), and is clamped to the limits.
+        ``(J^T J + lambda^2 I) dq = J^T e`` and is scaled so that no joint moves by more than
+        ``max_step`` (rad). Joints it takes past a limit go to the limit, and the others are solved
+        again for the error that remains: a clamped Newton step would leave the joints that are
+        free where the full step put them, off the optimum, and can cycle about a target out of
+        reach. Last, the angles are clamped to the limits.
         """
         p, rot, cols = self.fk(q)
         e = [position[0] - p[0], position[1] - p[1], position[2] - p[2]]
@@ -458,18 +471,28 @@ class ChainSolver:
         if residual <= tol:
             return q, residual
         jac = np.array(cols)  # rows: the joints' columns of J
-        grad = (jac @ np.array(e)).tolist()
+        err = np.array(e)
+        grad = (jac @ err).tolist()
         for j, (qj, g, lo, hi) in enumerate(zip(q, grad, self.lower, self.upper)):
             if (qj <= lo and g < 0) or (qj >= hi and g > 0):
                 jac[j] = 0.0
-        step = np.linalg.solve(jac @ jac.T + _DAMPING**2 * _EYE6, jac @ np.array(e))
-        biggest = float(np.abs(step).max())
-        if biggest > max_step:
-            step *= max_step / biggest
-        new_q = [
-            min(max(qi + di, lo), hi)
-            for qi, di, lo, hi in zip(q, step.tolist(), self.lower, self.upper)
+        new_q = [qi + di for qi, di in zip(q, _damped_step(jac, err, max_step))]
+        # joints the step takes past a limit go to it; the others solve for what remains
+        crossing = [
+            j
+            for j, (x, lo, hi) in enumerate(zip(new_q, self.lower, self.upper))
+            if x < lo or x > hi
         ]
+        if crossing:
+            for j in crossing:
+                to_limit = min(max(new_q[j], self.lower[j]), self.upper[j]) - q[j]
+                err -= to_limit * jac[j]
+                jac[j] = 0.0
+                new_q[j] = q[j] + to_limit
+            for j, d in enumerate(_damped_step(jac, err, max_step)):
+                if j not in crossing:
+                    new_q[j] = q[j] + d
+        new_q = [min(max(x, lo), hi) for x, lo, hi in zip(new_q, self.lower, self.upper)]
         return new_q, residual
 
     def compiled_step(self, q, position, rotation, max_step: float, tol: float):

@@ -6,6 +6,7 @@ import os
 
 import numpy as np
 import pytest
+from scipy.optimize import least_squares
 
 from bipedlab.errors import ParameterError
 from bipedlab.lipm import get_robot
@@ -140,3 +141,40 @@ def test_the_compiled_step_is_chosen_where_heyoka_is_and_refused_where_it_is_not
     assert not ChainSolver(chain, -np.ones(6), np.ones(6), np.zeros(6)).compiled
     with pytest.raises(ParameterError, match="compiled"):
         ChainSolver(chain, -np.ones(6), np.ones(6), np.zeros(6), compiled=True)
+
+
+@pytest.mark.parametrize("use_compiled", [False, True])
+def test_a_target_beyond_a_limit_is_approached_as_closely_as_the_limits_allow(
+    use_compiled, request
+):
+    """A control loop asking for a pose that needs one joint 0.3 rad past its limit, tick after
+    tick from the standing pose: it settles (no cycle) at a local minimum of the error within the
+    limits (bounded least squares from there cannot improve it), held there by a limit."""
+    if use_compiled:
+        request.getfixturevalue("compiled")
+    robot = get_robot("op3")
+    chain = robot.chains[0]
+    lower, upper = np.asarray(robot.joint_lower[:6]), np.asarray(robot.joint_upper[:6])
+    rng = np.random.default_rng(1)
+    for trial in range(12):
+        target_q = rng.uniform(0.8 * lower, 0.8 * upper)
+        target_q[3] = rng.uniform(0.3, 2.0)  # the knee bent
+        k = (0, 1, 2, 4, 5)[trial % 5]
+        target_q[k] = upper[k] + 0.3 if trial % 2 else lower[k] - 0.3
+        p, r = (x[0] for x in chain_fk(chain, target_q))
+
+        def error(q, p=p, r=r):
+            pq, rq = chain_fk(chain, q)
+            return np.concatenate([p - pq[0], rotation_error(r[None], rq)[0]])
+
+        solver = ChainSolver(chain, lower, upper, robot.standing_joints[:6], compiled=use_compiled)
+        errors = []
+        for _ in range(40):
+            q = solver.solve(tuple(p), tuple(map(tuple, r)), iterations=4, max_step=0.2)
+            errors.append(np.linalg.norm(error(np.array(q))))
+        assert np.all((np.array(q) >= lower) & (np.array(q) <= upper))
+        assert np.any((np.array(q) == lower) | (np.array(q) == upper))  # held by a limit
+        settled = errors[20:]
+        assert max(settled) - min(settled) <= 1e-9 * min(settled)
+        best = least_squares(error, q, bounds=(lower, upper), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        assert max(settled) <= 1.001 * np.linalg.norm(best.fun)
