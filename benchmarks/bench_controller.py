@@ -8,13 +8,15 @@ and the servo feedforward (inverse dynamics of the commanded pose). Its time is 
 around that call in the loop, averaged over a walk (best of ``--repeat`` walks); the baseline in
 the same run is MuJoCo's own ``mj_step`` over the same control period on the same model, the
 cost no controller can go below. The walk's real-time factor is simulated over wall time of
-the whole loop (sensing, controller, physics, recording).
+the whole loop (sensing, controller, physics, recording). On a shared machine the wall clock runs
+slow by the load (printed): compare the ratio to the baseline, measured in the same run.
 Targets: a tick <= 0.5 ms on one core; a walk on command >= 5x real time.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from bipedlab.lipm import get_robot
@@ -50,14 +52,23 @@ def main() -> None:
     sim = load_sim_model(robot)
     commands = constant_command(args.vx, 0.0, 0.0, args.duration)
     simulate_command_walk(robot, constant_command(args.vx, 0.0, 0.0, 1.0), sim)  # warm-up
+    load = os.getloadavg()[0]
     best = None
+    ticks = []
     for _ in range(args.repeat):
         rep = simulate_command_walk(robot, commands, sim)
+        ticks.append(rep.controller_tick)
         if best is None or rep.controller_tick < best.controller_tick:
             best = rep
     dt = best.trace.time[1] - best.trace.time[0]
     physics = physics_per_tick(sim, dt)
     tick = best.controller_tick
+    print(
+        f"load average {load:.1f} before, {os.getloadavg()[0]:.1f} after, on {os.cpu_count()} "
+        f"cores; ticks of the {args.repeat} walks: "
+        + ", ".join(f"{t * 1e3:.3f}" for t in ticks)
+        + " ms"
+    )
     print(
         f"{robot.name}: walk on command at {args.vx:g} m/s for {args.duration:g} s "
         f"({'fell' if best.fell else 'no fall'}), control period {dt * 1e3:.1f} ms"
