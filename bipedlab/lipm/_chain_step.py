@@ -1,17 +1,19 @@
 """One Newton step of :class:`bipedlab.lipm.leg_ik.ChainSolver`, compiled by heyoka (LLVM).
 
-The step of a control loop's leg IK is ~600 floating-point operations on 6-vectors and 6x6 matrices:
-in Python floats it costs ~0.3 ms, in numpy more (a call per 3-vector). heyoka compiles it from its
-expression graph into one native function (``heyoka.cfunc``), ~1 us of arithmetic behind a few us of
-call overhead. The chain's constants, its limits, the target and the step's settings are the
-function's runtime parameters, so one compilation serves every chain of every robot; it is made
-once per process (:func:`newton_step`) and heyoka's own disk cache (``~/.cache/heyoka``) keeps the
-machine code between processes.
+The step of a control loop's leg IK is ~1000 floating-point operations on 6-vectors and 6x6
+matrices (forward kinematics, Jacobian, two damped least-squares solves): in Python floats it costs
+0.1-0.3 ms, in numpy more (a call per 3-vector). heyoka compiles it from its expression graph into
+one native function (``heyoka.cfunc``): ~1 us of arithmetic behind heyoka's call overhead, ~10 us a
+step in all, 10-20x less. The chain's constants, its limits, the target and the step's settings are
+the function's runtime parameters, so one compilation serves every chain of every robot; it is made
+once per process (:func:`newton_step`, ~0.2 s) and heyoka's own disk cache (``~/.cache/heyoka``)
+keeps the machine code between processes.
 
-The step is exactly :meth:`~bipedlab.lipm.leg_ik.ChainSolver.python_step`, in the same order of
-operations where it matters (the Rodrigues terms, the error), except the 6x6 solve: an unrolled
-Cholesky factorisation (the damped normal matrix ``J^T J + lambda^2 I`` is symmetric positive
-definite) in place of LAPACK's pivoted LU; the two agree to rounding times the matrix's condition.
+The step is exactly :meth:`~bipedlab.lipm.leg_ik.ChainSolver.python_step` (its branches as
+``select``), in the same order of operations where it matters (the Rodrigues terms, the error),
+except the 6x6 solves: an unrolled Cholesky factorisation (the damped normal matrix
+``J^T J + lambda^2 I`` is symmetric positive definite) in place of LAPACK's pivoted LU; the two
+agree to rounding times the square of the Jacobian's condition number.
 
 Where heyoka cannot be imported, or ``BIPEDLAB_BACKEND=scipy`` switches it off (as for the passive
 dynamics), :func:`newton_step` is None and the solver runs its Python step.

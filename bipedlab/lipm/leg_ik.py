@@ -314,7 +314,7 @@ class ChainSolver:
     A control tick asks for a pose next to the last one, so one or two Newton steps from the last
     angles reach it. Each step is the module's damped Newton step, and keeps the angles within the
     joint limits (a target beyond them is reached as closely as they allow). The step runs compiled
-    (:mod:`bipedlab.lipm._chain_step`: heyoka, one function for every chain, ~20x faster) where
+    (:mod:`bipedlab.lipm._chain_step`: heyoka, one function for every chain, 10-20x faster) where
     heyoka is available, else in Python floats on the chain's constants (numpy's per-call cost on
     3-vectors is larger than the arithmetic here); the two agree to rounding.
 
