@@ -41,7 +41,7 @@ def test_keys_read_back_by_code_hash_equal_the_computed_ones():
     assert code_key(TorsoWalker) != code_key(CompassGait)
     assert code_key(type(get_model("rimless"))) is None  # made from a spec: always computed
     direct = json.loads(json.dumps(model_key(m)))  # as a JSON round trip gives it back
-    extra = (heyoka_backend.__file__,)  # as the backend asks for it
+    extra = heyoka_backend.KEY_SOURCES  # as the backend asks for it
     assert json.loads(json.dumps(keyed_by_code(TorsoWalker, "heyoka", lambda: model_key(m), extra)))
     assert keyed_by_code(TorsoWalker, "heyoka", lambda: 1 / 0, extra) == direct  # read from disk
 

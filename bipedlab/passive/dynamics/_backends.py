@@ -4,14 +4,9 @@ A backend provides ``tolerances(rtol, atol)``, ``step(...)`` (the hybrid step ma
 ``None`` (the default) is heyoka where it can be imported, else scipy with a one-line notice on
 stderr naming conda-forge's ``heyoka.py`` (heyoka's wheels on PyPI are for Linux x86-64 and aarch64
 only). ``BIPEDLAB_BACKEND=scipy`` forces that fallback (as if heyoka were missing);
-``BIPEDLAB_BACKEND=heyoka`` makes the default explicit.
-
-Given the model, :func:`get_backend` also checks that the backend can run it: the heyoka backend
-compiles one vector field and one set of fall guards per model, so a model whose phases have their
-own (a ``constraint`` or ``falls`` on a phase guard: the kneed walker's locked knee,
-:func:`~bipedlab.passive.models.base.phase_vector_fields`) runs on scipy by default (with a
-one-line notice on stderr), and asking for heyoka for it is a :class:`~bipedlab.errors.ParameterError`.
-On scipy the step Jacobian is the 5-point central difference of the step map.
+``BIPEDLAB_BACKEND=heyoka`` makes the default explicit. Both run every walker (phases with their
+own vector fields and falls included); on scipy the step Jacobian is the 5-point central difference
+of the step map.
 """
 
 from __future__ import annotations
@@ -63,22 +58,14 @@ def heyoka_available() -> bool:
 _NOTIFIED = []
 
 
-_PHASE_NOTIFIED: set = set()
-
-
-def get_backend(name: str | None = None, model=None):
-    """The backend called ``name``, checked against ``model`` when given.
-
-    With ``model``, a backend that can run it: None gives scipy for a model with per-phase vector
-    fields (see the module docstring).
+def get_backend(name: str | None = None):
+    """The backend called ``name``.
 
     Parameters
     ----------
     name : {"heyoka", "scipy", None}
         Backend name (case-insensitive); None: heyoka where available (and not switched off by
         ``BIPEDLAB_BACKEND``), else scipy.
-    model : WalkerModel, optional
-        The walker the backend will run.
 
     Returns
     -------
@@ -88,26 +75,9 @@ def get_backend(name: str | None = None, model=None):
     Raises
     ------
     ParameterError
-        For an unknown name (or ``BIPEDLAB_BACKEND`` value), for "heyoka" where it is not available,
-        or for "heyoka" with a model it cannot run.
+        For an unknown name (or ``BIPEDLAB_BACKEND`` value), or for "heyoka" where it is not
+        available.
     """
-    if model is not None and _has_phase_fields(model):
-        key = None if name is None else str(name).strip().lower()
-        if key == "heyoka":
-            raise ParameterError(
-                "backend",
-                name,
-                f"scipy: the {model.name} walker's phases have their own vector fields, "
-                "which the heyoka backend does not integrate",
-            )
-        if key is None and model.name not in _PHASE_NOTIFIED:
-            _PHASE_NOTIFIED.add(model.name)
-            print(
-                f"bipedlab: the {model.name} walker runs on the scipy backend (its phases "
-                "have their own vector fields); step Jacobians by finite differences",
-                file=sys.stderr,
-            )
-        return get_backend("scipy" if key is None else name)
     if name is None:
         # the common call: the default for the environment as it is now (read at every call: tests
         # and users switch it at run time), resolved once per value
@@ -131,20 +101,6 @@ def get_backend(name: str | None = None, model=None):
 
 
 _DEFAULT: dict[str, object] = {}
-
-
-_PHASE_FIELDS: dict[type, bool] = {}
-
-
-def _has_phase_fields(model) -> bool:
-    """Whether ``model`` has per-phase vector fields, looked up once per model class (the step map
-    asks at every call; the phase structure is the class's, whatever the parameter values)."""
-    found = _PHASE_FIELDS.get(type(model))
-    if found is None:
-        from bipedlab.passive.models.base import phase_vector_fields
-
-        found = _PHASE_FIELDS[type(model)] = phase_vector_fields(model)
-    return found
 
 
 def _default_backend():

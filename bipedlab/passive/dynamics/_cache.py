@@ -139,3 +139,50 @@ def _flock(f) -> None:
     except ImportError:  # not POSIX: atomic replacement alone keeps readers safe
         return
     fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+
+
+def keyed(cls: type, what: str, compute: Callable[[], Any], extra: tuple[str, ...] = ()) -> Any:
+    """``compute()`` (a JSON value) for the model class ``cls``, read back from the cache while the
+    code and the spec it comes from are unchanged (no sympy work on a warm start).
+
+    :func:`~bipedlab.passive.models.derivation.keyed_by_code` for a class defined in a module's
+    source; for a spec walker the key is its spec's text with the code of the spec walkers' module
+    (their class is made at run time).
+
+    Parameters
+    ----------
+    cls : type
+        The model class.
+    what : str
+        Name of the value.
+    compute : callable
+        ``() -> value``, JSON-serialisable.
+    extra : tuple of str
+        Further source files the value depends on.
+
+    Returns
+    -------
+    The value.
+    """
+    from bipedlab._io import atomic_write
+    from bipedlab.passive.models.derivation import code_key, keyed_by_code
+    from bipedlab.passive.models.spec import SpecWalker, WalkerSpec
+
+    spec = getattr(cls, "spec", None)
+    if code_key(cls, extra) is not None or not isinstance(spec, WalkerSpec):
+        return keyed_by_code(cls, what, compute, extra)
+    base = code_key(SpecWalker, extra)
+    if base is None:
+        return compute()
+    key = hashlib.sha256((base + "\0" + spec.text).encode()).hexdigest()[:24]
+    path = cache_dir() / f"code_spec_{what}_{key}.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        pass
+    value = compute()
+    try:
+        atomic_write(path, json.dumps(value))
+    except OSError:  # a read-only cache: computed again next time
+        pass
+    return value

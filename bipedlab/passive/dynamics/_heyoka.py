@@ -1,49 +1,46 @@
 """The heyoka backend: Taylor integration compiled by LLVM, exact events, SIMD batches, variational
-equations, for any walker model, generated from its :class:`~bipedlab.passive.models.derivation.Definition`.
+equations, for any walker model, generated from its derivation (:mod:`._heyoka_system`).
 
-The system
-----------
-From :func:`~bipedlab.passive.models.derivation.derive` (sympy), with the parameter-only
-subexpressions hoisted into run-time parameters ``k``
-(:func:`~bipedlab.passive.models.derivation.hoist_parameters`):
+One compiled integrator per model class and tolerance serves every phase, slope, input, parameter
+set and thread (all run-time parameters): the step opens the phase gates one after the other, each
+phase ending at the one phase event (a terminal event, heel strike the last), a fall guard's event
+ending the step as a :class:`~bipedlab.passive.dynamics.Fall`. Between phases the step applies the
+guard's jump: a lock impact (a knee strike) as one compiled function, or the model's own Python
+``jump`` where it is not a lock impact. Heel strike is one compiled function of ``x-`` (impact,
+relabelling, step length, energy lost) unless the model overrides ``impact`` or its relabelling is
+not affine. A spec walker's start falls are decided by one compiled function of the start state.
+The compiled functions take their run-time values as inputs (``x``, ``k``, slope): heyoka.py's call
+costs about 4 us, and 3 us more with a parameter array.
 
-* ``x' = (q', M(q)^-1 (B(q) u - h(q, q')))``: the solve is an ``L D L^T`` elimination written as
-  heyoka expressions (heyoka has no linear-solve primitive; the mass matrix is symmetric positive
-  definite, so no pivoting is needed; entries that are identically 0 are skipped);
-* run-time parameters, in order: ``k`` (values from the model's parameters by a compiled function),
-  the slope, the inputs ``u``, one gate per phase guard. One compiled integrator serves every slope,
-  input, parameter set and thread;
-* the events: phase guard ``i`` is the terminal event ``gate_i g_i + (1 - gate_i)`` with its direction
-  (a constant 1, never zero, unless its gate is open: the step opens the gates one after the other,
-  per lane in a batch), each fall guard a terminal event armed throughout.
+The variational integrator (``var_ode_sys``, first order in ``x0`` and the inputs) gives
+``Phi = dx/dx0`` and ``Psi = dx/du``; at each phase guard the step applies the saltation matrix
+``D Delta + (f+ - D Delta f-) g_x^T / (g_x . f-)`` (``f-``, ``f+`` the fields before and after, the
+jump's derivative ``D Delta`` and the guard's gradient ``g_x`` compiled, exact), so that a knee
+strike, its lock and its change of field are in the Jacobian; heel strike's is combined in
+:func:`~bipedlab.passive.dynamics.step_jacobian`.
 
-The jump (plastic impact + relabelling) is one compiled function of ``x-`` (batch-capable): the
-floating-base impact ``D_e (q_e'+ - q_e'-) = E^T F``, ``E q_e'+ = 0``, solved through the Schur
-complement ``F = -(E D_e^-1 E^T)^-1 E q_e'-`` (``D_e`` positive definite: ``L D L^T`` again; a 2x2
-closed form for ``F``), or a singular-limit model's closed-form impact; then the relabelling as the
-affine map read off ``model.relabel``. It also returns the step length and the energy lost. Its
-derivative ``D Delta`` and the heel-strike guard's gradient are compiled from heyoka's symbolic
-derivatives (``diff_tensors``): exact, no stencil. Models that override ``impact`` (or whose
-relabelling is not affine) keep their own Python jump.
-
-The variational integrator is ``var_ode_sys(sys, [x, u], order=1)``: ``Phi = dx/dx0`` and
-``Psi = dx/du`` integrated with the state, same events.
-
-All compiled objects live in the on-disk cache (:mod:`bipedlab.passive.dynamics._cache`).
+Batches: :mod:`._heyoka_lanes`. All compiled objects live in the on-disk cache
+(:mod:`bipedlab.passive.dynamics._cache`).
 """
 
 from __future__ import annotations
 
+import hashlib
 import threading
-from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import heyoka as hy
 import numpy as np
 import sympy as sp
 
-from bipedlab.errors import ParameterError
+from bipedlab.errors import GaitNotFoundError, ParameterError
 from bipedlab.passive.dynamics import _cache
+from bipedlab.passive.dynamics._heyoka_system import (
+    affine_relabel,
+    build_system,
+    symbolic_spec,
+)
 from bipedlab.passive.dynamics._results import (
     DEFAULT_ATOL,
     DEFAULT_RTOL,
@@ -53,42 +50,31 @@ from bipedlab.passive.dynamics._results import (
     Trajectory,
     finish_step,
 )
-from bipedlab.passive.models.base import WalkerModel
-from bipedlab.passive.models.derivation import Derived, derive, hoist_parameters, keyed_by_code
+from bipedlab.passive.models.base import WalkerModel, phase_constraint
+from bipedlab.passive.models.derivation import Derived, derive
+from bipedlab.passive.models.spec import START_TOL
 
-#: lanes of the batch integrator (a multiple of the SIMD width: fewer stops per lane-step)
-BATCH_LANES = 4 * max(1, hy.recommended_simd_size())
-_EV_POS = {
+_EV_DIR = {
     1: hy.event_direction.positive,
     -1: hy.event_direction.negative,
     0: hy.event_direction.any,
 }
 _TIME_LIMIT = int(hy.taylor_outcome.time_limit)
-
-
-def _relabel_map(model: WalkerModel) -> tuple[np.ndarray, np.ndarray] | None:
-    """``relabel`` as an affine map ``c + R x`` (None if it is not affine)."""
-    n = model.n_x
-    c = np.asarray(model.relabel(np.zeros(n)), dtype=float)
-    R = np.empty((n, n))
-    for j in range(n):
-        e = np.zeros(n)
-        e[j] = 1.0
-        R[:, j] = np.asarray(model.relabel(e), dtype=float) - c
-    rng = np.random.default_rng(7)
-    for _ in range(3):
-        x = rng.normal(size=n)
-        if not np.allclose(c + R @ x, model.relabel(x), rtol=0, atol=1e-13):
-            return None
-    return R, c
+_SUCCESS = int(hy.taylor_outcome.success)
+#: the source files the compiled objects are generated by (part of their cache key)
+KEY_SOURCES = (__file__, str(Path(__file__).with_name("_heyoka_system.py")))
+#: step (rad) of the 5-point stencil of a model's own Python jump (impact, or intermediate jump)
+IMPACT_STEP = 1e-3
+#: |difference| below which the compiled lock impact is taken to be a guard's Python jump
+JUMP_CHECK_TOL = 1e-10
 
 
 def compiled_jump(model: WalkerModel) -> bool:
-    """Whether the compiled jump is the model's.
+    """Whether the compiled heel-strike jump is the model's.
 
     True when ``impact`` and ``impact_velocity`` are not overridden (or, for a singular-limit model,
-    its ``impact_velocity`` is the generated closed form), the relabelling is affine and ``D_e`` is
-    invertible.
+    its ``impact_velocity`` is the generated closed form and heel strike holds no constraint), the
+    relabelling is affine and ``D_e`` is invertible.
 
     Parameters
     ----------
@@ -98,16 +84,16 @@ def compiled_jump(model: WalkerModel) -> bool:
     Returns
     -------
     bool
-        Whether :class:`Compiled`'s jump function may replace ``model.impact``.
+        Whether the compiled jump may replace ``model.impact``.
     """
     cls = type(model)
-    if cls.impact is not WalkerModel.impact or _relabel_map(model) is None:
+    if cls.impact is not WalkerModel.impact or affine_relabel(model) is None:
         return False
     # asked of the derivation, not of the generated module: on a cold cache the backend needs the
     # derivation anyway, and generating the module's source costs ~1 s more (torso walker)
     d = derive(model.definition())
     if d.impact is not None:
-        return True  # the model's impact_velocity calls the same generated expression
+        return phase_constraint(model.phase_guards()[-1], model.n_q) is None
     return cls.impact_velocity is WalkerModel.impact_velocity and _regular_floating_inertia(
         model, d
     )
@@ -127,213 +113,30 @@ def _regular_floating_inertia(model: WalkerModel, d: Derived) -> bool:
     return bool(np.linalg.cond(De) < 1e10)
 
 
-def _ldl_solve(M: list[list[Any]], cols: list[list[Any]]) -> list[list[Any]]:
-    """``M^-1 b`` for each ``b`` in ``cols`` as expressions (``None`` entries are zero)."""
-    n = len(M)
-    L = [[None] * n for _ in range(n)]
-    Dinv = [None] * n
-    D = [None] * n
-    for j in range(n):
-        s = M[j][j]
-        for k in range(j):
-            if L[j][k] is not None:
-                s = s - L[j][k] * L[j][k] * D[k]
-        D[j] = s
-        Dinv[j] = 1.0 / s
-        for i in range(j + 1, n):
-            s = M[i][j]
-            for k in range(j):
-                if L[i][k] is not None and L[j][k] is not None:
-                    t = L[i][k] * L[j][k] * D[k]
-                    s = -t if s is None else s - t
-            L[i][j] = None if s is None else s * Dinv[j]
-    out = []
-    for b in cols:
-        y = list(b)
-        for i in range(n):
-            for k in range(i):
-                if L[i][k] is not None and y[k] is not None:
-                    y[i] = -L[i][k] * y[k] if y[i] is None else y[i] - L[i][k] * y[k]
-        z = [None if y[i] is None else y[i] * Dinv[i] for i in range(n)]
-        for i in reversed(range(n)):
-            for k in range(i + 1, n):
-                if L[k][i] is not None and z[k] is not None:
-                    z[i] = -L[k][i] * z[k] if z[i] is None else z[i] - L[k][i] * z[k]
-        out.append(z)
-    return out
-
-
-def _z(e):
-    return 0.0 if e is None else e
-
-
-@dataclass
-class Symbolic:
-    """The heyoka expressions of one model (built from sympy on a cache miss only).
-
-    Attributes
-    ----------
-    x : list
-        State variables ``x0 .. x{n_x-1}`` (rad, rad/s).
-    sys : list
-        The ODE system ``(variable, rhs)``, parameters as in the module docstring.
-    k_values, p_vars : list
-        Hoisted parameter values as expressions in the model parameters ``p*``, and those variables.
-    events : list
-        ``(expr, direction)`` per phase guard (gated), then per fall guard.
-    jump, jump_jac, guard_grad, rhs : list
-        ``x+`` then step length (m) and energy loss (J); ``d x+ / d x-`` row-major; the heel-strike
-        guard's gradient; the vector field.
-    u_pars : list
-        The input parameters; ``n_k`` the number of hoisted parameters.
-    """
-
-    x: list
-    sys: list
-    k_values: list  # hoisted parameter values, expressions in the model parameters (vars p*)
-    p_vars: list
-    events: list  # (expr, direction) per phase guard, then per fall guard
-    jump: list  # x+ (n_x), step length, energy loss
-    jump_jac: list  # d x+ / d x- (n_x * n_x), row-major
-    guard_grad: list  # d g_heel / dx (n_x)
-    rhs: list  # f(x) (n_x)
-    u_pars: list
-    n_k: int
-
-
-def build_symbolic(model: WalkerModel) -> Symbolic:
-    """The heyoka expressions of ``model``: vector field, gated events, jump and its derivatives.
+def guard_key(model: WalkerModel) -> list | None:
+    """What a model's compiled events depend on beyond its class: None for a spec walker (its
+    guards keep the parameters as symbols), else its guards with their parameter values in them.
 
     Parameters
     ----------
     model : WalkerModel
-        The walker (its definition is derived with sympy, see :func:`derive`).
+        The walker.
 
     Returns
     -------
-    Symbolic
-        Everything :class:`Compiled` compiles.
+    list or None
+        ``(name, direction, srepr)`` of every guard (phases, their falls, the falls armed
+        throughout), or None.
     """
-    defn = model.definition()
-    d = derive(defn)
-    n, nx, nu = model.n_q, model.n_x, model.n_u
-    params = tuple(defn.params)
-    h = d.N + d.G
-    gx, xs, slope_s = zip(*[g.expression(nx) for g in model.phase_guards() + model.fall_guards()])
-    xsym = xs[0]
-    # every guard in the same symbols
-    gexprs = [
-        g.xreplace(dict(zip(xx, xsym)) | {s: slope_s[0]}) for g, xx, s in zip(gx, xs, slope_s)
-    ]
-    to_x = dict(zip(defn.q, xsym[:n])) | dict(zip(d.qd, xsym[n:]))
-    exprs = (
-        [d.M[i, j] for i in range(n) for j in range(n)]
-        + [h[i] for i in range(n)]
-        + [d.B[i, j] for i in range(n) for j in range(nu)]
-        + [d.De[i, j] for i in range(n + 2) for j in range(n + 2)]
-        + [d.E[i, j] for i in range(2) for j in range(n + 2)]
-        + [d.T, defn.swing_foot[0], defn.swing_foot[1]]
-        + (list(d.impact) if d.impact is not None else [])
-    )
-    exprs = [sp.sympify(e).xreplace(to_x) for e in exprs]
-    red, ksyms, kvals = hoist_parameters(exprs, params)
-    x = list(hy.make_vars(*[f"x{i}" for i in range(nx)]))
-    nk = len(ksyms)
-    par_slope = hy.par[nk]
-    u_pars = [hy.par[nk + 1 + j] for j in range(nu)]
-    s_dict = (
-        dict(zip(xsym, x)) | {s: hy.par[i] for i, s in enumerate(ksyms)} | {slope_s[0]: par_slope}
-    )
-
-    def H(e):
-        e = sp.sympify(e)
-        return None if e == 0 else hy.from_sympy(e, s_dict)
-
-    it = iter(red)
-    take = lambda k: [next(it) for _ in range(k)]  # noqa: E731
-    Ms = take(n * n)
-    hs = take(n)
-    Bs = take(n * nu)
-    Des = take((n + 2) ** 2)
-    Es = take(2 * (n + 2))
-    Ts, sfx, sfy = take(3)
-    imp = take(n) if d.impact is not None else None
-    M = [[H(Ms[i * n + j]) for j in range(n)] for i in range(n)]
-    rhs_q = []
-    for i in range(n):
-        e = None if H(hs[i]) is None else -H(hs[i])
-        for j in range(nu):
-            b = H(Bs[i * nu + j])
-            if b is not None:
-                e = b * u_pars[j] if e is None else e + b * u_pars[j]
-        rhs_q.append(e)
-    qdd = _ldl_solve(M, [rhs_q])[0]
-    q, qd = x[:n], x[n:]
-    sys = [(q[i], qd[i]) for i in range(n)] + [(qd[i], _z(qdd[i]) * 1.0) for i in range(n)]
-    n_ph = len(model.phase_guards())
-    gates = [hy.par[nk + 1 + nu + i] for i in range(n_ph)]
-    events = []
-    for i, g in enumerate(model.phase_guards()):
-        events.append((gates[i] * H(gexprs[i]) + (1.0 - gates[i]), g.direction))
-    for j, g in enumerate(model.fall_guards()):
-        events.append((H(gexprs[n_ph + j]) * 1.0, g.direction))
-    # the jump
-    if imp is not None:
-        qd_plus = [_z(H(e)) for e in imp]
-    else:
-        De = [[H(Des[i * (n + 2) + j]) for j in range(n + 2)] for i in range(n + 2)]
-        E = [[H(Es[i * (n + 2) + j]) for j in range(n + 2)] for i in range(2)]
-        qem = [None, None] + list(qd)
-        W = _ldl_solve(De, [E[0], E[1]])  # D_e^-1 E^T, by columns
-
-        def dot(a, b):
-            s = None
-            for ai, bi in zip(a, b):
-                if ai is not None and bi is not None:
-                    s = ai * bi if s is None else s + ai * bi
-            return _z(s)
-
-        S = [[dot(E[r], W[c]) for c in range(2)] for r in range(2)]
-        v = [dot(E[r], qem) for r in range(2)]
-        det = S[0][0] * S[1][1] - S[0][1] * S[1][0]
-        F0 = -(S[1][1] * v[0] - S[0][1] * v[1]) / det
-        F1 = -(S[0][0] * v[1] - S[1][0] * v[0]) / det
-        qd_plus = [qd[i] + _z(W[0][i + 2]) * F0 + _z(W[1][i + 2]) * F1 for i in range(n)]
-    R, c = _relabel_map(model) if _relabel_map(model) is not None else (np.eye(nx), np.zeros(nx))
-    post = list(q) + list(qd_plus)
-    x_plus = []
-    for i in range(nx):
-        e = float(c[i]) + 0.0 * x[0]
-        for j in range(nx):
-            if R[i, j] != 0.0:
-                e = e + float(R[i, j]) * post[j]
-        x_plus.append(e)
-    T = H(Ts)
-    T_plus = hy.subs(T, dict(zip([str(v) for v in x], x_plus)))
-    length = hy.sqrt(_z(H(sfx)) ** 2 + _z(H(sfy)) ** 2)
-    jump = x_plus + [length, T - T_plus]
-    jac = hy.diff_tensors(x_plus, diff_args=x, diff_order=1).jacobian
-    ggrad = hy.diff_tensors([H(gexprs[n_ph - 1])], diff_args=x, diff_order=1).jacobian
-    p_vars = list(hy.make_vars(*[f"p{i}" for i in range(len(params))])) if params else []
-    pd = {s: v for s, v in zip(params, p_vars)}
-    k_values = [
-        hy.from_sympy(sp.sympify(v), pd) * 1.0 if v.free_symbols else hy.expression(float(v))
-        for v in kvals
-    ]
-    rhs = [e for _, e in sys]
-    return Symbolic(
-        x=x,
-        sys=sys,
-        k_values=k_values,
-        p_vars=p_vars,
-        events=events,
-        jump=jump,
-        jump_jac=[jac[i, j] for i in range(nx) for j in range(nx)],
-        guard_grad=[ggrad[0, j] for j in range(nx)],
-        rhs=rhs,
-        u_pars=u_pars,
-        n_k=nk,
-    )
+    if symbolic_spec(model) is not None:
+        return None
+    nx = model.n_x
+    out = []
+    for g in model.phase_guards():
+        out.append((g.name, g.direction, sp.srepr(g.expression(nx)[0])))
+        out += [(f.name, f.direction, sp.srepr(f.expression(nx)[0])) for f in g.falls]
+    out += [(g.name, g.direction, sp.srepr(g.expression(nx)[0])) for g in model.fall_guards()]
+    return out
 
 
 def model_key(model: WalkerModel) -> dict[str, Any]:
@@ -347,18 +150,29 @@ def model_key(model: WalkerModel) -> dict[str, Any]:
     Returns
     -------
     dict
-        The definition's key, the symbolic guards, the affine relabelling and the class path.
+        The definition's key, the guards (the spec's text for a spec walker), the phase
+        constraints and jumps, the affine relabelling and the class path.
     """
-    nx = model.n_x
-    guards = [
-        (g.name, g.direction, sp.srepr(g.expression(nx)[0]))
-        for g in model.phase_guards() + model.fall_guards()
-    ]
-    rl = _relabel_map(model)
+    spec = symbolic_spec(model)
+    rl = affine_relabel(model)
+    n = model.n_q
     return {
         "definition": model.definition().key(),
-        "guards": guards,
+        "spec": None if spec is None else hashlib.sha256(spec.text.encode()).hexdigest(),
+        "guards": guard_key(model),
+        "phases": [
+            (
+                g.name,
+                g.direction,
+                None if g.constraint is None else phase_constraint(g, n).tolist(),
+                g.jump is not None,
+                [(f.name, f.direction) for f in g.falls],
+            )
+            for g in model.phase_guards()
+        ],
+        "falls": [(g.name, g.direction) for g in model.fall_guards()],
         "relabel": None if rl is None else [rl[0].tolist(), rl[1].tolist()],
+        "heel_jump": compiled_jump(model),
         "class": f"{type(model).__module__}.{type(model).__qualname__}",
     }
 
@@ -383,43 +197,66 @@ class Compiled:
         self.name = model.name
         self.tol = tol
         self.n_x, self.n_q, self.n_u = model.n_x, model.n_q, model.n_u
-        self.phase_names = tuple(g.name for g in model.phase_guards())
-        self.fall_names = tuple(g.name for g in model.fall_guards())
-        self.n_ph = len(self.phase_names)
+        phases = model.phase_guards()
+        self.phase_names = tuple(g.name for g in phases)
+        self.n_ph = len(phases)
+        self.heel_name = self.phase_names[-1]
         # read back from the disk cache while the model's code is unchanged (no sympy work)
-        self._key = keyed_by_code(type(model), "heyoka", lambda: model_key(model), (__file__,))
-        self._model = model
-        self._sym: Symbolic | None = None
+        self._key = _cache.keyed(type(model), "heyoka", lambda: model_key(model), KEY_SOURCES)
+        self.model = model
+        self._sys = None
         self._lock = threading.RLock()
         self._objs: dict[str, Any] = {}
         self._k_cache: dict[bytes, np.ndarray] = {}
         f = self._get("funcs", self._build_funcs)
         self.n_k = f["n_k"]
-        self.k_fun, self.jump_fun, self.jac_fun, self.grad_fun, self.rhs_fun = (
-            f["k"],
-            f["jump"],
-            f["jac"],
-            f["grad"],
-            f["rhs"],
-        )
+        self.n_pe = f["n_phase_events"]
+        self.event_falls = tuple(f["event_falls"])
+        self.start_info = tuple(tuple(s) for s in f["start_info"])
+        self.k_fun, self.rhs_fun, self.grad_fun = f["k"], f["rhs"], f["grad"]
+        self.start_fun = f["start"]
         self.n_par = self.n_k + 1 + self.n_u + self.n_ph
         self.g0 = self.n_k + 1 + self.n_u  # index of the first gate
-        self.jump_ok = compiled_jump(model)  # per model class, as this object
-        # whether an intermediate phase guard carries a jump (then the step asks the model for it)
-        self.phase_jumps = any(g.jump is not None for g in model.phase_guards()[:-1])
+        self.n_in = self.n_x + self.n_k + 1  # inputs of the compiled jumps: x, k, slope
+        self.jump_ok = f["heel"] is not None
+        self.heel_fun, self.heel_jac = f["heel"], f["heel_jac"]
+        # per intermediate phase guard: "none", "lock" (compiled, checked against the model's
+        # jump) or "python" (the model's own)
+        self.jump_kind: list[str] = []
+        self.lock_funs: dict[int, Any] = {}
+        self.lock_jacs: dict[int, Any] = {}
+        for i, g in enumerate(phases[:-1]):
+            if g.jump is None:
+                self.jump_kind.append("none")
+            elif str(i) in f["locks"] and self._lock_matches(model, i, g, f["locks"][str(i)]):
+                self.jump_kind.append("lock")
+                self.lock_funs[i] = f["locks"][str(i)]
+                self.lock_jacs[i] = f["lock_jacs"][str(i)]
+            else:
+                self.jump_kind.append("python")
+        # whether the field changes at guard i (a constraint starts or ends there)
+        cons = [phase_constraint(g, self.n_q) for g in phases]
+        self.field_changes = [
+            not (
+                (cons[i] is None and cons[i + 1] is None)
+                or (
+                    cons[i] is not None
+                    and cons[i + 1] is not None
+                    and np.array_equal(cons[i], cons[i + 1])
+                )
+            )
+            for i in range(self.n_ph - 1)
+        ]
+        # the start falls: compiled for a spec walker, else the model's own (if it has any)
+        self.python_start = self.start_fun is None and bool(model.start_fall_names)
 
     # -- building ---------------------------------------------------------------------------
-    def sym(self) -> Symbolic:
-        """The model's :class:`Symbolic` expressions, built on first use.
-
-        Returns
-        -------
-        Symbolic
-            The expressions (built only on a cache miss of some compiled object).
-        """
-        if self._sym is None:
-            self._sym = build_symbolic(self._model)
-        return self._sym
+    def system(self):
+        """The model's :class:`~._heyoka_system.HeyokaSystem`, built on first use (only on a cache
+        miss of some compiled object)."""
+        if self._sys is None:
+            self._sys = build_system(self.model, compiled_jump(self.model))
+        return self._sys
 
     def _get(self, kind: str, build):
         with self._lock:
@@ -429,63 +266,70 @@ class Compiled:
             return self._objs[kind]
 
     def _build_funcs(self) -> dict[str, Any]:
-        s = self.sym()
+        s = self.system()
         kf = hy.cfunc(s.k_values, s.p_vars) if s.p_vars else None
         if kf is None and s.k_values:
             kf = hy.cfunc(s.k_values, [hy.make_vars("unused")])
+        last = len(self.phase_names) - 1
+        grads = [e for g in s.guard_grads for e in g]
         return {
             "n_k": s.n_k,
+            "n_phase_events": s.n_phase_events,
+            "event_falls": list(s.event_falls),
+            "start_info": [list(v) for v in s.start_info],
             "k": kf,
-            "jump": hy.cfunc(s.jump, s.x),
-            "jac": hy.cfunc(s.jump_jac, s.x),
-            "grad": hy.cfunc(s.guard_grad, s.x),
-            "rhs": hy.cfunc(s.rhs, s.x),
+            "rhs": hy.cfunc(s.fields, s.x),
+            "grad": hy.cfunc(grads, s.in_vars),
+            "heel": hy.cfunc(s.jumps[last], s.in_vars) if last in s.jumps else None,
+            "heel_jac": hy.cfunc(s.jump_jacs[last], s.in_vars) if last in s.jumps else None,
+            "locks": {str(i): hy.cfunc(v, s.in_vars) for i, v in s.jumps.items() if i != last},
+            "lock_jacs": {
+                str(i): hy.cfunc(v, s.in_vars) for i, v in s.jump_jacs.items() if i != last
+            },
+            "start": hy.cfunc(s.start, s.in_vars) if s.start else None,
         }
 
-    def _pars0(self) -> np.ndarray:
-        return np.zeros(self.n_par)
+    def _lock_matches(self, model: WalkerModel, i: int, guard, fun) -> bool:
+        """Whether the compiled lock impact at guard ``i`` is the guard's own jump (two states)."""
+        rng = np.random.default_rng(29)
+        for _ in range(2):
+            x = np.concatenate([rng.uniform(-0.4, 0.4, self.n_q), rng.uniform(-1, 1, self.n_q)])
+            ref = np.asarray(guard.jump(x.copy()), dtype=float)
+            got = fun(self.inputs(x, model.p, 0.05))[: self.n_x]
+            if ref.shape != got.shape or not np.allclose(got, ref, rtol=0, atol=JUMP_CHECK_TOL):
+                return False
+        return True
 
     def _build_scalar(self):
-        s = self.sym()
-        ev = [hy.t_event(e, direction=_EV_POS[d]) for e, d in s.events]
+        s = self.system()
+        ev = [hy.t_event(e, direction=_EV_DIR[d]) for e, d in s.events]
         return hy.taylor_adaptive(
-            s.sys, np.zeros(self.n_x), tol=self.tol, pars=self._pars0(), t_events=ev
-        )
-
-    def _build_batch(self):
-        s = self.sym()
-        run = hy.par[self.n_par]  # 1: the lane walks; 0: it is frozen (x' = 0, see walk_lanes)
-        sys = [(v, run * e) for v, e in s.sys]
-        ev = []
-        for i, (e, d) in enumerate(s.events):
-            if i < self.n_ph - 1:
-                cb = _OpenNext(self.g0 + i, i)
-            else:
-                cb = _Stop(0 if i == self.n_ph - 1 else i - self.n_ph + 1, self)
-            ev.append(hy.t_event_batch(e, direction=_EV_POS[d], callback=cb))
-        B = BATCH_LANES
-        return hy.taylor_adaptive_batch(
-            sys,
-            np.zeros((self.n_x, B)),
+            list(zip(s.x, s.fields)),
+            np.zeros(self.n_x),
             tol=self.tol,
-            pars=np.zeros((self.n_par + 1, B)),
+            pars=np.zeros(self.n_par),
             t_events=ev,
         )
 
     def _build_var(self):
-        s = self.sym()
-        vsys = hy.var_ode_sys(s.sys, args=list(s.x) + list(s.u_pars), order=1)
-        ev = [hy.t_event(e, direction=_EV_POS[d]) for e, d in s.events]
+        s = self.system()
+        vsys = hy.var_ode_sys(list(zip(s.x, s.fields)), args=list(s.x) + list(s.u_pars), order=1)
+        ev = [hy.t_event(e, direction=_EV_DIR[d]) for e, d in s.events]
         return hy.taylor_adaptive(
             vsys,
             np.zeros(self.n_x),
             tol=self.tol,
-            pars=self._pars0(),
+            pars=np.zeros(self.n_par),
             t_events=ev,
             # full (not compact) mode: the same compile time here (~0.2 s for the torso walker)
             # and half the run time of compact mode (0.47 vs 0.92 ms CPU per torso step)
             compact_mode=False,
         )
+
+    def _build_batch(self):
+        from bipedlab.passive.dynamics._heyoka_lanes import build_batch
+
+        return build_batch(self, self.system())
 
     # -- per-thread integrators ------------------------------------------------------------
     def integrator(self, kind: str):
@@ -513,8 +357,6 @@ class Compiled:
             }[kind]
             proto = self._get(kind, build)
             ta = local[key] = _copy(proto)
-            # the state as built: for the variational integrator, x = 0 and the identity/zero
-            # initial conditions of Phi and Psi
             local[key + ("init",)] = np.array(ta.state)
         return ta, local[key + ("init",)]
 
@@ -524,17 +366,16 @@ class Compiled:
         Returns
         -------
         _Scalar
-            The integrator ``ta`` with the views ``state``, ``pars`` and ``jump_pars``.
         """
         local = _LOCAL.__dict__.setdefault("scalar", {})
         r = local.get(id(self))
         if r is None:
             ta, _ = self.integrator("scalar")
-            r = local[id(self)] = _Scalar(ta)
+            r = local[id(self)] = _Scalar(ta, self.n_in)
         return r
 
     def set_pars(self, pv: np.ndarray, model: WalkerModel, slope: float, u: np.ndarray) -> None:
-        """Write the run-time parameters into ``pv`` (the integrator's parameter view; gates closed).
+        """Write the run-time parameters into ``pv`` (an integrator's parameter view; gates closed).
 
         Parameters
         ----------
@@ -551,6 +392,25 @@ class Compiled:
         pv[self.n_k] = slope
         pv[self.n_k + 1 : self.g0] = u
         pv[self.g0 :] = 0.0
+
+    def inputs(self, x: np.ndarray, p: np.ndarray, slope: float) -> np.ndarray:
+        """The input vector ``(x, k, slope)`` of the compiled jumps, guard gradients and start checks.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State ``(n_x,)``, rad and rad/s.
+        p : numpy.ndarray
+            The model's parameter values.
+        slope : float
+            Slope angle, rad.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_x + n_k + 1,)``.
+        """
+        return np.concatenate([x, self.k_values(p), [slope]])
 
     def k_values(self, p: np.ndarray) -> np.ndarray:
         """The hoisted parameters ``k`` for the parameter vector ``p`` (cached per value).
@@ -577,18 +437,48 @@ class Compiled:
             self._k_cache[key] = v
         return v
 
+    def start_fall(self, out: np.ndarray) -> str | None:
+        """The start fall the compiled checks' values ``out`` (``g, g', g''`` per check) decide.
+
+        The spec module's rule (:meth:`~bipedlab.passive.models.spec.SpecWalker.start_fall`): the
+        first check the start state lies on (``|g| <= START_TOL``) that holds, in order.
+
+        Parameters
+        ----------
+        out : numpy.ndarray
+            The start function's outputs at the start state.
+
+        Returns
+        -------
+        str or None
+        """
+        tol = START_TOL
+        for j, (name, at_rest, direction) in enumerate(self.start_info):
+            g, g1, g2 = out[3 * j], out[3 * j + 1], out[3 * j + 2]
+            if abs(g) > tol:
+                continue
+            if at_rest:
+                if abs(g1) <= tol and direction * g2 > 0.0:
+                    return name
+            elif direction * g1 > tol:
+                return name
+        return None
+
 
 class _Scalar:
-    """A scalar integrator and the views of its state and parameters, kept to save the cost of
-    asking heyoka for them at every step (the views stay valid while the integrator lives)."""
+    """A scalar integrator with the views of its state and parameters (kept: asking heyoka for them
+    costs at every step), the inputs of the compiled functions, and what they were last set to."""
 
-    __slots__ = ("ta", "state", "pars", "jump_pars")
+    __slots__ = ("ta", "state", "pars", "inp", "p", "slope", "u")
 
-    def __init__(self, ta):
+    def __init__(self, ta, n_in: int):
         self.ta = ta
         self.state = ta.state
         self.pars = ta.pars
-        self.jump_pars = None
+        self.inp = np.zeros(n_in)
+        self.p = None  # the parameter array, slope and input the views hold
+        self.slope = None
+        self.u = None
 
 
 def _call(cf, x: np.ndarray, pars: np.ndarray) -> np.ndarray:
@@ -604,12 +494,14 @@ def _copy(obj):
 
 _LOCAL = threading.local()
 _COMPILED: dict[tuple, Compiled] = {}
-_BY_TOL: dict[tuple, Compiled] = {}  # (model class, rtol, atol): the step's look-up
+_BY_TOL: dict[tuple, Compiled] = {}  # the step's look-up (see HeyokaBackend.compiled)
 _CLOCK = threading.Lock()
 
 
 def get_compiled(model: WalkerModel, tol: float) -> Compiled:
     """The :class:`Compiled` of ``model``'s class at ``tol``, made once per process (thread-safe).
+
+    A model whose guards hold its parameter values (not a spec walker) gets one per set of guards.
 
     Parameters
     ----------
@@ -623,7 +515,8 @@ def get_compiled(model: WalkerModel, tol: float) -> Compiled:
     Compiled
         The shared compiled object.
     """
-    key = (type(model), float(tol))
+    gk = guard_key(model)
+    key = (type(model), float(tol), None if gk is None else repr(gk))
     c = _COMPILED.get(key)
     if c is None:
         with _CLOCK:
@@ -633,21 +526,11 @@ def get_compiled(model: WalkerModel, tol: float) -> Compiled:
     return c
 
 
-def _code(oc: int, n_ph: int, n_fall: int) -> tuple[str, int]:
-    """``("phase", i)``, ``("fall", j)``, ``("time", 0)`` or ``("failed", 0)`` of an outcome."""
-    if -n_ph - n_fall <= oc <= -1:
-        i = -oc - 1
-        return ("phase", i) if i < n_ph else ("fall", i - n_ph)
-    if oc == _TIME_LIMIT:
-        return "time", 0
-    return "failed", 0
-
-
 class HeyokaBackend:
     """Taylor integration with heyoka (see the module docstring).
 
     Steps on the scalar integrator; Jacobians from the variational integrator (exact, no stencil);
-    batches on the SIMD batch integrator (:func:`walk_lanes`).
+    batches on the SIMD batch integrator (:mod:`._heyoka_lanes`).
     """
 
     name = "heyoka"
@@ -696,7 +579,10 @@ class HeyokaBackend:
         return max(t, 1e-15)
 
     def compiled(self, model: WalkerModel, rtol: float, atol: float) -> Compiled:
-        """The :class:`Compiled` of ``model`` at these tolerances (looked up once per triple).
+        """The :class:`Compiled` of ``model`` at these tolerances.
+
+        Looked up by class and tolerances (a spec walker), or by parameter values too (a model
+        whose guards hold them).
 
         Parameters
         ----------
@@ -708,64 +594,123 @@ class HeyokaBackend:
         Returns
         -------
         Compiled
-            The compiled object.
         """
-        c = _BY_TOL.get((type(model), rtol, atol))
+        cls = type(model)
+        c = _BY_TOL.get((cls, rtol, atol))
         if c is None:
-            c = _BY_TOL[type(model), rtol, atol] = get_compiled(model, self.tol(rtol, atol))
+            key = (cls, rtol, atol, model.params)
+            c = _BY_TOL.get(key)
+            if c is None:
+                c = get_compiled(model, self.tol(rtol, atol))
+                by_class = symbolic_spec(model) is not None
+                _BY_TOL[(cls, rtol, atol) if by_class else key] = c
         return c
 
     # -- one step --------------------------------------------------------------------------
-    def _run_phases(
-        self,
-        c: Compiled,
-        model: WalkerModel,
-        ta,
-        pv: np.ndarray,
-        t_max: float,
-        dense: bool,
-    ):
-        """Integrate the phases in order from the state in ``ta`` (its first ``n_x`` entries),
-        with the parameters already in ``pv`` (``ta``'s parameter view, gates closed).
+    def _load(self, c: Compiled, r: _Scalar, model: WalkerModel, slope: float, u: np.ndarray):
+        """Write the parameters into the scalar integrator's views where they changed."""
+        if model.p is not r.p or slope != r.slope:
+            c.set_pars(r.pars, model, slope, u)
+            r.inp[c.n_x : -1] = c.k_values(model.p)
+            r.inp[-1] = slope
+            r.p, r.slope, r.u = model.p, slope, u
+        elif u is not r.u:
+            r.pars[c.n_k + 1 : c.g0] = u
+            r.u = u
 
-        Returns ``(status, t, events, samples)`` with status "ok" (heel strike reached, state in
-        ``ta``) or a fall reason. The phase guard ``i`` is open while phase ``i`` runs: its event
-        (code ``-1 - i``) ends the phase."""
-        g0, n_ph = c.g0, c.n_ph
+    def _run_phases(self, c: Compiled, model: WalkerModel, ta, state, pv, inp, t_max, dense, var):
+        """Integrate the phases in order from the state in ``ta`` (gates closed in ``pv``).
+
+        Returns ``(status, t, events, samples, losses)``: status "ok" (heel strike reached, the
+        state in ``ta``) or a fall reason. Phase ``i`` runs with its gate open and ends at the phase
+        event; then the guard's jump (and, for the variational integrator ``var``, the saltation
+        of the flow's derivatives)."""
+        g0, n_ph, n_pe, nx = c.g0, c.n_ph, c.n_pe, c.n_x
         ta.time = 0.0
         ta.reset_cooldowns()
-        events, ts, xs = [], [], []
-        guards = model.phase_guards() if c.phase_jumps else None
+        events, ts, xs, losses = [], [], [], []
         for i in range(n_ph):
-            if i:
-                pv[g0 + i - 1] = 0.0
             pv[g0 + i] = 1.0
-            if dense:
-                t0 = ta.time
-                res = ta.propagate_until(t_max, c_output=True)
-                t1 = ta.time
-                tt = np.append(np.arange(t0, t1, DENSE_DT), t1)
-                ts.append(tt)
-                xs.append(np.atleast_2d(res[4](tt))[:, : c.n_x])
-            else:
-                res = ta.propagate_until(t_max)
+            try:
+                if dense:
+                    t0 = ta.time
+                    res = ta.propagate_until(t_max, c_output=True)
+                    t1 = ta.time
+                    tt = np.append(np.arange(t0, t1, DENSE_DT), t1)
+                    ts.append(tt)
+                    xs.append(np.atleast_2d(res[4](tt))[:, :nx])
+                else:
+                    res = ta.propagate_until(t_max)
+            finally:
+                pv[g0 + i] = 0.0
             oc = int(res[0])
-            if oc == -1 - i:
+            if -n_pe <= oc <= -1:
                 if dense:
                     events.append((c.phase_names[i], float(ta.time)))
-                if guards is not None and guards[i].jump is not None and i < n_ph - 1:
-                    ta.state[: c.n_x] = guards[i].jump(np.array(ta.state[: c.n_x]))
+                if i < n_ph - 1 and (c.jump_kind[i] != "none" or (var and c.field_changes[i])):
+                    losses.append(self._jump(c, model, i, state, pv, inp, var))
                     ta.reset_cooldowns()
                 continue
             samples = (ts, xs) if dense else None
-            kind, j = _code(oc, n_ph, len(c.fall_names))
-            if kind == "fall":
-                events.append((c.fall_names[j], float(ta.time)))
-                return c.fall_names[j], float(ta.time), events, samples
-            if kind == "time":
-                return "no_heel_strike", float(ta.time), events, samples
-            return "integration_failed", float(ta.time), events, samples
-        return "ok", float(ta.time), events, (ts, xs) if dense else None
+            if oc <= -1 - n_pe and -oc - 1 - n_pe < len(c.event_falls):
+                name = c.event_falls[-oc - 1 - n_pe]
+                events.append((name, float(ta.time)))
+                return name, float(ta.time), events, samples, losses
+            if oc == _TIME_LIMIT:
+                return "no_heel_strike", float(ta.time), events, samples, losses
+            return "integration_failed", float(ta.time), events, samples, losses
+        return "ok", float(ta.time), events, (ts, xs) if dense else None, losses
+
+    def _jump(self, c: Compiled, model, i: int, state, pv, inp, var: bool):
+        """The jump at phase guard ``i`` in place on ``state``; with ``var``, also the saltation of
+        the derivatives held after the state. Returns ``(guard name, energy lost)``."""
+        nx = c.n_x
+        kind = c.jump_kind[i]
+        x_minus = np.array(state[:nx])
+        inp[:nx] = x_minus
+        if kind == "lock":
+            out = c.lock_funs[i](inp)
+            x_plus, loss = out[:nx], float(out[nx])
+        elif kind == "python":
+            x_plus = np.asarray(model.phase_guards()[i].jump(x_minus.copy()), dtype=float)
+            loss = float(model.energy(x_minus)[0] - model.energy(x_plus)[0])
+        else:
+            x_plus, loss = x_minus, 0.0
+        if var:
+            # saltation: D Delta + (f+ - D Delta f-) g_x^T / (g_x . f-)
+            if kind == "lock":
+                Dd = c.lock_jacs[i](inp).reshape(nx, nx)
+            elif kind == "python":
+                from bipedlab.passive.dynamics._scipy import stencil
+
+                Dd = stencil(model.phase_guards()[i].jump, x_minus, IMPACT_STEP)
+            else:
+                Dd = np.eye(nx)
+            pf = np.array(pv)
+            pf[c.g0 + i] = 1.0
+            f_minus = _call(c.rhs_fun, x_minus, pf)
+            pf[c.g0 + i], pf[c.g0 + i + 1] = 0.0, 1.0
+            f_plus = _call(c.rhs_fun, x_plus, pf)
+            gx = c.grad_fun(inp)[i * nx : (i + 1) * nx]
+            gf = float(gx @ f_minus)
+            if not abs(gf) > 1e-12 * max(1.0, float(np.linalg.norm(gx) * np.linalg.norm(f_minus))):
+                raise GaitNotFoundError(
+                    f"the {c.phase_names[i]} guard is crossed tangentially: the step map is not "
+                    "differentiable there"
+                )
+            Xi = Dd + np.outer(f_plus - Dd @ f_minus, gx) / gf
+            V = np.array(state[nx:]).reshape(nx, -1)
+            state[nx:] = (Xi @ V).ravel()
+        state[:nx] = x_plus
+        return (c.phase_names[i], loss)
+
+    def _start(self, c: Compiled, r: _Scalar, model: WalkerModel, x0, slope) -> str | None:
+        if c.start_fun is not None:
+            r.inp[: c.n_x] = x0
+            return c.start_fall(c.start_fun(r.inp))
+        if c.python_start:
+            return model.start_fall(x0, slope)
+        return None
 
     def step(
         self,
@@ -804,30 +749,37 @@ class HeyokaBackend:
         """
         c = self.compiled(model, rtol, atol)
         r = c.scalar()
-        ta, pv = r.ta, r.pars
+        self._load(c, r, model, slope, u)
+        if c.start_info or c.python_start:
+            name = self._start(c, r, model, x0, slope)
+            if name is not None:
+                traj = Trajectory(np.zeros(1), x0[None, :].copy(), ()) if dense else None
+                return Fall(name, 0.0, x0.copy(), traj)
         r.state[:] = x0
-        c.set_pars(pv, model, slope, u)
-        status, t, events, samples = self._run_phases(c, model, ta, pv, t_max, dense)
+        status, t, events, samples, losses = self._run_phases(
+            c, model, r.ta, r.state, r.pars, r.inp, t_max, dense, False
+        )
         traj = None
         if dense:
             traj = Trajectory(np.concatenate(samples[0]), np.vstack(samples[1]), tuple(events))
-        x_minus = np.array(r.state)
+        inp = r.inp
+        nx = c.n_x
+        inp[:nx] = r.state
+        x_minus = inp[:nx].copy()
         if status != "ok":
             return Fall(status, t, x_minus, traj)
         if not c.jump_ok:
-            return finish_step(model, x_minus, t, traj)
-        jp = r.jump_pars
-        if jp is None:  # a view on the leading parameters the jump reads (slope, hoisted k)
-            jp = r.jump_pars = pv[: c.jump_fun.nparams]
-        out = c.jump_fun(x_minus, pars=jp)
-        nx = c.n_x
+            return finish_step(model, x_minus, t, traj, tuple(losses))
+        out = c.heel_fun(inp)
+        heel = float(out[nx + 1])
         return StepResult(
             x=out[:nx],
             time=t,
             x_minus=x_minus,
             step_length=float(out[nx]),
-            energy_loss=float(out[nx + 1]),
+            energy_loss=heel + sum(v for _, v in losses) if losses else heel,
             trajectory=traj,
+            impact_losses=(*losses, (c.heel_name, heel)),
         )
 
     # -- Jacobian --------------------------------------------------------------------------
@@ -851,31 +803,39 @@ class HeyokaBackend:
         Returns
         -------
         tuple
-            ``(Phi, Psi, f_minus, g_x, D_delta, result)``: the flow's derivatives ``dx/dx0``
-            ``(n_x, n_x)`` and ``dx/du`` ``(n_x, n_u)`` at heel strike, the vector field and the
+            ``(Phi, Psi, f_minus, g_x, D_delta, result)``: the derivatives ``dx/dx0``
+            ``(n_x, n_x)`` and ``dx/du`` ``(n_x, n_u)`` of the state just before heel strike at
+            fixed time (through the earlier phase guards' saltations), the vector field and the
             heel-strike guard's gradient at ``x-``, the jump's derivative ``(n_x, n_x)``, and the
             :class:`StepResult`. :func:`~bipedlab.passive.dynamics.step_jacobian` combines them.
 
         Raises
         ------
         GaitNotFoundError
-            If the walker falls during the step.
-        NotImplementedError
-            For a model with a jump at an intermediate phase guard.
+            If the walker falls during the step, or crosses a guard tangentially.
         """
-        from bipedlab.errors import GaitNotFoundError
-
         c = self.compiled(model, rtol, atol)
-        if any(g.jump is not None for g in model.phase_guards()[:-1]):
-            raise NotImplementedError("exact Jacobians through intermediate jumps")
         ta, init = c.integrator("var")
         nx, nu = c.n_x, c.n_u
+        inp = c.inputs(x0, model.p, slope)
+        if c.start_info or c.python_start:
+            name = (
+                c.start_fall(c.start_fun(inp))
+                if c.start_fun is not None
+                else model.start_fall(x0, slope)
+            )
+            if name is not None:
+                raise GaitNotFoundError(
+                    f"the walker fell ({name} at t = 0.000 s): the step map has no Jacobian there"
+                )
         st = init.copy()
         st[:nx] = x0
         ta.state[:] = st
         pv = ta.pars
         c.set_pars(pv, model, slope, u)
-        status, t, _, _ = self._run_phases(c, model, ta, pv, t_max, False)
+        status, t, _, _, losses = self._run_phases(
+            c, model, ta, ta.state, pv, inp, t_max, False, True
+        )
         if status != "ok":
             raise GaitNotFoundError(
                 f"the walker fell ({status} at t = {t:.3f} s): the step map has no Jacobian there"
@@ -884,221 +844,26 @@ class HeyokaBackend:
         x_minus = y[:nx].copy()
         V = y[nx:].reshape(nx, nx + nu)
         Phi, Psi = V[:, :nx], V[:, nx:]
-        pv = np.array(ta.pars)
-        fm = _call(c.rhs_fun, x_minus, pv)
-        gx = _call(c.grad_fun, x_minus, pv)
+        pf = np.array(pv)
+        pf[c.g0 + c.n_ph - 1] = 1.0
+        fm = _call(c.rhs_fun, x_minus, pf)
+        inp[:nx] = x_minus
+        gx = c.grad_fun(inp)[(c.n_ph - 1) * nx :]
         if c.jump_ok:
-            out = _call(c.jump_fun, x_minus, pv)
-            Dd = _call(c.jac_fun, x_minus, pv).reshape(nx, nx)
+            out = c.heel_fun(inp)
+            Dd = c.heel_jac(inp).reshape(nx, nx)
+            heel = float(out[nx + 1])
             result = StepResult(
                 x=out[:nx],
                 time=t,
                 x_minus=x_minus,
                 step_length=float(out[nx]),
-                energy_loss=float(out[nx + 1]),
+                energy_loss=heel + sum(v for _, v in losses),
+                impact_losses=(*losses, (c.heel_name, heel)),
             )
         else:
             from bipedlab.passive.dynamics._scipy import stencil
 
-            result = finish_step(model, x_minus, t, None)
+            result = finish_step(model, x_minus, t, None, tuple(losses))
             Dd = stencil(model.impact, x_minus, IMPACT_STEP)
         return Phi, Psi, fm, gx, Dd, result
-
-
-#: step (rad) of the 5-point stencil of a model's own Python impact map
-IMPACT_STEP = 1e-3
-
-
-class _OpenNext:
-    """Batch event callback of phase guard ``i`` (not the last): close its gate and open the next
-    one in that lane (applying the guard's own jump, if any), and let the batch go on."""
-
-    def __init__(self, gate: int, i: int):
-        self.gate, self.i = gate, i
-
-    def __call__(self, ta, d_sgn, lane: int) -> bool:
-        pv = ta.pars
-        pv[self.gate, lane] = 0.0
-        pv[self.gate + 1, lane] = 1.0
-        w = _LOCAL.walk
-        if w.guards is not None and w.guards[self.i].jump is not None:
-            st = ta.state
-            st[:, lane] = w.guards[self.i].jump(np.array(st[:, lane]))
-        return True
-
-
-class _Stop:
-    """Batch event callback of heel strike (code 0) or fall guard ``code - 1``: record the code and
-    the time in the walk's arrays, and freeze the lane (``run = 0``, gates closed) until the step's
-    end; the other lanes go on."""
-
-    def __init__(self, code: int, c: Compiled):
-        self.code, self.run, self.g0, self.g1 = code, c.n_par, c.g0, c.g0 + c.n_ph
-
-    def __call__(self, ta, d_sgn, lane: int) -> bool:
-        w = _LOCAL.walk
-        if w.code[lane] < 0:  # a frozen lane's guards are constant: never a second stop
-            w.code[lane] = self.code
-            w.t_stop[lane] = ta.time[lane]
-            pv = ta.pars
-            pv[self.run, lane] = 0.0
-            pv[self.g0 : self.g1, lane] = 0.0
-        return True
-
-
-class _Walk:
-    """What the batch callbacks of one thread write to (see :func:`walk_lanes`)."""
-
-    def __init__(self, B: int, guards):
-        self.code = np.full(B, -1, dtype=np.int64)
-        self.t_stop = np.zeros(B)
-        self.guards = guards
-
-
-def walk_lanes(
-    c: Compiled,
-    model: WalkerModel,
-    X: np.ndarray,
-    slope: float,
-    n_steps: int,
-    UFF: np.ndarray,
-    K: np.ndarray,
-    xr: np.ndarray,
-    t_max: float,
-):
-    """Walk the rows of ``X`` on this thread's batch integrator, ``BATCH_LANES`` at a time.
-
-    The lanes walk in lockstep, one step per ``propagate_until`` call: the event callbacks open the
-    next phase guard in a lane at mid-stance, and at heel strike or a fall record it and freeze the
-    lane (its right-hand side times ``run = 0``), so the call returns once per step of all lanes,
-    not once per event of one of them. Between calls, vectorised over the lanes: the compiled jump,
-    the inputs, and the lanes whose row is done take the next row. Each lane's arithmetic is its
-    own (its steps, its events), so a row's result does not depend on the other rows.
-
-    Returns ``(steps, codes, x, time)``.
-
-    Parameters
-    ----------
-    c : Compiled
-        The model's compiled object.
-    model : WalkerModel
-        The walker.
-    X : numpy.ndarray
-        Initial post-impact states ``(m, n_x)``, rad and rad/s.
-    slope : float
-        Slope angle, rad.
-    n_steps : int
-        Steps per row.
-    UFF, K, xr : numpy.ndarray
-        Feedforward inputs ``(m, n_u)`` (N m), gain ``(n_u, n_x)`` and reference state ``(n_x,)``:
-        ``u_k = UFF - K (x_k - xr)``.
-    t_max : float
-        No heel strike within this (s) ends a row with ``no_heel_strike``.
-    """
-    m = X.shape[0]
-    B = BATCH_LANES
-    nx, nu, n_ph, nk, g0 = c.n_x, c.n_u, c.n_ph, c.n_k, c.g0
-    n_fall = len(c.fall_names)
-    code_nhs, code_fail = n_fall + 1, n_fall + 2
-    ta, _ = c.integrator("batch")
-    pv, sv = ta.pars, ta.state  # views (n_par + 1, B) and (n_x, B)
-    w = _LOCAL.walk = _Walk(B, model.phase_guards() if c.phase_jumps else None)
-    steps = np.zeros(m, dtype=np.int64)
-    codes = np.zeros(m, dtype=np.int64)
-    t_walk = np.zeros(m)
-    x_out = X.copy()
-    row = np.full(B, -1, dtype=np.int64)  # the row each lane walks (-1: idle)
-    pv[:nk] = c.k_values(model.p)[:, None]
-    pv[nk] = slope
-    x_lane = np.zeros((B, nx))
-    nxt = 0
-    if n_steps > 0:
-        k = min(B, m)
-        row[:k] = np.arange(k)
-        x_lane[:k] = X[:k]
-        nxt = k
-    jp = c.jump_fun.nparams
-    tf = np.full(B, float(t_max))
-    zeros = np.zeros(B)
-    while (row >= 0).any():
-        alive = row >= 0
-        # start a step in every walking lane; idle lanes frozen
-        sv[:] = x_lane.T
-        ta.set_time(zeros)
-        ta.reset_cooldowns()
-        if nu:
-            # u = U - K (x - x_ref), summed term by term: the same operations in every lane
-            # (a matrix product's rounding can depend on how many rows it is given)
-            dx = x_lane - xr
-            for j in range(nu):
-                uj = UFF[np.maximum(row, 0), j].copy()
-                for i in range(nx):
-                    uj -= K[j, i] * dx[:, i]
-                pv[nk + 1 + j] = np.where(alive, uj, 0.0)
-        pv[g0 : g0 + n_ph] = 0.0
-        pv[g0, alive] = 1.0
-        pv[c.n_par] = alive
-        w.code[:] = -1
-        x_fail = {}
-        while True:
-            ta.propagate_until(tf)
-            free = alive & (w.code < 0)
-            if not free.any():  # the common case: every lane stopped in a callback
-                break
-            oc = np.array([int(q[0]) for q in ta.propagate_res], dtype=np.int64)
-            failed = free & (oc != _SUCCESS) & (oc != _TIME_LIMIT)
-            for lane in np.flatnonzero(failed):  # non-finite state: record it, freeze the lane
-                x_fail[lane] = np.array(sv[:, lane])
-                w.code[lane] = code_fail
-                w.t_stop[lane] = ta.time[lane]
-                sv[:, lane] = 0.0
-                pv[c.n_par, lane] = 0.0
-                pv[g0 : g0 + n_ph, lane] = 0.0
-            # a lane that neither stopped nor reached t_max: the batch stopped on another lane's
-            # error; go on with it
-            if not (free & ~failed & (oc == _SUCCESS)).any():
-                break
-        st = np.array(sv).T  # (B, n_x)
-        for lane, xf in x_fail.items():
-            st[lane] = xf
-        code = w.code
-        heel = alive & (code == 0)
-        ended = alive & ~heel
-        if heel.any():
-            lanes = np.flatnonzero(heel)
-            xm = np.ascontiguousarray(st[lanes].T)
-            if c.jump_ok:
-                # over all lanes, so that each lane goes through the same (SIMD) code path of the
-                # compiled function whichever lanes strike together
-                out = _call(c.jump_fun, np.ascontiguousarray(st.T), np.ascontiguousarray(pv[:jp]))
-                x_lane[lanes] = out[:nx, lanes].T
-            else:
-                x_lane[lanes] = [model.impact(xm[:, j]) for j in range(lanes.size)]
-            rr = row[lanes]
-            steps[rr] += 1
-            t_walk[rr] += w.t_stop[lanes]
-            done = lanes[steps[rr] >= n_steps]
-            x_out[row[done]] = x_lane[done]
-            ended[done] = True
-        if ended.any():
-            lanes = np.flatnonzero(ended & ~heel)
-            if lanes.size:
-                rr = row[lanes]
-                cl = code[lanes]
-                timeout = cl < 0  # no stop before t_max
-                codes[rr] = np.where(timeout, code_nhs, cl)
-                t_walk[rr] += np.where(timeout, np.array(ta.time)[lanes], w.t_stop[lanes])
-                x_out[rr] = st[lanes]
-            # the lanes whose row is done take the next rows
-            for lane in np.flatnonzero(ended):
-                if nxt < m:
-                    row[lane] = nxt
-                    x_lane[lane] = X[nxt]
-                    nxt += 1
-                else:
-                    row[lane] = -1
-                    x_lane[lane] = 0.0
-    return steps, codes, x_out, t_walk
-
-
-_SUCCESS = int(hy.taylor_outcome.success)

@@ -122,14 +122,14 @@ def walk_batch(
     UFF = _as_inputs(model, U, m)
     K, xr = _feedback(model, gain, x_ref)
     nthreads = _threads(threads)
-    b = get_backend(backend, model)
+    b = get_backend(backend)
     rtol, atol = b.tolerances(rtol, atol)
     reasons = fall_reasons(model)
     steps = np.zeros(m, dtype=np.int64)
     codes = np.zeros(m, dtype=np.int64)
     times = np.zeros(m)
     if b.name == "heyoka":
-        from bipedlab.passive.dynamics._heyoka import BATCH_LANES, walk_lanes
+        from bipedlab.passive.dynamics._heyoka_lanes import BATCH_LANES, walk_lanes
 
         c = b.compiled(model, rtol, atol)
         # fixed chunks (whatever the thread count) of a few batches each: a lane whose row is done

@@ -84,7 +84,7 @@ def step_map(
         t_max = model.time_limit
     if not t_max > 0:
         raise ParameterError("t_max", t_max, "t_max > 0 s")
-    b = get_backend(backend, model)
+    b = get_backend(backend)
     rtol, atol = b.tolerances(rtol, atol)
     return b.step(model, x, slope, u, dense, t_max, rtol, atol)
 

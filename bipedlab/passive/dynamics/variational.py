@@ -120,7 +120,7 @@ def step_jacobian(
         t_max = model.time_limit
     if not t_max > 0:
         raise ParameterError("t_max", t_max, "t_max > 0 s")
-    b = get_backend(backend, model)
+    b = get_backend(backend)
     rtol, atol = b.tolerances(rtol, atol)
     if b.name != "heyoka":
         A, B, r = b.jacobian(model, x, slope, u, t_max, rtol, atol)

@@ -239,9 +239,11 @@ def test_outcomes_are_reported_falls(model, gait):
     assert w.reasons[w.codes[1]] == "swing_foot_into_ground"
 
 
-def test_backend_choice_and_registry(model):
-    with pytest.raises(ParameterError, match="backend"):
-        step_map(model, GUESS, SLOPE, backend="heyoka")
+def test_both_backends_and_registry(model):
+    got = step_map(model, GUESS, SLOPE, backend="heyoka")
+    ref = step_map(model, GUESS, SLOPE, backend="scipy")
+    np.testing.assert_allclose(got.x, ref.x, rtol=0, atol=1e-9)
+    assert [n for n, _ in got.impact_losses] == ["knee_strike", "heel_strike"]
     assert isinstance(get_model("kneed"), KneedWalker)
     assert load_model("kneed", {"I_s": "0.001"}).params.I_s == 0.001
     with pytest.raises(ParameterError, match="m_t"):

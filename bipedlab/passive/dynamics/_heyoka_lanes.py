@@ -1,0 +1,360 @@
+"""Many walks on heyoka's SIMD batch integrator: each lane walks its own row, in rounds.
+
+A round integrates every lane from where it is to its next *stop*: a phase guard with a jump or a
+change of field (a knee strike), heel strike, or a fall. A lane that reaches its stop is frozen
+(its ``run`` parameter set to 0: its field, its clock and its falls are then constant) by the
+event's callback, which does nothing else; a phase guard without a jump or a change of field
+(mid-stance) just opens the next gate in its callback. The round's ``propagate_until`` returns once
+every lane has stopped, and the work between rounds is vectorised over the lanes: the compiled jumps
+(one call for all lanes), the start checks, the inputs of the next step, and the lanes whose row is
+done take the next row. So Python runs per round and per lane-event only in the two tiny callbacks,
+not per Taylor step.
+
+The time each lane spent in its step is a state, the clock ``c' = run * CLOCK_RATE``, so that no
+callback asks heyoka for the time. Each lane's arithmetic is its own (its steps, its events, its
+restarts at its own stops), so a row's result does not depend on the other rows, which lane it
+took, or which thread ran it.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import heyoka as hy
+import numpy as np
+
+from bipedlab.passive.dynamics._heyoka_system import CLOCK_RATE, HeyokaSystem, make_vars
+from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.models.spec import START_TOL
+
+#: lanes of the batch integrator (a multiple of the SIMD width: fewer stops per lane-step)
+BATCH_LANES = 4 * max(1, hy.recommended_simd_size())
+_EV_DIR = {
+    1: hy.event_direction.positive,
+    -1: hy.event_direction.negative,
+    0: hy.event_direction.any,
+}
+_TIME_LIMIT = int(hy.taylor_outcome.time_limit)
+_SUCCESS = int(hy.taylor_outcome.success)
+_LOCAL = threading.local()
+
+
+class _PhaseEvent:
+    """Callback of the phase event in a lane: open the next guard (a pass-through guard), or
+    freeze the lane at its stop (``stop = 0``); the other lanes go on."""
+
+    def __call__(self, ta, d_sgn, lane: int) -> bool:
+        w = _LOCAL.walk
+        i = w.phase[lane]
+        g = w.g0 + i
+        w.pv[g, lane] = 0.0
+        if w.through[i]:
+            w.pv[g + 1, lane] = 1.0
+            w.phase[lane] = i + 1
+        else:
+            w.pv[w.run, lane] = 0.0
+            w.stop[lane] = 0
+        return True
+
+
+class _FallEvent:
+    """Callback of a fall guard in a lane: freeze it with the fall's code."""
+
+    def __init__(self, code: int):
+        self.code = code
+
+    def __call__(self, ta, d_sgn, lane: int) -> bool:
+        w = _LOCAL.walk
+        if w.stop[lane] < 0:
+            w.stop[lane] = self.code
+            w.pv[w.run, lane] = 0.0
+            w.pv[w.g0 + w.phase[lane], lane] = 0.0
+        return True
+
+
+def build_batch(c, s: HeyokaSystem):
+    """The batch integrator of a :class:`~._heyoka.Compiled` (``BATCH_LANES`` lanes).
+
+    State: ``x`` then the clock; parameters: the scalar integrator's, then ``run``.
+    """
+    from bipedlab.passive.dynamics.batch import fall_reasons
+
+    run = hy.par[c.n_par]
+    clock = hy.make_vars("clock")
+    sys = [(v, run * e) for v, e in zip(s.x, s.fields)] + [(clock, run * CLOCK_RATE)]
+    reasons = fall_reasons(c.model)
+    ev = []
+    for j, (e, d) in enumerate(s.batch_events):
+        if j < s.n_phase_events:
+            cb = _PhaseEvent()
+        else:
+            cb = _FallEvent(reasons.index(s.event_falls[j - s.n_phase_events]))
+        ev.append(hy.t_event_batch(e, direction=_EV_DIR[d], callback=cb))
+    B = BATCH_LANES
+    return hy.taylor_adaptive_batch(
+        sys,
+        np.zeros((c.n_x + 1, B)),
+        tol=c.tol,
+        pars=np.zeros((c.n_par + 1, B)),
+        t_events=ev,
+    )
+
+
+class _Walk:
+    """What the callbacks of one thread's batch read and write: the parameter view, and per lane
+    its phase and its stop (-1 while it runs, 0 at its phase guard, else a fall's code)."""
+
+    def __init__(self, c, pv, B: int):
+        self.pv = pv
+        self.g0 = c.g0
+        self.run = c.n_par
+        self.phase = np.zeros(B, dtype=np.int64)
+        self.stop = np.full(B, -1, dtype=np.int64)
+        # a phase guard the lane passes without stopping: no jump, the same field after it
+        self.through = [
+            c.jump_kind[i] == "none" and not c.field_changes[i] for i in range(c.n_ph - 1)
+        ] + [False]
+
+
+_FEEDBACK: dict[tuple[int, int], object] = {}
+
+
+def feedback_function(n_x: int, n_u: int):
+    """``u = U - K (x - x_ref)`` compiled (one SIMD code path for every lane, summed in one
+    order), of the inputs ``(x, U, K row-major, x_ref)``; made once per size."""
+    key = (n_x, n_u)
+    f = _FEEDBACK.get(key)
+    if f is None:
+        x = make_vars("x", n_x)
+        U = make_vars("U", n_u)
+        K = make_vars("K", n_u * n_x)
+        xr = make_vars("r", n_x)
+        out = []
+        for j in range(n_u):
+            e = U[j]
+            for i in range(n_x):
+                e = e - K[j * n_x + i] * (x[i] - xr[i])
+            out.append(e)
+        f = _FEEDBACK[key] = hy.cfunc(out, x + U + K + xr)
+    return f
+
+
+def walk_lanes(
+    c,
+    model: WalkerModel,
+    X: np.ndarray,
+    slope: float,
+    n_steps: int,
+    UFF: np.ndarray,
+    K: np.ndarray,
+    xr: np.ndarray,
+    t_max: float,
+):
+    """Walk the rows of ``X`` on this thread's batch integrator, ``BATCH_LANES`` at a time.
+
+    Parameters
+    ----------
+    c : Compiled
+        The model's compiled object.
+    model : WalkerModel
+        The walker.
+    X : numpy.ndarray
+        Initial post-impact states ``(m, n_x)``, rad and rad/s.
+    slope : float
+        Slope angle, rad.
+    n_steps : int
+        Steps per row.
+    UFF, K, xr : numpy.ndarray
+        Feedforward inputs ``(m, n_u)`` (N m), gain ``(n_u, n_x)`` and reference state ``(n_x,)``:
+        ``u_k = UFF - K (x_k - xr)``.
+    t_max : float
+        No heel strike within this (s) in a step ends a row with ``no_heel_strike``.
+
+    Returns
+    -------
+    tuple
+        ``(steps, codes, x, time)`` as :class:`~bipedlab.passive.dynamics.BatchWalk`.
+    """
+    from bipedlab.passive.dynamics.batch import fall_reasons
+
+    m = X.shape[0]
+    B = BATCH_LANES
+    nx, nu, n_ph, nk, g0, run = c.n_x, c.n_u, c.n_ph, c.n_k, c.g0, c.n_par
+    reasons = fall_reasons(model)
+    code_nhs, code_fail = len(reasons) - 2, len(reasons) - 1
+    steps = np.zeros(m, dtype=np.int64)
+    codes = np.zeros(m, dtype=np.int64)
+    t_walk = np.zeros(m)
+    x_out = X.copy()
+    if n_steps == 0 or m == 0:
+        return steps, codes, x_out, t_walk
+    ta, _ = c.integrator("batch")
+    pv, sv = ta.pars, ta.state  # views (n_par + 1, B) and (n_x + 1, B)
+    w = _LOCAL.walk = _Walk(c, pv, B)
+    stop, phase = w.stop, w.phase
+    kv = c.k_values(model.p)
+    pv[:] = 0.0
+    pv[:nk] = kv[:, None]
+    pv[nk] = slope
+    inp = np.zeros((c.n_in, B))  # the compiled functions' inputs: x, k, slope per lane
+    inp[nx:-1] = kv[:, None]
+    inp[-1] = slope
+    fb = fin = None
+    if nu and np.any(K):
+        fb = feedback_function(nx, nu)
+        fin = np.zeros((2 * nx + nu + nu * nx, B))
+        fin[nx + nu : nx + nu + nu * nx] = K.reshape(-1)[:, None]
+        fin[nx + nu + nu * nx :] = xr[:, None]
+    u_rows = slice(nk + 1, nk + 1 + nu)
+    start_codes = np.array([reasons.index(name) for name, _, _ in c.start_info], dtype=np.int64)
+    row = np.full(B, -1, dtype=np.int64)  # the row each lane walks (-1: idle)
+    xs = np.zeros((nx, B))  # where each lane's next segment starts
+    tau = np.zeros(B)  # the time each lane has spent in its step, s
+    zeros = np.zeros(B)
+    nxt = 0
+
+    def begin(lanes: np.ndarray) -> np.ndarray:
+        """Start a step in the ``lanes`` (a mask) from ``xs``: the start checks, the step's
+        inputs, the first gate. Returns the mask of those whose step is a start fall."""
+        fell = np.zeros(B, dtype=bool)
+        if c.start_fun is not None:
+            inp[:nx] = xs
+            out = c.start_fun(inp)
+            code = np.full(B, -1, dtype=np.int64)
+            for j, (_, at_rest, d) in enumerate(c.start_info):
+                g, g1, g2 = out[3 * j], out[3 * j + 1], out[3 * j + 2]
+                if at_rest:  # at rest on the guard, accelerated across it
+                    hit = (np.abs(g1) <= START_TOL) & (d * g2 > 0.0)
+                else:  # moving across it
+                    hit = d * g1 > START_TOL
+                hit &= (np.abs(g) <= START_TOL) & (code < 0)
+                code[hit] = start_codes[j]
+            fell = lanes & (code >= 0)
+            if fell.any():
+                codes[row[fell]] = code[fell]
+        elif c.python_start:
+            for lane in np.flatnonzero(lanes):
+                name = model.start_fall(xs[:, lane].copy(), slope)
+                if name is not None:
+                    codes[row[lane]] = reasons.index(name)
+                    fell[lane] = True
+        if fell.any():
+            x_out[row[fell]] = xs[:, fell].T
+        go = lanes & ~fell
+        if nu:
+            if fb is not None:
+                fin[:nx] = xs
+                fin[nx : nx + nu] = UFF[np.maximum(row, 0)].T
+                pv[u_rows] = np.where(go, fb(fin), pv[u_rows])
+            else:
+                pv[u_rows] = np.where(go, UFF[np.maximum(row, 0)].T, pv[u_rows])
+        pv[g0 : g0 + n_ph, go] = 0.0
+        pv[g0, go] = 1.0
+        pv[run, go] = 1.0
+        tau[go] = 0.0
+        phase[go] = 0
+        return fell
+
+    def refill(lanes: np.ndarray) -> None:
+        """The ``lanes`` (a mask) give their rows up and take the next ones (idle when none is
+        left)."""
+        nonlocal nxt
+        while lanes.any():
+            new = np.zeros(B, dtype=bool)
+            for lane in np.flatnonzero(lanes):
+                if nxt < m:
+                    row[lane] = nxt
+                    xs[:, lane] = X[nxt]
+                    nxt += 1
+                    new[lane] = True
+                else:
+                    row[lane] = -1
+                    xs[:, lane] = 0.0
+                    pv[run, lane] = 0.0
+                    pv[g0 : g0 + n_ph, lane] = 0.0
+            lanes = begin(new) if new.any() else new
+
+    refill(np.ones(B, dtype=bool))
+    while True:
+        alive = row >= 0
+        if not alive.any():
+            break
+        sv[:nx] = xs
+        sv[nx] = tau * CLOCK_RATE
+        ta.set_time(zeros)
+        ta.reset_cooldowns()
+        tf = np.where(alive, t_max - tau, 0.0)
+        stop[:] = -1
+        x_fail = {}
+        while True:
+            ta.propagate_until(tf)
+            free = alive & (stop < 0)
+            if not free.any():  # the common case: every lane stopped in a callback
+                break
+            oc = np.array([int(q[0]) for q in ta.propagate_res], dtype=np.int64)
+            failed = free & (oc != _SUCCESS) & (oc != _TIME_LIMIT)
+            for lane in np.flatnonzero(failed):  # non-finite state: record it, freeze the lane
+                x_fail[lane] = np.array(sv[:, lane])
+                stop[lane] = code_fail
+                sv[:, lane] = 0.0
+                pv[run, lane] = 0.0
+                pv[g0 : g0 + n_ph, lane] = 0.0
+            # a lane that neither stopped nor reached t_max: the batch stopped on another lane's
+            # error; go on with it
+            if not (free & ~failed & (oc == _SUCCESS)).any():
+                break
+        st = np.array(sv)  # (n_x + 1, B)
+        for lane, xf in x_fail.items():
+            st[:, lane] = xf
+        t_end = st[nx] / CLOCK_RATE
+        reached = alive & (stop == 0)
+        heel = reached & (phase == n_ph - 1)
+        ended = alive & (stop != 0)  # falls, failures, and no stop before t_max
+        mid = reached & ~heel
+        if mid.any():
+            inp[:nx] = st[:nx]
+            for i in range(n_ph - 1):
+                lanes = mid & (phase == i)
+                if not lanes.any():
+                    continue
+                kind = c.jump_kind[i]
+                if kind == "lock":
+                    xs[:, lanes] = c.lock_funs[i](inp)[:nx, lanes]
+                elif kind == "python":
+                    g = model.phase_guards()[i]
+                    for lane in np.flatnonzero(lanes):
+                        xs[:, lane] = g.jump(st[:nx, lane].copy())
+                else:
+                    xs[:, lanes] = st[:nx, lanes]
+                tau[lanes] = t_end[lanes]
+                pv[g0 + i + 1, lanes] = 1.0
+                pv[run, lanes] = 1.0
+                phase[lanes] = i + 1
+        if heel.any():
+            if c.jump_ok:
+                # over all lanes, so that each lane goes through the same (SIMD) code path of the
+                # compiled function whichever lanes strike together
+                inp[:nx] = st[:nx]
+                xs[:, heel] = c.heel_fun(inp)[:nx, heel]
+            else:
+                for lane in np.flatnonzero(heel):
+                    xs[:, lane] = model.impact(st[:nx, lane].copy())
+            rr = row[heel]
+            steps[rr] += 1
+            t_walk[rr] += t_end[heel]
+            done = np.zeros(B, dtype=bool)
+            done[heel] = steps[rr] >= n_steps
+            if done.any():
+                x_out[row[done]] = xs[:, done].T
+                ended |= done
+            ended |= begin(heel & ~done)
+        other = ended & ~heel
+        if other.any():
+            rr = row[other]
+            so = stop[other]
+            codes[rr] = np.where(so < 0, code_nhs, so)
+            t_walk[rr] += t_end[other]
+            x_out[rr] = st[:nx, other].T
+        if ended.any():
+            refill(ended)
+    return steps, codes, x_out, t_walk
