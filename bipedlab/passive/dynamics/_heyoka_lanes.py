@@ -24,6 +24,7 @@ import heyoka as hy
 import numpy as np
 
 from bipedlab.passive.dynamics._heyoka_system import CLOCK_RATE, HeyokaSystem, make_vars
+from bipedlab.passive.dynamics._results import fall_reasons
 from bipedlab.passive.models.base import WalkerModel
 from bipedlab.passive.models.spec import START_TOL
 
@@ -77,8 +78,6 @@ def build_batch(c, s: HeyokaSystem):
 
     State: ``x`` then the clock; parameters: the scalar integrator's, then ``run``.
     """
-    from bipedlab.passive.dynamics.batch import fall_reasons
-
     run = hy.par[c.n_par]
     clock = hy.make_vars("clock")
     sys = [(v, run * e) for v, e in zip(s.x, s.fields)] + [(clock, run * CLOCK_RATE)]
@@ -175,8 +174,6 @@ def walk_lanes(
     tuple
         ``(steps, codes, x, time)`` as :class:`~bipedlab.passive.dynamics.BatchWalk`.
     """
-    from bipedlab.passive.dynamics.batch import fall_reasons
-
     m = X.shape[0]
     B = BATCH_LANES
     nx, nu, n_ph, nk, g0, run = c.n_x, c.n_u, c.n_ph, c.n_k, c.g0, c.n_par

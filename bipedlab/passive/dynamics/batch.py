@@ -17,7 +17,7 @@ import numpy as np
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive.dynamics._backends import get_backend
-from bipedlab.passive.dynamics._results import DEFAULT_T_MAX
+from bipedlab.passive.dynamics._results import DEFAULT_T_MAX, fall_reasons
 from bipedlab.passive.models.base import WalkerModel
 
 
@@ -35,34 +35,6 @@ class BatchWalk:
     x: np.ndarray
     time: np.ndarray
     reasons: tuple[str, ...]
-
-
-def fall_reasons(model: WalkerModel) -> tuple[str, ...]:
-    """Names of the codes of :func:`walk_batch`.
-
-    Parameters
-    ----------
-    model : WalkerModel
-        The walker.
-
-    Returns
-    -------
-    tuple of str
-        ``("ok", <fall guards>..., <phases' own fall guards>..., <start falls>...,
-        "no_heel_strike", "integration_failed")``: ``reasons[code]`` names a code.
-    """
-    phase_falls = []
-    for g in model.phase_guards():
-        for f in g.falls:
-            if f.name not in phase_falls and f.name not in [h.name for h in model.fall_guards()]:
-                phase_falls.append(f.name)
-    return (
-        ("ok",)
-        + tuple(g.name for g in model.fall_guards())
-        + tuple(phase_falls)
-        + tuple(model.start_fall_names)
-        + ("no_heel_strike", "integration_failed")
-    )
 
 
 def walk_batch(
