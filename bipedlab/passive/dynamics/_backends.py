@@ -4,7 +4,8 @@ A backend provides ``tolerances(rtol, atol)``, ``step(...)`` (the hybrid step ma
 ``None`` (the default) is heyoka where it can be imported, else scipy with a one-line notice on
 stderr naming conda-forge's ``heyoka.py`` (heyoka's wheels on PyPI are for Linux x86-64 and aarch64
 only). ``BIPEDLAB_BACKEND=scipy`` forces that fallback (as if heyoka were missing);
-``BIPEDLAB_BACKEND=heyoka`` makes the default explicit. Both run every walker (phases with their
+``BIPEDLAB_BACKEND=heyoka`` makes the default explicit; the variable is read once per process, when
+the default backend is first asked for. Both run every walker (phases with their
 own vector fields and falls included); on scipy the step Jacobian is the 5-point central difference
 of the step map.
 """
@@ -65,7 +66,7 @@ def get_backend(name: str | None = None):
     ----------
     name : {"heyoka", "scipy", None}
         Backend name (case-insensitive); None: heyoka where available (and not switched off by
-        ``BIPEDLAB_BACKEND``), else scipy.
+        ``BIPEDLAB_BACKEND``, read at the first such call), else scipy.
 
     Returns
     -------
@@ -79,13 +80,11 @@ def get_backend(name: str | None = None):
         available.
     """
     if name is None:
-        # the common call: the default for the environment as it is now (read at every call: tests
-        # and users switch it at run time), resolved once per value
-        raw = os.environ.get("BIPEDLAB_BACKEND", "")
-        b = _DEFAULT.get(raw)
-        if b is None:
-            b = _DEFAULT[raw] = _default_backend()
-        return b
+        # the common call (every step): the environment is read once per process, when the default
+        # is first asked for (reading os.environ costs 1-3 us, the step 45 us)
+        if not _DEFAULT:
+            _DEFAULT.append(_default_backend())
+        return _DEFAULT[0]
     key = str(name).strip().lower()
     if key == "scipy":
         return _scipy()
@@ -100,7 +99,7 @@ def get_backend(name: str | None = None):
     raise ParameterError("backend", name, f"one of {', '.join(NAMES)}")
 
 
-_DEFAULT: dict[str, object] = {}
+_DEFAULT: list = []
 
 
 def _default_backend():

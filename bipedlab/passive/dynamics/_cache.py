@@ -5,6 +5,7 @@ Where: ``$BIPEDLAB_CACHE/heyoka/`` (default ``~/.cache/bipedlab/heyoka/``; see
 ``<model>-<kind>-<key>.pkl``; the key is a SHA-256 over everything the compiled code depends on:
 
 * the model definition's key (its sympy description) and the symbolic guards, jump and relabelling,
+* the source of the code that generates them (:func:`source_key`),
 * the tolerance the integrator was compiled for,
 * the heyoka version and this backend's :data:`BACKEND_VERSION`,
 * the CPU (machine, model name and instruction-set flags: LLVM compiles for the host CPU).
@@ -52,6 +53,27 @@ def cpu_id() -> str:
     except OSError:
         pass
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@lru_cache(maxsize=None)
+def source_key(files: tuple[str, ...]) -> str:
+    """A hash of the source files that generate the compiled objects: a change to that code names
+    new cache files.
+
+    Parameters
+    ----------
+    files : tuple of str
+        Source file paths.
+
+    Returns
+    -------
+    str
+        16 hex digits.
+    """
+    h = hashlib.sha256()
+    for f in files:
+        h.update(Path(f).read_bytes())
+    return h.hexdigest()[:16]
 
 
 def heyoka_dir() -> Path:

@@ -49,6 +49,7 @@ from bipedlab.passive.dynamics._results import (
     StepResult,
     Trajectory,
     finish_step,
+    new_step,
 )
 from bipedlab.passive.models.base import WalkerModel, phase_constraint
 from bipedlab.passive.models.derivation import Derived, derive
@@ -220,6 +221,8 @@ class Compiled:
         self.n_in = self.n_x + self.n_k + 1  # inputs of the compiled jumps: x, k, slope
         self.jump_ok = f["heel"] is not None
         self.heel_fun, self.heel_jac = f["heel"], f["heel_jac"]
+        # the batch's: the feedback input and start checks at a state, and after heel strike
+        self.begin_fun, self.heel_begin_fun = f["begin"], f["heel_begin"]
         # per intermediate phase guard: "none", "lock" (compiled, checked against the model's
         # jump) or "python" (the model's own)
         self.jump_kind: list[str] = []
@@ -247,6 +250,8 @@ class Compiled:
             )
             for i in range(self.n_ph - 1)
         ]
+        # a jump between phases, or a change of field (the variational step's saltation)
+        self.jump_kind_any = any(k != "none" for k in self.jump_kind)
         # the start falls: compiled for a spec walker, else the model's own (if it has any)
         self.python_start = self.start_fun is None and bool(model.start_fall_names)
 
@@ -261,7 +266,12 @@ class Compiled:
     def _get(self, kind: str, build):
         with self._lock:
             if kind not in self._objs:
-                parts = dict(self._key, kind=kind, tol=None if kind == "funcs" else self.tol)
+                parts = dict(
+                    self._key,
+                    kind=kind,
+                    tol=None if kind == "funcs" else self.tol,
+                    code=_cache.source_key(KEY_SOURCES),
+                )
                 self._objs[kind] = _cache.load_or_build(f"{self.name}-{kind}", parts, build)
             return self._objs[kind]
 
@@ -287,6 +297,8 @@ class Compiled:
                 str(i): hy.cfunc(v, s.in_vars) for i, v in s.jump_jacs.items() if i != last
             },
             "start": hy.cfunc(s.start, s.in_vars) if s.start else None,
+            "begin": hy.cfunc(s.begin, s.walk_vars) if s.begin else None,
+            "heel_begin": hy.cfunc(s.heel_begin, s.walk_vars) if s.heel_begin else None,
         }
 
     def _lock_matches(self, model: WalkerModel, i: int, guard, fun) -> bool:
@@ -436,6 +448,26 @@ class Compiled:
                 v = np.asarray(self.k_fun(np.zeros(1)), dtype=float)
             self._k_cache[key] = v
         return v
+
+    def outcome(self, oc: int) -> str:
+        """The fall an integration outcome ``oc`` other than the phase event means.
+
+        Parameters
+        ----------
+        oc : int
+            heyoka's outcome code.
+
+        Returns
+        -------
+        str
+            A fall guard's name, ``"no_heel_strike"`` or ``"integration_failed"``.
+        """
+        j = -oc - 1 - self.n_pe
+        if oc < 0 and 0 <= j < len(self.event_falls):
+            return self.event_falls[j]
+        if oc == _TIME_LIMIT:
+            return "no_heel_strike"
+        return "integration_failed"
 
     def start_fall(self, out: np.ndarray) -> str | None:
         """The start fall the compiled checks' values ``out`` (``g, g', g''`` per check) decide.
@@ -652,13 +684,10 @@ class HeyokaBackend:
                     ta.reset_cooldowns()
                 continue
             samples = (ts, xs) if dense else None
-            if oc <= -1 - n_pe and -oc - 1 - n_pe < len(c.event_falls):
-                name = c.event_falls[-oc - 1 - n_pe]
+            name = c.outcome(oc)
+            if name in c.event_falls:
                 events.append((name, float(ta.time)))
-                return name, float(ta.time), events, samples, losses
-            if oc == _TIME_LIMIT:
-                return "no_heel_strike", float(ta.time), events, samples, losses
-            return "integration_failed", float(ta.time), events, samples, losses
+            return name, float(ta.time), events, samples, losses
         return "ok", float(ta.time), events, (ts, xs) if dense else None, losses
 
     def _jump(self, c: Compiled, model, i: int, state, pv, inp, var: bool):
@@ -755,16 +784,34 @@ class HeyokaBackend:
             if name is not None:
                 traj = Trajectory(np.zeros(1), x0[None, :].copy(), ()) if dense else None
                 return Fall(name, 0.0, x0.copy(), traj)
-        r.state[:] = x0
-        status, t, events, samples, losses = self._run_phases(
-            c, model, r.ta, r.state, r.pars, r.inp, t_max, dense, False
-        )
+        state = r.state
+        state[:] = x0
+        if dense or c.jump_kind_any:
+            status, t, events, samples, losses = self._run_phases(
+                c, model, r.ta, state, r.pars, r.inp, t_max, dense, False
+            )
+        else:  # the phases one after the other, no jump between them (the common case)
+            ta, pv, g0, n_pe = r.ta, r.pars, c.g0, c.n_pe
+            ta.time = 0.0
+            ta.reset_cooldowns()
+            losses = events = samples = ()
+            status = "ok"
+            for i in range(c.n_ph):
+                pv[g0 + i] = 1.0
+                try:
+                    oc = int(ta.propagate_until(t_max)[0])
+                finally:
+                    pv[g0 + i] = 0.0
+                if not -n_pe <= oc <= -1:
+                    status = c.outcome(oc)
+                    break
+            t = ta.time
         traj = None
         if dense:
             traj = Trajectory(np.concatenate(samples[0]), np.vstack(samples[1]), tuple(events))
         inp = r.inp
         nx = c.n_x
-        inp[:nx] = r.state
+        inp[:nx] = state
         x_minus = inp[:nx].copy()
         if status != "ok":
             return Fall(status, t, x_minus, traj)
@@ -772,14 +819,14 @@ class HeyokaBackend:
             return finish_step(model, x_minus, t, traj, tuple(losses))
         out = c.heel_fun(inp)
         heel = float(out[nx + 1])
-        return StepResult(
-            x=out[:nx],
-            time=t,
-            x_minus=x_minus,
-            step_length=float(out[nx]),
-            energy_loss=heel + sum(v for _, v in losses) if losses else heel,
-            trajectory=traj,
-            impact_losses=(*losses, (c.heel_name, heel)),
+        return new_step(
+            out[:nx],
+            t,
+            x_minus,
+            float(out[nx]),
+            heel + sum(v for _, v in losses) if losses else heel,
+            traj,
+            (*losses, (c.heel_name, heel)),
         )
 
     # -- Jacobian --------------------------------------------------------------------------

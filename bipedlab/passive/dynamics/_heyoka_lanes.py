@@ -23,7 +23,7 @@ import threading
 import heyoka as hy
 import numpy as np
 
-from bipedlab.passive.dynamics._heyoka_system import CLOCK_RATE, HeyokaSystem, make_vars
+from bipedlab.passive.dynamics._heyoka_system import CLOCK_RATE, HeyokaSystem
 from bipedlab.passive.dynamics._results import fall_reasons
 from bipedlab.passive.models.base import WalkerModel
 from bipedlab.passive.models.spec import START_TOL
@@ -115,29 +115,6 @@ class _Walk:
         ] + [False]
 
 
-_FEEDBACK: dict[tuple[int, int], object] = {}
-
-
-def feedback_function(n_x: int, n_u: int):
-    """``u = U - K (x - x_ref)`` compiled (one SIMD code path for every lane, summed in one
-    order), of the inputs ``(x, U, K row-major, x_ref)``; made once per size."""
-    key = (n_x, n_u)
-    f = _FEEDBACK.get(key)
-    if f is None:
-        x = make_vars("x", n_x)
-        U = make_vars("U", n_u)
-        K = make_vars("K", n_u * n_x)
-        xr = make_vars("r", n_x)
-        out = []
-        for j in range(n_u):
-            e = U[j]
-            for i in range(n_x):
-                e = e - K[j * n_x + i] * (x[i] - xr[i])
-            out.append(e)
-        f = _FEEDBACK[key] = hy.cfunc(out, x + U + K + xr)
-    return f
-
-
 def walk_lanes(
     c,
     model: WalkerModel,
@@ -177,6 +154,7 @@ def walk_lanes(
     m = X.shape[0]
     B = BATCH_LANES
     nx, nu, n_ph, nk, g0, run = c.n_x, c.n_u, c.n_ph, c.n_k, c.g0, c.n_par
+    last = n_ph - 1
     reasons = fall_reasons(model)
     code_nhs, code_fail = len(reasons) - 2, len(reasons) - 1
     steps = np.zeros(m, dtype=np.int64)
@@ -193,99 +171,109 @@ def walk_lanes(
     pv[:] = 0.0
     pv[:nk] = kv[:, None]
     pv[nk] = slope
-    inp = np.zeros((c.n_in, B))  # the compiled functions' inputs: x, k, slope per lane
-    inp[nx:-1] = kv[:, None]
-    inp[-1] = slope
-    fb = fin = None
-    if nu and np.any(K):
-        fb = feedback_function(nx, nu)
-        fin = np.zeros((2 * nx + nu + nu * nx, B))
-        fin[nx + nu : nx + nu + nu * nx] = K.reshape(-1)[:, None]
-        fin[nx + nu + nu * nx :] = xr[:, None]
+    # the compiled functions' inputs per lane: x, k, slope, U, K (row-major), x_ref
+    u0 = nx + nk + 1
+    inp = np.zeros((u0 + nu + nu * nx + nx, B))
+    inp[nx : u0 - 1] = kv[:, None]
+    inp[u0 - 1] = slope
+    inp[u0 + nu : u0 + nu + nu * nx] = K.reshape(-1)[: nu * nx, None]  # no input: K is 1 x n_x
+    inp[u0 + nu + nu * nx :] = xr[:, None]
     u_rows = slice(nk + 1, nk + 1 + nu)
-    start_codes = np.array([reasons.index(name) for name, _, _ in c.start_info], dtype=np.int64)
+    n_start = len(c.start_info)
+    start_codes = [reasons.index(name) for name, _, _ in c.start_info]
+    mids = any(not t for t in w.through[:-1])  # a lane may stop before heel strike
     row = np.full(B, -1, dtype=np.int64)  # the row each lane walks (-1: idle)
     xs = np.zeros((nx, B))  # where each lane's next segment starts
     tau = np.zeros(B)  # the time each lane has spent in its step, s
+    lsteps = np.zeros(B, dtype=np.int64)  # steps of the lane's row so far
+    ltime = np.zeros(B)  # and the time they took, s
+    stop_init = np.full(B, IDLE, dtype=np.int64)  # -1 where a lane walks
     zeros = np.zeros(B)
+    tf = np.zeros(B)
     nxt = 0
 
-    def begin(lanes: np.ndarray) -> np.ndarray:
-        """Start a step in the ``lanes`` (a mask) from ``xs``: the start checks, the step's
-        inputs, the first gate. Returns the mask of those whose step is a start fall."""
-        fell = np.zeros(B, dtype=bool)
-        if c.start_fun is not None:
-            inp[:nx] = xs
-            out = c.start_fun(inp)
-            code = np.full(B, -1, dtype=np.int64)
+    def finish(lanes, code, x_end) -> None:
+        """The rows of ``lanes`` (a mask) end with ``code`` (an array or a number) at ``x_end``."""
+        rr = row[lanes]
+        steps[rr] = lsteps[lanes]
+        t_walk[rr] = ltime[lanes]
+        codes[rr] = code if np.ndim(code) == 0 else code[lanes]
+        x_out[rr] = x_end[:, lanes].T
+
+    def start_falls(out: np.ndarray, lanes: np.ndarray) -> np.ndarray:
+        """The code of the start fall of each lane (-1: none) from the start checks ``out``."""
+        code = np.full(B, -1, dtype=np.int64)
+        if n_start:
             for j, (_, at_rest, d) in enumerate(c.start_info):
                 g, g1, g2 = out[3 * j], out[3 * j + 1], out[3 * j + 2]
                 if at_rest:  # at rest on the guard, accelerated across it
                     hit = (np.abs(g1) <= START_TOL) & (d * g2 > 0.0)
                 else:  # moving across it
                     hit = d * g1 > START_TOL
-                hit &= (np.abs(g) <= START_TOL) & (code < 0)
-                code[hit] = start_codes[j]
-            fell = lanes & (code >= 0)
-            if fell.any():
-                codes[row[fell]] = code[fell]
+                code[hit & (np.abs(g) <= START_TOL) & (code < 0)] = start_codes[j]
         elif c.python_start:
             for lane in np.flatnonzero(lanes):
                 name = model.start_fall(xs[:, lane].copy(), slope)
                 if name is not None:
-                    codes[row[lane]] = reasons.index(name)
-                    fell[lane] = True
-        if fell.any():
-            x_out[row[fell]] = xs[:, fell].T
-        go = lanes & ~fell
+                    code[lane] = reasons.index(name)
+        code[~lanes] = -1
+        return code
+
+    def go(lanes: np.ndarray, u) -> None:
+        """Start the step of ``lanes`` (a mask) from ``xs`` with the inputs ``u`` (n_u, B)."""
         if nu:
-            if fb is not None:
-                fin[:nx] = xs
-                fin[nx : nx + nu] = UFF[np.maximum(row, 0)].T
-                pv[u_rows] = np.where(go, fb(fin), pv[u_rows])
-            else:
-                pv[u_rows] = np.where(go, UFF[np.maximum(row, 0)].T, pv[u_rows])
-        pv[g0 : g0 + n_ph, go] = 0.0
-        pv[g0, go] = 1.0
-        pv[run, go] = 1.0
-        tau[go] = 0.0
-        phase[go] = 0
-        return fell
+            np.copyto(pv[u_rows], u, where=lanes)
+        np.copyto(pv[g0], 1.0, where=lanes)
+        np.copyto(pv[run], 1.0, where=lanes)
+        np.copyto(phase, 0, where=lanes)
+        np.copyto(tau, 0.0, where=lanes)
+        np.copyto(tf, t_max, where=lanes)
 
     def refill(lanes: np.ndarray) -> None:
-        """The ``lanes`` (a mask) give their rows up and take the next ones (idle when none is
-        left)."""
+        """The ``lanes`` (a mask) take the next rows (idle when none is left) and start them."""
         nonlocal nxt
         while lanes.any():
             new = np.zeros(B, dtype=bool)
             for lane in np.flatnonzero(lanes):
+                pv[g0 : g0 + n_ph, lane] = 0.0
                 if nxt < m:
                     row[lane] = nxt
                     xs[:, lane] = X[nxt]
+                    inp[u0 : u0 + nu, lane] = UFF[nxt, :nu]
+                    lsteps[lane] = 0
+                    ltime[lane] = 0.0
+                    stop_init[lane] = -1
                     nxt += 1
                     new[lane] = True
                 else:
                     row[lane] = -1
                     xs[:, lane] = 0.0
                     pv[run, lane] = 0.0
-                    pv[g0 : g0 + n_ph, lane] = 0.0
-            lanes = begin(new) if new.any() else new
+                    stop_init[lane] = IDLE
+                    tf[lane] = 0.0
+            if not new.any():
+                return
+            out = None
+            if c.begin_fun is not None:
+                inp[:nx] = xs
+                out = c.begin_fun(inp)
+            code = start_falls(out[nu:] if out is not None else None, new)
+            lanes = new & (code >= 0)
+            if lanes.any():
+                finish(lanes, code, xs)
+            go(new & ~lanes, out[:nu] if nu else None)
 
     refill(np.ones(B, dtype=bool))
-    while True:
-        alive = row >= 0
-        if not alive.any():
-            break
+    while (row >= 0).any():
         sv[:nx] = xs
         sv[nx] = tau * CLOCK_RATE
         ta.set_time(zeros)
         ta.reset_cooldowns()
-        tf = np.where(alive, t_max - tau, 0.0)
-        stop[:] = -1
+        stop[:] = stop_init
         x_fail = {}
         while True:
-            ta.propagate_until(tf)
-            free = alive & (stop < 0)
+            ta.propagate_until(tf - tau)
+            free = stop == -1
             if not free.any():  # the common case: every lane stopped in a callback
                 break
             oc = np.array([int(q[0]) for q in ta.propagate_res], dtype=np.int64)
@@ -300,58 +288,67 @@ def walk_lanes(
             # error; go on with it
             if not (free & ~failed & (oc == _SUCCESS)).any():
                 break
-        st = np.array(sv)  # (n_x + 1, B)
+        inp[:nx] = sv[:nx]
+        t_end = sv[nx] / CLOCK_RATE
         for lane, xf in x_fail.items():
-            st[:, lane] = xf
-        t_end = st[nx] / CLOCK_RATE
-        reached = alive & (stop == 0)
-        heel = reached & (phase == n_ph - 1)
-        ended = alive & (stop != 0)  # falls, failures, and no stop before t_max
-        mid = reached & ~heel
-        if mid.any():
-            inp[:nx] = st[:nx]
-            for i in range(n_ph - 1):
-                lanes = mid & (phase == i)
-                if not lanes.any():
-                    continue
-                kind = c.jump_kind[i]
-                if kind == "lock":
-                    xs[:, lanes] = c.lock_funs[i](inp)[:nx, lanes]
-                elif kind == "python":
-                    g = model.phase_guards()[i]
-                    for lane in np.flatnonzero(lanes):
-                        xs[:, lane] = g.jump(st[:nx, lane].copy())
-                else:
-                    xs[:, lanes] = st[:nx, lanes]
-                tau[lanes] = t_end[lanes]
-                pv[g0 + i + 1, lanes] = 1.0
-                pv[run, lanes] = 1.0
-                phase[lanes] = i + 1
+            inp[:nx, lane] = xf[:nx]
+        heel = (stop == 0) & (phase == last) if mids else stop == 0
+        ended = (stop != 0) & (stop != IDLE)  # falls, failures, and no stop before t_max
+        if ended.any():
+            ltime += np.where(ended, t_end, 0.0)
+            finish(ended, np.where(stop < 0, code_nhs, stop), inp[:nx])
+        if mids:
+            mid = (stop == 0) & (phase < last)
+            if mid.any():
+                for i in range(last):
+                    lanes = mid & (phase == i)
+                    if not lanes.any():
+                        continue
+                    kind = c.jump_kind[i]
+                    if kind == "lock":
+                        np.copyto(xs, c.lock_funs[i](inp[:u0])[:nx], where=lanes)
+                    elif kind == "python":
+                        g = model.phase_guards()[i]
+                        for lane in np.flatnonzero(lanes):
+                            xs[:, lane] = g.jump(inp[:nx, lane].copy())
+                    else:
+                        np.copyto(xs, inp[:nx], where=lanes)
+                    np.copyto(tau, t_end, where=lanes)
+                    pv[g0 + i + 1, lanes] = 1.0
+                    pv[run, lanes] = 1.0
+                    phase[lanes] = i + 1
         if heel.any():
-            if c.jump_ok:
+            if c.heel_begin_fun is not None:
                 # over all lanes, so that each lane goes through the same (SIMD) code path of the
                 # compiled function whichever lanes strike together
-                inp[:nx] = st[:nx]
-                xs[:, heel] = c.heel_fun(inp)[:nx, heel]
+                out = c.heel_begin_fun(inp)
+                np.copyto(xs, out[:nx], where=heel)
+                out = out[nx + 2 :]
             else:
                 for lane in np.flatnonzero(heel):
-                    xs[:, lane] = model.impact(st[:nx, lane].copy())
-            rr = row[heel]
-            steps[rr] += 1
-            t_walk[rr] += t_end[heel]
-            done = np.zeros(B, dtype=bool)
-            done[heel] = steps[rr] >= n_steps
+                    xs[:, lane] = model.impact(inp[:nx, lane].copy())
+                out = None
+                if c.begin_fun is not None:
+                    inp[:nx] = xs
+                    out = c.begin_fun(inp)
+            lsteps += heel
+            ltime += np.where(heel, t_end, 0.0)
+            done = heel & (lsteps >= n_steps)
+            if n_start or c.python_start:
+                code = start_falls(out[nu:] if out is not None else None, heel & ~done)
+                fell = code >= 0
+                if fell.any():
+                    finish(fell, code, xs)
+                    done |= fell
             if done.any():
-                x_out[row[done]] = xs[:, done].T
+                finish(done & (lsteps >= n_steps), 0, xs)
                 ended |= done
-            ended |= begin(heel & ~done)
-        other = ended & ~heel
-        if other.any():
-            rr = row[other]
-            so = stop[other]
-            codes[rr] = np.where(so < 0, code_nhs, so)
-            t_walk[rr] += t_end[other]
-            x_out[rr] = st[:nx, other].T
+                heel &= ~done
+            go(heel, out[:nu] if nu else None)
         if ended.any():
             refill(ended)
     return steps, codes, x_out, t_walk
+
+
+#: the stop of an idle lane (it walks no row)
+IDLE = 2**31

@@ -306,6 +306,11 @@ class HeyokaSystem:
     start : list
         ``g, g', g''`` of each start check (inputs as the jumps), and ``start_info`` their
         ``(outcome, at_rest, direction)``.
+    begin, heel_begin : list
+        For a batch lane starting a step at ``x``: the feedback input ``U - K (x - x_ref)``, then
+        the start checks; ``heel_begin``: heel strike's jump followed by the same at ``x+``.
+        Inputs ``walk_vars``: ``x``, ``k``, slope, ``U`` (n_u), ``K`` (n_u x n_x row-major),
+        ``x_ref`` (n_x).
     k_values, p_vars : list
         The hoisted parameters as expressions in the model parameters ``p*``, and those variables.
     """
@@ -327,6 +332,9 @@ class HeyokaSystem:
     p_vars: list
     in_vars: list = field(default_factory=list)  # x, then k, then slope: the jumps' inputs
     u_pars: list = field(default_factory=list)
+    begin: list = field(default_factory=list)
+    heel_begin: list | None = None
+    walk_vars: list = field(default_factory=list)
 
 
 def build_system(model: WalkerModel, heel_jump: bool) -> HeyokaSystem:
@@ -565,6 +573,22 @@ def build_system(model: WalkerModel, heel_jump: bool) -> HeyokaSystem:
         m = to_in | ({u: hy.expression(0.0) for u in u_pars} if inputs else {})
         return [hy.subs(e, m) for e in es]
 
+    jumps_in = {i: inputs_only(v) for i, v in jumps.items()}
+    start_in = inputs_only(start, inputs=True)
+    # what a lane of the batch needs at the start of each step: the feedback's input and the
+    # start checks, at a state; and the same right after heel strike (composed with the jump)
+    U_v, K_v, r_v = make_vars("U", nu), make_vars("K", nu * nx), make_vars("r", nx)
+
+    def begin_at(xe):
+        u = []
+        for j in range(nu):
+            e = U_v[j]
+            for i in range(nx):
+                e = e - K_v[j * nx + i] * (xe[i] - r_v[i])
+            u.append(e)
+        return u + [hy.subs(e, dict(zip(x_names, xe))) for e in start_in]
+
+    last = n_ph - 1
     return HeyokaSystem(
         x=x,
         n_k=nk,
@@ -574,16 +598,19 @@ def build_system(model: WalkerModel, heel_jump: bool) -> HeyokaSystem:
         batch_events=batch_events,
         n_phase_events=n_phase_events,
         event_falls=event_falls,
-        jumps={i: inputs_only(v) for i, v in jumps.items()},
+        jumps=jumps_in,
         jump_jacs={
             i: inputs_only([J[r, s] for r in range(nx) for s in range(nx)])
             for i, J in jump_jacs.items()
         },
         guard_grads=[inputs_only(g) for g in guard_grads],
-        start=inputs_only(start, inputs=True),
+        start=start_in,
         start_info=[(name, at_rest, direction) for name, at_rest, direction, _ in starts],
         k_values=k_values,
         p_vars=p_vars,
         in_vars=x + k_vars + [slope_var],
         u_pars=u_pars,
+        begin=begin_at(list(x)),
+        heel_begin=(jumps_in[last] + begin_at(jumps_in[last][:nx]) if last in jumps_in else None),
+        walk_vars=x + k_vars + [slope_var] + U_v + K_v + r_v,
     )

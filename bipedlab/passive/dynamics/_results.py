@@ -93,6 +93,32 @@ class Fall:
     fell: bool = field(default=True, init=False)
 
 
+def new_step(
+    x: np.ndarray,
+    time: float,
+    x_minus: np.ndarray,
+    step_length: float,
+    energy_loss: float,
+    trajectory: Trajectory | None,
+    impact_losses: tuple[tuple[str, float], ...],
+) -> StepResult:
+    """A :class:`StepResult` made without the frozen dataclass's ``__init__``, which sets each field
+    through ``object.__setattr__`` (4 us of the 45 us of a torso step on heyoka): the hot path of
+    the step map. The same object as ``StepResult(...)`` gives."""
+    r = object.__new__(StepResult)
+    r.__dict__.update(
+        x=x,
+        time=time,
+        x_minus=x_minus,
+        step_length=step_length,
+        energy_loss=energy_loss,
+        trajectory=trajectory,
+        impact_losses=impact_losses,
+        fell=False,
+    )
+    return r
+
+
 def finish_step(
     model: WalkerModel,
     x_minus: np.ndarray,

@@ -77,7 +77,9 @@ def step_map(
     -------
     StepResult or Fall
     """
-    slope = model.check_slope(slope)
+    lo, hi = model.slope_range
+    if not (type(slope) is float and lo < slope < hi):
+        slope = model.check_slope(slope)
     x = _state(model, x)
     u = _input(model, u)
     if t_max is None:
@@ -86,19 +88,21 @@ def step_map(
         raise ParameterError("t_max", t_max, "t_max > 0 s")
     b = get_backend(backend)
     rtol, atol = b.tolerances(rtol, atol)
-    return b.step(model, x, slope, u, dense, t_max, rtol, atol)
+    r = b.step(model, x, slope, u, dense, t_max, rtol, atol)
+    if r.fell and r.reason == "integration_failed":
+        model.check_state(x)  # a start that is not finite is bad input, not a fall
+    return r
 
 
 def _state(model: WalkerModel, x) -> np.ndarray:
-    """``model.check_state(x)``, with a quick accept for a finite float array of the right shape
-    (the step map's common case: a state it returned itself). A finite sum means every entry is
-    finite; an overflowing sum takes the full check."""
+    """``model.check_state(x)``, with a quick accept for a float array of the right shape (the step
+    map's common case: a state it returned itself). Its entries are not looked at here: a state
+    that is not finite fails the integration, and :func:`step_map` then checks it in full."""
     if (
         type(x) is np.ndarray
         and x.dtype == np.float64
         and x.ndim == 1
         and x.size == 2 * len(model.coordinate_names)
-        and math.isfinite(x.sum())
     ):
         return x
     return model.check_state(x)
