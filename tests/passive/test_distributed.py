@@ -1,8 +1,9 @@
-"""Basins and slope maps on Dask (local schedulers and a 2-process LocalCluster) equal the serial
-path bit for bit; without Dask the local path still works and a scheduler request says what to
-install."""
+"""Basins and slope maps on this machine's processes, on Dask (local schedulers and a 2-process
+LocalCluster) equal the serial path bit for bit; without Dask the local path still works and a
+scheduler request says what to install."""
 
 import functools
+import math
 import sys
 
 import numpy as np
@@ -33,7 +34,7 @@ def x_star(model):
 
 @pytest.fixture(scope="module")
 def serial(model, x_star):
-    return B.basin(model, 0.05, x_star, threads=1, **KW)
+    return B.basin(model, 0.05, x_star, **KW)
 
 
 def _same(a, b):
@@ -58,7 +59,21 @@ def test_local_dask_schedulers_equal_the_serial_path(model, x_star, serial):
     assert serial.converged.any() and (serial.steps < 30).any()  # a mixed basin: a real check
     for sched in ("threads", "synchronous"):
         assert _same(B.basin(model, 0.05, x_star, scheduler=sched, **KW), serial), sched
-    assert _same(B.basin(model, 0.05, x_star, threads=2, **KW), serial)  # the kernel's own threads
+
+
+def test_a_pool_of_two_processes_gives_the_same_bits(model, x_star, serial, tmp_path):
+    out = tmp_path / "b.npz"
+    seen = []
+    got = B.basin(
+        model, 0.05, x_star, workers=2, out=out, on_tile=lambda d, n: seen.append(d), **KW
+    )
+    assert _same(got, serial) and out.exists()
+    assert seen[-1] == serial.spec.n_tiles == 6
+    assert D.map_slopes(math.sin, [0.04, 0.05, 0.06], workers=2) == [
+        math.sin(s) for s in (0.04, 0.05, 0.06)
+    ]
+    with pytest.raises(ParameterError, match="workers"):
+        B.basin(model, 0.05, x_star, workers=0, **KW)
 
 
 def test_a_local_cluster_of_two_processes_gives_the_same_bits(model, x_star, serial, tmp_path):

@@ -17,9 +17,10 @@ result depends on); a rerun with the same settings loads those tiles and compute
 ones, and gives the same bits (every point is computed by the same compiled code, whatever tile,
 thread or machine it ran on). The tiles are removed once the result is saved to ``out``.
 
-Where the tiles run is :mod:`bipedlab.passive.analysis.distributed`'s business: by default in this process,
-spread over its cores by the batch walker's thread pool; ``scheduler="threads"``/``"processes"`` on Dask's
-local schedulers; ``"tcp://HOST:PORT"`` on a dask.distributed cluster.
+Where the tiles run is :mod:`bipedlab.passive.analysis.distributed`'s business: by default in this
+process; ``workers=N`` on N processes of this machine (one per core is what scales: the batch
+walker holds the GIL between heyoka's calls, so threads do not); ``scheduler="threads"``/
+``"processes"`` on Dask's local schedulers; ``"tcp://HOST:PORT"`` on a dask.distributed cluster.
 """
 
 from __future__ import annotations
@@ -328,11 +329,7 @@ def initial_states(model: WalkerModel, spec: BasinSpec, a: int, b: int) -> np.nd
 
 
 def compute_tile(
-    spec: BasinSpec,
-    t: int,
-    model: WalkerModel | None = None,
-    *,
-    threads: int | None = None,
+    spec: BasinSpec, t: int, model: WalkerModel | None = None
 ) -> dict[str, np.ndarray]:
     """Steps survived, outcome codes and final distances of tile ``t`` (the unit of work).
 
@@ -343,8 +340,6 @@ def compute_tile(
         Tile index.
     model : WalkerModel, optional
         The walker (default: rebuilt from ``spec``; pass it to skip the rebuild).
-    threads : int, optional
-        Threads for the tile's walks (default 1; see :func:`bipedlab.passive.dynamics.walk_batch`).
 
     Returns
     -------
@@ -368,14 +363,13 @@ def compute_tile(
         t_max=spec.t_max,
         rtol=spec.rtol,
         atol=spec.atol,
-        threads=threads,
     )
     dist = np.max(np.abs(w.x - x_star), axis=1)
     return {"steps": w.steps.astype(np.int32), "codes": w.codes.astype(np.int8), "dist": dist}
 
 
 def _tile_task(spec: BasinSpec, t: int) -> tuple[int, dict[str, np.ndarray]]:
-    """A tile on a worker (Dask thread, process or cluster): one thread per tile."""
+    """A tile on a worker (a pool's process, a Dask thread or process, a cluster)."""
     return t, compute_tile(spec, t)
 
 
@@ -682,7 +676,7 @@ def basin(
     out: str | os.PathLike | None = None,
     scheduler: Any = None,
     on_tile: Callable[[int, int], None] | None = None,
-    threads: int | None = None,
+    workers: int = 1,
     **spec_kw: Any,
 ) -> Basin:
     """The basin of attraction of the gait ``x_star`` on ``slope``.
@@ -721,8 +715,9 @@ def basin(
         Where tiles run (see :mod:`bipedlab.passive.analysis.distributed`).
     on_tile : callable(done, total), optional
         Called after each finished (or resumed) tile, for progress bars.
-    threads : int, optional
-        Threads of the in-process path (default 1; processes scale: ``scheduler="processes"``).
+    workers : int
+        Without a scheduler: processes on this machine (default 1: this process; a script that asks
+        for more needs the ``if __name__ == "__main__":`` guard, as any use of multiprocessing).
 
     Returns
     -------
@@ -737,6 +732,7 @@ def basin(
     """
     spec = make_spec(model, slope, x_star, **spec_kw)
     sched = distributed.parse_scheduler(scheduler)
+    workers = distributed.check_workers(workers)
     n_a, n_b = spec.grid
     N = spec.n_points
     steps = np.zeros(N, dtype=np.int32)
@@ -772,14 +768,15 @@ def basin(
             on_tile(done, spec.n_tiles)
 
     t0 = time.perf_counter()
-    if sched is None:
+    if sched is None and (workers == 1 or len(todo) < 2):
         for t in todo:
-            finished(t, compute_tile(spec, t, model, threads=threads))
+            finished(t, compute_tile(spec, t, model))
     else:
         distributed.run_tasks(
             _tile_task,
             [(spec, t) for t in todo],
             scheduler=sched,
+            workers=workers,
             on_result=lambda i, r: finished(r[0], r[1]),
         )
     elapsed = time.perf_counter() - t0

@@ -1,23 +1,31 @@
-"""Scale-out on Dask: basins' tiles and slope sweeps on local threads, processes or a cluster.
+"""Scale-out: basins' tiles and slope sweeps on this machine's cores (a process pool), or on Dask's
+local schedulers or a cluster.
 
-Dask is an optional extra (``pip install 'bipedlab[dask]'``) and is only imported when a Dask
-scheduler is asked for. The ``scheduler`` argument of :func:`run_tasks`, :func:`map_slopes` and
+The ``scheduler`` argument of :func:`run_tasks`, :func:`map_slopes` and
 :func:`bipedlab.passive.analysis.basins.basin`:
 
-* ``None`` — in this process. For a basin: tile after tile on one core (the batch walker's loop
-  holds the GIL, so threads do not add speed; ``"processes"`` does). For :func:`map_slopes`:
-  Dask's threaded scheduler when Dask is installed, else a plain loop;
+* ``None`` — on this machine: with ``workers > 1``, one process per worker
+  (:func:`process_pool`: a pool kept for the session, its processes forked from a server that has
+  imported bipedlab and heyoka, each loading the compiled integrator from the disk cache once and
+  keeping it); with one worker (the default), in this process. Processes, not threads: the batch
+  walker's Python between heyoka's calls holds the GIL, so a second thread halves the throughput
+  of each. A script that asks for workers needs the ``if __name__ == "__main__":`` guard (the
+  workers import the main module, as with any multiprocessing start but ``fork``);
 * ``"threads"``, ``"processes"``, ``"synchronous"`` — Dask's local schedulers (``processes`` pickles
   the tasks to worker processes; each loads the compiled integrator from the disk cache);
 * ``"tcp://HOST:PORT"`` (or ``tls://``, ``inproc://``...) or a ``distributed.Client`` — a
   dask.distributed cluster (:func:`client` connects once per address and keeps the client).
 
-Results never depend on where a task ran: each basin point and each slope is computed by the same
-code from the same inputs, so every scheduler gives the same bits as the serial path.
+Dask is an optional extra (``pip install 'bipedlab[dask]'``), imported only when a Dask scheduler
+is asked for. Results never depend on where a task ran: each basin point and each slope is computed
+by the same code from the same inputs, so every scheduler gives the same bits as the serial path.
 """
 
 from __future__ import annotations
 
+import atexit
+import multiprocessing
+import os
 import re
 import threading
 from typing import Any, Callable, Iterable, Sequence
@@ -131,11 +139,100 @@ def client(address: str) -> Any:
         return c
 
 
+def cores() -> int:
+    """The cores this process may run on.
+
+    Returns
+    -------
+    int
+        ``len(os.sched_getaffinity(0))`` where the platform has it, else ``os.cpu_count()``.
+    """
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def check_workers(workers: Any) -> int:
+    """Check a number of worker processes.
+
+    Parameters
+    ----------
+    workers : int
+        >= 1.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ParameterError
+        Anything else (naming ``--workers``).
+    """
+    try:
+        n = int(workers)
+    except (TypeError, ValueError):
+        raise ParameterError("workers", workers, "an integer >= 1") from None
+    if n != workers or n < 1:
+        raise ParameterError("workers", workers, "an integer >= 1")
+    return n
+
+
+_POOLS: dict[int, Any] = {}
+#: what the pool's processes import before they start (in the fork server: once)
+POOL_PRELOAD = ("bipedlab.passive.analysis.basins",)
+
+
+def process_pool(workers: int):
+    """A pool of ``workers`` processes on this machine, made once per size and kept.
+
+    Its processes are forked from a server that has imported :data:`POOL_PRELOAD` (``forkserver``,
+    where the platform has it; else ``spawn``), so a new worker starts in milliseconds and holds no
+    copy of this process's threads or locks. A task's compiled integrator is loaded from the disk
+    cache by the first task that needs it in each worker and kept there.
+
+    Parameters
+    ----------
+    workers : int
+        Processes.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+    """
+    from concurrent.futures import ProcessPoolExecutor
+
+    with _LOCK:
+        pool = _POOLS.get(workers)
+        if pool is None:
+            methods = multiprocessing.get_all_start_methods()
+            ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+            if ctx.get_start_method() == "forkserver":
+                ctx.set_forkserver_preload(list(POOL_PRELOAD))
+            pool = _POOLS[workers] = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        return pool
+
+
+@atexit.register
+def _shutdown_pools() -> None:
+    # before the interpreter tears down the modules the pools' threads still use
+    for n in list(_POOLS):
+        _drop_pool(n)
+
+
+def _drop_pool(workers: int) -> None:
+    with _LOCK:
+        pool = _POOLS.pop(workers, None)
+    if pool is not None:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
 def run_tasks(
     fn: Callable,
     args: Sequence[tuple],
     *,
     scheduler: Any = None,
+    workers: int = 1,
     on_result: Callable[[int, Any], None] | None = None,
 ) -> list:
     """``[fn(*a) for a in args]`` on ``scheduler``, each call an independent task.
@@ -143,12 +240,15 @@ def run_tasks(
     Parameters
     ----------
     fn : callable
-        Must be picklable (a module-level function) for ``"processes"`` and clusters, and so must
+        Must be picklable (a module-level function) for processes and clusters, and so must
         the arguments.
     args : sequence of tuple
         One tuple of positional arguments per task.
     scheduler : optional
-        As :func:`parse_scheduler` (default: a loop in this thread).
+        As :func:`parse_scheduler` (default: this machine).
+    workers : int
+        Without a scheduler: processes on this machine (:func:`process_pool`); 1: a loop in this
+        thread.
     on_result : callable(i, result), optional
         Called in this thread as each task finishes (in completion order), e.g. to save it.
 
@@ -172,7 +272,9 @@ def run_tasks(
 
     if not args:
         return results
-    if sched is None:
+    if sched is None and check_workers(workers) > 1 and len(args) > 1:
+        _run_pool(fn, args, min(workers, len(args)), done)
+    elif sched is None:
         for i, a in enumerate(args):
             done(i, fn(*a))
     elif isinstance(sched, str) and sched in LOCAL_SCHEDULERS:
@@ -180,6 +282,21 @@ def run_tasks(
     else:
         _run_distributed(fn, args, sched, done)
     return results
+
+
+def _run_pool(fn, args, workers: int, done) -> None:
+    from concurrent.futures import as_completed
+
+    pool = process_pool(workers)
+    futures = {pool.submit(fn, *a): i for i, a in enumerate(args)}
+    try:
+        for fut in as_completed(futures):
+            done(futures[fut], fut.result())
+    except BaseException:  # interrupted, or a worker died: drop the queued tasks and the pool
+        for fut in futures:
+            fut.cancel()
+        _drop_pool(workers)
+        raise
 
 
 def _run_dask_local(fn, args, sched: str, done) -> None:
@@ -216,6 +333,7 @@ def map_slopes(
     slopes: Iterable[float],
     *,
     scheduler: Any = "auto",
+    workers: int = 1,
     on_result: Callable[[int, Any], None] | None = None,
 ) -> list:
     """``[fn(s) for s in slopes]``, in order, each slope an independent task.
@@ -228,8 +346,10 @@ def map_slopes(
     slopes : iterable of float
         rad.
     scheduler : optional
-        ``"auto"`` (default): Dask's threaded scheduler when Dask is installed and there is more than
-        one slope, else a loop in this thread; otherwise as :func:`run_tasks`.
+        ``"auto"`` (default): this machine (``workers``); otherwise as :func:`run_tasks`.
+    workers : int
+        Processes on this machine (default 1: a loop in this thread; :func:`cores` gives one per
+        core).
     on_result : callable(i, result), optional
         As :func:`run_tasks`.
 
@@ -240,11 +360,16 @@ def map_slopes(
     """
     slopes = [float(s) for s in slopes]
     if scheduler == "auto":
-        scheduler = "threads" if dask_available() and len(slopes) > 1 else None
-    return run_tasks(fn, [(s,) for s in slopes], scheduler=scheduler, on_result=on_result)
+        scheduler = None
+    return run_tasks(
+        fn, [(s,) for s in slopes], scheduler=scheduler, workers=workers, on_result=on_result
+    )
 
 
 __all__ = [
+    "cores",
+    "check_workers",
+    "process_pool",
     "dask_available",
     "parse_scheduler",
     "client",

@@ -23,13 +23,13 @@ import threading
 import heyoka as hy
 import numpy as np
 
-from bipedlab.passive.dynamics._heyoka_system import CLOCK_RATE, HeyokaSystem
+from bipedlab.passive.dynamics._heyoka_system import CLOCK_RATE, START_TIME, HeyokaSystem
 from bipedlab.passive.dynamics._results import fall_reasons
 from bipedlab.passive.models.base import WalkerModel
 from bipedlab.passive.models.spec import START_TOL
 
 #: lanes of the batch integrator (a multiple of the SIMD width: fewer stops per lane-step)
-BATCH_LANES = 4 * max(1, hy.recommended_simd_size())
+BATCH_LANES = 8 * max(1, hy.recommended_simd_size())
 _EV_DIR = {
     1: hy.event_direction.positive,
     -1: hy.event_direction.negative,
@@ -46,6 +46,8 @@ class _PhaseEvent:
 
     def __call__(self, ta, d_sgn, lane: int) -> bool:
         w = _LOCAL.walk
+        if w.sv[w.clock, lane] - w.clock0[lane] <= w.start_clock:
+            return True  # on the guard at the phase's start: no crossing (START_TIME)
         i = w.phase[lane]
         g = w.g0 + i
         w.pv[g, lane] = 0.0
@@ -100,11 +102,16 @@ def build_batch(c, s: HeyokaSystem):
 
 
 class _Walk:
-    """What the callbacks of one thread's batch read and write: the parameter view, and per lane
-    its phase and its stop (-1 while it runs, 0 at its phase guard, else a fall's code)."""
+    """What the callbacks of one thread's batch read and write: the parameter and state views, and
+    per lane its phase, its stop (-1 while it runs, 0 at its phase guard, else a fall's code) and
+    its clock at the start of the round."""
 
-    def __init__(self, c, pv, B: int):
+    def __init__(self, c, pv, sv, B: int):
         self.pv = pv
+        self.sv = sv
+        self.clock = c.n_x
+        self.clock0 = np.zeros(B)  # each lane's clock where its segment started
+        self.start_clock = START_TIME * CLOCK_RATE
         self.g0 = c.g0
         self.run = c.n_par
         self.phase = np.zeros(B, dtype=np.int64)
@@ -165,7 +172,7 @@ def walk_lanes(
         return steps, codes, x_out, t_walk
     ta, _ = c.integrator("batch")
     pv, sv = ta.pars, ta.state  # views (n_par + 1, B) and (n_x + 1, B)
-    w = _LOCAL.walk = _Walk(c, pv, B)
+    w = _LOCAL.walk = _Walk(c, pv, sv, B)
     stop, phase = w.stop, w.phase
     kv = c.k_values(model.p)
     pv[:] = 0.0
@@ -267,6 +274,7 @@ def walk_lanes(
     while (row >= 0).any():
         sv[:nx] = xs
         sv[nx] = tau * CLOCK_RATE
+        w.clock0[:] = sv[nx]
         ta.set_time(zeros)
         ta.reset_cooldowns()
         stop[:] = stop_init

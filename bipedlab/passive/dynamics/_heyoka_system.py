@@ -45,6 +45,12 @@ from bipedlab.passive.models.spec import WalkerSpec
 #: which records each lane's time in its step, stays below 1 and leaves heyoka's step-size control
 #: (relative to the largest state component above 1) as the scalar integrator's
 CLOCK_RATE = 2.0**-10
+#: a phase guard crossed within this time (s, or the model's time unit) of its phase's start is
+#: not a crossing: the phase started on the guard (a knee at full extension after heel strike,
+#: with the rounding of the relabelling, or a step's state perturbed off the tie of knee and thigh
+#: by a difference stencil), which the reference integrator, seeing no crossing in its first step,
+#: does not count either; so the step map stays smooth there
+START_TIME = 1e-6
 
 
 def affine_relabel(model: WalkerModel) -> tuple[np.ndarray, np.ndarray] | None:
