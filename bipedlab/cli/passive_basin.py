@@ -64,8 +64,14 @@ def basin_cmd(
     scheduler: str = typer.Option(
         None,
         "--scheduler",
-        help="tcp://HOST:PORT of a dask.distributed scheduler, or threads/processes (Dask local; "
-        "processes use every core); default: this process, one core.",
+        help="tcp://HOST:PORT of a dask.distributed scheduler, or threads/processes (Dask local); "
+        "default: this machine, --workers processes.",
+    ),
+    workers: int = typer.Option(
+        None,
+        "--workers",
+        help="Processes on this machine, each walking whole tiles (default: one per core; "
+        "1: this process).",
     ),
     conv_tol: float = typer.Option(
         1e-6, "--conv-tol", help="Converged: all steps walked and max |x_N - x*| below this."
@@ -78,7 +84,7 @@ def basin_cmd(
 ) -> None:
     """Basin of attraction: steps survived and convergence from a grid of perturbed gait states."""
     import bipedlab.passive.analysis.basins as B
-    from bipedlab.passive.analysis.distributed import parse_scheduler
+    from bipedlab.passive.analysis.distributed import check_workers, cores, parse_scheduler
     from bipedlab.passive.control import stabilize
     from bipedlab.viz.passive_analysis import plot_basin
 
@@ -91,6 +97,7 @@ def basin_cmd(
     B.parse_grid(grid)
     B.parse_span(span)
     parse_scheduler(scheduler)
+    workers = cores() if workers is None else check_workers(workers)
     B.make_spec(
         m,
         slope,
@@ -122,7 +129,7 @@ def basin_cmd(
         rtol=rtol,
         tile_size=tile,
     )
-    res = _run(m, slope, x_star, out, scheduler, spec_kw, quiet=json)
+    res = _run(m, slope, x_star, out, scheduler, workers, spec_kw, quiet=json)
     summary = res.summary() | {
         "out": out,
         "controller": method,
@@ -169,7 +176,7 @@ def basin_cmd(
     )
 
 
-def _run(m, slope, x_star, out, scheduler, spec_kw, quiet: bool):
+def _run(m, slope, x_star, out, scheduler, workers, spec_kw, quiet: bool):
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -196,4 +203,13 @@ def _run(m, slope, x_star, out, scheduler, spec_kw, quiet: bool):
         def on_tile(done: int, total: int) -> None:
             progress.update(task, completed=done, total=total)
 
-        return basin(m, slope, x_star, out=out, scheduler=scheduler, on_tile=on_tile, **spec_kw)
+        return basin(
+            m,
+            slope,
+            x_star,
+            out=out,
+            scheduler=scheduler,
+            workers=workers,
+            on_tile=on_tile,
+            **spec_kw,
+        )

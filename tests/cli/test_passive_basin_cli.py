@@ -110,6 +110,7 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, args, name):
         (("--tile", "0"), "--tile"),
         (("--rtol", "nan"), "--rtol"),
         (("--conv-tol", "-1"), "--conv-tol"),
+        (("--workers", "0"), "--workers"),
     ],
 )
 def test_library_names_become_the_options(capsys, tmp_path, args, name):
