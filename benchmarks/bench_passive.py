@@ -1,7 +1,10 @@
 """Benchmark of the passive-walking core: heyoka step map vs the best scipy variant, batches, gaits,
-sweeps, basins, compile and CLI times.
+sweeps, basins over processes, the kneed walker (phases with their own fields), compile and CLI
+times.
 
-Run: ``python benchmarks/bench_passive.py [--quick]`` (``--quick`` skips the cold-cache subprocesses).
+Run: ``python benchmarks/bench_passive.py [--quick] [--full-basin]`` (``--quick`` skips the
+cold-cache subprocesses; ``--full-basin`` times the 400 x 400 x 30 basin itself instead of
+extrapolating from a 120 x 120 one).
 The baseline is the best scipy variant: ``solve_ivp`` DOP853 with a scalar-``math`` right-hand side
 (generated ``mass_matrix``/``bias`` and a closed-form 3x3 solve by Cramer's rule), at
 ``rtol = atol = 1e-10`` like the heyoka step map. Times are the best of several interleaved rounds
@@ -18,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -181,31 +185,57 @@ def sweep(model) -> None:
     )
 
 
-def basin_throughput(model) -> None:
+def basin_throughput(model, full: bool) -> None:
     from bipedlab.passive.analysis.basins import basin
     from bipedlab.passive.analysis.gaits import newton_fixed_point
 
     print(f"\n== basin of the stabilized gait (paper's L), 30 steps, rtol 1e-9, {NCPU} cores ==")
     x_star = newton_fixed_point(model, PAPER_STATE, 0.05, tol=1e-12)
-    kw = dict(plane="th3,dth3", span=(0.01, 0.1), grid=(60, 60), steps=30, gain=PAPER_GAIN)
-    for threads in sorted({1, NCPU}):
+    kw = dict(plane="th3,dth3", span=(0.01, 0.1), steps=30, gain=PAPER_GAIN)
+    basin(model, 0.05, x_star, grid=(40, 40), workers=NCPU, tile_size=400, **kw)  # the pool up
+    for workers, n in sorted({(1, 60), (NCPU, 120)}):
         c0 = time.process_time()
-        r = basin(model, 0.05, x_star, threads=threads, **kw)
+        r = basin(model, 0.05, x_star, grid=(n, n), workers=workers, **kw)
         cpu = time.process_time() - c0
         line(
-            f"  {threads} thread(s), 60x60 grid",
-            f"{r.steps_per_second:,.0f} steps/s wall "
-            f"({cpu / r.steps_integrated * 1e6:.1f} us CPU/step)",
-            "target >= 2.5e5 on 2 cores" if threads > 1 else "",
+            f"  {workers} process(es), {n}x{n} grid",
+            f"{r.steps_per_second:,.0f} steps/s wall"
+            + (f" ({cpu / r.steps_integrated * 1e6:.1f} us CPU/step)" if workers == 1 else ""),
+            f"target >= 2.5e5 on {NCPU} cores" if workers > 1 else "",
         )
     rate = r.steps_per_second
+    per_point = r.steps_integrated / r.steps.size
     line(
         "  400x400x30 basin (extrapolated)",
-        f"{400 * 400 * 30 * r.steps_integrated / r.steps.size / 30 / rate:.0f} s wall"
-        if rate > 0
-        else "n/a",
+        f"{400 * 400 * per_point / rate:.1f} s wall" if rate > 0 else "n/a",
         "target <= 20 s",
     )
+    if full:
+        r = basin(model, 0.05, x_star, grid=(400, 400), workers=NCPU, **kw)
+        line(
+            f"  400x400x30 basin, {NCPU} processes",
+            f"{r.elapsed:.1f} s wall ({r.steps_per_second:,.0f} steps/s)",
+            "target <= 20 s",
+        )
+
+
+def kneed_walker() -> None:
+    from bipedlab.passive.analysis.orbits import newton_fixed_point
+    from bipedlab.passive.dynamics import step_jacobian
+    from bipedlab.passive.models.spec import load_spec, shipped_spec
+
+    print("\n== the kneed walker (specs/kneed.toml): phases with their own vector fields ==")
+    m = load_spec(shipped_spec("kneed"))()
+    x = newton_fixed_point(m, np.array([-0.188, 0.289, 0.289, 1.11, 0.057, 0.057]), 0.0504)
+    ex = step_jacobian(m, x, 0.0504)
+    fd = step_jacobian(m, x, 0.0504, backend="scipy")
+    line(
+        "exact Jacobian vs central differences (scipy)",
+        f"max |diff| / max |A| = {np.max(np.abs(ex.A - fd.A)) / np.max(np.abs(fd.A)):.1e}",
+    )
+    t_ex = best_of(lambda: step_jacobian(m, x, 0.0504), repeat=5)
+    t_fd = best_of(lambda: step_jacobian(m, x, 0.0504, backend="scipy"), repeat=2)
+    line("step + exact Jacobian (heyoka)", fmt(t_ex), f"scipy differences: {fmt(t_fd)}")
 
 
 _COMPILE = r"""
@@ -246,24 +276,48 @@ def compile_and_cli(cold: bool) -> None:
     for label, env in ([("cold", {"BIPEDLAB_CACHE": tempfile.mkdtemp()})] if cold else []) + [
         ("warm", {})
     ]:
-        t0 = time.perf_counter()
-        out = subprocess.run(
-            [sys.executable, "-m", "bipedlab", "passive", "gait", "--json"],
-            capture_output=True,
-            text=True,
-            env=os.environ | env,
-        )
-        dt = time.perf_counter() - t0
+        dt = cli_wall(["passive", "gait", "--json"], env)
         line(
             f"passive gait --json, {label} cache",
-            f"{dt:.2f} s (exit {out.returncode})",
+            f"{dt:.2f} s",
             "target <= 3 s" if label == "cold" else "target <= 1 s",
         )
+    # the kneed walker from its spec (the registry's "kneed"), warm, against the torso walker,
+    # interleaved: the best of three each
+    kneed = str(Path(__file__).parents[1] / "bipedlab/passive/models/specs/kneed.toml")
+    cli_wall(["passive", "gait", "--model", kneed, "--json"], {})
+    walls = {"torso": [], "kneed": []}
+    for _ in range(3):
+        walls["torso"].append(cli_wall(["passive", "gait", "--model", "torso", "--json"], {}))
+        walls["kneed"].append(cli_wall(["passive", "gait", "--model", kneed, "--json"], {}))
+    t_t, t_k = min(walls["torso"]), min(walls["kneed"])
+    line(
+        "passive gait --model kneed / torso, warm",
+        f"{t_k:.2f} s / {t_t:.2f} s = {t_k / t_t:.2f}x",
+        "target <= 1.5x",
+    )
+
+
+def cli_wall(args: list[str], env: dict) -> float:
+    """Wall time (s) of ``python -m bipedlab ARGS``; it must succeed."""
+    t0 = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "bipedlab", *args],
+        capture_output=True,
+        text=True,
+        env=os.environ | env,
+    )
+    if out.returncode:
+        raise SystemExit(f"bipedlab {' '.join(args)} failed: {out.stderr.strip()}")
+    return time.perf_counter() - t0
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="skip the cold-cache subprocesses")
+    ap.add_argument(
+        "--full-basin", action="store_true", help="time the 400x400x30 basin itself (~20 s)"
+    )
     args = ap.parse_args()
     import heyoka
     import scipy
@@ -284,7 +338,8 @@ def main() -> None:
     ratio = per_step(model)
     gait_and_eigenvalues(model)
     sweep(model)
-    basin_throughput(model)
+    basin_throughput(model, args.full_basin)
+    kneed_walker()
     print(f"\nspeedup_vs_solve_ivp: {ratio:.1f}")
 
 

@@ -919,13 +919,14 @@ class HeyokaBackend:
             out = c.heel_fun(inp)
             Dd = c.heel_jac(inp).reshape(nx, nx)
             heel = float(out[nx + 1])
-            result = StepResult(
-                x=out[:nx],
-                time=t,
-                x_minus=x_minus,
-                step_length=float(out[nx]),
-                energy_loss=heel + sum(v for _, v in losses),
-                impact_losses=(*losses, (c.heel_name, heel)),
+            result = new_step(
+                out[:nx],
+                t,
+                x_minus,
+                float(out[nx]),
+                heel + sum(v for _, v in losses),
+                None,
+                (*losses, (c.heel_name, heel)),
             )
         else:
             from bipedlab.passive.dynamics._scipy import stencil

@@ -1,10 +1,11 @@
 """Many walks at once: :func:`walk_batch` (basins, stabilizers, bifurcation transients, sweeps).
 
-On the heyoka backend the rows go in fixed chunks of ``BATCH_LANES`` to the SIMD batch integrator
-(``taylor_adaptive_batch``), the chunks over a thread pool (heyoka releases the GIL while it
-integrates); each chunk is walked the same way whichever thread takes it, so the result is
-bit-identical for any thread count. On scipy each row is a loop of
-:func:`~bipedlab.passive.dynamics.hybrid.step_map` calls.
+On the heyoka backend the rows go in fixed chunks of a few ``BATCH_LANES`` to the SIMD batch
+integrator (``taylor_adaptive_batch``, see :mod:`._heyoka_lanes`), one chunk after the other or over
+threads; each chunk is walked the same way whichever thread takes it, so the result is bit-identical
+for any thread count. Threads add little (the Python between heyoka's calls holds the GIL): many
+cores are used by processes (:mod:`bipedlab.passive.analysis.distributed`). On scipy each row is a
+loop of :func:`~bipedlab.passive.dynamics.hybrid.step_map` calls.
 """
 
 from __future__ import annotations

@@ -12,9 +12,9 @@ DOP853 with event location). Both run the same hybrid loop: the phase guards in 
 terminal event with its direction, the fall guards armed throughout; a phase guard may carry its own
 jump, and the last one (heel strike) applies :meth:`~bipedlab.passive.models.base.WalkerModel.impact`.
 A phase may also have its own vector field and fall guards (``Guard.constraint``, ``Guard.falls``:
-the kneed walker's locked knee); such models run on scipy (see
-:func:`~bipedlab.passive.dynamics.get_backend`), and ``StepResult.energy_loss`` sums every impact's
-loss (``StepResult.impact_losses``).
+the kneed walker's locked knee), on either backend; ``StepResult.energy_loss`` sums every impact's
+loss (``StepResult.impact_losses``). A phase that starts on its guard does not end there at once (a
+crossing within ``START_TIME`` of its start is none, as the reference sees none in its first step).
 """
 
 from __future__ import annotations

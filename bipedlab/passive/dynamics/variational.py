@@ -7,8 +7,11 @@ impact and relabelling). Its derivatives are
 * ``Phi = d phi / d x0`` and ``Psi = d phi / d u`` at fixed time, integrated with the state by
   heyoka's variational equations (``var_ode_sys``, first order in ``x0`` and the input parameters);
 * the saltation matrix at heel strike, ``P = I - f- g_x^T / (g_x . f-)`` (the derivative of
-  ``x(tau(x0))``, with ``d tau / d x0 = -g_x^T Phi / (g_x . f-)``). Between phase guards without a
-  jump (mid-stance) the vector field does not change, so the saltation there is the identity;
+  ``x(tau(x0))``, with ``d tau / d x0 = -g_x^T Phi / (g_x . f-)``). At an earlier phase guard with a
+  jump ``Delta_i`` or a change of field (the kneed walker's knee strike, its lock impact and the
+  locked field after it) the backend applies ``D Delta_i + (f+ - D Delta_i f-) g_x^T / (g_x . f-)``
+  to the derivatives it integrates, so ``Phi`` and ``Psi`` below hold them; where neither changes
+  (mid-stance) that matrix is the identity;
 * the jump's derivative ``D Delta`` at the pre-impact state and the guard gradient ``g_x``, compiled
   from heyoka's symbolic derivatives of the jump and the guard (exact). A model with its own Python
   ``impact`` gets ``D Delta`` from a 5-point stencil (step ``IMPACT_STEP``, error ~1e-12).
@@ -19,6 +22,7 @@ So ``A = dS/dx = D Delta P Phi`` and ``B = dS/du = D Delta P Psi``. On the scipy
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,7 +132,7 @@ def step_jacobian(
     Phi, Psi, fm, gx, Dd, r = b.jacobian(model, x, slope, u, t_max, rtol, atol)
     nx = model.n_x
     gf = float(gx @ fm)
-    if not abs(gf) > 1e-12 * max(1.0, float(np.linalg.norm(gx) * np.linalg.norm(fm))):
+    if not abs(gf) > 1e-12 * max(1.0, math.sqrt(float(gx @ gx) * float(fm @ fm))):
         raise GaitNotFoundError(
             "heel strike is tangential to the guard: the step map is not differentiable there"
         )
