@@ -21,7 +21,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -222,10 +221,10 @@ def basin_throughput(model, full: bool) -> None:
 def kneed_walker() -> None:
     from bipedlab.passive.analysis.orbits import newton_fixed_point
     from bipedlab.passive.dynamics import step_jacobian
-    from bipedlab.passive.models.spec import load_spec, shipped_spec
+    from bipedlab.passive.models import load_model
 
     print("\n== the kneed walker (specs/kneed.toml): phases with their own vector fields ==")
-    m = load_spec(shipped_spec("kneed"))()
+    m = load_model("kneed")
     x = newton_fixed_point(m, np.array([-0.188, 0.289, 0.289, 1.11, 0.057, 0.057]), 0.0504)
     ex = step_jacobian(m, x, 0.0504)
     fd = step_jacobian(m, x, 0.0504, backend="scipy")
@@ -243,7 +242,7 @@ import json, time
 t0 = time.perf_counter()
 import numpy as np
 from bipedlab.passive.dynamics import step_map, step_jacobian, walk_batch
-from bipedlab.passive.models.torso import TorsoWalker
+from bipedlab.passive.models import TorsoWalker
 x = np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.6045])
 m = TorsoWalker(); t = {}
 s = time.perf_counter(); step_map(m, x, 0.05); t["step_map"] = time.perf_counter() - s
@@ -282,9 +281,8 @@ def compile_and_cli(cold: bool) -> None:
             f"{dt:.2f} s",
             "target <= 3 s" if label == "cold" else "target <= 1 s",
         )
-    # the kneed walker from its spec (the registry's "kneed"), warm, against the torso walker,
-    # interleaved: the best of three each
-    kneed = str(Path(__file__).parents[1] / "bipedlab/passive/models/specs/kneed.toml")
+    # the kneed walker, warm, against the torso walker, interleaved: the best of three each
+    kneed = "kneed"
     cli_wall(["passive", "gait", "--model", kneed, "--json"], {})
     walls = {"torso": [], "kneed": []}
     for _ in range(3):
@@ -323,7 +321,7 @@ def main() -> None:
     import scipy
 
     from bipedlab.passive.dynamics import step_jacobian, walk_batch
-    from bipedlab.passive.models.torso import TorsoWalker
+    from bipedlab.passive.models import TorsoWalker
 
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     print(

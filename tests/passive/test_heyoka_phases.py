@@ -2,7 +2,7 @@
 spec (``specs/kneed.toml``: knee free, knee strike, knee locked, heel strike with the lock row)
 against the scipy reference, its exact Jacobian (variational equations, saltation at knee strike
 and heel strike) against central differences of the scipy map, its falls and start falls, its
-batches; and one compiled integrator for every parameter set, the lengths in its guards included.
+batches; and other parameter values.
 """
 
 import os
@@ -12,7 +12,7 @@ import pytest
 
 from bipedlab.passive.analysis.orbits import newton_fixed_point
 from bipedlab.passive.dynamics import fall_reasons, step_jacobian, step_map, walk_batch
-from bipedlab.passive.models.spec import load_spec, shipped_spec
+from bipedlab.passive.models import load_model
 
 SLOPE = 0.0504
 GUESS = np.array([-0.188, 0.289, 0.289, 1.11, 0.057, 0.057])
@@ -24,13 +24,8 @@ pytestmark = pytest.mark.skipif(
 
 
 @pytest.fixture(scope="module")
-def kneed():
-    return load_spec(shipped_spec("kneed"))
-
-
-@pytest.fixture(scope="module")
-def model(kneed):
-    return kneed()
+def model():
+    return load_model("kneed")
 
 
 @pytest.fixture(scope="module")
@@ -154,13 +149,13 @@ def test_batch_rows_walk_as_the_scalar_step_map(model, x_star):
         assert np.array_equal(one.x[0], w.x[i]) and one.time[0] == w.time[i]
 
 
-def test_parameters_in_the_guards_are_runtime_values(kneed, model, x_star):
-    """The foot's height (a guard) holds the link lengths: another thigh is another guard, from the
-    same compiled integrator."""
+def test_other_parameters_are_other_walkers(model, x_star):
+    """Another thigh (its lengths are in a guard: another compiled integrator) and inertia (a
+    run-time value of the same one) walk as the reference has them."""
     from bipedlab.passive.dynamics._heyoka import get_compiled
 
-    other = kneed(a2=0.2, b2=0.3, I_t=0.002)
-    assert get_compiled(model, 1e-10) is get_compiled(other, 1e-10)
+    other = model.with_params(a2=0.2, b2=0.3, I_t=0.002)
+    assert get_compiled(model, 1e-10) is get_compiled(model.with_params(I_t=0.002), 1e-10)
     got = step_map(other, x_star, SLOPE)
     ref = step_map(other, x_star, SLOPE, backend="scipy")
     assert not got.fell and np.max(np.abs(got.x - step_map(model, x_star, SLOPE).x)) > 1e-3

@@ -26,7 +26,6 @@ walker holds the GIL between heyoka's calls, so threads do not); ``scheduler="th
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 import os
 import re
@@ -43,6 +42,7 @@ from bipedlab.errors import ParameterError, check_range
 from bipedlab.passive.analysis import distributed
 from bipedlab.passive.analysis.stepping import fall_reasons, walk_batch
 from bipedlab.passive.models.base import WalkerModel
+from bipedlab.passive.models.spec import parse_spec
 
 BASIN_VERSION = "1"
 DEFAULT_TILE = 1024
@@ -54,15 +54,16 @@ MAX_POINTS = 4_000_000
 # -- input parsing (shared with the CLI) -------------------------------------------------------
 
 
-def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, int]:
+def parse_plane(model: WalkerModel, plane: str | Sequence[str] | None = None) -> tuple[int, int]:
     """Indices of the two state coordinates of a basin's plane.
 
     Parameters
     ----------
     model : WalkerModel
         The walker whose ``state_names`` the plane names.
-    plane : str or sequence of str
-        ``"th3,dth3"`` or a pair of names, two different coordinates.
+    plane : str or sequence of str, optional
+        ``"th3,dth3"`` or a pair of names, two different coordinates (default: the spec's
+        ``basin_plane``).
 
     Returns
     -------
@@ -75,6 +76,7 @@ def parse_plane(model: WalkerModel, plane: str | Sequence[str]) -> tuple[int, in
         Unknown or repeated names, or a plane of two coordinates that both lie on the Poincare
         section's normal with no third one left to keep the start on the section.
     """
+    plane = model.spec.basin_plane if plane is None else plane
     names = [s.strip() for s in plane.split(",")] if isinstance(plane, str) else list(plane)
     valid = f"two different state names of the {model.name} walker: {', '.join(model.state_names)}"
     if len(names) != 2 or names[0] == names[1] or any(n not in model.state_names for n in names):
@@ -185,8 +187,8 @@ class BasinSpec:
 
     Attributes
     ----------
-    model_class : str
-        ``"module:qualname"`` of the walker's class (rebuilt by :meth:`model` on a worker).
+    walker : str
+        The walker's spec, TOML text (parsed again by :meth:`model` on a worker).
     params : dict of str to float
         The walker's parameters (SI units).
     slope : float
@@ -215,7 +217,7 @@ class BasinSpec:
         Points per tile.
     """
 
-    model_class: str  # "module:qualname"
+    walker: str  # the spec's TOML text
     params: dict[str, float]
     slope: float
     x_star: tuple[float, ...]
@@ -279,20 +281,16 @@ class BasinSpec:
         return t * self.tile_size, min((t + 1) * self.tile_size, self.n_points)
 
     def model(self) -> WalkerModel:
-        """The walker, rebuilt from its class and parameters (cached per process).
+        """The walker, rebuilt from its spec and parameters (cached per process).
 
         Returns
         -------
         WalkerModel
         """
-        key = (self.model_class, tuple(sorted(self.params.items())))
+        key = (self.walker, tuple(sorted(self.params.items())))
         m = _MODELS.get(key)
         if m is None:
-            mod, qual = self.model_class.split(":")
-            cls: Any = importlib.import_module(mod)
-            for part in qual.split("."):
-                cls = getattr(cls, part)
-            m = _MODELS[key] = cls(cls.Params(**self.params))
+            m = _MODELS[key] = WalkerModel(parse_spec(self.walker), self.params)
         return m
 
 
@@ -516,7 +514,10 @@ def load_basin(path: str | os.PathLike) -> Basin:
         for k in ("x_star", "plane", "range_a", "range_b", "grid", "u_star"):
             d[k] = tuple(d[k])
         d["gain"] = None if d["gain"] is None else tuple(d["gain"])
-        spec = BasinSpec(**d)
+        try:
+            spec = BasinSpec(**d)
+        except TypeError as exc:  # another version's fields
+            raise ValueError(f"not a basin file of this bipedlab version ({exc})") from None
         summ = json.loads(str(z["summary"]))
         return Basin(
             steps=z["steps"],
@@ -584,7 +585,7 @@ def make_spec(
     slope: float,
     x_star: Any,
     *,
-    plane: str | Sequence[str] = "th3,dth3",
+    plane: str | Sequence[str] | None = None,
     span: str | Sequence[float] = (0.01, 0.1),
     grid: str | Sequence[int] = (41, 41),
     steps: int = 50,
@@ -647,10 +648,9 @@ def make_spec(
     t_max = check_range("t_max", t_max, 0.0, low_open=True, unit="s")
     if int(tile_size) != tile_size or tile_size < 1:
         raise ParameterError("tile_size", tile_size, "an integer >= 1")
-    cls = type(model)
     return BasinSpec(
-        model_class=f"{cls.__module__}:{cls.__qualname__}",
-        params=asdict(model.params),
+        walker=model.spec.text,
+        params=model.params.as_dict(),
         slope=float(slope),
         x_star=tuple(float(v) for v in x_star),
         plane=ij,
@@ -690,8 +690,8 @@ def basin(
     x_star : array (n_x,)
         The gait's post-impact state (the fixed point the feedback regulates to), rad and rad/s.
     plane : "a,b" or (a, b)
-        The two state coordinates perturbed (names of ``model.state_names``; default
-        ``"th3,dth3"``).
+        The two state coordinates perturbed (names of ``model.state_names``; default: the spec's
+        ``basin_plane``, ``"th3,dth3"`` for the torso walker).
     span : "a,b" / "a0,a1,b0,b1" or a sequence
         Perturbation ranges (half-widths, or explicit ranges), in the coordinates' units
         (default ``(0.01, 0.1)``).

@@ -1,14 +1,15 @@
 """The heyoka backend: Taylor integration compiled by LLVM, exact events, SIMD batches, variational
 equations, for any walker model, generated from its derivation (:mod:`._heyoka_system`).
 
-One compiled integrator per model class and tolerance serves every phase, slope, input, parameter
-set and thread (all run-time parameters): the step opens the phase gates one after the other, each
+One compiled integrator per ``compile_key`` (a spec and the parameter values its guards hold) and
+tolerance serves every phase, slope, input, other parameter value and thread (all run-time
+parameters): the step opens the phase gates one after the other, each
 phase ending at the one phase event (a terminal event, heel strike the last), a fall guard's event
 ending the step as a :class:`~bipedlab.passive.dynamics.Fall`. Between phases the step applies the
 guard's jump: a lock impact (a knee strike) as one compiled function, or the model's own Python
 ``jump`` where it is not a lock impact. Heel strike is one compiled function of ``x-`` (impact,
 relabelling, step length, energy lost) unless the model overrides ``impact`` or its relabelling is
-not affine. A spec walker's start falls are decided by one compiled function of the start state.
+not affine. The spec's start falls are decided by one compiled function of the start state.
 The compiled functions take their run-time values as inputs (``x``, ``k``, slope): heyoka.py's call
 costs about 4 us, and 3 us more with a parameter array.
 
@@ -25,7 +26,6 @@ Batches: :mod:`._heyoka_lanes`. All compiled objects live in the on-disk cache
 
 from __future__ import annotations
 
-import hashlib
 import threading
 from pathlib import Path
 from typing import Any
@@ -40,7 +40,6 @@ from bipedlab.passive.dynamics._heyoka_system import (
     START_TIME,
     affine_relabel,
     build_system,
-    symbolic_spec,
 )
 from bipedlab.passive.dynamics._results import (
     DEFAULT_ATOL,
@@ -52,9 +51,8 @@ from bipedlab.passive.dynamics._results import (
     finish_step,
     new_step,
 )
-from bipedlab.passive.models.base import WalkerModel, phase_constraint
-from bipedlab.passive.models.derivation import Derived, derive
-from bipedlab.passive.models.spec import START_TOL
+from bipedlab.passive.models.base import START_TOL, WalkerModel, phase_constraint
+from bipedlab.passive.models.derivation import Derived, derive, keyed_by_code
 
 _EV_DIR = {
     1: hy.event_direction.positive,
@@ -121,32 +119,6 @@ def _regular_floating_inertia(model: WalkerModel, d: Derived) -> bool:
     return bool(np.linalg.cond(De) < 1e10)
 
 
-def guard_key(model: WalkerModel) -> list | None:
-    """What a model's compiled events depend on beyond its class: None for a spec walker (its
-    guards keep the parameters as symbols), else its guards with their parameter values in them.
-
-    Parameters
-    ----------
-    model : WalkerModel
-        The walker.
-
-    Returns
-    -------
-    list or None
-        ``(name, direction, srepr)`` of every guard (phases, their falls, the falls armed
-        throughout), or None.
-    """
-    if symbolic_spec(model) is not None:
-        return None
-    nx = model.n_x
-    out = []
-    for g in model.phase_guards():
-        out.append((g.name, g.direction, sp.srepr(g.expression(nx)[0])))
-        out += [(f.name, f.direction, sp.srepr(f.expression(nx)[0])) for f in g.falls]
-    out += [(g.name, g.direction, sp.srepr(g.expression(nx)[0])) for g in model.fall_guards()]
-    return out
-
-
 def model_key(model: WalkerModel) -> dict[str, Any]:
     """What the compiled code of ``model`` depends on (cache key parts).
 
@@ -158,27 +130,28 @@ def model_key(model: WalkerModel) -> dict[str, Any]:
     Returns
     -------
     dict
-        The definition's key, the guards (the spec's text for a spec walker), the phase
-        constraints and jumps, the affine relabelling and the class path.
+        The definition's key, the guards (their parameter values in them), the phase
+        constraints and jumps, the start checks, the affine relabelling and the class path.
     """
-    spec = symbolic_spec(model)
     rl = affine_relabel(model)
-    n = model.n_q
+    n, nx = model.n_q, model.n_x
+
+    def guard(g):
+        return (g.name, g.direction, sp.srepr(g.expression(nx)[0]))
+
     return {
         "definition": model.definition().key(),
-        "spec": None if spec is None else hashlib.sha256(spec.text.encode()).hexdigest(),
-        "guards": guard_key(model),
         "phases": [
             (
-                g.name,
-                g.direction,
+                *guard(g),
                 None if g.constraint is None else phase_constraint(g, n).tolist(),
                 g.jump is not None,
-                [(f.name, f.direction) for f in g.falls],
+                [guard(f) for f in g.falls],
             )
             for g in model.phase_guards()
         ],
-        "falls": [(g.name, g.direction) for g in model.fall_guards()],
+        "falls": [guard(g) for g in model.fall_guards()],
+        "start": list(model.start_fall_names),
         "relabel": None if rl is None else [rl[0].tolist(), rl[1].tolist()],
         "heel_jump": compiled_jump(model),
         "class": f"{type(model).__module__}.{type(model).__qualname__}",
@@ -186,12 +159,12 @@ def model_key(model: WalkerModel) -> dict[str, Any]:
 
 
 class Compiled:
-    """The compiled functions and integrators of one model class at one tolerance (lazy, cached).
+    """The compiled functions and integrators of a walker (one per compile_key) at one tolerance.
 
     Parameters
     ----------
     model : WalkerModel
-        A model of the class (its parameter values enter at run time only).
+        A walker with that compile_key (its other parameter values enter at run time only).
     tol : float
         heyoka's tolerance (see :meth:`HeyokaBackend.tol`).
 
@@ -210,7 +183,7 @@ class Compiled:
         self.n_ph = len(phases)
         self.heel_name = self.phase_names[-1]
         # read back from the disk cache while the model's code is unchanged (no sympy work)
-        self._key = _cache.keyed(type(model), "heyoka", lambda: model_key(model), KEY_SOURCES)
+        self._key = keyed_by_code(model, "heyoka", lambda: model_key(model), KEY_SOURCES)
         self.model = model
         self._sys = None
         self._lock = threading.RLock()
@@ -259,8 +232,8 @@ class Compiled:
         ]
         # a jump between phases, or a change of field (the variational step's saltation)
         self.jump_kind_any = any(k != "none" for k in self.jump_kind)
-        # the start falls: compiled for a spec walker, else the model's own (if it has any)
-        self.python_start = self.start_fun is None and bool(model.start_fall_names)
+        # the start falls: compiled, unless the walker brings its own start_fall
+        self.python_start = type(model).start_fall is not WalkerModel.start_fall
 
     # -- building ---------------------------------------------------------------------------
     def system(self):
@@ -535,14 +508,12 @@ def _copy(obj):
 
 _LOCAL = threading.local()
 _COMPILED: dict[tuple, Compiled] = {}
-_BY_TOL: dict[tuple, Compiled] = {}  # the step's look-up (see HeyokaBackend.compiled)
+_BY_TOL: dict[tuple, Compiled] = {}  # (compile_key, rtol, atol): the step's look-up
 _CLOCK = threading.Lock()
 
 
 def get_compiled(model: WalkerModel, tol: float) -> Compiled:
-    """The :class:`Compiled` of ``model``'s class at ``tol``, made once per process (thread-safe).
-
-    A model whose guards hold its parameter values (not a spec walker) gets one per set of guards.
+    """The :class:`Compiled` of ``model``'s compile_key at ``tol``, made once per process (thread-safe).
 
     Parameters
     ----------
@@ -556,8 +527,7 @@ def get_compiled(model: WalkerModel, tol: float) -> Compiled:
     Compiled
         The shared compiled object.
     """
-    gk = guard_key(model)
-    key = (type(model), float(tol), None if gk is None else repr(gk))
+    key = (model.compile_key, float(tol))
     c = _COMPILED.get(key)
     if c is None:
         with _CLOCK:
@@ -622,8 +592,8 @@ class HeyokaBackend:
     def compiled(self, model: WalkerModel, rtol: float, atol: float) -> Compiled:
         """The :class:`Compiled` of ``model`` at these tolerances.
 
-        Looked up by class and tolerances (a spec walker), or by parameter values too (a model
-        whose guards hold them).
+        Looked up by the walker's ``compile_key`` (its spec and the parameter values its guards
+        hold) and the tolerances.
 
         Parameters
         ----------
@@ -636,15 +606,9 @@ class HeyokaBackend:
         -------
         Compiled
         """
-        cls = type(model)
-        c = _BY_TOL.get((cls, rtol, atol))
+        c = _BY_TOL.get((model.compile_key, rtol, atol))
         if c is None:
-            key = (cls, rtol, atol, model.params)
-            c = _BY_TOL.get(key)
-            if c is None:
-                c = get_compiled(model, self.tol(rtol, atol))
-                by_class = symbolic_spec(model) is not None
-                _BY_TOL[(cls, rtol, atol) if by_class else key] = c
+            c = _BY_TOL[model.compile_key, rtol, atol] = get_compiled(model, self.tol(rtol, atol))
         return c
 
     # -- one step --------------------------------------------------------------------------

@@ -25,8 +25,7 @@ import numpy as np
 
 from bipedlab.passive.dynamics._heyoka_system import CLOCK_RATE, START_TIME, HeyokaSystem
 from bipedlab.passive.dynamics._results import fall_reasons
-from bipedlab.passive.models.base import WalkerModel
-from bipedlab.passive.models.spec import START_TOL
+from bipedlab.passive.models.base import START_TOL, WalkerModel
 
 #: lanes of the batch integrator (a multiple of the SIMD width: fewer stops per lane-step)
 BATCH_LANES = 8 * max(1, hy.recommended_simd_size())

@@ -23,9 +23,10 @@ per lane (0 freezes the lane).
   rows: the lock holds through it) through the Schur complement, or a singular-limit model's closed
   form; then the affine relabelling, the step length and the energy lost. Their derivatives and the
   guards' gradients come from heyoka's symbolic differentiation (exact).
-* **Start checks.** A spec walker's ``start_fall`` guards (the spec module's documented rule: on the
-  first phase's guard at rest and accelerated across it, or on a fall guard moving across it) as
-  ``g, g', g''`` along the first phase's field, so that the step decides them in compiled code.
+* **Start checks.** The spec's ``start_fall`` guards (the rule of
+  :meth:`~bipedlab.passive.models.base.WalkerModel.start_fall`: on the first phase's guard at rest
+  and accelerated across it, or on a fall guard moving across it) as ``g, g', g''`` along the first
+  phase's field, so that the step decides them in compiled code.
 """
 
 from __future__ import annotations
@@ -39,7 +40,6 @@ import sympy as sp
 
 from bipedlab.passive.models.base import WalkerModel, phase_constraint
 from bipedlab.passive.models.derivation import derive, hoist_parameters
-from bipedlab.passive.models.spec import WalkerSpec
 
 #: the batch integrator's clock runs at this rate (a power of 2: exact), so that the clock state,
 #: which records each lane's time in its step, stays below 1 and leaves heyoka's step-size control
@@ -81,47 +81,11 @@ def affine_relabel(model: WalkerModel) -> tuple[np.ndarray, np.ndarray] | None:
     return R, c
 
 
-def symbolic_spec(model: WalkerModel) -> WalkerSpec | None:
-    """The spec of a spec walker, when its guards follow it one to one (None otherwise).
-
-    A spec walker's guards keep the parameters as symbols (one compiled integrator for every
-    parameter set); another model's guards are read from ``Guard.expression``, with its parameter
-    values in them.
-
-    Parameters
-    ----------
-    model : WalkerModel
-        The walker.
-
-    Returns
-    -------
-    WalkerSpec or None
-    """
-    spec = getattr(type(model), "spec", None)
-    if not isinstance(spec, WalkerSpec):
-        return None
-    phases = model.phase_guards()
-    if [g.name for g in phases] != [g.name for g in spec.phases] or [
-        g.name for g in model.fall_guards()
-    ] != [g.name for g in spec.falls]:
-        return None
-    for g, s in zip(phases, spec.phases):
-        if [f.name for f in g.falls] != [f.name for f in s.falls]:
-            return None
-    return spec
-
-
 def _guards(model: WalkerModel, xsym, slope_s) -> tuple[list, list, list]:
     """Phase guards, each phase's falls and the falls armed throughout, as sympy expressions in
-    ``xsym`` and ``slope_s`` (and the parameter symbols, for a spec walker)."""
-    spec = symbolic_spec(model)
+    ``xsym`` and ``slope_s`` (the parameter values a guard holds are numbers in it: they are part
+    of the walker's ``compile_key``)."""
     nx = model.n_x
-    if spec is not None:
-        sub = dict(zip(spec.state_symbols, xsym)) | {spec.slope: slope_s}
-        phases = [g.expr.xreplace(sub) for g in spec.phases]
-        pfalls = [[f.expr.xreplace(sub) for f in g.falls] for g in spec.phases]
-        falls = [g.expr.xreplace(sub) for g in spec.falls]
-        return phases, pfalls, falls
 
     def expr(g):
         e, xx, s = g.expression(nx)
@@ -134,16 +98,19 @@ def _guards(model: WalkerModel, xsym, slope_s) -> tuple[list, list, list]:
 
 
 def _start_guards(model: WalkerModel, xsym, slope_s) -> list[tuple[str, bool, int, sp.Expr]]:
-    """``(outcome, at_rest, direction, g)`` of a spec walker's start checks, in the spec's order:
-    the first phase's guard (at rest), its falls, the falls armed throughout."""
-    spec = symbolic_spec(model)
-    if spec is None or not spec.phases:
-        return []
+    """``(outcome, at_rest, direction, g)`` of the walker's start checks, in its spec's order:
+    the first phase's guard (at rest), its falls, the falls armed throughout
+    (:meth:`~bipedlab.passive.models.base.WalkerModel.start_fall`). None for a walker that brings
+    its own ``start_fall``."""
+    if type(model).start_fall is not WalkerModel.start_fall:
+        return None
+    spec = model.spec
+    values = {k: sp.Float(float(v)) for k, v in zip(spec.param_symbols, model.p)}
     sub = dict(zip(spec.state_symbols, xsym)) | {spec.slope: slope_s}
     first = spec.phases[0]
     todo = [(first, True)] + [(f, False) for f in first.falls] + [(f, False) for f in spec.falls]
     return [
-        (g.start_fall, at_rest, g.direction, g.expr.xreplace(sub))
+        (g.start_fall, at_rest, g.direction, g.expr.xreplace(values).xreplace(sub))
         for g, at_rest in todo
         if g.start_fall
     ]
@@ -366,7 +333,7 @@ def build_system(model: WalkerModel, heel_jump: bool) -> HeyokaSystem:
     xsym = sp.symbols(f"x0:{nx}", real=True)
     slope_s = sp.Symbol("slope", real=True)
     g_ph, g_pf, g_f = _guards(model, xsym, slope_s)
-    starts = _start_guards(model, xsym, slope_s)
+    starts = _start_guards(model, xsym, slope_s) or []
     qdd_s = sp.symbols(f"qdd0:{n}", real=True)
     rate = list(xsym[n:]) + list(qdd_s)
 
