@@ -313,12 +313,19 @@ class Compiled:
             tol=self.tol,
             pars=np.zeros(self.n_par),
             t_events=ev,
-            # full (not compact) mode for a small system: half the run time of compact mode (0.47
-            # vs 0.92 ms CPU per torso step), but a compile time that grows fast with the size
-            # (cold: 9 s for the torso walker's 77 operations, 55 s for the kneed walker's 135,
-            # which compact mode compiles in 2 s)
-            compact_mode=len(self.integrator("scalar")[0].decomposition) > FULL_MODE_MAX,
+            compact_mode=self.compact,
         )
+
+    @property
+    def compact(self) -> bool:
+        """Whether the variational and batch integrators are compiled in compact mode.
+
+        Full mode for a small system: half the run time of compact mode (0.47 vs 0.92 ms CPU per
+        torso step), but a compile time that grows fast with the size (cold, variational: 9 s for
+        the torso walker's 77 operations, 55 s for the kneed walker's 135, which compact mode
+        compiles in 2 s; batch: 27 s for the kneed walker's).
+        """
+        return len(self.integrator("scalar")[0].decomposition) > FULL_MODE_MAX
 
     def _build_batch(self):
         from bipedlab.passive.dynamics._heyoka_lanes import build_batch

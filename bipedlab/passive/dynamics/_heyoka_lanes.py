@@ -97,6 +97,7 @@ def build_batch(c, s: HeyokaSystem):
         tol=c.tol,
         pars=np.zeros((c.n_par + 1, B)),
         t_events=ev,
+        compact_mode=c.compact,  # as the variational integrator: full mode for a small system
     )
 
 
