@@ -45,16 +45,15 @@ class _PhaseEvent:
 
     def __call__(self, ta, d_sgn, lane: int) -> bool:
         w = _LOCAL.walk
-        if w.sv[w.clock, lane] - w.clock0[lane] <= w.start_clock:
+        if w.clock[lane] - w.clock0[lane] <= w.start_clock:
             return True  # on the guard at the phase's start: no crossing (START_TIME)
         i = w.phase[lane]
-        g = w.g0 + i
-        w.pv[g, lane] = 0.0
+        w.gates[i][lane] = 0.0
         if w.through[i]:
-            w.pv[g + 1, lane] = 1.0
+            w.gates[i + 1][lane] = 1.0
             w.phase[lane] = i + 1
         else:
-            w.pv[w.run, lane] = 0.0
+            w.run[lane] = 0.0
             w.stop[lane] = 0
         return True
 
@@ -69,8 +68,8 @@ class _FallEvent:
         w = _LOCAL.walk
         if w.stop[lane] < 0:
             w.stop[lane] = self.code
-            w.pv[w.run, lane] = 0.0
-            w.pv[w.g0 + w.phase[lane], lane] = 0.0
+            w.run[lane] = 0.0
+            w.gates[w.phase[lane]][lane] = 0.0
         return True
 
 
@@ -102,20 +101,20 @@ def build_batch(c, s: HeyokaSystem):
 
 
 class _Walk:
-    """What the callbacks of one thread's batch read and write: the parameter and state views, and
-    per lane its phase, its stop (-1 while it runs, 0 at its phase guard, else a fall's code) and
-    its clock at the start of the round."""
+    """What the callbacks of one thread's batch read and write (rows of heyoka's parameter and
+    state views: one index a write): per lane its gates, ``run`` and clock, and its phase, its stop
+    (-1 while it runs, 0 at its phase guard, else a fall's code) and its clock at the start of the
+    round."""
 
     def __init__(self, c, pv, sv, B: int):
-        self.pv = pv
-        self.sv = sv
-        self.clock = c.n_x
-        self.clock0 = np.zeros(B)  # each lane's clock where its segment started
+        self.gates = [pv[c.g0 + i] for i in range(c.n_ph)]
+        self.run = pv[c.n_par]
+        self.clock = sv[c.n_x]
         self.start_clock = START_TIME * CLOCK_RATE
-        self.g0 = c.g0
-        self.run = c.n_par
-        self.phase = np.zeros(B, dtype=np.int64)
-        self.stop = np.full(B, -1, dtype=np.int64)
+        # lists, not arrays: a callback's item access costs a third less (set per round)
+        self.clock0 = [0.0] * B
+        self.phase = [0] * B
+        self.stop = [-1] * B
         # a phase guard the lane passes without stopping: no jump, the same field after it
         self.through = [
             c.jump_kind[i] == "none" and not c.field_changes[i] for i in range(c.n_ph - 1)
@@ -173,7 +172,7 @@ def walk_lanes(
     ta, _ = c.integrator("batch")
     pv, sv = ta.pars, ta.state  # views (n_par + 1, B) and (n_x + 1, B)
     w = _LOCAL.walk = _Walk(c, pv, sv, B)
-    stop, phase = w.stop, w.phase
+    phase = np.zeros(B, dtype=np.int64)  # the lanes' phases (the callbacks' list, per round)
     kv = c.k_values(model.p)
     pv[:] = 0.0
     pv[:nk] = kv[:, None]
@@ -274,13 +273,15 @@ def walk_lanes(
     while (row >= 0).any():
         sv[:nx] = xs
         sv[nx] = tau * CLOCK_RATE
-        w.clock0[:] = sv[nx]
+        w.clock0 = sv[nx].tolist()
+        w.phase = phase.tolist()
+        w.stop = stop_init.tolist()
         ta.set_time(zeros)
         ta.reset_cooldowns()
-        stop[:] = stop_init
         x_fail = {}
         while True:
             ta.propagate_until(tf - tau)
+            stop = np.array(w.stop, dtype=np.int64)
             free = stop == -1
             if not free.any():  # the common case: every lane stopped in a callback
                 break
@@ -288,14 +289,16 @@ def walk_lanes(
             failed = free & (oc != _SUCCESS) & (oc != _TIME_LIMIT)
             for lane in np.flatnonzero(failed):  # non-finite state: record it, freeze the lane
                 x_fail[lane] = np.array(sv[:, lane])
-                stop[lane] = code_fail
+                w.stop[lane] = code_fail
                 sv[:, lane] = 0.0
                 pv[run, lane] = 0.0
                 pv[g0 : g0 + n_ph, lane] = 0.0
             # a lane that neither stopped nor reached t_max: the batch stopped on another lane's
             # error; go on with it
             if not (free & ~failed & (oc == _SUCCESS)).any():
+                stop = np.array(w.stop, dtype=np.int64)
                 break
+        phase = np.array(w.phase, dtype=np.int64)
         inp[:nx] = sv[:nx]
         t_end = sv[nx] / CLOCK_RATE
         for lane, xf in x_fail.items():
