@@ -71,8 +71,8 @@ def basin_cmd(
     workers: int = typer.Option(
         None,
         "--workers",
-        help="Processes on this machine, each walking whole tiles (default: one per core; "
-        "1: this process).",
+        help="Processes on this machine, each walking whole tiles (default: one per core for a "
+        "grid of more than one tile, else 1: this process).",
     ),
     conv_tol: float = typer.Option(
         1e-6, "--conv-tol", help="Converged: all steps walked and max |x_N - x*| below this."
@@ -96,8 +96,9 @@ def basin_cmd(
     B.parse_grid(grid)
     B.parse_span(span)
     parse_scheduler(scheduler)
-    workers = cores() if workers is None else check_workers(workers)
-    B.make_spec(
+    if workers is not None:
+        check_workers(workers)
+    spec = B.make_spec(
         m,
         slope,
         m.section_point(slope),
@@ -109,6 +110,8 @@ def basin_cmd(
         rtol=rtol,
         tile_size=tile,
     )
+    if workers is None:  # a pool's start-up (a second or two) is not worth it for one tile
+        workers = cores() if spec.n_tiles > 1 else 1
     B.check_out(out)
     if plot is not None:
         check_out_figure("--plot", plot, FIGURE_SUFFIXES)
