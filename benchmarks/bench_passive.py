@@ -184,8 +184,18 @@ def sweep(model) -> None:
     )
 
 
+def _timed_tile(spec, t):
+    """A basin tile and the CPU time (s) its worker process spent on it."""
+    from bipedlab.passive.analysis.basins import compute_tile
+
+    c0 = time.process_time()
+    res = compute_tile(spec, t)
+    return res, time.process_time() - c0
+
+
 def basin_throughput(model, full: bool) -> None:
-    from bipedlab.passive.analysis.basins import basin
+    from bipedlab.passive.analysis import distributed
+    from bipedlab.passive.analysis.basins import basin, make_spec
     from bipedlab.passive.analysis.gaits import newton_fixed_point
 
     print(f"\n== basin of the stabilized gait (paper's L), 30 steps, rtol 1e-9, {NCPU} cores ==")
@@ -204,9 +214,22 @@ def basin_throughput(model, full: bool) -> None:
         )
     rate = r.steps_per_second
     per_point = r.steps_integrated / r.steps.size
+    # what the workers' own CPU time says they can do on free cores (the wall rate above counts
+    # whatever else shares them)
+    spec = make_spec(model, 0.05, x_star, grid=(120, 120), **kw)
+    out = distributed.run_tasks(_timed_tile, [(spec, t) for t in range(spec.n_tiles)], workers=NCPU)
+    steps = sum(int(res["steps"].sum() + (res["codes"] != 0).sum()) for res, _ in out)
+    us = sum(c for _, c in out) / steps * 1e6
+    line(
+        f"  per process, CPU time ({NCPU} processes)",
+        f"{us:.1f} us/step: {NCPU / us * 1e6:,.0f} steps/s on {NCPU} free cores",
+    )
     line(
         "  400x400x30 basin (extrapolated)",
-        f"{400 * 400 * per_point / rate:.1f} s wall" if rate > 0 else "n/a",
+        f"{400 * 400 * per_point / rate:.1f} s wall at the rate above, "
+        f"{400 * 400 * per_point * us * 1e-6 / NCPU:.1f} s on free cores"
+        if rate > 0
+        else "n/a",
         "target <= 20 s",
     )
     if full:
