@@ -254,7 +254,7 @@ def test_a_new_process_loads_the_compiled_integrators_from_the_disk_cache(model,
         "import time, numpy as np\n"
         "from bipedlab.passive.dynamics import _heyoka as H, step_map\n"
         "from bipedlab.passive.models import TorsoWalker\n"
-        "H.build_symbolic = None  # a cache miss would need it\n"
+        "H.build_system = None  # a cache miss would need it\n"
         "t = time.perf_counter()\n"
         "r = step_map(TorsoWalker(), np.array([-0.19697, 0.29697, -0.03792, 1.06195, 0.35413,"
         " -0.6045]), 0.05)\n"

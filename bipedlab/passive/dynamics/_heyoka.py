@@ -194,27 +194,23 @@ class Compiled:
         self.n_pe = f["n_phase_events"]
         self.event_falls = tuple(f["event_falls"])
         self.start_info = tuple(tuple(s) for s in f["start_info"])
-        self.k_fun, self.rhs_fun, self.grad_fun = f["k"], f["rhs"], f["grad"]
+        self.k_fun = f["k"]
         self.start_fun = f["start"]
         self.n_par = self.n_k + 1 + self.n_u + self.n_ph
         self.g0 = self.n_k + 1 + self.n_u  # index of the first gate
         self.n_in = self.n_x + self.n_k + 1  # inputs of the compiled jumps: x, k, slope
         self.jump_ok = f["heel"] is not None
-        self.heel_fun, self.heel_jac = f["heel"], f["heel_jac"]
-        # the batch's: the feedback input and start checks at a state, and after heel strike
-        self.begin_fun, self.heel_begin_fun = f["begin"], f["heel_begin"]
+        self.heel_fun = f["heel"]
         # per intermediate phase guard: "none", "lock" (compiled, checked against the model's
         # jump) or "python" (the model's own)
         self.jump_kind: list[str] = []
         self.lock_funs: dict[int, Any] = {}
-        self.lock_jacs: dict[int, Any] = {}
         for i, g in enumerate(phases[:-1]):
             if g.jump is None:
                 self.jump_kind.append("none")
             elif str(i) in f["locks"] and self._lock_matches(model, i, g, f["locks"][str(i)]):
                 self.jump_kind.append("lock")
                 self.lock_funs[i] = f["locks"][str(i)]
-                self.lock_jacs[i] = f["lock_jacs"][str(i)]
             else:
                 self.jump_kind.append("python")
         # whether the field changes at guard i (a constraint starts or ends there)
@@ -244,12 +240,15 @@ class Compiled:
         return self._sys
 
     def _get(self, kind: str, build):
+        obj = self._objs.get(kind)
+        if obj is not None:
+            return obj
         with self._lock:
             if kind not in self._objs:
                 parts = dict(
                     self._key,
                     kind=kind,
-                    tol=None if kind == "funcs" else self.tol,
+                    tol=None if kind in _FUNCTIONS else self.tol,
                     code=_cache.source_key(KEY_SOURCES),
                 )
                 self._objs[kind] = _cache.load_or_build(f"{self.name}-{kind}", parts, build)
@@ -261,25 +260,66 @@ class Compiled:
         if kf is None and s.k_values:
             kf = hy.cfunc(s.k_values, [hy.make_vars("unused")])
         last = len(self.phase_names) - 1
-        grads = [e for g in s.guard_grads for e in g]
         return {
             "n_k": s.n_k,
             "n_phase_events": s.n_phase_events,
             "event_falls": list(s.event_falls),
             "start_info": [list(v) for v in s.start_info],
             "k": kf,
-            "rhs": hy.cfunc(s.fields, s.x),
-            "grad": hy.cfunc(grads, s.in_vars),
             "heel": hy.cfunc(s.jumps[last], s.in_vars) if last in s.jumps else None,
-            "heel_jac": hy.cfunc(s.jump_jacs[last], s.in_vars) if last in s.jumps else None,
             "locks": {str(i): hy.cfunc(v, s.in_vars) for i, v in s.jumps.items() if i != last},
+            "start": hy.cfunc(s.start, s.in_vars) if s.start else None,
+        }
+
+    def _build_derivatives(self) -> dict[str, Any]:
+        # what the variational step needs besides its integrator (compiled on its first use)
+        s = self.system()
+        last = len(self.phase_names) - 1
+        return {
+            "rhs": hy.cfunc(s.fields, s.x),
+            "grad": hy.cfunc([e for g in s.guard_grads for e in g], s.in_vars),
+            "heel_jac": hy.cfunc(s.jump_jacs[last], s.in_vars) if last in s.jumps else None,
             "lock_jacs": {
                 str(i): hy.cfunc(v, s.in_vars) for i, v in s.jump_jacs.items() if i != last
             },
-            "start": hy.cfunc(s.start, s.in_vars) if s.start else None,
+        }
+
+    def _build_walk(self) -> dict[str, Any]:
+        # what the batch walker needs besides its integrator
+        s = self.system()
+        return {
             "begin": hy.cfunc(s.begin, s.walk_vars) if s.begin else None,
             "heel_begin": hy.cfunc(s.heel_begin, s.walk_vars) if s.heel_begin else None,
         }
+
+    @property
+    def rhs_fun(self):
+        """The vector field ``x'`` (compiled; parameters as the integrators')."""
+        return self._get("derivatives", self._build_derivatives)["rhs"]
+
+    @property
+    def grad_fun(self):
+        """The phase guards' gradients, one after the other (inputs ``x, k, slope``)."""
+        return self._get("derivatives", self._build_derivatives)["grad"]
+
+    @property
+    def heel_jac(self):
+        """``D Delta`` of the compiled heel-strike jump, row-major (inputs ``x, k, slope``)."""
+        return self._get("derivatives", self._build_derivatives)["heel_jac"]
+
+    def lock_jac(self, i: int):
+        """``D Delta`` of the compiled lock impact at phase guard ``i``."""
+        return self._get("derivatives", self._build_derivatives)["lock_jacs"][str(i)]
+
+    @property
+    def begin_fun(self):
+        """A batch lane's step start at ``x``: the feedback input, then the start checks."""
+        return self._get("walk", self._build_walk)["begin"]
+
+    @property
+    def heel_begin_fun(self):
+        """Heel strike's jump, then :attr:`begin_fun`'s outputs at ``x+``."""
+        return self._get("walk", self._build_walk)["heel_begin"]
 
     def _lock_matches(self, model: WalkerModel, i: int, guard, fun) -> bool:
         """Whether the compiled lock impact at guard ``i`` is the guard's own jump (two states)."""
@@ -514,6 +554,8 @@ def _copy(obj):
 
 
 _LOCAL = threading.local()
+#: the kinds of compiled object that hold functions, not integrators (no tolerance in their key)
+_FUNCTIONS = ("funcs", "derivatives", "walk")
 _COMPILED: dict[tuple, Compiled] = {}
 _BY_TOL: dict[tuple, Compiled] = {}  # (compile_key, rtol, atol): the step's look-up
 _CLOCK = threading.Lock()
@@ -695,7 +737,7 @@ class HeyokaBackend:
         if var:
             # saltation: D Delta + (f+ - D Delta f-) g_x^T / (g_x . f-)
             if kind == "lock":
-                Dd = c.lock_jacs[i](inp).reshape(nx, nx)
+                Dd = c.lock_jac(i)(inp).reshape(nx, nx)
             elif kind == "python":
                 from bipedlab.passive.dynamics._scipy import stencil
 
