@@ -12,9 +12,9 @@ DOP853 with event location). Both run the same hybrid loop: the phase guards in 
 terminal event with its direction, the fall guards armed throughout; a phase guard may carry its own
 jump, and the last one (heel strike) applies :meth:`~bipedlab.passive.models.base.WalkerModel.impact`.
 A phase may also have its own vector field and fall guards (``Guard.constraint``, ``Guard.falls``:
-the kneed walker's locked knee); such models run on scipy (see
-:func:`~bipedlab.passive.dynamics.get_backend`), and ``StepResult.energy_loss`` sums every impact's
-loss (``StepResult.impact_losses``).
+the kneed walker's locked knee), on either backend; ``StepResult.energy_loss`` sums every impact's
+loss (``StepResult.impact_losses``). A phase that starts on its guard does not end there at once (a
+crossing within ``START_TIME`` of its start is none, as the reference sees none in its first step).
 """
 
 from __future__ import annotations
@@ -77,28 +77,32 @@ def step_map(
     -------
     StepResult or Fall
     """
-    slope = model.check_slope(slope)
+    lo, hi = model.slope_range
+    if not (type(slope) is float and lo < slope < hi):
+        slope = model.check_slope(slope)
     x = _state(model, x)
     u = _input(model, u)
     if t_max is None:
         t_max = model.time_limit
     if not t_max > 0:
         raise ParameterError("t_max", t_max, "t_max > 0 s")
-    b = get_backend(backend, model)
+    b = get_backend(backend)
     rtol, atol = b.tolerances(rtol, atol)
-    return b.step(model, x, slope, u, dense, t_max, rtol, atol)
+    r = b.step(model, x, slope, u, dense, t_max, rtol, atol)
+    if r.fell and r.reason == "integration_failed":
+        model.check_state(x)  # a start that is not finite is bad input, not a fall
+    return r
 
 
 def _state(model: WalkerModel, x) -> np.ndarray:
-    """``model.check_state(x)``, with a quick accept for a finite float array of the right shape
-    (the step map's common case: a state it returned itself). A finite sum means every entry is
-    finite; an overflowing sum takes the full check."""
+    """``model.check_state(x)``, with a quick accept for a float array of the right shape (the step
+    map's common case: a state it returned itself). Its entries are not looked at here: a state
+    that is not finite fails the integration, and :func:`step_map` then checks it in full."""
     if (
         type(x) is np.ndarray
         and x.dtype == np.float64
         and x.ndim == 1
         and x.size == 2 * len(model.coordinate_names)
-        and math.isfinite(x.sum())
     ):
         return x
     return model.check_state(x)
