@@ -493,7 +493,7 @@ class WalkingController:
         self.rate_limited = False
         self.landing_bias = {LEFT: [0.0, 0.0], RIGHT: [0.0, 0.0]}
         self.cop_correction = [[0.0, 0.0], [0.0, 0.0]]  # per leg: ankle pitch, roll (canonical)
-        self._cop_filtered = None
+        self._cop_filtered, self._have_cop = None, False
         self._initialized = False
         self._last_q: np.ndarray | None = None
         self._solvers: list[ChainSolver] | None = None
@@ -889,7 +889,8 @@ class WalkingController:
         cx, cy = float(com[0]), float(com[1])
         xi_m = (cx + float(vel[0]) / om, cy + float(vel[1]) / om)
         cop = state.cop
-        have_cop = cop is not None and bool(np.all(np.isfinite(cop)))
+        have_cop = cop is not None and math.isfinite(cop[0]) and math.isfinite(cop[1])
+        self._have_cop = have_cop
         # The measured DCM predicted ahead by the servos' lag, diverging from the CoP (low-passed:
         # a sole's load jumps between its contact points from one tick to the next).
         if have_cop:
@@ -1097,12 +1098,7 @@ class WalkingController:
             -clamp(g.hip_tilt * state.roll, g.max_hip),
         )
         cop = self._cop_filtered
-        sensed = (
-            p.cop_gain > 0
-            and cop is not None
-            and state.cop is not None
-            and bool(np.all(np.isfinite(state.cop)))
-        )
+        sensed = p.cop_gain > 0 and cop is not None and self._have_cop
         support = self.support
         lim = p.max_cop_correction
         soles = []
@@ -1148,13 +1144,22 @@ class WalkingController:
                 roll = tilt[1] + level * (state.roll - tilt[1])
             else:
                 pitch, roll = tilt
-            rp = _rpy_matrix(yaw, pitch, roll)
-            d = (foot[0] - pelvis[0], foot[1] - pelvis[1], foot[2] - pelvis[2])
-            local = tuple(rp[0][i] * d[0] + rp[1][i] * d[1] + rp[2][i] * d[2] for i in range(3))
-            rf = _rpy_matrix(foot[3], soles[k][0], soles[k][1])
+            (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = _rpy_matrix(yaw, pitch, roll)
+            dx, dy, dz = foot[0] - pelvis[0], foot[1] - pelvis[1], foot[2] - pelvis[2]
+            # the sole's position and rotation in the pelvis frame: R_p^T d, R_p^T R_f
+            local = (
+                a0 * dx + b0 * dy + c0 * dz,
+                a1 * dx + b1 * dy + c1 * dz,
+                a2 * dx + b2 * dy + c2 * dz,
+            )
+            f0, f1, f2 = _rpy_matrix(foot[3], soles[k][0], soles[k][1])
             rel = tuple(
-                tuple(sum(rp[m][i] * rf[m][j] for m in range(3)) for j in range(3))
-                for i in range(3)
+                (
+                    a * f0[0] + b * f1[0] + c * f2[0],
+                    a * f0[1] + b * f1[1] + c * f2[1],
+                    a * f0[2] + b * f1[2] + c * f2[2],
+                )
+                for a, b, c in ((a0, b0, c0), (a1, b1, c1), (a2, b2, c2))
             )
             solver = self._solvers[k]
             out[6 * k : 6 * k + 6] = solver.solve(
