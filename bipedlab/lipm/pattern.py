@@ -129,6 +129,18 @@ class WalkPattern:
     robot: str
     com_height: float
 
+    def landings(self) -> list[tuple[int, float, float, float]]:
+        """Each swing's landing in order: (side, x, y, yaw) of the swing foot at the end of its
+        single support (+1 left, -1 right; m, rad), the closing step included."""
+        sup = np.asarray(self.support)
+        ends = np.flatnonzero((sup != 0) & np.append(sup[1:] != sup[:-1], True))
+        out = []
+        for k in ends:
+            side = -int(sup[k])
+            foot = self.left_foot[k] if side > 0 else self.right_foot[k]
+            out.append((side, float(foot[0]), float(foot[1]), float(foot[3])))
+        return out
+
     def __post_init__(self):
         n = len(self.time)
         shapes = {

@@ -103,6 +103,12 @@ class ServoSettings:
         (``torque limit / joint damping``), in (0, 1].
     feedforward : bool
         Add the inverse-dynamics torque of the planned motion to the targets.
+    motion_share : float
+        On command, how much of each servo's torque limit the legs' motion may add to the
+        feedforward of the pose (the swing sole's planned velocity and acceleration through the
+        legs' inertia, armature and damping), in [0, 1]; 0: the pose's feedforward only. A little
+        of it keeps a soft servo's swing on its path; all of it asks a weak servo for torque the
+        balance feedback then lacks.
     torque_clip : bool
         Keep each target within the torque limit of the measured angle (walking on command).
     control_period : float
@@ -111,11 +117,13 @@ class ServoSettings:
 
     speed_share: float = 1.0
     feedforward: bool = True
+    motion_share: float = 0.1
     torque_clip: bool = True
     control_period: float = 0.004
 
     def __post_init__(self):
         check_range("servos.speed_share", self.speed_share, 0.0, 1.0, low_open=True)
+        check_range("servos.motion_share", self.motion_share, 0.0, 1.0)
         check_range("servos.control_period", self.control_period, 0.0005, 0.05, unit="s")
 
 

@@ -497,6 +497,9 @@ class WalkingController:
         self._initialized = False
         self._last_q: np.ndarray | None = None
         self._solvers: list[ChainSolver] | None = None
+        self._index = 0  # the plan's step the current swing takes
+        self.plan: list[tuple[int, float, float, float]] | None = None
+        self._planned = 0  # the plan's step the next swing takes
 
     # ------------------------------------------------------------------ command
 
@@ -527,6 +530,35 @@ class WalkingController:
             min(max(wz, -turn), turn),
         )
 
+    def follow(self, steps) -> None:
+        """Walk these footsteps instead of a command: each ``(side, x, y, yaw)`` (+1 left, -1
+        right; the ankle's landing in the world frame, m and rad) in order, the sides alternating,
+        the last bringing the feet together; then stand. Each landing may still move by what the
+        DCM feedback cannot absorb (step 4), as on command.
+
+        Parameters
+        ----------
+        steps : sequence of (int, float, float, float)
+
+        Raises
+        ------
+        ParameterError
+            For no steps, a side other than +1/-1, sides that do not alternate, or a value that is
+            not finite.
+        """
+        steps = [(int(s), float(x), float(y), float(yaw)) for s, x, y, yaw in steps]
+        if not steps:
+            raise ParameterError("steps", "[]", "at least one footstep")
+        for k, (side, *pose) in enumerate(steps):
+            if side not in (LEFT, RIGHT) or (k and side == steps[k - 1][0]):
+                raise ParameterError(
+                    f"steps[{k}].side", side, "+1 (left) or -1 (right), alternating"
+                )
+            if not all(math.isfinite(v) for v in pose):
+                raise ParameterError(f"steps[{k}]", pose, "finite x, y, yaw")
+        self.plan, self._planned = steps, 0
+        self.target = (0.0, 0.0, 0.0)
+
     @property
     def steps_adjusted(self) -> int:
         """Footsteps the DCM moved by more than 5 mm so far."""
@@ -552,6 +584,9 @@ class WalkingController:
             self.cmd[i] += max(-a, min(a, self.target[i] - self.cmd[i]))
 
     def _stopping(self) -> bool:
+        """Whether the next step is a closing one: the command is zero, or it is the plan's last."""
+        if self.plan is not None:
+            return self._planned >= len(self.plan) - 1
         return not any(self.target) and max(abs(c) for c in self.cmd) < 1e-9
 
     def _goal_after(self, horizon: float):
@@ -577,8 +612,15 @@ class WalkingController:
         g[1] = my + clamp(g[1] - my, lead_p)
         g[2] = myaw + clamp(wrap(g[2] - myaw), lead_y)
 
-    def _nominal(self, stance, side_st: int, horizon: float, stop: bool):
-        """Nominal next ankle (x, y, yaw) from ``stance`` (x, y, yaw) at the command, world frame."""
+    def _nominal(self, stance, side_st: int, horizon: float, stop: bool, index: int = 0):
+        """Nominal next ankle (x, y, yaw) from ``stance`` (x, y, yaw) at the command, world frame;
+        with a plan, its step ``index`` (past its end: a closing step)."""
+        plan = self.plan
+        if plan is not None and index < len(plan):
+            _, x, y, yaw = plan[index]
+            return self._clear_of(stance, side_st, x, y, yaw)
+        if plan is not None:
+            stop = True
         T = self.step_time
         vx, vy, wz = self.cmd
         s_sw = -side_st
@@ -602,7 +644,7 @@ class WalkingController:
         ux, uy = _rotate(lx, ly, yaw)
         ux += stance[0]
         uy += stance[1]
-        if not stop:
+        if not stop and plan is None:
             gx, gy, gyaw = self._goal_after(horizon)
             gain, reach = self.params.pose_gain, self.params.pose_reach
             mx, my = 0.5 * (stance[0] + ux), 0.5 * (stance[1] + uy)
@@ -662,7 +704,9 @@ class WalkingController:
             segments.append((self.zmp_from, r_st, max(self.start_time_left, 0.0)))
             swing_side, t_ss = self.first_swing, self.T_ss
             u = None
+            index = self._planned
         else:
+            index = self._planned
             swing_side = self.swing_side
             stance_side = -swing_side
             stance = self.feet[0 if stance_side == LEFT else 1]
@@ -695,7 +739,8 @@ class WalkingController:
             segments.append((r_st, r_st, t_ss))
             horizon += t_ss
             if u is None:
-                u = self._nominal(stance, stance_side, horizon + self.T_ds, stop)
+                u = self._nominal(stance, stance_side, horizon + self.T_ds, stop, index)
+                index += 1
             r_u = self._zmp_point(u, swing_side)
             if stop:
                 mid = (0.5 * (r_st[0] + r_u[0]), 0.5 * (r_st[1] + r_u[1]))
@@ -705,10 +750,12 @@ class WalkingController:
             horizon += self.T_ds
             stance, stance_side, r_st, swing_side = u, swing_side, r_u, stance_side
             u, t_ss = None, self.T_ss
-            stop = stop or self._stopping()
+            stop = stop or (
+                index >= len(self.plan) - 1 if self.plan is not None else self._stopping()
+            )
         # The periodic gait's offset past the preview: the next step's displacement split into
         # its mean and alternating parts (Khadiv 2016, eq. 2 of bipedlab.lipm.dcm).
-        nxt = self._nominal(stance, stance_side, horizon, stop)
+        nxt = self._nominal(stance, stance_side, horizon, stop, index)
         r_n = self._zmp_point(nxt, swing_side)
         sigma = math.exp(om * self.step_time)
         dx, dy = r_n[0] - r_st[0], r_n[1] - r_st[1]
@@ -764,7 +811,11 @@ class WalkingController:
         self.t = 0.0
         self.is_stop = self._stopping()
         stance = self.feet[1 - i]
-        self.u_nominal = self._nominal(stance, -swing_side, self.T_ss + self.T_ds, self.is_stop)
+        self._index = self._planned
+        self._planned += 1
+        self.u_nominal = self._nominal(
+            stance, -swing_side, self.T_ss + self.T_ds, self.is_stop, self._index
+        )
         self.u = list(self.u_nominal)
         self.swing = list(self.feet[i])
         self.swing_v = [0.0, 0.0, 0.0]
@@ -907,13 +958,19 @@ class WalkingController:
         xi_p = (base[0] + (xi_m[0] - base[0]) * grow, base[1] + (xi_m[1] - base[1]) * grow)
 
         # Mode changes.
-        if self.mode == STANDING and any(self.target):
+        plan = self.plan
+        if self.mode == STANDING and (
+            any(self.target) or (plan is not None and self._planned < len(plan))
+        ):
             vy, wz = self.target[1], self.target[2]
-            self.first_swing = (
-                (LEFT if vy > 0 else RIGHT)
-                if vy
-                else ((LEFT if wz > 0 else RIGHT) if wz else RIGHT)
-            )
+            if plan is not None:
+                self.first_swing = plan[self._planned][0]
+            else:
+                self.first_swing = (
+                    (LEFT if vy > 0 else RIGHT)
+                    if vy
+                    else ((LEFT if wz > 0 else RIGHT) if wz else RIGHT)
+                )
             self.mode = STARTING
             self.zmp_from = self.zmp
             self.start_time_left = p.start_time
@@ -998,7 +1055,7 @@ class WalkingController:
         excess_x, excess_y = (want[0] - zmp[0]) * grow, (want[1] - zmp[1]) * grow
         stance_side = -self.swing_side
         stance = self.feet[0 if stance_side == LEFT else 1]
-        self.u_nominal = self._nominal(stance, stance_side, rem, self.is_stop)
+        self.u_nominal = self._nominal(stance, stance_side, rem, self.is_stop, self._index)
         ux, uy = self.u_nominal[0] + excess_x, self.u_nominal[1] + excess_y
         (lo_x, lo_y), (hi_x, hi_y) = self.box
         ax, ay = _rotate(ux - stance[0], uy - stance[1], -stance[2])
@@ -1047,6 +1104,30 @@ class WalkingController:
             i = 0 if self.swing_side == LEFT else 1
             feet[i] = np.array([self.swing[0], self.swing[1], self.swing_z, self.swing[2]])
         return feet[0], feet[1]
+
+    def foot_motion(self) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """The swing sole's planned velocity and acceleration now, world frame: ``(vx, vy, vz,
+        yaw rate)`` (m/s, rad/s) and its derivative (m/s^2, rad/s^2); None while no foot swings
+        (the stance sole does not move)."""
+        if not (self.mode == WALKING and self.phase == "single"):
+            return None
+        T, h = self.T_ss, self.step_height
+        phi = self.t / T
+        if phi < 1.0:
+            a, b = self._lift
+            k = h / self._lift_peak
+            # z = k phi^a (1 - phi)^b, differentiated in phi, then over the swing's duration
+            p0, p1 = max(phi, 1e-9), max(1.0 - phi, 1e-9)
+            z = k * p0**a * p1**b
+            dz = z * (a / p0 - b / p1)
+            ddz = z * ((a / p0 - b / p1) ** 2 - a / p0**2 - b / p1**2)
+            vz, az = dz / T, ddz / T**2
+        else:  # the late descent: constant speed to its floor
+            late = (phi - 1.0) / LATEST_TOUCHDOWN
+            vz = -DESCENT * h / (LATEST_TOUCHDOWN * T) if late < 1.0 else 0.0
+            az = 0.0
+        v, acc = self.swing_v, self.swing_a
+        return (v[0], v[1], vz, v[2]), (acc[0], acc[1], az, acc[2])
 
     def _joint_targets(self, state: MeasuredState, error) -> np.ndarray:
         left, right = self.foot_references()

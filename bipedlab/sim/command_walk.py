@@ -251,6 +251,8 @@ class CommandedWalk:
         self._rest = 0
         self._command = (0.0, 0.0, 0.0)
         self.inverse = InverseDynamics(sim)
+        share = profile.servos.motion_share
+        self._motion_cap = share * sim.torque_limit if share > 0 else None
         self._com_offset = tuple(map(float, robot.com_offset))
 
     def start_pose(self) -> StartPose:
@@ -298,8 +300,10 @@ class CommandedWalk:
 
     def _feedforward(self, q: np.ndarray) -> np.ndarray:
         """The inverse dynamics of the commanded pose moving with the reference CoM's LIPM velocity
-        and acceleration (the legs held: a trajectory replanned every tick, differentiated, would
-        turn its small jumps into large accelerations), pattern convention, N m."""
+        and acceleration, and of the swing sole's planned motion within the profile's
+        ``servos.motion_share`` of each torque limit (the controller's own velocity and
+        acceleration of the swing, not differences of its replanned targets), pattern convention,
+        N m."""
         ctrl = self.ctrl
         left, right = ctrl.foot_references()
         yaw = mean_yaw(left[3], right[3])
@@ -314,6 +318,11 @@ class CommandedWalk:
         torque = self.inverse.pose_torques(
             pelvis, yaw, q, ctrl.vel, accel, share, left[:3], right[:3]
         )
+        motion = ctrl.foot_motion() if self._motion_cap is not None else None
+        if motion is not None:
+            moving = self.inverse.motion_torques(ctrl.swing_side, motion[0], motion[1])
+            cap = self._motion_cap
+            torque = torque + np.minimum(np.maximum(moving - torque, -cap), cap)
         return torque * self.sim.leg_signs
 
     def reference(self) -> Reference:

@@ -112,6 +112,11 @@ def left_share(zmp, left, right, support: int) -> float:
     return min(max(along, 0.0), 1.0)
 
 
+JOINT_DAMPING = 1e-3
+"""Damping of the least-squares solve for the legs' joint motion (:meth:`InverseDynamics.motion_torques`),
+m or rad."""
+
+
 class InverseDynamics:
     """The leg torques of a motion less the ground's wrench, one configuration at a time.
 
@@ -149,6 +154,8 @@ class InverseDynamics:
         self._leg_qpos = sim.leg_qpos
         self._leg_signs = sim.leg_signs
         self._rest = sim.rest_qpos.copy()
+        self._damping = JOINT_DAMPING**2 * np.eye(6)
+        self._weighted = np.zeros((12, 6))
 
     def torques(self, qpos, qvel, qacc, left_share: float, left_sole, right_sole) -> np.ndarray:
         """(12,) leg torques, model convention, N m.
@@ -202,17 +209,53 @@ class InverseDynamics:
         data.qacc[v : v + 2] = base_acceleration
         return self._less_ground(left_share, left_sole, right_sole)
 
+    def motion_torques(self, swing: int, sole_velocity, sole_acceleration) -> np.ndarray:
+        """:meth:`pose_torques` of the pose and base motion of the last call to it, with the legs
+        moving as the plan moves the soles: the stance sole still on the floor, the ``swing`` sole
+        (+1 left, -1 right) at ``sole_velocity`` and ``sole_acceleration`` (world (x, y, z, yaw
+        rate) and its derivative).
+
+        Each leg's joint velocities solve ``J_leg q'_leg = v_sole - J_base v_base`` (the sole
+        point's 6-D Jacobians of that call, the yaw rate about the world z), the accelerations
+        likewise, less the velocity product ``J' q'`` (left out: a swing's centripetal terms are
+        small against its accelerations at the speeds a servo follows); damped least squares
+        (:data:`JOINT_DAMPING`) keeps a straight knee's singular Jacobian finite. The positions
+        are those of the last call, so only MuJoCo's velocity and acceleration stages run again.
+        """
+        mujoco, model, data = self._mujoco, self.model, self.data
+        v, dofs = self._base_v, self._dofs
+        qvel, qacc = data.qvel, data.qacc
+        base_v, base_a = qvel[v : v + 6].copy(), qacc[v : v + 6].copy()
+        for leg in (0, 1):
+            rows = self._jac[6 * leg : 6 * leg + 6]
+            cols = dofs[6 * leg : 6 * leg + 6]
+            j_leg = rows[:, cols]
+            j_base = rows[:, v : v + 6]
+            want_v, want_a = -(j_base @ base_v), -(j_base @ base_a)
+            if swing == (1 if leg == 0 else -1):
+                want_v[[0, 1, 2, 5]] += sole_velocity
+                want_a[[0, 1, 2, 5]] += sole_acceleration
+            normal = j_leg.T @ j_leg + self._damping
+            mujoco.mju_cholFactor(normal, 0.0)
+            out = np.empty(6)
+            mujoco.mju_cholSolve(out, normal, j_leg.T @ want_v)
+            qvel[cols] = out
+            mujoco.mju_cholSolve(out, normal, j_leg.T @ want_a)
+            qacc[cols] = out
+        mujoco.mj_inverseSkip(model, data, int(mujoco.mjtStage.mjSTAGE_POS), 1)
+        return self._split(data.qfrc_inverse)
+
     def _less_ground(self, left_share: float, left_sole, right_sole) -> np.ndarray:
         """Inverse dynamics at the state in ``self.data``, less the soles' wrenches (:meth:`torques`).
 
         The split: f = W B (B^T W B)^-1 tau_b, with B (12, 6) the two feet's Jacobians on the
         base's six dofs stacked, W = diag(w_left I6, w_right I6) and tau_b the base's generalised
         force: the least-norm split weighted by the shares. B^T W B is symmetric positive definite
-        (each foot's 6x6 block is invertible), so a Cholesky factorisation solves it.
+        (each foot's 6x6 block is invertible), so a Cholesky factorisation solves it (kept for
+        :meth:`motion_torques` at the same pose).
         """
         mujoco, model, data = self._mujoco, self.model, self.data
         mujoco.mj_inverse(model, data)
-        needed = data.qfrc_inverse
         for body, point, (jac_p, jac_r) in zip(
             self._feet, (left_sole, right_sole), self._jac_views
         ):
@@ -222,12 +265,17 @@ class InverseDynamics:
         weights[:6] = max(left_share, 1e-6)
         weights[6:] = max(1.0 - left_share, 1e-6)
         base = self._jac[:, v : v + 6]
-        weighted = base * weights[:, None]
+        self._weighted = base * weights[:, None]
         normal = self._normal
-        np.matmul(base.T, weighted, out=normal)
+        np.matmul(base.T, self._weighted, out=normal)
         mujoco.mju_cholFactor(normal, 0.0)
-        mujoco.mju_cholSolve(self._multiplier, normal, needed[v : v + 6])
-        wrench = weighted @ self._multiplier
+        return self._split(data.qfrc_inverse)
+
+    def _split(self, needed: np.ndarray) -> np.ndarray:
+        """The leg torques of ``needed`` (nv,) less the ground wrench, by the factorised split."""
+        v = self._base_v
+        self._mujoco.mju_cholSolve(self._multiplier, self._normal, needed[v : v + 6])
+        wrench = self._weighted @ self._multiplier
         return (needed - wrench @ self._jac)[self._dofs]
 
 

@@ -305,3 +305,57 @@ def ctrl_state(w):
     return MeasuredState(
         np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]), np.zeros(2)
     )
+
+
+def test_a_footstep_plan_is_walked_step_by_step_and_ends_standing():
+    from bipedlab.lipm.footsteps import arc_plan
+
+    robot = get_robot("op3")
+    ctrl = _controller()
+    plan = arc_plan(robot, robot.gait.with_(step_width=0.08), 0.5, math.radians(60))
+    steps = [
+        (int(s), float(p[0]), float(p[1]), float(y))
+        for s, p, y in zip(plan.side[2:], plan.position[2:], plan.yaw[2:])
+    ]
+    ctrl.follow(steps)
+    _walk(ctrl, 3000)
+    assert ctrl.mode == "standing"
+    assert [f.side for f in ctrl.footsteps] == [s for s, *_ in steps]
+    # a robot that follows exactly (the reference state fed back) lands where the plan says
+    np.testing.assert_allclose([f.pose for f in ctrl.footsteps], [p for _, *p in steps], atol=1e-9)
+    with pytest.raises(ParameterError, match="alternating"):
+        ctrl.follow([(1, 0.0, 0.0, 0.0), (1, 0.1, 0.0, 0.0)])
+    with pytest.raises(ParameterError, match="steps"):
+        ctrl.follow([])
+
+
+def test_the_swing_soles_motion_is_the_derivative_of_its_path():
+    """foot_motion's velocity and acceleration against central differences of the swing sole's
+    reference position, through a whole swing (the quintic in x, y, yaw and the lift in z)."""
+    ctrl = _controller()
+    ctrl.command(0.15, 0.0, 0.3)
+    path, motion = [], []
+    for _ in range(900):
+        ctrl.step(ctrl.reference_state())
+        m = ctrl.foot_motion()
+        left, right = ctrl.foot_references()
+        path.append(left if ctrl.swing_side == 1 else right)
+        motion.append((ctrl.swing_side, m))
+    dt = 0.004
+    checked = 0
+    for k in range(2, len(path) - 2):
+        sides = {motion[j][0] for j in range(k - 2, k + 3)}
+        if (
+            motion[k][1] is None
+            or len(sides) != 1
+            or any(motion[j][1] is None for j in (k - 2, k - 1, k + 1, k + 2))
+        ):
+            continue
+        p = np.array(path[k - 1 : k + 2])[:, [0, 1, 2, 3]]
+        v_fd = (p[2] - p[0]) / (2 * dt)
+        a_fd = (p[2] - 2 * p[1] + p[0]) / dt**2
+        v, a = (np.array(x) for x in motion[k][1])
+        np.testing.assert_allclose(v, v_fd, atol=2e-3)  # m/s, rad/s (peaks ~0.5)
+        np.testing.assert_allclose(a, a_fd, atol=0.05)  # m/s^2, rad/s^2 (peaks ~5)
+        checked += 1
+    assert checked > 200

@@ -2,12 +2,14 @@
 least-norm split (against a pseudo-inverse), one control tick's pose path against the plan's batch
 path, and the commanded walk's feedforward against the batch functions on the poses of a walk."""
 
+import dataclasses
 import math
 
 import mujoco
 import numpy as np
 
 from bipedlab.lipm.kinematics import pelvis_position
+from bipedlab.lipm.profile import robot_profile
 from bipedlab.sim import command_walk
 from bipedlab.sim.command_walk import constant_command, simulate_command_walk
 from bipedlab.sim.feedforward import InverseDynamics, foot_weights, left_share, planned_qpos
@@ -79,6 +81,53 @@ def test_a_ticks_pose_is_the_plans_configuration(af10_sim):
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
 
 
+def test_moving_legs_move_the_soles_as_asked(op3_sim):
+    """motion_torques: the joint velocities and accelerations it solves for move the swing sole
+    as asked and keep the stance sole still (its Jacobians, evaluated apart), and the torques are
+    the inverse dynamics of that motion; no motion asked: pose_torques."""
+    sim = op3_sim  # knees bent standing: a well-conditioned leg Jacobian
+    inverse = InverseDynamics(sim)
+    model = inverse.model
+    rng = np.random.default_rng(7)
+    v = int(model.body_dofadr[sim.torso_body])
+    for swing in (1, -1):
+        base = sim.model.jnt_qposadr[sim.model.body_jntadr[sim.torso_body]]
+        pelvis, yaw = tuple(sim.standing_qpos[base : base + 3]), 0.3
+        q = np.array(sim.standing_qpos[sim.leg_qpos]) * sim.leg_signs + rng.normal(0, 0.05, 12)
+        vel, acc = rng.normal(size=2) * 0.2, rng.normal(size=2)
+        qpos = planned_qpos(sim, np.array([pelvis]), np.array([yaw]), q[None])[0]
+        data = mujoco.MjData(model)
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(model, data)
+        soles = [data.xpos[b] + rng.normal(0, 0.01, 3) for b in sim.foot_bodies]
+        sole_v, sole_a = rng.normal(size=4) * 0.3, rng.normal(size=4) * 2.0
+        share = 0.0 if swing > 0 else 1.0
+        inverse.pose_torques(pelvis, yaw, q, vel, acc, share, *soles)
+        got = inverse.motion_torques(swing, sole_v, sole_a)
+        qvel, qacc = inverse.data.qvel.copy(), inverse.data.qacc.copy()
+        mujoco.mj_comPos(model, data)
+        for leg, body in enumerate(sim.foot_bodies):
+            jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+            mujoco.mj_jac(model, data, jp, jr, soles[leg], body)
+            moved_v = np.concatenate([jp @ qvel, jr @ qvel])
+            moved_a = np.concatenate([jp @ qacc, jr @ qacc])
+            want_v, want_a = np.zeros(6), np.zeros(6)
+            if swing == (1 if leg == 0 else -1):
+                want_v[[0, 1, 2, 5]], want_a[[0, 1, 2, 5]] = sole_v, sole_a
+            # the damped solve leaves an error of the order of the damping squared
+            np.testing.assert_allclose(moved_v, want_v, atol=2e-3)
+            np.testing.assert_allclose(moved_a, want_a, atol=2e-2)
+        np.testing.assert_allclose(
+            got, inverse.torques(qpos, qvel, qacc, share, *soles), rtol=0, atol=1e-9
+        )
+        assert np.allclose(qvel[v : v + 2], vel) and np.allclose(qacc[v : v + 2], acc)
+    # no sole moves and the base still: the pose's torques
+    still = inverse.pose_torques(pelvis, yaw, q, (0, 0), (0, 0), 0.5, *soles)
+    np.testing.assert_allclose(
+        inverse.motion_torques(0, np.zeros(4), np.zeros(4)), still, atol=1e-9
+    )
+
+
 def test_left_share_is_foot_weights_at_one_instant():
     rng = np.random.default_rng(5)
     zmp, left, right = rng.normal(scale=0.1, size=(3, 50, 2))
@@ -116,8 +165,18 @@ def test_the_commanded_feedforward_is_the_batch_path_along_a_walk(op3_sim, monke
         return got
 
     monkeypatch.setattr(command_walk.CommandedWalk, "_feedforward", checked)
+    # the pose's feedforward alone (the motion's share is tested by the sole motion above)
+    profile = robot_profile("op3")
+    profile = dataclasses.replace(
+        profile, servos=dataclasses.replace(profile.servos, motion_share=0.0)
+    )
     report = simulate_command_walk(
-        "op3", constant_command(0.2, 0.0, 0.0, 0.8), op3_sim, settle_time=0.2, stop_time=0.3
+        "op3",
+        constant_command(0.2, 0.0, 0.0, 0.8),
+        op3_sim,
+        profile,
+        settle_time=0.2,
+        stop_time=0.3,
     )
     assert not report.fell and ticks[0] > 200 and double[0] > 10
     assert worst[0] < 1e-9
