@@ -379,7 +379,7 @@ def mujoco_section(out: Path, quick: bool) -> Section:
             skipped.append(f"{robot}: {exc}")
             continue
         profile = robot_profile(model_robot)
-        bot = profile.with_gait(model_robot, feedback)
+        bot = profile.with_gait(model_robot)
         pattern = plan_with(generator, bot, distance=distance)
         rep = simulate_walk(pattern, bot, sim, feedback=feedback, push=push, profile=profile)
         s = rep.summary()

@@ -36,7 +36,7 @@ def main() -> None:
     except BipedlabError as exc:  # no mujoco, or no OP3 model on this machine
         sys.exit(f"error: {exc}")
     profile = robot_profile(op3)  # what the OP3 walks with: its shipped profile over the rules
-    robot = profile.with_gait(op3, feedback=True)
+    robot = profile.with_gait(op3)
     pattern = plan_walk(robot, distance=0.5)
     report = simulate_walk(pattern, robot, model, feedback=True, profile=profile)
     print(

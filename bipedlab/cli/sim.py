@@ -53,7 +53,10 @@ def walk_cmd(
         "lipm", "--generator", help="Pattern generator: lipm or preview."
     ),
     feedback: bool = typer.Option(
-        False, "--feedback", help="Run the stabilizer (DCM, ankle, hip)."
+        False,
+        "--feedback",
+        help="Walk the plan's footsteps with the walking controller (DCM feedback, CoP in the "
+        "sole, step adjustment) instead of its joint angles open loop.",
     ),
     distance: float = typer.Option(
         None, "--distance", help="Path length to walk, m (default 2.8)."
@@ -156,7 +159,7 @@ def walk_cmd(
         check_out_dir("--plots", plots)
     model_robot = resolve_robot("--robot", robot)
     prof = profile_for(model_robot, profile)
-    bot = prof.with_gait(model_robot, feedback)
+    bot = prof.with_gait(model_robot)
     if export is not None:
         from bipedlab.export import check_export
 
@@ -360,7 +363,9 @@ def speed_study_cmd(
         None, "--generators", help="Planned: comma-separated generators (default lipm,preview)."
     ),
     feedback: bool = typer.Option(
-        False, "--feedback", help="Planned: run the stabilizer in every walk."
+        False,
+        "--feedback",
+        help="Planned: walk every trial's footsteps with the walking controller's feedback.",
     ),
     step_lengths: str = typer.Option(
         None, "--step-lengths", help="Planned: START:STOP:STEP, m (default: the robot's range)."

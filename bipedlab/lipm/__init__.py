@@ -8,13 +8,14 @@ eqs. 5-8 and a 6-DOF analytic solver) -> :class:`WalkPattern`. :func:`plan_walk`
 Frames: world and pelvis frames have x forward, y left, z up (ROS/MuJoCo); the paper's x is lateral
 and y forward. SI units, radians. ZMP preview control (the second generator) is in
 :mod:`bipedlab.lipm.preview`. Walking on command: :class:`WalkingController` (velocity commands,
-footsteps replanned every tick from the measured DCM, :mod:`~bipedlab.lipm.dcm`), with the ankle and
-hip strategies of :mod:`~bipedlab.lipm.balance` (scaled to the robot by :func:`scale_to_robot`).
+footsteps replanned every tick from the measured DCM, :mod:`~bipedlab.lipm.dcm`; or a footstep plan
+followed with the same feedback, :meth:`WalkingController.follow`), with the ankle and hip strategies
+of :mod:`~bipedlab.lipm.balance` as tilts of the pelvis and soles.
 What a robot walks with (gait, gains, controller parameters, servo settings, export units) is its
 :class:`RobotProfile` (:mod:`~bipedlab.lipm.profile`: derived by rules, or read from a file).
 """
 
-from bipedlab.lipm.balance import DEFAULT_FEEDBACK, BalanceGains, FeedbackGains, scale_to_robot
+from bipedlab.lipm.balance import BalanceGains
 from bipedlab.lipm.dcm import dcm, natural_frequency
 from bipedlab.lipm.footsteps import (
     FootstepPlan,
@@ -68,9 +69,7 @@ __all__ = [
     "LEFT",
     "RIGHT",
     "ROBOT_NAMES",
-    "DEFAULT_FEEDBACK",
     "BalanceGains",
-    "FeedbackGains",
     "RobotProfile",
     "ServoSettings",
     "ServoUnits",
@@ -106,7 +105,6 @@ __all__ = [
     "plan_path",
     "plan_walk",
     "sagittal_leg_ik",
-    "scale_to_robot",
     "solve_leg_ik",
     "straight_plan",
     "support_phases",

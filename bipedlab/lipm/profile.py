@@ -1,23 +1,20 @@
 """What a robot walks with: its :class:`RobotProfile`, derived by one rule set or read from a file.
 
 A robot is its model file plus a profile. The profile holds everything bipedlab walks it with: the
-planned gait (with and without the stabilizer), the stabilizer's gains, the walking controller's
-parameters and command limits, how the servos are driven, and the units its joint tables are
-exported in. Nothing in the library asks which robot it is: every walking command takes the
-profile.
+planned gait, the walking controller's parameters and command limits (the controller also
+stabilizes a planned walk, :meth:`bipedlab.lipm.walking_controller.WalkingController.follow`), how
+the servos are driven, and the units its joint tables are exported in. Nothing in the library asks
+which robot it is: every walking command takes the profile.
 
 **The rules** (:func:`derive_profile`), from the robot's model (:class:`~bipedlab.lipm.robots.Robot`):
 
 * the gait: the one derived from the model (:func:`bipedlab.lipm.robots.derive_gait`: CoM height
   from the leg, step length and timing from the leg and the hip servo's torque, width from the
   hips), changed as little as it takes for the pattern generator to plan it
-  (:func:`feasible_gait`: a lower lift, a shorter step), for planned walks with and without
-  feedback;
-* the planned walk's stabilizer gains (:data:`~bipedlab.lipm.balance.DEFAULT_FEEDBACK`, which act
-  as joint-angle corrections) scaled to the robot's mass, CoM height and ankle servo stiffness
-  (:func:`~bipedlab.lipm.balance.scale_to_robot`); the walking controller's balance gains as they
-  are (:class:`~bipedlab.lipm.balance.BalanceGains`: they tilt the commanded pelvis and soles, and
-  its DCM feedback, not the tilts, carries the robot's weight);
+  (:func:`feasible_gait`: a lower lift, a shorter step);
+* the walking controller's balance gains as they are (:class:`~bipedlab.lipm.balance.BalanceGains`:
+  they tilt the commanded pelvis and soles, and its DCM feedback, not the tilts, carries the
+  robot's weight);
 * the walking controller's step time, double-support share, width and CoM height: the gait's (the
   step time is single plus double support); its lift and longest step forward those of the
   model's gait before :func:`feasible_gait` shortened them (the controller's leg IK holds a joint
@@ -31,10 +28,9 @@ profile.
 
 **A profile file** (TOML; ``bipedlab robot profile ROBOT --out profile.toml`` writes the whole
 profile of a robot) may hold any part of a profile: what it gives replaces the rule's value, what it
-leaves out keeps it. Its tables are ``[gait]``, ``[feedback_gait]``, ``[feedback]``, ``[walking]``
-(with ``[walking.weights]`` and ``[walking.balance]``), ``[servos]`` and ``[export]``, their keys
-the fields of :class:`~bipedlab.lipm.robots.GaitDefaults`,
-:class:`~bipedlab.lipm.balance.FeedbackGains`,
+leaves out keeps it. Its tables are ``[gait]``, ``[walking]`` (with ``[walking.balance]``),
+``[servos]`` and ``[export]``, their keys the fields of
+:class:`~bipedlab.lipm.robots.GaitDefaults`,
 :class:`~bipedlab.lipm.walking_controller.WalkingParams`, :class:`ServoSettings` and
 :class:`ServoUnits`. The built-in robots' files (``bipedlab/lipm/profiles/``) hold what they need
 beyond the rules, each found by the model file it belongs to.
@@ -54,13 +50,7 @@ import numpy as np
 
 from bipedlab._io import first_line_is, write_owned
 from bipedlab.errors import ModelNotFoundError, ParameterError, check_range
-from bipedlab.lipm.balance import (
-    DEFAULT_FEEDBACK,
-    REFERENCE_LEG,
-    BalanceGains,
-    FeedbackGains,
-    scale_to_robot,
-)
+from bipedlab.lipm.balance import REFERENCE_LEG, BalanceGains
 from bipedlab.lipm.robots import GaitDefaults, Robot, get_robot
 from bipedlab.lipm.walking_controller import WalkingParams
 
@@ -185,10 +175,6 @@ class RobotProfile:
         ``"derived"``, or the profile files read over the rules (``;``-separated).
     gait : GaitDefaults
         The planned walk's gait.
-    feedback_gait : GaitDefaults
-        The planned walk's gait with the stabilizer.
-    feedback : FeedbackGains
-        The stabilizer's gains (already scaled to the robot).
     walking : WalkingParams
         The walking controller's parameters (command limits and balance gains included).
     servos : ServoSettings
@@ -199,20 +185,14 @@ class RobotProfile:
     robot: str
     source: str
     gait: GaitDefaults
-    feedback_gait: GaitDefaults
-    feedback: FeedbackGains
     walking: WalkingParams
     servos: ServoSettings
     export: ServoUnits | None = None
 
-    def gait_for(self, feedback: bool) -> GaitDefaults:
-        """The planned gait with or without the stabilizer."""
-        return self.feedback_gait if feedback else self.gait
-
-    def with_gait(self, robot: Robot, feedback: bool = False) -> Robot:
-        """``robot`` with this profile's planned gait (:meth:`gait_for`) as its default gait: what
+    def with_gait(self, robot: Robot) -> Robot:
+        """``robot`` with this profile's planned gait as its default gait: what
         :func:`bipedlab.lipm.pattern.plan_walk` plans with."""
-        return replace(robot, gait=self.gait_for(feedback))
+        return replace(robot, gait=self.gait)
 
     def to_dict(self) -> dict:
         """The profile as TOML-ready tables (``None`` values left out)."""
@@ -273,13 +253,6 @@ def _table(value) -> Any:
     if isinstance(value, (np.floating, np.integer)):
         return value.item()
     return value
-
-
-def _ankle_kp(robot: Robot) -> float:
-    """The ankle-pitch servo's position gain, N m/rad (the servos read from the model)."""
-    if not robot.servos:
-        return math.inf  # a generated robot's stiff servos: no scaling
-    return float(robot.servos[robot.role_index("ankle_pitch")].kp) or math.inf
 
 
 SHRINK = (0.8, 0.64, 0.5, 0.4)
@@ -347,12 +320,6 @@ def derive_profile(robot: Robot | str) -> RobotProfile:
 def _derived(robot: Robot) -> RobotProfile:
     gait = feasible_gait(robot, robot.gait) if robot.legs is not None else robot.gait
     walk_gait = robot.gait
-    size = dict(
-        mass=robot.mass if robot.mass > 0 else 1.0,
-        com_height=gait.com_height,
-        servo_kp=_ankle_kp(robot),
-        leg_length=robot.leg_length,
-    )
     scale = robot.leg_length / REFERENCE_LEG
     fwd, back, side, turn = REFERENCE_SPEEDS
     step = gait.single_support + gait.double_support
@@ -376,8 +343,6 @@ def _derived(robot: Robot) -> RobotProfile:
         robot=robot.name,
         source="derived",
         gait=gait,
-        feedback_gait=gait,
-        feedback=scale_to_robot(DEFAULT_FEEDBACK, **size),
         walking=walking,
         servos=ServoSettings(),
     )
@@ -497,13 +462,10 @@ def load_profile(path: str | os.PathLike, robot: Robot | str, base: RobotProfile
             changes[key] = _merge(getattr(base, key), table, key, file)
     source = str(path) if base.source == "derived" else f"{base.source};{path}"
     profile = replace(base, source=source, **changes)
-    for name in ("gait", "feedback_gait"):
-        try:
-            robot.check_gait(getattr(profile, name))
-        except ParameterError as exc:
-            raise ParameterError(
-                "profile", f"{file}: [{name}] {exc}", "a gait the robot can walk"
-            ) from None
+    try:
+        robot.check_gait(profile.gait)
+    except ParameterError as exc:
+        raise ParameterError("profile", f"{file}: [gait] {exc}", "a gait the robot can walk") from None
     return profile
 
 

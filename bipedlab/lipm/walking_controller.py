@@ -1060,6 +1060,12 @@ class WalkingController:
         (lo_x, lo_y), (hi_x, hi_y) = self.box
         ax, ay = _rotate(ux - stance[0], uy - stance[1], -stance[2])
         s_sw = self.swing_side
+        if self.plan is not None:  # the box holds the plan's own step too
+            nx, ny = _rotate(
+                self.u_nominal[0] - stance[0], self.u_nominal[1] - stance[1], -stance[2]
+            )
+            lo_x, hi_x = min(lo_x, nx), max(hi_x, nx)
+            lo_y, hi_y = min(lo_y, s_sw * ny), max(hi_y, s_sw * ny)
         ax = min(max(ax, lo_x), hi_x)
         lat = min(max(s_sw * ay, lo_y), hi_y)
         dx, dy = _rotate(ax, s_sw * lat, stance[2])

@@ -6,9 +6,10 @@
 * :mod:`~bipedlab.sim.sensing` — :class:`Sensors`: what a robot's IMU, encoders and foot sensors
   give, read once per tick (:class:`Measurement`), with one definition of the support phase.
 * :mod:`~bipedlab.sim.controller` — the one :class:`Controller` protocol; its implementations are
-  :class:`PlannedWalk` (:mod:`~bipedlab.sim.playback`: a pattern, open loop or with the
-  :class:`BalanceFeedback` stabilizer of :mod:`~bipedlab.sim.feedback`) and :class:`CommandedWalk`
-  (:mod:`~bipedlab.sim.command_walk`: the walking controller on velocity commands).
+  :class:`PlannedWalk` (:mod:`~bipedlab.sim.playback`: a pattern played open loop),
+  :class:`CommandedWalk` (:mod:`~bipedlab.sim.command_walk`: the walking controller on velocity
+  commands) and :class:`FootstepWalk` (the same controller walking a pattern's footsteps: a
+  planned walk with feedback).
 * :mod:`~bipedlab.sim.engine` — :func:`run`: the one loop (clock, servos, pushes, falls, trace).
 * :mod:`~bipedlab.sim.metrics` — every metric of a trace, once: :class:`WalkReport`,
   :class:`CommandWalkReport`.
@@ -27,10 +28,9 @@ only when a function needs it; without it they raise
 :class:`bipedlab.errors.OptionalDependencyError`.
 """
 
-from bipedlab.sim.command_walk import CommandedWalk, simulate_command_walk
+from bipedlab.sim.command_walk import CommandedWalk, FootstepWalk, simulate_command_walk
 from bipedlab.sim.controller import Controller, Reference, StartPose, Targets
 from bipedlab.sim.engine import Run, run
-from bipedlab.sim.feedback import BalanceFeedback
 from bipedlab.sim.metrics import CommandWalkReport, WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
 from bipedlab.sim.passive_walker import MujocoWalk, walk_in_mujoco
@@ -39,10 +39,10 @@ from bipedlab.sim.push import TorsoPush
 from bipedlab.sim.sensing import Measurement, Sensors
 
 __all__ = [
-    "BalanceFeedback",
     "CommandWalkReport",
     "CommandedWalk",
     "Controller",
+    "FootstepWalk",
     "Measurement",
     "MujocoWalk",
     "PlannedWalk",

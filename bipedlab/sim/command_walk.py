@@ -254,17 +254,25 @@ class CommandedWalk:
         share = profile.servos.motion_share
         self._motion_cap = share * sim.torque_limit if share > 0 else None
         self._com_offset = tuple(map(float, robot.com_offset))
+        self._start_feet = None  # standing at the origin, heading +x
 
     def start_pose(self) -> StartPose:
         ctrl = self.ctrl
         w = ctrl.width
+        feet = self._start_feet
+        if feet is None:
+            feet = np.array([[0.0, w / 2, 0.0], [0.0, -w / 2, 0.0]])
+        yaw = mean_yaw(float(feet[0][2]), float(feet[1][2]))
+        mid = 0.5 * (feet[0][:2] + feet[1][:2])
         q0 = ctrl.step(
             MeasuredState(
-                np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]), np.zeros(2)
+                mid, np.zeros(2), np.c_[feet[:, :2], np.zeros(2)], np.asarray(feet[:, 2])
             )
         )
-        pelvis = pelvis_position(self.robot, np.array([[*ctrl.com, ctrl.com_height]]), np.zeros(1))
-        return StartPose(pelvis[0], 0.0, q0)
+        pelvis = pelvis_position(
+            self.robot, np.array([[*ctrl.com, ctrl.com_height]]), np.array([yaw])
+        )
+        return StartPose(pelvis[0], yaw, q0)
 
     def _command_at(self, t: float):
         if t < 0:
@@ -340,6 +348,46 @@ class CommandedWalk:
 
     def gait_phase(self) -> tuple[int, float]:
         return self.ctrl.gait_phase()
+
+
+class FootstepWalk(CommandedWalk):
+    """A footstep plan walked by the walking controller with its feedback
+    (:meth:`~bipedlab.lipm.walking_controller.WalkingController.follow`): a
+    :class:`~bipedlab.sim.controller.Controller`. The walk starts at t = 0 from the plan's first
+    two footprints and is over once the robot has stood at rest for :data:`REST_TIME` after the
+    plan's last step.
+
+    Parameters
+    ----------
+    sim : SimModel
+    robot : Robot
+    footsteps : sequence of (int, float, float, float)
+        The landings, ``(side, x, y, yaw)`` (:meth:`bipedlab.lipm.pattern.WalkPattern.landings`).
+    start_feet : array_like
+        (2, 3) the standing feet before the walk, left then right (x, y, yaw), m and rad.
+    profile : RobotProfile
+    """
+
+    def __init__(self, sim: SimModel, robot: Robot, footsteps, start_feet, profile: RobotProfile):
+        super().__init__(sim, robot, [CommandRow(0.0, 0.0, 0.0, 0.0)], profile)
+        self._footsteps = list(footsteps)
+        self._start_feet = np.asarray(start_feet, dtype=float).reshape(2, 3)
+        self._following = False
+        self.stood_at: float | None = None
+        """When the robot stood after the plan's last step, s (None: not yet)."""
+
+    def step(self, sensed: Measurement) -> Targets:
+        ctrl = self.ctrl
+        if not self._following and sensed.time >= 0:
+            ctrl.follow(self._footsteps)
+            self._following = True
+        targets = super().step(sensed)
+        done = self._following and ctrl.mode == "standing"
+        if done and self.stood_at is None:
+            self.stood_at = sensed.time
+        if not done:
+            self._rest = 0
+        return targets
 
 
 def simulate_command_walk(
@@ -423,6 +471,7 @@ __all__ = [
     "STOP_TIME",
     "CommandRow",
     "CommandedWalk",
+    "FootstepWalk",
     "check_commands",
     "constant_command",
     "parse_commands",

@@ -1,10 +1,12 @@
 """The one protocol every controller the MuJoCo loop runs follows: :class:`Controller`.
 
 A controller turns a :class:`~bipedlab.sim.sensing.Measurement` into leg-joint targets every control
-tick. Three implement it: the planned walk played back (:class:`~bipedlab.sim.playback.PlannedWalk`,
-open loop or with :class:`~bipedlab.sim.feedback.BalanceFeedback`), and walking on command
+tick. Three implement it: the planned walk played back open loop
+(:class:`~bipedlab.sim.playback.PlannedWalk`), walking on command
 (:class:`~bipedlab.sim.command_walk.CommandedWalk`, the
-:class:`~bipedlab.lipm.walking_controller.WalkingController` with its servo feedforward). The loop
+:class:`~bipedlab.lipm.walking_controller.WalkingController` with its servo feedforward), and a
+planned walk's footsteps walked by that controller
+(:class:`~bipedlab.sim.command_walk.FootstepWalk`). The loop
 (:func:`bipedlab.sim.engine.run`) owns the clock, the sensors, the servos, the pushes, the fall
 checks and the trace; a controller owns only its decisions.
 """

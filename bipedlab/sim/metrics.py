@@ -400,7 +400,9 @@ class WalkReport:
         return {k: _clean(v) for k, v in asdict(self).items() if k != "trace"}
 
 
-def planned_walk_report(run, *, robot, sim, track, planned_distance, feedback, push) -> WalkReport:
+def planned_walk_report(
+    run, *, robot, sim, track, planned_distance, feedback, push, walk_end=None
+) -> WalkReport:
     """The :class:`WalkReport` of a planned walk's run.
 
     Parameters
@@ -413,27 +415,35 @@ def planned_walk_report(run, *, robot, sim, track, planned_distance, feedback, p
     planned_distance : float
         m.
     feedback : bool
+        Walked by the walking controller (its reference ZMP, on the feet as they landed, is what
+        the CoP tracks); open loop, the plan's ZMP relative to its support point is compared with
+        the CoP relative to the measured one.
     push : TorsoPush or None
+    walk_end : float, optional
+        When the walk was over (the walking controller's: when it stood), s; default the plan's.
     """
     trace = run.trace
-    walking = trace.time <= track.walk_end + 1e-9
-    idx = np.minimum(np.arange(len(trace.time)), track.n_ticks - 1)
+    duration = track.walk_end if walk_end is None else float(walk_end)
+    walking = trace.time <= duration + 1e-9
     loaded = walking & (trace.normal_force > 0.5 * sim.mass * 9.81) & np.isfinite(trace.cop[:, 0])
     rows = np.flatnonzero(loaded)
-    share = track.left_share[idx[rows]][:, None]
-    measured_support = share * trace.feet[rows, 0, :2] + (1 - share) * trace.feet[rows, 1, :2]
-    err = np.linalg.norm(
-        (trace.cop[rows] - measured_support)
-        - (trace.zmp_reference[rows] - track.support_point(idx[rows])),
-        axis=1,
-    )
+    if feedback:
+        err = np.linalg.norm(trace.cop[rows] - trace.zmp_reference[rows], axis=1)
+    else:
+        idx = np.minimum(np.arange(len(trace.time)), track.n_ticks - 1)
+        share = track.left_share[idx[rows]][:, None]
+        measured_support = share * trace.feet[rows, 0, :2] + (1 - share) * trace.feet[rows, 1, :2]
+        err = np.linalg.norm(
+            (trace.cop[rows] - measured_support)
+            - (trace.zmp_reference[rows] - track.support_point(idx[rows])),
+            axis=1,
+        )
     end_mid = 0.5 * (trace.feet[-1, 0, :2] + trace.feet[-1, 1, :2])
     plan_mid = 0.5 * (track.left_foot[-1, :2] + track.right_foot[-1, :2])
     heading = track.pelvis_yaw[-1]
     c, s = math.cos(heading), math.sin(heading)
     d = end_mid - plan_mid
     distance = midpoint_path_length(trace.feet, trace.support)
-    duration = track.walk_end
     margin = cop_margin(trace, robot.foot_length, robot.foot_width, robot.sole_center)
     walk_margin = margin[walking]
     walk_margin = walk_margin[np.isfinite(walk_margin)]

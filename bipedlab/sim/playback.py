@@ -1,12 +1,16 @@
 """A planned walk in MuJoCo: :class:`PlannedWalk` (a controller) and :func:`simulate_walk`.
 
-The robot starts in the pattern's first pose with its soles on the floor, settles for
-:data:`SETTLE_TIME` holding that pose, then its leg servos follow the pattern's joint angles (plus the
-servo feedforward of :mod:`bipedlab.sim.feedforward`, precomputed along the plan by
-:mod:`bipedlab.sim.track`, and with ``feedback`` the stabilizer's corrections of
-:mod:`bipedlab.sim.feedback`); the other joints hold the standing pose. After the pattern ends it
-holds the last pose for :data:`HOLD_TIME` to show it stopped standing. The loop, the sensors and the
-metrics are the engine's (:func:`bipedlab.sim.engine.run`, :mod:`bipedlab.sim.metrics`).
+Open loop (:class:`PlannedWalk`), the robot starts in the pattern's first pose with its soles on the
+floor, settles for :data:`SETTLE_TIME` holding that pose, then its leg servos follow the pattern's
+joint angles (plus the servo feedforward of :mod:`bipedlab.sim.feedforward`, precomputed along the
+plan by :mod:`bipedlab.sim.track`); the other joints hold the standing pose. After the pattern ends
+it holds the last pose for :data:`HOLD_TIME` to show it stopped standing.
+
+With ``feedback`` the walking controller walks the pattern's footsteps
+(:class:`bipedlab.sim.command_walk.FootstepWalk`: its DCM feedback, the CoP kept in the sole, each
+landing moved by what the ankles cannot absorb, touchdown from contact) at the profile's walking
+timing, and stands. The loop, the sensors and the metrics are the engine's
+(:func:`bipedlab.sim.engine.run`, :mod:`bipedlab.sim.metrics`).
 """
 
 from __future__ import annotations
@@ -19,9 +23,9 @@ import numpy as np
 from bipedlab.errors import ParameterError
 from bipedlab.lipm.pattern import WalkPattern
 from bipedlab.lipm.robots import Robot, get_robot
+from bipedlab.lipm.walking_controller import LATEST_TOUCHDOWN
 from bipedlab.sim.controller import Reference, StartPose, Targets
 from bipedlab.sim.engine import run
-from bipedlab.sim.feedback import BalanceFeedback, BodyState, FeedbackGains
 from bipedlab.sim.metrics import WalkReport, planned_walk_report
 from bipedlab.sim.models import SimModel, load_sim_model
 from bipedlab.sim.push import TorsoPush
@@ -70,7 +74,7 @@ def support_phase(support: np.ndarray) -> np.ndarray:
 
 
 class PlannedWalk:
-    """A walking pattern played through the servos, optionally stabilized: a
+    """A walking pattern played through the servos, open loop: a
     :class:`~bipedlab.sim.controller.Controller`.
 
     Parameters
@@ -79,8 +83,6 @@ class PlannedWalk:
         The pattern at the control ticks (:func:`bipedlab.sim.track.build_track`).
     sim : SimModel
         The model the track was built for.
-    stabilizer : BalanceFeedback, optional
-        Balance feedback on top of the plan.
     hold_time : float
         Standing after the plan's last tick, s.
     """
@@ -89,12 +91,10 @@ class PlannedWalk:
         self,
         track: ControlTrack,
         sim: SimModel,
-        stabilizer: BalanceFeedback | None = None,
         hold_time: float = HOLD_TIME,
     ):
         self.track = track
         self.dt = track.dt
-        self.stabilizer = stabilizer
         self.hold_time = hold_time
         # The track holds the model's convention; the loop takes the pattern's (signs are +/-1).
         self._torque = track.feedforward * sim.leg_signs
@@ -126,23 +126,6 @@ class PlannedWalk:
         k = min(int(round(sensed.time / self.dt)), tr.n_ticks - 1)
         self._k = k
         q = tr.joint_angles[k]
-        if self.stabilizer is not None:
-            share = tr.left_share[k]
-            state = BodyState(
-                sensed.roll,
-                sensed.pitch,
-                float(sensed.base_rate[0]),
-                float(sensed.base_rate[1]),
-                sensed.com[:2],
-                sensed.com_velocity[:2],
-                share * sensed.feet[0, :2] + (1.0 - share) * sensed.feet[1, :2],
-            )
-            error = self.stabilizer.dcm_error(
-                state, tr.com[k, :2], tr.com_velocity[k, :2], tr.support_point(k)
-            )
-            q = q + self.stabilizer.corrections(
-                k, state, error, tr.pelvis_yaw[k], int(tr.support[k]), phase=self._phases[k]
-            )
         return Targets(q, self._torque[k])
 
 
@@ -150,7 +133,7 @@ def simulate_walk(
     pattern: WalkPattern,
     robot: Robot | str | None = None,
     model=None,
-    feedback: bool | FeedbackGains = False,
+    feedback: bool = False,
     push: TorsoPush | None = None,
     video: str | os.PathLike | None = None,
     *,
@@ -171,18 +154,20 @@ def simulate_walk(
         Default: the pattern's robot.
     model : SimModel or path-like, optional
         The MuJoCo model (default :func:`bipedlab.sim.models.load_sim_model`); a path loads that MJCF.
-    feedback : bool or FeedbackGains
-        Run the stabilizer (:mod:`bipedlab.sim.feedback`): ``True`` with the gains of the robot's
-        profile, or the gains given.
+    feedback : bool
+        Walk the pattern's footsteps with the walking controller's feedback
+        (:class:`~bipedlab.sim.command_walk.FootstepWalk`, the profile's walking parameters), not
+        its joint angles open loop.
     push : TorsoPush, optional
         A push on the torso during the walk.
     video : path-like, optional
         Write an offscreen rendering (``.gif``, or ``.mp4`` when ``ffmpeg`` is installed).
     profile : RobotProfile, optional
         What the robot walks with (default :func:`bipedlab.lipm.profile.robot_profile`): the
-        stabilizer's gains with ``feedback=True``.
+        walking controller's parameters and servo settings with ``feedback=True``.
     servo_feedforward : bool
-        Add the inverse-dynamics feedforward to the servo targets.
+        Add the inverse-dynamics feedforward to the servo targets (open loop; with ``feedback``
+        the profile's ``servos.feedforward``).
     settle_time, hold_time : float
         Standing before and after the pattern, s.
     control_period : float
@@ -209,40 +194,56 @@ def simulate_walk(
     sim = _as_sim_model(robot, model)
     substeps = max(1, int(round(control_period / sim.timestep)))
     track = build_track(pattern, robot, sim, substeps * sim.timestep, feedforward=servo_feedforward)
-    stabilizer = None
-    if feedback is not False and feedback is not None:
-        if isinstance(feedback, FeedbackGains):
-            gains = feedback
-        else:
-            from bipedlab.lipm.profile import robot_profile
+    if feedback:
+        from bipedlab.lipm.profile import robot_profile
+        from bipedlab.sim.command_walk import FootstepWalk
 
-            gains = (profile or robot_profile(robot)).feedback
-        stabilizer = BalanceFeedback(
-            gains,
-            robot.joint_signs,
-            pattern.com_height,
-            track.pelvis_sensitivity(sim),
-            roles=robot.roles,
+        profile = profile or robot_profile(robot)
+        start = np.array(
+            [
+                [pattern.left_foot[0, 0], pattern.left_foot[0, 1], pattern.left_foot[0, 3]],
+                [pattern.right_foot[0, 0], pattern.right_foot[0, 1], pattern.right_foot[0, 3]],
+            ]
         )
-    controller = PlannedWalk(track, sim, stabilizer, hold_time)
-    result = run(
-        sim,
-        controller,
-        settle_time=settle_time,
-        max_time=track.time[-1] + hold_time + 1.0,
-        pushes=() if push is None else (push,),
-        torque_clip=False,
-        video=video,
-        on_tick=on_tick,
-    )
+        footsteps = pattern.landings()
+        controller = FootstepWalk(sim, robot, footsteps, start, profile)
+        steps = len(footsteps)
+        result = run(
+            sim,
+            controller,
+            settle_time=settle_time,
+            max_time=steps * profile.walking.step_time * (1.0 + LATEST_TOUCHDOWN)
+            + profile.walking.start_time
+            + hold_time
+            + 3.0,
+            pushes=() if push is None else (push,),
+            torque_clip=profile.servos.torque_clip,
+            video=video,
+            on_tick=on_tick,
+        )
+        walk_end = controller.stood_at if controller.stood_at is not None else result.sim_time
+    else:
+        controller = PlannedWalk(track, sim, hold_time)
+        result = run(
+            sim,
+            controller,
+            settle_time=settle_time,
+            max_time=track.time[-1] + hold_time + 1.0,
+            pushes=() if push is None else (push,),
+            torque_clip=False,
+            video=video,
+            on_tick=on_tick,
+        )
+        walk_end = None
     return planned_walk_report(
         result,
         robot=robot,
         sim=sim,
         track=track,
         planned_distance=pattern.distance,
-        feedback=stabilizer is not None,
+        feedback=bool(feedback),
         push=push,
+        walk_end=walk_end,
     )
 
 

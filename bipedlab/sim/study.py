@@ -292,13 +292,13 @@ def run_planned_trial(
 ) -> SpeedTrial:
     """Plan and simulate one grid point; a refusal of the planner is an outcome, not an exception.
 
-    ``robot`` walks its profile's gait (with ``feedback``: the stabilizer's) with the step length and
-    single support changed.
+    ``robot`` walks its profile's gait with the step length and single support changed (with
+    ``feedback`` its footsteps walked by the walking controller, its timing the trial's).
     """
     from dataclasses import replace
 
     profile = _profile(robot, profile)
-    gait = profile.gait_for(feedback)
+    gait = profile.gait
     robot = replace(robot, gait=gait)
     nan = math.nan
     try:
@@ -311,6 +311,12 @@ def run_planned_trial(
             generator, step_length, single_support, gait.double_support, "unplannable",
             "leg length", nan, nan, nan, None, nan, nan, nan, nan, str(exc).splitlines()[0][:200],
         )
+    if feedback:  # the controller walks the trial's timing
+        step = single_support + gait.double_support
+        walking = replace(
+            profile.walking, step_time=step, double_support=gait.double_support / step
+        )
+        profile = replace(profile, walking=walking)
     report = simulate_walk(pattern, robot, sim, feedback=feedback, profile=profile)
     trace = report.trace
     margins = cop_margin(trace, robot.foot_length, robot.foot_width, robot.sole_center)
@@ -459,7 +465,7 @@ def speed_limits(
     for g in generators:
         if g not in GENERATORS:
             raise ParameterError("generator", g, " or ".join(GENERATORS))
-    grid_l, grid_t = default_grid(profile.gait_for(feedback))
+    grid_l, grid_t = default_grid(profile.gait)
     lengths = np.asarray(grid_l if step_lengths is None else step_lengths, dtype=float).reshape(-1)
     supports = np.asarray(
         grid_t if single_supports is None else single_supports, dtype=float

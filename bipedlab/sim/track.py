@@ -3,8 +3,7 @@
 Everything the control loop reads at tick k is precomputed here as an array row, so that the loop
 itself only indexes: the pattern's quantities (linearly interpolated between pattern samples), the
 position-servo targets in the model's convention (the pattern's joint angles plus the servo
-feedforward of :mod:`bipedlab.sim.feedforward`), and, for feedback, how the joint angles change when
-the pelvis is shifted horizontally with the feet in place (the legs' Jacobians).
+feedforward of :mod:`bipedlab.sim.feedforward`).
 """
 
 from __future__ import annotations
@@ -15,13 +14,9 @@ import numpy as np
 
 from bipedlab.lipm.kinematics import pelvis_position
 from bipedlab.lipm.pattern import WalkPattern
-from bipedlab.lipm.robot_model import require_mujoco
 from bipedlab.lipm.robots import Robot
 from bipedlab.sim.feedforward import foot_weights, planned_qpos, servo_feedforward
 from bipedlab.sim.models import SimModel
-
-IK_DAMPING = 0.01
-"""Damping of the leg Jacobian's inverse (damped least squares), m."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,47 +96,6 @@ class ControlTrack:
         """
         s = self.left_share[k][..., None]
         return s * self.left_foot[k, :2] + (1.0 - s) * self.right_foot[k, :2]
-
-    def pelvis_sensitivity(self, sim: SimModel) -> np.ndarray:
-        """How the leg joint angles change when the pelvis moves with the feet kept in place.
-
-        From each leg's 6x6 Jacobian of the sole pose (the model's, at the planned configuration),
-        inverted with damping so that a nearly straight leg gives bounded angles (:data:`IK_DAMPING`).
-
-        Parameters
-        ----------
-        sim : SimModel
-            The MuJoCo model of the robot.
-
-        Returns
-        -------
-        numpy.ndarray
-            (n_ticks, 12, 2) d joint angles / d pelvis (x, y), rad/m, in the pattern's joint
-            convention and world axes.
-        """
-        mujoco = require_mujoco()
-        model = sim.model
-        data = mujoco.MjData(model)
-        qpos = planned_qpos(sim, self.pelvis, self.pelvis_yaw, self.joint_angles)
-        jac_p, jac_r = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-        dofs = sim.leg_dofs.reshape(2, 6)
-        # A pelvis shift by (dx, dy) moves each sole by (-dx, -dy, 0) relative to the pelvis.
-        sole_motion = -np.eye(6)[:, :2]
-        out = np.empty((self.n_ticks, 12, 2))
-        damping = IK_DAMPING**2 * np.eye(6)
-        for k in range(self.n_ticks):
-            data.qpos[:] = qpos[k]
-            mujoco.mj_kinematics(model, data)
-            mujoco.mj_comPos(model, data)
-            for leg, (body, foot) in enumerate(
-                zip(sim.foot_bodies, (self.left_foot, self.right_foot))
-            ):
-                mujoco.mj_jac(model, data, jac_p, jac_r, foot[k, :3], body)
-                jac = np.vstack([jac_p[:, dofs[leg]], jac_r[:, dofs[leg]]])
-                out[k, 6 * leg : 6 * leg + 6] = jac.T @ np.linalg.solve(
-                    jac @ jac.T + damping, sole_motion
-                )
-        return out * sim.leg_signs[None, :, None]
 
 
 def _resample(t_new: np.ndarray, t: np.ndarray, values: np.ndarray) -> np.ndarray:

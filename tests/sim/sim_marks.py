@@ -31,10 +31,10 @@ requires_op3 = pytest.mark.skipif(op3_scene() is None, reason=absent("op3"))
 requires_t1 = pytest.mark.skipif(scene("t1") is None, reason=absent("t1"))
 
 
-def profiled(name: str, feedback: bool = False):
-    """Built-in robot ``name`` with its profile's planned gait (with or without the stabilizer)."""
+def profiled(name: str):
+    """Built-in robot ``name`` with its profile's planned gait."""
     from bipedlab.lipm.profile import robot_profile
     from bipedlab.lipm.robots import get_robot
 
     robot = get_robot(name)
-    return robot_profile(robot).with_gait(robot, feedback)
+    return robot_profile(robot).with_gait(robot)

@@ -17,7 +17,7 @@ GENERATORS = ["lipm", "preview"]
 
 
 def walk(sim, generator, feedback=False, turn_deg=0.0, push=None, robot="op3"):
-    bot = profiled(robot, feedback)
+    bot = profiled(robot)
     pattern = plan_with(generator, bot, distance=2.8, turn=math.radians(turn_deg))
     return simulate_walk(pattern, bot, sim, feedback=feedback, push=push)
 

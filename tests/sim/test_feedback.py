@@ -1,30 +1,15 @@
-"""BalanceFeedback's foot placement and the support-phase clock, against hand-computed offsets."""
+"""A planned walk with feedback: the walking controller walks the pattern's footsteps in MuJoCo
+(FootstepWalk); and the open-loop playback's support-phase clock."""
 
 import math
 
 import numpy as np
 import pytest
+from sim_marks import profiled
 
-from bipedlab.lipm.balance import FeedbackGains
-from bipedlab.sim.feedback import BalanceFeedback, BodyState
+from bipedlab.lipm.pattern import plan_walk
+from bipedlab.sim import simulate_walk
 from bipedlab.sim.playback import support_phase
-
-ONLY_STEPPING = FeedbackGains(
-    com_dcm=0.0,
-    ankle_tilt=0.0,
-    ankle_rate=0.0,
-    ankle_dcm=0.0,
-    hip_tilt=0.0,
-    swing_tilt=0.0,
-    step_dcm=1.0,
-    max_step=0.05,
-)
-STILL = BodyState(0.0, 0.0, 0.0, 0.0, np.zeros(2), np.zeros(2), np.zeros(2))
-
-
-def stabilizer(gains=ONLY_STEPPING):
-    sens = np.random.default_rng(1).normal(size=(1, 12, 2))
-    return BalanceFeedback(gains, np.ones(12), 0.5, sens), sens[0]
 
 
 def test_support_phase_runs_from_0_to_1_within_each_phase():
@@ -33,45 +18,30 @@ def test_support_phase_runs_from_0_to_1_within_each_phase():
     )
 
 
-def test_swing_foot_lands_displaced_by_the_sideways_dcm_error_then_the_feet_hand_over():
-    fb, sens = stabilizer()
-    error = np.array([0.02, 0.01])  # 2 cm ahead (ignored: forward gain 0), 1 cm to the left
-    moved = np.array([0.0, 0.01])
-    for phase in np.linspace(0.0, 0.79, 20):  # left stance, right swing
-        fb.corrections(0, STILL, error, 0.0, 1, phase=phase)
-    out = fb.corrections(0, STILL, error, 0.0, 1, phase=0.85)
-    # The right foot 1 cm left relative to the pelvis = the pelvis 1 cm right over that foot.
-    np.testing.assert_allclose(out[6:], sens[6:] @ -moved, atol=1e-15)
-    np.testing.assert_allclose(out[:6], 0.0, atol=1e-15)
-    # Double support: the landed (right) foot's offset returns to zero, the left one's follows.
-    for phase in np.linspace(0.0, 0.9, 10):
-        fb.corrections(0, STILL, np.zeros(2), 0.0, 0, phase=phase)
-    out = fb.corrections(0, STILL, np.zeros(2), 0.0, 0, phase=1.0)
-    np.testing.assert_allclose(out[6:], 0.0, atol=1e-15)
-    np.testing.assert_allclose(out[:6], sens[:6] @ moved, atol=1e-15)
-    # Next swing (left) starts from there: phase 0 changes nothing yet.
-    out = fb.corrections(0, STILL, np.zeros(2), 0.0, -1, phase=0.0)
-    np.testing.assert_allclose(out[:6], sens[:6] @ moved, atol=1e-15)
+def test_the_landings_are_the_patterns_swing_feet_at_touchdown():
+    robot = profiled("af10")
+    pattern = plan_walk(robot, distance=0.6, turn=math.radians(30))
+    landings = pattern.landings()
+    sides = [s for s, *_ in landings]
+    assert sides == [(-1) ** k * sides[0] for k in range(len(sides))]  # alternating
+    # the last landing brings the feet together where the pattern ends
+    side, x, y, yaw = landings[-1]
+    final = pattern.left_foot[-1] if side > 0 else pattern.right_foot[-1]
+    assert (x, y, yaw) == pytest.approx((final[0], final[1], final[3]))
+    # one landing per single-support phase
+    sup = pattern.support
+    assert len(landings) == int(np.sum((sup[1:] != sup[:-1]) & (sup[:-1] != 0)) + (sup[-1] != 0))
 
 
-def test_sideways_is_across_the_heading_and_clipped():
-    fb, sens = stabilizer()
-    # Facing +y, the robot's left is -x: an error of 10 cm toward -x is 10 cm sideways, clipped
-    # to 5 cm; one along +y is forward and ignored.
-    out = fb.corrections(0, STILL, np.array([-0.10, 0.03]), math.pi / 2, -1, phase=0.9)
-    np.testing.assert_allclose(out[:6], sens[:6] @ np.array([0.05, 0.0]), atol=1e-15)
-
-
-def test_without_a_phase_there_is_no_foot_placement():
-    fb, _ = stabilizer()
-    out = fb.corrections(0, STILL, np.array([0.0, 0.05]), 0.0, 1)
-    assert np.all(out == 0.0)
-
-
-@pytest.mark.parametrize("forward", [0.0, 0.5])
-def test_forward_placement_gain(forward):
-    from dataclasses import replace
-
-    fb, sens = stabilizer(replace(ONLY_STEPPING, step_dcm_forward=forward))
-    out = fb.corrections(0, STILL, np.array([0.02, 0.0]), 0.0, 1, phase=0.9)
-    np.testing.assert_allclose(out[6:], sens[6:] @ -np.array([forward * 0.02, 0.0]), atol=1e-15)
+def test_op3_walks_the_plans_footsteps_with_feedback(op3_sim):
+    robot = profiled("op3")
+    pattern = plan_walk(robot, distance=0.6, turn=math.radians(30))
+    report = simulate_walk(pattern, robot, op3_sim, feedback=True, settle_time=0.3, hold_time=0.5)
+    assert report.feedback and not report.fell and report.standing_at_end
+    # it ends where the plan does: the feet's midpoint and heading
+    assert abs(report.forward_error) < 0.03 and abs(report.lateral_drift) < 0.03
+    assert abs(report.heading_error_deg) < 5.0
+    assert report.distance == pytest.approx(pattern.distance, rel=0.1)
+    # the CoP tracks the controller's reference ZMP to within half a sole (the OP3's soft servos
+    # lag it by ~50 ms: 5 cm rms on a 12 cm sole)
+    assert report.cop_tracking_rms < 0.5 * robot.foot_length

@@ -2,17 +2,13 @@
 
 import math
 
-import numpy as np
 import pytest
 from sim_marks import profiled, requires_op3
 
 from bipedlab.errors import ParameterError
-from bipedlab.lipm.kinematics import walk_ik
 from bipedlab.lipm.pattern import plan_walk
 from bipedlab.lipm.preview import plan_with
-from bipedlab.lipm.robots import get_robot
 from bipedlab.sim import TorsoPush, simulate_walk
-from bipedlab.sim.track import build_track
 
 SHORT = 0.5  # m: a few steps
 
@@ -53,7 +49,7 @@ def test_af10_short_walk_stays_up_and_reports_everything(af10_short):
 @pytest.mark.parametrize("generator", ["lipm", "preview"])
 @pytest.mark.parametrize("feedback", [False, True])
 def test_op3_short_walk(op3_sim, generator, feedback):
-    robot = profiled("op3", feedback)
+    robot = profiled("op3")
     pattern = plan_with(generator, robot, distance=SHORT)
     report = simulate_walk(pattern, robot, op3_sim, feedback=feedback)
     assert not report.fell, report.fall_reason
@@ -68,23 +64,6 @@ def test_feedforward_removes_the_servo_sag(af10_sim):
     without = simulate_walk(pattern, model=af10_sim, servo_feedforward=False, hold_time=0.2)
     drop = lambda r: pattern.com_height - r.trace.com[0, 2]  # noqa: E731  (CoM sag at the start)
     assert abs(drop(with_ff)) < 0.5 * abs(drop(without))
-
-
-def test_pelvis_sensitivity_matches_the_pattern_ik(af10_sim):
-    robot = get_robot("af10")
-    pattern = plan_walk(robot, distance=SHORT)
-    track = build_track(pattern, robot, af10_sim, 0.01, feedforward=False)
-    sens = track.pelvis_sensitivity(af10_sim)
-    k = track.n_ticks // 2
-    shift = np.array([0.004, -0.003, 0.0])
-    moved = walk_ik(
-        robot,
-        track.pelvis[[k]] + shift,
-        track.pelvis_yaw[[k]],
-        track.left_foot[[k]],
-        track.right_foot[[k]],
-    )[0]
-    np.testing.assert_allclose(track.joint_angles[k] + sens[k] @ shift[:2], moved, atol=2e-3)
 
 
 def test_a_hard_push_makes_a_fall_with_its_time(af10_sim):

@@ -1,4 +1,5 @@
-"""The Booster T1 in MuJoCo: read from its MJCF, it needs bipedlab's balance feedback to stand."""
+"""The Booster T1 in MuJoCo: read from its MJCF, it needs the walking controller's feedback to
+stand and walk."""
 
 import math
 
@@ -50,7 +51,7 @@ def test_t1_stands_with_balance_feedback_and_falls_without(t1_sim, hold):
 
 
 # ---------------------------------------------------------------------------------------------
-# Walking with the derived gait and the robot-scaled stabilizer (no tuning).
+# Walking the derived gait's footsteps with the walking controller (no tuning).
 
 
 def t1_walk(t1_sim, distance, turn_deg=0.0, push=None, **kwargs):
@@ -59,41 +60,16 @@ def t1_walk(t1_sim, distance, turn_deg=0.0, push=None, **kwargs):
     return simulate_walk(pattern, robot, t1_sim, feedback=True, push=push, **kwargs)
 
 
-def test_t1_profile_gains_are_scaled_by_its_servo_softness(t1_sim):
-    """The profile's rule: m g z_c / k_p from the compiled model, against the OP3's ratio the
-    defaults were tuned on, multiplies the torque-making gains of the planned walk's stabilizer
-    (joint-angle corrections); the ratios stay; the length clips grow with the leg. The walking
-    controller's tilts of the pelvis and soles keep the unscaled gains."""
-    from bipedlab.lipm.balance import DEFAULT_FEEDBACK, REFERENCE_STIFFNESS_RATIO, BalanceGains
-    from bipedlab.lipm.profile import derive_profile
-
-    DEFAULT_GAINS = DEFAULT_FEEDBACK
-    robot = get_robot("t1")
-    mass = float(t1_sim.model.body_subtreemass[t1_sim.model.body("Trunk").id])
-    kp = float(t1_sim.model.actuator("Left_Ankle_Pitch").gainprm[0])
-    expected = mass * 9.81 * robot.gait.com_height / kp / REFERENCE_STIFFNESS_RATIO
-    assert 6.0 < expected < 7.0  # 31.6 kg on 75 N m/rad servos
-    profile = derive_profile(robot)
-    g = profile.feedback
-    walking = profile.walking.balance
-    assert walking == BalanceGains()
-    assert g.ankle_tilt == pytest.approx(expected * DEFAULT_GAINS.ankle_tilt, rel=1e-3)
-    assert g.hip_tilt == pytest.approx(expected * DEFAULT_GAINS.hip_tilt, rel=1e-3)
-    assert (g.com_dcm, g.swing_tilt, g.step_dcm) == (
-        DEFAULT_GAINS.com_dcm,
-        DEFAULT_GAINS.swing_tilt,
-        DEFAULT_GAINS.step_dcm,
-    )
-    assert g.max_step == pytest.approx(DEFAULT_GAINS.max_step * robot.leg_length / 0.22)
-
-
 @pytest.mark.parametrize("distance", [1.0, pytest.param(2.8, marks=pytest.mark.slow)])
 def test_t1_walks_its_derived_gait_and_stops_standing(t1_sim, distance):
     report = t1_walk(t1_sim, distance)
     assert not report.fell and report.standing_at_end
-    assert report.distance == pytest.approx(distance, rel=0.05)
+    # the feet's path: the plan's, plus what the DCM feedback moved the landings by sideways
+    assert report.distance == pytest.approx(distance, rel=0.08)
     assert abs(report.forward_error) < 0.05 * distance
-    assert report.max_tilt_deg < 8.0
+    # its torso on 75 N m/rad hips sways (the walking controller lets the DCM, not stiff joint
+    # corrections, carry it): under 10 degrees
+    assert report.max_tilt_deg < 10.0
     assert report.saturated_fraction < 0.2
 
 
