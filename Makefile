@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DOCS_STAMP := $(VENV)/.installed-docs
-EXTRAS ?= test,sim,dask,export
+EXTRAS ?= test,sim,tune,dask,export
 DOCS_OUT := out/docs
 
 .PHONY: demo test test-full bench docs clean install

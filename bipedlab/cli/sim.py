@@ -1,4 +1,5 @@
-"""``bipedlab sim walk | speed-study [--commanded]``: MuJoCo physics validation of walks."""
+"""``bipedlab sim walk | speed-study [--commanded] | tune``: MuJoCo physics validation of walks, and gait
+search."""
 
 from __future__ import annotations
 
@@ -550,3 +551,171 @@ def _commanded_study(robot, out, axes, speeds, duration, profile, json):
         ("axis", "fastest sustained", "first failure at", "limit", "levels off by", "unit"),
     )
     console.print(f"results: {study.results_path}\nfigure: {study.figure_path}")
+
+
+@sim_app.command("tune")
+def tune_cmd(
+    robot: str = typer.Option(
+        "op3", "--robot", help="Robot: af10, op3, t1, or an MJCF scene file."
+    ),
+    objective: str = typer.Option(
+        "forward",
+        "--objective",
+        help="What is maximised: forward, sideways or turn (the speed achieved on a constant "
+        "command at the profile's limit) or sequence (tracking of the command sequence).",
+    ),
+    trials: int = typer.Option(
+        ..., "--trials", help="Completed trials the study should hold (a rerun continues to it)."
+    ),
+    storage: str = typer.Option(
+        ...,
+        "--storage",
+        help="optuna RDB storage: sqlite:///FILE.db, or postgresql://... / mysql://... to share "
+        "one study between machines.",
+    ),
+    study: str = typer.Option(
+        None, "--study", help="Study name in the storage (default ROBOT-OBJECTIVE)."
+    ),
+    workers: int = typer.Option(1, "--workers", help="Processes on this machine."),
+    duration: float = typer.Option(
+        None, "--duration", help="How long each trial holds its command, s (default 10)."
+    ),
+    pushes: int = typer.Option(
+        2, "--pushes", help="Lateral pushes survived in each trial (left and right in turn)."
+    ),
+    push_impulse: float = typer.Option(0.5, "--push-impulse", help="Each push, N s."),
+    max_saturation: float = typer.Option(
+        0.2, "--max-saturation", help="Largest share of commanded ticks with a servo saturated."
+    ),
+    min_cop_margin: float = typer.Option(
+        0.0, "--min-cop-margin", help="Smallest CoP margin in single support, m."
+    ),
+    sampler: str = typer.Option(
+        "cmaes", "--sampler", help="cmaes (constraints as a penalty) or tpe (optuna constraints)."
+    ),
+    params: str = typer.Option(
+        None,
+        "--params",
+        help="Comma-separated parameters to search (e.g. walking.step_time,walking.dcm_gain), or "
+        "all (default: the step timing and limits, lift, swing, CoM height, lean, DCM and CoP "
+        "gains, servo speed).",
+    ),
+    seed: int = typer.Option(0, "--seed", help="The sampler's seed."),
+    out: Path = typer.Option(
+        None, "--out", help="Write the best profile to this .toml file (sim walk --profile)."
+    ),
+    plot: Path = typer.Option(
+        None, "--plot", help="Write the study's figure (.png, .svg, .pdf)."
+    ),
+    profile: Path = PROFILE_OPTION,
+    json: bool = typer.Option(False, "--json", help="One JSON object on stdout."),
+) -> None:
+    """Search the robot's walking parameters in MuJoCo (optuna: CMA-ES, or TPE).
+
+    Each trial walks the objective's command for --duration with the trial's profile, then stops;
+    its score is the speed achieved (or the sequence's tracking), subject to no fall, standing at
+    the end, servo saturation, CoP margin and the pushes. The study lives in --storage: rerun the
+    same command to continue it (an interrupted trial is retried), run it in several shells or
+    machines to share it. bipedlab.sim.tune documents it all.
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from bipedlab.cli.common import console, show_progress
+    from bipedlab.sim.tune import UNITS, check_options, tune
+
+    check_options(
+        objective=objective, trials=trials, storage=storage, workers=workers, sampler=sampler,
+        pushes=pushes, push_impulse=push_impulse, max_saturation=max_saturation,
+        min_cop_margin=min_cop_margin, seed=seed, duration=duration, out=out, plot=plot,
+    )
+    names = None
+    if params is not None:
+        names = "all" if params.strip() == "all" else [
+            p.strip() for p in params.split(",") if p.strip()
+        ]
+    bot = resolve_robot("--robot", robot)
+    prof = profile_for(bot, profile)
+    model = _load_sim_model(bot, robot)
+    bar_on = not json and show_progress(console)
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+        disable=not bar_on,
+    ) as bar:
+        task = bar.add_task("gait search", total=trials)
+
+        def progress(done: int, total: int, text: str) -> None:
+            if bar_on:
+                bar.update(task, completed=done, total=total, description=text)
+            elif not json:
+                console.print(f"[{done}/{total}] {text}", highlight=False)
+
+        result = tune(
+            bot,
+            storage,
+            objective,
+            trials,
+            study,
+            workers,
+            profile=prof,
+            model=model,
+            duration=duration,
+            pushes=pushes,
+            push_impulse=push_impulse,
+            max_saturation=max_saturation,
+            min_cop_margin=min_cop_margin,
+            sampler=sampler,
+            params=names,
+            seed=seed,
+            out=out,
+            plot=plot,
+            progress=progress,
+        )
+    summary = result.summary()
+    if json:
+        summary.pop("all_trials")
+        print_json(summary)
+        return
+    unit = UNITS[objective]
+    best, base = result.best, result.baseline
+    rows = [
+        ("study", f"{result.study} ({result.storage})", ""),
+        ("trials", ", ".join(f"{n} {k.lower()}" for k, n in summary["trials"].items()), ""),
+        ("this run", f"{result.ran} trials in {result.elapsed:.0f} s", ""),
+    ]
+    for label, t in (("the profile", base), ("best", best)):
+        if t is None:
+            continue
+        o = t.outcome
+        broken = [k for k, v in o.violations.items() if v > 0]
+        rows.append(
+            (
+                f"{label}: trial {t.number}",
+                f"{o.score:+.4f}" + (", feasible" if not broken else ", violates "
+                                     + ", ".join(broken)),
+                unit,
+            )
+        )
+        rows.append(
+            (
+                "  saturated / min CoP margin / pushes",
+                f"{o.saturated_fraction:.0%} / {o.min_cop_margin * 1000:.1f} mm / "
+                f"{o.pushes_survived} of {o.pushes}",
+                "",
+            )
+        )
+    if best is not None:
+        for p in result.settings.space:
+            rows.append((f"  {p.name}", f"{best.values[p.name]:.4g}", p.unit))
+    if result.importance:
+        top = list(result.importance.items())[:3]
+        rows.append(("most important", ", ".join(f"{k} {v:.2f}" for k, v in top), ""))
+    print_table(f"Gait search: {bot.name}, {objective}", rows, ("quantity", "value", "unit"))
+    if result.out is not None:
+        console.print(f"best profile: {result.out}")
+    if result.plot is not None:
+        console.print(f"figure: {result.plot}")
