@@ -73,7 +73,7 @@ def run_app(application: typer.Typer, argv: list[str]) -> None:
         With the command's own exit code, 2 on a user error, 130 when interrupted.
     """
     try:
-        application(argv, standalone_mode=False)
+        code = application(argv, standalone_mode=False)
     except BipedlabError as exc:
         msg = str(exc)
         if isinstance(exc, ParameterError):
@@ -88,6 +88,11 @@ def run_app(application: typer.Typer, argv: list[str]) -> None:
     except Exception as exc:  # click usage errors (typer >= 0.20 vendors click as typer._click)
         _exit_for_usage_error(exc)
         raise
+    # typer returns the code of an Exit in this mode instead of raising it, Ctrl-C's (130) too
+    if isinstance(code, int) and not isinstance(code, bool) and code:
+        if code == 130:
+            sys.stderr.write("interrupted: finished work is kept on disk; rerun to resume\n")
+        sys.exit(code)
 
 
 def _exit_for_usage_error(exc: Exception) -> None:

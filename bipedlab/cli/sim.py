@@ -580,6 +580,12 @@ def tune_cmd(
     duration: float = typer.Option(
         None, "--duration", help="How long each trial holds its command, s (default 10)."
     ),
+    command: float = typer.Option(
+        None,
+        "--command",
+        help="forward/sideways/turn: the command held, m/s or rad/s (default: the profile's limit "
+        "on the axis).",
+    ),
     pushes: int = typer.Option(
         2, "--pushes", help="Lateral pushes survived in each trial (left and right in turn)."
     ),
@@ -601,6 +607,12 @@ def tune_cmd(
         "gains, servo speed).",
     ),
     seed: int = typer.Option(0, "--seed", help="The sampler's seed."),
+    heartbeat: int = typer.Option(
+        10,
+        "--heartbeat",
+        help="Seconds between a running trial's heartbeats; a trial silent for 3 of them (its "
+        "process killed) is marked failed and retried.",
+    ),
     out: Path = typer.Option(
         None, "--out", help="Write the best profile to this .toml file (sim walk --profile)."
     ),
@@ -626,7 +638,8 @@ def tune_cmd(
     check_options(
         objective=objective, trials=trials, storage=storage, workers=workers, sampler=sampler,
         pushes=pushes, push_impulse=push_impulse, max_saturation=max_saturation,
-        min_cop_margin=min_cop_margin, seed=seed, duration=duration, out=out, plot=plot,
+        min_cop_margin=min_cop_margin, seed=seed, heartbeat=heartbeat, duration=duration,
+        command=command, out=out, plot=plot,
     )
     names = None
     if params is not None:
@@ -664,6 +677,7 @@ def tune_cmd(
             profile=prof,
             model=model,
             duration=duration,
+            command=command,
             pushes=pushes,
             push_impulse=push_impulse,
             max_saturation=max_saturation,
@@ -671,6 +685,7 @@ def tune_cmd(
             sampler=sampler,
             params=names,
             seed=seed,
+            heartbeat=heartbeat,
             out=out,
             plot=plot,
             progress=progress,

@@ -16,6 +16,9 @@
   controller, the loop, the report.
 * :mod:`~bipedlab.sim.study` — speed studies on one resumable runner (planned and commanded
   trials).
+* :mod:`~bipedlab.sim.tune` — gaits found by search (``from bipedlab.sim.tune import tune``): the
+  profile's walking parameters optimised in MuJoCo by optuna (extra ``tune``), resumable and
+  parallel from its storage; :mod:`~bipedlab.sim.tune_space` — what it searches.
 * :mod:`~bipedlab.sim.render`, :mod:`~bipedlab.sim.viewer` — offscreen video, live viewer.
 
 What a robot walks with comes from its profile (:mod:`bipedlab.lipm.profile`). MuJoCo is imported

@@ -9,8 +9,9 @@ of its values: rerun them and the same numbers come out.
 
 * **Objectives.** ``forward``, ``sideways``, ``turn``: a constant command at the profile's command
   limit on that axis (``walking.max_speed``; within
-  :data:`~bipedlab.sim.command_walk.MAX_COMMAND`); the *score* is the achieved mean velocity on the
-  axis over the command's steady part (m/s, m/s, rad/s; :class:`~bipedlab.sim.metrics.Segment`).
+  :data:`~bipedlab.sim.command_walk.MAX_COMMAND`), or at ``command``; the *score* is the achieved
+  mean velocity on the axis, along the command, over its steady part (m/s, m/s, rad/s;
+  :class:`~bipedlab.sim.metrics.Segment`).
   ``sequence``: the command table :data:`~bipedlab.sim.command_walk.COMMAND_SEQUENCE` (its times
   scaled to ``duration`` when one is given); the score is its tracking, ``1 -`` the mean over the
   commanded rows of their tracking error (each at most 1): 1 tracks every row exactly.
@@ -58,6 +59,7 @@ import contextlib
 import json
 import math
 import os
+import socket
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -114,6 +116,9 @@ GRACE_HEARTBEATS = 3
 MAX_RETRY = 3
 """How often one trial's values are retried after it was cut."""
 
+STORAGE_ATTEMPTS = 5
+"""How often a storage is opened before its error counts (processes racing to create it)."""
+
 IMPORTANCE_TRIALS = 8
 """Completed trials needed before the importances are computed."""
 
@@ -166,6 +171,8 @@ class TuneSettings:
     duration : float or None
         How long the command is held, s; ``None``: :data:`DEFAULT_DURATION` (``sequence``: the
         table as it is).
+    command : float or None
+        The constant command, m/s or rad/s; ``None``: the profile's limit on the axis.
     pushes : int
     push_impulse : float
         N s.
@@ -182,6 +189,7 @@ class TuneSettings:
     robot: str
     objective: str
     duration: float | None
+    command: float | None
     pushes: int
     push_impulse: float
     max_saturation: float
@@ -199,6 +207,7 @@ class TuneSettings:
                     "robot": self.robot,
                     "objective": self.objective,
                     "duration": self.duration,
+                    "command": self.command,
                     "pushes": self.pushes,
                     "push_impulse": self.push_impulse,
                     "max_saturation": self.max_saturation,
@@ -273,22 +282,43 @@ class TrialOutcome:
                 for k, v in out.items()}
 
 
-def _axis_command(objective: str, profile: RobotProfile) -> float:
+AXIS_KEYS = {"forward": "vx", "sideways": "vy", "turn": "wz"}
+
+
+def _check_command(objective: str, command: float | None) -> float | None:
+    """``command`` checked for ``objective``: none for ``sequence``, else nonzero and within
+    :data:`~bipedlab.sim.command_walk.MAX_COMMAND` on the axis."""
+    if command is None:
+        return None
+    if objective == "sequence":
+        raise ParameterError("command", command, "none with the sequence objective")
+    limit = MAX_COMMAND[AXIS_KEYS[objective]]
+    value = check_range("command", command, -limit, limit)
+    if value == 0:
+        raise ParameterError("command", command, f"a nonzero speed within +-{limit:g}")
+    return value
+
+
+def _axis_command(objective: str, profile: RobotProfile, command: float | None = None) -> float:
+    """The constant command of ``objective``: ``command``, or the profile's limit on the axis,
+    within :data:`~bipedlab.sim.command_walk.MAX_COMMAND`."""
+    if command is not None:
+        return _check_command(objective, command)
     fwd, _, side, turn = profile.walking.max_speed
-    return {
-        "forward": min(fwd, MAX_COMMAND["vx"]),
-        "sideways": min(side, MAX_COMMAND["vy"]),
-        "turn": min(turn, MAX_COMMAND["wz"]),
-    }[objective]
+    return min({"forward": fwd, "sideways": side, "turn": turn}[objective], MAX_COMMAND[
+        AXIS_KEYS[objective]])
 
 
-def score_scale(objective: str, profile: RobotProfile) -> float:
-    """The penalty's scale: the objective's command (m/s or rad/s), 1 for ``sequence``."""
-    return 1.0 if objective == "sequence" else _axis_command(objective, profile)
+def score_scale(objective: str, profile: RobotProfile, command: float | None = None) -> float:
+    """The penalty's scale: the objective's command's size (m/s or rad/s), 1 for ``sequence``."""
+    return 1.0 if objective == "sequence" else abs(_axis_command(objective, profile, command))
 
 
 def trial_commands(
-    objective: str, profile: RobotProfile, duration: float | None = None
+    objective: str,
+    profile: RobotProfile,
+    duration: float | None = None,
+    command: float | None = None,
 ) -> list[CommandRow]:
     """A trial's command table.
 
@@ -300,6 +330,9 @@ def trial_commands(
         Its command limits (``walking.max_speed``).
     duration : float, optional
         s; default :data:`DEFAULT_DURATION`, and for ``sequence`` the table's own length.
+    command : float, optional
+        The constant command on the objective's axis (m/s or rad/s, nonzero; negative: backward,
+        to the right, clockwise); default the profile's limit on it. Not for ``sequence``.
 
     Returns
     -------
@@ -307,6 +340,7 @@ def trial_commands(
         Ending with a stop.
     """
     if objective == "sequence":
+        _check_command(objective, command)
         rows = [CommandRow(*r) for r in COMMAND_SEQUENCE]
         if duration is None:
             return rows
@@ -315,7 +349,7 @@ def trial_commands(
     if objective not in OBJECTIVES:
         raise ParameterError("objective", objective, " or ".join(OBJECTIVES))
     cmd = [0.0, 0.0, 0.0]
-    cmd[OBJECTIVES.index(objective)] = _axis_command(objective, profile)
+    cmd[OBJECTIVES.index(objective)] = _axis_command(objective, profile, command)
     return constant_command(*cmd, DEFAULT_DURATION if duration is None else duration)
 
 
@@ -376,7 +410,9 @@ def _score(objective: str, report) -> float:
         errors = [s.tracking_error for s in report.segments if s.tracking_error is not None]
         errors = [min(e, 1.0) if math.isfinite(e) else 1.0 for e in errors]
         return 1.0 - sum(errors) / len(errors) if errors else 0.0
-    v = report.segments[0].mean_velocity[OBJECTIVES.index(objective)]
+    axis = OBJECTIVES.index(objective)
+    segment = report.segments[0]
+    v = segment.mean_velocity[axis] * math.copysign(1.0, segment.command[axis])
     return float(v) if math.isfinite(v) else 0.0
 
 
@@ -386,6 +422,7 @@ def evaluate(
     objective: str = "forward",
     *,
     duration: float | None = None,
+    command: float | None = None,
     pushes: int = 2,
     push_impulse: float = PUSH_IMPULSE,
     max_saturation: float = MAX_SATURATION,
@@ -401,8 +438,8 @@ def evaluate(
     profile : RobotProfile
     objective : str
         One of :data:`OBJECTIVES`.
-    duration : float, optional
-        s (:func:`trial_commands`).
+    duration, command : float, optional
+        s; m/s or rad/s (:func:`trial_commands`).
     pushes : int
     push_impulse : float
         N s.
@@ -416,7 +453,7 @@ def evaluate(
     -------
     TrialOutcome
     """
-    rows = trial_commands(objective, profile, duration)
+    rows = trial_commands(objective, profile, duration, command)
     try:
         report = simulate_command_walk(
             robot, rows, model, profile, pushes=trial_pushes(pushes, push_impulse)
@@ -698,13 +735,23 @@ def _storage(url: str, heartbeat: int):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         retry = optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)
-        storage = optuna.storages.RDBStorage(
-            url,
-            engine_kwargs=kwargs,
-            heartbeat_interval=heartbeat,
-            grace_period=GRACE_HEARTBEATS * heartbeat,
-            heartbeat_stale_trial_callback=retry,
-        )
+        for attempt in range(STORAGE_ATTEMPTS):
+            try:
+                storage = optuna.storages.RDBStorage(
+                    url,
+                    engine_kwargs=kwargs,
+                    heartbeat_interval=heartbeat,
+                    grace_period=GRACE_HEARTBEATS * heartbeat,
+                    heartbeat_stale_trial_callback=retry,
+                )
+                break
+            except Exception as exc:  # noqa: BLE001 - below: SQLAlchemy's errors only
+                # processes opening a new storage at once race to create its tables: the loser
+                # finds them made by the winner on its next try
+                racing = type(exc).__module__.startswith("sqlalchemy")
+                if not racing or attempt == STORAGE_ATTEMPTS - 1:
+                    raise
+                time.sleep(0.2 * (attempt + 1))
     if url.lower().startswith("sqlite"):
         _immediate_transactions(storage.engine)
     return storage
@@ -811,7 +858,7 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
     # random start would otherwise draw the same values again after a resume
     study.sampler = _sampler(s, job.seed + len(study.trials))
     sim = job.model if isinstance(job.model, SimModel) else load_sim_model(job.robot, job.model)
-    scale = score_scale(s.objective, s.profile)
+    scale = score_scale(s.objective, s.profile, s.command)
     current: list[int] = []
 
     def objective(trial) -> float:
@@ -824,11 +871,13 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
                 values[p.name] = trial.suggest_float(p.name, p.low, p.high)
         profile = apply_values(s.profile, s.space, values)
         out = evaluate(
-            job.robot, profile, s.objective, duration=s.duration, pushes=s.pushes,
+            job.robot, profile, s.objective, duration=s.duration, command=s.command,
+            pushes=s.pushes,
             push_impulse=s.push_impulse, max_saturation=s.max_saturation,
             min_cop_margin=s.min_cop_margin, model=sim,
         )
         trial.set_user_attr("outcome", out.to_json())
+        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
         trial.set_user_attr("penalised", out.penalised(scale))
         trial.set_user_attr("constraints", [out.violations[k] for k in VIOLATIONS])
         return out.penalised(scale) if s.sampler == "cmaes" else out.score
@@ -860,7 +909,7 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
 def _work_in_process(job: _Job) -> tuple[int, str]:
     """A pool worker: ``(trials completed, "")``, or ``(0, error)`` for a bipedlab error (whose
     exception would not survive the way back)."""
-    _optuna().logging.set_verbosity(_optuna().logging.WARNING)
+    _optuna().logging.set_verbosity(_optuna().logging.ERROR)
     try:
         return _work(job), ""
     except BipedlabError as exc:
@@ -898,6 +947,7 @@ def check_options(
     heartbeat: int = HEARTBEAT,
     seed: int = 0,
     duration: float | None = None,
+    command: float | None = None,
     out: str | os.PathLike | None = None,
     plot: str | os.PathLike | None = None,
 ) -> dict:
@@ -938,6 +988,7 @@ def check_options(
             "duration", duration, 0.0, 600.0, low_open=True, unit="s"
         ),
     }
+    out_values["command"] = _check_command(objective, command)
     out_values["out"] = None if out is None else check_owned(
         "out", out, first_line_is(PROFILE_MARKER), (".toml",)
     )
@@ -958,6 +1009,7 @@ def tune(
     profile: RobotProfile | None = None,
     model=None,
     duration: float | None = None,
+    command: float | None = None,
     pushes: int = 2,
     push_impulse: float = PUSH_IMPULSE,
     max_saturation: float = MAX_SATURATION,
@@ -990,9 +1042,9 @@ def tune(
         The profile the search starts from (default :func:`bipedlab.lipm.profile.robot_profile`).
     model : SimModel or path-like, optional
         The robot's MuJoCo model (worker processes load it again).
-    duration, pushes, push_impulse, max_saturation, min_cop_margin
-        Each trial's command length (s), pushes (count, N s) and limits (share, m): see
-        :func:`evaluate`.
+    duration, command, pushes, push_impulse, max_saturation, min_cop_margin
+        Each trial's command length (s), command (m/s or rad/s; default the profile's limit on
+        the axis), pushes (count, N s) and limits (share, m): see :func:`evaluate`.
     sampler : str
         One of :data:`SAMPLERS`.
     params : sequence of str or ``"all"``, optional
@@ -1024,7 +1076,7 @@ def tune(
         objective=objective, trials=trials, storage=storage, workers=workers, sampler=sampler,
         pushes=pushes, push_impulse=push_impulse, max_saturation=max_saturation,
         min_cop_margin=min_cop_margin, heartbeat=heartbeat, seed=seed, duration=duration,
-        out=out, plot=plot,
+        command=command, out=out, plot=plot,
     )
     trials, workers, pushes, heartbeat, seed = (
         checked[k] for k in ("trials", "workers", "pushes", "heartbeat", "seed")
@@ -1034,12 +1086,13 @@ def tune(
     robot = get_robot(robot)
     profile = profile if profile is not None else robot_profile(robot)
     space = search_space(robot, profile, params)
-    _check_pushes(pushes, trial_commands(objective, profile, duration), space, profile)
+    _check_pushes(pushes, trial_commands(objective, profile, duration, command), space, profile)
     name = study or f"{robot.name}-{objective}"
     if not isinstance(name, str) or not name.strip() or len(name) > 200:
         raise ParameterError("study", name, "a name of 1 to 200 characters")
     settings = TuneSettings(
-        robot.name, objective, duration, pushes, float(push_impulse), float(max_saturation),
+        robot.name, objective, duration, None if command is None else float(command), pushes,
+        float(push_impulse), float(max_saturation),
         float(min_cop_margin), sampler, space, profile,
     )
     with _quiet_optuna():
@@ -1049,10 +1102,11 @@ def tune(
 
 @contextlib.contextmanager
 def _quiet_optuna():
-    """optuna's log lines (a study created, a trial finished) off: ``progress`` says it here."""
+    """optuna's log lines (a study created, a trial finished or failed, with a traceback for
+    Ctrl-C) off: ``progress`` says it here, and an error that stops the study is raised."""
     logging = _optuna().logging
     verbosity = logging.get_verbosity()
-    logging.set_verbosity(logging.WARNING)
+    logging.set_verbosity(logging.ERROR)
     try:
         yield
     finally:

@@ -34,6 +34,7 @@ def plot_tuning(result, path: str | os.PathLike) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     from bipedlab.sim.tune import UNITS, VIOLATIONS
 
@@ -45,8 +46,9 @@ def plot_tuning(result, path: str | os.PathLike) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(15.5, 4.6), constrained_layout=True)
     ax = axes[0]
     feasible = [t for t in done if t.outcome.feasible]
-    ax.scatter([t.number for t in feasible], [t.outcome.score for t in feasible], s=36,
-               color="tab:green", edgecolors="k", linewidths=0.5, label="feasible", zorder=3)
+    if feasible:
+        ax.scatter([t.number for t in feasible], [t.outcome.score for t in feasible], s=36,
+                   color="tab:green", edgecolors="k", linewidths=0.5, label="feasible", zorder=3)
     for name in VIOLATIONS:
         bad = [t for t in done if not t.outcome.feasible
                and next(k for k in VIOLATIONS if t.outcome.violations[k] > 0) == name]
@@ -66,9 +68,10 @@ def plot_tuning(result, path: str | os.PathLike) -> Path:
     if base is not None:
         ax.axhline(base.outcome.score, color="0.5", lw=0.8, ls=":", label="the profile (trial 0)")
     ax.set_xlabel("trial")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel(label)
     ax.set_title(f"{s.robot}: {s.objective}, {len(done)} trials ({s.sampler})")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
 
     ax = axes[1]
@@ -89,7 +92,7 @@ def plot_tuning(result, path: str | os.PathLike) -> Path:
     ax.set_xlabel("saturated share of commanded ticks")
     ax.set_ylabel(label)
     ax.set_title("score against servo saturation")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
 
     ax = axes[2]
