@@ -1,4 +1,4 @@
-"""Benchmark: trials per minute of a gait search with 2 workers against 1 (bipedlab.sim.tune).
+"""Benchmark: trials per minute of a gait search with 2 workers against 1 (bipedlab.sim.gait_search).
 
     python benchmarks/bench_tune.py [--robot af10] [--trials 8] [--duration 2] [--rounds 2]
 
@@ -9,7 +9,10 @@ hits both. Only ``walking.dcm_gain`` is searched (within its small range every t
 end and comes to rest: trials of equal work, so the ratio measures the parallel machinery, not the
 luck of which trials fell early). Two rates per study: *steady*, completed trials over the time from
 the first trial's start to the last one's end as the storage records them, and *wall*, over the
-whole call (process start-up included). Target: steady ratio >= 1.7 on 2 cores.
+whole call (process start-up included); and the CPU time of a trial's walk in each (what the
+parallel machinery adds per trial: on a machine whose cores are busy with other work the wall-clock
+ratio says more about that work than about the workers). Target: steady ratio >= 1.7 on 2 free
+cores.
 """
 
 from __future__ import annotations
@@ -21,11 +24,12 @@ import time
 
 import optuna
 
-from bipedlab.sim.tune import tune
+from bipedlab.sim import tune
 
 
-def rates(result, wall: float, url: str) -> tuple[float, float]:
-    """Trials per minute, steady (storage timestamps) and over the wall-clock call."""
+def rates(result, wall: float, url: str) -> tuple[float, float, float]:
+    """Trials per minute, steady (storage timestamps) and over the wall-clock call, and the mean
+    CPU time of a trial's walk (s, in the process that ran it)."""
     trials = [
         t for t in optuna.load_study(study_name=result.study, storage=url).get_trials()
         if t.state.name == "COMPLETE"
@@ -33,7 +37,8 @@ def rates(result, wall: float, url: str) -> tuple[float, float]:
     first = min(t.datetime_start for t in trials)
     last = max(t.datetime_complete for t in trials)
     span = (last - first).total_seconds()
-    return 60.0 * len(trials) / span, 60.0 * len(trials) / wall
+    cpu = sum(t.user_attrs["cpu_seconds"] for t in trials) / len(trials)
+    return 60.0 * len(trials) / span, 60.0 * len(trials) / wall, cpu
 
 
 def main() -> None:
@@ -55,15 +60,16 @@ def main() -> None:
                 duration=args.duration, pushes=0, params=["walking.dcm_gain"], seed=r,
             )
             wall = time.perf_counter() - start
-            steady, overall = rates(result, wall, url)
-            rows.append((r, workers, steady, overall, wall))
+            steady, overall, cpu = rates(result, wall, url)
+            rows.append((r, workers, steady, overall, wall, cpu))
             print(f"round {r}, {workers} worker(s): {steady:6.1f} trials/min steady, "
-                  f"{overall:6.1f} over the call ({wall:.1f} s), load {os.getloadavg()[0]:.2f}")
+                  f"{overall:6.1f} over the call ({wall:.1f} s), {cpu:.2f} s CPU a trial, "
+                  f"load {os.getloadavg()[0]:.2f}")
     for r in range(args.rounds):
         one = next(x for x in rows if x[0] == r and x[1] == 1)
         two = next(x for x in rows if x[0] == r and x[1] == 2)
         print(f"round {r}: 2 workers / 1 = {two[2] / one[2]:.2f}x steady, "
-              f"{two[3] / one[3]:.2f}x over the call")
+              f"{two[3] / one[3]:.2f}x over the call; CPU a trial {two[5] / one[5]:.2f}x")
 
 
 if __name__ == "__main__":

@@ -628,12 +628,12 @@ def tune_cmd(
     its score is the speed achieved (or the sequence's tracking), subject to no fall, standing at
     the end, servo saturation, CoP margin and the pushes. The study lives in --storage: rerun the
     same command to continue it (an interrupted trial is retried), run it in several shells or
-    machines to share it. bipedlab.sim.tune documents it all.
+    machines to share it. bipedlab.sim.gait_search documents it all.
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from bipedlab.cli.common import console, show_progress
-    from bipedlab.sim.tune import UNITS, check_options, tune
+    from bipedlab.sim.gait_search import UNITS, check_options, tune
 
     check_options(
         objective=objective, trials=trials, storage=storage, workers=workers, sampler=sampler,

@@ -16,9 +16,10 @@
   controller, the loop, the report.
 * :mod:`~bipedlab.sim.study` — speed studies on one resumable runner (planned and commanded
   trials).
-* :mod:`~bipedlab.sim.tune` — gaits found by search (``from bipedlab.sim.tune import tune``): the
-  profile's walking parameters optimised in MuJoCo by optuna (extra ``tune``), resumable and
-  parallel from its storage; :mod:`~bipedlab.sim.tune_space` — what it searches.
+* :mod:`~bipedlab.sim.gait_search` — gaits found by search: :func:`tune`, the profile's walking
+  parameters optimised in MuJoCo by optuna (extra ``tune``), resumable and parallel from its
+  storage, its :class:`TuneResult`; :mod:`~bipedlab.sim.tune_space` — what it searches
+  (:func:`search_space`, :class:`SearchParam`).
 * :mod:`~bipedlab.sim.render`, :mod:`~bipedlab.sim.viewer` — offscreen video, live viewer.
 
 What a robot walks with comes from its profile (:mod:`bipedlab.lipm.profile`). MuJoCo is imported
@@ -30,11 +31,13 @@ from bipedlab.sim.command_walk import CommandedWalk, simulate_command_walk
 from bipedlab.sim.controller import Controller, Reference, StartPose, Targets
 from bipedlab.sim.engine import Run, run
 from bipedlab.sim.feedback import BalanceFeedback
+from bipedlab.sim.gait_search import TrialOutcome, TuneResult, tune
 from bipedlab.sim.metrics import CommandWalkReport, WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
 from bipedlab.sim.playback import PlannedWalk, simulate_walk
 from bipedlab.sim.push import TorsoPush
 from bipedlab.sim.sensing import Measurement, Sensors
+from bipedlab.sim.tune_space import SearchParam, search_space
 
 __all__ = [
     "BalanceFeedback",
@@ -45,15 +48,20 @@ __all__ = [
     "PlannedWalk",
     "Reference",
     "Run",
+    "SearchParam",
     "Sensors",
     "SimModel",
     "StartPose",
     "Targets",
     "TorsoPush",
+    "TrialOutcome",
+    "TuneResult",
     "WalkReport",
     "WalkTrace",
     "load_sim_model",
     "run",
+    "search_space",
     "simulate_command_walk",
     "simulate_walk",
+    "tune",
 ]

@@ -1,4 +1,4 @@
-"""The figure of a gait search (:mod:`bipedlab.sim.tune`): :func:`plot_tuning`. Rendered off-screen
+"""The figure of a gait search (:mod:`bipedlab.sim.gait_search`): :func:`plot_tuning`. Rendered off-screen
 (Agg), written atomically."""
 
 from __future__ import annotations
@@ -16,12 +16,12 @@ def plot_tuning(result, path: str | os.PathLike) -> Path:
     Left: the score of every completed trial by trial number (discs: feasible; crosses: a constraint
     violated, coloured by the first one) and the best feasible score so far. Middle: score against
     the saturated share of commanded ticks, the Pareto front of the trials that meet every other
-    constraint (:meth:`~bipedlab.sim.tune.TuneResult.pareto`) as a line, the saturation limit dashed.
+    constraint (:meth:`~bipedlab.sim.gait_search.TuneResult.pareto`) as a line, the saturation limit dashed.
     Right: the parameters' importance (PED-ANOVA), when the study has enough trials for it.
 
     Parameters
     ----------
-    result : bipedlab.sim.tune.TuneResult
+    result : bipedlab.sim.gait_search.TuneResult
     path : path-like
         ``.png``, ``.svg`` or ``.pdf``.
 
@@ -36,12 +36,11 @@ def plot_tuning(result, path: str | os.PathLike) -> Path:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
-    from bipedlab.sim.tune import UNITS, VIOLATIONS
-
     s = result.settings
-    unit = UNITS[s.objective]
+    unit = result.unit
+    names = result.constraints
     label = f"{s.objective} score" + (f", {unit}" if unit else " (tracking)")
-    colours = dict(zip(VIOLATIONS, ("tab:red", "tab:purple", "tab:orange", "tab:brown", "tab:pink")))
+    colours = dict(zip(names, ("tab:red", "tab:purple", "tab:orange", "tab:brown", "tab:pink")))
     done = result.completed
     fig, axes = plt.subplots(1, 3, figsize=(15.5, 4.6), constrained_layout=True)
     ax = axes[0]
@@ -49,9 +48,9 @@ def plot_tuning(result, path: str | os.PathLike) -> Path:
     if feasible:
         ax.scatter([t.number for t in feasible], [t.outcome.score for t in feasible], s=36,
                    color="tab:green", edgecolors="k", linewidths=0.5, label="feasible", zorder=3)
-    for name in VIOLATIONS:
+    for name in names:
         bad = [t for t in done if not t.outcome.feasible
-               and next(k for k in VIOLATIONS if t.outcome.violations[k] > 0) == name]
+               and next(k for k in names if t.outcome.violations[k] > 0) == name]
         if bad:
             ax.scatter([t.number for t in bad], [t.outcome.score for t in bad], marker="x", s=36,
                        color=colours[name], label=f"violates {name.replace('_', ' ')}", zorder=2)
@@ -97,8 +96,8 @@ def plot_tuning(result, path: str | os.PathLike) -> Path:
 
     ax = axes[2]
     if result.importance:
-        names = list(result.importance)[::-1]
-        ax.barh(names, [result.importance[n] for n in names], color="tab:blue")
+        labels = list(result.importance)[::-1]
+        ax.barh(labels, [result.importance[n] for n in labels], color="tab:blue")
         ax.set_xlabel("importance (PED-ANOVA, sums to 1)")
         ax.tick_params(axis="y", labelsize=7)
     else:

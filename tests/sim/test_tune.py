@@ -1,4 +1,4 @@
-"""The gait search (bipedlab.sim.tune, bipedlab.sim.tune_space): the search space from the
+"""The gait search (bipedlab.sim.gait_search, bipedlab.sim.tune_space): the search space from the
 declarations and the robot, the constraints, and a study on the generated AF10 killed mid-walk and
 resumed by two workers (every completed trial kept, the cut one failed and retried)."""
 
@@ -25,7 +25,7 @@ pytest.importorskip("cmaes", reason="the tune extra (cmaes) is not installed")
 import optuna  # noqa: E402
 from sim_marks import requires_op3, scene  # noqa: E402
 
-import bipedlab.sim.tune as tn  # noqa: E402
+import bipedlab.sim.gait_search as tn  # noqa: E402
 from bipedlab.errors import ParameterError  # noqa: E402
 from bipedlab.lipm.profile import derive_profile, load_profile, robot_profile  # noqa: E402
 from bipedlab.lipm.robots import get_robot  # noqa: E402
@@ -390,29 +390,33 @@ def test_a_rerun_with_other_settings_is_refused_and_the_study_kept(killed_and_re
 
 @pytest.mark.slow
 @requires_op3
-def test_op3_study_killed_and_resumed_on_4_s_walks(tmp_path):
-    """The same on the OP3 with pushes and 4 s walks, both samplers (BIPEDLAB_FULL=1)."""
+def test_op3_study_killed_then_shared_by_two_commands_at_once(tmp_path):
+    """The OP3 with a push and 4 s walks (BIPEDLAB_FULL=1): killed mid-walk, then continued by two
+    commands at once, as from two shells (one with two workers); and TPE's constraints."""
     url = f"sqlite:///{tmp_path / 'op3.db'}"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    code = (
-        "from bipedlab.sim.tune import tune\n"
-        "if __name__ == '__main__':\n"
-        f"    tune('op3', {url!r}, 'forward', 4, duration=4.0, pushes=1, heartbeat=1)\n"
-    )
-    proc = subprocess.Popen([sys.executable, "-c", code], env=env)
-    while proc.poll() is None:
+    args = ["sim", "tune", "--robot", "op3", "--trials", "6", "--duration", "4", "--pushes", "1",
+            "--heartbeat", "1", "--storage", url]
+    proc = multiprocessing.get_context("fork").Process(target=_cli_quietly, args=(args,))
+    proc.start()
+    while proc.is_alive():
         time.sleep(0.1)
         try:
             trials = _trials(url, "op3-forward")
-        except Exception:  # noqa: BLE001
+        except Exception:  # noqa: BLE001 - not created yet
             continue
-        if any(t.state.name == "RUNNING" and t.number == 2 for t in trials):
+        if any(t.state.name == "RUNNING" and t.number == 2 and len(t.params) == 13
+               for t in trials):
             time.sleep(random.uniform(0.5, 3.0))
-            proc.send_signal(signal.SIGKILL)
+            os.kill(proc.pid, signal.SIGKILL)
             break
-    proc.wait(30)
+    proc.join(30)
+    assert proc.exitcode == -signal.SIGKILL
     before = {t.number: t for t in _trials(url, "op3-forward")}
-    result = tn.tune("op3", url, "forward", 4, duration=4.0, pushes=1, heartbeat=1, workers=2)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    other = subprocess.Popen([sys.executable, "-m", "bipedlab", *args], env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    result = tn.tune("op3", url, "forward", 6, duration=4.0, pushes=1, heartbeat=1, workers=2)
+    assert other.wait(300) == 0, other.stderr.read().decode()
     after = {t.number: t for t in _trials(url, "op3-forward")}
     for n, t in before.items():
         if t.state.name == "COMPLETE":
@@ -421,7 +425,10 @@ def test_op3_study_killed_and_resumed_on_4_s_walks(tmp_path):
     assert [t.params for t in after.values() if t.system_attrs.get("failed_trial") == 2] == [
         before[2].params
     ]
-    assert len(result.completed) == 4
+    done = [t for t in after.values() if t.state.name == "COMPLETE"]
+    assert len(done) == 6 == len(result.completed)
+    assert len({json.dumps(t.params, sort_keys=True) for t in done}) == 6
+    assert len({t.user_attrs["worker"] for t in done if t.number > 2}) >= 2
     tpe = tn.tune("op3", url, "forward", 3, study="tpe", sampler="tpe", duration=4.0, pushes=1)
     assert len(tpe.completed) == 3
     constraints = [t.system_attrs.get("constraints") for t in

@@ -116,6 +116,9 @@ GRACE_HEARTBEATS = 3
 MAX_RETRY = 3
 """How often one trial's values are retried after it was cut."""
 
+CREATION_WAIT = 50
+"""Tenths of a second a process waits for the settings of a study another one has just made."""
+
 STORAGE_ATTEMPTS = 5
 """How often a storage is opened before its error counts (processes racing to create it)."""
 
@@ -566,6 +569,16 @@ class TuneResult:
     plot: Path | None = None
 
     @property
+    def unit(self) -> str:
+        """The score's unit (``""`` for the sequence's tracking)."""
+        return UNITS[self.settings.objective]
+
+    @property
+    def constraints(self) -> tuple[str, ...]:
+        """The constraints' names (:data:`VIOLATIONS`)."""
+        return VIOLATIONS
+
+    @property
     def completed(self) -> tuple[TrialRecord, ...]:
         """The completed trials."""
         return tuple(t for t in self.trials if t.state == "COMPLETE" and t.outcome is not None)
@@ -801,9 +814,12 @@ def _open_study(url: str, name: str, settings: TuneSettings, heartbeat: int):
     optuna = _optuna()
     try:
         storage = _storage(url, heartbeat)
-        study = optuna.create_study(
-            storage=storage, study_name=name, direction="maximize", load_if_exists=True
-        )
+        try:
+            study = optuna.create_study(storage=storage, study_name=name, direction="maximize")
+            created = True
+        except optuna.exceptions.DuplicatedStudyError:
+            study = optuna.load_study(study_name=name, storage=storage)
+            created = False
     except (ImportError, OSError) as exc:
         raise ParameterError("storage", url, "a storage that can be opened", str(exc)) from None
     except Exception as exc:  # noqa: BLE001 - SQLAlchemy's errors (a server down, bad credentials)
@@ -813,6 +829,13 @@ def _open_study(url: str, name: str, settings: TuneSettings, heartbeat: int):
         raise
     mine = settings.to_json()
     held = study.user_attrs.get("bipedlab")
+    # a process that made the study a moment ago records its settings next: wait for them, so
+    # that two commands started together queue the profile's trial once
+    waited = 0
+    while held is None and not created and not study.trials and waited < CREATION_WAIT:
+        time.sleep(0.1)
+        waited += 1
+        held = study.user_attrs.get("bipedlab")
     if held is None:
         if study.trials:
             raise ParameterError(
@@ -870,6 +893,7 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
             else:
                 values[p.name] = trial.suggest_float(p.name, p.low, p.high)
         profile = apply_values(s.profile, s.space, values)
+        cpu = time.process_time()
         out = evaluate(
             job.robot, profile, s.objective, duration=s.duration, command=s.command,
             pushes=s.pushes,
@@ -878,6 +902,7 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
         )
         trial.set_user_attr("outcome", out.to_json())
         trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
+        trial.set_user_attr("cpu_seconds", time.process_time() - cpu)
         trial.set_user_attr("penalised", out.penalised(scale))
         trial.set_user_attr("constraints", [out.violations[k] for k in VIOLATIONS])
         return out.penalised(scale) if s.sampler == "cmaes" else out.score
