@@ -30,8 +30,9 @@ of its values: rerun them and the same numbers come out.
   step at a sixth of them, its categorical parameters left to TPE) the trial's value is the score
   less a penalty, ``score - scale x sum of violations``, ``scale`` the objective's command (1 for
   ``sequence``): CMA-ES has no constraint handling of its own. With TPE
-  (:class:`~optuna.samplers.TPESampler`) the value is the score and the violations are its
-  ``constraints_func``: optuna's own constrained optimisation.
+  (:class:`~optuna.samplers.TPESampler`) the value is the score, and the violations, which every
+  trial records as optuna's constraints (``Trial.set_constraint``), steer it: optuna's own
+  constrained optimisation.
 
 **A study** (:func:`tune`) lives in an optuna RDB storage (``sqlite:///FILE.db``, or a
 PostgreSQL/MySQL URL): every trial is written there as it starts and ends, so a study is resumable
@@ -128,7 +129,7 @@ IMPORTANCE_TRIALS = 8
 TUNE_FORMAT = "bipedlab gait search v1"
 
 VIOLATIONS = ("fall", "standing", "saturation", "cop_margin", "pushes")
-"""The constraints, in the order optuna's ``constraints_func`` gets them."""
+"""The constraints (each trial's optuna constraints by these names)."""
 
 __all__ = [
     "DEFAULT_DURATION",
@@ -787,10 +788,6 @@ def _immediate_transactions(engine) -> None:
     engine.dispose()  # the connections opened so far lack the first listener
 
 
-def _constraints(trial) -> list[float]:
-    return list(trial.user_attrs["constraints"])
-
-
 def _sampler(settings: TuneSettings, seed: int):
     optuna = _optuna()
     numeric = [p for p in settings.space if p.choices is None]
@@ -805,7 +802,7 @@ def _sampler(settings: TuneSettings, seed: int):
             )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        return optuna.samplers.TPESampler(seed=seed, constraints_func=_constraints)
+        return optuna.samplers.TPESampler(seed=seed)
 
 
 def _open_study(url: str, name: str, settings: TuneSettings, heartbeat: int):
@@ -904,7 +901,8 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
         trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
         trial.set_user_attr("cpu_seconds", time.process_time() - cpu)
         trial.set_user_attr("penalised", out.penalised(scale))
-        trial.set_user_attr("constraints", [out.violations[k] for k in VIOLATIONS])
+        for name in VIOLATIONS:  # optuna's constraints (TPE's constrained optimisation)
+            trial.set_constraint(name, out.violations[name])
         return out.penalised(scale) if s.sampler == "cmaes" else out.score
 
     callbacks = [] if on_trial is None else [lambda st, ft: on_trial(ft)]

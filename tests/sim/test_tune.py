@@ -338,6 +338,8 @@ def test_a_killed_study_keeps_its_trials_and_retries_the_cut_one(killed_and_resu
     assert len(done) == 3
     assert len({json.dumps(t.params, sort_keys=True) for t in done}) == 3
     assert summary["trials"] == {"COMPLETE": 3, "FAIL": 1} and summary["ran"] == 2
+    for t in done:  # the violations are optuna's constraints too (what TPE and dashboards read)
+        assert t.constraints == t.user_attrs["outcome"]["violations"]
     rerun = {t.user_attrs["worker"] for t in done if t.number > 1}
     assert before_worker(r) not in rerun and all(":" in w for w in rerun)
 
@@ -431,7 +433,6 @@ def test_op3_study_killed_then_shared_by_two_commands_at_once(tmp_path):
     assert len({t.user_attrs["worker"] for t in done if t.number > 2}) >= 2
     tpe = tn.tune("op3", url, "forward", 3, study="tpe", sampler="tpe", duration=4.0, pushes=1)
     assert len(tpe.completed) == 3
-    constraints = [t.system_attrs.get("constraints") for t in
-                   optuna.load_study(study_name="tpe", storage=url).get_trials()]
-    assert all(c is not None and len(c) == len(tn.VIOLATIONS) for c in constraints)
+    for t in optuna.load_study(study_name="tpe", storage=url).get_trials():
+        assert t.constraints == t.user_attrs["outcome"]["violations"]
     assert all(math.isfinite(t.outcome.score) for t in tpe.completed)
