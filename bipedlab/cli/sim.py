@@ -633,7 +633,8 @@ def tune_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from bipedlab.cli.common import console, show_progress
-    from bipedlab.sim.gait_search import UNITS, check_options, tune
+    from bipedlab.sim.gait_search import check_options, tune
+    from bipedlab.sim.gait_trial import UNITS
 
     check_options(
         objective=objective, trials=trials, storage=storage, workers=workers, sampler=sampler,

@@ -18,7 +18,8 @@
   trials).
 * :mod:`~bipedlab.sim.gait_search` — gaits found by search: :func:`tune`, the profile's walking
   parameters optimised in MuJoCo by optuna (extra ``tune``), resumable and parallel from its
-  storage, its :class:`TuneResult`; :mod:`~bipedlab.sim.tune_space` — what it searches
+  storage, its :class:`TuneResult`; :mod:`~bipedlab.sim.gait_trial` — one trial, a walk scored
+  and checked (:class:`TrialOutcome`); :mod:`~bipedlab.sim.tune_space` — what it searches
   (:func:`search_space`, :class:`SearchParam`).
 * :mod:`~bipedlab.sim.render`, :mod:`~bipedlab.sim.viewer` — offscreen video, live viewer.
 
@@ -31,7 +32,8 @@ from bipedlab.sim.command_walk import CommandedWalk, simulate_command_walk
 from bipedlab.sim.controller import Controller, Reference, StartPose, Targets
 from bipedlab.sim.engine import Run, run
 from bipedlab.sim.feedback import BalanceFeedback
-from bipedlab.sim.gait_search import TrialOutcome, TuneResult, tune
+from bipedlab.sim.gait_search import TuneResult, tune
+from bipedlab.sim.gait_trial import TrialOutcome
 from bipedlab.sim.metrics import CommandWalkReport, WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
 from bipedlab.sim.playback import PlannedWalk, simulate_walk

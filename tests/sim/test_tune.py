@@ -1,4 +1,4 @@
-"""The gait search (bipedlab.sim.gait_search, bipedlab.sim.tune_space): the search space from the
+"""The gait search (bipedlab.sim.gait_search, gait_trial, tune_space): the search space from the
 declarations and the robot, the constraints, and a study on the generated AF10 killed mid-walk and
 resumed by two workers (every completed trial kept, the cut one failed and retried)."""
 
@@ -26,6 +26,7 @@ import optuna  # noqa: E402
 from sim_marks import requires_op3, scene  # noqa: E402
 
 import bipedlab.sim.gait_search as tn  # noqa: E402
+import bipedlab.sim.gait_trial as gt  # noqa: E402
 from bipedlab.errors import ParameterError  # noqa: E402
 from bipedlab.lipm.profile import derive_profile, load_profile, robot_profile  # noqa: E402
 from bipedlab.lipm.robots import get_robot  # noqa: E402
@@ -124,33 +125,33 @@ def test_each_objective_commands_its_axis_at_the_profile_limit_within_max_comman
     fwd, _, side, turn = profile.walking.max_speed
     for objective, axis, limit in (("forward", "vx", fwd), ("sideways", "vy", side),
                                    ("turn", "wz", turn)):
-        rows = tn.trial_commands(objective, profile, 3.0)
+        rows = gt.trial_commands(objective, profile, 3.0)
         assert [r.time for r in rows] == [0.0, 3.0] and rows[-1].is_stop
         assert getattr(rows[0], axis) == min(limit, MAX_COMMAND[axis])
         assert sum(abs(getattr(rows[0], a)) > 0 for a in ("vx", "vy", "wz")) == 1
     fast = replace(profile, walking=replace(profile.walking, max_speed=(1.164, 0.5, 0.3, 1.5)))
-    assert tn.trial_commands("forward", fast)[0].vx == MAX_COMMAND["vx"]  # the T1's 1.164 m/s
-    seq = tn.trial_commands("sequence", profile, 10.0)
+    assert gt.trial_commands("forward", fast)[0].vx == MAX_COMMAND["vx"]  # the T1's 1.164 m/s
+    seq = gt.trial_commands("sequence", profile, 10.0)
     assert seq[-1].time == 10.0 and seq[-1].is_stop and len(seq) == 6
     with pytest.raises(ParameterError, match="objective"):
-        tn.trial_commands("backflip", profile)
+        gt.trial_commands("backflip", profile)
 
 
 def test_pushes_alternate_sides_at_fixed_phases_and_must_fit_in_the_command():
-    four = tn.trial_pushes(4, 0.5)
+    four = gt.trial_pushes(4, 0.5)
     assert [p.impulse for p in four] == [0.5, -0.5, 0.5, -0.5]
     assert [p.step for p in four] == [4, 8, 12, 16]
     assert [p.phase for p in four] == [0.25, 0.25, 0.75, 0.75]
     assert {p.direction for p in four} == {"lateral"}
-    assert [p.phase for p in tn.trial_pushes(2)] == [0.5, 0.5]
+    assert [p.phase for p in gt.trial_pushes(2)] == [0.5, 0.5]
     robot = get_robot("af10")
     profile = derive_profile(robot)
     space = search_space(robot, profile)
     slowest = next(p.high for p in space if p.name == "walking.step_time")  # 0.51 s
-    rows = tn.trial_commands("forward", profile, 10.0)  # 19 steps: pushes at 4, 8, 12, 16
-    tn._check_pushes(4, rows, space, profile)
+    rows = gt.trial_commands("forward", profile, 10.0)  # 19 steps: pushes at 4, 8, 12, 16
+    gt.check_pushes(4, rows, space, profile)
     with pytest.raises(ParameterError, match="at most 4"):
-        tn._check_pushes(5, rows, space, profile)
+        gt.check_pushes(5, rows, space, profile)
     assert int(10.0 / slowest) == 19
 
 
@@ -161,28 +162,28 @@ def _report(**kw):
 
 
 def test_violations_are_zero_when_met_and_grow_with_the_breach():
-    rows = tn.trial_commands("forward", derive_profile(get_robot("af10")), 10.0)
-    v = tn._violations(_report(), rows, 2, 0.2, 0.0)
-    assert v == dict.fromkeys(tn.VIOLATIONS, 0.0)
-    v = tn._violations(_report(fell=True, fall_time=2.5, standing_at_end=False,
+    rows = gt.trial_commands("forward", derive_profile(get_robot("af10")), 10.0)
+    v = gt.trial_violations(_report(), rows, 2, 0.2, 0.0)
+    assert v == dict.fromkeys(gt.VIOLATIONS, 0.0)
+    v = gt.trial_violations(_report(fell=True, fall_time=2.5, standing_at_end=False,
                                 pushes_survived=0), rows, 2, 0.2, 0.0)
     assert v["fall"] == pytest.approx(1.75) and v["standing"] == 0.0 and v["pushes"] == 1.0
-    v = tn._violations(_report(saturated_fraction=0.35, min_cop_margin=-0.002,
+    v = gt.trial_violations(_report(saturated_fraction=0.35, min_cop_margin=-0.002,
                                 standing_at_end=False, pushes_survived=1), rows, 2, 0.2, 0.0)
     assert v["saturation"] == pytest.approx(0.15) and v["cop_margin"] == pytest.approx(0.4)
     assert v["standing"] == 1.0 and v["pushes"] == 0.5 and v["fall"] == 0.0
     seg = lambda err: SimpleNamespace(tracking_error=err)  # noqa: E731
     sequence = SimpleNamespace(segments=[seg(0.1), seg(0.3), seg(float("nan")), seg(2.0), seg(None)])
-    assert tn._score("sequence", sequence) == pytest.approx(1 - (0.1 + 0.3 + 1 + 1) / 4)
+    assert gt.trial_score("sequence", sequence) == pytest.approx(1 - (0.1 + 0.3 + 1 + 1) / 4)
 
 
 def _record(n, score, sat, feasible=True, fell=False):
-    violations = dict.fromkeys(tn.VIOLATIONS, 0.0)
+    violations = dict.fromkeys(gt.VIOLATIONS, 0.0)
     if fell:
         violations["fall"] = 1.0
     if not feasible and not fell:
         violations["saturation"] = 0.1
-    out = tn.TrialOutcome(score, violations, fell, None, not fell, sat, 0.001, 0, 0, 0, 10)
+    out = gt.TrialOutcome(score, violations, fell, None, not fell, sat, 0.001, 0, 0, 0, 10)
     return tn.TrialRecord(n, "COMPLETE", {}, out, score, None, 1.0)
 
 
@@ -355,9 +356,9 @@ def test_the_first_trial_is_the_profile_and_walks_the_same_again(killed_and_resu
     space = search_space(robot, profile)
     assert first.params == profile_values(profile, space)
     stored = first.user_attrs["outcome"]
-    again = simulate_command_walk(robot, tn.trial_commands("forward", profile, 0.5),
+    again = simulate_command_walk(robot, gt.trial_commands("forward", profile, 0.5),
                                   profile=profile)
-    assert stored["score"] == pytest.approx(tn._score("forward", again), abs=0.0)
+    assert stored["score"] == pytest.approx(gt.trial_score("forward", again), abs=0.0)
     assert stored["saturated_fraction"] == again.saturated_fraction
     assert stored["fell"] == again.fell and stored["steps"] == again.steps
 
