@@ -21,6 +21,10 @@
   storage, its :class:`TuneResult`; :mod:`~bipedlab.sim.gait_trial` — one trial, a walk scored
   and checked (:class:`TrialOutcome`); :mod:`~bipedlab.sim.tune_space` — what it searches
   (:func:`search_space`, :class:`SearchParam`).
+* :mod:`~bipedlab.sim.passive_walker` — :func:`walk_in_mujoco`: a passive walker (torso walker,
+  compass gait) as a planar MJCF of its own parameters (:mod:`~bipedlab.sim.passive_mjcf`) on a
+  MuJoCo slope, the step-to-step stabilizer fed the state MuJoCo measures at each heel strike;
+  returns a :class:`MujocoWalk` beside the hybrid model's gait.
 * :mod:`~bipedlab.sim.render`, :mod:`~bipedlab.sim.viewer` — offscreen video, live viewer.
 
 What a robot walks with comes from its profile (:mod:`bipedlab.lipm.profile`). MuJoCo is imported
@@ -36,6 +40,7 @@ from bipedlab.sim.gait_search import TuneResult, tune
 from bipedlab.sim.gait_trial import TrialOutcome
 from bipedlab.sim.metrics import CommandWalkReport, WalkReport, WalkTrace
 from bipedlab.sim.models import SimModel, load_sim_model
+from bipedlab.sim.passive_walker import MujocoWalk, walk_in_mujoco
 from bipedlab.sim.playback import PlannedWalk, simulate_walk
 from bipedlab.sim.push import TorsoPush
 from bipedlab.sim.sensing import Measurement, Sensors
@@ -47,6 +52,7 @@ __all__ = [
     "CommandedWalk",
     "Controller",
     "Measurement",
+    "MujocoWalk",
     "PlannedWalk",
     "Reference",
     "Run",
@@ -66,4 +72,5 @@ __all__ = [
     "simulate_command_walk",
     "simulate_walk",
     "tune",
+    "walk_in_mujoco",
 ]

@@ -158,7 +158,7 @@ class ScaledRule:
     bounds: Callable[[Robot, RobotProfile, float], tuple[float, float]]
 
 
-def _width_low(robot: Robot, profile: RobotProfile, v: float) -> tuple[float, float]:
+def _width(robot: Robot, profile: RobotProfile, v: float) -> tuple[float, float]:
     return max(0.85 * v, robot.limits.min_width), 1.2 * v
 
 
@@ -184,7 +184,7 @@ SCALED_RULES = (
     ScaledRule(
         "walking.step_width", ("walking", "step_width"), "m",
         "nominal lateral distance between the ankles",
-        "[0.85, 1.2] x the profile's, not below the soles touching", _width_low,
+        "[0.85, 1.2] x the profile's, not below the soles touching", _width,
     ),
     ScaledRule(
         "walking.step_height", ("walking", "step_height"), "m", "swing-foot lift",

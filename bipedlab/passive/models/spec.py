@@ -198,7 +198,7 @@ out)::
               dth1 = [0.6, 1.6], dth2 = [-0.6, 0.4], dth3 = "dth2" }
 
 (TOML writes each inline table on one line; they are wrapped here to fit.) A walker with a phase
-constraint or per-phase falls runs on the scipy backend
+constraint or per-phase falls runs on either backend, as every walker
 (:func:`~bipedlab.passive.dynamics.get_backend`).
 """
 
