@@ -606,6 +606,8 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
     ran = 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        # recorded for TPE and for a dashboard's view of feasibility; CMA-ES sees the penalty
+        warnings.filterwarnings("ignore", "Constraints have been set, but CmaEsSampler")
         while True:
             optuna.storages.fail_stale_trials(study)
             trials = study.get_trials(deepcopy=False)
