@@ -5,8 +5,9 @@
 Needs ``pip install bipedlab[sim]`` and the OP3's MJCF (``$BIPEDLAB_OP3_XML``, the repository's
 ``../shared/models/robotis_op3/scene.xml``, or the ``mujoco-menagerie`` package). Plans 0.5 m with
 the gait of its profile (:func:`bipedlab.lipm.robot_profile`), walks its footsteps with the walking
-controller, prints the measured metrics and writes them to ``op3_walk.json`` in OUT_DIR (default: ``$BIPEDLAB_EXAMPLES_OUT``, else a new temporary
-folder). Without MuJoCo or the model it prints why on one line and exits with code 2.
+controller, prints the measured metrics and writes them to ``op3_walk.json`` in OUT_DIR
+(default: ``$BIPEDLAB_EXAMPLES_OUT``, else a new temporary folder). Without MuJoCo or the model
+it prints why on one line and exits with code 2.
 """
 
 import json

@@ -39,6 +39,7 @@ AT_REST_SPEED = 0.05
 __all__ = [
     "AT_REST_SPEED",
     "EDGE",
+    "PUSH_RECOVERY",
     "CommandWalkReport",
     "Segment",
     "WalkReport",
@@ -482,6 +483,10 @@ def planned_walk_report(
 # A walk on command
 
 
+PUSH_RECOVERY = 2.0
+"""How long after a push's start a fall is the push's, s (a push survived has none in it)."""
+
+
 @dataclass(frozen=True)
 class Segment:
     """What one command row achieved (measured over its steady part).
@@ -667,8 +672,11 @@ def command_walk_report(
     else:
         final = (math.nan, math.nan, math.nan)
     pushed = [s for s in run.push_starts if s is not None]
+    # a push is survived when no fall follows it within PUSH_RECOVERY
     survived = sum(
-        1 for s in pushed if not run.fell or (run.fall_time is not None and run.fall_time < s)
+        1
+        for s in pushed
+        if not run.fell or (run.fall_time is not None and run.fall_time > s + PUSH_RECOVERY)
     )
     return CommandWalkReport(
         robot=robot.name,

@@ -208,7 +208,7 @@ class SimModel:
 
     @functools.cached_property
     def torque_limit(self) -> np.ndarray:
-        """(12,) largest |torque| of each leg servo, N m (inf if none), in pattern order."""
+        """(12,) largest absolute torque of each leg servo, N m (inf if none), in pattern order."""
         return np.abs(self.torque_limits()).max(axis=1)
 
     def torque_limits(self) -> np.ndarray:
