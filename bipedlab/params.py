@@ -287,11 +287,13 @@ def declarations(cls_or_obj) -> tuple[Param, ...]:
     )
 
 
-def validate(obj) -> None:
+def validate(obj, prefix: str = "") -> None:
     """Check every :func:`param` field of the dataclass ``obj`` (may be frozen) against its range,
-    converting it to float; the error names the field and its range."""
+    converting it to float; the error names the field (after ``prefix.``) and its range."""
     for p in declarations(obj):
-        object.__setattr__(obj, p.name, p.check(getattr(obj, p.name)))
+        name = p.name
+        named = replace(p, name=f"{prefix}.{name}") if prefix else p
+        object.__setattr__(obj, name, named.check(getattr(obj, name)))
 
 
 __all__ = ["Param", "ParamVector", "RESERVED", "declarations", "param", "validate"]

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from bipedlab.params import param, validate
+
 REFERENCE_LEG = 0.22
 """Leg length of the OP3, m: the reference of the command limits' scaling
 (:data:`bipedlab.lipm.profile.REFERENCE_SPEEDS`)."""
@@ -47,13 +49,20 @@ class BalanceGains:
         Largest pelvis tilt, rad.
     """
 
-    ankle_tilt: float = 0.5
-    ankle_rate: float = 0.05
-    ankle_dcm: float = 0.5
-    hip_tilt: float = 0.3
-    swing_tilt: float = 1.0
-    max_ankle: float = 0.3
-    max_hip: float = 0.2
+    ankle_tilt: float = param(0.5, "rad/rad", "stance-sole tilt per torso tilt", low=0.0, high=5.0)
+    ankle_rate: float = param(0.05, "s", "stance-sole tilt per torso rate", low=0.0, high=0.5)
+    ankle_dcm: float = param(
+        0.5, "rad/rad", "stance-sole tilt per DCM error over z_c", low=0.0, high=5.0
+    )
+    hip_tilt: float = param(0.3, "rad/rad", "pelvis tilt against the torso's", low=0.0, high=5.0)
+    swing_tilt: float = param(
+        1.0, "", "share of the torso's tilt the swing leg follows", low=0.0, high=1.0
+    )
+    max_ankle: float = param(0.3, "rad", "largest sole tilt", low=0.0, high=1.0)
+    max_hip: float = param(0.2, "rad", "largest pelvis tilt", low=0.0, high=1.0)
+
+    def __post_init__(self):
+        validate(self, "walking.balance")
 
 
 def clamp(value: float, limit: float) -> float:

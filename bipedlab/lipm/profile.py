@@ -49,10 +49,11 @@ from typing import Any
 import numpy as np
 
 from bipedlab._io import first_line_is, write_owned
-from bipedlab.errors import ModelNotFoundError, ParameterError, check_range
+from bipedlab.errors import ModelNotFoundError, ParameterError
 from bipedlab.lipm.balance import REFERENCE_LEG, BalanceGains
 from bipedlab.lipm.robots import GaitDefaults, Robot, get_robot
 from bipedlab.lipm.walking_controller import WalkingParams
+from bipedlab.params import param, validate
 
 PROFILE_FORMAT = 1
 """The profile file format's version (``format`` at the top of a file)."""
@@ -105,16 +106,20 @@ class ServoSettings:
         Controller period, s.
     """
 
-    speed_share: float = 1.0
+    speed_share: float = param(
+        1.0, "", "share of the servos' speed the controller may use", low=0.0, high=1.0,
+        low_open=True,
+    )  # fmt: skip
     feedforward: bool = True
-    motion_share: float = 0.1
+    motion_share: float = param(
+        0.1, "", "share of a torque limit the legs' motion may add to the feedforward",
+        low=0.0, high=1.0,
+    )  # fmt: skip
     torque_clip: bool = True
-    control_period: float = 0.004
+    control_period: float = param(0.004, "s", "controller period", low=0.0005, high=0.05)
 
     def __post_init__(self):
-        check_range("servos.speed_share", self.speed_share, 0.0, 1.0, low_open=True)
-        check_range("servos.motion_share", self.motion_share, 0.0, 1.0)
-        check_range("servos.control_period", self.control_period, 0.0005, 0.05, unit="s")
+        validate(self, "servos")
 
 
 @dataclass(frozen=True)
@@ -465,7 +470,9 @@ def load_profile(path: str | os.PathLike, robot: Robot | str, base: RobotProfile
     try:
         robot.check_gait(profile.gait)
     except ParameterError as exc:
-        raise ParameterError("profile", f"{file}: [gait] {exc}", "a gait the robot can walk") from None
+        raise ParameterError(
+            "profile", f"{file}: [gait] {exc}", "a gait the robot can walk"
+        ) from None
     return profile
 
 

@@ -36,7 +36,8 @@ for one robot and its profile. The candidates (:func:`candidates`) come from two
 
 Every range holds the profile's own value, so the profile is a point of the search (a study's first
 trial). :data:`DEFAULT_PARAMS` is what a search changes unless told otherwise (the issue's list:
-step timing, step limits, lift and swing, CoM height, torso lean, DCM and CoP gains, servo speed).
+step timing, step limits, lift and swing, CoM height, torso lean, DCM and CoP gains, servo speed;
+and the hip and ankle strategies' main gains and the motion feedforward's share).
 A trial's values become a profile by :func:`apply_values` (``dataclasses.replace`` along each
 path, so the dataclasses check every value as they always do).
 """
@@ -75,7 +76,10 @@ DEFAULT_PARAMS = (
     "walking.dcm_gain",
     "walking.dcm_anchor",
     "walking.cop_gain",
+    "walking.balance.hip_tilt",
+    "walking.balance.ankle_dcm",
     "servos.speed_share",
+    "servos.motion_share",
 )
 """The parameters a search changes by default."""
 

@@ -275,6 +275,7 @@ def killed_and_resumed(tmp_path_factory):
     Returns the trials before the kill, the rerun's JSON, the trials after, the paths."""
     folder = tmp_path_factory.mktemp("tune")
     url = f"sqlite:///{folder / 'study.db'}"
+    n_params = len(search_space(get_robot("af10"), robot_profile("af10")))
     # the command in a child forked from this process (what a shell runs, without its start-up)
     proc = multiprocessing.get_context("fork").Process(
         target=_cli_quietly, args=(["sim", "tune", *TINY, "--storage", url],)
@@ -292,7 +293,7 @@ def killed_and_resumed(tmp_path_factory):
             except Exception:  # noqa: BLE001 - the study not created yet
                 continue
             # walking: its values drawn and stored (the sampler's work done), the walk begun
-            if any(t.state.name == "RUNNING" and t.number == 1 and len(t.params) == 13
+            if any(t.state.name == "RUNNING" and t.number == 1 and len(t.params) == n_params
                    for t in trials):
                 time.sleep(delay)
                 os.kill(proc.pid, signal.SIGKILL)
