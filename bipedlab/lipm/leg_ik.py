@@ -413,28 +413,6 @@ class ChainSolver:
             cols.append((wy * dz - wz * dy, wz * dx - wx * dz, wx * dy - wy * dx, wx, wy, wz))
         return p, rot, cols
 
-    def joint_points(self, q) -> list[tuple[float, float, float]]:
-        """The six joints' anchors moved by ``q`` (the pelvis frame), m."""
-        R = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-        t = [0.0, 0.0, 0.0]
-        out = []
-        for (wx, wy, wz), (ax, ay, az), outer, qi in zip(self.axes, self.anchors, self._outer, q):
-            out.append(tuple(R[r][0] * ax + R[r][1] * ay + R[r][2] * az + t[r] for r in range(3)))
-            c, s = math.cos(qi), math.sin(qi)
-            v = 1.0 - c
-            ri = (
-                (c + v * outer[0][0], v * outer[0][1] - s * wz, v * outer[0][2] + s * wy),
-                (v * outer[1][0] + s * wz, c + v * outer[1][1], v * outer[1][2] - s * wx),
-                (v * outer[2][0] - s * wy, v * outer[2][1] + s * wx, c + v * outer[2][2]),
-            )
-            a = (ax, ay, az)
-            da = [a[r] - (ri[r][0] * ax + ri[r][1] * ay + ri[r][2] * az) for r in range(3)]
-            for r in range(3):
-                row = R[r]
-                t[r] += row[0] * da[0] + row[1] * da[1] + row[2] * da[2]
-                R[r] = [row[0] * ri[0][j] + row[1] * ri[1][j] + row[2] * ri[2][j] for j in range(3)]
-        return out
-
     def python_step(self, q, position, rotation, max_step: float, tol: float):
         """One damped Newton step from ``q`` in Python floats: (the new angles, the error at ``q``).
 
