@@ -36,7 +36,8 @@ for one robot and its profile. The candidates (:func:`candidates`) come from two
 
 Every range holds the profile's own value, so the profile is a point of the search (a study's first
 trial). :data:`DEFAULT_PARAMS` is what a search changes unless told otherwise (the issue's list:
-step timing, step limits, lift and swing, CoM height, torso lean, DCM and CoP gains, servo speed;
+step timing, step limits, lift and swing (with how much of the servos' swing reach a step may
+plan), CoM height, torso lean, DCM and CoP gains, servo speed;
 and the hip and ankle strategies' main gains and the motion feedforward's share).
 A trial's values become a profile by :func:`apply_values` (``dataclasses.replace`` along each
 path, so the dataclasses check every value as they always do).
@@ -71,6 +72,7 @@ DEFAULT_PARAMS = (
     "walking.step_width",
     "walking.step_height",
     "walking.swing_apex",
+    "walking.swing_reach",
     "walking.com_height",
     "walking.torso_lean",
     "walking.dcm_gain",
