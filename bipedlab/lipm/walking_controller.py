@@ -1,8 +1,9 @@
 """Walking on command: a DCM walking controller that replans every tick from the measured state.
 
 ``WalkingController(robot, dt, params, servo).command(vx, vy, wz)`` sets a velocity command (m/s
-forward and to the left in the robot's heading frame, rad/s counter-clockwise); every control tick
-``step(measured_state)`` returns the 12 leg joint targets (the robot's convention). Like the DCM
+forward and to the left in the robot's heading frame, rad/s counter-clockwise), or ``follow(steps)``
+a footstep plan; every control tick ``step(measured_state)`` returns the 12 leg joint targets (the
+robot's convention). Like the DCM
 walkers it follows (Englsberger et al. 2015; Caron's lipm_walking_controller; IHMC's ICP control)
 it starts, walks, turns and stops on its own:
 
@@ -12,7 +13,10 @@ it starts, walks, turns and stops on its own:
    follow the command over a step time T: forward ``vx T``; sideways the leading foot opens the
    width by ``2 |vy| T`` and the trailing one closes it; turning likewise, the leading foot turns by
    ``2 |wz| T`` (a two-step cycle averaging the command, the soles never crossing); each step's
-   middle is pulled toward the goal pose (the command integrated), so biases do not add up.
+   middle is pulled toward the goal pose (the command integrated), so biases do not add up. A
+   plan's footsteps replace the command's. Every landing keeps its sole
+   :data:`SOLE_CLEARANCE` clear of the stance sole (a turning step's heel swings over the other
+   foot), moved sideways if need be.
 2. **The reference DCM** ``xi_ref`` of the ZMP plan over the next steps: the ZMP ``r`` on the stance
    sole in single support and moving linearly to the next sole in double support. For a ZMP moving
    linearly at rate ``rho`` over a segment, ``xi = r + rho / omega + (xi(T) - r(T) - rho / omega)
@@ -43,7 +47,8 @@ it starts, walks, turns and stops on its own:
    its landing point (after :data:`EARLIEST_TOUCHDOWN` of the swing, within
    :data:`TOUCHDOWN_REACH` foot lengths: a toe that scuffs on the way is not a landing), or, if it
    is not down by the end of the swing, the foot keeps descending for up to
-   :data:`LATEST_TOUCHDOWN` more of it.
+   :data:`LATEST_TOUCHDOWN` more of it; the next swing waits until the landed foot is measured
+   down (as long again at most), its target still descending.
 7. **Swing foot.** A quintic from the swing reference's position, velocity and acceleration to the
    (moving) landing point over the remaining swing, replanned every tick, and a lift
    ``h phi^a (1 - phi)^b / max`` peaking at :attr:`WalkingParams.swing_apex` of the swing. A learnt
@@ -569,6 +574,13 @@ class WalkingController:
         """The planned support: +1 left stance, -1 right stance, 0 both feet (double support,
         standing, starting)."""
         return -self.swing_side if (self.mode == WALKING and self.phase == "single") else 0
+
+    @property
+    def servo_reach(self) -> tuple[float, float, float]:
+        """The longest step forward (m), the widest beyond the nominal width (m) and the largest
+        turn (rad) the leg servos' speed swings in one single support (``inf`` without servo
+        data)."""
+        return self._swing_reach
 
     @property
     def T(self) -> float:
