@@ -1,40 +1,50 @@
-"""Walking on command on the Booster T1 (issue 14's T1 targets, under ``slow``)."""
+"""Walking on command on the Booster T1: the targets of issues 21 and 22 (under ``slow``), with its
+shipped (searched) profile. Each test asserts what it achieves now, a real bound a regression
+fails; a target it misses is a strict xfail, which fails as soon as the target is met."""
 
 import pytest
 
 from bipedlab.sim.command_walk import COMMAND_SEQUENCE, constant_command, simulate_command_walk
 
-
-@pytest.mark.slow
-def test_t1_stands_up_through_a_slow_command(t1_sim):
-    """Achieved now: a 0.3 m/s command for 6 s without falling (before the gains were scaled it
-    fell at 3.6 s), but it makes no headway (mean vx -0.02 m/s) with a servo saturated 76 % of
-    the time, most often an ankle (ankle pitch clipped ~40 %, roll ~20 % of the ticks: 20 and
-    15 N m ankles under a 31.6 kg robot)."""
-    r = simulate_command_walk("t1", constant_command(0.3, 0, 0, 6.0), t1_sim)
-    assert r.fall_time is None or r.fall_time > 6.0
-    assert abs(r.segments[0].mean_velocity[0]) < 0.1
-    assert r.saturated_fraction < 0.9
+pytestmark = pytest.mark.slow
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 14 T1 target: at 0.5 m/s it falls at 4.0 s, mean vx -0.29 m/s, 78 % saturated",
-)
-def test_t1_walks_forward_on_command(t1_sim):
-    """Target (issue 14): the T1 forward >= 0.5 m/s. Achieved: it falls at 4.0 s of a 0.5 m/s
-    command (78 % of the time a servo saturated); the scaled ankle strategy brakes it (the CoP runs
-    to the toe when the torso pitches forward, ~8 degrees each step) and the DCM-anchored reference
-    follows the lag, so it makes no headway at any command."""
-    r = simulate_command_walk("t1", constant_command(0.5, 0, 0, 10.0), t1_sim)
-    assert not r.fell and r.segments[0].mean_velocity[0] >= 0.5
+@pytest.fixture(scope="module")
+def forward(t1_sim):
+    return simulate_command_walk("t1", constant_command(0.5, 0, 0, 10.0), t1_sim)
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 14 T1 target: the sequence falls at 8.7 s")
-def test_t1_command_sequence_without_falling(t1_sim):
-    """Target (issue 14): the command sequence without falling. Achieved: it falls at 8.7 s, as
-    the sidestep begins, having walked the first row at 0.05 of 0.2 m/s (78 % error)."""
-    r = simulate_command_walk("t1", COMMAND_SEQUENCE, t1_sim)
-    assert not r.fell
+@pytest.fixture(scope="module")
+def sequence(t1_sim):
+    return simulate_command_walk("t1", COMMAND_SEQUENCE, t1_sim)
+
+
+def test_t1_walks_forward_on_command_and_stops_standing(forward):
+    """Achieved: 0.45 m/s of a 0.5 m/s command for 10 s, stopped standing, servos saturated 7 %
+    of the time (the rules' profile: 0.27 m/s of a 0.3 command; before this controller it fell)."""
+    r = forward
+    assert not r.fell and r.standing_at_end
+    assert r.segments[0].mean_velocity[0] >= 0.42
+    assert r.saturated_fraction <= 0.15
+
+
+@pytest.mark.xfail(strict=True, reason="issue 21 target 0.5 m/s: the T1 walks 0.45 m/s")
+def test_t1_forward_target(forward):
+    """Target (issue 21): >= 0.5 m/s forward, 10 s, stop standing, saturated <= 15 %."""
+    assert forward.segments[0].mean_velocity[0] >= 0.5 and forward.saturated_fraction <= 0.15
+
+
+def test_t1_walks_the_command_sequence_without_falling(sequence):
+    """Target (issue 21): forward, curve, sidestep, turn in place, backward, stop, no fall. Met:
+    it stops standing; every row but the turn in place within 16 % (the turn: 27 %)."""
+    r = sequence
+    assert not r.fell and r.standing_at_end
+    errors = [s.tracking_error for s in r.segments if s.tracking_error is not None]
+    assert len(errors) == 5 and sorted(errors)[-2] <= 0.2
+
+
+@pytest.mark.xfail(strict=True, reason="issue 21 target <= 15 % error: the turn in place lags 27 %")
+def test_t1_command_sequence_target(sequence):
+    """Target (issue 21): every row tracked within 15 %."""
+    errors = [s.tracking_error for s in sequence.segments if s.tracking_error is not None]
+    assert max(errors) <= 0.15
