@@ -12,8 +12,9 @@ from bipedlab.cli.robot import resolve_robot, robot_app
 PROFILE_OPTION = typer.Option(
     None,
     "--profile",
-    help="A robot profile file (TOML; `bipedlab robot profile ROBOT --out F` writes one): what the "
-    "robot walks with, over the rules and its built-in profile.",
+    help="A robot profile file (TOML; `bipedlab robot profile ROBOT --out F` writes one), or the "
+    "name of one shipped with bipedlab (op3-forward, op3-turn): what the robot walks with, over "
+    "the rules and its built-in profile.",
 )
 
 
@@ -33,10 +34,10 @@ def profile_cmd(
     profile: Path = PROFILE_OPTION,
     json: bool = JSON_OPTION,
 ) -> None:
-    """Everything the robot walks with: the planned gaits, the stabilizer's gains, the walking
-    controller's parameters and command limits, the servo settings and the export units, from
-    bipedlab's rules over its model (and its built-in profile, and --profile). Edit the file and
-    pass it back with --profile to any command that walks."""
+    """Everything the robot walks with: the planned gait, the walking controller's parameters and
+    command limits, the servo settings and the export units, from bipedlab's rules over its model
+    (and its built-in profile, and --profile). Edit the file and pass it back with --profile to
+    any command that walks."""
     bot = resolve_robot("ROBOT", robot)
     prof = profile_for(bot, profile)
     text = prof.to_toml(out, "--out")

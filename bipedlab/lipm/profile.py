@@ -78,6 +78,7 @@ __all__ = [
     "feasible_gait",
     "plans",
     "load_profile",
+    "named_profiles",
     "robot_profile",
     "servo_lag",
 ]
@@ -408,10 +409,25 @@ def _tuple(value, error):
     return tuple(out)
 
 
+def named_profiles() -> list[str]:
+    """The names of the profiles shipped with bipedlab beyond each robot's own (``--profile
+    NAME``): a search's result kept for a purpose, e.g. ``op3-forward``."""
+    from bipedlab.lipm.robot_model import BUILTIN_MODELS
+
+    return sorted(p.stem for p in PROFILES_DIR.glob("*.toml") if p.stem not in BUILTIN_MODELS)
+
+
 def _read(path: str | os.PathLike) -> dict:
     p = Path(path).expanduser()
+    if str(path) in named_profiles() and not p.exists():
+        p = PROFILES_DIR / f"{path}.toml"
     if len(str(p)) > 4096 or not p.is_file():
-        raise ParameterError("profile", str(path)[:200], "a profile file (TOML) that exists")
+        names = ", ".join(named_profiles())
+        raise ParameterError(
+            "profile",
+            str(path)[:200],
+            "a profile file (TOML) that exists" + (f", or one of {names}" if names else ""),
+        )
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
@@ -419,7 +435,6 @@ def _read(path: str | os.PathLike) -> dict:
     fmt = data.pop("format", PROFILE_FORMAT)
     if fmt != PROFILE_FORMAT:
         raise ParameterError("profile", f"{p.name}: format = {fmt}", f"format = {PROFILE_FORMAT}")
-    data.pop("robot", None)
     return data
 
 
@@ -448,6 +463,11 @@ def load_profile(path: str | os.PathLike, robot: Robot | str, base: RobotProfile
     data = _read(path)
     changes = {}
     file = Path(path).name
+    made_for = data.pop("robot", robot.name)
+    if made_for != robot.name:
+        raise ParameterError(
+            "profile", f"{file}: robot = {made_for!r}", f"a profile of {robot.name!r}"
+        )
     names = {f.name for f in fields(RobotProfile)} - {"robot", "source"}
     for key, table in data.items():
         if key not in names:
