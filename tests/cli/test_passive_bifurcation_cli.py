@@ -1,30 +1,14 @@
-"""``bipedlab passive bifurcation`` as a user runs it.
-
-The command module is imported explicitly, so these tests run whether or not it is listed in
-``bipedlab.cli._COMMAND_MODULES`` yet.
-"""
+"""``bipedlab passive bifurcation`` as a user runs it, in-process (``bipedlab_cli``, see
+``cli_runner.py``; the passive group's real entry point is run by ``test_passive_cli.py``)."""
 
 import json
-import subprocess
-import sys
 
 import pytest
 
-RUN = (
-    "import sys, bipedlab.cli.passive_bifurcation; from bipedlab.cli import main; "
-    "main(sys.argv[1:])"
-)
 
-
-def run(*args):
-    return subprocess.run(
-        [sys.executable, "-c", RUN, *args], capture_output=True, text=True, timeout=600
-    )
-
-
-def test_json_reports_the_flips_and_writes_the_figure(tmp_path):
+def test_json_reports_the_flips_and_writes_the_figure(tmp_path, bipedlab_cli):
     out = tmp_path / "bif.png"
-    r = run(
+    r = bipedlab_cli(
         "passive",
         "bifurcation",
         "--model",
@@ -56,8 +40,8 @@ def test_json_reports_the_flips_and_writes_the_figure(tmp_path):
     assert (tmp_path / "bif.png.walks.npz").exists()
 
 
-def test_table_for_people(tmp_path):
-    r = run(
+def test_table_for_people(tmp_path, bipedlab_cli):
+    r = bipedlab_cli(
         "passive",
         "bifurcation",
         "--model",
@@ -94,7 +78,6 @@ def test_table_for_people(tmp_path):
 )
 def test_bad_input_is_one_line_with_exit_code_2(args, name, tmp_path, capsys):
     """In-process (the same entry point as the console script), before any walking starts."""
-    import bipedlab.cli.passive_bifurcation  # noqa: F401 - registers the command
     from bipedlab.cli import main
 
     extra = () if "--out" in args else ("--out", str(tmp_path / "b.png"))
@@ -107,8 +90,10 @@ def test_bad_input_is_one_line_with_exit_code_2(args, name, tmp_path, capsys):
     assert "Traceback" not in err
 
 
-def test_bad_input_from_the_shell_too(tmp_path):
-    r = run("passive", "bifurcation", "--model", "hexapod", "--out", str(tmp_path / "b.png"))
+def test_bad_input_from_the_command_line_too(tmp_path, bipedlab_cli):
+    r = bipedlab_cli(
+        "passive", "bifurcation", "--model", "hexapod", "--out", str(tmp_path / "b.png")
+    )
     assert r.returncode == 2
     lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and "model" in lines[0] and "Traceback" not in r.stderr

@@ -1,4 +1,5 @@
-"""``bipedlab passive gait`` and ``simulate`` as a user runs them."""
+"""``bipedlab passive gait`` and ``simulate`` as a user runs them: in-process (``bipedlab_cli``, see
+``cli_runner.py``), and the first test through the real entry point in a subprocess."""
 
 import json
 import subprocess
@@ -7,14 +8,14 @@ import sys
 import pytest
 
 
-def run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "bipedlab", *args], capture_output=True, text=True, timeout=600
-    )
-
-
 def test_gait_json_has_the_documented_keys_and_the_paper_values():
-    r = run("passive", "gait", "--slope", "0.05", "--gait", "long", "--json")
+    """The console entry point in a real process: exit code 0 and nothing but JSON on stdout."""
+    r = subprocess.run(
+        [sys.executable, "-m", "bipedlab", *"passive gait --slope 0.05 --gait long --json".split()],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for key in (
@@ -35,14 +36,14 @@ def test_gait_json_has_the_documented_keys_and_the_paper_values():
     assert all(len(e) == 2 for e in d["eigenvalues"])
 
 
-def test_gait_table_for_people():
-    r = run("passive", "gait", "--slope", "0.05")
+def test_gait_table_for_people(bipedlab_cli):
+    r = bipedlab_cli("passive", "gait", "--slope", "0.05")
     assert r.returncode == 0
     assert "period" in r.stdout and "0.71753" in r.stdout
 
 
-def test_simulate_reports_the_fall_of_a_perturbed_walker():
-    r = run(
+def test_simulate_reports_the_fall_of_a_perturbed_walker(bipedlab_cli):
+    r = bipedlab_cli(
         "passive",
         "simulate",
         "--slope",
@@ -69,8 +70,8 @@ def test_simulate_reports_the_fall_of_a_perturbed_walker():
         (("passive", "gait", "--model", "hexapod"), "model"),
     ],
 )
-def test_bad_input_is_one_line_with_exit_code_2(args, name):
-    r = run(*args)
+def test_bad_input_is_one_line_with_exit_code_2(args, name, bipedlab_cli):
+    r = bipedlab_cli(*args)
     assert r.returncode == 2
     lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and name in lines[0], r.stderr
@@ -97,8 +98,8 @@ def _one_error_line(r):
         (("passive", "sweep"), "--slopes"),  # a missing required option
     ],
 )
-def test_usage_errors_are_one_line_not_a_traceback(args, needle):
-    assert needle in _one_error_line(run(*args))
+def test_usage_errors_are_one_line_not_a_traceback(args, needle, bipedlab_cli):
+    assert needle in _one_error_line(bipedlab_cli(*args))
 
 
 @pytest.mark.parametrize(
@@ -112,31 +113,31 @@ def test_usage_errors_are_one_line_not_a_traceback(args, needle):
         ),
     ],
 )
-def test_library_errors_name_the_option_the_user_typed(args, option):
-    assert option in _one_error_line(run(*args))
+def test_library_errors_name_the_option_the_user_typed(args, option, bipedlab_cli):
+    assert option in _one_error_line(bipedlab_cli(*args))
 
 
 @pytest.mark.parametrize("extra", [(), ("--controller", "pole")])
-def test_simulate_zero_steps_is_the_start_state_not_a_crash(extra):
-    r = run("passive", "simulate", "--steps", "0", "--json", *extra)
+def test_simulate_zero_steps_is_the_start_state_not_a_crash(extra, bipedlab_cli):
+    r = bipedlab_cli("passive", "simulate", "--steps", "0", "--json", *extra)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["steps_walked"] == 0 and d["fell"] is False and len(d["states"]) == 1
 
 
-def test_gait_newton_failure_from_a_guess_names_state():
-    line = _one_error_line(run("passive", "gait", "--state", "0,0,0,0,0,0", "--json"))
+def test_gait_newton_failure_from_a_guess_names_state(bipedlab_cli):
+    line = _one_error_line(bipedlab_cli("passive", "gait", "--state", "0,0,0,0,0,0", "--json"))
     assert "--state" in line and "Newton" in line
 
 
-def test_simulate_gain_with_a_designed_controller_is_refused():
+def test_simulate_gain_with_a_designed_controller_is_refused(bipedlab_cli):
     line = _one_error_line(
-        run("passive", "simulate", "--gain", "1,1,1,1,1,1", "--controller", "lqr")
+        bipedlab_cli("passive", "simulate", "--gain", "1,1,1,1,1,1", "--controller", "lqr")
     )
     assert "--gain" in line and "lqr" in line
 
 
-def test_simulate_refuses_more_steps_than_it_can_hold():
-    r = run("passive", "simulate", "--steps", "100000000")
+def test_simulate_refuses_more_steps_than_it_can_hold(bipedlab_cli):
+    r = bipedlab_cli("passive", "simulate", "--steps", "100000000")
     assert r.returncode == 2 and "--steps" in r.stderr and "1,000,000" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1

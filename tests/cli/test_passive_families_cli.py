@@ -1,4 +1,6 @@
-"""``bipedlab passive sweep | families | figures | animate`` as a user runs them."""
+"""``bipedlab passive sweep | families | figures | animate`` as a user runs them: in-process
+(``bipedlab_cli``, see ``cli_runner.py``), but for the sweep killed with SIGKILL, which needs a real
+process."""
 
 import json
 import os
@@ -16,17 +18,13 @@ def cmd(*args):
     return [sys.executable, "-m", "bipedlab", "passive", *args]
 
 
-def run(*args, timeout=600):
-    return subprocess.run(cmd(*args), capture_output=True, text=True, timeout=timeout)
-
-
 def _has_compiled_backend() -> bool:
     from bipedlab.passive.dynamics import heyoka_available
 
     return heyoka_available()
 
 
-def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
+def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path, bipedlab_cli):
     from bipedlab.cli.common import parse_range
     from bipedlab.passive.analysis.sweeps import sweep
     from bipedlab.passive.models import TorsoWalker
@@ -51,7 +49,7 @@ def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
             proc.kill()
     rows_before = out.read_text().count("\n") - 1
     assert 1 <= rows_before < n_rows
-    r = run(*args, "--json")
+    r = bipedlab_cli("passive", *args, "--json")
     assert r.returncode == 0, r.stderr
     # an uninterrupted run gives the same file, byte for byte
     ref = tmp_path / "ref.csv"
@@ -77,11 +75,12 @@ def test_sweep_resumes_after_sigkill_with_identical_rows(tmp_path):
     assert got[0]["period"] == pytest.approx(0.71753, abs=1e-5)
 
 
-def test_animate_writes_a_gif_with_the_expected_frames(tmp_path):
+def test_animate_writes_a_gif_with_the_expected_frames(tmp_path, bipedlab_cli):
     from PIL import Image
 
     out = tmp_path / "walk.gif"
-    r = run(
+    r = bipedlab_cli(
+        "passive",
         "animate",
         "--slope",
         "0.05",
@@ -135,40 +134,38 @@ def test_bad_input_is_one_line_with_exit_code_2(args, name, tmp_path, monkeypatc
     assert list(tmp_path.iterdir()) == []  # nothing written
 
 
-def test_bad_input_from_a_real_process(tmp_path):
-    r = subprocess.run(
-        cmd("sweep", "--slopes", "0.05:0.06:0.01", "--gait", "fast"),
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=tmp_path,
-    )
+def test_bad_input_from_the_command_line(tmp_path, monkeypatch, bipedlab_cli):
+    monkeypatch.chdir(tmp_path)
+    r = bipedlab_cli("passive", "sweep", "--slopes", "0.05:0.06:0.01", "--gait", "fast")
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "--gait" in r.stderr
 
 
-def test_mp4_without_ffmpeg_names_the_option(tmp_path):
+def test_mp4_without_ffmpeg_names_the_option(tmp_path, monkeypatch, bipedlab_cli):
     import shutil
 
     if shutil.which("ffmpeg"):
         pytest.skip("ffmpeg is installed")
-    r = subprocess.run(
-        cmd("animate", "--out", "walk.mp4"),
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=tmp_path,
-    )
+    monkeypatch.chdir(tmp_path)
+    r = bipedlab_cli("passive", "animate", "--out", "walk.mp4")
     assert r.returncode == 2 and "--out" in r.stderr and "ffmpeg" in r.stderr and "gif" in r.stderr
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not FULL, reason="slow: runs with BIPEDLAB_FULL=1")
-def test_figures_and_families_commands(tmp_path):
-    r = run("figures", "--out", str(tmp_path / "figs"), "--slopes", "0.01:0.15:0.005", "--json")
+def test_figures_and_families_commands(tmp_path, bipedlab_cli):
+    r = bipedlab_cli(
+        "passive",
+        "figures",
+        "--out",
+        str(tmp_path / "figs"),
+        "--slopes",
+        "0.01:0.15:0.005",
+        "--json",
+    )
     assert r.returncode == 0, r.stderr
     files = json.loads(r.stdout)["files"]
     assert len(files) == 16 and all(os.path.getsize(f) > 1000 for f in files)
-    r = run("families", "--slopes", "0.005:0.3:0.005", "--json")
+    r = bipedlab_cli("passive", "families", "--slopes", "0.005:0.3:0.005", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["summary"]["claims"]["two_unstable_families"]["holds"] is True
@@ -176,7 +173,7 @@ def test_figures_and_families_commands(tmp_path):
 
 
 @pytest.mark.parametrize("slopes", ["nan:0.05:0.01", "0.01:inf:0.01"])
-def test_sweep_non_finite_range_says_finite(slopes):
-    r = run("sweep", "--slopes", slopes)
+def test_sweep_non_finite_range_says_finite(slopes, bipedlab_cli):
+    r = bipedlab_cli("passive", "sweep", "--slopes", slopes)
     lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
     assert r.returncode == 2 and len(lines) == 1 and "--slopes" in lines[0] and "finite" in lines[0]
