@@ -13,16 +13,18 @@ import base64
 import csv
 import html
 import io
+import json
+import os
 import time
 from dataclasses import dataclass, field
 from decimal import Decimal
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from bipedlab._io import atomic_write, write_json
-from bipedlab.errors import OptionalDependencyError
+from bipedlab.errors import OptionalDependencyError, ParameterError
 
 
 @dataclass(frozen=True)
@@ -122,6 +124,8 @@ class Section:
         Raw values for ``report.json``.
     skipped : str
         Why the section was skipped (an optional dependency or model file missing), else ``""``.
+    seconds : float
+        The wall time it took (set by :func:`reproduce`; not written into the report's data).
     """
 
     title: str
@@ -130,6 +134,7 @@ class Section:
     figures: list[tuple[str, Path]] = field(default_factory=list)  # (caption, PNG or GIF path)
     data: dict[str, Any] = field(default_factory=dict)
     skipped: str = ""
+    seconds: float = 0.0
 
 
 # ------------------------------------------------------------------------------------------------
@@ -204,25 +209,78 @@ def passive_gait_section(out: Path, quick: bool) -> Section:
     )
 
 
-SECTIONS: list[Callable[[Path, bool], Section]] = [passive_gait_section]
+SectionFunction = Callable[[Path, bool], Section]
 
 
-def register_section(fn: Callable[[Path, bool], Section]) -> Callable[[Path, bool], Section]:
+@dataclass(frozen=True)
+class SectionSpec:
+    """A registered section: its function and how the runner treats it.
+
+    Attributes
+    ----------
+    function : callable(out, quick) -> Section
+        Module-level (a worker process imports it by name).
+    name : str
+        Its short name (the function's name less ``_section``): what ``sections=`` and
+        ``bipedlab reproduce --section`` select.
+    in_quick : bool
+        Part of the ``quick`` report (the sections that take seconds in their short form).
+    cost : float
+        Its rough time in seconds on 2 cores, for scheduling only (longest first) until a
+        previous run in the same folder measured it.
+    """
+
+    function: SectionFunction
+    name: str
+    in_quick: bool = True
+    cost: float = 1.0
+
+    @property
+    def title(self) -> str:
+        """The first line of the function's docstring (shown while it runs)."""
+        return (self.function.__doc__ or self.name).strip().splitlines()[0]
+
+
+SECTIONS: list[SectionSpec] = [
+    SectionSpec(passive_gait_section, "passive_gait", in_quick=True, cost=2.0)
+]
+
+
+def register_section(
+    fn: SectionFunction | None = None, *, in_quick: bool = True, cost: float = 1.0
+) -> Any:
     """Add a section to the report (used by the modules that own each part).
+
+    Used bare (``@register_section``) or with options (``@register_section(in_quick=False)``).
 
     Parameters
     ----------
     fn : callable(out, quick) -> Section
-        Registered once, in import order.
+        A module-level function, registered once, in import order (the report's order).
+    in_quick : bool
+        Part of the ``quick`` report (keep it to sections that take seconds in their short form).
+    cost : float
+        Rough seconds it takes on 2 cores (scheduling only; see :class:`SectionSpec`).
 
     Returns
     -------
     callable
-        ``fn`` itself (a decorator).
+        ``fn`` itself (a decorator), or a decorator when ``fn`` is omitted.
     """
-    if fn not in SECTIONS:
-        SECTIONS.append(fn)
-    return fn
+
+    def add(f: SectionFunction) -> SectionFunction:
+        if all(spec.function is not f for spec in SECTIONS):
+            name = f.__name__.removesuffix("_section")
+            SECTIONS.append(SectionSpec(f, name, in_quick, cost))
+        return f
+
+    return add if fn is None else add(fn)
+
+
+def section_names(quick: bool = False) -> list[str]:
+    """The registered sections' names, in the report's order (``quick``: those of the quick report)."""
+    _load_sections()
+    return [s.name for s in SECTIONS if s.in_quick or not quick]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -343,51 +401,176 @@ def write_report(sections: list[Section], out: Path, elapsed: float) -> Path:
 
 
 def reproduce(
-    out: str | Path = "out", quick: bool = False, progress: Callable[[str], None] | None = None
+    out: str | Path = "out",
+    quick: bool = False,
+    progress: Callable[[str], None] | None = None,
+    *,
+    sections: Sequence[str] | None = None,
+    jobs: int | None = None,
 ) -> tuple[Path, list[Section]]:
-    """Run every section and write the report.
+    """Run the sections and write the report.
+
+    Independent sections run in parallel worker processes (``jobs``), longest first; the report is
+    assembled in the registered order, so it is the same whatever ``jobs`` is.
 
     Parameters
     ----------
     out : path-like
-        Output folder (created): ``report.html``, CSV tables, ``report.json``, ``figures/``.
+        Output folder (created): ``report.html``, CSV tables, ``report.json``, ``figures/``, and
+        ``timings.json`` (each section's seconds, read by the next run to schedule longest first).
     quick : bool
-        Fewer slopes, steps and shorter walks: a fast smoke run (what the tests run).
+        The short form of each section (fewer slopes, steps and shorter walks, PNG figures only) and,
+        unless ``sections`` is given, only the sections registered ``in_quick``
+        (:func:`section_names` ``(quick=True)``); the others are listed as skipped. What the tests
+        run.
     progress : callable(str), optional
-        Called with each section's title before it runs.
+        Called with what is running whenever that changes.
+    sections : sequence of str, optional
+        Run these sections (by name, :func:`section_names`), whether ``quick`` or not; the others
+        are listed as skipped.
+    jobs : int, optional
+        Worker processes (1: every section in this process). Default: the free cores
+        (:func:`free_cores`), at most one per section.
 
     Returns
     -------
     (pathlib.Path, list of Section)
-        The report's path and the sections (a section whose optional dependency is missing is
-        returned as skipped, with the reason).
+        The report's path and the sections in the report's order, each with its ``seconds``; a
+        section whose optional dependency is missing, or that was not selected, is returned as
+        skipped, with the reason.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown section name or ``jobs`` below 1.
     """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     _load_sections()
-    sections = []
-    for fn in SECTIONS:
-        if progress:
-            progress((fn.__doc__ or fn.__name__).strip().splitlines()[0])
+    known = [spec.name for spec in SECTIONS]
+    for name in sections or ():
+        if name not in known:
+            raise ParameterError("sections", name, "one of " + ", ".join(known))
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ParameterError("jobs", jobs, "an integer >= 1")
+    out.mkdir(parents=True, exist_ok=True)
+    chosen = [
+        spec
+        for spec in SECTIONS
+        if (spec.name in sections if sections is not None else spec.in_quick or not quick)
+    ]
+    costs = _previous_timings(out)
+    order = sorted(chosen, key=lambda spec: -costs.get(spec.name, spec.cost))
+    n_jobs = min(jobs or free_cores(), len(order)) or 1
+    done: dict[str, Section] = {}
+    if n_jobs == 1:
+        for i, spec in enumerate(chosen):
+            if progress:
+                progress(f"[{i + 1}/{len(chosen)}] {spec.title}")
+            done[spec.name] = _run_section(spec.function, out, quick)
+    else:
+        _run_parallel(order, out, quick, n_jobs, progress, done)
+    result = []
+    for spec in SECTIONS:
+        if spec.name in done:
+            result.append(done[spec.name])
+        else:
+            why = "not in the quick report (run without --quick)"
+            if not quick or spec.in_quick:
+                why = "not selected (--section)"
+            result.append(Section(spec.title, skipped=why))
+    elapsed = time.perf_counter() - t0
+    seconds = {spec.name: done[spec.name].seconds for spec in chosen}
+    write_json(out / "timings.json", {"total": elapsed, "jobs": n_jobs, "sections": seconds})
+    return write_report(result, out, elapsed), result
+
+
+def free_cores() -> int:
+    """The cores this process may use less those other processes keep busy right now (at least 1).
+
+    Busy: the runnable tasks in ``/proc/loadavg`` other than this one, the least of a few samples
+    over 40 ms (a momentary one does not count). Where ``/proc/loadavg`` is absent, every usable core.
+
+    Returns
+    -------
+    int
+    """
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        usable = os.cpu_count() or 1
+    try:
+        busy = []
+        for _ in range(5):
+            with open("/proc/loadavg") as f:
+                busy.append(int(f.read().split()[3].split("/")[0]) - 1)
+            time.sleep(0.01)
+    except OSError:
+        return usable
+    return max(1, usable - min(busy))
+
+
+def _run_section(fn: SectionFunction, out: Path, quick: bool) -> Section:
+    """Run one section (in this process or a worker), timed; a missing optional package skips it."""
+    t = time.perf_counter()
+    try:
+        sec = fn(out, quick)
+    except ImportError as exc:
+        # Only a missing optional package skips a section; a broken import inside bipedlab is a
+        # bug and must fail the report, not hide as "optional dependency missing".
+        missing = getattr(exc, "name", None) or ""
+        optional = isinstance(exc, OptionalDependencyError) or (
+            isinstance(exc, ModuleNotFoundError) and not missing.startswith("bipedlab")
+        )
+        if not optional:
+            raise
+        title = (fn.__doc__ or fn.__name__).strip().splitlines()[0]
+        sec = Section(title, skipped=f"optional dependency missing: {exc}")
+    sec.seconds = time.perf_counter() - t
+    return sec
+
+
+def _run_parallel(
+    order: list[SectionSpec],
+    out: Path,
+    quick: bool,
+    n_jobs: int,
+    progress: Callable[[str], None] | None,
+    done: dict[str, Section],
+) -> None:
+    """Run ``order`` (longest first) on ``n_jobs`` worker processes, filling ``done`` by name.
+
+    The workers start from a fresh interpreter (forkserver, else spawn), not a fork of this one:
+    a fork of a process whose threads (heyoka's, BLAS's, a GUI's) hold a lock can hang.
+    """
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    with ProcessPoolExecutor(n_jobs, mp_context=multiprocessing.get_context(method)) as pool:
+        running = {pool.submit(_run_section, spec.function, out, quick): spec for spec in order}
         try:
-            sections.append(fn(out, quick))
-        except ImportError as exc:
-            # Only a missing optional package skips a section; a broken import inside bipedlab is a
-            # bug and must fail the report, not hide as "optional dependency missing".
-            missing = getattr(exc, "name", None) or ""
-            optional = isinstance(exc, OptionalDependencyError) or (
-                isinstance(exc, ModuleNotFoundError) and not missing.startswith("bipedlab")
-            )
-            if not optional:
-                raise
-            sections.append(
-                Section(
-                    fn.__doc__.strip().splitlines()[0] if fn.__doc__ else fn.__name__,
-                    skipped=f"optional dependency missing: {exc}",
-                )
-            )
-    return write_report(sections, out, time.perf_counter() - t0), sections
+            while running:
+                if progress:
+                    names = ", ".join(spec.name for spec in order if spec in running.values())
+                    progress(f"[{len(done)}/{len(order)} done, {n_jobs} processes] {names}")
+                finished, _ = wait(running, timeout=None, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    spec = running.pop(future)
+                    done[spec.name] = future.result()
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def _previous_timings(out: Path) -> dict[str, float]:
+    """Each section's seconds in the last run into ``out`` (``timings.json``), or nothing."""
+    try:
+        with open(out / "timings.json") as f:
+            got = json.load(f)["sections"]
+        return {str(k): float(v) for k, v in got.items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return {}
 
 
 def _load_sections() -> None:

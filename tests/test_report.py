@@ -1,20 +1,29 @@
-"""``bipedlab reproduce``: the report has every table, and renders in a real browser."""
+"""``bipedlab reproduce``: the report has every table, renders in a real browser, and is the same
+whether its sections run in parallel processes or one after the other.
 
+The report built here is the quick one (:func:`bipedlab.report.section_names` ``(quick=True)``, each
+section in its short form); with ``BIPEDLAB_FULL=1`` every section, in its short form.
+"""
+
+import json
+import os
 import re
 import shutil
 import subprocess
 
 import pytest
 
-from bipedlab.report import reproduce
+from bipedlab.report import reproduce, section_names
 
 BROWSERS = ("chromium", "chromium-browser", "google-chrome")
+FULL = os.environ.get("BIPEDLAB_FULL") == "1"
 
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
+    """The report, its sections on two worker processes."""
     out = tmp_path_factory.mktemp("out")
-    path, sections = reproduce(out, quick=True)
+    path, sections = reproduce(out, quick=True, sections=section_names() if FULL else None, jobs=2)
     return out, path, sections
 
 
@@ -34,6 +43,36 @@ def test_report_has_every_paper_table_with_our_value_beside_each_printed_number(
     assert (out / "report.json").exists()
     names = [t.name for s in sections for t in s.tables]
     assert "passive_gait" in names
+    # every registered section is in the report: run, or listed as skipped with the reason
+    assert len(sections) == len(section_names())
+    ran = [s for s in sections if not s.skipped]
+    assert len(ran) == len(section_names() if FULL else section_names(quick=True))
+    if not FULL:
+        left_out = [s for s in sections if s.skipped]
+        assert all("not in the quick report" in s.skipped for s in left_out)
+        assert f"Skipped: {left_out[0].skipped}" in text
+    timings = json.loads((out / "timings.json").read_text())
+    assert timings["jobs"] == 2 and set(timings["sections"]) == set(
+        section_names() if FULL else section_names(quick=True)
+    )
+    assert all(s.seconds > 0 for s in ran)
+
+
+def test_the_parallel_report_is_the_serial_one_byte_for_byte(report, tmp_path):
+    """Two sections again, in this process: the same tables, raw data and figures, to the bit."""
+    out, _, sections = report
+    _, serial = reproduce(tmp_path, quick=True, sections=["passive_gait", "lipm"], jobs=1)
+    again = [s for s in serial if not s.skipped]
+    assert len(again) == 2
+    ours = json.loads((out / "report.json").read_text())
+    theirs = json.loads((tmp_path / "report.json").read_text())
+    for sec in again:
+        assert theirs[sec.title] == ours[sec.title]
+        for t in sec.tables:
+            name = f"{t.name}.csv"
+            assert (tmp_path / name).read_bytes() == (out / name).read_bytes(), name
+        for _, fig in sec.figures:
+            assert fig.read_bytes() == (out / fig.relative_to(tmp_path)).read_bytes(), fig.name
 
 
 def test_report_renders_in_headless_chromium_with_every_image_loaded(report):

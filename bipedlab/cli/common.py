@@ -140,6 +140,7 @@ OPTION_FLAGS = {
     "max_slope_step": "--slopes",
     "Q": "--q",
     "R": "--r",
+    "sections": "--section",
 }
 
 

@@ -6,16 +6,42 @@ import typer
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
 from bipedlab._io import check_out_dir
-from bipedlab.cli.common import app, console, print_json, show_progress
+from bipedlab.cli.common import app, console, err_console, print_json, show_progress
+from bipedlab.report import section_names
 
 
 @app.command("reproduce")
 def reproduce_cmd(
     out: str = typer.Option("out", help="Output folder (report.html, CSV, JSON, figures)."),
-    quick: bool = typer.Option(False, help="Fewer slopes and steps: a fast smoke run."),
+    quick: bool = typer.Option(
+        False,
+        help=f"The quick report: {', '.join(section_names(quick=True))} (the sections that take "
+        "seconds), each in its short form (fewer slopes and steps, shorter walks, PNG figures "
+        "only); the others are listed as skipped.",
+    ),
+    section: list[str] = typer.Option(
+        None,
+        "--section",
+        metavar="NAME",
+        help=f"Run only this section (repeatable; with --quick in its short form): "
+        f"{', '.join(section_names())}.",
+    ),
+    jobs: int = typer.Option(
+        None,
+        "--jobs",
+        metavar="N",
+        help="Worker processes for the independent sections (1: all in this one; default: the "
+        "free cores).",
+    ),
+    timings: bool = typer.Option(
+        False, "--timings", help="Print each section's time (seconds) on stderr at the end."
+    ),
     json: bool = typer.Option(False, "--json", help="Print the paper-vs-bipedlab rows as JSON."),
 ) -> None:
-    """Reproduce both papers: tables (printed vs ours), figures, animations, report.html."""
+    """Reproduce both papers: tables (printed vs ours), figures, animations, report.html.
+
+    Independent sections run in parallel processes (--jobs); the report is the same either way.
+    """
     from bipedlab.report import reproduce
 
     check_out_dir("--out", out)
@@ -29,8 +55,14 @@ def reproduce_cmd(
     ) as bar:
         task = bar.add_task("starting", total=None)
         path, sections = reproduce(
-            out, quick=quick, progress=lambda s: bar.update(task, description=s)
+            out,
+            quick=quick,
+            progress=lambda s: bar.update(task, description=s),
+            sections=section or None,
+            jobs=jobs,
         )
+    if timings:
+        _print_timings(path.parent / "timings.json")
     if json:
         print_json(
             {
@@ -64,3 +96,23 @@ def reproduce_cmd(
                 )
             console.print(table)
     console.print(f"report written to {path}")
+
+
+def _print_timings(timings_file) -> None:
+    """Each section's seconds (by its ``--section`` name), their sum and the wall time, from the
+    run's ``timings.json``; on stderr, since stdout may be JSON."""
+    import json as json_module
+
+    from rich.table import Table
+
+    run = json_module.loads(timings_file.read_text())
+    seconds = run["sections"]
+    total = sum(seconds.values()) or 1.0
+    table = Table(title=f"Section times ({run['jobs']} process{'es' if run['jobs'] > 1 else ''})")
+    for h in ("section", "seconds", "share"):
+        table.add_column(h, justify="left" if h == "section" else "right")
+    for name, t in sorted(seconds.items(), key=lambda kv: -kv[1]):
+        table.add_row(name, f"{t:.1f}", f"{t / total:.0%}")
+    table.add_row("sum of the sections", f"{total:.1f}", "")
+    table.add_row("wall time", f"{run['total']:.1f}", "")
+    err_console.print(table)

@@ -1,5 +1,7 @@
 """``bipedlab reproduce`` as a user runs it (bad input only: the full run is ``make demo``)."""
 
+import json
+
 import pytest
 
 from bipedlab.cli import main
@@ -14,3 +16,33 @@ def test_unwritable_out_is_one_line_before_any_work(capsys, tmp_path, out):
     lines = err.strip().splitlines()
     assert exc.value.code == 2 and len(lines) == 1 and "--out" in lines[0], err
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (("--section", "kneed"), "--section"),  # the name is kneed_walker
+        (("--jobs", "0"), "--jobs"),
+    ],
+)
+def test_bad_section_or_jobs_is_one_line_naming_the_option(capsys, tmp_path, args, needle):
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--out", str(tmp_path / "out"), *args])
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert exc.value.code == 2 and len(lines) == 1 and needle in lines[0], err
+    assert "kneed_walker" in lines[0] or needle == "--jobs"
+    assert not list(tmp_path.glob("out/*"))  # refused before any work
+
+
+def test_timings_table_names_each_section_run_with_its_seconds(capsys, tmp_path):
+    main(["reproduce", "--out", str(tmp_path), "--section", "lipm", "--jobs", "1", "--timings"])
+    out, err = capsys.readouterr()
+    assert "lipm_demo" not in err and "Section times (1 process)" in err
+    row = next(ln for ln in err.splitlines() if " lipm " in ln)
+    seconds = float(row.split("│")[2])
+    run = json.loads((tmp_path / "timings.json").read_text())
+    assert list(run["sections"]) == ["lipm"] and seconds == pytest.approx(
+        run["sections"]["lipm"], abs=0.05
+    )
+    assert "not selected (--section)" in out and "report written to" in out
