@@ -7,7 +7,7 @@ DOCS_STAMP := $(VENV)/.installed-docs
 EXTRAS ?= test,sim,dask,export
 DOCS_OUT := out/docs
 
-.PHONY: demo test test-full bench docs clean install
+.PHONY: demo profile-demo test test-full bench docs clean install
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -23,6 +23,10 @@ install: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/bipedlab reproduce --out out
+
+# The demo with each report section's seconds, their sum and the wall time (on stderr).
+profile-demo: $(STAMP)
+	$(BIN)/bipedlab reproduce --out out --timings
 
 # Lint first (ruff: the configuration is in pyproject.toml), then the whole suite.
 test: $(STAMP)

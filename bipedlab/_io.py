@@ -139,9 +139,18 @@ def save_figure(fig: Any, path: str | os.PathLike, *, dpi: int = 110, close: boo
     -------
     Path
         ``path`` as a :class:`~pathlib.Path`.
+
+    Notes
+    -----
+    The same figure gives the same bytes: no date in the SVG or PDF metadata, and the SVG's element
+    ids from a fixed salt instead of a random one.
     """
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+    import matplotlib
+
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    metadata = {"Date": None} if fmt == "svg" else {"CreationDate": None} if fmt == "pdf" else None
+    with atomic_path(path) as tmp, matplotlib.rc_context({"svg.hashsalt": "bipedlab"}):
+        fig.savefig(tmp, dpi=dpi, format=fmt, metadata=metadata)
     if close:
         import matplotlib.pyplot as plt
 

@@ -39,6 +39,23 @@ def test_save_figure_writes_a_png(tmp_path):
     assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.parametrize("fmt", ["png", "svg", "pdf"])
+def test_save_figure_gives_the_same_bytes_for_the_same_figure(tmp_path, fmt):
+    """No date, no random ids: a report rerun (or run on parallel processes) writes the same files."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    for k in range(2):
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [1, 0])
+        ax.grid(True)  # clipped lines: the SVG names their clip paths by hashed ids
+        files.append(save_figure(fig, tmp_path / f"f{k}.{fmt}").read_bytes())
+    assert files[0] == files[1] and len(files[0]) > 1000
+
+
 def test_to_jsonable_and_write_json(tmp_path):
     obj = {
         "a": np.arange(3),

@@ -106,3 +106,11 @@ def test_report_renders_in_headless_chromium_with_every_image_loaded(report):
         timeout=120,
     )
     assert shot.exists() and shot.stat().st_size > 10_000
+
+
+def test_the_docs_name_every_section():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "papers.rst").read_text()
+    for name in section_names():
+        assert f"``{name}``" in text, name
