@@ -3,29 +3,36 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+DEMO_STAMP := $(VENV)/.installed-demo
 DOCS_STAMP := $(VENV)/.installed-docs
 EXTRAS ?= test,sim,dask,export
+# what the report needs: the demo installs no more (the test and Dask extras come with `make test`)
+DEMO_EXTRAS ?= sim
 DOCS_OUT := out/docs
 
 .PHONY: demo profile-demo test test-full bench docs clean install
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]"
-	touch $(STAMP)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e ".[$(EXTRAS)]"
+	touch $(STAMP) $(DEMO_STAMP)
+
+$(DEMO_STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e ".[$(DEMO_EXTRAS)]"
+	touch $(DEMO_STAMP)
 
 $(DOCS_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS),docs]"
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e ".[$(EXTRAS),docs]"
 	touch $(DOCS_STAMP)
 
 install: $(STAMP)
 
-demo: $(STAMP)
+demo: $(DEMO_STAMP)
 	$(BIN)/bipedlab reproduce --out out
 
-# The demo with each report section's seconds, their sum and the wall time (on stderr).
-profile-demo: $(STAMP)
+# The demo with each report section's wall and CPU seconds and the wall time in all (on stderr).
+profile-demo: $(DEMO_STAMP)
 	$(BIN)/bipedlab reproduce --out out --timings
 
 # Lint first (ruff: the configuration is in pyproject.toml), then the whole suite.

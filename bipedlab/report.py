@@ -124,8 +124,10 @@ class Section:
         Raw values for ``report.json``.
     skipped : str
         Why the section was skipped (an optional dependency or model file missing), else ``""``.
-    seconds : float
-        The wall time it took (set by :func:`reproduce`; not written into the report's data).
+    seconds, cpu_seconds : float
+        The wall time it took and the CPU time of the process that ran it (set by
+        :func:`reproduce`; not written into the report's data). On a machine that other work keeps
+        busy the CPU time is what the section would take on a free core.
     """
 
     title: str
@@ -135,6 +137,7 @@ class Section:
     data: dict[str, Any] = field(default_factory=dict)
     skipped: str = ""
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
 
 # ------------------------------------------------------------------------------------------------
@@ -417,7 +420,8 @@ def reproduce(
     ----------
     out : path-like
         Output folder (created): ``report.html``, CSV tables, ``report.json``, ``figures/``, and
-        ``timings.json`` (each section's seconds, read by the next run to schedule longest first).
+        ``timings.json`` (each section's wall and CPU seconds; the next run reads them to start the
+        longest first).
     quick : bool
         The short form of each section (fewer slopes, steps and shorter walks, PNG figures only) and,
         unless ``sections`` is given, only the sections registered ``in_quick``
@@ -480,8 +484,15 @@ def reproduce(
                 why = "not selected (--section)"
             result.append(Section(spec.title, skipped=why))
     elapsed = time.perf_counter() - t0
-    seconds = {spec.name: done[spec.name].seconds for spec in chosen}
-    write_json(out / "timings.json", {"total": elapsed, "jobs": n_jobs, "sections": seconds})
+    write_json(
+        out / "timings.json",
+        {
+            "total": elapsed,
+            "jobs": n_jobs,
+            "sections": {spec.name: done[spec.name].seconds for spec in chosen},
+            "cpu": {spec.name: done[spec.name].cpu_seconds for spec in chosen},
+        },
+    )
     return write_report(result, out, elapsed), result
 
 
@@ -512,7 +523,7 @@ def free_cores() -> int:
 
 def _run_section(fn: SectionFunction, out: Path, quick: bool) -> Section:
     """Run one section (in this process or a worker), timed; a missing optional package skips it."""
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     try:
         sec = fn(out, quick)
     except ImportError as exc:
@@ -526,7 +537,7 @@ def _run_section(fn: SectionFunction, out: Path, quick: bool) -> Section:
             raise
         title = (fn.__doc__ or fn.__name__).strip().splitlines()[0]
         sec = Section(title, skipped=f"optional dependency missing: {exc}")
-    sec.seconds = time.perf_counter() - t
+    sec.seconds, sec.cpu_seconds = time.perf_counter() - t, time.process_time() - cpu
     return sec
 
 

@@ -55,7 +55,8 @@ def test_report_has_every_paper_table_with_our_value_beside_each_printed_number(
     assert timings["jobs"] == 2 and set(timings["sections"]) == set(
         section_names() if FULL else section_names(quick=True)
     )
-    assert all(s.seconds > 0 for s in ran)
+    assert set(timings["cpu"]) == set(timings["sections"])
+    assert all(s.seconds > 0 and s.cpu_seconds > 0 for s in ran)
 
 
 def test_the_parallel_report_is_the_serial_one_byte_for_byte(report, tmp_path):

@@ -99,20 +99,20 @@ def reproduce_cmd(
 
 
 def _print_timings(timings_file) -> None:
-    """Each section's seconds (by its ``--section`` name), their sum and the wall time, from the
-    run's ``timings.json``; on stderr, since stdout may be JSON."""
+    """Each section's wall and CPU seconds (by its ``--section`` name), their sums and the wall
+    time, from the run's ``timings.json``; on stderr, since stdout may be JSON."""
     import json as json_module
 
     from rich.table import Table
 
     run = json_module.loads(timings_file.read_text())
-    seconds = run["sections"]
+    seconds, cpu = run["sections"], run["cpu"]
     total = sum(seconds.values()) or 1.0
     table = Table(title=f"Section times ({run['jobs']} process{'es' if run['jobs'] > 1 else ''})")
-    for h in ("section", "seconds", "share"):
+    for h in ("section", "seconds", "share", "CPU seconds"):
         table.add_column(h, justify="left" if h == "section" else "right")
     for name, t in sorted(seconds.items(), key=lambda kv: -kv[1]):
-        table.add_row(name, f"{t:.1f}", f"{t / total:.0%}")
-    table.add_row("sum of the sections", f"{total:.1f}", "")
-    table.add_row("wall time", f"{run['total']:.1f}", "")
+        table.add_row(name, f"{t:.1f}", f"{t / total:.0%}", f"{cpu[name]:.1f}")
+    table.add_row("sum of the sections", f"{total:.1f}", "", f"{sum(cpu.values()):.1f}")
+    table.add_row("wall time", f"{run['total']:.1f}", "", "")
     err_console.print(table)

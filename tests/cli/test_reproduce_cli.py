@@ -42,7 +42,6 @@ def test_timings_table_names_each_section_run_with_its_seconds(capsys, tmp_path)
     row = next(ln for ln in err.splitlines() if " lipm " in ln)
     seconds = float(row.split("│")[2])
     run = json.loads((tmp_path / "timings.json").read_text())
-    assert list(run["sections"]) == ["lipm"] and seconds == pytest.approx(
-        run["sections"]["lipm"], abs=0.05
-    )
+    assert list(run["sections"]) == list(run["cpu"]) == ["lipm"] and run["cpu"]["lipm"] > 0
+    assert seconds == pytest.approx(run["sections"]["lipm"], abs=0.05)
     assert "not selected (--section)" in out and "report written to" in out
