@@ -42,7 +42,7 @@ def test_keys_read_back_by_code_hash_equal_the_computed_ones():
     assert code_key(wheel.with_params(spokes=6)) != code_key(wheel)
     assert code_key(wheel.with_params(leg_length=0.8)) == code_key(wheel)
     direct = json.loads(json.dumps(model_key(m)))  # as a JSON round trip gives it back
-    extra = (heyoka_backend.__file__,)  # as the backend asks for it
+    extra = heyoka_backend.KEY_SOURCES  # as the backend asks for it
     assert json.loads(json.dumps(keyed_by_code(m, "heyoka", lambda: model_key(m), extra)))
     assert keyed_by_code(m, "heyoka", lambda: 1 / 0, extra) == direct  # read from disk
 

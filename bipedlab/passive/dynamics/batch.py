@@ -1,10 +1,11 @@
 """Many walks at once: :func:`walk_batch` (basins, stabilizers, bifurcation transients, sweeps).
 
-On the heyoka backend the rows go in fixed chunks of ``BATCH_LANES`` to the SIMD batch integrator
-(``taylor_adaptive_batch``), the chunks over a thread pool (heyoka releases the GIL while it
-integrates); each chunk is walked the same way whichever thread takes it, so the result is
-bit-identical for any thread count. On scipy each row is a loop of
-:func:`~bipedlab.passive.dynamics.hybrid.step_map` calls.
+On the heyoka backend the rows go in fixed chunks of a few ``BATCH_LANES`` to the SIMD batch
+integrator (``taylor_adaptive_batch``, see :mod:`._heyoka_lanes`), one chunk after the other or over
+threads; each chunk is walked the same way whichever thread takes it, so the result is bit-identical
+for any thread count. Threads add little (the Python between heyoka's calls holds the GIL): many
+cores are used by processes (:mod:`bipedlab.passive.analysis.distributed`). On scipy each row is a
+loop of :func:`~bipedlab.passive.dynamics.hybrid.step_map` calls.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 
 from bipedlab.errors import ParameterError
 from bipedlab.passive.dynamics._backends import get_backend
-from bipedlab.passive.dynamics._results import DEFAULT_T_MAX
+from bipedlab.passive.dynamics._results import DEFAULT_T_MAX, fall_reasons
 from bipedlab.passive.models.base import WalkerModel
 
 
@@ -35,34 +36,6 @@ class BatchWalk:
     x: np.ndarray
     time: np.ndarray
     reasons: tuple[str, ...]
-
-
-def fall_reasons(model: WalkerModel) -> tuple[str, ...]:
-    """Names of the codes of :func:`walk_batch`.
-
-    Parameters
-    ----------
-    model : WalkerModel
-        The walker.
-
-    Returns
-    -------
-    tuple of str
-        ``("ok", <fall guards>..., <phases' own fall guards>..., <start falls>...,
-        "no_heel_strike", "integration_failed")``: ``reasons[code]`` names a code.
-    """
-    phase_falls = []
-    for g in model.phase_guards():
-        for f in g.falls:
-            if f.name not in phase_falls and f.name not in [h.name for h in model.fall_guards()]:
-                phase_falls.append(f.name)
-    return (
-        ("ok",)
-        + tuple(g.name for g in model.fall_guards())
-        + tuple(phase_falls)
-        + tuple(model.start_fall_names)
-        + ("no_heel_strike", "integration_failed")
-    )
 
 
 def walk_batch(
@@ -122,14 +95,14 @@ def walk_batch(
     UFF = _as_inputs(model, U, m)
     K, xr = _feedback(model, gain, x_ref)
     nthreads = _threads(threads)
-    b = get_backend(backend, model)
+    b = get_backend(backend)
     rtol, atol = b.tolerances(rtol, atol)
     reasons = fall_reasons(model)
     steps = np.zeros(m, dtype=np.int64)
     codes = np.zeros(m, dtype=np.int64)
     times = np.zeros(m)
     if b.name == "heyoka":
-        from bipedlab.passive.dynamics._heyoka import BATCH_LANES, walk_lanes
+        from bipedlab.passive.dynamics._heyoka_lanes import BATCH_LANES, walk_lanes
 
         c = b.compiled(model, rtol, atol)
         # fixed chunks (whatever the thread count) of a few batches each: a lane whose row is done
