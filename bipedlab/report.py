@@ -229,7 +229,7 @@ class SectionSpec:
     in_quick : bool
         Part of the ``quick`` report (the sections that take seconds in their short form).
     cost : float
-        Its rough time in seconds on 2 cores, for scheduling only (longest first) until a
+        Its rough time in seconds on a free core, for scheduling only (longest first) until a
         previous run in the same folder measured it.
     """
 
@@ -245,7 +245,7 @@ class SectionSpec:
 
 
 SECTIONS: list[SectionSpec] = [
-    SectionSpec(passive_gait_section, "passive_gait", in_quick=True, cost=2.0)
+    SectionSpec(passive_gait_section, "passive_gait", in_quick=True, cost=1.0)
 ]
 
 
@@ -263,7 +263,7 @@ def register_section(
     in_quick : bool
         Part of the ``quick`` report (keep it to sections that take seconds in their short form).
     cost : float
-        Rough seconds it takes on 2 cores (scheduling only; see :class:`SectionSpec`).
+        Rough seconds it takes on a free core (scheduling only; see :class:`SectionSpec`).
 
     Returns
     -------
@@ -575,10 +575,10 @@ def _run_parallel(
 
 
 def _previous_timings(out: Path) -> dict[str, float]:
-    """Each section's seconds in the last run into ``out`` (``timings.json``), or nothing."""
+    """Each section's CPU seconds in the last run into ``out`` (``timings.json``), or nothing."""
     try:
         with open(out / "timings.json") as f:
-            got = json.load(f)["sections"]
+            got = json.load(f)["cpu"]
         return {str(k): float(v) for k, v in got.items()}
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return {}

@@ -16,7 +16,7 @@ from bipedlab.report import Row, Section, Table, register_section
 GAIN_TOL = 1e-4
 
 
-@register_section(in_quick=True, cost=5)
+@register_section(in_quick=True, cost=1)
 def stabilizer_section(out: Path, quick: bool) -> Section:
     """Paper 000, section 4: the stabilizer (B, and closed-loop poles with the printed L).
 
@@ -124,7 +124,7 @@ def stabilizer_section(out: Path, quick: bool) -> Section:
     )
 
 
-@register_section(in_quick=True, cost=1)
+@register_section(in_quick=True, cost=0.3)
 def lipm_section(out: Path, quick: bool) -> Section:
     """Paper 002: the 3D-LIPM demo walk (0.34 s, 0.2 m, 0.05 m, z_c 0.3 m) on af10.
 
@@ -194,7 +194,7 @@ def lipm_section(out: Path, quick: bool) -> Section:
     )
 
 
-@register_section(in_quick=True, cost=12)
+@register_section(in_quick=True, cost=6)
 def families_section(out: Path, quick: bool) -> Section:
     """Paper 000, section 2.2 and Figs. 2-7: both gait families over slope, and the paper's claims.
 
@@ -270,7 +270,7 @@ def families_section(out: Path, quick: bool) -> Section:
     )
 
 
-@register_section(in_quick=False, cost=120)
+@register_section(in_quick=True, cost=4)
 def kneed_walker_section(out: Path, quick: bool) -> Section:
     """Your own walker: the kneed walker (knee strike, then heel strike), its gait and family.
 
@@ -338,7 +338,7 @@ def kneed_walker_section(out: Path, quick: bool) -> Section:
     )
 
 
-@register_section(in_quick=False, cost=20)
+@register_section(in_quick=False, cost=8)
 def mujoco_section(out: Path, quick: bool) -> Section:
     """Physics validation in MuJoCo: the planned walks played on af10 and the ROBOTIS OP3.
 
@@ -432,7 +432,7 @@ def mujoco_section(out: Path, quick: bool) -> Section:
     )
 
 
-@register_section(in_quick=False, cost=60)
+@register_section(in_quick=False, cost=35)
 def passive_mujoco_section(out: Path, quick: bool) -> Section:
     """The passive gait in MuJoCo: the torso walker with the stabilizer in the loop, the compass gait
     with none (issue 23's targets: 100 steps, period and step length within 1 % of the hybrid model).
@@ -506,7 +506,7 @@ def passive_mujoco_section(out: Path, quick: bool) -> Section:
     )
 
 
-@register_section(in_quick=False, cost=15)
+@register_section(in_quick=False, cost=6)
 def your_robot_section(out: Path, quick: bool) -> Section:
     """Your robot: the OP3 and the Booster T1 read from their model files, their derived gaits, and their
     walks in MuJoCo with bipedlab's balance feedback.
@@ -613,7 +613,7 @@ def your_robot_section(out: Path, quick: bool) -> Section:
     )
 
 
-@register_section(in_quick=True, cost=30)
+@register_section(in_quick=True, cost=11)
 def command_walk_section(out: Path, quick: bool) -> Section:
     """Walking on command in MuJoCo (issue 14): the OP3's walking controller on velocity commands.
 
