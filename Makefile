@@ -35,13 +35,17 @@ demo: $(DEMO_STAMP)
 profile-demo: $(DEMO_STAMP)
 	$(BIN)/bipedlab reproduce --out out --timings
 
-# Lint first (ruff: the configuration is in pyproject.toml), then the whole suite.
+# Lint first (ruff: the configuration is in pyproject.toml), then the whole suite on every core
+# (pytest-xdist; a test module's tests stay on one worker, so a module's fixtures are computed once);
+# the slowest tests are listed at the end. PYTEST_WORKERS=0 runs it in this one process.
+PYTEST_WORKERS ?= auto
+PYTEST_ARGS := -q -n $(PYTEST_WORKERS) --dist loadscope --durations=15
 test: $(STAMP)
 	$(BIN)/ruff check bipedlab tests benchmarks examples docs/conf.py
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 test-full: $(STAMP)
-	BIPEDLAB_FULL=1 $(BIN)/python -m pytest -q
+	BIPEDLAB_FULL=1 $(BIN)/python -m pytest $(PYTEST_ARGS)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_passive.py
