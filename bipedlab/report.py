@@ -551,27 +551,31 @@ def _run_parallel(
 ) -> None:
     """Run ``order`` (longest first) on ``n_jobs`` worker processes, filling ``done`` by name.
 
-    The workers start from a fresh interpreter (forkserver, else spawn), not a fork of this one:
-    a fork of a process whose threads (heyoka's, BLAS's, a GUI's) hold a lock can hang.
+    The workers are fresh interpreters (spawn), not forks of this one: a fork of a process whose
+    threads (heyoka's, BLAS's, a GUI's) hold a lock can hang. On an error or an interruption the
+    workers still running are terminated (their files are written atomically: none is left half
+    written), and the exception goes on.
     """
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-    with ProcessPoolExecutor(n_jobs, mp_context=multiprocessing.get_context(method)) as pool:
+    before = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(n_jobs, mp_context=multiprocessing.get_context("spawn"))
+    try:
         running = {pool.submit(_run_section, spec.function, out, quick): spec for spec in order}
-        try:
-            while running:
-                if progress:
-                    names = ", ".join(spec.name for spec in order if spec in running.values())
-                    progress(f"[{len(done)}/{len(order)} done, {n_jobs} processes] {names}")
-                finished, _ = wait(running, timeout=None, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    spec = running.pop(future)
-                    done[spec.name] = future.result()
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
+        while running:
+            if progress:
+                left = ", ".join(spec.name for spec in order if spec.name not in done)
+                progress(f"[{len(done)}/{len(order)} done on {n_jobs} processes] left: {left}")
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                done[running.pop(future).name] = future.result()
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        for worker in set(multiprocessing.active_children()) - before:
+            worker.terminate()
+        raise
+    pool.shutdown()
 
 
 def _previous_timings(out: Path) -> dict[str, float]:

@@ -21,9 +21,9 @@ FULL = os.environ.get("BIPEDLAB_FULL") == "1"
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    """The report, its sections on two worker processes."""
+    """The report, its sections in this process (one after the other)."""
     out = tmp_path_factory.mktemp("out")
-    path, sections = reproduce(out, quick=True, sections=section_names() if FULL else None, jobs=2)
+    path, sections = reproduce(out, quick=True, sections=section_names() if FULL else None, jobs=1)
     return out, path, sections
 
 
@@ -52,7 +52,7 @@ def test_report_has_every_paper_table_with_our_value_beside_each_printed_number(
         assert all("not in the quick report" in s.skipped for s in left_out)
         assert f"Skipped: {left_out[0].skipped}" in text
     timings = json.loads((out / "timings.json").read_text())
-    assert timings["jobs"] == 2 and set(timings["sections"]) == set(
+    assert timings["jobs"] == 1 and set(timings["sections"]) == set(
         section_names() if FULL else section_names(quick=True)
     )
     assert set(timings["cpu"]) == set(timings["sections"])
@@ -60,10 +60,16 @@ def test_report_has_every_paper_table_with_our_value_beside_each_printed_number(
 
 
 def test_the_parallel_report_is_the_serial_one_byte_for_byte(report, tmp_path):
-    """Two sections again, in this process: the same tables, raw data and figures, to the bit."""
+    """Two sections again, on two worker processes: the same tables, raw data and figures, to the
+    bit, and progress told as they finish."""
     out, _, sections = report
-    _, serial = reproduce(tmp_path, quick=True, sections=["passive_gait", "lipm"], jobs=1)
-    again = [s for s in serial if not s.skipped]
+    said = []
+    _, parallel = reproduce(
+        tmp_path, quick=True, sections=["passive_gait", "lipm"], jobs=2, progress=said.append
+    )
+    assert said[0] == "[0/2 done on 2 processes] left: passive_gait, lipm"  # longest first
+    assert json.loads((tmp_path / "timings.json").read_text())["jobs"] == 2
+    again = [s for s in parallel if not s.skipped]
     assert len(again) == 2
     ours = json.loads((out / "report.json").read_text())
     theirs = json.loads((tmp_path / "report.json").read_text())
@@ -115,3 +121,44 @@ def test_the_docs_name_every_section():
     text = (Path(__file__).parents[1] / "docs" / "papers.rst").read_text()
     for name in section_names():
         assert f"``{name}``" in text, name
+
+
+@pytest.fixture
+def extra_sections(tmp_path, monkeypatch):
+    """Two sections of a module of the user's own (importable by the worker processes): one that
+    fails, one whose optional package is missing."""
+    import importlib
+    import sys
+
+    from bipedlab import report as R
+
+    (tmp_path / "user_sections.py").write_text(
+        "def failing_section(out, quick):\n"
+        "    '''A section with a bug.'''\n"
+        "    raise RuntimeError('a bug in the section')\n\n\n"
+        "def needs_pkg_section(out, quick):\n"
+        "    '''A section that needs a package this machine lacks.'''\n"
+        "    import a_package_nobody_installed  # noqa: F401\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    mod = importlib.import_module("user_sections")
+    monkeypatch.setattr(R, "SECTIONS", list(R.SECTIONS))
+    R._load_sections()
+    R.register_section(mod.failing_section, in_quick=False)
+    R.register_section(mod.needs_pkg_section, in_quick=False)
+    yield
+    sys.modules.pop("user_sections", None)
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_failing_section_fails_the_report_and_a_missing_package_skips_it(
+    extra_sections, tmp_path, jobs
+):
+    with pytest.raises(RuntimeError, match="a bug in the section"):
+        reproduce(tmp_path / "a", sections=["failing", "lipm"], jobs=jobs)
+    assert not (tmp_path / "a" / "report.html").exists()
+    _, sections = reproduce(tmp_path / "b", sections=["needs_pkg", "lipm"], jobs=jobs)
+    (skipped,) = [s for s in sections if s.title.startswith("A section that needs")]
+    assert "optional dependency missing" in skipped.skipped
+    assert "a_package_nobody_installed" in skipped.skipped
+    assert any(s.tables for s in sections)  # lipm ran beside it

@@ -73,7 +73,13 @@ def run_app(application: typer.Typer, argv: list[str]) -> None:
         With the command's own exit code, 2 on a user error, 130 when interrupted.
     """
     try:
-        application(argv, standalone_mode=False)
+        # Outside standalone mode typer turns Ctrl-C (and a command's ``typer.Exit``) into a returned
+        # exit code instead of raising it.
+        code = application(argv, standalone_mode=False)
+        if code == 130:
+            raise KeyboardInterrupt
+        if isinstance(code, int) and not isinstance(code, bool) and code:
+            sys.exit(code)
     except BipedlabError as exc:
         msg = str(exc)
         if isinstance(exc, ParameterError):

@@ -45,3 +45,17 @@ def test_timings_table_names_each_section_run_with_its_seconds(capsys, tmp_path)
     assert list(run["sections"]) == list(run["cpu"]) == ["lipm"] and run["cpu"]["lipm"] > 0
     assert seconds == pytest.approx(run["sections"]["lipm"], abs=0.05)
     assert "not selected (--section)" in out and "report written to" in out
+
+
+def test_ctrl_c_is_exit_code_130_with_one_line(capsys, tmp_path, monkeypatch):
+    """typer returns Ctrl-C as an exit code outside standalone mode; the CLI must still exit 130."""
+    import bipedlab.report
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bipedlab.report, "reproduce", interrupted)
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert exc.value.code == 130 and err.startswith("interrupted:") and err.count("\n") == 1, err
