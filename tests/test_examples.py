@@ -1,8 +1,11 @@
-"""The scripts in examples/ run as a user runs them (a subprocess), and print the papers' numbers.
+"""The scripts in examples/ run as a user runs them, and print the papers' numbers.
 
-Each example writes only into the folder given as its argument (here a pytest temporary folder) or
-``$BIPEDLAB_EXAMPLES_OUT``, else a new temporary folder. The numbers are checked against the papers'
-printed values and, for the basin, against independent closed-loop walks from the same grid points.
+Each runs as ``__main__`` with its own ``sys.argv`` and working folder, in this interpreter
+(``runpy``: no new interpreter to start and no bipedlab to import again); the first one also in a
+subprocess, as ``python examples/find_gait.py``. Each example writes only into the folder given as
+its argument (here a pytest temporary folder) or ``$BIPEDLAB_EXAMPLES_OUT``, else a new temporary
+folder. The numbers are checked against the papers' printed values and, for the basin, against
+independent closed-loop walks from the same grid points.
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import re
+import runpy
 import subprocess
 import sys
 import tempfile
@@ -23,23 +27,15 @@ EXAMPLES = ROOT / "examples"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-def run_example(
-    name: str,
-    *args: str,
-    cwd: Path | None = None,
-    env_out: Path | None = None,
-    timeout: float = 240,
-) -> str:
-    """Run ``examples/<name>`` with this interpreter and this checkout's bipedlab; its stdout."""
+def run_example_process(name: str, *args: str, timeout: float = 240) -> str:
+    """Run ``examples/<name>`` in a new interpreter with this checkout's bipedlab; its stdout."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
     env["MPLBACKEND"] = "Agg"
     env.pop("BIPEDLAB_EXAMPLES_OUT", None)
-    if env_out is not None:
-        env["BIPEDLAB_EXAMPLES_OUT"] = str(env_out)
     proc = subprocess.run(
         [sys.executable, str(EXAMPLES / name), *args],
-        cwd=cwd or ROOT,
+        cwd=ROOT,
         env=env,
         capture_output=True,
         text=True,
@@ -50,6 +46,30 @@ def run_example(
     return proc.stdout
 
 
+@pytest.fixture
+def run_example(monkeypatch, capsys):
+    """``run_example(name, *args, cwd=None, env_out=None)``: ``examples/<name>`` run as
+    ``__main__`` in this interpreter (argv, working folder and ``$BIPEDLAB_EXAMPLES_OUT`` set as a
+    shell would); its stdout."""
+
+    def run(name: str, *args: str, cwd: Path | None = None, env_out: Path | None = None) -> str:
+        script = EXAMPLES / name
+        monkeypatch.setattr(sys, "argv", [str(script), *args])
+        monkeypatch.chdir(cwd or ROOT)
+        monkeypatch.setenv("MPLBACKEND", "Agg")
+        monkeypatch.delenv("BIPEDLAB_EXAMPLES_OUT", raising=False)
+        if env_out is not None:
+            monkeypatch.setenv("BIPEDLAB_EXAMPLES_OUT", str(env_out))
+        capsys.readouterr()
+        try:
+            runpy.run_path(str(script), run_name="__main__")
+        except SystemExit as exc:
+            assert exc.code in (None, 0), f"{name} exited {exc.code}:\n{capsys.readouterr().err}"
+        return capsys.readouterr().out
+
+    return run
+
+
 def numbers(line: str) -> list[float]:
     return [float(v) for v in re.findall(r"[-+]?\d+\.\d+(?:e[-+]?\d+)?|[-+]?\d+", line)]
 
@@ -58,8 +78,11 @@ def line_with(out: str, start: str) -> str:
     return next(ln for ln in out.splitlines() if ln.strip().startswith(start))
 
 
-def test_find_gait_prints_paper_000_gait():
-    out = run_example("find_gait.py")
+@pytest.mark.parametrize("how", ["in-process", "subprocess"])
+def test_find_gait_prints_paper_000_gait(run_example, how):
+    out = (
+        run_example("find_gait.py") if how == "in-process" else run_example_process("find_gait.py")
+    )
     long_block, short_block = out.split("short gait")
     state = numbers(line_with(long_block, "state x*").split(":", 1)[1])
     paper_state = [-0.19697, 0.29697, -0.03792, 1.06195, 0.35413, -0.60450]  # paper 000, 5 digits
@@ -77,7 +100,7 @@ def test_find_gait_prints_paper_000_gait():
     assert numbers(line_with(short_block, "period"))[0] < period  # the short-period family
 
 
-def test_stabilize_walk_returns_to_the_gait():
+def test_stabilize_walk_returns_to_the_gait(run_example):
     out = run_example("stabilize_walk.py")
     B = numbers(line_with(out, "B =").split("=", 1)[1])
     # paper 000's printed B (our B agrees to 6e-6 in the README's table)
@@ -92,7 +115,7 @@ def test_stabilize_walk_returns_to_the_gait():
     assert "fell" in passive and int(re.search(r"steps walked (\d+)", passive).group(1)) < 50
 
 
-def test_basin_files_and_independent_walks(tmp_path):
+def test_basin_files_and_independent_walks(tmp_path, run_example):
     from bipedlab.passive.analysis import load_basin
     from bipedlab.passive.control import closed_loop_walk, stabilize
     from bipedlab.passive.models import TorsoWalker
@@ -127,7 +150,7 @@ def test_basin_files_and_independent_walks(tmp_path):
             assert walk.fell and walk.steps_walked == result.steps[i, j]
 
 
-def test_plan_walk_paper_002_demo(tmp_path):
+def test_plan_walk_paper_002_demo(tmp_path, run_example):
     from bipedlab.lipm import WalkPattern
 
     out = run_example("plan_walk.py", env_out=tmp_path)  # the folder from the environment
@@ -151,7 +174,7 @@ def test_plan_walk_paper_002_demo(tmp_path):
     assert np.allclose(acc, 9.81 / 0.3 * (c[ss] - z[ss]), atol=0.01)
 
 
-def test_examples_default_to_a_temporary_folder(tmp_path):
+def test_examples_default_to_a_temporary_folder(tmp_path, run_example):
     cwd = tmp_path / "cwd"
     cwd.mkdir()
     out = run_example("plan_walk.py", cwd=cwd)
@@ -185,7 +208,7 @@ def _op3_available() -> str | None:
 
 
 @pytest.mark.skipif(_op3_available() is not None, reason=str(_op3_available()))
-def test_op3_mujoco_walk(tmp_path):
+def test_op3_mujoco_walk(tmp_path, run_example):
     import json
 
     out = run_example("op3_mujoco_walk.py", str(tmp_path))
