@@ -5,8 +5,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_STAMP := $(VENV)/.installed-demo
 DOCS_STAMP := $(VENV)/.installed-docs
-EXTRAS ?= test,sim,dask,export
-# what the report needs: the demo installs no more (the test and Dask extras come with `make test`)
+EXTRAS ?= test,sim,tune,dask,export
+# what the report needs: the demo installs no more (the other extras come with `make test`)
 DEMO_EXTRAS ?= sim
 DOCS_OUT := out/docs
 

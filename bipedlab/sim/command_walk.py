@@ -251,18 +251,28 @@ class CommandedWalk:
         self._rest = 0
         self._command = (0.0, 0.0, 0.0)
         self.inverse = InverseDynamics(sim)
+        share = profile.servos.motion_share
+        self._motion_cap = share * sim.torque_limit if share > 0 else None
         self._com_offset = tuple(map(float, robot.com_offset))
+        self._start_feet = None  # standing at the origin, heading +x
 
     def start_pose(self) -> StartPose:
         ctrl = self.ctrl
         w = ctrl.width
+        feet = self._start_feet
+        if feet is None:
+            feet = np.array([[0.0, w / 2, 0.0], [0.0, -w / 2, 0.0]])
+        yaw = mean_yaw(float(feet[0][2]), float(feet[1][2]))
+        mid = 0.5 * (feet[0][:2] + feet[1][:2])
         q0 = ctrl.step(
             MeasuredState(
-                np.zeros(2), np.zeros(2), np.array([[0, w / 2, 0], [0, -w / 2, 0]]), np.zeros(2)
+                mid, np.zeros(2), np.c_[feet[:, :2], np.zeros(2)], np.asarray(feet[:, 2])
             )
         )
-        pelvis = pelvis_position(self.robot, np.array([[*ctrl.com, ctrl.com_height]]), np.zeros(1))
-        return StartPose(pelvis[0], 0.0, q0)
+        pelvis = pelvis_position(
+            self.robot, np.array([[*ctrl.com, ctrl.com_height]]), np.array([yaw])
+        )
+        return StartPose(pelvis[0], yaw, q0)
 
     def _command_at(self, t: float):
         if t < 0:
@@ -298,8 +308,10 @@ class CommandedWalk:
 
     def _feedforward(self, q: np.ndarray) -> np.ndarray:
         """The inverse dynamics of the commanded pose moving with the reference CoM's LIPM velocity
-        and acceleration (the legs held: a trajectory replanned every tick, differentiated, would
-        turn its small jumps into large accelerations), pattern convention, N m."""
+        and acceleration, and of the swing sole's planned motion within the profile's
+        ``servos.motion_share`` of each torque limit (the controller's own velocity and
+        acceleration of the swing, not differences of its replanned targets), pattern convention,
+        N m."""
         ctrl = self.ctrl
         left, right = ctrl.foot_references()
         yaw = mean_yaw(left[3], right[3])
@@ -314,6 +326,11 @@ class CommandedWalk:
         torque = self.inverse.pose_torques(
             pelvis, yaw, q, ctrl.vel, accel, share, left[:3], right[:3]
         )
+        motion = ctrl.foot_motion() if self._motion_cap is not None else None
+        if motion is not None:
+            moving = self.inverse.motion_torques(ctrl.swing_side, motion[0], motion[1])
+            cap = self._motion_cap
+            torque = torque + np.minimum(np.maximum(moving - torque, -cap), cap)
         return torque * self.sim.leg_signs
 
     def reference(self) -> Reference:
@@ -331,6 +348,46 @@ class CommandedWalk:
 
     def gait_phase(self) -> tuple[int, float]:
         return self.ctrl.gait_phase()
+
+
+class FootstepWalk(CommandedWalk):
+    """A footstep plan walked by the walking controller with its feedback
+    (:meth:`~bipedlab.lipm.walking_controller.WalkingController.follow`): a
+    :class:`~bipedlab.sim.controller.Controller`. The walk starts at t = 0 from the plan's first
+    two footprints and is over once the robot has stood at rest for :data:`REST_TIME` after the
+    plan's last step.
+
+    Parameters
+    ----------
+    sim : SimModel
+    robot : Robot
+    footsteps : sequence of (int, float, float, float)
+        The landings, ``(side, x, y, yaw)`` (:meth:`bipedlab.lipm.pattern.WalkPattern.landings`).
+    start_feet : array_like
+        (2, 3) the standing feet before the walk, left then right (x, y, yaw), m and rad.
+    profile : RobotProfile
+    """
+
+    def __init__(self, sim: SimModel, robot: Robot, footsteps, start_feet, profile: RobotProfile):
+        super().__init__(sim, robot, [CommandRow(0.0, 0.0, 0.0, 0.0)], profile)
+        self._footsteps = list(footsteps)
+        self._start_feet = np.asarray(start_feet, dtype=float).reshape(2, 3)
+        self._following = False
+        self.stood_at: float | None = None
+        """When the robot stood after the plan's last step, s (None: not yet)."""
+
+    def step(self, sensed: Measurement) -> Targets:
+        ctrl = self.ctrl
+        if not self._following and sensed.time >= 0:
+            ctrl.follow(self._footsteps)
+            self._following = True
+        targets = super().step(sensed)
+        done = self._following and ctrl.mode == "standing"
+        if done and self.stood_at is None:
+            self.stood_at = sensed.time
+        if not done:
+            self._rest = 0
+        return targets
 
 
 def simulate_command_walk(
@@ -414,6 +471,7 @@ __all__ = [
     "STOP_TIME",
     "CommandRow",
     "CommandedWalk",
+    "FootstepWalk",
     "check_commands",
     "constant_command",
     "parse_commands",
