@@ -480,7 +480,7 @@ def reproduce(
             result.append(done[spec.name])
         else:
             why = "not in the quick report (run without --quick)"
-            if not quick or spec.in_quick:
+            if sections is not None:
                 why = "not selected (--section)"
             result.append(Section(spec.title, skipped=why))
     elapsed = time.perf_counter() - t0
