@@ -162,3 +162,10 @@ def test_a_failing_section_fails_the_report_and_a_missing_package_skips_it(
     assert "optional dependency missing" in skipped.skipped
     assert "a_package_nobody_installed" in skipped.skipped
     assert any(s.tables for s in sections)  # lipm ran beside it
+
+
+def test_free_cores_is_between_one_and_the_usable_cores():
+    from bipedlab.report import free_cores
+
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert 1 <= free_cores() <= usable
