@@ -143,7 +143,7 @@ def extra_sections(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(tmp_path))
     mod = importlib.import_module("user_sections")
     monkeypatch.setattr(R, "SECTIONS", list(R.SECTIONS))
-    R._load_sections()
+    section_names()  # the built-in sections registered first
     R.register_section(mod.failing_section, in_quick=False)
     R.register_section(mod.needs_pkg_section, in_quick=False)
     yield
