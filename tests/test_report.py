@@ -142,8 +142,8 @@ def extra_sections(tmp_path, monkeypatch):
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     mod = importlib.import_module("user_sections")
+    section_names()  # the built-in sections registered first, then a copy to add to
     monkeypatch.setattr(R, "SECTIONS", list(R.SECTIONS))
-    section_names()  # the built-in sections registered first
     R.register_section(mod.failing_section, in_quick=False)
     R.register_section(mod.needs_pkg_section, in_quick=False)
     yield
