@@ -503,6 +503,7 @@ class WalkingController:
         self._last_q: np.ndarray | None = None
         self._solvers: list[ChainSolver] | None = None
         self._index = 0  # the plan's step the current swing takes
+        self._plan_start = None
         self.plan: list[tuple[int, float, float, float]] | None = None
         self._planned = 0  # the plan's step the next swing takes
 
@@ -561,7 +562,7 @@ class WalkingController:
                 )
             if not all(math.isfinite(v) for v in pose):
                 raise ParameterError(f"steps[{k}]", pose, "finite x, y, yaw")
-        self.plan, self._planned = steps, 0
+        self.plan, self._planned, self._plan_start = steps, 0, None
         self.target = (0.0, 0.0, 0.0)
 
     @property
@@ -629,8 +630,7 @@ class WalkingController:
         with a plan, its step ``index`` (past its end: a closing step)."""
         plan = self.plan
         if plan is not None and index < len(plan):
-            _, x, y, yaw = plan[index]
-            return self._clear_of(stance, side_st, x, y, yaw)
+            return self._clear_of(stance, side_st, *self._planned_step(stance, side_st, index))
         if plan is not None:
             stop = True
         T = self.step_time
@@ -671,6 +671,22 @@ class WalkingController:
         dyaw = clamp(dyaw, min(self.max_turn, reach_yaw))
         ux, uy = _rotate(ax, s_sw * lat, yaw)
         return self._clear_of(stance, side_st, stance[0] + ux, stance[1] + uy, wrap(yaw + dyaw))
+
+    def _planned_step(self, stance, side_st: int, index: int):
+        """The plan's step ``index`` (x, y, yaw): where the plan puts it, its heading turned from
+        the stance foot's as the plan turns it from its own stance footprint, then toward the
+        plan's heading by :attr:`WalkingParams.pose_gain` of the gap (at most
+        :attr:`WalkingParams.pose_reach` over half the width): a foot that lands short of its turn
+        (a slow hip yaw) is not chased by ever larger turns, and the plan's heading is regained
+        over the next steps."""
+        if self._plan_start is None:  # the plan's first stance: the feet where the walk begins
+            self._plan_start = {LEFT: tuple(self.feet[0]), RIGHT: tuple(self.feet[1])}
+        _, x, y, yaw = self.plan[index]
+        pyaw = self.plan[index - 1][3] if index > 0 else self._plan_start[side_st][2]
+        uyaw = stance[2] + wrap(yaw - pyaw)
+        gain, reach = self.params.pose_gain, self.params.pose_reach
+        uyaw += clamp(gain * wrap(yaw - uyaw), 2 * reach / self.width)
+        return x, y, wrap(uyaw)
 
     def _clear_of(self, stance, side_st: int, x: float, y: float, yaw: float):
         """The landing (x, y, yaw), moved sideways (along the stance foot's lateral axis, away from

@@ -321,8 +321,13 @@ def test_a_footstep_plan_is_walked_step_by_step_and_ends_standing():
     _walk(ctrl, 3000)
     assert ctrl.mode == "standing"
     assert [f.side for f in ctrl.footsteps] == [s for s, *_ in steps]
-    # a robot that follows exactly (the reference state fed back) lands where the plan says
-    np.testing.assert_allclose([f.pose for f in ctrl.footsteps], [p for _, *p in steps], atol=1e-9)
+    # a robot that follows exactly (the reference state fed back) lands where the plan says; each
+    # heading is the last landing's turned by the plan's turn (a swing that lands a tick short of
+    # its turn carries that on, pulled back toward the plan: micro-radians here)
+    landed = np.array([f.pose for f in ctrl.footsteps])
+    planned = np.array([p for _, *p in steps])
+    np.testing.assert_allclose(landed[:, :2], planned[:, :2], atol=1e-9)
+    np.testing.assert_allclose(landed[:, 2], planned[:, 2], atol=2e-5)
     with pytest.raises(ParameterError, match="alternating"):
         ctrl.follow([(1, 0.0, 0.0, 0.0), (1, 0.1, 0.0, 0.0)])
     with pytest.raises(ParameterError, match="steps"):

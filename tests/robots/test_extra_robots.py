@@ -68,3 +68,48 @@ def test_stands_in_mujoco(path):
         pytest.skip(f"refused: {refusal}")
     result = hold_standing(load_sim_model(robot), 3.0)
     assert stood(result), result
+
+
+def _walkable(path):
+    robot, refusal = _read(path)
+    if robot is None:
+        pytest.skip(f"refused: {refusal}")
+    return robot, load_sim_model(robot)
+
+
+@pytest.mark.parametrize("path", FILES or [None], ids=lambda p: p.name if p else "none")
+@pytest.mark.parametrize(
+    ("speed", "seconds", "at_least"),
+    [(0.2, 3.0, 0.0), pytest.param(0.3, 10.0, 0.25, marks=pytest.mark.slow)],
+)
+def test_walks_on_command_with_no_setting_of_its_own(path, speed, seconds, at_least):
+    """The issue's target: a 0.3 m/s command for 10 s, >= 0.25 m/s, no fall, stops standing (the
+    short form: 3 s at 0.2 m/s without a fall)."""
+    from bipedlab.sim.command_walk import constant_command, simulate_command_walk
+
+    robot, sim = _walkable(path)
+    r = simulate_command_walk(robot, constant_command(speed, 0.0, 0.0, seconds), sim)
+    assert not r.fell, f"fell at {r.fall_time} s: {r.fall_reason}"
+    assert r.standing_at_end
+    assert r.segments[0].mean_velocity[0] >= at_least
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", FILES or [None], ids=lambda p: p.name if p else "none")
+@pytest.mark.parametrize(("distance", "turn"), [(2.0, 0.0), (1.5, 90.0)])
+def test_a_planned_walk_with_feedback_stops_standing(path, distance, turn):
+    """The issue's target: a planned 2 m walk with feedback, and one turning 90 deg, no fall,
+    stopped standing."""
+    import math
+
+    from bipedlab.lipm.pattern import plan_walk
+    from bipedlab.lipm.profile import robot_profile
+    from bipedlab.sim import simulate_walk
+
+    robot, sim = _walkable(path)
+    profile = robot_profile(robot)
+    walker = profile.with_gait(robot)
+    pattern = plan_walk(walker, distance=distance, turn=math.radians(turn))
+    r = simulate_walk(pattern, walker, sim, feedback=True, profile=profile)
+    assert not r.fell, f"fell at {r.fall_time} s: {r.fall_reason}"
+    assert r.standing_at_end
