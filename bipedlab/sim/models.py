@@ -16,8 +16,10 @@ What a model file lacks for simulation is added, the same way for every robot:
   servos, or bipedlab's derived joint PD, or a profile's) are written into a copy of the compiled
   model, each leg actuator becoming the position servo ``kp (target - q) - kv qdot`` with gear 1 and
   the servo's torque limit (:func:`write_servos`); the other motor-driven joints (arms, waist, head)
-  get the PD that holds the standing pose (:func:`bipedlab.lipm.servos.hold_servo`). A model whose
-  servos are its own (the OP3, the T1) is used as compiled, shared and unchanged.
+  get the PD that holds the standing pose (:func:`bipedlab.lipm.servos.hold_servo`); a model on
+  MuJoCo's Euler integrator then moves to ``implicitfast``, which integrates the servos' damping
+  term implicitly (stable at stiff gains). A model whose servos are its own (the OP3, the T1) is used
+  as compiled, shared and unchanged.
 
 A :class:`SimModel` bundles the compiled ``MjModel`` with what playback needs, resolved once: for each
 of the pattern's 12 leg joints (by name) the actuator, qpos and dof addresses, and the sign that turns
@@ -626,6 +628,10 @@ def build_sim_model(robot, source: str, model, torso: str, feet: tuple[str, str]
         if rewrite or held_rewrite:
             model = copy.copy(model)  # the compiled model is shared: write into one's own copy
             write_servos(model, *zip(*(rewrite + held_rewrite)))
+            if model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER:
+                # bipedlab's stiff PD: its kv qdot term integrated implicitly (Euler treats only
+                # joint damping so; the Playground G1 bounced off the floor and fell in 0.5 s)
+                model.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     legs = resolve_legs(model, names, robot.joint_axes, base)
     foot_bodies = (_body(model, feet[0]), _body(model, feet[1]))
     foot_geoms = (_sole_geoms(model, foot_bodies[0]), _sole_geoms(model, foot_bodies[1]))

@@ -187,6 +187,24 @@ def test_a_profile_replaces_the_servos(generated):
     assert load_sim_model(robot).leg_kp[0] == pytest.approx(robot.servos[0].kp)  # not shared
 
 
+@pytest.mark.parametrize("actuators", ["motor", "position"])
+def test_bipedlabs_pd_is_integrated_implicitly_on_an_euler_model(tmp_path, actuators):
+    """A model on MuJoCo's Euler integrator whose leg servos bipedlab writes (its derived PD) is
+    simulated with implicitfast, and stands; one whose servos are its own keeps its integrator."""
+    h = hg.Humanoid(f"euler_{actuators}", mass=30.0, leg=0.6, actuators=actuators)
+    path = tmp_path / f"{h.name}.xml"
+    path.write_text(hg.mjcf(h).replace('integrator="implicitfast"', 'integrator="Euler"'))
+    robot = read(path)
+    sim = load_sim_model(robot)
+    derived = actuators == "motor"
+    assert {s.source for s in robot.servos} == {"derived" if derived else "model"}
+    expected = (
+        mujoco.mjtIntegrator.mjINT_IMPLICITFAST if derived else mujoco.mjtIntegrator.mjINT_EULER
+    )
+    assert sim.model.opt.integrator == expected
+    assert stood(hold_standing(sim, 3.0))
+
+
 def test_a_bare_robot_gets_a_floor(tmp_path):
     h = hg.Humanoid("bare", mass=20.0, leg=0.5, floor=False, keyframe="none")
     path = tmp_path / "bare.xml"
