@@ -400,6 +400,10 @@ def test_op3_study_killed_then_shared_by_two_commands_at_once(tmp_path):
     url = f"sqlite:///{tmp_path / 'op3.db'}"
     args = ["sim", "tune", "--robot", "op3", "--trials", "6", "--duration", "4", "--pushes", "1",
             "--heartbeat", "1", "--storage", url]
+    from bipedlab.lipm import get_robot, robot_profile
+    from bipedlab.sim.tune_space import search_space
+
+    n_params = len(search_space(get_robot("op3"), robot_profile("op3")))  # all sampled: walking
     proc = multiprocessing.get_context("fork").Process(target=_cli_quietly, args=(args,))
     proc.start()
     while proc.is_alive():
@@ -408,9 +412,9 @@ def test_op3_study_killed_then_shared_by_two_commands_at_once(tmp_path):
             trials = _trials(url, "op3-forward")
         except Exception:  # noqa: BLE001 - not created yet
             continue
-        if any(t.state.name == "RUNNING" and t.number == 2 and len(t.params) == 13
+        if any(t.state.name == "RUNNING" and t.number == 2 and len(t.params) == n_params
                for t in trials):
-            time.sleep(random.uniform(0.2, 0.8))  # a 4 s walk takes 1.5-3 s here
+            time.sleep(random.uniform(0.05, 0.3))  # a 4 s walk takes about 1 s here (6x real time)
             os.kill(proc.pid, signal.SIGKILL)
             break
     proc.join(30)
