@@ -825,26 +825,28 @@ class HeyokaBackend:
             ta.reset_cooldowns()
             losses = events = samples = ()
             status = "ok"
+            t = 0.0
             for i in range(c.n_ph):
                 pv[g0 + i] = 1.0
                 try:
-                    t_start = ta.time
-                    oc = int(ta.propagate_until(t_max)[0])
-                    if -n_pe <= oc <= -1 and ta.time - t_start <= START_TIME:  # START_TIME
-                        oc = int(ta.propagate_until(t_max)[0])
+                    t_start = t
+                    oc = ta.propagate_until(t_max)[0].value  # .value: a third less than int()
+                    t = ta.time
+                    if -n_pe <= oc <= -1 and t - t_start <= START_TIME:  # START_TIME
+                        oc = ta.propagate_until(t_max)[0].value
+                        t = ta.time
                 finally:
                     pv[g0 + i] = 0.0
                 if not -n_pe <= oc <= -1:
                     status = c.outcome(oc)
                     break
-            t = ta.time
         traj = None
         if dense:
             traj = Trajectory(np.concatenate(samples[0]), np.vstack(samples[1]), tuple(events))
         inp = r.inp
         nx = c.n_x
-        inp[:nx] = state
-        x_minus = inp[:nx].copy()
+        x_minus = np.array(state)
+        inp[:nx] = x_minus
         if status != "ok":
             return Fall(status, t, x_minus, traj)
         if not c.jump_ok:

@@ -94,13 +94,16 @@ def step_map(
     return r
 
 
+_FLOAT64 = np.dtype(np.float64)  # a singleton: "is" is the quick test
+
+
 def _state(model: WalkerModel, x) -> np.ndarray:
     """``model.check_state(x)``, with a quick accept for a float array of the right shape (the step
     map's common case: a state it returned itself). Its entries are not looked at here: a state
     that is not finite fails the integration, and :func:`step_map` then checks it in full."""
     if (
         type(x) is np.ndarray
-        and x.dtype == np.float64
+        and x.dtype is _FLOAT64
         and x.ndim == 1
         and x.size == 2 * len(model.coordinate_names)
     ):

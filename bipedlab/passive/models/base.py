@@ -94,7 +94,8 @@ class Guard:
 
 
 class _FromSpec:
-    """A read-only walker attribute that is its spec's attribute of the same name."""
+    """A walker attribute that is its spec's attribute of the same name, read from the spec once
+    (then from the walker's ``__dict__``: the step map reads several of them every step)."""
 
     def __init__(self, doc: str):
         self.__doc__ = doc
@@ -103,7 +104,10 @@ class _FromSpec:
         self.name = name
 
     def __get__(self, walker: Any, owner: type | None = None) -> Any:
-        return self if walker is None else getattr(walker.spec, self.name)
+        if walker is None:
+            return self
+        value = walker.__dict__[self.name] = getattr(walker.spec, self.name)
+        return value
 
 
 class WalkerModel:
