@@ -471,12 +471,20 @@ def _storage(url: str, heartbeat: int):
 def _immediate_transactions(engine) -> None:
     """Make every SQLite transaction take the write lock when it begins (SQLAlchemy's recipe for
     pysqlite): SQLite ignores the ``SELECT ... FOR UPDATE`` with which optuna claims a queued
-    trial, so two processes could otherwise both claim it and walk the same trial twice."""
+    trial, so two processes could otherwise both claim it and walk the same trial twice.
+
+    And the file in write-ahead-log mode, synced at checkpoints (``synchronous=NORMAL``): a trial
+    writes some 30 small transactions (each parameter, attribute and constraint), and in the
+    default mode each one waited for the disk, one worker at a time. A killed process loses
+    nothing (the log is in the operating system's cache); a power cut may lose the last
+    transactions, never the file's consistency. WAL needs the file on a local disk (not NFS)."""
     from sqlalchemy import event
 
     @event.listens_for(engine, "connect")
     def _no_implicit_begin(dbapi_connection, record):
         dbapi_connection.isolation_level = None
+        dbapi_connection.execute("PRAGMA journal_mode=WAL")
+        dbapi_connection.execute("PRAGMA synchronous=NORMAL")
 
     @event.listens_for(engine, "begin")
     def _begin_immediate(connection):
