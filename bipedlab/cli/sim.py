@@ -638,7 +638,7 @@ def tune_cmd(
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from bipedlab.cli.common import console, show_progress
+    from bipedlab.cli.common import console, err_console, show_progress
     from bipedlab.sim.gait_search import check_options, tune
     from bipedlab.sim.gait_trial import UNITS
 
@@ -671,8 +671,8 @@ def tune_cmd(
         def progress(done: int, total: int, text: str) -> None:
             if bar_on:
                 bar.update(task, completed=done, total=total, description=text)
-            elif not json:
-                console.print(f"[{done}/{total}] {text}", highlight=False)
+            else:  # a line a trial; on stderr with --json (stdout holds the JSON)
+                (err_console if json else console).print(f"[{done}/{total}] {text}", highlight=False)
 
         result = tune(
             bot,

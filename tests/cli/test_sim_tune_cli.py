@@ -81,3 +81,16 @@ def test_robot_dependent_refusals_come_before_any_trial(capsys, tmp_path):
         with sqlite3.connect(db) as con:
             tables = {r[0] for r in con.execute("select name from sqlite_master")}
             assert "trials" not in tables or not con.execute("select * from trials").fetchall()
+
+
+def test_json_on_stdout_and_a_progress_line_a_trial_on_stderr(capsys, tmp_path):
+    import json
+
+    store = f"sqlite:///{tmp_path / 's.db'}"
+    code, out, err = run(capsys, "sim", "tune", "--robot", "af10", "--trials", "2",
+                         "--storage", store, "--duration", "2", "--pushes", "0",
+                         "--params", "walking.dcm_gain", "--json")
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["trials"] == {"COMPLETE": 2} and summary["ran"] == 2
+    assert [line.split("]")[0] for line in err.splitlines() if line.startswith("[")][-1] == "[2/2"
