@@ -13,8 +13,8 @@ PROFILE_OPTION = typer.Option(
     None,
     "--profile",
     help="A robot profile file (TOML; `bipedlab robot profile ROBOT --out F` writes one), or the "
-    "name of one shipped with bipedlab (op3-forward, op3-turn): what the robot walks with, over "
-    "the rules and its built-in profile.",
+    "name of one shipped with bipedlab (op3-forward, op3-turn, op3-side): what the robot walks "
+    "with, over the rules and its built-in profile.",
 )
 
 

@@ -85,7 +85,7 @@ def test_the_shipped_and_the_named_profiles():
     # the OP3's own file is read over the rules; a named one over that
     op3 = robot_profile("op3")
     assert op3.source.endswith("op3.toml") and op3.walking.step_width == 0.08
-    assert {"op3-forward", "op3-turn"} <= set(named_profiles())
+    assert {"op3-forward", "op3-turn", "op3-side"} <= set(named_profiles())
     fast = robot_profile("op3", "op3-forward")
     assert fast.source.endswith("op3.toml;op3-forward")
     assert fast.walking.step_time == pytest.approx(0.384) and fast.walking.step_width == 0.0836

@@ -152,6 +152,20 @@ def test_op3_sidesteps(op3_sim):
 
 
 @pytest.mark.slow
+def test_op3_side_profile_sidesteps_at_fifteen_centimetres_a_second(op3_sim):
+    """Target (issue 22): >= 0.15 m/s sideways. Met with the shipped searched profile
+    (``--profile op3-side``): 0.150 m/s at a 0.15 command (its limit), 10 % saturated, stopped
+    standing; op3.toml sidesteps 0.124 m/s."""
+    r = simulate_command_walk(
+        "op3", constant_command(0, 0.15, 0, 10.0), op3_sim, robot_profile("op3", "op3-side")
+    )
+    assert not r.fell and r.standing_at_end, r.fall_reason
+    vx, vy, _ = r.segments[0].mean_velocity
+    assert vy >= 0.149 and abs(vx) < 0.02
+    assert r.saturated_fraction <= 0.15
+
+
+@pytest.mark.slow
 @pytest.mark.xfail(
     strict=True, reason="issue 14 target <= 10 %: the OP3's servos saturate 43 % of a 0.25 walk"
 )
