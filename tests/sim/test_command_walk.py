@@ -152,6 +152,19 @@ def test_op3_sidesteps(op3_sim):
 
 
 @pytest.mark.slow
+def test_op3_turn_profile_turns_in_place_at_two_radians_a_second(op3_sim):
+    """Target (issue 22): >= 2.0 rad/s in place. Met with the shipped searched profile
+    (``--profile op3-turn``, its limit raised to 2.6 rad/s): 2.02 rad/s at a 2.6 command,
+    saturated 21 % of the time, stopped standing; op3.toml turns 1.27 rad/s."""
+    r = simulate_command_walk(
+        "op3", constant_command(0, 0, 2.6, 10.0), op3_sim, robot_profile("op3", "op3-turn")
+    )
+    assert not r.fell and r.standing_at_end, r.fall_reason
+    assert r.segments[0].mean_velocity[2] >= 2.0
+    assert np.hypot(*r.segments[0].mean_velocity[:2]) < 0.05  # in place
+
+
+@pytest.mark.slow
 def test_op3_side_profile_sidesteps_at_fifteen_centimetres_a_second(op3_sim):
     """Target (issue 22): >= 0.15 m/s sideways. Met with the shipped searched profile
     (``--profile op3-side``): 0.150 m/s at a 0.15 command (its limit), 10 % saturated, stopped
