@@ -18,7 +18,10 @@ bipedlab's own joint PD, a position servo with these gains, the joint's torque l
   :data:`SAG_ANGLE`; no joint (a hip yaw carries no static load) is softer than
   :data:`STIFFNESS_FLOOR` times the gravity stiffness m g l of the whole robot on a leg of length l;
 * ``kv = 2 DAMPING_RATIO sqrt(kp I)``, I the joint's inertia at the standing pose with the other
-  joints locked (the links below it and the rotor's armature): a critically damped joint;
+  joints locked (the links below it and the rotor's armature), DAMPING_RATIO 0.5: the servo lags
+  a moving target by ``kv / kp = sqrt(I / kp)`` (10-50 ms on the humanoids tried; their own
+  servos lag 10-30 ms), overshooting a step by 16 %. Critically damped (1.0), the G1's hip roll
+  lagged 107 ms, and its MJX model fell turning and sidestepping (both walk now);
 * both capped for the model's time step dt, so that a joint swinging free (a swing foot's ankle)
   stays stable: MuJoCo integrates a servo's stiffness explicitly (stable for sqrt(kp / I) dt < 2)
   and, with its Euler integrator, its damping too (stable for kv dt / I < 2); the caps are
@@ -33,7 +36,7 @@ walking feedforward carries), the OP3's and the Unitree G1's are not.
 
 The other joints a motor drives (arms, waist, head) are held at the standing pose by a PD of the
 same kind (:func:`hold_servo`): ``kp = max(tau_gravity / SAG_ANGLE, I (2 pi HOLD_FREQUENCY)^2)``,
-critically damped, capped as above; ``tau_gravity`` is the torque gravity exerts about the joint in
+damped likewise, capped as above; ``tau_gravity`` is the torque gravity exerts about the joint in
 the standing pose.
 
 A robot profile may replace any of these (:attr:`bipedlab.lipm.robots.Robot.servos` is data, and
@@ -55,7 +58,7 @@ SAG_ANGLE = 0.05
 STIFFNESS_FLOOR = 1.0
 """Softest derived servo, in units of the robot's gravity stiffness m g l (N m/rad)."""
 
-DAMPING_RATIO = 1.0
+DAMPING_RATIO = 0.5
 """Damping ratio of a derived servo on its joint's inertia."""
 
 STABLE_STEP_FRACTION = 1.0
@@ -226,7 +229,8 @@ def too_weak(servo: Servo, load: float) -> bool:
 
 
 def _capped(kp: float, inertia: float, timestep: float) -> tuple[float, float]:
-    """(kp, kv) critically damped on ``inertia``, within the time step's caps (module docstring)."""
+    """(kp, kv) damped by DAMPING_RATIO on ``inertia``, within the time step's caps (module
+    docstring)."""
     if inertia > 0 and timestep > 0:
         kp = min(kp, inertia * (STABLE_STEP_FRACTION / timestep) ** 2)
     kv = 2.0 * DAMPING_RATIO * math.sqrt(kp * max(inertia, 0.0))
