@@ -150,7 +150,7 @@ def plot_mujoco_walk(walk: Any, path: str | Path | None = None):
     s = walk.summary()
     fig.suptitle(
         f"{walk.model} walker in MuJoCo vs the hybrid model, slope {walk.slope:g} rad, "
-        f"controller {walk.controller}: {outcome}; period {100 * s['period_error']:+.3f} %, "
+        f"controller {walk.controller}:\n{outcome}; period {100 * s['period_error']:+.3f} %, "
         f"step length {100 * s['step_length_error']:+.3f} % (mean vs gait)",
         fontsize=10.5,
     )
