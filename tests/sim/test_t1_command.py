@@ -34,17 +34,20 @@ def test_t1_forward_target(forward):
     assert forward.segments[0].mean_velocity[0] >= 0.5 and forward.saturated_fraction <= 0.15
 
 
-def test_t1_walks_the_command_sequence_without_falling(sequence):
-    """Target (issue 21): forward, curve, sidestep, turn in place, backward, stop, no fall. Met:
-    it stops standing; every row but the turn in place within 16 % (the turn: 27 %)."""
+def test_t1_walks_the_command_sequence_within_fifteen_percent(sequence):
+    """Target (issue 21): forward, curve, sidestep, turn in place, backward, stop: no fall, every
+    row within 15 %. Met: it stops standing; errors 5 / 7 / 13 / 11 / 6 % (the turn in place 27 %
+    before the shipped profile let a step turn 0.8 rad)."""
     r = sequence
     assert not r.fell and r.standing_at_end
     errors = [s.tracking_error for s in r.segments if s.tracking_error is not None]
-    assert len(errors) == 5 and sorted(errors)[-2] <= 0.2
+    assert len(errors) == 5 and max(errors) <= 0.15, errors
 
 
-@pytest.mark.xfail(strict=True, reason="issue 21 target <= 15 % error: the turn in place lags 27 %")
-def test_t1_command_sequence_target(sequence):
-    """Target (issue 21): every row tracked within 15 %."""
-    errors = [s.tracking_error for s in sequence.segments if s.tracking_error is not None]
-    assert max(errors) <= 0.15
+def test_t1_turns_in_place(t1_sim):
+    """The shipped profile's turn in place: 0.79 rad/s of a 1.2 command, in place, stopped
+    standing (0.40 with the rules' 0.3 rad a step)."""
+    r = simulate_command_walk("t1", constant_command(0, 0, 1.2, 10.0), t1_sim)
+    assert not r.fell and r.standing_at_end
+    vx, vy, wz = r.segments[0].mean_velocity
+    assert wz >= 0.7 and abs(vx) < 0.05 and abs(vy) < 0.05
