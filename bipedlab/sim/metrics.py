@@ -167,17 +167,22 @@ def heading_velocity(time, com, yaw, window: float) -> tuple[np.ndarray, np.ndar
         return np.zeros(0), np.zeros((0, 3))
     c = np.asarray(com, dtype=float)[:, :2]
     h = np.unwrap(np.asarray(yaw, dtype=float))
-    half = min(window, t[-1] - t[0]) / 2
-    lo = np.searchsorted(t, t - half - 1e-9)
-    hi = np.minimum(np.searchsorted(t, t + half + 1e-9, side="right") - 1, len(t) - 1)
-    ok = (t - half >= t[0] - 1e-9) & (t + half <= t[-1] + 1e-9) & (hi > lo)
-    a, b = lo[ok], hi[ok]
+    if window >= t[-1] - t[0] - 1e-9:
+        # the whole span as one window (a window of the span's length centred on a sample would
+        # fit only if a sample lay exactly in its middle)
+        a, b, centres = np.array([0]), np.array([len(t) - 1]), np.array([0.5 * (t[0] + t[-1])])
+    else:
+        half = window / 2
+        lo = np.searchsorted(t, t - half - 1e-9)
+        hi = np.minimum(np.searchsorted(t, t + half + 1e-9, side="right") - 1, len(t) - 1)
+        ok = (t - half >= t[0] - 1e-9) & (t + half <= t[-1] + 1e-9) & (hi > lo)
+        a, b, centres = lo[ok], hi[ok], t[ok]
     span = t[b] - t[a]
     d = (c[b] - c[a]) / span[:, None]
     mid = 0.5 * (h[a] + h[b])
     cos, sin = np.cos(mid), np.sin(mid)
     v = np.column_stack([cos * d[:, 0] + sin * d[:, 1], -sin * d[:, 0] + cos * d[:, 1]])
-    return t[ok], np.column_stack([v, (h[b] - h[a]) / span])
+    return centres, np.column_stack([v, (h[b] - h[a]) / span])
 
 
 def mean_velocity(
@@ -196,9 +201,10 @@ def mean_velocity(
     sel = trace.window(t0, t1)
     if len(sel) < 2:
         return (math.nan, math.nan, math.nan), np.zeros(0)
-    _, v = heading_velocity(
-        trace.time[sel], trace.com[sel], trace.torso_rpy[sel, 2], min(window, t1 - t0)
-    )
+    time = trace.time[sel]
+    # the samples' own span, not t1 - t0: a window as long as [t0, t1] would not fit between them
+    span = float(time[-1] - time[0])
+    _, v = heading_velocity(time, trace.com[sel], trace.torso_rpy[sel, 2], min(window, span))
     if not len(v):
         return (math.nan, math.nan, math.nan), np.zeros(0)
     mean = v.mean(axis=0)

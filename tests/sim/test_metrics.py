@@ -71,6 +71,18 @@ def test_mean_velocity_of_a_straight_walk_with_sway_is_its_speed():
     assert np.all(speeds < 0.21)
 
 
+def test_a_span_shorter_than_the_window_is_one_window():
+    """A row shorter than its window (a large robot's slow steps in a 3 s command): the whole span
+    is measured as one window, also when no sample lies exactly in its middle (it read NaN)."""
+    t = np.arange(0, 3.0001, 0.004)
+    com = np.column_stack([0.2 * t, 0.05 * t, np.zeros_like(t)])
+    tr = _trace(len(t), time=t, com=com)
+    (vx, vy, wz), speeds = mean_velocity(tr, 1.5, 3.0, 1.56)
+    assert (vx, vy, wz) == pytest.approx((0.2, 0.05, 0.0), abs=1e-12) and len(speeds) == 1
+    tc, v = heading_velocity(t[375:], com[375:], np.zeros(len(t) - 375), 10.0)
+    assert len(tc) == 1 and tc[0] == pytest.approx(2.25) and v[0, 0] == pytest.approx(0.2)
+
+
 def test_cop_margin_is_inside_the_loaded_sole_in_single_support_only():
     robot = get_robot("af10")
     feet = np.array([[[0, 0.025, 0.035], [0, -0.025, 0.035]]] * 3)
