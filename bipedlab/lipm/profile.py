@@ -19,8 +19,9 @@ which robot it is: every walking command takes the profile.
   step time is single plus double support); its lift and longest step forward those of the
   model's gait before :func:`feasible_gait` shortened them (the controller's leg IK holds a joint
   at its limit where a planned pattern may not pass it: an ankle short of its dorsiflexion tilts
-  the swing sole toes down), backward half of that step (within the robot's step limits); its
-  servo lag from the servos
+  the swing sole toes down), backward half of that step (within the robot's step limits); the
+  leading foot's turn a step at most :data:`MAX_TURN` within the hip yaw's range; its servo lag
+  from the servos
   (:func:`servo_lag`); its command limits scaled with the leg length (a leg of
   :data:`~bipedlab.lipm.balance.REFERENCE_LEG` gets :data:`REFERENCE_SPEEDS`);
 * the servos driven at their full speed with the inverse-dynamics feedforward and the torque clip;
@@ -67,9 +68,15 @@ PROFILES_DIR = Path(__file__).with_name("profiles")
 REFERENCE_SPEEDS = (0.5, 0.25, 0.15, 1.5)
 """Command limits (forward, backward, sideways m/s, turn rad/s) of a leg of REFERENCE_LEG."""
 
+MAX_TURN = 0.8
+"""The most the leading foot turns in a step on command, rad (within the hip yaw's range): with
+the planner's 0.3 the humanoids tried turned in place at 0.4-0.6 rad/s of a 1.2 command, with 0.8
+at 0.6-1.1 (the T1's 0.7 s steps: 0.5 rad/s, the command sequence's turn)."""
+
 __all__ = [
     "PROFILE_FORMAT",
     "PROFILE_MARKER",
+    "MAX_TURN",
     "REFERENCE_SPEEDS",
     "RobotProfile",
     "ServoSettings",
@@ -343,6 +350,7 @@ def _derived(robot: Robot) -> RobotProfile:
         com_height=gait.com_height,
         step_height=walk_gait.step_height,
         max_speed=(round(fwd * scale, 3), round(back * scale, 3), round(side * scale, 3), turn),
+        max_turn=round(min(MAX_TURN, _hip_yaw_reach(robot)), 6),
         balance=BalanceGains(),
     )
     return RobotProfile(
@@ -351,6 +359,14 @@ def _derived(robot: Robot) -> RobotProfile:
         gait=gait,
         walking=walking,
         servos=ServoSettings(),
+    )
+
+
+def _hip_yaw_reach(robot: Robot) -> float:
+    """The smallest hip yaw angle either way that either leg's limits allow, rad."""
+    k = robot.role_index("hip_yaw")
+    return min(
+        min(abs(robot.joint_lower[i]), abs(robot.joint_upper[i])) for i in (k, 6 + k)
     )
 
 

@@ -37,7 +37,7 @@ def test_t1_forward_target(forward):
 def test_t1_walks_the_command_sequence_within_fifteen_percent(sequence):
     """Target (issue 21): forward, curve, sidestep, turn in place, backward, stop: no fall, every
     row within 15 %. Met: it stops standing; errors 5 / 7 / 13 / 11 / 6 % (the turn in place 27 %
-    before the shipped profile let a step turn 0.8 rad)."""
+    while a step turned at most the planner's 0.3 rad, not the profile rule's 0.8)."""
     r = sequence
     assert not r.fell and r.standing_at_end
     errors = [s.tracking_error for s in r.segments if s.tracking_error is not None]
@@ -46,7 +46,7 @@ def test_t1_walks_the_command_sequence_within_fifteen_percent(sequence):
 
 def test_t1_turns_in_place(t1_sim):
     """The shipped profile's turn in place: 0.79 rad/s of a 1.2 command, in place, stopped
-    standing (0.40 with the rules' 0.3 rad a step)."""
+    standing (0.40 at 0.3 rad a step)."""
     r = simulate_command_walk("t1", constant_command(0, 0, 1.2, 10.0), t1_sim)
     assert not r.fell and r.standing_at_end
     vx, vy, wz = r.segments[0].mean_velocity
