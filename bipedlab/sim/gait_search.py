@@ -81,6 +81,9 @@ GRACE_HEARTBEATS = 3
 MAX_RETRY = 3
 """How often one trial's values are retried after it was cut."""
 
+RETRY_WAIT = 2.0
+"""Seconds a trial just failed by its heartbeat counts as running, its retry not yet queued."""
+
 CREATION_WAIT = 50
 """Tenths of a second a process waits for the settings of a study another one has just made."""
 
@@ -96,6 +99,7 @@ __all__ = [
     "GRACE_HEARTBEATS",
     "HEARTBEAT",
     "MAX_RETRY",
+    "RETRY_WAIT",
     "SAMPLERS",
     "STORAGE_DIALECTS",
     "TrialRecord",
@@ -458,8 +462,9 @@ def _storage(url: str, heartbeat: int):
                 break
             except Exception as exc:  # noqa: BLE001 - below: SQLAlchemy's errors only
                 # processes opening a new storage at once race to create its tables: the loser
-                # finds them made by the winner on its next try
-                racing = type(exc).__module__.startswith("sqlalchemy")
+                # finds them made by the winner on its next try (SQLAlchemy's error, or optuna's
+                # wrapping of it)
+                racing = type(exc).__module__.startswith(("sqlalchemy", "optuna"))
                 if not racing or attempt == STORAGE_ATTEMPTS - 1:
                     raise
                 time.sleep(0.2 * (attempt + 1))
@@ -482,8 +487,13 @@ def _immediate_transactions(engine) -> None:
 
     @event.listens_for(engine, "connect")
     def _no_implicit_begin(dbapi_connection, record):
+        import sqlite3
+
         dbapi_connection.isolation_level = None
-        dbapi_connection.execute("PRAGMA journal_mode=WAL")
+        try:  # the switch needs the file to itself: another process's connection switches it
+            dbapi_connection.execute("PRAGMA journal_mode=WAL")
+        except sqlite3.OperationalError:
+            pass
         dbapi_connection.execute("PRAGMA synchronous=NORMAL")
 
     @event.listens_for(engine, "begin")
@@ -620,7 +630,7 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
             optuna.storages.fail_stale_trials(study)
             trials = study.get_trials(deepcopy=False)
             done = sum(t.state == states.COMPLETE for t in trials)
-            running = sum(t.state == states.RUNNING for t in trials)
+            running = sum(t.state == states.RUNNING for t in trials) + _retry_pending(trials)
             if done >= job.trials:
                 return ran
             if done + running >= job.trials:  # the rest is running here or elsewhere, or stale
@@ -634,6 +644,26 @@ def _work(job: _Job, on_trial: Callable | None = None) -> int:
                     storage.get_heartbeat_stale_trial_callback()(study, cut[0])
                 raise
             ran += 1
+
+
+def _retry_pending(trials) -> int:
+    """Trials failed by their heartbeat a moment ago whose retry is not queued yet: optuna fails a
+    stale trial and queues its retry in two transactions, and a worker that looked between them
+    would start a fresh trial in the retry's place (the retry then never ran)."""
+    import datetime
+
+    from optuna.trial import TrialState
+
+    retried = {t.system_attrs.get("failed_trial") for t in trials}
+    now = datetime.datetime.now()
+    return sum(
+        1
+        for t in trials
+        if t.state == TrialState.FAIL
+        and t.number not in retried
+        and t.datetime_complete is not None
+        and (now - t.datetime_complete).total_seconds() < RETRY_WAIT
+    )
 
 
 def _work_in_process(job: _Job) -> tuple[int, str]:

@@ -408,6 +408,8 @@ def test_op3_study_killed_then_shared_by_two_commands_at_once(tmp_path):
     proc.start()
     while proc.is_alive():
         time.sleep(0.1)
+        if not (tmp_path / "op3.db").exists():  # the command makes it (this poll would race it)
+            continue
         try:
             trials = _trials(url, "op3-forward")
         except Exception:  # noqa: BLE001 - not created yet
