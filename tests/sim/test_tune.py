@@ -445,3 +445,24 @@ def test_op3_study_killed_then_shared_by_two_commands_at_once(tmp_path):
     for t in optuna.load_study(study_name="tpe", storage=url).get_trials():
         assert t.constraints == t.user_attrs["outcome"]["violations"]
     assert all(math.isfinite(t.outcome.score) for t in tpe.completed)
+
+
+def test_a_trial_just_failed_by_its_heartbeat_holds_its_place_until_its_retry_is_queued():
+    """optuna fails a stale trial and queues its retry in two transactions: between them the
+    failed trial counts as running (for at most RETRY_WAIT), so no fresh trial takes its place."""
+    import datetime
+
+    from optuna.trial import TrialState
+
+    now = datetime.datetime.now()
+
+    def trial(number, state, ago=0.0, retry_of=None):
+        attrs = {} if retry_of is None else {"failed_trial": retry_of}
+        done = now - datetime.timedelta(seconds=ago) if state == TrialState.FAIL else None
+        return SimpleNamespace(number=number, state=state, datetime_complete=done,
+                               system_attrs=attrs)
+
+    cut = trial(1, TrialState.FAIL)
+    assert tn._retry_pending([trial(0, TrialState.COMPLETE), cut]) == 1
+    assert tn._retry_pending([cut, trial(2, TrialState.WAITING, retry_of=1)]) == 0
+    assert tn._retry_pending([trial(1, TrialState.FAIL, ago=tn.RETRY_WAIT + 1)]) == 0
