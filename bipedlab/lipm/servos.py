@@ -264,18 +264,8 @@ def derive_servo(
     Servo
         ``kind="position"``, ``source="derived"``.
     """
-    kp, kv = _capped(max(load / SAG_ANGLE, STIFFNESS_FLOOR * gravity_stiffness), inertia, timestep)
-    return Servo(
-        servo.joint,
-        "position",
-        round(kp, 6),
-        round(kv, 6),
-        servo.torque_limit,
-        servo.armature,
-        servo.damping,
-        "derived",
-        note,
-    )
+    kp = max(load / SAG_ANGLE, STIFFNESS_FLOOR * gravity_stiffness)
+    return _pd_servo(servo, kp, inertia, timestep, note)
 
 
 def hold_servo(servo: Servo, gravity_torque: float, inertia: float, timestep: float) -> Servo:
@@ -295,9 +285,15 @@ def hold_servo(servo: Servo, gravity_torque: float, inertia: float, timestep: fl
     Returns
     -------
     Servo
-        ``kind="position"``, ``source="derived"``, note ``"held"``.
+        ``kind="position"``, ``source="derived"``, note ``"holds the standing pose (KIND)"``.
     """
     kp = max(abs(gravity_torque) / SAG_ANGLE, inertia * (2.0 * math.pi * HOLD_FREQUENCY) ** 2)
+    return _pd_servo(servo, kp, inertia, timestep, f"holds the standing pose ({servo.kind})")
+
+
+def _pd_servo(servo: Servo, kp: float, inertia: float, timestep: float, note: str) -> Servo:
+    """bipedlab's PD of stiffness ``kp`` in place of ``servo`` (damped and capped by
+    :func:`_capped`), its torque limit, rotor and joint damping kept."""
     kp, kv = _capped(kp, inertia, timestep)
     return Servo(
         servo.joint,
@@ -308,7 +304,7 @@ def hold_servo(servo: Servo, gravity_torque: float, inertia: float, timestep: fl
         servo.armature,
         servo.damping,
         "derived",
-        f"holds the standing pose ({servo.kind})",
+        note,
     )
 
 

@@ -226,8 +226,11 @@ class TrialRecord:
             "value": self.value,
             "retry_of": self.retry_of,
             "seconds": self.seconds,
-            **({} if self.outcome is None else self.outcome.to_json()),
-            **({} if self.outcome is None else {"feasible": self.outcome.feasible}),
+            **(
+                {}
+                if self.outcome is None
+                else {**self.outcome.to_json(), "feasible": self.outcome.feasible}
+            ),
         }
 
 

@@ -154,7 +154,7 @@ def heading_velocity(time, com, yaw, window: float) -> tuple[np.ndarray, np.ndar
     yaw : array_like
         (n,) torso heading, rad (unwrapped here).
     window : float
-        Window length, s.
+        Window length, s; at least the data's span: the whole span as one window.
 
     Returns
     -------
@@ -201,10 +201,7 @@ def mean_velocity(
     sel = trace.window(t0, t1)
     if len(sel) < 2:
         return (math.nan, math.nan, math.nan), np.zeros(0)
-    time = trace.time[sel]
-    # the samples' own span, not t1 - t0: a window as long as [t0, t1] would not fit between them
-    span = float(time[-1] - time[0])
-    _, v = heading_velocity(time, trace.com[sel], trace.torso_rpy[sel, 2], min(window, span))
+    _, v = heading_velocity(trace.time[sel], trace.com[sel], trace.torso_rpy[sel, 2], window)
     if not len(v):
         return (math.nan, math.nan, math.nan), np.zeros(0)
     mean = v.mean(axis=0)
